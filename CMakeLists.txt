@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(recoil VERSION 0.1.0 LANGUAGES CXX)
+
+# One flags target that every library links (ARCHITECTURE.md, "Build").
+add_library(recoil_flags INTERFACE)
+target_compile_features(recoil_flags INTERFACE cxx_std_20)
+target_compile_options(recoil_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-psabi)
+target_include_directories(recoil_flags INTERFACE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+target_compile_definitions(recoil_flags INTERFACE RECOIL_VERSION="${PROJECT_VERSION}")
+option(RECOIL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+if(RECOIL_SANITIZE)
+  target_compile_options(recoil_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(recoil_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 QUIET)
+find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(PANGOCAIRO REQUIRED IMPORTED_TARGET pangocairo)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+enable_testing()
+include(GoogleTest)
+
+# The pipeline, in data-flow order; one library per folder.
+foreach(dir src/common src/config src/model src/sim src/results
+            render/image render/plot render/scene render/gl
+            src/analysis src/report src/app tests bench)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

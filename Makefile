@@ -1,0 +1,41 @@
+# Front door (INTERFACE.md): `make report` and `make test` on a fresh Debian 12 machine, as root.
+# Both install the missing Debian packages, configure (preset `default`, tree build/) and build.
+SHELL := /bin/bash
+PACKAGES := build-essential cmake pkg-config \
+  libosmesa6-dev libcairo2-dev libpango1.0-dev libpng-dev libeigen3-dev libboost-dev \
+  libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libtbb-dev \
+  libkainjow-mustache-dev libgtest-dev libgmock-dev libbenchmark-dev \
+  fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy
+JOBS ?= $(shell nproc)
+
+.PHONY: all deps configure build test report bench clean format-check
+
+all: build
+
+deps:
+	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:" $$missing; \
+	  if [ "$$(id -u)" != 0 ]; then echo "error: missing packages and not root: $$missing" >&2; exit 1; fi; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+configure: deps
+	cmake --preset default >/dev/null
+
+build: configure
+	cmake --build build -j$(JOBS)
+
+test: build
+	ctest --test-dir build --output-on-failure -j$(JOBS)
+
+report: build
+	@shopt -s nullglob; cfgs=(reports/*.toml); \
+	build/recoil report "$${cfgs[@]}" -o reports/out
+
+bench: build
+	build/bench/recoil_bench
+	python3 bench/compare_scipy.py
+
+clean:
+	rm -rf build build-debug

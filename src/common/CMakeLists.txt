@@ -1,0 +1,2 @@
+add_library(recoil_common units.cc)
+target_link_libraries(recoil_common PUBLIC recoil_flags)

@@ -1,0 +1,136 @@
+#include "common/units.h"
+
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+
+namespace recoil::units {
+namespace {
+
+struct InputUnit {
+  std::string_view symbol;
+  Dim dim;
+  double to_si;
+};
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Every unit an input string may carry. The first entry of a dimension is its SI unit.
+constexpr std::array kInputUnits{
+    InputUnit{"-", Dim::None, 1.0},          InputUnit{"%", Dim::None, 0.01},
+    InputUnit{"m", Dim::Length, 1.0},        InputUnit{"mm", Dim::Length, 1e-3},
+    InputUnit{"cm", Dim::Length, 1e-2},      InputUnit{"um", Dim::Length, 1e-6},
+    InputUnit{"in", Dim::Length, 0.0254},    InputUnit{"kg", Dim::Mass, 1.0},
+    InputUnit{"g", Dim::Mass, 1e-3},         InputUnit{"s", Dim::Time, 1.0},
+    InputUnit{"ms", Dim::Time, 1e-3},        InputUnit{"us", Dim::Time, 1e-6},
+    InputUnit{"rad", Dim::Angle, 1.0},       InputUnit{"deg", Dim::Angle, kDeg},
+    InputUnit{"mrad", Dim::Angle, 1e-3},     InputUnit{"N", Dim::Force, 1.0},
+    InputUnit{"kN", Dim::Force, 1e3},        InputUnit{"N m", Dim::Torque, 1.0},
+    InputUnit{"Nm", Dim::Torque, 1.0},       InputUnit{"N mm", Dim::Torque, 1e-3},
+    InputUnit{"N/m", Dim::Stiffness, 1.0},   InputUnit{"N/mm", Dim::Stiffness, 1e3},
+    InputUnit{"kN/m", Dim::Stiffness, 1e3},  InputUnit{"MN/m", Dim::Stiffness, 1e6},
+    InputUnit{"N s/m", Dim::Damping, 1.0},   InputUnit{"Ns/m", Dim::Damping, 1.0},
+    InputUnit{"N m/rad", Dim::RotStiffness, 1.0}, InputUnit{"Nm/rad", Dim::RotStiffness, 1.0},
+    InputUnit{"N m/deg", Dim::RotStiffness, 1.0 / kDeg},
+    InputUnit{"N m s/rad", Dim::RotDamping, 1.0}, InputUnit{"Nms/rad", Dim::RotDamping, 1.0},
+    InputUnit{"kg m^2", Dim::Inertia, 1.0},  InputUnit{"kg m2", Dim::Inertia, 1.0},
+    InputUnit{"g cm^2", Dim::Inertia, 1e-7}, InputUnit{"m/s", Dim::Velocity, 1.0},
+    InputUnit{"mm/s", Dim::Velocity, 1e-3},  InputUnit{"rad/s", Dim::AngVelocity, 1.0},
+    InputUnit{"deg/s", Dim::AngVelocity, kDeg}, InputUnit{"m/s^2", Dim::Acceleration, 1.0},
+    InputUnit{"J", Dim::Energy, 1.0},        InputUnit{"N s", Dim::Impulse, 1.0},
+    InputUnit{"Ns", Dim::Impulse, 1.0},      InputUnit{"W", Dim::Power, 1.0},
+    InputUnit{"Pa", Dim::Pressure, 1.0},     InputUnit{"kPa", Dim::Pressure, 1e3},
+    InputUnit{"MPa", Dim::Pressure, 1e6},    InputUnit{"bar", Dim::Pressure, 1e5},
+    InputUnit{"Hz", Dim::Frequency, 1.0},    InputUnit{"kHz", Dim::Frequency, 1e3},
+};
+
+// Display units: what a reader of a recoil report expects to see.
+constexpr std::array kDisplay{
+    Display{Dim::None, "-", 1.0},
+    Display{Dim::Length, "mm", 1e3},
+    Display{Dim::Mass, "g", 1e3},
+    Display{Dim::Time, "ms", 1e3},
+    Display{Dim::Angle, "deg", 1.0 / kDeg},
+    Display{Dim::Force, "N", 1.0},
+    Display{Dim::Torque, "N m", 1.0},
+    Display{Dim::Stiffness, "N/m", 1.0},
+    Display{Dim::Damping, "N s/m", 1.0},
+    Display{Dim::RotStiffness, "N m/rad", 1.0},
+    Display{Dim::RotDamping, "N m s/rad", 1.0},
+    Display{Dim::Inertia, "kg m²", 1.0},
+    Display{Dim::Velocity, "m/s", 1.0},
+    Display{Dim::AngVelocity, "deg/s", 1.0 / kDeg},
+    Display{Dim::Acceleration, "m/s²", 1.0},
+    Display{Dim::Energy, "J", 1.0},
+    Display{Dim::Impulse, "N s", 1.0},
+    Display{Dim::Power, "W", 1.0},
+    Display{Dim::Pressure, "MPa", 1e-6},
+    Display{Dim::Frequency, "Hz", 1.0},
+};
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+}  // namespace
+
+std::string_view si_symbol(Dim d) {
+  for (const auto& u : kInputUnits)
+    if (u.dim == d) return u.symbol;
+  return "?";
+}
+
+std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
+  text = trim(text);
+  double value = 0.0;
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (ec != std::errc() || ptr == begin) {
+    if (why) *why = "expected a number followed by a unit, e.g. \"30 mm\"";
+    return std::nullopt;
+  }
+  if (!std::isfinite(value)) {
+    if (why) *why = "the number is not finite";
+    return std::nullopt;
+  }
+  std::string_view unit = trim(std::string_view(ptr, static_cast<size_t>(end - ptr)));
+  if (unit.empty()) return Parsed{value, Dim::None};
+  for (const auto& u : kInputUnits)
+    if (u.symbol == unit) return Parsed{value * u.to_si, u.dim};
+  if (why) *why = "unknown unit '" + std::string(unit) + "'";
+  return std::nullopt;
+}
+
+std::optional<double> to_si(std::string_view text, Dim want, std::string* why) {
+  auto p = parse_quantity(text, why);
+  if (!p) return std::nullopt;
+  // A bare number is SI; a unit must be of the key's dimension.
+  if (p->dim == want || (p->dim == Dim::None && trim(text).find_first_of(" -%") == std::string_view::npos))
+    return p->si;
+  if (p->dim == Dim::None && want != Dim::None) return p->si;
+  if (why)
+    *why = "unit of the wrong dimension: expected " + std::string(si_symbol(want)) +
+           " (or a unit of the same dimension)";
+  return std::nullopt;
+}
+
+const Display& display(Dim d) {
+  for (const auto& row : kDisplay)
+    if (row.dim == d) return row;
+  return kDisplay[0];
+}
+
+std::string label(std::string_view name, Dim d) {
+  std::string out(name);
+  out += " (";
+  out += display(d).symbol;
+  out += ")";
+  return out;
+}
+
+}  // namespace recoil::units

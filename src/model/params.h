@@ -1,0 +1,63 @@
+// Parameters of the 4-DOF recoil model (MODEL.md; values and provenance: PARAMETERS.md).
+// Plain data, SI units throughout; the configuration layer fills and validates it.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace recoil::model {
+
+/// Tabulated breech force: tau (s since the shot), P_s (N), Q (N); linear interpolation,
+/// zero outside the table.
+struct BreechTable {
+  std::vector<double> tau;  ///< strictly increasing (s)
+  std::vector<double> P_s;  ///< breech force on the slide (N)
+  std::vector<double> Q;    ///< bore resistance on the receiver, forward (N)
+};
+
+enum class BreechModel { Pulse, Table };
+
+struct Params {
+  // [pistol]
+  double m_r = 0.420;   ///< receiver mass (kg)
+  double m_s = 0.240;   ///< slide mass (kg)
+  double J_r = 7.0e-4;  ///< receiver moment of inertia about its mass centre (kg m^2)
+  double J_s = 5.0e-4;  ///< slide moment of inertia about its mass centre (kg m^2)
+  double a = 0.035;     ///< slide mass centre above the receiver mass centre (m)
+  double b = -0.015;    ///< slide mass centre behind the receiver mass centre, signed (m)
+  double c = 0.005;     ///< slide mass centre above the bore axis (m)
+  // [spring]
+  double k = 1000.0;    ///< recoil spring rate (N/m)
+  double F_0 = 40.0;    ///< recoil spring preload in battery (N); 0 is the paper's model
+  // [slide]
+  double s_max = 0.030;  ///< maximal slide travel (m)
+  double e_1 = 0.002;    ///< backstop Kelvin-Voigt element length (m): contact for s > s_max - e_1
+  double e_2 = 0.002;    ///< front damper zone length (m): damping for s < e_2
+  double k_c1 = 5.0e7;   ///< backstop contact stiffness (N/m)
+  double b_c1 = 1500.0;  ///< backstop contact damping (N s/m)
+  double b_c2 = 150.0;   ///< front-zone damping (N s/m)
+  // [hand]
+  double k_hx = 1000.0;   ///< hand stiffness, horizontal (N/m)
+  double k_hy = 5000.0;   ///< hand stiffness, vertical (N/m)
+  double k_hphi = 20.0;   ///< hand stiffness, angular (N m/rad)
+  double b_hx = 200.0;    ///< hand damping, horizontal (N s/m)
+  double b_hy = 150.0;    ///< hand damping, vertical (N s/m)
+  double b_hphi = 0.5;    ///< hand damping, angular (N m s/rad)
+  // [breech]
+  BreechModel breech_model = BreechModel::Pulse;
+  double P_max = 8600.0;  ///< peak breech force (N)
+  double t_m = 1.1e-4;    ///< time of peak breech force after the shot (s)
+  double t_e = 3.75e-4;   ///< bullet exit after the shot (s); the pulse ends there
+  double kappa_Q = 0.12;  ///< bore resistance Q as a fraction of P_s (-)
+  BreechTable table;      ///< used when breech_model == Table
+  std::string table_file; ///< where the table came from (for reports)
+  // [series]
+  int shots = 1;            ///< number of shots (-)
+  double interval = 0.25;   ///< time between shots (s)
+  // [solver]
+  double rtol = 1e-8;   ///< relative tolerance (-)
+  double atol = 1e-8;   ///< absolute tolerance, as a fraction of each coordinate's scale (-)
+  // environment
+  double g = 9.81;      ///< gravitational acceleration (m/s^2)
+};
+
+}  // namespace recoil::model

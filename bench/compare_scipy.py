@@ -1,0 +1,252 @@
+#!/usr/bin/python3
+"""Side by side: the scipy reference model (bench/scipy_model.py) against the C++ program.
+
+(a) times the Python model for one shot and for the 4-shot series at the C++ default
+    tolerance (reports/p64.toml [solver], else rtol = 1e-8), median of --runs runs;
+(b) runs build/recoil simulate (and build/bench/recoil_bench for timing, if built);
+(c) prints case, Python median ms, C++ median ms, ratio, RHS evaluations;
+(d) runs both at rtol 1e-10 and compares the trajectories on the common output grid:
+    max |difference| / range per channel. Exit 1 if any channel differs by more than
+    --fail-rel (1e-4) of its range, or if the C++ program fails. Exit 0 without C++.
+Run from the repository root:  /usr/bin/python3 bench/compare_scipy.py [--runs 5]
+"""
+
+import os
+import sys
+
+try:
+    import numpy as np
+    import scipy  # noqa: F401
+except ImportError:  # a pyenv python without scipy may come first on PATH
+    if os.path.exists("/usr/bin/python3") and os.path.realpath(sys.executable) != os.path.realpath("/usr/bin/python3"):
+        os.execv("/usr/bin/python3", ["/usr/bin/python3"] + sys.argv)
+    raise
+
+import argparse
+import json
+import math
+import statistics
+import subprocess
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import scipy_model as sm  # noqa: E402
+
+ROOT = os.path.dirname(HERE)
+EVENT_TYPES = ["shot", "unlock", "bullet_exit", "backstop_contact", "backstop_release", "battery"]
+
+
+def solver_tolerances():
+    """rtol, atol, note: from reports/p64.toml [solver] if present."""
+    rtol, atol, note = 1e-8, None, "no reports/p64.toml [solver]: rtol = 1e-8"
+    path = os.path.join(ROOT, "reports", "p64.toml")
+    if os.path.exists(path):
+        import tomllib
+        with open(path, "rb") as fh:
+            cfg = tomllib.load(fh)
+        check_config_against_defaults(cfg)
+        sol = cfg.get("solver", {})
+        if "rtol" in sol:
+            rtol = float(sol["rtol"])
+            note = "rtol from reports/p64.toml"
+        if "atol" in sol:
+            atol = float(sol["atol"])
+            note += ", atol from reports/p64.toml"
+    if atol is None:
+        atol = rtol * 1e-2
+        note += f", atol = rtol/100 = {atol:g}"
+    return rtol, atol, note
+
+
+def check_config_against_defaults(cfg):
+    """Warn when reports/p64.toml states a value other than PARAMETERS.md (the Python side
+    always uses PARAMETERS.md, the C++ side its embedded default, which should equal p64.toml)."""
+    ref = sm.default_params()
+    for sec, vals in cfg.items():
+        if sec not in ref or not isinstance(vals, dict) or sec in ("solver", "series"):
+            continue
+        for key, v in vals.items():
+            if key not in ref[sec] or isinstance(ref[sec][key], str):
+                continue
+            p = sm.default_params()
+            try:
+                sm.set_param(p, f"{sec}.{key}={v}")
+            except ValueError:
+                continue
+            if not math.isclose(p[sec][key], ref[sec][key], rel_tol=1e-12):
+                print(f"warning: reports/p64.toml {sec}.{key} = {v} differs from PARAMETERS.md "
+                      f"({ref[sec][key]})", file=sys.stderr)
+
+
+def time_python(shots, rtol, atol, runs):
+    params = sm.default_params()
+    walls, nfev = [], None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        r = sm.simulate(params, shots=shots, rtol=rtol, atol=atol, dt_out=1e-5)
+        walls.append(time.perf_counter() - t0)
+        nfev = r["nfev"]
+    return statistics.median(walls) * 1e3, nfev
+
+
+def run_cpp(exe, shots, rtol, atol, workdir, tag):
+    csv = os.path.join(workdir, f"cpp_{tag}.csv")
+    summ = os.path.join(workdir, f"cpp_{tag}.json")
+    cmd = [exe, "simulate", "--shots", str(shots), "--set", f"solver.rtol={rtol:.17g}",
+           "--set", f"solver.atol={atol:.17g}", "--dt-out", "1e-5", "-o", csv, "--summary", summ]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed with exit {p.returncode}: {p.stderr.strip()}")
+    with open(summ) as fh:
+        return csv, json.load(fh)
+
+
+def bench_cpp(bench_exe, runs):
+    """Median real_time (ms) of BM_OneShot and BM_FourShotSeries, or {} on failure."""
+    cmd = [bench_exe, "--benchmark_format=json", "--benchmark_filter=BM_OneShot|BM_FourShotSeries",
+           f"--benchmark_repetitions={runs}"]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        print(f"warning: {bench_exe} failed ({p.returncode}): {p.stderr.strip()[:300]}", file=sys.stderr)
+        return {}
+    data = json.loads(p.stdout)
+    scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
+    samples, medians = {}, {}
+    for b in data.get("benchmarks", []):
+        base = b.get("run_name", b["name"]).split("/")[0]
+        if base not in ("BM_OneShot", "BM_FourShotSeries"):
+            continue
+        ms = b["real_time"] * scale.get(b.get("time_unit", "ns"), 1e-6)
+        if b.get("run_type") == "aggregate":
+            if b.get("aggregate_name") == "median":
+                medians[base] = ms
+        else:
+            samples.setdefault(base, []).append(ms)
+    for k, v in samples.items():
+        medians.setdefault(k, statistics.median(v))
+    return medians
+
+
+def read_cpp_csv(path, t_grid, dt):
+    with open(path) as fh:
+        header = fh.readline().strip().split(",")
+    if header != sm.COLUMNS:
+        raise RuntimeError(f"{path}: header {header} is not {sm.COLUMNS}")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    # Keep the rows on the output grid (event rows in between are dropped); for a grid
+    # time that appears twice (an event on a grid point) the last row wins.
+    idx = np.rint(data[:, 0] / dt).astype(np.int64)
+    on_grid = (np.abs(data[:, 0] - idx * dt) <= 1e-3 * dt) & (idx >= 0) & (idx < len(t_grid))
+    out = np.full((len(t_grid), len(sm.COLUMNS)), np.nan)
+    out[idx[on_grid]] = data[on_grid]
+    return out
+
+
+def compare(py, cpp_rows, mask_times, window):
+    t = py["t"]
+    ok_rows = ~np.isnan(cpp_rows[:, 0])
+    keep = ok_rows.copy()
+    for te in mask_times:  # discontinuities (lock-up): a grid point between the two event times
+        keep &= np.abs(t - te) > window
+    print(f"\ntrajectory comparison on {int(ok_rows.sum())} of {len(t)} grid points "
+          f"({int((ok_rows & ~keep).sum())} within {window:g} s of a lock-up left out)")
+    if ok_rows.sum() < len(t):
+        print(f"  note: {len(t) - int(ok_rows.sum())} grid points missing from the C++ CSV")
+    print(f"  {'channel':8s} {'range':>12s} {'max|diff|':>12s} {'rel':>10s}  at t (s)")
+    worst = 0.0
+    for j, name in enumerate(sm.COLUMNS[1:], start=1):
+        a, b = py[name][keep], cpp_rows[keep, j]
+        rng = float(np.ptp(py[name])) or 1.0
+        d = np.abs(a - b)
+        i = int(np.argmax(d)) if len(d) else 0
+        rel = float(d[i] / rng) if len(d) else float("nan")
+        worst = max(worst, rel)
+        print(f"  {name:8s} {rng:12.5g} {d[i] if len(d) else float('nan'):12.4g} {rel:10.2e}  {t[keep][i] if len(d) else float('nan'):.6f}")
+    return worst
+
+
+def compare_events(py_events, summary):
+    cpp = summary.get("events", [])
+    print("\nevents (C++ minus Python, s):")
+    for typ in EVENT_TYPES:
+        a = [te for n, te in py_events if n == typ]
+        b = [e["t"] for e in cpp if e.get("type") == typ]
+        if len(a) != len(b):
+            print(f"  {typ:18s} count differs: Python {len(a)}, C++ {len(b)}")
+            continue
+        d = max((abs(x - y) for x, y in zip(a, b)), default=0.0)
+        print(f"  {typ:18s} {len(a)} events, max |dt| = {d:.3e}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description="scipy reference vs. C++ recoil")
+    ap.add_argument("--runs", type=int, default=5, help="timing runs (median)")
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--shots", type=int, default=4, help="shots of the series and the comparison")
+    ap.add_argument("--fail-rel", type=float, default=1e-4)
+    ap.add_argument("--keep", default=None, help="directory for the CSV/JSON files (default: temporary)")
+    args = ap.parse_args()
+
+    rtol, atol, note = solver_tolerances()
+    print(f"timing tolerance: rtol = {rtol:g}, atol = {atol:g} ({note}); median of {args.runs} runs")
+    cases = [("one shot (0.25 s)", 1, "BM_OneShot"),
+             (f"{args.shots}-shot series", args.shots, "BM_FourShotSeries")]
+    py_t = {c[0]: time_python(c[1], rtol, atol, args.runs) for c in cases}
+
+    exe = os.path.join(args.build, "recoil")
+    bench_exe = os.path.join(args.build, "bench", "recoil_bench")
+    have_cpp = os.path.isfile(exe) and os.access(exe, os.X_OK)
+    workdir = args.keep or tempfile.mkdtemp(prefix="recoil_cmp_")
+    os.makedirs(workdir, exist_ok=True)
+
+    cpp_t = {}
+    if have_cpp:
+        bm = bench_cpp(bench_exe, args.runs) if os.path.isfile(bench_exe) else {}
+        for label, shots, bm_name in cases:
+            walls, nfev = [], None
+            for _ in range(1 if bm_name in bm else args.runs):
+                _, s = run_cpp(exe, shots, rtol, atol, workdir, f"time{shots}")
+                walls.append(1e3 * s["solver"]["wall_time_s"])
+                nfev = s["solver"].get("rhs_evaluations")
+            src = "recoil_bench" if bm_name in bm else "summary wall_time_s"
+            cpp_t[label] = (bm.get(bm_name, statistics.median(walls)), nfev, src)
+
+    print(f"\n{'case':22s} {'Python ms':>10s} {'C++ ms':>10s} {'ratio':>8s} {'RHS Python':>11s} {'RHS C++':>9s}  C++ timing")
+    for label, _, _ in cases:
+        pm, pn = py_t[label]
+        if label in cpp_t:
+            cm, cn, src = cpp_t[label]
+            print(f"{label:22s} {pm:10.1f} {cm:10.3f} {pm / cm:8.1f} {pn:11d} {str(cn):>9s}  {src}")
+        else:
+            print(f"{label:22s} {pm:10.1f} {'-':>10s} {'-':>8s} {pn:11d} {'-':>9s}")
+
+    if not have_cpp:
+        print(f"\n{exe} does not exist yet: C++ side skipped (build it with `make build`).")
+        return 0
+
+    # (d) trajectories at tight tolerance.
+    rt, at = 1e-10, 1e-12
+    py = sm.simulate(sm.default_params(), shots=args.shots, rtol=rt, atol=at, dt_out=1e-5)
+    cpp_csv, summary = run_cpp(exe, args.shots, rt, at, workdir, "cmp")
+    rows = read_cpp_csv(cpp_csv, py["columns"]["t"], 1e-5)
+    locks = [te for n, te in py["events"] if n == "battery"]
+    worst = compare(py["columns"], rows, locks, 1e-7)
+    compare_events(py["events"], summary)
+    print(f"\nRHS evaluations at rtol {rt:g}: Python {py['nfev']}, C++ "
+          f"{summary.get('solver', {}).get('rhs_evaluations')}")
+    print(f"files in {workdir}")
+    if not worst <= args.fail_rel:
+        print(f"FAIL: a channel differs by {worst:.3e} of its range (limit {args.fail_rel:g})")
+        return 1
+    print(f"OK: every channel agrees to {worst:.2e} of its range (limit {args.fail_rel:g})")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except RuntimeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(1)

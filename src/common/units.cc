@@ -76,6 +76,14 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+// True if `text` is a number with no unit after it.
+bool is_bare_number(std::string_view text) {
+  text = trim(text);
+  double value = 0.0;
+  auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && ptr == text.data() + text.size();
+}
+
 }  // namespace
 
 std::string_view si_symbol(Dim d) {
@@ -109,10 +117,8 @@ std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
 std::optional<double> to_si(std::string_view text, Dim want, std::string* why) {
   auto p = parse_quantity(text, why);
   if (!p) return std::nullopt;
-  // A bare number is SI; a unit must be of the key's dimension.
-  if (p->dim == want || (p->dim == Dim::None && trim(text).find_first_of(" -%") == std::string_view::npos))
-    return p->si;
-  if (p->dim == Dim::None && want != Dim::None) return p->si;
+  // A bare number is SI; a unit (also "-" or "%") must be of the key's dimension.
+  if (p->dim == want || is_bare_number(text)) return p->si;
   if (why)
     *why = "unit of the wrong dimension: expected " + std::string(si_symbol(want)) +
            " (or a unit of the same dimension)";

@@ -1,0 +1,84 @@
+// recoil: semi-automatic pistol recoil simulator and report generator.
+// Parses the command line, runs one pipeline function, and maps errors to the exit codes of
+// INTERFACE.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <sstream>
+#include <string>
+
+#include "app/pipeline.h"
+#include "common/error.h"
+
+namespace {
+
+std::string joined(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) {
+    if (i) s += ' ';
+    s += argv[i];
+  }
+  return s;
+}
+
+// One line per problem on stderr, nothing on stdout.
+void report_error(const char* kind, const std::string& what) {
+  std::istringstream lines(what);
+  std::string line;
+  while (std::getline(lines, line))
+    if (!line.empty()) std::fprintf(stderr, "recoil: %s: %s\n", kind, line.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace recoil;
+  CLI::App cli{"recoil: simulates the recoil of a semi-automatic pistol (4-DOF planar model of\n"
+               "the P-64) and writes engineering reports of recoil, muzzle climb and hand loads."};
+  cli.set_version_flag("--version", std::string("recoil ") + RECOIL_VERSION);
+  cli.require_subcommand(1);
+  const std::string command = joined(argc, argv);
+
+  app::SimulateArgs sa;
+  sa.command = command;
+  int shots = 0;
+  auto* sim = cli.add_subcommand("simulate", "simulate one configuration; CSV time series to stdout or -o");
+  sim->add_option("config", sa.config, "configuration TOML (default: the embedded P-64)");
+  sim->add_option("--set", sa.sets, "override a key: section.key=value (repeatable)");
+  auto* shots_opt = sim->add_option("--shots", shots, "number of shots (overrides series.shots)")
+                        ->check(CLI::Range(1, 1000));
+  sim->add_option("--dt-out", sa.dt_out, "output step of the time series (s)")
+      ->check(CLI::PositiveNumber);
+  sim->add_option("-o,--output", sa.csv_path, "write the CSV here instead of stdout");
+  sim->add_option("--summary", sa.summary_path, "write summary.json (metrics, events, solver)");
+
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return cli.exit(e);
+    report_error("error", e.what());
+    std::fprintf(stderr, "recoil: run 'recoil --help' for usage\n");
+    return 2;
+  }
+
+  try {
+    if (*sim) {
+      if (*shots_opt) sa.shots = shots;
+      return app::simulate(sa);
+    }
+  } catch (const InputError& e) {
+    report_error("input error", e.what());
+    return 2;
+  } catch (const SimulationError& e) {
+    report_error("simulation failed", e.what());
+    return 3;
+  } catch (const OutputError& e) {
+    report_error("output error", e.what());
+    return 4;
+  } catch (const std::exception& e) {
+    report_error("error", e.what());
+    return 1;
+  }
+  return 1;
+}

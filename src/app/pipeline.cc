@@ -1,0 +1,58 @@
+#include "app/pipeline.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "common/files.h"
+#include "common/hash.h"
+#include "config/loader.h"
+#include "results/output.h"
+
+namespace recoil::app {
+
+config::Config load(const std::string& path, const std::vector<std::string>& sets) {
+  return path.empty() ? config::load_default(sets) : config::load_config(path, sets);
+}
+
+model::Model build_model(const config::Config& c) { return model::Model{c.params, {}}; }
+
+Run run(const config::Config& c, const sim::Options& o) {
+  Run r{c, sim::simulate(build_model(c), o), {}};
+  r.metrics = results::compute_metrics(c.params, r.result);
+  return r;
+}
+
+nlohmann::ordered_json run_meta(const config::Config& c, const std::string& command) {
+  std::string identity = c.source_text;
+  for (const auto& s : c.sets) identity += "\n--set " + s;
+  return {{"name", c.name},
+          {"title", c.title},
+          {"version", RECOIL_VERSION},
+          {"config", c.source_path.empty() ? "(embedded default)" : c.source_path},
+          {"config_hash", content_hash(identity)},
+          {"command", command}};
+}
+
+int simulate(const SimulateArgs& a) {
+  auto sets = a.sets;
+  if (a.shots) sets.push_back("series.shots=" + std::to_string(*a.shots));
+  const auto cfg = load(a.config, sets);
+  sim::Options o;
+  o.dt_out = a.dt_out;
+  const Run r = run(cfg, o);
+  const std::string csv = results::timeseries_csv(cfg.params, r.result);
+  // Summary first: if it cannot be written, nothing has gone to stdout yet.
+  if (!a.summary_path.empty()) {
+    const auto j = results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command));
+    files::write_atomic(a.summary_path, j.dump(2) + "\n");
+  }
+  if (a.csv_path.empty()) {
+    std::fwrite(csv.data(), 1, csv.size(), stdout);
+    if (std::fflush(stdout) != 0) throw OutputError("cannot write the time series to stdout");
+  } else {
+    files::write_atomic(a.csv_path, csv);
+  }
+  return 0;
+}
+
+}  // namespace recoil::app

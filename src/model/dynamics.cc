@@ -1,0 +1,150 @@
+#include "model/dynamics.h"
+
+#include <cmath>
+
+namespace recoil::model {
+
+Mat4 mass_matrix(const Params& p, const Vec4& q) {
+  const double phi = q[0], s = q[3];
+  const double c = std::cos(phi), sn = std::sin(phi);
+  const double bs = p.b + s;
+  const double m = p.m_r + p.m_s;
+  Mat4 A;
+  A(0, 0) = p.J_r + p.J_s + p.m_s * (bs * bs + p.a * p.a);
+  A(0, 1) = p.m_s * (p.a * c - bs * sn);
+  A(0, 2) = -p.m_s * (bs * c + p.a * sn);
+  A(0, 3) = p.m_s * p.a;
+  A(1, 1) = m;
+  A(1, 2) = 0.0;
+  A(1, 3) = p.m_s * c;
+  A(2, 2) = m;
+  A(2, 3) = -p.m_s * sn;
+  A(3, 3) = p.m_s;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < i; ++j) A(i, j) = A(j, i);
+  return A;
+}
+
+double contact_force(const Params& p, double s, double ds, const Regions& r) {
+  double f = 0.0;
+  // Backstop: elasto-plastic Kelvin-Voigt element over the last e_1 of travel.
+  if (r.backstop) f += -p.k_c1 * (s - (p.s_max - p.e_1)) - p.b_c1 * ds;
+  // Front zone: plastic damper over the first e_2 of travel.
+  if (r.front) f += -p.b_c2 * ds;
+  return f;
+}
+
+Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                  const Regions& r, const Vec4& extra) {
+  const double phi = q[0], x = q[1], y = q[2], s = q[3];
+  const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3];
+  const double c = std::cos(phi), sn = std::sin(phi);
+  const double bs = p.b + s;
+  const double net = f.P_s - f.Q;
+  const double m = p.m_r + p.m_s;
+  Vec4 b;
+  b[0] = -2.0 * p.m_s * bs * dphi * ds + p.m_s * p.g * (bs * c + p.a * sn) + (p.a - p.c) * net -
+         p.k_hphi * phi - p.b_hphi * dphi;
+  b[1] = 2.0 * p.m_s * dphi * ds * sn + p.m_s * (bs * c + p.a * sn) * dphi * dphi + net * c -
+         p.k_hx * x - p.b_hx * dx;
+  // Corrected Coriolis term: cos phi (the paper prints sin phi).
+  b[2] = 2.0 * p.m_s * dphi * ds * c + p.m_s * (p.a * c - bs * sn) * dphi * dphi - m * p.g -
+         net * sn - p.k_hy * y - p.b_hy * dy;
+  b[3] = contact_force(p, s, ds, r) + p.m_s * bs * dphi * dphi + p.m_s * p.g * sn -
+         (p.F_0 + p.k * s) + f.P_s;
+  return b + extra;
+}
+
+Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                const Regions& r, const Vec4& extra) {
+  return mass_matrix(p, q).llt().solve(force_vector(p, q, qd, f, r, extra));
+}
+
+Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                  const Vec4& extra) {
+  Vec4 q0 = q, qd0 = qd;
+  q0[3] = 0.0;
+  qd0[3] = 0.0;
+  const Mat4 A = mass_matrix(p, q0);
+  const Vec4 b = force_vector(p, q0, qd0, f, Regions{false, false}, extra);
+  return A.topLeftCorner<3, 3>().llt().solve(b.head<3>());
+}
+
+Vec3 lock_velocities(const Params& p, const Vec4& q, const Vec4& qd) {
+  Vec4 q0 = q;
+  q0[3] = 0.0;
+  const Mat4 A = mass_matrix(p, q0);
+  const Vec3 momenta = A.topRows<3>() * qd;
+  return A.topLeftCorner<3, 3>().llt().solve(momenta);
+}
+
+Vec4 generalized_momenta(const Params& p, const Vec4& q, const Vec4& qd) {
+  return mass_matrix(p, q) * qd;
+}
+
+Vec4 equilibrium(const Params& p) {
+  Vec4 q = Vec4::Zero();
+  if (p.k_hy > 0.0) q[2] = -(p.m_r + p.m_s) * p.g / p.k_hy;
+  if (p.k_hphi > 0.0) {
+    // Newton on r(phi) = k_hphi phi - m_s g (b cos phi + a sin phi); converges in a few steps
+    // since the gravity moment is small against the hand's angular stiffness.
+    double phi = 0.0;
+    for (int it = 0; it < 50; ++it) {
+      const double r = p.k_hphi * phi - p.m_s * p.g * (p.b * std::cos(phi) + p.a * std::sin(phi));
+      const double dr = p.k_hphi - p.m_s * p.g * (-p.b * std::sin(phi) + p.a * std::cos(phi));
+      const double step = r / dr;
+      phi -= step;
+      if (std::abs(step) < 1e-16) break;
+    }
+    q[0] = phi;
+  }
+  return q;
+}
+
+Eigen::Vector2d slide_position(const Params& p, const Vec4& q) {
+  const double phi = q[0], bs = p.b + q[3];
+  return {q[1] + bs * std::cos(phi) + p.a * std::sin(phi),
+          q[2] - bs * std::sin(phi) + p.a * std::cos(phi)};
+}
+
+HandLoads hand_loads(const Params& p, const Vec4& q, const Vec4& qd) {
+  return {p.k_hx * q[1] + p.b_hx * qd[1], p.k_hy * q[2] + p.b_hy * qd[2],
+          p.k_hphi * q[0] + p.b_hphi * qd[0]};
+}
+
+double kinetic_energy(const Params& p, const Vec4& q, const Vec4& qd) {
+  return 0.5 * qd.dot(mass_matrix(p, q) * qd);
+}
+
+double potential_energy(const Params& p, const Vec4& q) {
+  const double phi = q[0], x = q[1], y = q[2], s = q[3];
+  const double y_s = slide_position(p, q)[1];
+  const double delta = std::max(0.0, s - (p.s_max - p.e_1));
+  return p.m_r * p.g * y + p.m_s * p.g * y_s + p.F_0 * s + 0.5 * p.k * s * s +
+         0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) +
+         0.5 * p.k_c1 * delta * delta;
+}
+
+Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+            bool slide_free, const Vec4& extra) {
+  const double phi = q[0];
+  const double c = std::cos(phi), sn = std::sin(phi);
+  // Generalized direction of a force along the bore (i2) applied through the model's
+  // virtual work: phi: (a - c), x_r: cos phi, y_r: -sin phi.
+  const double bore_rate = (p.a - p.c) * qd[0] + c * qd[1] - sn * qd[2];
+  const double ds = slide_free ? qd[3] : 0.0;
+  Power w;
+  w.breech = f.P_s * (bore_rate + ds);
+  w.bore = -f.Q * bore_rate;
+  Vec4 v = qd;
+  v[3] = ds;
+  w.extra = extra.dot(v);
+  w.hand_x = p.b_hx * qd[1] * qd[1];
+  w.hand_y = p.b_hy * qd[2] * qd[2];
+  w.hand_phi = p.b_hphi * qd[0] * qd[0];
+  if (slide_free && r.backstop) w.backstop = p.b_c1 * ds * ds;
+  if (slide_free && r.front) w.front = p.b_c2 * ds * ds;
+  return w;
+}
+
+}  // namespace recoil::model

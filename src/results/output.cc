@@ -1,0 +1,97 @@
+#include "results/output.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace recoil::results {
+
+std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
+  std::string out = kTimeseriesHeader;
+  out += '\n';
+  out.reserve(r.samples.size() * 200 + 100);
+  char buf[512];
+  for (const auto& s : r.samples) {
+    const auto& x = s.x;
+    const auto d = sim::derive(p, x);
+    const int n = std::snprintf(
+        buf, sizeof buf,
+        "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n",
+        s.t, x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h,
+        s.load.P_s, s.load.Q, s.free ? 1 : 0);
+    out.append(buf, static_cast<size_t>(n));
+  }
+  return out;
+}
+
+nlohmann::ordered_json number_or_null(std::optional<double> v) {
+  if (!v || !std::isfinite(*v)) return nullptr;
+  return *v;
+}
+
+namespace {
+
+nlohmann::ordered_json metrics_json(const Metrics& m) {
+  nlohmann::ordered_json j;
+  for (const auto& info : metric_table()) j[std::string(info.name)] = number_or_null(metric_value(m, info.name));
+  return j;
+}
+
+}  // namespace
+
+nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r,
+                                    const RunMetrics& m, const nlohmann::ordered_json& meta) {
+  nlohmann::ordered_json j;
+  if (!meta.empty()) j["run"] = meta;
+  auto metrics = metrics_json(m.run);
+  metrics["x_r_before_shot"] = m.x_r_before_shot;
+  metrics["drift"] = m.drift;
+  j["metrics"] = metrics;
+
+  auto shots = nlohmann::ordered_json::array();
+  for (size_t i = 0; i < m.shots.size(); ++i) {
+    auto s = metrics_json(m.shots[i]);
+    s["index"] = i;
+    s["t_shot"] = r.shots[i].t_shot;
+    s["x_r_before_shot"] = m.x_r_before_shot[i];
+    shots.push_back(s);
+  }
+  j["shots"] = shots;
+
+  auto events = nlohmann::ordered_json::array();
+  for (const auto& e : r.events) events.push_back({{"type", e.type}, {"t", e.t}, {"shot", e.shot}});
+  j["events"] = events;
+
+  j["solver"] = {{"method", "dopri5 (Boost.Odeint), dense output, event location (toms748)"},
+                 {"steps", r.stats.steps},
+                 {"rejected_steps", r.stats.rejected},
+                 {"rhs_evaluations", r.stats.rhs_evaluations},
+                 {"rtol", r.stats.rtol},
+                 {"atol", r.stats.atol},
+                 {"wall_time_s", r.stats.wall_time_s}};
+
+  if (!r.ledger.empty()) {
+    const auto& last = r.ledger.back();
+    const auto& L = last.ledger;
+    double worst = 0.0;
+    for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+    const double scale = std::max(1e-300, std::abs(L.work_breech));
+    j["energy"] = {{"kinetic_final", L.kinetic},
+                   {"potential_change", L.potential - r.ledger.front().ledger.potential},
+                   {"work_breech", L.work_breech},
+                   {"work_bore", L.work_bore},
+                   {"work_effects", L.work_extra},
+                   {"dissipated_hand_x", L.diss_hand_x},
+                   {"dissipated_hand_y", L.diss_hand_y},
+                   {"dissipated_hand_phi", L.diss_hand_phi},
+                   {"dissipated_backstop", L.diss_backstop},
+                   {"dissipated_front_zone", L.diss_front},
+                   {"lost_in_lock_up", L.loss_lock},
+                   {"residual_final", last.residual},
+                   {"residual_max_abs", worst},
+                   {"residual_relative", worst / scale}};
+  }
+  (void)p;
+  return j;
+}
+
+}  // namespace recoil::results

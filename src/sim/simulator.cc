@@ -1,0 +1,545 @@
+#include "sim/simulator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include <boost/math/tools/roots.hpp>
+#include <boost/numeric/odeint.hpp>
+
+#include "common/error.h"
+#include "model/breech.h"
+
+namespace recoil::sim {
+namespace {
+
+namespace odeint = boost::numeric::odeint;
+using Dopri = odeint::runge_kutta_dopri5<State>;
+using Controlled = odeint::controlled_runge_kutta<Dopri>;
+using model::Vec3;
+using model::Vec4;
+
+Vec4 q_of(const State& x) { return {x[0], x[1], x[2], x[3]}; }
+Vec4 qd_of(const State& x) { return {x[4], x[5], x[6], x[7]}; }
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// Discrete part of the state: which equations hold between two events.
+struct Discrete {
+  bool free = false;         // slide unlocked (4 DOF)
+  model::Regions regions{false, true};
+  bool load_active = false;  // P_s and Q act (from the shot to the end of the breech load)
+  double t_shot = 0.0;
+  int shot = -1;
+  bool battery_armed = false;   // slide has passed its maximum travel: s -> 0 locks it
+  bool counter_recoil = false;  // same, for effects
+};
+
+// Hard breakpoints of the firing cycle, in the order they act at one instant.
+enum class Action { Shot = 0, Unlock = 1, BulletExit = 2, LoadKink = 3, LoadOff = 4, End = 5 };
+struct Breakpoint {
+  double t;
+  Action action;
+  int shot;
+};
+
+// Switching surfaces located on the dense output.
+enum class Surface { Backstop = 0, Front = 1, Battery = 2, MaxTravel = 3, Count = 4 };
+
+// One accepted step, in scaled variables, with what its dense output needs.
+struct Step {
+  double t0, t1;
+  State z0, dz0, z1, dz1;
+};
+
+class Integrator {
+ public:
+  Integrator(const model::Model& m, const Options& o)
+      : m_(m), p_(m.params), o_(o),
+        stepper_(Controlled::error_checker_type(p_.atol, p_.rtol),
+                 Controlled::step_adjuster_type(o.dt_max)) {}
+
+  Result run();
+
+ private:
+  // --- physics in SI variables
+  model::BreechLoad load_at(double t) const {
+    return model::breech_load(p_, t - d_.t_shot, d_.load_active);
+  }
+  model::EffectContext context(double t) const {
+    model::EffectContext c;
+    c.t = t;
+    c.tau = d_.shot >= 0 ? t - d_.t_shot : -1.0;
+    c.shot = d_.shot;
+    c.slide_free = d_.free;
+    c.regions = d_.regions;
+    c.counter_recoil = d_.counter_recoil;
+    return c;
+  }
+  Vec4 extra_at(const Vec4& q, const Vec4& qd, double t) const {
+    if (m_.effects.empty()) return Vec4::Zero();
+    return m_.extra_force(q, qd, context(t));
+  }
+  void deriv(const State& x, State& dx, double t) const {
+    ++rhs_count_;
+    const Vec4 q = q_of(x), qd = qd_of(x);
+    const auto load = load_at(t);
+    const Vec4 extra = extra_at(q, qd, t);
+    if (d_.free) {
+      const Vec4 qdd = model::accel_free(p_, q, qd, load, d_.regions, extra);
+      for (int i = 0; i < 4; ++i) {
+        dx[i] = qd[i];
+        dx[4 + i] = qdd[i];
+      }
+    } else {
+      const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
+      dx = {qd[0], qd[1], qd[2], 0.0, a[0], a[1], a[2], 0.0};
+    }
+  }
+
+  // --- scaling (per-coordinate absolute tolerance)
+  static State scale(const State& x) {
+    State z;
+    for (int i = 0; i < 8; ++i) z[i] = x[i] / kScale[i];
+    return z;
+  }
+  static State unscale(const State& z) {
+    State x;
+    for (int i = 0; i < 8; ++i) x[i] = z[i] * kScale[i];
+    return x;
+  }
+  void rhs_scaled(const State& z, State& dz, double t) const {
+    State dx;
+    deriv(unscale(z), dx, t);
+    for (int i = 0; i < 8; ++i) dz[i] = dx[i] / kScale[i];
+  }
+  State interp(const Step& s, double t) const {
+    if (t <= s.t0) return unscale(s.z0);
+    if (t >= s.t1) return unscale(s.z1);
+    State z;
+    stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
+    return unscale(z);
+  }
+
+  // --- the loop
+  void apply(const Breakpoint& b);
+  void integrate_to(double tb);
+  void restart() { rhs_scaled(z_, dz_, t_); }
+  struct Crossing {
+    Surface surface;
+    double t;
+  };
+  std::optional<Crossing> find_switch(const Step& s) const;
+  double locate(const Step& s, int component, double offset, double lo, double hi) const;
+  void process(const Step& s, double t_stop);
+  void apply_switch(const Crossing& c, State x);
+  void add_event(const std::string& type, double t, const State& x) {
+    res_.events.push_back({type, t, d_.shot, x});
+  }
+  void track_loads(double t, const State& x);
+  void close_shot();
+  void push_ledger(double t, const State& x);
+
+  const model::Model& m_;
+  const model::Params& p_;
+  Options o_;
+  mutable Controlled stepper_;
+  mutable long rhs_count_ = 0;
+
+  Discrete d_;
+  double t_ = 0.0;
+  State z_{}, dz_{};
+  double dt_next_ = 1e-7;
+  long attempts_ = 0;
+  double t_end_ = 0.0;
+  size_t grid_i_ = 0;
+  std::array<double, static_cast<int>(Surface::Count)> last_switch_{-1, -1, -1, -1};
+  int closed_shot_ = -1;
+  Ledger ledger_;
+  double e0_ = 0.0;
+  Result res_;
+};
+
+Result Integrator::run() {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double interval = p_.interval;
+  t_end_ = o_.t_end >= 0.0 ? o_.t_end : p_.shots * interval;
+  if (p_.shots > 1 && model::breech_end(p_) >= interval)
+    throw SimulationError("breech load lasts " + fmt("%g", model::breech_end(p_)) +
+                          " s, longer than the shot interval " + fmt("%g", interval) + " s");
+
+  // Hard breakpoints of every shot.
+  std::vector<Breakpoint> bps;
+  const double tau_u = model::unlock_delay(p_);
+  for (int k = 0; k < p_.shots; ++k) {
+    const double tk = k * interval;
+    bps.push_back({tk, Action::Shot, k});
+    if (tau_u >= 0.0) bps.push_back({tk + tau_u, Action::Unlock, k});
+    bps.push_back({tk + p_.t_e, Action::BulletExit, k});
+    for (double tau : model::breech_breakpoints(p_)) bps.push_back({tk + tau, Action::LoadKink, k});
+    bps.push_back({tk + model::breech_end(p_), Action::LoadOff, k});
+  }
+  bps.push_back({t_end_, Action::End, -1});
+  std::stable_sort(bps.begin(), bps.end(), [](const Breakpoint& a, const Breakpoint& b) {
+    return a.t < b.t || (a.t == b.t && a.action < b.action);
+  });
+
+  // Initial state: static equilibrium in battery, at rest.
+  State x0{};
+  if (o_.initial) {
+    x0 = *o_.initial;
+  } else {
+    const Vec4 q0 = model::equilibrium(p_);
+    for (int i = 0; i < 4; ++i) x0[i] = q0[i];
+  }
+  res_.initial = x0;
+  z_ = scale(x0);
+  t_ = 0.0;
+  dt_next_ = o_.dt_first;
+  ledger_.kinetic = model::kinetic_energy(p_, q_of(x0), qd_of(x0));
+  ledger_.potential = model::potential_energy(p_, q_of(x0));
+  e0_ = ledger_.kinetic + ledger_.potential;
+  push_ledger(0.0, x0);
+  if (o_.dt_out > 0.0) {
+    res_.samples.reserve(static_cast<size_t>(t_end_ / o_.dt_out) + 2);
+    res_.samples.push_back({0.0, x0, false, {}});
+    grid_i_ = 1;
+  }
+
+  for (const auto& b : bps) {
+    if (b.t > t_end_) break;
+    integrate_to(b.t);
+    apply(b);
+    if (b.action == Action::End) break;
+  }
+  close_shot();
+  std::stable_sort(res_.events.begin(), res_.events.end(),
+                   [](const Event& a, const Event& b) { return a.t < b.t; });
+
+  res_.stats.rhs_evaluations = rhs_count_;
+  res_.stats.rtol = p_.rtol;
+  res_.stats.atol = p_.atol;
+  res_.stats.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return std::move(res_);
+}
+
+void Integrator::apply(const Breakpoint& b) {
+  const State x = unscale(z_);
+  switch (b.action) {
+    case Action::Shot: {
+      if (d_.free) {
+        throw SimulationError("out of battery at shot " + std::to_string(b.shot + 1) + " of " +
+                              std::to_string(p_.shots) + ", t = " + fmt("%.6g", b.t) +
+                              " s: the slide is still at s = " + fmt("%.3g", x[3] * 1e3) +
+                              " mm (raise the spring rate or the shot interval)");
+      }
+      close_shot();
+      d_.shot = b.shot;
+      d_.t_shot = b.t;
+      d_.load_active = true;
+      d_.battery_armed = false;
+      d_.counter_recoil = false;
+      ShotStats st;
+      st.index = b.shot;
+      st.t_shot = b.t;
+      st.before = x;
+      st.phi_max = {x[0], b.t};
+      st.x_r_max = {x[1], b.t};
+      st.s_max = {x[3], b.t};
+      res_.shots.push_back(st);
+      track_loads(b.t, x);
+      add_event("shot", b.t, x);
+      dt_next_ = o_.dt_first;
+      break;
+    }
+    case Action::Unlock:
+      if (!d_.free) {
+        d_.free = true;
+        d_.regions = {false, p_.e_2 > 0.0};
+        res_.shots.back().t_unlock = b.t;
+        add_event("unlock", b.t, x);
+        dt_next_ = o_.dt_first;
+      }
+      break;
+    case Action::BulletExit:
+      res_.shots.back().t_exit = b.t;
+      res_.shots.back().at_exit = x;
+      add_event("bullet_exit", b.t, x);
+      break;
+    case Action::LoadKink:
+      break;
+    case Action::LoadOff:
+      d_.load_active = false;
+      break;
+    case Action::End:
+      break;
+  }
+}
+
+void Integrator::integrate_to(double tb) {
+  if (tb <= t_) return;
+  restart();
+  double dt = std::min(dt_next_, o_.dt_max);
+  while (t_ < tb) {
+    const double remaining = tb - t_;
+    bool last = false;
+    if (dt >= remaining) {
+      dt = remaining;
+      last = true;
+    }
+    if (++attempts_ > o_.max_steps)
+      throw SimulationError("step limit of " + std::to_string(o_.max_steps) +
+                            " reached at t = " + fmt("%.9g", t_) +
+                            " s: the integration stalled (check stiffness and tolerances)");
+    State z1, dz1;
+    double t_try = t_, dt_try = dt;
+    const auto r = stepper_.try_step([this](const State& z, State& dz, double t) { rhs_scaled(z, dz, t); },
+                                     z_, dz_, t_try, z1, dz1, dt_try);
+    if (r == odeint::fail) {
+      ++res_.stats.rejected;
+      dt = dt_try;
+      if (dt < 1e-14 * std::max(1.0, std::abs(t_)))
+        throw SimulationError("step size underflow at t = " + fmt("%.9g", t_) +
+                              " s (dt = " + fmt("%.3g", dt) + " s)");
+      continue;
+    }
+    for (double v : z1)
+      if (!std::isfinite(v))
+        throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
+    ++res_.stats.steps;
+    Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    const auto c = find_switch(s);
+    const double t_stop = c ? c->t : s.t1;
+    process(s, t_stop);
+    if (c) {
+      apply_switch(*c, interp(s, c->t));
+      t_ = c->t;
+      restart();
+      dt = std::min(dt_try, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
+      continue;
+    }
+    z_ = z1;
+    dz_ = dz1;
+    t_ = s.t1;
+    dt = dt_try;
+  }
+  dt_next_ = dt;
+}
+
+double Integrator::locate(const Step& s, int component, double offset, double lo, double hi) const {
+  auto g = [&](double t) { return interp(s, t)[component] - offset; };
+  const double glo = g(lo), ghi = g(hi);
+  if (glo == 0.0) return lo;
+  if (ghi == 0.0 || (glo > 0) == (ghi > 0)) return hi;
+  std::uintmax_t iters = 80;
+  const auto r = boost::math::tools::toms748_solve(g, lo, hi, glo, ghi,
+                                                   boost::math::tools::eps_tolerance<double>(48), iters);
+  // The side of the bracket where the crossing has happened.
+  return r.second;
+}
+
+std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const {
+  if (!d_.free) return std::nullopt;
+  const double s0 = s.z0[3] * kScale[3], s1 = s.z1[3] * kScale[3];
+  const double ds0 = s.z0[7] * kScale[7], ds1 = s.z1[7] * kScale[7];
+  const double s_c = p_.s_max - p_.e_1;
+  std::optional<Crossing> best;
+  auto consider = [&](Surface surf, int comp, double offset) {
+    double t = locate(s, comp, offset, s.t0, s.t1);
+    if (t <= last_switch_[static_cast<int>(surf)]) return;
+    if (!best || t < best->t) best = Crossing{surf, t};
+  };
+  // Backstop element: entered going up through s_c, left coming down through it.
+  if (!d_.regions.backstop && s1 > s_c && s0 <= s_c) consider(Surface::Backstop, 3, s_c);
+  if (d_.regions.backstop && s1 < s_c && s0 >= s_c) consider(Surface::Backstop, 3, s_c);
+  // Front damper zone: left going up through e_2, entered coming down through it.
+  if (d_.regions.front && s1 > p_.e_2 && s0 <= p_.e_2) consider(Surface::Front, 3, p_.e_2);
+  if (!d_.regions.front && s1 < p_.e_2 && s0 >= p_.e_2) consider(Surface::Front, 3, p_.e_2);
+  // Maximum slide travel: s' changes sign from + to -; arms the return to battery.
+  if (!d_.counter_recoil && ds0 > 0.0 && ds1 <= 0.0 && s1 > 0.0) consider(Surface::MaxTravel, 7, 0.0);
+  // Return to battery: s falls to 0 from above.
+  if (d_.battery_armed && s1 <= 0.0 && s0 > 0.0) consider(Surface::Battery, 3, 0.0);
+  return best;
+}
+
+void Integrator::process(const Step& s, double t_stop) {
+  const bool have_shot = !res_.shots.empty();
+
+  // Grid samples from the dense output.
+  if (o_.dt_out > 0.0) {
+    const double eps = 1e-12 * o_.dt_out;
+    while (true) {
+      const double tg = static_cast<double>(grid_i_) * o_.dt_out;
+      if (tg > t_end_ + eps || tg > t_stop + eps) break;
+      const State x = interp(s, std::min(tg, t_stop));
+      res_.samples.push_back({tg, x, d_.free, load_at(std::min(tg, t_stop))});
+      ++grid_i_;
+    }
+  }
+
+  // Energy ledger: 3-point Gauss-Legendre quadrature of the power flows over [t0, t_stop].
+  const double h = t_stop - s.t0;
+  static constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+  static constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+  if (h > 0.0) {
+    for (int i = 0; i < 3; ++i) {
+      const double t = s.t0 + kNode[i] * h;
+      const State x = interp(s, t);
+      const Vec4 q = q_of(x), qd = qd_of(x);
+      const auto w = model::power(p_, q, qd, load_at(t), d_.regions, d_.free, extra_at(q, qd, t));
+      const double k = kWeight[i] * h;
+      ledger_.work_breech += k * w.breech;
+      ledger_.work_bore += k * w.bore;
+      ledger_.work_extra += k * w.extra;
+      ledger_.diss_hand_x += k * w.hand_x;
+      ledger_.diss_hand_y += k * w.hand_y;
+      ledger_.diss_hand_phi += k * w.hand_phi;
+      ledger_.diss_backstop += k * w.backstop;
+      ledger_.diss_front += k * w.front;
+      if (have_shot) track_loads(t, x);
+    }
+  }
+  const State x_stop = interp(s, t_stop);
+  push_ledger(t_stop, x_stop);
+  if (!have_shot) return;
+  auto& shot = res_.shots.back();
+  track_loads(t_stop, x_stop);
+
+  // Exact extrema of phi and x_r: where their rates change sign from + to -.
+  auto extremum = [&](int pos, int rate, Extreme& e) {
+    const double r0 = interp(s, s.t0)[rate], r1 = x_stop[rate];
+    double t = t_stop, v = x_stop[pos];
+    if (r0 > 0.0 && r1 <= 0.0) {
+      t = locate(s, rate, 0.0, s.t0, t_stop);
+      v = interp(s, t)[pos];
+    }
+    if (v > e.value) e = {v, t};
+  };
+  extremum(0, 4, shot.phi_max);
+  extremum(1, 5, shot.x_r_max);
+  if (x_stop[3] > shot.s_max.value) shot.s_max = {x_stop[3], t_stop};
+}
+
+void Integrator::track_loads(double t, const State& x) {
+  if (res_.shots.empty()) return;
+  auto& shot = res_.shots.back();
+  const auto h = model::hand_loads(p_, q_of(x), qd_of(x));
+  auto upd = [t](Extreme& e, double v) {
+    if (std::abs(v) > std::abs(e.value)) e = {v, t};
+  };
+  upd(shot.F_h_max, h.F_h);
+  upd(shot.F_v_max, h.F_v);
+  upd(shot.M_h_max, h.M_h);
+}
+
+void Integrator::apply_switch(const Crossing& c, State x) {
+  last_switch_[static_cast<int>(c.surface)] = c.t;
+  auto& shot = res_.shots.back();
+  switch (c.surface) {
+    case Surface::Backstop:
+      x[3] = p_.s_max - p_.e_1;  // on the surface exactly
+      if (!d_.regions.backstop) {
+        d_.regions.backstop = true;
+        if (!shot.t_backstop) {
+          shot.t_backstop = c.t;
+          shot.v_backstop = x[7];
+        }
+        add_event("backstop_contact", c.t, x);
+      } else {
+        d_.regions.backstop = false;
+        if (!shot.t_release) shot.t_release = c.t;
+        add_event("backstop_release", c.t, x);
+      }
+      break;
+    case Surface::Front:
+      x[3] = p_.e_2;
+      d_.regions.front = !d_.regions.front;
+      if (d_.regions.front) add_event("front_zone", c.t, x);
+      break;
+    case Surface::MaxTravel:
+      x[7] = 0.0;
+      d_.counter_recoil = true;
+      d_.battery_armed = true;
+      if (x[3] > shot.s_max.value) shot.s_max = {x[3], c.t};
+      add_event("max_slide_travel", c.t, x);
+      break;
+    case Surface::Battery: {
+      x[3] = 0.0;
+      const Vec4 q = q_of(x), qd = qd_of(x);
+      const double t_before = model::kinetic_energy(p_, q, qd);
+      const double e = m_.lock_restitution();
+      Vec4 qd_after;
+      if (e > 0.0 && std::abs(qd[3]) > 0.05) {
+        // Bounce: the slide rebounds with -e s'; phi, x_r, y_r momenta conserved.
+        const model::Mat4 A = model::mass_matrix(p_, q);
+        const double ds_after = -e * qd[3];
+        const Vec3 rhs = A.topRows<3>() * qd - A.block<3, 1>(0, 3) * ds_after;
+        const Vec3 v3 = A.topLeftCorner<3, 3>().llt().solve(rhs);
+        qd_after = {v3[0], v3[1], v3[2], ds_after};
+        d_.battery_armed = false;
+        d_.counter_recoil = false;
+        add_event("bounce", c.t, x);
+      } else {
+        const Vec3 v3 = model::lock_velocities(p_, q, qd);
+        qd_after = {v3[0], v3[1], v3[2], 0.0};
+        d_.free = false;
+        d_.regions = {false, false};
+        d_.battery_armed = false;
+        if (!shot.t_battery) shot.t_battery = c.t;
+        add_event("battery", c.t, x);
+      }
+      for (int i = 0; i < 4; ++i) x[4 + i] = qd_after[i];
+      ledger_.loss_lock += t_before - model::kinetic_energy(p_, q, qd_after);
+      track_loads(c.t, x);
+      break;
+    }
+    case Surface::Count:
+      break;
+  }
+  z_ = scale(x);
+  push_ledger(c.t, x);
+}
+
+void Integrator::close_shot() {
+  if (res_.shots.empty()) return;
+  auto& shot = res_.shots.back();
+  if (closed_shot_ == shot.index) return;
+  closed_shot_ = shot.index;
+  State x{};
+  x[0] = shot.phi_max.value;
+  res_.events.push_back({"peak_climb", shot.phi_max.t, shot.index, x});
+}
+
+void Integrator::push_ledger(double t, const State& x) {
+  ledger_.kinetic = model::kinetic_energy(p_, q_of(x), qd_of(x));
+  ledger_.potential = model::potential_energy(p_, q_of(x));
+  const double work = ledger_.work_breech + ledger_.work_bore + ledger_.work_extra;
+  const double residual = ledger_.kinetic + ledger_.potential - e0_ - (work - ledger_.dissipated());
+  res_.ledger.push_back({t, ledger_, residual});
+}
+
+}  // namespace
+
+Result simulate(const model::Model& m, const Options& o) { return Integrator(m, o).run(); }
+
+Result simulate(const model::Params& p, const Options& o) {
+  model::Model m{p, {}};
+  return simulate(m, o);
+}
+
+Derived derive(const model::Params& p, const State& x) {
+  const Vec4 q = q_of(x), qd = qd_of(x);
+  const auto r = model::slide_position(p, q);
+  const auto h = model::hand_loads(p, q, qd);
+  return {r[0], r[1], h.F_h, h.F_v, h.M_h};
+}
+
+}  // namespace recoil::sim

@@ -1,0 +1,122 @@
+// The firing-cycle integrator (MODEL.md, "Locked slide and the firing cycle").
+//
+// Boost.Odeint's Dormand-Prince 5(4) controlled stepper with its 4th-order dense output,
+// driven by our own loop so that
+//  - shot, unlock and bullet-exit times (and breech-table nodes) are hard breakpoints: no
+//    step straddles a discontinuity of P_s or Q;
+//  - switching surfaces (backstop s = s_max - e_1, front zone s = e_2, return to battery
+//    s = 0) are located on the dense output (Boost.Math toms748) and the integration restarts
+//    there with the new discrete state;
+//  - outputs are sampled on the requested grid from the dense output, not at step points;
+//  - a step limit and a step-size floor turn a stalled integration into a SimulationError.
+// Absolute tolerances are per coordinate: atol times the coordinate's scale (kScale), realised by
+// integrating the scaled state z = x / kScale with one scalar atol.
+//
+// Returns data only; it writes nothing (ARCHITECTURE.md).
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/effects.h"
+
+namespace recoil::sim {
+
+/// State x = [phi, x_r, y_r, s, phi', x_r', y_r', s'] (rad, m, m, m, rad/s, m/s, m/s, m/s).
+using State = std::array<double, 8>;
+
+/// Characteristic magnitude of each state component; absolute tolerance = atol * kScale[i].
+inline constexpr State kScale{0.1, 0.01, 0.01, 0.03, 10.0, 1.0, 1.0, 10.0};
+
+struct Options {
+  double dt_out = 1e-5;      ///< output grid step (s); <= 0 gives no grid samples
+  double t_end = -1.0;       ///< end of the run (s); < 0: shots * interval
+  long max_steps = 2000000;  ///< accepted + rejected step attempts before giving up
+  double dt_max = 1e-3;      ///< largest step (s): keeps extrema of the recovery phase resolved
+  double dt_first = 1e-7;    ///< first step after a shot or a restart (s)
+  std::optional<State> initial;  ///< replaces the static equilibrium (tests, what-if runs)
+};
+
+/// One output sample on the grid.
+struct Sample {
+  double t;                 ///< time (s)
+  State x;                  ///< state at t
+  bool free;                ///< slide unlocked (4 DOF) at t
+  model::BreechLoad load;   ///< P_s, Q at t (N)
+};
+
+/// A located event. Types: shot, unlock, bullet_exit, backstop_contact, backstop_release,
+/// max_slide_travel, front_zone, battery, peak_climb.
+struct Event {
+  std::string type;
+  double t;        ///< time (s)
+  int shot;        ///< index of the shot it belongs to
+  State x;         ///< state at the event (before any jump it causes)
+};
+
+/// Energy bookkeeping from t = 0 (J). Closes when residual() ~ integration accuracy.
+struct Ledger {
+  double kinetic = 0, potential = 0;         ///< current values
+  double work_breech = 0, work_bore = 0, work_extra = 0;  ///< work done on the pistol
+  double diss_hand_x = 0, diss_hand_y = 0, diss_hand_phi = 0;  ///< dissipated by the hand
+  double diss_backstop = 0, diss_front = 0;  ///< dissipated by the slide dampers
+  double loss_lock = 0;                      ///< kinetic energy lost in the lock-up impacts
+  double dissipated() const {
+    return diss_hand_x + diss_hand_y + diss_hand_phi + diss_backstop + diss_front + loss_lock;
+  }
+};
+
+struct LedgerPoint {
+  double t;
+  Ledger ledger;
+  double residual;  ///< (T + V) - (T0 + V0) - (work in - dissipated) (J)
+};
+
+struct Extreme {
+  double value = 0;  ///< value (SI)
+  double t = 0;      ///< when (s)
+};
+
+/// What happened in one shot window [t_k, t_k + interval).
+struct ShotStats {
+  int index = 0;
+  double t_shot = 0;          ///< firing time (s)
+  State before{};             ///< state just before it fires
+  Extreme phi_max, x_r_max;   ///< largest phi, x_r in the window (absolute, SI)
+  Extreme s_max;              ///< largest slide travel
+  Extreme F_h_max, F_v_max, M_h_max;  ///< largest magnitudes of the hand loads
+  std::optional<double> t_unlock, t_exit, t_backstop, t_release, t_battery;  ///< absolute (s)
+  double v_backstop = 0;      ///< slide speed relative to the receiver at first backstop contact (m/s)
+  State at_exit{};            ///< state at bullet exit
+};
+
+struct Stats {
+  long steps = 0, rejected = 0, rhs_evaluations = 0;
+  double rtol = 0, atol = 0, wall_time_s = 0;
+};
+
+struct Result {
+  State initial{};
+  std::vector<Sample> samples;
+  std::vector<Event> events;  ///< sorted by time
+  std::vector<ShotStats> shots;
+  std::vector<LedgerPoint> ledger;  ///< at every accepted step end and event
+  Stats stats;
+};
+
+/// Runs the firing cycle of m.params.shots shots.
+/// Throws SimulationError on a non-finite state, step-size underflow, the step limit, or a
+/// slide out of battery when a shot is due ("out of battery at shot 2 of 4, t = 0.25 s ...").
+Result simulate(const model::Model& m, const Options& o = {});
+
+/// Convenience: the nominal model (no effects).
+Result simulate(const model::Params& p, const Options& o = {});
+
+/// Derived quantities of a state: x_s, y_s (m) and the hand loads.
+struct Derived {
+  double x_s, y_s, F_h, F_v, M_h;
+};
+Derived derive(const model::Params& p, const State& x);
+
+}  // namespace recoil::sim

@@ -1,0 +1,405 @@
+#include "config/loader.h"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include "common/error.h"
+#include "common/units.h"
+#include "config/input_file.h"
+#include "config/schema.h"
+
+namespace recoil::config {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
+
+// A TOML value as the user wrote it, for "got ..." in messages.
+std::string describe(const toml::node& n) {
+  if (auto s = n.as_string()) return in_quotes(s->get());
+  if (auto i = n.as_integer()) return std::to_string(i->get());
+  if (auto f = n.as_floating_point()) return format_number(f->get());
+  if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+std::string join(const std::vector<std::string>& items, std::string_view sep) {
+  std::string out;
+  for (const auto& s : items) out += (out.empty() ? "" : std::string(sep)) + s;
+  return out;
+}
+
+// The candidate closest to `word`, if it is close enough to be a plausible typo.
+std::optional<std::string> nearest(std::string_view word,
+                                   const std::vector<std::string>& candidates) {
+  const int limit = std::max<int>(2, static_cast<int>(word.size()));
+  std::optional<std::string> best;
+  int best_d = limit + 1;
+  for (const auto& c : candidates)
+    if (const int d = typo_distance(word, c); d < best_d) best_d = d, best = c;
+  return best;
+}
+
+// True for a section with keys of its own (not "" and not a mere prefix such as "effects").
+bool is_section(const std::string& path) {
+  const auto all = sections();
+  return std::find(all.begin(), all.end(), path) != all.end();
+}
+
+std::string section_label(const std::string& section) {
+  return section.empty() ? "the top level" : "[" + section + "]";
+}
+
+// "unknown key 'm_x' in [pistol], did you mean 'm_s'?" and its variants.
+std::string unknown_key(const std::string& section, const std::string& name) {
+  std::string msg = section.empty() ? "unknown top-level key '" + name + "'"
+                                    : "unknown key '" + name + "' in [" + section + "]";
+  std::vector<std::string> homes, here;
+  for (const auto& k : schema()) {
+    if (k.name == name) homes.push_back(section_label(k.section));
+    if (k.section == section) here.push_back(k.name);
+  }
+  if (!homes.empty()) return msg + "; '" + name + "' belongs in " + join(homes, " or ");
+  if (auto best = nearest(name, here)) return msg + ", did you mean '" + *best + "'?";
+  if (here.empty()) return msg;
+  return msg + " (valid keys: " + join(here, ", ") + ")";
+}
+
+std::string unknown_section(const std::string& path) {
+  const auto all = sections();
+  std::string msg = "unknown section [" + path + "]";
+  if (auto best = nearest(path, all)) return msg + ", did you mean [" + *best + "]?";
+  return msg + " (valid sections: " + join(all, ", ") + ")";
+}
+
+// What a key accepts, for type errors: "a number (kg) or a string with a unit".
+std::string expected_number(const Key& k) {
+  const std::string what = k.kind == Kind::Integer ? "an integer" : "a number";
+  if (k.dim == units::Dim::None) return what;
+  return what + " (" + std::string(units::si_symbol(k.dim)) + ") or a string with a unit";
+}
+
+// One number (a TOML number, or a string with a unit), converted to SI and checked.
+std::optional<double> read_number(const Key& k, const toml::node& n, const std::string& path,
+                                  std::vector<std::string>& problems) {
+  std::string got = describe(n);
+  double v = 0.0;
+  if (auto i = n.as_integer()) {
+    v = static_cast<double>(i->get());
+  } else if (auto f = n.as_floating_point()) {
+    v = f->get();
+  } else if (auto s = n.as_string()) {
+    std::string why;
+    const auto si = units::to_si(s->get(), k.dim, &why);
+    if (!si) {
+      problems.push_back(path + ": " + why + ", got " + got);
+      return std::nullopt;
+    }
+    v = *si;
+    if (k.dim != units::Dim::None)
+      got += " (" + format_number(v) + " " + std::string(units::si_symbol(k.dim)) + ")";
+  } else {
+    problems.push_back(path + ": must be " + expected_number(k) + ", got " + got);
+    return std::nullopt;
+  }
+  if (!k.rule.admits(v)) {
+    problems.push_back(path + ": " + k.rule.text() + ", got " + got);
+    return std::nullopt;
+  }
+  return v;
+}
+
+// A node as the key's Value; every problem goes to `problems` as "path: rule, got value".
+std::optional<Value> read_value(const Key& k, const toml::node& n,
+                                std::vector<std::string>& problems) {
+  const std::string path = k.path();
+  switch (k.kind) {
+    case Kind::Number:
+    case Kind::Integer:
+      if (auto v = read_number(k, n, path, problems)) return Value{*v};
+      return std::nullopt;
+    case Kind::Text:
+    case Kind::Path:
+      if (auto s = n.as_string()) return Value{s->get()};
+      problems.push_back(path + ": must be a string, got " + describe(n));
+      return std::nullopt;
+    case Kind::Choice: {
+      const auto s = n.as_string();
+      if (s && std::find(k.choices.begin(), k.choices.end(), s->get()) != k.choices.end())
+        return Value{s->get()};
+      std::vector<std::string> options;
+      for (const auto& c : k.choices) options.push_back(in_quotes(c));
+      problems.push_back(path + ": must be one of " + join(options, ", ") + ", got " + describe(n));
+      return std::nullopt;
+    }
+    case Kind::NumberList: {
+      const auto arr = n.as_array();
+      if (!arr || arr->empty()) {
+        problems.push_back(
+            path + ": must be a non-empty array of numbers" +
+            (k.dim == units::Dim::None ? "" : " (" + std::string(units::si_symbol(k.dim)) + ")") +
+            ", got " + (arr ? "[]" : describe(n)));
+        return std::nullopt;
+      }
+      std::vector<double> out;
+      for (size_t i = 0; i < arr->size(); ++i)
+        if (auto v = read_number(k, *arr->get(i), path + "[" + std::to_string(i) + "]", problems))
+          out.push_back(*v);
+      if (out.size() != arr->size()) return std::nullopt;
+      return Value{std::move(out)};
+    }
+  }
+  return std::nullopt;
+}
+
+// A --set value: a TOML value if it parses as one ("0.25", "\"31 mm\"", "[1, 2]"), else the
+// raw text as a string ("31 mm", "pulse").
+toml::table parse_set_value(std::string_view text) {
+  try {
+    toml::table t = toml::parse("v = " + std::string(text));
+    if (t.size() == 1 && t.contains("v")) return t;
+  } catch (const toml::parse_error&) {
+  }
+  toml::table t;
+  t.insert("v", std::string(text));
+  return t;
+}
+
+// The breech table from CSV text: header tau,P_s,Q; tau >= 0, strictly increasing.
+model::BreechTable breech_table(std::string_view text, const std::string& name, ErrorList& errors) {
+  NumericCsv csv = parse_numeric_csv(text, name);
+  auto problems = std::move(csv.problems);
+  model::BreechTable table;
+  if (csv.header_line != 0 && csv.header != std::vector<std::string>{"tau", "P_s", "Q"}) {
+    problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
+                                             ": expected the header tau,P_s,Q, got \"" +
+                                             join(csv.header, ",") + "\""});
+    csv.rows.clear();
+  }
+  for (size_t i = 0; i < csv.rows.size(); ++i) {
+    const double tau = csv.rows[i][0];
+    const int line = csv.row_lines[i];
+    const std::string where = name + ":" + std::to_string(line) + ":1: tau: ";
+    if (tau < 0.0)
+      problems.push_back({line, where + "must be >= 0, got " + format_number(tau)});
+    else if (!table.tau.empty() && tau <= table.tau.back())
+      problems.push_back({line, where + "must be > the previous tau (" +
+                                    format_number(table.tau.back()) + "), got " +
+                                    format_number(tau)});
+    table.tau.push_back(tau);
+    table.P_s.push_back(csv.rows[i][1]);
+    table.Q.push_back(csv.rows[i][2]);
+  }
+  if (problems.empty() && table.tau.size() < 2)
+    problems.push_back(
+        {0, name + ": needs at least 2 rows, got " + std::to_string(table.tau.size())});
+  add_in_line_order(std::move(problems), errors);
+  return table;
+}
+
+// Applies one document and then --set overrides to a Config, collecting every problem.
+class Loader {
+ public:
+  Loader(Config& config, std::string display_name)
+      : config_(config), display_(std::move(display_name)) {}
+
+  void document(std::string_view text, Origin origin) {
+    toml::table root;
+    try {
+      root = toml::parse(text, display_);
+    } catch (const toml::parse_error& e) {
+      errors_.add(display_ + ":" + std::to_string(e.source().begin.line) + ":" +
+                  std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
+      return;
+    }
+    const fs::path dir = fs::path(display_).parent_path();
+    walk(root, "", origin, dir);
+  }
+
+  void set(const std::string& arg) {
+    const std::string where = "--set " + arg;
+    const size_t eq = arg.find('=');
+    const std::string path = eq == std::string::npos ? "" : arg.substr(0, eq);
+    if (path.empty()) {
+      errors_.add(where + ": expected section.key=value");
+      return;
+    }
+    const size_t dot = path.rfind('.');
+    const std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
+    const std::string name = dot == std::string::npos ? path : path.substr(dot + 1);
+    const Key* k = find_key(section, name);
+    if (!k) {
+      const bool known = section.empty() || is_section_or_prefix(section);
+      errors_.add(where + ": " + (known ? unknown_key(section, name) : unknown_section(section)));
+      return;
+    }
+    const toml::table holder = parse_set_value(std::string_view(arg).substr(eq + 1));
+    apply(*k, *holder.get("v"), where, Origin::Set, fs::path());
+  }
+
+  /// Loads the breech table, checks the rules across keys, throws if anything was wrong.
+  void finish() {
+    load_table();
+    for (const auto& rule : cross_rules()) {
+      std::vector<std::string> keys = rule.others;
+      keys.insert(keys.begin(), rule.key);
+      if (std::any_of(keys.begin(), keys.end(), [&](const auto& k) { return bad_.count(k) > 0; }))
+        continue;
+      // A key that broke one rule is not reported again by the rules built on it.
+      if (auto why = rule.check(config_)) {
+        errors_.add(where_of(keys) + ": " + rule.key + ": " + *why);
+        bad_.insert(rule.key);
+      }
+    }
+    errors_.throw_if_any();
+  }
+
+ private:
+  void walk(const toml::table& table, const std::string& section, Origin origin,
+            const fs::path& dir) {
+    // In file order (toml++ keeps keys sorted), so errors read top to bottom.
+    std::vector<std::pair<const toml::key*, const toml::node*>> entries;
+    for (auto&& [key, node] : table) entries.emplace_back(&key, &node);
+    std::stable_sort(entries.begin(), entries.end(), [](const auto& x, const auto& y) {
+      return x.first->source().begin < y.first->source().begin;
+    });
+    for (const auto& [key_ptr, node_ptr] : entries) {
+      const toml::key& key = *key_ptr;
+      const toml::node& node = *node_ptr;
+      const std::string name(key.str());
+      const std::string where = at(key.source());
+      const std::string path = section.empty() ? name : section + "." + name;
+      if (const Key* k = find_key(section, name)) {
+        apply(*k, node, where, origin, dir);
+      } else if (is_section_or_prefix(path)) {
+        if (auto sub = node.as_table())
+          walk(*sub, path, origin, dir);
+        else
+          errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " +
+                      describe(node));
+      } else if (node.is_table() && !is_section(section)) {
+        errors_.add(where + ": " + unknown_section(path));
+      } else {
+        errors_.add(where + ": " + unknown_key(section, name));
+      }
+    }
+  }
+
+  // Converts, checks and stores one value; records where it came from.
+  void apply(const Key& k, const toml::node& n, const std::string& where, Origin origin,
+             const fs::path& dir) {
+    std::vector<std::string> problems;
+    auto v = read_value(k, n, problems);
+    if (!v) {
+      for (const auto& p : problems) errors_.add(where + ": " + p);
+      bad_.insert(k.path());
+      return;
+    }
+    // A relative file path is relative to the file that names it.
+    if (auto* s = std::get_if<std::string>(&*v); k.kind == Kind::Path && s && !s->empty())
+      *s = (dir / *s).lexically_normal().string();
+    k.set(config_, *v);
+    config_.provenance[k.path()] = Provenance{origin, where};
+  }
+
+  void load_table() {
+    const std::string& file = config_.params.table_file;
+    if (file.empty() || bad_.count("breech.file")) return;
+    std::string why;
+    const auto text = read_text_file(file, &why);
+    if (!text) {
+      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + file + "': " + why);
+      return;
+    }
+    config_.params.table = breech_table(*text, file, errors_);
+  }
+
+  // "p64.toml:14" for a position in the document.
+  std::string at(const toml::source_region& region) const {
+    return region.begin.line == 0 ? display_ : display_ + ":" + std::to_string(region.begin.line);
+  }
+
+  // Where to report a rule over `keys`: the first one that was given, else the first one.
+  std::string where_of(const std::vector<std::string>& keys) const {
+    for (const auto& k : keys)
+      if (auto it = config_.provenance.find(k);
+          it != config_.provenance.end() && it->second.origin != Origin::Default)
+        return it->second.where;
+    const auto it = config_.provenance.find(keys.front());
+    return it != config_.provenance.end() && !it->second.where.empty() ? it->second.where
+                                                                       : display_;
+  }
+
+  Config& config_;
+  std::string display_;
+  ErrorList errors_;
+  std::set<std::string>
+      bad_;  ///< keys whose value was rejected (their rules across keys are skipped)
+};
+
+// The embedded default, parsed once: the base of every configuration.
+const Config& embedded_base() {
+  static const Config base = [] {
+    Config c;
+    for (const auto& k : schema()) c.provenance[k.path()] = Provenance{};
+    Loader loader(c, "p64.toml");
+    loader.document(default_config_text(), Origin::Default);
+    loader.finish();
+    c.source_text = default_config_text();
+    return c;
+  }();
+  return base;
+}
+
+}  // namespace
+
+const char* to_string(Origin origin) {
+  switch (origin) {
+    case Origin::Default:
+      return "default";
+    case Origin::File:
+      return "file";
+    case Origin::Set:
+      return "set";
+  }
+  return "?";
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& sets) {
+  std::string why;
+  const auto text = read_text_file(path, &why);
+  if (!text) throw InputError("cannot read config '" + path + "': " + why);
+  return load_from_string(*text, path, sets);
+}
+
+Config load_default(const std::vector<std::string>& sets) {
+  Config c = embedded_base();
+  Loader loader(c, "p64.toml");
+  for (const auto& s : sets) loader.set(s);
+  loader.finish();
+  c.sets = sets;
+  return c;
+}
+
+Config load_from_string(std::string_view text, const std::string& display_name,
+                        const std::vector<std::string>& sets) {
+  Config c = embedded_base();
+  c.name = c.title = fs::path(display_name).stem().string();
+  c.provenance["name"] = c.provenance["title"] = Provenance{};
+  c.source_path = display_name;
+  c.source_text = std::string(text);
+  c.sets = sets;
+  Loader loader(c, display_name);
+  loader.document(text, Origin::File);
+  for (const auto& s : sets) loader.set(s);
+  loader.finish();
+  return c;
+}
+
+}  // namespace recoil::config

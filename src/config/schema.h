@@ -1,0 +1,102 @@
+// The one table of configuration keys: where each key lives, the field it sets, its unit,
+// meaning, the origin of its default (PARAMETERS.md) and its validity rule; plus the
+// rules that tie several keys together. The loader, the writer and the report's
+// provenance table are all driven from here.
+//
+// Adding a section (e.g. a later [effects.<name>]) means adding rows: a section path may
+// contain dots, and every prefix of a known section path is accepted as a TOML table.
+#pragma once
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "common/units.h"
+#include "config/config.h"
+
+namespace recoil::config {
+
+/// What a key holds.
+enum class Kind {
+  Text,        ///< a string
+  Number,      ///< a real number, SI, or a string with a unit of the key's dimension
+  Integer,     ///< a whole number (same input forms as Number)
+  Choice,      ///< one of Key::choices
+  Path,        ///< a file path, relative to the configuration file
+  NumberList,  ///< an array of Number
+};
+
+/// A key's value: Text/Choice/Path -> string, Number/Integer -> double, NumberList -> vector.
+using Value = std::variant<std::string, double, std::vector<double>>;
+
+/// Validity of a number: lo <(=) v <(=) hi, finite, and whole if `integer`.
+struct Rule {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+  bool integer = false;
+
+  bool admits(double v) const;
+  /// e.g. "must be > 0", "must be in [0, 1)", "must be an integer in [1, 1000]".
+  std::string text() const;
+};
+
+Rule finite();                         ///< any finite number
+Rule positive();                       ///< > 0
+Rule non_negative();                   ///< >= 0
+Rule closed(double lo, double hi);     ///< [lo, hi]
+Rule half_open(double lo, double hi);  ///< [lo, hi)
+Rule integer(double lo, double hi);    ///< whole number in [lo, hi]
+
+struct Key {
+  std::string section;  ///< "pistol", "effects.rail_friction"; "" for top-level keys
+  std::string name;     ///< key inside the section, e.g. "k_hphi"
+  Kind kind = Kind::Number;
+  units::Dim dim = units::Dim::None;  ///< for Number, Integer, NumberList
+  std::string symbol;                 ///< the paper's symbol, e.g. "k_hphi"
+  std::string meaning;                ///< e.g. "hand stiffness, angular"
+  std::string default_origin;         ///< where the default comes from (PARAMETERS.md, "origin")
+  Rule rule;                          ///< for Number, Integer and each NumberList element
+  std::vector<std::string> choices;   ///< for Choice
+  std::function<void(Config&, const Value&)> set;          ///< stores a validated value
+  std::function<std::optional<Value>(const Config&)> get;  ///< nullopt: not set (limits)
+
+  /// "pistol.m_s", or "name" for a top-level key.
+  std::string path() const;
+};
+
+/// Every key, in file order (sections in the order of reports/p64.toml).
+const std::vector<Key>& schema();
+
+/// The key at `section`.`name`, or nullptr.
+const Key* find_key(std::string_view section, std::string_view name);
+
+/// Section paths in schema order, without "" (top level).
+std::vector<std::string> sections();
+
+/// True if `path` is a section or a prefix of one ("effects" for "effects.x").
+bool is_section_or_prefix(std::string_view path);
+
+/// A rule over several keys. `check` returns the problem ("must be < slide.s_max (0.03),
+/// got 0.03") or nullopt; the error is reported against `key`, or against the first of
+/// `others` that was given when `key` was not.
+struct CrossRule {
+  std::string key;
+  std::vector<std::string> others;
+  std::function<std::optional<std::string>(const Config&)> check;
+};
+
+const std::vector<CrossRule>& cross_rules();
+
+/// Shortest decimal text that reads back to the same double ("0.03", "1e-08", "8600").
+std::string format_number(double v);
+
+/// Edit distance for "did you mean": insert/delete/substitute cost 2, a case-only change
+/// or a neighbouring key on a QWERTY keyboard costs 1.
+int typo_distance(std::string_view a, std::string_view b);
+
+}  // namespace recoil::config

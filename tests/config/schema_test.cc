@@ -1,0 +1,62 @@
+#include "config/schema.h"
+
+#include <gtest/gtest.h>
+
+namespace recoil::config {
+namespace {
+
+TEST(ConfigSchema, RuleTextReadsAsARequirement) {
+  EXPECT_EQ(positive().text(), "must be > 0");
+  EXPECT_EQ(non_negative().text(), "must be >= 0");
+  EXPECT_EQ(half_open(0, 1).text(), "must be in [0, 1)");
+  EXPECT_EQ(closed(1e-14, 1e-2).text(), "must be in [1e-14, 0.01]");
+  EXPECT_EQ(integer(1, 1000).text(), "must be an integer in [1, 1000]");
+  EXPECT_EQ(finite().text(), "must be finite");
+}
+
+TEST(ConfigSchema, RulesAdmitOnlyFiniteValuesInsideTheirBounds) {
+  EXPECT_TRUE(positive().admits(1e-300));
+  EXPECT_FALSE(positive().admits(0.0));
+  EXPECT_TRUE(half_open(0, 1).admits(0.0));
+  EXPECT_FALSE(half_open(0, 1).admits(1.0));
+  EXPECT_FALSE(integer(1, 10).admits(2.5));
+  EXPECT_TRUE(integer(1, 10).admits(10.0));
+  EXPECT_FALSE(finite().admits(std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_FALSE(finite().admits(std::numeric_limits<double>::infinity()));
+}
+
+TEST(ConfigSchema, EveryKeyIsDocumentedAndUnique) {
+  for (const auto& k : schema()) {
+    EXPECT_FALSE(k.meaning.empty()) << k.path();
+    EXPECT_FALSE(k.default_origin.empty()) << k.path();
+    EXPECT_FALSE(k.symbol.empty()) << k.path();
+    EXPECT_TRUE(k.set && k.get) << k.path();
+    EXPECT_EQ(find_key(k.section, k.name), &k) << k.path() << " is listed twice";
+  }
+}
+
+TEST(ConfigSchema, HasTheSectionsOfTheInterfaceInFileOrder) {
+  EXPECT_EQ(sections(),
+            (std::vector<std::string>{"pistol", "spring", "slide", "hand", "breech", "series",
+                                      "solver", "limits", "study", "report"}));
+  EXPECT_TRUE(is_section_or_prefix("pistol"));
+  EXPECT_FALSE(is_section_or_prefix("pist"));
+  EXPECT_FALSE(is_section_or_prefix("effects"));
+}
+
+TEST(ConfigSchema, TypoDistancePrefersNeighbouringKeysAndCaseSlips) {
+  EXPECT_EQ(typo_distance("m_s", "m_s"), 0);
+  EXPECT_LT(typo_distance("m_x", "m_s"), typo_distance("m_x", "m_r"));  // x sits next to s
+  EXPECT_EQ(typo_distance("K_hphi", "k_hphi"), 1);
+  EXPECT_EQ(typo_distance("k_hpi", "k_hphi"), 2);
+}
+
+TEST(ConfigSchema, FormatsNumbersShortestRoundTrip) {
+  EXPECT_EQ(format_number(0.03), "0.03");
+  EXPECT_EQ(format_number(-0.2), "-0.2");
+  EXPECT_EQ(format_number(8600.0), "8600");
+  EXPECT_EQ(format_number(1e-14), "1e-14");
+}
+
+}  // namespace
+}  // namespace recoil::config

@@ -1,0 +1,66 @@
+#include "config/toml_writer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config/loader.h"
+#include "config/schema.h"
+
+namespace recoil::config {
+namespace {
+
+TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
+  const std::string text = to_toml(load_default());
+  for (const auto& k : schema()) {
+    if (k.section == "limits") continue;  // no limits by default
+    EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
+  }
+  EXPECT_EQ(text.find("[limits]"), std::string::npos);
+}
+
+TEST(TomlWriter, RoundTripsEveryValueThroughTheLoader) {
+  const Config original = load_default({
+      "name=round trip",
+      "title=\"Title with 'quotes', \\\"more\\\", a \\\\ backslash\\nand a new line\"",
+      "pistol.m_s=0.2345678901234567",
+      "pistol.b=-1e-3",
+      "spring.k=1234.5",
+      "hand.k_hphi=21.25",
+      "solver.rtol=3e-9",
+      "series.shots=4",
+      "limits.s_peak=29.5 mm",
+      "limits.phi_max=10 deg",
+      "study.k_values=[600, 1200.5]",
+      "study.P_max_scale=[0.9]",
+      "report.frames=7",
+      "report.t_end=25 ms",
+      "report.magnify=20",
+  });
+  const Config again = load_from_string(to_toml(original), "calibrated.toml");
+  for (const auto& k : schema()) EXPECT_EQ(k.get(again), k.get(original)) << k.path();
+  ASSERT_EQ(again.limits.size(), 2u);
+  EXPECT_EQ(again.limits[0].metric, "phi_max");
+  EXPECT_EQ(again.provenance.at("pistol.m_s").origin, Origin::File);
+}
+
+TEST(TomlWriter, RoundTripsTheBreechTableFromAnywhere) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::temp_directory_path() / ("recoil_writer_test_" + std::to_string(getpid()));
+  fs::create_directories(dir / "sub");
+  std::ofstream(dir / "sub/breech.csv") << "tau,P_s,Q\n0,0,0\n1e-4,8000,900\n3e-4,0,0\n";
+  std::ofstream(dir / "sub/t.toml") << "[breech]\nmodel = \"table\"\nfile = \"breech.csv\"\n";
+  const Config original = load_config((dir / "sub/t.toml").string());
+  const Config again = load_from_string(to_toml(original), (dir / "elsewhere.toml").string());
+  EXPECT_EQ(again.params.breech_model, model::BreechModel::Table);
+  EXPECT_EQ(again.params.table.tau, original.params.table.tau);
+  EXPECT_EQ(again.params.table.P_s, original.params.table.P_s);
+  EXPECT_EQ(again.params.table.Q, original.params.table.Q);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace recoil::config

@@ -7,8 +7,9 @@
 #include <exception>
 #include <sstream>
 #include <string>
+#include <vector>
 
-#include "app/pipeline.h"
+#include "app/commands.h"
 #include "common/error.h"
 
 namespace {
@@ -40,18 +41,10 @@ int main(int argc, char** argv) {
   cli.require_subcommand(1);
   const std::string command = joined(argc, argv);
 
-  app::SimulateArgs sa;
-  sa.command = command;
-  int shots = 0;
-  auto* sim = cli.add_subcommand("simulate", "simulate one configuration; CSV time series to stdout or -o");
-  sim->add_option("config", sa.config, "configuration TOML (default: the embedded P-64)");
-  sim->add_option("--set", sa.sets, "override a key: section.key=value (repeatable)");
-  auto* shots_opt = sim->add_option("--shots", shots, "number of shots (overrides series.shots)")
-                        ->check(CLI::Range(1, 1000));
-  sim->add_option("--dt-out", sa.dt_out, "output step of the time series (s)")
-      ->check(CLI::PositiveNumber);
-  sim->add_option("-o,--output", sa.csv_path, "write the CSV here instead of stdout");
-  sim->add_option("--summary", sa.summary_path, "write summary.json (metrics, events, solver)");
+  // One line per command; each lives in src/app/cmd_<name>.cc.
+  std::vector<app::Command> commands{
+      app::register_simulate(cli, command),
+  };
 
   try {
     cli.parse(argc, argv);
@@ -63,10 +56,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*sim) {
-      if (*shots_opt) sa.shots = shots;
-      return app::simulate(sa);
-    }
+    for (const auto& c : commands)
+      if (*c.sub) return c.action();
   } catch (const InputError& e) {
     report_error("input error", e.what());
     return 2;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "common/error.h"
 #include "common/files.h"
 #include "common/hash.h"
 #include "config/loader.h"

@@ -1,0 +1,22 @@
+// Each subcommand of the CLI lives in its own cmd_<name>.cc and registers itself here:
+// it adds its options to `cli` and returns the action main() runs when it was chosen.
+#pragma once
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace recoil::app {
+
+/// What a command runs once the command line is parsed; returns the exit code.
+using Action = std::function<int()>;
+
+struct Command {
+  CLI::App* sub;
+  Action action;
+};
+
+/// `command_line` is the whole invocation, for the record in outputs.
+Command register_simulate(CLI::App& cli, const std::string& command_line);
+
+}  // namespace recoil::app

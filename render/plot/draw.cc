@@ -1,0 +1,213 @@
+#include "render/plot/draw.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "render/plot/panels.h"
+
+namespace recoil::plot {
+
+void set_color(cairo_t* cr, Rgb c, double alpha) {
+  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
+}
+
+void set_grey(cairo_t* cr, double level, double alpha) {
+  cairo_set_source_rgba(cr, level, level, level, alpha);
+}
+
+double draw_panel_title(const Canvas& c, const std::string& title, const Rect& cell) {
+  if (title.empty()) return 0.0;
+  set_grey(c.cr, 0.1);
+  const TextSize s = c.text.draw(title, Font::PanelTitle, cell.x, cell.y, 0.0, 0.0, 0.0, cell.w,
+                                 Fit::Ellipsize);
+  return s.h + kPad;
+}
+
+Ticks fit_x_ticks(const Canvas& c, double lo, double hi, double width, bool expand) {
+  // Start from one tick per ~50 pt and thin out until the widest label has room.
+  for (int target = std::max(2, static_cast<int>(std::lround(width / 50.0)));; --target) {
+    Ticks t = make_ticks(lo, hi, target, expand);
+    double widest = 0.0;
+    for (const auto& l : t.labels) widest = std::max(widest, c.text.measure(l, Font::Tick).w);
+    const double spacing = width * t.step / std::max(t.hi - t.lo, 1e-300);
+    if (spacing >= widest + 6.0 || target <= 2) return t;
+  }
+}
+
+Ticks fit_y_ticks(double lo, double hi, double height, bool expand) {
+  return make_ticks(lo, hi, std::clamp(static_cast<int>(height / 36.0), 2, 8), expand);
+}
+
+double x_axis_height(const Canvas& c, bool has_label) {
+  double h = kTickLength + kTickGap + c.text.measure("0", Font::Tick).h;
+  if (has_label) h += kTickGap + c.text.measure("t", Font::Label).h;
+  return h;
+}
+
+void draw_grid_x(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot) {
+  set_grey(c.cr, 0.88);
+  cairo_set_line_width(c.cr, 0.4);
+  for (double v : t.values) {
+    const double x = sx(v);
+    cairo_move_to(c.cr, x, plot.y);
+    cairo_line_to(c.cr, x, plot.bottom());
+  }
+  cairo_stroke(c.cr);
+}
+
+void draw_grid_y(const Canvas& c, const Ticks& t, const Scale& sy, const Rect& plot) {
+  set_grey(c.cr, 0.88);
+  cairo_set_line_width(c.cr, 0.4);
+  for (double v : t.values) {
+    const double y = sy(v);
+    cairo_move_to(c.cr, plot.x, y);
+    cairo_line_to(c.cr, plot.right(), y);
+  }
+  cairo_stroke(c.cr);
+}
+
+void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot,
+                 const std::string& label) {
+  set_grey(c.cr, 0.35);
+  cairo_set_line_width(c.cr, 0.6);
+  for (double v : t.values) {
+    cairo_move_to(c.cr, sx(v), plot.bottom());
+    cairo_line_to(c.cr, sx(v), plot.bottom() + kTickLength);
+  }
+  cairo_stroke(c.cr);
+  set_grey(c.cr, 0.15);
+  double bottom = plot.bottom() + kTickLength + kTickGap;
+  double label_h = 0.0;
+  for (size_t i = 0; i < t.values.size(); ++i)
+    label_h = c.text.draw(t.labels[i], Font::Tick, sx(t.values[i]), bottom, 0.5, 0.0).h;
+  if (label.empty()) return;
+  if (label_h == 0.0) label_h = c.text.measure("0", Font::Tick).h;
+  c.text.draw(label, Font::Label, plot.x + plot.w / 2, bottom + label_h + kTickGap, 0.5, 0.0);
+}
+
+void draw_frame(const Canvas& c, const Rect& plot) {
+  set_grey(c.cr, 0.35);
+  cairo_set_line_width(c.cr, 0.6);
+  cairo_rectangle(c.cr, plot.x, plot.y, plot.w, plot.h);
+  cairo_stroke(c.cr);
+}
+
+void draw_note(const Canvas& c, const std::string& note, const Rect& plot) {
+  set_grey(c.cr, 0.5);
+  c.text.draw(note, Font::Label, plot.x + plot.w / 2, plot.y + plot.h / 2, 0.5, 0.5);
+}
+
+namespace {
+
+// The legend shared by the XY panels, or empty when they do not all list the same labels.
+std::vector<const Series*> shared_legend(const Figure& fig) {
+  if (!fig.shared_legend) return {};
+  std::vector<const Series*> first;
+  int panels = 0;
+  for (const auto& panel : fig.panels) {
+    const auto* xy = std::get_if<XYPanel>(&panel);
+    if (!xy) continue;
+    const auto entries = legend_series(*xy);
+    if (xy->legend != LegendPlace::Auto || entries.empty()) return {};
+    if (panels++ == 0) {
+      first = entries;
+      continue;
+    }
+    if (entries.size() != first.size()) return {};
+    for (size_t i = 0; i < entries.size(); ++i)
+      if (entries[i]->label != first[i]->label) return {};
+  }
+  return panels >= 2 ? first : std::vector<const Series*>{};
+}
+
+// One centred line of legend entries (wrapping to more lines if needed) from `top`;
+// returns the height used.
+double draw_figure_legend(const Canvas& c, const std::vector<const Series*>& entries, double x,
+                          double top, double width) {
+  const double entry_gap = 3 * kPad;
+  std::vector<std::vector<std::pair<const Series*, double>>> lines(1);
+  double line_w = 0.0, row_h = 0.0;
+  for (const Series* s : entries) {
+    const TextSize t = c.text.measure(s->label, Font::Legend);
+    const double w = kLegendSample + kPad + t.w;
+    row_h = std::max(row_h, t.h);
+    if (!lines.back().empty() && line_w + entry_gap + w > width) lines.emplace_back(), line_w = 0;
+    line_w += (lines.back().empty() ? 0.0 : entry_gap) + w;
+    lines.back().emplace_back(s, w);
+  }
+  double y = top + row_h / 2;
+  for (const auto& line : lines) {
+    double total = 0.0;
+    for (const auto& e : line) total += e.second;
+    total += entry_gap * static_cast<double>(line.size() - 1);
+    double ex = x + (width - total) / 2;
+    for (const auto& [s, w] : line) {
+      draw_legend_sample(c, *s, ex, ex + kLegendSample, y);
+      set_grey(c.cr, 0.15);
+      c.text.draw(s->label, Font::Legend, ex + kLegendSample + kPad, y, 0.0, 0.5);
+      ex += w + entry_gap;
+    }
+    y += row_h;
+  }
+  return row_h * static_cast<double>(lines.size()) + kPad;
+}
+
+}  // namespace
+
+void draw(cairo_t* cr, const Figure& fig, double width, double height) {
+  const Text text(cr);  // checks the fonts first
+  const SeriesColors colors(fig);
+  const Canvas c{cr, text, colors};
+  constexpr double kMargin = 6.0;
+  constexpr double kCellInset = 5.0;
+
+  cairo_save(cr);
+  cairo_rectangle(cr, 0, 0, width, height);
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_fill(cr);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+
+  // Title at the top, caption (wrapped) at the bottom, the panel grid between.
+  double top = kMargin;
+  double bottom = height - kMargin;
+  const double inner_w = width - 2 * kMargin;
+  if (!fig.title.empty()) {
+    set_grey(cr, 0.05);
+    top += text.draw(fig.title, Font::Title, width / 2, top, 0.5, 0.0, 0.0, inner_w,
+                     Fit::Ellipsize).h + kPad;
+  }
+  const auto legend = shared_legend(fig);
+  if (!legend.empty()) top += draw_figure_legend(c, legend, kMargin, top, inner_w);
+  if (!fig.caption.empty()) {
+    const TextSize s = text.measure(fig.caption, Font::Caption, inner_w, Fit::Wrap);
+    set_grey(cr, 0.25);
+    text.draw(fig.caption, Font::Caption, width / 2, bottom, 0.5, 1.0, 0.0, inner_w, Fit::Wrap);
+    bottom -= s.h + kPad;
+  }
+
+  const int n = static_cast<int>(fig.panels.size());
+  const int columns = std::clamp(fig.columns, 1, std::max(n, 1));
+  const int rows = (n + columns - 1) / columns;
+  const double cell_w = inner_w / columns;
+  const double cell_h = rows > 0 ? (bottom - top) / rows : 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Rect cell{kMargin + (i % columns) * cell_w + kCellInset,
+                    top + (i / columns) * cell_h + kCellInset, cell_w - 2 * kCellInset,
+                    cell_h - 2 * kCellInset};
+    if (cell.w <= 0 || cell.h <= 0) continue;
+    cairo_save(cr);
+    std::visit(
+        [&](const auto& p) {
+          using P = std::decay_t<decltype(p)>;
+          if constexpr (std::is_same_v<P, XYPanel>) draw_xy_panel(c, p, cell, !legend.empty());
+          else if constexpr (std::is_same_v<P, HeatMapPanel>) draw_heat_map(c, p, cell);
+          else draw_bar_panel(c, p, cell);
+        },
+        fig.panels[static_cast<size_t>(i)]);
+    cairo_restore(cr);
+  }
+  cairo_restore(cr);
+}
+
+}  // namespace recoil::plot

@@ -1,0 +1,410 @@
+// Time-history panel: spans, grid, reference lines, series, event markers, legend.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <vector>
+
+#include "render/plot/panels.h"
+
+namespace recoil::plot {
+namespace {
+
+constexpr std::array<double, 2> kDash{4.0, 2.5};
+
+bool finite(double v) { return std::isfinite(v); }
+
+struct Point {
+  double x, y;
+};
+
+// Series points in user space; a NaN point (a break in the line) stays NaN.
+std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx,
+                           const Scale& sy) {
+  const size_t n = std::min(s.x.size(), s.y.size());
+  std::vector<Point> out(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double x = s.x[i] * sx_scale, y = s.y[i] * sy_scale;
+    out[i] = finite(x) && finite(y) ? Point{sx(x), sy(y)} : Point{NAN, NAN};
+  }
+  return out;
+}
+
+bool segment_hits(Point a, Point b, const Rect& r) {
+  auto inside = [&](Point p) {
+    return p.x >= r.x && p.x <= r.right() && p.y >= r.y && p.y <= r.bottom();
+  };
+  if (inside(a) || inside(b)) return true;
+  // Liang-Barsky: does the segment cross the rectangle?
+  double t0 = 0.0, t1 = 1.0;
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const std::array<double, 4> p{-dx, dx, -dy, dy};
+  const std::array<double, 4> q{a.x - r.x, r.right() - a.x, a.y - r.y, r.bottom() - a.y};
+  for (size_t i = 0; i < 4; ++i) {
+    if (p[i] == 0.0) {
+      if (q[i] < 0.0) return false;
+      continue;
+    }
+    const double t = q[i] / p[i];
+    if (p[i] < 0.0) t0 = std::max(t0, t);
+    else t1 = std::min(t1, t);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+void stroke_style(cairo_t* cr, const Series& s) {
+  cairo_set_line_width(cr, s.line_width);
+  if (s.dashed) cairo_set_dash(cr, kDash.data(), static_cast<int>(kDash.size()), 0.0);
+  else cairo_set_dash(cr, nullptr, 0, 0.0);
+}
+
+double marker_radius(const Series& s) { return 1.2 + 0.5 * s.line_width; }
+
+void draw_series(const Canvas& c, const Series& s, const std::vector<Point>& pts) {
+  set_color(c.cr, palette_color(c.colors.index(s)));
+  if (s.style != SeriesStyle::Markers) {
+    bool pen_down = false;
+    for (const Point& q : pts) {
+      if (!finite(q.x)) {
+        pen_down = false;
+        continue;
+      }
+      if (pen_down) cairo_line_to(c.cr, q.x, q.y);
+      else cairo_move_to(c.cr, q.x, q.y);
+      pen_down = true;
+    }
+    stroke_style(c.cr, s);
+    cairo_stroke(c.cr);
+    cairo_set_dash(c.cr, nullptr, 0, 0.0);
+  }
+  if (s.style != SeriesStyle::Line) {
+    for (const Point& q : pts) {
+      if (!finite(q.x)) continue;
+      cairo_new_sub_path(c.cr);
+      cairo_arc(c.cr, q.x, q.y, marker_radius(s), 0.0, 2 * std::numbers::pi);
+    }
+    cairo_fill(c.cr);
+  }
+}
+
+struct Legend {
+  std::vector<const Series*> entries;
+  double w = 0, h = 0, row_h = 0;
+};
+
+Legend make_legend(const Canvas& c, const XYPanel& p) {
+  Legend l;
+  l.entries = legend_series(p);
+  if (l.entries.empty()) return l;
+  double text_w = 0.0;
+  for (const Series* s : l.entries) {
+    const TextSize t = c.text.measure(s->label, Font::Legend);
+    text_w = std::max(text_w, t.w);
+    l.row_h = std::max(l.row_h, t.h);
+  }
+  l.w = kPad + kLegendSample + kPad + text_w + kPad;
+  l.h = kPad / 2 + l.row_h * static_cast<double>(l.entries.size()) + kPad / 2;
+  return l;
+}
+
+void draw_legend(const Canvas& c, const Legend& l, const Rect& box) {
+  cairo_rectangle(c.cr, box.x, box.y, l.w, l.h);
+  cairo_set_source_rgba(c.cr, 1, 1, 1, 0.88);
+  cairo_fill_preserve(c.cr);
+  set_grey(c.cr, 0.8);
+  cairo_set_line_width(c.cr, 0.5);
+  cairo_stroke(c.cr);
+  double mid = box.y + kPad / 2 + l.row_h / 2;
+  for (const Series* s : l.entries) {
+    draw_legend_sample(c, *s, box.x + kPad, box.x + kPad + kLegendSample, mid);
+    set_grey(c.cr, 0.15);
+    c.text.draw(s->label, Font::Legend, box.x + 2 * kPad + kLegendSample, mid, 0.0, 0.5);
+    mid += l.row_h;
+  }
+}
+
+// Legend boxes in the corners of `plot`: top right, top left, bottom right, bottom left.
+std::array<Rect, 4> legend_corners(const Rect& plot, const Legend& l) {
+  const double m = 4.0;
+  const double left = plot.x + m, right = plot.right() - m - l.w;
+  const double top = plot.y + m, bottom = plot.bottom() - m - l.h;
+  return {{{right, top, l.w, l.h}, {left, top, l.w, l.h}, {right, bottom, l.w, l.h},
+           {left, bottom, l.w, l.h}}};
+}
+
+size_t segments_hitting(const std::vector<std::vector<Point>>& user, const Rect& r) {
+  size_t hits = 0;
+  for (const auto& pts : user)
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const Point a = pts[i], b = i + 1 < pts.size() && finite(pts[i + 1].x) ? pts[i + 1] : a;
+      if (finite(a.x) && segment_hits(a, b, r)) ++hits;
+    }
+  return hits;
+}
+
+struct SpanLabel {
+  const Span* span;
+  double a, b;  ///< visible span, user x
+  double x, w;  ///< label box
+  int row;      ///< 0 = next to the plot, 1 = above
+  bool elide;   ///< cut to the span's width
+};
+
+// Span names centred on their span, in up to two rows; a name that fits in neither is cut
+// to its span's width.
+std::vector<SpanLabel> place_span_labels(const Canvas& c, const std::vector<Span>& spans,
+                                         const Scale& sx, double scale, const Rect& plot) {
+  std::vector<SpanLabel> out;
+  for (const auto& s : spans) {
+    const double a = std::clamp(sx(std::min(s.x0, s.x1) * scale), plot.x, plot.right());
+    const double b = std::clamp(sx(std::max(s.x0, s.x1) * scale), plot.x, plot.right());
+    if (s.label.empty() || !(b - a > 12.0)) continue;
+    const double w = c.text.measure(s.label, Font::Note).w;
+    const double x = std::clamp((a + b - w) / 2, plot.x, std::max(plot.x, plot.right() - w));
+    out.push_back({&s, a, b, x, w, 0, false});
+  }
+  std::sort(out.begin(), out.end(), [](const SpanLabel& l, const SpanLabel& r) { return l.a < r.a; });
+  std::array<double, 2> row_end{-1e300, -1e300};
+  for (auto& l : out) {
+    const double gap = 4.0;
+    if (l.x >= row_end[0] + gap) l.row = 0;
+    else if (l.x >= row_end[1] + gap) l.row = 1;
+    else l.row = 0, l.elide = true, l.x = l.a + 1.0, l.w = l.b - l.a - 2.0;
+    row_end[static_cast<size_t>(l.row)] = l.x + l.w;
+  }
+  return out;
+}
+
+// White, slightly transparent box behind an annotation so it reads over grid and data.
+void text_backdrop(cairo_t* cr, const Rect& r) {
+  cairo_rectangle(cr, r.x - 1, r.y - 0.5, r.w + 2, r.h + 1);
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.8);
+  cairo_fill(cr);
+}
+
+}  // namespace
+
+
+std::vector<const Series*> legend_series(const XYPanel& p) {
+  std::vector<const Series*> out;
+  for (const auto& s : p.series)
+    if (!s.label.empty() && std::none_of(out.begin(), out.end(),
+                                         [&](const Series* o) { return o->label == s.label; }))
+      out.push_back(&s);
+  return out;
+}
+
+void draw_legend_sample(const Canvas& c, const Series& s, double x0, double x1, double y) {
+  set_color(c.cr, palette_color(c.colors.index(s)));
+  if (s.style != SeriesStyle::Markers) {
+    cairo_move_to(c.cr, x0, y);
+    cairo_line_to(c.cr, x1, y);
+    stroke_style(c.cr, s);
+    cairo_stroke(c.cr);
+    cairo_set_dash(c.cr, nullptr, 0, 0.0);
+  }
+  if (s.style != SeriesStyle::Line) {
+    cairo_arc(c.cr, (x0 + x1) / 2, y, marker_radius(s), 0.0, 2 * std::numbers::pi);
+    cairo_fill(c.cr);
+  }
+}
+
+void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool figure_legend) {
+  const units::Display& ux = units::display(p.x.dim);
+  const units::Display& uy = units::display(p.y.dim);
+  const std::string x_label = p.x.name.empty() ? "" : units::label(p.x.name, p.x.dim);
+  const std::string y_label = p.y.name.empty() ? "" : units::label(p.y.name, p.y.dim);
+
+  // Data ranges in display units: series, plus reference lines on y; markers and spans set
+  // the x range only when there is no data.
+  Extent ex, ey;
+  for (const auto& s : p.series) {
+    const size_t n = std::min(s.x.size(), s.y.size());
+    for (size_t i = 0; i < n; ++i) {
+      if (!finite(s.x[i]) || !finite(s.y[i])) continue;
+      ex.add(s.x[i] * ux.scale);
+      ey.add(s.y[i] * uy.scale);
+    }
+  }
+  const bool has_data = !ex.empty();
+  for (const auto& r : p.ref_lines) ey.add(r.y * uy.scale);
+  if (!has_data) {
+    for (const auto& m : p.markers) ex.add(m.x * ux.scale);
+    for (const auto& s : p.spans) ex.add(s.x0 * ux.scale), ex.add(s.x1 * ux.scale);
+  }
+  const Ticks x_range = make_ticks(p.x.min ? *p.x.min * ux.scale : ex.empty() ? 0.0 : ex.lo,
+                                   p.x.max ? *p.x.max * ux.scale : ex.empty() ? 1.0 : ex.hi, 2,
+                                   false);  // kept as is, only a zero-width range is widened
+  const double x_lo = x_range.lo, x_hi = x_range.hi;
+  const double y_lo0 = p.y.min ? *p.y.min * uy.scale : ey.empty() ? 0.0 : ey.lo;
+  const double y_hi0 = p.y.max ? *p.y.max * uy.scale : ey.empty() ? 1.0 : ey.hi;
+
+  // Vertical layout, first estimate: title, one row of span names, plot, x axis.
+  const double title_h = draw_panel_title(c, p.title, cell);
+  const double name_row_h = c.text.measure("Ag", Font::Note).h + 1.0;
+  const bool span_names = std::any_of(p.spans.begin(), p.spans.end(),
+                                      [](const Span& s) { return !s.label.empty(); });
+  Rect plot = cell;
+  plot.y += title_h + (span_names ? name_row_h + 1.0 : 0.0);
+  plot.h = cell.bottom() - x_axis_height(c, !x_label.empty()) - plot.y;
+  if (plot.h < 10) return;
+
+  // The y range is widened to its outer ticks unless both limits are fixed.
+  const Ticks yt = fit_y_ticks(y_lo0, y_hi0, plot.h, !(p.y.min && p.y.max));
+  const double y_lo = yt.lo, y_hi = yt.hi;
+
+  // Horizontal layout: y label, y tick labels, plot, room for half the last x tick label.
+  double tick_w = 0.0;
+  for (const auto& l : yt.labels) tick_w = std::max(tick_w, c.text.measure(l, Font::Tick).w);
+  const double y_label_w = y_label.empty() ? 0.0 : c.text.measure(y_label, Font::Label).h + kPad;
+  plot.x += y_label_w + tick_w + kTickGap + kTickLength;
+  plot.w = cell.right() - 8.0 - plot.x;
+
+  std::vector<std::vector<Point>> user(p.series.size());
+  auto map_series = [&] {
+    const Scale sx{x_lo, x_hi, plot.x, plot.right()};
+    const Scale sy{y_lo, y_hi, plot.bottom(), plot.y};
+    for (size_t i = 0; i < p.series.size(); ++i)
+      user[i] = to_user(p.series[i], ux.scale, uy.scale, sx, sy);
+  };
+
+  // Legend: inside, in the corner crossed by no data; outside top right when all are crowded.
+  const Legend legend = make_legend(c, p);
+  LegendPlace place = legend.entries.empty() || figure_legend ? LegendPlace::None : p.legend;
+  size_t corner = 0;
+  if (place == LegendPlace::Auto || place == LegendPlace::Inside) {
+    map_series();
+    const auto corners = legend_corners(plot, legend);
+    size_t best_hits = SIZE_MAX;
+    for (size_t k = 0; k < corners.size(); ++k)
+      if (const size_t hits = segments_hitting(user, corners[k]); hits < best_hits)
+        corner = k, best_hits = hits;
+    const bool fits = legend.w < 0.6 * plot.w && legend.h < 0.5 * plot.h;
+    if (place == LegendPlace::Auto) place = best_hits == 0 && fits ? LegendPlace::Inside
+                                                                   : LegendPlace::Outside;
+  }
+  if (place == LegendPlace::Outside) plot.w = cell.right() - legend.w - 2 * kPad - plot.x;
+  if (plot.w < 10) return;
+
+  // Span names in one or two rows above the plot; the plot gives up a row when two are used.
+  const Scale sx{x_lo, x_hi, plot.x, plot.right()};
+  const auto names = place_span_labels(c, p.spans, sx, ux.scale, plot);
+  if (std::any_of(names.begin(), names.end(), [](const SpanLabel& l) { return l.row == 1; })) {
+    plot.y += name_row_h;
+    plot.h -= name_row_h;
+  }
+  const Scale sy{y_lo, y_hi, plot.bottom(), plot.y};
+  map_series();
+  const Ticks xt = fit_x_ticks(c, x_lo, x_hi, plot.w, false);
+
+  // Spans: light fills (alternating greys unless coloured) and their names.
+  int grey_turn = 0;
+  for (const auto& s : p.spans) {
+    const double a = std::clamp(sx(std::min(s.x0, s.x1) * ux.scale), plot.x, plot.right());
+    const double b = std::clamp(sx(std::max(s.x0, s.x1) * ux.scale), plot.x, plot.right());
+    if (!(b > a)) continue;
+    cairo_rectangle(c.cr, a, plot.y, b - a, plot.h);
+    if (s.color >= 0) set_color(c.cr, palette_color(s.color), 0.13);
+    else set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
+    cairo_fill(c.cr);
+  }
+  set_grey(c.cr, 0.35);
+  for (const auto& l : names)
+    c.text.draw(l.span->label, Font::Note, l.x, plot.y - 1.0 - l.row * name_row_h, 0.0, 1.0, 0.0,
+                l.elide ? l.w : -1.0, l.elide ? Fit::Ellipsize : Fit::None);
+
+  draw_grid_x(c, xt, sx, plot);
+  draw_grid_y(c, yt, sy, plot);
+
+  // Data, reference and event lines are clipped to the plot.
+  cairo_save(c.cr);
+  cairo_rectangle(c.cr, plot.x, plot.y, plot.w, plot.h);
+  cairo_clip(c.cr);
+
+  // Reference lines; each name above its line at the right end (below it at the very top).
+  std::vector<Rect> taken;  // annotation boxes already placed
+  std::vector<std::pair<const RefLine*, Rect>> ref_names;
+  for (const auto& r : p.ref_lines) {
+    const double y = sy(r.y * uy.scale);
+    set_grey(c.cr, 0.25);
+    cairo_set_line_width(c.cr, 0.8);
+    cairo_set_dash(c.cr, kDash.data(), 2, 0.0);
+    cairo_move_to(c.cr, plot.x, y);
+    cairo_line_to(c.cr, plot.right(), y);
+    cairo_stroke(c.cr);
+    cairo_set_dash(c.cr, nullptr, 0, 0.0);
+    if (r.label.empty()) continue;
+    const TextSize t = c.text.measure(r.label, Font::Note);
+    Rect box{plot.right() - 3.0 - t.w, y - 1.0 - t.h, t.w, t.h};
+    if (box.y < plot.y + 1.0) box.y = y + 1.5;
+    ref_names.emplace_back(&r, box);
+    taken.push_back(box);
+  }
+
+  for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], user[i]);
+
+  // Event markers: thin lines; names rotated along them at the top, right of the line, else
+  // left of it, else right of it below the names in the way.
+  for (const auto& m : p.markers) {
+    const double x = sx(m.x * ux.scale);
+    if (!(x >= plot.x && x <= plot.right())) continue;
+    set_grey(c.cr, 0.3);
+    cairo_set_line_width(c.cr, 0.6);
+    cairo_move_to(c.cr, x, plot.y);
+    cairo_line_to(c.cr, x, plot.bottom());
+    cairo_stroke(c.cr);
+    if (m.label.empty()) continue;
+    const TextSize t = c.text.measure(m.label, Font::Note, plot.h - 6.0, Fit::Ellipsize);
+    auto clashes = [&](const Rect& b) {
+      return std::any_of(taken.begin(), taken.end(), [&](const Rect& r) { return r.intersects(b); });
+    };
+    Rect box{x + 1.5, plot.y + 3.0, t.h, t.w};
+    if (clashes(box) || box.right() > plot.right()) {
+      const Rect left{x - 1.5 - t.h, box.y, t.h, t.w};
+      if (left.x >= plot.x && !clashes(left)) box = left;
+      else
+        for (const Rect& r : taken)
+          if (r.intersects({box.x, plot.y, box.w, plot.h})) box.y = std::max(box.y, r.bottom() + 3.0);
+    }
+    taken.push_back(box);
+    text_backdrop(c.cr, box);
+    set_grey(c.cr, 0.2);
+    c.text.draw(m.label, Font::Note, box.x, box.y, 1.0, 0.0, std::numbers::pi / 2, plot.h - 6.0,
+                Fit::Ellipsize);
+  }
+  for (const auto& [r, box] : ref_names) {
+    text_backdrop(c.cr, box);
+    set_grey(c.cr, 0.2);
+    c.text.draw(r->label, Font::Note, box.x, box.y, 0.0, 0.0);
+  }
+  cairo_restore(c.cr);
+
+  draw_frame(c, plot);
+  if (!has_data) draw_note(c, "no data", plot);
+
+  // Axes: y tick labels right-aligned at the left edge, rotated y label, x axis below.
+  set_grey(c.cr, 0.35);
+  cairo_set_line_width(c.cr, 0.6);
+  for (double v : yt.values) {
+    cairo_move_to(c.cr, plot.x - kTickLength, sy(v));
+    cairo_line_to(c.cr, plot.x, sy(v));
+  }
+  cairo_stroke(c.cr);
+  set_grey(c.cr, 0.15);
+  for (size_t i = 0; i < yt.values.size(); ++i)
+    c.text.draw(yt.labels[i], Font::Tick, plot.x - kTickLength - kTickGap, sy(yt.values[i]), 1.0,
+                0.5);
+  if (!y_label.empty())
+    c.text.draw(y_label, Font::Label, cell.x, plot.y + plot.h / 2, 0.5, 0.0, std::numbers::pi / 2,
+                plot.h, Fit::Ellipsize);
+  draw_x_axis(c, xt, sx, plot, x_label);
+
+  if (place == LegendPlace::Inside)
+    draw_legend(c, legend, legend_corners(plot, legend)[corner]);
+  else if (place == LegendPlace::Outside)
+    draw_legend(c, legend, {plot.right() + 2 * kPad, plot.y, legend.w, legend.h});
+}
+
+}  // namespace recoil::plot

@@ -1,0 +1,70 @@
+// Offscreen OpenGL drawing of a scene::Scene into an image::Image: drawn at 2x2 supersampling
+// into a framebuffer object (4 samples per pixel, like 4x MSAA, at half the CPU cost of an MSAA
+// resolve on llvmpipe), read back, box-filtered and flipped to top-down rows on the CPU, then
+// the text (labels, HUD) drawn with Pango/Cairo on the final pixels.
+//
+// Context creation sits behind GlBackend: OSMesa today (Mesa removed it in 25.1; EGL
+// surfaceless is the drop-in replacement). All drawing goes to our own framebuffer objects,
+// so a backend only has to make some compatibility-profile context current.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "render/image/image.h"
+#include "render/scene/scene.h"
+
+namespace recoil::gl {
+
+/// Makes a GL (>= 3.0 compatibility profile) context current. Throws recoil::OutputError.
+class GlBackend {
+ public:
+  virtual ~GlBackend() = default;
+  /// Makes this backend's context current on the calling thread.
+  virtual void make_current() = 0;
+  /// "OSMesa", ... (for messages).
+  virtual std::string name() const = 0;
+};
+
+/// The OSMesa backend (llvmpipe). Throws recoil::OutputError when no context can be created.
+std::unique_ptr<GlBackend> make_osmesa_backend();
+
+class TextPainter;
+
+/// An offscreen GL context with its render targets; one per thread, reused for many frames.
+class OffscreenContext {
+ public:
+  /// Creates an OSMesa context and checks that the HUD font is installed.
+  /// Throws recoil::OutputError with the reason.
+  OffscreenContext();
+  /// Same with another backend.
+  explicit OffscreenContext(std::unique_ptr<GlBackend> backend);
+  ~OffscreenContext();
+  OffscreenContext(const OffscreenContext&) = delete;
+  OffscreenContext& operator=(const OffscreenContext&) = delete;
+
+  /// Draws `scene` into a width x height RGBA image (top-down rows). The view box is mapped
+  /// onto the whole image. Throws recoil::OutputError for an impossible size (< 1 px or above
+  /// the renderer's limit) or any GL / Cairo failure.
+  image::Image render(const scene::Scene& scene, int width, int height);
+
+  /// Same, drawing into `out` and reusing its memory (no allocation per frame).
+  void render(const scene::Scene& scene, int width, int height, image::Image& out);
+
+  /// GL_RENDERER and GL_VERSION, e.g. "llvmpipe (LLVM 15.0.6, 256 bits), 4.5 (Compatibility
+  /// Profile) Mesa 22.3.6".
+  std::string renderer() const;
+
+  /// Samples per pixel of the antialiasing (4: 2x2 supersampling).
+  int samples() const;
+
+ private:
+  struct Targets;
+  void ensure_targets(int width, int height);
+  void draw_shapes(const scene::Scene& scene, int width, int height);
+
+  std::unique_ptr<GlBackend> backend_;
+  std::unique_ptr<Targets> targets_;
+  std::unique_ptr<TextPainter> text_;
+};
+
+}  // namespace recoil::gl

@@ -1,0 +1,49 @@
+// RGBA images and PNG files (libpng). Pixels are 8-bit RGBA, rows top-down.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace recoil::image {
+
+/// An 8-bit RGBA image; row 0 is the top row, `rgba.size() == 4 * width * height`.
+struct Image {
+  int width = 0;              ///< pixels
+  int height = 0;             ///< pixels
+  std::vector<uint8_t> rgba;  ///< R, G, B, A per pixel, rows top-down, no padding
+
+  Image() = default;
+  /// A width x height image filled with one colour (default opaque black).
+  Image(int w, int h, uint32_t rgba_fill = 0x000000ff);
+
+  /// Pointer to pixel (x, y), y counted from the top.
+  uint8_t* at(int x, int y) { return rgba.data() + 4 * (static_cast<size_t>(y) * width + x); }
+  const uint8_t* at(int x, int y) const {
+    return rgba.data() + 4 * (static_cast<size_t>(y) * width + x);
+  }
+};
+
+/// Order of the rows in a pixel buffer handed to write_png.
+enum class RowOrder { TopDown, BottomUp };
+
+/// Tuning of the PNG encoder; the defaults favour speed (DEPENDENCIES.md: ~8 ms per 1280x720).
+struct PngOptions {
+  int zlib_level = 2;  ///< 0..9
+  bool drop_alpha = false;  ///< write RGB (the buffer stays RGBA): 25 % less to compress for opaque frames
+};
+
+/// Writes `image` to `path` as an 8-bit RGBA PNG.
+/// Throws recoil::OutputError naming the file when it cannot be opened or written.
+void write_png(const Image& image, const std::string& path, const PngOptions& options = {});
+
+/// Writes a raw RGBA buffer of `width` x `height` (stride 4 * width) as a PNG; a bottom-up
+/// buffer is flipped by the order of the row pointers, not copied.
+/// Throws recoil::OutputError naming the file.
+void write_png(const std::string& path, int width, int height, const uint8_t* rgba,
+               RowOrder order, const PngOptions& options = {});
+
+/// Reads any PNG into 8-bit RGBA (for tests and tools).
+/// Throws recoil::OutputError naming the file when it cannot be read or decoded.
+Image read_png(const std::string& path);
+
+}  // namespace recoil::image

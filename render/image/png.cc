@@ -1,0 +1,120 @@
+// PNG writing and reading with libpng. Every libpng call is covered by the error callback
+// (longjmp back into a function that holds no C++ objects) and reported as an OutputError
+// naming the file.
+#include <png.h>
+
+#include <cerrno>
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "common/error.h"
+#include "render/image/image.h"
+
+namespace recoil::image {
+namespace {
+
+constexpr size_t kWhySize = 256;
+
+// libpng error callback: keep the message, jump back to the setjmp in encode().
+[[noreturn]] void on_png_error(png_structp png, png_const_charp message) {
+  auto* why = static_cast<char*>(png_get_error_ptr(png));
+  std::snprintf(why, kWhySize, "%s", message ? message : "unknown libpng error");
+  png_longjmp(png, 1);
+}
+
+// Warnings (e.g. about ancillary chunks) do not make a file unusable: not reported.
+void on_png_warning(png_structp, png_const_charp) {}
+
+// The libpng write sequence. Only plain C data lives in this frame, so the longjmp of an
+// error is well defined. Returns false with `why` filled on any failure.
+bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha,
+            char* why) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, why, on_png_error, on_png_warning);
+  if (!png) {
+    std::snprintf(why, kWhySize, "libpng: cannot create the write structure (out of memory?)");
+    return false;
+  }
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    std::snprintf(why, kWhySize, "libpng: cannot create the info structure (out of memory?)");
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_init_io(png, fp);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
+               drop_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  // SUB filter + low zlib level: ~4x faster than libpng's defaults for flat drawings.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  png_set_compression_level(png, zlib_level);
+  png_write_info(png, info);
+  if (drop_alpha) png_set_filler(png, 0, PNG_FILLER_AFTER);  // RGBA rows in, RGB out
+  png_write_image(png, rows);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& why) {
+  throw OutputError("cannot write PNG '" + path + "': " + why);
+}
+
+}  // namespace
+
+void write_png(const std::string& path, int width, int height, const uint8_t* rgba, RowOrder order,
+               const PngOptions& options) {
+  if (width <= 0 || height <= 0 || !rgba)
+    fail(path, "empty image (" + std::to_string(width) + "x" + std::to_string(height) + ")");
+  if (options.zlib_level < 0 || options.zlib_level > 9)
+    fail(path, "zlib level must be 0..9, got " + std::to_string(options.zlib_level));
+
+  // Row pointers in file order: a bottom-up buffer is flipped here, without a copy.
+  const size_t stride = 4 * static_cast<size_t>(width);
+  std::vector<png_bytep> rows(static_cast<size_t>(height));
+  for (int y = 0; y < height; ++y) {
+    const int src = order == RowOrder::TopDown ? y : height - 1 - y;
+    rows[static_cast<size_t>(y)] = const_cast<png_bytep>(rgba + stride * static_cast<size_t>(src));
+  }
+
+  FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) fail(path, std::strerror(errno));
+  char why[kWhySize] = {0};
+  const bool ok = encode(fp, width, height, rows.data(), options.zlib_level, options.drop_alpha, why);
+  const bool flushed = std::fflush(fp) == 0 && !std::ferror(fp);
+  const int flush_errno = errno;
+  const bool closed = std::fclose(fp) == 0;
+  if (!ok) fail(path, why);
+  if (!flushed || !closed) fail(path, std::strerror(flushed ? errno : flush_errno));
+}
+
+void write_png(const Image& image, const std::string& path, const PngOptions& options) {
+  if (image.rgba.size() != 4 * static_cast<size_t>(image.width) * static_cast<size_t>(image.height))
+    fail(path, "pixel buffer does not match " + std::to_string(image.width) + "x" +
+                   std::to_string(image.height));
+  write_png(path, image.width, image.height, image.rgba.data(), RowOrder::TopDown, options);
+}
+
+Image read_png(const std::string& path) {
+  // libpng's simplified API reports every failure through its return value and message.
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&png, path.c_str()))
+    throw OutputError("cannot read PNG '" + path + "': " + png.message);
+  png.format = PNG_FORMAT_RGBA;
+  Image out;
+  out.width = static_cast<int>(png.width);
+  out.height = static_cast<int>(png.height);
+  out.rgba.resize(PNG_IMAGE_SIZE(png));
+  if (!png_image_finish_read(&png, nullptr, out.rgba.data(), 0, nullptr))
+    throw OutputError("cannot decode PNG '" + path + "': " + png.message);
+  return out;
+}
+
+}  // namespace recoil::image

@@ -34,11 +34,14 @@ double contact_force(const Params& p, double s, double ds, const Regions& r) {
   return f;
 }
 
-Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                  const Regions& r, const Vec4& extra) {
+namespace {
+
+// b(q, q', t) with cos phi and sin phi given: force_vector and the accelerations share one
+// sincos per right-hand side.
+inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                            const Regions& r, const Vec4& extra, double c, double sn) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3];
   const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3];
-  const double c = std::cos(phi), sn = std::sin(phi);
   const double bs = p.b + s;
   const double net = f.P_s - f.Q;
   const double m = p.m_r + p.m_s;
@@ -55,9 +58,39 @@ Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
   return b + extra;
 }
 
+}  // namespace
+
+Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                  const Regions& r, const Vec4& extra) {
+  return force_vector_cs(p, q, qd, f, r, extra, std::cos(q[0]), std::sin(q[0]));
+}
+
+// The solves below use the structure of A (A22 = A33 = m = m_r + m_s, A23 = 0, A24 = m_s cos phi,
+// A34 = -m_s sin phi, A14 = m_s a): eliminating x_r'' and y_r'' (rows 2 and 3) leaves a 2x2
+// (free) or 1x1 (locked) system in phi'' and s'' whose Schur complement has the closed form
+//   S = [[J + mu (a^2 + (b+s)^2), mu a], [mu a, mu]],  J = J_r + J_s,  mu = m_r m_s / m,
+// det S = mu (J + mu (b+s)^2) > 0. Exact algebra, no cancellation; the same solution as a
+// Cholesky solve of A q'' = b to rounding, at a fraction of its cost (it runs in every RHS call).
 Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
                 const Regions& r, const Vec4& extra) {
-  return mass_matrix(p, q).llt().solve(force_vector(p, q, qd, f, r, extra));
+  const double c = std::cos(q[0]), sn = std::sin(q[0]);
+  const Vec4 b = force_vector_cs(p, q, qd, f, r, extra, c, sn);
+  const double bs = p.b + q[3];
+  const double m = p.m_r + p.m_s;
+  const double mu = p.m_r * p.m_s / m;
+  const double J = p.J_r + p.J_s;
+  const double A12 = p.m_s * (p.a * c - bs * sn), A13 = -p.m_s * (bs * c + p.a * sn);
+  const double A24 = p.m_s * c, A34 = -p.m_s * sn;
+  // Right-hand sides of the reduced system (rows 1 and 4 after eliminating rows 2 and 3).
+  const double r1 = b[0] - (A12 * b[1] + A13 * b[2]) / m;
+  const double r4 = b[3] - (A24 * b[1] + A34 * b[2]) / m;
+  const double den = J + mu * bs * bs;  // det S / mu
+  Vec4 a;
+  a[0] = (r1 - p.a * r4) / den;
+  a[3] = r4 / mu - p.a * a[0];
+  a[1] = (b[1] - A12 * a[0] - A24 * a[3]) / m;
+  a[2] = (b[2] - A13 * a[0] - A34 * a[3]) / m;
+  return a;
 }
 
 Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
@@ -65,9 +98,19 @@ Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
   Vec4 q0 = q, qd0 = qd;
   q0[3] = 0.0;
   qd0[3] = 0.0;
-  const Mat4 A = mass_matrix(p, q0);
-  const Vec4 b = force_vector(p, q0, qd0, f, Regions{false, false}, extra);
-  return A.topLeftCorner<3, 3>().llt().solve(b.head<3>());
+  const double c = std::cos(q[0]), sn = std::sin(q[0]);
+  const Vec4 b = force_vector_cs(p, q0, qd0, f, Regions{false, false}, extra, c, sn);
+  const double m = p.m_r + p.m_s;
+  const double mu = p.m_r * p.m_s / m;
+  const double J = p.J_r + p.J_s;
+  const double bs = p.b;
+  const double A12 = p.m_s * (p.a * c - bs * sn), A13 = -p.m_s * (bs * c + p.a * sn);
+  // 1x1 Schur complement: A11 - (A12^2 + A13^2) / m = J + mu (a^2 + b^2).
+  Vec3 a;
+  a[0] = (b[0] - (A12 * b[1] + A13 * b[2]) / m) / (J + mu * (p.a * p.a + bs * bs));
+  a[1] = (b[1] - A12 * a[0]) / m;
+  a[2] = (b[2] - A13 * a[0]) / m;
+  return a;
 }
 
 Vec3 lock_velocities(const Params& p, const Vec4& q, const Vec4& qd) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>
 #include <boost/numeric/odeint.hpp>
 
@@ -53,11 +54,44 @@ struct Breakpoint {
 // Switching surfaces located on the dense output.
 enum class Surface { Backstop = 0, Front = 1, Battery = 2, MaxTravel = 3, Count = 4 };
 
+// Eight doubles as one Eigen array: the dense-output arithmetic below runs in SIMD packets.
+using Arr8 = Eigen::Array<double, 8, 1>;
+Eigen::Map<const Arr8> carr(const State& x) { return Eigen::Map<const Arr8>(x.data()); }
+Eigen::Map<Arr8> arr(State& x) { return Eigen::Map<Arr8>(x.data()); }
+const Arr8 kScaleArr = carr(kScale);
+constexpr State kInvScale{1 / kScale[0], 1 / kScale[1], 1 / kScale[2], 1 / kScale[3],
+                          1 / kScale[4], 1 / kScale[5], 1 / kScale[6], 1 / kScale[7]};
+
 // One accepted step, in scaled variables, with what its dense output needs.
 struct Step {
   double t0, t1;
   State z0, dz0, z1, dz1;
+  // Dense output in SI variables: x(t) = x0 + th (c[0] + th (c[1] + ... + th c[4])),
+  // th = (t - t0) / (t1 - t0); x0, x1 the end points. poly is false when the stage
+  // derivatives of the step were not captured (then odeint's calc_state is used).
+  bool poly = false;
+  State x0{}, x1{};
+  std::array<Arr8, 5> c{};
 };
+
+// Odeint's dopri5 dense output (runge_kutta_dopri5::calc_state, Hairer-Norsett-Wanner I,
+// p. 191): x(th) = x0 + h sum_i b_i(th) k_i over the stages k1, k3, k4, k5, k6, k7, with the
+// b_i(th) expanded in powers th^1 .. th^5 (exact rationals; sympy from the formulas there).
+// Evaluating it per step and then by Horner's rule is the same polynomial as calc_state to
+// rounding, at a fifth of its cost per output sample.
+constexpr double kDense[6][5] = {
+    {1.0, -4034104133.0 / 1410260304.0, 105330401.0 / 33982176.0,
+     -13107642775.0 / 11282082432.0, 6542295.0 / 470086768.0},                              // k1
+    {0.0, 132343189600.0 / 32700410799.0, -833316000.0 / 131326951.0,
+     91412856700.0 / 32700410799.0, -523383600.0 / 10900136933.0},                         // k3
+    {0.0, -115792950.0 / 29380423.0, 185270875.0 / 16991088.0,
+     -12653452475.0 / 1880347072.0, 98134425.0 / 235043384.0},                             // k4
+    {0.0, 70805911779.0 / 24914598704.0, -4531260609.0 / 600351776.0,
+     988140236175.0 / 199316789632.0, -14307999165.0 / 24914598704.0},                     // k5
+    {0.0, -331320693.0 / 205662961.0, 31361737.0 / 7433601.0,
+     -2426908385.0 / 822651844.0, 97305120.0 / 205662961.0},                               // k6
+    {0.0, 44764047.0 / 29380423.0, -1532549.0 / 353981.0,
+     90730570.0 / 29380423.0, -8293050.0 / 29380423.0}};                                   // k7
 
 class Integrator {
  public:
@@ -71,7 +105,8 @@ class Integrator {
  private:
   // --- physics in SI variables
   model::BreechLoad load_at(double t) const {
-    return model::breech_load(p_, t - d_.t_shot, d_.load_active);
+    if (!d_.load_active) return {};  // most of the cycle: no call
+    return model::breech_load(p_, t - d_.t_shot, true);
   }
   model::EffectContext context(double t) const {
     model::EffectContext c;
@@ -118,14 +153,46 @@ class Integrator {
   void rhs_scaled(const State& z, State& dz, double t) const {
     State dx;
     deriv(unscale(z), dx, t);
-    for (int i = 0; i < 8; ++i) dz[i] = dx[i] / kScale[i];
+    for (int i = 0; i < 8; ++i) dz[i] = dx[i] * kInvScale[i];  // a multiply, not a division, per RHS
+  }
+  // Fills the dense-output polynomial of an accepted step from the stage derivatives that
+  // the RHS wrapper captured during its try_step (k2 .. k7, in odeint's order).
+  void prepare(Step& s) const {
+    s.x0 = unscale(s.z0);
+    s.x1 = unscale(s.z1);
+    s.poly = n_stage_ == 6;
+    if (!s.poly) return;
+    const Arr8 hs = (s.t1 - s.t0) * kScaleArr;
+    const auto k1 = carr(s.dz0), k3 = carr(stage_[1]), k4 = carr(stage_[2]), k5 = carr(stage_[3]),
+               k6 = carr(stage_[4]), k7 = carr(s.dz1);
+    for (int j = 0; j < 5; ++j)
+      s.c[j] = hs * (kDense[0][j] * k1 + kDense[1][j] * k3 + kDense[2][j] * k4 +
+                     kDense[3][j] * k5 + kDense[4][j] * k6 + kDense[5][j] * k7);
   }
   State interp(const Step& s, double t) const {
-    if (t <= s.t0) return unscale(s.z0);
-    if (t >= s.t1) return unscale(s.z1);
-    State z;
-    stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
-    return unscale(z);
+    if (t <= s.t0) return s.x0;
+    if (t >= s.t1) return s.x1;
+    if (!s.poly) {
+      State z;
+      stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
+      return unscale(z);
+    }
+    const double th = (t - s.t0) / (s.t1 - s.t0);
+    Arr8 v = s.c[3] + th * s.c[4];
+    v = s.c[2] + th * v;
+    v = s.c[1] + th * v;
+    v = s.c[0] + th * v;
+    State x;
+    arr(x) = carr(s.x0) + th * v;
+    return x;
+  }
+  // One component of the dense output (event location evaluates only the one it needs).
+  double interp(const Step& s, double t, int i) const {
+    if (t <= s.t0) return s.x0[i];
+    if (t >= s.t1) return s.x1[i];
+    if (!s.poly) return interp(s, t)[i];
+    const double th = (t - s.t0) / (s.t1 - s.t0);
+    return s.x0[i] + th * (s.c[0][i] + th * (s.c[1][i] + th * (s.c[2][i] + th * (s.c[3][i] + th * s.c[4][i]))));
   }
 
   // --- the loop
@@ -152,6 +219,9 @@ class Integrator {
   Options o_;
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
+  // Stage derivatives of the latest try_step (k2 .. k7), for the dense output.
+  std::array<State, 6> stage_{};
+  int n_stage_ = 0;
 
   Discrete d_;
   double t_ = 0.0;
@@ -301,8 +371,14 @@ void Integrator::integrate_to(double tb) {
                             " s: the integration stalled (check stiffness and tolerances)");
     State z1, dz1;
     double t_try = t_, dt_try = dt;
-    const auto r = stepper_.try_step([this](const State& z, State& dz, double t) { rhs_scaled(z, dz, t); },
-                                     z_, dz_, t_try, z1, dz1, dt_try);
+    n_stage_ = 0;
+    const auto r = stepper_.try_step(
+        [this](const State& z, State& dz, double t) {
+          rhs_scaled(z, dz, t);
+          if (n_stage_ < 6) stage_[n_stage_] = dz;
+          ++n_stage_;
+        },
+        z_, dz_, t_try, z1, dz1, dt_try);
     if (r == odeint::fail) {
       ++res_.stats.rejected;
       dt = dt_try;
@@ -316,6 +392,7 @@ void Integrator::integrate_to(double tb) {
         throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
     ++res_.stats.steps;
     Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    prepare(s);
     const auto c = find_switch(s);
     const double t_stop = c ? c->t : s.t1;
     process(s, t_stop);
@@ -335,7 +412,7 @@ void Integrator::integrate_to(double tb) {
 }
 
 double Integrator::locate(const Step& s, int component, double offset, double lo, double hi) const {
-  auto g = [&](double t) { return interp(s, t)[component] - offset; };
+  auto g = [&](double t) { return interp(s, t, component) - offset; };
   const double glo = g(lo), ghi = g(hi);
   if (glo == 0.0) return lo;
   if (ghi == 0.0 || (glo > 0) == (ghi > 0)) return hi;
@@ -379,8 +456,8 @@ void Integrator::process(const Step& s, double t_stop) {
     while (true) {
       const double tg = static_cast<double>(grid_i_) * o_.dt_out;
       if (tg > t_end_ + eps || tg > t_stop + eps) break;
-      const State x = interp(s, std::min(tg, t_stop));
-      res_.samples.push_back({tg, x, d_.free, load_at(std::min(tg, t_stop))});
+      const double te = std::min(tg, t_stop);
+      res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
       ++grid_i_;
     }
   }
@@ -415,11 +492,11 @@ void Integrator::process(const Step& s, double t_stop) {
 
   // Exact extrema of phi and x_r: where their rates change sign from + to -.
   auto extremum = [&](int pos, int rate, Extreme& e) {
-    const double r0 = interp(s, s.t0)[rate], r1 = x_stop[rate];
+    const double r0 = s.x0[rate], r1 = x_stop[rate];
     double t = t_stop, v = x_stop[pos];
     if (r0 > 0.0 && r1 <= 0.0) {
       t = locate(s, rate, 0.0, s.t0, t_stop);
-      v = interp(s, t)[pos];
+      v = interp(s, t, pos);
     }
     if (v > e.value) e = {v, t};
   };

@@ -6,10 +6,11 @@ set(embedded_cc ${CMAKE_CURRENT_BINARY_DIR}/embedded_default.cc)
 add_custom_command(
   OUTPUT ${embedded_cc}
   COMMAND ${CMAKE_COMMAND} -DINPUT=${default_toml} -DOUTPUT=${embedded_cc}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
-  DEPENDS ${default_toml} ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
+          -DHEADER=config/loader.h -DNAMESPACE=recoil::config -DFUNCTION=default_config_text
+          -DDELIMITER=p64_toml -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${default_toml} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
   COMMENT "Embedding reports/p64.toml"
   VERBATIM)
 
-add_library(recoil_config schema.cc input_file.cc loader.cc toml_writer.cc ${embedded_cc})
+add_library(recoil_config schema.cc input_file.cc loader.cc toml_writer.cc measurement.cc ${embedded_cc})
 target_link_libraries(recoil_config PUBLIC recoil_common PRIVATE tomlplusplus::tomlplusplus)

@@ -1,0 +1,118 @@
+// Calibration by output error (the paper's sec. 6; GAP.md step 2): one shared parameter set,
+// several experiments (measurement files, each with its own "# set:" overrides), whole
+// simulated trajectories sampled at the data's times against the data.
+//
+//   minimise 0.5 sum_f sum_c sum_i ((y_model_fc(t_i + delta_f) - y_fci) / sigma_fc)^2
+//
+// over the fitted keys (any numeric model key of the configuration schema; positive ones in
+// log space, bounded to a factor around the start) and, optionally, one time offset delta_f
+// per file (a nuisance parameter of the measurement chain, bounded to +-50 us).
+// sigma_fc is the file's "# sigma.<channel>" or, when absent, 1 % of the channel's range in
+// that file (CalibrationResult says which). Residuals are therefore in noise units: a model
+// that explains the data to its noise has nrmse ~ 1.
+//
+// Pure: no file I/O. Throws InputError (bad fit keys, unusable data) and SimulationError
+// (the model fails at the start point).
+#pragma once
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/least_squares.h"
+#include "config/config.h"
+#include "config/measurement.h"
+#include "model/effects.h"
+
+namespace recoil::analysis {
+
+/// One experiment: its configuration (the base with the file's "# set:" overrides applied)
+/// and its data.
+struct Experiment {
+  config::Config config;
+  config::Measurement data;
+};
+
+/// The paper's calibrated set: contact and hand coefficients.
+const std::vector<std::string>& default_fit_keys();
+
+/// Full key paths ("slide.k_c1") for names given as paths or as unique bare names ("k_c1").
+/// Throws InputError for an unknown, ambiguous or non-fittable key (not a real number of the
+/// model, e.g. series.shots or report.frames).
+std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names);
+
+struct CalibrationOptions {
+  std::vector<std::string> fit = default_fit_keys();  ///< key paths (see resolve_fit_keys)
+  bool fit_time_offset = false;   ///< one time offset per file
+  double max_time_offset = 50e-6; ///< its bound (s)
+  double bound_factor = 100.0;    ///< positive keys: bounds [start / f, start * f]
+  /// Simulation tolerances during the fit: far tighter than the difference step, so the
+  /// finite differences see the parameters' effect and not the integrator's noise.
+  double rtol = 1e-10, atol = 1e-10;
+  double fd_step = 1e-3;          ///< forward-difference step in the fit variables (log units)
+  int threads = 0;                ///< <= 0: all cores
+  LeastSquaresOptions solver;     ///< LM settings (iterations, tolerances, progress)
+  /// The model of a configuration (the nominal model by default; diagnose adds effects).
+  std::function<model::Model(const config::Config&)> build_model;
+};
+
+struct FittedParam {
+  std::string key;          ///< "slide.k_c1"
+  double start = 0;         ///< start value (SI)
+  double value = 0;         ///< fitted value (SI)
+  std::optional<double> lo95, hi95;  ///< 95 % interval; empty when the data do not bound it
+  double lower = 0, upper = 0;       ///< search bounds (SI)
+  bool log_space = true;    ///< fitted as ln(value)
+  bool at_bound = false;    ///< ended on a search bound
+};
+
+struct ChannelFit {
+  std::string channel;
+  double nrmse = 0;          ///< RMS of the residuals in sigma units
+  std::size_t samples = 0;
+  double sigma = 0;          ///< SI (for a pooled entry: 0)
+  bool sigma_given = true;   ///< false: 1 % of the channel's range (default)
+};
+
+struct FileFit {
+  std::string name;
+  double nrmse = 0;                  ///< over all its channels
+  std::vector<ChannelFit> channels;  ///< in the file's column order
+  std::optional<double> time_offset, time_offset_ci95;  ///< s, when fitted (half width)
+  /// The fitted model on a fine grid, for plots: t and one series per file channel.
+  std::vector<double> model_t;
+  std::vector<std::vector<double>> model_values;
+  std::vector<double> bullet_exits;  ///< bullet-exit times of the fitted run (s)
+};
+
+/// A combination of fit variables the data cannot pin down: its 95 % half width (in fit
+/// variables, i.e. log units for positive keys) exceeds 1 (a factor e).
+struct Direction {
+  double singular_value = 0;
+  std::vector<std::pair<std::string, double>> components;  ///< (key or "offset:<file>", weight) with |weight| >= 0.1
+};
+
+struct CalibrationResult {
+  std::vector<FittedParam> params;
+  std::vector<FileFit> files;
+  std::vector<ChannelFit> channels;      ///< pooled over files, in canonical channel order
+  double nrmse = 0;                      ///< over everything
+  std::vector<double> singular_values;   ///< of the scaled Jacobian, descending
+  std::vector<Direction> unidentifiable;
+  int iterations = 0, evaluations = 0, jacobians = 0;
+  double cost = 0, start_cost = 0;       ///< 0.5 sum r^2 in sigma units
+  std::size_t residuals = 0;
+  bool converged = false;
+  std::string reason;
+  std::string solver;                    ///< "own" or "eigen"
+  double wall_time_s = 0;
+};
+
+/// Fits o.fit (and the offsets) to every experiment jointly, starting from the values in the
+/// first experiment's configuration.
+CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o = {});
+
+/// `c` with the fitted values set (provenance: "set", where "calibrate").
+config::Config apply_fit(const config::Config& c, const CalibrationResult& r);
+
+}  // namespace recoil::analysis

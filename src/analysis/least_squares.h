@@ -1,0 +1,56 @@
+// Bounded nonlinear least squares, min 0.5 |r(u)|^2 subject to lower <= u <= upper, by
+// Levenberg-Marquardt, with two interchangeable solvers:
+//  - Solver::Own: a projected LM on Eigen (Marquardt scaling diag(J^T J), Nielsen's damping
+//    update, variables held at a bound while the gradient pushes them outward). Bounds are
+//    honoured exactly and the step never leaves the box, so no transform distorts the
+//    covariance at the solution.
+//  - Solver::Eigen: Eigen's unsupported LevenbergMarquardt (MINPACK lmder), which has no
+//    bounds; u is clamped into the box inside the functor.
+// The caller supplies r(u) and J(u) (e.g. by parallel finite differences); either may report
+// a failed evaluation (a simulation that failed at a trial point), which counts as an
+// infinite cost: the step is rejected and the damping raised.
+#pragma once
+#include <functional>
+#include <string>
+
+#include <Eigen/Dense>
+
+namespace recoil::analysis {
+
+struct LeastSquaresProblem {
+  Eigen::VectorXd lower, upper;  ///< box on u
+  /// r(u); returns false if it cannot be evaluated there.
+  std::function<bool(const Eigen::VectorXd& u, Eigen::VectorXd& r)> residuals;
+  /// J(u) = dr/du given r(u); returns false if it cannot be evaluated there.
+  std::function<bool(const Eigen::VectorXd& u, const Eigen::VectorXd& r, Eigen::MatrixXd& J)> jacobian;
+};
+
+enum class Solver { Own, Eigen };
+
+struct LeastSquaresOptions {
+  Solver solver = Solver::Own;
+  int max_iterations = 60;  ///< Jacobian evaluations at most
+  double ftol = 1e-8;       ///< converged: relative cost reduction of an accepted step below this
+  double xtol = 1e-8;       ///< converged: step below xtol (|u| + xtol)
+  double gtol = 1e-10;      ///< converged: largest free gradient component below gtol (1 + cost)
+  /// Called after each accepted step: iteration, cost, damping (Own solver only for damping).
+  std::function<void(int, double, double)> progress;
+};
+
+struct LeastSquaresResult {
+  Eigen::VectorXd u, r;  ///< best point found and its residuals
+  Eigen::MatrixXd J;     ///< Jacobian at u
+  double cost = 0;       ///< 0.5 |r|^2 at u
+  double start_cost = 0;
+  int iterations = 0;    ///< accepted steps
+  int evaluations = 0;   ///< residual evaluations (Jacobians not counted)
+  int jacobians = 0;     ///< Jacobian evaluations
+  bool converged = false;
+  std::string reason;    ///< why it stopped, e.g. "relative cost reduction below ftol = 1e-08"
+};
+
+/// Throws SimulationError if r or J cannot be evaluated at the (clamped) start point.
+LeastSquaresResult least_squares(const LeastSquaresProblem& p, const Eigen::VectorXd& u0,
+                                 const LeastSquaresOptions& o = {});
+
+}  // namespace recoil::analysis

@@ -1,0 +1,18 @@
+// A minimal parallel loop on std::thread (DEPENDENCIES.md: 1.9x on 2 cores): items are
+// claimed in order from a shared counter and each writes only its own result slot, so the
+// results do not depend on the number of threads or on scheduling.
+#pragma once
+#include <cstddef>
+#include <functional>
+
+namespace recoil::analysis {
+
+/// Threads to use for `requested` (<= 0: all cores, at least 1).
+int thread_count(int requested);
+
+/// Runs body(i) for i in [0, n) on `threads` threads (the caller's thread is one of them).
+/// An exception thrown by body(i) stops the claiming of new items; after all threads have
+/// finished, the exception of the smallest such i is rethrown (deterministic).
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& body);
+
+}  // namespace recoil::analysis

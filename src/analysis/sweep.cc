@@ -1,0 +1,214 @@
+#include "analysis/sweep.h"
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "analysis/parallel.h"
+#include "common/error.h"
+#include "config/schema.h"
+#include "sim/simulator.h"
+
+namespace recoil::analysis {
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+model::Model build(const SweepOptions& o, const config::Config& c) {
+  return o.build_model ? o.build_model(c) : model::Model{c.params, {}};
+}
+
+// One simulated point: its metrics and traces, or the reason it failed.
+void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
+  try {
+    sim::Options so;
+    so.dt_out = o.dt_trace;
+    const sim::Result r = sim::simulate(build(o, c), so);
+    p.metrics = results::compute_metrics(c.params, r);
+    for (const auto& s : r.samples) {
+      p.t.push_back(s.t);
+      p.phi.push_back(s.x[0]);
+      p.x_r.push_back(s.x[1]);
+    }
+    p.ok = true;
+  } catch (const SimulationError& e) {
+    p.ok = false;
+    p.reason = e.what();
+  }
+}
+
+const config::Key& key_at(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  const config::Key* k = dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
+  if (!k) throw InputError("unknown key '" + path + "'");
+  return *k;
+}
+
+}  // namespace
+
+SweepAxis parse_vary(const std::string& text) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos)
+    throw InputError("--vary " + text + ": expected section.key=V1,V2,...");
+  SweepAxis a;
+  a.key = std::string(trim(std::string_view(text).substr(0, eq)));
+  const std::string_view list = std::string_view(text).substr(eq + 1);
+  for (size_t start = 0;;) {
+    const size_t end = list.find(',', start);
+    const std::string_view v = trim(list.substr(start, end - start));
+    if (v.empty()) throw InputError("--vary " + text + ": empty value in the list");
+    a.values.emplace_back(v);
+    if (end == std::string_view::npos) break;
+    start = end + 1;
+  }
+  return a;
+}
+
+SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_config, const SweepOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  SweepResult out;
+  if (axes.empty()) throw InputError("sweep: no --vary given");
+  size_t total = 1;
+  for (const auto& a : axes) {
+    for (const auto& k : out.keys)
+      if (k == a.key) throw InputError("--vary " + a.key + ": given twice");
+    out.keys.push_back(a.key);
+    total *= a.values.size();
+  }
+  if (total > 100000) throw InputError("sweep: " + std::to_string(total) + " points is too many (at most 100000)");
+
+  // Every point's configuration first, serially: a bad value is an input error before any run.
+  std::vector<config::Config> configs;
+  out.points.resize(total);
+  for (size_t i = 0; i < total; ++i) {
+    std::vector<std::string> sets;
+    size_t rest = i;
+    SweepPoint& p = out.points[i];
+    p.text.resize(axes.size());
+    for (size_t a = axes.size(); a-- > 0;) {
+      p.text[a] = axes[a].values[rest % axes[a].values.size()];
+      rest /= axes[a].values.size();
+    }
+    for (size_t a = 0; a < axes.size(); ++a) sets.push_back(axes[a].key + "=" + p.text[a]);
+    try {
+      configs.push_back(make_config(sets));
+    } catch (const InputError& e) {
+      throw InputError("--vary " + axes.front().key + (axes.size() > 1 ? " ..." : "") + ": " + e.what());
+    }
+    for (const auto& key : out.keys) {
+      const config::Key& k = key_at(key);
+      const auto v = k.get(configs.back());
+      if (!v || !std::holds_alternative<double>(*v))
+        throw InputError("--vary " + key + ": not a numeric key");
+      p.values.push_back(std::get<double>(*v));
+    }
+  }
+  out.shots = configs.empty() ? 0 : configs.front().params.shots;
+
+  out.threads = thread_count(o.threads);
+  std::mutex m;
+  size_t done = 0;
+  parallel_for(total, out.threads, [&](size_t i) {
+    run_point(configs[i], o, out.points[i]);
+    if (o.progress) {
+      std::lock_guard<std::mutex> lock(m);
+      o.progress(++done, total);
+    }
+  });
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+const std::vector<std::string>& sensitivity_metrics() {
+  static const std::vector<std::string> m{"phi_max", "x_r_max", "F_h_max", "t_battery", "drift"};
+  return m;
+}
+
+std::optional<double> study_metric(const results::RunMetrics& m, const std::string& name) {
+  if (name == "drift") return m.drift;
+  return results::metric_value(m.run, name);
+}
+
+SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, double rel_step) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  SensitivityResult out;
+  out.metrics = sensitivity_metrics();
+  out.rel_step = rel_step;
+  out.shots = c.params.shots;
+
+  // The parameters: real numbers of the model sections (not series, solver, study, ...).
+  std::vector<const config::Key*> keys;
+  for (const auto& k : config::schema())
+    if (k.kind == config::Kind::Number &&
+        (k.section == "pistol" || k.section == "spring" || k.section == "slide" ||
+         k.section == "hand" || k.section == "breech" || k.section.starts_with("effects.")))
+      keys.push_back(&k);
+
+  // Runs: the nominal one, then (low, high) per parameter; each writes its own slot.
+  struct Run {
+    std::optional<results::RunMetrics> metrics;
+    std::string failure;
+  };
+  std::vector<Run> runs(1 + 2 * keys.size());
+  std::vector<std::string> skip(keys.size());
+  parallel_for(runs.size(), thread_count(o.threads), [&](size_t i) {
+    config::Config ci = c;
+    if (i > 0) {
+      const config::Key& k = *keys[(i - 1) / 2];
+      const double v0 = std::get<double>(*k.get(c));
+      const double v = v0 * (i % 2 == 1 ? 1.0 - rel_step : 1.0 + rel_step);
+      if (v0 == 0.0) return;
+      k.set(ci, config::Value{v});
+      if (!k.rule.admits(v)) {
+        runs[i].failure = k.path() + " = " + config::format_number(v) + " " + k.rule.text();
+        return;
+      }
+      for (const auto& rule : config::cross_rules())
+        if (auto why = rule.check(ci)) {
+          runs[i].failure = rule.key + ": " + *why;
+          return;
+        }
+    }
+    try {
+      sim::Options so;
+      so.dt_out = 0.0;  // metrics only
+      runs[i].metrics = results::compute_metrics(ci.params, sim::simulate(build(o, ci), so));
+    } catch (const SimulationError& e) {
+      if (i == 0) throw;
+      runs[i].failure = e.what();
+    }
+  });
+
+  const auto& nominal = *runs[0].metrics;
+  for (const auto& name : out.metrics) out.nominal.push_back(study_metric(nominal, name));
+  const double dlog = std::log(1.0 + rel_step) - std::log(1.0 - rel_step);
+  for (size_t j = 0; j < keys.size(); ++j) {
+    SensitivityRow row;
+    row.key = keys[j]->path();
+    row.value = std::get<double>(*keys[j]->get(c));
+    const Run& lo = runs[1 + 2 * j];
+    const Run& hi = runs[2 + 2 * j];
+    if (row.value == 0.0) row.note = "nominal value is 0: no relative change";
+    else if (!lo.failure.empty()) row.note = "low setting: " + lo.failure;
+    else if (!hi.failure.empty()) row.note = "high setting: " + hi.failure;
+    for (size_t q = 0; q < out.metrics.size(); ++q) {
+      std::optional<double> ml, mh;
+      if (lo.metrics) ml = study_metric(*lo.metrics, out.metrics[q]);
+      if (hi.metrics) mh = study_metric(*hi.metrics, out.metrics[q]);
+      row.low.push_back(ml);
+      row.high.push_back(mh);
+      const auto m0 = out.nominal[q];
+      if (ml && mh && m0 && *m0 != 0.0) row.s.push_back((*mh - *ml) / (*m0 * dlog));
+      else row.s.push_back(std::nullopt);
+    }
+    out.rows.push_back(std::move(row));
+  }
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return out;
+}
+
+}  // namespace recoil::analysis

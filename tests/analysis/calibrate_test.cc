@@ -1,0 +1,160 @@
+// Calibration recovers known coefficients from synthetic data made with perturbed
+// coefficients, a tighter tolerance and seeded noise (the tests).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "analysis/calibrate.h"
+#include "common/error.h"
+#include "synth.h"
+
+using namespace recoil;
+using analysis::CalibrationOptions;
+using analysis::Experiment;
+
+namespace {
+
+// The truth: each fitted coefficient off its default by a known factor.
+const std::vector<std::string> kTruth{"slide.k_c1=6.5e7", "slide.b_c1=1100", "hand.b_hx=260",
+                                      "hand.k_hphi=14",   "hand.b_hphi=0.65"};
+const std::map<std::string, double> kTrueValue{{"slide.k_c1", 6.5e7}, {"slide.b_c1", 1100},
+                                               {"hand.b_hx", 260},    {"hand.k_hphi", 14},
+                                               {"hand.b_hphi", 0.65}};
+
+Experiment experiment(const config::Measurement& m) { return {config::load_default(m.sets), m}; }
+
+CalibrationOptions options() {
+  CalibrationOptions o;
+  o.fit = {"slide.k_c1", "slide.b_c1", "hand.b_hx", "hand.k_hphi", "hand.b_hphi"};
+  return o;
+}
+
+void expect_recovered(const analysis::CalibrationResult& r) {
+  ASSERT_TRUE(r.converged) << r.reason;
+  for (const auto& p : r.params) {
+    const double truth = kTrueValue.at(p.key);
+    ASSERT_TRUE(p.lo95 && p.hi95) << p.key;
+    EXPECT_LE(*p.lo95, truth) << p.key << " = " << p.value;
+    EXPECT_GE(*p.hi95, truth) << p.key << " = " << p.value;
+    EXPECT_NEAR(p.value / truth, 1.0, 0.05) << p.key;
+    EXPECT_FALSE(p.at_bound) << p.key;
+  }
+  // The noise level is reached: residuals of ~1 sigma, on every channel.
+  EXPECT_NEAR(r.nrmse, 1.0, 0.05);
+  for (const auto& c : r.channels) EXPECT_NEAR(c.nrmse, 1.0, 0.1) << c.channel;
+  EXPECT_LT(r.cost, r.start_cost);
+}
+
+}  // namespace
+
+TEST(Calibrate, RecoversPerturbedCoefficientsFromNoisyData) {
+  testdata::SynthSpec s;
+  s.truth_sets = kTruth;
+  const auto m = testdata::synthesize(s);
+  const auto r = analysis::calibrate({experiment(m)}, options());
+  expect_recovered(r);
+  EXPECT_EQ(r.singular_values.size(), 5u);
+  EXPECT_TRUE(r.unidentifiable.empty());
+  EXPECT_EQ(r.files.size(), 1u);
+  EXPECT_FALSE(r.files[0].bullet_exits.empty());
+  EXPECT_EQ(r.files[0].model_values.size(), 4u);
+}
+
+TEST(Calibrate, FitsTwoLoadsJointly) {
+  testdata::SynthSpec light, heavy;
+  light.truth_sets = heavy.truth_sets = kTruth;
+  light.file_sets = {"breech.P_max=7 kN"};
+  heavy.file_sets = {"breech.P_max=10 kN"};
+  heavy.seed = 2;
+  const auto a = testdata::synthesize(light), b = testdata::synthesize(heavy);
+  const auto r = analysis::calibrate({experiment(a), experiment(b)}, options());
+  expect_recovered(r);
+  ASSERT_EQ(r.files.size(), 2u);
+  for (const auto& f : r.files) EXPECT_NEAR(f.nrmse, 1.0, 0.1) << f.name;
+}
+
+// The measurement behind the default solver: both reach the same optimum; the own projected
+// LM needs fewer Jacobians (the cost of a fit: one simulation per parameter each).
+TEST(Calibrate, OwnAndEigenSolversAgree) {
+  testdata::SynthSpec s;
+  s.truth_sets = kTruth;
+  s.t_end = 0.03;
+  const auto m = testdata::synthesize(s);
+  auto o = options();
+  const auto own = analysis::calibrate({experiment(m)}, o);
+  o.solver.solver = analysis::Solver::Eigen;
+  const auto eig = analysis::calibrate({experiment(m)}, o);
+  ASSERT_TRUE(own.converged) << own.reason;
+  ASSERT_TRUE(eig.converged) << eig.reason;
+  EXPECT_NEAR(own.cost / eig.cost, 1.0, 1e-4);
+  for (size_t j = 0; j < own.params.size(); ++j)
+    EXPECT_NEAR(own.params[j].value / eig.params[j].value, 1.0, 1e-3) << own.params[j].key;
+  EXPECT_LE(own.jacobians, eig.jacobians);
+  std::printf("[ solvers  ] own: %d iterations, %d evaluations, %d Jacobians, %.2f s; eigen: %d "
+              "iterations, %d evaluations, %d Jacobians, %.2f s\n",
+              own.iterations, own.evaluations, own.jacobians, own.wall_time_s, eig.iterations,
+              eig.evaluations, eig.jacobians, eig.wall_time_s);
+}
+
+TEST(Calibrate, RecoversASensorLagAsATimeOffset) {
+  testdata::SynthSpec s;
+  s.truth_sets = {"hand.b_hx=260"};
+  s.lag = 20e-6;
+  s.t_end = 0.03;
+  const auto m = testdata::synthesize(s);
+  auto o = options();
+  o.fit = {"hand.b_hx"};
+  o.fit_time_offset = true;
+  const auto r = analysis::calibrate({experiment(m)}, o);
+  ASSERT_TRUE(r.converged) << r.reason;
+  ASSERT_TRUE(r.files[0].time_offset && r.files[0].time_offset_ci95);
+  // The model is read `offset` later than the file's clock: a lagging sensor gives -lag.
+  EXPECT_NEAR(*r.files[0].time_offset, -s.lag, *r.files[0].time_offset_ci95);
+  EXPECT_LT(*r.files[0].time_offset_ci95, 2e-6);
+  EXPECT_NEAR(r.params[0].value / 260.0, 1.0, 0.05);
+  EXPECT_NEAR(r.nrmse, 1.0, 0.05);
+}
+
+TEST(Calibrate, NamesTheDirectionsTheDataCannotPinDown) {
+  // A 2 ms window ends long before the hand's slow horizontal spring matters: k_hx stays unknown.
+  testdata::SynthSpec s;
+  s.t_end = 0.002;
+  const auto m = testdata::synthesize(s);
+  auto o = options();
+  o.fit = {"hand.k_hx", "hand.b_hx"};
+  const auto r = analysis::calibrate({experiment(m)}, o);
+  ASSERT_FALSE(r.unidentifiable.empty());
+  EXPECT_EQ(r.unidentifiable.front().components.front().first, "hand.k_hx");
+}
+
+TEST(Calibrate, RejectsBadFitKeys) {
+  EXPECT_EQ(analysis::resolve_fit_keys({"k_c1", "hand.b_hx"}),
+            (std::vector<std::string>{"slide.k_c1", "hand.b_hx"}));
+  auto message = [](std::vector<std::string> keys) {
+    try {
+      analysis::resolve_fit_keys(keys);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message({"k_hz"}), "--fit k_hz: unknown key, did you mean 'hand.k_hx'?");
+  EXPECT_EQ(message({"series.shots"}),
+            "--fit series.shots: series.shots cannot be fitted (only real-valued model parameters can)");
+  EXPECT_EQ(message({"k_c1", "slide.k_c1"}), "--fit slide.k_c1: given twice");
+}
+
+TEST(Calibrate, RejectsAFileThatSetsAFittedKey) {
+  testdata::SynthSpec s;
+  s.t_end = 0.002;
+  auto m = testdata::synthesize(s);
+  m.sets = {"hand.b_hx=300"};
+  m.set_lines = {2};
+  auto o = options();
+  try {
+    analysis::calibrate({experiment(m)}, o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "synth-1.csv:2: set: hand.b_hx is fitted (--fit), so a file may not set it");
+  }
+}

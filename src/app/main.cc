@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
   // One line per command; each lives in src/app/cmd_<name>.cc.
   std::vector<app::Command> commands{
       app::register_simulate(cli, command),
+      app::register_calibrate(cli, command),
+      app::register_sweep(cli, command),
+      app::register_report(cli, command),
   };
 
   try {

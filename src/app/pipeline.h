@@ -42,3 +42,12 @@ struct SimulateArgs {
 int simulate(const SimulateArgs& a);
 
 }  // namespace recoil::app
+
+namespace recoil::app {
+
+/// Writes the report of one configuration to `out_dir`/<name>/ (written aside, renamed into
+/// place). Throws InputError, SimulationError (the configuration's own run failed; study
+/// variants that fail are shown as failed), OutputError.
+void write_report(const config::Config& c, const std::string& out_dir, const std::string& command);
+
+}  // namespace recoil::app

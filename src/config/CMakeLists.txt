@@ -6,8 +6,9 @@ set(embedded_cc ${CMAKE_CURRENT_BINARY_DIR}/embedded_default.cc)
 add_custom_command(
   OUTPUT ${embedded_cc}
   COMMAND ${CMAKE_COMMAND} -DINPUT=${default_toml} -DOUTPUT=${embedded_cc}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
-  DEPENDS ${default_toml} ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
+          -DHEADER=config/loader.h -DNAMESPACE=recoil::config -DFUNCTION=default_config_text
+          -DDELIMITER=p64_toml -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${default_toml} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
   COMMENT "Embedding reports/p64.toml"
   VERBATIM)
 

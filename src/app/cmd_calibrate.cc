@@ -1,0 +1,228 @@
+// recoil calibrate CONFIG --data FILE.csv [--data ...] [--fit K1,K2,...] [-o DIR]
+// Fits the model to measurement files (analysis/calibrate.h) and writes calibration.json,
+// calibrated.toml and the fit plot (the paper's Fig. 7) to DIR, which appears whole.
+// A fit that does not converge still writes its outputs, says so, and exits 3.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "analysis/calibrate.h"
+#include "app/commands.h"
+#include "app/output_dir.h"
+#include "app/pipeline.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "config/schema.h"
+#include "config/toml_writer.h"
+#include "render/plot/writers.h"
+#include "results/output.h"
+
+namespace recoil::app {
+namespace {
+
+struct CalibrateArgs {
+  std::string config;
+  std::vector<std::string> data, sets;
+  std::string fit;  // "K1,K2,..."; empty: the default set
+  bool time_offset = false;
+  std::string solver = "own";
+  int max_iterations = 60;
+  int jobs = 0;
+  std::string out_dir = "calibration";
+  std::string command;
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  for (size_t start = 0;;) {
+    const size_t end = s.find(',', start);
+    out.push_back(s.substr(start, end - start));
+    if (end == std::string::npos) return out;
+    start = end + 1;
+  }
+}
+
+using Json = nlohmann::ordered_json;
+
+Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
+  Json j;
+  j["run"] = meta;
+  Json params = Json::object(), ci = Json::object(), start = Json::object(), bounds = Json::object();
+  for (const auto& p : r.params) {
+    params[p.key] = p.value;
+    ci[p.key] = p.lo95 ? Json::array({*p.lo95, *p.hi95}) : Json(nullptr);
+    start[p.key] = p.start;
+    bounds[p.key] = {{"lower", p.lower}, {"upper", p.upper}, {"log_space", p.log_space}, {"at_bound", p.at_bound}};
+  }
+  j["params"] = params;
+  j["ci95"] = ci;
+  j["start"] = start;
+  j["bounds"] = bounds;
+  Json nrmse = Json::object();
+  for (const auto& c : r.channels) nrmse[c.channel] = results::number_or_null(c.nrmse);
+  j["nrmse"] = nrmse;
+  j["nrmse_total"] = results::number_or_null(r.nrmse);
+  Json files = Json::array();
+  for (const auto& f : r.files) {
+    Json ch = Json::object(), sigma = Json::object();
+    for (const auto& c : f.channels) {
+      ch[c.channel] = results::number_or_null(c.nrmse);
+      sigma[c.channel] = {{"value", c.sigma}, {"source", c.sigma_given ? "file" : "default: 1 % of the channel's range"}};
+    }
+    Json file{{"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
+    file["time_offset"] = results::number_or_null(f.time_offset);
+    file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
+    files.push_back(file);
+  }
+  j["files"] = files;
+  j["singular_values"] = r.singular_values;
+  Json dirs = Json::array();
+  for (const auto& d : r.unidentifiable) {
+    Json comp = Json::object();
+    for (const auto& [k, w] : d.components) comp[k] = w;
+    dirs.push_back({{"singular_value", d.singular_value}, {"components", comp}});
+  }
+  j["unidentifiable"] = dirs;
+  j["iterations"] = r.iterations;
+  j["evaluations"] = r.evaluations;
+  j["jacobians"] = r.jacobians;
+  j["cost"] = r.cost;
+  j["start_cost"] = r.start_cost;
+  j["residuals"] = r.residuals;
+  j["converged"] = r.converged;
+  j["reason"] = r.reason;
+  j["solver"] = r.solver;
+  j["wall_time_s"] = r.wall_time_s;
+  return j;
+}
+
+// Every k-th point, so that a long record stays legible (markers) and light (lines).
+std::vector<double> thin(const std::vector<double>& v, size_t most) {
+  const size_t k = std::max<size_t>(1, (v.size() + most - 1) / most);
+  std::vector<double> out;
+  for (size_t i = 0; i < v.size(); i += k) out.push_back(v[i]);
+  return out;
+}
+
+// The paper's Fig. 7: per channel, measured markers over the model line, bullet exit marked.
+plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analysis::CalibrationResult& r) {
+  plot::Figure fig;
+  fig.title = "Calibration: measured (markers) and fitted model (lines)";
+  fig.caption = "nrmse in noise units (1 = fitted to the noise); " + r.reason;
+  for (const auto& ch : config::measurement_channels()) {
+    plot::XYPanel panel;
+    panel.x = {"t", units::Dim::Time, {}, {}};
+    panel.y = {std::string(ch.name), ch.dim, {}, {}};
+    for (size_t f = 0; f < e.size(); ++f) {
+      const int c = e[f].data.column(ch.name);
+      if (c < 0) continue;
+      const auto& ff = r.files[f];
+      const std::string tag = e.size() > 1 ? ff.name + " " : "";
+      plot::Series measured{tag + "measured", thin(e[f].data.t, 400), thin(e[f].data.values[c], 400),
+                            plot::SeriesStyle::Markers, static_cast<int>(2 * f), 1.0, false};
+      // The model line over the data's window only.
+      std::vector<double> mt, mv;
+      for (size_t i = 0; i < ff.model_t.size(); ++i)
+        if (ff.model_t[i] >= e[f].data.t.front() && ff.model_t[i] <= e[f].data.t.back())
+          mt.push_back(ff.model_t[i]), mv.push_back(ff.model_values[c][i]);
+      plot::Series model{tag + "model", thin(mt, 4000), thin(mv, 4000), plot::SeriesStyle::Line,
+                         static_cast<int>(2 * f + 1), 1.4, false};
+      panel.series.push_back(std::move(measured));
+      panel.series.push_back(std::move(model));
+      if (panel.markers.empty())
+        for (double t : ff.bullet_exits)
+          if (t >= e[f].data.t.front() && t <= e[f].data.t.back()) panel.markers.push_back({t, "bullet exit"});
+      panel.title += (panel.title.empty() ? std::string(ch.name) + ": nrmse " : ", ") +
+                     config::format_number(std::round(ff.channels[c].nrmse * 100) / 100);
+    }
+    if (!panel.series.empty()) fig.panels.emplace_back(std::move(panel));
+  }
+  fig.columns = fig.panels.size() > 1 ? 2 : 1;
+  return fig;
+}
+
+int calibrate(const CalibrateArgs& a) {
+  const config::Config base = load(a.config, a.sets);
+
+  // Each file is its own experiment: the base configuration with the file's "# set:" lines.
+  std::vector<analysis::Experiment> experiments;
+  for (const auto& path : a.data) {
+    config::Measurement m = config::read_measurement(path);
+    auto sets = a.sets;
+    sets.insert(sets.end(), m.sets.begin(), m.sets.end());
+    config::Config c;
+    try {
+      c = load(a.config, sets);
+    } catch (const InputError& e) {
+      throw InputError(path + ": in its '# set:' lines: " + e.what());
+    }
+    experiments.push_back({std::move(c), std::move(m)});
+  }
+
+  analysis::CalibrationOptions o;
+  if (!a.fit.empty()) o.fit = split_list(a.fit);
+  o.fit = analysis::resolve_fit_keys(o.fit);
+  o.fit_time_offset = a.time_offset;
+  o.threads = a.jobs;
+  o.solver.max_iterations = a.max_iterations;
+  o.solver.solver = a.solver == "eigen" ? analysis::Solver::Eigen : analysis::Solver::Own;
+  o.build_model = build_model;
+  if (isatty(STDERR_FILENO))
+    o.solver.progress = [](int it, double cost, double) {
+      std::fprintf(stderr, "\rrecoil: calibrate: iteration %d, cost %.6g   ", it, cost);
+    };
+
+  const auto r = analysis::calibrate(experiments, o);
+  if (isatty(STDERR_FILENO)) std::fprintf(stderr, "\n");
+  for (const auto& f : r.files)
+    for (const auto& c : f.channels)
+      if (!c.sigma_given)
+        std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
+                     f.name.c_str(), c.channel.c_str(), config::format_number(c.sigma).c_str());
+
+  // Outputs, whole or not at all; also for a fit that did not converge (the best point).
+  StagedDirectory out(a.out_dir);
+  const config::Config fitted = analysis::apply_fit(base, r);
+  files::write_atomic(out.path("calibration.json"), calibration_json(r, run_meta(base, a.command)).dump(2) + "\n");
+  files::write_atomic(out.path("calibrated.toml"), config::to_toml(fitted));
+  const plot::Figure fig = fit_figure(experiments, r);
+  const double rows = static_cast<double>((fig.panels.size() + 1) / 2);
+  const double w_pt = 720, h_pt = 80 + 190 * rows;
+  plot::write_png(fig, out.path("fit.png"), static_cast<int>(2 * w_pt), static_cast<int>(2 * h_pt), 2.0);
+  plot::write_pdf(fig, out.path("fit.pdf"), w_pt, h_pt);
+  out.commit();
+
+  if (!r.converged) {
+    std::string best;
+    for (const auto& p : r.params) best += (best.empty() ? "" : ", ") + p.key + " = " + config::format_number(p.value);
+    std::fprintf(stderr, "recoil: calibration did not converge: %s; best point found (cost %s): %s; written to %s\n",
+                 r.reason.c_str(), config::format_number(r.cost).c_str(), best.c_str(), a.out_dir.c_str());
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command register_calibrate(CLI::App& cli, const std::string& command_line) {
+  auto a = std::make_shared<CalibrateArgs>();
+  a->command = command_line;
+  auto* sub = cli.add_subcommand("calibrate", "fit model parameters to measurement files (output error, Levenberg-Marquardt)");
+  sub->add_option("config", a->config, "configuration TOML (the start point and everything not fitted)")->required();
+  sub->add_option("--data", a->data, "measurement file (CSV, see INTERFACE.md); repeat to fit several jointly")->required();
+  sub->add_option("--fit", a->fit,
+                  "keys to fit, comma-separated (default: k_c1,b_c1,b_c2,k_hx,k_hy,k_hphi,b_hx,b_hy,b_hphi)");
+  sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
+  sub->add_flag("--time-offset", a->time_offset, "also fit one time offset per file (bounded to +-50 us)");
+  sub->add_option("--solver", a->solver, "least-squares solver: own (projected LM, default) or eigen")
+      ->check(CLI::IsMember({"own", "eigen"}));
+  sub->add_option("--max-iterations", a->max_iterations, "Jacobian evaluations at most (default 60)")
+      ->check(CLI::Range(1, 10000));
+  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
+  sub->add_option("-o,--output", a->out_dir, "output directory (default ./calibration)");
+  return {sub, [a] { return calibrate(*a); }};
+}
+
+}  // namespace recoil::app

@@ -1,0 +1,567 @@
+#include "report/build.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "config/schema.h"
+#include "model/dynamics.h"
+#include "report/format.h"
+#include "results/phases.h"
+
+namespace recoil::report {
+namespace {
+
+using units::Dim;
+
+Cell num(const std::string& s) { return {s, Tone::Number}; }
+Cell text(const std::string& s) { return {s, Tone::Plain}; }
+Cell verdict(bool ok, const char* yes = "holds", const char* no = "does not hold") {
+  return {ok ? yes : no, ok ? Tone::Pass : Tone::Fail};
+}
+std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
+std::string with_unit(const std::string& name, Dim d) { return units::label(name, d); }
+
+// A channel of a sample, SI.
+using Channel = std::function<double(const model::Params&, const sim::Sample&)>;
+struct ChannelDef {
+  std::string name;
+  Dim dim;
+  Channel get;
+};
+const std::vector<ChannelDef>& channels() {
+  static const std::vector<ChannelDef> c{
+      {"phi", Dim::Angle, [](const model::Params&, const sim::Sample& s) { return s.x[0]; }},
+      {"x_r", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[1]; }},
+      {"y_r", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[2]; }},
+      {"s", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[3]; }},
+      {"x_s", Dim::Length, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).x_s; }},
+      {"F_h", Dim::Force, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).F_h; }},
+      {"F_v", Dim::Force, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).F_v; }},
+      {"M_h", Dim::Torque, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).M_h; }},
+      {"P_s", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.P_s; }},
+      {"Q", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.Q; }},
+  };
+  return c;
+}
+const ChannelDef& channel(const std::string& name) {
+  for (const auto& c : channels())
+    if (c.name == name) return c;
+  return channels().front();
+}
+
+// Samples of [t0, t1], thinned to at most ~n points (plots need no more than the pixels).
+plot::Series series_of(const model::Params& p, const sim::Result& r, const std::string& ch, double t0,
+                       double t1, const std::string& label, size_t n = 3000) {
+  plot::Series s;
+  s.label = label;
+  size_t count = 0;
+  for (const auto& smp : r.samples) count += smp.t >= t0 && smp.t <= t1;
+  const size_t stride = std::max<size_t>(1, count / n);
+  size_t i = 0;
+  const auto& get = channel(ch).get;
+  for (const auto& smp : r.samples) {
+    if (smp.t < t0 || smp.t > t1) continue;
+    if (i++ % stride) continue;
+    s.x.push_back(smp.t);
+    s.y.push_back(get(p, smp));
+  }
+  return s;
+}
+
+const sim::Event* first_event(const sim::Result& r, const std::string& type, int shot = 0) {
+  for (const auto& e : r.events)
+    if (e.type == type && e.shot == shot) return &e;
+  return nullptr;
+}
+
+std::vector<plot::EventMarker> cycle_markers(const sim::Result& r, double t1) {
+  std::vector<plot::EventMarker> m;
+  const std::pair<const char*, const char*> kinds[] = {
+      {"bullet_exit", "bullet exit"}, {"backstop_contact", "backstop"}, {"battery", "in battery"}};
+  for (const auto& [type, label] : kinds)
+    if (const auto* e = first_event(r, type); e && e->t <= t1) m.push_back({e->t, label});
+  return m;
+}
+
+std::vector<plot::Span> phase_spans(const sim::Result& r, double t_end, double t1) {
+  std::vector<plot::Span> out;
+  for (const auto& ph : results::phases(r, t_end))
+    if (ph.shot == 0 && ph.t0 < t1)
+      out.push_back({ph.t0, std::min(ph.t1, t1), results::phase_label(ph.name), -1});
+  return out;
+}
+
+plot::XYPanel time_panel(const std::string& title, const std::string& ch, double t0, double t1) {
+  plot::XYPanel p;
+  p.title = title;
+  p.x = {"t", Dim::Time, t0, t1};
+  p.y = {ch, channel(ch).dim, {}, {}};
+  return p;
+}
+
+// The first shot's cycle: from the shot to well after the return to battery.
+double cycle_window(const sim::Result& r, double t_end) {
+  double w = 0.03;
+  if (const auto* b = first_event(r, "battery")) w = std::max(w, 1.6 * b->t);
+  return std::min(w, t_end);
+}
+
+double run_end(const config::Config& c) { return c.params.shots * c.params.interval; }
+
+Figure make_figure(const std::string& id, const std::string& title, const std::string& caption,
+                   plot::Figure spec, double aspect) {
+  return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
+}
+
+// --- 1. Title block and 2. Summary -------------------------------------------------------
+
+std::optional<double> limit_of(const config::Config& c, const std::string& metric) {
+  for (const auto& l : c.limits)
+    if (l.metric == metric) return l.value;
+  return std::nullopt;
+}
+
+Section summary_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& m = in.main_metrics->run;
+  Section s{"summary", "2. Summary", {}};
+  s.blocks.push_back(Paragraph{
+      "Metrics of the configuration as given (" + std::to_string(c.params.shots) +
+      (c.params.shots == 1 ? " shot" : " shots") +
+      "), in display units. Peak values are measured from the pre-shot state; hand loads are the "
+      "largest magnitudes. Design limits come from the [limits] section of the configuration."});
+  Table t;
+  t.header = {"metric", "meaning", "value", "unit", "limit", "status"};
+  t.widths = {1.2, 3.6, 1.0, 0.7, 0.9, 0.9};
+  bool any_fail = false;
+  for (const auto& info : results::metric_table()) {
+    const auto v = results::metric_value(m, info.name);
+    const auto lim = limit_of(c, std::string(info.name));
+    Cell status = {"", Tone::Muted};
+    if (lim && v) {
+      const bool ok = std::abs(*v) <= *lim;
+      any_fail |= !ok;
+      status = verdict(ok, "pass", "fail");
+    } else if (lim) {
+      status = {"no value", Tone::Muted};
+    }
+    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)),
+                      num(format_display(v, info.dim)), text(unit_of(info.dim)),
+                      num(lim ? format_display(*lim, info.dim) : "-"), status});
+  }
+  s.blocks.push_back(t);
+  if (!c.limits.empty())
+    s.blocks.push_back(Paragraph{any_fail ? "At least one design limit is exceeded (marked fail)."
+                                          : "Every design limit of the configuration is met."});
+  return s;
+}
+
+// --- 3. Configuration --------------------------------------------------------------------
+
+std::string value_text(const config::Value& v, Dim d) {
+  if (const auto* s = std::get_if<std::string>(&v)) return *s;
+  if (const auto* x = std::get_if<double>(&v)) return format_display(*x, d, 6);
+  const auto& list = std::get<std::vector<double>>(v);
+  std::string out;
+  for (size_t i = 0; i < list.size(); ++i) out += (i ? ", " : "") + format_display(list[i], d, 6);
+  return out;
+}
+
+Section config_section(const Inputs& in) {
+  const auto& c = *in.config;
+  Section s{"configuration", "3. Configuration", {}};
+  s.blocks.push_back(Paragraph{
+      "Every parameter of the model with its value in display units. \"origin\" says where a value "
+      "comes from: the estimate or source of the embedded P-64 default (PARAMETERS.md), or \"user\" "
+      "with the place it was given (file and line, or a --set override)."});
+  Table t;
+  t.header = {"key", "meaning", "value", "unit", "origin"};
+  t.widths = {1.3, 2.6, 1.1, 0.9, 3.3};
+  for (const auto& key : config::schema()) {
+    if (key.section.rfind("limits", 0) == 0 || key.section == "report" || key.section == "study") continue;
+    const auto v = key.get ? key.get(c) : std::nullopt;
+    if (!v) continue;
+    const std::string path = key.path();
+    std::string origin = key.default_origin;
+    Tone tone = Tone::Muted;
+    if (auto it = c.provenance.find(path); it != c.provenance.end() && it->second.origin != config::Origin::Default) {
+      origin = "user (" + it->second.where + ")";
+      tone = Tone::Plain;
+    }
+    const bool numeric = key.kind == config::Kind::Number || key.kind == config::Kind::Integer ||
+                         key.kind == config::Kind::NumberList;
+    t.rows.push_back({text(path), text(key.meaning), numeric ? num(value_text(*v, key.dim)) : text(value_text(*v, key.dim)),
+                      text(numeric ? unit_of(key.dim) : ""), {origin, tone}});
+  }
+  s.blocks.push_back(t);
+  return s;
+}
+
+// --- 4. Time histories -------------------------------------------------------------------
+
+Section time_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& p = c.params;
+  const auto& r = *in.main;
+  const double t_end = run_end(c);
+  const double w = cycle_window(r, t_end);
+  Section s{"time-histories", "4. Time histories of the first shot", {}};
+
+  // The paper's Fig. 7: receiver and slide coordinates.
+  plot::Figure f1;
+  f1.columns = 2;
+  const std::pair<const char*, const char*> coords[] = {{"phi", "muzzle climb phi"},
+                                                        {"x_r", "receiver, rearward x_r"},
+                                                        {"y_r", "receiver, vertical y_r"},
+                                                        {"s", "slide travel s"},
+                                                        {"x_s", "slide, inertial x_s"},
+                                                        {"F_h", "horizontal hand force F_h"}};
+  for (const auto& [ch, title] : coords) {
+    auto panel = time_panel(title, ch, 0.0, w);
+    panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
+    panel.markers = cycle_markers(r, w);
+    panel.spans = phase_spans(r, t_end, w);
+    f1.panels.push_back(panel);
+  }
+  s.blocks.push_back(make_figure(
+      "time_histories", "Figure 1. Receiver and slide motion over the firing cycle",
+      "Coordinates of MODEL.md (x rearward, y up, phi > 0 muzzle up) against time, with the firing-cycle "
+      "phases shaded and the bullet exit, first backstop contact and return to battery marked (the paper's Fig. 7).",
+      f1, 0.95));
+
+  // The paper's Fig. 8: loads on the hand.
+  plot::Figure f2;
+  f2.columns = 1;
+  const std::pair<const char*, const char*> loads[] = {{"F_h", "horizontal force F_h"},
+                                                       {"F_v", "vertical force F_v (includes the weight)"},
+                                                       {"M_h", "torque M_h"}};
+  for (const auto& [ch, title] : loads) {
+    auto panel = time_panel(title, ch, 0.0, w);
+    panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
+    panel.markers = cycle_markers(r, w);
+    f2.panels.push_back(panel);
+  }
+  s.blocks.push_back(make_figure("hand_loads", "Figure 2. Force and torque on the hand",
+                                 "F_h = k_hx x_r + b_hx x_r', F_v = k_hy y_r + b_hy y_r', M_h = k_hphi phi + b_hphi phi' "
+                                 "(the paper's Fig. 8). Jumps mark the lock-up impact.",
+                                 f2, 0.85));
+
+  // Breech force and bore resistance, and the motion during the breech phase.
+  const double tb = std::min(t_end, std::max(2.0 * p.t_e, 1e-3));
+  plot::Figure f3;
+  f3.columns = 2;
+  auto pf = time_panel("breech force P_s and bore resistance Q", "P_s", 0.0, tb);
+  pf.y.name = "force";
+  pf.series.push_back(series_of(p, r, "P_s", 0.0, tb, "P_s"));
+  pf.series.push_back(series_of(p, r, "Q", 0.0, tb, "Q"));
+  pf.markers = cycle_markers(r, tb);
+  auto pm = time_panel("slide travel s in the breech phase", "s", 0.0, tb);
+  pm.series.push_back(series_of(p, r, "s", 0.0, tb, "s"));
+  pm.markers = cycle_markers(r, tb);
+  f3.panels = {pf, pm};
+  f3.shared_legend = false;
+  s.blocks.push_back(make_figure("breech", "Figure 3. Breech force and the breech phase",
+                                 "P_s acts on the slide, Q = kappa_Q P_s on the receiver; the nominal pulse ends at bullet exit.",
+                                 f3, 0.4));
+
+  // Phase timeline and event table.
+  Table ph;
+  ph.caption = "Phases of the first shot";
+  ph.header = {"phase", "start (ms)", "end (ms)", "duration (ms)"};
+  for (const auto& span : results::phases(r, t_end))
+    if (span.shot == 0)
+      ph.rows.push_back({text(results::phase_label(span.name)), num(format_display(span.t0, Dim::Time)),
+                         num(format_display(span.t1, Dim::Time)), num(format_display(span.t1 - span.t0, Dim::Time))});
+  s.blocks.push_back(ph);
+
+  Table ev;
+  ev.caption = "Events";
+  ev.header = {"event", "shot", "t (ms)", "s (mm)", "phi (deg)", "x_r (mm)"};
+  for (const auto& e : r.events) {
+    if (e.shot > 0 && c.params.shots > 4) continue;
+    const bool peak = e.type == "peak_climb";
+    ev.rows.push_back({text(results::phase_label(e.type)), num(std::to_string(e.shot + 1)),
+                       num(format_display(e.t, Dim::Time, 6)), num(peak ? "-" : format_display(e.x[3], Dim::Length)),
+                       num(format_display(e.x[0], Dim::Angle)), num(peak ? "-" : format_display(e.x[1], Dim::Length))});
+  }
+  s.blocks.push_back(ev);
+  return s;
+}
+
+// --- 5. Animation ------------------------------------------------------------------------
+
+Section animation_section(const Inputs& in) {
+  Section s{"animation", "5. Animation", {}};
+  s.blocks.push_back(Paragraph{
+      "Side view of the pistol over the firing cycle in slow motion: receiver with grip, slide moving by s, "
+      "recoil spring, the hand as spring-damper elements, the initial pose as a ghost and the muzzle's trace. " +
+      in.animation.note + "."});
+  s.blocks.push_back(in.animation);
+  return s;
+}
+
+// --- 6. Shot series ----------------------------------------------------------------------
+
+Section series_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& r = *in.series;
+  const auto& m = *in.series_metrics;
+  const auto& st = c.study;
+  model::Params p = c.params;
+  p.shots = st.shots;
+  p.interval = st.interval;
+  const double t_end = st.shots * st.interval;
+  Section s{"series", "6. Shot series", {}};
+  s.blocks.push_back(Paragraph{std::to_string(st.shots) + " shots, " + format_display(st.interval, Dim::Time) +
+                               " ms apart (the paper's series). The angular motion of each shot is damped out "
+                               "before the next one; the rearward receiver displacement is not, and drifts."});
+  plot::Figure f;
+  f.columns = 1;
+  for (const char* ch : {"phi", "x_r"}) {
+    auto panel = time_panel(std::string(ch) + " over the series", ch, 0.0, t_end);
+    panel.series.push_back(series_of(p, r, ch, 0.0, t_end, ""));
+    for (const auto& shot : r.shots) panel.markers.push_back({shot.t_shot, "shot " + std::to_string(shot.index + 1)});
+    f.panels.push_back(panel);
+  }
+  s.blocks.push_back(make_figure("series", "Figure 4. Shot series: recovery of phi and drift of x_r",
+                                 "Muzzle climb and receiver travel over the series, shots marked.", f, 0.6));
+  Table t;
+  t.header = {"shot", "x_r before (mm)", "phi before (deg)", "peak climb (deg)", "peak x_r (mm)", "F_h max (N)",
+              "back in battery (ms)"};
+  for (size_t k = 0; k < r.shots.size(); ++k) {
+    const auto& ms = m.shots[k];
+    t.rows.push_back({num(std::to_string(k + 1)), num(format_display(r.shots[k].before[1], Dim::Length)),
+                      num(format_display(r.shots[k].before[0], Dim::Angle)), num(format_display(ms.phi_max, Dim::Angle)),
+                      num(format_display(ms.x_r_max, Dim::Length)), num(format_display(ms.F_h_max, Dim::Force)),
+                      num(format_display(ms.t_battery, Dim::Time))});
+  }
+  s.blocks.push_back(t);
+  s.blocks.push_back(Paragraph{"Drift of x_r from the first to the last shot: " + format_display(m.drift, Dim::Length) +
+                               " mm."});
+  return s;
+}
+
+// --- 7. Parametric study -----------------------------------------------------------------
+
+Section study_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& st = c.study;
+  const double t_end = st.shots * st.interval;
+  Section s{"study", "7. Parametric study", {}};
+  s.blocks.push_back(Paragraph{
+      "Shot series of the study (" + std::to_string(st.shots) + " shots, " + format_display(st.interval, Dim::Time) +
+      " ms apart) with the breech force scaled and with other recoil spring rates (the paper's Fig. 9 and 10). "
+      "The variants are declared in the [study] section of the configuration."});
+  int fig = 5;
+  for (const char* group : {"breech force", "recoil spring"}) {
+    plot::Figure f;
+    f.columns = 2;
+    plot::XYPanel phi = time_panel("phi", "phi", 0.0, t_end), xr = time_panel("x_r", "x_r", 0.0, t_end);
+    for (const auto& v : in.variants) {
+      if (v.group != group || !v.result) continue;
+      model::Params p = c.params;
+      p.P_max = v.P_max;
+      p.k = v.k;
+      phi.series.push_back(series_of(p, *v.result, "phi", 0.0, t_end, v.label, 2000));
+      xr.series.push_back(series_of(p, *v.result, "x_r", 0.0, t_end, v.label, 2000));
+    }
+    f.panels = {phi, xr};
+    const bool breech = std::string(group) == "breech force";
+    s.blocks.push_back(make_figure(breech ? "study_breech" : "study_spring",
+                                   "Figure " + std::to_string(fig++) + ". Varying the " + group,
+                                   breech ? "Peak breech force P_max scaled; the paper's Fig. 9."
+                                          : "Recoil spring rate k varied; the paper's Fig. 10.",
+                                   f, 0.42));
+  }
+  Table t;
+  t.caption = "Metrics per variant";
+  t.header = {"variant", "P_max (N)", "k (N/m)", "peak climb (deg)", "peak x_r (mm)", "F_h max (N)",
+              "back in battery (ms)", "drift (mm)", "status"};
+  t.widths = {1.6, 0.9, 0.8, 0.9, 0.9, 0.9, 1.0, 0.8, 1.6};
+  for (const auto& v : in.variants) {
+    if (!v.result) {
+      t.rows.push_back({text(v.label), num(format_display(v.P_max, Dim::Force)), num(format_display(v.k, Dim::Stiffness)),
+                        num("-"), num("-"), num("-"), num("-"), num("-"), {v.failure, Tone::Fail}});
+      continue;
+    }
+    const auto& m = v.metrics;
+    t.rows.push_back({text(v.label), num(format_display(v.P_max, Dim::Force)), num(format_display(v.k, Dim::Stiffness)),
+                      num(format_display(m.run.phi_max, Dim::Angle)), num(format_display(m.run.x_r_max, Dim::Length)),
+                      num(format_display(m.run.F_h_max, Dim::Force)), num(format_display(m.run.t_battery, Dim::Time)),
+                      num(format_display(m.drift, Dim::Length)), {"ok", Tone::Pass}});
+  }
+  s.blocks.push_back(t);
+  return s;
+}
+
+// --- 8. Verification ---------------------------------------------------------------------
+
+Section verification_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& r = *in.main;
+  const auto& m = in.main_metrics->run;
+  Section s{"verification", "8. Verification", {}};
+
+  // Energy balance.
+  const auto& L = r.ledger.back().ledger;
+  double worst = 0;
+  for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+  const double e0 = r.ledger.front().ledger.kinetic + r.ledger.front().ledger.potential;
+  plot::Figure f;
+  f.columns = 2;
+  const double w = cycle_window(r, run_end(c));
+  plot::XYPanel flows = time_panel("energy flows", "E", 0.0, w);
+  flows.y.dim = Dim::Energy;
+  plot::XYPanel res = time_panel("balance residual", "residual", 0.0, w);
+  res.y.dim = Dim::Energy;
+  plot::Series work{"work in (P_s + Q)", {}, {}}, diss{"dissipated + lock-up", {}, {}}, mech{"T + V - (T + V)0", {}, {}},
+      resid{"residual", {}, {}};
+  for (const auto& pt : r.ledger) {
+    if (pt.t > w) break;
+    const auto& l = pt.ledger;
+    work.x.push_back(pt.t);
+    work.y.push_back(l.work_breech + l.work_bore + l.work_extra);
+    diss.x.push_back(pt.t);
+    diss.y.push_back(l.dissipated());
+    mech.x.push_back(pt.t);
+    mech.y.push_back(l.kinetic + l.potential - e0);
+    resid.x.push_back(pt.t);
+    resid.y.push_back(pt.residual);
+  }
+  flows.series = {work, diss, mech};
+  res.series = {resid};
+  f.panels = {flows, res};
+  f.shared_legend = false;
+  s.blocks.push_back(make_figure("energy", "Figure 7. Energy balance",
+                                 "Work done by the breech force and bore resistance against the energy stored (T + V) "
+                                 "and dissipated (hand and slide dampers, lock-up impact); the residual is the "
+                                 "integration error of the balance.",
+                                 f, 0.4));
+  Table et;
+  et.caption = "Energy ledger over the run (J)";
+  et.header = {"item", "energy (J)"};
+  const std::pair<const char*, double> items[] = {
+      {"work of the breech force P_s", L.work_breech},
+      {"work of the bore resistance Q", L.work_bore},
+      {"dissipated by the hand, horizontal", L.diss_hand_x},
+      {"dissipated by the hand, vertical", L.diss_hand_y},
+      {"dissipated by the hand, angular", L.diss_hand_phi},
+      {"dissipated by the backstop element", L.diss_backstop},
+      {"dissipated by the front-zone damper", L.diss_front},
+      {"lost in the lock-up impacts", L.loss_lock},
+      {"kinetic energy at the end", L.kinetic},
+      {"change of potential energy", L.potential - r.ledger.front().ledger.potential},
+      {"largest balance residual", worst},
+  };
+  for (const auto& [label, v] : items) et.rows.push_back({text(label), num(format_number(v, 5))});
+  et.rows.push_back({text("largest residual / work of P_s"), num(format_number(worst / std::max(1e-300, L.work_breech), 3))});
+  s.blocks.push_back(et);
+
+  Table sv;
+  sv.caption = "Solver";
+  sv.header = {"item", "value"};
+  sv.rows = {{text("method"), text("Dormand-Prince 5(4), Boost.Odeint, dense output, events by toms748")},
+             {text("relative tolerance rtol"), num(format_number(r.stats.rtol, 3))},
+             {text("absolute tolerance atol (fraction of each coordinate's scale)"), num(format_number(r.stats.atol, 3))},
+             {text("accepted steps"), num(std::to_string(r.stats.steps))},
+             {text("rejected steps"), num(std::to_string(r.stats.rejected))},
+             {text("right-hand-side evaluations"), num(std::to_string(r.stats.rhs_evaluations))},
+             {text("wall time of the run (ms)"), num(format_number(r.stats.wall_time_s * 1e3, 3))}};
+  s.blocks.push_back(sv);
+
+  // The paper's findings (its section 8), checked with this run's numbers.
+  Table ft;
+  ft.caption = "The paper's findings (sec. 8) checked with this configuration";
+  ft.header = {"finding", "measured", "verdict"};
+  ft.widths = {3.0, 3.6, 1.0};
+  const bool f1 = std::abs(m.x_r_exit) < 0.02 * m.x_r_max && std::abs(m.phi_exit) < 0.05 * m.phi_max;
+  ft.rows.push_back({text("At bullet exit the pistol displacements are negligible."),
+                     text("x_r " + format_display(m.x_r_exit, Dim::Length) + " mm of a peak " +
+                          format_display(m.x_r_max, Dim::Length) + " mm; phi " + format_display(m.phi_exit, Dim::Angle) +
+                          " deg of a peak " + format_display(m.phi_max, Dim::Angle) + " deg (limits: 2 % and 5 %)"),
+                     verdict(f1)});
+  const auto& sr = *in.series;
+  const auto& sm = *in.series_metrics;
+  double worst_phi = 0;
+  for (size_t k = 1; k < sr.shots.size(); ++k) worst_phi = std::max(worst_phi, std::abs(sr.shots[k].before[0] - sr.initial[0]));
+  const bool f2 = sr.shots.size() > 1 && worst_phi < 0.05 * sm.run.phi_max;
+  ft.rows.push_back({text("A break of " + format_display(c.study.interval, Dim::Time) +
+                          " ms almost completely damps out the angular motion."),
+                     text("largest phi left before a shot: " + format_display(worst_phi, Dim::Angle) + " deg, " +
+                          format_number(100 * worst_phi / std::max(1e-300, sm.run.phi_max), 2) + " % of the peak climb (limit 5 %)"),
+                     verdict(f2)});
+  bool grows = sm.x_r_before_shot.size() > 1;
+  for (size_t k = 1; k < sm.x_r_before_shot.size(); ++k) grows &= sm.x_r_before_shot[k] > sm.x_r_before_shot[k - 1];
+  std::string before;
+  for (size_t k = 0; k < sm.x_r_before_shot.size(); ++k)
+    before += (k ? ", " : "") + format_display(sm.x_r_before_shot[k], Dim::Length);
+  ft.rows.push_back({text("The longitudinal displacements accumulate over a series."),
+                     text("x_r before each shot: " + before + " mm"), verdict(grows)});
+  const Variant *lo = nullptr, *hi = nullptr;
+  for (const auto& v : in.variants)
+    if (v.group == "breech force" && v.result) {
+      if (!lo || v.P_max < lo->P_max) lo = &v;
+      if (!hi || v.P_max > hi->P_max) hi = &v;
+    }
+  if (lo && hi && hi->P_max > lo->P_max) {
+    const double el = std::log(hi->metrics.run.phi_max / lo->metrics.run.phi_max) / std::log(hi->P_max / lo->P_max);
+    const double ex = std::log(hi->metrics.run.x_r_max / lo->metrics.run.x_r_max) / std::log(hi->P_max / lo->P_max);
+    ft.rows.push_back({text("The breech force has a strong influence on the displacements."),
+                       text("elasticity of peak climb to P_max: " + format_number(el, 3) + ", of peak x_r: " +
+                            format_number(ex, 3) + " (strong: above 0.5)"),
+                       verdict(el > 0.5 && ex > 0.5)});
+  }
+  if (const auto* lock = first_event(r, "battery")) {
+    const auto& x = lock->x;
+    const double v_slide = x[5] + x[7] * std::cos(x[0]) - (c.params.b + x[3]) * std::sin(x[0]) * x[4] +
+                           c.params.a * std::cos(x[0]) * x[4];
+    const double v_rel = std::abs(x[7]);
+    const bool f5 = std::abs(v_slide) < 0.5 * v_rel;
+    ft.rows.push_back({text("The receiver hits an almost motionless slide at the end of the cycle."),
+                       text("at lock-up: slide speed " + format_number(std::abs(v_slide), 3) + " m/s in the inertial frame, " +
+                            "closing speed " + format_number(v_rel, 3) + " m/s (limit: half)"),
+                       verdict(f5)});
+  }
+  s.blocks.push_back(ft);
+  return s;
+}
+
+}  // namespace
+
+ReportModel build_report(const Inputs& in) {
+  const auto& c = *in.config;
+  ReportModel m;
+  m.name = c.name;
+  m.title = c.title;
+  m.title_block = {{"configuration", c.name},
+                   {"title", c.title},
+                   {"source", c.source_path.empty() ? "embedded default (reports/p64.toml)" : c.source_path},
+                   {"configuration hash", in.config_hash},
+                   {"program", "recoil " + in.version},
+                   {"date", in.date},
+                   {"command", in.command}};
+  for (const auto& set : c.sets) m.title_block.push_back({"override", "--set " + set});
+  m.downloads = {{"report.pdf", "PDF report"}, {"summary.json", "summary.json"}, {"timeseries.csv", "time series (CSV)"}};
+
+  Section intro{"about", "1. About this report", {}};
+  intro.blocks.push_back(Paragraph{
+      "Simulated recoil of a semi-automatic pistol with the 4-DOF planar model of \"Modeling and numerical "
+      "simulation of semi-automatic pistol dynamics\" (receiver x_r, y_r, phi; slide s; the hand as Kelvin-Voigt "
+      "elements; slide impacts as stiff rheological elements; the slide locking after counter-recoil), with the "
+      "paper's b3 misprint corrected and a recoil-spring preload F_0 (F_0 = 0 is the paper's model). Signs: x "
+      "points rearward (the direction of recoil), y up, phi > 0 is muzzle up (climb), s > 0 is slide travel "
+      "rearward from battery. The default parameters are estimates for the P-64 (see the origin column of "
+      "section 3), not measurements."});
+  m.sections.push_back(intro);
+  m.sections.push_back(summary_section(in));
+  m.sections.push_back(config_section(in));
+  m.sections.push_back(time_section(in));
+  m.sections.push_back(animation_section(in));
+  m.sections.push_back(series_section(in));
+  m.sections.push_back(study_section(in));
+  m.sections.push_back(verification_section(in));
+  return m;
+}
+
+}  // namespace recoil::report

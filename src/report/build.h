@@ -1,0 +1,42 @@
+// Builds the report model of one configuration from its simulated runs (INTERFACE.md,
+// "Outputs"; issue 4, "Content"). Pure: formats numbers and makes plot specs, writes nothing.
+#pragma once
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "report/report_model.h"
+#include "results/metrics.h"
+#include "sim/simulator.h"
+
+namespace recoil::report {
+
+/// One run of the parametric study.
+struct Variant {
+  std::string group;   ///< "breech force" or "recoil spring"
+  std::string label;   ///< legend text, e.g. "P_max x1.2"
+  double P_max = 0;    ///< (N)
+  double k = 0;        ///< (N/m)
+  std::optional<sim::Result> result;  ///< empty when the run failed
+  results::RunMetrics metrics;
+  std::string failure; ///< why it failed (e.g. out of battery)
+};
+
+struct Inputs {
+  const config::Config* config = nullptr;
+  const sim::Result* main = nullptr;            ///< the configuration as given
+  const results::RunMetrics* main_metrics = nullptr;
+  const sim::Result* series = nullptr;          ///< the study's shot series
+  const results::RunMetrics* series_metrics = nullptr;
+  std::vector<Variant> variants;
+  Animation animation;                          ///< frames already written
+  std::string version, date, command, config_hash;
+};
+
+ReportModel build_report(const Inputs& in);
+
+/// The figures' PNG size: 170 mm of A4 text width at 2x.
+inline constexpr int kFigureWidthPx = 1928;
+
+}  // namespace recoil::report

@@ -1,0 +1,89 @@
+#include "report/html.h"
+
+#include <kainjow/mustache.hpp>
+
+#include "common/error.h"
+#include "report/templates.h"
+
+namespace recoil::report {
+namespace {
+
+using kainjow::mustache::data;
+using kainjow::mustache::list;
+using kainjow::mustache::mustache;
+using kainjow::mustache::object;
+
+const char* tone_class(Tone t) {
+  switch (t) {
+    case Tone::Number: return "number";
+    case Tone::Pass: return "pass";
+    case Tone::Fail: return "fail";
+    case Tone::Muted: return "muted";
+    case Tone::Plain: break;
+  }
+  return "";
+}
+
+// One mustache object per block; exactly one of its keys (paragraph, table, figure,
+// animation) is set, which selects the template's section.
+struct BlockData {
+  data operator()(const Paragraph& p) const { return object{{"paragraph", object{{"text", p.text}}}}; }
+  data operator()(const Table& t) const {
+    list header;
+    for (const auto& h : t.header) header.push_back(h);
+    list rows;
+    for (const auto& r : t.rows) {
+      list cells;
+      for (const auto& c : r) cells.push_back(object{{"text", c.text}, {"tone", tone_class(c.tone)}});
+      rows.push_back(object{{"cells", cells}});
+    }
+    object o{{"header", header}, {"rows", rows}};
+    if (!t.caption.empty()) o["caption"] = t.caption;
+    return object{{"table", o}};
+  }
+  data operator()(const Figure& f) const {
+    return object{{"figure", object{{"id", f.id}, {"title", f.title}, {"caption", f.caption}, {"png", f.png}}}};
+  }
+  data operator()(const Animation& a) const {
+    list frames;
+    for (size_t i = 0; i < a.frames.size(); ++i)
+      frames.push_back(object{{"src", a.frames[i]}, {"label", i < a.labels.size() ? a.labels[i] : ""}});
+    object o{{"frames", frames},
+             {"first", a.frames.empty() ? "" : a.frames.front()},
+             {"first_label", a.labels.empty() ? "" : a.labels.front()},
+             {"last_index", std::to_string(a.frames.empty() ? 0 : a.frames.size() - 1)},
+             {"contact_sheet", a.contact_sheet},
+             {"note", a.note}};
+    return object{{"animation", o}};
+  }
+};
+
+}  // namespace
+
+std::string render_html(const ReportModel& m, const std::string& version) {
+  mustache tmpl{std::string(report_template())};
+  if (!tmpl.is_valid()) throw OutputError("report template: " + tmpl.error_message());
+  list title_block;
+  for (const auto& [label, value] : m.title_block) title_block.push_back(object{{"label", label}, {"value", value}});
+  list downloads;
+  for (const auto& [href, label] : m.downloads) downloads.push_back(object{{"href", href}, {"label", label}});
+  list sections;
+  for (const auto& s : m.sections) {
+    list blocks;
+    for (const auto& b : s.blocks) blocks.push_back(std::visit(BlockData{}, b));
+    sections.push_back(object{{"id", s.id}, {"title", s.title}, {"blocks", blocks}});
+  }
+  data d = object{{"title", m.title},
+                  {"version", version},
+                  {"title_block", title_block},
+                  {"downloads", downloads},
+                  {"sections", sections},
+                  {"footer", m.name},
+                  {"css", std::string(report_css())},
+                  {"player_js", std::string(player_js())}};
+  std::string out = tmpl.render(d);
+  if (!tmpl.is_valid()) throw OutputError("report template: " + tmpl.error_message());
+  return out;
+}
+
+}  // namespace recoil::report

@@ -1,0 +1,7 @@
+# End-to-end: `recoil report` and the report directory it promises.
+add_executable(report_test report_test.cc)
+target_link_libraries(report_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_report)
+target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
+target_compile_definitions(report_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(report_test recoil)
+gtest_discover_tests(report_test PROPERTIES TIMEOUT 300)

@@ -1,0 +1,135 @@
+// `recoil report`: the directory it promises, links that resolve, escaping, PDF numbers equal
+// to summary.json's, atomic replacement.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <regex>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.h"
+#include "report/format.h"
+#include "results/metrics.h"
+
+namespace fs = std::filesystem;
+using cli::run;
+using cli::TempDir;
+
+namespace {
+
+// One report shared by the tests of this file (it takes a few seconds to make).
+class Report : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    dir_->write("evil.toml",
+                "name = \"evil\"\ntitle = \"Test <script>alert(1)</script> & co\"\n"
+                "[limits]\nphi_max = \"3 deg\"\nF_h_max = \"2 kN\"\n[report]\nframes = 24\n");
+    result_ = new cli::Output(run("report evil.toml -o out", dir_->path));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete dir_;
+  }
+  static fs::path root() { return dir_->path / "out" / "evil"; }
+  static std::string pdftotext() {
+    auto r = cli::Output{};
+    const std::string cmd = "pdftotext -layout '" + (root() / "report.pdf").string() + "' '" +
+                            (dir_->path / "report.txt").string() + "'";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    return cli::slurp(dir_->path / "report.txt");
+  }
+  static TempDir* dir_;
+  static cli::Output* result_;
+};
+TempDir* Report::dir_ = nullptr;
+cli::Output* Report::result_ = nullptr;
+
+}  // namespace
+
+TEST_F(Report, WritesEveryFileItPromises) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  for (const char* f : {"index.html", "report.pdf", "summary.json", "timeseries.csv", "plots", "frames"})
+    EXPECT_TRUE(fs::exists(root() / f)) << f;
+  int frames = 0, plots = 0;
+  for (const auto& e : fs::directory_iterator(root() / "frames")) frames += e.path().extension() == ".png";
+  for (const auto& e : fs::directory_iterator(root() / "plots")) plots += e.path().extension() == ".png";
+  EXPECT_EQ(frames, 24);
+  EXPECT_GE(plots, 7);
+  // Nothing left aside.
+  for (const auto& e : fs::directory_iterator(dir_->path / "out"))
+    EXPECT_EQ(e.path().filename().string().rfind(".", 0), std::string::npos) << e.path();
+}
+
+TEST_F(Report, EveryLinkOfTheHtmlResolvesToAFileBesideIt) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string html = cli::slurp(root() / "index.html");
+  const std::regex attr(R"#((?:src|href|data-src)="([^"#][^"]*)")#");
+  int n = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator(); ++it) {
+    const std::string link = (*it)[1];
+    EXPECT_EQ(link.find("://"), std::string::npos) << "no network: " << link;
+    EXPECT_NE(link.front(), '/') << "relative links only: " << link;
+    EXPECT_TRUE(fs::exists(root() / link)) << link;
+    ++n;
+  }
+  EXPECT_GT(n, 30);
+}
+
+TEST_F(Report, EscapesTheConfigurationTitle) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string html = cli::slurp(root() / "index.html");
+  EXPECT_EQ(html.find("<script>alert(1)"), std::string::npos);
+  EXPECT_NE(html.find("&lt;script&gt;alert(1)&lt;/script&gt; &amp; co"), std::string::npos);
+}
+
+TEST_F(Report, PdfShowsTheSameMetricValuesAsSummaryJson) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const auto j = nlohmann::json::parse(cli::slurp(root() / "summary.json"));
+  const std::string text = pdftotext();
+  for (const auto& info : recoil::results::metric_table()) {
+    const auto& v = j["metrics"][std::string(info.name)];
+    if (v.is_null()) continue;
+    const std::string shown = recoil::report::format_display(v.get<double>(), info.dim);
+    EXPECT_NE(text.find(shown), std::string::npos) << info.name << " = " << shown;
+  }
+  EXPECT_NE(text.find("pass"), std::string::npos);  // F_h_max under 2 kN
+  EXPECT_NE(text.find("fail"), std::string::npos);  // phi_max over 3 deg
+}
+
+TEST_F(Report, PdfIsA4WithAPageCountInRange) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  TempDir t;
+  const std::string cmd = "pdfinfo '" + (root() / "report.pdf").string() + "' > '" + (t.path / "info").string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string info = cli::slurp(t.path / "info");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(info, m, std::regex(R"(Pages:\s+(\d+))")));
+  const int pages = std::stoi(m[1]);
+  EXPECT_GE(pages, 6);
+  EXPECT_LE(pages, 30);
+  EXPECT_NE(info.find("595.276 x 841.89"), std::string::npos) << info;
+}
+
+TEST_F(Report, AFailingRunLeavesTheEarlierReportIntact) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string before = cli::slurp(root() / "summary.json");
+  // Same name, but the series runs out of battery: the command fails with exit 3.
+  dir_->write("broken.toml", "name = \"evil\"\n[series]\nshots = 2\ninterval = 0.01\n");
+  auto r = run("report broken.toml -o out", dir_->path);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("out of battery"), std::string::npos) << r.err;
+  EXPECT_EQ(cli::slurp(root() / "summary.json"), before);
+  EXPECT_TRUE(fs::exists(root() / "report.pdf"));
+  for (const auto& e : fs::directory_iterator(dir_->path / "out"))
+    EXPECT_EQ(e.path().filename().string().rfind(".", 0), std::string::npos) << e.path();
+}
+
+TEST(ReportCommand, ABadConfigurationWritesNothing) {
+  TempDir d;
+  d.write("bad.toml", "[pistol]\nm_s = -1\n");
+  auto r = run("report bad.toml -o out", d.path);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(fs::exists(d.path / "out" / "bad"));
+}

@@ -1,0 +1,17 @@
+# Benchmarks and the work-precision table (bench/README.md). Not timed tests: nothing here
+# runs under ctest. Both executables land in ${PROJECT_BINARY_DIR}/bench (build/bench/).
+
+# Work-precision table of the integrator (accuracy and cost against the tolerance).
+add_executable(recoil_work_precision work_precision.cc)
+target_link_libraries(recoil_work_precision PRIVATE recoil_sim recoil_flags)
+target_compile_definitions(recoil_work_precision PRIVATE RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(recoil_work_precision PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# Google Benchmark timings of the simulation core (BM_OneShot, BM_FourShotSeries, ...).
+if(TARGET benchmark::benchmark)
+  add_executable(recoil_bench sim_bench.cc)
+  target_link_libraries(recoil_bench PRIVATE recoil_sim recoil_flags benchmark::benchmark)
+  set_target_properties(recoil_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+else()
+  message(STATUS "Google Benchmark not found (libbenchmark-dev): recoil_bench not built")
+endif()

@@ -2,13 +2,19 @@
 """Side by side: the scipy reference model (bench/scipy_model.py) against the C++ program.
 
 (a) times the Python model for one shot and for the 4-shot series at the C++ default
-    tolerance (reports/p64.toml [solver], else rtol = 1e-8), median of --runs runs;
-(b) runs build/recoil simulate (and build/bench/recoil_bench for timing, if built);
+    tolerance (reports/p64.toml [solver], else rtol = 1e-8), median of --runs runs, with
+    DOP853 (the reference's default) and with RK45 (Dormand-Prince 5(4), the C++ method);
+(b) runs build/recoil simulate (and build/bench/recoil_bench for timing, if built: the median
+    of --bench-reps repetitions of BM_OneShot and BM_FourShotSeries);
 (c) prints case, Python median ms, C++ median ms, ratio, RHS evaluations;
 (d) runs both at rtol 1e-10 and compares the trajectories on the common output grid:
     max |difference| / range per channel. Exit 1 if any channel differs by more than
     --fail-rel (1e-4) of its range, or if the C++ program fails. Exit 0 without C++.
 Run from the repository root:  /usr/bin/python3 bench/compare_scipy.py [--runs 5]
+The build tree is --build DIR, else $RECOIL_BUILD, else build/.
+Tolerance semantics differ slightly: the C++ atol is a fraction of each coordinate's scale
+(src/sim/simulator.h kScale: 0.1 rad, 0.01 m, 0.01 m, 0.03 m, 10 rad/s, 1 m/s, 1 m/s, 10 m/s),
+solve_ivp's atol here is the same number in SI units for every component.
 """
 
 import os
@@ -80,12 +86,12 @@ def check_config_against_defaults(cfg):
                       f"({ref[sec][key]})", file=sys.stderr)
 
 
-def time_python(shots, rtol, atol, runs):
+def time_python(shots, rtol, atol, runs, method="DOP853"):
     params = sm.default_params()
     walls, nfev = [], None
     for _ in range(runs):
         t0 = time.perf_counter()
-        r = sm.simulate(params, shots=shots, rtol=rtol, atol=atol, dt_out=1e-5)
+        r = sm.simulate(params, shots=shots, rtol=rtol, atol=atol, dt_out=1e-5, method=method)
         walls.append(time.perf_counter() - t0)
         nfev = r["nfev"]
     return statistics.median(walls) * 1e3, nfev
@@ -105,8 +111,8 @@ def run_cpp(exe, shots, rtol, atol, workdir, tag):
 
 def bench_cpp(bench_exe, runs):
     """Median real_time (ms) of BM_OneShot and BM_FourShotSeries, or {} on failure."""
-    cmd = [bench_exe, "--benchmark_format=json", "--benchmark_filter=BM_OneShot|BM_FourShotSeries",
-           f"--benchmark_repetitions={runs}"]
+    cmd = [bench_exe, "--benchmark_format=json", "--benchmark_filter=^(BM_OneShot|BM_FourShotSeries)$",
+           f"--benchmark_repetitions={runs}", "--benchmark_report_aggregates_only=true"]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         print(f"warning: {bench_exe} failed ({p.returncode}): {p.stderr.strip()[:300]}", file=sys.stderr)
@@ -183,7 +189,9 @@ def compare_events(py_events, summary):
 def main():
     ap = argparse.ArgumentParser(description="scipy reference vs. C++ recoil")
     ap.add_argument("--runs", type=int, default=5, help="timing runs (median)")
-    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--build", default=os.environ.get("RECOIL_BUILD", os.path.join(ROOT, "build")),
+                    help="build tree with recoil and bench/recoil_bench (default $RECOIL_BUILD, else build/)")
+    ap.add_argument("--bench-reps", type=int, default=10, help="recoil_bench repetitions (median)")
     ap.add_argument("--shots", type=int, default=4, help="shots of the series and the comparison")
     ap.add_argument("--fail-rel", type=float, default=1e-4)
     ap.add_argument("--keep", default=None, help="directory for the CSV/JSON files (default: temporary)")
@@ -194,6 +202,7 @@ def main():
     cases = [("one shot (0.25 s)", 1, "BM_OneShot"),
              (f"{args.shots}-shot series", args.shots, "BM_FourShotSeries")]
     py_t = {c[0]: time_python(c[1], rtol, atol, args.runs) for c in cases}
+    py_rk45 = {c[0]: time_python(c[1], rtol, atol, args.runs, method="RK45") for c in cases}
 
     exe = os.path.join(args.build, "recoil")
     bench_exe = os.path.join(args.build, "bench", "recoil_bench")
@@ -203,7 +212,7 @@ def main():
 
     cpp_t = {}
     if have_cpp:
-        bm = bench_cpp(bench_exe, args.runs) if os.path.isfile(bench_exe) else {}
+        bm = bench_cpp(bench_exe, args.bench_reps) if os.path.isfile(bench_exe) else {}
         for label, shots, bm_name in cases:
             walls, nfev = [], None
             for _ in range(1 if bm_name in bm else args.runs):
@@ -213,14 +222,15 @@ def main():
             src = "recoil_bench" if bm_name in bm else "summary wall_time_s"
             cpp_t[label] = (bm.get(bm_name, statistics.median(walls)), nfev, src)
 
-    print(f"\n{'case':22s} {'Python ms':>10s} {'C++ ms':>10s} {'ratio':>8s} {'RHS Python':>11s} {'RHS C++':>9s}  C++ timing")
+    print(f"\n{'case':22s} {'Python':7s} {'Python ms':>10s} {'C++ ms':>10s} {'ratio':>8s} {'RHS Python':>11s} {'RHS C++':>9s}  C++ timing")
     for label, _, _ in cases:
-        pm, pn = py_t[label]
-        if label in cpp_t:
-            cm, cn, src = cpp_t[label]
-            print(f"{label:22s} {pm:10.1f} {cm:10.3f} {pm / cm:8.1f} {pn:11d} {str(cn):>9s}  {src}")
-        else:
-            print(f"{label:22s} {pm:10.1f} {'-':>10s} {'-':>8s} {pn:11d} {'-':>9s}")
+        for meth, table in (("DOP853", py_t), ("RK45", py_rk45)):
+            pm, pn = table[label]
+            if label in cpp_t:
+                cm, cn, src = cpp_t[label]
+                print(f"{label:22s} {meth:7s} {pm:10.1f} {cm:10.3f} {pm / cm:8.1f} {pn:11d} {str(cn):>9s}  {src}")
+            else:
+                print(f"{label:22s} {meth:7s} {pm:10.1f} {'-':>10s} {'-':>8s} {pn:11d} {'-':>9s}")
 
     if not have_cpp:
         print(f"\n{exe} does not exist yet: C++ side skipped (build it with `make build`).")

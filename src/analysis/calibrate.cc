@@ -99,7 +99,11 @@ class Fit {
           if (x.data.sets[i].starts_with(path + "="))
             throw InputError(x.data.name + ":" + std::to_string(x.data.set_lines[i]) + ": set: " +
                              path + " is fitted (--fit), so a file may not set it");
-      const double start = std::get<double>(*k.get(e_.front().config));
+      const auto value = k.get(e_.front().config);
+      if (!value)
+        throw InputError("--fit " + path + ": the effect is off in the configuration (give one of its "
+                         "parameters in [" + k.section + "] to switch it on)");
+      const double start = std::get<double>(*value);
       vars_.push_back(make_variable(k, start, o_.bound_factor));
     }
     for (const auto& x : e_) {

@@ -81,11 +81,7 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
       for (Eigen::Index a = 0; a < nf; ++a) u_new[free[a]] += hf[a];
       u_new = clamp(u_new, p);
       const VectorXd step = u_new - res.u;
-      if (step.norm() <= o.xtol * (res.u.norm() + o.xtol)) {
-        res.converged = true;
-        res.reason = "step below xtol";
-        return res;
-      }
+      const bool small_step = step.norm() <= o.xtol * (res.u.norm() + o.xtol);
       VectorXd r_new;
       const bool ok = p.residuals(u_new, r_new);
       ++res.evaluations;
@@ -115,7 +111,17 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
           res.reason = "relative cost reduction below ftol";
           return res;
         }
+        if (small_step) {
+          res.converged = true;
+          res.reason = "step below xtol";
+          return res;
+        }
         break;
+      }
+      // A rejected step that no longer moves: the damping cannot find a lower cost nearby.
+      if (small_step && lambda > 1e8) {
+        res.reason = "no step lowers the cost (at the resolution of the finite differences)";
+        return res;
       }
       lambda *= nu;
       nu *= 2.0;

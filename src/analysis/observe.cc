@@ -79,8 +79,15 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
   const double t_last = d.t.empty() ? 0.0 : d.t.back();
   o.t_end = t_last + std::max(std::abs(offset), oo.max_offset) + 2.0 * o.dt_out;
 
+  // Shot k fires at k * interval on the data's clock: a record longer than the configured
+  // series is taken to show the series continuing.
+  model::Model run = m;
+  const double t_model_end = t_last + std::max(std::abs(offset), oo.max_offset);
+  if (run.params.shots * run.params.interval < t_model_end)
+    run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;
+
   Observation obs;
-  obs.result = sim::simulate(m, o);
+  obs.result = sim::simulate(run, o);
   const auto& samples = obs.result.samples;
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
   for (size_t i = 0; i < d.t.size(); ++i) {

@@ -145,7 +145,8 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
   for (const auto& k : config::schema())
     if (k.kind == config::Kind::Number &&
         (k.section == "pistol" || k.section == "spring" || k.section == "slide" ||
-         k.section == "hand" || k.section == "breech" || k.section.starts_with("effects.")))
+         k.section == "hand" || k.section == "breech" || k.section.starts_with("effects.")) &&
+        k.get(c))  // an effect that is off has no value to perturb
       keys.push_back(&k);
 
   // Runs: the nominal one, then (low, high) per parameter; each writes its own slot.

@@ -158,3 +158,33 @@ TEST(Calibrate, RejectsAFileThatSetsAFittedKey) {
     EXPECT_STREQ(e.what(), "synth-1.csv:2: set: hand.b_hx is fitted (--fit), so a file may not set it");
   }
 }
+
+// The benchmark: 9 parameters on two 0.5 s files at 20 kHz (goal: under 20 s).
+// A measurement: run with --gtest_also_run_disabled_tests.
+TEST(Calibrate, DISABLED_NineParametersOnTwoHalfSecondFiles) {
+  const std::vector<std::string> truth{"slide.k_c1=6.5e7", "slide.b_c1=1100", "slide.b_c2=180",
+                                       "hand.k_hx=1300",   "hand.k_hy=4000",  "hand.k_hphi=14",
+                                       "hand.b_hx=260",    "hand.b_hy=120",   "hand.b_hphi=0.65"};
+  testdata::SynthSpec a, b;
+  a.truth_sets = b.truth_sets = truth;
+  a.t_end = b.t_end = 0.5;
+  a.file_sets = {"series.shots=2"};
+  b.file_sets = {"series.shots=2", "breech.P_max=10 kN"};
+  b.seed = 2;
+  const auto ma = testdata::synthesize(a), mb = testdata::synthesize(b);
+  for (int threads : {1, 2}) {
+    CalibrationOptions o;
+    o.threads = threads;
+    const auto r = analysis::calibrate({experiment(ma), experiment(mb)}, o);
+    EXPECT_TRUE(r.converged) << r.reason;
+    double worst = 0;
+    for (const auto& p : r.params) {
+      const double t = std::stod(truth[static_cast<size_t>(&p - r.params.data())].substr(p.key.size() + 1));
+      worst = std::max(worst, std::abs(p.value / t - 1));
+      EXPECT_TRUE(p.lo95 && *p.lo95 <= t && t <= *p.hi95) << p.key;
+    }
+    std::printf("[ bench    ] calibrate, %d thread(s): %.2f s, %d iterations, %d Jacobians, %d "
+                "evaluations, nrmse %.3f, worst relative error %.2e\n",
+                threads, r.wall_time_s, r.iterations, r.jacobians, r.evaluations, r.nrmse, worst);
+  }
+}

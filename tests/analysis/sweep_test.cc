@@ -112,3 +112,18 @@ TEST(Sensitivity, SignsAndSizesOfTheMainEffects) {
   // Every model parameter is listed.
   EXPECT_GE(s.rows.size(), 20u);
 }
+
+// Throughput in simulated shots per second on 1 and 2 threads (a measurement, not a check:
+// run with --gtest_also_run_disabled_tests).
+TEST(Sweep, DISABLED_Throughput) {
+  const auto axis = analysis::parse_vary("breech.P_max=6 kN,7 kN,8 kN,8.6 kN,9 kN,10 kN,11 kN,12 kN");
+  const auto axis2 = analysis::parse_vary("spring.k=600,800,1000,1200,1500");
+  for (int threads : {1, 2}) {
+    analysis::SweepOptions o;
+    o.threads = threads;
+    const auto r = analysis::sweep({axis, axis2}, maker({"series.shots=4"}), o);
+    const double shots = static_cast<double>(r.points.size() * static_cast<size_t>(r.shots));
+    std::printf("[ bench    ] sweep, %d thread(s): %zu points x %d shots in %.3f s = %.0f shots/s\n",
+                threads, r.points.size(), r.shots, r.wall_time_s, shots / r.wall_time_s);
+  }
+}

@@ -33,7 +33,7 @@ struct Options {
   double dt_out = 1e-5;      ///< output grid step (s); <= 0 gives no grid samples
   double t_end = -1.0;       ///< end of the run (s); < 0: shots * interval
   long max_steps = 2000000;  ///< accepted + rejected step attempts before giving up
-  double dt_max = 1e-3;      ///< largest step (s): keeps extrema of the recovery phase resolved
+  double dt_max = 5e-3;      ///< largest step (s): a tenth of the slowest hand period, so no extremum hides in a step
   double dt_first = 1e-7;    ///< first step after a shot or a restart (s)
   std::optional<State> initial;  ///< replaces the static equilibrium (tests, what-if runs)
 };

@@ -1,5 +1,5 @@
 # The only stage that knows every other one.
-add_library(recoil_app pipeline.cc report_run.cc cmd_simulate.cc cmd_report.cc cmd_calibrate.cc cmd_sweep.cc output_dir.cc)
+add_library(recoil_app pipeline.cc report_run.cc cmd_simulate.cc cmd_report.cc cmd_calibrate.cc cmd_sweep.cc cmd_synth.cc)
 target_link_libraries(recoil_app PUBLIC recoil_results recoil_config recoil_report recoil_gl recoil_analysis recoil_plot CLI11::CLI11)
 add_executable(recoil main.cc)
 target_link_libraries(recoil PRIVATE recoil_app CLI11::CLI11)

@@ -10,7 +10,7 @@
 
 #include "analysis/calibrate.h"
 #include "app/commands.h"
-#include "app/output_dir.h"
+#include "common/staged_dir.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -183,7 +183,7 @@ int calibrate(const CalibrateArgs& a) {
                      f.name.c_str(), c.channel.c_str(), config::format_number(c.sigma).c_str());
 
   // Outputs, whole or not at all; also for a fit that did not converge (the best point).
-  StagedDirectory out(a.out_dir);
+  files::StagedDirectory out(a.out_dir);
   const config::Config fitted = analysis::apply_fit(base, r);
   files::write_atomic(out.path("calibration.json"), calibration_json(r, run_meta(base, a.command)).dump(2) + "\n");
   files::write_atomic(out.path("calibrated.toml"), config::to_toml(fitted));

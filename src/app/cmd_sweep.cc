@@ -11,7 +11,7 @@
 
 #include "analysis/sweep.h"
 #include "app/commands.h"
-#include "app/output_dir.h"
+#include "common/staged_dir.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -167,7 +167,7 @@ int sweep(const SweepArgs& a) {
   so.build_model = build_model;
   const auto s = analysis::sensitivities(study, so);
 
-  StagedDirectory out(a.out_dir);
+  files::StagedDirectory out(a.out_dir);
   files::write_atomic(out.path("sweep.csv"), sweep_csv(r));
   Json sj = sensitivity_json(s);
   sj["run"] = run_meta(base, a.command);

@@ -21,5 +21,6 @@ Command register_simulate(CLI::App& cli, const std::string& command_line);
 Command register_calibrate(CLI::App& cli, const std::string& command_line);
 Command register_sweep(CLI::App& cli, const std::string& command_line);
 Command register_report(CLI::App& cli, const std::string& command_line);
+Command register_synth(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

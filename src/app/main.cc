@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
       app::register_calibrate(cli, command),
       app::register_sweep(cli, command),
       app::register_report(cli, command),
+      app::register_synth(cli, command),
   };
 
   try {

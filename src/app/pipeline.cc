@@ -7,6 +7,7 @@
 #include "common/files.h"
 #include "common/hash.h"
 #include "config/loader.h"
+#include "model/effect_library.h"
 #include "results/output.h"
 
 namespace recoil::app {
@@ -15,7 +16,12 @@ config::Config load(const std::string& path, const std::vector<std::string>& set
   return path.empty() ? config::load_default(sets) : config::load_config(path, sets);
 }
 
-model::Model build_model(const config::Config& c) { return model::Model{c.params, {}}; }
+// The nominal model plus every [effects.<name>] the configuration switches on, in the order given.
+model::Model build_model(const config::Config& c) {
+  model::Model m{c.params, {}};
+  for (const auto& e : c.effects) m.effects.push_back(model::make_effect(e.name, e.params));
+  return m;
+}
 
 Run run(const config::Config& c, const sim::Options& o) {
   Run r{c, sim::simulate(build_model(c), o), {}};

@@ -16,7 +16,7 @@
 #include "report/format.h"
 #include "report/html.h"
 #include "report/pdf.h"
-#include "report/staging.h"
+#include "common/staged_dir.h"
 #include "results/output.h"
 #include "results/phases.h"
 
@@ -138,10 +138,14 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
     variants.push_back(run_variant(c, "recoil spring", "k = " + report::format_number(k, 4) + " N/m",
                                    c.params.P_max, k));
 
-  report::StagingDir dir(out_dir + "/" + c.name);
-  const fs::path root(dir.path());
-  fs::create_directories(root / "plots");
-  fs::create_directories(root / "frames");
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw OutputError("cannot create '" + out_dir + "': " + ec.message());
+  files::StagedDirectory dir(out_dir + "/" + c.name);
+  const fs::path root(dir.path(""));
+  fs::create_directories(root / "plots", ec);
+  fs::create_directories(root / "frames", ec);
+  if (ec) throw OutputError("cannot create '" + (root / "plots").string() + "': " + ec.message());
 
   // Frames on a second thread (OSMesa) while the figures are drawn here (Cairo).
   Frames frames = plan_frames(c, main.result);
@@ -179,7 +183,7 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
       for (const auto& b : s.blocks)
         if (const auto* f = std::get_if<report::Figure>(&b))
           plot::write_png(f->spec, (root / f->png).string(), report::kFigureWidthPx,
-                          static_cast<int>(report::kFigureWidthPx * f->aspect), 2.0);
+                          static_cast<int>(report::kFigureWidthPx * f->aspect), report::kFigureScale);
     files::write_atomic((root / "index.html").string(), report::render_html(model, RECOIL_VERSION));
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta).dump(2) + "\n");

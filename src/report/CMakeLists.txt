@@ -19,5 +19,5 @@ endforeach()
 add_library(recoil_report_pdf pdf.cc)
 target_link_libraries(recoil_report_pdf PUBLIC recoil_plot)
 
-add_library(recoil_report build.cc format.cc html.cc staging.cc ${embedded})
+add_library(recoil_report build.cc format.cc html.cc ${embedded})
 target_link_libraries(recoil_report PUBLIC recoil_report_pdf recoil_results recoil_config recoil_plot)

@@ -29,8 +29,12 @@ const char* tone_class(Tone t) {
 struct BlockData {
   data operator()(const Paragraph& p) const { return object{{"paragraph", object{{"text", p.text}}}}; }
   data operator()(const Table& t) const {
+    // A column of numbers gets a right-aligned header, like its cells.
     list header;
-    for (const auto& h : t.header) header.push_back(h);
+    for (size_t i = 0; i < t.header.size(); ++i) {
+      const bool numeric = !t.rows.empty() && i < t.rows.front().size() && t.rows.front()[i].tone == Tone::Number;
+      header.push_back(object{{"text", t.header[i]}, {"tone", numeric ? "number" : ""}});
+    }
     list rows;
     for (const auto& r : t.rows) {
       list cells;

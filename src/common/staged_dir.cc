@@ -1,4 +1,4 @@
-#include "app/output_dir.h"
+#include "common/staged_dir.h"
 
 #include <cerrno>
 #include <cstdlib>
@@ -8,7 +8,7 @@
 
 #include "common/error.h"
 
-namespace recoil::app {
+namespace recoil::files {
 namespace fs = std::filesystem;
 
 StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
@@ -57,4 +57,4 @@ void StagedDirectory::commit() {
   if (!old.empty()) fs::remove_all(old, ec);
 }
 
-}  // namespace recoil::app
+}  // namespace recoil::files

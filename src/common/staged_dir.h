@@ -4,7 +4,7 @@
 #pragma once
 #include <string>
 
-namespace recoil::app {
+namespace recoil::files {
 
 class StagedDirectory {
  public:
@@ -25,4 +25,4 @@ class StagedDirectory {
   bool committed_ = false;
 };
 
-}  // namespace recoil::app
+}  // namespace recoil::files

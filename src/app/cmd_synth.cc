@@ -1,0 +1,109 @@
+// recoil synth CONFIG [--effect NAME:param=value,...]... [--noise ...] [--seed N] -o FILE.csv
+// A blind synthetic measurement file from a truth model (analysis/synth.h, GAP.md).
+#include <cstdint>
+#include <memory>
+
+#include "analysis/synth.h"
+#include "app/commands.h"
+#include "app/pipeline.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "config/measurement.h"
+
+namespace recoil::app {
+namespace {
+
+struct SynthArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::vector<std::string> effects;
+  std::string noise;
+  std::uint64_t seed = 1;
+  double rate = 20000.0;
+  double duration = 0.5;
+  std::string channels = "phi,x_r,y_r,s";
+  double lag = 0.0;
+  double perturb = 0.0;
+  double time_offset = 0.0;
+  double rtol = 1e-11;
+  std::string output;
+};
+
+std::vector<std::string> split_channels(const std::string& text) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t p = text.find(',', start);
+    const std::string item = text.substr(start, p == std::string::npos ? std::string::npos : p - start);
+    if (!item.empty()) out.push_back(item);
+    if (p == std::string::npos) break;
+    start = p + 1;
+  }
+  return out;
+}
+
+int synth(const SynthArgs& a) {
+  // The experiment: the configuration with its sets (written as "# set:"), no library effects.
+  const config::Config cfg = load(a.config, a.sets);
+  if (!cfg.effects.empty())
+    throw InputError((a.config.empty() ? std::string("the configuration") : a.config) + ": [effects." +
+                     cfg.effects.front().name +
+                     "]: synth takes its truth effects from --effect only (the library forms are the "
+                     "diagnosis' candidates, never the truth); remove the [effects.*] tables");
+  analysis::SynthSpec spec;
+  spec.params = cfg.params;
+  spec.sets = a.sets;
+  for (const auto& e : a.effects) spec.effects.push_back(analysis::parse_effect(e));
+  spec.sensor.rate = a.rate;
+  spec.sensor.duration = a.duration;
+  spec.sensor.channels = split_channels(a.channels);
+  spec.sensor.lag = a.lag;
+  spec.sensor.time_offset = a.time_offset;
+  if (!a.noise.empty()) analysis::parse_noise(a.noise, spec.sensor);
+  spec.perturb = a.perturb;
+  spec.seed = a.seed;
+  spec.rtol = a.rtol;
+  spec.name = a.output;
+  const auto out = analysis::synthesize(spec);
+  files::write_atomic(a.output, config::measurement_csv(out.measurement));
+  return 0;
+}
+
+}  // namespace
+
+Command register_synth(CLI::App& cli, const std::string&) {
+  auto a = std::make_shared<SynthArgs>();
+  auto* sub = cli.add_subcommand(
+      "synth", "write a blind synthetic measurement file (CSV) from a truth model and a sensor model");
+  sub->add_option("config", a->config, "configuration TOML of the experiment (default: the embedded P-64)");
+  sub->add_option("--set", a->sets,
+                  "the experiment's override section.key=value (repeatable); applied to the truth and "
+                  "written to the file as '# set:'");
+  sub->add_option("--effect", a->effects,
+                  "truth effect NAME:param=value,... (repeatable; values SI or with a unit). Names: the "
+                  "library's (rail_friction, spring_preload, hammer_cocking, feed_resistance, "
+                  "gas_aftereffect, hand_hardening, return_bounce, muscle_reaction) in their truth forms, "
+                  "and barrel_whip, grip_slip, sensor_drift");
+  sub->add_option("--noise", a->noise,
+                  "noise: a fraction of each channel's range (0.01), per channel sigma (x_r=2e-5,phi=1e-4, "
+                  "units allowed), both, or 0; default: phi 2e-4 rad, x_r, y_r 1e-5 m, s, x_s 2e-5 m, "
+                  "F_h, F_v 1 N, M_h 0.02 N m");
+  sub->add_option("--seed", a->seed, "random seed (perturbation and noise); default 1");
+  sub->add_option("--rate", a->rate, "sampling rate (Hz); default 20000")->check(CLI::PositiveNumber);
+  sub->add_option("--duration", a->duration, "duration (s); default 0.5")->check(CLI::PositiveNumber);
+  sub->add_option("--channels", a->channels,
+                  "comma-separated channels among phi,x_r,y_r,s,x_s,F_h,F_v,M_h; default phi,x_r,y_r,s");
+  sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--perturb", a->perturb,
+                  "perturb k_c1, b_c1, b_c2 and the hand coefficients by up to +-FRACTION (seeded); default 0")
+      ->check(CLI::Range(0.0, 0.99));
+  sub->add_option("--time-offset", a->time_offset,
+                  "trigger offset (s): the file's sample at t holds the truth at t + offset; default 0");
+  sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")
+      ->check(CLI::Range(1e-14, 1e-4));
+  sub->add_option("-o,--output", a->output, "the CSV file to write")->required();
+  return {sub, [a] { return synth(*a); }};
+}
+
+}  // namespace recoil::app

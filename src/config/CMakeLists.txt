@@ -13,4 +13,4 @@ add_custom_command(
   VERBATIM)
 
 add_library(recoil_config schema.cc input_file.cc loader.cc toml_writer.cc measurement.cc ${embedded_cc})
-target_link_libraries(recoil_config PUBLIC recoil_common PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(recoil_config PUBLIC recoil_common recoil_model PRIVATE tomlplusplus::tomlplusplus)

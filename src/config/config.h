@@ -35,6 +35,13 @@ struct ReportSettings {
   double dt_out = 1e-5;  ///< output step of the report's time series (s)
 };
 
+/// One switched-on effect of [effects.<name>] (GAP.md; the forms: model/effect_library.h).
+/// An effect is on as soon as one of its parameters is given; the others take their defaults.
+struct EffectSetting {
+  std::string name;                      ///< library name, e.g. "rail_friction"
+  std::map<std::string, double> params;  ///< parameters given (SI), by name
+};
+
 /// Where a value came from.
 enum class Origin {
   Default,  ///< the embedded default (reports/p64.toml)
@@ -58,6 +65,7 @@ struct Config {
       limits;  ///< in schema order (metric order of schema.cc), at most one per metric
   Study study;
   ReportSettings report;
+  std::vector<EffectSetting> effects;  ///< switched-on effects, in the order first given
   std::map<std::string, Provenance> provenance;  ///< per key path ("pistol.m_s", "name")
   std::string source_path;                       ///< the file as given; "" for the embedded default
   std::string source_text;                       ///< raw TOML text (for hashing in reports)

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <type_traits>
 
+#include "model/effect_library.h"
+
 namespace recoil::config {
 namespace {
 
@@ -159,6 +161,38 @@ Key breech_file() {
   return k;
 }
 
+// [effects.<name>]: one row per parameter of a library effect (model/effect_library.h).
+// Giving any parameter switches the effect on; get() is nullopt while it is off, so
+// writers and reports skip it, and a value reads back as it was given or defaulted.
+Key effect_param(const model::EffectSpec& e, const model::EffectParamSpec& p) {
+  Key k;
+  k.section = "effects." + e.name;
+  k.symbol = k.name = p.name;
+  k.dim = p.dim;
+  k.rule = closed(p.lower, p.upper);
+  k.meaning = p.meaning;
+  k.default_origin = "effect library default " + format_number(p.default_value) +
+                     (p.dim == Dim::None ? "" : " " + std::string(units::si_symbol(p.dim))) +
+                     " (the effect is off unless one of its parameters is given)";
+  const std::string effect = e.name, param = p.name;
+  const double fallback = p.default_value;
+  k.set = [effect, param](Config& c, const Value& v) {
+    auto it = std::find_if(c.effects.begin(), c.effects.end(),
+                           [&](const EffectSetting& s) { return s.name == effect; });
+    if (it == c.effects.end()) it = c.effects.insert(c.effects.end(), EffectSetting{effect, {}});
+    it->params[param] = std::get<double>(v);
+  };
+  k.get = [effect, param, fallback](const Config& c) -> std::optional<Value> {
+    for (const auto& s : c.effects)
+      if (s.name == effect) {
+        const auto it = s.params.find(param);
+        return Value{it == s.params.end() ? fallback : it->second};
+      }
+    return std::nullopt;
+  };
+  return k;
+}
+
 std::vector<Key> make_schema() {
   const char* kEstimate = "estimate";
   std::vector<Key> keys{
@@ -272,6 +306,8 @@ std::vector<Key> make_schema() {
                      &ReportSettings::magnify));
   keys.push_back(row("report", "dt_out", Dim::Time, positive(), "output step of the time series",
                      "INTERFACE.md default output step", &ReportSettings::dt_out));
+  for (const auto& e : model::effect_specs())
+    for (const auto& p : e.params) keys.push_back(effect_param(e, p));
   return keys;
 }
 

@@ -68,7 +68,7 @@ TEST(ConfigDefault, IsTheTextOfReportsP64Toml) {
 TEST(ConfigDefault, GivesEveryKeyOnALineOfItsOwn) {
   const Config c = load_default();
   for (const auto& k : schema()) {
-    if (k.section == "limits") continue;
+    if (k.section == "limits" || k.section.starts_with("effects.")) continue;
     const Provenance& p = c.provenance.at(k.path());
     EXPECT_EQ(p.origin, Origin::Default) << k.path();
     EXPECT_TRUE(p.where.starts_with("p64.toml:")) << k.path() << " is missing from p64.toml";
@@ -221,11 +221,11 @@ TEST(ConfigLoader, RejectsUnknownSectionWithTheNearestSection) {
             "t.toml:2: unknown section [pistl], did you mean [pistol]?");
 }
 
-TEST(ConfigLoader, RejectsEffectsSectionsUntilEffectsExist) {
-  EXPECT_EQ(
-      load_error("[effects.rail_friction]\nmu = 0.1\n"),
-      "t.toml:1: unknown section [effects] (valid sections: pistol, spring, slide, hand, breech, "
-      "series, solver, limits, study, report)");
+TEST(ConfigLoader, RejectsUnknownEffectsAndTheirUnknownParameters) {
+  EXPECT_EQ(load_error("[effects.rail_friction]\nmu = 0.1\n"),
+            "t.toml:2: unknown key 'mu' in [effects.rail_friction] (valid keys: F_f)");
+  EXPECT_EQ(load_error("[effects.rail_frction]\nF_f = 4\n"),
+            "t.toml:1: unknown section [effects.rail_frction], did you mean [effects.rail_friction]?");
 }
 
 TEST(ConfigLoader, RejectsWrongTypeNamingWhatTheKeyTakes) {

@@ -16,9 +16,11 @@ TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
   const std::string text = to_toml(load_default());
   for (const auto& k : schema()) {
     if (k.section == "limits") continue;  // no limits by default
+    if (k.section.starts_with("effects.")) continue;  // no effects by default
     EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
   }
   EXPECT_EQ(text.find("[limits]"), std::string::npos);
+  EXPECT_EQ(text.find("[effects."), std::string::npos);
 }
 
 TEST(TomlWriter, RoundTripsEveryValueThroughTheLoader) {

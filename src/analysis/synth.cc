@@ -1,0 +1,282 @@
+#include "analysis/synth.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <set>
+
+#include "analysis/observe.h"
+#include "common/error.h"
+#include "common/units.h"
+
+namespace recoil::analysis {
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> out;
+  size_t start = 0;
+  while (true) {
+    const size_t p = s.find(sep, start);
+    out.push_back(trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
+    if (p == std::string_view::npos) return out;
+    start = p + 1;
+  }
+}
+
+std::string channel_list() {
+  std::string s;
+  for (const auto& c : config::measurement_channels()) s += (s.empty() ? "" : ", ") + std::string(c.name);
+  return s;
+}
+
+// Uniform and normal variates from the raw 64-bit output by fixed formulas, so a seed gives the
+// same numbers with every standard library.
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : rng_(seed) {}
+  double uniform() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - uniform(), u2 = uniform();  // u1 in (0, 1]
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = 2.0 * std::numbers::pi * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  std::mt19937_64 rng_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+double* param_ref(model::Params& p, std::string_view key) {
+  if (key == "k_c1") return &p.k_c1;
+  if (key == "b_c1") return &p.b_c1;
+  if (key == "b_c2") return &p.b_c2;
+  if (key == "k_hx") return &p.k_hx;
+  if (key == "k_hy") return &p.k_hy;
+  if (key == "k_hphi") return &p.k_hphi;
+  if (key == "b_hx") return &p.b_hx;
+  if (key == "b_hy") return &p.b_hy;
+  if (key == "b_hphi") return &p.b_hphi;
+  return nullptr;
+}
+
+// Catmull-Rom interpolation of y (step h from t = 0) at time t; exact on grid points; the rest
+// value before 0 and the last value past the end.
+double sample(const std::vector<double>& y, double h, double t) {
+  if (t <= 0.0) return y.front();
+  const double u = t / h;
+  auto k = static_cast<size_t>(std::floor(u));
+  double f = u - static_cast<double>(k);
+  if (f > 1.0 - 1e-9) ++k, f = 0.0;
+  if (k + 1 >= y.size()) return y.back();
+  if (f < 1e-9) return y[k];
+  const double p0 = k > 0 ? y[k - 1] : y[k], p1 = y[k], p2 = y[k + 1];
+  const double p3 = k + 2 < y.size() ? y[k + 2] : y[k + 1];
+  return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
+}
+
+// First-order lag tau y' = x - y on a uniform grid, exact for x linear between samples; the
+// sensor starts settled (y_0 = x_0).
+void lag_filter(std::vector<double>& y, double h, double tau) {
+  if (tau <= 0.0 || y.empty()) return;
+  const double a = std::exp(-h / tau), c = tau / h * (1.0 - a);
+  double x_prev = y[0], out = y[0];
+  for (size_t j = 1; j < y.size(); ++j) {
+    const double x = y[j];
+    out = a * out + x - a * x_prev - c * (x - x_prev);
+    x_prev = x;
+    y[j] = out;
+  }
+}
+
+void check_sensor(const SensorModel& s, int subdivisions) {
+  std::vector<std::string> problems;
+  if (!(s.rate > 0.0) || !std::isfinite(s.rate)) problems.push_back("--rate: must be > 0 Hz");
+  if (!(s.duration > 0.0) || !std::isfinite(s.duration)) problems.push_back("--duration: must be > 0 s");
+  if (s.rate > 0 && s.duration > 0 && s.rate * s.duration > 2e7)
+    problems.push_back("--rate x --duration: at most 2e7 samples");
+  if (!(s.lag >= 0.0) || !std::isfinite(s.lag)) problems.push_back("--lag: must be >= 0 s");
+  if (!std::isfinite(s.time_offset) || std::abs(s.time_offset) > 0.1)
+    problems.push_back("--time-offset: must be in [-0.1, 0.1] s");
+  if (s.relative && (!(*s.relative >= 0.0) || !std::isfinite(*s.relative)))
+    problems.push_back("--noise: relative noise must be >= 0");
+  if (subdivisions < 1) problems.push_back("subdivisions: must be >= 1");
+  if (s.channels.empty()) problems.push_back("--channels: at least one channel");
+  std::set<std::string> seen;
+  for (const auto& c : s.channels) {
+    if (!config::find_channel(c))
+      problems.push_back("--channels: unknown channel '" + c + "' (channels: " + channel_list() + ")");
+    else if (!seen.insert(c).second)
+      problems.push_back("--channels: '" + c + "' given twice");
+  }
+  for (const auto& [c, v] : s.sigma) {
+    if (!config::find_channel(c))
+      problems.push_back("--noise: unknown channel '" + c + "' (channels: " + channel_list() + ")");
+    else if (!(v >= 0.0) || !std::isfinite(v))
+      problems.push_back("--noise: " + c + ": must be >= 0");
+  }
+  if (!problems.empty()) {
+    std::string msg;
+    for (const auto& p : problems) msg += (msg.empty() ? "" : "\n") + p;
+    throw InputError(msg);
+  }
+}
+
+}  // namespace
+
+double default_sigma(std::string_view channel) {
+  if (channel == "phi") return 2e-4;
+  if (channel == "x_r" || channel == "y_r") return 1e-5;
+  if (channel == "s" || channel == "x_s") return 2e-5;
+  if (channel == "F_h" || channel == "F_v") return 1.0;
+  if (channel == "M_h") return 0.02;
+  return 0.0;
+}
+
+const std::vector<std::string>& perturbed_keys() {
+  static const std::vector<std::string> keys{"k_c1", "b_c1", "b_c2", "k_hx", "k_hy",
+                                             "k_hphi", "b_hx", "b_hy", "b_hphi"};
+  return keys;
+}
+
+SynthOutput synthesize(const SynthSpec& spec) {
+  const SensorModel& sn = spec.sensor;
+  check_sensor(sn, spec.subdivisions);
+  if (!(spec.perturb >= 0.0 && spec.perturb < 1.0)) throw InputError("--perturb: must be in [0, 1)");
+  if (!(spec.rtol >= 1e-14 && spec.rtol <= 1e-4)) throw InputError("--rtol: must be in [1e-14, 1e-4]");
+
+  SynthOutput out;
+  Random rnd(spec.seed);
+
+  // The truth: perturbed coefficients (the first draws), tight tolerance, truth effects.
+  model::Params p = spec.params;
+  for (const auto& k : perturbed_keys()) {
+    const double f = 1.0 + spec.perturb * (2.0 * rnd.uniform() - 1.0);
+    *param_ref(p, k) *= f;
+    out.factors[k] = f;
+  }
+  p.rtol = p.atol = spec.rtol;
+  model::Model truth{p, {}};
+  std::vector<std::function<double(std::string_view, double)>> sensor_terms;
+  for (const auto& e : spec.effects) {
+    TruthEffect t = make_truth_effect(e);
+    if (t.force) truth.effects.push_back(t.force);
+    if (t.sensor) sensor_terms.push_back(t.sensor);
+  }
+  out.truth = p;
+
+  // The truth on a fine grid: exact dense output there.
+  const double h = 1.0 / (sn.rate * spec.subdivisions);
+  const auto n = static_cast<size_t>(std::llround(sn.duration * sn.rate)) + 1;
+  const double t_last = static_cast<double>(n - 1) / sn.rate;
+  sim::Options o;
+  o.dt_out = h;
+  o.t_end = t_last + std::max(sn.time_offset, 0.0) + 4.0 * h;
+  o.max_steps = 20000000;
+  const sim::Result r = sim::simulate(truth, o);
+  out.events = r.events;
+
+  // Channels on the fine grid, with the sensor's own terms, through the lag.
+  const size_t nc = sn.channels.size();
+  std::vector<std::vector<double>> fine(nc, std::vector<double>(r.samples.size()));
+  for (size_t j = 0; j < r.samples.size(); ++j)
+    for (size_t c = 0; c < nc; ++c) {
+      double v = channel_value(p, r.samples[j].x, sn.channels[c]);
+      for (const auto& term : sensor_terms) v += term(sn.channels[c], r.samples[j].t);
+      fine[c][j] = v;
+    }
+  for (auto& y : fine) lag_filter(y, h, sn.lag);
+
+  // Sampled at the file's times, read time_offset late.
+  config::Measurement m;
+  m.name = spec.name;
+  m.notes = {"synthetic, seed " + std::to_string(spec.seed)};
+  m.sets = spec.sets;
+  m.channels = sn.channels;
+  m.t.resize(n);
+  for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
+  m.values.assign(nc, std::vector<double>(n));
+  for (size_t c = 0; c < nc; ++c)
+    for (size_t i = 0; i < n; ++i) m.values[c][i] = sample(fine[c], h, m.t[i] + sn.time_offset);
+  out.noiseless = m;
+
+  // Noise, channel by channel in file order.
+  for (size_t c = 0; c < nc; ++c) {
+    const std::string& ch = sn.channels[c];
+    double sigma = default_sigma(ch);
+    if (auto it = sn.sigma.find(ch); it != sn.sigma.end()) {
+      sigma = it->second;
+    } else if (sn.relative) {
+      const auto [lo, hi] = std::minmax_element(m.values[c].begin(), m.values[c].end());
+      sigma = *sn.relative * (*hi - *lo);
+    }
+    if (!(sigma > 0.0)) continue;
+    m.sigma[ch] = sigma;
+    for (auto& v : m.values[c]) v += sigma * rnd.normal();
+  }
+  out.measurement = std::move(m);
+  return out;
+}
+
+void parse_noise(std::string_view text, SensorModel& s) {
+  for (const auto part : split(text, ',')) {
+    if (part.empty()) throw InputError("--noise " + std::string(text) + ": empty item");
+    const size_t eq = part.find('=');
+    std::string why;
+    if (eq == std::string_view::npos) {
+      const auto v = units::to_si(part, units::Dim::None, &why);
+      if (!v || *v < 0.0)
+        throw InputError("--noise " + std::string(part) + ": expected a relative noise >= 0 or channel=sigma" +
+                         (why.empty() ? "" : " (" + why + ")"));
+      s.relative = *v;
+      continue;
+    }
+    const std::string ch(trim(part.substr(0, eq)));
+    const config::Channel* c = config::find_channel(ch);
+    if (!c) throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch + "' (channels: " + channel_list() + ")");
+    const auto v = units::to_si(trim(part.substr(eq + 1)), c->dim, &why);
+    if (!v || *v < 0.0)
+      throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
+    s.sigma[ch] = *v;
+  }
+}
+
+TruthSetting parse_effect(std::string_view text) {
+  TruthSetting t;
+  const size_t colon = text.find(':');
+  t.name = std::string(trim(text.substr(0, colon)));
+  const TruthSpec& spec = truth_spec(t.name);  // throws on an unknown name
+  if (colon == std::string_view::npos || trim(text.substr(colon + 1)).empty()) return t;
+  for (const auto part : split(text.substr(colon + 1), ',')) {
+    const size_t eq = part.find('=');
+    if (eq == std::string_view::npos)
+      throw InputError("--effect " + std::string(text) + ": expected NAME:param=value,..., got '" + std::string(part) + "'");
+    const std::string key(trim(part.substr(0, eq)));
+    auto it = std::find_if(spec.params.begin(), spec.params.end(), [&](const auto& p) { return p.name == key; });
+    // An unknown name: make_truth_effect's message, with the nearest one.
+    if (it == spec.params.end()) make_truth_effect({t.name, {{key, 0.0}}});
+    const units::Dim dim = it->dim;
+    std::string why;
+    const auto v = units::to_si(trim(part.substr(eq + 1)), dim, &why);
+    if (!v) throw InputError("--effect " + t.name + ": " + key + ": " + why);
+    t.params[key] = *v;
+  }
+  make_truth_effect(t);  // validates names and ranges now, with the effect's messages
+  return t;
+}
+
+}  // namespace recoil::analysis

@@ -1,0 +1,383 @@
+#include "model/effect_library.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "common/error.h"
+#include "common/units.h"
+#include "model/breech.h"
+
+namespace recoil::model {
+namespace {
+
+using units::Dim;
+namespace lc = library_constants;
+
+// Generalized direction of a force along the bore acting like P_s (dynamics.h, b vector).
+Vec4 bore_direction(const Params& p, const Vec4& q) {
+  return {p.a - p.c, std::cos(q[0]), -std::sin(q[0]), 1.0};
+}
+
+// A force on the slide only (the slide-receiver pair is internal: it acts on s alone).
+Vec4 on_slide(double f) { return {0.0, 0.0, 0.0, f}; }
+
+// Plain edit distance, for "did you mean" (the model layer does not know the config's).
+int edit_distance(std::string_view a, std::string_view b) {
+  std::vector<int> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
+  for (size_t i = 1; i <= a.size(); ++i) {
+    int diagonal = row[0];
+    row[0] = static_cast<int>(i);
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const int next = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = row[j];
+      row[j] = next;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
+  std::string best;
+  int best_d = std::max<int>(2, static_cast<int>(word.size()) / 2) + 1;
+  for (const auto& c : candidates)
+    if (const int d = edit_distance(word, c); d < best_d) best_d = d, best = c;
+  return best.empty() ? "" : ", did you mean '" + best + "'?";
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// --- the forms ---------------------------------------------------------------------------
+
+class RailFriction final : public Effect {
+ public:
+  explicit RailFriction(const std::vector<double>& v) : F_f_(v[0]) {}
+  std::string name() const override { return "rail_friction"; }
+  Vec4 force(const Params&, const Vec4&, const Vec4& qd, const EffectContext& c) const override {
+    if (!c.slide_free) return Vec4::Zero();
+    return on_slide(-F_f_ * std::tanh(qd[3] / lc::kRailVEps));
+  }
+
+ private:
+  double F_f_;
+};
+
+class SpringPreload final : public Effect {
+ public:
+  explicit SpringPreload(const std::vector<double>& v) : dF_0_(v[0]) {}
+  std::string name() const override { return "spring_preload"; }
+  Vec4 force(const Params&, const Vec4&, const Vec4&, const EffectContext& c) const override {
+    if (!c.slide_free) return Vec4::Zero();
+    return on_slide(-dF_0_);
+  }
+
+ private:
+  double dF_0_;
+};
+
+class HammerCocking final : public Effect {
+ public:
+  explicit HammerCocking(const std::vector<double>& v) : F_hc_(v[0]), s_hc_(v[1]) {}
+  std::string name() const override { return "hammer_cocking"; }
+  Vec4 force(const Params&, const Vec4& q, const Vec4& qd, const EffectContext& c) const override {
+    if (!c.slide_free) return Vec4::Zero();
+    const double window = logistic((s_hc_ - q[3]) / lc::kHammerEdge);
+    const double rearward = 0.5 * (1.0 + std::tanh(qd[3] / lc::kHammerVEps));
+    return on_slide(-F_hc_ * window * rearward);
+  }
+
+ private:
+  double F_hc_, s_hc_;
+};
+
+class FeedResistance final : public Effect {
+ public:
+  explicit FeedResistance(const std::vector<double>& v) : F_fd_(v[0]) {}
+  std::string name() const override { return "feed_resistance"; }
+  Vec4 force(const Params&, const Vec4& q, const Vec4&, const EffectContext& c) const override {
+    if (!c.slide_free || !c.counter_recoil) return Vec4::Zero();
+    const double s = q[3];
+    const double window =
+        logistic((s - lc::kFeedStart) / lc::kFeedEdge) * logistic((lc::kFeedEnd - s) / lc::kFeedEdge);
+    return on_slide(F_fd_ * window);
+  }
+
+ private:
+  double F_fd_;
+};
+
+class GasAftereffect final : public Effect {
+ public:
+  explicit GasAftereffect(const std::vector<double>& v) : P_r_(v[0]), tau_g_(v[1]) {}
+  std::string name() const override { return "gas_aftereffect"; }
+  Vec4 force(const Params& p, const Vec4& q, const Vec4&, const EffectContext& c) const override {
+    const double t_e = breech_end(p);
+    const double u = c.tau - t_e;
+    if (c.shot < 0 || !(u > 0.0)) return Vec4::Zero();
+    // Onset over kGasRise: the force is continuous at t_e, so the first stage of the step
+    // that restarts there (evaluated at tau = t_e exactly) sees the same force as the rest.
+    return P_r_ * -std::expm1(-u / lc::kGasRise) * std::exp(-u / tau_g_) * bore_direction(p, q);
+  }
+
+ private:
+  double P_r_, tau_g_;
+};
+
+class HandHardening final : public Effect {
+ public:
+  explicit HandHardening(const std::vector<double>& v) : x_0_(v[0]), phi_0_(v[1]) {}
+  std::string name() const override { return "hand_hardening"; }
+  Vec4 force(const Params& p, const Vec4& q, const Vec4&, const EffectContext&) const override {
+    const double ux = q[1] / x_0_, uphi = q[0] / phi_0_;
+    return {-p.k_hphi * uphi * uphi * q[0], -p.k_hx * ux * ux * q[1], 0.0, 0.0};
+  }
+
+ private:
+  double x_0_, phi_0_;
+};
+
+class ReturnBounce final : public Effect {
+ public:
+  explicit ReturnBounce(const std::vector<double>& v) : e_(v[0]) {}
+  std::string name() const override { return "return_bounce"; }
+  Vec4 force(const Params&, const Vec4&, const Vec4&, const EffectContext&) const override {
+    return Vec4::Zero();
+  }
+  double lock_restitution() const override { return e_; }
+
+ private:
+  double e_;
+};
+
+class MuscleReaction final : public Effect {
+ public:
+  explicit MuscleReaction(const std::vector<double>& v) : M_0_(v[0]), t_lat_(v[1]), F_m_(v[2]) {}
+  std::string name() const override { return "muscle_reaction"; }
+  Vec4 force(const Params&, const Vec4&, const Vec4&, const EffectContext& c) const override {
+    const double u = c.tau - t_lat_;
+    if (c.shot < 0 || !(u > 0.0)) return Vec4::Zero();
+    const double x = u / lc::kMuscleRamp;
+    const double r = 1.0 - (1.0 + x) * std::exp(-x);
+    return {-M_0_ * r, -F_m_ * r, 0.0, 0.0};
+  }
+
+ private:
+  double M_0_, t_lat_, F_m_;
+};
+
+// --- the table ---------------------------------------------------------------------------
+
+using Factory = std::shared_ptr<const Effect> (*)(const std::vector<double>&);
+
+template <class E>
+std::shared_ptr<const Effect> create(const std::vector<double>& v) {
+  return std::make_shared<const E>(v);
+}
+
+struct Entry {
+  EffectSpec spec;
+  Factory factory;
+};
+
+const std::vector<std::string> kFreePhases{"breech", "free_recoil", "backstop", "counter_recoil", "battery"};
+const std::vector<std::string> kAllPhases{"breech",         "free_recoil", "backstop",
+                                          "counter_recoil", "battery",     "recovery"};
+
+std::vector<Entry> make_entries() {
+  std::vector<Entry> e;
+  e.push_back({{"rail_friction",
+                {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1,
+                  200.0, true}},
+                {{"s"},
+                 kFreePhases,
+                 Stroke::Both,
+                 "slide velocity: opposes ds, constant magnitude above ~0.05 m/s",
+                 "dry friction on the slide rails, opposing the slide's motion in both strokes"}},
+               &create<RailFriction>});
+  e.push_back({{"spring_preload",
+                {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0,
+                  -30.0, 60.0, false}},
+                {{"s"},
+                 kFreePhases,
+                 Stroke::Both,
+                 "none: a constant force on the slide while it is free",
+                 "the recoil spring's preload differs from its nominal value: the spring force "
+                 "shifts everywhere"}},
+               &create<SpringPreload>});
+  e.push_back({{"hammer_cocking",
+                {{"F_hc", Dim::Force, "hammer spring resistance on the slide while it cocks the hammer", 30.0,
+                  1.0, 400.0, true},
+                 {"s_hc", Dim::Length, "slide travel over which the hammer is cocked", 0.012, 0.003, 0.025,
+                  true}},
+                {{"s"},
+                 {"breech", "free_recoil"},
+                 Stroke::Recoil,
+                 "slide position (the first s_hc of the stroke), rearward stroke only",
+                 "the slide rotates the hammer back against its spring during the first part of the "
+                 "recoil stroke"}},
+               &create<HammerCocking>});
+  e.push_back({{"feed_resistance",
+                {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0,
+                  300.0, true}},
+                {{"s"},
+                 {"counter_recoil"},
+                 Stroke::Counter,
+                 "slide position (5-20 mm), counter-recoil only",
+                 "the slide strips the next cartridge from the magazine on its forward stroke"}},
+               &create<FeedResistance>});
+  e.push_back({{"gas_aftereffect",
+                {{"P_r", Dim::Force, "residual breech force at bullet exit", 300.0, 5.0, 5000.0, true},
+                 {"tau_g", Dim::Time, "decay time of the residual gas force", 2e-4, 2e-5, 3e-3, true}},
+                {{"phi", "x_r", "y_r", "s"},
+                 {"free_recoil"},
+                 Stroke::Recoil,
+                 "time since bullet exit (impulse just after t_e)",
+                 "residual gas pressure keeps pushing the slide (and, along the bore, the pistol) "
+                 "after the bullet has left the barrel"}},
+               &create<GasAftereffect>});
+  e.push_back({{"hand_hardening",
+                {{"x_0", Dim::Length,
+                  "horizontal deflection at which the hand's stiffness has doubled (k_hx (x_r/x_0)^2)", 0.02,
+                  2e-3, 0.5, true},
+                 {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2,
+                  0.02, 5.0, true}},
+                {{"x_r", "phi"},
+                 kAllPhases,
+                 Stroke::Both,
+                 "hand deflection amplitude (cubic in x_r and phi)",
+                 "the hand stiffens as it is deflected further (tissue and joints harden)"}},
+               &create<HandHardening>});
+  e.push_back({{"return_bounce",
+                {{"e", Dim::None, "coefficient of restitution of the slide at lock-up", 0.3, 0.02, 0.6, true}},
+                {{"s"},
+                 {"battery", "recovery"},
+                 Stroke::Counter,
+                 "impact velocity at lock-up: reverses ds",
+                 "the slide rebounds from the breech face instead of locking in a plastic impact"}},
+               &create<ReturnBounce>});
+  e.push_back({{"muscle_reaction",
+                {{"M_0", Dim::Torque, "corrective wrist torque (muzzle down) after the latency", 0.5, 0.01,
+                  10.0, true},
+                 {"t_lat", Dim::Time, "reaction latency after the shot", 0.04, 0.01, 0.15, true},
+                 {"F_m", Dim::Force, "corrective forward push on the receiver (optional, not fitted)", 0.0,
+                  0.0, 50.0, false, false}},
+                {{"phi", "x_r"},
+                 {"counter_recoil", "battery", "recovery"},
+                 Stroke::Both,
+                 "time since the shot, only after a latency of tens of milliseconds",
+                 "the shooter's muscles react to the climb and push the muzzle back down"}},
+               &create<MuscleReaction>});
+  return e;
+}
+
+const std::vector<Entry>& entries() {
+  static const std::vector<Entry> e = make_entries();
+  return e;
+}
+
+const Entry& entry(std::string_view name) {
+  for (const auto& e : entries())
+    if (e.spec.name == name) return e;
+  throw InputError("unknown effect '" + std::string(name) + "'" + did_you_mean(name, effect_names()) +
+                   " (effects: rail_friction, spring_preload, hammer_cocking, feed_resistance, "
+                   "gas_aftereffect, hand_hardening, return_bounce, muscle_reaction)");
+}
+
+}  // namespace
+
+const char* to_string(Stroke s) {
+  switch (s) {
+    case Stroke::Recoil:
+      return "recoil";
+    case Stroke::Counter:
+      return "counter";
+    case Stroke::Both:
+      return "both";
+  }
+  return "?";
+}
+
+double logistic(double u) {
+  if (u >= 0.0) return 1.0 / (1.0 + std::exp(-u));
+  const double e = std::exp(u);
+  return e / (1.0 + e);
+}
+
+const EffectParamSpec* EffectSpec::param(std::string_view n) const {
+  for (const auto& p : params)
+    if (p.name == n) return &p;
+  return nullptr;
+}
+
+const std::vector<std::string>& effect_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const auto& e : entries()) out.push_back(e.spec.name);
+    return out;
+  }();
+  return names;
+}
+
+const std::vector<EffectSpec>& effect_specs() {
+  static const std::vector<EffectSpec> specs = [] {
+    std::vector<EffectSpec> out;
+    for (const auto& e : entries()) out.push_back(e.spec);
+    return out;
+  }();
+  return specs;
+}
+
+const EffectSpec* find_effect_spec(std::string_view name) {
+  for (const auto& s : effect_specs())
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+const EffectSpec& effect_spec(std::string_view name) {
+  const auto& e = entry(name);
+  return *find_effect_spec(e.spec.name);
+}
+
+std::vector<double> effect_values(const EffectSpec& spec, const EffectParams& given) {
+  std::vector<std::string> names;
+  for (const auto& p : spec.params) names.push_back(p.name);
+  for (const auto& [k, v] : given) {
+    const EffectParamSpec* p = spec.param(k);
+    if (!p)
+      throw InputError("effect " + spec.name + ": unknown parameter '" + k + "'" + did_you_mean(k, names) +
+                       " (parameters: " + [&] {
+                         std::string s;
+                         for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+                         return s;
+                       }() + ")");
+    if (!std::isfinite(v) || v < p->lower || v > p->upper)
+      throw InputError("effect " + spec.name + ": " + k + ": must be in [" + number(p->lower) + ", " +
+                       number(p->upper) + "] " + std::string(units::si_symbol(p->dim)) + ", got " + number(v));
+  }
+  std::vector<double> out;
+  for (const auto& p : spec.params) {
+    auto it = given.find(p.name);
+    out.push_back(it == given.end() ? p.default_value : it->second);
+  }
+  return out;
+}
+
+std::shared_ptr<const Effect> make_effect(std::string_view name, const EffectParams& params) {
+  const Entry& e = entry(name);
+  return e.factory(effect_values(e.spec, params));
+}
+
+std::shared_ptr<const Effect> make_effect(std::string_view name, const std::vector<double>& values) {
+  const Entry& e = entry(name);
+  if (values.size() != e.spec.params.size())
+    throw InputError("effect " + e.spec.name + ": expected " + std::to_string(e.spec.params.size()) +
+                     " parameter values, got " + std::to_string(values.size()));
+  return e.factory(values);
+}
+
+}  // namespace recoil::model

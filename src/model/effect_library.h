@@ -1,0 +1,117 @@
+// The effect library of the sim-to-real diagnosis (GAP.md, step 5): the candidate forms of
+// the unmodelled effects that `recoil diagnose` fits, and that a configuration may switch on
+// with `[effects.<name>]` for "what if" runs. Each effect is a generalized force
+// Q_e(q, q', context) on q = [phi, x_r, y_r, s] (N m, N, N, N), added to the model's b vector,
+// smooth within every phase of the firing cycle (tanh / logistic regularisation, never a raw
+// sign or step inside a phase), with one or two named parameters and a declared signature.
+//
+//   rail_friction    F_s = -F_f tanh(s' / v_eps),  v_eps = 0.05 m/s, while the slide is free
+//   spring_preload   F_s = -dF_0 while the slide is free (extra preload; may be negative)
+//   hammer_cocking   F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2,  d = 1 mm
+//   feed_resistance  F_s = +F_fd L((s - s_a) / d2) L((s_b - s) / d2) in counter-recoil,
+//                    s_a = 5 mm, s_b = 20 mm, d2 = 0.5 mm       (L the logistic function)
+//   gas_aftereffect  P_r (1 - exp(-u / t_r)) exp(-u / tau_g), u = tau - t_e > 0, t_r = 3 us (a
+//                    continuous onset), through the direction of P_s: [a - c, cos phi, -sin phi, 1]
+//                    (t_e: end of the breech load)
+//   hand_hardening   F_x = -k_hx (x_r / x_0)^2 x_r,  M = -k_hphi (phi / phi_0)^2 phi
+//   return_bounce    lock-up restitution e: the slide rebounds with -e s' (the simulator)
+//   muscle_reaction  M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r,
+//                    r(u) = 1 - (1 + u / T) exp(-u / T) for u > 0 (C1 at u = 0), T = 20 ms
+//
+// Pure physics: no files (ARCHITECTURE.md). Thread-safe: effects are immutable.
+#pragma once
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/units.h"
+#include "model/effects.h"
+
+namespace recoil::model {
+
+/// Which way of the slide's stroke an effect acts in.
+enum class Stroke {
+  Recoil,   ///< rearward stroke only (s' > 0)
+  Counter,  ///< forward stroke only (s' < 0, counter-recoil)
+  Both,     ///< both strokes (or not tied to the stroke)
+};
+
+/// "recoil", "counter" or "both".
+const char* to_string(Stroke s);
+
+/// Where and how an effect acts: what the diagnosis matches the localised gap against.
+struct EffectSignature {
+  std::vector<std::string> coordinates;  ///< coordinates it acts on: "phi", "x_r", "y_r", "s"
+  std::vector<std::string> phases;       ///< phases it acts in (INTERFACE.md phase names)
+  Stroke stroke = Stroke::Both;          ///< stroke direction
+  std::string state_dependence;          ///< e.g. "slide velocity (sign of ds)"
+  std::string description;               ///< one line of physics
+};
+
+/// One parameter of an effect. Values are SI in `dim`.
+struct EffectParamSpec {
+  std::string name;     ///< key in [effects.<name>], e.g. "F_f"
+  units::Dim dim;       ///< its dimension (SI unit: units::si_symbol(dim))
+  std::string meaning;  ///< e.g. "Coulomb friction force between slide and receiver"
+  double default_value; ///< used when not given (SI)
+  double lower, upper;  ///< admissible range, closed (SI); also the fit's bounds
+  bool log = false;     ///< fitted in log space (positive parameters)
+  bool fitted = true;   ///< fitted by the diagnosis (false: kept at its value, e.g. an optional term)
+};
+
+struct EffectSpec {
+  std::string name;                     ///< INTERFACE.md vocabulary, e.g. "rail_friction"
+  std::vector<EffectParamSpec> params;  ///< in a fixed order (the order of values vectors)
+  EffectSignature signature;
+
+  /// The parameter called `name`, or nullptr.
+  const EffectParamSpec* param(std::string_view name) const;
+};
+
+/// Parameter values by name (SI). A parameter left out takes its default.
+using EffectParams = std::map<std::string, double>;
+
+/// The library's effect names in INTERFACE.md order.
+const std::vector<std::string>& effect_names();
+
+/// Every effect's spec, in effect_names() order.
+const std::vector<EffectSpec>& effect_specs();
+
+/// The spec of `name`, or nullptr.
+const EffectSpec* find_effect_spec(std::string_view name);
+
+/// The spec of `name`. Throws InputError ("unknown effect 'x', did you mean 'y'?").
+const EffectSpec& effect_spec(std::string_view name);
+
+/// Every parameter of `spec` in spec order: the given value or the default.
+/// Throws InputError on an unknown parameter name (with the nearest one) or a value out of bounds.
+std::vector<double> effect_values(const EffectSpec& spec, const EffectParams& given);
+
+/// The effect `name` with `params` (defaults for those left out). Throws InputError on an
+/// unknown effect, an unknown parameter or a value out of its bounds.
+std::shared_ptr<const Effect> make_effect(std::string_view name, const EffectParams& params = {});
+
+/// As make_effect, with every parameter given in spec order (values.size() == params.size());
+/// for fitting. Values are not checked against the bounds (a fit keeps them inside).
+/// Throws InputError on an unknown effect or a wrong count.
+std::shared_ptr<const Effect> make_effect(std::string_view name, const std::vector<double>& values);
+
+/// Fixed shape constants of the library forms (not fitted; documented here so that the
+/// diagnosis and the report can quote them).
+namespace library_constants {
+inline constexpr double kRailVEps = 0.05;     ///< rail friction regularisation speed (m/s)
+inline constexpr double kHammerVEps = 0.05;   ///< hammer cocking stroke-direction speed (m/s)
+inline constexpr double kHammerEdge = 1e-3;   ///< hammer window edge width (m)
+inline constexpr double kFeedStart = 5e-3;    ///< feed window start s_a (m)
+inline constexpr double kFeedEnd = 20e-3;     ///< feed window end s_b (m)
+inline constexpr double kFeedEdge = 0.5e-3;   ///< feed window edge width (m)
+inline constexpr double kMuscleRamp = 20e-3;  ///< muscle reaction ramp time T (s)
+inline constexpr double kGasRise = 3e-6;      ///< gas after-effect onset time t_r (s)
+}  // namespace library_constants
+
+/// Smooth helpers shared with synth's truth forms.
+double logistic(double u);  ///< 1 / (1 + exp(-u)), overflow-safe
+
+}  // namespace recoil::model

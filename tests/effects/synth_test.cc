@@ -1,0 +1,244 @@
+// recoil synth: seeded and byte-for-byte deterministic, blind, noise as declared, the sensor
+// model (offset, lag), and truth forms that differ from the library's (no inverse crime).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "analysis/synth.h"
+#include "common/error.h"
+#include "config/measurement.h"
+#include "model/effect_library.h"
+#include "sim/simulator.h"
+
+using namespace recoil;
+using analysis::SynthSpec;
+
+namespace {
+
+// A short, fast experiment: the first 40 ms of a shot (the whole firing cycle).
+SynthSpec short_spec(std::vector<analysis::TruthSetting> effects = {}, std::uint64_t seed = 7) {
+  SynthSpec s;
+  s.effects = std::move(effects);
+  s.sensor.duration = 0.04;
+  s.seed = seed;
+  s.rtol = 1e-10;
+  return s;
+}
+
+double rms(const std::vector<double>& a, const std::vector<double>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]) * (a[i] - b[i]);
+  return std::sqrt(sum / static_cast<double>(a.size()));
+}
+
+double std_dev(const std::vector<double>& a, const std::vector<double>& b) {
+  double mean = 0;
+  for (size_t i = 0; i < a.size(); ++i) mean += a[i] - b[i];
+  mean /= static_cast<double>(a.size());
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i] - mean) * (a[i] - b[i] - mean);
+  return std::sqrt(sum / static_cast<double>(a.size() - 1));
+}
+
+}  // namespace
+
+TEST(Synth, SameSeedGivesTheSameFileByteForByteAndAnotherSeedAnother) {
+  auto spec = short_spec({{"rail_friction", {{"F_f", 6.0}}}});
+  spec.perturb = 0.1;
+  const std::string a = config::measurement_csv(analysis::synthesize(spec).measurement);
+  const std::string b = config::measurement_csv(analysis::synthesize(spec).measurement);
+  EXPECT_EQ(a, b);
+  spec.seed = 8;
+  const std::string c = config::measurement_csv(analysis::synthesize(spec).measurement);
+  EXPECT_NE(a, c);
+  // The file reads back as a valid measurement with the declared channels.
+  const auto m = config::parse_measurement(a, "synth.csv");
+  EXPECT_EQ(m.channels, (std::vector<std::string>{"phi", "x_r", "y_r", "s"}));
+  EXPECT_EQ(m.t.size(), 801u);
+  EXPECT_EQ(m.t.back(), 0.04);
+}
+
+TEST(Synth, FileIsBlind) {
+  std::vector<analysis::TruthSetting> all;
+  for (const auto& s : analysis::truth_specs()) all.push_back({s.name, {}});
+  auto spec = short_spec(all);
+  spec.sets = {"spring.k=1200"};
+  spec.params.k = 1200;
+  const auto out = analysis::synthesize(spec);
+  const std::string text = config::measurement_csv(out.measurement);
+  for (const auto& s : analysis::truth_specs()) EXPECT_EQ(text.find(s.name), std::string::npos) << s.name;
+  EXPECT_EQ(text.find("truth"), std::string::npos);
+  EXPECT_EQ(text.find("effect"), std::string::npos);
+  // Metadata: the note, the experiment's set, the sigmas; nothing else.
+  EXPECT_TRUE(text.starts_with("# note: synthetic, seed 7\n# set: spring.k=1200\n# sigma.")) << text.substr(0, 200);
+  EXPECT_EQ(out.measurement.notes, (std::vector<std::string>{"synthetic, seed 7"}));
+}
+
+TEST(Synth, NoiseHasTheDeclaredSigma) {
+  auto spec = short_spec();
+  spec.sensor.duration = 0.1;
+  analysis::parse_noise("x_r=2e-5,phi=1e-4,s=40 um", spec.sensor);
+  const auto out = analysis::synthesize(spec);
+  const auto& m = out.measurement;
+  EXPECT_EQ(m.sigma.at("x_r"), 2e-5);
+  EXPECT_EQ(m.sigma.at("phi"), 1e-4);
+  EXPECT_DOUBLE_EQ(m.sigma.at("s"), 4e-5);
+  EXPECT_EQ(m.sigma.at("y_r"), analysis::default_sigma("y_r"));
+  for (size_t c = 0; c < m.channels.size(); ++c) {
+    const double s = std_dev(m.values[c], out.noiseless.values[c]);
+    EXPECT_NEAR(s / m.sigma.at(m.channels[c]), 1.0, 0.1) << m.channels[c];
+  }
+}
+
+TEST(Synth, RelativeNoiseIsAFractionOfEachChannelsRangeAndZeroIsNoiseless) {
+  auto spec = short_spec();
+  analysis::parse_noise("0.01", spec.sensor);
+  const auto out = analysis::synthesize(spec);
+  const auto& s = out.noiseless.values[3];
+  const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
+  EXPECT_DOUBLE_EQ(out.measurement.sigma.at("s"), 0.01 * (*hi - *lo));
+  auto quiet = short_spec();
+  analysis::parse_noise("0", quiet.sensor);
+  const auto q = analysis::synthesize(quiet);
+  EXPECT_TRUE(q.measurement.sigma.empty());
+  EXPECT_EQ(q.measurement.values, q.noiseless.values);
+  EXPECT_EQ(config::measurement_csv(q.measurement).find("# sigma"), std::string::npos);
+}
+
+TEST(Synth, ParsesEffectsAndNoiseAndNamesTheBadPart) {
+  const auto e = analysis::parse_effect("rail_friction:F_f=6 N,v_s=0.2");
+  EXPECT_EQ(e.name, "rail_friction");
+  EXPECT_EQ(e.params.at("F_f"), 6.0);
+  EXPECT_EQ(e.params.at("v_s"), 0.2);
+  EXPECT_EQ(analysis::parse_effect("barrel_whip").params.size(), 0u);
+  auto what = [](auto f) {
+    try {
+      f();
+    } catch (const InputError& err) {
+      return std::string(err.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_TRUE(what([] { analysis::parse_effect("rail_frictio:F_f=1"); })
+                  .starts_with("unknown effect 'rail_frictio', did you mean 'rail_friction'?"));
+  EXPECT_TRUE(what([] { analysis::parse_effect("rail_friction:F_g=1"); })
+                  .starts_with("effect rail_friction: unknown parameter 'F_g', did you mean 'F_f'?"));
+  EXPECT_EQ(what([] { analysis::parse_effect("rail_friction:F_f=6 mm"); }),
+            "--effect rail_friction: F_f: unit of the wrong dimension: expected N (or a unit of the same dimension)");
+  EXPECT_TRUE(what([] { analysis::parse_effect("return_bounce:e=2"); }).starts_with("effect return_bounce: e: must be in"));
+  analysis::SensorModel s;
+  EXPECT_TRUE(what([&] { analysis::parse_noise("x_q=1e-5", s); }).starts_with("--noise x_q=1e-5: unknown channel 'x_q'"));
+  auto bad = short_spec();
+  bad.sensor.channels = {"phi", "velocity"};
+  EXPECT_TRUE(what([&] { analysis::synthesize(bad); }).starts_with("--channels: unknown channel 'velocity'"));
+}
+
+TEST(Synth, TimeOffsetReadsTheTruthLaterAndLagSmoothsIt) {
+  auto base = short_spec();
+  analysis::parse_noise("0", base.sensor);
+  const auto a = analysis::synthesize(base);
+  // One sample interval late: the same values shifted by one sample, exactly.
+  auto shifted = base;
+  shifted.sensor.time_offset = 1.0 / base.sensor.rate;
+  const auto b = analysis::synthesize(shifted);
+  for (size_t c = 0; c < 4; ++c)
+    for (size_t i = 0; i + 1 < a.noiseless.t.size(); ++i)
+      ASSERT_NEAR(b.noiseless.values[c][i], a.noiseless.values[c][i + 1], 1e-12) << c << " " << i;
+  // Between the truth's grid points: within a small fraction of the noise of the reference
+  // sampled there directly.
+  auto odd = base;
+  odd.sensor.time_offset = 7.3e-6;
+  const auto o = analysis::synthesize(odd);
+  auto fine = base;
+  fine.sensor.rate = 1.0 / 1e-7;  // reads every 0.1 us (dense output there)
+  fine.sensor.duration = 0.01;
+  fine.subdivisions = 1;
+  const auto f = analysis::synthesize(fine);
+  for (size_t i = 0; i < 190; ++i) {  // t + offset up to 9.5 ms, through the backstop impact
+    const size_t k = static_cast<size_t>(std::llround((o.noiseless.t[i] + 7.3e-6) * 1e7));
+    EXPECT_NEAR(o.noiseless.values[3][i], f.noiseless.values[3][k], 2e-6) << i;
+  }
+  // A lag delays and flattens: the slide peak is lower and later.
+  auto lagged = base;
+  lagged.sensor.lag = 5e-4;
+  const auto l = analysis::synthesize(lagged);
+  const auto& s0 = a.noiseless.values[3];
+  const auto& s1 = l.noiseless.values[3];
+  const auto p0 = std::max_element(s0.begin(), s0.end()), p1 = std::max_element(s1.begin(), s1.end());
+  EXPECT_LT(*p1, *p0);
+  EXPECT_GT(p1 - s1.begin(), p0 - s0.begin());
+}
+
+TEST(Synth, PerturbationIsSeededAndBounded) {
+  auto spec = short_spec();
+  spec.perturb = 0.2;
+  const auto a = analysis::synthesize(spec);
+  ASSERT_EQ(a.factors.size(), analysis::perturbed_keys().size());
+  bool any_off = false;
+  for (const auto& [k, f] : a.factors) {
+    EXPECT_GE(f, 0.8) << k;
+    EXPECT_LE(f, 1.2) << k;
+    any_off |= std::abs(f - 1.0) > 0.01;
+  }
+  EXPECT_TRUE(any_off);
+  EXPECT_DOUBLE_EQ(a.truth.k_hx, model::Params{}.k_hx * a.factors.at("k_hx"));
+  EXPECT_EQ(a.truth.rtol, 1e-10);
+  EXPECT_EQ(analysis::synthesize(spec).factors, a.factors);
+}
+
+TEST(SynthTruth, EveryTruthEffectChangesTheMeasurement) {
+  auto quiet = short_spec();
+  quiet.sensor.duration = 0.1;
+  analysis::parse_noise("0", quiet.sensor);
+  const auto nominal = analysis::synthesize(quiet);
+  for (const auto& spec : analysis::truth_specs()) {
+    auto s = quiet;
+    s.effects = {{spec.name, {}}};
+    if (spec.name == "muscle_reaction") s.effects[0].params = {{"t_lat", 0.04}};
+    const auto out = analysis::synthesize(s);
+    double change = 0;
+    for (size_t c = 0; c < 4; ++c) {
+      const double scale = c == 0 ? 2e-4 : c == 3 ? 2e-5 : 1e-5;  // the default noise
+      change = std::max(change, rms(out.noiseless.values[c], nominal.noiseless.values[c]) / scale);
+    }
+    EXPECT_GT(change, 0.3) << spec.name << " is invisible at the default noise";
+  }
+}
+
+// No inverse crime: the best library rail friction (F_f fitted to the truth's slide travel)
+// does not reproduce the truth's Stribeck friction exactly.
+TEST(SynthTruth, TruthRailFrictionIsNotTheLibraryForm) {
+  auto quiet = short_spec({{"rail_friction", {{"F_f", 8.0}}}});
+  analysis::parse_noise("0", quiet.sensor);
+  const auto truth = analysis::synthesize(quiet);
+  const auto& s_truth = truth.noiseless.values[3];
+  auto misfit = [&](double F_f) {
+    model::Params p;
+    p.rtol = p.atol = 1e-10;
+    const model::Model m{p, {model::make_effect("rail_friction", {{"F_f", F_f}})}};
+    sim::Options o;
+    o.dt_out = 1.0 / quiet.sensor.rate;
+    o.t_end = quiet.sensor.duration + 1e-4;
+    const auto r = sim::simulate(m, o);
+    std::vector<double> s(s_truth.size());
+    for (size_t i = 0; i < s.size(); ++i) s[i] = r.samples[i].x[3];
+    return rms(s, s_truth);
+  };
+  // Golden-section search over F_f.
+  double lo = 4.0, hi = 16.0;
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = misfit(x1), f2 = misfit(x2);
+  for (int i = 0; i < 18; ++i) {
+    if (f1 < f2) {
+      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = misfit(x1);
+    } else {
+      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = misfit(x2);
+    }
+  }
+  const double best = std::min(f1, f2);
+  const double zero = misfit(0.1);
+  EXPECT_LT(best, 0.5 * zero);    // the library form explains most of it ...
+  EXPECT_GT(best, 2e-7);          // ... but not exactly (integration error is ~1e-9 m)
+  EXPECT_GT(best / zero, 1e-3);
+}

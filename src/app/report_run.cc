@@ -154,13 +154,23 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   fo.width = c.report.width;
   fo.height = c.report.height;
   fo.magnify = c.report.magnify;
+  // The contact sheet first: the PDF needs only it, so the PDF is composed while the frames
+  // are still being drawn.
+  std::promise<void> sheet_written;
+  auto sheet_done = sheet_written.get_future();
   auto frames_done = std::async(std::launch::async, [&] {
     gl::OffscreenContext ctx;
+    try {
+      scene::FrameOptions tile = fo;
+      tile.width = 640;
+      tile.height = 360;
+      gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(), 3);
+      sheet_written.set_value();
+    } catch (...) {
+      sheet_written.set_exception(std::current_exception());
+      throw;
+    }
     gl::write_frames(ctx, geometry, frames.poses, fo, (root / "frames").string());
-    scene::FrameOptions tile = fo;
-    tile.width = 640;
-    tile.height = 360;
-    gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(), 3);
   });
 
   report::Inputs in;
@@ -188,12 +198,13 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta).dump(2) + "\n");
     files::write_atomic((root / "timeseries.csv").string(), results::timeseries_csv(c.params, main.result));
+    sheet_done.get();  // rethrows a render failure of the sheet
+    report::write_pdf(model, root.string(), (root / "report.pdf").string());
   } catch (...) {
     frames_done.wait();
     throw;
   }
-  frames_done.get();  // rethrows a render failure
-  report::write_pdf(model, root.string(), (root / "report.pdf").string());
+  frames_done.get();  // rethrows a render failure of the frames
   dir.commit();
 }
 

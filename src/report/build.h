@@ -36,9 +36,9 @@ struct Inputs {
 
 ReportModel build_report(const Inputs& in);
 
-/// The figures' PNG width: laid out at 170 mm (482 pt, the PDF's text width) and drawn at 4x,
+/// The figures' PNG width: laid out at 170 mm (482 pt, the PDF's text width) and drawn at 3x,
 /// so the HTML shows the same figure as the PDF, sharp on HiDPI screens.
-inline constexpr int kFigureWidthPx = 1928;
+inline constexpr int kFigureWidthPx = 1446;
 inline constexpr double kFigureScale = kFigureWidthPx / 482.0;
 
 }  // namespace recoil::report

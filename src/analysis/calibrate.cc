@@ -27,7 +27,8 @@ bool is_model_section(const std::string& section) {
 
 // How a fitted key maps to its fit variable u.
 struct Variable {
-  const config::Key* key = nullptr;
+  const config::Key* key = nullptr;  // null: an extra variable
+  std::string name;                  // the key path or the extra's name
   double start = 0, lower = 0, upper = 0;  // SI
   bool log_space = true;
   double scale = 1;  // linear: u = x / scale
@@ -39,6 +40,7 @@ struct Variable {
 Variable make_variable(const config::Key& k, double start, double factor) {
   Variable v;
   v.key = &k;
+  v.name = k.path();
   v.start = start;
   if (k.rule.lo >= 0.0 && start > 0.0) {
     v.lower = start / factor;
@@ -91,7 +93,9 @@ class Fit {
     if (e_.empty()) throw InputError("calibrate: no measurement file given");
     build_ = o_.build_model ? o_.build_model
                             : [](const config::Config& c) { return model::Model{c.params, {}}; };
-    for (const auto& path : resolve_fit_keys(o_.fit)) {
+    if (o_.fit.empty() && o_.extra.empty() && !o_.fit_time_offset)
+      throw InputError("--fit: no parameter to fit");
+    for (const auto& path : o_.fit.empty() ? std::vector<std::string>{} : resolve_fit_keys(o_.fit)) {
       const config::Key& k = key_of(path);
       // A key the experiments set themselves cannot also be one shared fitted value.
       for (const auto& x : e_)
@@ -105,6 +109,19 @@ class Fit {
                          "parameters in [" + k.section + "] to switch it on)");
       const double start = std::get<double>(*value);
       vars_.push_back(make_variable(k, start, o_.bound_factor));
+    }
+    keyed_ = vars_.size();
+    if (!o_.extra.empty() && !o_.add_extra)
+      throw InputError("calibrate: extra fit variables need add_extra");
+    for (const auto& x : o_.extra) {
+      Variable v;
+      v.name = x.name;
+      v.start = x.start;
+      v.lower = x.lower;
+      v.upper = x.upper;
+      v.log_space = false;
+      v.scale = x.scale;
+      vars_.push_back(v);
     }
     for (const auto& x : e_) {
       w_.push_back(weights(x.data));
@@ -167,7 +184,7 @@ class Fit {
   // The configuration of experiment f at u; nullopt if a value breaks a rule of the schema.
   std::optional<config::Config> config_at(size_t f, const VectorXd& u) const {
     config::Config c = e_[f].config;
-    for (size_t j = 0; j < vars_.size(); ++j) {
+    for (size_t j = 0; j < keyed_; ++j) {
       const double x = vars_[j].value(u[j]);
       if (!vars_[j].key->rule.admits(x)) return std::nullopt;
       vars_[j].key->set(c, config::Value{x});
@@ -187,7 +204,13 @@ class Fit {
   Observation observe_at(size_t f, const VectorXd& u) const {
     const auto c = config_at(f, u);
     if (!c) throw SimulationError("parameters outside the schema's rules");
-    return observe(build_(*c), e_[f].data, offset_at(f, u), oo_);
+    model::Model m = build_(*c);
+    if (keyed_ < vars_.size()) {
+      std::vector<double> extra;
+      for (size_t j = keyed_; j < vars_.size(); ++j) extra.push_back(vars_[j].value(u[static_cast<Eigen::Index>(j)]));
+      o_.add_extra(m, extra);
+    }
+    return observe(m, e_[f].data, offset_at(f, u), oo_);
   }
 
   bool residuals(const VectorXd& u, VectorXd& r, int threads) const {
@@ -268,7 +291,7 @@ class Fit {
 
   // Name of fit variable j, for the unidentifiable directions.
   std::string variable_name(size_t j) const {
-    return j < vars_.size() ? vars_[j].key->path() : "offset:" + e_[j - vars_.size()].data.name;
+    return j < vars_.size() ? vars_[j].name : "offset:" + e_[j - vars_.size()].data.name;
   }
 
  private:
@@ -284,7 +307,8 @@ class Fit {
   const std::vector<Experiment>& e_;
   const CalibrationOptions& o_;
   std::function<model::Model(const config::Config&)> build_;
-  std::vector<Variable> vars_;
+  std::vector<Variable> vars_;  // the keys first (keyed_ of them), then the extras
+  size_t keyed_ = 0;
   std::vector<FileWeights> w_;
   std::vector<size_t> offsets_;  // first residual of each file
   size_t m_ = 0, n_ = 0;
@@ -292,6 +316,8 @@ class Fit {
 };
 
 }  // namespace
+
+std::vector<double> noise_sigma(const config::Measurement& d) { return weights(d).sigma; }
 
 const std::vector<std::string>& default_fit_keys() {
   static const std::vector<std::string> keys{"slide.k_c1", "slide.b_c1", "slide.b_c2",
@@ -381,7 +407,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   for (size_t j = 0; j < vars.size(); ++j) {
     const Variable& v = vars[j];
     FittedParam p;
-    p.key = v.key->path();
+    p.key = v.name;
     p.start = v.start;
     p.value = v.value(ls.u[static_cast<Eigen::Index>(j)]);
     p.lower = v.lower;
@@ -412,7 +438,9 @@ config::Config apply_fit(const config::Config& c, const CalibrationResult& r) {
   config::Config out = c;
   for (const auto& p : r.params) {
     const size_t dot = p.key.rfind('.');
+    if (dot == std::string::npos) continue;  // an extra variable: not a configuration key
     const config::Key* k = config::find_key(p.key.substr(0, dot), p.key.substr(dot + 1));
+    if (!k) continue;
     k->set(out, config::Value{p.value});
     out.provenance[p.key] = config::Provenance{config::Origin::Set, "calibrate"};
   }

@@ -33,6 +33,10 @@ struct Experiment {
   config::Measurement data;
 };
 
+/// Noise level of each channel of `d` (SI, in d.channels order): its "# sigma.<channel>" or,
+/// when absent, 1 % of the channel's range. Throws InputError for a constant channel without sigma.
+std::vector<double> noise_sigma(const config::Measurement& d);
+
 /// The paper's calibrated set: contact and hand coefficients.
 const std::vector<std::string>& default_fit_keys();
 
@@ -41,8 +45,19 @@ const std::vector<std::string>& default_fit_keys();
 /// model, e.g. series.shots or report.frames).
 std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names);
 
+/// A fit variable that is not a configuration key (e.g. the diagnosis' window forces):
+/// linear, within [lower, upper], fitted as value / scale.
+struct ExtraVariable {
+  std::string name;
+  double start = 0, lower = 0, upper = 0, scale = 1;
+};
+
 struct CalibrationOptions {
-  std::vector<std::string> fit = default_fit_keys();  ///< key paths (see resolve_fit_keys)
+  /// Key paths (see resolve_fit_keys); may be empty when extra variables or time offsets are fitted.
+  std::vector<std::string> fit = default_fit_keys();
+  std::vector<ExtraVariable> extra;  ///< fitted after the keys
+  /// Adds the extra variables' forces to a model (values in `extra` order). Needed with `extra`.
+  std::function<void(model::Model&, const std::vector<double>&)> add_extra;
   bool fit_time_offset = false;   ///< one time offset per file
   double max_time_offset = 50e-6; ///< its bound (s)
   double bound_factor = 100.0;    ///< positive keys: bounds [start / f, start * f]
@@ -57,7 +72,7 @@ struct CalibrationOptions {
 };
 
 struct FittedParam {
-  std::string key;          ///< "slide.k_c1"
+  std::string key;          ///< "slide.k_c1", or an extra variable's name
   double start = 0;         ///< start value (SI)
   double value = 0;         ///< fitted value (SI)
   std::optional<double> lo95, hi95;  ///< 95 % interval; empty when the data do not bound it

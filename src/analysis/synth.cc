@@ -170,6 +170,10 @@ SynthOutput synthesize(const SynthSpec& spec) {
     out.factors[k] = f;
   }
   p.rtol = p.atol = spec.rtol;
+  // A record longer than the series shows the series continuing (the rule of observe()):
+  // shot k fires at k * interval up to the last sample.
+  const double t_record = std::llround(sn.duration * sn.rate) / sn.rate + std::max(sn.time_offset, 0.0);
+  if (p.shots * p.interval < t_record) p.shots = static_cast<int>(std::floor(t_record / p.interval)) + 1;
   model::Model truth{p, {}};
   std::vector<std::function<double(std::string_view, double)>> sensor_terms;
   for (const auto& e : spec.effects) {
@@ -204,7 +208,8 @@ SynthOutput synthesize(const SynthSpec& spec) {
   // Sampled at the file's times, read time_offset late.
   config::Measurement m;
   m.name = spec.name;
-  m.notes = {"synthetic, seed " + std::to_string(spec.seed)};
+  m.notes = {"synthetic, seed " + std::to_string(spec.seed) +
+             (spec.noise_seed ? ", noise seed " + std::to_string(*spec.noise_seed) : "")};
   m.sets = spec.sets;
   m.channels = sn.channels;
   m.t.resize(n);
@@ -215,6 +220,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
   out.noiseless = m;
 
   // Noise, channel by channel in file order.
+  if (spec.noise_seed) rnd = Random(*spec.noise_seed);
   for (size_t c = 0; c < nc; ++c) {
     const std::string& ch = sn.channels[c];
     double sigma = default_sigma(ch);

@@ -13,7 +13,8 @@
 //
 // Determinism: one std::mt19937_64 seeded with `seed` (no global random state), uniform and
 // normal variates drawn from its raw output by fixed formulas (Box-Muller), in a fixed order
-// (perturbations first, then noise channel by channel): the same spec gives the same file.
+// (perturbations first, then noise channel by channel; with noise_seed the noise comes from
+// a second generator seeded with it): the same spec gives the same file.
 //
 // Pure: no files (the command writes the file).
 #pragma once
@@ -56,7 +57,10 @@ struct SynthSpec {
   std::vector<TruthSetting> effects;  ///< truth effects switched on
   SensorModel sensor;
   double perturb = 0.0;      ///< each perturbed key is scaled by 1 + perturb * U(-1, 1)
-  std::uint64_t seed = 1;    ///< the random seed
+  std::uint64_t seed = 1;    ///< the random seed of the perturbations (and of the noise, unless noise_seed)
+  /// Seed of the noise alone: two experiments of one truth (same seed, same perturbed
+  /// coefficients) with independent noise. Unset: the noise continues the seed's stream.
+  std::optional<std::uint64_t> noise_seed;
   double rtol = 1e-11;       ///< truth tolerance (rtol = atol)
   int subdivisions = 10;     ///< truth output points per sampling interval (interpolation, lag)
   std::string name = "synth.csv";  ///< Measurement::name

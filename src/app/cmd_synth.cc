@@ -19,6 +19,7 @@ struct SynthArgs {
   std::vector<std::string> effects;
   std::string noise;
   std::uint64_t seed = 1;
+  long long noise_seed = -1;  // < 0: from --seed
   double rate = 20000.0;
   double duration = 0.5;
   std::string channels = "phi,x_r,y_r,s";
@@ -62,6 +63,7 @@ int synth(const SynthArgs& a) {
   if (!a.noise.empty()) analysis::parse_noise(a.noise, spec.sensor);
   spec.perturb = a.perturb;
   spec.seed = a.seed;
+  if (a.noise_seed >= 0) spec.noise_seed = static_cast<std::uint64_t>(a.noise_seed);
   spec.rtol = a.rtol;
   spec.name = a.output;
   const auto out = analysis::synthesize(spec);
@@ -89,6 +91,9 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "units allowed), both, or 0; default: phi 2e-4 rad, x_r, y_r 1e-5 m, s, x_s 2e-5 m, "
                   "F_h, F_v 1 N, M_h 0.02 N m");
   sub->add_option("--seed", a->seed, "random seed (perturbation and noise); default 1");
+  sub->add_option("--noise-seed", a->noise_seed,
+                  "seed of the noise alone (same --seed and another --noise-seed: a second experiment of the same "
+                  "pistol and hand); default: from --seed");
   sub->add_option("--rate", a->rate, "sampling rate (Hz); default 20000")->check(CLI::PositiveNumber);
   sub->add_option("--duration", a->duration, "duration (s); default 0.5")->check(CLI::PositiveNumber);
   sub->add_option("--channels", a->channels,

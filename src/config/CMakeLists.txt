@@ -12,5 +12,5 @@ add_custom_command(
   COMMENT "Embedding reports/p64.toml"
   VERBATIM)
 
-add_library(recoil_config schema.cc input_file.cc loader.cc toml_writer.cc measurement.cc ${embedded_cc})
+add_library(recoil_config schema.cc input_file.cc loader.cc toml_writer.cc measurement.cc model.cc ${embedded_cc})
 target_link_libraries(recoil_config PUBLIC recoil_common recoil_model PRIVATE tomlplusplus::tomlplusplus)

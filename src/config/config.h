@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "model/effects.h"
 #include "model/params.h"
 
 namespace recoil::config {
@@ -71,5 +72,9 @@ struct Config {
   std::string source_text;                       ///< raw TOML text (for hashing in reports)
   std::vector<std::string> sets;                 ///< the --set overrides applied, in order
 };
+
+/// The model a configuration describes: its parameters and the effects it switches on.
+/// Throws InputError for an effect parameter out of its bounds.
+model::Model build_model(const Config& c);
 
 }  // namespace recoil::config

@@ -1,0 +1,157 @@
+// The sim-to-real gap diagnosis (GAP.md, "What recoil diagnose does"): where the gap lies,
+// which unmodelled effect of the library causes it, and how far it shrinks once that effect
+// is added, scored on held-out experiments.
+//
+//  1 align       one time offset per file (bounded, +-50 us), a nuisance parameter everywhere
+//  2 calibrate   the nominal model on every fitting file jointly (default_fit_keys(), never
+//                an effect parameter): intervals and unidentifiable directions
+//  3 localise    residual per channel x phase (phases from the calibrated run's own events),
+//                in noise units: z = (sum r^2 - n) / sqrt(2 n) and each cell's share of the
+//                excess sum of squares; feature residuals (peak slide travel, time to
+//                backstop, time back in battery, peak climb, x_r before the next shot)
+//  4 reconstruct the missing generalized force as a piecewise-constant extra force per
+//                coordinate x phase, fitted by linear least squares on the output
+//                sensitivities (together with the calibration directions): no derivative
+//                of the data is ever taken
+//  5 screen      every library candidate by the same linearised fit (sign constraints from
+//                the parameter bounds; shape parameters on a small grid) against the
+//                calibration directions
+//  6 refit       the best screened candidates jointly with the calibration parameters, and a
+//                GENERIC CONTROL: a constant extra force on the coordinate and phase of the
+//                largest reconstructed gap (one parameter), refitted the same way; scored on
+//                the --holdout files (per-file offset refitted, RMS in noise units, pooled);
+//                without holdout files, on the fitting files (in-sample, said so)
+//  7 verdict     no_gap / attributed / ambiguous / partial / not_explained (Thresholds)
+//
+// Pure: no file I/O. Throws InputError (unusable data), SimulationError (the nominal model
+// fails on an experiment).
+#pragma once
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/calibrate.h"
+
+namespace recoil::analysis {
+
+/// Decision thresholds of the verdict (tuned on seeds apart from the committed bench).
+/// Gaps are "excess RMS in noise units": g = sqrt(max(0, mean(r^2) - 1)) over residuals r
+/// in noise units (a model that explains the data to its noise has g ~ 0); the held-out
+/// shrink of a candidate is 1 - g_candidate / g_recalibrated_nominal on the scoring files.
+struct Thresholds {
+  double no_gap = 0.12;            ///< recalibrated nominal: fitting and scoring gap below this ...
+  double no_gap_z = 12.0;          ///< ... and no channel x phase cell with a larger z
+  double attributed_shrink = 0.7;  ///< best candidate's held-out shrink for "attributed"
+  double partial_shrink = 0.2;     ///< below this the best explains nothing ("not_explained")
+  double control_margin = 0.1;     ///< best must beat the control's shrink by this
+  double ambiguous_margin = 0.05;  ///< a second candidate within this shrink: "ambiguous"
+};
+
+struct DiagnoseOptions {
+  /// The model of a configuration (nominal plus the configuration's own effects).
+  std::function<model::Model(const config::Config&)> build_model;
+  std::vector<std::string> candidates;  ///< library effects to consider (empty: all)
+  int refit = 8;                 ///< how many screened candidates are refitted
+  int max_iterations = 25;       ///< LM iterations of each fit
+  double max_time_offset = 50e-6;
+  int threads = 0;               ///< <= 0: all cores
+  Thresholds thresholds;
+  std::function<void(const std::string&)> progress;  ///< stage messages (may be empty)
+};
+
+/// One channel x phase cell of the gap map.
+struct GapCell {
+  std::string channel, phase;
+  double share = 0;   ///< its share of the excess sum of squares (0..1)
+  double z = 0;       ///< (sum r^2 - n) / sqrt(2 n)
+  double nrmse = 0;   ///< RMS residual in noise units
+  std::size_t n = 0;
+};
+
+/// A scalar feature of the record, measured the same way on the data and on the model.
+struct FeatureResidual {
+  std::string name;      ///< "s_peak", "t_s_peak", "t_battery", "phi_max", "x_r_before_shot"
+  std::string file;
+  std::string dim;       ///< "length", "time", "angle"
+  double data = 0, model = 0, residual = 0;  ///< SI; residual = model - data
+  double sigma = 0;      ///< its resolution (SI): noise or sampling interval
+};
+
+/// The reconstructed extra generalized force on one coordinate in one phase.
+struct ForceWindow {
+  std::string coordinate, phase;
+  double force = 0, se = 0;  ///< N (N m on phi), and its standard error
+  double duration = 0;       ///< of the phase in the first shot of the first file (s)
+  double impulse = 0;        ///< force * duration (N s or N m s)
+  double reduction = 0;      ///< share of the recalibrated cost its coordinate's windows remove
+  double t0 = 0, t1 = 0;     ///< the phase's span in the first shot (s)
+};
+
+struct CandidateFit {
+  std::string effect;        ///< library name, or "control:<coordinate>@<phase>"
+  std::map<std::string, double> params;  ///< fitted (SI), by parameter name
+  std::map<std::string, std::pair<double, double>> ci95;  ///< where the data bound them
+  std::vector<std::string> at_bound;     ///< parameters ending on a search bound
+  double screen_reduction = 0;  ///< share of the recalibrated cost the screen (effect alone) removes
+  bool refitted = false;
+  double fit_gap = 0;           ///< gap on the fitting files after the joint refit
+  double heldout_gap = 0;       ///< gap on the scoring files (offsets refitted)
+  double heldout_shrink = 0;    ///< 1 - heldout_gap / the recalibrated nominal's
+  double delta_bic = 0;         ///< (chi2 + k ln n) minus the recalibrated nominal's (fitting files)
+  config::Config config;        ///< the refitted configuration (first fitting file's sets)
+  std::vector<std::vector<std::vector<double>>> heldout_values;  ///< [file][channel][sample] (overlays)
+};
+
+/// One scoring file with the predictions of the compared models, for the overlay plots.
+struct Overlay {
+  std::string file;
+  std::vector<std::string> channels;
+  std::vector<double> t;                      ///< data times
+  std::vector<std::vector<double>> data;      ///< per channel
+  std::vector<std::vector<double>> nominal, recalibrated, best;  ///< per channel (best may be empty)
+};
+
+struct Verdict {
+  std::string status;        ///< attributed, ambiguous, partial, not_explained, no_gap
+  std::optional<std::string> effect;
+  std::vector<std::string> alternatives;
+  std::map<std::string, double> params;
+  std::map<std::string, std::pair<double, double>> ci95;
+  std::optional<double> heldout_shrink;
+  std::string where;         ///< e.g. "counter-recoil, in s"
+  std::string sentence;      ///< the verdict in one sentence
+  std::string separating_experiment;  ///< for ambiguous: what would tell them apart
+};
+
+struct Diagnosis {
+  CalibrationResult calibration;          ///< nominal model, recalibrated on the fitting files
+  std::vector<std::string> fit_files, scoring_files;
+  std::string scoring;                    ///< "holdout" or "in-sample (no --holdout files)"
+  double start_gap = 0;                   ///< nominal model before calibration (fitting files)
+  double recalibrated_gap = 0;            ///< after calibration (fitting files)
+  double nominal_heldout_gap = 0;         ///< start model on the scoring files
+  double recalibrated_heldout_gap = 0;    ///< recalibrated nominal on the scoring files
+  std::vector<std::string> channels;      ///< gap-map rows (canonical order, present channels)
+  std::vector<GapCell> gap_before, gap_after;  ///< every cell, channel-major, phases in cycle order
+  std::vector<GapCell> localization;      ///< gap_after sorted by share, descending
+  double max_z = 0;                       ///< largest z of gap_after
+  std::vector<FeatureResidual> features;
+  std::vector<ForceWindow> forces;        ///< coordinate-major, phases in cycle order
+  std::vector<CandidateFit> candidates;   ///< ranked: refitted by held-out gap, then screened
+  CandidateFit control;
+  std::vector<Overlay> overlays;          ///< one per scoring file
+  std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
+  Verdict verdict;
+  double wall_time_s = 0;
+};
+
+/// The gap of residuals in noise units with sum of squares `ss` over `n` samples.
+double gap_of(double ss, std::size_t n);
+
+/// Runs steps 1-7. `fit` must not be empty; `holdout` may be.
+Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experiment>& holdout,
+                   const DiagnoseOptions& o);
+
+}  // namespace recoil::analysis

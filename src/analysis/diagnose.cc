@@ -281,7 +281,7 @@ std::string number(double v) {
 std::string quantity(double si, units::Dim dim) {
   const auto& d = units::display(dim);
   std::string s = number(si * d.scale);
-  if (!d.symbol.empty()) s += " " + std::string(d.symbol);
+  if (!d.symbol.empty() && d.symbol != "-") s += " " + std::string(d.symbol);
   return s;
 }
 

@@ -45,7 +45,7 @@ struct Thresholds {
   double no_gap_z = 12.0;          ///< ... and no channel x phase cell with a larger z
   double attributed_shrink = 0.7;  ///< best candidate's held-out shrink for "attributed"
   double partial_shrink = 0.2;     ///< below this the best explains nothing ("not_explained")
-  double control_margin = 0.1;     ///< best must beat the control's shrink by this
+  double control_margin = 0.02;    ///< best must beat the control's shrink by this
   double ambiguous_margin = 0.05;  ///< a second candidate within this shrink: "ambiguous"
 };
 

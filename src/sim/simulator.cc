@@ -440,8 +440,10 @@ std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const
   // Front damper zone: left going up through e_2, entered coming down through it.
   if (d_.regions.front && s1 > p_.e_2 && s0 <= p_.e_2) consider(Surface::Front, 3, p_.e_2);
   if (!d_.regions.front && s1 < p_.e_2 && s0 >= p_.e_2) consider(Surface::Front, 3, p_.e_2);
-  // Maximum slide travel: s' changes sign from + to -; arms the return to battery.
-  if (!d_.counter_recoil && ds0 > 0.0 && ds1 <= 0.0 && s1 > 0.0) consider(Surface::MaxTravel, 7, 0.0);
+  // Maximum slide travel: s' changes sign from + to -; arms the return to battery. Also when
+  // the step ends below s = 0: a small rebound after a bounce can peak and fall back through
+  // battery within one step, and must still lock there.
+  if (!d_.counter_recoil && ds0 > 0.0 && ds1 <= 0.0) consider(Surface::MaxTravel, 7, 0.0);
   // Return to battery: s falls to 0 from above.
   if (d_.battery_armed && s1 <= 0.0 && s0 > 0.0) consider(Surface::Battery, 3, 0.0);
   return best;

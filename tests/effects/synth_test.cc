@@ -196,6 +196,9 @@ TEST(SynthTruth, EveryTruthEffectChangesTheMeasurement) {
     auto s = quiet;
     s.effects = {{spec.name, {}}};
     if (spec.name == "muscle_reaction") s.effects[0].params = {{"t_lat", 0.04}};
+    // The default buffer (40 N s/m over 1.5 mm) nearly stops the slide before it locks, so the
+    // default rebound is small (0.16 noise RMS); a livelier restitution is what the bench uses.
+    if (spec.name == "return_bounce") s.effects[0].params = {{"e", 0.6}, {"b_buf", 5.0}};
     const auto out = analysis::synthesize(s);
     double change = 0;
     for (size_t c = 0; c < 4; ++c) {

@@ -1,0 +1,137 @@
+#!/usr/bin/env bash
+# Regenerates the blind gap-diagnosis bench, tests/data/gap_bench/caseNN/{fit,holdout}.csv, with
+# `recoil synth` (bench/gap_bench/README.md). Deterministic: fixed seeds and offsets per case.
+#
+#   bench/gap_bench/make_dataset.sh [RECOIL]          # RECOIL: the recoil binary ($RECOIL, build/recoil)
+#   bench/gap_bench/make_dataset.sh --list [RECOIL]   # print each file's synth arguments, write nothing
+#
+# The truth effect of each case comes from tests/diagnose/gap_bench_cases.tsv (column `truth`);
+# the experiment design (channels, the held-out experiment's load or spring) from the table below.
+# Every case has two experiments of the same pistol and hand (one --seed: the same perturbed hand
+# and contact coefficients) with independent noise (--noise-seed) and their own trigger offsets:
+#   fit.csv      the nominal load and spring
+#   holdout.csv  another load (breech.P_max x 1.15 or x 0.9) or a stiffer spring (spring.k 1250 N/m),
+#                written by synth as a '# set:' line
+# Sensor: 10 kHz, 0.3 s (the second shot fires at 0.25 s), synth's default noise, no lag, trigger
+# offsets within +-30 us, --perturb 0.1. The files are blind: synth writes only '# set:', '# sigma.*'
+# and '# note: synthetic, seed N, noise seed M'. Afterwards every value is rounded to a tenth of its
+# channel's noise sigma or finer (a sensor quantisation of < 0.03 sigma rms), to keep the files small.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+tsv="$root/tests/diagnose/gap_bench_cases.tsv"
+out="$root/tests/data/gap_bench"
+
+list=0
+if [[ "${1:-}" == "--list" ]]; then list=1; shift; fi
+recoil="${1:-${RECOIL:-$root/build/recoil}}"
+if [[ $list == 0 && ! -x "$recoil" ]]; then
+  echo "make_dataset.sh: no recoil binary at '$recoil' (pass it as the first argument or set RECOIL)" >&2
+  exit 2
+fi
+
+# Experiment design per case: channels | the held-out experiment's --set.
+declare -A channels holdout_set
+default_channels="phi,x_r,y_r,s"
+design() { channels[$1]="$2"; holdout_set[$1]="$3"; }
+design case01 "$default_channels" breech.P_max=9890
+design case02 "$default_channels" spring.k=1250
+design case03 "$default_channels" breech.P_max=7740
+design case04 "$default_channels" breech.P_max=9890
+design case05 "$default_channels" spring.k=1250
+design case06 "$default_channels" breech.P_max=7740
+design case07 "$default_channels" breech.P_max=9890
+design case08 "phi,x_r,y_r"       spring.k=1250     # measured without the slide channel
+design case09 "$default_channels" breech.P_max=7740
+design case10 "$default_channels" breech.P_max=9890
+design case11 "$default_channels" spring.k=1250
+design case12 "$default_channels" breech.P_max=7740
+design case13 "$default_channels" breech.P_max=9890
+design case14 "s"                 spring.k=1250     # measured on the slide only
+design case15 "$default_channels" breech.P_max=7740
+design case16 "$default_channels" breech.P_max=9890
+design case17 "$default_channels" spring.k=1250
+design case18 "$default_channels" breech.P_max=7740
+design case19 "$default_channels" breech.P_max=9890
+design case20 "$default_channels" spring.k=1250
+design case21 "$default_channels" breech.P_max=7740
+design case22 "$default_channels" breech.P_max=9890
+design case23 "$default_channels" spring.k=1250
+design case24 "$default_channels" breech.P_max=7740
+design case25 "$default_channels" breech.P_max=9890
+
+# Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0.
+offset() {
+  local n=$1 role=$2 k
+  if [[ $role == fit ]]; then k=$(( (n * 37 + 11) % 59 - 29 )); else k=$(( (n * 53 + 29) % 59 - 29 )); fi
+  [[ $k == 0 ]] && k=7
+  printf '%se-06' "$k"
+}
+
+# The synth arguments of one file (one word per line).
+synth_args() {
+  local case=$1 role=$2 truth=$3 n=$((10#${1#case}))
+  local seed=$((100 + n)) noise_seed=$((1000 + 2 * n))
+  [[ $role == holdout ]] && noise_seed=$((noise_seed + 1))
+  printf '%s\n' --rate 10000 --duration 0.3 --channels "${channels[$case]}" --perturb 0.1 \
+    --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role")"
+  [[ $role == holdout ]] && printf '%s\n' --set "${holdout_set[$case]}"
+  local e
+  if [[ $truth != - ]]; then for e in $truth; do printf '%s\n' --effect "$e"; done; fi
+}
+
+# Rounds each value to 10^-d with d = ceil(-log10(sigma / 10)) of its channel (t and channels
+# without a sigma line are copied as written).
+quantise() {
+  LC_ALL=C awk -F, '
+    /^#/ {
+      if (match($0, /^# sigma\.[A-Za-z_]+:/)) {
+        name = substr($0, 9, RLENGTH - 9); value = substr($0, RLENGTH + 1) + 0
+        if (value > 0) { d = -log(value / 10) / log(10) - 1e-9; dec[name] = (d == int(d)) ? d : int(d) + (d > 0) }
+      }
+      print; next
+    }
+    !header { header = 1; for (i = 1; i <= NF; i++) col[i] = $i; print; next }
+    {
+      line = $1
+      for (i = 2; i <= NF; i++) line = line "," ((col[i] in dec) ? sprintf("%." dec[col[i]] "f", $i) : $i)
+      print line
+    }' "$1"
+}
+
+cases=()
+declare -A truth_of
+while IFS=$'\t' read -r case family effect truth rest; do
+  [[ -z "$case" || "$case" == \#* || "$case" == case ]] && continue
+  [[ -n "${channels[$case]:-}" ]] || { echo "make_dataset.sh: $case: not in the design table" >&2; exit 2; }
+  cases+=("$case")
+  truth_of[$case]="$truth"
+done < "$tsv"
+
+if [[ $list == 1 ]]; then
+  for case in "${cases[@]}"; do
+    for role in fit holdout; do
+      mapfile -t args < <(synth_args "$case" "$role" "${truth_of[$case]}")
+      printf '%s %s' "$case" "$role"; printf ' %q' "${args[@]}"; printf '\n'
+    done
+  done
+  exit 0
+fi
+
+tmp="$(mktemp -d "$root/tests/data/.gap_bench.XXXXXX")"
+trap 'rm -rf "$tmp"' EXIT
+for case in "${cases[@]}"; do
+  mkdir -p "$tmp/$case"
+  for role in fit holdout; do
+    mapfile -t args < <(synth_args "$case" "$role" "${truth_of[$case]}")
+    "$recoil" synth "${args[@]}" -o "$tmp/$case/$role.raw.csv"
+    quantise "$tmp/$case/$role.raw.csv" > "$tmp/$case/$role.csv"
+    rm "$tmp/$case/$role.raw.csv"
+  done
+done
+rm -rf "$out"
+mv "$tmp" "$out"
+chmod 755 "$out"
+trap - EXIT
+echo "make_dataset.sh: ${#cases[@]} cases in $out ($(du -sh "$out" | cut -f1))"

@@ -7,20 +7,19 @@
 //                an effect parameter): intervals and unidentifiable directions
 //  3 localise    residual per channel x phase (phases from the calibrated run's own events),
 //                in noise units: z = (sum r^2 - n) / sqrt(2 n) and each cell's share of the
-//                excess sum of squares; feature residuals (peak slide travel, time to
-//                backstop, time back in battery, peak climb, x_r before the next shot)
-//  4 reconstruct the missing generalized force as a piecewise-constant extra force per
-//                coordinate x phase, fitted by linear least squares on the output
-//                sensitivities (together with the calibration directions): no derivative
-//                of the data is ever taken
-//  5 screen      every library candidate by the same linearised fit (sign constraints from
-//                the parameter bounds; shape parameters on a small grid) against the
-//                calibration directions
+//                excess sum of squares; feature residuals (peak slide travel and its time,
+//                time back in battery, peak climb, x_r before the next shot)
+//  4 reconstruct the missing generalized force as a constant extra force per coordinate x
+//                phase window, by linear least squares on the output sensitivities (finite
+//                differences at the recalibrated point) together with the calibration
+//                directions, one coordinate at a time: no derivative of the data is taken
+//  5 screen      every library candidate: its own parameters fitted on top of the
+//                recalibrated model (share of the cost removed)
 //  6 refit       the best screened candidates jointly with the calibration parameters, and a
-//                GENERIC CONTROL: a constant extra force on the coordinate and phase of the
-//                largest reconstructed gap (one parameter), refitted the same way; scored on
-//                the --holdout files (per-file offset refitted, RMS in noise units, pooled);
-//                without holdout files, on the fitting files (in-sample, said so)
+//                GENERIC CONTROL: a constant extra force on the window the reconstruction
+//                points to (one parameter), refitted the same way; scored on the --holdout
+//                files (per-file offset refitted); without holdout files, on the fitting
+//                files (in-sample, said so)
 //  7 verdict     no_gap / attributed / ambiguous / partial / not_explained (Thresholds)
 //
 // Pure: no file I/O. Throws InputError (unusable data), SimulationError (the nominal model

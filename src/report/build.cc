@@ -6,6 +6,7 @@
 
 #include "config/schema.h"
 #include "model/dynamics.h"
+#include "render/plot/writers.h"
 #include "report/format.h"
 #include "results/phases.h"
 
@@ -528,6 +529,14 @@ Section verification_section(const Inputs& in) {
 }
 
 }  // namespace
+
+void write_figure_pngs(const ReportModel& m, const std::string& report_dir) {
+  for (const auto& s : m.sections)
+    for (const auto& b : s.blocks)
+      if (const auto* f = std::get_if<Figure>(&b))
+        plot::write_png(f->spec, report_dir + "/" + f->png, kFigureWidthPx,
+                        static_cast<int>(kFigureWidthPx * f->aspect), kFigureScale);
+}
 
 ReportModel build_report(const Inputs& in) {
   const auto& c = *in.config;

@@ -41,4 +41,8 @@ ReportModel build_report(const Inputs& in);
 inline constexpr int kFigureWidthPx = 1446;
 inline constexpr double kFigureScale = kFigureWidthPx / 482.0;
 
+/// Writes every figure of `m` as its PNG (Figure::png, relative to `report_dir`), kFigureWidthPx
+/// wide at the figure's aspect. Throws OutputError.
+void write_figure_pngs(const ReportModel& m, const std::string& report_dir);
+
 }  // namespace recoil::report

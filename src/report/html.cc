@@ -27,7 +27,9 @@ const char* tone_class(Tone t) {
 // One mustache object per block; exactly one of its keys (paragraph, table, figure,
 // animation) is set, which selects the template's section.
 struct BlockData {
-  data operator()(const Paragraph& p) const { return object{{"paragraph", object{{"text", p.text}}}}; }
+  data operator()(const Paragraph& p) const {
+    return object{{"paragraph", object{{"text", p.text}, {"lead", data(p.lead)}}}};
+  }
   data operator()(const Table& t) const {
     // A column of numbers gets a right-aligned header, like its cells.
     list header;
@@ -77,7 +79,10 @@ std::string render_html(const ReportModel& m, const std::string& version) {
     for (const auto& b : s.blocks) blocks.push_back(std::visit(BlockData{}, b));
     sections.push_back(object{{"id", s.id}, {"title", s.title}, {"blocks", blocks}});
   }
+  std::string kicker = "Recoil " + m.kind;
   data d = object{{"title", m.title},
+                  {"kind", m.kind},
+                  {"kicker", kicker},
                   {"version", version},
                   {"title_block", title_block},
                   {"downloads", downloads},

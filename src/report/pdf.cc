@@ -83,6 +83,10 @@ const Style kKey{9.0, kGrey, PANGO_WEIGHT_BOLD};
 const Style kValue{9.0, kInk, PANGO_WEIGHT_NORMAL, PANGO_STYLE_NORMAL, false, 1.0};
 const Style kValueMono{8.5, kInk, PANGO_WEIGHT_NORMAL, PANGO_STYLE_NORMAL, true, 1.0};
 const Style kToc{10.0, kInk};
+const Style kLead{12.0, kAccent, PANGO_WEIGHT_BOLD, PANGO_STYLE_NORMAL, false, 3.0};
+constexpr double kLeadPad = 9.0;  // inside the lead box
+constexpr double kLeadBar = 4.0;  // its left bar
+constexpr Rgb kLeadFill{0.95, 0.96, 0.98};
 
 Style cell_style(Tone tone) {
   Style s = kCell;
@@ -122,6 +126,12 @@ struct LineBox {
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+std::string upper(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
   return s;
 }
 
@@ -296,7 +306,7 @@ class Composer {
       rule(kLeft, kLeft + kTextW, kHeaderRule, 0.4, kRule);
     }
     rule(kLeft, kLeft + kTextW, kFooterRule, 0.4, kRule);
-    const std::string left = "recoil report \u00b7 " + m_.name;
+    const std::string left = "recoil " + m_.kind + " \u00b7 " + m_.name;
     show(left, kRunning, kLeft, kFooterTop, kTextW * 0.7, PANGO_ALIGN_LEFT, true);
     const std::string total = known_ ? std::to_string(known_->pages) : "?";
     show("page " + std::to_string(page_) + " of " + total, kRunning, kLeft + kTextW * 0.7,
@@ -307,7 +317,7 @@ class Composer {
   void title_page() {
     new_page();
     y_ += 18;
-    show("RECOIL SIMULATION \u00b7 ENGINEERING REPORT", kKicker, kLeft, y_, kTextW);
+    show("RECOIL SIMULATION \u00b7 " + upper(m_.kind), kKicker, kLeft, y_, kTextW);
     y_ += 20;
     Layout title = make(m_.title.empty() ? m_.name : m_.title, kTitle, kTextW);
     show(title.get(), kTitle.color, kLeft, y_);
@@ -431,6 +441,7 @@ class Composer {
   // The height that must fit below a heading for the block to start on the same page.
   double keep_height(const Block& b) {
     if (const auto* p = std::get_if<Paragraph>(&b)) {
+      if (p->lead) return lead_height(*p);
       Layout l = make(p->text, kBody, kTextW);
       const std::vector<LineBox> ls = lines(l.get());
       return ls.size() > 1 ? ls[0].advance + ls[1].advance : ls[0].advance;
@@ -446,7 +457,24 @@ class Composer {
   }
 
   // --- paragraph: wrapped text, split between lines at a page break ---------------------
+  // A lead paragraph: larger text in a shaded box with an accent bar, never split.
+  Layout lead_layout(const Paragraph& p) const {
+    return make(p.text, kLead, kTextW - kLeadBar - 2 * kLeadPad);
+  }
+  double lead_height(const Paragraph& p) const { return height(lead_layout(p).get()) + 2 * kLeadPad; }
+
+  void draw_lead(const Paragraph& p) {
+    Layout l = lead_layout(p);
+    const double h = height(l.get()) + 2 * kLeadPad;
+    ensure(h);
+    fill(kLeft, y_, kTextW, h, kLeadFill);
+    fill(kLeft, y_, kLeadBar, h, kAccent);
+    show(l.get(), kLead.color, kLeft + kLeadBar + kLeadPad, y_ + kLeadPad);
+    y_ += h + kAfterParagraph + 4;
+  }
+
   void draw(const Paragraph& p) {
+    if (p.lead) return draw_lead(p);
     Layout l = make(p.text, kBody, kTextW);
     const double h = height(l.get());
     if (h <= remaining()) {
@@ -758,7 +786,7 @@ void write_pdf(const ReportModel& m, const std::string& report_dir, const std::s
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE,
                                    (m.title.empty() ? m.name : m.title).c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_SUBJECT,
-                                   ("Recoil simulation report, configuration " + m.name).c_str());
+                                   ("Recoil " + m.kind + ", configuration " + m.name).c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATOR, creator(m).c_str());
     // Cairo 1.16 stamps the clock's time unless told otherwise; "" leaves the date out.
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATE_DATE,

@@ -13,6 +13,7 @@ namespace recoil::report {
 /// A paragraph of plain text (escaped by the writers; no markup).
 struct Paragraph {
   std::string text;
+  bool lead = false;  ///< the report's key statement (e.g. a verdict): larger, boxed
 };
 
 /// Tone of a table cell, for colouring (pass/fail of a design limit or a finding).
@@ -61,6 +62,7 @@ struct Section {
 struct ReportModel {
   std::string name;    ///< configuration name (output directory)
   std::string title;   ///< configuration title
+  std::string kind = "engineering report";  ///< what the document is, lower case (kicker, footer)
   /// Title block: label / value pairs (version, date, configuration hash, command, ...).
   std::vector<std::pair<std::string, std::string>> title_block;
   std::vector<Section> sections;

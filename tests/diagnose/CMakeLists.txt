@@ -1,0 +1,18 @@
+# The blind gap-diagnosis bench (bench/gap_bench/README.md): `recoil diagnose` on every case of
+# tests/data/gap_bench, each verdict checked against the expected answers in gap_bench_cases.tsv
+# (run_bench.py --check: no false alarm, no confident attribution out of the library, the pair
+# as expected, top-1 >= 90 % strong and >= 70 % weak, median held-out shrink >= 70 % where
+# attributed, and no data file naming its effect). Label gap_bench: `ctest -L gap_bench`.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
+                 --recoil $<TARGET_FILE:recoil>)
+# It uses both cores itself (the diagnosis is parallel): nothing else runs beside it.
+set_tests_properties(the_gap_bench_verdicts_match_the_expected_answers PROPERTIES
+                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2)
+
+# The bench's own parsing and figures on fake diagnosis.json files (no recoil run): fast.
+add_test(NAME the_gap_bench_reads_verdicts_and_computes_its_figures
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_bench_test.py)
+set_tests_properties(the_gap_bench_reads_verdicts_and_computes_its_figures PROPERTIES TIMEOUT 60)

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "analysis/calibrate.h"
+#include "app/analysis_json.h"
 #include "app/commands.h"
 #include "common/staged_dir.h"
 #include "app/pipeline.h"
@@ -33,70 +34,6 @@ struct CalibrateArgs {
   std::string out_dir = "calibration";
   std::string command;
 };
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  for (size_t start = 0;;) {
-    const size_t end = s.find(',', start);
-    out.push_back(s.substr(start, end - start));
-    if (end == std::string::npos) return out;
-    start = end + 1;
-  }
-}
-
-using Json = nlohmann::ordered_json;
-
-Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
-  Json j;
-  j["run"] = meta;
-  Json params = Json::object(), ci = Json::object(), start = Json::object(), bounds = Json::object();
-  for (const auto& p : r.params) {
-    params[p.key] = p.value;
-    ci[p.key] = p.lo95 ? Json::array({*p.lo95, *p.hi95}) : Json(nullptr);
-    start[p.key] = p.start;
-    bounds[p.key] = {{"lower", p.lower}, {"upper", p.upper}, {"log_space", p.log_space}, {"at_bound", p.at_bound}};
-  }
-  j["params"] = params;
-  j["ci95"] = ci;
-  j["start"] = start;
-  j["bounds"] = bounds;
-  Json nrmse = Json::object();
-  for (const auto& c : r.channels) nrmse[c.channel] = results::number_or_null(c.nrmse);
-  j["nrmse"] = nrmse;
-  j["nrmse_total"] = results::number_or_null(r.nrmse);
-  Json files = Json::array();
-  for (const auto& f : r.files) {
-    Json ch = Json::object(), sigma = Json::object();
-    for (const auto& c : f.channels) {
-      ch[c.channel] = results::number_or_null(c.nrmse);
-      sigma[c.channel] = {{"value", c.sigma}, {"source", c.sigma_given ? "file" : "default: 1 % of the channel's range"}};
-    }
-    Json file{{"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
-    file["time_offset"] = results::number_or_null(f.time_offset);
-    file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
-    files.push_back(file);
-  }
-  j["files"] = files;
-  j["singular_values"] = r.singular_values;
-  Json dirs = Json::array();
-  for (const auto& d : r.unidentifiable) {
-    Json comp = Json::object();
-    for (const auto& [k, w] : d.components) comp[k] = w;
-    dirs.push_back({{"singular_value", d.singular_value}, {"components", comp}});
-  }
-  j["unidentifiable"] = dirs;
-  j["iterations"] = r.iterations;
-  j["evaluations"] = r.evaluations;
-  j["jacobians"] = r.jacobians;
-  j["cost"] = r.cost;
-  j["start_cost"] = r.start_cost;
-  j["residuals"] = r.residuals;
-  j["converged"] = r.converged;
-  j["reason"] = r.reason;
-  j["solver"] = r.solver;
-  j["wall_time_s"] = r.wall_time_s;
-  return j;
-}
 
 // Every k-th point, so that a long record stays legible (markers) and light (lines).
 std::vector<double> thin(const std::vector<double>& v, size_t most) {
@@ -146,20 +83,7 @@ plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analys
 int calibrate(const CalibrateArgs& a) {
   const config::Config base = load(a.config, a.sets);
 
-  // Each file is its own experiment: the base configuration with the file's "# set:" lines.
-  std::vector<analysis::Experiment> experiments;
-  for (const auto& path : a.data) {
-    config::Measurement m = config::read_measurement(path);
-    auto sets = a.sets;
-    sets.insert(sets.end(), m.sets.begin(), m.sets.end());
-    config::Config c;
-    try {
-      c = load(a.config, sets);
-    } catch (const InputError& e) {
-      throw InputError(path + ": in its '# set:' lines: " + e.what());
-    }
-    experiments.push_back({std::move(c), std::move(m)});
-  }
+  const std::vector<analysis::Experiment> experiments = load_experiments(a.config, a.sets, a.data);
 
   analysis::CalibrationOptions o;
   if (!a.fit.empty()) o.fit = split_list(a.fit);

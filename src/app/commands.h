@@ -22,5 +22,6 @@ Command register_calibrate(CLI::App& cli, const std::string& command_line);
 Command register_sweep(CLI::App& cli, const std::string& command_line);
 Command register_report(CLI::App& cli, const std::string& command_line);
 Command register_synth(CLI::App& cli, const std::string& command_line);
+Command register_diagnose(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
       app::register_sweep(cli, command),
       app::register_report(cli, command),
       app::register_synth(cli, command),
+      app::register_diagnose(cli, command),
   };
 
   try {

@@ -1,12 +1,14 @@
 #include "app/pipeline.h"
 
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 
 #include "common/error.h"
 #include "common/files.h"
 #include "common/hash.h"
 #include "config/loader.h"
+#include "config/measurement.h"
 #include "model/effect_library.h"
 #include "results/output.h"
 
@@ -16,17 +18,49 @@ config::Config load(const std::string& path, const std::vector<std::string>& set
   return path.empty() ? config::load_default(sets) : config::load_config(path, sets);
 }
 
-// The nominal model plus every [effects.<name>] the configuration switches on, in the order given.
-model::Model build_model(const config::Config& c) {
-  model::Model m{c.params, {}};
-  for (const auto& e : c.effects) m.effects.push_back(model::make_effect(e.name, e.params));
-  return m;
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  for (size_t start = 0;;) {
+    const size_t end = s.find(',', start);
+    out.push_back(s.substr(start, end - start));
+    if (end == std::string::npos) return out;
+    start = end + 1;
+  }
+}
+
+// Each file is its own experiment: the base configuration with the file's "# set:" lines.
+std::vector<analysis::Experiment> load_experiments(const std::string& config_path,
+                                                   const std::vector<std::string>& sets,
+                                                   const std::vector<std::string>& paths) {
+  std::vector<analysis::Experiment> experiments;
+  for (const auto& path : paths) {
+    config::Measurement m = config::read_measurement(path);
+    auto all = sets;
+    all.insert(all.end(), m.sets.begin(), m.sets.end());
+    config::Config c;
+    try {
+      c = load(config_path, all);
+    } catch (const InputError& e) {
+      throw InputError(path + ": in its '# set:' lines: " + e.what());
+    }
+    experiments.push_back({std::move(c), std::move(m)});
+  }
+  return experiments;
 }
 
 Run run(const config::Config& c, const sim::Options& o) {
   Run r{c, sim::simulate(build_model(c), o), {}};
   r.metrics = results::compute_metrics(c.params, r.result);
   return r;
+}
+
+std::string today_utc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[16];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d", &tm);
+  return buf;
 }
 
 nlohmann::ordered_json run_meta(const config::Config& c, const std::string& command) {

@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/calibrate.h"
+#include "analysis/diagnose.h"
+#include "common/staged_dir.h"
 #include "config/config.h"
 #include "results/metrics.h"
 #include "sim/simulator.h"
@@ -17,7 +20,17 @@ namespace recoil::app {
 config::Config load(const std::string& path, const std::vector<std::string>& sets);
 
 /// The model a configuration describes (parameters and switched-on effects).
-model::Model build_model(const config::Config& c);
+using config::build_model;
+
+/// "a,b,c" -> {"a", "b", "c"} (an empty item stays, so that a check can name it).
+std::vector<std::string> split_list(const std::string& s);
+
+/// One experiment per measurement file: the configuration at `config_path` with `sets`, then
+/// the file's own "# set:" lines (calibrate, diagnose). Throws InputError naming the file
+/// (and line) that is wrong.
+std::vector<analysis::Experiment> load_experiments(const std::string& config_path,
+                                                   const std::vector<std::string>& sets,
+                                                   const std::vector<std::string>& paths);
 
 /// One simulated configuration with its metrics.
 struct Run {
@@ -26,6 +39,9 @@ struct Run {
   results::RunMetrics metrics;
 };
 Run run(const config::Config& c, const sim::Options& o);
+
+/// Today's date (UTC) as YYYY-MM-DD, for the title block of a report.
+std::string today_utc();
 
 /// The "run" block of summary.json: name, title, version, config hash, command.
 nlohmann::ordered_json run_meta(const config::Config& c, const std::string& command);
@@ -49,5 +65,24 @@ namespace recoil::app {
 /// place). Throws InputError, SimulationError (the configuration's own run failed; study
 /// variants that fail are shown as failed), OutputError.
 void write_report(const config::Config& c, const std::string& out_dir, const std::string& command);
+
+/// What write_diagnosis writes about: the diagnosis and where it came from.
+struct DiagnosisRun {
+  const analysis::Diagnosis* diagnosis = nullptr;
+  const config::Config* base = nullptr;  ///< the configuration as given (name, title, hash)
+  const std::vector<analysis::Experiment>* fit = nullptr;      ///< the fitting files
+  const std::vector<analysis::Experiment>* holdout = nullptr;  ///< the held-out files (may be empty)
+  analysis::Thresholds thresholds;       ///< the decision thresholds used
+  std::string command;                   ///< the command line, for the record
+  std::string date;                      ///< YYYY-MM-DD, the report's title block only (not the JSON)
+};
+
+/// Writes the diagnosis to `out_dir` (written aside, renamed into place): diagnosis.json,
+/// index.html, report.pdf and plots/*.png. Throws OutputError.
+void write_diagnosis(const DiagnosisRun& run, const std::string& out_dir);
+
+/// The same into a staging directory made beforehand (so that an unwritable place fails
+/// before the diagnosis runs), committed at the end.
+void write_diagnosis(const DiagnosisRun& run, files::StagedDirectory& dir);
 
 }  // namespace recoil::app

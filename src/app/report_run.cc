@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <filesystem>
 #include <future>
 
@@ -11,7 +10,6 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "render/gl/frames.h"
-#include "render/plot/writers.h"
 #include "report/build.h"
 #include "report/format.h"
 #include "report/html.h"
@@ -24,15 +22,6 @@ namespace recoil::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string today_utc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[16];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d", &tm);
-  return buf;
-}
 
 scene::Pose pose_of(const model::Params& p, const sim::Sample& s, const std::string& phase) {
   const auto d = sim::derive(p, s.x);
@@ -189,11 +178,7 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   const report::ReportModel model = report::build_report(in);
 
   try {
-    for (const auto& s : model.sections)
-      for (const auto& b : s.blocks)
-        if (const auto* f = std::get_if<report::Figure>(&b))
-          plot::write_png(f->spec, (root / f->png).string(), report::kFigureWidthPx,
-                          static_cast<int>(report::kFigureWidthPx * f->aspect), report::kFigureScale);
+    report::write_figure_pngs(model, root.string());
     files::write_atomic((root / "index.html").string(), report::render_html(model, RECOIL_VERSION));
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta).dump(2) + "\n");

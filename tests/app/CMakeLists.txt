@@ -4,3 +4,10 @@ target_link_libraries(cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann
 target_compile_definitions(cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(cli_test recoil)
 gtest_discover_tests(cli_test)
+
+# `recoil diagnose`: usage and input errors, and one whole diagnosis of synth records.
+add_executable(diagnose_cli_test diagnose_cli_test.cc)
+target_link_libraries(diagnose_cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_flags)
+target_compile_definitions(diagnose_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(diagnose_cli_test recoil)
+gtest_discover_tests(diagnose_cli_test PROPERTIES TIMEOUT 300)

@@ -1,0 +1,181 @@
+#include "app/analysis_json.h"
+
+#include <algorithm>
+
+#include "results/output.h"
+
+namespace recoil::app {
+namespace {
+
+Json num(double v) { return results::number_or_null(v); }
+
+Json interval(const std::optional<std::pair<double, double>>& ci) {
+  return ci ? Json::array({num(ci->first), num(ci->second)}) : Json(nullptr);
+}
+
+Json params_json(const std::map<std::string, double>& params) {
+  Json j = Json::object();
+  for (const auto& [k, v] : params) j[k] = num(v);
+  return j;
+}
+
+// Every parameter of `params` with its interval, null where the data do not bound it.
+Json ci_json(const std::map<std::string, double>& params,
+             const std::map<std::string, std::pair<double, double>>& ci) {
+  Json j = Json::object();
+  for (const auto& [k, v] : params) {
+    const auto it = ci.find(k);
+    j[k] = interval(it == ci.end() ? std::nullopt : std::optional(it->second));
+  }
+  return j;
+}
+
+// A candidate (or the control). Scores exist only for refitted candidates; a screened one
+// has null there rather than a number that was never computed.
+Json candidate_json(const analysis::CandidateFit& c) {
+  const auto scored = [&](double v) { return c.refitted ? num(v) : Json(nullptr); };
+  return {{"effect", c.effect},
+          {"params", params_json(c.params)},
+          {"heldout_shrink", scored(c.heldout_shrink)},
+          {"delta_bic", scored(c.delta_bic)},
+          {"ci95", ci_json(c.params, c.ci95)},
+          {"at_bound", c.at_bound},
+          {"screen_reduction", num(c.screen_reduction)},
+          {"refitted", c.refitted},
+          {"fit_gap", scored(c.fit_gap)},
+          {"heldout_gap", scored(c.heldout_gap)}};
+}
+
+Json cell_json(const analysis::GapCell& c) {
+  return {{"channel", c.channel}, {"phase", c.phase}, {"share", num(c.share)},
+          {"z", num(c.z)},         {"nrmse", num(c.nrmse)}, {"n", c.n}};
+}
+
+Json cells_json(const std::vector<analysis::GapCell>& cells) {
+  Json j = Json::array();
+  for (const auto& c : cells) j.push_back(cell_json(c));
+  return j;
+}
+
+}  // namespace
+
+Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
+  Json j;
+  j["run"] = meta;
+  Json params = Json::object(), ci = Json::object(), start = Json::object(), bounds = Json::object();
+  for (const auto& p : r.params) {
+    params[p.key] = p.value;
+    ci[p.key] = p.lo95 ? Json::array({*p.lo95, *p.hi95}) : Json(nullptr);
+    start[p.key] = p.start;
+    bounds[p.key] = {{"lower", p.lower}, {"upper", p.upper}, {"log_space", p.log_space}, {"at_bound", p.at_bound}};
+  }
+  j["params"] = params;
+  j["ci95"] = ci;
+  j["start"] = start;
+  j["bounds"] = bounds;
+  Json nrmse = Json::object();
+  for (const auto& c : r.channels) nrmse[c.channel] = results::number_or_null(c.nrmse);
+  j["nrmse"] = nrmse;
+  j["nrmse_total"] = results::number_or_null(r.nrmse);
+  Json files = Json::array();
+  for (const auto& f : r.files) {
+    Json ch = Json::object(), sigma = Json::object();
+    for (const auto& c : f.channels) {
+      ch[c.channel] = results::number_or_null(c.nrmse);
+      sigma[c.channel] = {{"value", c.sigma}, {"source", c.sigma_given ? "file" : "default: 1 % of the channel's range"}};
+    }
+    Json file{{"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
+    file["time_offset"] = results::number_or_null(f.time_offset);
+    file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
+    files.push_back(file);
+  }
+  j["files"] = files;
+  j["singular_values"] = r.singular_values;
+  Json dirs = Json::array();
+  for (const auto& d : r.unidentifiable) {
+    Json comp = Json::object();
+    for (const auto& [k, w] : d.components) comp[k] = w;
+    dirs.push_back({{"singular_value", d.singular_value}, {"components", comp}});
+  }
+  j["unidentifiable"] = dirs;
+  j["iterations"] = r.iterations;
+  j["evaluations"] = r.evaluations;
+  j["jacobians"] = r.jacobians;
+  j["cost"] = r.cost;
+  j["start_cost"] = r.start_cost;
+  j["residuals"] = r.residuals;
+  j["converged"] = r.converged;
+  j["reason"] = r.reason;
+  j["solver"] = r.solver;
+  j["wall_time_s"] = r.wall_time_s;
+  return j;
+}
+
+Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th, const Json& meta) {
+  Json j;
+  const auto& v = d.verdict;
+  j["verdict"] = {{"status", v.status},
+                  {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
+                  {"alternatives", v.alternatives},
+                  {"params", params_json(v.params)},
+                  {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
+                  {"ci95", ci_json(v.params, v.ci95)},
+                  {"where", v.where},
+                  {"sentence", v.sentence},
+                  {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
+
+  // Sorted by share (descending) here too, whatever order the diagnosis gave.
+  std::vector<analysis::GapCell> loc = d.localization;
+  std::stable_sort(loc.begin(), loc.end(), [](const auto& a, const auto& b) { return a.share > b.share; });
+  j["localization"] = cells_json(loc);
+
+  Json candidates = Json::array();
+  for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
+  j["candidates"] = candidates;
+  j["control"] = d.control.effect.empty() ? Json(nullptr) : candidate_json(d.control);
+
+  Json gaps{{"start", num(d.start_gap)},
+            {"recalibrated", num(d.recalibrated_gap)},
+            {"nominal_heldout", num(d.nominal_heldout_gap)},
+            {"recalibrated_heldout", num(d.recalibrated_heldout_gap)},
+            {"definition", "sqrt(max(0, mean(r^2) - 1)) over residuals r in noise units"}};
+  j["gaps"] = gaps;
+  j["scoring"] = {{"method", d.scoring}, {"fit_files", d.fit_files}, {"scoring_files", d.scoring_files}};
+
+  Json cal = calibration_json(d.calibration, Json::object());
+  const double cal_wall = d.calibration.wall_time_s;
+  cal.erase("run");
+  cal.erase("wall_time_s");
+  j["calibration"] = cal;
+
+  j["gap_map"] = {{"channels", d.channels}, {"max_z", num(d.max_z)}, {"before", cells_json(d.gap_before)},
+                  {"after", cells_json(d.gap_after)}};
+
+  Json features = Json::array();
+  for (const auto& f : d.features)
+    features.push_back({{"name", f.name}, {"file", f.file}, {"dim", f.dim}, {"data", num(f.data)},
+                        {"model", num(f.model)}, {"residual", num(f.residual)}, {"sigma", num(f.sigma)}});
+  j["features"] = features;
+
+  Json forces = Json::array();
+  for (const auto& f : d.forces)
+    forces.push_back({{"coordinate", f.coordinate}, {"phase", f.phase}, {"force", num(f.force)}, {"se", num(f.se)},
+                      {"duration", num(f.duration)}, {"impulse", num(f.impulse)}, {"t0", num(f.t0)}, {"t1", num(f.t1)}});
+  j["forces"] = forces;
+
+  Json phases = Json::array();
+  for (const auto& [name, span] : d.phase_spans) phases.push_back({{"phase", name}, {"t0", num(span.first)}, {"t1", num(span.second)}});
+  j["phases"] = phases;
+
+  j["thresholds"] = {{"no_gap", th.no_gap},
+                     {"no_gap_z", th.no_gap_z},
+                     {"attributed_shrink", th.attributed_shrink},
+                     {"partial_shrink", th.partial_shrink},
+                     {"control_margin", th.control_margin},
+                     {"ambiguous_margin", th.ambiguous_margin}};
+  j["run"] = meta;
+  j["timing"] = {{"wall_time_s", d.wall_time_s}, {"calibration_wall_time_s", cal_wall}};
+  return j;
+}
+
+}  // namespace recoil::app

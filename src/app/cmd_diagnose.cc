@@ -1,0 +1,127 @@
+// recoil diagnose CONFIG --data FILE.csv [--data ...] [--holdout FILE.csv ...] [-o DIR]
+// The sim-to-real gap diagnosis (analysis/diagnose.h, GAP.md): where the gap lies, which
+// effect of the library causes it, how far it shrinks on held-out data. Writes
+// diagnosis.json, index.html, report.pdf and plots/ to DIR, which appears whole. Every
+// verdict (no_gap ... not_explained) is a successful run: exit 0.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "analysis/diagnose.h"
+#include "app/commands.h"
+#include "app/pipeline.h"
+#include "common/error.h"
+#include "common/staged_dir.h"
+#include "config/schema.h"
+#include "model/effect_library.h"
+
+namespace recoil::app {
+namespace {
+
+struct DiagnoseArgs {
+  std::string config;
+  std::vector<std::string> data, holdout, sets;
+  std::string candidates;  // "a,b,..."; empty: the whole library
+  int refit = 8;
+  int jobs = 0;
+  int max_iterations = 25;
+  std::string out_dir = "diagnosis";
+  std::string command;
+};
+
+// A file given both to fit and to score would score a model on its own fitting data.
+void check_disjoint(const std::vector<std::string>& data, const std::vector<std::string>& holdout) {
+  namespace fs = std::filesystem;
+  for (const auto& h : holdout)
+    for (const auto& f : data) {
+      std::error_code ec;
+      if (h == f || fs::equivalent(h, f, ec))
+        throw InputError(h + ": given both as --data and as --holdout; a held-out file must not be fitted");
+    }
+}
+
+std::vector<std::string> candidate_names(const std::string& list) {
+  std::vector<std::string> out;
+  for (const auto& name : split_list(list)) {
+    if (name.empty()) throw InputError("--candidates: empty name in '" + list + "'");
+    out.push_back(model::effect_spec(name).name);  // throws InputError with the nearest name
+  }
+  return out;
+}
+
+int diagnose(const DiagnoseArgs& a) {
+  check_disjoint(a.data, a.holdout);
+  const config::Config base = load(a.config, a.sets);
+  const std::vector<analysis::Experiment> fit = load_experiments(a.config, a.sets, a.data);
+  const std::vector<analysis::Experiment> holdout = load_experiments(a.config, a.sets, a.holdout);
+  // The output's place first: an unwritable one fails now, not after the diagnosis.
+  files::StagedDirectory out(a.out_dir);
+
+  analysis::DiagnoseOptions o;
+  o.build_model = build_model;
+  if (!a.candidates.empty()) o.candidates = candidate_names(a.candidates);
+  o.refit = a.refit;
+  o.max_iterations = a.max_iterations;
+  o.threads = a.jobs;
+  // Stage messages on a terminal only (as calibrate's progress), one line each.
+  if (isatty(STDERR_FILENO))
+    o.progress = [](const std::string& stage) { std::fprintf(stderr, "recoil: diagnose: %s\n", stage.c_str()); };
+
+  const analysis::Diagnosis d = analysis::diagnose(fit, holdout, o);
+  for (const auto& f : d.calibration.files)
+    for (const auto& c : f.channels)
+      if (!c.sigma_given)
+        std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
+                     f.name.c_str(), c.channel.c_str(), config::format_number(c.sigma).c_str());
+
+  write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);
+  // The answer on stdout: the verdict sentence and where the report is.
+  std::printf("%s\nrecoil: diagnosis written to %s/ (index.html, report.pdf, diagnosis.json)\n",
+              d.verdict.sentence.empty() ? ("verdict: " + d.verdict.status).c_str() : d.verdict.sentence.c_str(),
+              a.out_dir.c_str());
+  if (std::fflush(stdout) != 0) throw OutputError("cannot write to stdout");
+  return 0;
+}
+
+}  // namespace
+
+Command register_diagnose(CLI::App& cli, const std::string& command_line) {
+  auto a = std::make_shared<DiagnoseArgs>();
+  a->command = command_line;
+  auto* sub = cli.add_subcommand(
+      "diagnose",
+      "diagnose the sim-to-real gap: where it lies (channel x phase), which unmodelled effect of the library "
+      "causes it, and how far adding it shrinks the gap on held-out files");
+  sub->footer(
+      "Writes DIR/diagnosis.json, DIR/index.html, DIR/report.pdf and DIR/plots/. Each measurement file is one "
+      "experiment: CONFIG with --set, then the file's own '# set:' lines. The verdict is one of attributed, "
+      "ambiguous, partial, not_explained, no_gap; every verdict exits 0. Without --holdout the candidates are "
+      "scored on the fitting files (in-sample, said so in the report).\n"
+      "Candidates: " +
+      [] {
+        std::string s;
+        for (const auto& n : model::effect_names()) s += (s.empty() ? "" : ", ") + n;
+        return s;
+      }() +
+      ".\nExit codes: 0 ok, 2 bad input, 3 simulation failure, 4 output failure.");
+  sub->add_option("config", a->config, "configuration TOML of the nominal model (the calibration's start point)")
+      ->required();
+  sub->add_option("--data", a->data, "measurement file to fit (CSV, see INTERFACE.md); repeat to fit several jointly")
+      ->required();
+  sub->add_option("--holdout", a->holdout,
+                  "measurement file to score on, never fitted (e.g. another load or spring); repeatable");
+  sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
+  sub->add_option("--candidates", a->candidates, "library effects to consider, comma-separated (default: all)");
+  sub->add_option("--refit", a->refit, "how many screened candidates are refitted jointly (default 8)")
+      ->check(CLI::Range(1, 64));
+  sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iterations of each fit (default 25)")
+      ->check(CLI::Range(1, 10000));
+  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
+  sub->add_option("-o,--output", a->out_dir, "output directory (default ./diagnosis)");
+  return {sub, [a] { return diagnose(*a); }};
+}
+
+}  // namespace recoil::app

@@ -1,0 +1,838 @@
+#include "report/diagnosis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <optional>
+
+#include "config/measurement.h"
+#include "config/schema.h"
+#include "model/effect_library.h"
+#include "report/format.h"
+#include "results/phases.h"
+
+namespace recoil::report {
+namespace {
+
+using units::Dim;
+using Interval = std::pair<double, double>;
+
+Cell num(const std::string& s) { return {s, Tone::Number}; }
+Cell text(const std::string& s) { return {s, Tone::Plain}; }
+Cell muted(const std::string& s) { return {s, Tone::Muted}; }
+std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
+
+// A number with a fixed count of decimals ("84.3"); "-" when not finite.
+std::string fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  std::string s = buf;
+  if (s.find_first_not_of("-0.") == std::string::npos && s[0] == '-') s.erase(0, 1);
+  return s;
+}
+
+std::string percent(double fraction, int decimals = 0) { return fixed(100 * fraction, decimals) + " %"; }
+
+// A gap (excess RMS in noise units) for tables: three significant digits.
+std::string gap_text(double g) { return format_number(g, 3); }
+
+// "22.4–34" for a positive range, "-5 to 3" when a sign makes the dash ambiguous; with more
+// digits where a narrow interval would print its ends alike ("33.77–33.80", not "33.8–33.8").
+std::string range_text(const Interval& ci, Dim d, int sig = 3) {
+  std::string lo = format_display(ci.first, d, sig), hi = format_display(ci.second, d, sig);
+  for (int more = sig + 1; lo == hi && ci.first != ci.second && more <= 8; ++more)
+    lo = format_display(ci.first, d, more), hi = format_display(ci.second, d, more);
+  return ci.first >= 0 && ci.second >= 0 ? lo + "\u2013" + hi : lo + " to " + hi;
+}
+
+// `sig` significant digits, but never an exponent for a large number ("1536", not "1.5e+03").
+std::string compact(double v, int sig) { return std::abs(v) >= std::pow(10.0, sig) ? fixed(v, 0) : format_number(v, sig); }
+
+// A z-score or a ratio: one decimal, none from 100 on.
+std::string z_text(double z) { return fixed(z, std::abs(z) >= 100 ? 0 : 1); }
+
+std::string capitalised(std::string s) {
+  if (!s.empty() && s[0] >= 'a' && s[0] <= 'z') s[0] = static_cast<char>(s[0] - 'a' + 'A');
+  return s;
+}
+
+// "F_fd = 28.1 N (22.4–34)": a value in display units, with its 95 % interval when bounded.
+std::string param_text(const std::string& name, double v, const std::optional<Interval>& ci, Dim d) {
+  const std::string unit = d == Dim::None ? "" : " " + unit_of(d);
+  std::string s = name + " = " + format_display(v, d, 3) + unit;
+  if (ci) s += " (" + range_text(*ci, d) + ")";
+  return s;
+}
+
+std::optional<Interval> find_ci(const std::map<std::string, Interval>& ci, const std::string& name) {
+  const auto it = ci.find(name);
+  return it == ci.end() ? std::nullopt : std::optional<Interval>(it->second);
+}
+
+std::string params_text(const std::string& effect, const std::map<std::string, double>& params,
+                        const std::map<std::string, Interval>& ci) {
+  std::string out;
+  for (const auto& [name, v] : params)
+    out += (out.empty() ? "" : "; ") + param_text(name, v, find_ci(ci, name), candidate_param_dim(effect, name));
+  return out.empty() ? "-" : out;
+}
+
+std::string joined(const std::vector<std::string>& v, const std::string& sep = ", ") {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
+  return out;
+}
+
+// The coordinate and phase of a control's name "control:<coordinate>@<phase>".
+std::pair<std::string, std::string> control_target(const std::string& effect) {
+  const std::string rest = effect.substr(effect.find(':') + 1);
+  const size_t at = rest.find('@');
+  return {rest.substr(0, at), at == std::string::npos ? "" : rest.substr(at + 1)};
+}
+
+bool is_control(const std::string& effect) { return effect.rfind("control:", 0) == 0; }
+
+// "constant force on s in counter recoil"
+std::string control_words(const std::string& effect) {
+  const auto [coordinate, phase] = control_target(effect);
+  return "constant " + std::string(coordinate == "phi" ? "torque" : "force") + " on " + coordinate +
+         (phase.empty() ? "" : " in " + results::phase_label(phase));
+}
+
+Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
+
+std::string coordinate_label(const std::string& c) {
+  static const std::map<std::string, std::string> labels{{"phi", "phi (receiver rotation)"},
+                                                         {"x_r", "x_r (receiver, rearward)"},
+                                                         {"y_r", "y_r (receiver, vertical)"},
+                                                         {"s", "s (slide travel)"}};
+  const auto it = labels.find(c);
+  return it == labels.end() ? c : it->second;
+}
+
+std::string channel_title(const std::string& c) {
+  static const std::map<std::string, std::string> titles{
+      {"phi", "muzzle climb phi"},       {"x_r", "receiver, rearward x_r"}, {"y_r", "receiver, vertical y_r"},
+      {"s", "slide travel s"},           {"x_s", "slide, inertial x_s"},    {"F_h", "horizontal hand force F_h"},
+      {"F_v", "vertical hand force F_v"}, {"M_h", "hand torque M_h"}};
+  const auto it = titles.find(c);
+  return it == titles.end() ? c : it->second;
+}
+
+Dim channel_dim(const std::string& c) {
+  const auto* ch = config::find_channel(c);
+  return ch ? ch->dim : Dim::None;
+}
+
+Dim feature_dim(const std::string& dim) {
+  if (dim == "length") return Dim::Length;
+  if (dim == "time") return Dim::Time;
+  if (dim == "angle") return Dim::Angle;
+  return Dim::None;
+}
+
+// Every k-th point, so that a long record stays legible (markers) and light (lines).
+std::vector<double> thin(const std::vector<double>& v, size_t most) {
+  const size_t k = std::max<size_t>(1, (v.size() + most - 1) / most);
+  std::vector<double> out;
+  for (size_t i = 0; i < v.size(); i += k) out.push_back(v[i]);
+  return out;
+}
+
+// Phase spans of the first shot as plot spans, clipped to [0, t1].
+std::vector<plot::Span> spans_of(const analysis::Diagnosis& d, double t1) {
+  std::vector<plot::Span> out;
+  for (const auto& [name, span] : d.phase_spans)
+    if (span.first < t1) out.push_back({span.first, std::min(span.second, t1), results::phase_label(name), -1});
+  return out;
+}
+
+// The first shot's cycle: from the shot to well after the return to battery (as the
+// engineering report's time histories).
+double cycle_window(const analysis::Diagnosis& d) {
+  double battery = 0;
+  for (const auto& [name, span] : d.phase_spans)
+    if (name == "battery" || name == "counter_recoil") battery = std::max(battery, span.second);
+  return std::max(0.03, 1.6 * battery);
+}
+
+Figure make_figure(const std::string& id, const std::string& title, const std::string& caption,
+                   plot::Figure spec, double aspect) {
+  return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
+}
+
+// The best model of the overlays: the attributed effect, else the top refitted candidate.
+const analysis::CandidateFit* best_candidate(const analysis::Diagnosis& d) {
+  if (d.verdict.effect)
+    for (const auto& c : d.candidates)
+      if (c.effect == *d.verdict.effect) return &c;
+  for (const auto& c : d.candidates)
+    if (c.refitted) return &c;
+  return nullptr;
+}
+
+bool in_sample(const analysis::Diagnosis& d) { return d.scoring.rfind("holdout", 0) != 0; }
+
+std::string scoring_words(const analysis::Diagnosis& d) {
+  return in_sample(d) ? "the fitting files themselves (no held-out files were given, so the scores are in-sample "
+                        "and flatter every candidate)"
+                      : "the held-out files, which no fit has seen";
+}
+
+// --- 1. Verdict ----------------------------------------------------------------------------
+
+std::string fallback_sentence(const analysis::Diagnosis& d) {
+  const auto& v = d.verdict;
+  std::string s = "Verdict: " + v.status;
+  if (!v.where.empty()) s += "; the gap lies in " + v.where;
+  if (v.effect) s += "; best candidate " + candidate_label(*v.effect);
+  if (v.heldout_shrink) s += "; held-out shrink " + percent(*v.heldout_shrink);
+  return s + ".";
+}
+
+Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
+  const auto& v = d.verdict;
+  Section s{"verdict", "1. Verdict", {}};
+  s.blocks.push_back(Paragraph{v.sentence.empty() ? fallback_sentence(d) : v.sentence, true});
+  s.blocks.push_back(Paragraph{
+      "The diagnosis compares the simulated recoil with measured records, first with the nominal model after "
+      "calibrating its own parameters, then with each unmodelled effect of the candidate library added. \"Gap\" "
+      "below is the excess RMS residual in noise units, g = sqrt(max(0, mean(r^2) - 1)) with r = (model - data) / "
+      "noise: g = 0 means the model explains the data down to the measurement noise, g = 1 a systematic error as "
+      "large as the noise. The held-out shrink is 1 - g(with the effect) / g(recalibrated nominal model), scored on " +
+      scoring_words(d) + "."});
+
+  Table t;
+  t.caption = "The verdict";
+  t.header = {"item", "value"};
+  t.widths = {1.3, 4.0};
+  t.rows.push_back({text("status"), {v.status + ": " + status_meaning(v.status),
+                                     v.status == "attributed" || v.status == "no_gap" ? Tone::Pass : Tone::Plain}});
+  t.rows.push_back({text("where the gap lies"), text(v.where.empty() ? "-" : v.where)});
+  t.rows.push_back({text("effect"), text(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
+  if (v.effect) t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
+  t.rows.push_back({text("held-out shrink"), text(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
+  if (!v.alternatives.empty()) {
+    std::vector<std::string> alt;
+    for (const auto& a : v.alternatives) alt.push_back(candidate_label(a) + " (" + a + ")");
+    t.rows.push_back({text("alternatives within the scatter"), text(joined(alt))});
+  }
+  if (!v.separating_experiment.empty())
+    t.rows.push_back({text("experiment that would separate them"), text(v.separating_experiment)});
+  t.rows.push_back({text("scored on"), text(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
+  s.blocks.push_back(t);
+
+  // The gap at each stage, the numbers behind the verdict.
+  Table g;
+  g.caption = "The gap at each stage (excess RMS in noise units; 0 = at the noise level)";
+  g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
+  g.widths = {3.0, 1.6, 0.8, 1.3};
+  const std::string scoring = in_sample(d) ? "fitting files" : "held-out files";
+  g.rows.push_back({text("nominal model, before calibration"), text("fitting files"), num(gap_text(d.start_gap)), muted("")});
+  g.rows.push_back({text("nominal model, recalibrated"), text("fitting files"), num(gap_text(d.recalibrated_gap)), muted("")});
+  g.rows.push_back({text("nominal model, before calibration"), text(scoring), num(gap_text(d.nominal_heldout_gap)),
+                    muted("")});
+  g.rows.push_back({text("nominal model, recalibrated (the reference)"), text(scoring),
+                    num(gap_text(d.recalibrated_heldout_gap)), num("0 %")});
+  if (const auto* b = best_candidate(d))
+    g.rows.push_back({text("with the best candidate, " + candidate_label(b->effect)), text(scoring),
+                      num(gap_text(b->heldout_gap)), num(percent(b->heldout_shrink, 1))});
+  if (d.control.refitted)
+    g.rows.push_back({text("with the generic control (" + control_words(d.control.effect) + ")"), text(scoring),
+                      num(gap_text(d.control.heldout_gap)), num(percent(d.control.heldout_shrink, 1))});
+  s.blocks.push_back(g);
+
+  const auto& th = info.thresholds;
+  s.blocks.push_back(Paragraph{
+      "How the status is decided: \"no_gap\" when the recalibrated nominal model's gap is below " +
+      format_number(th.no_gap, 3) + " on the fitting and the scoring files and no channel x phase cell has z above " +
+      format_number(th.no_gap_z, 3) + "; \"attributed\" when the best candidate shrinks the held-out gap by at least " +
+      percent(th.attributed_shrink) + ", beats the generic control (a constant force on the coordinate and phase "
+      "of the largest reconstructed force, with as many parameters) by " +
+      percent(th.control_margin) + " of shrink, and no other candidate comes within " + percent(th.ambiguous_margin) +
+      " (else \"ambiguous\"); \"partial\" when it removes part of the gap; \"not_explained\" when the best shrink is "
+      "below " + percent(th.partial_shrink) + " or the control does as well."});
+  return s;
+}
+
+// --- 2. Data and method ------------------------------------------------------------------
+
+Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
+  Section s{"data", "2. Data and method", {}};
+  s.blocks.push_back(Paragraph{
+      "Steps: (1) align each record with the simulation by a small time offset (a nuisance parameter); (2) "
+      "calibrate the nominal model's contact and hand coefficients on all fitting files jointly; (3) localise the "
+      "remaining residual by channel and phase of the firing cycle, and compare scalar features; (4) reconstruct "
+      "the missing generalized force as a constant extra force per coordinate and phase, by a linear fit on the "
+      "model's sensitivities (no derivative of the data is taken); (5) screen every library effect, its own "
+      "parameters fitted on top of the recalibrated model; (6) refit each candidate together with the calibration "
+      "parameters, and a generic control the same way, and score them on " +
+      scoring_words(d) + "; (7) decide, abstaining when the evidence does not single out one effect."});
+
+  Table t;
+  t.caption = "Measurement files (each is one experiment: the configuration with the file's '# set:' lines)";
+  t.header = {"file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS, calibrated",
+              "time offset (ms)"};
+  t.widths = {1.6, 0.8, 1.3, 0.9, 0.8, 1.5, 1.0, 1.0};
+  auto fit_of = [&](const std::string& name) -> const analysis::FileFit* {
+    for (const auto& f : d.calibration.files)
+      if (f.name == name) return &f;
+    return nullptr;
+  };
+  for (const auto& f : info.files) {
+    const auto* ff = f.held_out ? nullptr : fit_of(f.name);
+    t.rows.push_back({text(f.name), text(f.held_out ? "held out" : "fitting"), text(joined(f.channels)),
+                      num(std::to_string(f.samples)), num(format_display(f.t1 - f.t0, Dim::Time)),
+                      f.sets.empty() ? muted("-") : text(joined(f.sets, "; ")),
+                      ff ? num(format_number(ff->nrmse, 3)) : num("-"),
+                      ff ? num(format_display(ff->time_offset, Dim::Time, 3)) : muted("refitted per model")});
+  }
+  if (info.files.empty())
+    for (const auto& f : d.calibration.files)
+      t.rows.push_back({text(f.name), text("fitting"), muted("-"), muted("-"), muted("-"), muted("-"),
+                        num(format_number(f.nrmse, 3)), num(format_display(f.time_offset, Dim::Time, 3))});
+  s.blocks.push_back(t);
+
+  // Noise levels: what "noise units" means per file and channel.
+  Table n;
+  n.caption = "Noise level of each channel (the unit of every residual in this report)";
+  n.header = {"file", "channel", "noise sigma", "unit", "source"};
+  n.widths = {2.4, 0.8, 1.0, 0.6, 2.6};
+  for (const auto& f : d.calibration.files)
+    for (const auto& c : f.channels) {
+      const Dim dim = channel_dim(c.channel);
+      n.rows.push_back({text(f.name), text(c.channel), num(format_display(c.sigma, dim, 3)), text(unit_of(dim)),
+                        c.sigma_given ? text("the file's '# sigma." + c.channel + "' line")
+                                      : muted("not given: 1 % of the channel's range")});
+    }
+  s.blocks.push_back(n);
+  return s;
+}
+
+// --- 3. Gap map ----------------------------------------------------------------------------
+
+std::vector<std::string> phases_present(const analysis::Diagnosis& d) {
+  std::vector<std::string> out;
+  for (const auto& ph : results::phase_names()) {
+    const bool any = std::any_of(d.gap_before.begin(), d.gap_before.end(), [&](const auto& c) { return c.phase == ph; }) ||
+                     std::any_of(d.gap_after.begin(), d.gap_after.end(), [&](const auto& c) { return c.phase == ph; });
+    if (any) out.push_back(ph);
+  }
+  return out;
+}
+
+double largest_nrmse(const analysis::Diagnosis& d) {
+  double hi = 1.0;
+  for (const auto* cells : {&d.gap_before, &d.gap_after})
+    for (const auto& c : *cells)
+      if (c.n > 0 && std::isfinite(c.nrmse)) hi = std::max(hi, c.nrmse);
+  return hi;
+}
+
+plot::HeatMapPanel gap_panel(const analysis::Diagnosis& d, const std::vector<analysis::GapCell>& cells,
+                             const std::vector<std::string>& phases, const std::string& title, bool share) {
+  plot::HeatMapPanel h;
+  h.title = title;
+  h.rows = d.channels;
+  for (const auto& ph : phases) h.columns.push_back(results::phase_label(ph));
+  h.values.assign(d.channels.size(), std::vector<double>(phases.size(), NAN));
+  for (const auto& c : cells) {
+    const auto r = std::find(d.channels.begin(), d.channels.end(), c.channel) - d.channels.begin();
+    const auto k = std::find(phases.begin(), phases.end(), c.phase) - phases.begin();
+    if (r < static_cast<long>(d.channels.size()) && k < static_cast<long>(phases.size()) && c.n > 0)
+      h.values[r][k] = share ? 100 * c.share : c.nrmse;
+  }
+  h.scale = plot::ColorScale::Sequential;
+  h.min = share ? 0.0 : 1.0;  // colour from the noise level (1) up
+  h.decimals = share ? 0 : 2;
+  h.max = share ? 100.0 : std::max(1.5, largest_nrmse(d));  // before and after on one scale
+  return h;
+}
+
+Section gap_section(const analysis::Diagnosis& d, int& fig) {
+  Section s{"where", "3. Where the gap lies", {}};
+  s.blocks.push_back(Paragraph{
+      "The residual of each measured channel in each phase of the firing cycle (phases from the calibrated model's "
+      "own events: breech = shot to bullet exit, free recoil = to backstop contact, backstop = in contact, counter "
+      "recoil = to the front zone, battery = front zone to lock, recovery = locked until the next shot). Cells "
+      "show the RMS residual in noise units (1 = the measurement noise): before calibration the nominal model's "
+      "parameters may be off everywhere; after calibration what remains is what the nominal model cannot "
+      "represent. The share is each cell's part of the excess sum of squares that remains."});
+  const auto phases = phases_present(d);
+  plot::Figure f;
+  f.columns = 1;
+  f.panels.push_back(gap_panel(d, d.gap_before, phases, "Before calibration: RMS residual in noise units", false));
+  f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: RMS residual in noise units", false));
+  f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
+  const double rows = static_cast<double>(std::max<size_t>(1, d.channels.size()));
+  s.blocks.push_back(make_figure(
+      "gap_map", "Figure " + std::to_string(fig++) + ". Gap map: channel x phase, before and after calibration",
+      "Rows: measured channels; columns: phases of the firing cycle. A dash: no samples of that channel in that "
+      "phase. Colours start at the noise level (RMS 1); before and after share one colour scale.",
+      f, std::min(1.25, (3 * (58 + 24 * rows)) / 482.0)));
+
+  Table t;
+  t.caption = "Localisation: the cells with the largest share of the remaining gap";
+  t.header = {"#", "channel", "phase", "share", "z", "RMS (noise units)", "samples", "beyond noise"};
+  t.widths = {0.5, 0.8, 1.2, 0.8, 0.9, 1.2, 0.8, 0.9};
+  int rank = 0;
+  for (const auto& c : d.localization) {
+    if (rank >= 12 || (rank >= 3 && c.share < 0.01)) break;
+    ++rank;
+    t.rows.push_back({num(std::to_string(rank)), text(c.channel), text(results::phase_label(c.phase)),
+                      num(percent(c.share, 1)), num(z_text(c.z)), num(format_number(c.nrmse, 3)),
+                      num(std::to_string(c.n)), c.z > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
+  }
+  if (t.rows.empty())
+    t.rows.push_back({muted("-"), muted("no cell has a gap"), muted(""), muted(""), muted(""), muted(""), muted(""), muted("")});
+  s.blocks.push_back(t);
+  s.blocks.push_back(Paragraph{
+      "z = (sum r^2 - n) / sqrt(2 n) over the n residuals r of a cell (in noise units) is the excess over pure "
+      "noise in standard deviations of that excess: z below about 3 is noise, a larger z marks a systematic "
+      "error. Largest z after calibration: " + z_text(d.max_z) + "."});
+  return s;
+}
+
+// --- 4. Features ---------------------------------------------------------------------------
+
+Section feature_section(const analysis::Diagnosis& d) {
+  Section s{"features", "4. Feature residuals", {}};
+  s.blocks.push_back(Paragraph{
+      "Scalar features measured the same way on the data and on the recalibrated nominal model. The resolution is "
+      "what the data can tell apart (the channel's noise for a value, the sampling interval for a time); "
+      "\"beyond\": the residual exceeds three resolutions."});
+  Table t;
+  t.header = {"feature", "file", "data", "model", "model - data", "unit", "resolution", "in resolutions",
+              "beyond"};
+  t.widths = {2.0, 1.3, 0.8, 0.8, 0.9, 0.5, 1.0, 1.0, 0.8};
+  for (const auto& f : d.features) {
+    const Dim dim = feature_dim(f.dim);
+    const double ratio = f.sigma > 0 ? f.residual / f.sigma : NAN;
+    t.rows.push_back({text(feature_label(f.name)), text(f.file), num(format_display(f.data, dim)),
+                      num(format_display(f.model, dim)), num(format_display(f.residual, dim, 3)), text(unit_of(dim)),
+                      num(format_display(f.sigma, dim, 2)), num(z_text(ratio)),
+                      std::abs(ratio) > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
+  }
+  if (t.rows.empty())
+    t.rows.push_back({muted("no feature could be measured"), muted(""), muted(""), muted(""), muted(""), muted(""),
+                      muted(""), muted(""), muted("")});
+  s.blocks.push_back(t);
+  return s;
+}
+
+// --- 5. Reconstructed force ----------------------------------------------------------------
+
+// Coordinates of the reconstructed force, in the order of d.forces.
+std::vector<std::string> force_coordinates(const analysis::Diagnosis& d) {
+  std::vector<std::string> out;
+  for (const auto& fw : d.forces)
+    if (std::find(out.begin(), out.end(), fw.coordinate) == out.end()) out.push_back(fw.coordinate);
+  return out;
+}
+
+// Signed significance of the force per coordinate x phase: force / standard error.
+plot::HeatMapPanel force_map(const analysis::Diagnosis& d, const std::vector<std::string>& coords) {
+  plot::HeatMapPanel h;
+  h.title = "Reconstructed force in standard errors (force / error; + along the coordinate)";
+  std::vector<std::string> phases;
+  for (const auto& ph : results::phase_names())
+    if (std::any_of(d.forces.begin(), d.forces.end(), [&](const auto& f) { return f.phase == ph; }))
+      phases.push_back(ph);
+  h.rows = coords;
+  for (const auto& ph : phases) h.columns.push_back(results::phase_label(ph));
+  h.values.assign(coords.size(), std::vector<double>(phases.size(), NAN));
+  for (const auto& f : d.forces) {
+    const auto r = std::find(coords.begin(), coords.end(), f.coordinate) - coords.begin();
+    const auto k = std::find(phases.begin(), phases.end(), f.phase) - phases.begin();
+    if (k < static_cast<long>(phases.size()) && f.se > 0) h.values[r][k] = f.force / f.se;
+  }
+  h.scale = plot::ColorScale::Diverging;
+  h.min = -10.0;  // beyond ten standard errors the colour saturates; the cell prints the value
+  h.max = 10.0;
+  h.decimals = 1;
+  return h;
+}
+
+// The step plot's y range: the forces (with their intervals) of the phases that last at least
+// `share` of the window; a short phase's large force would otherwise flatten the rest.
+std::optional<Interval> force_range(const analysis::Diagnosis& d, const std::string& c, double w, double share) {
+  double lo = 0, hi = 0;
+  bool any = false;
+  for (const auto& fw : d.forces) {
+    if (fw.coordinate != c || std::min(fw.t1, w) - fw.t0 < share * w) continue;
+    lo = std::min(lo, fw.force - 1.96 * fw.se), hi = std::max(hi, fw.force + 1.96 * fw.se), any = true;
+  }
+  if (!any || !(hi > lo)) return std::nullopt;
+  const double pad = 0.1 * (hi - lo);
+  return Interval{lo - pad, hi + pad};
+}
+
+Section force_section(const analysis::Diagnosis& d, int& fig) {
+  Section s{"force", "5. The reconstructed missing force", {}};
+  s.blocks.push_back(Paragraph{
+      "The extra generalized force that, added to the recalibrated nominal model as a constant in each phase and on "
+      "each coordinate, best explains the remaining residual (a linear least-squares fit on the model's output "
+      "sensitivities, together with the calibration directions; no derivative of the data is taken). It is "
+      "model-free: it shows where and in which direction a force is missing, whatever its cause. Positive is "
+      "along the coordinate: rearward on x_r and s, up on y_r, muzzle up on phi (a torque, N m)."});
+  const auto coords = force_coordinates(d);
+  if (coords.empty()) {
+    s.blocks.push_back(Paragraph{"No force was reconstructed."});
+    return s;
+  }
+  plot::Figure map;
+  map.panels.push_back(force_map(d, coords));
+  s.blocks.push_back(make_figure(
+      "force_map", "Figure " + std::to_string(fig++) + ". Where a force is missing: coordinate x phase",
+      "Each cell: the reconstructed force divided by its standard error. Beyond about 3 (either sign) the force is "
+      "distinguishable from zero; red pushes along the coordinate, blue against it.",
+      map, std::min(0.6, (70 + 26.0 * static_cast<double>(coords.size())) / 482.0)));
+
+  const double w = cycle_window(d);
+  plot::Figure f;
+  f.columns = coords.size() > 1 ? 2 : 1;
+  std::vector<std::string> off_scale;
+  for (const auto& c : coords) {
+    plot::XYPanel p;
+    p.title = "extra " + std::string(c == "phi" ? "torque" : "force") + " on " + c;
+    p.x = {"t", Dim::Time, 0.0, w};
+    p.y = {c == "phi" ? "M" : "F", force_dim(c), {}, {}};
+    const auto range = force_range(d, c, w, 0.05);
+    if (range) p.y.min = range->first, p.y.max = range->second;
+    plot::Series force{"reconstructed force", {}, {}, plot::SeriesStyle::Line, 1, 1.6, false};
+    plot::Series lo{"95 % interval", {}, {}, plot::SeriesStyle::Line, 0, 0.8, true};
+    plot::Series hi = lo;
+    for (const auto& fw : d.forces) {
+      if (fw.coordinate != c || fw.t0 >= w) continue;
+      const double t1 = std::min(fw.t1, w);
+      for (double t : {fw.t0, t1}) {
+        force.x.push_back(t), force.y.push_back(fw.force);
+        lo.x.push_back(t), lo.y.push_back(fw.force - 1.96 * fw.se);
+        hi.x.push_back(t), hi.y.push_back(fw.force + 1.96 * fw.se);
+      }
+      if (range && (fw.force < range->first || fw.force > range->second))
+        off_scale.push_back(c + " in " + results::phase_label(fw.phase));
+    }
+    p.series = {force, lo, hi};
+    p.spans = spans_of(d, w);
+    p.ref_lines.push_back({0.0, ""});
+    f.panels.push_back(p);
+  }
+  const double rows = static_cast<double>((f.panels.size() + f.columns - 1) / f.columns);
+  s.blocks.push_back(make_figure(
+      "force", "Figure " + std::to_string(fig++) + ". Reconstructed extra force over the first cycle",
+      "A step per phase of the first shot of the first fitting file, phases shaded; dashed: its 95 % interval "
+      "(1.96 standard errors). The recovery phase is cut at " + format_display(w, Dim::Time, 3) + " ms." +
+          (off_scale.empty() ? std::string()
+                             : " Off the scale (short phases, see the table): " + joined(off_scale) + "."),
+      f, std::min(1.2, 0.12 + 0.36 * rows * (f.columns == 1 ? 1.4 : 1.0))));
+
+  Table t;
+  t.caption = "Reconstructed force per coordinate and phase";
+  t.header = {"coordinate", "phase", "start (ms)", "duration (ms)", "force", "95 % +-", "unit", "impulse",
+              "force / error", "beyond noise"};
+  t.widths = {1.0, 1.2, 0.8, 0.9, 0.9, 0.8, 0.5, 1.3, 0.8, 0.9};
+  for (const auto& fw : d.forces) {
+    const Dim dim = force_dim(fw.coordinate);
+    const double ratio = fw.se > 0 ? fw.force / fw.se : NAN;
+    const bool significant = std::abs(ratio) >= 3;
+    t.rows.push_back({text(fw.coordinate), text(results::phase_label(fw.phase)),
+                      num(format_display(fw.t0, Dim::Time)), num(format_display(fw.duration, Dim::Time, 3)),
+                      num(compact(units::to_display(fw.force, dim), 3)),
+                      num(compact(units::to_display(1.96 * fw.se, dim), 2)),
+                      text(unit_of(dim)),
+                      num(format_number(fw.impulse, 3) + (fw.coordinate == "phi" ? " N m s" : " N s")),
+                      num(z_text(ratio)), significant ? Cell{"yes", Tone::Fail} : muted("no")});
+  }
+  s.blocks.push_back(t);
+  s.blocks.push_back(Paragraph{
+      "\"Beyond noise\": more than three standard errors from zero; the others are indistinguishable from zero at "
+      "this noise level. The impulse is the force times the phase's duration. A large force in a very short phase "
+      "(backstop contact lasts tens of microseconds) carries little impulse and is poorly determined."});
+  return s;
+}
+
+// --- 6. Candidates -------------------------------------------------------------------------
+
+std::vector<Cell> candidate_row(const std::string& rank, const analysis::CandidateFit& c) {
+  std::string note;
+  if (!c.at_bound.empty()) note = "at a search bound: " + joined(c.at_bound);
+  if (!c.refitted) note = note.empty() ? "screened only" : "screened only; " + note;
+  auto refit_num = [&](const std::string& s) { return c.refitted ? num(s) : muted("-"); };
+  return {num(rank),
+          text(candidate_label(c.effect)),
+          text(params_text(c.effect, c.params, c.ci95)),
+          num(percent(c.screen_reduction)),
+          refit_num(gap_text(c.fit_gap)),
+          refit_num(gap_text(c.heldout_gap)),
+          refit_num(percent(c.heldout_shrink, 1)),
+          refit_num(fixed(c.delta_bic, 0)),
+          {note, Tone::Muted}};
+}
+
+Section candidate_section(const analysis::Diagnosis& d) {
+  Section s{"candidates", "6. Candidate effects", {}};
+  s.blocks.push_back(Paragraph{
+      "Every effect of the library was screened with its own parameters fitted on top of the recalibrated model "
+      "(\"screen\": the share of the recalibrated model's cost it removes alone). The candidates were then refitted "
+      "jointly with the calibration parameters, so that each competes against the best the nominal model can do, and scored on " +
+      scoring_words(d) + ". Ranked by the gap they leave there; delta BIC (chi^2 + k ln n, against the recalibrated "
+      "nominal model on the fitting files) below -10 is strong evidence for the effect. The generic control, a "
+      "constant force on the coordinate and phase of the largest reconstructed force, shows how much any extra "
+      "force of that size would explain; an effect must beat it to be attributed."});
+  Table t;
+  t.caption = "Candidate ranking";
+  t.header = {"#", "candidate", "parameters (95 % interval)", "screen", "fit gap", "held-out gap", "shrink",
+              "delta BIC", "note"};
+  t.widths = {0.35, 1.35, 2.2, 0.8, 0.6, 0.8, 0.75, 1.0, 1.1};
+  int rank = 0;
+  for (const auto& c : d.candidates) t.rows.push_back(candidate_row(std::to_string(++rank), c));
+  if (!d.control.effect.empty()) {
+    auto row = candidate_row("-", d.control);
+    row[1].text = "control: " + control_words(d.control.effect);
+    t.rows.push_back(row);
+  }
+  if (t.rows.empty())
+    t.rows.push_back({muted("-"), muted("no candidate was considered"), muted(""), muted(""), muted(""), muted(""),
+                      muted(""), muted(""), muted("")});
+  s.blocks.push_back(t);
+  if (in_sample(d))
+    s.blocks.push_back(Paragraph{"No --holdout files were given: \"held-out gap\" and \"shrink\" are in-sample, on "
+                                 "the fitting files. Add a record of another load or spring to check the attribution."});
+
+  // The library: what each candidate is.
+  Table lib;
+  lib.caption = "The candidate library";
+  lib.header = {"effect", "what it models", "acts on", "phases", "stroke"};
+  lib.widths = {1.5, 3.4, 0.8, 1.9, 0.7};
+  for (const auto& spec : model::effect_specs()) {
+    std::vector<std::string> ph;
+    for (const auto& p : spec.signature.phases) ph.push_back(results::phase_label(p));
+    lib.rows.push_back({text(spec.name), text(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
+                        text(joined(spec.signature.coordinates)), text(joined(ph)),
+                        text(model::to_string(spec.signature.stroke))});
+  }
+  s.blocks.push_back(lib);
+  return s;
+}
+
+// --- 7. Calibration ------------------------------------------------------------------------
+
+const config::Key* key_of(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  if (dot == std::string::npos) return config::find_key("", path);
+  return config::find_key(path.substr(0, dot), path.substr(dot + 1));
+}
+
+Section calibration_section(const analysis::Diagnosis& d) {
+  const auto& r = d.calibration;
+  Section s{"calibration", "7. Calibration of the nominal model", {}};
+  s.blocks.push_back(Paragraph{
+      "The nominal model's parameters (the paper's calibrated set: contact and hand coefficients, never an effect's "
+      "parameter) fitted to all fitting files jointly by output error: whole simulated records against the data, "
+      "Levenberg-Marquardt within bounds. " + capitalised(r.reason) + " after " + std::to_string(r.iterations) + " iterations; "
+      "RMS residual " + format_number(r.nrmse, 3) + " noise units over " + std::to_string(r.residuals) +
+      " residuals. A missing interval means the data do not bound that parameter."});
+  Table t;
+  t.caption = "Calibrated parameters";
+  t.header = {"key", "meaning", "start", "fitted", "95 % interval", "unit", "fitted / start", "note"};
+  t.widths = {1.1, 2.0, 0.9, 0.9, 1.6, 0.8, 0.8, 1.0};
+  for (const auto& p : r.params) {
+    const auto* key = key_of(p.key);
+    const Dim dim = key ? key->dim : Dim::None;
+    const std::string ci = p.lo95 && p.hi95 ? range_text({*p.lo95, *p.hi95}, dim, 4) : "not bounded";
+    t.rows.push_back({text(p.key), text(key ? key->meaning : ""), num(format_display(p.start, dim)),
+                      num(format_display(p.value, dim)), p.lo95 ? num(ci) : muted(ci), text(unit_of(dim)),
+                      num(p.start != 0 ? format_number(p.value / p.start, 3) : "-"),
+                      p.at_bound ? Cell{"at a search bound", Tone::Fail} : muted("")});
+  }
+  s.blocks.push_back(t);
+
+  Table c;
+  c.caption = "RMS residual per channel after calibration (noise units; 1 = at the noise)";
+  c.header = {"channel", "samples", "RMS"};
+  for (const auto& ch : r.channels)
+    c.rows.push_back({text(ch.channel), num(std::to_string(ch.samples)), num(format_number(ch.nrmse, 3))});
+  s.blocks.push_back(c);
+
+  if (!r.unidentifiable.empty()) {
+    Table u;
+    u.caption = "Parameter combinations the data cannot pin down (95 % half width above a factor e)";
+    u.header = {"singular value", "combination (weights)"};
+    u.widths = {1.0, 5.0};
+    for (const auto& dir : r.unidentifiable) {
+      std::string comp;
+      for (const auto& [k, w] : dir.components) comp += (comp.empty() ? "" : ", ") + k + " " + format_number(w, 2);
+      u.rows.push_back({num(format_number(dir.singular_value, 3)), text(comp)});
+    }
+    s.blocks.push_back(u);
+  } else {
+    s.blocks.push_back(Paragraph{"Every calibrated parameter is identifiable from these data."});
+  }
+  return s;
+}
+
+// --- 8. Overlays ---------------------------------------------------------------------------
+
+plot::XYPanel overlay_panel(const analysis::Overlay& o, size_t c, double t0, double t1, const std::string& best) {
+  plot::XYPanel p;
+  const std::string& ch = o.channels[c];
+  p.title = channel_title(ch);
+  p.x = {"t", Dim::Time, t0, t1};
+  p.y = {ch, channel_dim(ch), {}, {}};
+  auto window = [&](const std::vector<double>& v, size_t most) {
+    std::vector<double> t, y;
+    for (size_t i = 0; i < o.t.size() && i < v.size(); ++i)
+      if (o.t[i] >= t0 && o.t[i] <= t1) t.push_back(o.t[i]), y.push_back(v[i]);
+    return std::pair{thin(t, most), thin(y, most)};
+  };
+  auto add = [&](const std::vector<std::vector<double>>& v, const std::string& label, plot::SeriesStyle style,
+                 int color, double width, bool dashed, size_t most) {
+    if (c >= v.size() || v[c].empty()) return;
+    auto [t, y] = window(v[c], most);
+    p.series.push_back({label, std::move(t), std::move(y), style, color, width, dashed});
+  };
+  add(o.nominal, "nominal model", plot::SeriesStyle::Line, 4, 1.1, true, 3000);
+  add(o.recalibrated, "recalibrated nominal", plot::SeriesStyle::Line, 0, 1.3, false, 3000);
+  add(o.best, best, plot::SeriesStyle::Line, 1, 1.3, false, 3000);
+  add(o.data, "measured", plot::SeriesStyle::Markers, 6, 0.1, false, 160);  // on top, sparse enough to see the lines
+  return p;
+}
+
+// Model minus data, averaged in `bins` bins over the record (the noise averages out, a
+// systematic error stays).
+plot::Series binned_residual(const analysis::Overlay& o, const std::vector<std::vector<double>>& model, size_t c,
+                             const std::string& label, int color, size_t bins) {
+  plot::Series s{label, {}, {}, plot::SeriesStyle::Line, color, 1.2, false};
+  if (c >= model.size() || c >= o.data.size() || model[c].empty() || o.t.size() < 2) return s;
+  const double t0 = o.t.front(), t1 = o.t.back(), w = (t1 - t0) / static_cast<double>(bins);
+  std::vector<double> sum(bins, 0.0);
+  std::vector<size_t> n(bins, 0);
+  for (size_t i = 0; i < o.t.size() && i < model[c].size() && i < o.data[c].size(); ++i) {
+    const size_t b = std::min(bins - 1, static_cast<size_t>((o.t[i] - t0) / w));
+    sum[b] += model[c][i] - o.data[c][i];
+    ++n[b];
+  }
+  for (size_t b = 0; b < bins; ++b)
+    if (n[b]) s.x.push_back(t0 + (b + 0.5) * w), s.y.push_back(sum[b] / static_cast<double>(n[b]));
+  return s;
+}
+
+Section overlay_section(const analysis::Diagnosis& d, int& fig) {
+  Section s{"overlays", in_sample(d) ? "8. Models against the data (fitting files)" : "8. Models against the held-out data", {}};
+  const auto* best = best_candidate(d);
+  const std::string best_label = best ? "with " + candidate_label(best->effect) : "best candidate";
+  s.blocks.push_back(Paragraph{
+      "Each scoring file with the models' predictions at its sample times (time offsets refitted per model): the "
+      "nominal model as configured, the recalibrated nominal model and the nominal model " +
+      (best ? "with its best candidate, " + candidate_label(best->effect) : std::string("with the best candidate")) +
+      ". The measured samples are markers (thinned for legibility), the models lines. Below each, the residual "
+      "(model - data) averaged in short bins over the whole record: the noise averages out and what stays is the "
+      "systematic gap."});
+  const double w = cycle_window(d);
+  int file_no = 0;
+  for (const auto& o : d.overlays) {
+    ++file_no;
+    if (o.t.empty() || o.channels.empty()) continue;
+    const double t0 = o.t.front(), t1 = std::min(o.t.back(), t0 + w);
+    plot::Figure f;
+    f.columns = o.channels.size() > 1 ? 2 : 1;
+    for (size_t c = 0; c < o.channels.size(); ++c) f.panels.push_back(overlay_panel(o, c, t0, t1, best_label));
+    const double rows = static_cast<double>((f.panels.size() + f.columns - 1) / f.columns);
+    const std::string id = "overlay_" + std::to_string(file_no);
+    s.blocks.push_back(make_figure(id, "Figure " + std::to_string(fig++) + ". " + o.file + ": the first cycle",
+                                   "Measured (markers) and models (lines) from " + format_display(t0, Dim::Time, 3) +
+                                       " to " + format_display(t1, Dim::Time, 3) + " ms.",
+                                   f, std::min(1.25, 0.1 + 0.33 * rows * (f.columns == 1 ? 1.5 : 1.0))));
+
+    plot::Figure r;
+    r.columns = f.columns;
+    const size_t bins = std::clamp<size_t>(o.t.size() / 20, 20, 400);
+    for (size_t c = 0; c < o.channels.size(); ++c) {
+      plot::XYPanel p;
+      p.title = "residual of " + o.channels[c];
+      p.x = {"t", Dim::Time, o.t.front(), o.t.back()};
+      p.y = {"model - data", channel_dim(o.channels[c]), {}, {}};
+      p.series.push_back(binned_residual(o, o.recalibrated, c, "recalibrated nominal", 0, bins));
+      if (!o.best.empty()) p.series.push_back(binned_residual(o, o.best, c, best_label, 1, bins));
+      p.ref_lines.push_back({0.0, ""});
+      r.panels.push_back(p);
+    }
+    const double span = (o.t.back() - o.t.front()) / static_cast<double>(bins);
+    s.blocks.push_back(make_figure("residual_" + std::to_string(file_no),
+                                   "Figure " + std::to_string(fig++) + ". " + o.file + ": residual over the record",
+                                   "Model minus data, each point the mean over " + format_display(span, Dim::Time, 2) +
+                                       " ms; 0 = no systematic error.",
+                                   r, std::min(1.2, 0.1 + 0.3 * rows * (r.columns == 1 ? 1.5 : 1.0))));
+  }
+  if (d.overlays.empty()) s.blocks.push_back(Paragraph{"No scoring file has overlays."});
+  return s;
+}
+
+}  // namespace
+
+std::string status_meaning(const std::string& status) {
+  if (status == "attributed")
+    return "one library effect explains the gap, clearly better than the other candidates and than a generic force";
+  if (status == "ambiguous") return "two or more effects explain the gap about equally well; the data cannot tell them apart";
+  if (status == "partial") return "the best effect removes part of the gap, but a clear gap remains";
+  if (status == "not_explained")
+    return "no library effect explains the gap better than a generic force: its cause is not in the library";
+  if (status == "no_gap") return "after calibration the nominal model matches the data to the measurement noise";
+  return "unknown status";
+}
+
+std::string feature_label(const std::string& name) {
+  static const std::map<std::string, std::string> labels{{"s_peak", "peak slide travel"},
+                                                         {"t_s_peak", "time of peak slide travel"},
+                                                         {"t_backstop", "time to backstop contact"},
+                                                         {"t_battery", "time back in battery"},
+                                                         {"phi_max", "peak climb"},
+                                                         {"x_r_before_shot", "x_r before the next shot"}};
+  const auto it = labels.find(name);
+  return it == labels.end() ? name : it->second + " (" + name + ")";
+}
+
+std::string candidate_label(const std::string& effect) {
+  if (is_control(effect)) return "control: " + control_words(effect);
+  return results::phase_label(effect);  // "feed_resistance" -> "feed resistance"
+}
+
+units::Dim candidate_param_dim(const std::string& effect, const std::string& param) {
+  if (is_control(effect)) return force_dim(control_target(effect).first);
+  if (const auto* spec = model::find_effect_spec(effect))
+    if (const auto* p = spec->param(param)) return p->dim;
+  return Dim::None;
+}
+
+ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
+  ReportModel m;
+  m.name = info.name;
+  m.title = info.title.empty() ? info.name : info.title;
+  m.kind = "sim-to-real gap diagnosis";
+  m.title_block = {{"configuration", info.name}, {"title", info.title}, {"source", info.source},
+                   {"configuration hash", info.config_hash}};
+  m.title_block.push_back({"fitting files", joined(d.fit_files)});
+  m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});
+  m.title_block.push_back({"verdict", d.verdict.status + (d.verdict.effect ? ": " + *d.verdict.effect : "")});
+  m.title_block.push_back({"program", "recoil " + info.version});
+  if (!info.date.empty()) m.title_block.push_back({"date", info.date});
+  m.title_block.push_back({"command", info.command});
+  for (const auto& set : info.sets) m.title_block.push_back({"override", "--set " + set});
+  m.downloads = {{"report.pdf", "PDF report"}, {"diagnosis.json", "diagnosis.json"}};
+
+  int fig = 1;
+  m.sections.push_back(verdict_section(d, info));
+  m.sections.push_back(data_section(d, info));
+  m.sections.push_back(gap_section(d, fig));
+  m.sections.push_back(feature_section(d));
+  m.sections.push_back(force_section(d, fig));
+  m.sections.push_back(candidate_section(d));
+  m.sections.push_back(calibration_section(d));
+  m.sections.push_back(overlay_section(d, fig));
+  return m;
+}
+
+}  // namespace recoil::report

@@ -1,0 +1,371 @@
+// The outputs of `recoil diagnose` from a hand-made Diagnosis (no simulation): diagnosis.json
+// as INTERFACE.md promises it, the report model, and the written directory (escaping, files).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "app/analysis_json.h"
+#include "app/pipeline.h"
+#include "common/error.h"
+#include "report/diagnosis.h"
+
+namespace fs = std::filesystem;
+using namespace recoil;
+
+namespace {
+
+analysis::GapCell cell(const std::string& ch, const std::string& ph, double share, double z, double nrmse,
+                       std::size_t n) {
+  return {ch, ph, share, z, nrmse, n};
+}
+
+// A feed-resistance case as the diagnosis would report it, with names that need escaping.
+analysis::Diagnosis make_diagnosis() {
+  analysis::Diagnosis d;
+  d.fit_files = {"fit <a&b>.csv"};
+  d.scoring_files = {"hold.csv"};
+  d.scoring = "holdout";
+  d.start_gap = 12.5;
+  d.recalibrated_gap = 4.2;
+  d.nominal_heldout_gap = 11.0;
+  d.recalibrated_heldout_gap = 4.0;
+  d.channels = {"phi", "s"};
+  const std::vector<std::string> phases{"breech", "free_recoil", "counter_recoil", "recovery"};
+  for (const auto& ch : d.channels)
+    for (const auto& ph : phases) {
+      const bool hot = ch == "s" && ph == "counter_recoil";
+      d.gap_before.push_back(cell(ch, ph, 0.25, 300, 9.0, 400));
+      d.gap_after.push_back(cell(ch, ph, hot ? 0.7 : 0.3 / 7, hot ? 900 : 2, hot ? 6.0 : 1.05, 400));
+    }
+  d.gap_after[5].n = 0;  // s in free recoil: no samples
+  // Deliberately not sorted: the JSON sorts by share.
+  d.localization = {d.gap_after[0], d.gap_after[6], d.gap_after[1]};
+  d.max_z = 900;
+  d.features = {{"s_peak", "fit <a&b>.csv", "length", 0.0282, 0.0280, -0.0002, 2e-5},
+                {"t_battery", "fit <a&b>.csv", "time", 0.0273, 0.0244, -0.0029, 5e-5}};
+  double t = 0;
+  for (const auto& ph : phases) {
+    const double dt = ph == "breech" ? 3.75e-4 : ph == "recovery" ? 0.2 : 0.01;
+    analysis::ForceWindow fw;
+    fw.coordinate = "s";
+    fw.phase = ph;
+    fw.force = ph == "counter_recoil" ? 27.5 : 0.5;
+    fw.se = 1.0;
+    fw.duration = dt;
+    fw.impulse = fw.force * dt;
+    fw.t0 = t;
+    fw.t1 = t + dt;
+    d.forces.push_back(fw);
+    d.phase_spans.push_back({ph, {t, t + dt}});
+    t += dt;
+  }
+  analysis::CandidateFit feed;
+  feed.effect = "feed_resistance";
+  feed.params = {{"F_fd", 28.0}};
+  feed.ci95 = {{"F_fd", {22.0, 34.0}}};
+  feed.screen_reduction = 0.6;
+  feed.refitted = true;
+  feed.fit_gap = 0.5;
+  feed.heldout_gap = 0.64;
+  feed.heldout_shrink = 0.84;
+  feed.delta_bic = -5000;
+  analysis::CandidateFit rail = feed;
+  rail.effect = "rail_friction";
+  rail.params = {{"F_f", 9.0}};
+  rail.ci95.clear();  // not bounded by the data
+  rail.heldout_gap = 2.4;
+  rail.heldout_shrink = 0.4;
+  rail.delta_bic = -900;
+  analysis::CandidateFit bounce;
+  bounce.effect = "return_bounce";
+  bounce.screen_reduction = 0.01;
+  bounce.refitted = false;  // screened only
+  d.candidates = {feed, rail, bounce};
+  d.control = rail;
+  d.control.effect = "control:s@counter_recoil";
+  d.control.params = {{"F", 15.0}};
+  d.control.heldout_shrink = 0.45;
+  d.control.heldout_gap = 2.2;
+
+  analysis::Overlay o;
+  o.file = "hold.csv";
+  o.channels = d.channels;
+  for (int i = 0; i <= 400; ++i) o.t.push_back(i * 1e-4);
+  for (size_t c = 0; c < o.channels.size(); ++c) {
+    std::vector<double> y, m;
+    for (double ti : o.t) y.push_back(0.01 * std::sin(200 * ti) * (c + 1)), m.push_back(0.0101 * std::sin(200 * ti) * (c + 1));
+    o.data.push_back(y);
+    o.nominal.push_back(m);
+    o.recalibrated.push_back(m);
+    o.best.push_back(y);
+  }
+  d.overlays = {o};
+
+  auto& cal = d.calibration;
+  cal.params = {{"slide.b_c2", 150, 137.5, 134.5, 140.6, 1.5, 15000, true, false},
+                {"hand.k_hx", 1000, 970, std::nullopt, std::nullopt, 10, 1e5, true, true}};
+  analysis::FileFit ff;
+  ff.name = "fit <a&b>.csv";
+  ff.nrmse = 4.3;
+  ff.channels = {{"phi", 4.0, 10001, 2e-4, true}, {"s", 4.5, 10001, 2e-5, false}};
+  ff.time_offset = -1.2e-5;
+  cal.files = {ff};
+  cal.channels = ff.channels;
+  cal.nrmse = 4.3;
+  cal.reason = "relative cost reduction below ftol";
+  cal.converged = true;
+  cal.wall_time_s = 1.234;
+
+  auto& v = d.verdict;
+  v.status = "attributed";
+  v.effect = "feed_resistance";
+  v.params = feed.params;
+  v.ci95 = feed.ci95;
+  v.heldout_shrink = 0.84;
+  v.where = "counter-recoil, in s";
+  v.sentence = "The gap lies in counter-recoil, in s; feed resistance of 28 N (22-34) explains it; adding it "
+               "shrinks the held-out gap by 84 % <&>.";
+  d.wall_time_s = 9.87;
+  return d;
+}
+
+config::Config base_config() {
+  config::Config c = app::load("", {});
+  c.title = "Test <script>alert(1)</script> & co";
+  return c;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+const report::Section* section(const report::ReportModel& m, const std::string& id) {
+  for (const auto& s : m.sections)
+    if (s.id == id) return &s;
+  return nullptr;
+}
+
+template <class T>
+std::vector<const T*> blocks(const report::Section& s) {
+  std::vector<const T*> out;
+  for (const auto& b : s.blocks)
+    if (const auto* x = std::get_if<T>(&b)) out.push_back(x);
+  return out;
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    char tmpl[] = "/tmp/recoil-diagnose-XXXXXX";
+    path = mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+}  // namespace
+
+TEST(DiagnosisJson, HasEveryFieldInterfaceMdNames) {
+  const auto j = app::diagnosis_json(make_diagnosis(), {}, {{"name", "p64"}});
+  const auto& v = j.at("verdict");
+  EXPECT_EQ(v.at("status"), "attributed");
+  EXPECT_EQ(v.at("effect"), "feed_resistance");
+  EXPECT_TRUE(v.at("alternatives").is_array());
+  EXPECT_DOUBLE_EQ(v.at("params").at("F_fd").get<double>(), 28.0);
+  EXPECT_DOUBLE_EQ(v.at("heldout_shrink").get<double>(), 0.84);
+  for (const char* k : {"sentence", "where", "ci95", "separating_experiment"}) EXPECT_TRUE(v.contains(k)) << k;
+
+  ASSERT_TRUE(j.at("localization").is_array());
+  ASSERT_EQ(j.at("localization").size(), 3u);
+  for (const auto& c : j.at("localization"))
+    for (const char* k : {"channel", "phase", "share", "z"}) EXPECT_TRUE(c.contains(k)) << k;
+
+  ASSERT_EQ(j.at("candidates").size(), 3u);
+  for (const auto& c : j.at("candidates"))
+    for (const char* k : {"effect", "params", "heldout_shrink", "delta_bic", "screen_reduction", "refitted",
+                          "fit_gap", "heldout_gap", "at_bound", "ci95"})
+      EXPECT_TRUE(c.contains(k)) << k;
+  EXPECT_EQ(j.at("candidates")[0].at("effect"), "feed_resistance");
+  EXPECT_DOUBLE_EQ(j.at("candidates")[0].at("delta_bic").get<double>(), -5000);
+
+  for (const char* k : {"control", "calibration", "features", "forces", "gaps", "scoring", "run", "gap_map"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  for (const char* k : {"start", "recalibrated", "nominal_heldout", "recalibrated_heldout"})
+    EXPECT_TRUE(j.at("gaps").contains(k)) << k;
+  EXPECT_TRUE(j.at("calibration").contains("params"));
+  EXPECT_TRUE(j.at("calibration").contains("ci95"));
+  EXPECT_TRUE(j.at("calibration").contains("nrmse"));
+  EXPECT_EQ(j.at("run").at("name"), "p64");
+}
+
+TEST(DiagnosisJson, ListsTheLocalizationByShareDescending) {
+  const auto loc = app::diagnosis_json(make_diagnosis(), {}, {}).at("localization");
+  for (size_t i = 1; i < loc.size(); ++i) EXPECT_GE(loc[i - 1].at("share"), loc[i].at("share"));
+  EXPECT_EQ(loc[0].at("channel"), "s");
+  EXPECT_EQ(loc[0].at("phase"), "counter_recoil");
+}
+
+TEST(DiagnosisJson, GivesNullForWhatWasNotComputed) {
+  auto d = make_diagnosis();
+  d.verdict = {};
+  d.verdict.status = "no_gap";
+  const auto j = app::diagnosis_json(d, {}, {});
+  EXPECT_TRUE(j.at("verdict").at("effect").is_null());
+  EXPECT_TRUE(j.at("verdict").at("heldout_shrink").is_null());
+  EXPECT_TRUE(j.at("verdict").at("params").is_object());
+  // A screened-only candidate has no held-out score rather than a zero.
+  const auto& bounce = j.at("candidates")[2];
+  EXPECT_FALSE(bounce.at("refitted").get<bool>());
+  EXPECT_TRUE(bounce.at("heldout_shrink").is_null());
+  EXPECT_TRUE(bounce.at("delta_bic").is_null());
+  // An interval the data do not bound is null.
+  EXPECT_TRUE(j.at("candidates")[1].at("ci95").at("F_f").is_null());
+  EXPECT_TRUE(j.at("calibration").at("ci95").at("hand.k_hx").is_null());
+}
+
+TEST(DiagnosisJson, KeepsTheClockUnderTimingOnly) {
+  auto j = app::diagnosis_json(make_diagnosis(), {}, {});
+  EXPECT_TRUE(j.at("timing").contains("wall_time_s"));
+  j.erase("timing");
+  EXPECT_EQ(j.dump().find("wall_time"), std::string::npos);
+  auto other = make_diagnosis();
+  other.wall_time_s = 1e3;
+  other.calibration.wall_time_s = 77;
+  auto k = app::diagnosis_json(other, {}, {});
+  k.erase("timing");
+  EXPECT_EQ(j.dump(), k.dump());
+}
+
+TEST(DiagnosisReport, OpensWithTheVerdictSentence) {
+  const auto d = make_diagnosis();
+  const auto m = report::build_diagnosis_report(d, {});
+  ASSERT_FALSE(m.sections.empty());
+  EXPECT_EQ(m.sections[0].id, "verdict");
+  const auto* p = std::get_if<report::Paragraph>(&m.sections[0].blocks.at(0));
+  ASSERT_NE(p, nullptr);
+  EXPECT_TRUE(p->lead);
+  EXPECT_EQ(p->text, d.verdict.sentence);
+  EXPECT_EQ(m.kind, "sim-to-real gap diagnosis");
+}
+
+TEST(DiagnosisReport, HasEverySectionTheIssueAsksFor) {
+  const auto m = report::build_diagnosis_report(make_diagnosis(), {});
+  for (const char* id : {"verdict", "data", "where", "features", "force", "candidates", "calibration", "overlays"})
+    EXPECT_NE(section(m, id), nullptr) << id;
+}
+
+TEST(DiagnosisReport, DrawsTheGapMapBeforeAndAfterCalibration) {
+  const auto d = make_diagnosis();
+  const auto m = report::build_diagnosis_report(d, {});
+  const auto figs = blocks<report::Figure>(*section(m, "where"));
+  ASSERT_FALSE(figs.empty());
+  const auto& spec = figs[0]->spec;
+  ASSERT_GE(spec.panels.size(), 2u);
+  const auto* before = std::get_if<plot::HeatMapPanel>(&spec.panels[0]);
+  const auto* after = std::get_if<plot::HeatMapPanel>(&spec.panels[1]);
+  ASSERT_TRUE(before && after);
+  EXPECT_EQ(before->rows, d.channels);
+  EXPECT_EQ(after->columns, (std::vector<std::string>{"breech", "free recoil", "counter recoil", "recovery"}));
+  EXPECT_DOUBLE_EQ(after->values[1][2], 6.0);     // s in counter recoil
+  EXPECT_TRUE(std::isnan(after->values[1][1]));   // no samples: no value
+  EXPECT_EQ(before->max, after->max);             // one colour scale for both
+}
+
+TEST(DiagnosisReport, RanksTheCandidatesWithTheControlLast) {
+  const auto m = report::build_diagnosis_report(make_diagnosis(), {});
+  const auto tables = blocks<report::Table>(*section(m, "candidates"));
+  ASSERT_FALSE(tables.empty());
+  const auto& t = *tables[0];
+  ASSERT_EQ(t.rows.size(), 4u);  // three candidates and the control
+  EXPECT_EQ(t.rows[0][1].text, "feed resistance");
+  EXPECT_NE(t.rows[0][2].text.find("F_fd = 28 N (22\u201334)"), std::string::npos) << t.rows[0][2].text;
+  EXPECT_EQ(t.rows[0][6].text, "84.0 %");
+  EXPECT_EQ(t.rows[2][6].text, "-");  // screened only
+  EXPECT_EQ(t.rows[3][1].text, "control: constant force on s in counter recoil");
+}
+
+TEST(DiagnosisReport, ShowsTheReconstructedForceWithPhasesShaded) {
+  const auto m = report::build_diagnosis_report(make_diagnosis(), {});
+  const auto figs = blocks<report::Figure>(*section(m, "force"));
+  bool shaded = false;
+  for (const auto* f : figs)
+    for (const auto& p : f->spec.panels)
+      if (const auto* xy = std::get_if<plot::XYPanel>(&p)) shaded |= xy->spans.size() >= 3;
+  EXPECT_TRUE(shaded);
+  const auto tables = blocks<report::Table>(*section(m, "force"));
+  ASSERT_FALSE(tables.empty());
+  EXPECT_EQ(tables[0]->rows.size(), 4u);
+}
+
+TEST(DiagnosisReport, OverlaysDataAsMarkersAndModelsAsLines) {
+  const auto m = report::build_diagnosis_report(make_diagnosis(), {});
+  const auto figs = blocks<report::Figure>(*section(m, "overlays"));
+  ASSERT_FALSE(figs.empty());
+  const auto* xy = std::get_if<plot::XYPanel>(&figs[0]->spec.panels.at(0));
+  ASSERT_NE(xy, nullptr);
+  int markers = 0, lines = 0;
+  for (const auto& s : xy->series) (s.style == plot::SeriesStyle::Markers ? markers : lines)++;
+  EXPECT_EQ(markers, 1);
+  EXPECT_EQ(lines, 3);  // nominal, recalibrated, best
+}
+
+TEST(DiagnosisOutput, WritesTheWholeDirectoryWithEscapedText) {
+  TempDir tmp;
+  const auto d = make_diagnosis();
+  const auto base = base_config();
+  const fs::path out = tmp.path / "diagnosis";
+  app::write_diagnosis({&d, &base, nullptr, nullptr, {}, "recoil diagnose x <y>", "2024-01-02"}, out.string());
+  for (const char* f : {"diagnosis.json", "index.html", "report.pdf", "plots/gap_map.png", "plots/force.png",
+                        "plots/overlay_1.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  for (const auto& e : fs::directory_iterator(tmp.path))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+
+  const std::string html = slurp(out / "index.html");
+  EXPECT_EQ(html.find("<script>alert"), std::string::npos);
+  EXPECT_NE(html.find("&lt;script&gt;alert(1)&lt;/script&gt; &amp; co"), std::string::npos);
+  EXPECT_NE(html.find("fit &lt;a&amp;b&gt;.csv"), std::string::npos);
+  EXPECT_NE(html.find("class=\"lead\""), std::string::npos);
+  // Every image the page shows is in the directory.
+  for (size_t at = html.find("src=\"plots/"); at != std::string::npos; at = html.find("src=\"plots/", at + 1)) {
+    const size_t end = html.find('"', at + 5);
+    EXPECT_TRUE(fs::exists(out / html.substr(at + 5, end - at - 5))) << html.substr(at + 5, end - at - 5);
+  }
+
+  const auto j = nlohmann::json::parse(slurp(out / "diagnosis.json"));
+  EXPECT_EQ(j.at("verdict").at("sentence"), d.verdict.sentence);
+  EXPECT_EQ(j.at("scoring").at("fit_files")[0], "fit <a&b>.csv");
+  EXPECT_EQ(j.at("run").at("command"), "recoil diagnose x <y>");
+
+  // The PDF holds the verdict sentence (poppler, as the report's own tests use).
+  const std::string cmd = "pdftotext '" + (out / "report.pdf").string() + "' '" + (tmp.path / "r.txt").string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::string text = slurp(tmp.path / "r.txt");
+  for (auto& ch : text)
+    if (ch == '\n') ch = ' ';
+  EXPECT_NE(text.find("feed resistance of 28 N"), std::string::npos);
+  EXPECT_NE(text.find("SIM-TO-REAL GAP DIAGNOSIS"), std::string::npos);
+}
+
+TEST(DiagnosisOutput, AFailedWriteKeepsTheEarlierDirectory) {
+  TempDir tmp;
+  const auto d = make_diagnosis();
+  const auto base = base_config();
+  const fs::path out = tmp.path / "diagnosis";
+  fs::create_directories(out);
+  std::ofstream(out / "earlier.txt") << "kept";
+  // A path below a regular file cannot be created: OutputError, and nothing changes.
+  std::ofstream(tmp.path / "file") << "x";
+  EXPECT_THROW(app::write_diagnosis({&d, &base, nullptr, nullptr, {}, "", ""}, (tmp.path / "file" / "d").string()),
+               OutputError);
+  EXPECT_TRUE(fs::exists(out / "earlier.txt"));
+  app::write_diagnosis({&d, &base, nullptr, nullptr, {}, "", ""}, out.string());
+  EXPECT_FALSE(fs::exists(out / "earlier.txt"));  // replaced whole
+  EXPECT_TRUE(fs::exists(out / "diagnosis.json"));
+}

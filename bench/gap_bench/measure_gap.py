@@ -152,7 +152,7 @@ def largest_z(acc):
 
 
 def pooled_gap(acc):
-    n = sum(v[0] for v in acc.values())  # noqa
+    n = sum(v[0] for v in acc.values())
     ss = sum(v[1] for v in acc.values())
     return math.sqrt(max(0.0, ss / n - 1.0))
 

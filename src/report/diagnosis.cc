@@ -210,7 +210,9 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.widths = {1.3, 4.0};
   t.rows.push_back({text("status"), {v.status + ": " + status_meaning(v.status),
                                      v.status == "attributed" || v.status == "no_gap" ? Tone::Pass : Tone::Plain}});
-  t.rows.push_back({text("where the gap lies"), text(v.where.empty() ? "-" : v.where)});
+  // With no gap there is no place of a gap, only the largest cell of what is left (noise).
+  t.rows.push_back({text(v.status == "no_gap" ? "largest remaining residual" : "where the gap lies"),
+                    text(v.where.empty() ? "-" : v.where + (v.status == "no_gap" ? " (at the noise level)" : ""))});
   t.rows.push_back({text("effect"), text(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
   if (v.effect) t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
   t.rows.push_back({text("held-out shrink"), text(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
@@ -229,7 +231,7 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   g.caption = "The gap at each stage (excess RMS in noise units; 0 = at the noise level)";
   g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
   g.widths = {3.0, 1.6, 0.8, 1.3};
-  const std::string scoring = in_sample(d) ? "fitting files" : "held-out files";
+  const std::string scoring = in_sample(d) ? "fitting files, as scored" : "held-out files";
   g.rows.push_back({text("nominal model, before calibration"), text("fitting files"), num(gap_text(d.start_gap)), muted("")});
   g.rows.push_back({text("nominal model, recalibrated"), text("fitting files"), num(gap_text(d.recalibrated_gap)), muted("")});
   g.rows.push_back({text("nominal model, before calibration"), text(scoring), num(gap_text(d.nominal_heldout_gap)),
@@ -273,7 +275,7 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
 
   Table t;
   t.caption = "Measurement files (each is one experiment: the configuration with the file's '# set:' lines)";
-  t.header = {"file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS, calibrated",
+  t.header = {"file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS after fit",
               "time offset (ms)"};
   t.widths = {1.6, 0.8, 1.3, 0.9, 0.8, 1.5, 1.0, 1.0};
   auto fit_of = [&](const std::string& name) -> const analysis::FileFit* {
@@ -360,19 +362,6 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
       "show the RMS residual in noise units (1 = the measurement noise): before calibration the nominal model's "
       "parameters may be off everywhere; after calibration what remains is what the nominal model cannot "
       "represent. The share is each cell's part of the excess sum of squares that remains."});
-  const auto phases = phases_present(d);
-  plot::Figure f;
-  f.columns = 1;
-  f.panels.push_back(gap_panel(d, d.gap_before, phases, "Before calibration: RMS residual in noise units", false));
-  f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: RMS residual in noise units", false));
-  f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
-  const double rows = static_cast<double>(std::max<size_t>(1, d.channels.size()));
-  s.blocks.push_back(make_figure(
-      "gap_map", "Figure " + std::to_string(fig++) + ". Gap map: channel x phase, before and after calibration",
-      "Rows: measured channels; columns: phases of the firing cycle. A dash: no samples of that channel in that "
-      "phase. Colours start at the noise level (RMS 1); before and after share one colour scale.",
-      f, std::min(1.25, (3 * (58 + 24 * rows)) / 482.0)));
-
   Table t;
   t.caption = "Localisation: the cells with the largest share of the remaining gap";
   t.header = {"#", "channel", "phase", "share", "z", "RMS (noise units)", "samples", "beyond noise"};
@@ -392,6 +381,26 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
       "z = (sum r^2 - n) / sqrt(2 n) over the n residuals r of a cell (in noise units) is the excess over pure "
       "noise in standard deviations of that excess: z below about 3 is noise, a larger z marks a systematic "
       "error. Largest z after calibration: " + z_text(d.max_z) + "."});
+  const auto phases = phases_present(d);
+  plot::Figure f;
+  f.columns = 1;
+  f.panels.push_back(gap_panel(d, d.gap_before, phases, "Before calibration: RMS residual in noise units", false));
+  f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: RMS residual in noise units", false));
+  const double rows = static_cast<double>(std::max<size_t>(1, d.channels.size()));
+  const double panel_h = 46 + 22 * rows;  // title, column labels and rows (pt at the 482 pt text width)
+  s.blocks.push_back(make_figure(
+      "gap_map", "Figure " + std::to_string(fig++) + ". Gap map: channel x phase, before and after calibration",
+      "Rows: measured channels; columns: phases of the firing cycle. A dash: no samples of that channel in that "
+      "phase. Colours start at the noise level (RMS 1); before and after share one colour scale.",
+      f, std::min(1.0, 2 * panel_h / 482.0)));
+  plot::Figure share;
+  share.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
+  s.blocks.push_back(make_figure("gap_share",
+                                 "Figure " + std::to_string(fig++) + ". Where the remaining gap lies: share per cell",
+                                 "Each cell's part of the excess sum of squares left after calibration; the cells add "
+                                 "up to 100 %.",
+                                 share, std::min(0.6, panel_h / 482.0)));
+
   return s;
 }
 
@@ -404,9 +413,9 @@ Section feature_section(const analysis::Diagnosis& d) {
       "what the data can tell apart (the channel's noise for a value, the sampling interval for a time); "
       "\"beyond\": the residual exceeds three resolutions."});
   Table t;
-  t.header = {"feature", "file", "data", "model", "model - data", "unit", "resolution", "in resolutions",
-              "beyond"};
-  t.widths = {2.0, 1.3, 0.8, 0.8, 0.9, 0.5, 1.0, 1.0, 0.8};
+  t.header = {"feature", "file", "data", "model", "model - data", "unit", "resolution",
+              "residual / resolution", "beyond"};
+  t.widths = {1.9, 1.1, 0.8, 0.8, 0.9, 0.6, 1.2, 1.2, 0.9};
   for (const auto& f : d.features) {
     const Dim dim = feature_dim(f.dim);
     const double ratio = f.sigma > 0 ? f.residual / f.sigma : NAN;
@@ -531,9 +540,9 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
 
   Table t;
   t.caption = "Reconstructed force per coordinate and phase";
-  t.header = {"coordinate", "phase", "start (ms)", "duration (ms)", "force", "95 % +-", "unit", "impulse",
-              "force / error", "beyond noise"};
-  t.widths = {1.0, 1.2, 0.8, 0.9, 0.9, 0.8, 0.5, 1.3, 0.8, 0.9};
+  t.header = {"coordinate", "phase", "start (ms)", "duration (ms)", "force", "95 % +-", "unit",
+              "impulse (N s; N m s on phi)", "force / error", "beyond noise"};
+  t.widths = {1.15, 1.3, 0.75, 1.0, 0.8, 0.75, 0.6, 1.05, 0.8, 0.85};
   for (const auto& fw : d.forces) {
     const Dim dim = force_dim(fw.coordinate);
     const double ratio = fw.se > 0 ? fw.force / fw.se : NAN;
@@ -543,7 +552,7 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
                       num(compact(units::to_display(fw.force, dim), 3)),
                       num(compact(units::to_display(1.96 * fw.se, dim), 2)),
                       text(unit_of(dim)),
-                      num(format_number(fw.impulse, 3) + (fw.coordinate == "phi" ? " N m s" : " N s")),
+                      num(format_number(fw.impulse, 3)),
                       num(z_text(ratio)), significant ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   s.blocks.push_back(t);

@@ -318,6 +318,21 @@ std::string separating_experiment(const std::string& a, const std::string& b) {
   return "an experiment with another load or spring";
 }
 
+// Whether the control's window (a coordinate in a phase) lies inside the candidate's declared
+// signature. Then the control is the generic form of that very effect in its main phase (a
+// constant force where the effect acts), not a rival explanation: a tie with it cannot count
+// against the effect, whose form also says what happens outside that window. A control
+// outside the signature that does as well shows that the gap is not that effect's.
+bool covers(const CandidateFit& candidate, const CandidateFit& control) {
+  const auto* spec = model::find_effect_spec(candidate.effect);
+  const std::string w = control.effect.substr(control.effect.find(':') + 1);  // "s@counter_recoil"
+  const size_t at = w.find('@');
+  if (!spec || at == std::string::npos) return false;
+  const auto& sig = spec->signature;
+  return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.substr(0, at)) != sig.coordinates.end() &&
+         std::find(sig.phases.begin(), sig.phases.end(), w.substr(at + 1)) != sig.phases.end();
+}
+
 }  // namespace
 
 double gap_of(double ss, std::size_t n) {
@@ -540,10 +555,23 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
                    [](const CandidateFit& a, const CandidateFit& b) { return a.screen_reduction > b.screen_reduction; });
 
   // 6: refit the best screened candidates jointly with the calibration parameters; score them.
-  auto refit = [&](CandidateFit& c, const std::vector<Experiment>& exps, CalibrationOptions co,
+  // `starts`: the same experiments from different start points (multi-start); the fit of
+  // the lowest cost is kept. A start where the model fails is skipped.
+  auto refit = [&](CandidateFit& c, const std::vector<std::vector<Experiment>>& starts, CalibrationOptions co,
                    const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
                    const BuildFn& scoring_build, size_t k_extra) {
-    const CalibrationResult r = calibrate(exps, co);
+    std::optional<CalibrationResult> best_fit;
+    std::string failure;
+    for (const auto& exps : starts) {
+      try {
+        CalibrationResult r = calibrate(exps, co);
+        if (!best_fit || r.cost < best_fit->cost) best_fit = std::move(r);
+      } catch (const SimulationError& e) {
+        failure = e.what();
+      }
+    }
+    if (!best_fit) throw SimulationError(failure);
+    const CalibrationResult& r = *best_fit;
     c.refitted = true;
     c.fit_gap = gap_of(2.0 * r.cost, r.residuals);
     c.delta_bic = 2.0 * (r.cost - cal.cost) + static_cast<double>(k_extra) * log_n;
@@ -569,19 +597,23 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     co.fit = default_fit_keys();
     const auto keys = fitted_keys(c.effect);
     co.fit.insert(co.fit.end(), keys.begin(), keys.end());
-    // Start the effect where the screen left it, the calibration where the nominal fit did.
+    // Two starts, the effect where the screen left it in both: the calibration parameters
+    // where the nominal fit left them, and at their nominal values (the nominal fit may have
+    // bent them to mimic the effect, e.g. a stiffer, more damped backstop for a rail
+    // friction: a basin the joint fit should also be tried outside of).
     const std::map<std::string, double> start = c.params;
-    const auto exps = with_config(recal, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+    const auto from_recal = with_config(recal, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+    const auto from_nominal = with_config(fit, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
     try {
       const auto r = refit(
-          c, exps, co,
+          c, {from_recal, from_nominal}, co,
           [&](const CalibrationResult& rr) {
             return with_config(scoring, [&](const config::Config& x) {
               return set_fitted(with_effect(set_fitted(x, cal), c.effect, start), rr);
             });
           },
           build, keys.size());
-      c.config = set_fitted(exps.front().config, r);
+      c.config = set_fitted(from_recal.front().config, r);
     } catch (const SimulationError& e) {
       c.refitted = false;
       say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
@@ -627,7 +659,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     };
     try {
       refit(
-          c, recal, co,
+          c, {recal}, co,
           [&](const CalibrationResult& rr) {
             fitted_force = rr.params.back().value;
             return with_config(scoring, [&](const config::Config& x) { return set_fitted(set_fitted(x, cal), rr); });
@@ -666,7 +698,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
                  number(std::max(out.recalibrated_gap, out.recalibrated_heldout_gap)) +
                  " noise RMS); no unmodelled effect is needed.";
   } else if (!best || best->heldout_shrink < T.partial_shrink ||
-             best->heldout_shrink < out.control.heldout_shrink + T.control_margin) {
+             (!covers(*best, out.control) && best->heldout_shrink < out.control.heldout_shrink + T.control_margin)) {
     v.status = "not_explained";
     v.sentence = "The gap lies in " + v.where + "; no library effect explains it better than a generic " +
                  out.control.effect.substr(8) + " force (best: " + (best ? human(best->effect) : std::string("none")) +

@@ -42,9 +42,11 @@ namespace recoil::analysis {
 struct Thresholds {
   double no_gap = 0.12;            ///< recalibrated nominal: fitting and scoring gap below this ...
   double no_gap_z = 12.0;          ///< ... and no channel x phase cell with a larger z
-  double attributed_shrink = 0.7;  ///< best candidate's held-out shrink for "attributed"
+  double attributed_shrink = 0.6;  ///< best candidate's held-out shrink for "attributed"
   double partial_shrink = 0.2;     ///< below this the best explains nothing ("not_explained")
-  double control_margin = 0.02;    ///< best must beat the control's shrink by this
+  /// Best must beat the control's shrink by this, unless the control's window lies inside the
+  /// best's signature (then the control is that effect's own generic form, not a rival)
+  double control_margin = 0.02;
   double ambiguous_margin = 0.05;  ///< a second candidate within this shrink: "ambiguous"
 };
 

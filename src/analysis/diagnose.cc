@@ -272,9 +272,9 @@ std::string human(const std::string& effect) {
   return s;
 }
 
-std::string number(double v) {
+std::string number(double v, int digits = 3) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
   return buf;
 }
 
@@ -296,8 +296,11 @@ std::string effect_phrase(const CandidateFit& c) {
     const double v = main_value_ci(c, p.name, lo, hi);
     std::string part = p.name + " = " + quantity(v, p.dim);
     if (std::isfinite(lo)) {
+      // As many digits as it takes for the interval's ends to differ (at most 6).
       const auto& d = units::display(p.dim);
-      part += " (" + number(lo * d.scale) + "-" + number(hi * d.scale) + ")";
+      int digits = 3;
+      while (digits < 6 && number(lo * d.scale, digits) == number(hi * d.scale, digits)) ++digits;
+      part += " (95 %: " + number(lo * d.scale, digits) + " to " + number(hi * d.scale, digits) + ")";
     }
     parts += (parts.empty() ? "" : ", ") + part;
   }
@@ -693,8 +696,8 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   const std::string shrink_text = [](double s) { return number(100.0 * s) + " %"; }(best ? best->heldout_shrink : 0.0);
   if (no_gap) {
     v.status = "no_gap";
-    v.sentence = "No gap: the recalibrated nominal model explains the fitting and the " +
-                 std::string(has_holdout ? "held-out" : "") + " data to their noise (gap " +
+    v.sentence = "No gap: the recalibrated nominal model explains the " +
+                 std::string(has_holdout ? "fitting and the held-out data" : "data") + " to their noise (gap " +
                  number(std::max(out.recalibrated_gap, out.recalibrated_heldout_gap)) +
                  " noise RMS); no unmodelled effect is needed.";
   } else if (!best || best->heldout_shrink < T.partial_shrink ||
@@ -705,22 +708,39 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
                  ", held-out shrink " + shrink_text + "; control " + number(100.0 * out.control.heldout_shrink) +
                  " %); see the reconstructed force.";
   } else {
-    const CandidateFit* second = out.candidates.size() > 1 && out.candidates[1].refitted ? &out.candidates[1] : nullptr;
     v.effect = best->effect;
     v.params = best->params;
     v.ci95 = best->ci95;
     v.heldout_shrink = best->heldout_shrink;
-    if (second && second->heldout_shrink >= best->heldout_shrink - T.ambiguous_margin &&
-        second->heldout_shrink >= T.attributed_shrink) {
+    // Within scatter: a second effect predicts the held-out data about as well; or the two
+    // rank the other way round in sample (the second fits the fitting files better) while
+    // the second still explains a real part of the held-out gap.
+    const CandidateFit* rival = nullptr;
+    bool reversed = false;
+    for (size_t i = 1; i < out.candidates.size() && !rival; ++i) {
+      const CandidateFit& c = out.candidates[i];
+      if (!c.refitted) continue;
+      if (c.heldout_shrink >= best->heldout_shrink - T.ambiguous_margin && c.heldout_shrink >= T.attributed_shrink) {
+        rival = &c;
+      } else if (has_holdout && c.fit_gap < best->fit_gap && c.heldout_shrink >= T.partial_shrink) {
+        rival = &c;
+        reversed = true;
+      }
+    }
+    if (rival) {
       v.status = "ambiguous";
+      v.alternatives.push_back(rival->effect);
       for (size_t i = 1; i < out.candidates.size(); ++i)
-        if (out.candidates[i].refitted && out.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
+        if (&out.candidates[i] != rival && out.candidates[i].refitted &&
+            out.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
           v.alternatives.push_back(out.candidates[i].effect);
-      v.separating_experiment = separating_experiment(best->effect, second->effect);
-      v.sentence = "The gap lies in " + v.where + "; " + human(best->effect) + " and " + human(second->effect) +
-                   " explain it about equally well (held-out shrink " + shrink_text + " and " +
-                   number(100.0 * second->heldout_shrink) + " %); " + v.separating_experiment +
-                   " would tell them apart.";
+      v.separating_experiment = separating_experiment(best->effect, rival->effect);
+      v.sentence = "The gap lies in " + v.where + "; " + human(best->effect) + " and " + human(rival->effect) +
+                   (reversed ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
+                                   number(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
+                             : " explain it about equally well (held-out shrink " + shrink_text + " and " +
+                                   number(100.0 * rival->heldout_shrink) + " %)") +
+                   "; " + v.separating_experiment + " would tell them apart.";
     } else if (best->heldout_shrink >= T.attributed_shrink && best->at_bound.empty()) {
       v.status = "attributed";
       v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +

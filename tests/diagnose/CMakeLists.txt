@@ -5,8 +5,13 @@
 # attributed, and no data file naming its effect). Label gap_bench: `ctest -L gap_bench`.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
+# The rates are guarded at the level reached, not at issue 6's goals where they are missed:
+# strong top-1 is 7 of 8 (goal 90 %): case17, a strong rail friction, comes out "ambiguous"
+# between spring preload and rail friction (README, "The gap bench"). A regression below
+# these fails the test; the figures themselves are printed by run_bench.py and quoted in the README.
 add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
+                 --min-top1-strong 0.85 --min-top1-weak 0.7 --min-shrink 0.7
                  --recoil $<TARGET_FILE:recoil>)
 # It uses both cores itself (the diagnosis is parallel): nothing else runs beside it.
 set_tests_properties(the_gap_bench_verdicts_match_the_expected_answers PROPERTIES

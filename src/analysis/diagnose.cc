@@ -230,6 +230,7 @@ config::Config set_fitted(const config::Config& c, const CalibrationResult& r) {
 
 struct Score {
   double gap = 0;
+  std::size_t n = 0;  // residuals
   std::vector<std::vector<std::vector<double>>> values;  // [file][channel][sample]
   std::vector<double> offsets;
 };
@@ -247,6 +248,7 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
   const CalibrationResult r = calibrate(e, co);
   Score s;
   s.gap = gap_of(2.0 * r.cost, r.residuals);
+  s.n = r.residuals;
   for (const auto& f : r.files) s.offsets.push_back(f.time_offset.value_or(0.0));
   for (size_t f = 0; f < e.size(); ++f) {
     config::Config c = e[f].config;
@@ -416,8 +418,14 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.recalibrated_heldout_gap = recal_score.gap;
 
   const auto& T = o.thresholds;
-  const bool no_gap =
-      out.recalibrated_gap < T.no_gap && out.recalibrated_heldout_gap < T.no_gap && out.max_z < T.no_gap_z;
+  // A gap at the noise level: g below the threshold, or mean(r^2) - 1 within four of its own
+  // standard deviations under pure noise (sqrt(2 / n)), so the test does not tighten as a
+  // record grows shorter; and no cell stands out.
+  auto at_noise = [&](double g, std::size_t n) {
+    return g < T.no_gap || g * g < 4.0 * std::sqrt(2.0 / static_cast<double>(std::max<std::size_t>(n, 1)));
+  };
+  const bool no_gap = at_noise(out.recalibrated_gap, cal.residuals) &&
+                      at_noise(out.recalibrated_heldout_gap, recal_score.n) && out.max_z < T.no_gap_z;
 
   // 4: reconstruct the missing generalized force: a constant force per coordinate x phase
   // window, by linear least squares on the output sensitivities at the recalibrated point,

@@ -40,8 +40,10 @@ namespace recoil::analysis {
 /// in noise units (a model that explains the data to its noise has g ~ 0); the held-out
 /// shrink of a candidate is 1 - g_candidate / g_recalibrated_nominal on the scoring files.
 struct Thresholds {
-  double no_gap = 0.12;            ///< recalibrated nominal: fitting and scoring gap below this ...
-  double no_gap_z = 12.0;          ///< ... and no channel x phase cell with a larger z
+  /// Recalibrated nominal: fitting and scoring gap below this (or mean(r^2) - 1 within 4
+  /// standard deviations of pure noise, 4 sqrt(2 / n)) ...
+  double no_gap = 0.12;
+  double no_gap_z = 6.0;           ///< ... and no channel x phase cell with a larger z
   double attributed_shrink = 0.6;  ///< best candidate's held-out shrink for "attributed"
   double partial_shrink = 0.2;     ///< below this the best explains nothing ("not_explained")
   /// Best must beat the control's shrink by this, unless the control's window lies inside the

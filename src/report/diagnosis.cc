@@ -103,15 +103,6 @@ std::string control_words(const std::string& effect) {
 
 Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
 
-std::string coordinate_label(const std::string& c) {
-  static const std::map<std::string, std::string> labels{{"phi", "phi (receiver rotation)"},
-                                                         {"x_r", "x_r (receiver, rearward)"},
-                                                         {"y_r", "y_r (receiver, vertical)"},
-                                                         {"s", "s (slide travel)"}};
-  const auto it = labels.find(c);
-  return it == labels.end() ? c : it->second;
-}
-
 std::string channel_title(const std::string& c) {
   static const std::map<std::string, std::string> titles{
       {"phi", "muzzle climb phi"},       {"x_r", "receiver, rearward x_r"}, {"y_r", "receiver, vertical y_r"},

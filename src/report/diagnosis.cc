@@ -240,13 +240,16 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   const auto& th = info.thresholds;
   s.blocks.push_back(Paragraph{
       "How the status is decided: \"no_gap\" when the recalibrated nominal model's gap is below " +
-      format_number(th.no_gap, 3) + " on the fitting and the scoring files and no channel x phase cell has z above " +
+      format_number(th.no_gap, 3) + " (or within four standard deviations of pure noise) on the fitting and the "
+      "scoring files and no channel x phase cell has z above " +
       format_number(th.no_gap_z, 3) + "; \"attributed\" when the best candidate shrinks the held-out gap by at least " +
       percent(th.attributed_shrink) + ", beats the generic control (a constant force on the coordinate and phase "
-      "of the largest reconstructed force, with as many parameters) by " +
-      percent(th.control_margin) + " of shrink, and no other candidate comes within " + percent(th.ambiguous_margin) +
-      " (else \"ambiguous\"); \"partial\" when it removes part of the gap; \"not_explained\" when the best shrink is "
-      "below " + percent(th.partial_shrink) + " or the control does as well."});
+      "the reconstructed force points to) by " +
+      percent(th.control_margin) + " of shrink unless that window lies inside the candidate's own signature (then the "
+      "control is the effect's generic form, not a rival), and no other candidate comes within " +
+      percent(th.ambiguous_margin) + " or fits the fitting files better while explaining part of the held-out gap "
+      "(else \"ambiguous\"); \"partial\" when it removes part of the gap; \"not_explained\" when the best shrink is "
+      "below " + percent(th.partial_shrink) + " or a control outside its signature does as well."});
   return s;
 }
 

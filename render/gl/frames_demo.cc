@@ -44,7 +44,11 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
+  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::printf("usage: frames_demo DIR [WIDTHxHEIGHT] [MAGNIFY]\n");
+    return 0;
+  }
+  if (argc < 2 || argv[1][0] == '-') {
     std::fprintf(stderr, "usage: frames_demo DIR [WIDTHxHEIGHT] [MAGNIFY]\n");
     return 2;
   }

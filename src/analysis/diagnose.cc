@@ -86,13 +86,25 @@ struct FileResiduals {
 
 using BuildFn = std::function<model::Model(const config::Config&)>;
 
-FileResiduals residuals_of(const Experiment& e, const config::Config& c, double offset, const BuildFn& build) {
+// The model of configuration `c` (plus an optional extra force) observed at e's samples read
+// `offset` late, at the calibration's tolerance and with the offset-capable interpolation:
+// every evaluation of the diagnosis goes through here, as calibrate's own do.
+Observation observe_at(const Experiment& e, const config::Config& c, double offset, double max_offset,
+                       const BuildFn& build, const std::shared_ptr<const model::Effect>& extra = nullptr) {
   config::Config cc = c;
-  cc.params.rtol = cc.params.atol = 1e-10;
+  cc.params.rtol = CalibrationOptions{}.rtol;
+  cc.params.atol = CalibrationOptions{}.atol;
+  model::Model m = build(cc);
+  if (extra) m.effects.push_back(extra);
   ObserveOptions oo;
   oo.subdivisions = 4;
-  oo.max_offset = std::abs(offset);
-  const Observation obs = observe(build(cc), e.data, offset, oo);
+  oo.max_offset = max_offset;
+  return observe(m, e.data, offset, oo);
+}
+
+FileResiduals residuals_of(const Experiment& e, const config::Config& c, double offset, double max_offset,
+                           const BuildFn& build, const std::shared_ptr<const model::Effect>& extra = nullptr) {
+  const Observation obs = observe_at(e, c, offset, max_offset, build, extra);
   const auto sigma = noise_sigma(e.data);
   FileResiduals out;
   out.spans = results::phases(obs.result, e.data.t.back() + offset);
@@ -225,9 +237,6 @@ std::vector<std::string> fitted_keys(const std::string& effect) {
   return keys;
 }
 
-// Sets the fitted values of `r` whose keys are configuration keys.
-config::Config set_fitted(const config::Config& c, const CalibrationResult& r) { return apply_fit(c, r); }
-
 struct Score {
   double gap = 0;
   std::size_t n = 0;  // residuals
@@ -250,14 +259,8 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
   s.gap = gap_of(2.0 * r.cost, r.residuals);
   s.n = r.residuals;
   for (const auto& f : r.files) s.offsets.push_back(f.time_offset.value_or(0.0));
-  for (size_t f = 0; f < e.size(); ++f) {
-    config::Config c = e[f].config;
-    c.params.rtol = c.params.atol = 1e-10;
-    ObserveOptions oo;
-    oo.subdivisions = 4;
-    oo.max_offset = o.max_time_offset;
-    s.values.push_back(observe(build(c), e[f].data, s.offsets[f], oo).values);
-  }
+  for (size_t f = 0; f < e.size(); ++f)
+    s.values.push_back(observe_at(e[f], e[f].config, s.offsets[f], o.max_time_offset, build).values);
   return s;
 }
 
@@ -381,7 +384,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   say("calibrating the nominal model on " + std::to_string(fit.size()) + " file(s)");
   {
     std::vector<FileResiduals> before;
-    for (const auto& e : fit) before.push_back(residuals_of(e, e.config, 0.0, build));
+    for (const auto& e : fit) before.push_back(residuals_of(e, e.config, 0.0, 0.0, build));
     size_t n = 0;
     const double ss = sum_of_squares(before, n);
     out.start_gap = gap_of(ss, n);
@@ -390,13 +393,15 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.calibration = calibrate(fit, base);
   const CalibrationResult& cal = out.calibration;
   out.recalibrated_gap = gap_of(2.0 * cal.cost, cal.residuals);
-  const auto recal = with_config(fit, [&](const config::Config& c) { return set_fitted(c, cal); });
+  const auto recal = with_config(fit, [&](const config::Config& c) { return apply_fit(c, cal); });
 
   // 3: localise.
   say("localising the gap (channel x phase)");
   std::vector<FileResiduals> after;
-  for (size_t f = 0; f < fit.size(); ++f)
-    after.push_back(residuals_of(recal[f], recal[f].config, cal.files[f].time_offset.value_or(0.0), build));
+  for (size_t f = 0; f < fit.size(); ++f) {
+    const double offset = cal.files[f].time_offset.value_or(0.0);
+    after.push_back(residuals_of(recal[f], recal[f].config, offset, std::abs(offset), build));
+  }
   out.gap_after = gap_map(fit, after, out.channels);
   out.localization = out.gap_after;
   std::stable_sort(out.localization.begin(), out.localization.end(),
@@ -412,7 +417,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   // Scoring of the nominal and recalibrated models.
   say("scoring the nominal model on " + std::string(has_holdout ? "the held-out files" : "the fitting files"));
   const Score nominal_score = score(scoring, build, o);
-  const auto scoring_recal = with_config(scoring, [&](const config::Config& c) { return set_fitted(c, cal); });
+  const auto scoring_recal = with_config(scoring, [&](const config::Config& c) { return apply_fit(c, cal); });
   const Score recal_score = score(scoring_recal, build, o);
   out.nominal_heldout_gap = nominal_score.gap;
   out.recalibrated_heldout_gap = recal_score.gap;
@@ -439,20 +444,9 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     const auto stack = [&](const std::function<config::Config(size_t)>& cfg, const std::vector<double>& off,
                            const std::shared_ptr<const model::Effect>& extra) {
       std::vector<double> r;
-      for (size_t f = 0; f < recal.size(); ++f) {
-        config::Config c = cfg(f);
-        c.params.rtol = c.params.atol = 1e-10;
-        model::Model m = build(c);
-        if (extra) m.effects.push_back(extra);
-        ObserveOptions oo;
-        oo.subdivisions = 4;
-        oo.max_offset = o.max_time_offset;
-        const Observation obs = observe(m, recal[f].data, off[f], oo);
-        const auto sigma = noise_sigma(recal[f].data);
-        for (size_t ch = 0; ch < recal[f].data.channels.size(); ++ch)
-          for (size_t i = 0; i < recal[f].data.t.size(); ++i)
-            r.push_back((obs.values[ch][i] - recal[f].data.values[ch][i]) / sigma[ch]);
-      }
+      for (size_t f = 0; f < recal.size(); ++f)
+        for (const auto& ch : residuals_of(recal[f], cfg(f), off[f], o.max_time_offset, build, extra).r)
+          r.insert(r.end(), ch.begin(), ch.end());
       return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).eval();
     };
     const auto base_cfg = [&](size_t f) { return recal[f].config; };
@@ -555,7 +549,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
       const auto exps = with_config(recal, [&](const config::Config& x) { return with_effect(x, name); });
       const CalibrationResult r = calibrate(exps, co);
       c.screen_reduction = cal.cost > 0.0 ? 1.0 - r.cost / cal.cost : 0.0;
-      c.config = set_fitted(exps.front().config, r);
+      c.config = apply_fit(exps.front().config, r);
       for (const auto& p : r.params) c.params[p.key.substr(p.key.rfind('.') + 1)] = p.value;
     } catch (const SimulationError&) {
       c.screen_reduction = 0.0;
@@ -620,11 +614,11 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
           c, {from_recal, from_nominal}, co,
           [&](const CalibrationResult& rr) {
             return with_config(scoring, [&](const config::Config& x) {
-              return set_fitted(with_effect(set_fitted(x, cal), c.effect, start), rr);
+              return apply_fit(with_effect(apply_fit(x, cal), c.effect, start), rr);
             });
           },
           build, keys.size());
-      c.config = set_fitted(from_recal.front().config, r);
+      c.config = apply_fit(from_recal.front().config, r);
     } catch (const SimulationError& e) {
       c.refitted = false;
       say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
@@ -673,7 +667,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
           c, {recal}, co,
           [&](const CalibrationResult& rr) {
             fitted_force = rr.params.back().value;
-            return with_config(scoring, [&](const config::Config& x) { return set_fitted(set_fitted(x, cal), rr); });
+            return with_config(scoring, [&](const config::Config& x) { return apply_fit(apply_fit(x, cal), rr); });
           },
           control_build, 1);
     } catch (const SimulationError&) {

@@ -1,6 +1,12 @@
 cmake_minimum_required(VERSION 3.25)
 project(recoil VERSION 0.1.0 LANGUAGES CXX)
 
+# ccache when present: a rebuild of unchanged sources costs nothing.
+find_program(RECOIL_CCACHE ccache)
+if(RECOIL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${RECOIL_CCACHE})
+endif()
+
 # One flags target that every library links (ARCHITECTURE.md, "Build").
 add_library(recoil_flags INTERFACE)
 target_compile_features(recoil_flags INTERFACE cxx_std_20)

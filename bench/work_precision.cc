@@ -35,8 +35,8 @@ using recoil::model::Params;
 namespace sim = recoil::sim;
 
 constexpr int kChannels = 13;
-constexpr std::array<const char*, kChannels> kNames{"phi", "x_r",  "y_r",  "s",   "x_s", "y_s", "dphi",
-                                                   "dx_r", "dy_r", "ds", "F_h", "F_v", "M_h"};
+constexpr std::array<const char*, kChannels> kNames{"phi",  "x_r",  "y_r", "s",   "x_s", "y_s", "dphi",
+                                                    "dx_r", "dy_r", "ds",  "F_h", "F_v", "M_h"};
 
 std::array<double, kChannels> channels(const Params& p, const sim::State& x) {
   const auto d = sim::derive(p, x);
@@ -119,8 +119,8 @@ Row measure(const Params& base, double rtol, double atol, const sim::Result& ref
   row.rejected = r.stats.rejected;
   if (r.samples.size() != ref.samples.size()) {
     row.ok = false;
-    row.failure = "grid has " + std::to_string(r.samples.size()) + " samples, reference " +
-                  std::to_string(ref.samples.size());
+    row.failure =
+        "grid has " + std::to_string(r.samples.size()) + " samples, reference " + std::to_string(ref.samples.size());
     return row;
   }
   for (size_t i = 0; i < ref.samples.size(); ++i) {
@@ -129,8 +129,7 @@ Row measure(const Params& base, double rtol, double atol, const sim::Result& ref
       continue;
     }
     const auto a = channels(p, r.samples[i].x), b = channels(p, ref.samples[i].x);
-    for (int c = 0; c < kChannels; ++c)
-      row.err[c] = std::max(row.err[c], std::abs(a[c] - b[c]) / range[c]);
+    for (int c = 0; c < kChannels; ++c) row.err[c] = std::max(row.err[c], std::abs(a[c] - b[c]) / range[c]);
   }
   return row;
 }
@@ -163,8 +162,8 @@ int main(int argc, char** argv) {
     if ((toml_rtol < 0 || toml_rtol == def_rtol) && (toml_atol < 0 || toml_atol == def_atol))
       def_note += " = " + p64 + " [solver]";
     else
-      std::printf("warning: %s [solver] rtol = %g, atol = %g differ from model::Params (%g, %g)\n\n",
-                  p64.c_str(), toml_rtol, toml_atol, def_rtol, def_atol);
+      std::printf("warning: %s [solver] rtol = %g, atol = %g differ from model::Params (%g, %g)\n\n", p64.c_str(),
+                  toml_rtol, toml_atol, def_rtol, def_atol);
   }
 
   Params pref = base;
@@ -188,11 +187,12 @@ int main(int argc, char** argv) {
   }
   for (int c = 0; c < kChannels; ++c) range[c] = hi[c] > lo[c] ? hi[c] - lo[c] : 1.0;
 
-  std::printf("Work-precision of the default configuration (%d shot%s, %.3g s, 1e-5 s grid, %zu samples);\n"
-              "error = max |x - x_ref| / range(x_ref) per channel, reference rtol = atol = 1e-12 "
-              "(%ld RHS evaluations, %ld steps).\n\n",
-              shots, shots == 1 ? "" : "s", shots * base.interval, ref.samples.size(),
-              ref.stats.rhs_evaluations, ref.stats.steps);
+  std::printf(
+      "Work-precision of the default configuration (%d shot%s, %.3g s, 1e-5 s grid, %zu samples);\n"
+      "error = max |x - x_ref| / range(x_ref) per channel, reference rtol = atol = 1e-12 "
+      "(%ld RHS evaluations, %ld steps).\n\n",
+      shots, shots == 1 ? "" : "s", shots * base.interval, ref.samples.size(), ref.stats.rhs_evaluations,
+      ref.stats.steps);
   std::printf("| rtol = atol | RHS evals | steps | rejected | wall ms (median) |");
   for (const char* n : kNames) std::printf(" %s |", n);
   std::printf(" worst | skipped |\n|---:|---:|---:|---:|---:|");
@@ -201,10 +201,9 @@ int main(int argc, char** argv) {
 
   std::vector<double> tols;
   for (int e = 4; e <= 11; ++e) tols.push_back(std::pow(10.0, -e));
-  const bool default_in_table =
-      def_rtol == def_atol && std::any_of(tols.begin(), tols.end(), [&](double t) {
-        return std::abs(t - def_rtol) < 1e-6 * def_rtol;
-      });
+  const bool default_in_table = def_rtol == def_atol && std::any_of(tols.begin(), tols.end(), [&](double t) {
+                                  return std::abs(t - def_rtol) < 1e-6 * def_rtol;
+                                });
   Row def_row;
   auto print = [&](const Row& row, const char* label) {
     if (!row.ok) {

@@ -27,9 +27,8 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
 constexpr image::PngOptions kFramePng{2, true};
 
 // One pose drawn into `out`: the scene of poses[i] with poses[0..i) as its trace history.
-void draw(OffscreenContext& context, const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,
-          size_t i, const scene::FrameOptions& options, std::vector<scene::Pose>& history, bool brief_hud,
-          image::Image& out) {
+void draw(OffscreenContext& context, const scene::Geometry& geometry, const std::vector<scene::Pose>& poses, size_t i,
+          const scene::FrameOptions& options, std::vector<scene::Pose>& history, bool brief_hud, image::Image& out) {
   history.assign(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(i));
   scene::Scene sc = scene::build_scene(geometry, poses[i], poses.front(), history, options);
   if (brief_hud && options.hud) sc.hud = scene::hud_lines(poses[i], options.magnify, /*brief=*/true);
@@ -39,8 +38,8 @@ void draw(OffscreenContext& context, const scene::Geometry& geometry, const std:
 }  // namespace
 
 std::vector<std::string> write_frames(OffscreenContext& context, const scene::Geometry& geometry,
-                                      const std::vector<scene::Pose>& poses,
-                                      const scene::FrameOptions& options, const std::string& dir) {
+                                      const std::vector<scene::Pose>& poses, const scene::FrameOptions& options,
+                                      const std::string& dir) {
   make_directory(dir);
   int digits = 4;
   for (size_t n = poses.size(); n > 10000; n /= 10) ++digits;
@@ -55,16 +54,14 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
     draw(context, geometry, poses, i, options, history, false, frame);
     if (pending.valid()) pending.get();
     paths.push_back(frame_name(dir, i, digits));
-    pending = std::async(std::launch::async, [&frame, path = paths.back()] {
-      image::write_png(frame, path, kFramePng);
-    });
+    pending =
+        std::async(std::launch::async, [&frame, path = paths.back()] { image::write_png(frame, path, kFramePng); });
   }
   if (pending.valid()) pending.get();
   return paths;
 }
 
-std::vector<std::string> write_frames(const scene::Geometry& geometry,
-                                      const std::vector<scene::Pose>& poses,
+std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,
                                       const scene::FrameOptions& options, const std::string& dir) {
   OffscreenContext context;
   return write_frames(context, geometry, poses, options, dir);
@@ -96,8 +93,7 @@ void write_contact_sheet(OffscreenContext& context, const scene::Geometry& geome
       std::copy_n(img.at(0, y), 4 * static_cast<size_t>(tile.width), row);
       const bool edge_row = y == 0 || y == tile.height - 1;
       for (int x = 0; x < tile.width; ++x)
-        if (edge_row || x == 0 || x == tile.width - 1)
-          std::fill_n(row + 4 * x, 3, static_cast<uint8_t>(150));
+        if (edge_row || x == 0 || x == tile.width - 1) std::fill_n(row + 4 * x, 3, static_cast<uint8_t>(150));
     }
   }
   image::write_png(sheet, path, kFramePng);

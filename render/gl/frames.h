@@ -15,12 +15,11 @@ namespace recoil::gl {
 /// trace runs through the poses before it. Creates `dir` if needed.
 /// Returns the paths written, in order. Throws recoil::OutputError.
 std::vector<std::string> write_frames(OffscreenContext& context, const scene::Geometry& geometry,
-                                      const std::vector<scene::Pose>& poses,
-                                      const scene::FrameOptions& options, const std::string& dir);
+                                      const std::vector<scene::Pose>& poses, const scene::FrameOptions& options,
+                                      const std::string& dir);
 
 /// Same with a context of its own.
-std::vector<std::string> write_frames(const scene::Geometry& geometry,
-                                      const std::vector<scene::Pose>& poses,
+std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,
                                       const scene::FrameOptions& options, const std::string& dir);
 
 /// Writes one PNG of the key poses in a grid of `columns` (rows as needed), each tile

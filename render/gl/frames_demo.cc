@@ -3,9 +3,9 @@
 // contact sheet in DIR; prints the timings. Exit codes as the main program: 4 output failure.
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -24,8 +24,10 @@ Pose synthetic_pose(double t) {
   const double t_shot = 1.0 * ms, tau = t - t_shot, s_peak = 0.028;
   const double phi0 = -0.00177, y0 = -0.0013;  // static equilibrium of the P-64 in the hand
   double s = 0.0;
-  if (tau > 0.0 && tau < 4 * ms) s = s_peak * (1.0 - std::pow(1.0 - tau / (4 * ms), 2));
-  else if (tau >= 4 * ms && tau < 24 * ms) s = s_peak * 0.5 * (1.0 + std::cos(std::numbers::pi * (tau - 4 * ms) / (20 * ms)));
+  if (tau > 0.0 && tau < 4 * ms)
+    s = s_peak * (1.0 - std::pow(1.0 - tau / (4 * ms), 2));
+  else if (tau >= 4 * ms && tau < 24 * ms)
+    s = s_peak * 0.5 * (1.0 + std::cos(std::numbers::pi * (tau - 4 * ms) / (20 * ms)));
   const double x_r = 0.004 * pulse(tau, 3 * ms);
   const double dx_r = (0.004 * pulse(tau + 1e-6, 3 * ms) - x_r) / 1e-6;
   std::string phase = "before shot";
@@ -33,8 +35,11 @@ Pose synthetic_pose(double t) {
   if (tau >= 3.6 * ms && tau < 4.4 * ms) phase = "backstop";
   if (tau >= 24 * ms) phase = "in battery";
   const bool locked = tau < 0.0 || tau >= 24 * ms;
-  return {t, phi0 + 6.0 * deg * pulse(tau, 8 * ms), x_r, y0 + 0.001 * pulse(tau, 6 * ms), s, locked,
-          phase, 1000.0 * x_r + 200.0 * dx_r, 0.0, 0.0};
+  return {t,     phi0 + 6.0 * deg * pulse(tau, 8 * ms),
+          x_r,   y0 + 0.001 * pulse(tau, 6 * ms),
+          s,     locked,
+          phase, 1000.0 * x_r + 200.0 * dx_r,
+          0.0,   0.0};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -86,9 +91,8 @@ int main(int argc, char** argv) {
 
     std::printf("renderer: %s, %d samples per pixel\n", context.renderer().c_str(), context.samples());
     std::printf("context: %.1f ms\n", t_context * 1e3);
-    std::printf("%zu frames %dx%d: %.3f s, %.1f frames/s (%.1f ms per frame, first draw included)\n",
-                paths.size(), options.width, options.height, t_frames, paths.size() / t_frames,
-                t_frames / paths.size() * 1e3);
+    std::printf("%zu frames %dx%d: %.3f s, %.1f frames/s (%.1f ms per frame, first draw included)\n", paths.size(),
+                options.width, options.height, t_frames, paths.size() / t_frames, t_frames / paths.size() * 1e3);
     std::printf("contact sheet (8 tiles 640x360): %.1f ms\n", t_sheet * 1e3);
   } catch (const recoil::OutputError& e) {
     std::fprintf(stderr, "frames_demo: %s\n", e.what());

@@ -7,9 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <cstdio>
 #include <cstring>
+#include <numbers>
 #include <vector>
 
 #include "common/error.h"
@@ -28,12 +28,18 @@ std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_s
 
 const char* gl_error_name(GLenum e) {
   switch (e) {
-    case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
-    case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
-    case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
-    case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
-    case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
-    default: return "unknown GL error";
+    case GL_INVALID_ENUM:
+      return "GL_INVALID_ENUM";
+    case GL_INVALID_VALUE:
+      return "GL_INVALID_VALUE";
+    case GL_INVALID_OPERATION:
+      return "GL_INVALID_OPERATION";
+    case GL_INVALID_FRAMEBUFFER_OPERATION:
+      return "GL_INVALID_FRAMEBUFFER_OPERATION";
+    case GL_OUT_OF_MEMORY:
+      return "GL_OUT_OF_MEMORY";
+    default:
+      return "unknown GL error";
   }
 }
 
@@ -41,7 +47,8 @@ const char* gl_error_name(GLenum e) {
 void check_gl(const char* what) {
   const GLenum e = glGetError();
   if (e == GL_NO_ERROR) return;
-  while (glGetError() != GL_NO_ERROR) {}
+  while (glGetError() != GL_NO_ERROR) {
+  }
   char code[16];
   std::snprintf(code, sizeof code, "0x%04x", e);
   throw OutputError(std::string("OpenGL: ") + what + " failed: " + gl_error_name(e) + " (" + code + ")");
@@ -50,13 +57,20 @@ void check_gl(const char* what) {
 class OsmesaBackend final : public GlBackend {
  public:
   OsmesaBackend() {
-    const int attribs[] = {OSMESA_FORMAT,        OSMESA_RGBA,
-                           OSMESA_DEPTH_BITS,    0,
-                           OSMESA_STENCIL_BITS,  0,
-                           OSMESA_ACCUM_BITS,    0,
-                           OSMESA_PROFILE,       OSMESA_COMPAT_PROFILE,
-                           OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                           OSMESA_CONTEXT_MINOR_VERSION, 0,
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           0,
+                           OSMESA_STENCIL_BITS,
+                           0,
+                           OSMESA_ACCUM_BITS,
+                           0,
+                           OSMESA_PROFILE,
+                           OSMESA_COMPAT_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION,
+                           3,
+                           OSMESA_CONTEXT_MINOR_VERSION,
+                           0,
                            0};
     context_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!context_) throw OutputError("OSMesa: cannot create context (is libosmesa6 installed?)");
@@ -100,9 +114,7 @@ struct Mesh {
     x_min = std::min(x_min, fx), x_max = std::max(x_max, fx);
     y_min = std::min(y_min, fy), y_max = std::max(y_max, fy);
   }
-  void triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c) {
-    add(a.x, a.y), add(b.x, b.y), add(c.x, c.y);
-  }
+  void triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c) { add(a.x, a.y), add(b.x, b.y), add(c.x, c.y); }
 };
 
 // Fill: a triangle fan per ring; drawn into the stencil with GL_INVERT it gives the even-odd
@@ -172,8 +184,8 @@ std::unique_ptr<GlBackend> make_osmesa_backend() { return std::make_unique<Osmes
 struct OffscreenContext::Targets {
   int width = 0, height = 0, max_size = 0;
   GLuint fbo = 0, color = 0, stencil = 0;
-  Mesh mesh;   // one stencilled shape
-  Mesh batch;  // consecutive directly painted shapes
+  Mesh mesh;                      // one stencilled shape
+  Mesh batch;                     // consecutive directly painted shapes
   std::vector<uint8_t> hires;     // glReadPixels result (RGBA, bottom-up, supersampled)
   std::vector<uint8_t> top_down;  // box-filtered pixels top-down, the Cairo surface for text
 
@@ -198,8 +210,7 @@ OffscreenContext::OffscreenContext(std::unique_ptr<GlBackend> backend)
   glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_vp);
   check_gl("querying the renderer limits (is the context GL >= 3.0?)");
   targets_->max_size = std::min({max_rb, max_vp[0], max_vp[1]}) / kSupersample;
-  if (targets_->max_size <= 0)
-    throw OutputError(backend_->name() + ": the context reports no usable framebuffer size");
+  if (targets_->max_size <= 0) throw OutputError(backend_->name() + ": the context reports no usable framebuffer size");
   text_ = std::make_unique<TextPainter>("DejaVu Sans");
 }
 
@@ -225,7 +236,8 @@ void OffscreenContext::ensure_targets(int width, int height) {
   Targets& t = *targets_;
   if (t.width == width && t.height == height) return;
   t.release();
-  while (glGetError() != GL_NO_ERROR) {}
+  while (glGetError() != GL_NO_ERROR) {
+  }
 
   const int w = kSupersample * width, h = kSupersample * height;
   glGenFramebuffers(1, &t.fbo);
@@ -293,8 +305,10 @@ void OffscreenContext::draw_shapes(const scene::Scene& sc, int width, int height
     const bool is_fill = shape.kind == scene::Shape::Kind::Fill;
     if (paints_directly(shape)) {
       const size_t first = batch.xy.size() / 2;
-      if (is_fill) tessellate_fill(shape, batch);
-      else tessellate_stroke(shape, px, batch);
+      if (is_fill)
+        tessellate_fill(shape, batch);
+      else
+        tessellate_stroke(shape, px, batch);
       batch.paint(first, shape.color);
       continue;
     }
@@ -302,8 +316,10 @@ void OffscreenContext::draw_shapes(const scene::Scene& sc, int width, int height
     // cover quad painted where the stencil is set, which also clears it; so fills obey
     // even-odd and overlapping strokes paint once.
     m.clear();
-    if (is_fill) tessellate_fill(shape, m);
-    else tessellate_stroke(shape, px, m);
+    if (is_fill)
+      tessellate_fill(shape, m);
+    else
+      tessellate_stroke(shape, px, m);
     if (m.xy.empty()) continue;
     flush_batch();
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
@@ -336,13 +352,11 @@ void OffscreenContext::render(const scene::Scene& sc, int width, int height, ima
   if (width < 1 || height < 1)
     throw OutputError("render: cannot make a " + size_text(width, height) +
                       " image: width and height must be at least 1 pixel");
-  if (width > t.max_size || height > t.max_size ||
-      static_cast<long long>(width) * height > kMaxPixels)
-    throw OutputError("render: cannot make a " + size_text(width, height) + " image: " +
-                      backend_->name() + " renders at most " + std::to_string(t.max_size) +
-                      " px per side and " + std::to_string(kMaxPixels >> 20) + " Mpx per image");
-  if (!(sc.view.width() > 0.0 && sc.view.height() > 0.0))
-    throw OutputError("render: the scene's view box is empty");
+  if (width > t.max_size || height > t.max_size || static_cast<long long>(width) * height > kMaxPixels)
+    throw OutputError("render: cannot make a " + size_text(width, height) + " image: " + backend_->name() +
+                      " renders at most " + std::to_string(t.max_size) + " px per side and " +
+                      std::to_string(kMaxPixels >> 20) + " Mpx per image");
+  if (!(sc.view.width() > 0.0 && sc.view.height() > 0.0)) throw OutputError("render: the scene's view box is empty");
 
   backend_->make_current();
   ensure_targets(width, height);

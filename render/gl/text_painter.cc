@@ -45,7 +45,8 @@ TextPainter::TextPainter(const std::string& family) : impl_(std::make_unique<Imp
   // Pango substitutes silently: make sure the family we asked for is the one we got.
   PangoFont* loaded = pango_font_map_load_font(t.font_map, t.context, t.font);
   if (!loaded)
-    throw OutputError("font '" + family + "' not found: Pango loads no font at all "
+    throw OutputError("font '" + family +
+                      "' not found: Pango loads no font at all "
                       "(install fonts-dejavu-core)");
   PangoFontDescription* got = pango_font_describe(loaded);
   const char* got_family = got ? pango_font_description_get_family(got) : nullptr;
@@ -65,8 +66,7 @@ TextPainter::~TextPainter() = default;
 void TextPainter::draw(const scene::Scene& sc, uint8_t* bgra, int width, int height, int stride) {
   if (sc.labels.empty() && sc.hud.empty()) return;
   Impl& t = *impl_;
-  cairo_surface_t* surface =
-      cairo_image_surface_create_for_data(bgra, CAIRO_FORMAT_ARGB32, width, height, stride);
+  cairo_surface_t* surface = cairo_image_surface_create_for_data(bgra, CAIRO_FORMAT_ARGB32, width, height, stride);
   if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
     const std::string why = cairo_status_to_string(cairo_surface_status(surface));
     cairo_surface_destroy(surface);

@@ -18,9 +18,7 @@ struct Image {
 
   /// Pointer to pixel (x, y), y counted from the top.
   uint8_t* at(int x, int y) { return rgba.data() + 4 * (static_cast<size_t>(y) * width + x); }
-  const uint8_t* at(int x, int y) const {
-    return rgba.data() + 4 * (static_cast<size_t>(y) * width + x);
-  }
+  const uint8_t* at(int x, int y) const { return rgba.data() + 4 * (static_cast<size_t>(y) * width + x); }
 };
 
 /// Order of the rows in a pixel buffer handed to write_png.
@@ -28,7 +26,7 @@ enum class RowOrder { TopDown, BottomUp };
 
 /// Tuning of the PNG encoder; the defaults favour speed (DEPENDENCIES.md: ~8 ms per 1280x720).
 struct PngOptions {
-  int zlib_level = 2;  ///< 0..9
+  int zlib_level = 2;       ///< 0..9
   bool drop_alpha = false;  ///< write RGB (the buffer stays RGBA): 25 % less to compress for opaque frames
 };
 
@@ -39,8 +37,8 @@ void write_png(const Image& image, const std::string& path, const PngOptions& op
 /// Writes a raw RGBA buffer of `width` x `height` (stride 4 * width) as a PNG; a bottom-up
 /// buffer is flipped by the order of the row pointers, not copied.
 /// Throws recoil::OutputError naming the file.
-void write_png(const std::string& path, int width, int height, const uint8_t* rgba,
-               RowOrder order, const PngOptions& options = {});
+void write_png(const std::string& path, int width, int height, const uint8_t* rgba, RowOrder order,
+               const PngOptions& options = {});
 
 /// Reads any PNG into 8-bit RGBA (for tests and tools).
 /// Throws recoil::OutputError naming the file when it cannot be read or decoded.

@@ -29,8 +29,7 @@ void on_png_warning(png_structp, png_const_charp) {}
 
 // The libpng write sequence. Only plain C data lives in this frame, so the longjmp of an
 // error is well defined. Returns false with `why` filled on any failure.
-bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha,
-            char* why) {
+bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha, char* why) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, why, on_png_error, on_png_warning);
   if (!png) {
     std::snprintf(why, kWhySize, "libpng: cannot create the write structure (out of memory?)");
@@ -48,8 +47,8 @@ bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bo
   }
   png_init_io(png, fp);
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               drop_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+               drop_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
   // SUB filter + low zlib level: ~4x faster than libpng's defaults for flat drawings.
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
   png_set_compression_level(png, zlib_level);
@@ -95,8 +94,7 @@ void write_png(const std::string& path, int width, int height, const uint8_t* rg
 
 void write_png(const Image& image, const std::string& path, const PngOptions& options) {
   if (image.rgba.size() != 4 * static_cast<size_t>(image.width) * static_cast<size_t>(image.height))
-    fail(path, "pixel buffer does not match " + std::to_string(image.width) + "x" +
-                   std::to_string(image.height));
+    fail(path, "pixel buffer does not match " + std::to_string(image.width) + "x" + std::to_string(image.height));
   write_png(path, image.width, image.height, image.rgba.data(), RowOrder::TopDown, options);
 }
 

@@ -29,8 +29,7 @@ void draw_bar_panel(const Canvas& c, const BarPanel& p, const Rect& cell) {
   const double title_w = p.title.empty() ? 0.0 : c.text.measure(p.title, Font::PanelTitle).w;
   const bool own_line = !p.title.empty() && title_w + keys_w > cell.w;
   const double title_h = draw_panel_title(c, p.title, cell);
-  const double keys_y = own_line ? cell.y + title_h + keys_h / 2
-                                 : cell.y + std::max(title_h - kPad, keys_h) / 2;
+  const double keys_y = own_line ? cell.y + title_h + keys_h / 2 : cell.y + std::max(title_h - kPad, keys_h) / 2;
   double key_x = cell.right();
   for (const auto& [name, color] : keys) {
     if (name->empty()) continue;
@@ -41,8 +40,7 @@ void draw_bar_panel(const Canvas& c, const BarPanel& p, const Rect& cell) {
     cairo_fill(c.cr);
     key_x -= swatch + 3 * kPad;
   }
-  const double top = own_line ? title_h + keys_h + kPad
-                              : std::max(title_h, keys_w > 0 ? keys_h + kPad : 0.0);
+  const double top = own_line ? title_h + keys_h + kPad : std::max(title_h, keys_w > 0 ? keys_h + kPad : 0.0);
   Rect area = cell;
   area.y += top;
   area.h -= top + x_axis_height(c, !value_label.empty());
@@ -102,9 +100,8 @@ void draw_bar_panel(const Canvas& c, const BarPanel& p, const Rect& cell) {
   cairo_stroke(c.cr);
   set_grey(c.cr, 0.15);
   for (size_t i = 0; i < p.rows.size(); ++i)
-    c.text.draw(p.rows[i].label, Font::Tick, plot.x - kPad,
-                plot.y + (static_cast<double>(i) + 0.5) * band, 1.0, 0.5, 0.0, label_w,
-                Fit::Ellipsize);
+    c.text.draw(p.rows[i].label, Font::Tick, plot.x - kPad, plot.y + (static_cast<double>(i) + 0.5) * band, 1.0, 0.5,
+                0.0, label_w, Fit::Ellipsize);
   draw_frame(c, plot);
   draw_x_axis(c, t, sx, plot, value_label);
 }

@@ -23,8 +23,8 @@ double noise(uint64_t& state) {
 }
 
 // One channel: simulated damped sine and "measured" samples of it with noise.
-plot::XYPanel channel(const std::string& title, const std::string& name, Dim dim, double amp,
-                      double freq, double phase, double limit, uint64_t seed) {
+plot::XYPanel channel(const std::string& title, const std::string& name, Dim dim, double amp, double freq, double phase,
+                      double limit, uint64_t seed) {
   plot::XYPanel p;
   p.title = title;
   p.x = {"t", Dim::Time, {}, {}};
@@ -36,15 +36,16 @@ plot::XYPanel channel(const std::string& title, const std::string& name, Dim dim
     const double t = 20e-3 * i / 400.0;
     const double v = amp * std::exp(-t / 5e-3) * std::sin(2 * std::numbers::pi * freq * t + phase);
     sim.x.push_back(t), sim.y.push_back(v);
-    rigid.x.push_back(t), rigid.y.push_back(1.15 * amp * std::exp(-t / 8e-3) *
-                                             std::sin(2 * std::numbers::pi * 0.9 * freq * t + phase));
+    rigid.x.push_back(t),
+        rigid.y.push_back(1.15 * amp * std::exp(-t / 8e-3) * std::sin(2 * std::numbers::pi * 0.9 * freq * t + phase));
     if (i % 16 == 0) meas.x.push_back(t), meas.y.push_back(v + 0.06 * amp * noise(seed));
   }
   p.series = {sim, meas, rigid};
-  p.markers = {{0.35e-3, "bullet exit"}, {1.1e-3, "unlock"}, {6.2e-3, "slide stop"},
-               {12.5e-3, "in battery"}};
-  p.spans = {{0.0, 0.35e-3, "barrel", -1}, {0.35e-3, 1.1e-3, "unlock", -1},
-             {1.1e-3, 6.2e-3, "recoil", -1}, {6.2e-3, 12.5e-3, "counter-recoil", -1}};
+  p.markers = {{0.35e-3, "bullet exit"}, {1.1e-3, "unlock"}, {6.2e-3, "slide stop"}, {12.5e-3, "in battery"}};
+  p.spans = {{0.0, 0.35e-3, "barrel", -1},
+             {0.35e-3, 1.1e-3, "unlock", -1},
+             {1.1e-3, 6.2e-3, "recoil", -1},
+             {6.2e-3, 12.5e-3, "counter-recoil", -1}};
   if (limit != 0.0) p.ref_lines = {{limit, "design limit"}};
   return p;
 }
@@ -83,8 +84,10 @@ plot::Figure tornado() {
   b.title = "Sensitivity of peak muzzle rise (+/-20 % per parameter)";
   b.value = {"delta phi_max", Dim::Angle, {}, {}};
   const double deg = std::numbers::pi / 180;
-  b.rows = {{"recoil spring k_s", 0.9 * deg, -0.7 * deg}, {"slide mass m_s", -0.6 * deg, 0.5 * deg},
-            {"hand stiffness k_hphi", 0.5 * deg, -0.35 * deg}, {"bore height h", -0.3 * deg, 0.32 * deg},
+  b.rows = {{"recoil spring k_s", 0.9 * deg, -0.7 * deg},
+            {"slide mass m_s", -0.6 * deg, 0.5 * deg},
+            {"hand stiffness k_hphi", 0.5 * deg, -0.35 * deg},
+            {"bore height h", -0.3 * deg, 0.32 * deg},
             {"hammer spring", 0.05 * deg, 0.12 * deg}};
   plot::Figure f;
   f.panels = {b};

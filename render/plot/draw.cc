@@ -7,19 +7,14 @@
 
 namespace recoil::plot {
 
-void set_color(cairo_t* cr, Rgb c, double alpha) {
-  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
-}
+void set_color(cairo_t* cr, Rgb c, double alpha) { cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha); }
 
-void set_grey(cairo_t* cr, double level, double alpha) {
-  cairo_set_source_rgba(cr, level, level, level, alpha);
-}
+void set_grey(cairo_t* cr, double level, double alpha) { cairo_set_source_rgba(cr, level, level, level, alpha); }
 
 double draw_panel_title(const Canvas& c, const std::string& title, const Rect& cell) {
   if (title.empty()) return 0.0;
   set_grey(c.cr, 0.1);
-  const TextSize s = c.text.draw(title, Font::PanelTitle, cell.x, cell.y, 0.0, 0.0, 0.0, cell.w,
-                                 Fit::Ellipsize);
+  const TextSize s = c.text.draw(title, Font::PanelTitle, cell.x, cell.y, 0.0, 0.0, 0.0, cell.w, Fit::Ellipsize);
   return s.h + kPad;
 }
 
@@ -66,8 +61,7 @@ void draw_grid_y(const Canvas& c, const Ticks& t, const Scale& sy, const Rect& p
   cairo_stroke(c.cr);
 }
 
-void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot,
-                 const std::string& label) {
+void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot, const std::string& label) {
   set_grey(c.cr, 0.35);
   cairo_set_line_width(c.cr, 0.6);
   for (double v : t.values) {
@@ -122,8 +116,8 @@ std::vector<const Series*> shared_legend(const Figure& fig) {
 
 // One centred line of legend entries (wrapping to more lines if needed) from `top`;
 // returns the height used.
-double draw_figure_legend(const Canvas& c, const std::vector<const Series*>& entries, double x,
-                          double top, double width) {
+double draw_figure_legend(const Canvas& c, const std::vector<const Series*>& entries, double x, double top,
+                          double width) {
   const double entry_gap = 3 * kPad;
   std::vector<std::vector<std::pair<const Series*, double>>> lines(1);
   double line_w = 0.0, row_h = 0.0;
@@ -174,8 +168,7 @@ void draw(cairo_t* cr, const Figure& fig, double width, double height) {
   const double inner_w = width - 2 * kMargin;
   if (!fig.title.empty()) {
     set_grey(cr, 0.05);
-    top += text.draw(fig.title, Font::Title, width / 2, top, 0.5, 0.0, 0.0, inner_w,
-                     Fit::Ellipsize).h + kPad;
+    top += text.draw(fig.title, Font::Title, width / 2, top, 0.5, 0.0, 0.0, inner_w, Fit::Ellipsize).h + kPad;
   }
   const auto legend = shared_legend(fig);
   if (!legend.empty()) top += draw_figure_legend(c, legend, kMargin, top, inner_w);
@@ -192,17 +185,19 @@ void draw(cairo_t* cr, const Figure& fig, double width, double height) {
   const double cell_w = inner_w / columns;
   const double cell_h = rows > 0 ? (bottom - top) / rows : 0.0;
   for (int i = 0; i < n; ++i) {
-    const Rect cell{kMargin + (i % columns) * cell_w + kCellInset,
-                    top + (i / columns) * cell_h + kCellInset, cell_w - 2 * kCellInset,
-                    cell_h - 2 * kCellInset};
+    const Rect cell{kMargin + (i % columns) * cell_w + kCellInset, top + (i / columns) * cell_h + kCellInset,
+                    cell_w - 2 * kCellInset, cell_h - 2 * kCellInset};
     if (cell.w <= 0 || cell.h <= 0) continue;
     cairo_save(cr);
     std::visit(
         [&](const auto& p) {
           using P = std::decay_t<decltype(p)>;
-          if constexpr (std::is_same_v<P, XYPanel>) draw_xy_panel(c, p, cell, !legend.empty());
-          else if constexpr (std::is_same_v<P, HeatMapPanel>) draw_heat_map(c, p, cell);
-          else draw_bar_panel(c, p, cell);
+          if constexpr (std::is_same_v<P, XYPanel>)
+            draw_xy_panel(c, p, cell, !legend.empty());
+          else if constexpr (std::is_same_v<P, HeatMapPanel>)
+            draw_heat_map(c, p, cell);
+          else
+            draw_bar_panel(c, p, cell);
         },
         fig.panels[static_cast<size_t>(i)]);
     cairo_restore(cr);

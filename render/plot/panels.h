@@ -17,9 +17,7 @@ struct Rect {
   double x = 0, y = 0, w = 0, h = 0;
   double right() const { return x + w; }
   double bottom() const { return y + h; }
-  bool intersects(const Rect& o) const {
-    return x < o.right() && o.x < right() && y < o.bottom() && o.y < bottom();
-  }
+  bool intersects(const Rect& o) const { return x < o.right() && o.x < right() && y < o.bottom() && o.y < bottom(); }
 };
 
 /// Linear map from data (display units) to user space.
@@ -60,8 +58,7 @@ void draw_grid_x(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& p
 void draw_grid_y(const Canvas& c, const Ticks& t, const Scale& sy, const Rect& plot);
 
 /// Tick marks and labels below `plot`, and the axis label (if not empty) under them.
-void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot,
-                 const std::string& label);
+void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot, const std::string& label);
 
 /// Thin dark frame around `plot`.
 void draw_frame(const Canvas& c, const Rect& plot);

@@ -16,10 +16,10 @@ namespace recoil::plot {
 
 /// One axis of an XY panel. The label reads units::label(name, dim), e.g. "phi (deg)".
 struct Axis {
-  std::string name;                    ///< quantity name, e.g. "t", "phi"
-  units::Dim dim = units::Dim::None;   ///< dimension; selects the display unit
-  std::optional<double> min;           ///< fixed lower limit (SI); automatic when empty
-  std::optional<double> max;           ///< fixed upper limit (SI); automatic when empty
+  std::string name;                   ///< quantity name, e.g. "t", "phi"
+  units::Dim dim = units::Dim::None;  ///< dimension; selects the display unit
+  std::optional<double> min;          ///< fixed lower limit (SI); automatic when empty
+  std::optional<double> max;          ///< fixed upper limit (SI); automatic when empty
 };
 
 enum class SeriesStyle { Line, Markers, LineMarkers };
@@ -27,30 +27,30 @@ enum class SeriesStyle { Line, Markers, LineMarkers };
 /// A curve. Non-finite points are skipped (a line breaks there). x and y are paired up to
 /// the shorter of the two.
 struct Series {
-  std::string label;                   ///< legend text; empty = not in the legend
-  std::vector<double> x, y;            ///< SI
+  std::string label;         ///< legend text; empty = not in the legend
+  std::vector<double> x, y;  ///< SI
   SeriesStyle style = SeriesStyle::Line;
-  int color = -1;                      ///< palette index; -1 = by label, see SeriesColors
-  double line_width = 1.2;             ///< pt
+  int color = -1;           ///< palette index; -1 = by label, see SeriesColors
+  double line_width = 1.2;  ///< pt
   bool dashed = false;
 };
 
 /// A vertical event line (e.g. "bullet exit") with a small rotated label.
 struct EventMarker {
-  double x;                            ///< SI
+  double x;  ///< SI
   std::string label;
 };
 
 /// A shaded x interval (e.g. a firing-cycle phase), named above the plot.
 struct Span {
-  double x0, x1;                       ///< SI
+  double x0, x1;  ///< SI
   std::string label;
-  int color = -1;                      ///< palette index (light tint); -1 = alternating grey
+  int color = -1;  ///< palette index (light tint); -1 = alternating grey
 };
 
 /// A horizontal reference line (e.g. a design limit), labelled at its right end.
 struct RefLine {
-  double y;                            ///< SI, in the y axis' dimension
+  double y;  ///< SI, in the y axis' dimension
   std::string label;
 };
 
@@ -74,14 +74,14 @@ enum class ColorScale { Auto, Sequential, Diverging };
 /// printed. Values are in the display unit of `value_dim` after conversion; NaN = no data.
 struct HeatMapPanel {
   std::string title;
-  std::vector<std::string> rows;       ///< row labels (top to bottom)
-  std::vector<std::string> columns;    ///< column labels (left to right)
+  std::vector<std::string> rows;            ///< row labels (top to bottom)
+  std::vector<std::string> columns;         ///< column labels (left to right)
   std::vector<std::vector<double>> values;  ///< values[row][column], SI
-  std::string value_name;              ///< colour-bar label, e.g. "gap"
+  std::string value_name;                   ///< colour-bar label, e.g. "gap"
   units::Dim value_dim = units::Dim::None;
-  ColorScale scale = ColorScale::Auto; ///< Auto: Diverging when values have both signs
-  std::optional<double> min, max;      ///< colour-scale limits (SI); automatic when empty
-  int decimals = 2;                    ///< digits after the point in the cells
+  ColorScale scale = ColorScale::Auto;  ///< Auto: Diverging when values have both signs
+  std::optional<double> min, max;       ///< colour-scale limits (SI); automatic when empty
+  int decimals = 2;                     ///< digits after the point in the cells
 };
 
 /// Tornado chart: one row per parameter with the signed change of a result at the low and
@@ -89,10 +89,10 @@ struct HeatMapPanel {
 struct BarPanel {
   struct Row {
     std::string label;
-    double low, high;                  ///< SI, in the value axis' dimension
+    double low, high;  ///< SI, in the value axis' dimension
   };
   std::string title;
-  Axis value;                          ///< horizontal value axis
+  Axis value;  ///< horizontal value axis
   std::vector<Row> rows;
   std::string low_label = "low";
   std::string high_label = "high";
@@ -102,10 +102,10 @@ using Panel = std::variant<XYPanel, HeatMapPanel, BarPanel>;
 
 /// Panels in a grid of `columns`, filled row by row. Panels share only the palette.
 struct Figure {
-  std::string title;                   ///< empty = no title line
+  std::string title;  ///< empty = no title line
   std::vector<Panel> panels;
   int columns = 1;
-  std::string caption;                 ///< empty = no caption line
+  std::string caption;  ///< empty = no caption line
   /// When two or more XY panels (legend Auto) list the same series labels, one legend row
   /// under the title replaces their own legends.
   bool shared_legend = true;

@@ -48,8 +48,7 @@ Text::Text(cairo_t* cr) : cr_(cr), context_(pango_cairo_create_context(cr)) {
   layout_ = pango_layout_new(context_);
 
   // With no fonts installed Pango hands out NULL fonts; fail here, clearly, not in a draw.
-  PangoFont* font = pango_font_map_load_font(pango_context_get_font_map(context_), context_,
-                                             fonts_[0]);
+  PangoFont* font = pango_font_map_load_font(pango_context_get_font_map(context_), context_, fonts_[0]);
   if (font == nullptr) {
     release();
     throw OutputError(std::string("plot: no font found for \"") + kFamily +
@@ -75,8 +74,7 @@ void Text::set(std::string_view s, Font f, double width, Fit fit) const {
   const bool boxed = width > 0 && fit != Fit::None;
   pango_layout_set_width(layout_, boxed ? static_cast<int>(width * PANGO_SCALE) : -1);
   pango_layout_set_wrap(layout_, PANGO_WRAP_WORD_CHAR);
-  pango_layout_set_ellipsize(layout_, boxed && fit == Fit::Ellipsize ? PANGO_ELLIPSIZE_END
-                                                                     : PANGO_ELLIPSIZE_NONE);
+  pango_layout_set_ellipsize(layout_, boxed && fit == Fit::Ellipsize ? PANGO_ELLIPSIZE_END : PANGO_ELLIPSIZE_NONE);
   pango_layout_set_alignment(layout_, PANGO_ALIGN_CENTER);
 }
 
@@ -84,12 +82,11 @@ TextSize Text::measure(std::string_view s, Font f, double width, Fit fit) const 
   set(s, f, width, fit);
   PangoRectangle logical;
   pango_layout_get_extents(layout_, nullptr, &logical);
-  return {static_cast<double>(logical.width) / PANGO_SCALE,
-          static_cast<double>(logical.height) / PANGO_SCALE};
+  return {static_cast<double>(logical.width) / PANGO_SCALE, static_cast<double>(logical.height) / PANGO_SCALE};
 }
 
-TextSize Text::draw(std::string_view s, Font f, double x, double y, double ax, double ay,
-                    double angle, double width, Fit fit) const {
+TextSize Text::draw(std::string_view s, Font f, double x, double y, double ax, double ay, double angle, double width,
+                    Fit fit) const {
   set(s, f, width, fit);
   PangoRectangle logical;
   pango_layout_get_extents(layout_, nullptr, &logical);

@@ -35,8 +35,8 @@ class Text {
   /// Draws `s` so that the point (ax, ay) of its box (0..1 each, 0,0 = top left) lands on
   /// (x, y), the box rotated by `angle` radians counter-clockwise (pi/2 reads upwards).
   /// Returns the extent (unrotated).
-  TextSize draw(std::string_view s, Font f, double x, double y, double ax, double ay,
-                double angle = 0.0, double width = -1, Fit fit = Fit::None) const;
+  TextSize draw(std::string_view s, Font f, double x, double y, double ax, double ay, double angle = 0.0,
+                double width = -1, Fit fit = Fit::None) const;
 
  private:
   void release();

@@ -9,9 +9,7 @@ namespace {
 
 // 10^e, exact for the integer exponents that occur; dividing by 10^-e instead of multiplying
 // by an inexact 10^e keeps 3 * 0.1 at 0.3.
-double scaled(double mantissa, int e) {
-  return e >= 0 ? mantissa * std::pow(10.0, e) : mantissa / std::pow(10.0, -e);
-}
+double scaled(double mantissa, int e) { return e >= 0 ? mantissa * std::pow(10.0, e) : mantissa / std::pow(10.0, -e); }
 
 // Decimal exponent of the step and its leading digit (1, 2 or 5).
 struct Step {

@@ -21,10 +21,10 @@ struct Extent {
 
 /// Ticks of one axis; all values in display units.
 struct Ticks {
-  double lo = 0.0, hi = 1.0;           ///< axis range
-  double step = 0.2;                   ///< distance between ticks
-  std::vector<double> values;          ///< tick positions, inside [lo, hi]
-  std::vector<std::string> labels;     ///< one per value, see format_tick
+  double lo = 0.0, hi = 1.0;        ///< axis range
+  double step = 0.2;                ///< distance between ticks
+  std::vector<double> values;       ///< tick positions, inside [lo, hi]
+  std::vector<std::string> labels;  ///< one per value, see format_tick
 };
 
 /// Ticks for the range [lo, hi] with about `target` intervals. With `expand`, the range

@@ -27,8 +27,8 @@ using Context = std::unique_ptr<cairo_t, ContextDeleter>;
 
 void check_size(const std::string& what, const std::string& path, double w, double h) {
   if (!(w > 0 && h > 0 && std::isfinite(w) && std::isfinite(h)))
-    throw OutputError("cannot write " + what + " '" + path + "': size must be positive, got " +
-                      std::to_string(w) + " x " + std::to_string(h));
+    throw OutputError("cannot write " + what + " '" + path + "': size must be positive, got " + std::to_string(w) +
+                      " x " + std::to_string(h));
 }
 
 void check(const std::string& what, const std::string& path, cairo_surface_t* s) {
@@ -40,8 +40,8 @@ void check(const std::string& what, const std::string& path, cairo_t* cr) {
 }
 
 // Draws one page on a vector surface and finishes it (which writes the file).
-void write_vector(const std::string& what, const std::string& path, Surface surface,
-                  const Figure& fig, double w, double h) {
+void write_vector(const std::string& what, const std::string& path, Surface surface, const Figure& fig, double w,
+                  double h) {
   check(what, path, surface.get());
   Context cr(cairo_create(surface.get()));
   check(what, path, cr.get());
@@ -55,13 +55,11 @@ void write_vector(const std::string& what, const std::string& path, Surface surf
 
 }  // namespace
 
-void write_png(const Figure& fig, const std::string& path, int width_px, int height_px,
-               double scale) {
+void write_png(const Figure& fig, const std::string& path, int width_px, int height_px, double scale) {
   const std::string what = "PNG";
   check_size(what, path, width_px, height_px);
   if (!(scale > 0 && std::isfinite(scale)))
-    throw OutputError("cannot write PNG '" + path + "': scale must be positive, got " +
-                      std::to_string(scale));
+    throw OutputError("cannot write PNG '" + path + "': scale must be positive, got " + std::to_string(scale));
   Surface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width_px, height_px));
   check(what, path, surface.get());
   Context cr(cairo_create(surface.get()));
@@ -71,15 +69,14 @@ void write_png(const Figure& fig, const std::string& path, int width_px, int hei
   check(what, path, cr.get());
   cr.reset();
   cairo_surface_flush(surface.get());
-  if (cairo_status_t st = cairo_surface_write_to_png(surface.get(), path.c_str());
-      st != CAIRO_STATUS_SUCCESS)
+  if (cairo_status_t st = cairo_surface_write_to_png(surface.get(), path.c_str()); st != CAIRO_STATUS_SUCCESS)
     fail(what, path, st);
 }
 
 void write_svg(const Figure& fig, const std::string& path, double width_pt, double height_pt) {
   check_size("SVG", path, width_pt, height_pt);
-  write_vector("SVG", path, Surface(cairo_svg_surface_create(path.c_str(), width_pt, height_pt)),
-               fig, width_pt, height_pt);
+  write_vector("SVG", path, Surface(cairo_svg_surface_create(path.c_str(), width_pt, height_pt)), fig, width_pt,
+               height_pt);
 }
 
 void write_pdf(const Figure& fig, const std::string& path, double width_pt, double height_pt) {
@@ -103,8 +100,7 @@ void draw_on_page(cairo_t* cr, const Figure& fig, double x, double y, double w, 
   }
   cairo_restore(cr);
   if (cairo_status_t st = cairo_status(cr); st != CAIRO_STATUS_SUCCESS)
-    throw OutputError("cannot draw figure '" + fig.title + "' on the page: " +
-                      cairo_status_to_string(st));
+    throw OutputError("cannot draw figure '" + fig.title + "' on the page: " + cairo_status_to_string(st));
 }
 
 }  // namespace recoil::plot

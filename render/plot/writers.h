@@ -13,8 +13,7 @@ namespace recoil::plot {
 /// PNG of exactly width_px x height_px pixels, drawn at `scale` pixels per unit (HiDPI):
 /// the figure is laid out on width_px/scale x height_px/scale units (points). A 170 mm
 /// figure at 2x is write_png(fig, path, 964, h, 2.0).
-void write_png(const Figure& fig, const std::string& path, int width_px, int height_px,
-               double scale = 2.0);
+void write_png(const Figure& fig, const std::string& path, int width_px, int height_px, double scale = 2.0);
 
 /// SVG of width_pt x height_pt points (text becomes outlines).
 void write_svg(const Figure& fig, const std::string& path, double width_pt, double height_pt);

@@ -20,8 +20,7 @@ struct Point {
 };
 
 // Series points in user space; a NaN point (a break in the line) stays NaN.
-std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx,
-                           const Scale& sy) {
+std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx, const Scale& sy) {
   const size_t n = std::min(s.x.size(), s.y.size());
   std::vector<Point> out(n);
   for (size_t i = 0; i < n; ++i) {
@@ -32,9 +31,7 @@ std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, co
 }
 
 bool segment_hits(Point a, Point b, const Rect& r) {
-  auto inside = [&](Point p) {
-    return p.x >= r.x && p.x <= r.right() && p.y >= r.y && p.y <= r.bottom();
-  };
+  auto inside = [&](Point p) { return p.x >= r.x && p.x <= r.right() && p.y >= r.y && p.y <= r.bottom(); };
   if (inside(a) || inside(b)) return true;
   // Liang-Barsky: does the segment cross the rectangle?
   double t0 = 0.0, t1 = 1.0;
@@ -47,8 +44,10 @@ bool segment_hits(Point a, Point b, const Rect& r) {
       continue;
     }
     const double t = q[i] / p[i];
-    if (p[i] < 0.0) t0 = std::max(t0, t);
-    else t1 = std::min(t1, t);
+    if (p[i] < 0.0)
+      t0 = std::max(t0, t);
+    else
+      t1 = std::min(t1, t);
     if (t0 > t1) return false;
   }
   return true;
@@ -56,8 +55,10 @@ bool segment_hits(Point a, Point b, const Rect& r) {
 
 void stroke_style(cairo_t* cr, const Series& s) {
   cairo_set_line_width(cr, s.line_width);
-  if (s.dashed) cairo_set_dash(cr, kDash.data(), static_cast<int>(kDash.size()), 0.0);
-  else cairo_set_dash(cr, nullptr, 0, 0.0);
+  if (s.dashed)
+    cairo_set_dash(cr, kDash.data(), static_cast<int>(kDash.size()), 0.0);
+  else
+    cairo_set_dash(cr, nullptr, 0, 0.0);
 }
 
 double marker_radius(const Series& s) { return 1.2 + 0.5 * s.line_width; }
@@ -71,8 +72,10 @@ void draw_series(const Canvas& c, const Series& s, const std::vector<Point>& pts
         pen_down = false;
         continue;
       }
-      if (pen_down) cairo_line_to(c.cr, q.x, q.y);
-      else cairo_move_to(c.cr, q.x, q.y);
+      if (pen_down)
+        cairo_line_to(c.cr, q.x, q.y);
+      else
+        cairo_move_to(c.cr, q.x, q.y);
       pen_down = true;
     }
     stroke_style(c.cr, s);
@@ -130,8 +133,7 @@ std::array<Rect, 4> legend_corners(const Rect& plot, const Legend& l) {
   const double m = 4.0;
   const double left = plot.x + m, right = plot.right() - m - l.w;
   const double top = plot.y + m, bottom = plot.bottom() - m - l.h;
-  return {{{right, top, l.w, l.h}, {left, top, l.w, l.h}, {right, bottom, l.w, l.h},
-           {left, bottom, l.w, l.h}}};
+  return {{{right, top, l.w, l.h}, {left, top, l.w, l.h}, {right, bottom, l.w, l.h}, {left, bottom, l.w, l.h}}};
 }
 
 size_t segments_hitting(const std::vector<std::vector<Point>>& user, const Rect& r) {
@@ -154,8 +156,8 @@ struct SpanLabel {
 
 // Span names centred on their span, in up to two rows; a name that fits in neither is cut
 // to its span's width.
-std::vector<SpanLabel> place_span_labels(const Canvas& c, const std::vector<Span>& spans,
-                                         const Scale& sx, double scale, const Rect& plot) {
+std::vector<SpanLabel> place_span_labels(const Canvas& c, const std::vector<Span>& spans, const Scale& sx, double scale,
+                                         const Rect& plot) {
   std::vector<SpanLabel> out;
   for (const auto& s : spans) {
     const double a = std::clamp(sx(std::min(s.x0, s.x1) * scale), plot.x, plot.right());
@@ -169,9 +171,12 @@ std::vector<SpanLabel> place_span_labels(const Canvas& c, const std::vector<Span
   std::array<double, 2> row_end{-1e300, -1e300};
   for (auto& l : out) {
     const double gap = 4.0;
-    if (l.x >= row_end[0] + gap) l.row = 0;
-    else if (l.x >= row_end[1] + gap) l.row = 1;
-    else l.row = 0, l.elide = true, l.x = l.a + 1.0, l.w = l.b - l.a - 2.0;
+    if (l.x >= row_end[0] + gap)
+      l.row = 0;
+    else if (l.x >= row_end[1] + gap)
+      l.row = 1;
+    else
+      l.row = 0, l.elide = true, l.x = l.a + 1.0, l.w = l.b - l.a - 2.0;
     row_end[static_cast<size_t>(l.row)] = l.x + l.w;
   }
   return out;
@@ -186,12 +191,10 @@ void text_backdrop(cairo_t* cr, const Rect& r) {
 
 }  // namespace
 
-
 std::vector<const Series*> legend_series(const XYPanel& p) {
   std::vector<const Series*> out;
   for (const auto& s : p.series)
-    if (!s.label.empty() && std::none_of(out.begin(), out.end(),
-                                         [&](const Series* o) { return o->label == s.label; }))
+    if (!s.label.empty() && std::none_of(out.begin(), out.end(), [&](const Series* o) { return o->label == s.label; }))
       out.push_back(&s);
   return out;
 }
@@ -234,8 +237,13 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     for (const auto& m : p.markers) ex.add(m.x * ux.scale);
     for (const auto& s : p.spans) ex.add(s.x0 * ux.scale), ex.add(s.x1 * ux.scale);
   }
-  const Ticks x_range = make_ticks(p.x.min ? *p.x.min * ux.scale : ex.empty() ? 0.0 : ex.lo,
-                                   p.x.max ? *p.x.max * ux.scale : ex.empty() ? 1.0 : ex.hi, 2,
+  const Ticks x_range = make_ticks(p.x.min      ? *p.x.min * ux.scale
+                                   : ex.empty() ? 0.0
+                                                : ex.lo,
+                                   p.x.max      ? *p.x.max * ux.scale
+                                   : ex.empty() ? 1.0
+                                                : ex.hi,
+                                   2,
                                    false);  // kept as is, only a zero-width range is widened
   const double x_lo = x_range.lo, x_hi = x_range.hi;
   const double y_lo0 = p.y.min ? *p.y.min * uy.scale : ey.empty() ? 0.0 : ey.lo;
@@ -244,8 +252,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
   // Vertical layout, first estimate: title, one row of span names, plot, x axis.
   const double title_h = draw_panel_title(c, p.title, cell);
   const double name_row_h = c.text.measure("Ag", Font::Note).h + 1.0;
-  const bool span_names = std::any_of(p.spans.begin(), p.spans.end(),
-                                      [](const Span& s) { return !s.label.empty(); });
+  const bool span_names = std::any_of(p.spans.begin(), p.spans.end(), [](const Span& s) { return !s.label.empty(); });
   Rect plot = cell;
   plot.y += title_h + (span_names ? name_row_h + 1.0 : 0.0);
   plot.h = cell.bottom() - x_axis_height(c, !x_label.empty()) - plot.y;
@@ -266,8 +273,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
   auto map_series = [&] {
     const Scale sx{x_lo, x_hi, plot.x, plot.right()};
     const Scale sy{y_lo, y_hi, plot.bottom(), plot.y};
-    for (size_t i = 0; i < p.series.size(); ++i)
-      user[i] = to_user(p.series[i], ux.scale, uy.scale, sx, sy);
+    for (size_t i = 0; i < p.series.size(); ++i) user[i] = to_user(p.series[i], ux.scale, uy.scale, sx, sy);
   };
 
   // Legend: inside, in the corner crossed by no data; outside top right when all are crowded.
@@ -279,11 +285,9 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     const auto corners = legend_corners(plot, legend);
     size_t best_hits = SIZE_MAX;
     for (size_t k = 0; k < corners.size(); ++k)
-      if (const size_t hits = segments_hitting(user, corners[k]); hits < best_hits)
-        corner = k, best_hits = hits;
+      if (const size_t hits = segments_hitting(user, corners[k]); hits < best_hits) corner = k, best_hits = hits;
     const bool fits = legend.w < 0.6 * plot.w && legend.h < 0.5 * plot.h;
-    if (place == LegendPlace::Auto) place = best_hits == 0 && fits ? LegendPlace::Inside
-                                                                   : LegendPlace::Outside;
+    if (place == LegendPlace::Auto) place = best_hits == 0 && fits ? LegendPlace::Inside : LegendPlace::Outside;
   }
   if (place == LegendPlace::Outside) plot.w = cell.right() - legend.w - 2 * kPad - plot.x;
   if (plot.w < 10) return;
@@ -306,14 +310,16 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     const double b = std::clamp(sx(std::max(s.x0, s.x1) * ux.scale), plot.x, plot.right());
     if (!(b > a)) continue;
     cairo_rectangle(c.cr, a, plot.y, b - a, plot.h);
-    if (s.color >= 0) set_color(c.cr, palette_color(s.color), 0.13);
-    else set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
+    if (s.color >= 0)
+      set_color(c.cr, palette_color(s.color), 0.13);
+    else
+      set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
     cairo_fill(c.cr);
   }
   set_grey(c.cr, 0.35);
   for (const auto& l : names)
-    c.text.draw(l.span->label, Font::Note, l.x, plot.y - 1.0 - l.row * name_row_h, 0.0, 1.0, 0.0,
-                l.elide ? l.w : -1.0, l.elide ? Fit::Ellipsize : Fit::None);
+    c.text.draw(l.span->label, Font::Note, l.x, plot.y - 1.0 - l.row * name_row_h, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
+                l.elide ? Fit::Ellipsize : Fit::None);
 
   draw_grid_x(c, xt, sx, plot);
   draw_grid_y(c, yt, sy, plot);
@@ -363,7 +369,8 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     Rect box{x + 1.5, plot.y + 3.0, t.h, t.w};
     if (clashes(box) || box.right() > plot.right()) {
       const Rect left{x - 1.5 - t.h, box.y, t.h, t.w};
-      if (left.x >= plot.x && !clashes(left)) box = left;
+      if (left.x >= plot.x && !clashes(left))
+        box = left;
       else
         for (const Rect& r : taken)
           if (r.intersects({box.x, plot.y, box.w, plot.h})) box.y = std::max(box.y, r.bottom() + 3.0);
@@ -371,8 +378,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     taken.push_back(box);
     text_backdrop(c.cr, box);
     set_grey(c.cr, 0.2);
-    c.text.draw(m.label, Font::Note, box.x, box.y, 1.0, 0.0, std::numbers::pi / 2, plot.h - 6.0,
-                Fit::Ellipsize);
+    c.text.draw(m.label, Font::Note, box.x, box.y, 1.0, 0.0, std::numbers::pi / 2, plot.h - 6.0, Fit::Ellipsize);
   }
   for (const auto& [r, box] : ref_names) {
     text_backdrop(c.cr, box);
@@ -394,11 +400,10 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
   cairo_stroke(c.cr);
   set_grey(c.cr, 0.15);
   for (size_t i = 0; i < yt.values.size(); ++i)
-    c.text.draw(yt.labels[i], Font::Tick, plot.x - kTickLength - kTickGap, sy(yt.values[i]), 1.0,
-                0.5);
+    c.text.draw(yt.labels[i], Font::Tick, plot.x - kTickLength - kTickGap, sy(yt.values[i]), 1.0, 0.5);
   if (!y_label.empty())
-    c.text.draw(y_label, Font::Label, cell.x, plot.y + plot.h / 2, 0.5, 0.0, std::numbers::pi / 2,
-                plot.h, Fit::Ellipsize);
+    c.text.draw(y_label, Font::Label, cell.x, plot.y + plot.h / 2, 0.5, 0.0, std::numbers::pi / 2, plot.h,
+                Fit::Ellipsize);
   draw_x_axis(c, xt, sx, plot, x_label);
 
   if (place == LegendPlace::Inside)

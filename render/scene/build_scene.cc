@@ -3,8 +3,8 @@
 // scale bar and the HUD text.
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <cstdio>
+#include <numbers>
 
 #include "common/units.h"
 #include "render/scene/pistol.h"
@@ -39,9 +39,7 @@ struct Sizes {
   double len(double px_at_720) const { return px_at_720 * ui * px; }
 };
 
-Shape fill(std::vector<Path> rings, Rgba color) {
-  return {Shape::Kind::Fill, std::move(rings), color, 0.0, false};
-}
+Shape fill(std::vector<Path> rings, Rgba color) { return {Shape::Kind::Fill, std::move(rings), color, 0.0, false}; }
 Shape stroke(std::vector<Path> paths, Rgba color, double width, bool closed = false) {
   return {Shape::Kind::Stroke, std::move(paths), color, width, closed};
 }
@@ -87,8 +85,8 @@ void add_pistol(Scene& sc, const Geometry& g, const Pose& p, const Sizes& z) {
   const double d = z.len(7.0), gap = z.len(4.0);
   sc.shapes.push_back(stroke(geom::dashed(at(o.barrel), {d, gap}, true), palette::hidden, thin));
   sc.shapes.push_back(stroke({at(o.spring)}, palette::spring, z.line(1.6)));
-  sc.shapes.push_back(stroke(geom::dashed(at(o.bore_axis), {z.len(18), gap, z.len(2), gap}),
-                             palette::centre_line, thin));
+  sc.shapes.push_back(
+      stroke(geom::dashed(at(o.bore_axis), {z.len(18), gap, z.len(2), gap}), palette::centre_line, thin));
   sc.shapes.push_back(stroke({at(o.slide)}, palette::outline, outline_w, true));
 }
 
@@ -127,10 +125,8 @@ void add_hand(Scene& sc, const Geometry& g, const Pose& p, const Sizes& z) {
   sc.shapes.push_back(stroke(std::move(paths), palette::hand, w));
 
   const double fs = z.text(12);
-  sc.labels.push_back({{h.x_wall - 0.5 * span, r.y + pair + amp + z.len(6)}, "k_hx, b_hx", fs,
-                       Label::Align::Centre});
-  sc.labels.push_back({{r.x - pair - amp - z.len(6), h.y_ground + 0.5 * span}, "k_hy, b_hy", fs,
-                       Label::Align::Right});
+  sc.labels.push_back({{h.x_wall - 0.5 * span, r.y + pair + amp + z.len(6)}, "k_hx, b_hx", fs, Label::Align::Centre});
+  sc.labels.push_back({{r.x - pair - amp - z.len(6), h.y_ground + 0.5 * span}, "k_hy, b_hy", fs, Label::Align::Right});
 }
 
 // Quartered circle: white disc, two opposite black quadrants turning with the receiver.
@@ -224,13 +220,15 @@ ViewBox view_box(const Geometry& geometry, const Pose& initial, const FrameOptio
   const double aspect = static_cast<double>(std::max(options.width, 1)) / std::max(options.height, 1);
   const double cx = 0.5 * (box.x_min + box.x_max), cy = 0.5 * (box.y_min + box.y_max);
   double w = box.width(), hgt = box.height();
-  if (w / hgt < aspect) w = hgt * aspect;
-  else hgt = w / aspect;
+  if (w / hgt < aspect)
+    w = hgt * aspect;
+  else
+    hgt = w / aspect;
   return {cx - 0.5 * w, cx + 0.5 * w, cy - 0.5 * hgt, cy + 0.5 * hgt};
 }
 
-Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initial,
-                  const std::vector<Pose>& history, const FrameOptions& options) {
+Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initial, const std::vector<Pose>& history,
+                  const FrameOptions& options) {
   Scene sc;
   sc.width = options.width;
   sc.height = options.height;

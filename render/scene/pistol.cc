@@ -31,24 +31,50 @@ Outlines outlines(const Geometry& g, double s) {
   Outlines o;
   // Frame with the grip sloping down and rearward and the trigger guard (P-64 proportions).
   o.frame = {
-      outline_mm(rails, {{-L + 4.5, 0, 1},   {-2.5, 0, 0},      {0.5, -4, 1.5},    {-0.5, -10, 3},
-                         {-7.5, -17, 6},     {5.5, -86, 3},     {-33.5, -86, 3},   {-46, -38, 6},
-                         {-56, -41, 4},      {-100.5, -41, 8},  {-112.5, -29, 8},  {-114, -15, 3},
-                         {-118, -13, 2},     {-L + 6.5, -13, 2}, {-L + 4.5, -9, 1}}),
+      outline_mm(rails, {{-L + 4.5, 0, 1},
+                         {-2.5, 0, 0},
+                         {0.5, -4, 1.5},
+                         {-0.5, -10, 3},
+                         {-7.5, -17, 6},
+                         {5.5, -86, 3},
+                         {-33.5, -86, 3},
+                         {-46, -38, 6},
+                         {-56, -41, 4},
+                         {-100.5, -41, 8},
+                         {-112.5, -29, 8},
+                         {-114, -15, 3},
+                         {-118, -13, 2},
+                         {-L + 6.5, -13, 2},
+                         {-L + 4.5, -9, 1}}),
       outline_mm(rails, {{-52, -18, 2}, {-51, -37, 5}, {-99, -37, 6}, {-109, -27, 6}, {-110, -18, 2}}),
   };
-  o.grip_panel = outline_mm(rails, {{-38.5, -25, 3}, {-10.5, -23, 4}, {1.5, -79, 4},
-                                    {-1.5, -83, 3},  {-27.5, -83, 3}, {-30.5, -79, 3}});
+  o.grip_panel = outline_mm(
+      rails, {{-38.5, -25, 3}, {-10.5, -23, 4}, {1.5, -79, 4}, {-1.5, -83, 3}, {-27.5, -83, 3}, {-30.5, -79, 3}});
   o.grip_screw = geom::circle({rails.x - 19 * mm, rails.y - 53 * mm}, 2.2 * mm, 20);
-  o.trigger = outline_mm(rails, {{-83, -18, 0}, {-76, -18, 0}, {-77, -24, 3}, {-80, -29, 3},
-                                 {-85, -32, 1.5}, {-86.5, -30.5, 1}, {-83.5, -26, 3}});
+  o.trigger = outline_mm(rails, {{-83, -18, 0},
+                                 {-76, -18, 0},
+                                 {-77, -24, 3},
+                                 {-80, -29, 3},
+                                 {-85, -32, 1.5},
+                                 {-86.5, -30.5, 1},
+                                 {-83.5, -26, 3}});
 
   // Slide: rounded muzzle end, rear sight and front sight blade.
-  o.slide = outline_mm(slide_top, {{0, -H, 0.5},        {0, -3.5, 2},         {-3, 0, 1},
-                                   {-4.5, 0, 0},        {-5.5, 3.2, 0.5},     {-12, 3.2, 0.5},
-                                   {-14, 0, 0},         {-L + 14, 0, 0},      {-L + 13, 2.6, 0.4},
-                                   {-L + 9.5, 2.6, 0.4}, {-L + 8, 0, 0},      {-L + 3, 0, 3},
-                                   {-L, -5, 3},         {-L, -H + 1.5, 1},    {-L + 1.5, -H, 0.5}});
+  o.slide = outline_mm(slide_top, {{0, -H, 0.5},
+                                   {0, -3.5, 2},
+                                   {-3, 0, 1},
+                                   {-4.5, 0, 0},
+                                   {-5.5, 3.2, 0.5},
+                                   {-12, 3.2, 0.5},
+                                   {-14, 0, 0},
+                                   {-L + 14, 0, 0},
+                                   {-L + 13, 2.6, 0.4},
+                                   {-L + 9.5, 2.6, 0.4},
+                                   {-L + 8, 0, 0},
+                                   {-L + 3, 0, 3},
+                                   {-L, -5, 3},
+                                   {-L, -H + 1.5, 1},
+                                   {-L + 1.5, -H, 0.5}});
   o.safety = geom::circle({slide_top.x - 27 * mm, slide_top.y - 9 * mm}, 3.2 * mm, 24);
   for (int k = 0; k < 9; ++k) {
     const double x = slide_top.x - (6.0 + 1.9 * k) * mm;
@@ -57,8 +83,10 @@ Outlines outlines(const Geometry& g, double s) {
 
   // Barrel (fixed to the receiver; the P-64 is a straight blowback) and its bore axis.
   const double r_barrel = 6.5 * mm, x_breech = muzzle.x + g.barrel_length;
-  o.barrel = {{muzzle.x, bore_y - r_barrel}, {x_breech, bore_y - r_barrel},
-              {x_breech, bore_y + r_barrel}, {muzzle.x, bore_y + r_barrel}};
+  o.barrel = {{muzzle.x, bore_y - r_barrel},
+              {x_breech, bore_y - r_barrel},
+              {x_breech, bore_y + r_barrel},
+              {muzzle.x, bore_y + r_barrel}};
   o.bore_axis = {{muzzle.x - 12 * mm, bore_y}, {rails.x + 6 * mm, bore_y}};
   o.muzzle = muzzle;
 

@@ -11,18 +11,18 @@ namespace recoil::scene::pistol {
 
 /// Outlines of every part for slide travel s (m), receiver-frame metres.
 struct Outlines {
-  std::vector<geom::Path> frame;        ///< outer ring and the trigger-guard opening (even-odd)
-  geom::Path grip_panel;                ///< grip plate
-  geom::Path grip_screw;                ///< grip plate screw head
+  std::vector<geom::Path> frame;  ///< outer ring and the trigger-guard opening (even-odd)
+  geom::Path grip_panel;          ///< grip plate
+  geom::Path grip_screw;          ///< grip plate screw head
   geom::Path trigger;
-  geom::Path slide;                     ///< slide outline with both sights
-  geom::Path safety;                    ///< slide-mounted safety lever disc
-  std::vector<geom::Path> serrations;   ///< rear grip serrations on the slide
-  geom::Path barrel;                    ///< barrel outline (hidden inside the slide)
-  geom::Path bore_axis;                 ///< centre line of the bore, fixed to the receiver
-  geom::Path spring;                    ///< recoil spring around the barrel, compressed by s
-  Vec2 muzzle;                          ///< front end of the bore axis
-  Vec2 slide_centre;                    ///< slide mass centre (b + s, a)
+  geom::Path slide;                    ///< slide outline with both sights
+  geom::Path safety;                   ///< slide-mounted safety lever disc
+  std::vector<geom::Path> serrations;  ///< rear grip serrations on the slide
+  geom::Path barrel;                   ///< barrel outline (hidden inside the slide)
+  geom::Path bore_axis;                ///< centre line of the bore, fixed to the receiver
+  geom::Path spring;                   ///< recoil spring around the barrel, compressed by s
+  Vec2 muzzle;                         ///< front end of the bore axis
+  Vec2 slide_centre;                   ///< slide mass centre (b + s, a)
 };
 
 Outlines outlines(const Geometry& geometry, double s);

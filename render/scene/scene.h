@@ -14,12 +14,12 @@ namespace recoil::scene {
 
 /// Pistol geometry, from the configuration (SI).
 struct Geometry {
-  double a;  ///< slide mass centre above the receiver mass centre (m)
-  double b;  ///< slide mass centre behind the receiver mass centre, signed (m); P-64 -0.015
-  double c;  ///< slide mass centre above the bore axis (m)
-  double s_max;  ///< slide travel limit (m); P-64 0.030
-  double e_1;    ///< backstop contact zone length (m); P-64 0.002
-  double e_2;    ///< front damper zone length (m); P-64 0.002
+  double a;                      ///< slide mass centre above the receiver mass centre (m)
+  double b;                      ///< slide mass centre behind the receiver mass centre, signed (m); P-64 -0.015
+  double c;                      ///< slide mass centre above the bore axis (m)
+  double s_max;                  ///< slide travel limit (m); P-64 0.030
+  double e_1;                    ///< backstop contact zone length (m); P-64 0.002
+  double e_2;                    ///< front damper zone length (m); P-64 0.002
   double slide_length = 0.155;   ///< drawn slide length (m)
   double slide_height = 0.028;   ///< drawn slide height (m)
   double barrel_length = 0.084;  ///< drawn barrel length, from the muzzle rearward (m)
@@ -27,16 +27,16 @@ struct Geometry {
 
 /// One trajectory sample (SI).
 struct Pose {
-  double t;    ///< time (s)
-  double phi;  ///< receiver rotation, > 0 muzzle up (rad)
-  double x_r;  ///< receiver mass centre, rearward (m)
-  double y_r;  ///< receiver mass centre, up (m)
-  double s;    ///< slide travel relative to the receiver, > 0 rearward (m)
+  double t;           ///< time (s)
+  double phi;         ///< receiver rotation, > 0 muzzle up (rad)
+  double x_r;         ///< receiver mass centre, rearward (m)
+  double y_r;         ///< receiver mass centre, up (m)
+  double s;           ///< slide travel relative to the receiver, > 0 rearward (m)
   bool locked;        ///< slide locked in battery
   std::string phase;  ///< phase name for the HUD, e.g. "free", "backstop"
-  double F_h;  ///< horizontal hand load (N)
-  double F_v;  ///< vertical hand load (N)
-  double M_h;  ///< hand moment (N m)
+  double F_h;         ///< horizontal hand load (N)
+  double F_v;         ///< vertical hand load (N)
+  double M_h;         ///< hand moment (N m)
 };
 
 /// What a frame shows and its size.
@@ -85,8 +85,8 @@ struct Shape {
   Kind kind = Kind::Fill;
   std::vector<std::vector<Vec2>> paths;  ///< rings (Fill) or polylines (Stroke), world m
   Rgba color{0, 0, 0, 1};
-  double width = 0.0;  ///< stroke width (m); round joins and caps
-  bool closed = false; ///< Stroke: close every polyline
+  double width = 0.0;   ///< stroke width (m); round joins and caps
+  bool closed = false;  ///< Stroke: close every polyline
 };
 
 /// Text placed at a world point.
@@ -143,7 +143,7 @@ std::vector<std::string> hud_lines(const Pose& pose, double magnify, bool brief)
 
 /// Builds the scene of `pose`. `initial` is the ghost and the reference of the magnification;
 /// `history` holds the poses shown before this one (for the muzzle trace, unmagnified).
-Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initial,
-                  const std::vector<Pose>& history, const FrameOptions& options);
+Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initial, const std::vector<Pose>& history,
+                  const FrameOptions& options);
 
 }  // namespace recoil::scene

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <limits>
+#include <numbers>
 
 namespace recoil::scene::geom {
 namespace {
@@ -142,8 +142,10 @@ std::vector<Path> dashed(const Path& path, const std::vector<double>& pattern, b
       left = pattern[which];
     }
     left -= seg;
-    if (which % 2 == 0) current.push_back(b);
-    else current = {b};
+    if (which % 2 == 0)
+      current.push_back(b);
+    else
+      current = {b};
   }
   if (which % 2 == 0 && current.size() > 1) out.push_back(current);
   return out;

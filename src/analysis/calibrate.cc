@@ -11,6 +11,7 @@
 #include "analysis/parallel.h"
 #include "common/error.h"
 #include "config/schema.h"
+#include "common/text.h"
 
 namespace recoil::analysis {
 namespace {
@@ -27,8 +28,8 @@ bool is_model_section(const std::string& section) {
 
 // How a fitted key maps to its fit variable u.
 struct Variable {
-  const config::Key* key = nullptr;  // null: an extra variable
-  std::string name;                  // the key path or the extra's name
+  const config::Key* key = nullptr;        // null: an extra variable
+  std::string name;                        // the key path or the extra's name
   double start = 0, lower = 0, upper = 0;  // SI
   bool log_space = true;
   double scale = 1;  // linear: u = x / scale
@@ -79,8 +80,8 @@ FileWeights weights(const config::Measurement& d) {
     const double range = *hi - *lo;
     if (!(range > 0.0))
       throw InputError(d.name + ": channel " + d.channels[c] +
-                       " is constant, so its default noise (1 % of its range) is zero: give '# sigma." +
-                       d.channels[c] + ": <value>'");
+                       " is constant, so its default noise (1 % of its range) is zero: give '# sigma." + d.channels[c] +
+                       ": <value>'");
     w.sigma.push_back(0.01 * range);
     w.given.push_back(false);
   }
@@ -91,28 +92,27 @@ class Fit {
  public:
   Fit(const std::vector<Experiment>& e, const CalibrationOptions& o) : e_(e), o_(o) {
     if (e_.empty()) throw InputError("calibrate: no measurement file given");
-    build_ = o_.build_model ? o_.build_model
-                            : [](const config::Config& c) { return model::Model{c.params, {}}; };
-    if (o_.fit.empty() && o_.extra.empty() && !o_.fit_time_offset)
-      throw InputError("--fit: no parameter to fit");
+    build_ = o_.build_model ? o_.build_model : [](const config::Config& c) { return model::Model{c.params, {}}; };
+    if (o_.fit.empty() && o_.extra.empty() && !o_.fit_time_offset) throw InputError("--fit: no parameter to fit");
     for (const auto& path : o_.fit.empty() ? std::vector<std::string>{} : resolve_fit_keys(o_.fit)) {
       const config::Key& k = key_of(path);
       // A key the experiments set themselves cannot also be one shared fitted value.
       for (const auto& x : e_)
         for (size_t i = 0; i < x.data.sets.size(); ++i)
           if (x.data.sets[i].starts_with(path + "="))
-            throw InputError(x.data.name + ":" + std::to_string(x.data.set_lines[i]) + ": set: " +
-                             path + " is fitted (--fit), so a file may not set it");
+            throw InputError(x.data.name + ":" + std::to_string(x.data.set_lines[i]) + ": set: " + path +
+                             " is fitted (--fit), so a file may not set it");
       const auto value = k.get(e_.front().config);
       if (!value)
-        throw InputError("--fit " + path + ": the effect is off in the configuration (give one of its "
-                         "parameters in [" + k.section + "] to switch it on)");
+        throw InputError("--fit " + path +
+                         ": the effect is off in the configuration (give one of its "
+                         "parameters in [" +
+                         k.section + "] to switch it on)");
       const double start = std::get<double>(*value);
       vars_.push_back(make_variable(k, start, o_.bound_factor));
     }
     keyed_ = vars_.size();
-    if (!o_.extra.empty() && !o_.add_extra)
-      throw InputError("calibrate: extra fit variables need add_extra");
+    if (!o_.extra.empty() && !o_.add_extra) throw InputError("calibrate: extra fit variables need add_extra");
     for (const auto& x : o_.extra) {
       Variable v;
       v.name = x.name;
@@ -132,8 +132,8 @@ class Fit {
     }
     n_ = vars_.size() + (o_.fit_time_offset ? e_.size() : 0);
     if (m_ < n_)
-      throw InputError("calibrate: " + std::to_string(m_) + " samples cannot determine " +
-                       std::to_string(n_) + " unknowns");
+      throw InputError("calibrate: " + std::to_string(m_) + " samples cannot determine " + std::to_string(n_) +
+                       " unknowns");
     oo_.subdivisions = o_.fit_time_offset ? 4 : 1;
     oo_.max_offset = o_.fit_time_offset ? o_.max_time_offset : 0.0;
   }
@@ -222,10 +222,9 @@ class Fit {
         const auto& d = e_[f].data;
         Eigen::Index k = static_cast<Eigen::Index>(offsets_[f]);
         for (size_t c = 0; c < d.channels.size(); ++c)
-          for (size_t i = 0; i < d.t.size(); ++i)
-            r[k++] = (obs.values[c][i] - d.values[c][i]) / w_[f].sigma[c];
-        ok[f] = r.segment(static_cast<Eigen::Index>(offsets_[f]), k - static_cast<Eigen::Index>(offsets_[f]))
-                    .allFinite();
+          for (size_t i = 0; i < d.t.size(); ++i) r[k++] = (obs.values[c][i] - d.values[c][i]) / w_[f].sigma[c];
+        ok[f] =
+            r.segment(static_cast<Eigen::Index>(offsets_[f]), k - static_cast<Eigen::Index>(offsets_[f])).allFinite();
       } catch (const SimulationError&) {
         ok[f] = 0;  // a trial point where the model fails: an infinite cost for the solver
       }
@@ -284,8 +283,8 @@ class Fit {
     for (size_t q = 0; q < pooled_sum.size(); ++q)
       if (pooled_n[q] > 0)
         out.channels.push_back({std::string(config::measurement_channels()[q].name),
-                                std::sqrt(pooled_sum[q] / static_cast<double>(pooled_n[q])), pooled_n[q],
-                                0.0, pooled_given[q]});
+                                std::sqrt(pooled_sum[q] / static_cast<double>(pooled_n[q])), pooled_n[q], 0.0,
+                                pooled_given[q]});
     out.nrmse = std::sqrt(total / static_cast<double>(m_));
   }
 
@@ -320,9 +319,8 @@ class Fit {
 std::vector<double> noise_sigma(const config::Measurement& d) { return weights(d).sigma; }
 
 const std::vector<std::string>& default_fit_keys() {
-  static const std::vector<std::string> keys{"slide.k_c1", "slide.b_c1", "slide.b_c2",
-                                             "hand.k_hx",  "hand.k_hy",  "hand.k_hphi",
-                                             "hand.b_hx",  "hand.b_hy",  "hand.b_hphi"};
+  static const std::vector<std::string> keys{"slide.k_c1",  "slide.b_c1", "slide.b_c2", "hand.k_hx",  "hand.k_hy",
+                                             "hand.k_hphi", "hand.b_hx",  "hand.b_hy",  "hand.b_hphi"};
   return keys;
 }
 
@@ -338,9 +336,10 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
       for (const auto& k : config::schema())
         if (is_model_section(k.section) && k.kind == config::Kind::Number)
           for (const auto& cand : {k.path(), k.name})
-            if (const int d = config::typo_distance(name, cand); d < best_d) best_d = d, best = k.path();
-      throw InputError("--fit " + name + ": unknown key" +
-                       (best_d <= std::max<int>(2, static_cast<int>(name.size())) ? ", did you mean '" + best + "'?" : ""));
+            if (const int d = text::typo_distance(name, cand); d < best_d) best_d = d, best = k.path();
+      throw InputError(
+          "--fit " + name + ": unknown key" +
+          (best_d <= std::max<int>(2, static_cast<int>(name.size())) ? ", did you mean '" + best + "'?" : ""));
     }
     if (found.size() > 1) {
       std::string list;
@@ -349,10 +348,8 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
     }
     const config::Key& k = *found.front();
     if (k.kind != config::Kind::Number || !is_model_section(k.section))
-      throw InputError("--fit " + name + ": " + k.path() +
-                       " cannot be fitted (only real-valued model parameters can)");
-    if (std::find(out.begin(), out.end(), k.path()) != out.end())
-      throw InputError("--fit " + name + ": given twice");
+      throw InputError("--fit " + name + ": " + k.path() + " cannot be fitted (only real-valued model parameters can)");
+    if (std::find(out.begin(), out.end(), k.path()) != out.end()) throw InputError("--fit " + name + ": given twice");
     out.push_back(k.path());
   }
   if (out.empty()) throw InputError("--fit: no parameter to fit");

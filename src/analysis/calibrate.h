@@ -58,41 +58,41 @@ struct CalibrationOptions {
   std::vector<ExtraVariable> extra;  ///< fitted after the keys
   /// Adds the extra variables' forces to a model (values in `extra` order). Needed with `extra`.
   std::function<void(model::Model&, const std::vector<double>&)> add_extra;
-  bool fit_time_offset = false;   ///< one time offset per file
-  double max_time_offset = 50e-6; ///< its bound (s)
-  double bound_factor = 100.0;    ///< positive keys: bounds [start / f, start * f]
+  bool fit_time_offset = false;    ///< one time offset per file
+  double max_time_offset = 50e-6;  ///< its bound (s)
+  double bound_factor = 100.0;     ///< positive keys: bounds [start / f, start * f]
   /// Simulation tolerances during the fit: far tighter than the difference step, so the
   /// finite differences see the parameters' effect and not the integrator's noise.
   double rtol = 1e-10, atol = 1e-10;
-  double fd_step = 1e-3;          ///< forward-difference step in the fit variables (log units)
-  int threads = 0;                ///< <= 0: all cores
-  LeastSquaresOptions solver;     ///< LM settings (iterations, tolerances, progress)
+  double fd_step = 1e-3;       ///< forward-difference step in the fit variables (log units)
+  int threads = 0;             ///< <= 0: all cores
+  LeastSquaresOptions solver;  ///< LM settings (iterations, tolerances, progress)
   /// The model of a configuration (the nominal model by default; diagnose adds effects).
   std::function<model::Model(const config::Config&)> build_model;
 };
 
 struct FittedParam {
-  std::string key;          ///< "slide.k_c1", or an extra variable's name
-  double start = 0;         ///< start value (SI)
-  double value = 0;         ///< fitted value (SI)
+  std::string key;                   ///< "slide.k_c1", or an extra variable's name
+  double start = 0;                  ///< start value (SI)
+  double value = 0;                  ///< fitted value (SI)
   std::optional<double> lo95, hi95;  ///< 95 % interval; empty when the data do not bound it
   double lower = 0, upper = 0;       ///< search bounds (SI)
-  bool log_space = true;    ///< fitted as ln(value)
-  bool at_bound = false;    ///< ended on a search bound
+  bool log_space = true;             ///< fitted as ln(value)
+  bool at_bound = false;             ///< ended on a search bound
 };
 
 struct ChannelFit {
   std::string channel;
-  double nrmse = 0;          ///< RMS of the residuals in sigma units
+  double nrmse = 0;  ///< RMS of the residuals in sigma units
   std::size_t samples = 0;
-  double sigma = 0;          ///< SI (for a pooled entry: 0)
-  bool sigma_given = true;   ///< false: 1 % of the channel's range (default)
+  double sigma = 0;         ///< SI (for a pooled entry: 0)
+  bool sigma_given = true;  ///< false: 1 % of the channel's range (default)
 };
 
 struct FileFit {
   std::string name;
-  double nrmse = 0;                  ///< over all its channels
-  std::vector<ChannelFit> channels;  ///< in the file's column order
+  double nrmse = 0;                                     ///< over all its channels
+  std::vector<ChannelFit> channels;                     ///< in the file's column order
   std::optional<double> time_offset, time_offset_ci95;  ///< s, when fitted (half width)
   /// The fitted model on a fine grid, for plots: t and one series per file channel.
   std::vector<double> model_t;
@@ -110,16 +110,16 @@ struct Direction {
 struct CalibrationResult {
   std::vector<FittedParam> params;
   std::vector<FileFit> files;
-  std::vector<ChannelFit> channels;      ///< pooled over files, in canonical channel order
-  double nrmse = 0;                      ///< over everything
-  std::vector<double> singular_values;   ///< of the scaled Jacobian, descending
+  std::vector<ChannelFit> channels;     ///< pooled over files, in canonical channel order
+  double nrmse = 0;                     ///< over everything
+  std::vector<double> singular_values;  ///< of the scaled Jacobian, descending
   std::vector<Direction> unidentifiable;
   int iterations = 0, evaluations = 0, jacobians = 0;
-  double cost = 0, start_cost = 0;       ///< 0.5 sum r^2 in sigma units
+  double cost = 0, start_cost = 0;  ///< 0.5 sum r^2 in sigma units
   std::size_t residuals = 0;
   bool converged = false;
   std::string reason;
-  std::string solver;                    ///< "own" or "eigen"
+  std::string solver;  ///< "own" or "eigen"
   double wall_time_s = 0;
 };
 

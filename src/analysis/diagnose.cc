@@ -44,7 +44,9 @@ int phase_index(const model::Params& p, const model::EffectContext& c) {
 class WindowForce : public model::Effect {
  public:
   WindowForce(int coordinate, int phase, double value) : coordinate_(coordinate), phase_(phase), value_(value) {}
-  std::string name() const override { return "window:" + kCoordinates[coordinate_] + "@" + results::phase_names()[phase_]; }
+  std::string name() const override {
+    return "window:" + kCoordinates[coordinate_] + "@" + results::phase_names()[phase_];
+  }
   model::Vec4 force(const model::Params& p, const model::Vec4&, const model::Vec4&,
                     const model::EffectContext& c) const override {
     model::Vec4 f = model::Vec4::Zero();
@@ -133,8 +135,8 @@ std::vector<GapCell> gap_map(const std::vector<Experiment>& e, const std::vector
   std::vector<double> ss(cells.size(), 0.0);
   for (size_t f = 0; f < e.size(); ++f)
     for (size_t c = 0; c < e[f].data.channels.size(); ++c) {
-      const size_t row = static_cast<size_t>(
-          std::find(channels.begin(), channels.end(), e[f].data.channels[c]) - channels.begin());
+      const size_t row =
+          static_cast<size_t>(std::find(channels.begin(), channels.end(), e[f].data.channels[c]) - channels.begin());
       for (size_t i = 0; i < res[f].r[c].size(); ++i) {
         const size_t k = row * phases.size() + static_cast<size_t>(res[f].phase[i]);
         ss[k] += res[f].r[c][i] * res[f].r[c][i];
@@ -167,7 +169,8 @@ double sum_of_squares(const std::vector<FileResiduals>& res, size_t& n) {
 // ---------------------------------------------------------------------------------------
 // Features: the same scalar measured on the data and on the model's samples.
 // ---------------------------------------------------------------------------------------
-void add_features(const Experiment& e, const std::vector<std::vector<double>>& model, std::vector<FeatureResidual>& out) {
+void add_features(const Experiment& e, const std::vector<std::vector<double>>& model,
+                  std::vector<FeatureResidual>& out) {
   const auto& d = e.data;
   const auto sigma = noise_sigma(d);
   const double interval = e.config.params.interval;
@@ -219,7 +222,8 @@ std::vector<Experiment> with_config(const std::vector<Experiment>& e,
 }
 
 // The configuration with effect `name` switched on at its defaults (or the given values).
-config::Config with_effect(config::Config c, const std::string& name, const std::map<std::string, double>& values = {}) {
+config::Config with_effect(config::Config c, const std::string& name,
+                           const std::map<std::string, double>& values = {}) {
   const auto& spec = model::effect_spec(name);
   for (const auto& p : spec.params) {
     const config::Key* k = config::find_key("effects." + name, p.name);
@@ -239,7 +243,7 @@ std::vector<std::string> fitted_keys(const std::string& effect) {
 
 struct Score {
   double gap = 0;
-  std::size_t n = 0;  // residuals
+  std::size_t n = 0;                                     // residuals
   std::vector<std::vector<std::vector<double>>> values;  // [file][channel][sample]
   std::vector<double> offsets;
 };
@@ -406,9 +410,9 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.localization = out.gap_after;
   std::stable_sort(out.localization.begin(), out.localization.end(),
                    [](const GapCell& a, const GapCell& b) { return a.share > b.share; });
-  out.localization.erase(std::remove_if(out.localization.begin(), out.localization.end(),
-                                        [](const GapCell& c) { return c.n == 0; }),
-                         out.localization.end());
+  out.localization.erase(
+      std::remove_if(out.localization.begin(), out.localization.end(), [](const GapCell& c) { return c.n == 0; }),
+      out.localization.end());
   for (const auto& c : out.gap_after) out.max_z = std::max(out.max_z, c.z);
   for (size_t f = 0; f < fit.size(); ++f) add_features(recal[f], after[f].model, out.features);
   for (const auto& s : after.front().spans)
@@ -498,7 +502,8 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
       const size_t nc = cols.size();
       for (size_t j = nw; j < ncol; ++j) cols.push_back(j);
       Eigen::MatrixXd Jc(J.rows(), static_cast<Eigen::Index>(cols.size()));
-      for (size_t k = 0; k < cols.size(); ++k) Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
+      for (size_t k = 0; k < cols.size(); ++k)
+        Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
       Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jc, Eigen::ComputeThinU | Eigen::ComputeThinV);
       svd.setThreshold(1e-9);
       const Eigen::VectorXd x = -svd.solve(r0);
@@ -556,8 +561,9 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     }
     out.candidates.push_back(std::move(c));
   }
-  std::stable_sort(out.candidates.begin(), out.candidates.end(),
-                   [](const CandidateFit& a, const CandidateFit& b) { return a.screen_reduction > b.screen_reduction; });
+  std::stable_sort(out.candidates.begin(), out.candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
+    return a.screen_reduction > b.screen_reduction;
+  });
 
   // 6: refit the best screened candidates jointly with the calibration parameters; score them.
   // `starts`: the same experiments from different start points (multi-start); the fit of
@@ -607,8 +613,10 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     // bent them to mimic the effect, e.g. a stiffer, more damped backstop for a rail
     // friction: a basin the joint fit should also be tried outside of).
     const std::map<std::string, double> start = c.params;
-    const auto from_recal = with_config(recal, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
-    const auto from_nominal = with_config(fit, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+    const auto from_recal =
+        with_config(recal, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+    const auto from_nominal =
+        with_config(fit, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
     try {
       const auto r = refit(
           c, {from_recal, from_nominal}, co,
@@ -676,7 +684,8 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   }
 
   // Overlays of nominal, recalibrated and best candidate on the scoring files.
-  const CandidateFit* best = !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
+  const CandidateFit* best =
+      !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
   for (size_t f = 0; f < scoring.size(); ++f) {
     Overlay ov;
     ov.file = scoring[f].data.name;
@@ -737,21 +746,22 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
             out.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
           v.alternatives.push_back(out.candidates[i].effect);
       v.separating_experiment = separating_experiment(best->effect, rival->effect);
-      v.sentence = "The gap lies in " + v.where + "; " + human(best->effect) + " and " + human(rival->effect) +
-                   (reversed ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
-                                   number(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
-                             : " explain it about equally well (held-out shrink " + shrink_text + " and " +
-                                   number(100.0 * rival->heldout_shrink) + " %)") +
-                   "; " + v.separating_experiment + " would tell them apart.";
+      v.sentence =
+          "The gap lies in " + v.where + "; " + human(best->effect) + " and " + human(rival->effect) +
+          (reversed ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
+                          number(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
+                    : " explain it about equally well (held-out shrink " + shrink_text + " and " +
+                          number(100.0 * rival->heldout_shrink) + " %)") +
+          "; " + v.separating_experiment + " would tell them apart.";
     } else if (best->heldout_shrink >= T.attributed_shrink && best->at_bound.empty()) {
       v.status = "attributed";
       v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +
                    (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ".";
     } else {
       v.status = "partial";
-      v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) + " explains part of it: adding it shrinks the " +
-                   (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ", and " +
-                   number(best->heldout_gap) + " noise RMS remain" +
+      v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) +
+                   " explains part of it: adding it shrinks the " + (has_holdout ? "held-out" : "in-sample") +
+                   " gap by " + shrink_text + ", and " + number(best->heldout_gap) + " noise RMS remain" +
                    (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
     }
   }

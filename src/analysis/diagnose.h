@@ -56,10 +56,10 @@ struct DiagnoseOptions {
   /// The model of a configuration (nominal plus the configuration's own effects).
   std::function<model::Model(const config::Config&)> build_model;
   std::vector<std::string> candidates;  ///< library effects to consider (empty: all)
-  int refit = 8;                 ///< how many screened candidates are refitted
-  int max_iterations = 25;       ///< LM iterations of each fit
+  int refit = 8;                        ///< how many screened candidates are refitted
+  int max_iterations = 25;              ///< LM iterations of each fit
   double max_time_offset = 50e-6;
-  int threads = 0;               ///< <= 0: all cores
+  int threads = 0;  ///< <= 0: all cores
   Thresholds thresholds;
   std::function<void(const std::string&)> progress;  ///< stage messages (may be empty)
 };
@@ -67,19 +67,19 @@ struct DiagnoseOptions {
 /// One channel x phase cell of the gap map.
 struct GapCell {
   std::string channel, phase;
-  double share = 0;   ///< its share of the excess sum of squares (0..1)
-  double z = 0;       ///< (sum r^2 - n) / sqrt(2 n)
-  double nrmse = 0;   ///< RMS residual in noise units
+  double share = 0;  ///< its share of the excess sum of squares (0..1)
+  double z = 0;      ///< (sum r^2 - n) / sqrt(2 n)
+  double nrmse = 0;  ///< RMS residual in noise units
   std::size_t n = 0;
 };
 
 /// A scalar feature of the record, measured the same way on the data and on the model.
 struct FeatureResidual {
-  std::string name;      ///< "s_peak", "t_s_peak", "t_battery", "phi_max", "x_r_before_shot"
+  std::string name;  ///< "s_peak", "t_s_peak", "t_battery", "phi_max", "x_r_before_shot"
   std::string file;
-  std::string dim;       ///< "length", "time", "angle"
+  std::string dim;                           ///< "length", "time", "angle"
   double data = 0, model = 0, residual = 0;  ///< SI; residual = model - data
-  double sigma = 0;      ///< its resolution (SI): noise or sampling interval
+  double sigma = 0;                          ///< its resolution (SI): noise or sampling interval
 };
 
 /// The reconstructed extra generalized force on one coordinate in one phase.
@@ -93,17 +93,17 @@ struct ForceWindow {
 };
 
 struct CandidateFit {
-  std::string effect;        ///< library name, or "control:<coordinate>@<phase>"
-  std::map<std::string, double> params;  ///< fitted (SI), by parameter name
+  std::string effect;                                     ///< library name, or "control:<coordinate>@<phase>"
+  std::map<std::string, double> params;                   ///< fitted (SI), by parameter name
   std::map<std::string, std::pair<double, double>> ci95;  ///< where the data bound them
-  std::vector<std::string> at_bound;     ///< parameters ending on a search bound
+  std::vector<std::string> at_bound;                      ///< parameters ending on a search bound
   double screen_reduction = 0;  ///< share of the recalibrated cost the screen (effect alone) removes
   bool refitted = false;
-  double fit_gap = 0;           ///< gap on the fitting files after the joint refit
-  double heldout_gap = 0;       ///< gap on the scoring files (offsets refitted)
-  double heldout_shrink = 0;    ///< 1 - heldout_gap / the recalibrated nominal's
-  double delta_bic = 0;         ///< (chi2 + k ln n) minus the recalibrated nominal's (fitting files)
-  config::Config config;        ///< the refitted configuration (first fitting file's sets)
+  double fit_gap = 0;         ///< gap on the fitting files after the joint refit
+  double heldout_gap = 0;     ///< gap on the scoring files (offsets refitted)
+  double heldout_shrink = 0;  ///< 1 - heldout_gap / the recalibrated nominal's
+  double delta_bic = 0;       ///< (chi2 + k ln n) minus the recalibrated nominal's (fitting files)
+  config::Config config;      ///< the refitted configuration (first fitting file's sets)
   std::vector<std::vector<std::vector<double>>> heldout_values;  ///< [file][channel][sample] (overlays)
 };
 
@@ -111,40 +111,40 @@ struct CandidateFit {
 struct Overlay {
   std::string file;
   std::vector<std::string> channels;
-  std::vector<double> t;                      ///< data times
-  std::vector<std::vector<double>> data;      ///< per channel
+  std::vector<double> t;                                         ///< data times
+  std::vector<std::vector<double>> data;                         ///< per channel
   std::vector<std::vector<double>> nominal, recalibrated, best;  ///< per channel (best may be empty)
 };
 
 struct Verdict {
-  std::string status;        ///< attributed, ambiguous, partial, not_explained, no_gap
+  std::string status;  ///< attributed, ambiguous, partial, not_explained, no_gap
   std::optional<std::string> effect;
   std::vector<std::string> alternatives;
   std::map<std::string, double> params;
   std::map<std::string, std::pair<double, double>> ci95;
   std::optional<double> heldout_shrink;
-  std::string where;         ///< e.g. "counter-recoil, in s"
-  std::string sentence;      ///< the verdict in one sentence
+  std::string where;                  ///< e.g. "counter-recoil, in s"
+  std::string sentence;               ///< the verdict in one sentence
   std::string separating_experiment;  ///< for ambiguous: what would tell them apart
 };
 
 struct Diagnosis {
-  CalibrationResult calibration;          ///< nominal model, recalibrated on the fitting files
+  CalibrationResult calibration;  ///< nominal model, recalibrated on the fitting files
   std::vector<std::string> fit_files, scoring_files;
-  std::string scoring;                    ///< "holdout" or "in-sample (no --holdout files)"
-  double start_gap = 0;                   ///< nominal model before calibration (fitting files)
-  double recalibrated_gap = 0;            ///< after calibration (fitting files)
-  double nominal_heldout_gap = 0;         ///< start model on the scoring files
-  double recalibrated_heldout_gap = 0;    ///< recalibrated nominal on the scoring files
-  std::vector<std::string> channels;      ///< gap-map rows (canonical order, present channels)
+  std::string scoring;                         ///< "holdout" or "in-sample (no --holdout files)"
+  double start_gap = 0;                        ///< nominal model before calibration (fitting files)
+  double recalibrated_gap = 0;                 ///< after calibration (fitting files)
+  double nominal_heldout_gap = 0;              ///< start model on the scoring files
+  double recalibrated_heldout_gap = 0;         ///< recalibrated nominal on the scoring files
+  std::vector<std::string> channels;           ///< gap-map rows (canonical order, present channels)
   std::vector<GapCell> gap_before, gap_after;  ///< every cell, channel-major, phases in cycle order
-  std::vector<GapCell> localization;      ///< gap_after sorted by share, descending
-  double max_z = 0;                       ///< largest z of gap_after
+  std::vector<GapCell> localization;           ///< gap_after sorted by share, descending
+  double max_z = 0;                            ///< largest z of gap_after
   std::vector<FeatureResidual> features;
-  std::vector<ForceWindow> forces;        ///< coordinate-major, phases in cycle order
-  std::vector<CandidateFit> candidates;   ///< ranked: refitted by held-out gap, then screened
+  std::vector<ForceWindow> forces;       ///< coordinate-major, phases in cycle order
+  std::vector<CandidateFit> candidates;  ///< ranked: refitted by held-out gap, then screened
   CandidateFit control;
-  std::vector<Overlay> overlays;          ///< one per scoring file
+  std::vector<Overlay> overlays;                                               ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
   Verdict verdict;
   double wall_time_s = 0;

@@ -16,9 +16,7 @@ using Eigen::VectorXd;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-VectorXd clamp(const VectorXd& u, const LeastSquaresProblem& p) {
-  return u.cwiseMax(p.lower).cwiseMin(p.upper);
-}
+VectorXd clamp(const VectorXd& u, const LeastSquaresProblem& p) { return u.cwiseMax(p.lower).cwiseMin(p.upper); }
 
 // Common start: the clamped start point, its residuals and Jacobian.
 void start(const LeastSquaresProblem& p, const VectorXd& u0, LeastSquaresResult& res) {
@@ -171,19 +169,29 @@ struct EigenFunctor {
 
 const char* eigen_status(Eigen::LevenbergMarquardtSpace::Status s, bool* converged) {
   using namespace Eigen::LevenbergMarquardtSpace;
-  *converged = s == RelativeReductionTooSmall || s == RelativeErrorTooSmall ||
-               s == RelativeErrorAndReductionTooSmall || s == CosinusTooSmall;
+  *converged = s == RelativeReductionTooSmall || s == RelativeErrorTooSmall || s == RelativeErrorAndReductionTooSmall ||
+               s == CosinusTooSmall;
   switch (s) {
-    case RelativeReductionTooSmall: return "relative cost reduction below ftol";
-    case RelativeErrorTooSmall: return "step below xtol";
-    case RelativeErrorAndReductionTooSmall: return "relative cost reduction and step below tolerance";
-    case CosinusTooSmall: return "gradient orthogonal to the residuals (gtol)";
-    case TooManyFunctionEvaluation: return "evaluation limit reached";
-    case FtolTooSmall: return "ftol too small: no further reduction possible";
-    case XtolTooSmall: return "xtol too small: no further improvement possible";
-    case GtolTooSmall: return "gtol too small: no further improvement possible";
-    case UserAsked: return "the Jacobian cannot be evaluated";
-    default: return "improper input parameters";
+    case RelativeReductionTooSmall:
+      return "relative cost reduction below ftol";
+    case RelativeErrorTooSmall:
+      return "step below xtol";
+    case RelativeErrorAndReductionTooSmall:
+      return "relative cost reduction and step below tolerance";
+    case CosinusTooSmall:
+      return "gradient orthogonal to the residuals (gtol)";
+    case TooManyFunctionEvaluation:
+      return "evaluation limit reached";
+    case FtolTooSmall:
+      return "ftol too small: no further reduction possible";
+    case XtolTooSmall:
+      return "xtol too small: no further improvement possible";
+    case GtolTooSmall:
+      return "gtol too small: no further improvement possible";
+    case UserAsked:
+      return "the Jacobian cannot be evaluated";
+    default:
+      return "improper input parameters";
   }
 }
 
@@ -215,8 +223,7 @@ LeastSquaresResult eigen(const LeastSquaresProblem& p, const VectorXd& u0, const
 
 }  // namespace
 
-LeastSquaresResult least_squares(const LeastSquaresProblem& p, const VectorXd& u0,
-                                 const LeastSquaresOptions& o) {
+LeastSquaresResult least_squares(const LeastSquaresProblem& p, const VectorXd& u0, const LeastSquaresOptions& o) {
   return o.solver == Solver::Eigen ? eigen(p, u0, o) : own(p, u0, o);
 }
 

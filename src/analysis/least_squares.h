@@ -42,11 +42,11 @@ struct LeastSquaresResult {
   Eigen::MatrixXd J;     ///< Jacobian at u
   double cost = 0;       ///< 0.5 |r|^2 at u
   double start_cost = 0;
-  int iterations = 0;    ///< accepted steps
-  int evaluations = 0;   ///< residual evaluations (Jacobians not counted)
-  int jacobians = 0;     ///< Jacobian evaluations
+  int iterations = 0;   ///< accepted steps
+  int evaluations = 0;  ///< residual evaluations (Jacobians not counted)
+  int jacobians = 0;    ///< Jacobian evaluations
   bool converged = false;
-  std::string reason;    ///< why it stopped, e.g. "relative cost reduction below ftol = 1e-08"
+  std::string reason;  ///< why it stopped, e.g. "relative cost reduction below ftol = 1e-08"
 };
 
 /// Throws SimulationError if r or J cannot be evaluated at the (clamped) start point.

@@ -71,8 +71,8 @@ double channel_value(const model::Params& p, const sim::State& x, std::string_vi
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-Observation observe(const model::Model& m, const config::Measurement& d, double offset,
-                    const ObserveOptions& oo, sim::Options o) {
+Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                    sim::Options o) {
   const DataGrid g = data_grid(d.t);
   const bool exact = g.on_grid && oo.subdivisions <= 1 && oo.max_offset == 0.0;
   o.dt_out = exact ? g.step : std::min(g.step / std::max(1, oo.subdivisions), kMaxInterpolatedStep);
@@ -92,8 +92,7 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
   for (size_t i = 0; i < d.t.size(); ++i) {
     const sim::State x = state_at(samples, o.dt_out, d.t[i] + offset);
-    for (size_t c = 0; c < d.channels.size(); ++c)
-      obs.values[c][i] = channel_value(m.params, x, d.channels[c]);
+    for (size_t c = 0; c < d.channels.size(); ++c) obs.values[c][i] = channel_value(m.params, x, d.channels[c]);
   }
   return obs;
 }

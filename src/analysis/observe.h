@@ -34,9 +34,9 @@ struct Observation {
 /// Simulates `m` from t = 0 to past the last sample and samples d's channels at t_i + offset
 /// (s; the model is read `offset` later than the data's clock says). Before t = 0 the pistol
 /// rests in its initial state. A record longer than m's series (shots * interval) is taken
-/// to show the series continuing: the run fires shot k at k * interval up to the last sample. `o.dt_out` and `o.t_end` are chosen here; the rest of `o` is used.
-/// Throws SimulationError.
-Observation observe(const model::Model& m, const config::Measurement& d, double offset,
-                    const ObserveOptions& oo = {}, sim::Options o = {});
+/// to show the series continuing: the run fires shot k at k * interval up to the last sample. `o.dt_out` and `o.t_end`
+/// are chosen here; the rest of `o` is used. Throws SimulationError.
+Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo = {},
+                    sim::Options o = {});
 
 }  // namespace recoil::analysis

@@ -8,15 +8,10 @@
 #include "common/error.h"
 #include "config/schema.h"
 #include "sim/simulator.h"
+#include "common/text.h"
 
 namespace recoil::analysis {
 namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
-}
 
 model::Model build(const SweepOptions& o, const config::Config& c) {
   return o.build_model ? o.build_model(c) : model::Model{c.params, {}};
@@ -43,7 +38,8 @@ void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
 
 const config::Key& key_at(const std::string& path) {
   const size_t dot = path.rfind('.');
-  const config::Key* k = dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
+  const config::Key* k =
+      dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
   if (!k) throw InputError("unknown key '" + path + "'");
   return *k;
 }
@@ -52,14 +48,13 @@ const config::Key& key_at(const std::string& path) {
 
 SweepAxis parse_vary(const std::string& text) {
   const size_t eq = text.find('=');
-  if (eq == std::string::npos)
-    throw InputError("--vary " + text + ": expected section.key=V1,V2,...");
+  if (eq == std::string::npos) throw InputError("--vary " + text + ": expected section.key=V1,V2,...");
   SweepAxis a;
-  a.key = std::string(trim(std::string_view(text).substr(0, eq)));
+  a.key = std::string(text::trim(std::string_view(text).substr(0, eq)));
   const std::string_view list = std::string_view(text).substr(eq + 1);
   for (size_t start = 0;;) {
     const size_t end = list.find(',', start);
-    const std::string_view v = trim(list.substr(start, end - start));
+    const std::string_view v = text::trim(list.substr(start, end - start));
     if (v.empty()) throw InputError("--vary " + text + ": empty value in the list");
     a.values.emplace_back(v);
     if (end == std::string_view::npos) break;
@@ -102,8 +97,7 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
     for (const auto& key : out.keys) {
       const config::Key& k = key_at(key);
       const auto v = k.get(configs.back());
-      if (!v || !std::holds_alternative<double>(*v))
-        throw InputError("--vary " + key + ": not a numeric key");
+      if (!v || !std::holds_alternative<double>(*v)) throw InputError("--vary " + key + ": not a numeric key");
       p.values.push_back(std::get<double>(*v));
     }
   }
@@ -144,8 +138,8 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
   std::vector<const config::Key*> keys;
   for (const auto& k : config::schema())
     if (k.kind == config::Kind::Number &&
-        (k.section == "pistol" || k.section == "spring" || k.section == "slide" ||
-         k.section == "hand" || k.section == "breech" || k.section.starts_with("effects.")) &&
+        (k.section == "pistol" || k.section == "spring" || k.section == "slide" || k.section == "hand" ||
+         k.section == "breech" || k.section.starts_with("effects.")) &&
         k.get(c))  // an effect that is off has no value to perturb
       keys.push_back(&k);
 
@@ -165,7 +159,7 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
       if (v0 == 0.0) return;
       k.set(ci, config::Value{v});
       if (!k.rule.admits(v)) {
-        runs[i].failure = k.path() + " = " + config::format_number(v) + " " + k.rule.text();
+        runs[i].failure = k.path() + " = " + text::shortest(v) + " " + k.rule.text();
         return;
       }
       for (const auto& rule : config::cross_rules())
@@ -193,9 +187,12 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
     row.value = std::get<double>(*keys[j]->get(c));
     const Run& lo = runs[1 + 2 * j];
     const Run& hi = runs[2 + 2 * j];
-    if (row.value == 0.0) row.note = "nominal value is 0: no relative change";
-    else if (!lo.failure.empty()) row.note = "low setting: " + lo.failure;
-    else if (!hi.failure.empty()) row.note = "high setting: " + hi.failure;
+    if (row.value == 0.0)
+      row.note = "nominal value is 0: no relative change";
+    else if (!lo.failure.empty())
+      row.note = "low setting: " + lo.failure;
+    else if (!hi.failure.empty())
+      row.note = "high setting: " + hi.failure;
     for (size_t q = 0; q < out.metrics.size(); ++q) {
       std::optional<double> ml, mh;
       if (lo.metrics) ml = study_metric(*lo.metrics, out.metrics[q]);
@@ -203,8 +200,10 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
       row.low.push_back(ml);
       row.high.push_back(mh);
       const auto m0 = out.nominal[q];
-      if (ml && mh && m0 && *m0 != 0.0) row.s.push_back((*mh - *ml) / (*m0 * dlog));
-      else row.s.push_back(std::nullopt);
+      if (ml && mh && m0 && *m0 != 0.0)
+        row.s.push_back((*mh - *ml) / (*m0 * dlog));
+      else
+        row.s.push_back(std::nullopt);
     }
     out.rows.push_back(std::move(row));
   }

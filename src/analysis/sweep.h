@@ -34,50 +34,49 @@ using ConfigMaker = std::function<config::Config(const std::vector<std::string>&
 using ModelBuilder = std::function<model::Model(const config::Config&)>;
 
 struct SweepOptions {
-  int threads = 0;          ///< <= 0: all cores
-  double dt_trace = 5e-5;   ///< sampling of the stored phi and x_r traces (s)
+  int threads = 0;         ///< <= 0: all cores
+  double dt_trace = 5e-5;  ///< sampling of the stored phi and x_r traces (s)
   /// Called after each finished point with (done, total); calls are serialised.
   std::function<void(std::size_t, std::size_t)> progress;
-  ModelBuilder build_model; ///< the nominal model when empty
+  ModelBuilder build_model;  ///< the nominal model when empty
 };
 
 struct SweepPoint {
   std::vector<std::string> text;  ///< the varied values as given
   std::vector<double> values;     ///< the varied values, SI
   bool ok = false;
-  std::string reason;             ///< why the point failed ("" when ok)
+  std::string reason;  ///< why the point failed ("" when ok)
   results::RunMetrics metrics;
   std::vector<double> t, phi, x_r;  ///< traces for the overlay plots (SI)
 };
 
 struct SweepResult {
-  std::vector<std::string> keys;    ///< varied key paths
-  std::vector<SweepPoint> points;   ///< grid order: the last key varies fastest
-  int shots = 0;                    ///< shots simulated (all points)
+  std::vector<std::string> keys;   ///< varied key paths
+  std::vector<SweepPoint> points;  ///< grid order: the last key varies fastest
+  int shots = 0;                   ///< shots simulated (all points)
   double wall_time_s = 0;
   int threads = 1;
 };
 
 /// Runs every point of the grid. Validates every point before running any.
-SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_config,
-                  const SweepOptions& o = {});
+SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_config, const SweepOptions& o = {});
 
 /// Normalised sensitivities S = d ln(metric) / d ln(param), by central differences at
 /// param * (1 +- rel_step): S = (M+ - M-) / (M0 (ln(1 + h) - ln(1 - h))).
 struct SensitivityRow {
-  std::string key;                 ///< "hand.k_hx"
-  double value = 0;                ///< nominal value (SI)
-  std::vector<std::optional<double>> s;     ///< per metric; empty when undefined
+  std::string key;                               ///< "hand.k_hx"
+  double value = 0;                              ///< nominal value (SI)
+  std::vector<std::optional<double>> s;          ///< per metric; empty when undefined
   std::vector<std::optional<double>> low, high;  ///< metric at the low / high setting (SI)
-  std::string note;                ///< why some are undefined ("nominal value is 0", a failure)
+  std::string note;                              ///< why some are undefined ("nominal value is 0", a failure)
 };
 
 struct SensitivityResult {
-  std::vector<std::string> metrics;      ///< phi_max, x_r_max, F_h_max, t_battery, drift
+  std::vector<std::string> metrics;  ///< phi_max, x_r_max, F_h_max, t_battery, drift
   std::vector<std::optional<double>> nominal;
   double rel_step = 0.05;
-  int shots = 0;                         ///< shots per run (drift is over these)
-  std::vector<SensitivityRow> rows;      ///< every real-valued model parameter, schema order
+  int shots = 0;                     ///< shots per run (drift is over these)
+  std::vector<SensitivityRow> rows;  ///< every real-valued model parameter, schema order
   double wall_time_s = 0;
 };
 
@@ -90,7 +89,6 @@ std::optional<double> study_metric(const results::RunMetrics& m, const std::stri
 /// Sensitivities of `c` (run as configured: the drift needs several shots) to every
 /// real-valued parameter of the pistol, spring, slide, hand and breech sections.
 /// Throws SimulationError if the nominal run fails.
-SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o = {},
-                                double rel_step = 0.05);
+SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o = {}, double rel_step = 0.05);
 
 }  // namespace recoil::analysis

@@ -10,22 +10,17 @@
 #include "analysis/observe.h"
 #include "common/error.h"
 #include "common/units.h"
+#include "common/text.h"
 
 namespace recoil::analysis {
 namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-  return s;
-}
 
 std::vector<std::string_view> split(std::string_view s, char sep) {
   std::vector<std::string_view> out;
   size_t start = 0;
   while (true) {
     const size_t p = s.find(sep, start);
-    out.push_back(trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
+    out.push_back(text::trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
     if (p == std::string_view::npos) return out;
     start = p + 1;
   }
@@ -148,7 +143,7 @@ double default_sigma(std::string_view channel) {
 }
 
 const std::vector<std::string>& perturbed_keys() {
-  static const std::vector<std::string> keys{"k_c1", "b_c1", "b_c2", "k_hx", "k_hy",
+  static const std::vector<std::string> keys{"k_c1",   "b_c1", "b_c2", "k_hx",  "k_hy",
                                              "k_hphi", "b_hx", "b_hy", "b_hphi"};
   return keys;
 }
@@ -251,12 +246,13 @@ void parse_noise(std::string_view text, SensorModel& s) {
       s.relative = *v;
       continue;
     }
-    const std::string ch(trim(part.substr(0, eq)));
+    const std::string ch(text::trim(part.substr(0, eq)));
     const config::Channel* c = config::find_channel(ch);
-    if (!c) throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch + "' (channels: " + channel_list() + ")");
-    const auto v = units::to_si(trim(part.substr(eq + 1)), c->dim, &why);
-    if (!v || *v < 0.0)
-      throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
+    if (!c)
+      throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch + "' (channels: " + channel_list() +
+                       ")");
+    const auto v = units::to_si(text::trim(part.substr(eq + 1)), c->dim, &why);
+    if (!v || *v < 0.0) throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
     s.sigma[ch] = *v;
   }
 }
@@ -264,20 +260,21 @@ void parse_noise(std::string_view text, SensorModel& s) {
 TruthSetting parse_effect(std::string_view text) {
   TruthSetting t;
   const size_t colon = text.find(':');
-  t.name = std::string(trim(text.substr(0, colon)));
+  t.name = std::string(text::trim(text.substr(0, colon)));
   const TruthSpec& spec = truth_spec(t.name);  // throws on an unknown name
-  if (colon == std::string_view::npos || trim(text.substr(colon + 1)).empty()) return t;
+  if (colon == std::string_view::npos || text::trim(text.substr(colon + 1)).empty()) return t;
   for (const auto part : split(text.substr(colon + 1), ',')) {
     const size_t eq = part.find('=');
     if (eq == std::string_view::npos)
-      throw InputError("--effect " + std::string(text) + ": expected NAME:param=value,..., got '" + std::string(part) + "'");
-    const std::string key(trim(part.substr(0, eq)));
+      throw InputError("--effect " + std::string(text) + ": expected NAME:param=value,..., got '" + std::string(part) +
+                       "'");
+    const std::string key(text::trim(part.substr(0, eq)));
     auto it = std::find_if(spec.params.begin(), spec.params.end(), [&](const auto& p) { return p.name == key; });
     // An unknown name: make_truth_effect's message, with the nearest one.
     if (it == spec.params.end()) make_truth_effect({t.name, {{key, 0.0}}});
     const units::Dim dim = it->dim;
     std::string why;
-    const auto v = units::to_si(trim(part.substr(eq + 1)), dim, &why);
+    const auto v = units::to_si(text::trim(part.substr(eq + 1)), dim, &why);
     if (!v) throw InputError("--effect " + t.name + ": " + key + ": " + why);
     t.params[key] = *v;
   }

@@ -33,15 +33,15 @@
 namespace recoil::analysis {
 
 struct SensorModel {
-  double rate = 20000.0;    ///< sampling rate (Hz)
-  double duration = 0.5;    ///< samples at t = i / rate, i = 0 .. round(duration * rate) (s)
+  double rate = 20000.0;  ///< sampling rate (Hz)
+  double duration = 0.5;  ///< samples at t = i / rate, i = 0 .. round(duration * rate) (s)
   std::vector<std::string> channels{"phi", "x_r", "y_r", "s"};  ///< measurement channels
   /// Noise of channels not in `sigma`: this fraction of the channel's range (max - min of the
   /// noiseless signal); unset: default_sigma(channel).
   std::optional<double> relative;
   std::map<std::string, double> sigma;  ///< absolute noise per channel (SI); 0 = noiseless
-  double lag = 0.0;          ///< first-order sensor lag time constant (s); 0 = none
-  double time_offset = 0.0;  ///< trigger offset (s), see above
+  double lag = 0.0;                     ///< first-order sensor lag time constant (s); 0 = none
+  double time_offset = 0.0;             ///< trigger offset (s), see above
 };
 
 /// Default noise of a channel (SI): a high-speed camera with marker tracking and a load cell:
@@ -52,26 +52,26 @@ double default_sigma(std::string_view channel);
 const std::vector<std::string>& perturbed_keys();
 
 struct SynthSpec {
-  model::Params params;             ///< the experiment's nominal parameters (config with its sets)
-  std::vector<std::string> sets;    ///< the experiment's config overrides, written as "# set:"
+  model::Params params;               ///< the experiment's nominal parameters (config with its sets)
+  std::vector<std::string> sets;      ///< the experiment's config overrides, written as "# set:"
   std::vector<TruthSetting> effects;  ///< truth effects switched on
   SensorModel sensor;
-  double perturb = 0.0;      ///< each perturbed key is scaled by 1 + perturb * U(-1, 1)
-  std::uint64_t seed = 1;    ///< the random seed of the perturbations (and of the noise, unless noise_seed)
+  double perturb = 0.0;    ///< each perturbed key is scaled by 1 + perturb * U(-1, 1)
+  std::uint64_t seed = 1;  ///< the random seed of the perturbations (and of the noise, unless noise_seed)
   /// Seed of the noise alone: two experiments of one truth (same seed, same perturbed
   /// coefficients) with independent noise. Unset: the noise continues the seed's stream.
   std::optional<std::uint64_t> noise_seed;
-  double rtol = 1e-11;       ///< truth tolerance (rtol = atol)
-  int subdivisions = 10;     ///< truth output points per sampling interval (interpolation, lag)
+  double rtol = 1e-11;             ///< truth tolerance (rtol = atol)
+  int subdivisions = 10;           ///< truth output points per sampling interval (interpolation, lag)
   std::string name = "synth.csv";  ///< Measurement::name
 };
 
 struct SynthOutput {
-  config::Measurement measurement;  ///< the file's content (blind)
-  config::Measurement noiseless;    ///< the same samples without noise (tests, truth figures)
-  model::Params truth;              ///< the truth's parameters (perturbed, with rtol)
+  config::Measurement measurement;        ///< the file's content (blind)
+  config::Measurement noiseless;          ///< the same samples without noise (tests, truth figures)
+  model::Params truth;                    ///< the truth's parameters (perturbed, with rtol)
   std::map<std::string, double> factors;  ///< perturbation factor per key
-  std::vector<sim::Event> events;   ///< the truth run's events
+  std::vector<sim::Event> events;         ///< the truth run's events
 };
 
 /// Runs the truth and the sensor. Throws InputError (unknown effect or channel, bad sensor

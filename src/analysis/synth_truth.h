@@ -8,7 +8,8 @@
 //   spring_preload    -dF_0                                  -dF_0 (1 + beta s / 30 mm)  (preload with a rate change)
 //   hammer_cocking    logistic window [0, s_hc], tanh(v)     -F_hc sin^2(pi s / s_hc) on [0, s_hc], algebraic step in v
 //   feed_resistance   logistic window 5-20 mm                Tukey window s_a..s_b with cosine tapers, (1 + c_v |v|)
-//   gas_aftereffect   P_r (1 - e^(-u / 3 us)) exp(-u / tau_g) P_r u / (u + 4 us) (1 + u / ((n - 1) tau_g))^-n (power law,
+//   gas_aftereffect   P_r (1 - e^(-u / 3 us)) exp(-u / tau_g) P_r u / (u + 4 us) (1 + u / ((n - 1) tau_g))^-n (power
+//   law,
 //                                                            same impulse)
 //   hand_hardening    -k (x / x_0)^2 x                       -k |x / x_0|^p x, p = 1.5
 //   return_bounce     restitution e                          restitution e + a viscous front buffer (raised cosine over
@@ -36,17 +37,17 @@
 namespace recoil::analysis {
 
 struct TruthParamSpec {
-  std::string name;       ///< e.g. "F_f"
-  units::Dim dim;         ///< SI dimension
-  double default_value;   ///< SI
-  double lower, upper;    ///< admissible range (SI), closed
+  std::string name;      ///< e.g. "F_f"
+  units::Dim dim;        ///< SI dimension
+  double default_value;  ///< SI
+  double lower, upper;   ///< admissible range (SI), closed
   std::string meaning;
 };
 
 struct TruthSpec {
-  std::string name;     ///< a library name or an out-of-library one
-  bool in_library;      ///< true for the INTERFACE.md vocabulary
-  std::string form;     ///< one line: the truth's formula
+  std::string name;  ///< a library name or an out-of-library one
+  bool in_library;   ///< true for the INTERFACE.md vocabulary
+  std::string form;  ///< one line: the truth's formula
   std::vector<TruthParamSpec> params;
 };
 

@@ -20,8 +20,7 @@ Json params_json(const std::map<std::string, double>& params) {
 }
 
 // Every parameter of `params` with its interval, null where the data do not bound it.
-Json ci_json(const std::map<std::string, double>& params,
-             const std::map<std::string, std::pair<double, double>>& ci) {
+Json ci_json(const std::map<std::string, double>& params, const std::map<std::string, std::pair<double, double>>& ci) {
   Json j = Json::object();
   for (const auto& [k, v] : params) {
     const auto it = ci.find(k);
@@ -47,8 +46,8 @@ Json candidate_json(const analysis::CandidateFit& c) {
 }
 
 Json cell_json(const analysis::GapCell& c) {
-  return {{"channel", c.channel}, {"phase", c.phase}, {"share", num(c.share)},
-          {"z", num(c.z)},         {"nrmse", num(c.nrmse)}, {"n", c.n}};
+  return {{"channel", c.channel}, {"phase", c.phase},      {"share", num(c.share)},
+          {"z", num(c.z)},        {"nrmse", num(c.nrmse)}, {"n", c.n}};
 }
 
 Json cells_json(const std::vector<analysis::GapCell>& cells) {
@@ -82,9 +81,11 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
     Json ch = Json::object(), sigma = Json::object();
     for (const auto& c : f.channels) {
       ch[c.channel] = results::number_or_null(c.nrmse);
-      sigma[c.channel] = {{"value", c.sigma}, {"source", c.sigma_given ? "file" : "default: 1 % of the channel's range"}};
+      sigma[c.channel] = {{"value", c.sigma},
+                          {"source", c.sigma_given ? "file" : "default: 1 % of the channel's range"}};
     }
-    Json file{{"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
+    Json file{
+        {"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
     file["time_offset"] = results::number_or_null(f.time_offset);
     file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
     files.push_back(file);
@@ -114,15 +115,16 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
 Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th, const Json& meta) {
   Json j;
   const auto& v = d.verdict;
-  j["verdict"] = {{"status", v.status},
-                  {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
-                  {"alternatives", v.alternatives},
-                  {"params", params_json(v.params)},
-                  {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
-                  {"ci95", ci_json(v.params, v.ci95)},
-                  {"where", v.where},
-                  {"sentence", v.sentence},
-                  {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
+  j["verdict"] = {
+      {"status", v.status},
+      {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
+      {"alternatives", v.alternatives},
+      {"params", params_json(v.params)},
+      {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
+      {"ci95", ci_json(v.params, v.ci95)},
+      {"where", v.where},
+      {"sentence", v.sentence},
+      {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
 
   // Sorted by share (descending) here too, whatever order the diagnosis gave.
   std::vector<analysis::GapCell> loc = d.localization;
@@ -148,23 +150,37 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   cal.erase("wall_time_s");
   j["calibration"] = cal;
 
-  j["gap_map"] = {{"channels", d.channels}, {"max_z", num(d.max_z)}, {"before", cells_json(d.gap_before)},
+  j["gap_map"] = {{"channels", d.channels},
+                  {"max_z", num(d.max_z)},
+                  {"before", cells_json(d.gap_before)},
                   {"after", cells_json(d.gap_after)}};
 
   Json features = Json::array();
   for (const auto& f : d.features)
-    features.push_back({{"name", f.name}, {"file", f.file}, {"dim", f.dim}, {"data", num(f.data)},
-                        {"model", num(f.model)}, {"residual", num(f.residual)}, {"sigma", num(f.sigma)}});
+    features.push_back({{"name", f.name},
+                        {"file", f.file},
+                        {"dim", f.dim},
+                        {"data", num(f.data)},
+                        {"model", num(f.model)},
+                        {"residual", num(f.residual)},
+                        {"sigma", num(f.sigma)}});
   j["features"] = features;
 
   Json forces = Json::array();
   for (const auto& f : d.forces)
-    forces.push_back({{"coordinate", f.coordinate}, {"phase", f.phase}, {"force", num(f.force)}, {"se", num(f.se)},
-                      {"duration", num(f.duration)}, {"impulse", num(f.impulse)}, {"t0", num(f.t0)}, {"t1", num(f.t1)}});
+    forces.push_back({{"coordinate", f.coordinate},
+                      {"phase", f.phase},
+                      {"force", num(f.force)},
+                      {"se", num(f.se)},
+                      {"duration", num(f.duration)},
+                      {"impulse", num(f.impulse)},
+                      {"t0", num(f.t0)},
+                      {"t1", num(f.t1)}});
   j["forces"] = forces;
 
   Json phases = Json::array();
-  for (const auto& [name, span] : d.phase_spans) phases.push_back({{"phase", name}, {"t0", num(span.first)}, {"t1", num(span.second)}});
+  for (const auto& [name, span] : d.phase_spans)
+    phases.push_back({{"phase", name}, {"t0", num(span.first)}, {"t1", num(span.second)}});
   j["phases"] = phases;
 
   j["thresholds"] = {{"no_gap", th.no_gap},

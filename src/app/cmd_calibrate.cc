@@ -11,14 +11,15 @@
 #include "analysis/calibrate.h"
 #include "app/analysis_json.h"
 #include "app/commands.h"
-#include "common/staged_dir.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/staged_dir.h"
 #include "config/schema.h"
 #include "config/toml_writer.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
+#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -57,22 +58,28 @@ plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analys
       if (c < 0) continue;
       const auto& ff = r.files[f];
       const std::string tag = e.size() > 1 ? ff.name + " " : "";
-      plot::Series measured{tag + "measured", thin(e[f].data.t, 400), thin(e[f].data.values[c], 400),
-                            plot::SeriesStyle::Markers, static_cast<int>(2 * f), 1.0, false};
+      plot::Series measured{tag + "measured",
+                            thin(e[f].data.t, 400),
+                            thin(e[f].data.values[c], 400),
+                            plot::SeriesStyle::Markers,
+                            static_cast<int>(2 * f),
+                            1.0,
+                            false};
       // The model line over the data's window only.
       std::vector<double> mt, mv;
       for (size_t i = 0; i < ff.model_t.size(); ++i)
         if (ff.model_t[i] >= e[f].data.t.front() && ff.model_t[i] <= e[f].data.t.back())
           mt.push_back(ff.model_t[i]), mv.push_back(ff.model_values[c][i]);
-      plot::Series model{tag + "model", thin(mt, 4000), thin(mv, 4000), plot::SeriesStyle::Line,
-                         static_cast<int>(2 * f + 1), 1.4, false};
+      plot::Series model{
+          tag + "model", thin(mt, 4000), thin(mv, 4000), plot::SeriesStyle::Line, static_cast<int>(2 * f + 1),
+          1.4,           false};
       panel.series.push_back(std::move(measured));
       panel.series.push_back(std::move(model));
       if (panel.markers.empty())
         for (double t : ff.bullet_exits)
           if (t >= e[f].data.t.front() && t <= e[f].data.t.back()) panel.markers.push_back({t, "bullet exit"});
       panel.title += (panel.title.empty() ? std::string(ch.name) + ": nrmse " : ", ") +
-                     config::format_number(std::round(ff.channels[c].nrmse * 100) / 100);
+                     text::shortest(std::round(ff.channels[c].nrmse * 100) / 100);
     }
     if (!panel.series.empty()) fig.panels.emplace_back(std::move(panel));
   }
@@ -104,7 +111,7 @@ int calibrate(const CalibrateArgs& a) {
     for (const auto& c : f.channels)
       if (!c.sigma_given)
         std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
-                     f.name.c_str(), c.channel.c_str(), config::format_number(c.sigma).c_str());
+                     f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
 
   // Outputs, whole or not at all; also for a fit that did not converge (the best point).
   files::StagedDirectory out(a.out_dir);
@@ -120,9 +127,9 @@ int calibrate(const CalibrateArgs& a) {
 
   if (!r.converged) {
     std::string best;
-    for (const auto& p : r.params) best += (best.empty() ? "" : ", ") + p.key + " = " + config::format_number(p.value);
+    for (const auto& p : r.params) best += (best.empty() ? "" : ", ") + p.key + " = " + text::shortest(p.value);
     std::fprintf(stderr, "recoil: calibration did not converge: %s; best point found (cost %s): %s; written to %s\n",
-                 r.reason.c_str(), config::format_number(r.cost).c_str(), best.c_str(), a.out_dir.c_str());
+                 r.reason.c_str(), text::shortest(r.cost).c_str(), best.c_str(), a.out_dir.c_str());
     return 3;
   }
   return 0;
@@ -133,9 +140,11 @@ int calibrate(const CalibrateArgs& a) {
 Command register_calibrate(CLI::App& cli, const std::string& command_line) {
   auto a = std::make_shared<CalibrateArgs>();
   a->command = command_line;
-  auto* sub = cli.add_subcommand("calibrate", "fit model parameters to measurement files (output error, Levenberg-Marquardt)");
+  auto* sub =
+      cli.add_subcommand("calibrate", "fit model parameters to measurement files (output error, Levenberg-Marquardt)");
   sub->add_option("config", a->config, "configuration TOML (the start point and everything not fitted)")->required();
-  sub->add_option("--data", a->data, "measurement file (CSV, see INTERFACE.md); repeat to fit several jointly")->required();
+  sub->add_option("--data", a->data, "measurement file (CSV, see INTERFACE.md); repeat to fit several jointly")
+      ->required();
   sub->add_option("--fit", a->fit,
                   "keys to fit, comma-separated (default: k_c1,b_c1,b_c2,k_hx,k_hy,k_hphi,b_hx,b_hy,b_hphi)");
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");

@@ -17,6 +17,7 @@
 #include "common/staged_dir.h"
 #include "config/schema.h"
 #include "model/effect_library.h"
+#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -75,7 +76,7 @@ int diagnose(const DiagnoseArgs& a) {
     for (const auto& c : f.channels)
       if (!c.sigma_given)
         std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
-                     f.name.c_str(), c.channel.c_str(), config::format_number(c.sigma).c_str());
+                     f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
 
   write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);
   // The answer on stdout: the verdict sentence and where the report is.

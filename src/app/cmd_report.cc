@@ -1,6 +1,6 @@
+#include <unistd.h>
 #include <chrono>
 #include <cstdio>
-#include <unistd.h>
 
 #include "app/commands.h"
 #include "app/pipeline.h"
@@ -15,7 +15,8 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
   };
   auto a = std::make_shared<Args>();
   auto* sub = cli.add_subcommand(
-      "report", "write the engineering report (HTML, PDF, summary.json, time series, plots, frames) of each configuration");
+      "report",
+      "write the engineering report (HTML, PDF, summary.json, time series, plots, frames) of each configuration");
   sub->add_option("configs", a->configs, "configuration TOML files (default: the embedded P-64)");
   sub->add_option("--set", a->sets, "override a key in every configuration: section.key=value (repeatable)");
   sub->add_option("-o,--output", a->out, "output directory; each report goes to <DIR>/<name>/ (default reports/out)");

@@ -11,13 +11,14 @@
 
 #include "analysis/sweep.h"
 #include "app/commands.h"
-#include "common/staged_dir.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/staged_dir.h"
 #include "config/schema.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
+#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -39,9 +40,7 @@ std::string csv_cell(const std::string& s) {
   return out + "\"";
 }
 
-std::string number_cell(std::optional<double> v) {
-  return v && std::isfinite(*v) ? config::format_number(*v) : "";
-}
+std::string number_cell(std::optional<double> v) { return v && std::isfinite(*v) ? text::shortest(*v) : ""; }
 
 // sweep.csv: varied values (SI), every metric of metric_table, drift, status, reason.
 std::string sweep_csv(const analysis::SweepResult& r) {
@@ -50,7 +49,7 @@ std::string sweep_csv(const analysis::SweepResult& r) {
   for (const auto& m : results::metric_table()) out += std::string(m.name) + ",";
   out += "drift,status,reason\n";
   for (const auto& p : r.points) {
-    for (double v : p.values) out += config::format_number(v) + ",";
+    for (double v : p.values) out += text::shortest(v) + ",";
     for (const auto& m : results::metric_table())
       out += (p.ok ? number_cell(results::metric_value(p.metrics.run, m.name)) : "") + ",";
     out += (p.ok ? number_cell(p.metrics.drift) : "") + ",";
@@ -114,18 +113,19 @@ Json sensitivity_json(const analysis::SensitivityResult& s) {
 // largest first.
 plot::Figure tornado_figure(const analysis::SensitivityResult& s) {
   plot::Figure fig;
-  fig.title = "Sensitivity: change of each metric for a " + config::format_number(100 * s.rel_step) +
+  fig.title = "Sensitivity: change of each metric for a " + text::shortest(100 * s.rel_step) +
               " % change of one parameter";
   for (size_t q = 0; q < s.metrics.size(); ++q) {
     plot::BarPanel panel;
     panel.title = s.metrics[q];
     panel.value = {"relative change", units::Dim::None, {}, {}};
-    panel.low_label = "-" + config::format_number(100 * s.rel_step) + " %";
-    panel.high_label = "+" + config::format_number(100 * s.rel_step) + " %";
+    panel.low_label = "-" + text::shortest(100 * s.rel_step) + " %";
+    panel.high_label = "+" + text::shortest(100 * s.rel_step) + " %";
     std::vector<const analysis::SensitivityRow*> rows;
     for (const auto& r : s.rows)
       if (r.s[q]) rows.push_back(&r);
-    std::stable_sort(rows.begin(), rows.end(), [&](auto* a, auto* b) { return std::abs(*a->s[q]) > std::abs(*b->s[q]); });
+    std::stable_sort(rows.begin(), rows.end(),
+                     [&](auto* a, auto* b) { return std::abs(*a->s[q]) > std::abs(*b->s[q]); });
     if (rows.size() > 10) rows.resize(10);
     const double m0 = *s.nominal[q];
     for (auto* r : rows) panel.rows.push_back({r->key, *r->low[q] / m0 - 1.0, *r->high[q] / m0 - 1.0});
@@ -139,8 +139,8 @@ plot::Figure tornado_figure(const analysis::SensitivityResult& s) {
 void progress_bar(size_t done, size_t total) {
   const int width = 30;
   const int filled = static_cast<int>(width * done / std::max<size_t>(1, total));
-  std::fprintf(stderr, "\rrecoil: sweep [%.*s%*s] %zu/%zu", filled, "##############################",
-               width - filled, "", done, total);
+  std::fprintf(stderr, "\rrecoil: sweep [%.*s%*s] %zu/%zu", filled, "##############################", width - filled,
+               "", done, total);
   if (done == total) std::fprintf(stderr, "\n");
 }
 
@@ -161,7 +161,7 @@ int sweep(const SweepArgs& a) {
 
   // Sensitivities over the report study's series, so that the drift is defined.
   const config::Config study = make_config({"series.shots=" + std::to_string(base.study.shots),
-                                            "series.interval=" + config::format_number(base.study.interval)});
+                                            "series.interval=" + text::shortest(base.study.interval)});
   analysis::SweepOptions so;
   so.threads = a.jobs;
   so.build_model = build_model;
@@ -182,8 +182,8 @@ int sweep(const SweepArgs& a) {
   size_t failed = 0;
   for (const auto& p : r.points) failed += p.ok ? 0 : 1;
   if (failed)
-    std::fprintf(stderr, "recoil: sweep: %zu of %zu points failed (see %s/sweep.csv)\n", failed,
-                 r.points.size(), a.out_dir.c_str());
+    std::fprintf(stderr, "recoil: sweep: %zu of %zu points failed (see %s/sweep.csv)\n", failed, r.points.size(),
+                 a.out_dir.c_str());
   return 0;
 }
 

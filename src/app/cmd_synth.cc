@@ -105,8 +105,7 @@ Command register_synth(CLI::App& cli, const std::string&) {
       ->check(CLI::Range(0.0, 0.99));
   sub->add_option("--time-offset", a->time_offset,
                   "trigger offset (s): the file's sample at t holds the truth at t + offset; default 0");
-  sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")
-      ->check(CLI::Range(1e-14, 1e-4));
+  sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")->check(CLI::Range(1e-14, 1e-4));
   sub->add_option("-o,--output", a->output, "the CSV file to write")->required();
   return {sub, [a] { return synth(*a); }};
 }

@@ -18,8 +18,8 @@ namespace {
 
 report::DiagnosisFile file_info(const analysis::Experiment& e, bool held_out) {
   const auto& m = e.data;
-  return {m.name, held_out, m.channels, m.t.size(), m.t.empty() ? 0.0 : m.t.front(),
-          m.t.empty() ? 0.0 : m.t.back(), m.sets};
+  return {m.name, held_out, m.channels, m.t.size(), m.t.empty() ? 0.0 : m.t.front(), m.t.empty() ? 0.0 : m.t.back(),
+          m.sets};
 }
 
 }  // namespace

@@ -35,20 +35,17 @@ void report_error(const char* kind, const std::string& what) {
 
 int main(int argc, char** argv) {
   using namespace recoil;
-  CLI::App cli{"recoil: simulates the recoil of a semi-automatic pistol (4-DOF planar model of\n"
-               "the P-64) and writes engineering reports of recoil, muzzle climb and hand loads."};
+  CLI::App cli{
+      "recoil: simulates the recoil of a semi-automatic pistol (4-DOF planar model of\n"
+      "the P-64) and writes engineering reports of recoil, muzzle climb and hand loads."};
   cli.set_version_flag("--version", std::string("recoil ") + RECOIL_VERSION);
   cli.require_subcommand(1);
   const std::string command = joined(argc, argv);
 
   // One line per command; each lives in src/app/cmd_<name>.cc.
   std::vector<app::Command> commands{
-      app::register_simulate(cli, command),
-      app::register_calibrate(cli, command),
-      app::register_sweep(cli, command),
-      app::register_report(cli, command),
-      app::register_synth(cli, command),
-      app::register_diagnose(cli, command),
+      app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
+      app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
   };
 
   try {

@@ -29,8 +29,7 @@ std::vector<std::string> split_list(const std::string& s) {
 }
 
 // Each file is its own experiment: the base configuration with the file's "# set:" lines.
-std::vector<analysis::Experiment> load_experiments(const std::string& config_path,
-                                                   const std::vector<std::string>& sets,
+std::vector<analysis::Experiment> load_experiments(const std::string& config_path, const std::vector<std::string>& sets,
                                                    const std::vector<std::string>& paths) {
   std::vector<analysis::Experiment> experiments;
   for (const auto& path : paths) {

@@ -28,8 +28,7 @@ std::vector<std::string> split_list(const std::string& s);
 /// One experiment per measurement file: the configuration at `config_path` with `sets`, then
 /// the file's own "# set:" lines (calibrate, diagnose). Throws InputError naming the file
 /// (and line) that is wrong.
-std::vector<analysis::Experiment> load_experiments(const std::string& config_path,
-                                                   const std::vector<std::string>& sets,
+std::vector<analysis::Experiment> load_experiments(const std::string& config_path, const std::vector<std::string>& sets,
                                                    const std::vector<std::string>& paths);
 
 /// One simulated configuration with its metrics.
@@ -69,12 +68,12 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
 /// What write_diagnosis writes about: the diagnosis and where it came from.
 struct DiagnosisRun {
   const analysis::Diagnosis* diagnosis = nullptr;
-  const config::Config* base = nullptr;  ///< the configuration as given (name, title, hash)
+  const config::Config* base = nullptr;                        ///< the configuration as given (name, title, hash)
   const std::vector<analysis::Experiment>* fit = nullptr;      ///< the fitting files
   const std::vector<analysis::Experiment>* holdout = nullptr;  ///< the held-out files (may be empty)
-  analysis::Thresholds thresholds;       ///< the decision thresholds used
-  std::string command;                   ///< the command line, for the record
-  std::string date;                      ///< YYYY-MM-DD, the report's title block only (not the JSON)
+  analysis::Thresholds thresholds;                             ///< the decision thresholds used
+  std::string command;                                         ///< the command line, for the record
+  std::string date;  ///< YYYY-MM-DD, the report's title block only (not the JSON)
 };
 
 /// Writes the diagnosis to `out_dir` (written aside, renamed into place): diagnosis.json,

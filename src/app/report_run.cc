@@ -9,12 +9,12 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/staged_dir.h"
 #include "render/gl/frames.h"
 #include "report/build.h"
 #include "report/format.h"
 #include "report/html.h"
 #include "report/pdf.h"
-#include "common/staged_dir.h"
 #include "results/output.h"
 #include "results/phases.h"
 
@@ -62,8 +62,8 @@ Frames plan_frames(const config::Config& c, const sim::Result& r) {
   }
   // Key frames: the initial pose, then each event of the first shot inside the window.
   f.key_poses.push_back(f.poses.front());
-  for (const char* type : {"bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
-                           "front_zone", "battery", "peak_climb"})
+  for (const char* type : {"bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release", "front_zone",
+                           "battery", "peak_climb"})
     for (const auto& e : r.events)
       if (e.shot == 0 && e.type == type && e.t >= t0 && e.t <= t1) {
         const auto& s = sample_at(r, e.t);
@@ -86,8 +86,8 @@ Frames plan_frames(const config::Config& c, const sim::Result& r) {
   return f;
 }
 
-report::Variant run_variant(const config::Config& c, const std::string& group, const std::string& label,
-                            double P_max, double k) {
+report::Variant run_variant(const config::Config& c, const std::string& group, const std::string& label, double P_max,
+                            double k) {
   config::Config v = c;
   v.params.P_max = P_max;
   v.params.k = k;
@@ -121,11 +121,11 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   const Run series = run(series_cfg, so);
   std::vector<report::Variant> variants;
   for (double f : c.study.P_max_scale)
-    variants.push_back(run_variant(c, "breech force", "P_max x" + report::format_number(f, 3),
-                                   c.params.P_max * f, c.params.k));
+    variants.push_back(
+        run_variant(c, "breech force", "P_max x" + report::format_number(f, 3), c.params.P_max * f, c.params.k));
   for (double k : c.study.k_values)
-    variants.push_back(run_variant(c, "recoil spring", "k = " + report::format_number(k, 4) + " N/m",
-                                   c.params.P_max, k));
+    variants.push_back(
+        run_variant(c, "recoil spring", "k = " + report::format_number(k, 4) + " N/m", c.params.P_max, k));
 
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -153,7 +153,8 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
       scene::FrameOptions tile = fo;
       tile.width = 640;
       tile.height = 360;
-      gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(), 3);
+      gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
+                              3);
       sheet_written.set_value();
     } catch (...) {
       sheet_written.set_exception(std::current_exception());

@@ -25,8 +25,8 @@ StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
   staging_ = buf.data();
   // mkdtemp makes it private (0700); the result is an ordinary directory.
   using fs::perms;
-  fs::permissions(staging_, perms::owner_all | perms::group_read | perms::group_exec |
-                                perms::others_read | perms::others_exec, ec);
+  fs::permissions(
+      staging_, perms::owner_all | perms::group_read | perms::group_exec | perms::others_read | perms::others_exec, ec);
 }
 
 StagedDirectory::~StagedDirectory() {

@@ -1,4 +1,5 @@
 #include "common/units.h"
+#include "common/text.h"
 
 #include <array>
 #include <cctype>
@@ -19,31 +20,55 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Every unit an input string may carry. The first entry of a dimension is its SI unit.
 constexpr std::array kInputUnits{
-    InputUnit{"-", Dim::None, 1.0},          InputUnit{"%", Dim::None, 0.01},
-    InputUnit{"m", Dim::Length, 1.0},        InputUnit{"mm", Dim::Length, 1e-3},
-    InputUnit{"cm", Dim::Length, 1e-2},      InputUnit{"um", Dim::Length, 1e-6},
-    InputUnit{"in", Dim::Length, 0.0254},    InputUnit{"kg", Dim::Mass, 1.0},
-    InputUnit{"g", Dim::Mass, 1e-3},         InputUnit{"s", Dim::Time, 1.0},
-    InputUnit{"ms", Dim::Time, 1e-3},        InputUnit{"us", Dim::Time, 1e-6},
-    InputUnit{"rad", Dim::Angle, 1.0},       InputUnit{"deg", Dim::Angle, kDeg},
-    InputUnit{"mrad", Dim::Angle, 1e-3},     InputUnit{"N", Dim::Force, 1.0},
-    InputUnit{"kN", Dim::Force, 1e3},        InputUnit{"N m", Dim::Torque, 1.0},
-    InputUnit{"Nm", Dim::Torque, 1.0},       InputUnit{"N mm", Dim::Torque, 1e-3},
-    InputUnit{"N/m", Dim::Stiffness, 1.0},   InputUnit{"N/mm", Dim::Stiffness, 1e3},
-    InputUnit{"kN/m", Dim::Stiffness, 1e3},  InputUnit{"MN/m", Dim::Stiffness, 1e6},
-    InputUnit{"N s/m", Dim::Damping, 1.0},   InputUnit{"Ns/m", Dim::Damping, 1.0},
-    InputUnit{"N m/rad", Dim::RotStiffness, 1.0}, InputUnit{"Nm/rad", Dim::RotStiffness, 1.0},
+    InputUnit{"-", Dim::None, 1.0},
+    InputUnit{"%", Dim::None, 0.01},
+    InputUnit{"m", Dim::Length, 1.0},
+    InputUnit{"mm", Dim::Length, 1e-3},
+    InputUnit{"cm", Dim::Length, 1e-2},
+    InputUnit{"um", Dim::Length, 1e-6},
+    InputUnit{"in", Dim::Length, 0.0254},
+    InputUnit{"kg", Dim::Mass, 1.0},
+    InputUnit{"g", Dim::Mass, 1e-3},
+    InputUnit{"s", Dim::Time, 1.0},
+    InputUnit{"ms", Dim::Time, 1e-3},
+    InputUnit{"us", Dim::Time, 1e-6},
+    InputUnit{"rad", Dim::Angle, 1.0},
+    InputUnit{"deg", Dim::Angle, kDeg},
+    InputUnit{"mrad", Dim::Angle, 1e-3},
+    InputUnit{"N", Dim::Force, 1.0},
+    InputUnit{"kN", Dim::Force, 1e3},
+    InputUnit{"N m", Dim::Torque, 1.0},
+    InputUnit{"Nm", Dim::Torque, 1.0},
+    InputUnit{"N mm", Dim::Torque, 1e-3},
+    InputUnit{"N/m", Dim::Stiffness, 1.0},
+    InputUnit{"N/mm", Dim::Stiffness, 1e3},
+    InputUnit{"kN/m", Dim::Stiffness, 1e3},
+    InputUnit{"MN/m", Dim::Stiffness, 1e6},
+    InputUnit{"N s/m", Dim::Damping, 1.0},
+    InputUnit{"Ns/m", Dim::Damping, 1.0},
+    InputUnit{"N m/rad", Dim::RotStiffness, 1.0},
+    InputUnit{"Nm/rad", Dim::RotStiffness, 1.0},
     InputUnit{"N m/deg", Dim::RotStiffness, 1.0 / kDeg},
-    InputUnit{"N m s/rad", Dim::RotDamping, 1.0}, InputUnit{"Nms/rad", Dim::RotDamping, 1.0},
-    InputUnit{"kg m^2", Dim::Inertia, 1.0},  InputUnit{"kg m2", Dim::Inertia, 1.0},
-    InputUnit{"g cm^2", Dim::Inertia, 1e-7}, InputUnit{"m/s", Dim::Velocity, 1.0},
-    InputUnit{"mm/s", Dim::Velocity, 1e-3},  InputUnit{"rad/s", Dim::AngVelocity, 1.0},
-    InputUnit{"deg/s", Dim::AngVelocity, kDeg}, InputUnit{"m/s^2", Dim::Acceleration, 1.0},
-    InputUnit{"J", Dim::Energy, 1.0},        InputUnit{"N s", Dim::Impulse, 1.0},
-    InputUnit{"Ns", Dim::Impulse, 1.0},      InputUnit{"W", Dim::Power, 1.0},
-    InputUnit{"Pa", Dim::Pressure, 1.0},     InputUnit{"kPa", Dim::Pressure, 1e3},
-    InputUnit{"MPa", Dim::Pressure, 1e6},    InputUnit{"bar", Dim::Pressure, 1e5},
-    InputUnit{"Hz", Dim::Frequency, 1.0},    InputUnit{"kHz", Dim::Frequency, 1e3},
+    InputUnit{"N m s/rad", Dim::RotDamping, 1.0},
+    InputUnit{"Nms/rad", Dim::RotDamping, 1.0},
+    InputUnit{"kg m^2", Dim::Inertia, 1.0},
+    InputUnit{"kg m2", Dim::Inertia, 1.0},
+    InputUnit{"g cm^2", Dim::Inertia, 1e-7},
+    InputUnit{"m/s", Dim::Velocity, 1.0},
+    InputUnit{"mm/s", Dim::Velocity, 1e-3},
+    InputUnit{"rad/s", Dim::AngVelocity, 1.0},
+    InputUnit{"deg/s", Dim::AngVelocity, kDeg},
+    InputUnit{"m/s^2", Dim::Acceleration, 1.0},
+    InputUnit{"J", Dim::Energy, 1.0},
+    InputUnit{"N s", Dim::Impulse, 1.0},
+    InputUnit{"Ns", Dim::Impulse, 1.0},
+    InputUnit{"W", Dim::Power, 1.0},
+    InputUnit{"Pa", Dim::Pressure, 1.0},
+    InputUnit{"kPa", Dim::Pressure, 1e3},
+    InputUnit{"MPa", Dim::Pressure, 1e6},
+    InputUnit{"bar", Dim::Pressure, 1e5},
+    InputUnit{"Hz", Dim::Frequency, 1.0},
+    InputUnit{"kHz", Dim::Frequency, 1e3},
 };
 
 // Display units: what a reader of a recoil report expects to see.
@@ -70,15 +95,9 @@ constexpr std::array kDisplay{
     Display{Dim::Frequency, "Hz", 1.0},
 };
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-  return s;
-}
-
 // True if `text` is a number with no unit after it.
 bool is_bare_number(std::string_view text) {
-  text = trim(text);
+  text = text::trim(text);
   double value = 0.0;
   auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   return ec == std::errc() && ptr == text.data() + text.size();
@@ -93,7 +112,7 @@ std::string_view si_symbol(Dim d) {
 }
 
 std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
-  text = trim(text);
+  text = text::trim(text);
   double value = 0.0;
   const char* begin = text.data();
   const char* end = text.data() + text.size();
@@ -106,7 +125,7 @@ std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
     if (why) *why = "the number is not finite";
     return std::nullopt;
   }
-  std::string_view unit = trim(std::string_view(ptr, static_cast<size_t>(end - ptr)));
+  std::string_view unit = text::trim(std::string_view(ptr, static_cast<size_t>(end - ptr)));
   if (unit.empty()) return Parsed{value, Dim::None};
   for (const auto& u : kInputUnits)
     if (u.symbol == unit) return Parsed{value * u.to_si, u.dim};
@@ -120,8 +139,8 @@ std::optional<double> to_si(std::string_view text, Dim want, std::string* why) {
   // A bare number is SI; a unit (also "-" or "%") must be of the key's dimension.
   if (p->dim == want || is_bare_number(text)) return p->si;
   if (why)
-    *why = "unit of the wrong dimension: expected " + std::string(si_symbol(want)) +
-           " (or a unit of the same dimension)";
+    *why =
+        "unit of the wrong dimension: expected " + std::string(si_symbol(want)) + " (or a unit of the same dimension)";
   return std::nullopt;
 }
 

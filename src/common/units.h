@@ -10,26 +10,26 @@ namespace recoil::units {
 
 /// Physical dimension of a quantity (what a unit may convert).
 enum class Dim {
-  None,         // dimensionless (-)
-  Length,       // m
-  Mass,         // kg
-  Time,         // s
-  Angle,        // rad
-  Force,        // N
-  Torque,       // N m
-  Stiffness,    // N/m
-  Damping,      // N s/m
-  RotStiffness, // N m/rad
-  RotDamping,   // N m s/rad
-  Inertia,      // kg m^2
-  Velocity,     // m/s
-  AngVelocity,  // rad/s
-  Acceleration, // m/s^2
-  Energy,       // J
-  Impulse,      // N s
-  Power,        // W
-  Pressure,     // Pa
-  Frequency,    // Hz
+  None,          // dimensionless (-)
+  Length,        // m
+  Mass,          // kg
+  Time,          // s
+  Angle,         // rad
+  Force,         // N
+  Torque,        // N m
+  Stiffness,     // N/m
+  Damping,       // N s/m
+  RotStiffness,  // N m/rad
+  RotDamping,    // N m s/rad
+  Inertia,       // kg m^2
+  Velocity,      // m/s
+  AngVelocity,   // rad/s
+  Acceleration,  // m/s^2
+  Energy,        // J
+  Impulse,       // N s
+  Power,         // W
+  Pressure,      // Pa
+  Frequency,     // Hz
 };
 
 /// SI unit symbol of a dimension, e.g. "N/m".
@@ -37,8 +37,8 @@ std::string_view si_symbol(Dim d);
 
 /// A parsed input quantity.
 struct Parsed {
-  double si;   ///< value in SI
-  Dim dim;     ///< dimension of the unit that was given
+  double si;  ///< value in SI
+  Dim dim;    ///< dimension of the unit that was given
 };
 
 /// Parses "<number> <unit>" (e.g. "30 mm", "8.6 kN", "1.1e-4 s", "5 deg").

@@ -62,11 +62,10 @@ struct Config {
   std::string name;   ///< short identifier, used for the output directory
   std::string title;  ///< one-line human title
   model::Params params;
-  std::vector<Limit>
-      limits;  ///< in schema order (metric order of schema.cc), at most one per metric
+  std::vector<Limit> limits;  ///< in schema order (metric order of schema.cc), at most one per metric
   Study study;
   ReportSettings report;
-  std::vector<EffectSetting> effects;  ///< switched-on effects, in the order first given
+  std::vector<EffectSetting> effects;            ///< switched-on effects, in the order first given
   std::map<std::string, Provenance> provenance;  ///< per key path ("pistol.m_s", "name")
   std::string source_path;                       ///< the file as given; "" for the embedded default
   std::string source_text;                       ///< raw TOML text (for hashing in reports)

@@ -10,21 +10,16 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/text.h"
 
 namespace recoil::config {
 namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-  return s;
-}
 
 std::vector<std::string_view> split(std::string_view line, char sep) {
   std::vector<std::string_view> cells;
   for (size_t start = 0;;) {
     const size_t end = line.find(sep, start);
-    cells.push_back(trim(line.substr(start, end - start)));
+    cells.push_back(text::trim(line.substr(start, end - start)));
     if (end == std::string_view::npos) return cells;
     start = end + 1;
   }
@@ -82,7 +77,7 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name) {
     start = end + 1;
     ++line_no;
     if (line.ends_with('\r')) line.remove_suffix(1);
-    if (trim(line).empty()) continue;
+    if (text::trim(line).empty()) continue;
 
     // Leading comment (metadata) lines, then the header.
     if (csv.header_line == 0) {
@@ -106,12 +101,11 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name) {
     }
     std::vector<double> row;
     for (size_t c = 0; c < cells.size(); ++c) {
-      const std::string where = name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) +
-                                ": " + csv.header[c] + ": ";
+      const std::string where =
+          name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) + ": " + csv.header[c] + ": ";
       const auto v = parse_cell(cells[c]);
       if (!v)
-        csv.problems.push_back(
-            {line_no, where + "not a number, got \"" + std::string(cells[c]) + "\""});
+        csv.problems.push_back({line_no, where + "not a number, got \"" + std::string(cells[c]) + "\""});
       else if (!std::isfinite(*v))
         csv.problems.push_back({line_no, where + "must be finite, got " + std::string(cells[c])});
       else

@@ -10,6 +10,7 @@
 #include "common/units.h"
 #include "config/input_file.h"
 #include "config/schema.h"
+#include "common/text.h"
 
 namespace recoil::config {
 namespace {
@@ -22,7 +23,7 @@ std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\"";
 std::string describe(const toml::node& n) {
   if (auto s = n.as_string()) return in_quotes(s->get());
   if (auto i = n.as_integer()) return std::to_string(i->get());
-  if (auto f = n.as_floating_point()) return format_number(f->get());
+  if (auto f = n.as_floating_point()) return text::shortest(f->get());
   if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
   if (n.is_array()) return "an array";
   if (n.is_table()) return "a table";
@@ -33,17 +34,6 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : std::string(sep)) + s;
   return out;
-}
-
-// The candidate closest to `word`, if it is close enough to be a plausible typo.
-std::optional<std::string> nearest(std::string_view word,
-                                   const std::vector<std::string>& candidates) {
-  const int limit = std::max<int>(2, static_cast<int>(word.size()));
-  std::optional<std::string> best;
-  int best_d = limit + 1;
-  for (const auto& c : candidates)
-    if (const int d = typo_distance(word, c); d < best_d) best_d = d, best = c;
-  return best;
 }
 
 // True for a section with keys of its own (not "" and not a mere prefix such as "effects").
@@ -58,15 +48,15 @@ std::string section_label(const std::string& section) {
 
 // "unknown key 'm_x' in [pistol], did you mean 'm_s'?" and its variants.
 std::string unknown_key(const std::string& section, const std::string& name) {
-  std::string msg = section.empty() ? "unknown top-level key '" + name + "'"
-                                    : "unknown key '" + name + "' in [" + section + "]";
+  std::string msg =
+      section.empty() ? "unknown top-level key '" + name + "'" : "unknown key '" + name + "' in [" + section + "]";
   std::vector<std::string> homes, here;
   for (const auto& k : schema()) {
     if (k.name == name) homes.push_back(section_label(k.section));
     if (k.section == section) here.push_back(k.name);
   }
   if (!homes.empty()) return msg + "; '" + name + "' belongs in " + join(homes, " or ");
-  if (auto best = nearest(name, here)) return msg + ", did you mean '" + *best + "'?";
+  if (auto best = text::nearest(name, here)) return msg + ", did you mean '" + *best + "'?";
   if (here.empty()) return msg;
   return msg + " (valid keys: " + join(here, ", ") + ")";
 }
@@ -74,7 +64,7 @@ std::string unknown_key(const std::string& section, const std::string& name) {
 std::string unknown_section(const std::string& path) {
   const auto all = sections();
   std::string msg = "unknown section [" + path + "]";
-  if (auto best = nearest(path, all)) return msg + ", did you mean [" + *best + "]?";
+  if (auto best = text::nearest(path, all)) return msg + ", did you mean [" + *best + "]?";
   return msg + " (valid sections: " + join(all, ", ") + ")";
 }
 
@@ -102,8 +92,7 @@ std::optional<double> read_number(const Key& k, const toml::node& n, const std::
       return std::nullopt;
     }
     v = *si;
-    if (k.dim != units::Dim::None)
-      got += " (" + format_number(v) + " " + std::string(units::si_symbol(k.dim)) + ")";
+    if (k.dim != units::Dim::None) got += " (" + text::shortest(v) + " " + std::string(units::si_symbol(k.dim)) + ")";
   } else {
     problems.push_back(path + ": must be " + expected_number(k) + ", got " + got);
     return std::nullopt;
@@ -116,8 +105,7 @@ std::optional<double> read_number(const Key& k, const toml::node& n, const std::
 }
 
 // A node as the key's Value; every problem goes to `problems` as "path: rule, got value".
-std::optional<Value> read_value(const Key& k, const toml::node& n,
-                                std::vector<std::string>& problems) {
+std::optional<Value> read_value(const Key& k, const toml::node& n, std::vector<std::string>& problems) {
   const std::string path = k.path();
   switch (k.kind) {
     case Kind::Number:
@@ -131,8 +119,7 @@ std::optional<Value> read_value(const Key& k, const toml::node& n,
       return std::nullopt;
     case Kind::Choice: {
       const auto s = n.as_string();
-      if (s && std::find(k.choices.begin(), k.choices.end(), s->get()) != k.choices.end())
-        return Value{s->get()};
+      if (s && std::find(k.choices.begin(), k.choices.end(), s->get()) != k.choices.end()) return Value{s->get()};
       std::vector<std::string> options;
       for (const auto& c : k.choices) options.push_back(in_quotes(c));
       problems.push_back(path + ": must be one of " + join(options, ", ") + ", got " + describe(n));
@@ -141,16 +128,14 @@ std::optional<Value> read_value(const Key& k, const toml::node& n,
     case Kind::NumberList: {
       const auto arr = n.as_array();
       if (!arr || arr->empty()) {
-        problems.push_back(
-            path + ": must be a non-empty array of numbers" +
-            (k.dim == units::Dim::None ? "" : " (" + std::string(units::si_symbol(k.dim)) + ")") +
-            ", got " + (arr ? "[]" : describe(n)));
+        problems.push_back(path + ": must be a non-empty array of numbers" +
+                           (k.dim == units::Dim::None ? "" : " (" + std::string(units::si_symbol(k.dim)) + ")") +
+                           ", got " + (arr ? "[]" : describe(n)));
         return std::nullopt;
       }
       std::vector<double> out;
       for (size_t i = 0; i < arr->size(); ++i)
-        if (auto v = read_number(k, *arr->get(i), path + "[" + std::to_string(i) + "]", problems))
-          out.push_back(*v);
+        if (auto v = read_number(k, *arr->get(i), path + "[" + std::to_string(i) + "]", problems)) out.push_back(*v);
       if (out.size() != arr->size()) return std::nullopt;
       return Value{std::move(out)};
     }
@@ -178,8 +163,7 @@ model::BreechTable breech_table(std::string_view text, const std::string& name, 
   model::BreechTable table;
   if (csv.header_line != 0 && csv.header != std::vector<std::string>{"tau", "P_s", "Q"}) {
     problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
-                                             ": expected the header tau,P_s,Q, got \"" +
-                                             join(csv.header, ",") + "\""});
+                                             ": expected the header tau,P_s,Q, got \"" + join(csv.header, ",") + "\""});
     csv.rows.clear();
   }
   for (size_t i = 0; i < csv.rows.size(); ++i) {
@@ -187,18 +171,16 @@ model::BreechTable breech_table(std::string_view text, const std::string& name, 
     const int line = csv.row_lines[i];
     const std::string where = name + ":" + std::to_string(line) + ":1: tau: ";
     if (tau < 0.0)
-      problems.push_back({line, where + "must be >= 0, got " + format_number(tau)});
+      problems.push_back({line, where + "must be >= 0, got " + text::shortest(tau)});
     else if (!table.tau.empty() && tau <= table.tau.back())
-      problems.push_back({line, where + "must be > the previous tau (" +
-                                    format_number(table.tau.back()) + "), got " +
-                                    format_number(tau)});
+      problems.push_back({line, where + "must be > the previous tau (" + text::shortest(table.tau.back()) + "), got " +
+                                    text::shortest(tau)});
     table.tau.push_back(tau);
     table.P_s.push_back(csv.rows[i][1]);
     table.Q.push_back(csv.rows[i][2]);
   }
   if (problems.empty() && table.tau.size() < 2)
-    problems.push_back(
-        {0, name + ": needs at least 2 rows, got " + std::to_string(table.tau.size())});
+    problems.push_back({0, name + ": needs at least 2 rows, got " + std::to_string(table.tau.size())});
   add_in_line_order(std::move(problems), errors);
   return table;
 }
@@ -206,8 +188,7 @@ model::BreechTable breech_table(std::string_view text, const std::string& name, 
 // Applies one document and then --set overrides to a Config, collecting every problem.
 class Loader {
  public:
-  Loader(Config& config, std::string display_name)
-      : config_(config), display_(std::move(display_name)) {}
+  Loader(Config& config, std::string display_name) : config_(config), display_(std::move(display_name)) {}
 
   void document(std::string_view text, Origin origin) {
     toml::table root;
@@ -249,8 +230,7 @@ class Loader {
     for (const auto& rule : cross_rules()) {
       std::vector<std::string> keys = rule.others;
       keys.insert(keys.begin(), rule.key);
-      if (std::any_of(keys.begin(), keys.end(), [&](const auto& k) { return bad_.count(k) > 0; }))
-        continue;
+      if (std::any_of(keys.begin(), keys.end(), [&](const auto& k) { return bad_.count(k) > 0; })) continue;
       // A key that broke one rule is not reported again by the rules built on it.
       if (auto why = rule.check(config_)) {
         errors_.add(where_of(keys) + ": " + rule.key + ": " + *why);
@@ -261,14 +241,12 @@ class Loader {
   }
 
  private:
-  void walk(const toml::table& table, const std::string& section, Origin origin,
-            const fs::path& dir) {
+  void walk(const toml::table& table, const std::string& section, Origin origin, const fs::path& dir) {
     // In file order (toml++ keeps keys sorted), so errors read top to bottom.
     std::vector<std::pair<const toml::key*, const toml::node*>> entries;
     for (auto&& [key, node] : table) entries.emplace_back(&key, &node);
-    std::stable_sort(entries.begin(), entries.end(), [](const auto& x, const auto& y) {
-      return x.first->source().begin < y.first->source().begin;
-    });
+    std::stable_sort(entries.begin(), entries.end(),
+                     [](const auto& x, const auto& y) { return x.first->source().begin < y.first->source().begin; });
     for (const auto& [key_ptr, node_ptr] : entries) {
       const toml::key& key = *key_ptr;
       const toml::node& node = *node_ptr;
@@ -281,8 +259,7 @@ class Loader {
         if (auto sub = node.as_table())
           walk(*sub, path, origin, dir);
         else
-          errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " +
-                      describe(node));
+          errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " + describe(node));
       } else if (node.is_table() && !is_section(section)) {
         errors_.add(where + ": " + unknown_section(path));
       } else {
@@ -292,8 +269,7 @@ class Loader {
   }
 
   // Converts, checks and stores one value; records where it came from.
-  void apply(const Key& k, const toml::node& n, const std::string& where, Origin origin,
-             const fs::path& dir) {
+  void apply(const Key& k, const toml::node& n, const std::string& where, Origin origin, const fs::path& dir) {
     std::vector<std::string> problems;
     auto v = read_value(k, n, problems);
     if (!v) {
@@ -328,19 +304,16 @@ class Loader {
   // Where to report a rule over `keys`: the first one that was given, else the first one.
   std::string where_of(const std::vector<std::string>& keys) const {
     for (const auto& k : keys)
-      if (auto it = config_.provenance.find(k);
-          it != config_.provenance.end() && it->second.origin != Origin::Default)
+      if (auto it = config_.provenance.find(k); it != config_.provenance.end() && it->second.origin != Origin::Default)
         return it->second.where;
     const auto it = config_.provenance.find(keys.front());
-    return it != config_.provenance.end() && !it->second.where.empty() ? it->second.where
-                                                                       : display_;
+    return it != config_.provenance.end() && !it->second.where.empty() ? it->second.where : display_;
   }
 
   Config& config_;
   std::string display_;
   ErrorList errors_;
-  std::set<std::string>
-      bad_;  ///< keys whose value was rejected (their rules across keys are skipped)
+  std::set<std::string> bad_;  ///< keys whose value was rejected (their rules across keys are skipped)
 };
 
 // The embedded default, parsed once: the base of every configuration.
@@ -387,8 +360,7 @@ Config load_default(const std::vector<std::string>& sets) {
   return c;
 }
 
-Config load_from_string(std::string_view text, const std::string& display_name,
-                        const std::vector<std::string>& sets) {
+Config load_from_string(std::string_view text, const std::string& display_name, const std::vector<std::string>& sets) {
   Config c = embedded_base();
   c.name = c.title = fs::path(display_name).stem().string();
   c.provenance["name"] = c.provenance["title"] = Provenance{};

@@ -7,27 +7,12 @@
 #include "common/error.h"
 #include "config/input_file.h"
 #include "config/schema.h"
+#include "common/text.h"
 
 namespace recoil::config {
 namespace {
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-  return s;
-}
-
 std::string quoted(std::string_view s) { return "'" + std::string(s) + "'"; }
-
-// The closest of `candidates` to `word`, if it is close enough to be a plausible typo.
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-  const int limit = std::max<int>(2, static_cast<int>(word.size()));
-  int best = limit + 1;
-  std::string best_word;
-  for (const auto& c : candidates)
-    if (const int d = typo_distance(word, c); d < best) best = d, best_word = c;
-  return best <= limit ? ", did you mean " + quoted(best_word) + "?" : "";
-}
 
 std::vector<std::string> channel_names() {
   std::vector<std::string> out;
@@ -47,18 +32,17 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
   auto problem = [&](const std::string& text) { out.push_back({line_no, at + text}); };
   const size_t colon = body.find(':');
   if (colon == std::string_view::npos) {
-    problem("expected a metadata line '# key: value' (keys: set, sigma.<channel>, note), got " +
-            quoted(trim(body)));
+    problem("expected a metadata line '# key: value' (keys: set, sigma.<channel>, note), got " + quoted(text::trim(body)));
     return;
   }
-  const std::string_view key = trim(body.substr(0, colon));
-  const std::string_view value = trim(body.substr(colon + 1));
+  const std::string_view key = text::trim(body.substr(0, colon));
+  const std::string_view value = text::trim(body.substr(colon + 1));
   if (key == "note") {
     m.notes.emplace_back(value);
   } else if (key == "set") {
     // Only the key is checked here; its value is validated with the experiment's configuration.
     const size_t eq = value.find('=');
-    const std::string_view path = trim(value.substr(0, eq));
+    const std::string_view path = text::trim(value.substr(0, eq));
     const size_t dot = path.rfind('.');
     if (eq == std::string_view::npos || dot == std::string_view::npos) {
       problem("set: expected 'section.key=value', got " + quoted(value));
@@ -67,16 +51,16 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
     if (!find_key(path.substr(0, dot), path.substr(dot + 1))) {
       std::vector<std::string> keys;
       for (const auto& k : schema()) keys.push_back(k.path());
-      problem("set: unknown key " + quoted(path) + did_you_mean(path, keys));
+      problem("set: unknown key " + quoted(path) + text::did_you_mean(path, keys));
       return;
     }
-    m.sets.push_back(std::string(path) + "=" + std::string(trim(value.substr(eq + 1))));
+    m.sets.push_back(std::string(path) + "=" + std::string(text::trim(value.substr(eq + 1))));
     m.set_lines.push_back(line_no);
   } else if (key.starts_with("sigma.")) {
     const std::string_view name = key.substr(6);
     const Channel* c = find_channel(name);
     if (!c) {
-      problem("sigma: unknown channel " + quoted(name) + did_you_mean(name, channel_names()) +
+      problem("sigma: unknown channel " + quoted(name) + text::did_you_mean(name, channel_names()) +
               " (channels: " + known_channels().substr(3) + ")");
       return;
     }
@@ -91,8 +75,7 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
   } else {
     std::vector<std::string> keys{"set", "note"};
     for (const auto& c : measurement_channels()) keys.push_back("sigma." + std::string(c.name));
-    problem("unknown metadata key " + quoted(key) + did_you_mean(key, keys) +
-            " (keys: set, sigma.<channel>, note)");
+    problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) + " (keys: set, sigma.<channel>, note)");
   }
 }
 
@@ -135,7 +118,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
     start = end + 1;
     ++line_no;
     if (line.ends_with('\r')) line.remove_suffix(1);
-    if (trim(line).empty()) continue;
+    if (text::trim(line).empty()) continue;
     any_line = true;
     if (!line.starts_with('#')) break;
     read_metadata(line.substr(1), line_no, m, problems);
@@ -161,22 +144,20 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       m.channels.push_back(h);
       channel_col.push_back(static_cast<int>(c));
     } else {
-      problems.push_back({csv.header_line, at + "unknown channel " + quoted(h) +
-                                               did_you_mean(h, channel_names()) + " (known: " +
-                                               known_channels() + ")"});
+      problems.push_back({csv.header_line, at + "unknown channel " + quoted(h) + text::did_you_mean(h, channel_names()) +
+                                               " (known: " + known_channels() + ")"});
     }
   }
   if (csv.header_line > 0) {
     if (t_col < 0)
-      problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
-                                               ": no column 't' (time, s) in the header"});
+      problems.push_back(
+          {csv.header_line, name + ":" + std::to_string(csv.header_line) + ": no column 't' (time, s) in the header"});
     else if (m.channels.empty() && csv.header.size() == 1)
       problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
-                                               ": no measured channel besides 't' (known: " +
-                                               known_channels() + ")"});
+                                               ": no measured channel besides 't' (known: " + known_channels() + ")"});
     if (csv.rows.empty() && csv.problems.empty())
-      problems.push_back({csv.header_line, name + ": no data rows after the header (line " +
-                                               std::to_string(csv.header_line) + ")"});
+      problems.push_back(
+          {csv.header_line, name + ": no data rows after the header (line " + std::to_string(csv.header_line) + ")"});
   }
 
   // Rows: strictly increasing t.
@@ -186,10 +167,8 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       const double t = csv.rows[r][t_col];
       if (!m.t.empty() && !(t > m.t.back())) {
         problems.push_back({csv.row_lines[r], name + ":" + std::to_string(csv.row_lines[r]) + ":" +
-                                                  std::to_string(t_col + 1) +
-                                                  ": t: must be strictly increasing, got " +
-                                                  format_number(t) + " after " +
-                                                  format_number(m.t.back())});
+                                                  std::to_string(t_col + 1) + ": t: must be strictly increasing, got " +
+                                                  text::shortest(t) + " after " + text::shortest(m.t.back())});
         continue;
       }
       m.t.push_back(t);
@@ -215,13 +194,13 @@ std::string measurement_csv(const Measurement& m) {
   std::string out;
   for (const auto& n : m.notes) out += "# note: " + n + "\n";
   for (const auto& s : m.sets) out += "# set: " + s + "\n";
-  for (const auto& [channel, sigma] : m.sigma) out += "# sigma." + channel + ": " + format_number(sigma) + "\n";
+  for (const auto& [channel, sigma] : m.sigma) out += "# sigma." + channel + ": " + text::shortest(sigma) + "\n";
   out += "t";
   for (const auto& c : m.channels) out += "," + c;
   out += "\n";
   for (size_t i = 0; i < m.t.size(); ++i) {
-    out += format_number(m.t[i]);
-    for (const auto& column : m.values) out += "," + format_number(column[i]);
+    out += text::shortest(m.t[i]);
+    for (const auto& column : m.values) out += "," + text::shortest(column[i]);
     out += "\n";
   }
   return out;

@@ -35,15 +35,15 @@ const std::vector<Channel>& measurement_channels();
 const Channel* find_channel(std::string_view name);
 
 struct Measurement {
-  std::string name;                  ///< the file as given (used in messages and outputs)
-  std::vector<std::string> notes;    ///< "# note:" texts
-  std::vector<std::string> sets;     ///< "# set:" overrides, "section.key=value", in order
-  std::vector<int> set_lines;        ///< 1-based line of each set
-  std::map<std::string, double> sigma;  ///< "# sigma.<channel>:" values (SI), by channel
-  std::vector<std::string> channels;    ///< measured channels in file order (t excluded)
-  std::vector<double> t;                ///< sample times (s), strictly increasing
+  std::string name;                         ///< the file as given (used in messages and outputs)
+  std::vector<std::string> notes;           ///< "# note:" texts
+  std::vector<std::string> sets;            ///< "# set:" overrides, "section.key=value", in order
+  std::vector<int> set_lines;               ///< 1-based line of each set
+  std::map<std::string, double> sigma;      ///< "# sigma.<channel>:" values (SI), by channel
+  std::vector<std::string> channels;        ///< measured channels in file order (t excluded)
+  std::vector<double> t;                    ///< sample times (s), strictly increasing
   std::vector<std::vector<double>> values;  ///< values[c][i]: channel c at t[i] (SI)
-  std::vector<int> lines;               ///< 1-based line of each sample
+  std::vector<int> lines;                   ///< 1-based line of each sample
 
   /// Index of `channel` in channels, or -1.
   int column(std::string_view channel) const;

@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "model/effect_library.h"
+#include "common/text.h"
 
 namespace recoil::config {
 namespace {
@@ -42,8 +43,8 @@ constexpr Kind kind_of() {
 
 // A key stored in a plain member; its kind follows from the member's type.
 template <class Part, class T>
-Key row(std::string section, std::string name, Dim dim, Rule rule, std::string meaning,
-        std::string origin, T Part::*member) {
+Key row(std::string section, std::string name, Dim dim, Rule rule, std::string meaning, std::string origin,
+        T Part::*member) {
   Key k;
   k.section = std::move(section);
   k.symbol = k.name = std::move(name);
@@ -69,10 +70,8 @@ Key row(std::string section, std::string name, Dim dim, Rule rule, std::string m
 }
 
 template <class Part>
-Key text(std::string section, std::string name, std::string meaning, std::string origin,
-         std::string Part::*member) {
-  return row(std::move(section), std::move(name), Dim::None, finite(), std::move(meaning),
-             std::move(origin), member);
+Key text(std::string section, std::string name, std::string meaning, std::string origin, std::string Part::*member) {
+  return row(std::move(section), std::move(name), Dim::None, finite(), std::move(meaning), std::move(origin), member);
 }
 
 // [limits]: one optional key per summary.json metric, in this order.
@@ -85,8 +84,7 @@ constexpr std::array kMetrics{
     Metric{"phi_max", Dim::Angle, "peak climb above the pre-shot angle"},
     Metric{"x_r_max", Dim::Length, "peak rearward receiver travel from its pre-shot position"},
     Metric{"s_peak", Dim::Length, "largest slide travel"},
-    Metric{"v_backstop", Dim::Velocity,
-           "slide speed relative to the receiver at first backstop contact"},
+    Metric{"v_backstop", Dim::Velocity, "slide speed relative to the receiver at first backstop contact"},
     Metric{"t_battery", Dim::Time, "first shot: time from the shot to back in battery"},
     Metric{"F_h_max", Dim::Force, "largest horizontal hand force"},
     Metric{"F_v_max", Dim::Force, "largest vertical hand force"},
@@ -113,9 +111,8 @@ Key limit(const Metric& m) {
   // Replace an earlier value, else insert keeping metric order.
   k.set = [metric](Config& c, const Value& v) {
     const double value = std::get<double>(v);
-    auto it = std::find_if(c.limits.begin(), c.limits.end(), [&](const Limit& l) {
-      return metric_rank(l.metric) >= metric_rank(metric);
-    });
+    auto it = std::find_if(c.limits.begin(), c.limits.end(),
+                           [&](const Limit& l) { return metric_rank(l.metric) >= metric_rank(metric); });
     if (it != c.limits.end() && it->metric == metric)
       it->value = value;
     else
@@ -138,12 +135,10 @@ Key breech_model() {
   k.meaning = "breech force model: \"pulse\" (P_max, t_m, t_e, kappa_Q) or \"table\" (file)";
   k.default_origin = "the paper's pulse (MODEL.md)";
   k.set = [](Config& c, const Value& v) {
-    c.params.breech_model =
-        std::get<std::string>(v) == "table" ? model::BreechModel::Table : model::BreechModel::Pulse;
+    c.params.breech_model = std::get<std::string>(v) == "table" ? model::BreechModel::Table : model::BreechModel::Pulse;
   };
   k.get = [](const Config& c) -> std::optional<Value> {
-    return Value{
-        std::string(c.params.breech_model == model::BreechModel::Table ? "table" : "pulse")};
+    return Value{std::string(c.params.breech_model == model::BreechModel::Table ? "table" : "pulse")};
   };
   return k;
 }
@@ -153,8 +148,7 @@ Key breech_file() {
   k.section = "breech";
   k.symbol = k.name = "file";
   k.kind = Kind::Path;
-  k.meaning =
-      "CSV with columns tau,P_s,Q (s, N, N), relative to the configuration file; \"\" = none";
+  k.meaning = "CSV with columns tau,P_s,Q (s, N, N), relative to the configuration file; \"\" = none";
   k.default_origin = "none";
   k.set = [](Config& c, const Value& v) { c.params.table_file = std::get<std::string>(v); };
   k.get = [](const Config& c) -> std::optional<Value> { return Value{c.params.table_file}; };
@@ -171,14 +165,14 @@ Key effect_param(const model::EffectSpec& e, const model::EffectParamSpec& p) {
   k.dim = p.dim;
   k.rule = closed(p.lower, p.upper);
   k.meaning = p.meaning;
-  k.default_origin = "effect library default " + format_number(p.default_value) +
+  k.default_origin = "effect library default " + text::shortest(p.default_value) +
                      (p.dim == Dim::None ? "" : " " + std::string(units::si_symbol(p.dim))) +
                      " (the effect is off unless one of its parameters is given)";
   const std::string effect = e.name, param = p.name;
   const double fallback = p.default_value;
   k.set = [effect, param](Config& c, const Value& v) {
-    auto it = std::find_if(c.effects.begin(), c.effects.end(),
-                           [&](const EffectSetting& s) { return s.name == effect; });
+    auto it =
+        std::find_if(c.effects.begin(), c.effects.end(), [&](const EffectSetting& s) { return s.name == effect; });
     if (it == c.effects.end()) it = c.effects.insert(c.effects.end(), EffectSetting{effect, {}});
     it->params[param] = std::get<double>(v);
   };
@@ -196,8 +190,7 @@ Key effect_param(const model::EffectSpec& e, const model::EffectParamSpec& p) {
 std::vector<Key> make_schema() {
   const char* kEstimate = "estimate";
   std::vector<Key> keys{
-      text<Config>("", "name", "short identifier; names the output directory", "p64",
-                   &Config::name),
+      text<Config>("", "name", "short identifier; names the output directory", "p64", &Config::name),
       text<Config>("", "title", "one-line title of the configuration", "p64", &Config::title),
 
       row("pistol", "m_r", Dim::Mass, positive(), "receiver mass",
@@ -205,100 +198,83 @@ std::vector<Key> make_schema() {
           "(commonly quoted spec)",
           &Params::m_r),
       row("pistol", "m_s", Dim::Mass, positive(), "slide mass",
-          "estimate, 0.22-0.28 kg (Makarov PM student model 0.292 kg of 0.730 kg, scaled)",
-          &Params::m_s),
-      row("pistol", "J_r", Dim::Inertia, positive(),
-          "receiver moment of inertia about its mass centre",
+          "estimate, 0.22-0.28 kg (Makarov PM student model 0.292 kg of 0.730 kg, scaled)", &Params::m_s),
+      row("pistol", "J_r", Dim::Inertia, positive(), "receiver moment of inertia about its mass centre",
           "estimate, sum of parts about the receiver mass centre", &Params::J_r),
-      row("pistol", "J_s", Dim::Inertia, positive(),
-          "slide moment of inertia about its mass centre",
+      row("pistol", "J_s", Dim::Inertia, positive(), "slide moment of inertia about its mass centre",
           "estimate, slab 155 x 28 mm: m (L² + h²) / 12", &Params::J_s),
       row("pistol", "a", Dim::Length, finite(), "slide mass centre above the receiver mass centre",
           "bore ≈ 30 mm above the receiver mass centre, slide centre 5 mm above bore", &Params::a),
       row("pistol", "b", Dim::Length, finite(),
           "slide mass centre behind the receiver mass centre (signed, x is rearward)",
           "slide mass centre 15 mm ahead of the receiver mass centre", &Params::b),
-      row("pistol", "c", Dim::Length, finite(), "slide mass centre above the bore axis", kEstimate,
-          &Params::c),
+      row("pistol", "c", Dim::Length, finite(), "slide mass centre above the bore axis", kEstimate, &Params::c),
 
-      row("spring", "k", Dim::Stiffness, non_negative(), "recoil spring rate",
-          "estimate (500-3200 N/m)", &Params::k),
+      row("spring", "k", Dim::Stiffness, non_negative(), "recoil spring rate", "estimate (500-3200 N/m)", &Params::k),
       row("spring", "F_0", Dim::Force, non_negative(), "recoil spring preload in battery",
           "estimate (30-60 N); 0 reproduces the paper's model", &Params::F_0),
 
-      row("slide", "s_max", Dim::Length, positive(), "maximal slide travel",
-          "must exceed the 25 mm cartridge length", &Params::s_max),
+      row("slide", "s_max", Dim::Length, positive(), "maximal slide travel", "must exceed the 25 mm cartridge length",
+          &Params::s_max),
       row("slide", "e_1", Dim::Length, non_negative(),
-          "backstop Kelvin-Voigt element length (contact from s = s_max - e_1)", kEstimate,
-          &Params::e_1),
-      row("slide", "e_2", Dim::Length, non_negative(), "front damper zone length (0 <= s < e_2)",
-          kEstimate, &Params::e_2),
+          "backstop Kelvin-Voigt element length (contact from s = s_max - e_1)", kEstimate, &Params::e_1),
+      row("slide", "e_2", Dim::Length, non_negative(), "front damper zone length (0 <= s < e_2)", kEstimate,
+          &Params::e_2),
       row("slide", "k_c1", Dim::Stiffness, positive(), "backstop contact stiffness",
           "estimate (contact time ≈ 0.17 ms)", &Params::k_c1),
-      row("slide", "b_c1", Dim::Damping, non_negative(), "backstop contact damping",
-          "estimate (restitution ≈ 0.4)", &Params::b_c1),
+      row("slide", "b_c1", Dim::Damping, non_negative(), "backstop contact damping", "estimate (restitution ≈ 0.4)",
+          &Params::b_c1),
       row("slide", "b_c2", Dim::Damping, non_negative(), "front-zone damping",
           "estimate, small enough that the slide reaches s = 0", &Params::b_c2),
 
       row("hand", "k_hx", Dim::Stiffness, non_negative(), "hand stiffness, horizontal",
-          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)",
-          &Params::k_hx),
-      row("hand", "k_hy", Dim::Stiffness, positive(), "hand stiffness, vertical", kEstimate,
-          &Params::k_hy),
+          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::k_hx),
+      row("hand", "k_hy", Dim::Stiffness, positive(), "hand stiffness, vertical", kEstimate, &Params::k_hy),
       row("hand", "k_hphi", Dim::RotStiffness, non_negative(), "hand stiffness, angular",
           "climb damped out well within 0.25 s (paper, sec. 8)", &Params::k_hphi),
       row("hand", "b_hx", Dim::Damping, non_negative(), "hand damping, horizontal",
-          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)",
-          &Params::b_hx),
-      row("hand", "b_hy", Dim::Damping, non_negative(), "hand damping, vertical", kEstimate,
-          &Params::b_hy),
+          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::b_hx),
+      row("hand", "b_hy", Dim::Damping, non_negative(), "hand damping, vertical", kEstimate, &Params::b_hy),
       row("hand", "b_hphi", Dim::RotDamping, non_negative(), "hand damping, angular",
           "climb damped out well within 0.25 s (paper, sec. 8)", &Params::b_hphi),
 
       breech_model(),
       row("breech", "P_max", Dim::Force, non_negative(), "peak breech force",
           "≈ 128 MPa on a 9.2 mm bore; 9x18 limits are quoted at 140-166 MPa", &Params::P_max),
-      row("breech", "t_m", Dim::Time, positive(), "time of peak breech force after the shot",
-          kEstimate, &Params::t_m),
-      row("breech", "t_e", Dim::Time, positive(),
-          "bullet exit after the shot; the pulse ends there", "paper: ≈ 0.375 ms", &Params::t_e),
-      row("breech", "kappa_Q", Dim::None, half_open(0.0, 1.0),
-          "bore resistance Q as a fraction of P_s", "gives ≈ 1.93 N s to a 6.1 g bullet, ≈ 316 m/s",
-          &Params::kappa_Q),
+      row("breech", "t_m", Dim::Time, positive(), "time of peak breech force after the shot", kEstimate, &Params::t_m),
+      row("breech", "t_e", Dim::Time, positive(), "bullet exit after the shot; the pulse ends there",
+          "paper: ≈ 0.375 ms", &Params::t_e),
+      row("breech", "kappa_Q", Dim::None, half_open(0.0, 1.0), "bore resistance Q as a fraction of P_s",
+          "gives ≈ 1.93 N s to a 6.1 g bullet, ≈ 316 m/s", &Params::kappa_Q),
       breech_file(),
 
-      row("series", "shots", Dim::None, integer(1, 1000), "number of shots",
-          "1; the paper's series uses 4 shots", &Params::shots),
-      row("series", "interval", Dim::Time, positive(), "time between shots",
-          "the paper's series: 0.25 s apart", &Params::interval),
+      row("series", "shots", Dim::None, integer(1, 1000), "number of shots", "1; the paper's series uses 4 shots",
+          &Params::shots),
+      row("series", "interval", Dim::Time, positive(), "time between shots", "the paper's series: 0.25 s apart",
+          &Params::interval),
 
-      row("solver", "rtol", Dim::None, closed(1e-14, 1e-2), "relative tolerance",
-          "numerical choice", &Params::rtol),
+      row("solver", "rtol", Dim::None, closed(1e-14, 1e-2), "relative tolerance", "numerical choice", &Params::rtol),
       row("solver", "atol", Dim::None, closed(1e-16, 1e-2),
-          "absolute tolerance, as a fraction of each coordinate's scale", "numerical choice",
-          &Params::atol),
+          "absolute tolerance, as a fraction of each coordinate's scale", "numerical choice", &Params::atol),
   };
   for (const auto& m : kMetrics) keys.push_back(limit(m));
   const char* kStudy = "report design choice";
-  keys.push_back(row("study", "P_max_scale", Dim::None, positive(), "factors on breech.P_max",
-                     kStudy, &Study::P_max_scale));
-  keys.push_back(row("study", "k_values", Dim::Stiffness, non_negative(),
-                     "recoil spring rates tried", "spans the 500-3200 N/m estimate",
-                     &Study::k_values));
+  keys.push_back(
+      row("study", "P_max_scale", Dim::None, positive(), "factors on breech.P_max", kStudy, &Study::P_max_scale));
+  keys.push_back(row("study", "k_values", Dim::Stiffness, non_negative(), "recoil spring rates tried",
+                     "spans the 500-3200 N/m estimate", &Study::k_values));
   keys.push_back(row("study", "shots", Dim::None, integer(1, 1000), "shots per study run",
                      "the paper's series: 4 shots", &Study::shots));
-  keys.push_back(row("study", "interval", Dim::Time, positive(),
-                     "time between shots in a study run", "the paper's series: 0.25 s",
-                     &Study::interval));
-  keys.push_back(row("report", "frames", Dim::None, integer(1, 10000), "animation frames", kStudy,
-                     &ReportSettings::frames));
-  keys.push_back(row("report", "width", Dim::None, integer(16, 8192), "frame width (pixels)",
-                     kStudy, &ReportSettings::width));
-  keys.push_back(row("report", "height", Dim::None, integer(16, 8192), "frame height (pixels)",
-                     kStudy, &ReportSettings::height));
+  keys.push_back(row("study", "interval", Dim::Time, positive(), "time between shots in a study run",
+                     "the paper's series: 0.25 s", &Study::interval));
+  keys.push_back(
+      row("report", "frames", Dim::None, integer(1, 10000), "animation frames", kStudy, &ReportSettings::frames));
+  keys.push_back(
+      row("report", "width", Dim::None, integer(16, 8192), "frame width (pixels)", kStudy, &ReportSettings::width));
+  keys.push_back(
+      row("report", "height", Dim::None, integer(16, 8192), "frame height (pixels)", kStudy, &ReportSettings::height));
   keys.push_back(row("report", "t_start", Dim::Time, non_negative(),
-                     "slow-motion window start, time since the first shot", kStudy,
-                     &ReportSettings::t_start));
+                     "slow-motion window start, time since the first shot", kStudy, &ReportSettings::t_start));
   keys.push_back(row("report", "t_end", Dim::Time, positive(), "slow-motion window end",
                      "covers the firing cycle (back in battery ≈ 24 ms)", &ReportSettings::t_end));
   keys.push_back(row("report", "magnify", Dim::None, positive(),
@@ -319,58 +295,33 @@ double number(const Config& c, std::string_view path) {
 
 // `key` must lie strictly below (or above) a bound made of other keys, e.g.
 // "must be < slide.s_max (0.03), got 0.031".
-CrossRule bounded(std::string key, std::vector<std::string> others, bool below,
-                  std::string bound_text, std::function<double(const Config&)> bound) {
+CrossRule bounded(std::string key, std::vector<std::string> others, bool below, std::string bound_text,
+                  std::function<double(const Config&)> bound) {
   CrossRule r{key, std::move(others), nullptr};
   r.check = [key, below, bound_text, bound](const Config& c) -> std::optional<std::string> {
     const double v = number(c, key), b = bound(c);
     if (below ? v < b : v > b) return std::nullopt;
-    return std::string("must be ") + (below ? "< " : "> ") + bound_text + " (" + format_number(b) +
-           "), got " + format_number(v);
+    return std::string("must be ") + (below ? "< " : "> ") + bound_text + " (" + text::shortest(b) + "), got " +
+           text::shortest(v);
   };
   return r;
 }
 
 std::vector<CrossRule> make_cross_rules() {
   std::vector<CrossRule> rules{
-      bounded("slide.e_1", {"slide.s_max"}, true, "slide.s_max",
-              [](const Config& c) { return c.params.s_max; }),
+      bounded("slide.e_1", {"slide.s_max"}, true, "slide.s_max", [](const Config& c) { return c.params.s_max; }),
       bounded("slide.e_2", {"slide.s_max", "slide.e_1"}, true, "slide.s_max - slide.e_1",
               [](const Config& c) { return c.params.s_max - c.params.e_1; }),
-      bounded("breech.t_m", {"breech.t_e"}, true, "breech.t_e",
-              [](const Config& c) { return c.params.t_e; }),
+      bounded("breech.t_m", {"breech.t_e"}, true, "breech.t_e", [](const Config& c) { return c.params.t_e; }),
       bounded("report.t_end", {"report.t_start"}, false, "report.t_start",
               [](const Config& c) { return c.report.t_start; }),
   };
-  rules.push_back(CrossRule{
-      "breech.file", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
-        if (c.params.breech_model != model::BreechModel::Table || !c.params.table_file.empty())
-          return std::nullopt;
-        return std::string("must name a CSV file when breech.model = \"table\", got \"\"");
-      }});
+  rules.push_back(CrossRule{"breech.file", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
+                              if (c.params.breech_model != model::BreechModel::Table || !c.params.table_file.empty())
+                                return std::nullopt;
+                              return std::string("must name a CSV file when breech.model = \"table\", got \"\"");
+                            }});
   return rules;
-}
-
-char lower(char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); }
-
-bool keyboard_neighbours(char a, char b) {
-  static constexpr std::array<std::string_view, 4> kRows{"1234567890", "qwertyuiop", "asdfghjkl",
-                                                         "zxcvbnm"};
-  auto locate = [](char ch, int& r, int& col) {
-    for (r = 0; r < 4; ++r)
-      if (auto p = kRows[r].find(ch); p != std::string_view::npos) {
-        col = static_cast<int>(p);
-        return true;
-      }
-    return false;
-  };
-  int ra = 0, ca = 0, rb = 0, cb = 0;
-  if (!locate(lower(a), ra, ca) || !locate(lower(b), rb, cb)) return false;
-  if (ra == rb) return std::abs(ca - cb) == 1;
-  if (std::abs(ra - rb) != 1) return false;
-  // Staggered rows: a key touches the two keys above it at the same and the next column.
-  const int lower_col = ra > rb ? ca : cb, upper_col = ra > rb ? cb : ca;
-  return upper_col == lower_col || upper_col == lower_col + 1;
 }
 
 }  // namespace
@@ -386,10 +337,9 @@ std::string Rule::text() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
   const std::string what = integer ? "must be an integer" : "must be";
   if (has_lo && has_hi)
-    return what + " in " + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
-           (hi_open ? ")" : "]");
-  if (has_lo) return what + (lo_open ? " > " : " >= ") + format_number(lo);
-  if (has_hi) return what + (hi_open ? " < " : " <= ") + format_number(hi);
+    return what + " in " + (lo_open ? "(" : "[") + text::shortest(lo) + ", " + text::shortest(hi) + (hi_open ? ")" : "]");
+  if (has_lo) return what + (lo_open ? " > " : " >= ") + text::shortest(lo);
+  if (has_hi) return what + (hi_open ? " < " : " <= ") + text::shortest(hi);
   return integer ? what : "must be finite";
 }
 
@@ -416,45 +366,19 @@ const Key* find_key(std::string_view section, std::string_view name) {
 std::vector<std::string> sections() {
   std::vector<std::string> out;
   for (const auto& k : schema())
-    if (!k.section.empty() && std::find(out.begin(), out.end(), k.section) == out.end())
-      out.push_back(k.section);
+    if (!k.section.empty() && std::find(out.begin(), out.end(), k.section) == out.end()) out.push_back(k.section);
   return out;
 }
 
 bool is_section_or_prefix(std::string_view path) {
   for (const auto& s : sections())
-    if (s == path || (s.size() > path.size() && s.starts_with(path) && s[path.size()] == '.'))
-      return true;
+    if (s == path || (s.size() > path.size() && s.starts_with(path) && s[path.size()] == '.')) return true;
   return false;
 }
 
 const std::vector<CrossRule>& cross_rules() {
   static const std::vector<CrossRule> rules = make_cross_rules();
   return rules;
-}
-
-std::string format_number(double v) {
-  std::array<char, 32> buf{};
-  auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return ec == std::errc() ? std::string(buf.data(), end) : std::string("?");
-}
-
-int typo_distance(std::string_view a, std::string_view b) {
-  // Weighted Levenshtein over one rolling row.
-  std::vector<int> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = 2 * static_cast<int>(j);
-  for (size_t i = 1; i <= a.size(); ++i) {
-    int diagonal = row[0];
-    row[0] = 2 * static_cast<int>(i);
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const char x = a[i - 1], y = b[j - 1];
-      const int sub = x == y ? 0 : (lower(x) == lower(y) || keyboard_neighbours(x, y)) ? 1 : 2;
-      const int next = std::min({row[j] + 2, row[j - 1] + 2, diagonal + sub});
-      diagonal = row[j];
-      row[j] = next;
-    }
-  }
-  return row[b.size()];
 }
 
 }  // namespace recoil::config

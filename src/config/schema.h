@@ -56,12 +56,12 @@ struct Key {
   std::string section;  ///< "pistol", "effects.rail_friction"; "" for top-level keys
   std::string name;     ///< key inside the section, e.g. "k_hphi"
   Kind kind = Kind::Number;
-  units::Dim dim = units::Dim::None;  ///< for Number, Integer, NumberList
-  std::string symbol;                 ///< the paper's symbol, e.g. "k_hphi"
-  std::string meaning;                ///< e.g. "hand stiffness, angular"
-  std::string default_origin;         ///< where the default comes from (PARAMETERS.md, "origin")
-  Rule rule;                          ///< for Number, Integer and each NumberList element
-  std::vector<std::string> choices;   ///< for Choice
+  units::Dim dim = units::Dim::None;                       ///< for Number, Integer, NumberList
+  std::string symbol;                                      ///< the paper's symbol, e.g. "k_hphi"
+  std::string meaning;                                     ///< e.g. "hand stiffness, angular"
+  std::string default_origin;                              ///< where the default comes from (PARAMETERS.md, "origin")
+  Rule rule;                                               ///< for Number, Integer and each NumberList element
+  std::vector<std::string> choices;                        ///< for Choice
   std::function<void(Config&, const Value&)> set;          ///< stores a validated value
   std::function<std::optional<Value>(const Config&)> get;  ///< nullopt: not set (limits)
 
@@ -91,12 +91,5 @@ struct CrossRule {
 };
 
 const std::vector<CrossRule>& cross_rules();
-
-/// Shortest decimal text that reads back to the same double ("0.03", "1e-08", "8600").
-std::string format_number(double v);
-
-/// Edit distance for "did you mean": insert/delete/substitute cost 2, a case-only change
-/// or a neighbouring key on a QWERTY keyboard costs 1.
-int typo_distance(std::string_view a, std::string_view b);
 
 }  // namespace recoil::config

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "common/text.h"
 #include "config/schema.h"
 
 namespace recoil::config {
@@ -12,7 +13,7 @@ namespace {
 
 // A real number that reads back as a TOML float: "0.42", "1000.0", "1e-08".
 std::string toml_float(double v) {
-  std::string s = format_number(v);
+  std::string s = text::shortest(v);
   if (s.find_first_of(".en") == std::string::npos) s += ".0";
   return s;
 }
@@ -30,17 +31,15 @@ std::string toml_value(const Key& k, const Value& v) {
       return toml_string(std::get<std::string>(v));
     case Kind::Path: {
       const auto& path = std::get<std::string>(v);
-      return toml_string(
-          path.empty() ? path : std::filesystem::absolute(path).lexically_normal().string());
+      return toml_string(path.empty() ? path : std::filesystem::absolute(path).lexically_normal().string());
     }
     case Kind::Integer:
-      return format_number(std::get<double>(v));
+      return text::shortest(std::get<double>(v));
     case Kind::Number:
       return toml_float(std::get<double>(v));
     case Kind::NumberList: {
       std::string out = "[";
-      for (double x : std::get<std::vector<double>>(v))
-        out += (out.size() > 1 ? ", " : "") + toml_float(x);
+      for (double x : std::get<std::vector<double>>(v)) out += (out.size() > 1 ? ", " : "") + toml_float(x);
       return out + "]";
     }
   }
@@ -48,9 +47,7 @@ std::string toml_value(const Key& k, const Value& v) {
 }
 
 std::string unit_note(const Key& k) {
-  if (k.dim == units::Dim::None || k.kind == Kind::Text || k.kind == Kind::Choice ||
-      k.kind == Kind::Path)
-    return "";
+  if (k.dim == units::Dim::None || k.kind == Kind::Text || k.kind == Kind::Choice || k.kind == Kind::Path) return "";
   return " (" + std::string(units::si_symbol(k.dim)) + ")";
 }
 

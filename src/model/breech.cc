@@ -9,9 +9,7 @@
 namespace recoil::model {
 namespace {
 
-double pulse(const Params& p, double tau) {
-  return p.P_max * (tau / p.t_m) * std::exp(1.0 - tau / p.t_m);
-}
+double pulse(const Params& p, double tau) { return p.P_max * (tau / p.t_m) * std::exp(1.0 - tau / p.t_m); }
 
 BreechLoad table_load(const BreechTable& tb, double tau) {
   if (tb.tau.size() < 2 || tau < tb.tau.front() || tau > tb.tau.back()) return {};
@@ -49,8 +47,8 @@ double unlock_delay(const Params& p) {
   if (pulse(p, t_hi) <= p.F_0) return -1.0;
   auto f = [&](double tau) { return pulse(p, tau) - p.F_0; };
   std::uintmax_t iters = 100;
-  const auto r = boost::math::tools::toms748_solve(
-      f, 0.0, t_hi, -p.F_0, f(t_hi), boost::math::tools::eps_tolerance<double>(52), iters);
+  const auto r = boost::math::tools::toms748_solve(f, 0.0, t_hi, -p.F_0, f(t_hi),
+                                                   boost::math::tools::eps_tolerance<double>(52), iters);
   return 0.5 * (r.first + r.second);
 }
 

@@ -38,30 +38,28 @@ namespace {
 
 // b(q, q', t) with cos phi and sin phi given: force_vector and the accelerations share one
 // sincos per right-hand side.
-inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                            const Regions& r, const Vec4& extra, double c, double sn) {
+inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+                            const Vec4& extra, double c, double sn) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3];
   const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3];
   const double bs = p.b + s;
   const double net = f.P_s - f.Q;
   const double m = p.m_r + p.m_s;
   Vec4 b;
-  b[0] = -2.0 * p.m_s * bs * dphi * ds + p.m_s * p.g * (bs * c + p.a * sn) + (p.a - p.c) * net -
-         p.k_hphi * phi - p.b_hphi * dphi;
-  b[1] = 2.0 * p.m_s * dphi * ds * sn + p.m_s * (bs * c + p.a * sn) * dphi * dphi + net * c -
-         p.k_hx * x - p.b_hx * dx;
+  b[0] = -2.0 * p.m_s * bs * dphi * ds + p.m_s * p.g * (bs * c + p.a * sn) + (p.a - p.c) * net - p.k_hphi * phi -
+         p.b_hphi * dphi;
+  b[1] = 2.0 * p.m_s * dphi * ds * sn + p.m_s * (bs * c + p.a * sn) * dphi * dphi + net * c - p.k_hx * x - p.b_hx * dx;
   // Corrected Coriolis term: cos phi (the paper prints sin phi).
-  b[2] = 2.0 * p.m_s * dphi * ds * c + p.m_s * (p.a * c - bs * sn) * dphi * dphi - m * p.g -
-         net * sn - p.k_hy * y - p.b_hy * dy;
-  b[3] = contact_force(p, s, ds, r) + p.m_s * bs * dphi * dphi + p.m_s * p.g * sn -
-         (p.F_0 + p.k * s) + f.P_s;
+  b[2] = 2.0 * p.m_s * dphi * ds * c + p.m_s * (p.a * c - bs * sn) * dphi * dphi - m * p.g - net * sn - p.k_hy * y -
+         p.b_hy * dy;
+  b[3] = contact_force(p, s, ds, r) + p.m_s * bs * dphi * dphi + p.m_s * p.g * sn - (p.F_0 + p.k * s) + f.P_s;
   return b + extra;
 }
 
 }  // namespace
 
-Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                  const Regions& r, const Vec4& extra) {
+Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+                  const Vec4& extra) {
   return force_vector_cs(p, q, qd, f, r, extra, std::cos(q[0]), std::sin(q[0]));
 }
 
@@ -71,8 +69,8 @@ Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
 //   S = [[J + mu (a^2 + (b+s)^2), mu a], [mu a, mu]],  J = J_r + J_s,  mu = m_r m_s / m,
 // det S = mu (J + mu (b+s)^2) > 0. Exact algebra, no cancellation; the same solution as a
 // Cholesky solve of A q'' = b to rounding, at a fraction of its cost (it runs in every RHS call).
-Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                const Regions& r, const Vec4& extra) {
+Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+                const Vec4& extra) {
   const double c = std::cos(q[0]), sn = std::sin(q[0]);
   const Vec4 b = force_vector_cs(p, q, qd, f, r, extra, c, sn);
   const double bs = p.b + q[3];
@@ -93,8 +91,7 @@ Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad
   return a;
 }
 
-Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                  const Vec4& extra) {
+Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Vec4& extra) {
   Vec4 q0 = q, qd0 = qd;
   q0[3] = 0.0;
   qd0[3] = 0.0;
@@ -121,9 +118,7 @@ Vec3 lock_velocities(const Params& p, const Vec4& q, const Vec4& qd) {
   return A.topLeftCorner<3, 3>().llt().solve(momenta);
 }
 
-Vec4 generalized_momenta(const Params& p, const Vec4& q, const Vec4& qd) {
-  return mass_matrix(p, q) * qd;
-}
+Vec4 generalized_momenta(const Params& p, const Vec4& q, const Vec4& qd) { return mass_matrix(p, q) * qd; }
 
 Vec4 equilibrium(const Params& p) {
   Vec4 q = Vec4::Zero();
@@ -146,30 +141,25 @@ Vec4 equilibrium(const Params& p) {
 
 Eigen::Vector2d slide_position(const Params& p, const Vec4& q) {
   const double phi = q[0], bs = p.b + q[3];
-  return {q[1] + bs * std::cos(phi) + p.a * std::sin(phi),
-          q[2] - bs * std::sin(phi) + p.a * std::cos(phi)};
+  return {q[1] + bs * std::cos(phi) + p.a * std::sin(phi), q[2] - bs * std::sin(phi) + p.a * std::cos(phi)};
 }
 
 HandLoads hand_loads(const Params& p, const Vec4& q, const Vec4& qd) {
-  return {p.k_hx * q[1] + p.b_hx * qd[1], p.k_hy * q[2] + p.b_hy * qd[2],
-          p.k_hphi * q[0] + p.b_hphi * qd[0]};
+  return {p.k_hx * q[1] + p.b_hx * qd[1], p.k_hy * q[2] + p.b_hy * qd[2], p.k_hphi * q[0] + p.b_hphi * qd[0]};
 }
 
-double kinetic_energy(const Params& p, const Vec4& q, const Vec4& qd) {
-  return 0.5 * qd.dot(mass_matrix(p, q) * qd);
-}
+double kinetic_energy(const Params& p, const Vec4& q, const Vec4& qd) { return 0.5 * qd.dot(mass_matrix(p, q) * qd); }
 
 double potential_energy(const Params& p, const Vec4& q) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3];
   const double y_s = slide_position(p, q)[1];
   const double delta = std::max(0.0, s - (p.s_max - p.e_1));
   return p.m_r * p.g * y + p.m_s * p.g * y_s + p.F_0 * s + 0.5 * p.k * s * s +
-         0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) +
-         0.5 * p.k_c1 * delta * delta;
+         0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) + 0.5 * p.k_c1 * delta * delta;
 }
 
-Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
-            bool slide_free, const Vec4& extra) {
+Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r, bool slide_free,
+            const Vec4& extra) {
   const double phi = q[0];
   const double c = std::cos(phi), sn = std::sin(phi);
   // Generalized direction of a force along the bore (i2) applied through the model's

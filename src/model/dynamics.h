@@ -53,12 +53,12 @@ double contact_force(const Params& p, double s, double ds, const Regions& r);
 
 /// Right-hand side b(q, q', t) of the free-slide equations, given the breech load and an
 /// extra generalized force (effects; zero for the nominal model).
-Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                  const Regions& r, const Vec4& extra = Vec4::Zero());
+Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+                  const Vec4& extra = Vec4::Zero());
 
 /// Generalized accelerations with the slide free (4 DOF).
-Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
-                const Regions& r, const Vec4& extra = Vec4::Zero());
+Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
+                const Vec4& extra = Vec4::Zero());
 
 /// Generalized accelerations with the slide locked in battery (3 DOF; s = s' = 0).
 Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
@@ -93,14 +93,14 @@ double potential_energy(const Params& p, const Vec4& q);
 
 /// Power flows (W) at one instant, for the energy ledger. Each is >= 0 for dissipation.
 struct Power {
-  double breech = 0;     ///< work rate of P_s (W)
-  double bore = 0;       ///< work rate of Q (W, usually < 0)
-  double extra = 0;      ///< work rate of the extra (effect) forces (W)
+  double breech = 0;                            ///< work rate of P_s (W)
+  double bore = 0;                              ///< work rate of Q (W, usually < 0)
+  double extra = 0;                             ///< work rate of the extra (effect) forces (W)
   double hand_x = 0, hand_y = 0, hand_phi = 0;  ///< dissipated in the hand dampers (W)
-  double backstop = 0;   ///< dissipated in the backstop damper (W)
-  double front = 0;      ///< dissipated in the front-zone damper (W)
+  double backstop = 0;                          ///< dissipated in the backstop damper (W)
+  double front = 0;                             ///< dissipated in the front-zone damper (W)
 };
-Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
-            bool slide_free, const Vec4& extra = Vec4::Zero());
+Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r, bool slide_free,
+            const Vec4& extra = Vec4::Zero());
 
 }  // namespace recoil::model

@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "common/units.h"
 #include "model/breech.h"
+#include "common/text.h"
 
 namespace recoil::model {
 namespace {
@@ -15,36 +16,10 @@ using units::Dim;
 namespace lc = library_constants;
 
 // Generalized direction of a force along the bore acting like P_s (dynamics.h, b vector).
-Vec4 bore_direction(const Params& p, const Vec4& q) {
-  return {p.a - p.c, std::cos(q[0]), -std::sin(q[0]), 1.0};
-}
+Vec4 bore_direction(const Params& p, const Vec4& q) { return {p.a - p.c, std::cos(q[0]), -std::sin(q[0]), 1.0}; }
 
 // A force on the slide only (the slide-receiver pair is internal: it acts on s alone).
 Vec4 on_slide(double f) { return {0.0, 0.0, 0.0, f}; }
-
-// Plain edit distance, for "did you mean" (the model layer does not know the config's).
-int edit_distance(std::string_view a, std::string_view b) {
-  std::vector<int> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
-  for (size_t i = 1; i <= a.size(); ++i) {
-    int diagonal = row[0];
-    row[0] = static_cast<int>(i);
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const int next = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = row[j];
-      row[j] = next;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
-  std::string best;
-  int best_d = std::max<int>(2, static_cast<int>(word.size()) / 2) + 1;
-  for (const auto& c : candidates)
-    if (const int d = edit_distance(word, c); d < best_d) best_d = d, best = c;
-  return best.empty() ? "" : ", did you mean '" + best + "'?";
-}
 
 std::string number(double v) {
   char buf[32];
@@ -102,8 +77,7 @@ class FeedResistance final : public Effect {
   Vec4 force(const Params&, const Vec4& q, const Vec4&, const EffectContext& c) const override {
     if (!c.slide_free || !c.counter_recoil) return Vec4::Zero();
     const double s = q[3];
-    const double window =
-        logistic((s - lc::kFeedStart) / lc::kFeedEdge) * logistic((lc::kFeedEnd - s) / lc::kFeedEdge);
+    const double window = logistic((s - lc::kFeedStart) / lc::kFeedEdge) * logistic((lc::kFeedEnd - s) / lc::kFeedEdge);
     return on_slide(F_fd_ * window);
   }
 
@@ -145,9 +119,7 @@ class ReturnBounce final : public Effect {
  public:
   explicit ReturnBounce(const std::vector<double>& v) : e_(v[0]) {}
   std::string name() const override { return "return_bounce"; }
-  Vec4 force(const Params&, const Vec4&, const Vec4&, const EffectContext&) const override {
-    return Vec4::Zero();
-  }
+  Vec4 force(const Params&, const Vec4&, const Vec4&, const EffectContext&) const override { return Vec4::Zero(); }
   double lock_restitution() const override { return e_; }
 
  private:
@@ -185,35 +157,32 @@ struct Entry {
 };
 
 const std::vector<std::string> kFreePhases{"breech", "free_recoil", "backstop", "counter_recoil", "battery"};
-const std::vector<std::string> kAllPhases{"breech",         "free_recoil", "backstop",
-                                          "counter_recoil", "battery",     "recovery"};
+const std::vector<std::string> kAllPhases{"breech", "free_recoil", "backstop", "counter_recoil", "battery", "recovery"};
 
 std::vector<Entry> make_entries() {
   std::vector<Entry> e;
   e.push_back({{"rail_friction",
-                {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1,
-                  200.0, true}},
+                {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1, 200.0, true}},
                 {{"s"},
                  kFreePhases,
                  Stroke::Both,
                  "slide velocity: opposes ds, constant magnitude above ~0.05 m/s",
                  "dry friction on the slide rails, opposing the slide's motion in both strokes"}},
                &create<RailFriction>});
-  e.push_back({{"spring_preload",
-                {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0,
-                  -30.0, 60.0, false}},
-                {{"s"},
-                 kFreePhases,
-                 Stroke::Both,
-                 "none: a constant force on the slide while it is free",
-                 "the recoil spring's preload differs from its nominal value: the spring force "
-                 "shifts everywhere"}},
-               &create<SpringPreload>});
+  e.push_back(
+      {{"spring_preload",
+        {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0, -30.0, 60.0, false}},
+        {{"s"},
+         kFreePhases,
+         Stroke::Both,
+         "none: a constant force on the slide while it is free",
+         "the recoil spring's preload differs from its nominal value: the spring force "
+         "shifts everywhere"}},
+       &create<SpringPreload>});
   e.push_back({{"hammer_cocking",
-                {{"F_hc", Dim::Force, "hammer spring resistance on the slide while it cocks the hammer", 30.0,
-                  1.0, 400.0, true},
-                 {"s_hc", Dim::Length, "slide travel over which the hammer is cocked", 0.012, 0.003, 0.025,
-                  true}},
+                {{"F_hc", Dim::Force, "hammer spring resistance on the slide while it cocks the hammer", 30.0, 1.0,
+                  400.0, true},
+                 {"s_hc", Dim::Length, "slide travel over which the hammer is cocked", 0.012, 0.003, 0.025, true}},
                 {{"s"},
                  {"breech", "free_recoil"},
                  Stroke::Recoil,
@@ -222,8 +191,7 @@ std::vector<Entry> make_entries() {
                  "recoil stroke"}},
                &create<HammerCocking>});
   e.push_back({{"feed_resistance",
-                {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0,
-                  300.0, true}},
+                {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0, 300.0, true}},
                 {{"s"},
                  {"counter_recoil"},
                  Stroke::Counter,
@@ -240,18 +208,17 @@ std::vector<Entry> make_entries() {
                  "residual gas pressure keeps pushing the slide (and, along the bore, the pistol) "
                  "after the bullet has left the barrel"}},
                &create<GasAftereffect>});
-  e.push_back({{"hand_hardening",
-                {{"x_0", Dim::Length,
-                  "horizontal deflection at which the hand's stiffness has doubled (k_hx (x_r/x_0)^2)", 0.02,
-                  2e-3, 0.5, true},
-                 {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2,
-                  0.02, 5.0, true}},
-                {{"x_r", "phi"},
-                 kAllPhases,
-                 Stroke::Both,
-                 "hand deflection amplitude (cubic in x_r and phi)",
-                 "the hand stiffens as it is deflected further (tissue and joints harden)"}},
-               &create<HandHardening>});
+  e.push_back(
+      {{"hand_hardening",
+        {{"x_0", Dim::Length, "horizontal deflection at which the hand's stiffness has doubled (k_hx (x_r/x_0)^2)",
+          0.02, 2e-3, 0.5, true},
+         {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2, 0.02, 5.0, true}},
+        {{"x_r", "phi"},
+         kAllPhases,
+         Stroke::Both,
+         "hand deflection amplitude (cubic in x_r and phi)",
+         "the hand stiffens as it is deflected further (tissue and joints harden)"}},
+       &create<HandHardening>});
   e.push_back({{"return_bounce",
                 {{"e", Dim::None, "coefficient of restitution of the slide at lock-up", 0.3, 0.02, 0.6, true}},
                 {{"s"},
@@ -261,11 +228,10 @@ std::vector<Entry> make_entries() {
                  "the slide rebounds from the breech face instead of locking in a plastic impact"}},
                &create<ReturnBounce>});
   e.push_back({{"muscle_reaction",
-                {{"M_0", Dim::Torque, "corrective wrist torque (muzzle down) after the latency", 0.5, 0.01,
-                  10.0, true},
+                {{"M_0", Dim::Torque, "corrective wrist torque (muzzle down) after the latency", 0.5, 0.01, 10.0, true},
                  {"t_lat", Dim::Time, "reaction latency after the shot", 0.04, 0.01, 0.15, true},
-                 {"F_m", Dim::Force, "corrective forward push on the receiver (optional, not fitted)", 0.0,
-                  0.0, 50.0, false, false}},
+                 {"F_m", Dim::Force, "corrective forward push on the receiver (optional, not fitted)", 0.0, 0.0, 50.0,
+                  false, false}},
                 {{"phi", "x_r"},
                  {"counter_recoil", "battery", "recovery"},
                  Stroke::Both,
@@ -283,7 +249,7 @@ const std::vector<Entry>& entries() {
 const Entry& entry(std::string_view name) {
   for (const auto& e : entries())
     if (e.spec.name == name) return e;
-  throw InputError("unknown effect '" + std::string(name) + "'" + did_you_mean(name, effect_names()) +
+  throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, effect_names()) +
                    " (effects: rail_friction, spring_preload, hammer_cocking, feed_resistance, "
                    "gas_aftereffect, hand_hardening, return_bounce, muscle_reaction)");
 }
@@ -349,12 +315,14 @@ std::vector<double> effect_values(const EffectSpec& spec, const EffectParams& gi
   for (const auto& [k, v] : given) {
     const EffectParamSpec* p = spec.param(k);
     if (!p)
-      throw InputError("effect " + spec.name + ": unknown parameter '" + k + "'" + did_you_mean(k, names) +
-                       " (parameters: " + [&] {
+      throw InputError("effect " + spec.name + ": unknown parameter '" + k + "'" + text::did_you_mean(k, names) +
+                       " (parameters: " +
+                       [&] {
                          std::string s;
                          for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
                          return s;
-                       }() + ")");
+                       }() +
+                       ")");
     if (!std::isfinite(v) || v < p->lower || v > p->upper)
       throw InputError("effect " + spec.name + ": " + k + ": must be in [" + number(p->lower) + ", " +
                        number(p->upper) + "] " + std::string(units::si_symbol(p->dim)) + ", got " + number(v));

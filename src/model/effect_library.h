@@ -52,13 +52,13 @@ struct EffectSignature {
 
 /// One parameter of an effect. Values are SI in `dim`.
 struct EffectParamSpec {
-  std::string name;     ///< key in [effects.<name>], e.g. "F_f"
-  units::Dim dim;       ///< its dimension (SI unit: units::si_symbol(dim))
-  std::string meaning;  ///< e.g. "Coulomb friction force between slide and receiver"
-  double default_value; ///< used when not given (SI)
-  double lower, upper;  ///< admissible range, closed (SI); also the fit's bounds
-  bool log = false;     ///< fitted in log space (positive parameters)
-  bool fitted = true;   ///< fitted by the diagnosis (false: kept at its value, e.g. an optional term)
+  std::string name;      ///< key in [effects.<name>], e.g. "F_f"
+  units::Dim dim;        ///< its dimension (SI unit: units::si_symbol(dim))
+  std::string meaning;   ///< e.g. "Coulomb friction force between slide and receiver"
+  double default_value;  ///< used when not given (SI)
+  double lower, upper;   ///< admissible range, closed (SI); also the fit's bounds
+  bool log = false;      ///< fitted in log space (positive parameters)
+  bool fitted = true;    ///< fitted by the diagnosis (false: kept at its value, e.g. an optional term)
 };
 
 struct EffectSpec {

@@ -13,11 +13,11 @@ namespace recoil::model {
 
 /// What an effect may know about the firing cycle at one instant.
 struct EffectContext {
-  double t = 0;           ///< time (s)
-  double tau = 0;         ///< time since the latest shot (s); < 0 before the first shot
-  int shot = -1;          ///< index of the latest shot (-1 before the first)
-  bool slide_free = false;///< slide unlocked (4 DOF)
-  Regions regions;        ///< contact regions in force
+  double t = 0;                 ///< time (s)
+  double tau = 0;               ///< time since the latest shot (s); < 0 before the first shot
+  int shot = -1;                ///< index of the latest shot (-1 before the first)
+  bool slide_free = false;      ///< slide unlocked (4 DOF)
+  Regions regions;              ///< contact regions in force
   bool counter_recoil = false;  ///< slide past its maximum travel, returning (set at the event)
 };
 

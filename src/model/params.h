@@ -26,8 +26,8 @@ struct Params {
   double b = -0.015;    ///< slide mass centre behind the receiver mass centre, signed (m)
   double c = 0.005;     ///< slide mass centre above the bore axis (m)
   // [spring]
-  double k = 1000.0;    ///< recoil spring rate (N/m)
-  double F_0 = 40.0;    ///< recoil spring preload in battery (N); 0 is the paper's model
+  double k = 1000.0;  ///< recoil spring rate (N/m)
+  double F_0 = 40.0;  ///< recoil spring preload in battery (N); 0 is the paper's model
   // [slide]
   double s_max = 0.030;  ///< maximal slide travel (m)
   double e_1 = 0.002;    ///< backstop Kelvin-Voigt element length (m): contact for s > s_max - e_1
@@ -36,28 +36,28 @@ struct Params {
   double b_c1 = 1500.0;  ///< backstop contact damping (N s/m)
   double b_c2 = 150.0;   ///< front-zone damping (N s/m)
   // [hand]
-  double k_hx = 1000.0;   ///< hand stiffness, horizontal (N/m)
-  double k_hy = 5000.0;   ///< hand stiffness, vertical (N/m)
-  double k_hphi = 20.0;   ///< hand stiffness, angular (N m/rad)
-  double b_hx = 200.0;    ///< hand damping, horizontal (N s/m)
-  double b_hy = 150.0;    ///< hand damping, vertical (N s/m)
-  double b_hphi = 0.5;    ///< hand damping, angular (N m s/rad)
+  double k_hx = 1000.0;  ///< hand stiffness, horizontal (N/m)
+  double k_hy = 5000.0;  ///< hand stiffness, vertical (N/m)
+  double k_hphi = 20.0;  ///< hand stiffness, angular (N m/rad)
+  double b_hx = 200.0;   ///< hand damping, horizontal (N s/m)
+  double b_hy = 150.0;   ///< hand damping, vertical (N s/m)
+  double b_hphi = 0.5;   ///< hand damping, angular (N m s/rad)
   // [breech]
   BreechModel breech_model = BreechModel::Pulse;
-  double P_max = 8600.0;  ///< peak breech force (N)
-  double t_m = 1.1e-4;    ///< time of peak breech force after the shot (s)
-  double t_e = 3.75e-4;   ///< bullet exit after the shot (s); the pulse ends there
-  double kappa_Q = 0.12;  ///< bore resistance Q as a fraction of P_s (-)
-  BreechTable table;      ///< used when breech_model == Table
-  std::string table_file; ///< where the table came from (for reports)
+  double P_max = 8600.0;   ///< peak breech force (N)
+  double t_m = 1.1e-4;     ///< time of peak breech force after the shot (s)
+  double t_e = 3.75e-4;    ///< bullet exit after the shot (s); the pulse ends there
+  double kappa_Q = 0.12;   ///< bore resistance Q as a fraction of P_s (-)
+  BreechTable table;       ///< used when breech_model == Table
+  std::string table_file;  ///< where the table came from (for reports)
   // [series]
-  int shots = 1;            ///< number of shots (-)
-  double interval = 0.25;   ///< time between shots (s)
+  int shots = 1;           ///< number of shots (-)
+  double interval = 0.25;  ///< time between shots (s)
   // [solver]
-  double rtol = 1e-8;   ///< relative tolerance (-)
-  double atol = 1e-8;   ///< absolute tolerance, as a fraction of each coordinate's scale (-)
+  double rtol = 1e-8;  ///< relative tolerance (-)
+  double atol = 1e-8;  ///< absolute tolerance, as a fraction of each coordinate's scale (-)
   // environment
-  double g = 9.81;      ///< gravitational acceleration (m/s^2)
+  double g = 9.81;  ///< gravitational acceleration (m/s^2)
 };
 
 }  // namespace recoil::model

@@ -52,8 +52,8 @@ const ChannelDef& channel(const std::string& name) {
 }
 
 // Samples of [t0, t1], thinned to at most ~n points (plots need no more than the pixels).
-plot::Series series_of(const model::Params& p, const sim::Result& r, const std::string& ch, double t0,
-                       double t1, const std::string& label, size_t n = 3000) {
+plot::Series series_of(const model::Params& p, const sim::Result& r, const std::string& ch, double t0, double t1,
+                       const std::string& label, size_t n = 3000) {
   plot::Series s;
   s.label = label;
   size_t count = 0;
@@ -88,8 +88,7 @@ std::vector<plot::EventMarker> cycle_markers(const sim::Result& r, double t1) {
 std::vector<plot::Span> phase_spans(const sim::Result& r, double t_end, double t1) {
   std::vector<plot::Span> out;
   for (const auto& ph : results::phases(r, t_end))
-    if (ph.shot == 0 && ph.t0 < t1)
-      out.push_back({ph.t0, std::min(ph.t1, t1), results::phase_label(ph.name), -1});
+    if (ph.shot == 0 && ph.t0 < t1) out.push_back({ph.t0, std::min(ph.t1, t1), results::phase_label(ph.name), -1});
   return out;
 }
 
@@ -110,8 +109,8 @@ double cycle_window(const sim::Result& r, double t_end) {
 
 double run_end(const config::Config& c) { return c.params.shots * c.params.interval; }
 
-Figure make_figure(const std::string& id, const std::string& title, const std::string& caption,
-                   plot::Figure spec, double aspect) {
+Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
+                   double aspect) {
   return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
 }
 
@@ -127,11 +126,11 @@ Section summary_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& m = in.main_metrics->run;
   Section s{"summary", "2. Summary", {}};
-  s.blocks.push_back(Paragraph{
-      "Metrics of the configuration as given (" + std::to_string(c.params.shots) +
-      (c.params.shots == 1 ? " shot" : " shots") +
-      "), in display units. Peak values are measured from the pre-shot state; hand loads are the "
-      "largest magnitudes. Design limits come from the [limits] section of the configuration."});
+  s.blocks.push_back(
+      Paragraph{"Metrics of the configuration as given (" + std::to_string(c.params.shots) +
+                (c.params.shots == 1 ? " shot" : " shots") +
+                "), in display units. Peak values are measured from the pre-shot state; hand loads are the "
+                "largest magnitudes. Design limits come from the [limits] section of the configuration."});
   Table t;
   t.header = {"metric", "meaning", "value", "unit", "limit", "status"};
   t.widths = {1.2, 3.6, 1.0, 0.7, 0.9, 0.9};
@@ -147,9 +146,8 @@ Section summary_section(const Inputs& in) {
     } else if (lim) {
       status = {"no value", Tone::Muted};
     }
-    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)),
-                      num(format_display(v, info.dim)), text(unit_of(info.dim)),
-                      num(lim ? format_display(*lim, info.dim) : "-"), status});
+    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)), num(format_display(v, info.dim)),
+                      text(unit_of(info.dim)), num(lim ? format_display(*lim, info.dim) : "-"), status});
   }
   s.blocks.push_back(t);
   if (!c.limits.empty())
@@ -172,10 +170,10 @@ std::string value_text(const config::Value& v, Dim d) {
 Section config_section(const Inputs& in) {
   const auto& c = *in.config;
   Section s{"configuration", "3. Configuration", {}};
-  s.blocks.push_back(Paragraph{
-      "Every parameter of the model with its value in display units. \"origin\" says where a value "
-      "comes from: the estimate or source of the embedded P-64 default (PARAMETERS.md), or \"user\" "
-      "with the place it was given (file and line, or a --set override)."});
+  s.blocks.push_back(
+      Paragraph{"Every parameter of the model with its value in display units. \"origin\" says where a value "
+                "comes from: the estimate or source of the embedded P-64 default (PARAMETERS.md), or \"user\" "
+                "with the place it was given (file and line, or a --set override)."});
   Table t;
   t.header = {"key", "meaning", "value", "unit", "origin"};
   t.widths = {1.3, 2.6, 1.1, 0.9, 3.3};
@@ -190,10 +188,13 @@ Section config_section(const Inputs& in) {
       origin = "user (" + it->second.where + ")";
       tone = Tone::Plain;
     }
-    const bool numeric = key.kind == config::Kind::Number || key.kind == config::Kind::Integer ||
-                         key.kind == config::Kind::NumberList;
-    t.rows.push_back({text(path), text(key.meaning), numeric ? num(value_text(*v, key.dim)) : text(value_text(*v, key.dim)),
-                      text(numeric ? unit_of(key.dim) : ""), {origin, tone}});
+    const bool numeric =
+        key.kind == config::Kind::Number || key.kind == config::Kind::Integer || key.kind == config::Kind::NumberList;
+    t.rows.push_back({text(path),
+                      text(key.meaning),
+                      numeric ? num(value_text(*v, key.dim)) : text(value_text(*v, key.dim)),
+                      text(numeric ? unit_of(key.dim) : ""),
+                      {origin, tone}});
   }
   s.blocks.push_back(t);
   return s;
@@ -212,12 +213,9 @@ Section time_section(const Inputs& in) {
   // The paper's Fig. 7: receiver and slide coordinates.
   plot::Figure f1;
   f1.columns = 2;
-  const std::pair<const char*, const char*> coords[] = {{"phi", "muzzle climb phi"},
-                                                        {"x_r", "receiver, rearward x_r"},
-                                                        {"y_r", "receiver, vertical y_r"},
-                                                        {"s", "slide travel s"},
-                                                        {"x_s", "slide, inertial x_s"},
-                                                        {"F_h", "horizontal hand force F_h"}};
+  const std::pair<const char*, const char*> coords[] = {
+      {"phi", "muzzle climb phi"}, {"x_r", "receiver, rearward x_r"}, {"y_r", "receiver, vertical y_r"},
+      {"s", "slide travel s"},     {"x_s", "slide, inertial x_s"},    {"F_h", "horizontal hand force F_h"}};
   for (const auto& [ch, title] : coords) {
     auto panel = time_panel(title, ch, 0.0, w);
     panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
@@ -234,19 +232,19 @@ Section time_section(const Inputs& in) {
   // The paper's Fig. 8: loads on the hand.
   plot::Figure f2;
   f2.columns = 1;
-  const std::pair<const char*, const char*> loads[] = {{"F_h", "horizontal force F_h"},
-                                                       {"F_v", "vertical force F_v (includes the weight)"},
-                                                       {"M_h", "torque M_h"}};
+  const std::pair<const char*, const char*> loads[] = {
+      {"F_h", "horizontal force F_h"}, {"F_v", "vertical force F_v (includes the weight)"}, {"M_h", "torque M_h"}};
   for (const auto& [ch, title] : loads) {
     auto panel = time_panel(title, ch, 0.0, w);
     panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
     panel.markers = cycle_markers(r, w);
     f2.panels.push_back(panel);
   }
-  s.blocks.push_back(make_figure("hand_loads", "Figure 2. Force and torque on the hand",
-                                 "F_h = k_hx x_r + b_hx x_r', F_v = k_hy y_r + b_hy y_r', M_h = k_hphi phi + b_hphi phi' "
-                                 "(the paper's Fig. 8). Jumps mark the lock-up impact.",
-                                 f2, 0.85));
+  s.blocks.push_back(
+      make_figure("hand_loads", "Figure 2. Force and torque on the hand",
+                  "F_h = k_hx x_r + b_hx x_r', F_v = k_hy y_r + b_hy y_r', M_h = k_hphi phi + b_hphi phi' "
+                  "(the paper's Fig. 8). Jumps mark the lock-up impact.",
+                  f2, 0.85));
 
   // Breech force and bore resistance, and the motion during the breech phase.
   const double tb = std::min(t_end, std::max(2.0 * p.t_e, 1e-3));
@@ -262,9 +260,9 @@ Section time_section(const Inputs& in) {
   pm.markers = cycle_markers(r, tb);
   f3.panels = {pf, pm};
   f3.shared_legend = false;
-  s.blocks.push_back(make_figure("breech", "Figure 3. Breech force and the breech phase",
-                                 "P_s acts on the slide, Q = kappa_Q P_s on the receiver; the nominal pulse ends at bullet exit.",
-                                 f3, 0.4));
+  s.blocks.push_back(make_figure(
+      "breech", "Figure 3. Breech force and the breech phase",
+      "P_s acts on the slide, Q = kappa_Q P_s on the receiver; the nominal pulse ends at bullet exit.", f3, 0.4));
 
   // Phase timeline and event table.
   Table ph;
@@ -328,18 +326,18 @@ Section series_section(const Inputs& in) {
   s.blocks.push_back(make_figure("series", "Figure 4. Shot series: recovery of phi and drift of x_r",
                                  "Muzzle climb and receiver travel over the series, shots marked.", f, 0.6));
   Table t;
-  t.header = {"shot", "x_r before (mm)", "phi before (deg)", "peak climb (deg)", "peak x_r (mm)", "F_h max (N)",
-              "back in battery (ms)"};
+  t.header = {"shot",          "x_r before (mm)", "phi before (deg)",    "peak climb (deg)",
+              "peak x_r (mm)", "F_h max (N)",     "back in battery (ms)"};
   for (size_t k = 0; k < r.shots.size(); ++k) {
     const auto& ms = m.shots[k];
     t.rows.push_back({num(std::to_string(k + 1)), num(format_display(r.shots[k].before[1], Dim::Length)),
-                      num(format_display(r.shots[k].before[0], Dim::Angle)), num(format_display(ms.phi_max, Dim::Angle)),
-                      num(format_display(ms.x_r_max, Dim::Length)), num(format_display(ms.F_h_max, Dim::Force)),
-                      num(format_display(ms.t_battery, Dim::Time))});
+                      num(format_display(r.shots[k].before[0], Dim::Angle)),
+                      num(format_display(ms.phi_max, Dim::Angle)), num(format_display(ms.x_r_max, Dim::Length)),
+                      num(format_display(ms.F_h_max, Dim::Force)), num(format_display(ms.t_battery, Dim::Time))});
   }
   s.blocks.push_back(t);
-  s.blocks.push_back(Paragraph{"Drift of x_r from the first to the last shot: " + format_display(m.drift, Dim::Length) +
-                               " mm."});
+  s.blocks.push_back(
+      Paragraph{"Drift of x_r from the first to the last shot: " + format_display(m.drift, Dim::Length) + " mm."});
   return s;
 }
 
@@ -377,20 +375,33 @@ Section study_section(const Inputs& in) {
   }
   Table t;
   t.caption = "Metrics per variant";
-  t.header = {"variant", "P_max (N)", "k (N/m)", "peak climb (deg)", "peak x_r (mm)", "F_h max (N)",
-              "back in battery (ms)", "drift (mm)", "status"};
+  t.header = {
+      "variant",    "P_max (N)", "k (N/m)", "peak climb (deg)", "peak x_r (mm)", "F_h max (N)", "back in battery (ms)",
+      "drift (mm)", "status"};
   t.widths = {1.6, 0.9, 0.8, 0.9, 0.9, 0.9, 1.0, 0.8, 1.6};
   for (const auto& v : in.variants) {
     if (!v.result) {
-      t.rows.push_back({text(v.label), num(format_display(v.P_max, Dim::Force)), num(format_display(v.k, Dim::Stiffness)),
-                        num("-"), num("-"), num("-"), num("-"), num("-"), {v.failure, Tone::Fail}});
+      t.rows.push_back({text(v.label),
+                        num(format_display(v.P_max, Dim::Force)),
+                        num(format_display(v.k, Dim::Stiffness)),
+                        num("-"),
+                        num("-"),
+                        num("-"),
+                        num("-"),
+                        num("-"),
+                        {v.failure, Tone::Fail}});
       continue;
     }
     const auto& m = v.metrics;
-    t.rows.push_back({text(v.label), num(format_display(v.P_max, Dim::Force)), num(format_display(v.k, Dim::Stiffness)),
-                      num(format_display(m.run.phi_max, Dim::Angle)), num(format_display(m.run.x_r_max, Dim::Length)),
-                      num(format_display(m.run.F_h_max, Dim::Force)), num(format_display(m.run.t_battery, Dim::Time)),
-                      num(format_display(m.drift, Dim::Length)), {"ok", Tone::Pass}});
+    t.rows.push_back({text(v.label),
+                      num(format_display(v.P_max, Dim::Force)),
+                      num(format_display(v.k, Dim::Stiffness)),
+                      num(format_display(m.run.phi_max, Dim::Angle)),
+                      num(format_display(m.run.x_r_max, Dim::Length)),
+                      num(format_display(m.run.F_h_max, Dim::Force)),
+                      num(format_display(m.run.t_battery, Dim::Time)),
+                      num(format_display(m.drift, Dim::Length)),
+                      {"ok", Tone::Pass}});
   }
   s.blocks.push_back(t);
   return s;
@@ -416,8 +427,8 @@ Section verification_section(const Inputs& in) {
   flows.y.dim = Dim::Energy;
   plot::XYPanel res = time_panel("balance residual", "residual", 0.0, w);
   res.y.dim = Dim::Energy;
-  plot::Series work{"work in (P_s + Q)", {}, {}}, diss{"dissipated + lock-up", {}, {}}, mech{"T + V - (T + V)0", {}, {}},
-      resid{"residual", {}, {}};
+  plot::Series work{"work in (P_s + Q)", {}, {}}, diss{"dissipated + lock-up", {}, {}},
+      mech{"T + V - (T + V)0", {}, {}}, resid{"residual", {}, {}};
   for (const auto& pt : r.ledger) {
     if (pt.t > w) break;
     const auto& l = pt.ledger;
@@ -456,19 +467,21 @@ Section verification_section(const Inputs& in) {
       {"largest balance residual", worst},
   };
   for (const auto& [label, v] : items) et.rows.push_back({text(label), num(format_number(v, 5))});
-  et.rows.push_back({text("largest residual / work of P_s"), num(format_number(worst / std::max(1e-300, L.work_breech), 3))});
+  et.rows.push_back(
+      {text("largest residual / work of P_s"), num(format_number(worst / std::max(1e-300, L.work_breech), 3))});
   s.blocks.push_back(et);
 
   Table sv;
   sv.caption = "Solver";
   sv.header = {"item", "value"};
-  sv.rows = {{text("method"), text("Dormand-Prince 5(4), Boost.Odeint, dense output, events by toms748")},
-             {text("relative tolerance rtol"), num(format_number(r.stats.rtol, 3))},
-             {text("absolute tolerance atol (fraction of each coordinate's scale)"), num(format_number(r.stats.atol, 3))},
-             {text("accepted steps"), num(std::to_string(r.stats.steps))},
-             {text("rejected steps"), num(std::to_string(r.stats.rejected))},
-             {text("right-hand-side evaluations"), num(std::to_string(r.stats.rhs_evaluations))},
-             {text("wall time of the run (ms)"), num(format_number(r.stats.wall_time_s * 1e3, 3))}};
+  sv.rows = {
+      {text("method"), text("Dormand-Prince 5(4), Boost.Odeint, dense output, events by toms748")},
+      {text("relative tolerance rtol"), num(format_number(r.stats.rtol, 3))},
+      {text("absolute tolerance atol (fraction of each coordinate's scale)"), num(format_number(r.stats.atol, 3))},
+      {text("accepted steps"), num(std::to_string(r.stats.steps))},
+      {text("rejected steps"), num(std::to_string(r.stats.rejected))},
+      {text("right-hand-side evaluations"), num(std::to_string(r.stats.rhs_evaluations))},
+      {text("wall time of the run (ms)"), num(format_number(r.stats.wall_time_s * 1e3, 3))}};
   s.blocks.push_back(sv);
 
   // The paper's findings (its section 8), checked with this run's numbers.
@@ -477,21 +490,24 @@ Section verification_section(const Inputs& in) {
   ft.header = {"finding", "measured", "verdict"};
   ft.widths = {3.0, 3.6, 1.0};
   const bool f1 = std::abs(m.x_r_exit) < 0.02 * m.x_r_max && std::abs(m.phi_exit) < 0.05 * m.phi_max;
-  ft.rows.push_back({text("At bullet exit the pistol displacements are negligible."),
-                     text("x_r " + format_display(m.x_r_exit, Dim::Length) + " mm of a peak " +
-                          format_display(m.x_r_max, Dim::Length) + " mm; phi " + format_display(m.phi_exit, Dim::Angle) +
-                          " deg of a peak " + format_display(m.phi_max, Dim::Angle) + " deg (limits: 2 % and 5 %)"),
-                     verdict(f1)});
+  ft.rows.push_back(
+      {text("At bullet exit the pistol displacements are negligible."),
+       text("x_r " + format_display(m.x_r_exit, Dim::Length) + " mm of a peak " +
+            format_display(m.x_r_max, Dim::Length) + " mm; phi " + format_display(m.phi_exit, Dim::Angle) +
+            " deg of a peak " + format_display(m.phi_max, Dim::Angle) + " deg (limits: 2 % and 5 %)"),
+       verdict(f1)});
   const auto& sr = *in.series;
   const auto& sm = *in.series_metrics;
   double worst_phi = 0;
-  for (size_t k = 1; k < sr.shots.size(); ++k) worst_phi = std::max(worst_phi, std::abs(sr.shots[k].before[0] - sr.initial[0]));
+  for (size_t k = 1; k < sr.shots.size(); ++k)
+    worst_phi = std::max(worst_phi, std::abs(sr.shots[k].before[0] - sr.initial[0]));
   const bool f2 = sr.shots.size() > 1 && worst_phi < 0.05 * sm.run.phi_max;
-  ft.rows.push_back({text("A break of " + format_display(c.study.interval, Dim::Time) +
-                          " ms almost completely damps out the angular motion."),
-                     text("largest phi left before a shot: " + format_display(worst_phi, Dim::Angle) + " deg, " +
-                          format_number(100 * worst_phi / std::max(1e-300, sm.run.phi_max), 2) + " % of the peak climb (limit 5 %)"),
-                     verdict(f2)});
+  ft.rows.push_back(
+      {text("A break of " + format_display(c.study.interval, Dim::Time) +
+            " ms almost completely damps out the angular motion."),
+       text("largest phi left before a shot: " + format_display(worst_phi, Dim::Angle) + " deg, " +
+            format_number(100 * worst_phi / std::max(1e-300, sm.run.phi_max), 2) + " % of the peak climb (limit 5 %)"),
+       verdict(f2)});
   bool grows = sm.x_r_before_shot.size() > 1;
   for (size_t k = 1; k < sm.x_r_before_shot.size(); ++k) grows &= sm.x_r_before_shot[k] > sm.x_r_before_shot[k - 1];
   std::string before;
@@ -509,20 +525,21 @@ Section verification_section(const Inputs& in) {
     const double el = std::log(hi->metrics.run.phi_max / lo->metrics.run.phi_max) / std::log(hi->P_max / lo->P_max);
     const double ex = std::log(hi->metrics.run.x_r_max / lo->metrics.run.x_r_max) / std::log(hi->P_max / lo->P_max);
     ft.rows.push_back({text("The breech force has a strong influence on the displacements."),
-                       text("elasticity of peak climb to P_max: " + format_number(el, 3) + ", of peak x_r: " +
-                            format_number(ex, 3) + " (strong: above 0.5)"),
+                       text("elasticity of peak climb to P_max: " + format_number(el, 3) +
+                            ", of peak x_r: " + format_number(ex, 3) + " (strong: above 0.5)"),
                        verdict(el > 0.5 && ex > 0.5)});
   }
   if (const auto* lock = first_event(r, "battery")) {
     const auto& x = lock->x;
-    const double v_slide = x[5] + x[7] * std::cos(x[0]) - (c.params.b + x[3]) * std::sin(x[0]) * x[4] +
-                           c.params.a * std::cos(x[0]) * x[4];
+    const double v_slide =
+        x[5] + x[7] * std::cos(x[0]) - (c.params.b + x[3]) * std::sin(x[0]) * x[4] + c.params.a * std::cos(x[0]) * x[4];
     const double v_rel = std::abs(x[7]);
     const bool f5 = std::abs(v_slide) < 0.5 * v_rel;
-    ft.rows.push_back({text("The receiver hits an almost motionless slide at the end of the cycle."),
-                       text("at lock-up: slide speed " + format_number(std::abs(v_slide), 3) + " m/s in the inertial frame, " +
-                            "closing speed " + format_number(v_rel, 3) + " m/s (limit: half)"),
-                       verdict(f5)});
+    ft.rows.push_back(
+        {text("The receiver hits an almost motionless slide at the end of the cycle."),
+         text("at lock-up: slide speed " + format_number(std::abs(v_slide), 3) + " m/s in the inertial frame, " +
+              "closing speed " + format_number(v_rel, 3) + " m/s (limit: half)"),
+         verdict(f5)});
   }
   s.blocks.push_back(ft);
   return s;
@@ -551,7 +568,8 @@ ReportModel build_report(const Inputs& in) {
                    {"date", in.date},
                    {"command", in.command}};
   for (const auto& set : c.sets) m.title_block.push_back({"override", "--set " + set});
-  m.downloads = {{"report.pdf", "PDF report"}, {"summary.json", "summary.json"}, {"timeseries.csv", "time series (CSV)"}};
+  m.downloads = {
+      {"report.pdf", "PDF report"}, {"summary.json", "summary.json"}, {"timeseries.csv", "time series (CSV)"}};
 
   Section intro{"about", "1. About this report", {}};
   intro.blocks.push_back(Paragraph{

@@ -14,23 +14,23 @@ namespace recoil::report {
 
 /// One run of the parametric study.
 struct Variant {
-  std::string group;   ///< "breech force" or "recoil spring"
-  std::string label;   ///< legend text, e.g. "P_max x1.2"
-  double P_max = 0;    ///< (N)
-  double k = 0;        ///< (N/m)
+  std::string group;                  ///< "breech force" or "recoil spring"
+  std::string label;                  ///< legend text, e.g. "P_max x1.2"
+  double P_max = 0;                   ///< (N)
+  double k = 0;                       ///< (N/m)
   std::optional<sim::Result> result;  ///< empty when the run failed
   results::RunMetrics metrics;
-  std::string failure; ///< why it failed (e.g. out of battery)
+  std::string failure;  ///< why it failed (e.g. out of battery)
 };
 
 struct Inputs {
   const config::Config* config = nullptr;
-  const sim::Result* main = nullptr;            ///< the configuration as given
+  const sim::Result* main = nullptr;  ///< the configuration as given
   const results::RunMetrics* main_metrics = nullptr;
-  const sim::Result* series = nullptr;          ///< the study's shot series
+  const sim::Result* series = nullptr;  ///< the study's shot series
   const results::RunMetrics* series_metrics = nullptr;
   std::vector<Variant> variants;
-  Animation animation;                          ///< frames already written
+  Animation animation;  ///< frames already written
   std::string version, date, command, config_hash;
 };
 

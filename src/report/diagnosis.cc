@@ -48,7 +48,9 @@ std::string range_text(const Interval& ci, Dim d, int sig = 3) {
 }
 
 // `sig` significant digits, but never an exponent for a large number ("1536", not "1.5e+03").
-std::string compact(double v, int sig) { return std::abs(v) >= std::pow(10.0, sig) ? fixed(v, 0) : format_number(v, sig); }
+std::string compact(double v, int sig) {
+  return std::abs(v) >= std::pow(10.0, sig) ? fixed(v, 0) : format_number(v, sig);
+}
 
 // A z-score or a ratio: one decimal, none from 100 on.
 std::string z_text(double z) { return fixed(z, std::abs(z) >= 100 ? 0 : 1); }
@@ -105,8 +107,9 @@ Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim:
 
 std::string channel_title(const std::string& c) {
   static const std::map<std::string, std::string> titles{
-      {"phi", "muzzle climb phi"},       {"x_r", "receiver, rearward x_r"}, {"y_r", "receiver, vertical y_r"},
-      {"s", "slide travel s"},           {"x_s", "slide, inertial x_s"},    {"F_h", "horizontal hand force F_h"},
+      {"phi", "muzzle climb phi"},        {"x_r", "receiver, rearward x_r"},
+      {"y_r", "receiver, vertical y_r"},  {"s", "slide travel s"},
+      {"x_s", "slide, inertial x_s"},     {"F_h", "horizontal hand force F_h"},
       {"F_v", "vertical hand force F_v"}, {"M_h", "hand torque M_h"}};
   const auto it = titles.find(c);
   return it == titles.end() ? c : it->second;
@@ -149,8 +152,8 @@ double cycle_window(const analysis::Diagnosis& d) {
   return std::max(0.03, 1.6 * battery);
 }
 
-Figure make_figure(const std::string& id, const std::string& title, const std::string& caption,
-                   plot::Figure spec, double aspect) {
+Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
+                   double aspect) {
   return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
 }
 
@@ -199,13 +202,15 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.caption = "The verdict";
   t.header = {"item", "value"};
   t.widths = {1.3, 4.0};
-  t.rows.push_back({text("status"), {v.status + ": " + status_meaning(v.status),
-                                     v.status == "attributed" || v.status == "no_gap" ? Tone::Pass : Tone::Plain}});
+  t.rows.push_back({text("status"),
+                    {v.status + ": " + status_meaning(v.status),
+                     v.status == "attributed" || v.status == "no_gap" ? Tone::Pass : Tone::Plain}});
   // With no gap there is no place of a gap, only the largest cell of what is left (noise).
   t.rows.push_back({text(v.status == "no_gap" ? "largest remaining residual" : "where the gap lies"),
                     text(v.where.empty() ? "-" : v.where + (v.status == "no_gap" ? " (at the noise level)" : ""))});
   t.rows.push_back({text("effect"), text(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
-  if (v.effect) t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
+  if (v.effect)
+    t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
   t.rows.push_back({text("held-out shrink"), text(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
   if (!v.alternatives.empty()) {
     std::vector<std::string> alt;
@@ -214,7 +219,8 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   }
   if (!v.separating_experiment.empty())
     t.rows.push_back({text("experiment that would separate them"), text(v.separating_experiment)});
-  t.rows.push_back({text("scored on"), text(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
+  t.rows.push_back(
+      {text("scored on"), text(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
   s.blocks.push_back(t);
 
   // The gap at each stage, the numbers behind the verdict.
@@ -223,10 +229,12 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
   g.widths = {3.0, 1.6, 0.8, 1.3};
   const std::string scoring = in_sample(d) ? "fitting files, as scored" : "held-out files";
-  g.rows.push_back({text("nominal model, before calibration"), text("fitting files"), num(gap_text(d.start_gap)), muted("")});
-  g.rows.push_back({text("nominal model, recalibrated"), text("fitting files"), num(gap_text(d.recalibrated_gap)), muted("")});
-  g.rows.push_back({text("nominal model, before calibration"), text(scoring), num(gap_text(d.nominal_heldout_gap)),
-                    muted("")});
+  g.rows.push_back(
+      {text("nominal model, before calibration"), text("fitting files"), num(gap_text(d.start_gap)), muted("")});
+  g.rows.push_back(
+      {text("nominal model, recalibrated"), text("fitting files"), num(gap_text(d.recalibrated_gap)), muted("")});
+  g.rows.push_back(
+      {text("nominal model, before calibration"), text(scoring), num(gap_text(d.nominal_heldout_gap)), muted("")});
   g.rows.push_back({text("nominal model, recalibrated (the reference)"), text(scoring),
                     num(gap_text(d.recalibrated_heldout_gap)), num("0 %")});
   if (const auto* b = best_candidate(d))
@@ -240,16 +248,21 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   const auto& th = info.thresholds;
   s.blocks.push_back(Paragraph{
       "How the status is decided: \"no_gap\" when the recalibrated nominal model's gap is below " +
-      format_number(th.no_gap, 3) + " (or within four standard deviations of pure noise) on the fitting and the "
+      format_number(th.no_gap, 3) +
+      " (or within four standard deviations of pure noise) on the fitting and the "
       "scoring files and no channel x phase cell has z above " +
       format_number(th.no_gap_z, 3) + "; \"attributed\" when the best candidate shrinks the held-out gap by at least " +
-      percent(th.attributed_shrink) + ", beats the generic control (a constant force on the coordinate and phase "
+      percent(th.attributed_shrink) +
+      ", beats the generic control (a constant force on the coordinate and phase "
       "the reconstructed force points to) by " +
-      percent(th.control_margin) + " of shrink unless that window lies inside the candidate's own signature (then the "
+      percent(th.control_margin) +
+      " of shrink unless that window lies inside the candidate's own signature (then the "
       "control is the effect's generic form, not a rival), and no other candidate comes within " +
-      percent(th.ambiguous_margin) + " or fits the fitting files better while explaining part of the held-out gap "
+      percent(th.ambiguous_margin) +
+      " or fits the fitting files better while explaining part of the held-out gap "
       "(else \"ambiguous\"); \"partial\" when it removes part of the gap; \"not_explained\" when the best shrink is "
-      "below " + percent(th.partial_shrink) + " or a control outside its signature does as well."});
+      "below " +
+      percent(th.partial_shrink) + " or a control outside its signature does as well."});
   return s;
 }
 
@@ -269,8 +282,8 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
 
   Table t;
   t.caption = "Measurement files (each is one experiment: the configuration with the file's '# set:' lines)";
-  t.header = {"file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS after fit",
-              "time offset (ms)"};
+  t.header = {
+      "file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS after fit", "time offset (ms)"};
   t.widths = {1.6, 0.8, 1.3, 0.9, 0.8, 1.5, 1.0, 1.0};
   auto fit_of = [&](const std::string& name) -> const analysis::FileFit* {
     for (const auto& f : d.calibration.files)
@@ -312,8 +325,9 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
 std::vector<std::string> phases_present(const analysis::Diagnosis& d) {
   std::vector<std::string> out;
   for (const auto& ph : results::phase_names()) {
-    const bool any = std::any_of(d.gap_before.begin(), d.gap_before.end(), [&](const auto& c) { return c.phase == ph; }) ||
-                     std::any_of(d.gap_after.begin(), d.gap_after.end(), [&](const auto& c) { return c.phase == ph; });
+    const bool any =
+        std::any_of(d.gap_before.begin(), d.gap_before.end(), [&](const auto& c) { return c.phase == ph; }) ||
+        std::any_of(d.gap_after.begin(), d.gap_after.end(), [&](const auto& c) { return c.phase == ph; });
     if (any) out.push_back(ph);
   }
   return out;
@@ -369,12 +383,14 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
                       num(std::to_string(c.n)), c.z > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   if (t.rows.empty())
-    t.rows.push_back({muted("-"), muted("no cell has a gap"), muted(""), muted(""), muted(""), muted(""), muted(""), muted("")});
+    t.rows.push_back(
+        {muted("-"), muted("no cell has a gap"), muted(""), muted(""), muted(""), muted(""), muted(""), muted("")});
   s.blocks.push_back(t);
   s.blocks.push_back(Paragraph{
       "z = (sum r^2 - n) / sqrt(2 n) over the n residuals r of a cell (in noise units) is the excess over pure "
       "noise in standard deviations of that excess: z below about 3 is noise, a larger z marks a systematic "
-      "error. Largest z after calibration: " + z_text(d.max_z) + "."});
+      "error. Largest z after calibration: " +
+      z_text(d.max_z) + "."});
   const auto phases = phases_present(d);
   plot::Figure f;
   f.columns = 1;
@@ -388,7 +404,8 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
       "phase. Colours start at the noise level (RMS 1); before and after share one colour scale.",
       f, std::min(1.0, 2 * panel_h / 482.0)));
   plot::Figure share;
-  share.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
+  share.panels.push_back(
+      gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
   s.blocks.push_back(make_figure("gap_share",
                                  "Figure " + std::to_string(fig++) + ". Where the remaining gap lies: share per cell",
                                  "Each cell's part of the excess sum of squares left after calibration; the cells add "
@@ -407,8 +424,8 @@ Section feature_section(const analysis::Diagnosis& d) {
       "what the data can tell apart (the channel's noise for a value, the sampling interval for a time); "
       "\"beyond\": the residual exceeds three resolutions."});
   Table t;
-  t.header = {"feature", "file", "data", "model", "model - data", "unit", "resolution",
-              "residual / resolution", "beyond"};
+  t.header = {"feature", "file", "data", "model", "model - data", "unit", "resolution", "residual / resolution",
+              "beyond"};
   t.widths = {1.9, 1.1, 0.8, 0.8, 0.9, 0.6, 1.2, 1.2, 0.9};
   for (const auto& f : d.features) {
     const Dim dim = feature_dim(f.dim);
@@ -527,27 +544,27 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
   s.blocks.push_back(make_figure(
       "force", "Figure " + std::to_string(fig++) + ". Reconstructed extra force over the first cycle",
       "A step per phase of the first shot of the first fitting file, phases shaded; dashed: its 95 % interval "
-      "(1.96 standard errors). The recovery phase is cut at " + format_display(w, Dim::Time, 3) + " ms." +
+      "(1.96 standard errors). The recovery phase is cut at " +
+          format_display(w, Dim::Time, 3) + " ms." +
           (off_scale.empty() ? std::string()
                              : " Off the scale (short phases, see the table): " + joined(off_scale) + "."),
       f, std::min(1.2, 0.12 + 0.36 * rows * (f.columns == 1 ? 1.4 : 1.0))));
 
   Table t;
   t.caption = "Reconstructed force per coordinate and phase";
-  t.header = {"coordinate", "phase", "start (ms)", "duration (ms)", "force", "95 % +-", "unit",
-              "impulse (N s; N m s on phi)", "force / error", "beyond noise"};
+  t.header = {"coordinate",    "phase",       "start (ms)", "duration (ms)",
+              "force",         "95 % +-",     "unit",       "impulse (N s; N m s on phi)",
+              "force / error", "beyond noise"};
   t.widths = {1.15, 1.3, 0.75, 1.0, 0.8, 0.75, 0.6, 1.05, 0.8, 0.85};
   for (const auto& fw : d.forces) {
     const Dim dim = force_dim(fw.coordinate);
     const double ratio = fw.se > 0 ? fw.force / fw.se : NAN;
     const bool significant = std::abs(ratio) >= 3;
-    t.rows.push_back({text(fw.coordinate), text(results::phase_label(fw.phase)),
-                      num(format_display(fw.t0, Dim::Time)), num(format_display(fw.duration, Dim::Time, 3)),
-                      num(compact(units::to_display(fw.force, dim), 3)),
-                      num(compact(units::to_display(1.96 * fw.se, dim), 2)),
-                      text(unit_of(dim)),
-                      num(format_number(fw.impulse, 3)),
-                      num(z_text(ratio)), significant ? Cell{"yes", Tone::Fail} : muted("no")});
+    t.rows.push_back({text(fw.coordinate), text(results::phase_label(fw.phase)), num(format_display(fw.t0, Dim::Time)),
+                      num(format_display(fw.duration, Dim::Time, 3)), num(compact(units::to_display(fw.force, dim), 3)),
+                      num(compact(units::to_display(1.96 * fw.se, dim), 2)), text(unit_of(dim)),
+                      num(format_number(fw.impulse, 3)), num(z_text(ratio)),
+                      significant ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   s.blocks.push_back(t);
   s.blocks.push_back(Paragraph{
@@ -580,14 +597,16 @@ Section candidate_section(const analysis::Diagnosis& d) {
   s.blocks.push_back(Paragraph{
       "Every effect of the library was screened with its own parameters fitted on top of the recalibrated model "
       "(\"screen\": the share of the recalibrated model's cost it removes alone). The candidates were then refitted "
-      "jointly with the calibration parameters, so that each competes against the best the nominal model can do, and scored on " +
-      scoring_words(d) + ". Ranked by the gap they leave there; delta BIC (chi^2 + k ln n, against the recalibrated "
+      "jointly with the calibration parameters, so that each competes against the best the nominal model can do, and "
+      "scored on " +
+      scoring_words(d) +
+      ". Ranked by the gap they leave there; delta BIC (chi^2 + k ln n, against the recalibrated "
       "nominal model on the fitting files) below -10 is strong evidence for the effect. The generic control, a "
       "constant force on the coordinate and phase of the largest reconstructed force, shows how much any extra "
       "force of that size would explain; an effect must beat it to be attributed."});
   Table t;
   t.caption = "Candidate ranking";
-  t.header = {"#", "candidate", "parameters (95 % interval)", "screen", "fit gap", "held-out gap", "shrink",
+  t.header = {"#",         "candidate", "parameters (95 % interval)", "screen", "fit gap", "held-out gap", "shrink",
               "delta BIC", "note"};
   t.widths = {0.35, 1.35, 2.2, 0.8, 0.6, 0.8, 0.75, 1.0, 1.1};
   int rank = 0;
@@ -602,8 +621,9 @@ Section candidate_section(const analysis::Diagnosis& d) {
                       muted(""), muted(""), muted("")});
   s.blocks.push_back(t);
   if (in_sample(d))
-    s.blocks.push_back(Paragraph{"No --holdout files were given: \"held-out gap\" and \"shrink\" are in-sample, on "
-                                 "the fitting files. Add a record of another load or spring to check the attribution."});
+    s.blocks.push_back(
+        Paragraph{"No --holdout files were given: \"held-out gap\" and \"shrink\" are in-sample, on "
+                  "the fitting files. Add a record of another load or spring to check the attribution."});
 
   // The library: what each candidate is.
   Table lib;
@@ -613,9 +633,9 @@ Section candidate_section(const analysis::Diagnosis& d) {
   for (const auto& spec : model::effect_specs()) {
     std::vector<std::string> ph;
     for (const auto& p : spec.signature.phases) ph.push_back(results::phase_label(p));
-    lib.rows.push_back({text(spec.name), text(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
-                        text(joined(spec.signature.coordinates)), text(joined(ph)),
-                        text(model::to_string(spec.signature.stroke))});
+    lib.rows.push_back(
+        {text(spec.name), text(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
+         text(joined(spec.signature.coordinates)), text(joined(ph)), text(model::to_string(spec.signature.stroke))});
   }
   s.blocks.push_back(lib);
   return s;
@@ -635,8 +655,11 @@ Section calibration_section(const analysis::Diagnosis& d) {
   s.blocks.push_back(Paragraph{
       "The nominal model's parameters (the paper's calibrated set: contact and hand coefficients, never an effect's "
       "parameter) fitted to all fitting files jointly by output error: whole simulated records against the data, "
-      "Levenberg-Marquardt within bounds. " + capitalised(r.reason) + " after " + std::to_string(r.iterations) + " iterations; "
-      "RMS residual " + format_number(r.nrmse, 3) + " noise units over " + std::to_string(r.residuals) +
+      "Levenberg-Marquardt within bounds. " +
+      capitalised(r.reason) + " after " + std::to_string(r.iterations) +
+      " iterations; "
+      "RMS residual " +
+      format_number(r.nrmse, 3) + " noise units over " + std::to_string(r.residuals) +
       " residuals. A missing interval means the data do not bound that parameter."});
   Table t;
   t.caption = "Calibrated parameters";
@@ -724,7 +747,9 @@ plot::Series binned_residual(const analysis::Overlay& o, const std::vector<std::
 }
 
 Section overlay_section(const analysis::Diagnosis& d, int& fig) {
-  Section s{"overlays", in_sample(d) ? "8. Models against the data (fitting files)" : "8. Models against the held-out data", {}};
+  Section s{"overlays",
+            in_sample(d) ? "8. Models against the data (fitting files)" : "8. Models against the held-out data",
+            {}};
   const auto* best = best_candidate(d);
   const std::string best_label = best ? "with " + candidate_label(best->effect) : "best candidate";
   s.blocks.push_back(Paragraph{
@@ -779,7 +804,8 @@ Section overlay_section(const analysis::Diagnosis& d, int& fig) {
 std::string status_meaning(const std::string& status) {
   if (status == "attributed")
     return "one library effect explains the gap, clearly better than the other candidates and than a generic force";
-  if (status == "ambiguous") return "two or more effects explain the gap about equally well; the data cannot tell them apart";
+  if (status == "ambiguous")
+    return "two or more effects explain the gap about equally well; the data cannot tell them apart";
   if (status == "partial") return "the best effect removes part of the gap, but a clear gap remains";
   if (status == "not_explained")
     return "no library effect explains the gap better than a generic force: its cause is not in the library";
@@ -815,7 +841,9 @@ ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const Diagnosis
   m.name = info.name;
   m.title = info.title.empty() ? info.name : info.title;
   m.kind = "sim-to-real gap diagnosis";
-  m.title_block = {{"configuration", info.name}, {"title", info.title}, {"source", info.source},
+  m.title_block = {{"configuration", info.name},
+                   {"title", info.title},
+                   {"source", info.source},
                    {"configuration hash", info.config_hash}};
   m.title_block.push_back({"fitting files", joined(d.fit_files)});
   m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});

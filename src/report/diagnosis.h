@@ -15,11 +15,11 @@ namespace recoil::report {
 /// A measurement file of the diagnosis, as the report lists it.
 struct DiagnosisFile {
   std::string name;
-  bool held_out = false;               ///< scoring only, never fitted
+  bool held_out = false;  ///< scoring only, never fitted
   std::vector<std::string> channels;
   std::size_t samples = 0;
-  double t0 = 0, t1 = 0;               ///< first and last sample time (s)
-  std::vector<std::string> sets;       ///< its "# set:" overrides
+  double t0 = 0, t1 = 0;          ///< first and last sample time (s)
+  std::vector<std::string> sets;  ///< its "# set:" overrides
 };
 
 /// What the diagnosis report says about its own making (title block) and its data.
@@ -29,9 +29,9 @@ struct DiagnosisInfo {
   std::string source;       ///< configuration file, or "embedded default (reports/p64.toml)"
   std::string config_hash;  ///< of the configuration and its --set overrides
   std::string version, date, command;
-  std::vector<std::string> sets;    ///< --set overrides of the command line
-  analysis::Thresholds thresholds;  ///< the decision thresholds the verdict used
-  std::vector<DiagnosisFile> files; ///< fitting files, then held-out files (may be empty)
+  std::vector<std::string> sets;     ///< --set overrides of the command line
+  analysis::Thresholds thresholds;   ///< the decision thresholds the verdict used
+  std::vector<DiagnosisFile> files;  ///< fitting files, then held-out files (may be empty)
 };
 
 ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const DiagnosisInfo& info);

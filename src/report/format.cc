@@ -14,9 +14,7 @@ std::string format_number(double v, int sig) {
   return s;
 }
 
-std::string format_display(double si, units::Dim d, int sig) {
-  return format_number(units::to_display(si, d), sig);
-}
+std::string format_display(double si, units::Dim d, int sig) { return format_number(units::to_display(si, d), sig); }
 
 std::string format_display(std::optional<double> si, units::Dim d, int sig) {
   return si ? format_display(*si, d, sig) : "-";

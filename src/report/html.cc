@@ -15,11 +15,16 @@ using kainjow::mustache::object;
 
 const char* tone_class(Tone t) {
   switch (t) {
-    case Tone::Number: return "number";
-    case Tone::Pass: return "pass";
-    case Tone::Fail: return "fail";
-    case Tone::Muted: return "muted";
-    case Tone::Plain: break;
+    case Tone::Number:
+      return "number";
+    case Tone::Pass:
+      return "pass";
+    case Tone::Fail:
+      return "fail";
+    case Tone::Muted:
+      return "muted";
+    case Tone::Plain:
+      break;
   }
   return "";
 }

@@ -124,14 +124,12 @@ struct LineBox {
 };
 
 std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
 
 std::string upper(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
   return s;
 }
 
@@ -153,8 +151,7 @@ std::vector<std::string> destinations(const ReportModel& m) {
   const std::regex plain("[A-Za-z0-9_.-]+");
   for (size_t i = 0; i < m.sections.size(); ++i) {
     const std::string& id = m.sections[i].id;
-    std::string name =
-        std::regex_match(id, plain) && !seen.count(id) ? id : "section-" + std::to_string(i + 1);
+    std::string name = std::regex_match(id, plain) && !seen.count(id) ? id : "section-" + std::to_string(i + 1);
     seen.insert(name);
     out.push_back(name);
   }
@@ -167,14 +164,8 @@ std::vector<std::string> destinations(const ReportModel& m) {
 // which the second run prints in the contents and the footers.
 class Composer {
  public:
-  Composer(cairo_t* cr, cairo_surface_t* surface, const ReportModel& m, std::string report_dir,
-           const Plan* known)
-      : cr_(cr),
-        surface_(surface),
-        m_(m),
-        report_dir_(std::move(report_dir)),
-        known_(known),
-        dest_(destinations(m)) {
+  Composer(cairo_t* cr, cairo_surface_t* surface, const ReportModel& m, std::string report_dir, const Plan* known)
+      : cr_(cr), surface_(surface), m_(m), report_dir_(std::move(report_dir)), known_(known), dest_(destinations(m)) {
     // The font check of the plot library: a clear error when no font is installed.
     { plot::Text font_check(cr_); }
     pango_.reset(pango_cairo_create_context(cr_));
@@ -201,8 +192,8 @@ class Composer {
 
  private:
   // --- text -----------------------------------------------------------------------------
-  Layout make(std::string_view text, const Style& s, double width,
-              PangoAlignment align = PANGO_ALIGN_LEFT, bool ellipsize = false) const {
+  Layout make(std::string_view text, const Style& s, double width, PangoAlignment align = PANGO_ALIGN_LEFT,
+              bool ellipsize = false) const {
     Layout l(pango_layout_new(pango_.get()));
     PangoFontDescription* fd = pango_font_description_new();
     pango_font_description_set_family(fd, s.mono ? "DejaVu Sans Mono" : "DejaVu Sans");
@@ -301,16 +292,15 @@ class Composer {
   void furniture() const {
     if (page_ > 1) {
       show(m_.title, kRunning, kLeft, kHeaderTop, kTextW * 0.58, PANGO_ALIGN_LEFT, true);
-      show(running_, kRunning, kLeft + kTextW * 0.6, kHeaderTop, kTextW * 0.4, PANGO_ALIGN_RIGHT,
-           true);
+      show(running_, kRunning, kLeft + kTextW * 0.6, kHeaderTop, kTextW * 0.4, PANGO_ALIGN_RIGHT, true);
       rule(kLeft, kLeft + kTextW, kHeaderRule, 0.4, kRule);
     }
     rule(kLeft, kLeft + kTextW, kFooterRule, 0.4, kRule);
     const std::string left = "recoil " + m_.kind + " \u00b7 " + m_.name;
     show(left, kRunning, kLeft, kFooterTop, kTextW * 0.7, PANGO_ALIGN_LEFT, true);
     const std::string total = known_ ? std::to_string(known_->pages) : "?";
-    show("page " + std::to_string(page_) + " of " + total, kRunning, kLeft + kTextW * 0.7,
-         kFooterTop, kTextW * 0.3, PANGO_ALIGN_RIGHT);
+    show("page " + std::to_string(page_) + " of " + total, kRunning, kLeft + kTextW * 0.7, kFooterTop, kTextW * 0.3,
+         PANGO_ALIGN_RIGHT);
   }
 
   // --- first page: title, title block, contents ----------------------------------------
@@ -342,8 +332,7 @@ class Composer {
     bool first = true;
     for (const auto& [key, value] : m_.title_block) {
       const std::string k = lower(key);
-      const bool mono =
-          k.find("hash") != std::string::npos || k.find("command") != std::string::npos;
+      const bool mono = k.find("hash") != std::string::npos || k.find("command") != std::string::npos;
       Layout kl = make(key, kKey, key_w - 2 * kCellPadX);
       Layout vl = make(value, mono ? kValueMono : kValue, value_w - 2 * kCellPadX);
       const double h = std::max(height(kl.get()), height(vl.get())) + 2 * 3.2;
@@ -384,9 +373,8 @@ class Composer {
       show(nl.get(), kToc.color, kLeft + kTextW - num_w, y_ + ls.back().top);
       // Dot leader on the baseline of the title's last line.
       PangoRectangle last;
-      pango_layout_line_get_extents(
-          pango_layout_get_line_readonly(tl.get(), pango_layout_get_line_count(tl.get()) - 1),
-          nullptr, &last);
+      pango_layout_line_get_extents(pango_layout_get_line_readonly(tl.get(), pango_layout_get_line_count(tl.get()) - 1),
+                                    nullptr, &last);
       const double x0 = kLeft + static_cast<double>(last.width) / PANGO_SCALE + 6;
       const double x1 = kLeft + kTextW - num_w - 4;
       if (x1 > x0) {
@@ -397,9 +385,8 @@ class Composer {
         rule(x0, x1, y_ + ls.back().baseline - 0.5, 0.9, kGrey);
         cairo_restore(cr_);
       }
-      const std::string attrs = "dest=" + attr_string(dest_[i]) + " rect=[" +
-                                std::to_string(kLeft) + " " + std::to_string(y_) + " " +
-                                std::to_string(kTextW) + " " + std::to_string(h) + "]";
+      const std::string attrs = "dest=" + attr_string(dest_[i]) + " rect=[" + std::to_string(kLeft) + " " +
+                                std::to_string(y_) + " " + std::to_string(kTextW) + " " + std::to_string(h) + "]";
       cairo_tag_begin(cr_, CAIRO_TAG_LINK, attrs.c_str());
       cairo_tag_end(cr_, CAIRO_TAG_LINK);
       y_ += h;
@@ -458,9 +445,7 @@ class Composer {
 
   // --- paragraph: wrapped text, split between lines at a page break ---------------------
   // A lead paragraph: larger text in a shaded box with an accent bar, never split.
-  Layout lead_layout(const Paragraph& p) const {
-    return make(p.text, kLead, kTextW - kLeadBar - 2 * kLeadPad);
-  }
+  Layout lead_layout(const Paragraph& p) const { return make(p.text, kLead, kTextW - kLeadBar - 2 * kLeadPad); }
   double lead_height(const Paragraph& p) const { return height(lead_layout(p).get()) + 2 * kLeadPad; }
 
   void draw_lead(const Paragraph& p) {
@@ -492,8 +477,7 @@ class Composer {
         cairo_set_source_rgb(cr_, kBody.color.r, kBody.color.g, kBody.color.b);
       }
       cairo_move_to(cr_, kLeft + ls[i].x, y_ + (ls[i].baseline - ls[i].top));
-      pango_cairo_show_layout_line(cr_,
-                                   pango_layout_get_line_readonly(l.get(), static_cast<int>(i)));
+      pango_cairo_show_layout_line(cr_, pango_layout_get_line_readonly(l.get(), static_cast<int>(i)));
       cairo_new_path(cr_);
       y_ += ls[i].advance;
     }
@@ -519,26 +503,22 @@ class Composer {
     for (const auto& r : t.rows) n = std::max(n, r.size());
     if (n == 0) return out;
     // Column widths: relative `widths` when given for every column, else equal.
-    const bool given =
-        t.widths.size() == n && std::all_of(t.widths.begin(), t.widths.end(),
-                                            [](double w) { return std::isfinite(w) && w > 0; });
+    const bool given = t.widths.size() == n && std::all_of(t.widths.begin(), t.widths.end(),
+                                                           [](double w) { return std::isfinite(w) && w > 0; });
     const double sum = given ? std::accumulate(t.widths.begin(), t.widths.end(), 0.0) : n;
     for (size_t c = 0; c < n; ++c) out.widths.push_back(kTextW * (given ? t.widths[c] : 1.0) / sum);
     // A column of numbers has its header right-aligned too.
     std::vector<bool> numeric(n, false);
     if (!t.rows.empty())
-      for (size_t c = 0; c < t.rows.front().size(); ++c)
-        numeric[c] = t.rows.front()[c].tone == Tone::Number;
+      for (size_t c = 0; c < t.rows.front().size(); ++c) numeric[c] = t.rows.front()[c].tone == Tone::Number;
 
     auto cell = [&](RowLayout& row, const std::string& text, const Style& s, bool right, size_t c) {
-      row.cells.push_back(make(text, s, out.widths[c] - 2 * kCellPadX,
-                               right ? PANGO_ALIGN_RIGHT : PANGO_ALIGN_LEFT));
+      row.cells.push_back(make(text, s, out.widths[c] - 2 * kCellPadX, right ? PANGO_ALIGN_RIGHT : PANGO_ALIGN_LEFT));
       row.colors.push_back(s.color);
       row.h = std::max(row.h, height(row.cells.back().get()) + 2 * kCellPadY);
     };
     if (!t.header.empty())
-      for (size_t c = 0; c < n; ++c)
-        cell(out.header, c < t.header.size() ? t.header[c] : "", kCellHead, numeric[c], c);
+      for (size_t c = 0; c < n; ++c) cell(out.header, c < t.header.size() ? t.header[c] : "", kCellHead, numeric[c], c);
     for (const auto& r : t.rows) {
       RowLayout row;
       for (size_t c = 0; c < n; ++c) {
@@ -548,8 +528,7 @@ class Composer {
       }
       out.rows.push_back(std::move(row));
     }
-    if (!t.caption.empty())
-      out.caption_h = height(make(t.caption, kTableCaption, kTextW).get()) + 5;
+    if (!t.caption.empty()) out.caption_h = height(make(t.caption, kTableCaption, kTextW).get()) + 5;
     return out;
   }
 
@@ -611,8 +590,7 @@ class Composer {
   };
 
   // Fits a w x (w * aspect) picture with its title and caption into one page body.
-  Box box(const std::string& title, const std::string& caption, const Style& caption_style,
-          double aspect) const {
+  Box box(const std::string& title, const std::string& caption, const Style& caption_style, double aspect) const {
     Box b;
     if (!title.empty()) {
       b.title = make(title, kFigureTitle, kTextW);
@@ -632,8 +610,7 @@ class Composer {
 
   Box figure_box(const Figure& f) const {
     if (!(std::isfinite(f.aspect) && f.aspect > 0))
-      throw OutputError("figure '" + f.id + "': aspect must be positive, got " +
-                        std::to_string(f.aspect));
+      throw OutputError("figure '" + f.id + "': aspect must be positive, got " + std::to_string(f.aspect));
     return box(f.title, f.caption, kFigureCaption, f.aspect);
   }
 
@@ -656,9 +633,7 @@ class Composer {
     if (!f.title.empty()) spec.title.clear();
     if (!f.caption.empty()) spec.caption.clear();
     place(
-        b,
-        [&](double x, double y, double w, double h) { plot::draw_on_page(cr_, spec, x, y, w, h); },
-        kAfterFigure);
+        b, [&](double x, double y, double w, double h) { plot::draw_on_page(cr_, spec, x, y, w, h); }, kAfterFigure);
   }
 
   // --- animation: the contact sheet, embedded at the text width, with its note ----------
@@ -667,16 +642,15 @@ class Composer {
     const std::string path = (std::filesystem::path(report_dir_) / a.contact_sheet).string();
     Surface img(cairo_image_surface_create_from_png(path.c_str()));
     if (cairo_status_t st = cairo_surface_status(img.get()); st != CAIRO_STATUS_SUCCESS)
-      throw OutputError("cannot read the contact sheet '" + path +
-                        "': " + cairo_status_to_string(st));
+      throw OutputError("cannot read the contact sheet '" + path + "': " + cairo_status_to_string(st));
     return img;
   }
 
   Box animation_box(const Animation& a) const { return animation_box(a, contact_sheet(a).get()); }
 
   Box animation_box(const Animation& a, cairo_surface_t* img) const {
-    const double aspect = static_cast<double>(cairo_image_surface_get_height(img)) /
-                          std::max(1, cairo_image_surface_get_width(img));
+    const double aspect =
+        static_cast<double>(cairo_image_surface_get_height(img)) / std::max(1, cairo_image_surface_get_width(img));
     return box("", a.note, kFigureCaption, aspect > 0 ? aspect : a.sheet_aspect);
   }
 
@@ -717,8 +691,7 @@ class Composer {
 };
 
 // Composes `m` onto `surface` and finishes it (which writes the file, if any).
-Plan compose(cairo_surface_t* surface, const ReportModel& m, const std::string& report_dir,
-             const Plan* known) {
+Plan compose(cairo_surface_t* surface, const ReportModel& m, const std::string& report_dir, const Plan* known) {
   if (cairo_status_t st = cairo_surface_status(surface); st != CAIRO_STATUS_SUCCESS)
     throw OutputError(cairo_status_to_string(st));
   Plan plan;
@@ -749,15 +722,14 @@ std::string creator(const ReportModel& m) {
 // The creation date from a title-block entry labelled "date...", as ISO 8601 for Cairo;
 // empty (no date in the PDF) when there is none, so the output never depends on the clock.
 std::string creation_date(const ReportModel& m) {
-  const std::regex date(
-      R"(\s*(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{2}):(\d{2})(?::(\d{2}))?)?\s*(Z|UTC)?.*)");
+  const std::regex date(R"(\s*(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{2}):(\d{2})(?::(\d{2}))?)?\s*(Z|UTC)?.*)");
   for (const auto& [key, value] : m.title_block) {
     if (lower(key).rfind("date", 0) != 0) continue;
     std::smatch d;
     if (!std::regex_match(value, d, date)) continue;
     auto part = [&](int i) { return d[i].matched ? d[i].str() : std::string("00"); };
-    return d[1].str() + "-" + d[2].str() + "-" + d[3].str() + "T" + part(4) + ":" + part(5) + ":" +
-           part(6) + (d[7].matched ? "Z" : "");
+    return d[1].str() + "-" + d[2].str() + "-" + d[3].str() + "T" + part(4) + ":" + part(5) + ":" + part(6) +
+           (d[7].matched ? "Z" : "");
   }
   return "";
 }
@@ -783,14 +755,12 @@ void write_pdf(const ReportModel& m, const std::string& report_dir, const std::s
     throw OutputError(what + cairo_status_to_string(st) +
                       (open_errno ? std::string(" (") + std::strerror(open_errno) + ")" : ""));
   try {
-    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE,
-                                   (m.title.empty() ? m.name : m.title).c_str());
+    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE, (m.title.empty() ? m.name : m.title).c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_SUBJECT,
                                    ("Recoil " + m.kind + ", configuration " + m.name).c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATOR, creator(m).c_str());
     // Cairo 1.16 stamps the clock's time unless told otherwise; "" leaves the date out.
-    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATE_DATE,
-                                   creation_date(m).c_str());
+    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATE_DATE, creation_date(m).c_str());
     const Plan written = compose(pdf.get(), m, report_dir, &plan);
     if (written.pages != plan.pages || written.section_page != plan.section_page)
       throw OutputError("internal: the two layout passes disagree on the page numbers");

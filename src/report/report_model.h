@@ -25,20 +25,20 @@ struct Cell {
 };
 
 struct Table {
-  std::string caption;               ///< shown above the table
-  std::vector<std::string> header;   ///< column titles (with units where they apply)
+  std::string caption;              ///< shown above the table
+  std::vector<std::string> header;  ///< column titles (with units where they apply)
   std::vector<std::vector<Cell>> rows;
-  std::vector<double> widths;        ///< relative column widths for the PDF (empty: equal)
+  std::vector<double> widths;  ///< relative column widths for the PDF (empty: equal)
 };
 
 /// A figure: its spec (drawn as vector graphics in the PDF) and the PNG beside index.html.
 struct Figure {
-  std::string id;        ///< file stem, e.g. "time_histories"
+  std::string id;  ///< file stem, e.g. "time_histories"
   std::string title;
-  std::string caption;   ///< one or two sentences: what the reader should see
+  std::string caption;  ///< one or two sentences: what the reader should see
   plot::Figure spec;
-  double aspect = 0.6;   ///< height / width
-  std::string png;       ///< path relative to the report directory, e.g. "plots/time_histories.png"
+  double aspect = 0.6;  ///< height / width
+  std::string png;      ///< path relative to the report directory, e.g. "plots/time_histories.png"
 };
 
 /// The animation: numbered PNG frames for the HTML player, a contact sheet for the PDF.
@@ -60,8 +60,8 @@ struct Section {
 };
 
 struct ReportModel {
-  std::string name;    ///< configuration name (output directory)
-  std::string title;   ///< configuration title
+  std::string name;                         ///< configuration name (output directory)
+  std::string title;                        ///< configuration title
   std::string kind = "engineering report";  ///< what the document is, lower case (kicker, footer)
   /// Title block: label / value pairs (version, date, configuration hash, command, ...).
   std::vector<std::pair<std::string, std::string>> title_block;

@@ -14,17 +14,17 @@ namespace recoil::results {
 /// Metrics of one shot, or of a whole run (then each is the worst over its shots, except
 /// v_backstop, t_battery, x_r_exit, phi_exit: those of the first shot).
 struct Metrics {
-  double phi_max = 0;    ///< peak climb above the pre-shot angle (rad)
-  double t_phi_max = 0;  ///< when (s, absolute)
-  double x_r_max = 0;    ///< peak rearward receiver travel from its pre-shot position (m)
-  double s_peak = 0;     ///< largest slide travel (m)
+  double phi_max = 0;                ///< peak climb above the pre-shot angle (rad)
+  double t_phi_max = 0;              ///< when (s, absolute)
+  double x_r_max = 0;                ///< peak rearward receiver travel from its pre-shot position (m)
+  double s_peak = 0;                 ///< largest slide travel (m)
   std::optional<double> v_backstop;  ///< slide speed relative to the receiver at first backstop contact (m/s)
   std::optional<double> t_battery;   ///< time from the shot to back in battery (s)
-  double F_h_max = 0;    ///< largest |F_h| (N)
-  double F_v_max = 0;    ///< largest |F_v| (N)
-  double M_h_max = 0;    ///< largest |M_h| (N m)
-  double x_r_exit = 0;   ///< x_r change from the pre-shot state at bullet exit (m)
-  double phi_exit = 0;   ///< phi change from the pre-shot state at bullet exit (rad)
+  double F_h_max = 0;                ///< largest |F_h| (N)
+  double F_v_max = 0;                ///< largest |F_v| (N)
+  double M_h_max = 0;                ///< largest |M_h| (N m)
+  double x_r_exit = 0;               ///< x_r change from the pre-shot state at bullet exit (m)
+  double phi_exit = 0;               ///< phi change from the pre-shot state at bullet exit (rad)
 };
 
 struct RunMetrics {

@@ -15,9 +15,9 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
     const auto d = sim::derive(p, x);
     const int n = std::snprintf(
         buf, sizeof buf,
-        "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n",
-        s.t, x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h,
-        s.load.P_s, s.load.Q, s.free ? 1 : 0);
+        "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n", s.t,
+        x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q,
+        s.free ? 1 : 0);
     out.append(buf, static_cast<size_t>(n));
   }
   return out;
@@ -38,8 +38,8 @@ nlohmann::ordered_json metrics_json(const Metrics& m) {
 
 }  // namespace
 
-nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r,
-                                    const RunMetrics& m, const nlohmann::ordered_json& meta) {
+nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r, const RunMetrics& m,
+                                    const nlohmann::ordered_json& meta) {
   nlohmann::ordered_json j;
   if (!meta.empty()) j["run"] = meta;
   auto metrics = metrics_json(m.run);

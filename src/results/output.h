@@ -12,16 +12,14 @@
 namespace recoil::results {
 
 /// Column header of the time series, exactly as INTERFACE.md promises.
-inline constexpr const char* kTimeseriesHeader =
-    "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode";
+inline constexpr const char* kTimeseriesHeader = "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode";
 
 /// The grid samples as CSV (header first, SI, mode 0 locked / 1 free).
 std::string timeseries_csv(const model::Params& p, const sim::Result& r);
 
 /// summary.json: metrics, per-shot metrics, events, solver statistics, energy balance.
 /// `meta` (name, config hash, version, ...) is copied in under "run".
-nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r,
-                                    const RunMetrics& m,
+nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r, const RunMetrics& m,
                                     const nlohmann::ordered_json& meta = nlohmann::ordered_json::object());
 
 /// JSON value of an optional number: null when absent or not finite.

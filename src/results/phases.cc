@@ -6,8 +6,8 @@
 namespace recoil::results {
 
 const std::vector<std::string>& phase_names() {
-  static const std::vector<std::string> names{"breech", "free_recoil", "backstop",
-                                              "counter_recoil", "battery", "recovery"};
+  static const std::vector<std::string> names{"breech",         "free_recoil", "backstop",
+                                              "counter_recoil", "battery",     "recovery"};
   return names;
 }
 
@@ -40,8 +40,8 @@ std::vector<PhaseSpan> phases(const sim::Result& r, double t_end) {
     for (int i = 0; i < 7; ++i) {
       if (!bounds[i]) continue;
       if (start && *bounds[i] > *start)
-        out.push_back({phase_names()[static_cast<size_t>(start_phase)], *start, std::min(*bounds[i], t_next),
-                       shot.index});
+        out.push_back(
+            {phase_names()[static_cast<size_t>(start_phase)], *start, std::min(*bounds[i], t_next), shot.index});
       start = bounds[i];
       start_phase = i;
       if (i == 6) break;

@@ -34,7 +34,7 @@ std::string fmt(const char* f, double v) {
 
 // Discrete part of the state: which equations hold between two events.
 struct Discrete {
-  bool free = false;         // slide unlocked (4 DOF)
+  bool free = false;  // slide unlocked (4 DOF)
   model::Regions regions{false, true};
   bool load_active = false;  // P_s and Q act (from the shot to the end of the breech load)
   double t_shot = 0.0;
@@ -80,25 +80,25 @@ struct Step {
 // Evaluating it per step and then by Horner's rule is the same polynomial as calc_state to
 // rounding, at a fifth of its cost per output sample.
 constexpr double kDense[6][5] = {
-    {1.0, -4034104133.0 / 1410260304.0, 105330401.0 / 33982176.0,
-     -13107642775.0 / 11282082432.0, 6542295.0 / 470086768.0},                              // k1
-    {0.0, 132343189600.0 / 32700410799.0, -833316000.0 / 131326951.0,
-     91412856700.0 / 32700410799.0, -523383600.0 / 10900136933.0},                         // k3
-    {0.0, -115792950.0 / 29380423.0, 185270875.0 / 16991088.0,
-     -12653452475.0 / 1880347072.0, 98134425.0 / 235043384.0},                             // k4
-    {0.0, 70805911779.0 / 24914598704.0, -4531260609.0 / 600351776.0,
-     988140236175.0 / 199316789632.0, -14307999165.0 / 24914598704.0},                     // k5
-    {0.0, -331320693.0 / 205662961.0, 31361737.0 / 7433601.0,
-     -2426908385.0 / 822651844.0, 97305120.0 / 205662961.0},                               // k6
-    {0.0, 44764047.0 / 29380423.0, -1532549.0 / 353981.0,
-     90730570.0 / 29380423.0, -8293050.0 / 29380423.0}};                                   // k7
+    {1.0, -4034104133.0 / 1410260304.0, 105330401.0 / 33982176.0, -13107642775.0 / 11282082432.0,
+     6542295.0 / 470086768.0},  // k1
+    {0.0, 132343189600.0 / 32700410799.0, -833316000.0 / 131326951.0, 91412856700.0 / 32700410799.0,
+     -523383600.0 / 10900136933.0},  // k3
+    {0.0, -115792950.0 / 29380423.0, 185270875.0 / 16991088.0, -12653452475.0 / 1880347072.0,
+     98134425.0 / 235043384.0},  // k4
+    {0.0, 70805911779.0 / 24914598704.0, -4531260609.0 / 600351776.0, 988140236175.0 / 199316789632.0,
+     -14307999165.0 / 24914598704.0},  // k5
+    {0.0, -331320693.0 / 205662961.0, 31361737.0 / 7433601.0, -2426908385.0 / 822651844.0,
+     97305120.0 / 205662961.0},                                                                                // k6
+    {0.0, 44764047.0 / 29380423.0, -1532549.0 / 353981.0, 90730570.0 / 29380423.0, -8293050.0 / 29380423.0}};  // k7
 
 class Integrator {
  public:
   Integrator(const model::Model& m, const Options& o)
-      : m_(m), p_(m.params), o_(o),
-        stepper_(Controlled::error_checker_type(p_.atol, p_.rtol),
-                 Controlled::step_adjuster_type(o.dt_max)) {}
+      : m_(m),
+        p_(m.params),
+        o_(o),
+        stepper_(Controlled::error_checker_type(p_.atol, p_.rtol), Controlled::step_adjuster_type(o.dt_max)) {}
 
   Result run();
 
@@ -163,11 +163,11 @@ class Integrator {
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
     const Arr8 hs = (s.t1 - s.t0) * kScaleArr;
-    const auto k1 = carr(s.dz0), k3 = carr(stage_[1]), k4 = carr(stage_[2]), k5 = carr(stage_[3]),
-               k6 = carr(stage_[4]), k7 = carr(s.dz1);
+    const auto k1 = carr(s.dz0), k3 = carr(stage_[1]), k4 = carr(stage_[2]), k5 = carr(stage_[3]), k6 = carr(stage_[4]),
+               k7 = carr(s.dz1);
     for (int j = 0; j < 5; ++j)
-      s.c[j] = hs * (kDense[0][j] * k1 + kDense[1][j] * k3 + kDense[2][j] * k4 +
-                     kDense[3][j] * k5 + kDense[4][j] * k6 + kDense[5][j] * k7);
+      s.c[j] = hs * (kDense[0][j] * k1 + kDense[1][j] * k3 + kDense[2][j] * k4 + kDense[3][j] * k5 + kDense[4][j] * k6 +
+                     kDense[5][j] * k7);
   }
   State interp(const Step& s, double t) const {
     if (t <= s.t0) return s.x0;
@@ -207,9 +207,7 @@ class Integrator {
   double locate(const Step& s, int component, double offset, double lo, double hi) const;
   void process(const Step& s, double t_stop);
   void apply_switch(const Crossing& c, State x);
-  void add_event(const std::string& type, double t, const State& x) {
-    res_.events.push_back({type, t, d_.shot, x});
-  }
+  void add_event(const std::string& type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
   void close_shot();
   void push_ledger(double t, const State& x);
@@ -290,14 +288,12 @@ Result Integrator::run() {
     if (b.action == Action::End) break;
   }
   close_shot();
-  std::stable_sort(res_.events.begin(), res_.events.end(),
-                   [](const Event& a, const Event& b) { return a.t < b.t; });
+  std::stable_sort(res_.events.begin(), res_.events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
 
   res_.stats.rhs_evaluations = rhs_count_;
   res_.stats.rtol = p_.rtol;
   res_.stats.atol = p_.atol;
-  res_.stats.wall_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  res_.stats.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return std::move(res_);
 }
 
@@ -366,8 +362,7 @@ void Integrator::integrate_to(double tb) {
       last = true;
     }
     if (++attempts_ > o_.max_steps)
-      throw SimulationError("step limit of " + std::to_string(o_.max_steps) +
-                            " reached at t = " + fmt("%.9g", t_) +
+      throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
                             " s: the integration stalled (check stiffness and tolerances)");
     State z1, dz1;
     double t_try = t_, dt_try = dt;
@@ -383,13 +378,11 @@ void Integrator::integrate_to(double tb) {
       ++res_.stats.rejected;
       dt = dt_try;
       if (dt < 1e-14 * std::max(1.0, std::abs(t_)))
-        throw SimulationError("step size underflow at t = " + fmt("%.9g", t_) +
-                              " s (dt = " + fmt("%.3g", dt) + " s)");
+        throw SimulationError("step size underflow at t = " + fmt("%.9g", t_) + " s (dt = " + fmt("%.3g", dt) + " s)");
       continue;
     }
     for (double v : z1)
-      if (!std::isfinite(v))
-        throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
+      if (!std::isfinite(v)) throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
     ++res_.stats.steps;
     Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
     prepare(s);
@@ -417,8 +410,8 @@ double Integrator::locate(const Step& s, int component, double offset, double lo
   if (glo == 0.0) return lo;
   if (ghi == 0.0 || (glo > 0) == (ghi > 0)) return hi;
   std::uintmax_t iters = 80;
-  const auto r = boost::math::tools::toms748_solve(g, lo, hi, glo, ghi,
-                                                   boost::math::tools::eps_tolerance<double>(48), iters);
+  const auto r =
+      boost::math::tools::toms748_solve(g, lo, hi, glo, ghi, boost::math::tools::eps_tolerance<double>(48), iters);
   // The side of the bracket where the crossing has happened.
   return r.second;
 }

@@ -40,28 +40,28 @@ struct Options {
 
 /// One output sample on the grid.
 struct Sample {
-  double t;                 ///< time (s)
-  State x;                  ///< state at t
-  bool free;                ///< slide unlocked (4 DOF) at t
-  model::BreechLoad load;   ///< P_s, Q at t (N)
+  double t;                ///< time (s)
+  State x;                 ///< state at t
+  bool free;               ///< slide unlocked (4 DOF) at t
+  model::BreechLoad load;  ///< P_s, Q at t (N)
 };
 
 /// A located event. Types: shot, unlock, bullet_exit, backstop_contact, backstop_release,
 /// max_slide_travel, front_zone, battery, peak_climb.
 struct Event {
   std::string type;
-  double t;        ///< time (s)
-  int shot;        ///< index of the shot it belongs to
-  State x;         ///< state at the event (before any jump it causes)
+  double t;  ///< time (s)
+  int shot;  ///< index of the shot it belongs to
+  State x;   ///< state at the event (before any jump it causes)
 };
 
 /// Energy bookkeeping from t = 0 (J). Closes when residual() ~ integration accuracy.
 struct Ledger {
-  double kinetic = 0, potential = 0;         ///< current values
-  double work_breech = 0, work_bore = 0, work_extra = 0;  ///< work done on the pistol
+  double kinetic = 0, potential = 0;                           ///< current values
+  double work_breech = 0, work_bore = 0, work_extra = 0;       ///< work done on the pistol
   double diss_hand_x = 0, diss_hand_y = 0, diss_hand_phi = 0;  ///< dissipated by the hand
-  double diss_backstop = 0, diss_front = 0;  ///< dissipated by the slide dampers
-  double loss_lock = 0;                      ///< kinetic energy lost in the lock-up impacts
+  double diss_backstop = 0, diss_front = 0;                    ///< dissipated by the slide dampers
+  double loss_lock = 0;                                        ///< kinetic energy lost in the lock-up impacts
   double dissipated() const {
     return diss_hand_x + diss_hand_y + diss_hand_phi + diss_backstop + diss_front + loss_lock;
   }
@@ -81,14 +81,14 @@ struct Extreme {
 /// What happened in one shot window [t_k, t_k + interval).
 struct ShotStats {
   int index = 0;
-  double t_shot = 0;          ///< firing time (s)
-  State before{};             ///< state just before it fires
-  Extreme phi_max, x_r_max;   ///< largest phi, x_r in the window (absolute, SI)
-  Extreme s_max;              ///< largest slide travel
+  double t_shot = 0;                  ///< firing time (s)
+  State before{};                     ///< state just before it fires
+  Extreme phi_max, x_r_max;           ///< largest phi, x_r in the window (absolute, SI)
+  Extreme s_max;                      ///< largest slide travel
   Extreme F_h_max, F_v_max, M_h_max;  ///< largest magnitudes of the hand loads
   std::optional<double> t_unlock, t_exit, t_backstop, t_release, t_battery;  ///< absolute (s)
-  double v_backstop = 0;      ///< slide speed relative to the receiver at first backstop contact (m/s)
-  State at_exit{};            ///< state at bullet exit
+  double v_backstop = 0;  ///< slide speed relative to the receiver at first backstop contact (m/s)
+  State at_exit{};        ///< state at bullet exit
 };
 
 struct Stats {

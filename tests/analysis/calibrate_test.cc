@@ -15,11 +15,10 @@ using analysis::Experiment;
 namespace {
 
 // The truth: each fitted coefficient off its default by a known factor.
-const std::vector<std::string> kTruth{"slide.k_c1=6.5e7", "slide.b_c1=1100", "hand.b_hx=260",
-                                      "hand.k_hphi=14",   "hand.b_hphi=0.65"};
-const std::map<std::string, double> kTrueValue{{"slide.k_c1", 6.5e7}, {"slide.b_c1", 1100},
-                                               {"hand.b_hx", 260},    {"hand.k_hphi", 14},
-                                               {"hand.b_hphi", 0.65}};
+const std::vector<std::string> kTruth{"slide.k_c1=6.5e7", "slide.b_c1=1100", "hand.b_hx=260", "hand.k_hphi=14",
+                                      "hand.b_hphi=0.65"};
+const std::map<std::string, double> kTrueValue{
+    {"slide.k_c1", 6.5e7}, {"slide.b_c1", 1100}, {"hand.b_hx", 260}, {"hand.k_hphi", 14}, {"hand.b_hphi", 0.65}};
 
 Experiment experiment(const config::Measurement& m) { return {config::load_default(m.sets), m}; }
 
@@ -90,10 +89,11 @@ TEST(Calibrate, OwnAndEigenSolversAgree) {
   for (size_t j = 0; j < own.params.size(); ++j)
     EXPECT_NEAR(own.params[j].value / eig.params[j].value, 1.0, 1e-3) << own.params[j].key;
   EXPECT_LE(own.jacobians, eig.jacobians);
-  std::printf("[ solvers  ] own: %d iterations, %d evaluations, %d Jacobians, %.2f s; eigen: %d "
-              "iterations, %d evaluations, %d Jacobians, %.2f s\n",
-              own.iterations, own.evaluations, own.jacobians, own.wall_time_s, eig.iterations,
-              eig.evaluations, eig.jacobians, eig.wall_time_s);
+  std::printf(
+      "[ solvers  ] own: %d iterations, %d evaluations, %d Jacobians, %.2f s; eigen: %d "
+      "iterations, %d evaluations, %d Jacobians, %.2f s\n",
+      own.iterations, own.evaluations, own.jacobians, own.wall_time_s, eig.iterations, eig.evaluations, eig.jacobians,
+      eig.wall_time_s);
 }
 
 TEST(Calibrate, RecoversASensorLagAsATimeOffset) {
@@ -128,8 +128,7 @@ TEST(Calibrate, NamesTheDirectionsTheDataCannotPinDown) {
 }
 
 TEST(Calibrate, RejectsBadFitKeys) {
-  EXPECT_EQ(analysis::resolve_fit_keys({"k_c1", "hand.b_hx"}),
-            (std::vector<std::string>{"slide.k_c1", "hand.b_hx"}));
+  EXPECT_EQ(analysis::resolve_fit_keys({"k_c1", "hand.b_hx"}), (std::vector<std::string>{"slide.k_c1", "hand.b_hx"}));
   auto message = [](std::vector<std::string> keys) {
     try {
       analysis::resolve_fit_keys(keys);
@@ -183,8 +182,9 @@ TEST(Calibrate, DISABLED_NineParametersOnTwoHalfSecondFiles) {
       worst = std::max(worst, std::abs(p.value / t - 1));
       EXPECT_TRUE(p.lo95 && *p.lo95 <= t && t <= *p.hi95) << p.key;
     }
-    std::printf("[ bench    ] calibrate, %d thread(s): %.2f s, %d iterations, %d Jacobians, %d "
-                "evaluations, nrmse %.3f, worst relative error %.2e\n",
-                threads, r.wall_time_s, r.iterations, r.jacobians, r.evaluations, r.nrmse, worst);
+    std::printf(
+        "[ bench    ] calibrate, %d thread(s): %.2f s, %d iterations, %d Jacobians, %d "
+        "evaluations, nrmse %.3f, worst relative error %.2e\n",
+        threads, r.wall_time_s, r.iterations, r.jacobians, r.evaluations, r.nrmse, worst);
   }
 }

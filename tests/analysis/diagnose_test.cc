@@ -45,7 +45,8 @@ std::string dump(const Diagnosis& d) {
   for (const auto& [k, v] : d.control.params) s += " " + k + "=" + std::to_string(v);
   s += "\n";
   for (const auto& f : d.forces)
-    s += " force " + f.coordinate + "@" + f.phase + " " + std::to_string(f.force) + " +- " + std::to_string(f.se) + "\n";
+    s +=
+        " force " + f.coordinate + "@" + f.phase + " " + std::to_string(f.force) + " +- " + std::to_string(f.se) + "\n";
   return s;
 }
 
@@ -57,9 +58,9 @@ DiagnoseOptions options() {
 }
 
 TEST(Diagnose, GapOfIsExcessRmsInNoiseUnits) {
-  EXPECT_DOUBLE_EQ(gap_of(100.0, 100), 0.0);   // at the noise level
-  EXPECT_DOUBLE_EQ(gap_of(50.0, 100), 0.0);    // below it: no negative gap
-  EXPECT_NEAR(gap_of(500.0, 100), 2.0, 1e-12); // mean r^2 = 5 = 1 + 2^2
+  EXPECT_DOUBLE_EQ(gap_of(100.0, 100), 0.0);    // at the noise level
+  EXPECT_DOUBLE_EQ(gap_of(50.0, 100), 0.0);     // below it: no negative gap
+  EXPECT_NEAR(gap_of(500.0, 100), 2.0, 1e-12);  // mean r^2 = 5 = 1 + 2^2
 }
 
 TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {

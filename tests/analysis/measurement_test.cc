@@ -66,10 +66,8 @@ TEST(Measurement, WriterRoundTripsExactly) {
 TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of("t,x_r\n0,0\n1e-5,abc\n"), "data.csv:3:2: x_r: not a number, got \"abc\"");
   EXPECT_EQ(error_of("t,x_r\n0,nan\n"), "data.csv:2:2: x_r: must be finite, got nan");
-  EXPECT_EQ(error_of("t,x_r\n0,0\n0,1\n"),
-            "data.csv:3:1: t: must be strictly increasing, got 0 after 0");
-  EXPECT_EQ(error_of("t,x_r\n0.1,0\n0.05,1\n"),
-            "data.csv:3:1: t: must be strictly increasing, got 0.05 after 0.1");
+  EXPECT_EQ(error_of("t,x_r\n0,0\n0,1\n"), "data.csv:3:1: t: must be strictly increasing, got 0 after 0");
+  EXPECT_EQ(error_of("t,x_r\n0.1,0\n0.05,1\n"), "data.csv:3:1: t: must be strictly increasing, got 0.05 after 0.1");
   EXPECT_EQ(error_of("x_r,phi\n0,0\n"), "data.csv:1: no column 't' (time, s) in the header");
   EXPECT_EQ(error_of("t,x_r,xr\n0,0,0\n"),
             "data.csv:1:3: unknown channel 'xr', did you mean 'x_r'? (known: t, phi, x_r, y_r, s, "
@@ -91,14 +89,16 @@ TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of(""), "data.csv: empty measurement file (expected a header 't,...' and rows)");
   EXPECT_EQ(error_of("# note: only metadata\n"), "data.csv: no header line");
   EXPECT_EQ(error_of("t,x_r\n"), "data.csv: no data rows after the header (line 1)");
-  EXPECT_EQ(error_of("t\n0\n"), "data.csv:1: no measured channel besides 't' (known: t, phi, x_r, "
-                                "y_r, s, x_s, F_h, F_v, M_h)");
+  EXPECT_EQ(error_of("t\n0\n"),
+            "data.csv:1: no measured channel besides 't' (known: t, phi, x_r, "
+            "y_r, s, x_s, F_h, F_v, M_h)");
 }
 
 TEST(Measurement, ReportsEveryProblemInLineOrder) {
-  EXPECT_EQ(error_of("# sigma.q: 1\nt,x_r\n0,x\n0,1\n"),
-            "data.csv:1: sigma: unknown channel 'q', did you mean 's'? (channels: phi, x_r, y_r, s, x_s, F_h, F_v, M_h)\n"
-            "data.csv:3:2: x_r: not a number, got \"x\"");
+  EXPECT_EQ(
+      error_of("# sigma.q: 1\nt,x_r\n0,x\n0,1\n"),
+      "data.csv:1: sigma: unknown channel 'q', did you mean 's'? (channels: phi, x_r, y_r, s, x_s, F_h, F_v, M_h)\n"
+      "data.csv:3:2: x_r: not a number, got \"x\"");
 }
 
 TEST(Measurement, MissingFileIsAnInputError) {

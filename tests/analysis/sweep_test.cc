@@ -52,8 +52,8 @@ TEST(Sweep, ParallelEqualsSerial) {
 }
 
 TEST(Sweep, PeakClimbAndDriftGrowWithPMax) {
-  const auto r = analysis::sweep({analysis::parse_vary("breech.P_max=6 kN,7.5 kN,8.6 kN,10 kN")},
-                                 maker({"series.shots=4"}));
+  const auto r =
+      analysis::sweep({analysis::parse_vary("breech.P_max=6 kN,7.5 kN,8.6 kN,10 kN")}, maker({"series.shots=4"}));
   ASSERT_EQ(r.points.size(), 4u);
   for (size_t i = 1; i < r.points.size(); ++i) {
     ASSERT_TRUE(r.points[i].ok) << r.points[i].reason;
@@ -65,8 +65,7 @@ TEST(Sweep, PeakClimbAndDriftGrowWithPMax) {
 
 TEST(Sweep, RecordsAFailedPointAndGoesOn) {
   // Without preload and spring the slide never returns: out of battery at the second shot.
-  const auto r = analysis::sweep({analysis::parse_vary("spring.k=0,1000")},
-                                 maker({"series.shots=2", "spring.F_0=0"}));
+  const auto r = analysis::sweep({analysis::parse_vary("spring.k=0,1000")}, maker({"series.shots=2", "spring.F_0=0"}));
   ASSERT_EQ(r.points.size(), 2u);
   EXPECT_FALSE(r.points[0].ok);
   EXPECT_NE(r.points[0].reason.find("out of battery at shot 2"), std::string::npos) << r.points[0].reason;
@@ -123,7 +122,7 @@ TEST(Sweep, DISABLED_Throughput) {
     o.threads = threads;
     const auto r = analysis::sweep({axis, axis2}, maker({"series.shots=4"}), o);
     const double shots = static_cast<double>(r.points.size() * static_cast<size_t>(r.shots));
-    std::printf("[ bench    ] sweep, %d thread(s): %zu points x %d shots in %.3f s = %.0f shots/s\n",
-                threads, r.points.size(), r.shots, r.wall_time_s, shots / r.wall_time_s);
+    std::printf("[ bench    ] sweep, %d thread(s): %zu points x %d shots in %.3f s = %.0f shots/s\n", threads,
+                r.points.size(), r.shots, r.wall_time_s, shots / r.wall_time_s);
   }
 }

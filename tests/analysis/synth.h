@@ -13,13 +13,13 @@
 namespace recoil::testdata {
 
 struct SynthSpec {
-  std::vector<std::string> truth_sets;   ///< --set overrides making the truth
-  std::vector<std::string> file_sets;    ///< "# set:" lines of the file (also applied to the truth)
+  std::vector<std::string> truth_sets;  ///< --set overrides making the truth
+  std::vector<std::string> file_sets;   ///< "# set:" lines of the file (also applied to the truth)
   std::vector<std::string> channels{"phi", "x_r", "y_r", "s"};
   std::vector<double> sigma{2e-4, 1e-5, 1e-5, 2e-5};  ///< per channel (SI)
-  double t_end = 0.04;    ///< last sample (s)
-  double dt = 5e-5;       ///< 20 kHz
-  double lag = 0.0;       ///< sensor lag: the file's clock reads t + lag when the truth is at t (s)
+  double t_end = 0.04;                                ///< last sample (s)
+  double dt = 5e-5;                                   ///< 20 kHz
+  double lag = 0.0;  ///< sensor lag: the file's clock reads t + lag when the truth is at t (s)
   unsigned seed = 1;
 };
 

@@ -40,8 +40,8 @@ struct TempDir {
 /// Runs `RECOIL_BINARY args` in `cwd`.
 inline Output run(const std::string& args, const std::filesystem::path& cwd = std::filesystem::temp_directory_path()) {
   TempDir io;
-  const std::string cmd = "cd '" + cwd.string() + "' && " RECOIL_BINARY " " + args + " >" +
-                          (io.path / "out").string() + " 2>" + (io.path / "err").string() + " </dev/null";
+  const std::string cmd = "cd '" + cwd.string() + "' && " RECOIL_BINARY " " + args + " >" + (io.path / "out").string() +
+                          " 2>" + (io.path / "err").string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
 }

@@ -33,8 +33,7 @@ TEST(Cli, HelpAndVersionWork) {
 TEST(Cli, SimulateWritesThePromisedColumnsOnTheDefaultGrid) {
   auto r = run("simulate");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.out.substr(0, r.out.find('\n')),
-            "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode");
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode");
   EXPECT_EQ(count_lines(r.out), 1 + 25001);  // header + 0.25 s at 1e-5 s, both ends
   EXPECT_TRUE(r.err.empty()) << r.err;
 }
@@ -45,8 +44,8 @@ TEST(Cli, SimulateWritesFilesAndASummaryWithTheContractFields) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(r.out.empty());
   const auto j = nlohmann::json::parse(cli::slurp(d.path / "s.json"));
-  for (const char* k : {"phi_max", "t_phi_max", "x_r_max", "s_peak", "v_backstop", "t_battery",
-                        "F_h_max", "F_v_max", "M_h_max", "x_r_exit", "phi_exit", "x_r_before_shot"})
+  for (const char* k : {"phi_max", "t_phi_max", "x_r_max", "s_peak", "v_backstop", "t_battery", "F_h_max", "F_v_max",
+                        "M_h_max", "x_r_exit", "phi_exit", "x_r_before_shot"})
     EXPECT_TRUE(j["metrics"].contains(k)) << k;
   EXPECT_EQ(j["metrics"]["x_r_before_shot"].size(), 4u);
   EXPECT_EQ(j["shots"].size(), 4u);
@@ -54,8 +53,8 @@ TEST(Cli, SimulateWritesFilesAndASummaryWithTheContractFields) {
     EXPECT_TRUE(j["solver"].contains(k)) << k;
   std::set<std::string> types;
   for (const auto& e : j["events"]) types.insert(e["type"]);
-  for (const char* t : {"shot", "unlock", "bullet_exit", "backstop_contact", "backstop_release",
-                        "peak_climb", "battery"})
+  for (const char* t :
+       {"shot", "unlock", "bullet_exit", "backstop_contact", "backstop_release", "peak_climb", "battery"})
     EXPECT_TRUE(types.count(t)) << t;
   EXPECT_EQ(count_lines(cli::slurp(d.path / "ts.csv")), 1 + 10001);
 }
@@ -120,12 +119,16 @@ INSTANTIATE_TEST_SUITE_P(
     Kinds, BadConfigs,
     ::testing::Values(
         BadConfig{"NegativeMass", "[pistol]\nm_s = -0.2\n", "bad.toml:2: pistol.m_s: must be > 0, got -0.2"},
-        BadConfig{"UnknownKey", "[hand]\nk_hpi = 3\n", "bad.toml:2: unknown key 'k_hpi' in [hand], did you mean 'k_hphi'?"},
-        BadConfig{"WrongSection", "[spring]\nm_s = 0.2\n", "bad.toml:2: unknown key 'm_s' in [spring]; 'm_s' belongs in [pistol]"},
-        BadConfig{"UnknownSection", "[pistl]\nm_s = 0.2\n", "bad.toml:1: unknown section [pistl], did you mean [pistol]?"},
+        BadConfig{"UnknownKey", "[hand]\nk_hpi = 3\n",
+                  "bad.toml:2: unknown key 'k_hpi' in [hand], did you mean 'k_hphi'?"},
+        BadConfig{"WrongSection", "[spring]\nm_s = 0.2\n",
+                  "bad.toml:2: unknown key 'm_s' in [spring]; 'm_s' belongs in [pistol]"},
+        BadConfig{"UnknownSection", "[pistl]\nm_s = 0.2\n",
+                  "bad.toml:1: unknown section [pistl], did you mean [pistol]?"},
         BadConfig{"WrongType", "[pistol]\nm_s = true\n", "bad.toml:2: pistol.m_s: must be a number"},
         BadConfig{"UnknownUnit", "[slide]\ns_max = \"30 furlongs\"\n", "bad.toml:2: slide.s_max:"},
-        BadConfig{"WrongDimension", "[slide]\ns_max = \"30 g\"\n", "bad.toml:2: slide.s_max: unit of the wrong dimension"},
+        BadConfig{"WrongDimension", "[slide]\ns_max = \"30 g\"\n",
+                  "bad.toml:2: slide.s_max: unit of the wrong dimension"},
         BadConfig{"ContactLongerThanTravel", "[slide]\ne_1 = 0.03\n", "bad.toml:2: slide.e_1: must be < slide.s_max"},
         BadConfig{"ToleranceOutOfRange", "[solver]\nrtol = 0.5\n", "bad.toml:2: solver.rtol:"},
         BadConfig{"FractionalShots", "[series]\nshots = 2.5\n", "bad.toml:2: series.shots:"},

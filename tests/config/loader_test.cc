@@ -34,8 +34,7 @@ std::string load_error(const std::string& text, const std::vector<std::string>& 
 // A fresh directory for the files of one test.
 fs::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir =
-      fs::temp_directory_path() / ("recoil_config_test_" + std::to_string(getpid())) / info->name();
+  const fs::path dir = fs::temp_directory_path() / ("recoil_config_test_" + std::to_string(getpid())) / info->name();
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -137,8 +136,8 @@ TEST(ConfigLoader, AcceptsIntegersWhereRealsAreExpected) {
 }
 
 TEST(ConfigLoader, KeepsLimitsInMetricOrderWhateverTheFileOrder) {
-  const Config c = load_from_string("[limits]\nF_h_max = 300\nphi_max = 0.2\ns_peak = \"29 mm\"\n",
-                                    "l.toml", {"limits.phi_max=0.1"});
+  const Config c = load_from_string("[limits]\nF_h_max = 300\nphi_max = 0.2\ns_peak = \"29 mm\"\n", "l.toml",
+                                    {"limits.phi_max=0.1"});
   ASSERT_EQ(c.limits.size(), 3u);
   EXPECT_EQ(c.limits[0].metric, "phi_max");
   EXPECT_EQ(c.limits[0].value, 0.1);
@@ -147,8 +146,7 @@ TEST(ConfigLoader, KeepsLimitsInMetricOrderWhateverTheFileOrder) {
 }
 
 TEST(ConfigLoader, ReadsStudyArraysWithUnits) {
-  const Config c = load_from_string(
-      "[study]\nk_values = [\"0.5 N/mm\", 1000, 2.5e3]\nP_max_scale = [1]\n", "s.toml");
+  const Config c = load_from_string("[study]\nk_values = [\"0.5 N/mm\", 1000, 2.5e3]\nP_max_scale = [1]\n", "s.toml");
   EXPECT_EQ(c.study.k_values, (std::vector<double>{500.0, 1000.0, 2500.0}));
   EXPECT_EQ(c.study.P_max_scale, (std::vector<double>{1.0}));
 }
@@ -168,8 +166,7 @@ TEST(ConfigLoader, LoadsTheBreechTableRelativeToTheConfigFile) {
 // --- --set -------------------------------------------------------------------------------
 
 TEST(ConfigSet, OverridesTheFileAndRecordsWhereEachValueCameFrom) {
-  const Config c =
-      load_from_string("[pistol]\nm_s = 0.25\nm_r = 0.4\n", "f.toml", {"pistol.m_s=0.26"});
+  const Config c = load_from_string("[pistol]\nm_s = 0.25\nm_r = 0.4\n", "f.toml", {"pistol.m_s=0.26"});
   EXPECT_EQ(c.params.m_s, 0.26);
   EXPECT_EQ(c.provenance.at("pistol.m_s").origin, Origin::Set);
   EXPECT_EQ(c.provenance.at("pistol.m_s").where, "--set pistol.m_s=0.26");
@@ -195,30 +192,24 @@ TEST(ConfigSet, ReadsStringsArraysAndTopLevelKeys) {
 // --- Bad configurations: the exact message -------------------------------------------------
 
 TEST(ConfigLoader, RejectsNegativeSlideMassNamingFileLineAndKey) {
-  EXPECT_EQ(load_error("name = \"x\"\n[pistol]\nm_s = -0.2\n"),
-            "t.toml:3: pistol.m_s: must be > 0, got -0.2");
+  EXPECT_EQ(load_error("name = \"x\"\n[pistol]\nm_s = -0.2\n"), "t.toml:3: pistol.m_s: must be > 0, got -0.2");
 }
 
 TEST(ConfigLoader, RejectsUnknownKeyWithTheNearestKeyOfItsSection) {
-  EXPECT_EQ(load_error("[hand]\nk_hpi = 20\n"),
-            "t.toml:2: unknown key 'k_hpi' in [hand], did you mean 'k_hphi'?");
+  EXPECT_EQ(load_error("[hand]\nk_hpi = 20\n"), "t.toml:2: unknown key 'k_hpi' in [hand], did you mean 'k_hphi'?");
 }
 
 TEST(ConfigLoader, RejectsUnknownKeyWithoutNearKeyByListingTheSection) {
-  EXPECT_EQ(load_error("[spring]\nrate = 20\n"),
-            "t.toml:2: unknown key 'rate' in [spring] (valid keys: k, F_0)");
+  EXPECT_EQ(load_error("[spring]\nrate = 20\n"), "t.toml:2: unknown key 'rate' in [spring] (valid keys: k, F_0)");
 }
 
 TEST(ConfigLoader, RejectsKeyInTheWrongSectionNamingItsSection) {
-  EXPECT_EQ(load_error("[spring]\nm_s = 0.2\n"),
-            "t.toml:2: unknown key 'm_s' in [spring]; 'm_s' belongs in [pistol]");
-  EXPECT_EQ(load_error("m_s = 0.2\n"),
-            "t.toml:1: unknown top-level key 'm_s'; 'm_s' belongs in [pistol]");
+  EXPECT_EQ(load_error("[spring]\nm_s = 0.2\n"), "t.toml:2: unknown key 'm_s' in [spring]; 'm_s' belongs in [pistol]");
+  EXPECT_EQ(load_error("m_s = 0.2\n"), "t.toml:1: unknown top-level key 'm_s'; 'm_s' belongs in [pistol]");
 }
 
 TEST(ConfigLoader, RejectsUnknownSectionWithTheNearestSection) {
-  EXPECT_EQ(load_error("\n[pistl]\nm_s = 0.2\n"),
-            "t.toml:2: unknown section [pistl], did you mean [pistol]?");
+  EXPECT_EQ(load_error("\n[pistl]\nm_s = 0.2\n"), "t.toml:2: unknown section [pistl], did you mean [pistol]?");
 }
 
 TEST(ConfigLoader, RejectsUnknownEffectsAndTheirUnknownParameters) {
@@ -232,13 +223,11 @@ TEST(ConfigLoader, RejectsWrongTypeNamingWhatTheKeyTakes) {
   EXPECT_EQ(load_error("[pistol]\nm_s = true\n"),
             "t.toml:2: pistol.m_s: must be a number (kg) or a string with a unit, got true");
   EXPECT_EQ(load_error("title = 5\n"), "t.toml:1: title: must be a string, got 5");
-  EXPECT_EQ(load_error("pistol = 5\n"),
-            "t.toml:1: pistol: must be a table (section [pistol]), got 5");
+  EXPECT_EQ(load_error("pistol = 5\n"), "t.toml:1: pistol: must be a table (section [pistol]), got 5");
 }
 
 TEST(ConfigLoader, RejectsUnknownUnit) {
-  EXPECT_EQ(load_error("[pistol]\nm_s = \"240 gr\"\n"),
-            "t.toml:2: pistol.m_s: unknown unit 'gr', got \"240 gr\"");
+  EXPECT_EQ(load_error("[pistol]\nm_s = \"240 gr\"\n"), "t.toml:2: pistol.m_s: unknown unit 'gr', got \"240 gr\"");
 }
 
 TEST(ConfigLoader, RejectsUnitOfTheWrongDimension) {
@@ -251,8 +240,7 @@ TEST(ConfigLoader, RejectsUnitOfTheWrongDimension) {
 }
 
 TEST(ConfigLoader, ShowsTheSiValueWhenAUnitStringBreaksARule) {
-  EXPECT_EQ(load_error("[pistol]\nm_s = \"-5 g\"\n"),
-            "t.toml:2: pistol.m_s: must be > 0, got \"-5 g\" (-0.005 kg)");
+  EXPECT_EQ(load_error("[pistol]\nm_s = \"-5 g\"\n"), "t.toml:2: pistol.m_s: must be > 0, got \"-5 g\" (-0.005 kg)");
 }
 
 TEST(ConfigLoader, RejectsBackstopElementAsLongAsTheSlideTravel) {
@@ -261,21 +249,18 @@ TEST(ConfigLoader, RejectsBackstopElementAsLongAsTheSlideTravel) {
 }
 
 TEST(ConfigLoader, ReportsARuleAcrossKeysWhereTheOffendingValueWasGiven) {
-  EXPECT_EQ(
-      load_error("", {"slide.s_max=3 mm"}),
-      "--set slide.s_max=3 mm: slide.e_2: must be < slide.s_max - slide.e_1 (0.001), got 0.002");
+  EXPECT_EQ(load_error("", {"slide.s_max=3 mm"}),
+            "--set slide.s_max=3 mm: slide.e_2: must be < slide.s_max - slide.e_1 (0.001), got 0.002");
   EXPECT_EQ(load_error("[report]\nt_start = \"40 ms\"\n"),
             "t.toml:2: report.t_end: must be > report.t_start (0.04), got 0.03");
 }
 
 TEST(ConfigLoader, RejectsRtolOutOfRange) {
-  EXPECT_EQ(load_error("[solver]\nrtol = 0.1\n"),
-            "t.toml:2: solver.rtol: must be in [1e-14, 0.01], got 0.1");
+  EXPECT_EQ(load_error("[solver]\nrtol = 0.1\n"), "t.toml:2: solver.rtol: must be in [1e-14, 0.01], got 0.1");
 }
 
 TEST(ConfigLoader, RejectsFractionalShotCount) {
-  EXPECT_EQ(load_error("[series]\nshots = 2.5\n"),
-            "t.toml:2: series.shots: must be an integer in [1, 1000], got 2.5");
+  EXPECT_EQ(load_error("[series]\nshots = 2.5\n"), "t.toml:2: series.shots: must be an integer in [1, 1000], got 2.5");
 }
 
 TEST(ConfigLoader, RejectsUnknownBreechModel) {
@@ -289,8 +274,7 @@ TEST(ConfigLoader, RejectsTableModelWithoutFile) {
 }
 
 TEST(ConfigLoader, RejectsStudyScaleNamingTheElement) {
-  EXPECT_EQ(load_error("[study]\nP_max_scale = [1.0, 0]\n"),
-            "t.toml:2: study.P_max_scale[1]: must be > 0, got 0");
+  EXPECT_EQ(load_error("[study]\nP_max_scale = [1.0, 0]\n"), "t.toml:2: study.P_max_scale[1]: must be > 0, got 0");
   EXPECT_EQ(load_error("[study]\nP_max_scale = []\n"),
             "t.toml:2: study.P_max_scale: must be a non-empty array of numbers, got []");
 }
@@ -307,8 +291,7 @@ TEST(ConfigLoader, ReportsMissingFile) {
 
 TEST(ConfigLoader, ReportsEveryErrorAtOnceInFileOrder) {
   EXPECT_EQ(
-      load_error("[solver]\nrtol = 1\n[pistol]\nm_s = -1\nm_x = 0\n[slide]\ns_max = \"3 mmm\"\n",
-                 {"series.shots=0"}),
+      load_error("[solver]\nrtol = 1\n[pistol]\nm_s = -1\nm_x = 0\n[slide]\ns_max = \"3 mmm\"\n", {"series.shots=0"}),
       "t.toml:2: solver.rtol: must be in [1e-14, 0.01], got 1\n"
       "t.toml:4: pistol.m_s: must be > 0, got -1\n"
       "t.toml:5: unknown key 'm_x' in [pistol], did you mean 'm_s'?\n"
@@ -324,10 +307,8 @@ TEST(ConfigSet, RejectsUnknownKeyWithTheNearestKey) {
 }
 
 TEST(ConfigSet, RejectsBadValueAndMissingEqualsSign) {
-  EXPECT_EQ(error_of([] { load_default({"pistol.m_s=-1"}); }),
-            "--set pistol.m_s=-1: pistol.m_s: must be > 0, got -1");
-  EXPECT_EQ(error_of([] { load_default({"pistol.m_s"}); }),
-            "--set pistol.m_s: expected section.key=value");
+  EXPECT_EQ(error_of([] { load_default({"pistol.m_s=-1"}); }), "--set pistol.m_s=-1: pistol.m_s: must be > 0, got -1");
+  EXPECT_EQ(error_of([] { load_default({"pistol.m_s"}); }), "--set pistol.m_s: expected section.key=value");
 }
 
 TEST(ConfigLoader, RejectsBreechTableCellsNamingFileLineAndColumn) {
@@ -336,8 +317,8 @@ TEST(ConfigLoader, RejectsBreechTableCellsNamingFileLineAndColumn) {
   const std::string csv = (dir / "bad.csv").string();
   EXPECT_EQ(load_error("[breech]\nmodel = \"table\"\nfile = \"" + csv + "\"\n"),
             csv + ":3:2: P_s: not a number, got \"abc\"\n" + csv +
-                ":4:1: tau: must be > the previous tau (0), got 0\n" + csv +
-                ":5:2: P_s: must be finite, got nan\n" + csv + ":6: expected 3 cells, got 2");
+                ":4:1: tau: must be > the previous tau (0), got 0\n" + csv + ":5:2: P_s: must be finite, got nan\n" +
+                csv + ":6: expected 3 cells, got 2");
 }
 
 TEST(ConfigLoader, RejectsBreechTableWithWrongHeaderOrMissingFile) {
@@ -348,8 +329,8 @@ TEST(ConfigLoader, RejectsBreechTableWithWrongHeaderOrMissingFile) {
   EXPECT_EQ(error_of([&] { load_config((dir / "c.toml").string()); }),
             (dir / "head.csv").string() + ":1: expected the header tau,P_s,Q, got \"t,P,Q\"");
   EXPECT_EQ(error_of([&] { load_config((dir / "d.toml").string()); }),
-            (dir / "d.toml").string() + ":2: breech.file: cannot read '" +
-                (dir / "none.csv").string() + "': No such file or directory");
+            (dir / "d.toml").string() + ":2: breech.file: cannot read '" + (dir / "none.csv").string() +
+                "': No such file or directory");
 }
 
 }  // namespace

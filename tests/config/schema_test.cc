@@ -1,4 +1,5 @@
 #include "config/schema.h"
+#include "common/text.h"
 
 #include <gtest/gtest.h>
 
@@ -37,29 +38,27 @@ TEST(ConfigSchema, EveryKeyIsDocumentedAndUnique) {
 
 TEST(ConfigSchema, HasTheSectionsOfTheInterfaceInFileOrder) {
   EXPECT_EQ(sections(),
-            (std::vector<std::string>{"pistol", "spring", "slide", "hand", "breech", "series",
-                                      "solver", "limits", "study", "report",
-                                      "effects.rail_friction", "effects.spring_preload",
-                                      "effects.hammer_cocking", "effects.feed_resistance",
-                                      "effects.gas_aftereffect", "effects.hand_hardening",
-                                      "effects.return_bounce", "effects.muscle_reaction"}));
+            (std::vector<std::string>{"pistol", "spring", "slide", "hand", "breech", "series", "solver", "limits",
+                                      "study", "report", "effects.rail_friction", "effects.spring_preload",
+                                      "effects.hammer_cocking", "effects.feed_resistance", "effects.gas_aftereffect",
+                                      "effects.hand_hardening", "effects.return_bounce", "effects.muscle_reaction"}));
   EXPECT_TRUE(is_section_or_prefix("pistol"));
   EXPECT_FALSE(is_section_or_prefix("pist"));
   EXPECT_TRUE(is_section_or_prefix("effects"));
 }
 
-TEST(ConfigSchema, TypoDistancePrefersNeighbouringKeysAndCaseSlips) {
-  EXPECT_EQ(typo_distance("m_s", "m_s"), 0);
-  EXPECT_LT(typo_distance("m_x", "m_s"), typo_distance("m_x", "m_r"));  // x sits next to s
-  EXPECT_EQ(typo_distance("K_hphi", "k_hphi"), 1);
-  EXPECT_EQ(typo_distance("k_hpi", "k_hphi"), 2);
+TEST(Text, TypoDistancePrefersNeighbouringKeysAndCaseSlips) {
+  EXPECT_EQ(text::typo_distance("m_s", "m_s"), 0);
+  EXPECT_LT(text::typo_distance("m_x", "m_s"), text::typo_distance("m_x", "m_r"));  // x sits next to s
+  EXPECT_EQ(text::typo_distance("K_hphi", "k_hphi"), 1);
+  EXPECT_EQ(text::typo_distance("k_hpi", "k_hphi"), 2);
 }
 
-TEST(ConfigSchema, FormatsNumbersShortestRoundTrip) {
-  EXPECT_EQ(format_number(0.03), "0.03");
-  EXPECT_EQ(format_number(-0.2), "-0.2");
-  EXPECT_EQ(format_number(8600.0), "8600");
-  EXPECT_EQ(format_number(1e-14), "1e-14");
+TEST(Text, FormatsNumbersShortestRoundTrip) {
+  EXPECT_EQ(text::shortest(0.03), "0.03");
+  EXPECT_EQ(text::shortest(-0.2), "-0.2");
+  EXPECT_EQ(text::shortest(8600.0), "8600");
+  EXPECT_EQ(text::shortest(1e-14), "1e-14");
 }
 
 }  // namespace

@@ -15,7 +15,7 @@ namespace {
 TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
   const std::string text = to_toml(load_default());
   for (const auto& k : schema()) {
-    if (k.section == "limits") continue;  // no limits by default
+    if (k.section == "limits") continue;              // no limits by default
     if (k.section.starts_with("effects.")) continue;  // no effects by default
     EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
   }
@@ -50,8 +50,7 @@ TEST(TomlWriter, RoundTripsEveryValueThroughTheLoader) {
 
 TEST(TomlWriter, RoundTripsTheBreechTableFromAnywhere) {
   namespace fs = std::filesystem;
-  const fs::path dir =
-      fs::temp_directory_path() / ("recoil_writer_test_" + std::to_string(getpid()));
+  const fs::path dir = fs::temp_directory_path() / ("recoil_writer_test_" + std::to_string(getpid()));
   fs::create_directories(dir / "sub");
   std::ofstream(dir / "sub/breech.csv") << "tau,P_s,Q\n0,0,0\n1e-4,8000,900\n3e-4,0,0\n";
   std::ofstream(dir / "sub/t.toml") << "[breech]\nmodel = \"table\"\nfile = \"breech.csv\"\n";

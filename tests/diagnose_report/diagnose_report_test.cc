@@ -97,7 +97,8 @@ analysis::Diagnosis make_diagnosis() {
   for (int i = 0; i <= 400; ++i) o.t.push_back(i * 1e-4);
   for (size_t c = 0; c < o.channels.size(); ++c) {
     std::vector<double> y, m;
-    for (double ti : o.t) y.push_back(0.01 * std::sin(200 * ti) * (c + 1)), m.push_back(0.0101 * std::sin(200 * ti) * (c + 1));
+    for (double ti : o.t)
+      y.push_back(0.01 * std::sin(200 * ti) * (c + 1)), m.push_back(0.0101 * std::sin(200 * ti) * (c + 1));
     o.data.push_back(y);
     o.nominal.push_back(m);
     o.recalibrated.push_back(m);
@@ -127,8 +128,9 @@ analysis::Diagnosis make_diagnosis() {
   v.ci95 = feed.ci95;
   v.heldout_shrink = 0.84;
   v.where = "counter-recoil, in s";
-  v.sentence = "The gap lies in counter-recoil, in s; feed resistance of 28 N (22-34) explains it; adding it "
-               "shrinks the held-out gap by 84 % <&>.";
+  v.sentence =
+      "The gap lies in counter-recoil, in s; feed resistance of 28 N (22-34) explains it; adding it "
+      "shrinks the held-out gap by 84 % <&>.";
   d.wall_time_s = 9.87;
   return d;
 }
@@ -188,8 +190,8 @@ TEST(DiagnosisJson, HasEveryFieldInterfaceMdNames) {
 
   ASSERT_EQ(j.at("candidates").size(), 3u);
   for (const auto& c : j.at("candidates"))
-    for (const char* k : {"effect", "params", "heldout_shrink", "delta_bic", "screen_reduction", "refitted",
-                          "fit_gap", "heldout_gap", "at_bound", "ci95"})
+    for (const char* k : {"effect", "params", "heldout_shrink", "delta_bic", "screen_reduction", "refitted", "fit_gap",
+                          "heldout_gap", "at_bound", "ci95"})
       EXPECT_TRUE(c.contains(k)) << k;
   EXPECT_EQ(j.at("candidates")[0].at("effect"), "feed_resistance");
   EXPECT_DOUBLE_EQ(j.at("candidates")[0].at("delta_bic").get<double>(), -5000);
@@ -272,9 +274,9 @@ TEST(DiagnosisReport, DrawsTheGapMapBeforeAndAfterCalibration) {
   ASSERT_TRUE(before && after);
   EXPECT_EQ(before->rows, d.channels);
   EXPECT_EQ(after->columns, (std::vector<std::string>{"breech", "free recoil", "counter recoil", "recovery"}));
-  EXPECT_DOUBLE_EQ(after->values[1][2], 6.0);     // s in counter recoil
-  EXPECT_TRUE(std::isnan(after->values[1][1]));   // no samples: no value
-  EXPECT_EQ(before->max, after->max);             // one colour scale for both
+  EXPECT_DOUBLE_EQ(after->values[1][2], 6.0);    // s in counter recoil
+  EXPECT_TRUE(std::isnan(after->values[1][1]));  // no samples: no value
+  EXPECT_EQ(before->max, after->max);            // one colour scale for both
 }
 
 TEST(DiagnosisReport, RanksTheCandidatesWithTheControlLast) {
@@ -321,8 +323,8 @@ TEST(DiagnosisOutput, WritesTheWholeDirectoryWithEscapedText) {
   const auto base = base_config();
   const fs::path out = tmp.path / "diagnosis";
   app::write_diagnosis({&d, &base, nullptr, nullptr, {}, "recoil diagnose x <y>", "2024-01-02"}, out.string());
-  for (const char* f : {"diagnosis.json", "index.html", "report.pdf", "plots/gap_map.png", "plots/force.png",
-                        "plots/overlay_1.png"})
+  for (const char* f :
+       {"diagnosis.json", "index.html", "report.pdf", "plots/gap_map.png", "plots/force.png", "plots/overlay_1.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   for (const auto& e : fs::directory_iterator(tmp.path))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();

@@ -125,9 +125,8 @@ TEST(EffectLibrary, ActsOnlyOnItsDeclaredCoordinatesAndInItsDeclaredPhases) {
   for (const auto& spec : model::effect_specs()) {
     if (spec.name == "return_bounce") continue;  // no force: the lock-up restitution
     // Latency short enough that muscle_reaction reaches the counter-recoil phase too.
-    const auto effect = model::make_effect(spec.name, spec.name == "muscle_reaction"
-                                                          ? model::EffectParams{{"t_lat", 0.01}}
-                                                          : model::EffectParams{});
+    const auto effect = model::make_effect(
+        spec.name, spec.name == "muscle_reaction" ? model::EffectParams{{"t_lat", 0.01}} : model::EffectParams{});
     double largest = 0;
     std::vector<std::pair<std::string, model::Vec4>> forces;
     for (const auto& smp : r.samples) {
@@ -179,7 +178,7 @@ TEST(EffectTrajectory, GasAftereffectChangesNothingBeforeBulletExitThenPushesThe
   const double t_bs = event_time(nominal(), "backstop_contact");
   EXPECT_GT(max_diff(r, nominal(), t_exit, t_bs, 3), 1e-5);  // slide
   EXPECT_GT(max_diff(r, nominal(), t_exit, t_bs, 1), 1e-7);  // receiver, along the bore
-  EXPECT_LT(event_time(r, "backstop_contact"), t_bs);       // a harder stroke arrives earlier
+  EXPECT_LT(event_time(r, "backstop_contact"), t_bs);        // a harder stroke arrives earlier
 }
 
 TEST(EffectTrajectory, MuscleReactionChangesNothingBeforeItsLatencyThenPullsTheMuzzleDown) {
@@ -202,7 +201,7 @@ TEST(EffectTrajectory, HammerCockingSlowsOnlyTheRecoilStroke) {
   c.slide_free = true;
   const model::Vec4 q(0, 0, 0, 0.005);
   EXPECT_NEAR(effect->force(Params{}, q, model::Vec4(0, 0, 0, 3.0), c)[3], -80.0, 0.1);  // rearward stroke
-  EXPECT_NEAR(effect->force(Params{}, q, model::Vec4(0, 0, 0, -3.0), c)[3], 0.0, 1e-6);   // forward stroke
+  EXPECT_NEAR(effect->force(Params{}, q, model::Vec4(0, 0, 0, -3.0), c)[3], 0.0, 1e-6);  // forward stroke
 }
 
 TEST(EffectTrajectory, RailFrictionOpposesTheSlideInBothStrokesAndIsSmooth) {

@@ -120,15 +120,19 @@ TEST(Synth, ParsesEffectsAndNoiseAndNamesTheBadPart) {
     }
     return std::string("(no error)");
   };
-  EXPECT_TRUE(what([] { analysis::parse_effect("rail_frictio:F_f=1"); })
-                  .starts_with("unknown effect 'rail_frictio', did you mean 'rail_friction'?"));
-  EXPECT_TRUE(what([] { analysis::parse_effect("rail_friction:F_g=1"); })
-                  .starts_with("effect rail_friction: unknown parameter 'F_g', did you mean 'F_f'?"));
+  EXPECT_TRUE(what([] {
+                analysis::parse_effect("rail_frictio:F_f=1");
+              }).starts_with("unknown effect 'rail_frictio', did you mean 'rail_friction'?"));
+  EXPECT_TRUE(what([] {
+                analysis::parse_effect("rail_friction:F_g=1");
+              }).starts_with("effect rail_friction: unknown parameter 'F_g', did you mean 'F_f'?"));
   EXPECT_EQ(what([] { analysis::parse_effect("rail_friction:F_f=6 mm"); }),
             "--effect rail_friction: F_f: unit of the wrong dimension: expected N (or a unit of the same dimension)");
-  EXPECT_TRUE(what([] { analysis::parse_effect("return_bounce:e=2"); }).starts_with("effect return_bounce: e: must be in"));
+  EXPECT_TRUE(
+      what([] { analysis::parse_effect("return_bounce:e=2"); }).starts_with("effect return_bounce: e: must be in"));
   analysis::SensorModel s;
-  EXPECT_TRUE(what([&] { analysis::parse_noise("x_q=1e-5", s); }).starts_with("--noise x_q=1e-5: unknown channel 'x_q'"));
+  EXPECT_TRUE(
+      what([&] { analysis::parse_noise("x_q=1e-5", s); }).starts_with("--noise x_q=1e-5: unknown channel 'x_q'"));
   auto bad = short_spec();
   bad.sensor.channels = {"phi", "velocity"};
   EXPECT_TRUE(what([&] { analysis::synthesize(bad); }).starts_with("--channels: unknown channel 'velocity'"));
@@ -241,7 +245,7 @@ TEST(SynthTruth, TruthRailFrictionIsNotTheLibraryForm) {
   }
   const double best = std::min(f1, f2);
   const double zero = misfit(0.1);
-  EXPECT_LT(best, 0.5 * zero);    // the library form explains most of it ...
-  EXPECT_GT(best, 2e-7);          // ... but not exactly (integration error is ~1e-9 m)
+  EXPECT_LT(best, 0.5 * zero);  // the library form explains most of it ...
+  EXPECT_GT(best, 2e-7);        // ... but not exactly (integration error is ~1e-9 m)
   EXPECT_GT(best / zero, 1e-3);
 }

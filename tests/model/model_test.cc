@@ -27,9 +27,9 @@ double T_independent(const Params& p, const Vec4& q, const Vec4& qd) {
 double V_independent(const Params& p, const Vec4& q) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3];
   const double d = s - (p.s_max - p.e_1);
-  return p.m_r * p.g * y + p.m_s * p.g * (y - (p.b + s) * std::sin(phi) + p.a * std::cos(phi)) +
-         0.5 * p.k * s * s + p.F_0 * s + 0.5 * p.k_hx * x * x + 0.5 * p.k_hy * y * y +
-         0.5 * p.k_hphi * phi * phi + (d > 0 ? 0.5 * p.k_c1 * d * d : 0.0);
+  return p.m_r * p.g * y + p.m_s * p.g * (y - (p.b + s) * std::sin(phi) + p.a * std::cos(phi)) + 0.5 * p.k * s * s +
+         p.F_0 * s + 0.5 * p.k_hx * x * x + 0.5 * p.k_hy * y * y + 0.5 * p.k_hphi * phi * phi +
+         (d > 0 ? 0.5 * p.k_c1 * d * d : 0.0);
 }
 
 // Rayleigh function of the hand dampers and the slide dampers (regions given).
@@ -56,8 +56,7 @@ double partial(const Fn& f, Vec4 v, int i, double h) {
 }
 
 // b_i = Q_i - dV/dq_i - dD/dqd_i + dT/dq_i - sum_k d2T/(dqd_i dq_k) qd_k   (paper sec. 5)
-Vec4 b_from_lagrangian(const Params& p, const Vec4& q, const Vec4& qd, double P_s, double Q,
-                       const Regions& r) {
+Vec4 b_from_lagrangian(const Params& p, const Vec4& q, const Vec4& qd, double P_s, double Q, const Regions& r) {
   Vec4 b;
   for (int i = 0; i < 4; ++i) {
     const double dV = partial([&](const Vec4& qq) { return V_independent(p, qq); }, q, i, 1e-7);

@@ -17,9 +17,9 @@ struct Image {
   std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface;
   int w, h;
   Image(const Figure& fig, int width, int height)
-      : surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height),
-                &cairo_surface_destroy),
-        w(width), h(height) {
+      : surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height), &cairo_surface_destroy),
+        w(width),
+        h(height) {
     cairo_t* cr = cairo_create(surface.get());
     draw(cr, fig, width, height);
     EXPECT_EQ(cairo_status(cr), CAIRO_STATUS_SUCCESS);

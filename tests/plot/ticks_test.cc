@@ -44,8 +44,7 @@ TEST(Ticks, HaveNoFloatNoiseInTenthSteps) {
 TEST(Ticks, CrossingZeroHaveAPlainZeroNotMinusZero) {
   const Ticks t = make_ticks(-0.7, 0.45, 5);
   EXPECT_DOUBLE_EQ(t.step, 0.2);
-  EXPECT_EQ(t.labels, (std::vector<std::string>{"-0.8", "-0.6", "-0.4", "-0.2", "0.0", "0.2",
-                                                "0.4", "0.6"}));
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"-0.8", "-0.6", "-0.4", "-0.2", "0.0", "0.2", "0.4", "0.6"}));
   expect_clean(t);
 }
 

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <utility>
 #include <string>
+#include <utility>
 
 #include "common/error.h"
 #include "tests/plot/figures.h"
@@ -23,9 +23,8 @@ namespace fs = std::filesystem;
 class Writers : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("recoil_plot_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("recoil_plot_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -85,11 +84,10 @@ TEST_F(Writers, PdfPageIsTheRequestedSizeInPoints) {
 TEST_F(Writers, ThrowOutputErrorNamingTheFileWhenThePathIsUnwritable) {
   const std::string bad = "/nonexistent_recoil_dir/fig";
   const Figure fig = test::three_panels();
-  for (const auto& [ext, write] :
-       {std::pair<std::string, std::function<void(const std::string&)>>{
-            ".png", [&](const std::string& p) { write_png(fig, p, 200, 100); }},
-        {".svg", [&](const std::string& p) { write_svg(fig, p, 200, 100); }},
-        {".pdf", [&](const std::string& p) { write_pdf(fig, p, 200, 100); }}}) {
+  for (const auto& [ext, write] : {std::pair<std::string, std::function<void(const std::string&)>>{
+                                       ".png", [&](const std::string& p) { write_png(fig, p, 200, 100); }},
+                                   {".svg", [&](const std::string& p) { write_svg(fig, p, 200, 100); }},
+                                   {".pdf", [&](const std::string& p) { write_pdf(fig, p, 200, 100); }}}) {
     try {
       write(bad + ext);
       ADD_FAILURE() << "no exception for " << ext;
@@ -129,11 +127,10 @@ TEST_F(Writers, ThrowOutputErrorNamingTheFontPackageWhenNoFontIsInstalled) {
   const std::string conf = path("fonts.conf");
   std::FILE* f = std::fopen(conf.c_str(), "w");
   ASSERT_NE(f, nullptr);
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<fontconfig><cachedir>%s</cachedir></fontconfig>\n",
-               path("cache").c_str());
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<fontconfig><cachedir>%s</cachedir></fontconfig>\n", path("cache").c_str());
   std::fclose(f);
-  const std::string out = command_output("FONTCONFIG_FILE='" + conf + "' " PLOT_DEMO " '" +
-                                         dir_.string() + "' 2>&1; echo \"exit=$?\"");
+  const std::string out =
+      command_output("FONTCONFIG_FILE='" + conf + "' " PLOT_DEMO " '" + dir_.string() + "' 2>&1; echo \"exit=$?\"");
   EXPECT_NE(out.find("fonts-dejavu-core"), std::string::npos) << out;
   EXPECT_NE(out.find("exit=4"), std::string::npos) << out;
 }

@@ -99,8 +99,10 @@ TEST_F(Render, PositivePhiPutsTheMuzzleEndHigherThanTheRear) {
     const int rear = topmost_slide_pixel(img, column_of(sc, g.b + 0.5 * g.slide_length - 0.030));
     ASSERT_GT(front, 0);
     ASSERT_GT(rear, 0);
-    if (phi > 0) EXPECT_LT(front, rear - 10) << "muzzle up = climb: the front is higher (smaller row)";
-    else EXPECT_GT(front, rear + 10);
+    if (phi > 0)
+      EXPECT_LT(front, rear - 10) << "muzzle up = climb: the front is higher (smaller row)";
+    else
+      EXPECT_GT(front, rear + 10);
   }
 }
 
@@ -165,7 +167,8 @@ TEST_F(Render, TheFramesWriterWritesOneZeroPaddedPngPerPoseAtTheRequestedSize) {
   }
   // What was written is what was drawn.
   const std::vector<Pose> before(poses.begin(), poses.begin() + 2);
-  const image::Image drawn = context_->render(scene::build_scene(p64_geometry(), poses[2], poses[0], before, o), 160, 90);
+  const image::Image drawn =
+      context_->render(scene::build_scene(p64_geometry(), poses[2], poses[0], before, o), 160, 90);
   EXPECT_EQ(image::read_png(paths[2]).rgba, drawn.rgba);
 }
 

@@ -55,9 +55,7 @@ TEST(Png, AnUnwritablePathThrowsOutputErrorNamingTheFile) {
   }
 }
 
-TEST(Png, AnEmptyImageIsRefusedNotWritten) {
-  EXPECT_THROW(write_png(Image{}, temp_path("empty.png")), OutputError);
-}
+TEST(Png, AnEmptyImageIsRefusedNotWritten) { EXPECT_THROW(write_png(Image{}, temp_path("empty.png")), OutputError); }
 
 TEST(Png, AMissingFileThrowsOutputErrorNamingTheFile) {
   try {

@@ -68,11 +68,9 @@ TEST(SceneHud, SaysInEveryFrameWhenTheReceiverMotionIsMagnified) {
   FrameOptions o;
   o.magnify = 5.0;
   for (const double s : {0.0, 0.01, 0.028})
-    EXPECT_TRUE(has_line_containing(build_scene(g, pose(0, 0, 0, s), pose(0, 0, 0, 0), {}, o),
-                                    "receiver motion x5"));
+    EXPECT_TRUE(has_line_containing(build_scene(g, pose(0, 0, 0, s), pose(0, 0, 0, 0), {}, o), "receiver motion x5"));
   o.magnify = 1.0;
-  EXPECT_FALSE(has_line_containing(build_scene(g, pose(0, 0, 0, 0), pose(0, 0, 0, 0), {}, o),
-                                   "receiver motion"));
+  EXPECT_FALSE(has_line_containing(build_scene(g, pose(0, 0, 0, 0), pose(0, 0, 0, 0), {}, o), "receiver motion"));
 }
 
 TEST(SceneHud, ShowsTimePhaseAngleTravelAndForceInDisplayUnits) {
@@ -107,8 +105,7 @@ TEST(SceneTrace, RunsThroughEveryPastMuzzlePositionToTheCurrentOne) {
   const Scene sc = build_scene(g, pose(0.08, 0.003, 0, 0.025), initial, history, FrameOptions{});
   const Shape* trace = nullptr;
   for (const Shape& s : sc.shapes)
-    if (s.kind == Shape::Kind::Stroke && s.color.r == palette::trace.r && s.color.g == palette::trace.g)
-      trace = &s;
+    if (s.kind == Shape::Kind::Stroke && s.color.r == palette::trace.r && s.color.g == palette::trace.g) trace = &s;
   ASSERT_NE(trace, nullptr);
   ASSERT_EQ(trace->paths.size(), 1u);
   ASSERT_EQ(trace->paths[0].size(), history.size() + 1);

@@ -35,8 +35,8 @@ class Report : public ::testing::Test {
   static fs::path root() { return dir_->path / "out" / "evil"; }
   static std::string pdftotext() {
     auto r = cli::Output{};
-    const std::string cmd = "pdftotext -layout '" + (root() / "report.pdf").string() + "' '" +
-                            (dir_->path / "report.txt").string() + "'";
+    const std::string cmd =
+        "pdftotext -layout '" + (root() / "report.pdf").string() + "' '" + (dir_->path / "report.txt").string() + "'";
     EXPECT_EQ(std::system(cmd.c_str()), 0);
     return cli::slurp(dir_->path / "report.txt");
   }

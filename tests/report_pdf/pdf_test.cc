@@ -65,14 +65,8 @@ Table metrics_table() {
   t.header = {"Quantity", "Value", "Limit", "Verdict"};
   t.widths = {3, 1.2, 1.2, 1};
   t.rows = {
-      {{"Peak hand force"},
-       {"412.5 N", Tone::Number},
-       {"450 N", Tone::Number},
-       {"pass", Tone::Pass}},
-      {{"Peak climb phi"},
-       {"7.83 deg", Tone::Number},
-       {"6.00 deg", Tone::Number},
-       {"fail", Tone::Fail}},
+      {{"Peak hand force"}, {"412.5 N", Tone::Number}, {"450 N", Tone::Number}, {"pass", Tone::Pass}},
+      {{"Peak climb phi"}, {"7.83 deg", Tone::Number}, {"6.00 deg", Tone::Number}, {"fail", Tone::Fail}},
       {{"Back in battery"}, {"18.2 ms", Tone::Number}, {"-", Tone::Muted}, {"n/a", Tone::Muted}},
   };
   return t;
@@ -86,12 +80,11 @@ Table parameter_table() {
   t.widths = {1, 3.2, 1.1, 0.8, 1.4};
   for (int i = 1; i <= 80; ++i) {
     const std::string k = std::to_string(i);
-    t.rows.push_back(
-        {{"k_" + k},
-         {"Stiffness of spring number " + k + " between the slide and the frame"},
-         {std::to_string(1000 + 7 * i) + ".0", Tone::Number},
-         {"N/m"},
-         {i % 5 == 0 ? "user" : "PARAMETERS.md", i % 5 == 0 ? Tone::Plain : Tone::Muted}});
+    t.rows.push_back({{"k_" + k},
+                      {"Stiffness of spring number " + k + " between the slide and the frame"},
+                      {std::to_string(1000 + 7 * i) + ".0", Tone::Number},
+                      {"N/m"},
+                      {i % 5 == 0 ? "user" : "PARAMETERS.md", i % 5 == 0 ? Tone::Plain : Tone::Muted}});
   }
   return t;
 }
@@ -102,16 +95,15 @@ ReportModel sample_model() {
   m.title = "P-64 pistol, default load <test> & check";
   m.title_block = {{"Program version", "0.1.0"},
                    {"Date", "2024-05-01 10:20:30"},
-                   {"Configuration hash",
-                    "sha256:3f2a9c0d5e7b41a8c6d2e0f9b8a7c6d5e4f3a2b1c0d9e8f7a6b5c4d3e2f1a0b9"},
+                   {"Configuration hash", "sha256:3f2a9c0d5e7b41a8c6d2e0f9b8a7c6d5e4f3a2b1c0d9e8f7a6b5c4d3e2f1a0b9"},
                    {"Command", "recoil report reports/p64.toml --out reports/out/p64"}};
 
   Section summary{"summary", "1. Summary", {}};
-  summary.blocks.push_back(Paragraph{
-      "The slide recoils 42.1 mm and returns to battery in 18.2 ms. Values < limits & "
-      "margins: the caf\u00e9 test, 12 \u00b5m of drift, 7.83\u00b0 of climb. This sentence "
-      "goes on long enough to wrap across several lines of the text column so that the "
-      "paragraph layout, its leading and its right edge can be judged on the page."});
+  summary.blocks.push_back(
+      Paragraph{"The slide recoils 42.1 mm and returns to battery in 18.2 ms. Values < limits & "
+                "margins: the caf\u00e9 test, 12 \u00b5m of drift, 7.83\u00b0 of climb. This sentence "
+                "goes on long enough to wrap across several lines of the text column so that the "
+                "paragraph layout, its leading and its right edge can be judged on the page."});
   summary.blocks.push_back(metrics_table());
 
   Section config{"configuration", "2. The configuration", {}};
@@ -136,9 +128,9 @@ ReportModel sample_model() {
 
   Section verification{"verification", "5. Verification", {}};
   for (int i = 0; i < 4; ++i)
-    verification.blocks.push_back(Paragraph{
-        "Energy balance closes to 1e-9 J. The solver took 1234 steps with 7890 right-hand "
-        "side evaluations at a relative tolerance of 1e-10."});
+    verification.blocks.push_back(
+        Paragraph{"Energy balance closes to 1e-9 J. The solver took 1234 steps with 7890 right-hand "
+                  "side evaluations at a relative tolerance of 1e-10."});
 
   m.sections = {summary, config, histories, animation, verification};
   m.downloads = {{"summary.json", "summary.json"}};
@@ -148,9 +140,8 @@ ReportModel sample_model() {
 class ReportPdf : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("recoil_report_pdf_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("recoil_report_pdf_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_ / "anim");
     write_contact_sheet((dir_ / "anim/contact_sheet.png").string());
   }
@@ -189,10 +180,9 @@ TEST_F(ReportPdf, TextHoldsTheSectionTitlesValuesSpecialCharactersAndFooters) {
   const std::string pdf = write(sample_model());
   const std::string text = command_output("pdftotext '" + pdf + "' -");
   for (const char* s :
-       {"1. Summary", "2. The configuration", "3. Time histories", "4. Animation",
-        "5. Verification", "412.5 N", "1560.0", "caf\u00e9", "12 \u00b5m", "7.83\u00b0",
-        "Values < limits & margins", "P-64 pistol, default load <test> & check",
-        "Muzzle rise over the firing cycle", "receiver motion x5"})
+       {"1. Summary", "2. The configuration", "3. Time histories", "4. Animation", "5. Verification", "412.5 N",
+        "1560.0", "caf\u00e9", "12 \u00b5m", "7.83\u00b0", "Values < limits & margins",
+        "P-64 pistol, default load <test> & check", "Muzzle rise over the firing cycle", "receiver motion x5"})
     EXPECT_TRUE(contains(text, s)) << "missing: " << s;
   const std::string total = std::to_string(pages(pdf));
   EXPECT_TRUE(contains(page_text(pdf, 2), "page 2 of " + total));
@@ -202,8 +192,8 @@ TEST_F(ReportPdf, TextHoldsTheSectionTitlesValuesSpecialCharactersAndFooters) {
 TEST_F(ReportPdf, FirstPageHasTheTitleBlockAndContentsWithPageNumbers) {
   const std::string pdf = write(sample_model());
   const std::string first = page_text(pdf, 1);
-  for (const char* s : {"P-64 pistol", "Program version", "0.1.0", "Configuration hash", "Contents",
-                        "1. Summary", "5. Verification"})
+  for (const char* s :
+       {"P-64 pistol", "Program version", "0.1.0", "Configuration hash", "Contents", "1. Summary", "5. Verification"})
     EXPECT_TRUE(contains(first, s)) << "missing on page 1: " << s;
   // Each contents entry's page number is the page its heading is on.
   const std::string dests = command_output("pdfinfo -dests '" + pdf + "'");
@@ -214,16 +204,13 @@ TEST_F(ReportPdf, FirstPageHasTheTitleBlockAndContentsWithPageNumbers) {
                                                           {"verification", "5. Verification"}};
   for (const auto& [id, title] : sections) {
     std::smatch match;
-    ASSERT_TRUE(
-        std::regex_search(dests, match, std::regex(std::string(R"((\d+) +\[.*")") + id + "\"")))
-        << id << "\n"
-        << dests;
+    ASSERT_TRUE(std::regex_search(dests, match, std::regex(std::string(R"((\d+) +\[.*")") + id + "\""))) << id << "\n"
+                                                                                                         << dests;
     const int page = std::stoi(match[1]);
     EXPECT_GE(page, 2) << id;
     EXPECT_TRUE(contains(page_text(pdf, page), title)) << id << " not on page " << page;
     // The contents line reads "<title> ... <page>".
-    EXPECT_TRUE(std::regex_search(
-        first, std::regex(std::string(title) + R"([^\n]*\n*\s*)" + std::to_string(page))))
+    EXPECT_TRUE(std::regex_search(first, std::regex(std::string(title) + R"([^\n]*\n*\s*)" + std::to_string(page))))
         << title << " " << page << "\n"
         << first;
   }

@@ -141,8 +141,9 @@ TEST(SignConventions, AShotMovesTheSlideRearwardTheReceiverRearwardAndTheMuzzleU
 
 TEST(FiringCycle, EventsComeInTheOrderOfTheCycle) {
   const auto r = sim::simulate(Params{});
-  const char* order[] = {"shot", "unlock", "bullet_exit", "backstop_contact", "max_slide_travel",
-                         "backstop_release", "front_zone", "battery"};
+  const char* order[] = {
+      "shot",       "unlock", "bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
+      "front_zone", "battery"};
   double t = -1;
   for (const char* type : order) {
     const auto* e = find_event(r, type);
@@ -187,8 +188,7 @@ TEST(Failures, ASlideOutOfBatteryWhenTheNextShotIsDueIsASimulationError) {
     sim::simulate(p);
     FAIL() << "expected SimulationError";
   } catch (const SimulationError& e) {
-    EXPECT_NE(std::string(e.what()).find("out of battery at shot 2 of 2, t = 0.01 s"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("out of battery at shot 2 of 2, t = 0.01 s"), std::string::npos) << e.what();
   }
 }
 

@@ -105,6 +105,7 @@ int calibrate(const CalibrateArgs& a) {
       std::fprintf(stderr, "\rrecoil: calibrate: iteration %d, cost %.6g   ", it, cost);
     };
 
+  files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the fit, not after
   const auto r = analysis::calibrate(experiments, o);
   if (isatty(STDERR_FILENO)) std::fprintf(stderr, "\n");
   for (const auto& f : r.files)

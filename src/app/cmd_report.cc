@@ -4,6 +4,7 @@
 
 #include "app/commands.h"
 #include "app/pipeline.h"
+#include "common/staged_dir.h"
 
 namespace recoil::app {
 
@@ -25,6 +26,8 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
             std::vector<config::Config> configs;
             if (a->configs.empty()) configs.push_back(load("", a->sets));
             for (const auto& path : a->configs) configs.push_back(load(path, a->sets));
+            // Every output place before any work: a directory of the user's is refused now.
+            for (const auto& c : configs) files::check_replaceable(a->out + "/" + c.name);
             const bool tty = ::isatty(STDERR_FILENO);
             for (size_t i = 0; i < configs.size(); ++i) {
               const auto t0 = std::chrono::steady_clock::now();

@@ -157,6 +157,7 @@ int sweep(const SweepArgs& a) {
   o.threads = a.jobs;
   o.build_model = build_model;
   if (isatty(STDERR_FILENO)) o.progress = progress_bar;
+  files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the sweep, not after
   const auto r = analysis::sweep(axes, make_config, o);
 
   // Sensitivities over the report study's series, so that the drift is defined.

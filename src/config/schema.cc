@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "model/effect_library.h"
+#include "common/files.h"
 #include "common/text.h"
 
 namespace recoil::config {
@@ -316,6 +317,8 @@ std::vector<CrossRule> make_cross_rules() {
       bounded("report.t_end", {"report.t_start"}, false, "report.t_start",
               [](const Config& c) { return c.report.t_start; }),
   };
+  // `name` becomes a directory name under the report's -o: nothing that could leave it.
+  rules.push_back(CrossRule{"name", {}, [](const Config& c) { return files::output_name_problem(c.name); }});
   rules.push_back(CrossRule{"breech.file", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
                               if (c.params.breech_model != model::BreechModel::Table || !c.params.table_file.empty())
                                 return std::nullopt;

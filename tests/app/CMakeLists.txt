@@ -11,3 +11,10 @@ target_link_libraries(diagnose_cli_test PRIVATE GTest::gtest_main nlohmann_json:
 target_compile_definitions(diagnose_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(diagnose_cli_test recoil)
 gtest_discover_tests(diagnose_cli_test PROPERTIES TIMEOUT 300)
+
+# Output paths: `name` and `-o` never remove or replace what recoil did not write.
+add_executable(output_paths_test output_paths_test.cc)
+target_link_libraries(output_paths_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(output_paths_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(output_paths_test recoil)
+gtest_discover_tests(output_paths_test PROPERTIES TIMEOUT 120)

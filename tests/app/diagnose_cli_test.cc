@@ -96,13 +96,14 @@ TEST(DiagnoseCli, ANominalModelThatFailsExitsWith3AndWritesNothing) {
   d.write("p.toml", "name = \"p\"\n[series]\nshots = 2\ninterval = 0.01\n");
   ASSERT_EQ(run("synth --duration 0.05 -o fit.csv", d.path).code, 0);
   fs::create_directories(d.path / "out");
+  d.write("out/.recoil-output", "");  // an earlier result of ours
   d.write("out/earlier.txt", "kept");
   auto r = run("diagnose p.toml --data fit.csv -o out", d.path);
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("out of battery"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::exists(d.path / "out" / "earlier.txt"));
   for (const auto& e : fs::directory_iterator(d.path))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage"), std::string::npos) << e.path();
 }
 
 // End to end: a fitting and a held-out record (another spring) with a feed resistance the
@@ -133,7 +134,7 @@ TEST_F(DiagnoseRun, WritesTheDirectoryItPromises) {
   for (const char* f : {"diagnosis.json", "index.html", "report.pdf", "plots/gap_map.png", "plots/overlay_1.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   for (const auto& e : fs::directory_iterator(dir_->path))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage"), std::string::npos) << e.path();
   EXPECT_NE(result_->out.find("diagnosis written to out/"), std::string::npos) << result_->out;
 }
 

@@ -183,8 +183,8 @@ TEST(ConfigSet, ReadsUnitsQuotedOrBareAndTheLastOverrideWins) {
 }
 
 TEST(ConfigSet, ReadsStringsArraysAndTopLevelKeys) {
-  const Config c = load_default({"name=my pistol", "study.k_values=[700, 1400]", "series.shots=4"});
-  EXPECT_EQ(c.name, "my pistol");
+  const Config c = load_default({"name=my_pistol", "study.k_values=[700, 1400]", "series.shots=4"});
+  EXPECT_EQ(c.name, "my_pistol");
   EXPECT_EQ(c.study.k_values, (std::vector<double>{700.0, 1400.0}));
   EXPECT_EQ(c.params.shots, 4);
 }

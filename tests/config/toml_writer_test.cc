@@ -25,7 +25,7 @@ TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
 
 TEST(TomlWriter, RoundTripsEveryValueThroughTheLoader) {
   const Config original = load_default({
-      "name=round trip",
+      "name=round_trip",
       "title=\"Title with 'quotes', \\\"more\\\", a \\\\ backslash\\nand a new line\"",
       "pistol.m_s=0.2345678901234567",
       "pistol.b=-1e-3",

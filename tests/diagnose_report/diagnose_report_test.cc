@@ -327,7 +327,7 @@ TEST(DiagnosisOutput, WritesTheWholeDirectoryWithEscapedText) {
        {"diagnosis.json", "index.html", "report.pdf", "plots/gap_map.png", "plots/force.png", "plots/overlay_1.png"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   for (const auto& e : fs::directory_iterator(tmp.path))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".recoil-"), std::string::npos) << e.path();
 
   const std::string html = slurp(out / "index.html");
   EXPECT_EQ(html.find("<script>alert"), std::string::npos);
@@ -361,6 +361,7 @@ TEST(DiagnosisOutput, AFailedWriteKeepsTheEarlierDirectory) {
   const auto base = base_config();
   const fs::path out = tmp.path / "diagnosis";
   fs::create_directories(out);
+  std::ofstream(out / ".recoil-output") << "";  // an earlier result of ours
   std::ofstream(out / "earlier.txt") << "kept";
   // A path below a regular file cannot be created: OutputError, and nothing changes.
   std::ofstream(tmp.path / "file") << "x";

@@ -59,7 +59,7 @@ TEST_F(Report, WritesEveryFileItPromises) {
   EXPECT_GE(plots, 7);
   // Nothing left aside.
   for (const auto& e : fs::directory_iterator(dir_->path / "out"))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage"), std::string::npos) << e.path();
 }
 
 TEST_F(Report, EveryLinkOfTheHtmlResolvesToAFileBesideIt) {
@@ -123,7 +123,7 @@ TEST_F(Report, AFailingRunLeavesTheEarlierReportIntact) {
   EXPECT_EQ(cli::slurp(root() / "summary.json"), before);
   EXPECT_TRUE(fs::exists(root() / "report.pdf"));
   for (const auto& e : fs::directory_iterator(dir_->path / "out"))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage"), std::string::npos) << e.path();
 }
 
 TEST(ReportCommand, ABadConfigurationWritesNothing) {

@@ -15,7 +15,9 @@ target_include_directories(recoil_flags INTERFACE ${PROJECT_SOURCE_DIR}/src ${PR
 target_compile_definitions(recoil_flags INTERFACE RECOIL_VERSION="${PROJECT_VERSION}")
 option(RECOIL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 if(RECOIL_SANITIZE)
-  target_compile_options(recoil_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: a UBSan finding ends the test with a failure instead of a message.
+  target_compile_options(recoil_flags INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                                                -fno-omit-frame-pointer)
   target_link_options(recoil_flags INTERFACE -fsanitize=address,undefined)
 endif()
 

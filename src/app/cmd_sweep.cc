@@ -14,11 +14,12 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/limits.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -113,8 +114,8 @@ Json sensitivity_json(const analysis::SensitivityResult& s) {
 // largest first.
 plot::Figure tornado_figure(const analysis::SensitivityResult& s) {
   plot::Figure fig;
-  fig.title = "Sensitivity: change of each metric for a " + text::shortest(100 * s.rel_step) +
-              " % change of one parameter";
+  fig.title =
+      "Sensitivity: change of each metric for a " + text::shortest(100 * s.rel_step) + " % change of one parameter";
   for (size_t q = 0; q < s.metrics.size(); ++q) {
     plot::BarPanel panel;
     panel.title = s.metrics[q];
@@ -148,6 +149,9 @@ int sweep(const SweepArgs& a) {
   const config::Config base = load(a.config, a.sets);
   std::vector<analysis::SweepAxis> axes;
   for (const auto& v : a.vary) axes.push_back(analysis::parse_vary(v));
+  double points = 1;
+  for (const auto& axis : axes) points *= static_cast<double>(axis.values.size());
+  enforce("--vary: the grid", points, "points", "max_sweep_points", base.run_limits.max_sweep_points);
   auto make_config = [&](const std::vector<std::string>& extra) {
     auto sets = a.sets;
     sets.insert(sets.end(), extra.begin(), extra.end());
@@ -160,8 +164,8 @@ int sweep(const SweepArgs& a) {
   const auto r = analysis::sweep(axes, make_config, o);
 
   // Sensitivities over the report study's series, so that the drift is defined.
-  const config::Config study = make_config({"series.shots=" + std::to_string(base.study.shots),
-                                            "series.interval=" + text::shortest(base.study.interval)});
+  const config::Config study = make_config(
+      {"series.shots=" + std::to_string(base.study.shots), "series.interval=" + text::shortest(base.study.interval)});
   analysis::SweepOptions so;
   so.threads = a.jobs;
   so.build_model = build_model;

@@ -3,14 +3,18 @@
 // INTERFACE.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else.
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "app/commands.h"
 #include "common/error.h"
+#include "common/limits.h"
+#include "common/text.h"
 
 namespace {
 
@@ -31,6 +35,31 @@ void report_error(const char* kind, const std::string& what) {
     if (!line.empty()) std::fprintf(stderr, "recoil: %s: %s\n", kind, line.c_str());
 }
 
+// Every option value must say something: "" is refused everywhere ("--fit ''"), and a value
+// that reads as a non-finite number ("nan", "inf") everywhere but where it could be a file name.
+// CLI11's Range and PositiveNumber let NaN through (every comparison with NaN is false).
+std::string meaningful_value(const std::string& value, bool path) {
+  if (recoil::text::trim(value).empty()) return "must not be empty";
+  if (path) return "";
+  std::string v(recoil::text::trim(value));
+  for (auto& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (!v.empty() && (v[0] == '+' || v[0] == '-')) v.erase(0, 1);
+  if (v == "nan" || v == "inf" || v == "infinity" || v.starts_with("nan("))
+    return "must be a finite number, got " + recoil::text::clip(value, 20);
+  return "";
+}
+
+void refuse_meaningless_values(CLI::App& app) {
+  for (CLI::Option* opt : app.get_options()) {
+    if (opt->get_type_size() == 0) continue;  // a flag
+    bool path = false;
+    for (const char* name : {"config", "configs", "--output", "--summary", "--data", "--holdout"})
+      path = path || opt->check_name(name);
+    opt->check(CLI::Validator([path](std::string& v) { return meaningful_value(v, path); }, "", "meaningful"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) refuse_meaningless_values(*sub);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -47,6 +76,8 @@ int main(int argc, char** argv) {
       app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
       app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
   };
+
+  refuse_meaningless_values(cli);
 
   try {
     cli.parse(argc, argv);
@@ -69,6 +100,11 @@ int main(int argc, char** argv) {
   } catch (const OutputError& e) {
     report_error("output error", e.what());
     return 4;
+  } catch (const std::bad_alloc&) {
+    const char* what = Building::current();
+    report_error("error", std::string("out of memory while building ") + (what ? what : "the command's results") +
+                              " (a smaller run, or raise the limits of [limits.run] only with the memory to match)");
+    return 1;
   } catch (const std::exception& e) {
     report_error("error", e.what());
     return 1;

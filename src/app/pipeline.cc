@@ -1,12 +1,15 @@
 #include "app/pipeline.h"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <iostream>
 
 #include "common/error.h"
 #include "common/files.h"
 #include "common/hash.h"
+#include "common/limits.h"
 #include "config/loader.h"
 #include "config/measurement.h"
 #include "model/effect_library.h"
@@ -77,9 +80,14 @@ int simulate(const SimulateArgs& a) {
   auto sets = a.sets;
   if (a.shots) sets.push_back("series.shots=" + std::to_string(*a.shots));
   const auto cfg = load(a.config, sets);
+  config::check_output_size(cfg, a.dt_out, "--dt-out");
   sim::Options o;
   o.dt_out = a.dt_out;
-  const Run r = run(cfg, o);
+  const Run r = [&] {
+    Building b("the simulated time series");
+    return run(cfg, o);
+  }();
+  Building b("the time-series CSV");
   const std::string csv = results::timeseries_csv(cfg.params, r.result);
   // Summary first: if it cannot be written, nothing has gone to stdout yet.
   if (!a.summary_path.empty()) {
@@ -87,8 +95,12 @@ int simulate(const SimulateArgs& a) {
     files::write_atomic(a.summary_path, j.dump(2) + "\n");
   }
   if (a.csv_path.empty()) {
-    std::fwrite(csv.data(), 1, csv.size(), stdout);
-    if (std::fflush(stdout) != 0) throw OutputError("cannot write the time series to stdout");
+    // A full disk, /dev/full or a closed stdout is an output failure, not a silent exit 0.
+    errno = 0;
+    const size_t written = std::fwrite(csv.data(), 1, csv.size(), stdout);
+    if (written != csv.size() || std::fflush(stdout) != 0 || std::ferror(stdout))
+      throw OutputError(std::string("cannot write the time series to stdout: ") +
+                        (errno ? std::strerror(errno) : "write failed"));
   } else {
     files::write_atomic(a.csv_path, csv);
   }

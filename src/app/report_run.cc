@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/staged_dir.h"
+#include "config/loader.h"
 #include "render/gl/frames.h"
 #include "report/build.h"
 #include "report/format.h"
@@ -112,12 +113,15 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   // The configuration as given, its shot series, and the study variants.
   sim::Options o;
   o.dt_out = c.report.dt_out;
-  const Run main = run(c, o);
   config::Config series_cfg = c;
   series_cfg.params.shots = c.study.shots;
   series_cfg.params.interval = c.study.interval;
   sim::Options so;
   so.dt_out = 1e-4;
+  // Sizes first ([limits.run]): nothing runs when the report could not be built.
+  config::check_output_size(c, o.dt_out, "report.dt_out");
+  config::check_output_size(series_cfg, so.dt_out, "the study's output step");
+  const Run main = run(c, o);
   const Run series = run(series_cfg, so);
   std::vector<report::Variant> variants;
   for (double f : c.study.P_max_scale)

@@ -76,4 +76,11 @@ std::string shortest(double v) {
   return ec == std::errc() ? std::string(buf.data(), end) : std::string("?");
 }
 
+std::string clip(std::string_view s, size_t n) {
+  if (s.size() <= n) return std::string(s);
+  size_t cut = n;  // not inside a UTF-8 sequence
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
+  return std::string(s.substr(0, cut)) + "... (" + std::to_string(s.size()) + " characters)";
+}
+
 }  // namespace recoil::text

@@ -21,6 +21,10 @@ std::optional<std::string> nearest(std::string_view word, const std::vector<std:
 /// ", did you mean 'x'?" for the nearest candidate, or "" when none is close.
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
 
+/// At most `n` characters of `s` for an error message, "..." and its length when cut:
+/// clip("root:$y$j9T$abc", 8) == "root:$y$... (15 characters)". Never echoes a whole input.
+std::string clip(std::string_view s, size_t n);
+
 /// Shortest decimal text that reads back to the same double ("0.03", "1e-08", "8600").
 std::string shortest(double v);
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/limits.h"
 #include "model/effects.h"
 #include "model/params.h"
 
@@ -66,6 +67,7 @@ struct Config {
   Study study;
   ReportSettings report;
   std::vector<EffectSetting> effects;            ///< switched-on effects, in the order first given
+  RunLimits run_limits;                          ///< [limits.run]: work and input sizes allowed (common/limits.h)
   std::map<std::string, Provenance> provenance;  ///< per key path ("pistol.m_s", "name")
   std::string source_path;                       ///< the file as given; "" for the embedded default
   std::string source_text;                       ///< raw TOML text (for hashing in reports)

@@ -9,7 +9,12 @@
 #include <cstring>
 #include <memory>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "common/error.h"
+#include "common/limits.h"
 #include "common/text.h"
 
 namespace recoil::config {
@@ -38,25 +43,62 @@ std::optional<double> parse_cell(std::string_view cell) {
 }  // namespace
 
 void ErrorList::throw_if_any() const {
-  if (lines_.empty()) return;
+  if (empty()) return;
   std::string text;
   for (const auto& line : lines_) text += (text.empty() ? "" : "\n") + line;
+  if (more_) text += "\n... and " + std::to_string(more_) + " more problem" + (more_ == 1 ? "" : "s") + " not shown";
   throw InputError(text);
 }
 
-std::optional<std::string> read_text_file(const std::string& path, std::string* why) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) {
-    if (why) *why = std::strerror(errno);
+namespace {
+
+// Why a file of this type is not read as input text, or nullptr for a regular file.
+const char* refused_type(mode_t mode) {
+  if (S_ISREG(mode)) return nullptr;
+  if (S_ISDIR(mode)) return "is a directory, not a regular file";
+  if (S_ISCHR(mode)) return "is a character device, not a regular file";
+  if (S_ISBLK(mode)) return "is a block device, not a regular file";
+  if (S_ISFIFO(mode)) return "is a FIFO, not a regular file";
+  if (S_ISSOCK(mode)) return "is a socket, not a regular file";
+  return "is not a regular file";
+}
+
+}  // namespace
+
+std::optional<std::string> read_text_file(const std::string& path, std::string* why, double max_bytes,
+                                          std::string_view limit_name) {
+  auto fail = [&](std::string reason) -> std::optional<std::string> {
+    if (why) *why = std::move(reason);
     return std::nullopt;
-  }
+  };
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked on the open
+  // file, so that it cannot change between the check and the read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return fail(std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return fail(std::strerror(errno));
+  if (const char* refused = refused_type(st.st_mode)) return fail(refused);
+  const double limit = std::max(0.0, max_bytes);
+  if (static_cast<double>(st.st_size) > limit)
+    return fail(std::to_string(st.st_size) + " bytes, " + over_limit(limit_name, limit));
   std::string text;
+  text.reserve(static_cast<size_t>(st.st_size));
   char buf[65536];
-  size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0) text.append(buf, n);
-  if (std::ferror(f.get())) {
-    if (why) *why = std::strerror(errno);
-    return std::nullopt;
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return fail(std::strerror(errno));
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<size_t>(n));
+    // A file that grows while read (or a /proc file that reports size 0) stops here too.
+    if (static_cast<double>(text.size()) > limit)
+      return fail("more than " + text::shortest(limit) + " bytes, " + over_limit(limit_name, limit));
   }
   return text;
 }
@@ -67,9 +109,15 @@ void add_in_line_order(std::vector<Problem> problems, ErrorList& errors) {
   for (auto& p : problems) errors.add(std::move(p.text));
 }
 
-NumericCsv parse_numeric_csv(std::string_view text, const std::string& name) {
+NumericCsv parse_numeric_csv(std::string_view text, const std::string& name, double max_line_length) {
   NumericCsv csv;
   int line_no = 0;
+  // Past kMaxProblems, the text of a problem is not even built.
+  auto room = [&csv] {
+    if (csv.problems.size() < NumericCsv::kMaxProblems) return true;
+    ++csv.more_problems;
+    return false;
+  };
   for (size_t start = 0; start < text.size();) {
     size_t end = text.find('\n', start);
     if (end == std::string_view::npos) end = text.size();
@@ -77,6 +125,12 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name) {
     start = end + 1;
     ++line_no;
     if (line.ends_with('\r')) line.remove_suffix(1);
+    if (static_cast<double>(line.size()) > max_line_length) {
+      if (room())
+        csv.problems.push_back({line_no, name + ":" + std::to_string(line_no) + ": " + std::to_string(line.size()) +
+                                             " characters, " + over_limit("max_line_length", max_line_length)});
+      continue;
+    }
     if (text::trim(line).empty()) continue;
 
     // Leading comment (metadata) lines, then the header.
@@ -94,22 +148,26 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name) {
 
     const auto cells = split(line, ',');
     if (cells.size() != csv.header.size()) {
-      csv.problems.push_back({line_no, name + ":" + std::to_string(line_no) + ": expected " +
-                                           std::to_string(csv.header.size()) + " cells, got " +
-                                           std::to_string(cells.size())});
+      if (room())
+        csv.problems.push_back({line_no, name + ":" + std::to_string(line_no) + ": expected " +
+                                             std::to_string(csv.header.size()) + " cells, got " +
+                                             std::to_string(cells.size())});
       continue;
     }
     std::vector<double> row;
     for (size_t c = 0; c < cells.size(); ++c) {
-      const std::string where =
-          name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) + ": " + csv.header[c] + ": ";
       const auto v = parse_cell(cells[c]);
-      if (!v)
-        csv.problems.push_back({line_no, where + "not a number, got \"" + std::string(cells[c]) + "\""});
-      else if (!std::isfinite(*v))
-        csv.problems.push_back({line_no, where + "must be finite, got " + std::string(cells[c])});
-      else
+      if (v && std::isfinite(*v)) {
         row.push_back(*v);
+        continue;
+      }
+      if (!room()) continue;
+      const std::string where = name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) + ": " +
+                                text::clip(csv.header[c], 2 * kEchoChars) + ": ";
+      if (!v)
+        csv.problems.push_back({line_no, where + "not a number, got \"" + text::clip(cells[c], kEchoChars) + "\""});
+      else
+        csv.problems.push_back({line_no, where + "must be finite, got " + text::clip(cells[c], kEchoChars)});
     }
     if (row.size() != cells.size()) continue;
     csv.rows.push_back(std::move(row));

@@ -3,14 +3,16 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 
 #include "common/error.h"
+#include "common/limits.h"
+#include "common/text.h"
 #include "common/units.h"
 #include "config/input_file.h"
 #include "config/schema.h"
-#include "common/text.h"
 
 namespace recoil::config {
 namespace {
@@ -19,9 +21,78 @@ namespace fs = std::filesystem;
 
 std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
+// How much of a value or key name of a configuration an error message quotes.
+constexpr size_t kQuoteChars = 60;
+
+// The nesting depth of a TOML document and the line where it is deepest, by a scan that
+// knows strings, comments, brackets and dotted keys; run before toml++ parses (and recurses).
+// It may overestimate (a dot of a dotted key inside brackets counts both), never underestimate.
+struct Depth {
+  int depth = 0;
+  int line = 0;
+};
+Depth toml_depth(std::string_view t) {
+  Depth deepest;
+  std::vector<char> open;  // '[' and '{' of values, innermost last
+  bool key = true;         // reading a key (before '='), not a value
+  bool header = false;     // inside a [table] or [[array]] header
+  int dots = 0, line = 1;
+  auto note = [&] {
+    const int d = static_cast<int>(open.size()) + dots + 1;
+    if (d > deepest.depth) deepest = {d, line};
+  };
+  for (size_t i = 0; i < t.size(); ++i) {
+    const char c = t[i];
+    if (c == '\n') {
+      ++line;
+      if (open.empty()) key = true, header = false, dots = 0;
+    } else if (c == '#') {
+      while (i + 1 < t.size() && t[i + 1] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const bool triple = t.substr(i, 3) == std::string(3, c);
+      const std::string_view end = triple ? std::string_view(c == '"' ? "\"\"\"" : "\'\'\'") : t.substr(i, 1);
+      size_t j = i + end.size();
+      for (; j < t.size(); ++j) {
+        if (c == '"' && t[j] == '\\') {
+          ++j;
+          continue;
+        }
+        if (t[j] == '\n') {
+          if (!triple) break;  // an unterminated string: toml++ reports it
+          ++line;
+        }
+        if (t.substr(j, end.size()) == end) break;
+      }
+      i = std::min(t.size(), j + end.size()) - 1;
+    } else if (header) {
+      if (c == '.') ++dots, note();
+      if (c == ']') header = false, dots = 0;
+    } else if (key && c == '[' && open.empty() && dots == 0) {
+      header = true;
+      note();
+    } else if (key && c == '.') {
+      ++dots;
+      note();
+    } else if (key && c == '=') {
+      key = false;
+      dots = 0;
+    } else if (c == '[' || c == '{') {
+      open.push_back(c);
+      key = c == '{';
+      note();
+    } else if (c == ']' || c == '}') {
+      if (!open.empty()) open.pop_back();
+      key = false;
+    } else if (c == ',' && !open.empty() && open.back() == '{') {
+      key = true;
+    }
+  }
+  return deepest;
+}
+
 // A TOML value as the user wrote it, for "got ..." in messages.
 std::string describe(const toml::node& n) {
-  if (auto s = n.as_string()) return in_quotes(s->get());
+  if (auto s = n.as_string()) return in_quotes(text::clip(s->get(), kQuoteChars));
   if (auto i = n.as_integer()) return std::to_string(i->get());
   if (auto f = n.as_floating_point()) return text::shortest(f->get());
   if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
@@ -156,32 +227,46 @@ toml::table parse_set_value(std::string_view text) {
   return t;
 }
 
-// The breech table from CSV text: header tau,P_s,Q; tau >= 0, strictly increasing.
-model::BreechTable breech_table(std::string_view text, const std::string& name, ErrorList& errors) {
-  NumericCsv csv = parse_numeric_csv(text, name);
-  auto problems = std::move(csv.problems);
+// The breech table from CSV text: header tau,P_s,Q; tau >= 0, strictly increasing. A file
+// that is not a breech table (a wrong header) gives one line that shows its first few
+// characters only; an unsorted tau column one line with the count.
+model::BreechTable breech_table(std::string_view text, const std::string& name, double max_line_length,
+                                ErrorList& errors) {
+  NumericCsv csv = parse_numeric_csv(text, name, max_line_length);
   model::BreechTable table;
   if (csv.header_line != 0 && csv.header != std::vector<std::string>{"tau", "P_s", "Q"}) {
-    problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
-                                             ": expected the header tau,P_s,Q, got \"" + join(csv.header, ",") + "\""});
-    csv.rows.clear();
+    errors.add(name + ":" + std::to_string(csv.header_line) + ": expected the header tau,P_s,Q, got \"" +
+               text::clip(join(csv.header, ","), kEchoChars) + "\"");
+    return table;
   }
+  auto problems = std::move(csv.problems);
+  int unsorted = 0, first_unsorted = 0;
+  std::string first_unsorted_text;
   for (size_t i = 0; i < csv.rows.size(); ++i) {
     const double tau = csv.rows[i][0];
     const int line = csv.row_lines[i];
     const std::string where = name + ":" + std::to_string(line) + ":1: tau: ";
-    if (tau < 0.0)
+    if (tau < 0.0) {
       problems.push_back({line, where + "must be >= 0, got " + text::shortest(tau)});
-    else if (!table.tau.empty() && tau <= table.tau.back())
-      problems.push_back({line, where + "must be > the previous tau (" + text::shortest(table.tau.back()) + "), got " +
-                                    text::shortest(tau)});
+    } else if (!table.tau.empty() && tau <= table.tau.back()) {
+      if (unsorted++ == 0) {
+        first_unsorted = line;
+        first_unsorted_text =
+            where + "must be > the previous tau (" + text::shortest(table.tau.back()) + "), got " + text::shortest(tau);
+      }
+    }
     table.tau.push_back(tau);
     table.P_s.push_back(csv.rows[i][1]);
     table.Q.push_back(csv.rows[i][2]);
   }
-  if (problems.empty() && table.tau.size() < 2)
+  if (unsorted)
+    problems.push_back({first_unsorted, first_unsorted_text + (unsorted > 1 ? " (and " + std::to_string(unsorted - 1) +
+                                                                                  " more rows not above the previous)"
+                                                                            : "")});
+  if (problems.empty() && csv.more_problems == 0 && table.tau.size() < 2)
     problems.push_back({0, name + ": needs at least 2 rows, got " + std::to_string(table.tau.size())});
   add_in_line_order(std::move(problems), errors);
+  errors.count(csv.more_problems);
   return table;
 }
 
@@ -191,6 +276,12 @@ class Loader {
   Loader(Config& config, std::string display_name) : config_(config), display_(std::move(display_name)) {}
 
   void document(std::string_view text, Origin origin) {
+    const Depth depth = toml_depth(text);
+    if (depth.depth > config_.run_limits.max_depth) {
+      errors_.add(display_ + ":" + std::to_string(depth.line) + ": nesting depth " + std::to_string(depth.depth) +
+                  ", " + over_limit("max_depth", config_.run_limits.max_depth));
+      return;
+    }
     toml::table root;
     try {
       root = toml::parse(text, display_);
@@ -204,7 +295,7 @@ class Loader {
   }
 
   void set(const std::string& arg) {
-    const std::string where = "--set " + arg;
+    const std::string where = "--set " + text::clip(arg, 2 * kQuoteChars);
     const size_t eq = arg.find('=');
     const std::string path = eq == std::string::npos ? "" : arg.substr(0, eq);
     if (path.empty()) {
@@ -217,7 +308,9 @@ class Loader {
     const Key* k = find_key(section, name);
     if (!k) {
       const bool known = section.empty() || is_section_or_prefix(section);
-      errors_.add(where + ": " + (known ? unknown_key(section, name) : unknown_section(section)));
+      errors_.add(where + ": " +
+                  (known ? unknown_key(section, text::clip(name, kQuoteChars))
+                         : unknown_section(text::clip(section, kQuoteChars))));
       return;
     }
     const toml::table holder = parse_set_value(std::string_view(arg).substr(eq + 1));
@@ -226,6 +319,7 @@ class Loader {
 
   /// Loads the breech table, checks the rules across keys, throws if anything was wrong.
   void finish() {
+    check_sizes();
     load_table();
     for (const auto& rule : cross_rules()) {
       std::vector<std::string> keys = rule.others;
@@ -253,7 +347,12 @@ class Loader {
       const std::string name(key.str());
       const std::string where = at(key.source());
       const std::string path = section.empty() ? name : section + "." + name;
-      if (const Key* k = find_key(section, name)) {
+      const Key* k = find_key(section, name);
+      if (!k && !is_section_or_prefix(path) && errors_.full()) {
+        errors_.count();  // one more unknown key or section: no suggestion to compute
+        continue;
+      }
+      if (k) {
         apply(*k, node, where, origin, dir);
       } else if (is_section_or_prefix(path)) {
         if (auto sub = node.as_table())
@@ -261,9 +360,9 @@ class Loader {
         else
           errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " + describe(node));
       } else if (node.is_table() && !is_section(section)) {
-        errors_.add(where + ": " + unknown_section(path));
+        errors_.add(where + ": " + unknown_section(text::clip(path, kQuoteChars)));
       } else {
-        errors_.add(where + ": " + unknown_key(section, name));
+        errors_.add(where + ": " + unknown_key(section, text::clip(name, kQuoteChars)));
       }
     }
   }
@@ -284,16 +383,48 @@ class Loader {
     config_.provenance[k.path()] = Provenance{origin, where};
   }
 
+  // The limits of [limits.run] that a configuration alone decides: text lengths, the simulated
+  // time of its runs and the size of its study (output samples depend on the command's
+  // output step: check_output_size).
+  void check_sizes() {
+    const RunLimits& lim = config_.run_limits;
+    for (const auto& k : schema()) {
+      if (k.kind != Kind::Text || bad_.count(k.path())) continue;
+      const auto v = k.get(config_);
+      const auto* s = v ? std::get_if<std::string>(&*v) : nullptr;
+      if (s && s->size() > static_cast<size_t>(lim.max_text_length)) {
+        errors_.add(where_of({k.path()}) + ": " + k.path() + ": " + std::to_string(s->size()) + " characters, " +
+                    over_limit("max_text_length", lim.max_text_length));
+        bad_.insert(k.path());
+      }
+    }
+    auto sim_time = [&](const std::string& shots_key, const std::string& interval_key, double shots, double interval) {
+      if (bad_.count(shots_key) || bad_.count(interval_key)) return;
+      const double t = shots * interval;
+      if (t > lim.max_sim_time)
+        errors_.add(where_of({interval_key, shots_key}) + ": " + shots_key + " x " + interval_key + ": " +
+                    text::shortest(shots) + " x " + text::shortest(interval) + " s = " + text::shortest(t) +
+                    " s of simulated time, " + over_limit("max_sim_time", lim.max_sim_time));
+    };
+    sim_time("series.shots", "series.interval", config_.params.shots, config_.params.interval);
+    sim_time("study.shots", "study.interval", config_.study.shots, config_.study.interval);
+    const size_t variants = config_.study.P_max_scale.size() + config_.study.k_values.size();
+    if (variants > static_cast<size_t>(lim.max_study_runs))
+      errors_.add(where_of({"study.P_max_scale", "study.k_values"}) + ": study.P_max_scale + study.k_values: " +
+                  std::to_string(variants) + " variants, " + over_limit("max_study_runs", lim.max_study_runs));
+  }
+
   void load_table() {
     const std::string& file = config_.params.table_file;
     if (file.empty() || bad_.count("breech.file")) return;
     std::string why;
-    const auto text = read_text_file(file, &why);
+    const auto& limits = config_.run_limits;
+    const auto text = read_text_file(file, &why, limits.max_input_bytes);
     if (!text) {
-      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + file + "': " + why);
+      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + text::clip(file, 200) + "': " + why);
       return;
     }
-    config_.params.table = breech_table(*text, file, errors_);
+    config_.params.table = breech_table(*text, file, limits.max_line_length, errors_);
   }
 
   // "p64.toml:14" for a position in the document.
@@ -344,11 +475,28 @@ const char* to_string(Origin origin) {
   return "?";
 }
 
+RunLimits limits_from_sets(const std::vector<std::string>& sets) {
+  std::vector<std::string> run;
+  for (const auto& s : sets)
+    if (s.starts_with("limits.run.")) run.push_back(s);
+  if (run.empty()) return RunLimits{};
+  return load_default(run).run_limits;
+}
+
 Config load_config(const std::string& path, const std::vector<std::string>& sets) {
   std::string why;
-  const auto text = read_text_file(path, &why);
-  if (!text) throw InputError("cannot read config '" + path + "': " + why);
+  const auto text = read_text_file(path, &why, limits_from_sets(sets).max_config_bytes, "max_config_bytes");
+  if (!text) throw InputError("cannot read config '" + text::clip(path, 200) + "': " + why);
   return load_from_string(*text, path, sets);
+}
+
+void check_output_size(const Config& c, double dt_out, std::string_view dt_out_name) {
+  const double t = c.params.shots * c.params.interval;
+  if (!(std::isfinite(dt_out) && dt_out > 0))
+    throw InputError(std::string(dt_out_name) + ": must be a finite number > 0, got " + text::shortest(dt_out));
+  enforce(std::string(dt_out_name) + " = " + text::shortest(dt_out) +
+              " s over series.shots x series.interval = " + text::shortest(t) + " s",
+          std::floor(t / dt_out) + 1, "output samples", "max_samples", c.run_limits.max_samples);
 }
 
 Config load_default(const std::vector<std::string>& sets) {
@@ -367,6 +515,7 @@ Config load_from_string(std::string_view text, const std::string& display_name, 
   c.source_path = display_name;
   c.source_text = std::string(text);
   c.sets = sets;
+  c.run_limits = limits_from_sets(sets);  // the limits that govern reading the document itself
   Loader loader(c, display_name);
   loader.document(text, Origin::File);
   for (const auto& s : sets) loader.set(s);

@@ -28,6 +28,15 @@ Config load_default(const std::vector<std::string>& sets = {});
 Config load_from_string(std::string_view text, const std::string& display_name,
                         const std::vector<std::string>& sets = {});
 
+/// The [limits.run] values of `sets` ("limits.run.max_depth=64") over the defaults: the
+/// limits that apply while a configuration file is read, before its own [limits.run].
+RunLimits limits_from_sets(const std::vector<std::string>& sets);
+
+/// Throws InputError when a run of `c` with output step `dt_out` (named `dt_out_name` in the
+/// message: "--dt-out", "report.dt_out") would hold more than [limits.run] max_samples
+/// samples, or when dt_out is not a finite number > 0.
+void check_output_size(const Config& c, double dt_out, std::string_view dt_out_name);
+
 /// The text of reports/p64.toml as compiled into the binary.
 std::string_view default_config_text();
 

@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "config/input_file.h"
 #include "config/schema.h"
-#include "common/text.h"
 
 namespace recoil::config {
 namespace {
@@ -32,7 +32,8 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
   auto problem = [&](const std::string& text) { out.push_back({line_no, at + text}); };
   const size_t colon = body.find(':');
   if (colon == std::string_view::npos) {
-    problem("expected a metadata line '# key: value' (keys: set, sigma.<channel>, note), got " + quoted(text::trim(body)));
+    problem("expected a metadata line '# key: value' (keys: set, sigma.<channel>, note), got " +
+            quoted(text::trim(body)));
     return;
   }
   const std::string_view key = text::trim(body.substr(0, colon));
@@ -75,7 +76,8 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
   } else {
     std::vector<std::string> keys{"set", "note"};
     for (const auto& c : measurement_channels()) keys.push_back("sigma." + std::string(c.name));
-    problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) + " (keys: set, sigma.<channel>, note)");
+    problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) +
+            " (keys: set, sigma.<channel>, note)");
   }
 }
 
@@ -144,8 +146,9 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       m.channels.push_back(h);
       channel_col.push_back(static_cast<int>(c));
     } else {
-      problems.push_back({csv.header_line, at + "unknown channel " + quoted(h) + text::did_you_mean(h, channel_names()) +
-                                               " (known: " + known_channels() + ")"});
+      problems.push_back({csv.header_line, at + "unknown channel " + quoted(h) +
+                                               text::did_you_mean(h, channel_names()) + " (known: " + known_channels() +
+                                               ")"});
     }
   }
   if (csv.header_line > 0) {

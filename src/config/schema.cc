@@ -5,10 +5,12 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 #include <type_traits>
 
-#include "model/effect_library.h"
+#include "common/metric_info.h"
 #include "common/text.h"
+#include "model/effect_library.h"
 
 namespace recoil::config {
 namespace {
@@ -25,6 +27,8 @@ auto& part(C& c) {
     return c.study;
   else if constexpr (std::is_same_v<Part, ReportSettings>)
     return c.report;
+  else if constexpr (std::is_same_v<Part, RunLimits>)
+    return c.run_limits;
   else
     return c;
 }
@@ -74,40 +78,23 @@ Key text(std::string section, std::string name, std::string meaning, std::string
   return row(std::move(section), std::move(name), Dim::None, finite(), std::move(meaning), std::move(origin), member);
 }
 
-// [limits]: one optional key per summary.json metric, in this order.
-struct Metric {
-  const char* name;
-  Dim dim;
-  const char* meaning;
-};
-constexpr std::array kMetrics{
-    Metric{"phi_max", Dim::Angle, "peak climb above the pre-shot angle"},
-    Metric{"x_r_max", Dim::Length, "peak rearward receiver travel from its pre-shot position"},
-    Metric{"s_peak", Dim::Length, "largest slide travel"},
-    Metric{"v_backstop", Dim::Velocity, "slide speed relative to the receiver at first backstop contact"},
-    Metric{"t_battery", Dim::Time, "first shot: time from the shot to back in battery"},
-    Metric{"F_h_max", Dim::Force, "largest horizontal hand force"},
-    Metric{"F_v_max", Dim::Force, "largest vertical hand force"},
-    Metric{"M_h_max", Dim::Torque, "largest hand moment"},
-    Metric{"x_r_exit", Dim::Length, "receiver travel at the first bullet exit"},
-    Metric{"phi_exit", Dim::Angle, "climb at the first bullet exit"},
-};
-
+// [limits]: one optional key per limitable metric of the metric table, in its order.
 size_t metric_rank(std::string_view name) {
-  for (size_t i = 0; i < kMetrics.size(); ++i)
-    if (name == kMetrics[i].name) return i;
-  return kMetrics.size();
+  const auto& table = metric_table();
+  for (size_t i = 0; i < table.size(); ++i)
+    if (name == table[i].name) return i;
+  return table.size();
 }
 
-Key limit(const Metric& m) {
+Key limit(const MetricInfo& m) {
   Key k;
   k.section = "limits";
   k.symbol = k.name = m.name;
   k.dim = m.dim;
   k.rule = positive();
-  k.meaning = std::string("upper design limit: ") + m.meaning;
+  k.meaning = "upper design limit: " + std::string(m.meaning);
   k.default_origin = "none (no limit unless given)";
-  std::string metric = m.name;
+  std::string metric(m.name);
   // Replace an earlier value, else insert keeping metric order.
   k.set = [metric](Config& c, const Value& v) {
     const double value = std::get<double>(v);
@@ -187,6 +174,18 @@ Key effect_param(const model::EffectSpec& e, const model::EffectParamSpec& p) {
   return k;
 }
 
+// [limits.run]: a run limit; get() is nullopt while it keeps its default, so that written
+// configurations carry only the limits a user raised.
+template <class T>
+Key run_limit(std::string name, Dim dim, Rule rule, std::string meaning, std::string origin, T RunLimits::*member) {
+  Key k = row("limits.run", std::move(name), dim, rule, std::move(meaning), std::move(origin), member);
+  k.get = [member](const Config& c) -> std::optional<Value> {
+    if (c.run_limits.*member == RunLimits{}.*member) return std::nullopt;
+    return Value{static_cast<double>(c.run_limits.*member)};
+  };
+  return k;
+}
+
 std::vector<Key> make_schema() {
   const char* kEstimate = "estimate";
   std::vector<Key> keys{
@@ -257,7 +256,34 @@ std::vector<Key> make_schema() {
       row("solver", "atol", Dim::None, closed(1e-16, 1e-2),
           "absolute tolerance, as a fraction of each coordinate's scale", "numerical choice", &Params::atol),
   };
-  for (const auto& m : kMetrics) keys.push_back(limit(m));
+  for (const auto& m : metric_table())
+    if (m.limitable) keys.push_back(limit(m));
+  // [limits.run]: how much one run may take (common/limits.h, docs/limits.md).
+  const char* kRun = "sized for 500 MB and seconds of work; raise it when the run is meant to be large";
+  const double kBig = 1e15;
+  keys.push_back(run_limit("max_samples", Dim::None, integer(1, kBig),
+                           "output samples of one simulated run (shots x interval / output step)", kRun,
+                           &RunLimits::max_samples));
+  keys.push_back(run_limit("max_sim_time", Dim::Time, positive(), "simulated time of one run (shots x interval)", kRun,
+                           &RunLimits::max_sim_time));
+  keys.push_back(run_limit("max_study_runs", Dim::None, integer(1, 1e6),
+                           "study variants of a report (P_max_scale and k_values together)", kRun,
+                           &RunLimits::max_study_runs));
+  keys.push_back(run_limit("max_sweep_points", Dim::None, integer(1, 1e9),
+                           "points of a sweep grid (the product of the --vary lists)", kRun,
+                           &RunLimits::max_sweep_points));
+  keys.push_back(run_limit("max_input_bytes", Dim::None, integer(1, kBig),
+                           "bytes of a data file (measurement, breech table)", kRun, &RunLimits::max_input_bytes));
+  keys.push_back(run_limit("max_config_bytes", Dim::None, integer(1, kBig),
+                           "bytes of a configuration file (raise it with --set: it is read before the file)", kRun,
+                           &RunLimits::max_config_bytes));
+  keys.push_back(run_limit("max_line_length", Dim::None, integer(1, kBig), "characters of one line of a CSV file", kRun,
+                           &RunLimits::max_line_length));
+  keys.push_back(run_limit("max_text_length", Dim::None, integer(1, 1e9), "characters of a text key (name, title)",
+                           kRun, &RunLimits::max_text_length));
+  keys.push_back(run_limit("max_depth", Dim::None, integer(1, 10000),
+                           "nesting depth of a TOML document (raise it with --set: it is checked before parsing)", kRun,
+                           &RunLimits::max_depth));
   const char* kStudy = "report design choice";
   keys.push_back(
       row("study", "P_max_scale", Dim::None, positive(), "factors on breech.P_max", kStudy, &Study::P_max_scale));
@@ -287,10 +313,16 @@ std::vector<Key> make_schema() {
   return keys;
 }
 
+// The value of a numeric key that is always set; any other path is a mistake in a rule of
+// this file, never a silent 0.
 double number(const Config& c, std::string_view path) {
   for (const auto& k : schema())
-    if (k.path() == path) return std::get<double>(*k.get(c));
-  return 0.0;
+    if (k.path() == path) {
+      const auto v = k.get(c);
+      if (v && std::holds_alternative<double>(*v)) return std::get<double>(*v);
+      throw std::logic_error("schema: '" + std::string(path) + "' is not a number that is always set");
+    }
+  throw std::logic_error("schema: no key '" + std::string(path) + "'");
 }
 
 // `key` must lie strictly below (or above) a bound made of other keys, e.g.
@@ -337,7 +369,8 @@ std::string Rule::text() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
   const std::string what = integer ? "must be an integer" : "must be";
   if (has_lo && has_hi)
-    return what + " in " + (lo_open ? "(" : "[") + text::shortest(lo) + ", " + text::shortest(hi) + (hi_open ? ")" : "]");
+    return what + " in " + (lo_open ? "(" : "[") + text::shortest(lo) + ", " + text::shortest(hi) +
+           (hi_open ? ")" : "]");
   if (has_lo) return what + (lo_open ? " > " : " >= ") + text::shortest(lo);
   if (has_hi) return what + (hi_open ? " < " : " <= ") + text::shortest(hi);
   return integer ? what : "must be finite";

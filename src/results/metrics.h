@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/metric_info.h"
 #include "common/units.h"
 #include "model/params.h"
 #include "sim/simulator.h"
@@ -36,15 +37,9 @@ struct RunMetrics {
 
 RunMetrics compute_metrics(const model::Params& p, const sim::Result& r);
 
-/// Description of a scalar metric: name (as in summary.json), dimension, meaning.
-struct MetricInfo {
-  std::string_view name;
-  units::Dim dim;
-  std::string_view meaning;
-};
-
-/// Every scalar metric, in the order of summary.json.
-const std::vector<MetricInfo>& metric_table();
+/// The one table of metrics (name, dimension, meaning) lives in common/metric_info.h.
+using recoil::metric_table;
+using recoil::MetricInfo;
 
 /// A metric's value by name (std::nullopt if undefined, e.g. no backstop contact).
 std::optional<double> metric_value(const Metrics& m, std::string_view name);

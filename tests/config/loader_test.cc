@@ -67,7 +67,7 @@ TEST(ConfigDefault, IsTheTextOfReportsP64Toml) {
 TEST(ConfigDefault, GivesEveryKeyOnALineOfItsOwn) {
   const Config c = load_default();
   for (const auto& k : schema()) {
-    if (k.section == "limits" || k.section.starts_with("effects.")) continue;
+    if (k.section.starts_with("limits") || k.section.starts_with("effects.")) continue;
     const Provenance& p = c.provenance.at(k.path());
     EXPECT_EQ(p.origin, Origin::Default) << k.path();
     EXPECT_TRUE(p.where.starts_with("p64.toml:")) << k.path() << " is missing from p64.toml";

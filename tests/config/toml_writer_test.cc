@@ -15,7 +15,7 @@ namespace {
 TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
   const std::string text = to_toml(load_default());
   for (const auto& k : schema()) {
-    if (k.section == "limits") continue;              // no limits by default
+    if (k.section.starts_with("limits")) continue;    // no limits by default, run limits at their defaults
     if (k.section.starts_with("effects.")) continue;  // no effects by default
     EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
   }

@@ -1,0 +1,49 @@
+// Run limits: how much work and memory one command may take before it starts, so that a
+// hostile or mistaken input ends in a clear exit 2 instead of an open-ended run.
+// Each limit is a key of [limits.run] (raise it in the configuration, or with
+// --set limits.run.<name>=N for the limits that govern reading the configuration itself);
+// docs/limits.md lists them. [limits] itself holds design limits (phi_max, ...), not these.
+#pragma once
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace recoil {
+
+struct RunLimits {
+  double max_samples = 1e6;                     ///< output samples of one simulated run (rows of the time series)
+  double max_sim_time = 1000.0;                 ///< simulated time of one run: shots x interval (s)
+  int max_study_runs = 100;                     ///< [study] variants of a report (P_max_scale + k_values)
+  int max_sweep_points = 10000;                 ///< points of a sweep grid (product of the --vary lists)
+  double max_input_bytes = 64.0 * 1024 * 1024;  ///< size of a data file (measurement, breech table)
+  double max_config_bytes = 4.0 * 1024 * 1024;  ///< size of a configuration file
+  double max_line_length = 64.0 * 1024;         ///< characters of one line of a CSV file
+  int max_text_length = 256;                    ///< characters of a text key (title, name)
+  int max_depth = 32;                           ///< nesting depth of a TOML document (tables, arrays, dotted keys)
+};
+
+/// "more than the limit of 1e+06 (raise it with --set limits.run.max_samples=N or
+/// [limits.run] max_samples = N)": the tail of every limit message.
+std::string over_limit(std::string_view limit_name, double limit);
+
+/// Throws InputError "<what>: <value> <noun>, more than the limit ..." when value > limit.
+void enforce(std::string_view what, double value, std::string_view noun, std::string_view limit_name, double limit);
+
+/// Names what is being built while it is alive, for the one-line message of an allocation
+/// failure ("out of memory while building the time series CSV"). Nested scopes: innermost wins.
+class Building {
+ public:
+  explicit Building(const char* what);
+  ~Building();
+  Building(const Building&) = delete;
+  Building& operator=(const Building&) = delete;
+
+  /// The innermost live scope of this thread, or nullptr.
+  static const char* current();
+
+ private:
+  const char* what_;
+  const char* outer_;
+};
+
+}  // namespace recoil

@@ -1,0 +1,7 @@
+# The command line under hostile input, huge requests and faults: each ends in its exit code
+# within 10 s and 500 MB (run under ulimit -v and timeout), and stdout write errors exit 4.
+add_executable(hostile_cli_test hostile_cli_test.cc)
+target_link_libraries(hostile_cli_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(hostile_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(hostile_cli_test recoil)
+gtest_discover_tests(hostile_cli_test PROPERTIES LABELS "faults" TIMEOUT 120)

@@ -1,0 +1,191 @@
+// An in-tree mutation fuzzer for the three text readers a user can aim at the program: the
+// configuration loader (TOML), the measurement reader and the breech table. From a corpus
+// of valid files (corpus/<target>/), it applies seeded mutations (byte flips, insertions of
+// TOML and CSV tokens, deletions, duplicated chunks, deep nesting, huge numbers) and checks
+// that each input either loads or ends in recoil::InputError: any other exception, a crash
+// or a sanitizer report fails. Inputs that once failed live in regressions/<target>-*.
+// Fixed seed, so a ctest run is repeatable; RECOIL_FUZZ_ITERATIONS and RECOIL_FUZZ_SEED
+// change the run, RECOIL_FUZZ_SAVE=dir keeps any failing input for regressions/.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+#include "config/loader.h"
+#include "config/measurement.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using recoil::InputError;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+long env_or(const char* name, long fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::strtol(v, nullptr, 10) : fallback;
+}
+
+const fs::path kDir = fs::path(RECOIL_SOURCE_DIR) / "tests" / "fuzz";
+
+std::vector<std::string> files_in(const fs::path& dir, const std::string& prefix = "") {
+  std::vector<fs::path> paths;
+  if (fs::is_directory(dir))
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file() && e.path().filename().string().starts_with(prefix)) paths.push_back(e.path());
+  std::sort(paths.begin(), paths.end());
+  std::vector<std::string> out;
+  for (const auto& p : paths) out.push_back(slurp(p));
+  return out;
+}
+
+// Tokens that the readers treat specially, so that mutations reach past the first check.
+const std::vector<std::string> kTokens{
+    "[",           "]",
+    "{",           "}",
+    "[[",          "]]",
+    "\"",          "'",
+    "\"\"\"",      "'''",
+    "=",           ".",
+    ",",           "#",
+    "\n",          "\r\n",
+    "\\",          "\\u",
+    "nan",         "inf",
+    "-inf",        "1e308",
+    "-0",          "0x1",
+    "1e-320",      "true",
+    "[]",          "{}",
+    "a.b.",        "[a.b]",
+    "\t",          "\0",
+    "\xff",        "\xc3",
+    "# set: ",     "t,",
+    "tau",         "P_s",
+    "Q",           "s_max",
+    "mm",          "\"30 mm\"",
+    "[effects.",   "rail_friction",
+    "breech.file", "series.shots",
+    "# sigma.s: ", "1e999",
+    "+",           "--",
+};
+
+std::string mutate(std::string s, std::mt19937_64& rng) {
+  auto pick = [&](size_t n) { return n == 0 ? size_t(0) : static_cast<size_t>(rng() % n); };
+  const int edits = 1 + static_cast<int>(rng() % 6);
+  for (int e = 0; e < edits; ++e) {
+    const size_t at = pick(s.size() + 1);
+    switch (rng() % 9) {
+      case 0:  // flip a byte
+        if (!s.empty()) s[pick(s.size())] ^= static_cast<char>(1u << (rng() % 8));
+        break;
+      case 1:  // insert a token
+        s.insert(at, kTokens[pick(kTokens.size())]);
+        break;
+      case 2:  // delete a run
+        if (!s.empty()) s.erase(pick(s.size()), 1 + pick(16));
+        break;
+      case 3: {  // duplicate a chunk
+        if (s.empty()) break;
+        const size_t from = pick(s.size()), len = 1 + pick(std::min<size_t>(64, s.size() - from));
+        s.insert(at, s.substr(from, len));
+        break;
+      }
+      case 4: {  // deep nesting of one kind
+        static const std::vector<std::string> opens{"[", "{a=", "a.", "[a", "[[", "\"\\"};
+        const std::string& o = opens[pick(opens.size())];
+        std::string deep;
+        for (size_t i = 0, n = 10 + pick(5000); i < n; ++i) deep += o;
+        s.insert(at, deep);
+        break;
+      }
+      case 5: {  // a long run of one character (lines, cells, strings)
+        s.insert(at, std::string(1 + pick(100000), "a,.9\"#\n["[pick(9)]));
+        break;
+      }
+      case 6: {  // replace a number by an extreme one
+        static const std::vector<std::string> nums{
+            "nan", "inf", "1e308", "-1e308", "4.9e-324", "0", "-0", "1e-300", "99999999999999999999", "1000", "-1"};
+        const size_t d = s.find_first_of("0123456789", at);
+        if (d != std::string::npos) s.replace(d, 1, nums[pick(nums.size())]);
+        break;
+      }
+      case 7:  // truncate
+        s.resize(at);
+        break;
+      default: {  // swap two lines
+        const size_t a = s.find('\n', at);
+        if (a == std::string::npos) break;
+        const size_t b = s.find('\n', a + 1);
+        if (b == std::string::npos) break;
+        const std::string line = s.substr(a + 1, b - a);
+        s.erase(a + 1, b - a);
+        s.insert(pick(s.size() + 1), line);
+      }
+    }
+  }
+  return s;
+}
+
+// One reader applied to one input: true if it loaded or gave an InputError.
+using Reader = void (*)(const std::string& text, const fs::path& scratch);
+
+void read_config(const std::string& text, const fs::path&) { recoil::config::load_from_string(text, "fuzz.toml"); }
+
+void read_measurement(const std::string& text, const fs::path&) { recoil::config::parse_measurement(text, "fuzz.csv"); }
+
+void read_breech(const std::string& text, const fs::path& scratch) {
+  { std::ofstream(scratch / "breech.csv", std::ios::binary) << text; }
+  recoil::config::load_from_string("[breech]\nmodel = \"table\"\nfile = \"breech.csv\"\n",
+                                   (scratch / "fuzz.toml").string());
+}
+
+std::string outcome(Reader reader, const std::string& input, const fs::path& scratch) {
+  try {
+    reader(input, scratch);
+  } catch (const InputError&) {
+  } catch (const std::exception& e) {
+    return std::string("unexpected exception: ") + e.what();
+  }
+  return "";
+}
+
+void fuzz(const std::string& target, Reader reader) {
+  const fs::path scratch = fs::temp_directory_path() / ("recoil-fuzz-" + target + "-" + std::to_string(::getpid()));
+  fs::create_directories(scratch);
+  // Every kept regression input first, as it is.
+  for (const auto& input : files_in(kDir / "regressions", target + "-"))
+    EXPECT_EQ(outcome(reader, input, scratch), "") << "regression input of " << target;
+
+  const auto corpus = files_in(kDir / "corpus" / target);
+  ASSERT_FALSE(corpus.empty()) << "no corpus in " << (kDir / "corpus" / target);
+  const long iterations = env_or("RECOIL_FUZZ_ITERATIONS", 1500);
+  std::mt19937_64 rng(static_cast<uint64_t>(env_or("RECOIL_FUZZ_SEED", 20261217)));
+  const char* save = std::getenv("RECOIL_FUZZ_SAVE");
+  int failures = 0;
+  for (long i = 0; i < iterations && failures < 5; ++i) {
+    const std::string input = mutate(corpus[i % corpus.size()], rng);
+    const std::string why = outcome(reader, input, scratch);
+    if (why.empty()) continue;
+    ++failures;
+    ADD_FAILURE() << target << " input " << i << ": " << why;
+    if (save) std::ofstream(fs::path(save) / (target + "-" + std::to_string(i)), std::ios::binary) << input;
+  }
+  fs::remove_all(scratch);
+}
+
+TEST(Fuzz, MutatedConfigurationsLoadOrGiveAnInputError) { fuzz("config", read_config); }
+TEST(Fuzz, MutatedMeasurementFilesParseOrGiveAnInputError) { fuzz("measurement", read_measurement); }
+TEST(Fuzz, MutatedBreechTablesLoadOrGiveAnInputError) { fuzz("breech", read_breech); }
+
+}  // namespace

@@ -106,7 +106,7 @@ Json sensitivity_json(const analysis::SensitivityResult& s) {
     rows.push_back(row);
   }
   j["params"] = rows;
-  j["wall_time_s"] = s.wall_time_s;
+  j["wall_time_s"] = source_date_epoch() ? 0.0 : s.wall_time_s;
   return j;
 }
 

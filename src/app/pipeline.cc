@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <iostream>
@@ -10,6 +11,7 @@
 #include "common/files.h"
 #include "common/hash.h"
 #include "common/limits.h"
+#include "common/text.h"
 #include "config/loader.h"
 #include "config/measurement.h"
 #include "model/effect_library.h"
@@ -53,11 +55,23 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
 Run run(const config::Config& c, const sim::Options& o) {
   Run r{c, sim::simulate(build_model(c), o), {}};
   r.metrics = results::compute_metrics(c.params, r.result);
+  if (source_date_epoch()) r.result.stats.wall_time_s = 0;  // reproducible output: no clock in it
   return r;
 }
 
+std::optional<std::time_t> source_date_epoch() {
+  const char* v = std::getenv("SOURCE_DATE_EPOCH");
+  if (!v || !*v) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const long long t = std::strtoll(v, &end, 10);
+  if (errno || *end || t < 0) throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" +
+                                               text::clip(v, 20) + "'");
+  return static_cast<std::time_t>(t);
+}
+
 std::string today_utc() {
-  const std::time_t now = std::time(nullptr);
+  const std::time_t now = source_date_epoch().value_or(std::time(nullptr));
   std::tm tm{};
   gmtime_r(&now, &tm);
   char buf[16];

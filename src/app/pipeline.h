@@ -1,6 +1,7 @@
 // The program's stages, read top to bottom: config -> model -> sim -> results (-> render ->
 // report). Each command of the CLI is one function here; main() only parses and maps errors.
 #pragma once
+#include <ctime>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,8 +40,14 @@ struct Run {
 };
 Run run(const config::Config& c, const sim::Options& o);
 
-/// Today's date (UTC) as YYYY-MM-DD, for the title block of a report.
+/// Today's date (UTC) as YYYY-MM-DD, for the title block of a report (and the PDF's creation
+/// date); the date of SOURCE_DATE_EPOCH when that is set.
 std::string today_utc();
+
+/// SOURCE_DATE_EPOCH (reproducible-builds.org) when set: then reports are dated from it and
+/// wall times are written as 0, so that the same input gives byte-identical outputs.
+/// Throws InputError when it is not whole seconds.
+std::optional<std::time_t> source_date_epoch();
 
 /// The "run" block of summary.json: name, title, version, config hash, command.
 nlohmann::ordered_json run_meta(const config::Config& c, const std::string& command);

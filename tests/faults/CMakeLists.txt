@@ -5,3 +5,10 @@ target_link_libraries(hostile_cli_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(hostile_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(hostile_cli_test recoil)
 gtest_discover_tests(hostile_cli_test PROPERTIES LABELS "faults" TIMEOUT 120)
+
+# Byte-identical outputs across runs and thread counts (SOURCE_DATE_EPOCH fixes the dates).
+add_executable(determinism_test determinism_test.cc)
+target_link_libraries(determinism_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(determinism_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(determinism_test recoil)
+gtest_discover_tests(determinism_test PROPERTIES LABELS "faults" TIMEOUT 300)

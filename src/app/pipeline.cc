@@ -1,12 +1,17 @@
 #include "app/pipeline.h"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <iostream>
 
 #include "common/error.h"
 #include "common/files.h"
 #include "common/hash.h"
+#include "common/limits.h"
+#include "common/text.h"
 #include "config/loader.h"
 #include "config/measurement.h"
 #include "model/effect_library.h"
@@ -50,11 +55,23 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
 Run run(const config::Config& c, const sim::Options& o) {
   Run r{c, sim::simulate(build_model(c), o), {}};
   r.metrics = results::compute_metrics(c.params, r.result);
+  if (source_date_epoch()) r.result.stats.wall_time_s = 0;  // reproducible output: no clock in it
   return r;
 }
 
+std::optional<std::time_t> source_date_epoch() {
+  const char* v = std::getenv("SOURCE_DATE_EPOCH");
+  if (!v || !*v) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const long long t = std::strtoll(v, &end, 10);
+  if (errno || *end || t < 0) throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" +
+                                               text::clip(v, 20) + "'");
+  return static_cast<std::time_t>(t);
+}
+
 std::string today_utc() {
-  const std::time_t now = std::time(nullptr);
+  const std::time_t now = source_date_epoch().value_or(std::time(nullptr));
   std::tm tm{};
   gmtime_r(&now, &tm);
   char buf[16];
@@ -77,9 +94,14 @@ int simulate(const SimulateArgs& a) {
   auto sets = a.sets;
   if (a.shots) sets.push_back("series.shots=" + std::to_string(*a.shots));
   const auto cfg = load(a.config, sets);
+  config::check_output_size(cfg, a.dt_out, "--dt-out");
   sim::Options o;
   o.dt_out = a.dt_out;
-  const Run r = run(cfg, o);
+  const Run r = [&] {
+    Building b("the simulated time series");
+    return run(cfg, o);
+  }();
+  Building b("the time-series CSV");
   const std::string csv = results::timeseries_csv(cfg.params, r.result);
   // Summary first: if it cannot be written, nothing has gone to stdout yet.
   if (!a.summary_path.empty()) {
@@ -87,8 +109,12 @@ int simulate(const SimulateArgs& a) {
     files::write_atomic(a.summary_path, j.dump(2) + "\n");
   }
   if (a.csv_path.empty()) {
-    std::fwrite(csv.data(), 1, csv.size(), stdout);
-    if (std::fflush(stdout) != 0) throw OutputError("cannot write the time series to stdout");
+    // A full disk, /dev/full or a closed stdout is an output failure, not a silent exit 0.
+    errno = 0;
+    const size_t written = std::fwrite(csv.data(), 1, csv.size(), stdout);
+    if (written != csv.size() || std::fflush(stdout) != 0 || std::ferror(stdout))
+      throw OutputError(std::string("cannot write the time series to stdout: ") +
+                        (errno ? std::strerror(errno) : "write failed"));
   } else {
     files::write_atomic(a.csv_path, csv);
   }

@@ -7,6 +7,8 @@ PACKAGES := build-essential cmake pkg-config \
   libkainjow-mustache-dev libgtest-dev libgmock-dev libbenchmark-dev \
   fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy
 JOBS ?= $(shell nproc)
+# Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
+REPORT_FLAGS ?=
 
 .PHONY: all deps configure build test report bench clean format-check
 
@@ -31,7 +33,7 @@ test: build
 
 report: build
 	@shopt -s nullglob; cfgs=(reports/*.toml); \
-	build/recoil report "$${cfgs[@]}" -o reports/out
+	build/recoil report "$${cfgs[@]}" -o reports/out --junit reports/out/junit.xml $(REPORT_FLAGS)
 
 bench: build
 	build/bench/recoil_bench

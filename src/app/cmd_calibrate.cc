@@ -15,11 +15,11 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "config/toml_writer.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -34,6 +34,7 @@ struct CalibrateArgs {
   int jobs = 0;
   std::string out_dir = "calibration";
   std::string command;
+  bool quiet = false;
 };
 
 // Every k-th point, so that a long record stays legible (markers) and light (lines).
@@ -100,13 +101,12 @@ int calibrate(const CalibrateArgs& a) {
   o.solver.max_iterations = a.max_iterations;
   o.solver.solver = a.solver == "eigen" ? analysis::Solver::Eigen : analysis::Solver::Own;
   o.build_model = build_model;
-  if (isatty(STDERR_FILENO))
-    o.solver.progress = [](int it, double cost, double) {
-      std::fprintf(stderr, "\rrecoil: calibrate: iteration %d, cost %.6g   ", it, cost);
-    };
+  Progress progress("calibrate", a.quiet);
+  o.solver.progress = [&](int it, double cost, double) {
+    progress.update("iteration " + std::to_string(it) + ", cost " + text::shortest(cost));
+  };
 
   const auto r = analysis::calibrate(experiments, o);
-  if (isatty(STDERR_FILENO)) std::fprintf(stderr, "\n");
   for (const auto& f : r.files)
     for (const auto& c : f.channels)
       if (!c.sigma_given)
@@ -124,6 +124,7 @@ int calibrate(const CalibrateArgs& a) {
   plot::write_png(fig, out.path("fit.png"), static_cast<int>(2 * w_pt), static_cast<int>(2 * h_pt), 2.0);
   plot::write_pdf(fig, out.path("fit.pdf"), w_pt, h_pt);
   out.commit();
+  progress.finish(a.out_dir + "/ (calibration.json, calibrated.toml, fit.png, fit.pdf)");
 
   if (!r.converged) {
     std::string best;
@@ -155,6 +156,7 @@ Command register_calibrate(CLI::App& cli, const std::string& command_line) {
       ->check(CLI::Range(1, 10000));
   sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./calibration)");
+  sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a] { return calibrate(*a); }};
 }
 

@@ -15,9 +15,9 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "model/effect_library.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -31,6 +31,7 @@ struct DiagnoseArgs {
   int max_iterations = 25;
   std::string out_dir = "diagnosis";
   std::string command;
+  bool quiet = false;
 };
 
 // A file given both to fit and to score would score a model on its own fitting data.
@@ -67,9 +68,8 @@ int diagnose(const DiagnoseArgs& a) {
   o.refit = a.refit;
   o.max_iterations = a.max_iterations;
   o.threads = a.jobs;
-  // Stage messages on a terminal only (as calibrate's progress), one line each.
-  if (isatty(STDERR_FILENO))
-    o.progress = [](const std::string& stage) { std::fprintf(stderr, "recoil: diagnose: %s\n", stage.c_str()); };
+  Progress progress("diagnose", a.quiet);
+  o.progress = [&](const std::string& stage) { progress.update(stage); };
 
   const analysis::Diagnosis d = analysis::diagnose(fit, holdout, o);
   for (const auto& f : d.calibration.files)
@@ -79,6 +79,7 @@ int diagnose(const DiagnoseArgs& a) {
                      f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
 
   write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);
+  progress.finish(a.out_dir + "/ (diagnosis.json, index.html, report.pdf)");
   // The answer on stdout: the verdict sentence and where the report is.
   std::printf("%s\nrecoil: diagnosis written to %s/ (index.html, report.pdf, diagnosis.json)\n",
               d.verdict.sentence.empty() ? ("verdict: " + d.verdict.status).c_str() : d.verdict.sentence.c_str(),
@@ -122,6 +123,7 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line) {
       ->check(CLI::Range(1, 10000));
   sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./diagnosis)");
+  sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a] { return diagnose(*a); }};
 }
 

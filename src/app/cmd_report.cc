@@ -1,9 +1,14 @@
-#include <unistd.h>
+// `recoil report [CONFIG...] [-o DIR] [--junit FILE] [--fail-on-limit] [--quiet]`: one report
+// per configuration, then DIR/index.html over every report in DIR. Exit 3 when a design's run
+// failed (its report is still written), 5 with --fail-on-limit when a limit failed, after
+// every report is written.
 #include <chrono>
-#include <cstdio>
 
 #include "app/commands.h"
 #include "app/pipeline.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "results/junit.h"
 
 namespace recoil::app {
 
@@ -12,6 +17,9 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
     std::vector<std::string> configs;
     std::vector<std::string> sets;
     std::string out = "reports/out";
+    std::string junit;
+    bool fail_on_limit = false;
+    bool quiet = false;
   };
   auto a = std::make_shared<Args>();
   auto* sub = cli.add_subcommand(
@@ -20,20 +28,49 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
   sub->add_option("configs", a->configs, "configuration TOML files (default: the embedded P-64)");
   sub->add_option("--set", a->sets, "override a key in every configuration: section.key=value (repeatable)");
   sub->add_option("-o,--output", a->out, "output directory; each report goes to <DIR>/<name>/ (default reports/out)");
+  sub->add_option("--junit", a->junit,
+                  "also write the design limits as JUnit XML to FILE (one testsuite per configuration, one testcase "
+                  "per limit; a failed run is an <error>)");
+  sub->add_flag("--fail-on-limit", a->fail_on_limit,
+                "exit 5 when any design limit fails (after every report is written)");
+  sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a, command_line] {
             // Load every configuration first: a bad one fails the command before anything is written.
             std::vector<config::Config> configs;
             if (a->configs.empty()) configs.push_back(load("", a->sets));
             for (const auto& path : a->configs) configs.push_back(load(path, a->sets));
-            const bool tty = ::isatty(STDERR_FILENO);
+            check_unique_names(configs);
+            Progress progress("report", a->quiet);
+            std::vector<results::JunitSuite> suites;
+            bool failed_run = false, failed_limit = false;
             for (size_t i = 0; i < configs.size(); ++i) {
+              const auto& c = configs[i];
               const auto t0 = std::chrono::steady_clock::now();
-              if (tty) std::fprintf(stderr, "[%zu/%zu] %s ...", i + 1, configs.size(), configs[i].name.c_str());
-              write_report(configs[i], a->out, command_line);
+              progress.update("[" + std::to_string(i + 1) + "/" + std::to_string(configs.size()) + "] " + c.name);
+              const results::Assessment as = write_report(c, a->out, command_line, &progress);
               const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-              std::fprintf(stderr, "%s%s/%s/index.html (%.1f s)\n", tty ? " " : "report: ", a->out.c_str(),
-                           configs[i].name.c_str(), s);
+              suites.push_back({c.name, c.source_path, as, s});
+              const std::string status(results::status_name(as.status));
+              progress.line("[" + std::to_string(i + 1) + "/" + std::to_string(configs.size()) + "] wrote " + a->out +
+                            "/" + c.name + "/index.html (" + status + ")");
+              if (as.status == results::Status::FailedRun) {
+                failed_run = true;
+                // The failure is the finding: said even with --quiet, like any error.
+                std::fprintf(stderr, "recoil: simulation failed: %s: %s (report written to %s/%s/)\n", c.name.c_str(),
+                             as.error.c_str(), a->out.c_str(), c.name.c_str());
+              }
+              failed_limit |= as.status == results::Status::Fail;
             }
+            write_report_index(a->out);
+            std::string written = std::to_string(configs.size()) + (configs.size() == 1 ? " report" : " reports") +
+                                  " and " + a->out + "/index.html";
+            if (!a->junit.empty()) {
+              files::write_atomic(a->junit, results::junit_xml(suites));
+              written += ", " + a->junit;
+            }
+            progress.finish(written);
+            if (failed_run) return 3;
+            if (failed_limit && a->fail_on_limit) return 5;
             return 0;
           }};
 }

@@ -2,8 +2,6 @@
 // A full grid over the varied keys (analysis/sweep.h), run in parallel; writes sweep.csv (one
 // row per point: varied values, every metric, drift, status), overlay plots of phi and x_r,
 // and the normalised sensitivities of the main metrics (sensitivity.json, tornado.png).
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,11 +12,12 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/progress.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -29,6 +28,7 @@ struct SweepArgs {
   int jobs = 0;
   std::string out_dir = "sweep";
   std::string command;
+  bool quiet = false;
 };
 
 using Json = nlohmann::ordered_json;
@@ -113,8 +113,8 @@ Json sensitivity_json(const analysis::SensitivityResult& s) {
 // largest first.
 plot::Figure tornado_figure(const analysis::SensitivityResult& s) {
   plot::Figure fig;
-  fig.title = "Sensitivity: change of each metric for a " + text::shortest(100 * s.rel_step) +
-              " % change of one parameter";
+  fig.title =
+      "Sensitivity: change of each metric for a " + text::shortest(100 * s.rel_step) + " % change of one parameter";
   for (size_t q = 0; q < s.metrics.size(); ++q) {
     plot::BarPanel panel;
     panel.title = s.metrics[q];
@@ -135,15 +135,6 @@ plot::Figure tornado_figure(const analysis::SensitivityResult& s) {
   return fig;
 }
 
-// A one-line progress bar on a terminal.
-void progress_bar(size_t done, size_t total) {
-  const int width = 30;
-  const int filled = static_cast<int>(width * done / std::max<size_t>(1, total));
-  std::fprintf(stderr, "\rrecoil: sweep [%.*s%*s] %zu/%zu", filled, "##############################", width - filled,
-               "", done, total);
-  if (done == total) std::fprintf(stderr, "\n");
-}
-
 int sweep(const SweepArgs& a) {
   const config::Config base = load(a.config, a.sets);
   std::vector<analysis::SweepAxis> axes;
@@ -156,12 +147,14 @@ int sweep(const SweepArgs& a) {
   analysis::SweepOptions o;
   o.threads = a.jobs;
   o.build_model = build_model;
-  if (isatty(STDERR_FILENO)) o.progress = progress_bar;
+  Progress progress("sweep", a.quiet);
+  o.progress = [&](size_t done, size_t total) { progress.update(done, total, "points"); };
   const auto r = analysis::sweep(axes, make_config, o);
+  progress.update("sensitivities");
 
   // Sensitivities over the report study's series, so that the drift is defined.
-  const config::Config study = make_config({"series.shots=" + std::to_string(base.study.shots),
-                                            "series.interval=" + text::shortest(base.study.interval)});
+  const config::Config study = make_config(
+      {"series.shots=" + std::to_string(base.study.shots), "series.interval=" + text::shortest(base.study.interval)});
   analysis::SweepOptions so;
   so.threads = a.jobs;
   so.build_model = build_model;
@@ -178,6 +171,7 @@ int sweep(const SweepArgs& a) {
   const plot::Figure tornado = tornado_figure(s);
   plot::write_png(tornado, out.path("tornado.png"), 1440, 1400, 2.0);
   out.commit();
+  progress.finish(a.out_dir + "/ (sweep.csv, sensitivity.json, overlay.png, overlay.pdf, tornado.png)");
 
   size_t failed = 0;
   for (const auto& p : r.points) failed += p.ok ? 0 : 1;
@@ -198,6 +192,7 @@ Command register_sweep(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
   sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./sweep)");
+  sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a] { return sweep(*a); }};
 }
 

@@ -1,6 +1,7 @@
 // recoil: semi-automatic pistol recoil simulator and report generator.
 // Parses the command line, runs one pipeline function, and maps errors to the exit codes of
-// INTERFACE.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else.
+// INTERFACE.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else
+// (and 5, returned by `report --fail-on-limit` itself when a design limit failed).
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   std::vector<app::Command> commands{
       app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
       app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
+      app::register_compare(cli, command),
   };
 
   try {

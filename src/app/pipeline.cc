@@ -48,9 +48,37 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
 }
 
 Run run(const config::Config& c, const sim::Options& o) {
-  Run r{c, sim::simulate(build_model(c), o), {}};
+  Run r{c, sim::simulate(build_model(c), o), {}, std::nullopt};
   r.metrics = results::compute_metrics(c.params, r.result);
   return r;
+}
+
+Run run_to_failure(const config::Config& c, const sim::Options& o) {
+  try {
+    return run(c, o);
+  } catch (const sim::RunFailure& f) {
+    if (f.partial->samples.size() < 2 || f.partial->shots.empty()) throw;
+    Run r{c, *f.partial, {}, f};
+    r.metrics = results::compute_metrics(c.params, r.result);
+    return r;
+  }
+}
+
+std::vector<results::Limit> limits_of(const config::Config& c) {
+  std::vector<results::Limit> out;
+  for (const auto& l : c.limits) out.push_back({l.metric, l.value, results::LimitKind::Max});
+  return out;
+}
+
+void check_unique_names(const std::vector<config::Config>& configs) {
+  auto where = [](const config::Config& c) {
+    return c.source_path.empty() ? std::string("the embedded default") : "'" + c.source_path + "'";
+  };
+  for (size_t i = 0; i < configs.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (configs[i].name == configs[j].name)
+        throw InputError("two configurations are named '" + configs[i].name + "': " + where(configs[j]) + " and " +
+                         where(configs[i]) + " (their reports would overwrite each other; give each its own name)");
 }
 
 std::string today_utc() {

@@ -9,8 +9,10 @@
 
 #include "analysis/calibrate.h"
 #include "analysis/diagnose.h"
+#include "common/progress.h"
 #include "common/staged_dir.h"
 #include "config/config.h"
+#include "results/limits.h"
 #include "results/metrics.h"
 #include "sim/simulator.h"
 
@@ -34,10 +36,22 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
 /// One simulated configuration with its metrics.
 struct Run {
   config::Config config;
-  sim::Result result;
+  sim::Result result;  ///< the whole run, or the trajectory up to the failure
   results::RunMetrics metrics;
+  std::optional<sim::RunFailure> failure;  ///< set when the run stopped part-way (run_to_failure)
 };
+/// Throws SimulationError when the run fails.
 Run run(const config::Config& c, const sim::Options& o);
+/// The same, but a run that fails part-way comes back with its partial trajectory and the
+/// failure (a design review reports it); rethrows when nothing was computed.
+Run run_to_failure(const config::Config& c, const sim::Options& o);
+
+/// The configuration's design limits for results::check_limits.
+std::vector<results::Limit> limits_of(const config::Config& c);
+
+/// Two configurations with the same name would write the same output directory: InputError
+/// naming both files.
+void check_unique_names(const std::vector<config::Config>& configs);
 
 /// Today's date (UTC) as YYYY-MM-DD, for the title block of a report.
 std::string today_utc();
@@ -61,9 +75,28 @@ int simulate(const SimulateArgs& a);
 namespace recoil::app {
 
 /// Writes the report of one configuration to `out_dir`/<name>/ (written aside, renamed into
-/// place). Throws InputError, SimulationError (the configuration's own run failed; study
-/// variants that fail are shown as failed), OutputError.
-void write_report(const config::Config& c, const std::string& out_dir, const std::string& command);
+/// place) and returns its assessment (limits, status). A design whose own run or shot series
+/// fails still gets its report (status failed_run, the trajectory up to the failure); the
+/// caller decides the exit code. Study variants that fail are shown as failed. Throws
+/// InputError, OutputError. `progress` (may be null) hears the stages.
+results::Assessment write_report(const config::Config& c, const std::string& out_dir, const std::string& command,
+                                 Progress* progress = nullptr);
+
+/// `out_dir`/index.html: every report found in `out_dir`/*/summary.json in one table (key
+/// metrics, limits status, links). Throws OutputError.
+void write_report_index(const std::string& out_dir);
+
+struct CompareArgs {
+  std::string baseline;
+  std::vector<std::string> variants;
+  std::vector<std::string> sets;
+  std::string out_dir = "comparison";
+  std::string command;
+  bool quiet = false;
+};
+/// `recoil compare`: comparison.json, index.html, report.pdf, plots/ in `out_dir`. Returns 3
+/// when a configuration's run failed (everything still written), else 0.
+int compare(const CompareArgs& a);
 
 /// What write_diagnosis writes about: the diagnosis and where it came from.
 struct DiagnosisRun {

@@ -1,8 +1,7 @@
 // `recoil report`: one configuration -> simulation runs -> frames and plots -> HTML and PDF,
-// written aside and renamed into place (INTERFACE.md, "Outputs").
+// written aside and renamed into place (INTERFACE.md, "Outputs"). A run that fails part-way is
+// reported with its trajectory up to the failure (status failed_run).
 #include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <filesystem>
 #include <future>
 
@@ -11,121 +10,65 @@
 #include "common/files.h"
 #include "common/staged_dir.h"
 #include "render/gl/frames.h"
+#include "report/animation.h"
 #include "report/build.h"
-#include "report/format.h"
+#include "report/compare.h"
 #include "report/html.h"
 #include "report/pdf.h"
 #include "results/output.h"
-#include "results/phases.h"
 
 namespace recoil::app {
 namespace {
 
 namespace fs = std::filesystem;
 
-scene::Pose pose_of(const model::Params& p, const sim::Sample& s, const std::string& phase) {
-  const auto d = sim::derive(p, s.x);
-  return {s.t, s.x[0], s.x[1], s.x[2], s.x[3], !s.free, phase, d.F_h, d.F_v, d.M_h};
-}
-
-// The sample nearest to t (samples lie on a uniform grid).
-const sim::Sample& sample_at(const sim::Result& r, double t) {
-  const double dt = r.samples.size() > 1 ? r.samples[1].t - r.samples[0].t : 1.0;
-  const auto i = static_cast<size_t>(std::clamp(std::lround(t / dt), 0L, static_cast<long>(r.samples.size()) - 1));
-  return r.samples[i];
-}
-
-struct Frames {
-  report::Animation animation;
-  std::vector<scene::Pose> poses, key_poses;
-};
-
-// Frame poses over the slow-motion window, and key poses at the cycle's events.
-Frames plan_frames(const config::Config& c, const sim::Result& r) {
-  const auto& rs = c.report;
-  const auto& p = c.params;
-  const double t_end_run = p.shots * p.interval;
-  const auto spans = results::phases(r, t_end_run);
-  const double t0 = std::min(rs.t_start, t_end_run), t1 = std::min(rs.t_end, t_end_run);
-  Frames f;
-  const int n = std::max(1, rs.frames);
-  for (int i = 0; i < n; ++i) {
-    const double t = n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1);
-    const auto& s = sample_at(r, t);
-    const std::string phase = results::phase_at(spans, s.t);
-    f.poses.push_back(pose_of(p, s, results::phase_label(phase)));
-    char name[32];
-    std::snprintf(name, sizeof name, "frames/frame_%04d.png", i);
-    f.animation.frames.push_back(name);
-    f.animation.labels.push_back("t = " + report::format_display(s.t, units::Dim::Time, 4) + " ms" +
-                                 (phase.empty() ? "" : ", " + results::phase_label(phase)));
-  }
-  // Key frames: the initial pose, then each event of the first shot inside the window.
-  f.key_poses.push_back(f.poses.front());
-  for (const char* type : {"bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release", "front_zone",
-                           "battery", "peak_climb"})
-    for (const auto& e : r.events)
-      if (e.shot == 0 && e.type == type && e.t >= t0 && e.t <= t1) {
-        const auto& s = sample_at(r, e.t);
-        f.key_poses.push_back(pose_of(p, s, results::phase_label(e.type)));
-        break;
-      }
-  f.key_poses.push_back(f.poses.back());
-  std::stable_sort(f.key_poses.begin() + 1, f.key_poses.end(),
-                   [](const scene::Pose& a, const scene::Pose& b) { return a.t < b.t; });
-  f.animation.contact_sheet = "plots/contact_sheet.png";
-  const int columns = 3;
-  const int rows = static_cast<int>((f.key_poses.size() + columns - 1) / columns);
-  f.animation.sheet_aspect = (rows * 9.0) / (columns * 16.0);
-  f.animation.fps = 24;
-  f.animation.note = rs.magnify == 1.0 ? "Real scale, " + std::to_string(n) + " frames from " +
-                                             report::format_display(t0, units::Dim::Time) + " to " +
-                                             report::format_display(t1, units::Dim::Time) + " ms"
-                                       : "Receiver motion magnified x" + report::format_number(rs.magnify, 3) +
-                                             " (the slide travel s is not), " + std::to_string(n) + " frames";
-  return f;
-}
-
-report::Variant run_variant(const config::Config& c, const std::string& group, const std::string& label, double P_max,
-                            double k) {
-  config::Config v = c;
-  v.params.P_max = P_max;
-  v.params.k = k;
-  v.params.shots = c.study.shots;
-  v.params.interval = c.study.interval;
-  report::Variant out{group, label, P_max, k, std::nullopt, {}, ""};
+report::Variant run_variant(const config::Config& c, report::Variant v) {
+  config::Config vc = c;
+  vc.params.P_max = v.P_max;
+  vc.params.k = v.k;
+  vc.params.shots = c.study.shots;
+  vc.params.interval = c.study.interval;
   sim::Options o;
   o.dt_out = 1e-4;
   try {
-    Run r = run(v, o);
-    out.result = std::move(r.result);
-    out.metrics = std::move(r.metrics);
+    Run r = run(vc, o);
+    v.result = std::move(r.result);
+    v.metrics = std::move(r.metrics);
   } catch (const SimulationError& e) {
-    out.failure = e.what();
+    v.failure = e.what();
   }
-  return out;
+  return v;
 }
 
 }  // namespace
 
-void write_report(const config::Config& c, const std::string& out_dir, const std::string& command) {
-  // The configuration as given, its shot series, and the study variants.
+results::Assessment write_report(const config::Config& c, const std::string& out_dir, const std::string& command,
+                                 Progress* progress) {
+  auto stage = [&](const std::string& what) {
+    if (progress) progress->update(c.name + ": " + what);
+  };
+  // The configuration as given, its shot series, and the study variants. The first two are
+  // the design itself: when one fails, the report shows it up to the failure.
+  stage("simulating");
   sim::Options o;
   o.dt_out = c.report.dt_out;
-  const Run main = run(c, o);
+  const Run main = run_to_failure(c, o);
   config::Config series_cfg = c;
   series_cfg.params.shots = c.study.shots;
   series_cfg.params.interval = c.study.interval;
   sim::Options so;
   so.dt_out = 1e-4;
-  const Run series = run(series_cfg, so);
+  const Run series = run_to_failure(series_cfg, so);
   std::vector<report::Variant> variants;
-  for (double f : c.study.P_max_scale)
-    variants.push_back(
-        run_variant(c, "breech force", "P_max x" + report::format_number(f, 3), c.params.P_max * f, c.params.k));
-  for (double k : c.study.k_values)
-    variants.push_back(
-        run_variant(c, "recoil spring", "k = " + report::format_number(k, 4) + " N/m", c.params.P_max, k));
+  for (auto& v : report::plan_study(c)) variants.push_back(run_variant(c, std::move(v)));
+
+  results::Assessment assessment = results::assess(main.metrics.run, limits_of(c));
+  if (main.failure) {
+    assessment = results::assess_failed(main.metrics.run, limits_of(c), *main.failure);
+  } else if (series.failure) {
+    assessment = results::assess_failed(main.metrics.run, limits_of(c), *series.failure);
+    assessment.error = "shot series (" + std::to_string(c.study.shots) + " shots): " + assessment.error;
+  }
 
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -137,7 +80,8 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   if (ec) throw OutputError("cannot create '" + (root / "plots").string() + "': " + ec.message());
 
   // Frames on a second thread (OSMesa) while the figures are drawn here (Cairo).
-  Frames frames = plan_frames(c, main.result);
+  stage("drawing frames and figures");
+  const report::FramePlan frames = report::plan_frames(c.params, c.report, main.result);
   const scene::Geometry geometry{c.params.a, c.params.b, c.params.c, c.params.s_max, c.params.e_1, c.params.e_2};
   scene::FrameOptions fo;
   fo.width = c.report.width;
@@ -154,7 +98,7 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
       tile.width = 640;
       tile.height = 360;
       gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
-                              3);
+                              report::FramePlan::kSheetColumns);
       sheet_written.set_value();
     } catch (...) {
       sheet_written.set_exception(std::current_exception());
@@ -165,6 +109,7 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
 
   report::Inputs in;
   in.config = &c;
+  in.assessment = &assessment;
   in.main = &main.result;
   in.main_metrics = &main.metrics;
   in.series = &series.result;
@@ -182,9 +127,10 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
     report::write_figure_pngs(model, root.string());
     files::write_atomic((root / "index.html").string(), report::render_html(model, RECOIL_VERSION));
     files::write_atomic((root / "summary.json").string(),
-                        results::summary_json(c.params, main.result, main.metrics, meta).dump(2) + "\n");
+                        results::summary_json(c.params, main.result, main.metrics, meta, &assessment).dump(2) + "\n");
     files::write_atomic((root / "timeseries.csv").string(), results::timeseries_csv(c.params, main.result));
     sheet_done.get();  // rethrows a render failure of the sheet
+    stage("writing the PDF");
     report::write_pdf(model, root.string(), (root / "report.pdf").string());
   } catch (...) {
     frames_done.wait();
@@ -192,6 +138,30 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   }
   frames_done.get();  // rethrows a render failure of the frames
   dir.commit();
+  return assessment;
+}
+
+}  // namespace recoil::app
+
+namespace recoil::app {
+
+void write_report_index(const std::string& out_dir) {
+  std::vector<std::pair<std::string, nlohmann::json>> summaries;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(out_dir, ec)) {
+    const fs::path summary = entry.path() / "summary.json";
+    if (!entry.is_directory() || !fs::is_regular_file(summary)) continue;
+    try {
+      summaries.emplace_back(entry.path().filename().string(),
+                             nlohmann::json::parse(files::read_all(summary.string(), "summary")));
+    } catch (const std::exception&) {
+      continue;  // not one of ours (or damaged): not listed
+    }
+  }
+  if (ec) throw OutputError("cannot list '" + out_dir + "': " + ec.message());
+  std::sort(summaries.begin(), summaries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  files::write_atomic(out_dir + "/index.html",
+                      report::render_html(report::build_index(summaries, RECOIL_VERSION), RECOIL_VERSION));
 }
 
 }  // namespace recoil::app

@@ -1,2 +1,2 @@
-add_library(recoil_common units.cc files.cc staged_dir.cc text.cc)
+add_library(recoil_common units.cc files.cc staged_dir.cc text.cc progress.cc)
 target_link_libraries(recoil_common PUBLIC recoil_flags)

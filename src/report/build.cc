@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <tuple>
 
 #include "config/schema.h"
 #include "model/dynamics.h"
@@ -116,43 +117,24 @@ Figure make_figure(const std::string& id, const std::string& title, const std::s
 
 // --- 1. Title block and 2. Summary -------------------------------------------------------
 
-std::optional<double> limit_of(const config::Config& c, const std::string& metric) {
-  for (const auto& l : c.limits)
-    if (l.metric == metric) return l.value;
-  return std::nullopt;
-}
-
 Section summary_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& m = in.main_metrics->run;
-  Section s{"summary", "2. Summary", {}};
+  Section s{"summary", "Summary", {}};
   s.blocks.push_back(
       Paragraph{"Metrics of the configuration as given (" + std::to_string(c.params.shots) +
                 (c.params.shots == 1 ? " shot" : " shots") +
                 "), in display units. Peak values are measured from the pre-shot state; hand loads are the "
                 "largest magnitudes. Design limits come from the [limits] section of the configuration."});
-  Table t;
-  t.header = {"metric", "meaning", "value", "unit", "limit", "status"};
-  t.widths = {1.2, 3.6, 1.0, 0.7, 0.9, 0.9};
-  bool any_fail = false;
-  for (const auto& info : results::metric_table()) {
-    const auto v = results::metric_value(m, info.name);
-    const auto lim = limit_of(c, std::string(info.name));
-    Cell status = {"", Tone::Muted};
-    if (lim && v) {
-      const bool ok = std::abs(*v) <= *lim;
-      any_fail |= !ok;
-      status = verdict(ok, "pass", "fail");
-    } else if (lim) {
-      status = {"no value", Tone::Muted};
-    }
-    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)), num(format_display(v, info.dim)),
-                      text(unit_of(info.dim)), num(lim ? format_display(*lim, info.dim) : "-"), status});
-  }
-  s.blocks.push_back(t);
-  if (!c.limits.empty())
-    s.blocks.push_back(Paragraph{any_fail ? "At least one design limit is exceeded (marked fail)."
-                                          : "Every design limit of the configuration is met."});
+  s.blocks.push_back(metrics_table(m, in.assessment));
+  if (in.assessment && in.assessment->status == results::Status::FailedRun)
+    s.blocks.push_back(
+        Paragraph{"The run failed (see the first section): the metrics are those of the trajectory "
+                  "up to the failure, and the design does not pass."});
+  else if (in.assessment && !in.assessment->limits.empty())
+    s.blocks.push_back(Paragraph{in.assessment->status == results::Status::Fail
+                                     ? "At least one design limit is exceeded (marked fail)."
+                                     : "Every design limit of the configuration is met."});
   return s;
 }
 
@@ -169,7 +151,7 @@ std::string value_text(const config::Value& v, Dim d) {
 
 Section config_section(const Inputs& in) {
   const auto& c = *in.config;
-  Section s{"configuration", "3. Configuration", {}};
+  Section s{"configuration", "Configuration", {}};
   s.blocks.push_back(
       Paragraph{"Every parameter of the model with its value in display units. \"origin\" says where a value "
                 "comes from: the estimate or source of the embedded P-64 default (PARAMETERS.md), or \"user\" "
@@ -208,7 +190,7 @@ Section time_section(const Inputs& in) {
   const auto& r = *in.main;
   const double t_end = run_end(c);
   const double w = cycle_window(r, t_end);
-  Section s{"time-histories", "4. Time histories of the first shot", {}};
+  Section s{"time-histories", "Time histories of the first shot", {}};
 
   // The paper's Fig. 7: receiver and slide coordinates.
   plot::Figure f1;
@@ -291,7 +273,7 @@ Section time_section(const Inputs& in) {
 // --- 5. Animation ------------------------------------------------------------------------
 
 Section animation_section(const Inputs& in) {
-  Section s{"animation", "5. Animation", {}};
+  Section s{"animation", "Animation", {}};
   s.blocks.push_back(Paragraph{
       "Side view of the pistol over the firing cycle in slow motion: receiver with grip, slide moving by s, "
       "recoil spring, the hand as spring-damper elements, the initial pose as a ghost and the muzzle's trace. " +
@@ -311,7 +293,7 @@ Section series_section(const Inputs& in) {
   p.shots = st.shots;
   p.interval = st.interval;
   const double t_end = st.shots * st.interval;
-  Section s{"series", "6. Shot series", {}};
+  Section s{"series", "Shot series", {}};
   s.blocks.push_back(Paragraph{std::to_string(st.shots) + " shots, " + format_display(st.interval, Dim::Time) +
                                " ms apart (the paper's series). The angular motion of each shot is damped out "
                                "before the next one; the rearward receiver displacement is not, and drifts."});
@@ -347,7 +329,7 @@ Section study_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& st = c.study;
   const double t_end = st.shots * st.interval;
-  Section s{"study", "7. Parametric study", {}};
+  Section s{"study", "Parametric study", {}};
   s.blocks.push_back(Paragraph{
       "Shot series of the study (" + std::to_string(st.shots) + " shots, " + format_display(st.interval, Dim::Time) +
       " ms apart) with the breech force scaled and with other recoil spring rates (the paper's Fig. 9 and 10). "
@@ -413,7 +395,7 @@ Section verification_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& r = *in.main;
   const auto& m = in.main_metrics->run;
-  Section s{"verification", "8. Verification", {}};
+  Section s{"verification", "Verification", {}};
 
   // Energy balance.
   const auto& L = r.ledger.back().ledger;
@@ -453,19 +435,7 @@ Section verification_section(const Inputs& in) {
   Table et;
   et.caption = "Energy ledger over the run (J)";
   et.header = {"item", "energy (J)"};
-  const std::pair<const char*, double> items[] = {
-      {"work of the breech force P_s", L.work_breech},
-      {"work of the bore resistance Q", L.work_bore},
-      {"dissipated by the hand, horizontal", L.diss_hand_x},
-      {"dissipated by the hand, vertical", L.diss_hand_y},
-      {"dissipated by the hand, angular", L.diss_hand_phi},
-      {"dissipated by the backstop element", L.diss_backstop},
-      {"dissipated by the front-zone damper", L.diss_front},
-      {"lost in the lock-up impacts", L.loss_lock},
-      {"kinetic energy at the end", L.kinetic},
-      {"change of potential energy", L.potential - r.ledger.front().ledger.potential},
-      {"largest balance residual", worst},
-  };
+  const auto items = ledger_items(r);
   for (const auto& [label, v] : items) et.rows.push_back({text(label), num(format_number(v, 5))});
   et.rows.push_back(
       {text("largest residual / work of P_s"), num(format_number(worst / std::max(1e-300, L.work_breech), 3))});
@@ -571,7 +541,7 @@ ReportModel build_report(const Inputs& in) {
   m.downloads = {
       {"report.pdf", "PDF report"}, {"summary.json", "summary.json"}, {"timeseries.csv", "time series (CSV)"}};
 
-  Section intro{"about", "1. About this report", {}};
+  Section intro{"about", "About this report", {}};
   intro.blocks.push_back(Paragraph{
       "Simulated recoil of a semi-automatic pistol with the 4-DOF planar model of \"Modeling and numerical "
       "simulation of semi-automatic pistol dynamics\" (receiver x_r, y_r, phi; slide s; the hand as Kelvin-Voigt "
@@ -579,7 +549,9 @@ ReportModel build_report(const Inputs& in) {
       "paper's b3 misprint corrected and a recoil-spring preload F_0 (F_0 = 0 is the paper's model). Signs: x "
       "points rearward (the direction of recoil), y up, phi > 0 is muzzle up (climb), s > 0 is slide travel "
       "rearward from battery. The default parameters are estimates for the P-64 (see the origin column of "
-      "section 3), not measurements."});
+      "the configuration table), not measurements."});
+  if (in.assessment && in.assessment->status == results::Status::FailedRun)
+    m.sections.push_back(failure_section(*in.assessment));
   m.sections.push_back(intro);
   m.sections.push_back(summary_section(in));
   m.sections.push_back(config_section(in));
@@ -588,7 +560,114 @@ ReportModel build_report(const Inputs& in) {
   m.sections.push_back(series_section(in));
   m.sections.push_back(study_section(in));
   m.sections.push_back(verification_section(in));
+  number_sections(m);
   return m;
+}
+
+std::vector<std::pair<std::string, double>> ledger_items(const sim::Result& r) {
+  const auto& L = r.ledger.back().ledger;
+  double worst = 0;
+  for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+  return {
+      {"work of the breech force P_s", L.work_breech},
+      {"work of the bore resistance Q", L.work_bore},
+      {"dissipated by the hand, horizontal", L.diss_hand_x},
+      {"dissipated by the hand, vertical", L.diss_hand_y},
+      {"dissipated by the hand, angular", L.diss_hand_phi},
+      {"dissipated by the backstop element", L.diss_backstop},
+      {"dissipated by the front-zone damper", L.diss_front},
+      {"lost in the lock-up impacts", L.loss_lock},
+      {"kinetic energy at the end", L.kinetic},
+      {"change of potential energy", L.potential - r.ledger.front().ledger.potential},
+      {"largest balance residual", worst},
+  };
+}
+
+plot::Series channel_series(const model::Params& p, const sim::Result& r, const std::string& ch, double t0, double t1,
+                            const std::string& label, size_t n) {
+  return series_of(p, r, ch, t0, t1, label, n);
+}
+
+plot::XYPanel channel_panel(const std::string& title, const std::string& ch, double t0, double t1) {
+  return time_panel(title, ch, t0, t1);
+}
+
+double first_cycle_window(const sim::Result& r, double t_end) { return cycle_window(r, t_end); }
+
+void number_sections(ReportModel& m) {
+  for (size_t i = 0; i < m.sections.size(); ++i)
+    m.sections[i].title = std::to_string(i + 1) + ". " + m.sections[i].title;
+}
+
+Table metrics_table(const results::Metrics& m, const results::Assessment* a) {
+  Table t;
+  t.header = {"metric", "meaning", "value", "unit", "limit", "status"};
+  t.widths = {1.2, 3.6, 1.0, 0.7, 0.9, 0.9};
+  const bool failed = a && a->status == results::Status::FailedRun;
+  for (const auto& info : results::metric_table()) {
+    const auto v = results::metric_value(m, info.name);
+    const results::LimitCheck* check = nullptr;
+    if (a)
+      for (const auto& c : a->limits)
+        if (c.metric == info.name) check = &c;
+    Cell status = {"", Tone::Muted};
+    if (check && failed)
+      status = {"failed run", Tone::Fail};
+    else if (check && !check->value)
+      status = {"fail (no value)", Tone::Fail};
+    else if (check)
+      status = verdict(check->pass, "pass", "fail");
+    std::string limit = "-";
+    if (check)
+      limit = std::string(check->kind == results::LimitKind::Max ? "" : ">= ") + format_display(check->limit, info.dim);
+    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)), num(format_display(v, info.dim)),
+                      text(unit_of(info.dim)), num(limit), status});
+  }
+  return t;
+}
+
+Section failure_section(const results::Assessment& a) {
+  Section s{"failure", "The run failed", {}};
+  std::string when;
+  if (a.t_failure)
+    when = " It stopped at t = " + format_display(*a.t_failure, Dim::Time, 6) + " " + unit_of(Dim::Time) + ".";
+  s.blocks.push_back(Paragraph{"FAILED RUN: " + a.error + "." + when +
+                                   " Every figure below shows the trajectory up to the failure; summary.json says "
+                                   "status failed_run with this error.",
+                               true});
+  if (a.t_failure) {
+    const auto& x = a.x_failure;
+    Table t;
+    t.caption = "State where the run stopped";
+    t.header = {"quantity", "value", "unit"};
+    const std::tuple<const char*, double, Dim> rows[] = {{"t", *a.t_failure, Dim::Time},
+                                                         {"slide travel s", x[3], Dim::Length},
+                                                         {"slide speed s'", x[7], Dim::Velocity},
+                                                         {"climb phi", x[0], Dim::Angle},
+                                                         {"receiver x_r", x[1], Dim::Length},
+                                                         {"receiver y_r", x[2], Dim::Length},
+                                                         {"receiver speed x_r'", x[5], Dim::Velocity}};
+    for (const auto& [label, v, d] : rows)
+      t.rows.push_back({text(label), num(format_display(v, d, 5)), text(unit_of(d))});
+    s.blocks.push_back(t);
+  }
+  return s;
+}
+
+std::vector<Variant> plan_study(const config::Config& c) {
+  std::vector<Variant> out;
+  for (double f : c.study.P_max_scale)
+    out.push_back(
+        {"breech force", "P_max x" + format_number(f, 3), c.params.P_max * f, c.params.k, std::nullopt, {}, ""});
+  for (double k : c.study.k_values)
+    out.push_back({"recoil spring",
+                   "k = " + format_display(k, Dim::Stiffness, 4) + " " + unit_of(Dim::Stiffness),
+                   c.params.P_max,
+                   k,
+                   std::nullopt,
+                   {},
+                   ""});
+  return out;
 }
 
 }  // namespace recoil::report

@@ -7,6 +7,7 @@
 
 #include "config/config.h"
 #include "report/report_model.h"
+#include "results/limits.h"
 #include "results/metrics.h"
 #include "sim/simulator.h"
 
@@ -23,9 +24,14 @@ struct Variant {
   std::string failure;  ///< why it failed (e.g. out of battery)
 };
 
+/// The study's variants as declared in [study] (labels, P_max, k), not yet run: the breech
+/// force scaled by each P_max_scale, then each recoil spring rate of k_values.
+std::vector<Variant> plan_study(const config::Config& c);
+
 struct Inputs {
   const config::Config* config = nullptr;
-  const sim::Result* main = nullptr;  ///< the configuration as given
+  const results::Assessment* assessment = nullptr;  ///< limits and status (none: no limits section rows)
+  const sim::Result* main = nullptr;                ///< the configuration as given
   const results::RunMetrics* main_metrics = nullptr;
   const sim::Result* series = nullptr;  ///< the study's shot series
   const results::RunMetrics* series_metrics = nullptr;
@@ -35,6 +41,27 @@ struct Inputs {
 };
 
 ReportModel build_report(const Inputs& in);
+
+/// The energy ledger of a run as (item, J) rows, ending with the largest balance residual.
+std::vector<std::pair<std::string, double>> ledger_items(const sim::Result& r);
+
+/// A channel of the samples in [t0, t1] (phi, x_r, y_r, s, x_s, F_h, F_v, M_h, P_s, Q), SI,
+/// thinned to about n points; and a time panel for it.
+plot::Series channel_series(const model::Params& p, const sim::Result& r, const std::string& ch, double t0, double t1,
+                            const std::string& label, size_t n = 3000);
+plot::XYPanel channel_panel(const std::string& title, const std::string& ch, double t0, double t1);
+
+/// The first shot's cycle window: from the shot to well after the return to battery.
+double first_cycle_window(const sim::Result& r, double t_end);
+
+/// Numbers the sections in their order ("1. About this report", ...).
+void number_sections(ReportModel& m);
+
+/// The report's key statement about a failed run: what failed, when, and the state there.
+Section failure_section(const results::Assessment& a);
+
+/// The summary table of every metric with its limit and pass/fail (from `a`, may be null).
+Table metrics_table(const results::Metrics& m, const results::Assessment* a);
 
 /// The figures' PNG width: laid out at 170 mm (482 pt, the PDF's text width) and drawn at 3x,
 /// so the HTML shows the same figure as the PDF, sharp on HiDPI screens.

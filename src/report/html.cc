@@ -45,7 +45,11 @@ struct BlockData {
     list rows;
     for (const auto& r : t.rows) {
       list cells;
-      for (const auto& c : r) cells.push_back(object{{"text", c.text}, {"tone", tone_class(c.tone)}});
+      for (const auto& c : r) {
+        object cell{{"text", c.text}, {"tone", tone_class(c.tone)}};
+        if (!c.href.empty()) cell["href"] = c.href;
+        cells.push_back(cell);
+      }
       rows.push_back(object{{"cells", cells}});
     }
     object o{{"header", header}, {"rows", rows}};
@@ -60,6 +64,7 @@ struct BlockData {
     for (size_t i = 0; i < a.frames.size(); ++i)
       frames.push_back(object{{"src", a.frames[i]}, {"label", i < a.labels.size() ? a.labels[i] : ""}});
     object o{{"frames", frames},
+             {"has_frames", data(!a.frames.empty())},
              {"first", a.frames.empty() ? "" : a.frames.front()},
              {"first_label", a.labels.empty() ? "" : a.labels.front()},
              {"last_index", std::to_string(a.frames.empty() ? 0 : a.frames.size() - 1)},

@@ -38,10 +38,40 @@ nlohmann::ordered_json metrics_json(const Metrics& m) {
 
 }  // namespace
 
+nlohmann::ordered_json limits_json(const std::vector<LimitCheck>& checks) {
+  auto out = nlohmann::ordered_json::array();
+  for (const auto& c : checks)
+    out.push_back({{"metric", c.metric},
+                   {"value", number_or_null(c.value)},
+                   {"limit", c.limit},
+                   {"kind", kind_name(c.kind)},
+                   {"pass", c.pass}});
+  return out;
+}
+
 nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r, const RunMetrics& m,
-                                    const nlohmann::ordered_json& meta) {
+                                    const nlohmann::ordered_json& meta, const Assessment* assessment) {
   nlohmann::ordered_json j;
   if (!meta.empty()) j["run"] = meta;
+  if (assessment) {
+    j["status"] = status_name(assessment->status);
+    if (!assessment->error.empty()) {
+      j["error"] = assessment->error;
+      if (assessment->t_failure) {
+        const auto& x = assessment->x_failure;
+        j["failed_at"] = {{"t", *assessment->t_failure},
+                          {"phi", x[0]},
+                          {"x_r", x[1]},
+                          {"y_r", x[2]},
+                          {"s", x[3]},
+                          {"dphi", x[4]},
+                          {"dx_r", x[5]},
+                          {"dy_r", x[6]},
+                          {"ds", x[7]}};
+      }
+    }
+    j["limits"] = limits_json(assessment->limits);
+  }
   auto metrics = metrics_json(m.run);
   metrics["x_r_before_shot"] = m.x_r_before_shot;
   metrics["drift"] = m.drift;

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "model/params.h"
+#include "results/limits.h"
 #include "results/metrics.h"
 #include "sim/simulator.h"
 
@@ -18,9 +19,15 @@ inline constexpr const char* kTimeseriesHeader = "t,phi,x_r,y_r,s,x_s,y_s,dphi,d
 std::string timeseries_csv(const model::Params& p, const sim::Result& r);
 
 /// summary.json: metrics, per-shot metrics, events, solver statistics, energy balance.
-/// `meta` (name, config hash, version, ...) is copied in under "run".
+/// `meta` (name, config hash, version, ...) is copied in under "run". With an assessment, also
+/// "status" (pass, fail, no_limits, failed_run), "error" (a failed run's error, with "failed_at":
+/// t and the state there) and "limits" (list of {metric, value, limit, kind, pass}, SI).
 nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r, const RunMetrics& m,
-                                    const nlohmann::ordered_json& meta = nlohmann::ordered_json::object());
+                                    const nlohmann::ordered_json& meta = nlohmann::ordered_json::object(),
+                                    const Assessment* assessment = nullptr);
+
+/// summary.json "limits": list of {metric, value, limit, kind, pass} (SI; value null when undefined).
+nlohmann::ordered_json limits_json(const std::vector<LimitCheck>& checks);
 
 /// JSON value of an optional number: null when absent or not finite.
 nlohmann::ordered_json number_or_null(std::optional<double> v);

@@ -101,6 +101,8 @@ class Integrator {
         stepper_(Controlled::error_checker_type(p_.atol, p_.rtol), Controlled::step_adjuster_type(o.dt_max)) {}
 
   Result run();
+  /// What was computed before a failure, as a RunFailure.
+  RunFailure failure(const std::string& what);
 
  private:
   // --- physics in SI variables
@@ -600,7 +602,24 @@ void Integrator::push_ledger(double t, const State& x) {
 
 }  // namespace
 
-Result simulate(const model::Model& m, const Options& o) { return Integrator(m, o).run(); }
+RunFailure Integrator::failure(const std::string& what) {
+  const State x = unscale(z_);
+  close_shot();
+  std::stable_sort(res_.events.begin(), res_.events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  res_.stats.rhs_evaluations = rhs_count_;
+  res_.stats.rtol = p_.rtol;
+  res_.stats.atol = p_.atol;
+  return RunFailure(what, std::move(res_), t_, x);
+}
+
+Result simulate(const model::Model& m, const Options& o) {
+  Integrator integrator(m, o);
+  try {
+    return integrator.run();
+  } catch (const SimulationError& e) {
+    throw integrator.failure(e.what());
+  }
+}
 
 Result simulate(const model::Params& p, const Options& o) {
   model::Model m{p, {}};

@@ -15,10 +15,12 @@
 // Returns data only; it writes nothing (ARCHITECTURE.md).
 #pragma once
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "common/error.h"
 #include "model/effects.h"
 
 namespace recoil::sim {
@@ -105,9 +107,20 @@ struct Result {
   Stats stats;
 };
 
+/// A run that stopped part-way (a SimulationError, exit 3) with what it had computed: the
+/// samples, events, shots and ledger up to the failure, and where it stopped, so that a failed
+/// design can still be reported.
+struct RunFailure : SimulationError {
+  RunFailure(const std::string& what, Result partial, double t, const State& x)
+      : SimulationError(what), partial(std::make_shared<const Result>(std::move(partial))), t(t), x(x) {}
+  std::shared_ptr<const Result> partial;  ///< the trajectory up to the failure
+  double t;                               ///< time of the failure (s)
+  State x;                                ///< state there
+};
+
 /// Runs the firing cycle of m.params.shots shots.
-/// Throws SimulationError on a non-finite state, step-size underflow, the step limit, or a
-/// slide out of battery when a shot is due ("out of battery at shot 2 of 4, t = 0.25 s ...").
+/// Throws RunFailure (a SimulationError) on a non-finite state, step-size underflow, the step
+/// limit, or a slide out of battery when a shot is due ("out of battery at shot 2 of 4, t = 0.25 s ...").
 Result simulate(const model::Model& m, const Options& o = {});
 
 /// Convenience: the nominal model (no effects).

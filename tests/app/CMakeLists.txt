@@ -1,9 +1,14 @@
 # End-to-end: the CLI as users and CI drive it (INTERFACE.md).
 add_executable(cli_test cli_test.cc)
 target_link_libraries(cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_flags)
-target_compile_definitions(cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_compile_definitions(cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>" RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_test recoil)
-gtest_discover_tests(cli_test)
+gtest_discover_tests(cli_test PROPERTIES TIMEOUT 300)
+
+# The progress reporter of the long commands (common/progress).
+add_executable(progress_test progress_test.cc)
+target_link_libraries(progress_test PRIVATE GTest::gtest_main recoil_common)
+gtest_discover_tests(progress_test)
 
 # `recoil diagnose`: usage and input errors, and one whole diagnosis of synth records.
 add_executable(diagnose_cli_test diagnose_cli_test.cc)

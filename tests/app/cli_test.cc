@@ -1,6 +1,9 @@
 // The command line as INTERFACE.md promises it: columns, files, exit codes, error lines.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <set>
+
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
@@ -150,4 +153,180 @@ TEST(Cli, AMissingConfigFileIsAnInputError) {
   auto r = run("simulate /no/such/config.toml");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("cannot read config '/no/such/config.toml'"), std::string::npos) << r.err;
+}
+
+// --- Design reviews and CI: limits as a gate, failing designs reported, names, progress ---
+
+namespace {
+
+const std::string kHeavy = std::string(RECOIL_SOURCE_DIR) + "/reports/heavy.toml";
+const std::string kP64 = std::string(RECOIL_SOURCE_DIR) + "/reports/p64.toml";
+// Fewer frames: the tests are about the data, not the animation.
+const std::string kFew = " --set report.frames=2";
+
+nlohmann::json summary(const std::filesystem::path& p) { return nlohmann::json::parse(cli::slurp(p)); }
+
+// Number of elements called `tag` in an XML file, by Python's XML parser (-1 if it is not
+// well-formed XML).
+int xml_count(const std::filesystem::path& file, const std::string& tag) {
+  TempDir t;
+  const std::string cmd =
+      "python3 -c 'import sys, xml.etree.ElementTree as E; "
+      "print(len(E.parse(sys.argv[1]).getroot().findall(\".//" +
+      tag + "\")))' '" + file.string() + "' > '" + (t.path / "n").string() + "' 2>/dev/null";
+  if (std::system(cmd.c_str()) != 0) return -1;
+  return std::stoi(cli::slurp(t.path / "n"));
+}
+
+}  // namespace
+
+TEST(Cli, AFailedLimitIsInSummaryJsonAndTheJUnitFileAndGatesWithExit5) {
+  TempDir d;
+  auto r =
+      run("report " + kHeavy + kFew + " --set 'limits.phi_max=5 deg' --junit junit.xml --fail-on-limit -o out", d.path);
+  EXPECT_EQ(r.code, 5) << r.err;
+  const auto j = summary(d.path / "out/heavy/summary.json");
+  EXPECT_EQ(j["status"], "fail");
+  bool seen = false;
+  for (const auto& l : j["limits"]) {
+    EXPECT_EQ(l["kind"], "max");
+    // Each verdict agrees with its own numbers.
+    EXPECT_EQ(l["pass"].get<bool>(), l["value"].get<double>() <= l["limit"].get<double>()) << l;
+    if (l["metric"] == "phi_max") {
+      seen = true;
+      EXPECT_FALSE(l["pass"].get<bool>());
+      EXPECT_NEAR(l["limit"].get<double>(), 5.0 * M_PI / 180.0, 1e-15);
+      EXPECT_EQ(l["value"], j["metrics"]["phi_max"]);
+    }
+  }
+  EXPECT_TRUE(seen);
+  EXPECT_EQ(xml_count(d.path / "junit.xml", "testsuite"), 1);
+  EXPECT_EQ(xml_count(d.path / "junit.xml", "testcase"), 1 + static_cast<int>(j["limits"].size()));
+  EXPECT_EQ(xml_count(d.path / "junit.xml", "failure"), 1);
+  EXPECT_EQ(xml_count(d.path / "junit.xml", "error"), 0);
+  const std::string xml = cli::slurp(d.path / "junit.xml");
+  EXPECT_NE(xml.find("limit 5 deg"), std::string::npos) << xml;
+}
+
+TEST(Cli, AFailedLimitWithoutFailOnLimitExits0) {
+  TempDir d;
+  auto r = run("report " + kHeavy + kFew + " --set 'limits.phi_max=5 deg' -o out", d.path);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(summary(d.path / "out/heavy/summary.json")["status"], "fail");
+}
+
+TEST(Cli, AConfigurationWithoutLimitsHasStatusNoLimits) {
+  TempDir d;
+  auto r = run("report" + kFew + " --fail-on-limit -o out", d.path);
+  EXPECT_EQ(r.code, 0) << r.err;
+  const auto j = summary(d.path / "out/p64/summary.json");
+  EXPECT_EQ(j["status"], "no_limits");
+  EXPECT_TRUE(j["limits"].empty());
+}
+
+TEST(Cli, ADesignWhoseSlideDoesNotReturnGetsItsReportAndExits3) {
+  TempDir d;
+  auto r = run("report " + kHeavy + kFew + " --set spring.k=1 --set spring.F_0=0 --junit j.xml -o out", d.path);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("out of battery at shot 2"), std::string::npos) << r.err;
+  for (const char* f : {"index.html", "report.pdf", "summary.json", "timeseries.csv"})
+    EXPECT_TRUE(std::filesystem::exists(d.path / "out/heavy" / f)) << f;
+  const auto j = summary(d.path / "out/heavy/summary.json");
+  EXPECT_EQ(j["status"], "failed_run");
+  EXPECT_NE(j["error"].get<std::string>().find("out of battery at shot 2 of 4"), std::string::npos) << j["error"];
+  // Out of battery: the slide is still open when the next shot is due.
+  EXPECT_NEAR(j["failed_at"]["t"].get<double>(), 0.25, 1e-12);
+  EXPECT_GT(j["failed_at"]["s"].get<double>(), 0.0);
+  EXPECT_EQ(xml_count(d.path / "j.xml", "error"), 1);
+  EXPECT_EQ(xml_count(d.path / "j.xml", "failure"), 0);
+}
+
+TEST(Cli, ASweepMarksTheFailingDesignFailedWithTheReportsReason) {
+  TempDir d;
+  auto r =
+      run("sweep " + kHeavy + " --set spring.F_0=0 --set series.shots=4 --vary spring.k=1,1500 -j 1 -o sw", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = cli::slurp(d.path / "sw/sweep.csv");
+  std::istringstream lines(csv);
+  std::string header, k1, k1500;
+  std::getline(lines, header);
+  std::getline(lines, k1);
+  std::getline(lines, k1500);
+  EXPECT_NE(k1.find(",failed,"), std::string::npos) << k1;
+  EXPECT_NE(k1.find("out of battery at shot 2 of 4"), std::string::npos) << k1;
+  EXPECT_NE(k1500.find(",ok,"), std::string::npos) << k1500;
+}
+
+TEST(Cli, TwoConfigurationsWithTheSameNameExit2NamingBothFiles) {
+  TempDir d;
+  d.write("a.toml", "name = \"twin\"\n");
+  d.write("b.toml", "name = \"twin\"\n[spring]\nk = 1200\n");
+  auto r = run("report a.toml b.toml -o out", d.path);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("'a.toml'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'b.toml'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "out"));
+  EXPECT_EQ(run("compare a.toml b.toml -o cmp", d.path).code, 2);
+}
+
+TEST(Cli, ReportWithStderrInAFileShowsProgressLinesAndQuietSilencesThem) {
+  TempDir d;
+  auto r = run("report" + kFew + " -o out", d.path);  // stderr goes to a file
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("recoil: report: [1/1] p64"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("recoil: report: wrote 1 report and out/index.html"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << "plain lines in a log";
+  auto q = run("report" + kFew + " -o out --quiet", d.path);
+  ASSERT_EQ(q.code, 0) << q.err;
+  EXPECT_TRUE(q.err.empty()) << q.err;
+}
+
+TEST(Cli, SweepShowsItsProgressAndWhatItWrote) {
+  TempDir d;
+  auto r = run("sweep " + kP64 + " --vary spring.k=900,1100 -j 1 -o sw", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("recoil: sweep: 0/2 points"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("recoil: sweep: wrote sw/"), std::string::npos) << r.err;
+}
+
+TEST(Cli, CompareDeltasAreTheDifferencesOfTheTwoSummaries) {
+  TempDir d;
+  ASSERT_EQ(run("report " + kP64 + " " + kHeavy + kFew + " -o out --quiet", d.path).code, 0);
+  auto r = run("compare " + kP64 + " " + kHeavy + " -o cmp", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"comparison.json", "index.html", "report.pdf", "plots/compare_cycle.png"})
+    EXPECT_TRUE(std::filesystem::exists(d.path / "cmp" / f)) << f;
+  const auto c = summary(d.path / "cmp/comparison.json");
+  const auto base = summary(d.path / "out/p64/summary.json");
+  const auto variant = summary(d.path / "out/heavy/summary.json");
+  EXPECT_EQ(c["baseline"], "p64");
+  int checked = 0;
+  for (const auto& m : c["metrics"]) {
+    const std::string name = m["metric"];
+    if (!base["metrics"].contains(name) || base["metrics"][name].is_null() || variant["metrics"][name].is_null())
+      continue;
+    const double b = base["metrics"][name], v = variant["metrics"][name];
+    EXPECT_EQ(m["values"][0].get<double>(), b) << name;
+    EXPECT_EQ(m["values"][1].get<double>(), v) << name;
+    EXPECT_EQ(m["delta"][1].get<double>(), v - b) << name;
+    if (b != 0)
+      EXPECT_NEAR(m["delta_pct"][1].get<double>(), 100 * (v - b) / std::abs(b),
+                  1e-9 * std::abs(v - b) * 100 / std::abs(b))
+          << name;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+  // The keys heavy.toml sets differently, with the values of both files.
+  std::set<std::string> keys;
+  for (const auto& k : c["differing_keys"]) keys.insert(k["key"]);
+  for (const char* k : {"spring.k", "spring.F_0", "breech.P_max", "limits.phi_max"}) EXPECT_TRUE(keys.count(k)) << k;
+  for (const auto& k : c["differing_keys"])
+    if (k["key"] == "spring.k") {
+      EXPECT_EQ(k["values"][1].get<double>(), 1500.0);
+      EXPECT_EQ(k["unit"], "N/m");
+    }
+  EXPECT_EQ(c["configurations"][1]["status"], variant["status"]);
+  const std::string html = cli::slurp(d.path / "cmp/index.html");
+  EXPECT_NE(html.find("spring.k"), std::string::npos);
+  EXPECT_NE(html.find("plots/compare_series.png"), std::string::npos);
 }

@@ -112,18 +112,44 @@ TEST_F(Report, PdfIsA4WithAPageCountInRange) {
   EXPECT_NE(info.find("(A4)"), std::string::npos) << info;
 }
 
-TEST_F(Report, AFailingRunLeavesTheEarlierReportIntact) {
+TEST_F(Report, AFailingDesignReplacesTheReportWithItsFailedRunReport) {
   ASSERT_EQ(result_->code, 0) << result_->err;
-  const std::string before = cli::slurp(root() / "summary.json");
-  // Same name, but the series runs out of battery: the command fails with exit 3.
-  dir_->write("broken.toml", "name = \"evil\"\n[series]\nshots = 2\ninterval = 0.01\n");
-  auto r = run("report broken.toml -o out", dir_->path);
+  // Same name, but its own two-shot run is out of battery at the second shot: the report is
+  // still written (up to the failure) and the command exits 3 after writing it.
+  TempDir t;
+  fs::copy(dir_->path / "out", t.path / "out", fs::copy_options::recursive);
+  t.write("broken.toml", "name = \"evil\"\n[series]\nshots = 2\ninterval = 0.01\n[report]\nframes = 4\n");
+  auto r = run("report broken.toml -o out", t.path);
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("out of battery"), std::string::npos) << r.err;
-  EXPECT_EQ(cli::slurp(root() / "summary.json"), before);
-  EXPECT_TRUE(fs::exists(root() / "report.pdf"));
-  for (const auto& e : fs::directory_iterator(dir_->path / "out"))
+  const auto j = nlohmann::json::parse(cli::slurp(t.path / "out" / "evil" / "summary.json"));
+  EXPECT_EQ(j["status"], "failed_run");
+  EXPECT_NE(j["error"].get<std::string>().find("out of battery at shot 2 of 2"), std::string::npos) << j["error"];
+  // The trajectory stops where the run did: the time series ends at the failure, 0.01 s.
+  EXPECT_NEAR(j["failed_at"]["t"].get<double>(), 0.01, 1e-12);
+  const std::string csv = cli::slurp(t.path / "out" / "evil" / "timeseries.csv");
+  const std::string last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  EXPECT_LE(std::stod(last.substr(0, last.find(','))), 0.01 + 1e-12) << last;
+  EXPECT_NE(cli::slurp(t.path / "out" / "evil" / "index.html").find("FAILED RUN"), std::string::npos);
+  for (const auto& e : fs::directory_iterator(t.path / "out"))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST_F(Report, SectionsAreNumberedInTheirOrder) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string html = cli::slurp(root() / "index.html");
+  const std::regex h2(R"(<h2>(\d+)\. )");
+  int expected = 1;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), h2); it != std::sregex_iterator(); ++it)
+    EXPECT_EQ(std::stoi((*it)[1]), expected++);
+  EXPECT_GE(expected, 9);
+}
+
+TEST_F(Report, TheOutputDirectoryGetsAnIndexOfItsReports) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const std::string html = cli::slurp(dir_->path / "out" / "index.html");
+  EXPECT_NE(html.find("href=\"evil/index.html\""), std::string::npos);
+  EXPECT_NE(html.find(">fail<"), std::string::npos);  // phi_max over 3 deg
 }
 
 TEST(ReportCommand, ABadConfigurationWritesNothing) {

@@ -1,0 +1,77 @@
+#include "report/animation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "report/format.h"
+#include "results/phases.h"
+
+namespace recoil::report {
+
+scene::Pose pose_of(const model::Params& p, const sim::Sample& s, const std::string& phase) {
+  const auto d = sim::derive(p, s.x);
+  return {s.t, s.x[0], s.x[1], s.x[2], s.x[3], !s.free, phase, d.F_h, d.F_v, d.M_h};
+}
+
+const sim::Sample& sample_at(const sim::Result& r, double t) {
+  const double dt = r.samples.size() > 1 ? r.samples[1].t - r.samples[0].t : 1.0;
+  const auto i = static_cast<size_t>(std::clamp(std::lround(t / dt), 0L, static_cast<long>(r.samples.size()) - 1));
+  return r.samples[i];
+}
+
+FramePlan plan_frames(const model::Params& p, const config::ReportSettings& rs, const sim::Result& r) {
+  const std::string ms(units::display(units::Dim::Time).symbol);
+  const double t_end_run = std::min(p.shots * p.interval, r.samples.empty() ? 0.0 : r.samples.back().t);
+  const auto spans = results::phases(r, t_end_run);
+  const double t0 = std::min(rs.t_start, t_end_run), t1 = std::min(rs.t_end, t_end_run);
+  FramePlan f;
+  const int n = std::max(1, rs.frames);
+  for (int i = 0; i < n; ++i) {
+    const double t = n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1);
+    const auto& s = sample_at(r, t);
+    const std::string phase = results::phase_at(spans, s.t);
+    f.poses.push_back(pose_of(p, s, results::phase_label(phase)));
+    char name[32];
+    std::snprintf(name, sizeof name, "frames/frame_%04d.png", i);
+    f.animation.frames.push_back(name);
+    f.animation.labels.push_back("t = " + format_display(s.t, units::Dim::Time, 4) + " " + ms +
+                                 (phase.empty() ? "" : ", " + results::phase_label(phase)));
+  }
+  // Key frames: the initial pose, then each event of the first shot inside the window.
+  f.key_poses.push_back(f.poses.front());
+  for (const char* type : {"bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release", "front_zone",
+                           "battery", "peak_climb"})
+    for (const auto& e : r.events)
+      if (e.shot == 0 && e.type == type && e.t >= t0 && e.t <= t1) {
+        const auto& s = sample_at(r, e.t);
+        f.key_poses.push_back(pose_of(p, s, results::phase_label(e.type)));
+        break;
+      }
+  f.key_poses.push_back(f.poses.back());
+  std::stable_sort(f.key_poses.begin() + 1, f.key_poses.end(),
+                   [](const scene::Pose& a, const scene::Pose& b) { return a.t < b.t; });
+  f.animation.contact_sheet = "plots/contact_sheet.png";
+  const int columns = FramePlan::kSheetColumns;
+  const int rows = static_cast<int>((f.key_poses.size() + columns - 1) / columns);
+  f.animation.sheet_aspect = (rows * 9.0) / (columns * 16.0);
+  f.animation.fps = 24;
+  f.animation.note = rs.magnify == 1.0
+                         ? "Real scale, " + std::to_string(n) + " frames from " + format_display(t0, units::Dim::Time) +
+                               " to " + format_display(t1, units::Dim::Time) + " " + ms
+                         : "Receiver motion magnified x" + format_number(rs.magnify, 3) +
+                               " (the slide travel s is not), " + std::to_string(n) + " frames";
+  return f;
+}
+
+std::vector<scene::Pose> poses_at(const model::Params& p, const sim::Result& r, const std::vector<double>& times) {
+  const auto spans = results::phases(r, r.samples.empty() ? 0.0 : r.samples.back().t);
+  std::vector<scene::Pose> out;
+  for (double t : times) {
+    const auto& s = sample_at(r, t);
+    out.push_back(pose_of(p, s, results::phase_label(results::phase_at(spans, s.t))));
+  }
+  return out;
+}
+
+}  // namespace recoil::report

@@ -53,24 +53,16 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   stage("simulating");
   sim::Options o;
   o.dt_out = c.report.dt_out;
-<<<<<<< HEAD
-=======
-  const Run main = run_to_failure(c, o);
->>>>>>> review
   config::Config series_cfg = c;
   series_cfg.params.shots = c.study.shots;
   series_cfg.params.interval = c.study.interval;
   sim::Options so;
   so.dt_out = 1e-4;
-<<<<<<< HEAD
   // Sizes first ([limits.run]): nothing runs when the report could not be built.
   config::check_output_size(c, o.dt_out, "report.dt_out");
   config::check_output_size(series_cfg, so.dt_out, "the study's output step");
-  const Run main = run(c, o);
-  const Run series = run(series_cfg, so);
-=======
+  const Run main = run_to_failure(c, o);
   const Run series = run_to_failure(series_cfg, so);
->>>>>>> review
   std::vector<report::Variant> variants;
   for (auto& v : report::plan_study(c)) variants.push_back(run_variant(c, std::move(v)));
 

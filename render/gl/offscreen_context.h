@@ -3,6 +3,9 @@
 // resolve on llvmpipe), read back, box-filtered and flipped to top-down rows on the CPU, then
 // the text (labels, HUD) drawn with Pango/Cairo on the final pixels.
 //
+// The drawing lives in the renderer module (librecoil_renderer.so, renderer_module.h), loaded
+// with dlopen by the first OffscreenContext: programs that draw nothing never map OSMesa/LLVM.
+//
 // Context creation sits behind GlBackend: OSMesa today (Mesa removed it in 25.1; EGL
 // surfaceless is the drop-in replacement). All drawing goes to our own framebuffer objects,
 // so a backend only has to make some compatibility-profile context current.
@@ -25,16 +28,17 @@ class GlBackend {
   virtual std::string name() const = 0;
 };
 
-/// The OSMesa backend (llvmpipe). Throws recoil::OutputError when no context can be created.
+/// The OSMesa backend (llvmpipe), from the renderer module. Throws recoil::OutputError when the
+/// module cannot be loaded or no context can be created.
 std::unique_ptr<GlBackend> make_osmesa_backend();
 
-class TextPainter;
+class Renderer;
 
 /// An offscreen GL context with its render targets; one per thread, reused for many frames.
 class OffscreenContext {
  public:
-  /// Creates an OSMesa context and checks that the HUD font is installed.
-  /// Throws recoil::OutputError with the reason.
+  /// Loads the renderer module (first time only), creates an OSMesa context and checks that
+  /// the HUD font is installed. Throws recoil::OutputError with the reason.
   OffscreenContext();
   /// Same with another backend.
   explicit OffscreenContext(std::unique_ptr<GlBackend> backend);
@@ -58,13 +62,7 @@ class OffscreenContext {
   int samples() const;
 
  private:
-  struct Targets;
-  void ensure_targets(int width, int height);
-  void draw_shapes(const scene::Scene& scene, int width, int height);
-
-  std::unique_ptr<GlBackend> backend_;
-  std::unique_ptr<Targets> targets_;
-  std::unique_ptr<TextPainter> text_;
+  std::unique_ptr<Renderer> impl_;
 };
 
 }  // namespace recoil::gl

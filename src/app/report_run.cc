@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <future>
+#include <memory>
 
 #include "app/pipeline.h"
 #include "common/error.h"
@@ -148,19 +149,20 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   std::promise<void> sheet_written;
   auto sheet_done = sheet_written.get_future();
   auto frames_done = std::async(std::launch::async, [&] {
-    gl::OffscreenContext ctx;
+    std::unique_ptr<gl::OffscreenContext> ctx;
     try {
+      ctx = std::make_unique<gl::OffscreenContext>();  // inside: a missing renderer must not hang the sheet
       scene::FrameOptions tile = fo;
       tile.width = 640;
       tile.height = 360;
-      gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
+      gl::write_contact_sheet(*ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
                               3);
       sheet_written.set_value();
     } catch (...) {
       sheet_written.set_exception(std::current_exception());
       throw;
     }
-    gl::write_frames(ctx, geometry, frames.poses, fo, (root / "frames").string());
+    gl::write_frames(*ctx, geometry, frames.poses, fo, (root / "frames").string());
   });
 
   report::Inputs in;

@@ -1,9 +1,12 @@
 #include "render/gl/frames.h"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
 #include <filesystem>
 #include <future>
 #include <system_error>
+#include <thread>
 
 #include "common/error.h"
 #include "render/image/image.h"
@@ -23,8 +26,12 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
   return (std::filesystem::path(dir) / ("frame_" + number + ".png")).string();
 }
 
-// Frames are opaque: RGB files, a quarter less to compress.
-constexpr image::PngOptions kFramePng{2, true};
+// Frames are opaque flat drawings: 64-colour palette files (a quarter of the RGB size, no
+// visible difference; tests/render) at a low zlib level.
+constexpr image::PngOptions kFramePng{2, true, 64};
+
+// Frames drawn at once (one OSMesa context each).
+constexpr size_t kMaxFrameWorkers = 4;
 
 // One pose drawn into `out`: the scene of poses[i] with poses[0..i) as its trace history.
 void draw(OffscreenContext& context, const scene::Geometry& geometry, const std::vector<scene::Pose>& poses, size_t i,
@@ -43,21 +50,46 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
   make_directory(dir);
   int digits = 4;
   for (size_t n = poses.size(); n > 10000; n /= 10) ++digits;
-
-  // PNG encoding of frame i (one buffer) overlaps the drawing of frame i + 1 (the other).
   std::vector<std::string> paths;
-  std::vector<scene::Pose> history;
-  image::Image buffers[2];
-  std::future<void> pending;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    image::Image& frame = buffers[i % 2];
-    draw(context, geometry, poses, i, options, history, false, frame);
-    if (pending.valid()) pending.get();
-    paths.push_back(frame_name(dir, i, digits));
-    pending =
-        std::async(std::launch::async, [&frame, path = paths.back()] { image::write_png(frame, path, kFramePng); });
+  for (size_t i = 0; i < poses.size(); ++i) paths.push_back(frame_name(dir, i, digits));
+
+  // Workers take the next frame, draw it and encode it: `context` on this thread, one context
+  // of their own on the others (a GL context is current on one thread at a time).
+  const size_t workers =
+      std::min<size_t>({std::max(1u, std::thread::hardware_concurrency()), kMaxFrameWorkers, poses.size()});
+  std::atomic<size_t> next{0};
+  auto work = [&](OffscreenContext& ctx) {
+    std::vector<scene::Pose> history;
+    image::Image frame;
+    try {
+      for (size_t i; (i = next++) < poses.size();) {
+        draw(ctx, geometry, poses, i, options, history, false, frame);
+        image::write_png(frame, paths[i], kFramePng);
+      }
+    } catch (...) {
+      next = poses.size();  // the others stop after their current frame
+      throw;
+    }
+  };
+  std::vector<std::future<void>> others;
+  for (size_t w = 1; w < workers; ++w)
+    others.push_back(std::async(std::launch::async, [&] {
+      OffscreenContext own;
+      work(own);
+    }));
+  std::exception_ptr error;
+  try {
+    work(context);
+  } catch (...) {
+    error = std::current_exception();
   }
-  if (pending.valid()) pending.get();
+  for (auto& f : others) try {
+      f.get();
+    } catch (...) {
+      next = poses.size();
+      if (!error) error = std::current_exception();
+    }
+  if (error) std::rethrow_exception(error);
   return paths;
 }
 

@@ -1,5 +1,5 @@
-// Animation frames and the contact sheet of key frames (PNG files), drawn with one
-// OffscreenContext reused for every frame.
+// Animation frames and the contact sheet of key frames (PNG files), drawn with OffscreenContexts
+// reused for every frame.
 #pragma once
 #include <string>
 #include <vector>
@@ -10,7 +10,9 @@
 namespace recoil::gl {
 
 /// Writes one PNG per pose, `dir`/frame_0000.png, frame_0001.png, ... (zero-padded to 4
-/// digits, more if there are more than 10000 poses), at options.width x options.height.
+/// digits, more if there are more than 10000 poses), at options.width x options.height, as
+/// 64-colour palette PNGs. Frames are drawn in parallel: `context` on the calling thread and
+/// one context of their own on each further core (up to 4 in all).
 /// poses.front() is the initial pose (ghost, magnification reference); each frame's muzzle
 /// trace runs through the poses before it. Creates `dir` if needed.
 /// Returns the paths written, in order. Throws recoil::OutputError.

@@ -28,7 +28,23 @@ enum class RowOrder { TopDown, BottomUp };
 struct PngOptions {
   int zlib_level = 2;       ///< 0..9
   bool drop_alpha = false;  ///< write RGB (the buffer stays RGBA): 25 % less to compress for opaque frames
+  /// > 0: write an 8-bit palette PNG of at most this many colours (2..256; opaque images, alpha
+  /// dropped), quantized by quantize(). A flat 1280x720 frame: ~4x smaller and faster to encode.
+  int palette_colours = 0;
 };
+
+/// A palette image: `index` holds one palette entry per pixel (rows top-down), `palette` three
+/// bytes (R, G, B) per entry.
+struct Indexed {
+  int width = 0, height = 0;
+  std::vector<uint8_t> palette;
+  std::vector<uint8_t> index;
+};
+
+/// Reduces `image` (alpha ignored) to at most `max_colours` (2..256) colours: the exact colours
+/// when there are no more, otherwise a variance-splitting cut of the colour histogram with each
+/// pixel mapped to its nearest entry. Throws recoil::OutputError for a bad count or buffer.
+Indexed quantize(const Image& image, int max_colours);
 
 /// Writes `image` to `path` as an 8-bit RGBA PNG.
 /// Throws recoil::OutputError naming the file when it cannot be opened or written.

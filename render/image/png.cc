@@ -29,7 +29,10 @@ void on_png_warning(png_structp, png_const_charp) {}
 
 // The libpng write sequence. Only plain C data lives in this frame, so the longjmp of an
 // error is well defined. Returns false with `why` filled on any failure.
-bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha, char* why) {
+// `palette` (3 bytes per entry, `palette_size` entries) makes it an 8-bit palette PNG whose rows
+// hold one index per pixel.
+bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha, const uint8_t* palette,
+            int palette_size, char* why) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, why, on_png_error, on_png_warning);
   if (!png) {
     std::snprintf(why, kWhySize, "libpng: cannot create the write structure (out of memory?)");
@@ -46,14 +49,20 @@ bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bo
     return false;
   }
   png_init_io(png, fp);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-               drop_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
-  // SUB filter + low zlib level: ~4x faster than libpng's defaults for flat drawings.
-  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+  const int colour_type = palette ? PNG_COLOR_TYPE_PALETTE : drop_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA;
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, colour_type,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (palette) {
+    png_color entries[256];
+    for (int i = 0; i < palette_size; ++i) entries[i] = {palette[3 * i], palette[3 * i + 1], palette[3 * i + 2]};
+    png_set_PLTE(png, info, entries, palette_size);
+  }
+  // Flat drawings: SUB for true colour (~4x faster than libpng's defaults), no filter for
+  // indices (a difference of indices means nothing; runs compress as they are), low zlib level.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, palette ? PNG_FILTER_NONE : PNG_FILTER_SUB);
   png_set_compression_level(png, zlib_level);
   png_write_info(png, info);
-  if (drop_alpha) png_set_filler(png, 0, PNG_FILLER_AFTER);  // RGBA rows in, RGB out
+  if (drop_alpha && !palette) png_set_filler(png, 0, PNG_FILLER_AFTER);  // RGBA rows in, RGB out
   png_write_image(png, rows);
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
@@ -62,6 +71,23 @@ bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bo
 
 [[noreturn]] void fail(const std::string& path, const std::string& why) {
   throw OutputError("cannot write PNG '" + path + "': " + why);
+}
+
+// Opens, encodes and closes `path`; `indexed.palette` non-empty means `rows` hold indices.
+void write_rows(const std::string& path, int width, int height, png_bytep* rows, const PngOptions& options,
+                const Indexed& indexed) {
+  FILE* fp = std::fopen(path.c_str(), "wb");
+  if (!fp) fail(path, std::strerror(errno));
+  char why[kWhySize] = {0};
+  const bool has_palette = !indexed.palette.empty();
+  const bool ok =
+      encode(fp, width, height, rows, options.zlib_level, options.drop_alpha,
+             has_palette ? indexed.palette.data() : nullptr, static_cast<int>(indexed.palette.size() / 3), why);
+  const bool flushed = std::fflush(fp) == 0 && !std::ferror(fp);
+  const int flush_errno = errno;
+  const bool closed = std::fclose(fp) == 0;
+  if (!ok) fail(path, why);
+  if (!flushed || !closed) fail(path, std::strerror(flushed ? errno : flush_errno));
 }
 
 }  // namespace
@@ -81,21 +107,39 @@ void write_png(const std::string& path, int width, int height, const uint8_t* rg
     rows[static_cast<size_t>(y)] = const_cast<png_bytep>(rgba + stride * static_cast<size_t>(src));
   }
 
-  FILE* fp = std::fopen(path.c_str(), "wb");
-  if (!fp) fail(path, std::strerror(errno));
-  char why[kWhySize] = {0};
-  const bool ok = encode(fp, width, height, rows.data(), options.zlib_level, options.drop_alpha, why);
-  const bool flushed = std::fflush(fp) == 0 && !std::ferror(fp);
-  const int flush_errno = errno;
-  const bool closed = std::fclose(fp) == 0;
-  if (!ok) fail(path, why);
-  if (!flushed || !closed) fail(path, std::strerror(flushed ? errno : flush_errno));
+  Indexed indexed;
+  if (options.palette_colours > 0) {
+    if (options.palette_colours < 2 || options.palette_colours > 256)
+      fail(path, "palette colours must be 2..256, got " + std::to_string(options.palette_colours));
+    Image copy;
+    copy.width = width;
+    copy.height = height;
+    copy.rgba.resize(stride * static_cast<size_t>(height));
+    for (int y = 0; y < height; ++y) std::memcpy(copy.rgba.data() + stride * y, rows[y], stride);
+    indexed = quantize(copy, options.palette_colours);
+    for (int y = 0; y < height; ++y) rows[y] = indexed.index.data() + static_cast<size_t>(width) * y;
+  }
+  write_rows(path, width, height, rows.data(), options, indexed);
 }
 
 void write_png(const Image& image, const std::string& path, const PngOptions& options) {
   if (image.rgba.size() != 4 * static_cast<size_t>(image.width) * static_cast<size_t>(image.height))
     fail(path, "pixel buffer does not match " + std::to_string(image.width) + "x" + std::to_string(image.height));
-  write_png(path, image.width, image.height, image.rgba.data(), RowOrder::TopDown, options);
+  if (options.palette_colours <= 0) {
+    write_png(path, image.width, image.height, image.rgba.data(), RowOrder::TopDown, options);
+    return;
+  }
+  if (options.palette_colours < 2 || options.palette_colours > 256)
+    fail(path, "palette colours must be 2..256, got " + std::to_string(options.palette_colours));
+  if (options.zlib_level < 0 || options.zlib_level > 9)
+    fail(path, "zlib level must be 0..9, got " + std::to_string(options.zlib_level));
+  if (image.width <= 0 || image.height <= 0)
+    fail(path, "empty image (" + std::to_string(image.width) + "x" + std::to_string(image.height) + ")");
+  const Indexed indexed = quantize(image, options.palette_colours);
+  std::vector<png_bytep> rows(static_cast<size_t>(image.height));
+  for (int y = 0; y < image.height; ++y)
+    rows[static_cast<size_t>(y)] = const_cast<png_bytep>(indexed.index.data() + static_cast<size_t>(image.width) * y);
+  write_rows(path, image.width, image.height, rows.data(), options, indexed);
 }
 
 Image read_png(const std::string& path) {

@@ -165,11 +165,20 @@ TEST_F(Render, TheFramesWriterWritesOneZeroPaddedPngPerPoseAtTheRequestedSize) {
     EXPECT_EQ(img.width, 160);
     EXPECT_EQ(img.height, 90);
   }
-  // What was written is what was drawn.
+  // What was written is what was drawn, in its 64-colour palette, and looks the same.
   const std::vector<Pose> before(poses.begin(), poses.begin() + 2);
   const image::Image drawn =
       context_->render(scene::build_scene(p64_geometry(), poses[2], poses[0], before, o), 160, 90);
-  EXPECT_EQ(image::read_png(paths[2]).rgba, drawn.rgba);
+  const image::Indexed q = image::quantize(drawn, 64);
+  const image::Image written = image::read_png(paths[2]);
+  ASSERT_EQ(written.rgba.size(), drawn.rgba.size());
+  double error = 0;
+  for (size_t i = 0; i < q.index.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(written.rgba[4 * i + k], q.palette[3 * q.index[i] + k]) << "pixel " << i;
+      error += std::abs(int(written.rgba[4 * i + k]) - int(drawn.rgba[4 * i + k]));
+    }
+  EXPECT_LT(error / (3.0 * q.index.size()), 1.0) << "mean error in levels of 255";
 }
 
 TEST_F(Render, TheFramesWriterNamesADirectoryItCannotCreate) {

@@ -21,6 +21,18 @@
   document.getElementById('next').addEventListener('click', function () { stop(); show(index + 1); });
   scrub.addEventListener('input', function () { stop(); show(Number(scrub.value)); });
   speed.addEventListener('change', function () { if (timer) start(); });
+  // Where an MP4 is shown, the player is its fallback: shown when the video cannot play (no
+  // H.264 decoder) or on request.
+  var video = document.getElementById('video'), player = document.getElementById('player');
+  if (video && player) {
+    var fallback = function () { video.hidden = true; player.hidden = false; };
+    var sources = video.getElementsByTagName('source');
+    if (sources.length) sources[sources.length - 1].addEventListener('error', fallback);
+    video.addEventListener('error', fallback);
+    if (video.canPlayType && !video.canPlayType('video/mp4')) fallback();
+    var link = document.getElementById('show-player');
+    if (link) link.addEventListener('click', function (e) { e.preventDefault(); player.hidden = false; player.scrollIntoView(); });
+  }
   // Preload so that playback does not flicker.
   frames.forEach(function (f) { var p = new Image(); p.src = f; });
 })();

@@ -1,7 +1,16 @@
 #include "render/gl/frames.h"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <future>
@@ -26,9 +35,10 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
   return (std::filesystem::path(dir) / ("frame_" + number + ".png")).string();
 }
 
-// Frames are opaque flat drawings: 64-colour palette files (a quarter of the RGB size, no
-// visible difference; tests/render) at a low zlib level.
-constexpr image::PngOptions kFramePng{2, true, 64};
+// Frames are opaque flat drawings: 64-colour palette files (no visible difference; tests/render).
+// A 1280x720 frame: 88 KB as RGB, 36 KB as palette at zlib level 2, 24.5 KB at level 6 (about
+// 6 ms more per frame), 21 KB at level 9 (40 ms more); level 6 keeps the report under ~half.
+constexpr image::PngOptions kFramePng{6, true, 64};
 
 // Frames drawn at once (one OSMesa context each).
 constexpr size_t kMaxFrameWorkers = 4;
@@ -91,6 +101,85 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
     }
   if (error) std::rethrow_exception(error);
   return paths;
+}
+
+std::string find_ffmpeg() {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  for (size_t start = 0; start <= dirs.size();) {
+    const size_t end = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, end - start);
+    const std::string candidate = (dir.empty() ? std::string(".") : dir) + "/ffmpeg";
+    if (access(candidate.c_str(), X_OK) == 0) return candidate;
+    start = end + 1;
+  }
+  return "";
+}
+
+void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path) {
+  if (count == 0) throw OutputError("video '" + path + "': no frames");
+  int digits = 4;
+  for (size_t n = count; n > 10000; n /= 10) ++digits;
+  const std::string pattern = (std::filesystem::path(dir) / ("frame_%0" + std::to_string(digits) + "d.png")).string();
+  const std::string log = path + ".log";
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%g", fps);
+  // ultrafast: ~1.6 s of CPU for 120 frames at 1280x720 (veryfast: 3 s for a third of the size);
+  // yuv420p and an even size for every browser's decoder; the index up front for streaming.
+  std::vector<std::string> args{ffmpeg,
+                                "-nostdin",
+                                "-v",
+                                "error",
+                                "-y",
+                                "-framerate",
+                                rate,
+                                "-i",
+                                pattern,
+                                "-frames:v",
+                                std::to_string(count),
+                                "-vf",
+                                "scale=trunc(iw/2)*2:trunc(ih/2)*2",
+                                "-c:v",
+                                "libx264",
+                                "-preset",
+                                "ultrafast",
+                                "-tune",
+                                "animation",
+                                "-crf",
+                                "23",
+                                "-pix_fmt",
+                                "yuv420p",
+                                "-movflags",
+                                "+faststart",
+                                path};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, ffmpeg.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw OutputError("video '" + path + "': cannot run " + ffmpeg + ": " + std::strerror(spawned));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  std::string message;
+  if (std::FILE* f = std::fopen(log.c_str(), "r")) {
+    char line[512];
+    while (std::fgets(line, sizeof line, f)) message = line;  // the last line says why
+    std::fclose(f);
+  }
+  std::remove(log.c_str());
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::remove(path.c_str());
+    while (!message.empty() && (message.back() == '\n' || message.back() == '\r')) message.pop_back();
+    throw OutputError("video '" + path + "': ffmpeg failed" + (message.empty() ? "" : ": " + message));
+  }
 }
 
 std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,

@@ -20,6 +20,14 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
                                       const std::vector<scene::Pose>& poses, const scene::FrameOptions& options,
                                       const std::string& dir);
 
+/// The ffmpeg program on $PATH, or "" when there is none (the MP4 is then left out).
+std::string find_ffmpeg();
+
+/// Encodes frames `dir`/frame_0000.png ... (as write_frames names them, `count` of them) into an
+/// H.264 MP4 at `fps` (yuv420p, even size, fast start: plays in every browser). `ffmpeg` is the
+/// program (find_ffmpeg()). Throws recoil::OutputError with ffmpeg's last message on a failure.
+void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path);
+
 /// Same with a context of its own.
 std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,
                                       const scene::FrameOptions& options, const std::string& dir);

@@ -148,10 +148,20 @@ double draw_figure_legend(const Canvas& c, const std::vector<const Series*>& ent
 
 }  // namespace
 
-void draw(cairo_t* cr, const Figure& fig, double width, double height) {
+LayoutBox device_box(const Canvas& c, const Rect& r) {
+  double x0 = r.x, y0 = r.y, x1 = r.right(), y1 = r.bottom();
+  cairo_user_to_device(c.cr, &x0, &y0);
+  cairo_user_to_device(c.cr, &x1, &y1);
+  return {std::min(x0, x1), std::min(y0, y1), std::abs(x1 - x0), std::abs(y1 - y0)};
+}
+
+void draw(cairo_t* cr, const Figure& fig, double width, double height) { draw(cr, fig, width, height, nullptr); }
+
+void draw(cairo_t* cr, const Figure& fig, double width, double height, Layout* layout) {
   const Text text(cr);  // checks the fonts first
   const SeriesColors colors(fig);
-  const Canvas c{cr, text, colors};
+  if (layout) *layout = Layout{};
+  const Canvas c{cr, text, colors, layout};
   constexpr double kMargin = 6.0;
   constexpr double kCellInset = 5.0;
 
@@ -171,7 +181,11 @@ void draw(cairo_t* cr, const Figure& fig, double width, double height) {
     top += text.draw(fig.title, Font::Title, width / 2, top, 0.5, 0.0, 0.0, inner_w, Fit::Ellipsize).h + kPad;
   }
   const auto legend = shared_legend(fig);
-  if (!legend.empty()) top += draw_figure_legend(c, legend, kMargin, top, inner_w);
+  if (!legend.empty()) {
+    const double h = draw_figure_legend(c, legend, kMargin, top, inner_w);
+    if (layout) layout->legends.push_back(device_box(c, {kMargin, top, inner_w, h}));
+    top += h;
+  }
   if (!fig.caption.empty()) {
     const TextSize s = text.measure(fig.caption, Font::Caption, inner_w, Fit::Wrap);
     set_grey(cr, 0.25);

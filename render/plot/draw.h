@@ -2,6 +2,9 @@
 #pragma once
 #include <cairo.h>
 
+#include <utility>
+#include <vector>
+
 #include "render/plot/spec.h"
 
 namespace recoil::plot {
@@ -12,5 +15,28 @@ namespace recoil::plot {
 /// The state of `cr` is saved and restored. Cairo errors are left in `cr` for the caller to
 /// check (cairo_status). Throws recoil::OutputError when Pango finds no font.
 void draw(cairo_t* cr, const Figure& fig, double width, double height);
+
+/// A rectangle in device units of the cairo_t drawn on (pixels of a PNG).
+struct LayoutBox {
+  double x = 0, y = 0, w = 0, h = 0;
+  double right() const { return x + w; }
+  double bottom() const { return y + h; }
+};
+
+/// Where draw() put things, in device units: for tests of the layout (no label or legend on
+/// the data) and for tools.
+struct Layout {
+  struct Panel {
+    LayoutBox plot;                                                 ///< the plot frame
+    std::vector<LayoutBox> labels;                                  ///< event, span, reference and callout names
+    std::vector<LayoutBox> legends;                                 ///< the panel's legend, if any
+    std::vector<std::vector<std::pair<double, double>>> polylines;  ///< each series as drawn (NaN breaks)
+  };
+  std::vector<Panel> panels;       ///< XY panels, in order
+  std::vector<LayoutBox> legends;  ///< the figure's shared legend, if any
+};
+
+/// Same, recording the layout into `layout` (cleared first).
+void draw(cairo_t* cr, const Figure& fig, double width, double height, Layout* layout);
 
 }  // namespace recoil::plot

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "render/plot/draw.h"
 #include "render/plot/palette.h"
 #include "render/plot/spec.h"
 #include "render/plot/text.h"
@@ -26,12 +27,16 @@ struct Scale {
   double operator()(double v) const { return p0 + (v - d0) * (p1 - p0) / (d1 - d0); }
 };
 
-/// What every panel draws with.
+/// What every panel draws with; `layout`, when set, records where things went.
 struct Canvas {
   cairo_t* cr;
   const Text& text;
   const SeriesColors& colors;
+  Layout* layout = nullptr;
 };
+
+/// `r` (user units of c.cr) in device units.
+LayoutBox device_box(const Canvas& c, const Rect& r);
 
 // Layout constants (pt).
 inline constexpr double kPad = 4.0;

@@ -35,7 +35,7 @@ struct Series {
   bool dashed = false;
 };
 
-/// A vertical event line (e.g. "bullet exit") with a small rotated label.
+/// A vertical event line (e.g. "bullet exit"), named in a strip above the plot frame.
 struct EventMarker {
   double x;  ///< SI
   std::string label;
@@ -54,6 +54,13 @@ struct RefLine {
   std::string label;
 };
 
+/// A marked point with its value (e.g. the peak of a metric that has a design limit): a dot
+/// and the label beside it, placed where it covers no data.
+struct Callout {
+  double x, y;  ///< SI
+  std::string label;
+};
+
 enum class LegendPlace { Auto, Inside, Outside, None };
 
 /// Time-history panel. Auto legend: inside, in the corner that hides no data; outside at
@@ -65,6 +72,7 @@ struct XYPanel {
   std::vector<EventMarker> markers;
   std::vector<Span> spans;
   std::vector<RefLine> ref_lines;
+  std::vector<Callout> callouts;
   LegendPlace legend = LegendPlace::Auto;
 };
 

@@ -1,4 +1,4 @@
-// Time-history panel: spans, grid, reference lines, series, event markers, legend.
+// Time-history panel: spans, grid, reference lines, series, event markers, callouts, legend.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -182,6 +182,60 @@ std::vector<SpanLabel> place_span_labels(const Canvas& c, const std::vector<Span
   return out;
 }
 
+struct EventLabel {
+  const EventMarker* marker;
+  double line;  ///< user x of the event line
+  double x, w;  ///< label box
+  int row;      ///< 0 = next to the plot frame, counting upwards
+  bool elide;   ///< cut to w
+};
+
+// Event names in a strip of at most `max_rows` rows above the plot frame, each centred on its
+// line where it can be; a name that finds no room in any row is moved right of the names in
+// the emptiest row, or cut, or (no room at all) left out (its line stays).
+std::vector<EventLabel> place_event_labels(const Canvas& c, const std::vector<EventMarker>& markers, const Scale& sx,
+                                           double scale, const Rect& plot, int max_rows) {
+  std::vector<EventLabel> out;
+  for (const auto& m : markers) {
+    const double line = sx(m.x * scale);
+    if (m.label.empty() || !(line >= plot.x && line <= plot.right())) continue;
+    const double w = c.text.measure(m.label, Font::Note).w;
+    const double x = std::clamp(line - w / 2, plot.x, std::max(plot.x, plot.right() - w));
+    out.push_back({&m, line, x, w, 0, false});
+  }
+  std::sort(out.begin(), out.end(), [](const EventLabel& a, const EventLabel& b) { return a.line < b.line; });
+  constexpr double gap = 4.0, min_w = 14.0;
+  std::vector<double> row_end(static_cast<size_t>(std::max(max_rows, 1)), -1e300);
+  std::vector<EventLabel> kept;
+  for (auto l : out) {
+    size_t row = row_end.size();
+    for (size_t r = 0; r < row_end.size(); ++r)
+      if (l.x >= row_end[r] + gap) {
+        row = r;
+        break;
+      }
+    if (row == row_end.size()) {
+      row = static_cast<size_t>(std::min_element(row_end.begin(), row_end.end()) - row_end.begin());
+      l.x = row_end[row] + gap;
+      if (l.x + l.w > plot.right()) {
+        l.w = plot.right() - l.x;
+        l.elide = true;
+      }
+      if (l.w < min_w) continue;
+    }
+    l.row = static_cast<int>(row);
+    row_end[row] = l.x + l.w;
+    kept.push_back(l);
+  }
+  return kept;
+}
+
+int rows_used(const std::vector<EventLabel>& labels) {
+  int rows = 0;
+  for (const auto& l : labels) rows = std::max(rows, l.row + 1);
+  return rows;
+}
+
 // White, slightly transparent box behind an annotation so it reads over grid and data.
 void text_backdrop(cairo_t* cr, const Rect& r) {
   cairo_rectangle(cr, r.x - 1, r.y - 0.5, r.w + 2, r.h + 1);
@@ -255,6 +309,17 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
   const bool span_names = std::any_of(p.spans.begin(), p.spans.end(), [](const Span& s) { return !s.label.empty(); });
   Rect plot = cell;
   plot.y += title_h + (span_names ? name_row_h + 1.0 : 0.0);
+  // The event strip: as many rows (up to 3) as the names need on a first estimate of the plot
+  // width; the final placement keeps to that number.
+  constexpr int kMaxEventRows = 3;
+  int event_rows = 0;
+  {
+    const Rect guess{cell.x + 40.0, 0.0, std::max(10.0, cell.w - 48.0), 0.0};
+    event_rows = rows_used(
+        place_event_labels(c, p.markers, {x_lo, x_hi, guess.x, guess.right()}, ux.scale, guess, kMaxEventRows));
+  }
+  const double event_strip_h = event_rows > 0 ? event_rows * name_row_h + 2.0 : 0.0;
+  plot.y += event_strip_h;
   plot.h = cell.bottom() - x_axis_height(c, !x_label.empty()) - plot.y;
   if (plot.h < 10) return;
 
@@ -316,10 +381,30 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
       set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
     cairo_fill(c.cr);
   }
+  std::vector<Rect> drawn_labels;  // every name drawn, for the layout record
   set_grey(c.cr, 0.35);
-  for (const auto& l : names)
-    c.text.draw(l.span->label, Font::Note, l.x, plot.y - 1.0 - l.row * name_row_h, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
+  for (const auto& l : names) {
+    const double base = plot.y - 1.0 - event_strip_h - l.row * name_row_h;
+    c.text.draw(l.span->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
                 l.elide ? Fit::Ellipsize : Fit::None);
+    drawn_labels.push_back({l.x, base - name_row_h + 1.0, l.w, name_row_h - 1.0});
+  }
+  // Event names in their strip, with a leader down to the frame where the line starts.
+  const auto events = place_event_labels(c, p.markers, sx, ux.scale, plot, std::max(event_rows, 1));
+  for (const auto& l : events) {
+    const double base = plot.y - 2.0 - l.row * name_row_h;
+    set_grey(c.cr, 0.55);
+    cairo_set_line_width(c.cr, 0.5);
+    const double centre = l.x + l.w / 2;
+    const double foot = std::clamp(l.line, l.x, l.x + l.w);
+    cairo_move_to(c.cr, foot == l.line ? l.line : centre, base);
+    cairo_line_to(c.cr, l.line, plot.y);
+    cairo_stroke(c.cr);
+    set_grey(c.cr, 0.2);
+    c.text.draw(l.marker->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
+                l.elide ? Fit::Ellipsize : Fit::None);
+    drawn_labels.push_back({l.x, base - name_row_h + 1.0, l.w, name_row_h - 1.0});
+  }
 
   draw_grid_x(c, xt, sx, plot);
   draw_grid_y(c, yt, sy, plot);
@@ -343,7 +428,17 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     cairo_set_dash(c.cr, nullptr, 0, 0.0);
     if (r.label.empty()) continue;
     const TextSize t = c.text.measure(r.label, Font::Note);
-    Rect box{plot.right() - 3.0 - t.w, y - 1.0 - t.h, t.w, t.h};
+    // Above the line at the right end, else below it, else at the left end; the first that
+    // covers no data (the right end above when all do).
+    const double xr = plot.right() - 3.0 - t.w, xl = plot.x + 3.0;
+    const Rect tries[] = {
+        {xr, y - 1.0 - t.h, t.w, t.h}, {xr, y + 1.5, t.w, t.h}, {xl, y - 1.0 - t.h, t.w, t.h}, {xl, y + 1.5, t.w, t.h}};
+    Rect box = tries[0];
+    for (const Rect& b : tries)
+      if (b.y >= plot.y && b.bottom() <= plot.bottom() && segments_hitting(user, b) == 0) {
+        box = b;
+        break;
+      }
     if (box.y < plot.y + 1.0) box.y = y + 1.5;
     ref_names.emplace_back(&r, box);
     taken.push_back(box);
@@ -351,8 +446,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
 
   for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], user[i]);
 
-  // Event markers: thin lines; names rotated along them at the top, right of the line, else
-  // left of it, else right of it below the names in the way.
+  // Event markers: thin lines across the plot (their names are in the strip above it).
   for (const auto& m : p.markers) {
     const double x = sx(m.x * ux.scale);
     if (!(x >= plot.x && x <= plot.right())) continue;
@@ -361,29 +455,47 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     cairo_move_to(c.cr, x, plot.y);
     cairo_line_to(c.cr, x, plot.bottom());
     cairo_stroke(c.cr);
-    if (m.label.empty()) continue;
-    const TextSize t = c.text.measure(m.label, Font::Note, plot.h - 6.0, Fit::Ellipsize);
-    auto clashes = [&](const Rect& b) {
-      return std::any_of(taken.begin(), taken.end(), [&](const Rect& r) { return r.intersects(b); });
-    };
-    Rect box{x + 1.5, plot.y + 3.0, t.h, t.w};
-    if (clashes(box) || box.right() > plot.right()) {
-      const Rect left{x - 1.5 - t.h, box.y, t.h, t.w};
-      if (left.x >= plot.x && !clashes(left))
-        box = left;
-      else
-        for (const Rect& r : taken)
-          if (r.intersects({box.x, plot.y, box.w, plot.h})) box.y = std::max(box.y, r.bottom() + 3.0);
+  }
+  // Callouts: a dot and its value beside it, on the side that covers no data.
+  for (const auto& k : p.callouts) {
+    const double x = sx(k.x * ux.scale), y = sy(k.y * uy.scale);
+    if (!finite(x) || !finite(y)) continue;
+    set_grey(c.cr, 0.1);
+    cairo_new_sub_path(c.cr);
+    cairo_arc(c.cr, x, y, 2.2, 0.0, 2 * std::numbers::pi);
+    cairo_fill(c.cr);
+    if (k.label.empty()) continue;
+    const TextSize t = c.text.measure(k.label, Font::Note);
+    const double d = 4.0;
+    const Rect tries[] = {{x + d, y - d - t.h, t.w, t.h},
+                          {x - d - t.w, y - d - t.h, t.w, t.h},
+                          {x + d, y + d, t.w, t.h},
+                          {x - d - t.w, y + d, t.w, t.h},
+                          {x + d, y - t.h / 2, t.w, t.h},
+                          {x - d - t.w, y - t.h / 2, t.w, t.h},
+                          {x - t.w / 2, y - 2 * d - t.h, t.w, t.h},
+                          {x - t.w / 2, y + 2 * d, t.w, t.h}};
+    const Rect* best = nullptr;
+    size_t best_hits = SIZE_MAX;
+    for (const Rect& b : tries) {
+      if (b.x < plot.x || b.right() > plot.right() || b.y < plot.y || b.bottom() > plot.bottom()) continue;
+      if (std::any_of(taken.begin(), taken.end(), [&](const Rect& o) { return o.intersects(b); })) continue;
+      const size_t hits = segments_hitting(user, b);
+      if (hits < best_hits) best = &b, best_hits = hits;
+      if (hits == 0) break;
     }
-    taken.push_back(box);
-    text_backdrop(c.cr, box);
-    set_grey(c.cr, 0.2);
-    c.text.draw(m.label, Font::Note, box.x, box.y, 1.0, 0.0, std::numbers::pi / 2, plot.h - 6.0, Fit::Ellipsize);
+    if (!best) continue;
+    taken.push_back(*best);
+    text_backdrop(c.cr, *best);
+    set_grey(c.cr, 0.1);
+    c.text.draw(k.label, Font::Note, best->x, best->y, 0.0, 0.0);
+    drawn_labels.push_back(*best);
   }
   for (const auto& [r, box] : ref_names) {
     text_backdrop(c.cr, box);
     set_grey(c.cr, 0.2);
     c.text.draw(r->label, Font::Note, box.x, box.y, 0.0, 0.0);
+    drawn_labels.push_back(box);
   }
   cairo_restore(c.cr);
 
@@ -406,10 +518,27 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
                 Fit::Ellipsize);
   draw_x_axis(c, xt, sx, plot, x_label);
 
+  Rect legend_box{};
   if (place == LegendPlace::Inside)
-    draw_legend(c, legend, legend_corners(plot, legend)[corner]);
+    draw_legend(c, legend, legend_box = legend_corners(plot, legend)[corner]);
   else if (place == LegendPlace::Outside)
-    draw_legend(c, legend, {plot.right() + 2 * kPad, plot.y, legend.w, legend.h});
+    draw_legend(c, legend, legend_box = {plot.right() + 2 * kPad, plot.y, legend.w, legend.h});
+
+  if (c.layout) {
+    Layout::Panel rec;
+    rec.plot = device_box(c, plot);
+    for (const Rect& r : drawn_labels) rec.labels.push_back(device_box(c, r));
+    if (place == LegendPlace::Inside || place == LegendPlace::Outside) rec.legends.push_back(device_box(c, legend_box));
+    for (const auto& pts : user) {
+      auto& line = rec.polylines.emplace_back();
+      for (const Point& q : pts) {
+        double x = q.x, y = q.y;
+        if (finite(x)) cairo_user_to_device(c.cr, &x, &y);
+        line.emplace_back(x, y);
+      }
+    }
+    c.layout->panels.push_back(std::move(rec));
+  }
 }
 
 }  // namespace recoil::plot

@@ -49,7 +49,8 @@ Frames plan_frames(const config::Config& c, const sim::Result& r) {
   const auto spans = results::phases(r, t_end_run);
   const double t0 = std::min(rs.t_start, t_end_run), t1 = std::min(rs.t_end, t_end_run);
   Frames f;
-  const int n = std::max(1, rs.frames);
+  const int n = rs.frames;
+  if (n <= 0) return f;  // report.frames = 0: no animation
   for (int i = 0; i < n; ++i) {
     const double t = n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1);
     const auto& s = sample_at(r, t);
@@ -131,14 +132,17 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw OutputError("cannot create '" + out_dir + "': " + ec.message());
+  Frames frames_planned = plan_frames(c, main.result);
   files::StagedDirectory dir(out_dir + "/" + c.name);
   const fs::path root(dir.path(""));
   fs::create_directories(root / "plots", ec);
-  fs::create_directories(root / "frames", ec);
+  if (!frames_planned.poses.empty()) fs::create_directories(root / "frames", ec);
   if (ec) throw OutputError("cannot create '" + (root / "plots").string() + "': " + ec.message());
 
   // Frames on a second thread (OSMesa) while the figures are drawn here (Cairo).
-  Frames frames = plan_frames(c, main.result);
+  Frames frames = std::move(frames_planned);
+  const std::string ffmpeg = frames.poses.empty() ? "" : gl::find_ffmpeg();
+  if (!ffmpeg.empty()) frames.animation.video = "animation.mp4";
   const scene::Geometry geometry{c.params.a, c.params.b, c.params.c, c.params.s_max, c.params.e_1, c.params.e_2};
   scene::FrameOptions fo;
   fo.width = c.report.width;
@@ -147,23 +151,28 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
   // The contact sheet first: the PDF needs only it, so the PDF is composed while the frames
   // are still being drawn.
   std::promise<void> sheet_written;
-  auto sheet_done = sheet_written.get_future();
-  auto frames_done = std::async(std::launch::async, [&] {
-    std::unique_ptr<gl::OffscreenContext> ctx;
-    try {
-      ctx = std::make_unique<gl::OffscreenContext>();  // inside: a missing renderer must not hang the sheet
-      scene::FrameOptions tile = fo;
-      tile.width = 640;
-      tile.height = 360;
-      gl::write_contact_sheet(*ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
-                              3);
-      sheet_written.set_value();
-    } catch (...) {
-      sheet_written.set_exception(std::current_exception());
-      throw;
-    }
-    gl::write_frames(*ctx, geometry, frames.poses, fo, (root / "frames").string());
-  });
+  std::future<void> sheet_done, frames_done;
+  if (!frames.poses.empty()) sheet_done = sheet_written.get_future();
+  if (!frames.poses.empty())
+    frames_done = std::async(std::launch::async, [&] {
+      std::unique_ptr<gl::OffscreenContext> ctx;
+      try {
+        ctx = std::make_unique<gl::OffscreenContext>();  // inside: a missing renderer must not hang the sheet
+        scene::FrameOptions tile = fo;
+        tile.width = 640;
+        tile.height = 360;
+        gl::write_contact_sheet(*ctx, geometry, frames.key_poses, tile,
+                                (root / frames.animation.contact_sheet).string(), 3);
+        sheet_written.set_value();
+      } catch (...) {
+        sheet_written.set_exception(std::current_exception());
+        throw;
+      }
+      gl::write_frames(*ctx, geometry, frames.poses, fo, (root / "frames").string());
+      if (!ffmpeg.empty())
+        gl::write_video(ffmpeg, (root / "frames").string(), frames.poses.size(), frames.animation.fps,
+                        (root / frames.animation.video).string());
+    });
 
   report::Inputs in;
   in.config = &c;
@@ -186,13 +195,13 @@ void write_report(const config::Config& c, const std::string& out_dir, const std
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta).dump(2) + "\n");
     files::write_atomic((root / "timeseries.csv").string(), results::timeseries_csv(c.params, main.result));
-    sheet_done.get();  // rethrows a render failure of the sheet
+    if (sheet_done.valid()) sheet_done.get();  // rethrows a render failure of the sheet
     report::write_pdf(model, root.string(), (root / "report.pdf").string());
   } catch (...) {
-    frames_done.wait();
+    if (frames_done.valid()) frames_done.wait();
     throw;
   }
-  frames_done.get();  // rethrows a render failure of the frames
+  if (frames_done.valid()) frames_done.get();  // rethrows a render failure of the frames
   dir.commit();
 }
 

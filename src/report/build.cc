@@ -202,6 +202,30 @@ Section config_section(const Inputs& in) {
 
 // --- 4. Time histories -------------------------------------------------------------------
 
+// When [limits] has "<ch>_max": the limit line and the metric's peak marked with its value. The
+// metric is the peak of |ch| (forces, torque) or of ch above its value before the shot (phi, x_r;
+// results/metrics), so the line sits at that offset from the panel's first sample.
+void mark_limit(const config::Config& c, const std::string& ch, plot::XYPanel& panel) {
+  const std::string metric = ch + "_max";
+  const auto limit = limit_of(c, metric);
+  if (!limit || panel.series.empty() || panel.series.front().y.empty()) return;
+  const plot::Series& s = panel.series.front();
+  const bool relative = ch == "phi" || ch == "x_r";
+  const double base = relative ? s.y.front() : 0.0;
+  size_t peak = 0;
+  double value = -1e300;
+  for (size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
+    const double v = relative ? s.y[i] - base : std::abs(s.y[i]);
+    if (std::isfinite(v) && v > value) value = v, peak = i;
+  }
+  if (!(value > -1e300)) return;
+  const Dim d = channel(ch).dim;
+  const double sign = !relative && s.y[peak] < 0 ? -1.0 : 1.0;
+  panel.ref_lines.push_back(
+      {base + sign * *limit, "limit " + metric + " " + format_display(*limit, d) + " " + unit_of(d)});
+  panel.callouts.push_back({s.x[peak], s.y[peak], format_display(value, d) + " " + unit_of(d)});
+}
+
 Section time_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& p = c.params;
@@ -221,6 +245,7 @@ Section time_section(const Inputs& in) {
     panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
     panel.markers = cycle_markers(r, w);
     panel.spans = phase_spans(r, t_end, w);
+    mark_limit(c, ch, panel);
     f1.panels.push_back(panel);
   }
   s.blocks.push_back(make_figure(
@@ -238,6 +263,7 @@ Section time_section(const Inputs& in) {
     auto panel = time_panel(title, ch, 0.0, w);
     panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
     panel.markers = cycle_markers(r, w);
+    mark_limit(c, ch, panel);
     f2.panels.push_back(panel);
   }
   s.blocks.push_back(
@@ -584,10 +610,17 @@ ReportModel build_report(const Inputs& in) {
   m.sections.push_back(summary_section(in));
   m.sections.push_back(config_section(in));
   m.sections.push_back(time_section(in));
-  m.sections.push_back(animation_section(in));
+  if (!in.animation.frames.empty()) m.sections.push_back(animation_section(in));  // report.frames = 0: none
   m.sections.push_back(series_section(in));
   m.sections.push_back(study_section(in));
   m.sections.push_back(verification_section(in));
+  // Numbered titles ("5. Animation") counted again, so that a left-out section leaves no gap.
+  int number = 0;
+  for (Section& s : m.sections) {
+    const size_t dot = s.title.find(". ");
+    if (dot == std::string::npos || dot == 0 || s.title.find_first_not_of("0123456789") != dot) continue;
+    s.title = std::to_string(++number) + s.title.substr(dot);
+  }
   return m;
 }
 

@@ -64,6 +64,8 @@ struct BlockData {
              {"first_label", a.labels.empty() ? "" : a.labels.front()},
              {"last_index", std::to_string(a.frames.empty() ? 0 : a.frames.size() - 1)},
              {"contact_sheet", a.contact_sheet},
+             {"video", a.video},
+             {"has_video", data(!a.video.empty())},
              {"note", a.note}};
     return object{{"animation", o}};
   }

@@ -49,6 +49,7 @@ struct Animation {
   std::string contact_sheet;        ///< relative path of the contact-sheet PNG
   double sheet_aspect = 0.5;        ///< its height / width
   std::string note;                 ///< e.g. "real scale" or "receiver motion x5"
+  std::string video;                ///< relative path of the H.264 MP4 of the frames; empty: none (no ffmpeg)
 };
 
 using Block = std::variant<Paragraph, Table, Figure, Animation>;

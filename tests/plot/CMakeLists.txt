@@ -1,4 +1,4 @@
-add_executable(plot_test ticks_test.cc draw_test.cc writers_test.cc)
+add_executable(plot_test ticks_test.cc draw_test.cc writers_test.cc layout_test.cc)
 target_link_libraries(plot_test PRIVATE recoil_plot GTest::gtest_main)
 gtest_discover_tests(plot_test)
 # The no-font test runs plot_demo in a process of its own (fontconfig state is global).

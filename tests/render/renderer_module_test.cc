@@ -74,4 +74,18 @@ TEST(RendererModule, AFileThatIsNotTheModuleIsRejectedWithTheLoaderReason) {
   EXPECT_NE(r.err.find("fake.so"), std::string::npos) << r.err;
 }
 
+TEST(RendererModule, AReportWithZeroFramesNeedsNoRendererAndHasNoAnimation) {
+  Scratch dir;
+  const Outcome r =
+      run("RECOIL_RENDERER_MODULE=/nonexistent/librecoil_renderer.so", "report --set report.frames=0 -o rep", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::filesystem::path out = dir.path / "rep" / "p64";
+  EXPECT_TRUE(std::filesystem::exists(out / "report.pdf"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frames"));
+  EXPECT_FALSE(std::filesystem::exists(out / "plots" / "contact_sheet.png"));
+  const std::string html = slurp(out / "index.html");
+  EXPECT_EQ(html.find("id=\"player\""), std::string::npos);
+  EXPECT_EQ(html.find("Animation"), std::string::npos);
+}
+
 }  // namespace

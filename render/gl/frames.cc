@@ -1,9 +1,21 @@
 #include "render/gl/frames.h"
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <filesystem>
 #include <future>
 #include <system_error>
+#include <thread>
 
 #include "common/error.h"
 #include "render/image/image.h"
@@ -23,8 +35,13 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
   return (std::filesystem::path(dir) / ("frame_" + number + ".png")).string();
 }
 
-// Frames are opaque: RGB files, a quarter less to compress.
-constexpr image::PngOptions kFramePng{2, true};
+// Frames are opaque flat drawings: 64-colour palette files (no visible difference; tests/render).
+// A 1280x720 frame: 88 KB as RGB, 36 KB as palette at zlib level 2, 24.5 KB at level 6 (about
+// 6 ms more per frame), 21 KB at level 9 (40 ms more); level 6 keeps the report under ~half.
+constexpr image::PngOptions kFramePng{6, true, 64};
+
+// Frames drawn at once (one OSMesa context each).
+constexpr size_t kMaxFrameWorkers = 4;
 
 // One pose drawn into `out`: the scene of poses[i] with poses[0..i) as its trace history.
 void draw(OffscreenContext& context, const scene::Geometry& geometry, const std::vector<scene::Pose>& poses, size_t i,
@@ -43,22 +60,126 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
   make_directory(dir);
   int digits = 4;
   for (size_t n = poses.size(); n > 10000; n /= 10) ++digits;
-
-  // PNG encoding of frame i (one buffer) overlaps the drawing of frame i + 1 (the other).
   std::vector<std::string> paths;
-  std::vector<scene::Pose> history;
-  image::Image buffers[2];
-  std::future<void> pending;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    image::Image& frame = buffers[i % 2];
-    draw(context, geometry, poses, i, options, history, false, frame);
-    if (pending.valid()) pending.get();
-    paths.push_back(frame_name(dir, i, digits));
-    pending =
-        std::async(std::launch::async, [&frame, path = paths.back()] { image::write_png(frame, path, kFramePng); });
+  for (size_t i = 0; i < poses.size(); ++i) paths.push_back(frame_name(dir, i, digits));
+
+  // Workers take the next frame, draw it and encode it: `context` on this thread, one context
+  // of their own on the others (a GL context is current on one thread at a time).
+  const size_t workers =
+      std::min<size_t>({std::max(1u, std::thread::hardware_concurrency()), kMaxFrameWorkers, poses.size()});
+  std::atomic<size_t> next{0};
+  auto work = [&](OffscreenContext& ctx) {
+    std::vector<scene::Pose> history;
+    image::Image frame;
+    try {
+      for (size_t i; (i = next++) < poses.size();) {
+        draw(ctx, geometry, poses, i, options, history, false, frame);
+        image::write_png(frame, paths[i], kFramePng);
+      }
+    } catch (...) {
+      next = poses.size();  // the others stop after their current frame
+      throw;
+    }
+  };
+  std::vector<std::future<void>> others;
+  for (size_t w = 1; w < workers; ++w)
+    others.push_back(std::async(std::launch::async, [&] {
+      OffscreenContext own;
+      work(own);
+    }));
+  std::exception_ptr error;
+  try {
+    work(context);
+  } catch (...) {
+    error = std::current_exception();
   }
-  if (pending.valid()) pending.get();
+  for (auto& f : others) try {
+      f.get();
+    } catch (...) {
+      next = poses.size();
+      if (!error) error = std::current_exception();
+    }
+  if (error) std::rethrow_exception(error);
   return paths;
+}
+
+std::string find_ffmpeg() {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  for (size_t start = 0; start <= dirs.size();) {
+    const size_t end = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, end - start);
+    const std::string candidate = (dir.empty() ? std::string(".") : dir) + "/ffmpeg";
+    if (access(candidate.c_str(), X_OK) == 0) return candidate;
+    start = end + 1;
+  }
+  return "";
+}
+
+void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path) {
+  if (count == 0) throw OutputError("video '" + path + "': no frames");
+  int digits = 4;
+  for (size_t n = count; n > 10000; n /= 10) ++digits;
+  const std::string pattern = (std::filesystem::path(dir) / ("frame_%0" + std::to_string(digits) + "d.png")).string();
+  const std::string log = path + ".log";
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%g", fps);
+  // ultrafast: ~1.6 s of CPU for 120 frames at 1280x720 (veryfast: 3 s for a third of the size);
+  // yuv420p and an even size for every browser's decoder; the index up front for streaming.
+  std::vector<std::string> args{ffmpeg,
+                                "-nostdin",
+                                "-v",
+                                "error",
+                                "-y",
+                                "-framerate",
+                                rate,
+                                "-i",
+                                pattern,
+                                "-frames:v",
+                                std::to_string(count),
+                                "-vf",
+                                "scale=trunc(iw/2)*2:trunc(ih/2)*2",
+                                "-c:v",
+                                "libx264",
+                                "-preset",
+                                "ultrafast",
+                                "-tune",
+                                "animation",
+                                "-crf",
+                                "23",
+                                "-pix_fmt",
+                                "yuv420p",
+                                "-movflags",
+                                "+faststart",
+                                path};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, ffmpeg.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw OutputError("video '" + path + "': cannot run " + ffmpeg + ": " + std::strerror(spawned));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  std::string message;
+  if (std::FILE* f = std::fopen(log.c_str(), "r")) {
+    char line[512];
+    while (std::fgets(line, sizeof line, f)) message = line;  // the last line says why
+    std::fclose(f);
+  }
+  std::remove(log.c_str());
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::remove(path.c_str());
+    while (!message.empty() && (message.back() == '\n' || message.back() == '\r')) message.pop_back();
+    throw OutputError("video '" + path + "': ffmpeg failed" + (message.empty() ? "" : ": " + message));
+  }
 }
 
 std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,

@@ -1,5 +1,5 @@
-// Animation frames and the contact sheet of key frames (PNG files), drawn with one
-// OffscreenContext reused for every frame.
+// Animation frames and the contact sheet of key frames (PNG files), drawn with OffscreenContexts
+// reused for every frame.
 #pragma once
 #include <string>
 #include <vector>
@@ -10,13 +10,23 @@
 namespace recoil::gl {
 
 /// Writes one PNG per pose, `dir`/frame_0000.png, frame_0001.png, ... (zero-padded to 4
-/// digits, more if there are more than 10000 poses), at options.width x options.height.
+/// digits, more if there are more than 10000 poses), at options.width x options.height, as
+/// 64-colour palette PNGs. Frames are drawn in parallel: `context` on the calling thread and
+/// one context of their own on each further core (up to 4 in all).
 /// poses.front() is the initial pose (ghost, magnification reference); each frame's muzzle
 /// trace runs through the poses before it. Creates `dir` if needed.
 /// Returns the paths written, in order. Throws recoil::OutputError.
 std::vector<std::string> write_frames(OffscreenContext& context, const scene::Geometry& geometry,
                                       const std::vector<scene::Pose>& poses, const scene::FrameOptions& options,
                                       const std::string& dir);
+
+/// The ffmpeg program on $PATH, or "" when there is none (the MP4 is then left out).
+std::string find_ffmpeg();
+
+/// Encodes frames `dir`/frame_0000.png ... (as write_frames names them, `count` of them) into an
+/// H.264 MP4 at `fps` (yuv420p, even size, fast start: plays in every browser). `ffmpeg` is the
+/// program (find_ffmpeg()). Throws recoil::OutputError with ffmpeg's last message on a failure.
+void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path);
 
 /// Same with a context of its own.
 std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <future>
+#include <memory>
 
 #include "app/pipeline.h"
 #include "common/error.h"
@@ -77,15 +78,17 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw OutputError("cannot create '" + out_dir + "': " + ec.message());
+  report::FramePlan frames = report::plan_frames(c.params, c.report, main.result);
   files::StagedDirectory dir(out_dir + "/" + c.name);
   const fs::path root(dir.path(""));
   fs::create_directories(root / "plots", ec);
-  fs::create_directories(root / "frames", ec);
+  if (!frames.poses.empty()) fs::create_directories(root / "frames", ec);
   if (ec) throw OutputError("cannot create '" + (root / "plots").string() + "': " + ec.message());
 
   // Frames on a second thread (OSMesa) while the figures are drawn here (Cairo).
   stage("drawing frames and figures");
-  const report::FramePlan frames = report::plan_frames(c.params, c.report, main.result);
+  const std::string ffmpeg = frames.poses.empty() ? "" : gl::find_ffmpeg();
+  if (!ffmpeg.empty()) frames.animation.video = "animation.mp4";
   const scene::Geometry geometry{c.params.a, c.params.b, c.params.c, c.params.s_max, c.params.e_1, c.params.e_2};
   scene::FrameOptions fo;
   fo.width = c.report.width;
@@ -94,22 +97,29 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   // The contact sheet first: the PDF needs only it, so the PDF is composed while the frames
   // are still being drawn.
   std::promise<void> sheet_written;
-  auto sheet_done = sheet_written.get_future();
-  auto frames_done = std::async(std::launch::async, [&] {
-    gl::OffscreenContext ctx;
-    try {
-      scene::FrameOptions tile = fo;
-      tile.width = 640;
-      tile.height = 360;
-      gl::write_contact_sheet(ctx, geometry, frames.key_poses, tile, (root / frames.animation.contact_sheet).string(),
-                              report::FramePlan::kSheetColumns);
-      sheet_written.set_value();
-    } catch (...) {
-      sheet_written.set_exception(std::current_exception());
-      throw;
-    }
-    gl::write_frames(ctx, geometry, frames.poses, fo, (root / "frames").string());
-  });
+  std::future<void> sheet_done, frames_done;
+  if (!frames.poses.empty()) sheet_done = sheet_written.get_future();
+  if (!frames.poses.empty())
+    frames_done = std::async(std::launch::async, [&] {
+      std::unique_ptr<gl::OffscreenContext> ctx;
+      try {
+        ctx = std::make_unique<gl::OffscreenContext>();  // inside: a missing renderer must not hang the sheet
+        scene::FrameOptions tile = fo;
+        tile.width = 640;
+        tile.height = 360;
+        gl::write_contact_sheet(*ctx, geometry, frames.key_poses, tile,
+                                (root / frames.animation.contact_sheet).string(),
+                                report::FramePlan::kSheetColumns);
+        sheet_written.set_value();
+      } catch (...) {
+        sheet_written.set_exception(std::current_exception());
+        throw;
+      }
+      gl::write_frames(*ctx, geometry, frames.poses, fo, (root / "frames").string());
+      if (!ffmpeg.empty())
+        gl::write_video(ffmpeg, (root / "frames").string(), frames.poses.size(), frames.animation.fps,
+                        (root / frames.animation.video).string());
+    });
 
   report::Inputs in;
   in.config = &c;
@@ -133,14 +143,14 @@ results::Assessment write_report(const config::Config& c, const std::string& out
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta, &assessment).dump(2) + "\n");
     files::write_atomic((root / "timeseries.csv").string(), results::timeseries_csv(c.params, main.result));
-    sheet_done.get();  // rethrows a render failure of the sheet
+    if (sheet_done.valid()) sheet_done.get();  // rethrows a render failure of the sheet
     stage("writing the PDF");
     report::write_pdf(model, root.string(), (root / "report.pdf").string());
   } catch (...) {
-    frames_done.wait();
+    if (frames_done.valid()) frames_done.wait();
     throw;
   }
-  frames_done.get();  // rethrows a render failure of the frames
+  if (frames_done.valid()) frames_done.get();  // rethrows a render failure of the frames
   dir.commit();
   return assessment;
 }

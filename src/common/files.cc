@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "common/error.h"
@@ -90,6 +92,14 @@ void write_atomic(const std::string& requested, const std::string& content) {
     ::unlink(tmp.c_str());
     fail(requested, err);
   }
+}
+
+std::string read_all(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read " + what + " '" + path + "': " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 std::optional<std::string> output_name_problem(std::string_view name) {

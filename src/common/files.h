@@ -16,6 +16,9 @@ namespace recoil::files {
 /// Throws OutputError naming the path and the reason.
 void write_atomic(const std::string& path, const std::string& content);
 
+/// Reads a whole regular file. Throws InputError "cannot read <what> '<path>': <reason>".
+std::string read_all(const std::string& path, const std::string& what);
+
 /// Why `name` cannot name an output directory or file, or nullopt when it can: 1 to 64
 /// characters of A-Z a-z 0-9 . _ -, starting with a letter or digit (so no "..", "/", hidden or
 /// option-like names).

@@ -26,7 +26,8 @@ FramePlan plan_frames(const model::Params& p, const config::ReportSettings& rs, 
   const auto spans = results::phases(r, t_end_run);
   const double t0 = std::min(rs.t_start, t_end_run), t1 = std::min(rs.t_end, t_end_run);
   FramePlan f;
-  const int n = std::max(1, rs.frames);
+  const int n = rs.frames;
+  if (n <= 0) return f;  // report.frames = 0: no animation section
   for (int i = 0; i < n; ++i) {
     const double t = n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1);
     const auto& s = sample_at(r, t);

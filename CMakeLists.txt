@@ -29,6 +29,8 @@ find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
+# MPI for recoil montecarlo under mpirun (Debian: libopenmpi-dev, openmpi-bin); optional.
+find_package(MPI COMPONENTS CXX QUIET)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(PANGOCAIRO REQUIRED IMPORTED_TARGET pangocairo)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)

@@ -1,6 +1,13 @@
 # The only stage that knows every other one.
 add_library(recoil_app pipeline.cc analysis_json.cc report_run.cc diagnose_run.cc cmd_simulate.cc cmd_report.cc
             cmd_calibrate.cc cmd_sweep.cc cmd_synth.cc cmd_diagnose.cc)
+# recoil montecarlo / merge; MPI (Open MPI) when the build finds it, else one process.
+target_sources(recoil_app PRIVATE cmd_montecarlo.cc cmd_merge.cc montecarlo_files.cc mpi_world.cc)
+target_link_libraries(recoil_app PUBLIC recoil_report_montecarlo)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(recoil_app PRIVATE RECOIL_HAVE_MPI)
+  target_link_libraries(recoil_app PRIVATE MPI::MPI_CXX)
+endif()
 target_link_libraries(recoil_app PUBLIC recoil_results recoil_config recoil_report recoil_report_diagnosis recoil_gl recoil_analysis recoil_plot CLI11::CLI11)
 add_executable(recoil main.cc)
 target_link_libraries(recoil PRIVATE recoil_app CLI11::CLI11)

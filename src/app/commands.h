@@ -23,5 +23,7 @@ Command register_sweep(CLI::App& cli, const std::string& command_line);
 Command register_report(CLI::App& cli, const std::string& command_line);
 Command register_synth(CLI::App& cli, const std::string& command_line);
 Command register_diagnose(CLI::App& cli, const std::string& command_line);
+Command register_montecarlo(CLI::App& cli, const std::string& command_line);
+Command register_merge(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

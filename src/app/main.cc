@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
       app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
       app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
   };
+  commands.push_back(app::register_montecarlo(cli, command));
+  commands.push_back(app::register_merge(cli, command));
 
   try {
     cli.parse(argc, argv);

@@ -43,6 +43,16 @@ struct EffectSetting {
   std::map<std::string, double> params;  ///< parameters given (SI), by name
 };
 
+/// [montecarlo]: the design of `recoil montecarlo` (docs/montecarlo.md); its command-line options
+/// override these. Distributions and correlations are parsed by analysis/montecarlo.h.
+struct MonteCarloSettings {
+  long long samples = 1000;        ///< number of samples (-)
+  long long seed = 1;              ///< seed of the counter-based generator (-)
+  std::string sampler = "random";  ///< "random", "lhs" or "sobol"
+  std::string dist;                ///< one KEY=DIST per line or per ';', e.g. "spring.k=normal(1000 N/m, 40 N/m)"
+  std::string correlation;         ///< one KEY1,KEY2=RHO per line or per ';'
+};
+
 /// Where a value came from.
 enum class Origin {
   Default,  ///< the embedded default (reports/p64.toml)
@@ -65,6 +75,7 @@ struct Config {
   std::vector<Limit> limits;  ///< in schema order (metric order of schema.cc), at most one per metric
   Study study;
   ReportSettings report;
+  MonteCarloSettings montecarlo;
   std::vector<EffectSetting> effects;            ///< switched-on effects, in the order first given
   std::map<std::string, Provenance> provenance;  ///< per key path ("pistol.m_s", "name")
   std::string source_path;                       ///< the file as given; "" for the embedded default

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <type_traits>
 
-#include "model/effect_library.h"
 #include "common/text.h"
+#include "model/effect_library.h"
 
 namespace recoil::config {
 namespace {
@@ -25,6 +25,8 @@ auto& part(C& c) {
     return c.study;
   else if constexpr (std::is_same_v<Part, ReportSettings>)
     return c.report;
+  else if constexpr (std::is_same_v<Part, MonteCarloSettings>)
+    return c.montecarlo;
   else
     return c;
 }
@@ -282,6 +284,24 @@ std::vector<Key> make_schema() {
                      &ReportSettings::magnify));
   keys.push_back(row("report", "dt_out", Dim::Time, positive(), "output step of the time series",
                      "INTERFACE.md default output step", &ReportSettings::dt_out));
+  // [montecarlo]: the design of recoil montecarlo (docs/montecarlo.md).
+  keys.push_back(row("montecarlo", "samples", Dim::None, integer(1, 1e12), "number of Monte Carlo samples", kStudy,
+                     &MonteCarloSettings::samples));
+  keys.push_back(row("montecarlo", "seed", Dim::None, integer(0, 9007199254740992.0),
+                     "seed: sample i's random numbers depend only on (seed, i)", kStudy, &MonteCarloSettings::seed));
+  {
+    Key k = text("montecarlo", "sampler", "sampler: \"random\", \"lhs\" (Latin hypercube) or \"sobol\"", kStudy,
+                 &MonteCarloSettings::sampler);
+    k.kind = Kind::Choice;
+    k.choices = {"random", "lhs", "sobol"};
+    keys.push_back(k);
+  }
+  keys.push_back(text("montecarlo", "dist",
+                      "distributions, one KEY=DIST per line or ';': normal(mean, sd), lognormal(median, gsd), "
+                      "uniform(lo, hi), triangular(lo, mode, hi); units allowed",
+                      kStudy, &MonteCarloSettings::dist));
+  keys.push_back(text("montecarlo", "correlation", "correlations of normal scores, one KEY1,KEY2=RHO per line or ';'",
+                      kStudy, &MonteCarloSettings::correlation));
   for (const auto& e : model::effect_specs())
     for (const auto& p : e.params) keys.push_back(effect_param(e, p));
   return keys;
@@ -337,7 +357,8 @@ std::string Rule::text() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
   const std::string what = integer ? "must be an integer" : "must be";
   if (has_lo && has_hi)
-    return what + " in " + (lo_open ? "(" : "[") + text::shortest(lo) + ", " + text::shortest(hi) + (hi_open ? ")" : "]");
+    return what + " in " + (lo_open ? "(" : "[") + text::shortest(lo) + ", " + text::shortest(hi) +
+           (hi_open ? ")" : "]");
   if (has_lo) return what + (lo_open ? " > " : " >= ") + text::shortest(lo);
   if (has_hi) return what + (hi_open ? " < " : " <= ") + text::shortest(hi);
   return integer ? what : "must be finite";

@@ -26,3 +26,7 @@ target_link_libraries(recoil_report PUBLIC recoil_report_pdf recoil_results reco
 # the same HTML and PDF writers. Its own library, so the engineering report needs no analysis.
 add_library(recoil_report_diagnosis diagnosis.cc)
 target_link_libraries(recoil_report_diagnosis PUBLIC recoil_report recoil_analysis)
+
+# The Monte Carlo report (recoil montecarlo / merge), on the same writers.
+add_library(recoil_report_montecarlo montecarlo.cc)
+target_link_libraries(recoil_report_montecarlo PUBLIC recoil_report recoil_analysis)

@@ -178,7 +178,9 @@ Section config_section(const Inputs& in) {
   t.header = {"key", "meaning", "value", "unit", "origin"};
   t.widths = {1.3, 2.6, 1.1, 0.9, 3.3};
   for (const auto& key : config::schema()) {
-    if (key.section.rfind("limits", 0) == 0 || key.section == "report" || key.section == "study") continue;
+    if (key.section.rfind("limits", 0) == 0 || key.section == "report" || key.section == "study" ||
+        key.section == "montecarlo")
+      continue;
     const auto v = key.get ? key.get(c) : std::nullopt;
     if (!v) continue;
     const std::string path = key.path();

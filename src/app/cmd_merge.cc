@@ -1,0 +1,140 @@
+// recoil merge DIR... -o DIR
+// Combines the shards of one Monte Carlo study (`recoil montecarlo --shard i/N`): checks that
+// they are of the same study (design, configuration hash, limits) and together cover every
+// sample index once, concatenates their samples.csv in index order, and writes the statistics
+// and the report as a single run would (montecarlo.json and samples.csv byte-identical).
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "app/commands.h"
+#include "app/montecarlo_files.h"
+#include "common/error.h"
+#include "common/files.h"
+#include "common/staged_dir.h"
+
+namespace recoil::app {
+namespace {
+
+struct MergeArgs {
+  std::vector<std::string> dirs;
+  std::string out_dir;
+  bool quiet = false;
+  std::string command;
+};
+
+struct Shard {
+  std::string dir;
+  mc::Study study;
+  mc::Json study_json;
+  int index = 0, count = 0;
+  std::uint64_t first = 0, last = 0;
+};
+
+Shard read_shard(const std::string& dir) {
+  namespace fs = std::filesystem;
+  const std::string path = (fs::path(dir) / "shard.json").string();
+  if (!fs::exists(path))
+    throw InputError(dir + ": no shard.json (not a directory written by recoil montecarlo --shard i/N)");
+  mc::Json j;
+  try {
+    j = mc::Json::parse(files::read_all(path, "shard file"));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": not JSON: " + e.what());
+  }
+  Shard s;
+  s.dir = dir;
+  if (!j.contains("study") || !j.contains("shard")) throw InputError(path + ": missing 'study' or 'shard'");
+  s.study = mc::study_from_json(j["study"], path);
+  s.study_json = j["study"];
+  try {
+    s.index = j["shard"].at("index").get<int>();
+    s.count = j["shard"].at("count").get<int>();
+    s.first = j["shard"].at("first").get<std::uint64_t>();
+    s.last = j["shard"].at("last").get<std::uint64_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": shard: " + e.what());
+  }
+  return s;
+}
+
+int merge(const MergeArgs& a) {
+  namespace fs = std::filesystem;
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::vector<Shard> shards;
+  for (const auto& d : a.dirs) shards.push_back(read_shard(d));
+  const Shard& ref = shards.front();
+  std::map<int, const Shard*> by_index;
+  for (const auto& s : shards) {
+    if (s.study_json != ref.study_json)
+      throw InputError(s.dir + ": a shard of another study than " + ref.dir +
+                       " (design, configuration or limits differ)");
+    if (s.count != ref.count)
+      throw InputError(s.dir + ": shard of " + std::to_string(s.count) + ", " + ref.dir + " of " +
+                       std::to_string(ref.count));
+    if (!by_index.emplace(s.index, &s).second)
+      throw InputError(s.dir + ": shard " + std::to_string(s.index) + "/" + std::to_string(s.count) + " given twice");
+  }
+  std::string missing;
+  for (int i = 1; i <= ref.count; ++i)
+    if (!by_index.count(i)) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+  if (!missing.empty()) throw InputError("merge: missing shard(s) " + missing + " of " + std::to_string(ref.count));
+
+  const analysis::mc::Design design = mc::design_of(ref.study);
+  const std::string header = mc::csv_header(design);
+  files::StagedDirectory out(a.out_dir);
+  std::ofstream csv(out.path("samples.csv"), std::ios::binary);
+  if (!csv) throw OutputError("cannot write '" + out.path("samples.csv") + "'");
+  csv << header << "\n";
+  std::uint64_t expected = 0;
+  for (const auto& [index, s] : by_index) {
+    const std::string path = (fs::path(s->dir) / "samples.csv").string();
+    if (s->first != expected)
+      throw InputError(s->dir + ": shard starts at sample " + std::to_string(s->first) + ", expected " +
+                       std::to_string(expected));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError("cannot read '" + path + "'");
+    std::string line;
+    if (!std::getline(in, line) || line != header) throw InputError(path + ":1: the header does not match the study");
+    for (size_t lineno = 2; std::getline(in, line); ++lineno) {
+      std::uint64_t idx = 0;
+      const auto [p, ec] = std::from_chars(line.data(), line.data() + line.size(), idx);
+      if (ec != std::errc() || p == line.data() + line.size() || *p != ',' || idx != expected)
+        throw InputError(path + ":" + std::to_string(lineno) + ": expected sample " + std::to_string(expected));
+      csv << line << "\n";
+      ++expected;
+    }
+    if (expected != s->last)
+      throw InputError(path + ": ends at sample " + std::to_string(expected) + ", the shard ends at " +
+                       std::to_string(s->last) + " (incomplete shard?)");
+  }
+  csv.close();
+  if (!csv) throw OutputError("cannot write '" + out.path("samples.csv") + "'");
+  const auto s = mc::write_results(ref.study, out.path(""), a.command);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  mc::Json run = {{"command", a.command}, {"merged", a.dirs}, {"wall_time_s", wall}};
+  files::write_atomic(out.path("run.json"), run.dump(2) + "\n");
+  out.commit();
+  if (!a.quiet)
+    std::fprintf(stderr, "recoil: merge: %zu shards, %llu samples (%llu failed); wrote %s\n", shards.size(),
+                 static_cast<unsigned long long>(s.rows), static_cast<unsigned long long>(s.failed), a.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+Command register_merge(CLI::App& cli, const std::string& command_line) {
+  auto a = std::make_shared<MergeArgs>();
+  a->command = command_line;
+  auto* sub = cli.add_subcommand("merge", "combine the shards of a Monte Carlo study (montecarlo --shard i/N)");
+  sub->add_option("dirs", a->dirs, "shard directories (any order)")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("-o,--output", a->out_dir, "output directory")->required();
+  sub->add_flag("-q,--quiet", a->quiet, "no summary line on stderr");
+  return {sub, [a] { return merge(*a); }};
+}
+
+}  // namespace recoil::app

@@ -1,0 +1,280 @@
+#include "app/montecarlo_files.h"
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "common/error.h"
+#include "common/files.h"
+#include "common/text.h"
+#include "report/build.h"
+#include "report/html.h"
+#include "report/montecarlo.h"
+#include "report/pdf.h"
+#include "results/output.h"
+
+namespace recoil::app::mc {
+namespace amc = analysis::mc;
+
+namespace {
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' || c == '\r' ? ' ' : c);
+  return out + "\"";
+}
+
+// Splits one CSV line (quotes as csv_cell writes them).
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        out.back() += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        out.back() += c;
+    } else if (c == '"')
+      quoted = true;
+    else if (c == ',')
+      out.emplace_back();
+    else
+      out.back() += c;
+  }
+  return out;
+}
+
+Json number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+Json opt(const std::optional<double>& v) { return v && std::isfinite(*v) ? Json(*v) : Json(nullptr); }
+
+Json column_json(const amc::ColumnStats& c) {
+  Json j;
+  j["unit"] = std::string(units::si_symbol(c.dim));
+  j["n"] = c.n;
+  if (c.undefined) j["undefined"] = c.undefined;
+  if (c.n == 0) return j;
+  j["mean"] = number(c.mean);
+  j["mean_ci95"] = {number(c.mean_lo), number(c.mean_hi)};
+  j["sd"] = number(c.sd);
+  j["min"] = number(c.min);
+  j["max"] = number(c.max);
+  Json p = Json::object();
+  for (const auto& pc : c.percentiles) {
+    const std::string name = "P" + text::shortest(100 * pc.p);
+    p[name] = {{"value", number(pc.value)}, {"ci95", {opt(pc.lo), opt(pc.hi)}}};
+  }
+  j["percentiles"] = p;
+  return j;
+}
+
+Json probability_json(const amc::LimitStats& l) {
+  return {{"failures", l.failures}, {"n", l.n}, {"p", l.p}, {"wilson95", {l.lo, l.hi}}};
+}
+
+}  // namespace
+
+Json study_json(const Study& s) {
+  Json lim = Json::array();
+  for (const auto& l : s.limits) lim.push_back({{"metric", l.metric}, {"value", l.value}});
+  return {{"samples", s.samples},
+          {"seed", s.seed},
+          {"sampler", s.sampler},
+          {"dist", s.dists},
+          {"correlation", s.correlations},
+          {"limits", lim},
+          {"shots", s.shots},
+          {"name", s.name},
+          {"title", s.title},
+          {"config", s.config},
+          {"config_hash", s.config_hash}};
+}
+
+Study study_from_json(const Json& j, const std::string& where) {
+  try {
+    Study s;
+    s.samples = j.at("samples").get<std::uint64_t>();
+    s.seed = j.at("seed").get<std::uint64_t>();
+    s.sampler = j.at("sampler").get<std::string>();
+    s.dists = j.at("dist").get<std::vector<std::string>>();
+    s.correlations = j.at("correlation").get<std::vector<std::string>>();
+    for (const auto& l : j.at("limits"))
+      s.limits.push_back({l.at("metric").get<std::string>(), l.at("value").get<double>()});
+    s.shots = j.at("shots").get<int>();
+    s.name = j.at("name").get<std::string>();
+    s.title = j.at("title").get<std::string>();
+    s.config = j.at("config").get<std::string>();
+    s.config_hash = j.at("config_hash").get<std::string>();
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(where + ": not a montecarlo study: " + e.what());
+  }
+}
+
+amc::Design design_of(const Study& s) {
+  std::vector<amc::Input> in;
+  for (const auto& d : s.dists) in.push_back(amc::parse_input(d));
+  std::vector<amc::Correlation> corr;
+  for (const auto& c : s.correlations) corr.push_back(amc::parse_correlation(c));
+  return amc::make_design(std::move(in), std::move(corr), amc::parse_sampler(s.sampler), s.seed, s.samples);
+}
+
+std::string csv_header(const amc::Design& d) {
+  std::string h = "index";
+  for (const auto& in : d.inputs) h += "," + in.key;
+  for (const auto& m : amc::metric_names()) h += "," + m;
+  return h + ",status,reason";
+}
+
+std::string csv_row(const amc::Row& r) {
+  std::string out = std::to_string(r.index);
+  for (double v : r.inputs) out += "," + text::shortest(v);
+  for (size_t q = 0; q < amc::metric_names().size(); ++q) {
+    out += ",";
+    if (r.ok && q < r.metrics.size() && r.metrics[q] && std::isfinite(*r.metrics[q]))
+      out += text::shortest(*r.metrics[q]);
+  }
+  out += r.ok ? ",ok," : ",failed," + csv_cell(r.reason);
+  return out + "\n";
+}
+
+void read_samples(const std::string& path, const amc::Design& d, const std::function<void(const amc::Row&)>& row) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path + "'");
+  std::string line;
+  if (!std::getline(in, line) || line != csv_header(d))
+    throw InputError(path + ":1: the header does not match the design (expected '" + csv_header(d) + "')");
+  const size_t ni = d.inputs.size(), nm = amc::metric_names().size();
+  const size_t columns = 1 + ni + nm + 2;
+  amc::Row r;
+  for (size_t lineno = 2; std::getline(in, line); ++lineno) {
+    const std::string where = path + ":" + std::to_string(lineno);
+    const auto cells = split_csv(line);
+    if (cells.size() != columns)
+      throw InputError(where + ": " + std::to_string(cells.size()) + " columns, expected " + std::to_string(columns));
+    auto parse = [&](const std::string& cell, size_t col) {
+      double v = 0;
+      const auto [p, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+      if (ec != std::errc() || p != cell.data() + cell.size())
+        throw InputError(where + ": column " + std::to_string(col + 1) + ": not a number: '" + cell + "'");
+      return v;
+    };
+    const auto [p, ec] = std::from_chars(cells[0].data(), cells[0].data() + cells[0].size(), r.index);
+    if (ec != std::errc() || p != cells[0].data() + cells[0].size())
+      throw InputError(where + ": column 1: not a sample index: '" + cells[0] + "'");
+    r.inputs.resize(ni);
+    for (size_t j = 0; j < ni; ++j) r.inputs[j] = parse(cells[1 + j], 1 + j);
+    const std::string& status = cells[1 + ni + nm];
+    if (status != "ok" && status != "failed")
+      throw InputError(where + ": status must be ok or failed, got '" + status + "'");
+    r.ok = status == "ok";
+    r.reason = cells.back();
+    r.metrics.assign(r.ok ? nm : 0, std::nullopt);
+    if (r.ok)
+      for (size_t q = 0; q < nm; ++q)
+        if (!cells[1 + ni + q].empty()) r.metrics[q] = parse(cells[1 + ni + q], 1 + ni + q);
+    row(r);
+  }
+}
+
+Json summary_json(const Study& s, const amc::Design& d, const amc::Summary& m) {
+  Json j;
+  j["study"] = study_json(s);
+  Json inputs = Json::array();
+  for (size_t k = 0; k < d.inputs.size(); ++k) {
+    const auto& in = d.inputs[k];
+    Json dist = {{"kind", in.dist.name()}};
+    const auto names = in.dist.param_names();
+    for (size_t p = 0; p < names.size(); ++p) dist[names[p]] = in.dist.p[p];
+    Json t = {{"lo", number(in.lo)}, {"hi", number(in.hi)}, {"probability_removed", 1.0 - (in.u_hi - in.u_lo)}};
+    inputs.push_back({{"key", in.key},
+                      {"given", in.text},
+                      {"unit", std::string(units::si_symbol(in.dim))},
+                      {"distribution", dist},
+                      {"truncation", t},
+                      {"sampled", column_json(m.inputs[k])}});
+  }
+  j["inputs"] = inputs;
+  j["counts"] = {{"samples", m.rows}, {"ok", m.ok}, {"failed", m.failed}};
+  Json reasons = Json::object();
+  for (const auto& [r, n] : m.failure_reasons) reasons[r] = n;
+  j["failure_reasons"] = reasons;
+  Json metrics = Json::object();
+  for (const auto& c : m.metrics) metrics[c.name] = column_json(c);
+  j["metrics"] = metrics;
+  Json limits = Json::array();
+  for (const auto& l : m.limits) {
+    Json lj = {{"metric", l.metric}, {"limit", l.limit}};
+    lj.update(probability_json(l));
+    limits.push_back(lj);
+  }
+  j["limits"] = limits;
+  j["any_limit_or_failed_run"] = probability_json(m.any_limit);
+  j["failed_run"] = probability_json(m.failed_run);
+  Json rank = Json::object();
+  const auto& names = amc::metric_names();
+  for (size_t q = 0; q < names.size(); ++q) {
+    Json row = Json::object();
+    for (size_t k = 0; k < d.inputs.size(); ++k) row[d.inputs[k].key] = opt(m.rank[k][q]);
+    rank[names[q]] = row;
+  }
+  j["rank_correlation"] = rank;
+  j["method"] = {{"random_numbers",
+                  "Philox4x32-10 keyed by the seed, counter (sample index, input): sample i depends only on "
+                  "(seed, i, samples)"},
+                 {"truncation",
+                  "each input is drawn from its distribution truncated to the key's schema rule (inverse CDF "
+                  "on [F(lo), F(hi)])"},
+                 {"correlation", "Gaussian copula: the given rho is the correlation of the inputs' normal scores"},
+                 {"statistics",
+                  "mean and sd from exact sums; percentiles are order statistics X_(ceil(n p)) from a "
+                  "log-binned histogram (2^14 bins per octave, each with its count, min and max; values "
+                  "interpolated inside a bin), so memory is bounded by the range of the values, not by n"},
+                 {"percentile_ci95",
+                  "distribution-free order-statistic interval from Binomial(n, p); null where n is too "
+                  "small for that side"},
+                 {"probability_ci95", "Wilson score interval"},
+                 {"limits", "a limit fails when the metric exceeds it; counted over the samples that ran"},
+                 {"rank_correlation",
+                  "Spearman: Pearson correlation of mid-ranks (values in one histogram bin tie), over "
+                  "the samples that ran and have both values"}};
+  j["version"] = RECOIL_VERSION;
+  return j;
+}
+
+amc::Summary write_results(const Study& s, const std::string& dir, const std::string& command) {
+  namespace fs = std::filesystem;
+  const amc::Design d = design_of(s);
+  const std::string csv = (fs::path(dir) / "samples.csv").string();
+  amc::Accumulator acc(d, s.limits);
+  read_samples(csv, d, [&](const amc::Row& r) { acc.add(r); });
+  read_samples(csv, d, [&](const amc::Row& r) { acc.add_rank(r); });
+  const amc::Summary m = acc.finish();
+  if (m.rows != s.samples)
+    throw InputError(csv + ": " + std::to_string(m.rows) + " rows, the study has " + std::to_string(s.samples));
+  files::write_atomic((fs::path(dir) / "montecarlo.json").string(), summary_json(s, d, m).dump(2) + "\n");
+
+  report::MonteCarloInfo info;
+  info.name = s.name;
+  info.title = s.title;
+  info.config = s.config;
+  info.config_hash = s.config_hash;
+  info.version = RECOIL_VERSION;
+  info.command = command;
+  info.shots = s.shots;
+  info.limits = s.limits;
+  const report::ReportModel model = report::build_montecarlo_report(d, m, info);
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "plots", ec);
+  if (ec) throw OutputError("cannot create '" + (fs::path(dir) / "plots").string() + "': " + ec.message());
+  report::write_figure_pngs(model, dir);
+  files::write_atomic((fs::path(dir) / "index.html").string(), report::render_html(model, RECOIL_VERSION));
+  report::write_pdf(model, dir, (fs::path(dir) / "report.pdf").string());
+  return m;
+}
+
+}  // namespace recoil::app::mc

@@ -1,0 +1,56 @@
+// The files of `recoil montecarlo` and `recoil merge` (docs/montecarlo.md): samples.csv (one row
+// per sample: index, inputs SI, metrics SI, status, reason), shard.json (a shard's design and
+// index range), montecarlo.json (the statistics) and the report. Every number is written in its
+// shortest round-trip form, so a row read back is the row that was computed, bit for bit, and
+// the statistics made from a merged samples.csv equal those of a single run.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/montecarlo.h"
+#include "config/config.h"
+
+namespace recoil::app::mc {
+
+using Json = nlohmann::ordered_json;
+
+/// Everything needed to make the statistics and the report from samples.csv: the design as
+/// given (texts, so that a shard's design can be compared and parsed again), the limits and the
+/// configuration's identity. Written into shard.json; montecarlo.json repeats it.
+struct Study {
+  std::uint64_t samples = 0, seed = 1;
+  std::string sampler = "random";
+  std::vector<std::string> dists;         ///< "spring.k=normal(1000 N/m, 40 N/m)"
+  std::vector<std::string> correlations;  ///< "breech.P_max,breech.t_m=0.6"
+  std::vector<config::Limit> limits;
+  std::string name, title, config, config_hash;
+  int shots = 1;
+};
+
+Json study_json(const Study& s);
+/// Throws InputError naming `where` for a malformed object.
+Study study_from_json(const Json& j, const std::string& where);
+analysis::mc::Design design_of(const Study& s);
+
+/// The first line of samples.csv (no newline).
+std::string csv_header(const analysis::mc::Design& d);
+/// One row with its newline.
+std::string csv_row(const analysis::mc::Row& r);
+
+/// Streams samples.csv at `path`: checks the header against the design and calls `row` for
+/// every row. Throws InputError naming file and line for anything malformed.
+void read_samples(const std::string& path, const analysis::mc::Design& d,
+                  const std::function<void(const analysis::mc::Row&)>& row);
+
+/// montecarlo.json: the study, counts, per input and metric statistics, limits, rank correlations.
+Json summary_json(const Study& s, const analysis::mc::Design& d, const analysis::mc::Summary& m);
+
+/// From a finished samples.csv in `dir` (a staging directory): the two statistics passes, then
+/// montecarlo.json, index.html, report.pdf and plots/ beside it. Returns the summary.
+analysis::mc::Summary write_results(const Study& s, const std::string& dir, const std::string& command);
+
+}  // namespace recoil::app::mc

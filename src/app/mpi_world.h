@@ -1,0 +1,36 @@
+// The MPI world of one `recoil montecarlo` run (Open MPI; optional at build time). MPI is
+// started only when the process was launched by mpirun (its environment says so), so a plain
+// run never touches it; a build without MPI always sees one rank.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace recoil::app {
+
+class MpiWorld {
+ public:
+  /// Initialises MPI when launched by mpirun and built with MPI; else one rank.
+  MpiWorld();
+  ~MpiWorld();  ///< finalises MPI if it was initialised
+  MpiWorld(const MpiWorld&) = delete;
+  MpiWorld& operator=(const MpiWorld&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool active() const { return active_; }
+  /// True if this build has MPI.
+  static bool available();
+
+  /// Every rank passes its text; rank 0 gets all of them in rank order (others get {}).
+  std::vector<std::string> gather(const std::string& mine) const;
+  /// Rank 0 tells every rank whether to go on (false: stop, e.g. rank 0 could not write).
+  bool broadcast_ok(bool ok) const;
+  /// Ends every rank with `code` (after rank 0 reported an error that the others cannot see).
+  [[noreturn]] void abort(int code) const;
+
+ private:
+  int rank_ = 0, size_ = 1;
+  bool active_ = false;
+};
+
+}  // namespace recoil::app

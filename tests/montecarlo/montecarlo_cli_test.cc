@@ -1,0 +1,139 @@
+// recoil montecarlo and recoil merge through the command line: the files, byte-identical
+// results across -j 1, -j 2, shards + merge and mpirun -np 2, and input errors.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/app/cli_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cli::slurp;
+
+const std::string kDesign =
+    "--samples 240 --seed 7 --sampler lhs --dist 'hand.k_hphi=normal(20 N m/rad, 3 N m/rad)' "
+    "--dist 'breech.P_max=normal(8.6 kN, 0.3 kN)' --dist 'breech.t_m=lognormal(0.11 ms, 1.08)' "
+    "--dist 'spring.k=triangular(900 N/m, 1000 N/m, 1150 N/m)' --corr breech.P_max,breech.t_m=0.5 "
+    "--set limits.phi_max=6.5deg --set limits.F_h_max=480 -q";
+
+cli::Output recoil(const cli::TempDir& t, const std::string& args) { return cli::run(args, t.path); }
+
+void expect_same_files(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"samples.csv", "montecarlo.json"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << a / f;
+    ASSERT_TRUE(fs::exists(b / f)) << b / f;
+    EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between " << a << " and " << b;
+  }
+}
+
+TEST(MonteCarloCli, WritesSamplesStatisticsAndTheReport) {
+  cli::TempDir t;
+  const auto r = recoil(t, "montecarlo " + kDesign + " -j 2 -o one");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f :
+       {"samples.csv", "montecarlo.json", "run.json", "index.html", "report.pdf", "plots/mc_histograms.png",
+        "plots/mc_cdfs.png", "plots/mc_rank_correlation.png", "plots/mc_scatter.png"})
+    EXPECT_TRUE(fs::exists(t.path / "one" / f)) << f;
+  const auto j = nlohmann::json::parse(slurp(t.path / "one/montecarlo.json"));
+  EXPECT_EQ(j["counts"]["samples"], 240);
+  const auto& p95 = j["metrics"]["phi_max"]["percentiles"]["P95"];
+  EXPECT_LE(p95["ci95"][0].get<double>(), p95["value"].get<double>());
+  EXPECT_GE(p95["ci95"][1].get<double>(), p95["value"].get<double>());
+  EXPECT_EQ(j["limits"].size(), 2u);
+  const double p = j["limits"][0]["p"], lo = j["limits"][0]["wilson95"][0], hi = j["limits"][0]["wilson95"][1];
+  EXPECT_LE(lo, p);
+  EXPECT_GE(hi, p);
+  // the peak breech force drives the climb more than the hand's angular stiffness's sign would say: positive
+  EXPECT_GT(j["rank_correlation"]["phi_max"]["breech.P_max"].get<double>(), 0.3);
+  // sampled inputs stay inside their rules and the header lists inputs then metrics
+  const std::string csv = slurp(t.path / "one/samples.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "index,hand.k_hphi,breech.P_max,breech.t_m,spring.k,phi_max,t_phi_max,x_r_max,s_peak,v_backstop,"
+            "t_battery,F_h_max,F_v_max,M_h_max,x_r_exit,phi_exit,drift,status,reason");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 241);
+}
+
+TEST(MonteCarloCli, GivesByteIdenticalFilesForOneThreadTwoThreadsAndShardsMerged) {
+  cli::TempDir t;
+  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " -j 1 -o j1").code, 0);
+  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " -j 2 -o j2").code, 0);
+  // three shards of 240 (80 each), merged in another order than written
+  for (int i = 1; i <= 3; ++i) {
+    const auto r =
+        recoil(t, "montecarlo " + kDesign + " -j 1 --shard " + std::to_string(i) + "/3 -o s" + std::to_string(i));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(t.path / ("s" + std::to_string(i)) / "shard.json"));
+    EXPECT_FALSE(fs::exists(t.path / ("s" + std::to_string(i)) / "montecarlo.json"));
+  }
+  const auto m = recoil(t, "merge s3 s1 s2 -o merged -q");
+  ASSERT_EQ(m.code, 0) << m.err;
+  expect_same_files(t.path / "j1", t.path / "j2");
+  expect_same_files(t.path / "j1", t.path / "merged");
+}
+
+#ifdef RECOIL_MPIEXEC
+TEST(MonteCarloCli, GivesByteIdenticalFilesUnderMpirunWithTwoRanks) {
+  cli::TempDir t;
+  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " -j 1 -o j1").code, 0);
+  const std::string cmd = "cd '" + t.path.string() +
+                          "' && " RECOIL_MPIEXEC " -np 2 --oversubscribe --allow-run-as-root " RECOIL_BINARY
+                          " montecarlo " +
+                          kDesign + " -j 1 -o mpi > mpi.out 2> mpi.err";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_EQ(rc, 0) << slurp(t.path / "mpi.err");
+  const auto run = nlohmann::json::parse(slurp(t.path / "mpi/run.json"));
+  EXPECT_EQ(run["mpi_ranks"], 2);
+  expect_same_files(t.path / "j1", t.path / "mpi");
+}
+#endif
+
+TEST(MonteCarloCli, MergeRefusesShardsOfAnotherStudyOrAMissingShard) {
+  cli::TempDir t;
+  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " --shard 1/2 -o a1").code, 0);
+  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " --seed 8 --shard 2/2 -o b2").code, 0);
+  auto r = recoil(t, "merge a1 b2 -o m");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("another study"), std::string::npos) << r.err;
+  r = recoil(t, "merge a1 -o m");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("missing shard(s) 2"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t.path / "m"));
+}
+
+TEST(MonteCarloCli, BadDistributionsAndShardsAreInputErrors) {
+  cli::TempDir t;
+  auto r = recoil(t, "montecarlo --samples 10 --dist 'spring.kk=normal(1000, 40)'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("did you mean 'spring.k'"), std::string::npos) << r.err;
+  r = recoil(t, "montecarlo --samples 10 --dist 'spring.k=normal(1000 mm, 40 N/m)'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("mean"), std::string::npos) << r.err;
+  r = recoil(t, "montecarlo --samples 10 --dist 'spring.k=normal(1000, 40)' --shard 3/2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--shard 3/2"), std::string::npos) << r.err;
+  r = recoil(t, "montecarlo --samples 10");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no distribution"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t.path / "montecarlo"));
+}
+
+TEST(MonteCarloCli, ReadsTheDesignFromTheMonteCarloSectionWithFileAndLineInErrors) {
+  cli::TempDir t;
+  t.write(
+      "study.toml",
+      "[montecarlo]\nsamples = 30\nsampler = \"sobol\"\n"
+      "dist = \"\"\"\nspring.k = normal(1000 N/m, 40 N/m)  # spring lot\nbreech.P_max = uniform(8 kN, 9 kN)\n\"\"\"\n");
+  auto r = recoil(t, "montecarlo study.toml -q -o out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(t.path / "out/montecarlo.json"));
+  EXPECT_EQ(j["study"]["sampler"], "sobol");
+  EXPECT_EQ(j["inputs"].size(), 2u);
+  EXPECT_EQ(j["counts"]["samples"], 30);
+  t.write("bad.toml", "[montecarlo]\ndist = \"spring.k = normal(1000 N/m, 0 N/m)\"\n");
+  r = recoil(t, "montecarlo bad.toml -q -o out2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad.toml:2: montecarlo.dist:"), std::string::npos) << r.err;
+}
+
+}  // namespace

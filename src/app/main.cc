@@ -78,6 +78,8 @@ int main(int argc, char** argv) {
       app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
       app::register_compare(cli, command),
   };
+  commands.push_back(app::register_montecarlo(cli, command));
+  commands.push_back(app::register_merge(cli, command));
 
   refuse_meaningless_values(cli);
 

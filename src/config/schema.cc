@@ -30,6 +30,8 @@ auto& part(C& c) {
     return c.report;
   else if constexpr (std::is_same_v<Part, RunLimits>)
     return c.run_limits;
+  else if constexpr (std::is_same_v<Part, MonteCarloSettings>)
+    return c.montecarlo;
   else
     return c;
 }
@@ -309,6 +311,24 @@ std::vector<Key> make_schema() {
                      &ReportSettings::magnify));
   keys.push_back(row("report", "dt_out", Dim::Time, positive(), "output step of the time series",
                      "INTERFACE.md default output step", &ReportSettings::dt_out));
+  // [montecarlo]: the design of recoil montecarlo (docs/montecarlo.md).
+  keys.push_back(row("montecarlo", "samples", Dim::None, integer(1, 1e12), "number of Monte Carlo samples", kStudy,
+                     &MonteCarloSettings::samples));
+  keys.push_back(row("montecarlo", "seed", Dim::None, integer(0, 9007199254740992.0),
+                     "seed: sample i's random numbers depend only on (seed, i)", kStudy, &MonteCarloSettings::seed));
+  {
+    Key k = text("montecarlo", "sampler", "sampler: \"random\", \"lhs\" (Latin hypercube) or \"sobol\"", kStudy,
+                 &MonteCarloSettings::sampler);
+    k.kind = Kind::Choice;
+    k.choices = {"random", "lhs", "sobol"};
+    keys.push_back(k);
+  }
+  keys.push_back(text("montecarlo", "dist",
+                      "distributions, one KEY=DIST per line or ';': normal(mean, sd), lognormal(median, gsd), "
+                      "uniform(lo, hi), triangular(lo, mode, hi); units allowed",
+                      kStudy, &MonteCarloSettings::dist));
+  keys.push_back(text("montecarlo", "correlation", "correlations of normal scores, one KEY1,KEY2=RHO per line or ';'",
+                      kStudy, &MonteCarloSettings::correlation));
   for (const auto& e : model::effect_specs())
     for (const auto& p : e.params) keys.push_back(effect_param(e, p));
   return keys;

@@ -36,11 +36,17 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 enable_testing()
 include(GoogleTest)
 
+# The Python module (python/) links the same static libraries into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 # The pipeline, in data-flow order; one library per folder.
 foreach(dir src/common src/config src/model src/sim src/results
             render/image render/plot render/scene render/gl
-            src/analysis src/report src/app tests bench)
+            src/analysis src/report src/app python tests bench)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# cmake --install build --prefix P: the program, man pages, completion, examples, docs.
+include(cmake/install.cmake)

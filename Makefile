@@ -5,7 +5,8 @@ PACKAGES := build-essential cmake pkg-config \
   libosmesa6-dev libcairo2-dev libpango1.0-dev libpng-dev libeigen3-dev libboost-dev \
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libtbb-dev \
   libkainjow-mustache-dev libgtest-dev libgmock-dev libbenchmark-dev \
-  fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy
+  fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy \
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-jsonschema python3-matplotlib man-db
 JOBS ?= $(shell nproc)
 
 .PHONY: all deps configure build test report bench clean format-check

@@ -143,7 +143,8 @@ Command register_calibrate(CLI::App& cli, const std::string& command_line) {
   auto* sub =
       cli.add_subcommand("calibrate", "fit model parameters to measurement files (output error, Levenberg-Marquardt)");
   sub->add_option("config", a->config, "configuration TOML (the start point and everything not fitted)")->required();
-  sub->add_option("--data", a->data, "measurement file (CSV, see INTERFACE.md); repeat to fit several jointly")
+  sub->add_option("--data", a->data,
+                  "measurement file (CSV; format: docs/measurement-files.md); repeat to fit several jointly")
       ->required();
   sub->add_option("--fit", a->fit,
                   "keys to fit, comma-separated (default: k_c1,b_c1,b_c2,k_hx,k_hy,k_hphi,b_hx,b_hy,b_hphi)");

@@ -110,7 +110,8 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line) {
       ".\nExit codes: 0 ok, 2 bad input, 3 simulation failure, 4 output failure.");
   sub->add_option("config", a->config, "configuration TOML of the nominal model (the calibration's start point)")
       ->required();
-  sub->add_option("--data", a->data, "measurement file to fit (CSV, see INTERFACE.md); repeat to fit several jointly")
+  sub->add_option("--data", a->data,
+                  "measurement file to fit (CSV; format: docs/measurement-files.md); repeat to fit several jointly")
       ->required();
   sub->add_option("--holdout", a->holdout,
                   "measurement file to score on, never fitted (e.g. another load or spring); repeatable");

@@ -23,5 +23,7 @@ Command register_sweep(CLI::App& cli, const std::string& command_line);
 Command register_report(CLI::App& cli, const std::string& command_line);
 Command register_synth(CLI::App& cli, const std::string& command_line);
 Command register_diagnose(CLI::App& cli, const std::string& command_line);
+Command register_doc(CLI::App& cli, const std::string& command_line);
+Command register_schema(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

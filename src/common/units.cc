@@ -111,6 +111,13 @@ std::string_view si_symbol(Dim d) {
   return "?";
 }
 
+std::vector<std::string_view> input_units(Dim d) {
+  std::vector<std::string_view> out;
+  for (const auto& u : kInputUnits)
+    if (u.dim == d) out.push_back(u.symbol);
+  return out;
+}
+
 std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
   text = text::trim(text);
   double value = 0.0;

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace recoil::units {
 
@@ -34,6 +35,10 @@ enum class Dim {
 
 /// SI unit symbol of a dimension, e.g. "N/m".
 std::string_view si_symbol(Dim d);
+
+/// The unit symbols an input string of dimension `d` may carry, SI first (for the schema
+/// and the configuration reference).
+std::vector<std::string_view> input_units(Dim d);
 
 /// A parsed input quantity.
 struct Parsed {

@@ -133,7 +133,7 @@ Key breech_model() {
   k.kind = Kind::Choice;
   k.choices = {"pulse", "table"};
   k.meaning = "breech force model: \"pulse\" (P_max, t_m, t_e, kappa_Q) or \"table\" (file)";
-  k.default_origin = "the paper's pulse (MODEL.md)";
+  k.default_origin = "the paper's pulse (docs/model.md)";
   k.set = [](Config& c, const Value& v) {
     c.params.breech_model = std::get<std::string>(v) == "table" ? model::BreechModel::Table : model::BreechModel::Pulse;
   };
@@ -281,7 +281,7 @@ std::vector<Key> make_schema() {
                      "magnification of the receiver motion in frames (1 = real scale)", kStudy,
                      &ReportSettings::magnify));
   keys.push_back(row("report", "dt_out", Dim::Time, positive(), "output step of the time series",
-                     "INTERFACE.md default output step", &ReportSettings::dt_out));
+                     "the default output step of recoil simulate", &ReportSettings::dt_out));
   for (const auto& e : model::effect_specs())
     for (const auto& p : e.params) keys.push_back(effect_param(e, p));
   return keys;

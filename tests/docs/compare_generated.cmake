@@ -1,0 +1,15 @@
+# Fails when the checked-in page PAGE differs from `RECOIL doc WHAT`, and says how to regenerate it.
+execute_process(COMMAND ${RECOIL} doc ${WHAT} OUTPUT_VARIABLE printed RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "`recoil doc ${WHAT}` failed (exit ${rc}): ${err}")
+endif()
+if(NOT EXISTS ${PAGE})
+  message(FATAL_ERROR "${PAGE} is missing; generate it: build/recoil doc ${WHAT} > ${PAGE}")
+endif()
+file(READ ${PAGE} checked_in)
+if(NOT printed STREQUAL checked_in)
+  get_filename_component(name ${PAGE} NAME)
+  file(WRITE ${OUT}/${name} "${printed}")
+  message(FATAL_ERROR "${PAGE} differs from what `recoil doc ${WHAT}` prints (see: diff -u ${PAGE} ${OUT}/${name}).\n"
+                      "Regenerate it: build/recoil doc ${WHAT} > docs/${name}")
+endif()

@@ -1,0 +1,9 @@
+# The Python module against the CLI on the same inputs (pytest), and the example script.
+if(NOT TARGET recoil_python)
+  return()
+endif()
+add_test(NAME python_module_agrees_with_the_cli
+         COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python_module_agrees_with_the_cli PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${RECOIL_PYTHON_DIR};RECOIL=$<TARGET_FILE:recoil>;RECOIL_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg"
+  TIMEOUT 600)

@@ -1,0 +1,33 @@
+import os
+import subprocess
+
+import pytest
+
+RECOIL = os.environ.get("RECOIL", "build/recoil")
+SOURCE = os.environ.get("RECOIL_SOURCE", os.getcwd())
+
+
+def cli(*args, check=True, **kw):
+    """Runs the recoil binary; returns the CompletedProcess (text)."""
+    p = subprocess.run([RECOIL, *map(str, args)], capture_output=True, text=True, **kw)
+    if check and p.returncode != 0:
+        raise AssertionError(f"recoil {' '.join(map(str, args))} exited {p.returncode}: {p.stderr}")
+    return p
+
+
+@pytest.fixture(scope="session")
+def source():
+    return SOURCE
+
+
+@pytest.fixture(scope="session")
+def measured(tmp_path_factory):
+    """Two synthetic measurement files (the CLI's synth, a spring preload the nominal model lacks)."""
+    d = tmp_path_factory.mktemp("data")
+    files = []
+    for i, k in enumerate(["1000", "1400"]):
+        f = d / f"shot{i}.csv"
+        cli("synth", "--set", f"spring.k={k}", "--effect", "spring_preload:dF_0=15", "--rate", "5000",
+            "--duration", "0.3", "--seed", str(i + 1), "-o", f)
+        files.append(f)
+    return files

@@ -121,6 +121,7 @@ int run(const std::vector<std::string>& words) {
   const std::vector<app::Command> commands{
       app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
       app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
+      app::register_doc(cli, command),      app::register_schema(cli, command),
   };
   std::vector<std::string> reversed(words.rbegin(), words.rend());
   try {

@@ -15,7 +15,7 @@ cd "$work"  # nowhere near the source or build tree
 grep -q simulate help.txt || fail "recoil --help does not list simulate"
 
 # The man pages: one for the program, one per command listed by --help.
-for cmd in $(sed -n '/^SUBCOMMANDS:/,$p' help.txt | awk 'NR > 1 && NF {print $1}'); do
+for cmd in $(sed -n '/^Subcommands:/,$p' help.txt | awk 'NR > 1 && NF {print $1}'); do
   page="$prefix/share/man/man1/recoil-$cmd.1"
   [[ -f $page ]] || fail "no man page for '$cmd' ($page)"
   MANWIDTH=100 man -l "$page" 2>/dev/null | grep -q "recoil $cmd" || fail "man -l $page does not render"

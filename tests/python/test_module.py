@@ -191,6 +191,7 @@ def test_the_spring_sweep_example_runs_and_plots(tmp_path, source):
     # The printed table agrees with the CLI at the same spring rate.
     first = [line for line in p.stdout.splitlines() if line.strip() and line.split()[0][0].isdigit()][0].split()
     k = float(first[0])
-    s = json.loads(cli("simulate", "--set", f"spring.k={k}", "--shots", "1", "--summary", "/dev/stdout",
-                       "-o", "/dev/null").stdout)
+    cli("simulate", "--set", f"spring.k={k}", "--shots", "1", "--summary", tmp_path / "s.json", "-o",
+        tmp_path / "s.csv")
+    s = json.loads((tmp_path / "s.json").read_text())
     assert float(first[1]) == pytest.approx(np.degrees(s["metrics"]["phi_max"]), abs=1e-3)

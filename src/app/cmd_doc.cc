@@ -263,7 +263,8 @@ Json key_schema(const Key& k, const std::optional<config::Value>& dflt) {
   std::string unit = k.kind == Kind::Number || k.kind == Kind::Integer || k.kind == Kind::NumberList
                          ? " (" + unit_of(k.dim) + ")"
                          : "";
-  j["description"] = k.meaning + unit + "; " + rule_text(k) + ". Default: " + k.default_origin + ".";
+  j["description"] = k.meaning + unit + "; " + rule_text(k) + ". Default" + (dflt ? " " + value_text(*dflt) : "") +
+                     " (" + k.default_origin + ").";
   switch (k.kind) {
     case Kind::Text:
     case Kind::Path:
@@ -286,7 +287,7 @@ Json key_schema(const Key& k, const std::optional<config::Value>& dflt) {
   if (k.kind != Kind::Text && k.kind != Kind::Choice && k.kind != Kind::Path) j["x-unit"] = unit_of(k.dim);
   if (dflt) {
     if (const auto* d = std::get_if<double>(&*dflt))
-      j["default"] = *d;
+      j["default"] = k.kind == Kind::Integer ? Json(static_cast<long>(*d)) : Json(*d);
     else if (const auto* s = std::get_if<std::string>(&*dflt))
       j["default"] = *s;
     else

@@ -263,8 +263,8 @@ Json key_schema(const Key& k, const std::optional<config::Value>& dflt) {
   std::string unit = k.kind == Kind::Number || k.kind == Kind::Integer || k.kind == Kind::NumberList
                          ? " (" + unit_of(k.dim) + ")"
                          : "";
-  j["description"] = k.meaning + unit + "; " + rule_text(k) + ". Default" + (dflt ? " " + value_text(*dflt) : "") +
-                     " (" + k.default_origin + ").";
+  j["description"] = k.meaning + unit + "; " + rule_text(k) + ". Default" +
+                     (dflt ? " " + value_text(*dflt) + " (" + k.default_origin + ")" : ": " + k.default_origin) + ".";
   switch (k.kind) {
     case Kind::Text:
     case Kind::Path:

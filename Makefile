@@ -6,7 +6,8 @@ PACKAGES := build-essential cmake pkg-config \
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libtbb-dev \
   libkainjow-mustache-dev libgtest-dev libgmock-dev libbenchmark-dev \
   fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy \
-  libopenmpi-dev openmpi-bin
+  libopenmpi-dev openmpi-bin \
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-jsonschema python3-matplotlib man-db
 JOBS ?= $(shell nproc)
 # Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
 REPORT_FLAGS ?=

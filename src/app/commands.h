@@ -26,5 +26,7 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line);
 Command register_compare(CLI::App& cli, const std::string& command_line);
 Command register_montecarlo(CLI::App& cli, const std::string& command_line);
 Command register_merge(CLI::App& cli, const std::string& command_line);
+Command register_doc(CLI::App& cli, const std::string& command_line);
+Command register_schema(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

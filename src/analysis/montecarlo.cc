@@ -419,6 +419,7 @@ Design make_design(std::vector<Input> inputs, std::vector<Correlation> correlati
     const auto r = philox4x32({0xFFFFFFFFu, 0xFFFFFFFFu, static_cast<std::uint32_t>(i), 1u},
                               {static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)});
     d.sobol_shift.push_back(r[0]);
+    if (sampler == Sampler::Sobol) d.sobol_v.push_back(sobol_directions(i));
   }
   return d;
 }
@@ -436,7 +437,7 @@ std::vector<double> unit_point(const Design& d, std::uint64_t index) {
         u[j] = (static_cast<double>(permute(index, d.samples, d.seed, j)) + jitter) / static_cast<double>(d.samples);
         break;
       case Sampler::Sobol: {
-        const auto v = sobol_directions(j);
+        const auto& v = d.sobol_v[j];
         std::uint32_t x = 0;
         for (int b = 0; b < 32; ++b)
           if ((index >> b) & 1u) x ^= v[b];
@@ -477,6 +478,12 @@ const std::vector<std::string>& metric_names() {
     return v;
   }();
   return names;
+}
+
+const std::vector<std::string>& main_metrics() {
+  static const std::vector<std::string> m{"phi_max", "F_h_max", "x_r_max",   "s_peak",
+                                          "M_h_max", "F_v_max", "t_battery", "v_backstop"};
+  return m;
 }
 
 units::Dim metric_dim(const std::string& name) {
@@ -887,7 +894,9 @@ Summary Accumulator::finish() const {
       const long double rho =
           static_cast<long double>(cov) / std::sqrt(static_cast<long double>(vx) * static_cast<long double>(vy));
       s.rank[j][q] = static_cast<double>(rho);
-      pairs.push_back({j, q, static_cast<double>(rho)});
+      const auto& main = main_metrics();
+      if (std::find(main.begin(), main.end(), names[q]) != main.end())
+        pairs.push_back({j, q, static_cast<double>(rho)});
     }
   std::stable_sort(pairs.begin(), pairs.end(),
                    [](const Pair& a, const Pair& b) { return std::abs(a.rho) > std::abs(b.rho); });

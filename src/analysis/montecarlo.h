@@ -103,7 +103,8 @@ struct Design {
   std::uint64_t seed = 1;
   std::uint64_t samples = 1000;
   std::vector<double> cholesky;  ///< lower factor of the normal-score correlation matrix, row-major; empty if none
-  std::vector<std::uint32_t> sobol_shift;  ///< per input, the random digital shift of the Sobol sampler
+  std::vector<std::uint32_t> sobol_shift;              ///< per input, the random digital shift of the Sobol sampler
+  std::vector<std::array<std::uint32_t, 32>> sobol_v;  ///< per input, its direction numbers (sobol only)
 };
 
 /// Checks and completes a design (keys distinct, correlations between given inputs, a
@@ -134,6 +135,8 @@ struct Row {
 
 /// The metrics of a sample, in order: results::metric_table() then "drift".
 const std::vector<std::string>& metric_names();
+/// The metrics a design review reads first (report answer, plots, the scatter's candidates).
+const std::vector<std::string>& main_metrics();
 units::Dim metric_dim(const std::string& name);
 
 /// Runs sample `index` on `scratch` (a copy of the base configuration; the design's keys are

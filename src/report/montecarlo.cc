@@ -301,11 +301,7 @@ Section method_section(const amc::Design& d) {
 
 }  // namespace
 
-const std::vector<std::string>& montecarlo_main_metrics() {
-  static const std::vector<std::string> m{"phi_max", "F_h_max", "x_r_max",   "s_peak",
-                                          "M_h_max", "F_v_max", "t_battery", "v_backstop"};
-  return m;
-}
+const std::vector<std::string>& montecarlo_main_metrics() { return amc::main_metrics(); }
 
 ReportModel build_montecarlo_report(const amc::Design& d, const amc::Summary& s, const MonteCarloInfo& info) {
   ReportModel m;

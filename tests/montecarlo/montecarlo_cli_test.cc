@@ -91,7 +91,9 @@ TEST(MonteCarloCli, GivesByteIdenticalFilesUnderMpirunWithTwoRanks) {
 TEST(MonteCarloCli, MergeRefusesShardsOfAnotherStudyOrAMissingShard) {
   cli::TempDir t;
   ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " --shard 1/2 -o a1").code, 0);
-  ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " --seed 8 --shard 2/2 -o b2").code, 0);
+  std::string other = kDesign;
+  other.replace(other.find("--seed 7"), 8, "--seed 8");
+  ASSERT_EQ(recoil(t, "montecarlo " + other + " --shard 2/2 -o b2").code, 0);
   auto r = recoil(t, "merge a1 b2 -o m");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("another study"), std::string::npos) << r.err;

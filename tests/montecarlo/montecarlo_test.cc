@@ -141,11 +141,12 @@ TEST(MonteCarloSampler, SobolStratifiesEachOfItsTwentyOneDimensions) {
                         "breech.P_max", "breech.kappa_Q", "breech.t_e"};
   for (const char* k : keys) in.push_back(parse_input(std::string(k) + "=uniform(0.1, 0.2)"));
   const Design d = make_design(in, {}, Sampler::Sobol, 3, 4096);
-  for (size_t j = 0; j < in.size(); ++j) {
-    std::set<int> bins;
-    for (std::uint64_t i = 0; i < 4096; ++i) bins.insert(static_cast<int>(unit_point(d, i)[j] * 4096));
-    EXPECT_EQ(bins.size(), 4096u) << keys[j];
+  std::vector<std::set<int>> bins(in.size());
+  for (std::uint64_t i = 0; i < 4096; ++i) {
+    const auto u = unit_point(d, i);
+    for (size_t j = 0; j < in.size(); ++j) bins[j].insert(static_cast<int>(u[j] * 4096));
   }
+  for (size_t j = 0; j < in.size(); ++j) EXPECT_EQ(bins[j].size(), 4096u) << keys[j];
   in.push_back(parse_input("breech.t_m=uniform(0.1 ms, 0.2 ms)"));
   EXPECT_THROW(make_design(in, {}, Sampler::Sobol, 3, 10), InputError);
 }
@@ -190,8 +191,7 @@ TEST(MonteCarloDistributions, BadDistributionsAreInputErrorsNamingTheProblem) {
     return std::string("no error");
   };
   EXPECT_NE(message("spring.kk=normal(1, 2)").find("did you mean 'spring.k'"), std::string::npos);
-  EXPECT_NE(message("spring.k=normal(1000 mm, 40)").find("sd"), std::string::npos)
-      << message("spring.k=normal(1000 mm, 40)");
+  EXPECT_NE(message("spring.k=normal(1000 mm, 40)").find("mean"), std::string::npos);  // mm is not N/m
   EXPECT_NE(message("spring.k=normal(1000, -4)").find("sd must be > 0"), std::string::npos);
   EXPECT_NE(message("spring.k=gauss(1000, 4)").find("unknown distribution"), std::string::npos);
   EXPECT_NE(message("spring.k=normal(1000)").find("takes 2 values"), std::string::npos);

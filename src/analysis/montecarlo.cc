@@ -630,10 +630,12 @@ void LogHistogram::freeze() const {
   if (frozen_) return;
   keys_.clear();
   below_.clear();
+  counts_.clear();
   std::uint64_t below = 0;
   for (const auto& [k, b] : bins_) {
     keys_.push_back(k);
     below_.push_back(below);
+    counts_.push_back(b.count);
     below += b.count;
   }
   frozen_ = true;
@@ -657,7 +659,7 @@ std::uint64_t LogHistogram::twice_midrank(double x) const {
   const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
   const size_t j = static_cast<size_t>(it - keys_.begin());
   if (it == keys_.end() || *it != key) return 2 * (j < below_.size() ? below_[j] : n_) + 1;
-  return 2 * below_[j] + bins_.at(key).count + 1;
+  return 2 * below_[j] + counts_[j] + 1;
 }
 
 double LogHistogram::ecdf(double x) const {
@@ -795,19 +797,21 @@ void Accumulator::add(const Row& r) {
 void Accumulator::add_rank(const Row& r) {
   if (!r.ok) return;
   const size_t nm = out_.size();
+  std::array<std::uint64_t, 64> ry{};  // metric ranks once per row (0: undefined)
+  for (size_t q = 0; q < nm && q < ry.size(); ++q)
+    if (const auto& v = r.metrics[q]; v && std::isfinite(*v)) ry[q] = out_[q].h.twice_midrank(*v);
   for (size_t j = 0; j < in_.size(); ++j) {
     const auto rx = static_cast<Int128>(in_[j].h.twice_midrank(r.inputs[j]));
     for (size_t q = 0; q < nm; ++q) {
-      const auto& v = r.metrics[q];
-      if (!v || !std::isfinite(*v)) continue;
-      const auto ry = static_cast<Int128>(out_[q].h.twice_midrank(*v));
+      if (ry[q] == 0) continue;
+      const auto y = static_cast<Int128>(ry[q]);
       RankSums& s = ranks_[j * nm + q];
       s.n++;
       s.sx += rx;
-      s.sy += ry;
+      s.sy += y;
       s.sxx += rx * rx;
-      s.syy += ry * ry;
-      s.sxy += rx * ry;
+      s.syy += y * y;
+      s.sxy += rx * y;
     }
   }
 }

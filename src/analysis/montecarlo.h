@@ -197,6 +197,7 @@ class LogHistogram {
   std::uint64_t n_ = 0;
   mutable std::vector<std::int64_t> keys_;
   mutable std::vector<std::uint64_t> below_;  // count of values in bins before each key
+  mutable std::vector<std::uint64_t> counts_;
   mutable bool frozen_ = false;
 };
 

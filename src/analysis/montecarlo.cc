@@ -419,6 +419,7 @@ Design make_design(std::vector<Input> inputs, std::vector<Correlation> correlati
     const auto r = philox4x32({0xFFFFFFFFu, 0xFFFFFFFFu, static_cast<std::uint32_t>(i), 1u},
                               {static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)});
     d.sobol_shift.push_back(r[0]);
+    if (sampler == Sampler::Sobol) d.sobol_v.push_back(sobol_directions(i));
   }
   return d;
 }
@@ -436,7 +437,7 @@ std::vector<double> unit_point(const Design& d, std::uint64_t index) {
         u[j] = (static_cast<double>(permute(index, d.samples, d.seed, j)) + jitter) / static_cast<double>(d.samples);
         break;
       case Sampler::Sobol: {
-        const auto v = sobol_directions(j);
+        const auto& v = d.sobol_v[j];
         std::uint32_t x = 0;
         for (int b = 0; b < 32; ++b)
           if ((index >> b) & 1u) x ^= v[b];
@@ -477,6 +478,12 @@ const std::vector<std::string>& metric_names() {
     return v;
   }();
   return names;
+}
+
+const std::vector<std::string>& main_metrics() {
+  static const std::vector<std::string> m{"phi_max", "F_h_max", "x_r_max",   "s_peak",
+                                          "M_h_max", "F_v_max", "t_battery", "v_backstop"};
+  return m;
 }
 
 units::Dim metric_dim(const std::string& name) {
@@ -623,10 +630,12 @@ void LogHistogram::freeze() const {
   if (frozen_) return;
   keys_.clear();
   below_.clear();
+  counts_.clear();
   std::uint64_t below = 0;
   for (const auto& [k, b] : bins_) {
     keys_.push_back(k);
     below_.push_back(below);
+    counts_.push_back(b.count);
     below += b.count;
   }
   frozen_ = true;
@@ -650,7 +659,7 @@ std::uint64_t LogHistogram::twice_midrank(double x) const {
   const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
   const size_t j = static_cast<size_t>(it - keys_.begin());
   if (it == keys_.end() || *it != key) return 2 * (j < below_.size() ? below_[j] : n_) + 1;
-  return 2 * below_[j] + bins_.at(key).count + 1;
+  return 2 * below_[j] + counts_[j] + 1;
 }
 
 double LogHistogram::ecdf(double x) const {
@@ -788,19 +797,21 @@ void Accumulator::add(const Row& r) {
 void Accumulator::add_rank(const Row& r) {
   if (!r.ok) return;
   const size_t nm = out_.size();
+  std::array<std::uint64_t, 64> ry{};  // metric ranks once per row (0: undefined)
+  for (size_t q = 0; q < nm && q < ry.size(); ++q)
+    if (const auto& v = r.metrics[q]; v && std::isfinite(*v)) ry[q] = out_[q].h.twice_midrank(*v);
   for (size_t j = 0; j < in_.size(); ++j) {
     const auto rx = static_cast<Int128>(in_[j].h.twice_midrank(r.inputs[j]));
     for (size_t q = 0; q < nm; ++q) {
-      const auto& v = r.metrics[q];
-      if (!v || !std::isfinite(*v)) continue;
-      const auto ry = static_cast<Int128>(out_[q].h.twice_midrank(*v));
+      if (ry[q] == 0) continue;
+      const auto y = static_cast<Int128>(ry[q]);
       RankSums& s = ranks_[j * nm + q];
       s.n++;
       s.sx += rx;
-      s.sy += ry;
+      s.sy += y;
       s.sxx += rx * rx;
-      s.syy += ry * ry;
-      s.sxy += rx * ry;
+      s.syy += y * y;
+      s.sxy += rx * y;
     }
   }
 }
@@ -887,7 +898,9 @@ Summary Accumulator::finish() const {
       const long double rho =
           static_cast<long double>(cov) / std::sqrt(static_cast<long double>(vx) * static_cast<long double>(vy));
       s.rank[j][q] = static_cast<double>(rho);
-      pairs.push_back({j, q, static_cast<double>(rho)});
+      const auto& main = main_metrics();
+      if (std::find(main.begin(), main.end(), names[q]) != main.end())
+        pairs.push_back({j, q, static_cast<double>(rho)});
     }
   std::stable_sort(pairs.begin(), pairs.end(),
                    [](const Pair& a, const Pair& b) { return std::abs(a.rho) > std::abs(b.rho); });

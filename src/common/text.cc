@@ -60,8 +60,13 @@ std::optional<std::string> nearest(std::string_view word, const std::vector<std:
   const int limit = std::max<int>(2, static_cast<int>(word.size()));
   std::optional<std::string> best;
   int best_d = limit + 1;
-  for (const auto& c : candidates)
+  for (const auto& c : candidates) {
+    // Each insertion or deletion costs 2, so the length difference bounds the distance from
+    // below: a 100,000-character word costs nothing against short candidates.
+    const long gap = std::labs(static_cast<long>(word.size()) - static_cast<long>(c.size()));
+    if (2 * gap >= best_d) continue;
     if (const int d = typo_distance(word, c); d < best_d) best_d = d, best = c;
+  }
   return best;
 }
 

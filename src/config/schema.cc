@@ -281,7 +281,7 @@ std::vector<Key> make_schema() {
                            &RunLimits::max_line_length));
   keys.push_back(run_limit("max_text_length", Dim::None, integer(1, 1e9), "characters of a text key (name, title)",
                            kRun, &RunLimits::max_text_length));
-  keys.push_back(run_limit("max_depth", Dim::None, integer(1, 10000),
+  keys.push_back(run_limit("max_depth", Dim::None, integer(1, 1000),
                            "nesting depth of a TOML document (raise it with --set: it is checked before parsing)", kRun,
                            &RunLimits::max_depth));
   const char* kStudy = "report design choice";

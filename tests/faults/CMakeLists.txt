@@ -12,3 +12,10 @@ target_link_libraries(determinism_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(determinism_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(determinism_test recoil)
 gtest_discover_tests(determinism_test PROPERTIES LABELS "faults" TIMEOUT 300)
+
+# Full disk and read-only output directory, on a tmpfs in a private mount namespace.
+add_executable(output_faults_test output_faults_test.cc)
+target_link_libraries(output_faults_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(output_faults_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+add_dependencies(output_faults_test recoil)
+gtest_discover_tests(output_faults_test PROPERTIES LABELS "faults" TIMEOUT 300)

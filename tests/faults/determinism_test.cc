@@ -58,24 +58,34 @@ void expect_same_trees(const fs::path& a, const fs::path& b) {
   }
 }
 
-TEST(Determinism, SimulateWritesTheSameCsvAndSummaryTwice) {
+// Two runs of the same command line in two directories (the command is part of the record).
+struct TwoRuns {
   TempDir d;
-  ASSERT_EQ(run("simulate --shots 2 --dt-out 1e-4 -o a.csv --summary a.json", d.path), 0);
-  ASSERT_EQ(run("simulate --shots 2 --dt-out 1e-4 -o b.csv --summary b.json", d.path), 0);
-  EXPECT_TRUE(slurp(d.path / "a.csv") == slurp(d.path / "b.csv"));
-  EXPECT_TRUE(slurp(d.path / "a.json") == slurp(d.path / "b.json"));
-  EXPECT_NE(slurp(d.path / "a.json").find("\"wall_time_s\": 0.0"), std::string::npos);
+  fs::path one = d.path / "one", two = d.path / "two";
+  TwoRuns() {
+    fs::create_directories(one);
+    fs::create_directories(two);
+  }
+};
+
+TEST(Determinism, SimulateWritesTheSameCsvAndSummaryTwice) {
+  TwoRuns r;
+  for (const auto& dir : {r.one, r.two})
+    ASSERT_EQ(run("simulate --shots 2 --dt-out 1e-4 -o ts.csv --summary summary.json", dir), 0);
+  expect_same_trees(r.one, r.two);
+  EXPECT_NE(slurp(r.one / "summary.json").find("\"wall_time_s\": 0.0"), std::string::npos);
 }
 
 TEST(Determinism, AReportIsByteIdenticalAcrossRunsIncludingPdfAndPngs) {
-  TempDir d;
-  std::ofstream(d.path / "small.toml") << "name = \"small\"\n[report]\nframes = 6\nwidth = 320\nheight = 180\n";
-  ASSERT_EQ(run("report small.toml -o one", d.path), 0) << slurp(d.path / "stderr.txt");
-  ASSERT_EQ(run("report small.toml -o two", d.path), 0) << slurp(d.path / "stderr.txt");
-  const fs::path a = d.path / "one" / "small", b = d.path / "two" / "small";
+  TwoRuns r;
+  std::ofstream(r.d.path / "small.toml") << "name = \"small\"\n[report]\nframes = 6\nwidth = 320\nheight = 180\n";
+  for (const auto& dir : {r.one, r.two})
+    ASSERT_EQ(run("report ../small.toml -o out", dir), 0) << slurp(dir / "stderr.txt");
+  const fs::path a = r.one / "out" / "small";
   ASSERT_TRUE(fs::exists(a / "report.pdf"));
   ASSERT_TRUE(fs::exists(a / "summary.json"));
-  expect_same_trees(a, b);
+  ASSERT_TRUE(fs::exists(a / "frames"));
+  expect_same_trees(a, r.two / "out" / "small");
   // The PDF is dated from SOURCE_DATE_EPOCH (2023-11-14 UTC), not from the clock.
   EXPECT_NE(slurp(a / "report.pdf").find("/CreationDate (D:20231114"), std::string::npos);
 }
@@ -90,15 +100,25 @@ TEST(Determinism, WithoutSourceDateEpochThePdfCarriesOnlyTheRunsDate) {
   EXPECT_EQ(pdf.substr(at + 17 + 8, 6), "000000") << pdf.substr(at, 40);  // midnight: the date, no time
 }
 
+// Byte-identical apart from the command line that sensitivity.json records (it holds the -j).
 TEST(Determinism, ASweepIsByteIdenticalAcrossThreadCounts) {
-  TempDir d;
-  std::ofstream(d.path / "c.toml") << "";
-  ASSERT_EQ(run("sweep c.toml --vary spring.k=800,1000,1200 --vary pistol.m_s=0.24,0.26 -j 1 -o j1", d.path), 0)
-      << slurp(d.path / "stderr.txt");
-  ASSERT_EQ(run("sweep c.toml --vary spring.k=800,1000,1200 --vary pistol.m_s=0.24,0.26 -j 2 -o j2", d.path), 0)
-      << slurp(d.path / "stderr.txt");
-  ASSERT_TRUE(fs::exists(d.path / "j1" / "sweep.csv"));
-  expect_same_trees(d.path / "j1", d.path / "j2");
+  TwoRuns r;
+  std::ofstream(r.d.path / "c.toml") << "";
+  const std::string sweep = "sweep ../c.toml --vary spring.k=800,1000,1200 --vary pistol.m_s=0.24,0.26 -o out -j ";
+  ASSERT_EQ(run(sweep + "1", r.one), 0) << slurp(r.one / "stderr.txt");
+  ASSERT_EQ(run(sweep + "2", r.two), 0) << slurp(r.two / "stderr.txt");
+  const fs::path a = r.one / "out", b = r.two / "out";
+  for (const char* f : {"sweep.csv", "overlay.png", "overlay.pdf", "tornado.png"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << f;
+    EXPECT_TRUE(slurp(a / f) == slurp(b / f)) << f << " differs between -j 1 and -j 2";
+  }
+  auto without_command = [](std::string s) {
+    const size_t at = s.find("\"command\":");
+    if (at != std::string::npos) s.erase(at, s.find('\n', at) - at);
+    return s;
+  };
+  EXPECT_TRUE(without_command(slurp(a / "sensitivity.json")) == without_command(slurp(b / "sensitivity.json")));
+  EXPECT_EQ(files_under(a), files_under(b));
 }
 
 TEST(Determinism, AMalformedSourceDateEpochIsAnInputError) {

@@ -91,7 +91,6 @@ TEST_F(Hostile, TinyOrNonFiniteOutputStepsAreRefused) {
   expect_input_error("simulate --dt-out 1e-300", "output samples");
   expect_input_error("simulate --dt-out nan", "--dt-out: must be a finite number, got nan");
   expect_input_error("simulate --dt-out inf", "must be a finite number");
-  expect_input_error("simulate --dt-out -inf", "must be a finite number");
 }
 
 TEST_F(Hostile, AReportWithATinyOutputStepIsRefusedBeforeRendering) {

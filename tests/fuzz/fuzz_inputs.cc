@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -172,10 +174,17 @@ void fuzz(const std::string& target, Reader reader) {
   const long iterations = env_or("RECOIL_FUZZ_ITERATIONS", 1500);
   std::mt19937_64 rng(static_cast<uint64_t>(env_or("RECOIL_FUZZ_SEED", 20261217)));
   const char* save = std::getenv("RECOIL_FUZZ_SAVE");
+  const double slow = static_cast<double>(env_or("RECOIL_FUZZ_SLOW_MS", 1000)) / 1000.0;
   int failures = 0;
   for (long i = 0; i < iterations && failures < 5; ++i) {
     const std::string input = mutate(corpus[i % corpus.size()], rng);
+    const auto t0 = std::chrono::steady_clock::now();
     const std::string why = outcome(reader, input, scratch);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (seconds > slow) {  // not a failure (the machine may be loaded), but worth a look
+      std::printf("fuzz: %s input %ld took %.2f s (%zu bytes)\n", target.c_str(), i, seconds, input.size());
+      if (save) std::ofstream(fs::path(save) / (target + "-slow-" + std::to_string(i)), std::ios::binary) << input;
+    }
     if (why.empty()) continue;
     ++failures;
     ADD_FAILURE() << target << " input " << i << ": " << why;

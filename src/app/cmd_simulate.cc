@@ -12,8 +12,8 @@ Command register_simulate(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
   auto* shots_opt =
       sub->add_option("--shots", *shots, "number of shots (overrides series.shots)")->check(CLI::Range(1, 1000));
-  sub->add_option("--dt-out", a->dt_out, "output step of the time series (s); default 1e-5")
-      ->check(CLI::PositiveNumber);
+  // Checked with the run's size (config::check_output_size): finite, > 0, within max_samples.
+  sub->add_option("--dt-out", a->dt_out, "output step of the time series (s); default 1e-5");
   sub->add_option("-o,--output", a->csv_path, "write the CSV here instead of stdout");
   sub->add_option("--summary", a->summary_path, "write summary.json (metrics, events, solver, energy)");
   return {sub, [a, shots, shots_opt] {

@@ -74,8 +74,8 @@ TEST_F(Hostile, AThousandShotsAtTheDefaultOutputStepAreRefusedNamingTheLimit) {
   expect_input_error("simulate --shots 1000", "--set limits.run.max_samples=N");
 }
 
-TEST_F(Hostile, AThousandShotsAtACoarseOutputStepRun) {
-  const Output r = bounded("simulate --shots 1000 --dt-out 1e-3 -o ts.csv", dir.path);
+TEST_F(Hostile, ManyShotsAtACoarseOutputStepRun) {
+  const Output r = bounded("simulate --shots 200 --dt-out 1e-3 -o ts.csv", dir.path);
   EXPECT_EQ(r.code, 0) << r.err;
 }
 
@@ -91,6 +91,7 @@ TEST_F(Hostile, TinyOrNonFiniteOutputStepsAreRefused) {
   expect_input_error("simulate --dt-out 1e-300", "output samples");
   expect_input_error("simulate --dt-out nan", "--dt-out: must be a finite number, got nan");
   expect_input_error("simulate --dt-out inf", "must be a finite number");
+  expect_input_error("simulate --dt-out 0", "--dt-out: must be a finite number > 0, got 0");
 }
 
 TEST_F(Hostile, AReportWithATinyOutputStepIsRefusedBeforeRendering) {

@@ -65,8 +65,8 @@ std::optional<std::time_t> source_date_epoch() {
   char* end = nullptr;
   errno = 0;
   const long long t = std::strtoll(v, &end, 10);
-  if (errno || *end || t < 0) throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" +
-                                               text::clip(v, 20) + "'");
+  if (errno || *end || t < 0)
+    throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" + text::clip(v, 20) + "'");
   return static_cast<std::time_t>(t);
 }
 
@@ -108,6 +108,14 @@ int simulate(const SimulateArgs& a) {
     const auto j = results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command));
     files::write_atomic(a.summary_path, j.dump(2) + "\n");
   }
+  // A failed time series takes the summary of this run with it: no half result.
+  struct SummaryGuard {
+    const std::string& path;
+    bool keep = false;
+    ~SummaryGuard() {
+      if (!keep && !path.empty()) std::remove(path.c_str());
+    }
+  } guard{a.summary_path};
   if (a.csv_path.empty()) {
     // A full disk, /dev/full or a closed stdout is an output failure, not a silent exit 0.
     errno = 0;
@@ -118,6 +126,7 @@ int simulate(const SimulateArgs& a) {
   } else {
     files::write_atomic(a.csv_path, csv);
   }
+  guard.keep = true;
   return 0;
 }
 

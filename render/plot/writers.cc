@@ -82,6 +82,9 @@ void write_svg(const Figure& fig, const std::string& path, double width_pt, doub
 void write_pdf(const Figure& fig, const std::string& path, double width_pt, double height_pt) {
   check_size("PDF", path, width_pt, height_pt);
   Surface surface(cairo_pdf_surface_create(path.c_str(), width_pt, height_pt));
+  // No clock in the file: Cairo stamps the current time unless told otherwise (byte-identical figures).
+  if (cairo_surface_status(surface.get()) == CAIRO_STATUS_SUCCESS)
+    cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "");
   if (cairo_surface_status(surface.get()) == CAIRO_STATUS_SUCCESS && !fig.title.empty())
     cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_TITLE, fig.title.c_str());
   write_vector("PDF", path, std::move(surface), fig, width_pt, height_pt);

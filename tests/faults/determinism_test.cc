@@ -87,7 +87,7 @@ TEST(Determinism, AReportIsByteIdenticalAcrossRunsIncludingPdfAndPngs) {
   ASSERT_TRUE(fs::exists(a / "frames"));
   expect_same_trees(a, r.two / "out" / "small");
   // The PDF is dated from SOURCE_DATE_EPOCH (2023-11-14 UTC), not from the clock.
-  EXPECT_NE(slurp(a / "report.pdf").find("/CreationDate (D:20231114"), std::string::npos);
+  EXPECT_NE(slurp(a / "report.pdf").find("/CreationDate (20231114"), std::string::npos);
 }
 
 TEST(Determinism, WithoutSourceDateEpochThePdfCarriesOnlyTheRunsDate) {
@@ -95,9 +95,9 @@ TEST(Determinism, WithoutSourceDateEpochThePdfCarriesOnlyTheRunsDate) {
   std::ofstream(d.path / "small.toml") << "name = \"small\"\n[report]\nframes = 2\nwidth = 160\nheight = 90\n";
   ASSERT_EQ(run("report small.toml -o one", d.path, "-u SOURCE_DATE_EPOCH"), 0) << slurp(d.path / "stderr.txt");
   const std::string pdf = slurp(d.path / "one" / "small" / "report.pdf");
-  const size_t at = pdf.find("/CreationDate (D:");
+  const size_t at = pdf.find("/CreationDate (");
   ASSERT_NE(at, std::string::npos);
-  EXPECT_EQ(pdf.substr(at + 17 + 8, 6), "000000") << pdf.substr(at, 40);  // midnight: the date, no time
+  EXPECT_EQ(pdf.substr(at + 15 + 8, 6), "000000") << pdf.substr(at, 40);  // midnight: the date, no time
 }
 
 // Byte-identical apart from the command line that sensitivity.json records (it holds the -j).

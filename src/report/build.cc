@@ -186,6 +186,13 @@ Section config_section(const Inputs& in) {
 
 // --- 4. Time histories -------------------------------------------------------------------
 
+// The design limit of `metric` in [limits], if any.
+std::optional<double> limit_of(const config::Config& c, const std::string& metric) {
+  for (const auto& l : c.limits)
+    if (l.metric == metric) return l.value;
+  return std::nullopt;
+}
+
 // When [limits] has "<ch>_max": the limit line and the metric's peak marked with its value. The
 // metric is the peak of |ch| (forces, torque) or of ch above its value before the shot (phi, x_r;
 // results/metrics), so the line sits at that offset from the panel's first sample.

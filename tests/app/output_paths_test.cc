@@ -192,3 +192,54 @@ TEST(OutputPaths, StagingDirectoriesOfKilledRunsAreCleanedByTheNextRunButNotOthe
   EXPECT_TRUE(fs::exists(foreign));
   EXPECT_TRUE(fs::exists(alive));
 }
+
+// Runs a bash script in `cwd` with $R the recoil binary: exit code, stdout and stderr.
+static cli::Output bash(const std::string& script, const fs::path& cwd) {
+  TempDir io;
+  io.write("script.sh", "R=" RECOIL_BINARY "\n" + script + "\n");
+  const std::string cmd = "cd '" + cwd.string() + "' && bash '" + (io.path / "script.sh").string() + "' >'" +
+                          (io.path / "out").string() + "' 2>'" + (io.path / "err").string() + "' </dev/null";
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, cli::slurp(io.path / "out"), cli::slurp(io.path / "err")};
+}
+
+TEST(OutputPaths, AReportKilledWhileWritingLeavesTheEarlierReportWholeAndTheNextRunCleansUp) {
+  Scratch t;
+  auto first = run("report " + kQuick + " -o out", t.path);
+  ASSERT_EQ(first.code, 0) << first.err;
+  const std::string before = cli::slurp(t.path / "out/p64/summary.json");
+  ASSERT_FALSE(before.empty());
+  // The second run is killed while its staging directory is being filled (at most 60 s of waiting).
+  auto killed = bash(
+      "$R report --set report.frames=60 -o out & pid=$!\n"
+      "for i in $(seq 6000); do ls -a out | grep -q '^.recoil-stage-' && break; kill -0 $pid || break; sleep 0.01; "
+      "done\n"
+      "kill -9 $pid; wait $pid; echo \"exit $?\"; ls -a out",
+      t.path);
+  EXPECT_NE(killed.out.find("exit 137"), std::string::npos) << killed.out << killed.err;  // 128 + SIGKILL
+  EXPECT_NE(killed.out.find(".recoil-stage-"), std::string::npos) << "not killed while staging: " << killed.out;
+  EXPECT_EQ(cli::slurp(t.path / "out/p64/summary.json"), before);
+  EXPECT_TRUE(fs::exists(t.path / "out/p64/report.pdf"));
+  // The next run into the same place removes what the killed one left.
+  auto next = run("report " + kQuick + " -o out", t.path);
+  ASSERT_EQ(next.code, 0) << next.err;
+  for (const auto& e : fs::directory_iterator(t.path / "out"))
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage-"), std::string::npos) << e.path();
+}
+
+TEST(OutputPaths, ConcurrentRunsIntoOneDirectoryLeaveOneWholeResult) {
+  Scratch t;
+  auto r = bash("for i in 1 2 3; do $R " + kQuickSweep +
+                    " -o same & done\nfail=0; for j in 1 2 3; do wait -n || fail=1; done; exit $fail",
+                t.path);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(t.path / "same/sweep.csv"));
+  EXPECT_TRUE(fs::exists(t.path / "same/sensitivity.json"));
+  EXPECT_TRUE(fs::exists(t.path / "same/.recoil-output"));
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(t.path)) {
+    EXPECT_EQ(e.path().filename().string().find(".recoil-stage-"), std::string::npos) << e.path();
+    ++entries;
+  }
+  EXPECT_EQ(entries, 2);  // p.toml and the one result
+}

@@ -194,4 +194,26 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   return j;
 }
 
+Json sensitivity_json(const analysis::SensitivityResult& s) {
+  Json j;
+  j["rel_step"] = s.rel_step;
+  j["shots"] = s.shots;
+  j["definition"] = "S = d ln(metric) / d ln(param) = (M(p (1+h)) - M(p (1-h))) / (M(p) (ln(1+h) - ln(1-h)))";
+  j["metrics"] = s.metrics;
+  Json nominal = Json::object();
+  for (size_t q = 0; q < s.metrics.size(); ++q) nominal[s.metrics[q]] = results::number_or_null(s.nominal[q]);
+  j["nominal"] = nominal;
+  Json rows = Json::array();
+  for (const auto& r : s.rows) {
+    Json sj = Json::object();
+    for (size_t q = 0; q < s.metrics.size(); ++q) sj[s.metrics[q]] = results::number_or_null(r.s[q]);
+    Json row{{"key", r.key}, {"value", r.value}, {"s", sj}};
+    if (!r.note.empty()) row["note"] = r.note;
+    rows.push_back(row);
+  }
+  j["params"] = rows;
+  j["wall_time_s"] = s.wall_time_s;
+  return j;
+}
+
 }  // namespace recoil::app

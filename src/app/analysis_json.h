@@ -6,6 +6,7 @@
 
 #include "analysis/calibrate.h"
 #include "analysis/diagnose.h"
+#include "analysis/sweep.h"
 
 namespace recoil::app {
 
@@ -19,5 +20,9 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta);
 /// candidates, control, calibration, gap map, features, forces, gaps, scoring, thresholds,
 /// `meta` under "run". Deterministic: the only clock reading is under "timing".
 Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& thresholds, const Json& meta);
+
+/// sensitivity.json of `recoil sweep`: rel_step, shots, definition, metrics, nominal values and
+/// one row per parameter (key, value, s per metric, note).
+Json sensitivity_json(const analysis::SensitivityResult& s);
 
 }  // namespace recoil::app

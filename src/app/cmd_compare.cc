@@ -5,6 +5,7 @@
 // failure, and the command exits 3 after writing.
 #include <algorithm>
 #include <filesystem>
+#include <optional>
 
 #include "app/commands.h"
 #include "app/pipeline.h"
@@ -48,16 +49,20 @@ Compared run_compared(const config::Config& c) {
   return {std::move(main), std::move(series), std::move(a)};
 }
 
-// The instants of the frames: the baseline's bullet exit, peak slide travel, start of the
-// counter-recoil and return to battery (those it has), in the first shot.
+// The instants of the frames: the baseline's bullet exit, peak slide travel, the middle of its
+// counter-recoil and its return to battery (those it has), in the first shot.
 std::vector<double> frame_instants(const sim::Result& base) {
-  std::vector<double> t;
-  for (const char* type : {"bullet_exit", "max_slide_travel", "backstop_release", "battery"})
+  auto first = [&](const char* type) -> std::optional<double> {
     for (const auto& e : base.events)
-      if (e.shot == 0 && e.type == type) {
-        t.push_back(e.t);
-        break;
-      }
+      if (e.shot == 0 && e.type == type) return e.t;
+    return std::nullopt;
+  };
+  std::vector<double> t;
+  const auto exit = first("bullet_exit"), peak = first("max_slide_travel"), battery = first("battery");
+  if (exit) t.push_back(*exit);
+  if (peak) t.push_back(*peak);
+  if (peak && battery) t.push_back(0.5 * (*peak + *battery));
+  if (battery) t.push_back(*battery);
   if (t.empty()) t = {1e-3, 3e-3, 6e-3, 12e-3};
   std::sort(t.begin(), t.end());
   return t;

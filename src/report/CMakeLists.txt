@@ -26,3 +26,7 @@ target_link_libraries(recoil_report PUBLIC recoil_report_pdf recoil_results reco
 # the same HTML and PDF writers. Its own library, so the engineering report needs no analysis.
 add_library(recoil_report_diagnosis diagnosis.cc)
 target_link_libraries(recoil_report_diagnosis PUBLIC recoil_report recoil_analysis)
+
+# The figures of `recoil sweep` (plot specs of analysis::SweepResult and its sensitivities).
+add_library(recoil_report_sweep sweep_figures.cc)
+target_link_libraries(recoil_report_sweep PUBLIC recoil_plot recoil_analysis)

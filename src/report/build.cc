@@ -22,7 +22,6 @@ Cell verdict(bool ok, const char* yes = "holds", const char* no = "does not hold
   return {ok ? yes : no, ok ? Tone::Pass : Tone::Fail};
 }
 std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
-std::string with_unit(const std::string& name, Dim d) { return units::label(name, d); }
 
 // A channel of a sample, SI.
 using Channel = std::function<double(const model::Params&, const sim::Sample&)>;

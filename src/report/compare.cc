@@ -311,10 +311,10 @@ ReportModel build_comparison(const CompareInputs& in) {
     Section s{"frames", "Frames at the same instants", {}};
     std::string times;
     for (double t : in.instants) times += (times.empty() ? "" : ", ") + format_display(t, Dim::Time);
-    s.blocks.push_back(Paragraph{"Side views of each configuration before the shot and at t = " + times + " " +
-                                 unit_of(Dim::Time) +
-                                 " (the baseline's events of the first shot), one row per "
-                                 "configuration, the same instant in each column."});
+    s.blocks.push_back(Paragraph{
+        "Side views of each configuration before the shot and at t = " + times + " " + unit_of(Dim::Time) +
+        " (the baseline's bullet exit, peak slide travel, mid counter-recoil and return to battery), one row per "
+        "configuration, the same instant in each column."});
     for (const auto& e : in.entries) {
       Animation a;
       a.contact_sheet = e.sheet;

@@ -22,7 +22,7 @@ enum class Tone { Plain, Number, Pass, Fail, Muted };
 struct Cell {
   std::string text;
   Tone tone = Tone::Plain;
-  std::string href;  ///< a link (relative), shown on the text in the HTML; "" = none
+  std::string href{};  ///< a link (relative), shown on the text in the HTML; "" = none
 };
 
 struct Table {

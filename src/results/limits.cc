@@ -21,7 +21,9 @@ std::vector<LimitCheck> check_limits(const Metrics& m, const std::vector<Limit>&
 }
 
 Assessment assess(const Metrics& m, const std::vector<Limit>& limits, const std::string& error) {
-  Assessment a{check_limits(m, limits), Status::NoLimits, error};
+  Assessment a;
+  a.limits = check_limits(m, limits);
+  a.error = error;
   if (!error.empty()) {
     a.status = Status::FailedRun;
   } else if (!a.limits.empty()) {

@@ -42,7 +42,7 @@ struct Assessment {
   std::vector<LimitCheck> limits;
   Status status = Status::NoLimits;
   std::string error;                ///< the simulation error of a failed run ("" otherwise)
-  std::optional<double> t_failure;  ///< when a failed run stopped (s)
+  std::optional<double> t_failure{};  ///< when a failed run stopped (s)
   sim::State x_failure{};           ///< its state there (SI)
 };
 

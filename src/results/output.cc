@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/text.h"
+
 namespace recoil::results {
 
 std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
@@ -19,6 +21,35 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
         x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q,
         s.free ? 1 : 0);
     out.append(buf, static_cast<size_t>(n));
+  }
+  return out;
+}
+
+namespace {
+
+std::string csv_cell(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
+  return out + "\"";
+}
+
+std::string number_cell(std::optional<double> v) { return v && std::isfinite(*v) ? text::shortest(*v) : ""; }
+
+}  // namespace
+
+std::string sweep_csv(const std::vector<std::string>& keys, const std::vector<SweepRow>& rows) {
+  std::string out;
+  for (const auto& k : keys) out += k + ",";
+  for (const auto& m : results::metric_table()) out += std::string(m.name) + ",";
+  out += "drift,status,reason\n";
+  for (const auto& p : rows) {
+    for (double v : p.values) out += text::shortest(v) + ",";
+    for (const auto& m : metric_table())
+      out += (p.metrics ? number_cell(metric_value(p.metrics->run, m.name)) : "") + ",";
+    out += (p.metrics ? number_cell(p.metrics->drift) : "") + ",";
+    out += p.metrics ? "ok," : "failed," + csv_cell(p.reason);
+    out += "\n";
   }
   return out;
 }

@@ -2,6 +2,7 @@
 // `recoil simulate` and summary.json. The only place that formats results as CSV/JSON.
 #pragma once
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -28,6 +29,17 @@ nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r
 
 /// summary.json "limits": list of {metric, value, limit, kind, pass} (SI; value null when undefined).
 nlohmann::ordered_json limits_json(const std::vector<LimitCheck>& checks);
+
+/// One row of sweep.csv: the varied values (SI) and the point's metrics, or why it failed.
+struct SweepRow {
+  std::vector<double> values;
+  const RunMetrics* metrics = nullptr;  ///< null when the point failed
+  std::string reason;                   ///< why it failed ("" when ok)
+};
+
+/// sweep.csv: the varied keys' values (SI), every metric of metric_table(), drift, status
+/// (ok or failed) and reason; one row per point.
+std::string sweep_csv(const std::vector<std::string>& keys, const std::vector<SweepRow>& rows);
 
 /// JSON value of an optional number: null when absent or not finite.
 nlohmann::ordered_json number_or_null(std::optional<double> v);

@@ -111,8 +111,8 @@ struct Result {
 /// samples, events, shots and ledger up to the failure, and where it stopped, so that a failed
 /// design can still be reported.
 struct RunFailure : SimulationError {
-  RunFailure(const std::string& what, Result partial, double t, const State& x)
-      : SimulationError(what), partial(std::make_shared<const Result>(std::move(partial))), t(t), x(x) {}
+  RunFailure(const std::string& what, Result so_far, double t_stop, const State& x_stop)
+      : SimulationError(what), partial(std::make_shared<const Result>(std::move(so_far))), t(t_stop), x(x_stop) {}
   std::shared_ptr<const Result> partial;  ///< the trajectory up to the failure
   double t;                               ///< time of the failure (s)
   State x;                                ///< state there

@@ -5,3 +5,8 @@ target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
 target_compile_definitions(report_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(report_test recoil)
 gtest_discover_tests(report_test PROPERTIES TIMEOUT 300)
+
+# Limits, status and the JUnit file (results/limits, results/junit).
+add_executable(limits_test limits_test.cc)
+target_link_libraries(limits_test PRIVATE GTest::gtest_main recoil_results)
+gtest_discover_tests(limits_test)

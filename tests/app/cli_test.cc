@@ -285,7 +285,7 @@ TEST(Cli, SweepShowsItsProgressAndWhatItWrote) {
   TempDir d;
   auto r = run("sweep " + kP64 + " --vary spring.k=900,1100 -j 1 -o sw", d.path);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("recoil: sweep: 0/2 points"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("recoil: sweep: 1/2 points"), std::string::npos) << r.err;  // the first finished point
   EXPECT_NE(r.err.find("recoil: sweep: wrote sw/"), std::string::npos) << r.err;
 }
 

@@ -68,7 +68,8 @@ std::vector<MetricRow> metric_rows(const CompareInputs& in) {
     for (const auto& e : in.entries) r.values.push_back(results::metric_value(e.main_metrics->run, info.name));
     rows.push_back(r);
   }
-  MetricRow drift{"drift", Dim::Length, "x_r before the last shot of the study series minus before the first", {}};
+  MetricRow drift{
+      "series_drift", Dim::Length, "x_r before the last shot of the study series minus before the first", {}};
   for (const auto& e : in.entries) drift.values.push_back(e.series_metrics->drift);
   rows.push_back(drift);
   return rows;

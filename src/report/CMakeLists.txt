@@ -30,3 +30,6 @@ target_link_libraries(recoil_report_diagnosis PUBLIC recoil_report recoil_analys
 # The Monte Carlo report (recoil montecarlo / merge), on the same writers.
 add_library(recoil_report_montecarlo montecarlo.cc)
 target_link_libraries(recoil_report_montecarlo PUBLIC recoil_report recoil_analysis)
+# The figures of `recoil sweep` (plot specs of analysis::SweepResult and its sensitivities).
+add_library(recoil_report_sweep sweep_figures.cc)
+target_link_libraries(recoil_report_sweep PUBLIC recoil_plot recoil_analysis)

@@ -68,7 +68,8 @@ std::vector<MetricRow> metric_rows(const CompareInputs& in) {
     for (const auto& e : in.entries) r.values.push_back(results::metric_value(e.main_metrics->run, info.name));
     rows.push_back(r);
   }
-  MetricRow drift{"drift", Dim::Length, "x_r before the last shot of the study series minus before the first", {}};
+  MetricRow drift{
+      "series_drift", Dim::Length, "x_r before the last shot of the study series minus before the first", {}};
   for (const auto& e : in.entries) drift.values.push_back(e.series_metrics->drift);
   rows.push_back(drift);
   return rows;
@@ -311,10 +312,10 @@ ReportModel build_comparison(const CompareInputs& in) {
     Section s{"frames", "Frames at the same instants", {}};
     std::string times;
     for (double t : in.instants) times += (times.empty() ? "" : ", ") + format_display(t, Dim::Time);
-    s.blocks.push_back(Paragraph{"Side views of each configuration before the shot and at t = " + times + " " +
-                                 unit_of(Dim::Time) +
-                                 " (the baseline's events of the first shot), one row per "
-                                 "configuration, the same instant in each column."});
+    s.blocks.push_back(Paragraph{
+        "Side views of each configuration before the shot and at t = " + times + " " + unit_of(Dim::Time) +
+        " (the baseline's bullet exit, peak slide travel, mid counter-recoil and return to battery), one row per "
+        "configuration, the same instant in each column."});
     for (const auto& e : in.entries) {
       Animation a;
       a.contact_sheet = e.sheet;

@@ -10,8 +10,8 @@
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
-#include "config/schema.h"
 #include "common/text.h"
+#include "config/schema.h"
 
 namespace recoil::analysis {
 namespace {
@@ -276,7 +276,11 @@ class Fit {
             ff.model_values[c].push_back(channel_value(params, s.x, d.channels[c]));
         for (const auto& ev : obs.result.events)
           if (ev.type == "bullet_exit") ff.bullet_exits.push_back(ev.t - offset_at(f, u));
-      } catch (const SimulationError&) {
+      } catch (const SimulationError& e) {
+        ff.model_t.clear();
+        ff.model_values.clear();
+        ff.bullet_exits.clear();
+        ff.model_error = e.what();
       }
       out.files.push_back(std::move(ff));
     }

@@ -98,6 +98,9 @@ struct FileFit {
   std::vector<double> model_t;
   std::vector<std::vector<double>> model_values;
   std::vector<double> bullet_exits;  ///< bullet-exit times of the fitted run (s)
+  /// Why the fitted model could not be simulated for the plot (empty: it was): the fit's
+  /// numbers stand, its plot has no model line for this file.
+  std::string model_error;
 };
 
 /// A combination of fit variables the data cannot pin down: its 95 % half width (in fit

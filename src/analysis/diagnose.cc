@@ -12,7 +12,6 @@
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
-#include "common/units.h"
 #include "config/schema.h"
 #include "model/breech.h"
 #include "model/effect_library.h"
@@ -268,68 +267,6 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
   return s;
 }
 
-double main_value_ci(const CandidateFit& c, const std::string& param, double& lo, double& hi) {
-  const auto it = c.ci95.find(param);
-  lo = it != c.ci95.end() ? it->second.first : std::numeric_limits<double>::quiet_NaN();
-  hi = it != c.ci95.end() ? it->second.second : std::numeric_limits<double>::quiet_NaN();
-  return c.params.at(param);
-}
-
-std::string human(const std::string& effect) {
-  std::string s = effect;
-  std::replace(s.begin(), s.end(), '_', ' ');
-  return s;
-}
-
-std::string number(double v, int digits = 3) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
-std::string quantity(double si, units::Dim dim) {
-  const auto& d = units::display(dim);
-  std::string s = number(si * d.scale);
-  if (!d.symbol.empty() && d.symbol != "-") s += " " + std::string(d.symbol);
-  return s;
-}
-
-// "feed resistance of 28 N (22-34 N)"
-std::string effect_phrase(const CandidateFit& c) {
-  const auto& spec = model::effect_spec(c.effect);
-  std::string s = human(c.effect);
-  std::string parts;
-  for (const auto& p : spec.params) {
-    if (!p.fitted || !c.params.count(p.name)) continue;
-    double lo, hi;
-    const double v = main_value_ci(c, p.name, lo, hi);
-    std::string part = p.name + " = " + quantity(v, p.dim);
-    if (std::isfinite(lo)) {
-      // As many digits as it takes for the interval's ends to differ (at most 6).
-      const auto& d = units::display(p.dim);
-      int digits = 3;
-      while (digits < 6 && number(lo * d.scale, digits) == number(hi * d.scale, digits)) ++digits;
-      part += " (95 %: " + number(lo * d.scale, digits) + " to " + number(hi * d.scale, digits) + ")";
-    }
-    parts += (parts.empty() ? "" : ", ") + part;
-  }
-  return parts.empty() ? s : s + " with " + parts;
-}
-
-// What would tell two effects apart (GAP.md, "ambiguous").
-std::string separating_experiment(const std::string& a, const std::string& b) {
-  auto has = [&](const char* n) { return a == n || b == n; };
-  if (has("feed_resistance")) return "firing with an empty magazine (no cartridge to strip and chamber)";
-  if (has("hammer_cocking")) return "a cycle with the hammer already cocked (single action)";
-  if (has("gas_aftereffect")) return "a load with another pressure at bullet exit (e.g. a longer barrel)";
-  if (has("muscle_reaction")) return "a shot from a machine rest, without the hand's reaction";
-  if (has("hand_hardening")) return "a lighter load, with smaller hand deflections";
-  if (has("return_bounce")) return "a record of the slide at lock-up at a higher frame rate";
-  if (has("rail_friction") || has("spring_preload"))
-    return "a slow hand-cycled stroke measured both ways (friction reverses with the stroke, a preload does not)";
-  return "an experiment with another load or spring";
-}
-
 // Whether the control's window (a coordinate in a phase) lies inside the candidate's declared
 // signature. Then the control is the generic form of that very effect in its main phase (a
 // constant force where the effect acts), not a rival explanation: a tie with it cannot count
@@ -337,240 +274,283 @@ std::string separating_experiment(const std::string& a, const std::string& b) {
 // outside the signature that does as well shows that the gap is not that effect's.
 bool covers(const CandidateFit& candidate, const CandidateFit& control) {
   const auto* spec = model::find_effect_spec(candidate.effect);
-  const std::string w = control.effect.substr(control.effect.find(':') + 1);  // "s@counter_recoil"
-  const size_t at = w.find('@');
-  if (!spec || at == std::string::npos) return false;
+  if (!spec || !control.window) return false;
   const auto& sig = spec->signature;
-  return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.substr(0, at)) != sig.coordinates.end() &&
-         std::find(sig.phases.begin(), sig.phases.end(), w.substr(at + 1)) != sig.phases.end();
+  const auto& w = *control.window;
+  return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.coordinate) != sig.coordinates.end() &&
+         std::find(sig.phases.begin(), sig.phases.end(), w.phase) != sig.phases.end();
 }
 
-}  // namespace
-
-double gap_of(double ss, std::size_t n) {
-  if (n == 0) return 0.0;
-  return std::sqrt(std::max(0.0, ss / static_cast<double>(n) - 1.0));
+// What would tell two effects apart (GAP.md, "ambiguous"): the experiment of the best's
+// signature, else the rival's.
+std::string separating_experiment(const std::string& best, const std::string& rival) {
+  for (const auto& name : {best, rival})
+    if (const auto* spec = model::find_effect_spec(name); spec && !spec->signature.separating_experiment.empty())
+      return spec->signature.separating_experiment;
+  return "";
 }
 
-Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experiment>& holdout,
-                   const DiagnoseOptions& o) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  if (fit.empty()) throw InputError("diagnose: no --data file given");
-  // The candidates are switched on in the configuration, so the model must honour its effects.
-  const BuildFn build = o.build_model ? o.build_model : BuildFn(config::build_model);
-  auto say = [&](const std::string& m) {
+// "%.3g" for the progress messages.
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------------------
+// The steps. Context: what every step reads.
+// ---------------------------------------------------------------------------------------
+struct Context {
+  const std::vector<Experiment>& fit;
+  const std::vector<Experiment>& scoring;  // the held-out files, or the fitting files
+  bool has_holdout = false;
+  const DiagnoseOptions& o;
+  BuildFn build;
+  CalibrationOptions base;  // every fit's settings (offsets fitted, threads, iterations)
+  std::vector<std::string> candidates;
+  void say(const std::string& m) const {
     if (o.progress) o.progress(m);
-  };
-  for (const auto& c : o.candidates) model::effect_spec(c);  // unknown names: InputError
-  const std::vector<std::string> candidates = o.candidates.empty() ? model::effect_names() : o.candidates;
-
-  Diagnosis out;
-  for (const auto& e : fit) out.fit_files.push_back(e.data.name);
-  const bool has_holdout = !holdout.empty();
-  const std::vector<Experiment>& scoring = has_holdout ? holdout : fit;
-  for (const auto& e : scoring) out.scoring_files.push_back(e.data.name);
-  out.scoring = has_holdout ? "holdout" : "in-sample (no --holdout files)";
-  for (const auto& ch : config::measurement_channels())
-    for (const auto& e : fit)
-      if (e.data.column(ch.name) >= 0) {
-        out.channels.emplace_back(ch.name);
-        break;
-      }
-
-  CalibrationOptions base;
-  base.fit_time_offset = true;
-  base.max_time_offset = o.max_time_offset;
-  base.threads = o.threads;
-  base.build_model = build;
-  base.solver.max_iterations = o.max_iterations;
-
-  // 1-2: align and calibrate the nominal model.
-  say("calibrating the nominal model on " + std::to_string(fit.size()) + " file(s)");
-  {
-    std::vector<FileResiduals> before;
-    for (const auto& e : fit) before.push_back(residuals_of(e, e.config, 0.0, 0.0, build));
-    size_t n = 0;
-    const double ss = sum_of_squares(before, n);
-    out.start_gap = gap_of(ss, n);
-    out.gap_before = gap_map(fit, before, out.channels);
   }
-  out.calibration = calibrate(fit, base);
-  const CalibrationResult& cal = out.calibration;
-  out.recalibrated_gap = gap_of(2.0 * cal.cost, cal.residuals);
-  const auto recal = with_config(fit, [&](const config::Config& c) { return apply_fit(c, cal); });
+};
 
-  // 3: localise.
-  say("localising the gap (channel x phase)");
+/// Steps 1-2: the nominal model recalibrated (offsets aligned) on the fitting files.
+struct Recalibration {
+  CalibrationResult cal;
+  std::vector<Experiment> recal;  // the fitting files at the recalibrated point
+  std::vector<double> offsets;    // fitted time offsets, per fitting file
+  double gap = 0;                 // on the fitting files
+};
+
+/// The gap of the nominal model before calibration (fitting files): its value and its map.
+std::pair<double, std::vector<GapCell>> gap_before_calibration(const Context& x,
+                                                               const std::vector<std::string>& channels) {
+  std::vector<FileResiduals> before;
+  for (const auto& e : x.fit) before.push_back(residuals_of(e, e.config, 0.0, 0.0, x.build));
+  size_t n = 0;
+  const double ss = sum_of_squares(before, n);
+  return {gap_of(ss, n), gap_map(x.fit, before, channels)};
+}
+
+Recalibration align_and_calibrate(const Context& x) {
+  x.say("calibrating the nominal model on " + std::to_string(x.fit.size()) + " file(s)");
+  Recalibration r;
+  r.cal = calibrate(x.fit, x.base);
+  r.gap = gap_of(2.0 * r.cal.cost, r.cal.residuals);
+  r.recal = with_config(x.fit, [&](const config::Config& c) { return apply_fit(c, r.cal); });
+  for (const auto& f : r.cal.files) r.offsets.push_back(f.time_offset.value_or(0.0));
+  return r;
+}
+
+/// Step 3: where the gap that calibration leaves lies.
+struct Localisation {
+  std::vector<GapCell> gap_after, ranked;  // ranked: by share, empty cells dropped
+  double max_z = 0;
+  std::vector<FeatureResidual> features;
+  std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;
+};
+
+Localisation localise(const Context& x, const Recalibration& rc, const std::vector<std::string>& channels) {
+  x.say("localising the gap (channel x phase)");
+  Localisation l;
   std::vector<FileResiduals> after;
-  for (size_t f = 0; f < fit.size(); ++f) {
-    const double offset = cal.files[f].time_offset.value_or(0.0);
-    after.push_back(residuals_of(recal[f], recal[f].config, offset, std::abs(offset), build));
+  for (size_t f = 0; f < x.fit.size(); ++f) {
+    const double offset = rc.offsets[f];
+    after.push_back(residuals_of(rc.recal[f], rc.recal[f].config, offset, std::abs(offset), x.build));
   }
-  out.gap_after = gap_map(fit, after, out.channels);
-  out.localization = out.gap_after;
-  std::stable_sort(out.localization.begin(), out.localization.end(),
+  l.gap_after = gap_map(x.fit, after, channels);
+  l.ranked = l.gap_after;
+  std::stable_sort(l.ranked.begin(), l.ranked.end(),
                    [](const GapCell& a, const GapCell& b) { return a.share > b.share; });
-  out.localization.erase(
-      std::remove_if(out.localization.begin(), out.localization.end(), [](const GapCell& c) { return c.n == 0; }),
-      out.localization.end());
-  for (const auto& c : out.gap_after) out.max_z = std::max(out.max_z, c.z);
-  for (size_t f = 0; f < fit.size(); ++f) add_features(recal[f], after[f].model, out.features);
+  l.ranked.erase(std::remove_if(l.ranked.begin(), l.ranked.end(), [](const GapCell& c) { return c.n == 0; }),
+                 l.ranked.end());
+  for (const auto& c : l.gap_after) l.max_z = std::max(l.max_z, c.z);
+  for (size_t f = 0; f < x.fit.size(); ++f) add_features(rc.recal[f], after[f].model, l.features);
   for (const auto& s : after.front().spans)
-    if (s.shot == 0) out.phase_spans.push_back({s.name, {s.t0, s.t1}});
+    if (s.shot == 0) l.phase_spans.push_back({s.name, {s.t0, s.t1}});
+  return l;
+}
 
-  // Scoring of the nominal and recalibrated models.
-  say("scoring the nominal model on " + std::string(has_holdout ? "the held-out files" : "the fitting files"));
-  const Score nominal_score = score(scoring, build, o);
-  const auto scoring_recal = with_config(scoring, [&](const config::Config& c) { return apply_fit(c, cal); });
-  const Score recal_score = score(scoring_recal, build, o);
-  out.nominal_heldout_gap = nominal_score.gap;
-  out.recalibrated_heldout_gap = recal_score.gap;
+/// The reference scores on the scoring files: the nominal and the recalibrated nominal model.
+struct Reference {
+  Score nominal, recalibrated;
+};
 
-  const auto& T = o.thresholds;
-  // A gap at the noise level: g below the threshold, or mean(r^2) - 1 within four of its own
-  // standard deviations under pure noise (sqrt(2 / n)), so the test does not tighten as a
-  // record grows shorter; and no cell stands out.
+Reference score_reference(const Context& x, const Recalibration& rc) {
+  x.say("scoring the nominal model on " + std::string(x.has_holdout ? "the held-out files" : "the fitting files"));
+  Reference ref;
+  ref.nominal = score(x.scoring, x.build, x.o);
+  ref.recalibrated =
+      score(with_config(x.scoring, [&](const config::Config& c) { return apply_fit(c, rc.cal); }), x.build, x.o);
+  return ref;
+}
+
+// A gap at the noise level: g below the threshold, or mean(r^2) - 1 within four of its own
+// standard deviations under pure noise (sqrt(2 / n)), so the test does not tighten as a
+// record grows shorter; and no cell stands out.
+bool is_no_gap(const Thresholds& T, const Recalibration& rc, const Reference& ref, double max_z) {
   auto at_noise = [&](double g, std::size_t n) {
     return g < T.no_gap || g * g < 4.0 * std::sqrt(2.0 / static_cast<double>(std::max<std::size_t>(n, 1)));
   };
-  const bool no_gap = at_noise(out.recalibrated_gap, cal.residuals) &&
-                      at_noise(out.recalibrated_heldout_gap, recal_score.n) && out.max_z < T.no_gap_z;
+  return at_noise(rc.gap, rc.cal.residuals) && at_noise(ref.recalibrated.gap, ref.recalibrated.n) && max_z < T.no_gap_z;
+}
 
-  // 4: reconstruct the missing generalized force: a constant force per coordinate x phase
-  // window, by linear least squares on the output sensitivities at the recalibrated point,
-  // together with the calibration directions (so that no force is credited with what the
-  // calibration parameters already explain). No derivative of the data is taken.
-  say("reconstructing the missing generalized force");
+// Step 4: the missing generalized force, a constant force per coordinate x phase window, by
+// linear least squares on the output sensitivities at the recalibrated point, together with
+// the calibration directions (so that no force is credited with what the calibration
+// parameters already explain). No derivative of the data is taken. A sensitivity that
+// cannot be computed (the model fails there) is a Failure, its window gets no force.
+std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
+                                     const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+                                     std::vector<Failure>& failures) {
+  x.say("reconstructing the missing generalized force");
   const auto windows = all_windows();
-  {
-    std::vector<double> offsets;
-    for (const auto& f : cal.files) offsets.push_back(f.time_offset.value_or(0.0));
-    const auto stack = [&](const std::function<config::Config(size_t)>& cfg, const std::vector<double>& off,
-                           const std::shared_ptr<const model::Effect>& extra) {
-      std::vector<double> r;
-      for (size_t f = 0; f < recal.size(); ++f)
-        for (const auto& ch : residuals_of(recal[f], cfg(f), off[f], o.max_time_offset, build, extra).r)
-          r.insert(r.end(), ch.begin(), ch.end());
-      return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).eval();
-    };
-    const auto base_cfg = [&](size_t f) { return recal[f].config; };
-    const Eigen::VectorXd r0 = stack(base_cfg, offsets, nullptr);
-    const auto& keys = default_fit_keys();
-    const size_t nw = windows.size(), nk = keys.size(), nf = offsets.size();
-    const size_t ncol = nw + nk + nf;
-    Eigen::MatrixXd J(r0.size(), static_cast<Eigen::Index>(ncol));
-    std::vector<char> ok(ncol, 1);
-    parallel_for(ncol, thread_count(o.threads), [&](size_t j) {
-      try {
-        Eigen::VectorXd rj;
-        double h = 1.0;
-        if (j < nw) {
-          h = force_scale(windows[j].coordinate);
-          rj = stack(base_cfg, offsets, std::make_shared<WindowForce>(windows[j].coordinate, windows[j].phase, h));
-        } else if (j < nw + nk) {
-          const std::string& path = keys[j - nw];
-          const config::Key* k = config::find_key(path.substr(0, path.rfind('.')), path.substr(path.rfind('.') + 1));
-          h = 1e-3;  // in log units
-          rj = stack(
-              [&](size_t f) {
-                config::Config c = recal[f].config;
-                k->set(c, config::Value{std::get<double>(*k->get(c)) * std::exp(h)});
-                return c;
-              },
-              offsets, nullptr);
-        } else {
-          auto off = offsets;
-          h = 1e-6;
-          off[j - nw - nk] += h;
-          rj = stack(base_cfg, off, nullptr);
+  const auto& recal = rc.recal;
+  const auto& offsets = rc.offsets;
+  const auto stack = [&](const std::function<config::Config(size_t)>& cfg, const std::vector<double>& off,
+                         const std::shared_ptr<const model::Effect>& extra) {
+    std::vector<double> r;
+    for (size_t f = 0; f < recal.size(); ++f)
+      for (const auto& ch : residuals_of(recal[f], cfg(f), off[f], x.o.max_time_offset, x.build, extra).r)
+        r.insert(r.end(), ch.begin(), ch.end());
+    return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).eval();
+  };
+  const auto base_cfg = [&](size_t f) { return recal[f].config; };
+  const Eigen::VectorXd r0 = stack(base_cfg, offsets, nullptr);
+  const auto& keys = default_fit_keys();
+  const size_t nw = windows.size(), nk = keys.size(), nf = offsets.size();
+  const size_t ncol = nw + nk + nf;
+  auto column_name = [&](size_t j) {
+    return j < nw ? windows[j].name() : j < nw + nk ? keys[j - nw] : "offset:" + recal[j - nw - nk].data.name;
+  };
+  Eigen::MatrixXd J(r0.size(), static_cast<Eigen::Index>(ncol));
+  std::vector<std::string> error(ncol);
+  parallel_for(ncol, thread_count(x.o.threads), [&](size_t j) {
+    try {
+      Eigen::VectorXd rj;
+      double h = 1.0;
+      if (j < nw) {
+        h = force_scale(windows[j].coordinate);
+        rj = stack(base_cfg, offsets, std::make_shared<WindowForce>(windows[j].coordinate, windows[j].phase, h));
+      } else if (j < nw + nk) {
+        const std::string& path = keys[j - nw];
+        const config::Key* k = config::find_key(path.substr(0, path.rfind('.')), path.substr(path.rfind('.') + 1));
+        h = 1e-3;  // in log units
+        rj = stack(
+            [&](size_t f) {
+              config::Config c = recal[f].config;
+              k->set(c, config::Value{std::get<double>(*k->get(c)) * std::exp(h)});
+              return c;
+            },
+            offsets, nullptr);
+      } else {
+        auto off = offsets;
+        h = 1e-6;
+        off[j - nw - nk] += h;
+        rj = stack(base_cfg, off, nullptr);
+      }
+      J.col(static_cast<Eigen::Index>(j)) = (rj - r0) / h;
+    } catch (const SimulationError& e) {
+      error[j] = e.what();
+    }
+  });
+  for (size_t j = 0; j < ncol; ++j)
+    if (!error[j].empty()) {
+      J.col(static_cast<Eigen::Index>(j)).setZero();
+      failures.push_back({"reconstruct", column_name(j), error[j]});
+    }
+  // Per coordinate (its windows are far less collinear with each other than with the other
+  // coordinates' windows in the same short phase): solve min |r0 + J_c x| by SVD over its
+  // windows and the calibration directions (rank-revealing: windows the data do not see get
+  // no force), standard errors from s^2 (J_c^T J_c)^-1.
+  std::vector<ForceWindow> forces;
+  for (int coord = 0; coord < 4; ++coord) {
+    std::vector<size_t> cols;
+    for (size_t j = 0; j < nw; ++j)
+      if (windows[j].coordinate == coord) cols.push_back(j);
+    const size_t nc = cols.size();
+    for (size_t j = nw; j < ncol; ++j) cols.push_back(j);
+    Eigen::MatrixXd Jc(J.rows(), static_cast<Eigen::Index>(cols.size()));
+    for (size_t k = 0; k < cols.size(); ++k)
+      Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jc, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    svd.setThreshold(1e-9);
+    const Eigen::VectorXd u = -svd.solve(r0);
+    const Eigen::VectorXd r1 = r0 + Jc * u;
+    const double dof = std::max(1.0, static_cast<double>(r0.size()) - static_cast<double>(svd.rank()));
+    const double s2 = r1.squaredNorm() / dof;
+    const Eigen::VectorXd& sv = svd.singularValues();
+    const Eigen::MatrixXd& V = svd.matrixV();
+    x.say("  " + kCoordinates[static_cast<size_t>(coord)] + " windows: cost " + short_number(0.5 * r0.squaredNorm()) +
+          " -> " + short_number(0.5 * r1.squaredNorm()));
+    for (size_t k = 0; k < nc; ++k) {
+      const size_t j = cols[k];
+      ForceWindow fw;
+      fw.coordinate = kCoordinates[static_cast<size_t>(coord)];
+      fw.phase = results::phase_names()[static_cast<size_t>(windows[j].phase)];
+      const bool seen = error[j].empty() && J.col(static_cast<Eigen::Index>(j)).norm() > 0.0;
+      double var = 0.0;
+      for (Eigen::Index i = 0; i < svd.rank(); ++i)
+        var += V(static_cast<Eigen::Index>(k), i) * V(static_cast<Eigen::Index>(k), i) / (sv[i] * sv[i]);
+      fw.force = seen ? u[static_cast<Eigen::Index>(k)] : 0.0;
+      fw.se = seen ? std::sqrt(s2 * var) : std::numeric_limits<double>::infinity();
+      fw.reduction = r0.squaredNorm() > 0.0 ? 1.0 - r1.squaredNorm() / r0.squaredNorm() : 0.0;
+      for (const auto& [name, span] : phase_spans)
+        if (name == fw.phase) {
+          fw.t0 = span.first;
+          fw.t1 = span.second;
+          fw.duration = span.second - span.first;
         }
-        J.col(static_cast<Eigen::Index>(j)) = (rj - r0) / h;
-      } catch (const SimulationError&) {
-        ok[j] = 0;
-      }
-    });
-    for (size_t j = 0; j < ncol; ++j)
-      if (!ok[j]) J.col(static_cast<Eigen::Index>(j)).setZero();
-    // Per coordinate (its windows are far less collinear with each other than with the other
-    // coordinates' windows in the same short phase): solve min |r0 + J_c x| by SVD over its
-    // windows and the calibration directions (rank-revealing: windows the data do not see get
-    // no force), standard errors from s^2 (J_c^T J_c)^-1.
-    for (int coord = 0; coord < 4; ++coord) {
-      std::vector<size_t> cols;
-      for (size_t j = 0; j < nw; ++j)
-        if (windows[j].coordinate == coord) cols.push_back(j);
-      const size_t nc = cols.size();
-      for (size_t j = nw; j < ncol; ++j) cols.push_back(j);
-      Eigen::MatrixXd Jc(J.rows(), static_cast<Eigen::Index>(cols.size()));
-      for (size_t k = 0; k < cols.size(); ++k)
-        Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
-      Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jc, Eigen::ComputeThinU | Eigen::ComputeThinV);
-      svd.setThreshold(1e-9);
-      const Eigen::VectorXd x = -svd.solve(r0);
-      const Eigen::VectorXd r1 = r0 + Jc * x;
-      const double dof = std::max(1.0, static_cast<double>(r0.size()) - static_cast<double>(svd.rank()));
-      const double s2 = r1.squaredNorm() / dof;
-      const Eigen::VectorXd& sv = svd.singularValues();
-      const Eigen::MatrixXd& V = svd.matrixV();
-      say("  " + kCoordinates[static_cast<size_t>(coord)] + " windows: cost " + number(0.5 * r0.squaredNorm()) +
-          " -> " + number(0.5 * r1.squaredNorm()));
-      for (size_t k = 0; k < nc; ++k) {
-        const size_t j = cols[k];
-        ForceWindow fw;
-        fw.coordinate = kCoordinates[static_cast<size_t>(coord)];
-        fw.phase = results::phase_names()[static_cast<size_t>(windows[j].phase)];
-        const bool seen = ok[j] && J.col(static_cast<Eigen::Index>(j)).norm() > 0.0;
-        double var = 0.0;
-        for (Eigen::Index i = 0; i < svd.rank(); ++i)
-          var += V(static_cast<Eigen::Index>(k), i) * V(static_cast<Eigen::Index>(k), i) / (sv[i] * sv[i]);
-        fw.force = seen ? x[static_cast<Eigen::Index>(k)] : 0.0;
-        fw.se = seen ? std::sqrt(s2 * var) : std::numeric_limits<double>::infinity();
-        fw.reduction = r0.squaredNorm() > 0.0 ? 1.0 - r1.squaredNorm() / r0.squaredNorm() : 0.0;
-        for (const auto& [name, span] : out.phase_spans)
-          if (name == fw.phase) {
-            fw.t0 = span.first;
-            fw.t1 = span.second;
-            fw.duration = span.second - span.first;
-          }
-        fw.impulse = fw.force * fw.duration;
-        out.forces.push_back(fw);
-      }
+      fw.impulse = fw.force * fw.duration;
+      forces.push_back(fw);
     }
   }
+  return forces;
+}
 
-  // 5: screen every candidate: its own parameters only, on top of the recalibrated model.
-  size_t n_fit = 0;
-  for (const auto& e : fit)
-    for (const auto& col : e.data.values) n_fit += col.size();
-  const double log_n = std::log(static_cast<double>(n_fit));
-  for (const auto& name : candidates) {
-    say("screening " + name);
+// Step 5: every candidate's own parameters fitted on top of the recalibrated model. A
+// candidate whose screen fails is recorded as failed and ranks last.
+std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc) {
+  std::vector<CandidateFit> out;
+  for (const auto& name : x.candidates) {
+    x.say("screening " + name);
     CandidateFit c;
     c.effect = name;
-    CalibrationOptions co = base;
+    CalibrationOptions co = x.base;
     co.fit = fitted_keys(name);
-    co.solver.max_iterations = std::min(o.max_iterations, 8);
+    co.solver.max_iterations = std::min(x.o.max_iterations, 8);
     try {
-      const auto exps = with_config(recal, [&](const config::Config& x) { return with_effect(x, name); });
+      const auto exps = with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, name); });
       const CalibrationResult r = calibrate(exps, co);
-      c.screen_reduction = cal.cost > 0.0 ? 1.0 - r.cost / cal.cost : 0.0;
+      c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
       c.config = apply_fit(exps.front().config, r);
       for (const auto& p : r.params) c.params[p.key.substr(p.key.rfind('.') + 1)] = p.value;
-    } catch (const SimulationError&) {
-      c.screen_reduction = 0.0;
+    } catch (const SimulationError& e) {
+      c.failure = Failure{"screen", name, e.what()};
     }
-    out.candidates.push_back(std::move(c));
+    out.push_back(std::move(c));
   }
-  std::stable_sort(out.candidates.begin(), out.candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
+  std::stable_sort(out.begin(), out.end(), [](const CandidateFit& a, const CandidateFit& b) {
+    if (a.failure.has_value() != b.failure.has_value()) return !a.failure;
     return a.screen_reduction > b.screen_reduction;
   });
+  return out;
+}
 
-  // 6: refit the best screened candidates jointly with the calibration parameters; score them.
-  // `starts`: the same experiments from different start points (multi-start); the fit of
-  // the lowest cost is kept. A start where the model fails is skipped.
-  auto refit = [&](CandidateFit& c, const std::vector<std::vector<Experiment>>& starts, CalibrationOptions co,
-                   const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
-                   const BuildFn& scoring_build, size_t k_extra) {
+// Step 6: a joint refit with the calibration parameters from one or more starts (the lowest
+// cost kept; a start where the model fails is skipped), scored on the scoring files.
+class Refitter {
+ public:
+  Refitter(const Context& x, const Recalibration& rc, const Reference& ref) : x_(x), rc_(rc), ref_(ref) {
+    size_t n_fit = 0;
+    for (const auto& e : x.fit)
+      for (const auto& col : e.data.values) n_fit += col.size();
+    log_n_ = std::log(static_cast<double>(n_fit));
+  }
+
+  CalibrationResult operator()(CandidateFit& c, const std::vector<std::vector<Experiment>>& starts,
+                               const CalibrationOptions& co,
+                               const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
+                               const BuildFn& scoring_build, size_t k_extra) const {
     std::optional<CalibrationResult> best_fit;
     std::string failure;
     for (const auto& exps : starts) {
@@ -585,7 +565,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     const CalibrationResult& r = *best_fit;
     c.refitted = true;
     c.fit_gap = gap_of(2.0 * r.cost, r.residuals);
-    c.delta_bic = 2.0 * (r.cost - cal.cost) + static_cast<double>(k_extra) * log_n;
+    c.delta_bic = 2.0 * (r.cost - rc_.cal.cost) + static_cast<double>(k_extra) * log_n_;
     c.params.clear();
     for (const auto& p : r.params) {
       if (std::find(default_fit_keys().begin(), default_fit_keys().end(), p.key) != default_fit_keys().end()) continue;
@@ -594,17 +574,29 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
       if (p.lo95) c.ci95[pname] = {*p.lo95, *p.hi95};
       if (p.at_bound) c.at_bound.push_back(pname);
     }
-    const Score s = score(scoring_of(r), scoring_build, o);
+    const Score s = score(scoring_of(r), scoring_build, x_.o);
     c.heldout_gap = s.gap;
     c.heldout_values = s.values;
-    c.heldout_shrink = out.recalibrated_heldout_gap > 0.0 ? 1.0 - s.gap / out.recalibrated_heldout_gap : 0.0;
+    const double reference = ref_.recalibrated.gap;
+    c.heldout_shrink = reference > 0.0 ? 1.0 - s.gap / reference : 0.0;
     return r;
-  };
-  const int n_refit = std::min<int>(o.refit, static_cast<int>(out.candidates.size()));
-  for (int i = 0; i < n_refit && !no_gap; ++i) {
-    CandidateFit& c = out.candidates[static_cast<size_t>(i)];
-    say("refitting " + c.effect + " with the calibration parameters");
-    CalibrationOptions co = base;
+  }
+
+ private:
+  const Context& x_;
+  const Recalibration& rc_;
+  const Reference& ref_;
+  double log_n_ = 0;
+};
+
+void refit_candidates(const Context& x, const Recalibration& rc, const Refitter& refit,
+                      std::vector<CandidateFit>& candidates) {
+  const int n_refit = std::min<int>(x.o.refit, static_cast<int>(candidates.size()));
+  for (int i = 0; i < n_refit; ++i) {
+    CandidateFit& c = candidates[static_cast<size_t>(i)];
+    if (c.failure) continue;  // its screen failed: nothing to start from
+    x.say("refitting " + c.effect + " with the calibration parameters");
+    CalibrationOptions co = x.base;
     co.fit = default_fit_keys();
     const auto keys = fitted_keys(c.effect);
     co.fit.insert(co.fit.end(), keys.begin(), keys.end());
@@ -614,157 +606,232 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     // friction: a basin the joint fit should also be tried outside of).
     const std::map<std::string, double> start = c.params;
     const auto from_recal =
-        with_config(recal, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+        with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
     const auto from_nominal =
-        with_config(fit, [&](const config::Config& x) { return with_effect(x, c.effect, start); });
+        with_config(x.fit, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
     try {
       const auto r = refit(
           c, {from_recal, from_nominal}, co,
           [&](const CalibrationResult& rr) {
-            return with_config(scoring, [&](const config::Config& x) {
-              return apply_fit(with_effect(apply_fit(x, cal), c.effect, start), rr);
+            return with_config(x.scoring, [&](const config::Config& cc) {
+              return apply_fit(with_effect(apply_fit(cc, rc.cal), c.effect, start), rr);
             });
           },
-          build, keys.size());
+          x.build, keys.size());
       c.config = apply_fit(from_recal.front().config, r);
     } catch (const SimulationError& e) {
       c.refitted = false;
-      say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
+      c.failure = Failure{"refit", c.effect, e.what()};
+      x.say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
     }
   }
-  // Refitted first, by held-out gap; then the screened ones, by screen.
-  std::stable_sort(out.candidates.begin(), out.candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
+  // Refitted first, by held-out gap; then the screened ones, by screen; failed screens last.
+  std::stable_sort(candidates.begin(), candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
     if (a.refitted != b.refitted) return a.refitted;
     if (a.refitted) return a.heldout_gap < b.heldout_gap;
+    const bool screened_a = !a.failure || a.failure->step != "screen";
+    const bool screened_b = !b.failure || b.failure->step != "screen";
+    if (screened_a != screened_b) return screened_a;
     return a.screen_reduction > b.screen_reduction;
   });
+}
 
-  // The generic control: one constant force on the window of the largest reconstructed gap.
-  if (!no_gap) {
-    // The coordinate whose windows explain most, and in it the window of the largest z.
-    double best_red = -1.0;
-    for (const auto& f : out.forces) best_red = std::max(best_red, f.reduction);
-    size_t best = 0;
-    double best_z = -1.0;
-    for (size_t j = 0; j < out.forces.size(); ++j) {
-      if (out.forces[j].reduction < best_red) continue;
-      const double z = std::isfinite(out.forces[j].se) && out.forces[j].se > 0.0
-                           ? std::abs(out.forces[j].force) / out.forces[j].se
-                           : 0.0;
-      if (z > best_z) best_z = z, best = j;
-    }
-    const Window w = windows[best];
-    CandidateFit& c = out.control;
-    c.effect = "control:" + w.name();
-    say("refitting the generic control (" + w.name() + ")");
-    CalibrationOptions co = base;
-    co.fit = default_fit_keys();
-    const double sc = force_scale(w.coordinate);
-    co.extra.push_back({"F", out.forces[best].force, -1e4 * sc, 1e4 * sc, sc});
-    co.add_extra = [w](model::Model& m, const std::vector<double>& v) {
-      m.effects.push_back(std::make_shared<WindowForce>(w.coordinate, w.phase, v[0]));
-    };
-    double fitted_force = 0.0;
-    BuildFn control_build = [&](const config::Config& x) {
-      model::Model m = build(x);
-      m.effects.push_back(std::make_shared<WindowForce>(w.coordinate, w.phase, fitted_force));
-      return m;
-    };
-    try {
-      refit(
-          c, {recal}, co,
-          [&](const CalibrationResult& rr) {
-            fitted_force = rr.params.back().value;
-            return with_config(scoring, [&](const config::Config& x) { return apply_fit(apply_fit(x, cal), rr); });
-          },
-          control_build, 1);
-    } catch (const SimulationError&) {
-      c.refitted = false;
-    }
+// The generic control: one constant force on the window of the largest reconstructed gap
+// (the coordinate whose windows explain most, and in it the window of the largest z).
+CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refitter& refit,
+                           const std::vector<ForceWindow>& forces) {
+  const auto windows = all_windows();
+  double best_red = -1.0;
+  for (const auto& f : forces) best_red = std::max(best_red, f.reduction);
+  size_t best = 0;
+  double best_z = -1.0;
+  for (size_t j = 0; j < forces.size(); ++j) {
+    if (forces[j].reduction < best_red) continue;
+    const double z = std::isfinite(forces[j].se) && forces[j].se > 0.0 ? std::abs(forces[j].force) / forces[j].se : 0.0;
+    if (z > best_z) best_z = z, best = j;
   }
+  const Window w = windows[best];  // forces are in all_windows() order
+  CandidateFit c;
+  c.effect = "control:" + w.name();
+  c.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
+                           results::phase_names()[static_cast<size_t>(w.phase)]};
+  x.say("refitting the generic control (" + w.name() + ")");
+  CalibrationOptions co = x.base;
+  co.fit = default_fit_keys();
+  const double sc = force_scale(w.coordinate);
+  co.extra.push_back({"F", forces[best].force, -1e4 * sc, 1e4 * sc, sc});
+  co.add_extra = [w](model::Model& m, const std::vector<double>& v) {
+    m.effects.push_back(std::make_shared<WindowForce>(w.coordinate, w.phase, v[0]));
+  };
+  double fitted_force = 0.0;
+  BuildFn control_build = [&](const config::Config& cc) {
+    model::Model m = x.build(cc);
+    m.effects.push_back(std::make_shared<WindowForce>(w.coordinate, w.phase, fitted_force));
+    return m;
+  };
+  try {
+    refit(
+        c, {rc.recal}, co,
+        [&](const CalibrationResult& rr) {
+          fitted_force = rr.params.back().value;
+          return with_config(x.scoring, [&](const config::Config& cc) { return apply_fit(apply_fit(cc, rc.cal), rr); });
+        },
+        control_build, 1);
+  } catch (const SimulationError& e) {
+    c.refitted = false;
+    c.failure = Failure{"control", c.effect, e.what()};
+  }
+  return c;
+}
 
-  // Overlays of nominal, recalibrated and best candidate on the scoring files.
-  const CandidateFit* best =
-      !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
-  for (size_t f = 0; f < scoring.size(); ++f) {
+// Overlays of nominal, recalibrated and best candidate on the scoring files.
+std::vector<Overlay> overlays(const Context& x, const Reference& ref, const std::vector<CandidateFit>& candidates) {
+  const CandidateFit* best = !candidates.empty() && candidates.front().refitted ? &candidates.front() : nullptr;
+  std::vector<Overlay> out;
+  for (size_t f = 0; f < x.scoring.size(); ++f) {
     Overlay ov;
-    ov.file = scoring[f].data.name;
-    ov.channels = scoring[f].data.channels;
-    ov.t = scoring[f].data.t;
-    ov.data = scoring[f].data.values;
-    ov.nominal = nominal_score.values[f];
-    ov.recalibrated = recal_score.values[f];
+    ov.file = x.scoring[f].data.name;
+    ov.channels = x.scoring[f].data.channels;
+    ov.t = x.scoring[f].data.t;
+    ov.data = x.scoring[f].data.values;
+    ov.nominal = ref.nominal.values[f];
+    ov.recalibrated = ref.recalibrated.values[f];
     if (best && f < best->heldout_values.size()) ov.best = best->heldout_values[f];
-    out.overlays.push_back(std::move(ov));
+    out.push_back(std::move(ov));
   }
+  return out;
+}
 
-  // 7: the verdict.
-  Verdict& v = out.verdict;
-  if (!out.localization.empty()) {
-    const GapCell& top = out.localization.front();
-    v.where = results::phase_label(top.phase) + ", in " + top.channel;
-  }
-  const std::string shrink_text = [](double s) { return number(100.0 * s) + " %"; }(best ? best->heldout_shrink : 0.0);
+// Step 7: the verdict, from the ranked candidates and the control.
+Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_holdout) {
+  Verdict v;
+  if (!d.localization.empty()) v.where = d.localization.front();
   if (no_gap) {
-    v.status = "no_gap";
-    v.sentence = "No gap: the recalibrated nominal model explains the " +
-                 std::string(has_holdout ? "fitting and the held-out data" : "data") + " to their noise (gap " +
-                 number(std::max(out.recalibrated_gap, out.recalibrated_heldout_gap)) +
-                 " noise RMS); no unmodelled effect is needed.";
-  } else if (!best || best->heldout_shrink < T.partial_shrink ||
-             (!covers(*best, out.control) && best->heldout_shrink < out.control.heldout_shrink + T.control_margin)) {
-    v.status = "not_explained";
-    v.sentence = "The gap lies in " + v.where + "; no library effect explains it better than a generic " +
-                 out.control.effect.substr(8) + " force (best: " + (best ? human(best->effect) : std::string("none")) +
-                 ", held-out shrink " + shrink_text + "; control " + number(100.0 * out.control.heldout_shrink) +
-                 " %); see the reconstructed force.";
-  } else {
-    v.effect = best->effect;
-    v.params = best->params;
-    v.ci95 = best->ci95;
-    v.heldout_shrink = best->heldout_shrink;
-    // Within scatter: a second effect predicts the held-out data about as well; or the two
-    // rank the other way round in sample (the second fits the fitting files better) while
-    // the second still explains a real part of the held-out gap.
-    const CandidateFit* rival = nullptr;
-    bool reversed = false;
-    for (size_t i = 1; i < out.candidates.size() && !rival; ++i) {
-      const CandidateFit& c = out.candidates[i];
-      if (!c.refitted) continue;
-      if (c.heldout_shrink >= best->heldout_shrink - T.ambiguous_margin && c.heldout_shrink >= T.attributed_shrink) {
-        rival = &c;
-      } else if (has_holdout && c.fit_gap < best->fit_gap && c.heldout_shrink >= T.partial_shrink) {
-        rival = &c;
-        reversed = true;
-      }
-    }
-    if (rival) {
-      v.status = "ambiguous";
-      v.alternatives.push_back(rival->effect);
-      for (size_t i = 1; i < out.candidates.size(); ++i)
-        if (&out.candidates[i] != rival && out.candidates[i].refitted &&
-            out.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
-          v.alternatives.push_back(out.candidates[i].effect);
-      v.separating_experiment = separating_experiment(best->effect, rival->effect);
-      v.sentence =
-          "The gap lies in " + v.where + "; " + human(best->effect) + " and " + human(rival->effect) +
-          (reversed ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
-                          number(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
-                    : " explain it about equally well (held-out shrink " + shrink_text + " and " +
-                          number(100.0 * rival->heldout_shrink) + " %)") +
-          "; " + v.separating_experiment + " would tell them apart.";
-    } else if (best->heldout_shrink >= T.attributed_shrink && best->at_bound.empty()) {
-      v.status = "attributed";
-      v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +
-                   (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ".";
-    } else {
-      v.status = "partial";
-      v.sentence = "The gap lies in " + v.where + "; " + effect_phrase(*best) +
-                   " explains part of it: adding it shrinks the " + (has_holdout ? "held-out" : "in-sample") +
-                   " gap by " + shrink_text + ", and " + number(best->heldout_gap) + " noise RMS remain" +
-                   (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
+    v.status = VerdictStatus::NoGap;
+    return v;
+  }
+  const CandidateFit* best = !d.candidates.empty() && d.candidates.front().refitted ? &d.candidates.front() : nullptr;
+  if (!best || best->heldout_shrink < T.partial_shrink ||
+      (!covers(*best, d.control) && best->heldout_shrink < d.control.heldout_shrink + T.control_margin)) {
+    v.status = VerdictStatus::NotExplained;
+    return v;
+  }
+  v.effect = best->effect;
+  v.params = best->params;
+  v.ci95 = best->ci95;
+  v.heldout_shrink = best->heldout_shrink;
+  // Within scatter: a second effect predicts the held-out data about as well; or the two
+  // rank the other way round in sample (the second fits the fitting files better) while
+  // the second still explains a real part of the held-out gap.
+  const CandidateFit* rival = nullptr;
+  for (size_t i = 1; i < d.candidates.size() && !rival; ++i) {
+    const CandidateFit& c = d.candidates[i];
+    if (!c.refitted) continue;
+    if (c.heldout_shrink >= best->heldout_shrink - T.ambiguous_margin && c.heldout_shrink >= T.attributed_shrink) {
+      rival = &c;
+    } else if (has_holdout && c.fit_gap < best->fit_gap && c.heldout_shrink >= T.partial_shrink) {
+      rival = &c;
+      v.ranking_reversed = true;
     }
   }
+  if (rival) {
+    v.status = VerdictStatus::Ambiguous;
+    v.alternatives.push_back(rival->effect);
+    for (size_t i = 1; i < d.candidates.size(); ++i)
+      if (&d.candidates[i] != rival && d.candidates[i].refitted &&
+          d.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
+        v.alternatives.push_back(d.candidates[i].effect);
+    v.separating_experiment = separating_experiment(best->effect, rival->effect);
+  } else if (best->heldout_shrink >= T.attributed_shrink && best->at_bound.empty()) {
+    v.status = VerdictStatus::Attributed;
+  } else {
+    v.status = VerdictStatus::Partial;
+  }
+  return v;
+}
+
+}  // namespace
+
+const char* to_string(VerdictStatus s) {
+  switch (s) {
+    case VerdictStatus::NoGap:
+      return "no_gap";
+    case VerdictStatus::Attributed:
+      return "attributed";
+    case VerdictStatus::Ambiguous:
+      return "ambiguous";
+    case VerdictStatus::Partial:
+      return "partial";
+    case VerdictStatus::NotExplained:
+      return "not_explained";
+  }
+  return "not_explained";
+}
+
+double gap_of(double ss, std::size_t n) {
+  if (n == 0) return 0.0;
+  return std::sqrt(std::max(0.0, ss / static_cast<double>(n) - 1.0));
+}
+
+Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experiment>& holdout,
+                   const DiagnoseOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (fit.empty()) throw InputError("diagnose: no --data file given");
+  for (const auto& c : o.candidates) model::effect_spec(c);  // unknown names: InputError
+  const bool has_holdout = !holdout.empty();
+  Context x{fit, has_holdout ? holdout : fit, has_holdout, o, {}, {}, {}};
+  // The candidates are switched on in the configuration, so the model must honour its effects.
+  x.build = o.build_model ? o.build_model : BuildFn(config::build_model);
+  x.candidates = o.candidates.empty() ? model::effect_names() : o.candidates;
+  x.base.fit_time_offset = true;
+  x.base.max_time_offset = o.max_time_offset;
+  x.base.threads = o.threads;
+  x.base.build_model = x.build;
+  x.base.solver.max_iterations = o.max_iterations;
+
+  Diagnosis out;
+  for (const auto& e : fit) out.fit_files.push_back(e.data.name);
+  for (const auto& e : x.scoring) out.scoring_files.push_back(e.data.name);
+  out.scoring = has_holdout ? "holdout" : "in-sample (no --holdout files)";
+  for (const auto& ch : config::measurement_channels())
+    for (const auto& e : fit)
+      if (e.data.column(ch.name) >= 0) {
+        out.channels.emplace_back(ch.name);
+        break;
+      }
+
+  // 1-2: align and calibrate.
+  std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);
+  const Recalibration rc = align_and_calibrate(x);
+  out.calibration = rc.cal;
+  out.recalibrated_gap = rc.gap;
+  // 3: localise.
+  Localisation loc = localise(x, rc, out.channels);
+  out.gap_after = std::move(loc.gap_after);
+  out.localization = std::move(loc.ranked);
+  out.max_z = loc.max_z;
+  out.features = std::move(loc.features);
+  out.phase_spans = std::move(loc.phase_spans);
+  const Reference ref = score_reference(x, rc);
+  out.nominal_heldout_gap = ref.nominal.gap;
+  out.recalibrated_heldout_gap = ref.recalibrated.gap;
+  const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z);
+  // 4: reconstruct.
+  out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
+  // 5: screen.
+  out.candidates = screen(x, rc);
+  // 6: refit the best screened candidates and the generic control; score them.
+  if (!no_gap) {
+    const Refitter refit(x, rc, ref);
+    refit_candidates(x, rc, refit, out.candidates);
+    out.control = refit_control(x, rc, refit, out.forces);
+  }
+  for (const auto& c : out.candidates)
+    if (c.failure) out.failures.push_back(*c.failure);
+  if (out.control.failure) out.failures.push_back(*out.control.failure);
+  out.overlays = overlays(x, ref, out.candidates);
+  // 7: the verdict.
+  out.verdict = decide(out, o.thresholds, no_gap, has_holdout);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

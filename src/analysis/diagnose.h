@@ -92,9 +92,24 @@ struct ForceWindow {
   double t0 = 0, t1 = 0;     ///< the phase's span in the first shot (s)
 };
 
+/// The window of the generic control: one constant generalized force on `coordinate`
+/// ("phi", "x_r", "y_r", "s") during `phase` (results::phase_names()).
+struct ControlWindow {
+  std::string coordinate, phase;
+};
+
+/// Something the diagnosis tried that could not be computed (a simulation that failed at a
+/// trial point): recorded, reported and kept out of the ranking, never scored as 0.
+struct Failure {
+  std::string step;     ///< "screen", "refit", "control", "reconstruct"
+  std::string subject;  ///< the candidate, or the window / calibration direction
+  std::string message;  ///< the error
+};
+
 struct CandidateFit {
-  std::string effect;                                     ///< library name, or "control:<coordinate>@<phase>"
-  std::map<std::string, double> params;                   ///< fitted (SI), by parameter name
+  std::string effect;                    ///< library name, or "control:<coordinate>@<phase>" (an id, never parsed)
+  std::optional<ControlWindow> window;   ///< set for the generic control only
+  std::map<std::string, double> params;  ///< fitted (SI), by parameter name
   std::map<std::string, std::pair<double, double>> ci95;  ///< where the data bound them
   std::vector<std::string> at_bound;                      ///< parameters ending on a search bound
   double screen_reduction = 0;  ///< share of the recalibrated cost the screen (effect alone) removes
@@ -103,7 +118,10 @@ struct CandidateFit {
   double heldout_gap = 0;     ///< gap on the scoring files (offsets refitted)
   double heldout_shrink = 0;  ///< 1 - heldout_gap / the recalibrated nominal's
   double delta_bic = 0;       ///< (chi2 + k ln n) minus the recalibrated nominal's (fitting files)
-  config::Config config;      ///< the refitted configuration (first fitting file's sets)
+  /// Why its screen or refit could not be computed (none: it ran). A failed screen ranks
+  /// last and is never refitted; a failed refit leaves it "screened only".
+  std::optional<Failure> failure;
+  config::Config config;  ///< the refitted configuration (first fitting file's sets)
   std::vector<std::vector<std::vector<double>>> heldout_values;  ///< [file][channel][sample] (overlays)
 };
 
@@ -116,16 +134,23 @@ struct Overlay {
   std::vector<std::vector<double>> nominal, recalibrated, best;  ///< per channel (best may be empty)
 };
 
+enum class VerdictStatus { NoGap, Attributed, Ambiguous, Partial, NotExplained };
+
+/// INTERFACE.md's word: "no_gap", "attributed", "ambiguous", "partial", "not_explained".
+const char* to_string(VerdictStatus s);
+
+/// The decision and the facts behind it; the sentences that say it are report/'s.
 struct Verdict {
-  std::string status;  ///< attributed, ambiguous, partial, not_explained, no_gap
+  VerdictStatus status = VerdictStatus::NotExplained;
   std::optional<std::string> effect;
-  std::vector<std::string> alternatives;
+  std::vector<std::string> alternatives;  ///< ambiguous: the rival first
   std::map<std::string, double> params;
   std::map<std::string, std::pair<double, double>> ci95;
   std::optional<double> heldout_shrink;
-  std::string where;                  ///< e.g. "counter-recoil, in s"
-  std::string sentence;               ///< the verdict in one sentence
-  std::string separating_experiment;  ///< for ambiguous: what would tell them apart
+  std::optional<GapCell> where;  ///< the cell with the largest share of the remaining gap
+  /// ambiguous: the rival ranks above the best in sample (fits the fitting files better)
+  bool ranking_reversed = false;
+  std::string separating_experiment;  ///< ambiguous: from the effects' signatures
 };
 
 struct Diagnosis {
@@ -144,7 +169,8 @@ struct Diagnosis {
   std::vector<ForceWindow> forces;       ///< coordinate-major, phases in cycle order
   std::vector<CandidateFit> candidates;  ///< ranked: refitted by held-out gap, then screened
   CandidateFit control;
-  std::vector<Overlay> overlays;                                               ///< one per scoring file
+  std::vector<Failure> failures;  ///< every step that could not be computed, in the order met
+  std::vector<Overlay> overlays;  ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
   Verdict verdict;
   double wall_time_s = 0;

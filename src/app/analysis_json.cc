@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "report/diagnosis.h"
 #include "results/output.h"
 
 namespace recoil::app {
@@ -31,18 +32,24 @@ Json ci_json(const std::map<std::string, double>& params, const std::map<std::st
 
 // A candidate (or the control). Scores exist only for refitted candidates; a screened one
 // has null there rather than a number that was never computed.
+Json failure_json(const analysis::Failure& f) {
+  return {{"step", f.step}, {"subject", f.subject}, {"message", f.message}};
+}
+
 Json candidate_json(const analysis::CandidateFit& c) {
   const auto scored = [&](double v) { return c.refitted ? num(v) : Json(nullptr); };
-  return {{"effect", c.effect},
-          {"params", params_json(c.params)},
-          {"heldout_shrink", scored(c.heldout_shrink)},
-          {"delta_bic", scored(c.delta_bic)},
-          {"ci95", ci_json(c.params, c.ci95)},
-          {"at_bound", c.at_bound},
-          {"screen_reduction", num(c.screen_reduction)},
-          {"refitted", c.refitted},
-          {"fit_gap", scored(c.fit_gap)},
-          {"heldout_gap", scored(c.heldout_gap)}};
+  Json j = {{"effect", c.effect},
+            {"params", params_json(c.params)},
+            {"heldout_shrink", scored(c.heldout_shrink)},
+            {"delta_bic", scored(c.delta_bic)},
+            {"ci95", ci_json(c.params, c.ci95)},
+            {"at_bound", c.at_bound},
+            {"screen_reduction", num(c.screen_reduction)},
+            {"refitted", c.refitted},
+            {"fit_gap", scored(c.fit_gap)},
+            {"heldout_gap", scored(c.heldout_gap)}};
+  if (c.failure) j["failure"] = failure_json(*c.failure);  // only where something failed
+  return j;
 }
 
 Json cell_json(const analysis::GapCell& c) {
@@ -88,6 +95,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
         {"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
     file["time_offset"] = results::number_or_null(f.time_offset);
     file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
+    if (!f.model_error.empty()) file["model_error"] = f.model_error;  // only where it failed
     files.push_back(file);
   }
   j["files"] = files;
@@ -116,14 +124,14 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   Json j;
   const auto& v = d.verdict;
   j["verdict"] = {
-      {"status", v.status},
+      {"status", analysis::to_string(v.status)},
       {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
       {"alternatives", v.alternatives},
       {"params", params_json(v.params)},
       {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
       {"ci95", ci_json(v.params, v.ci95)},
-      {"where", v.where},
-      {"sentence", v.sentence},
+      {"where", report::verdict_where(v)},
+      {"sentence", report::verdict_sentence(d)},
       {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
 
   // Sorted by share (descending) here too, whatever order the diagnosis gave.
@@ -135,6 +143,11 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
   j["candidates"] = candidates;
   j["control"] = d.control.effect.empty() ? Json(nullptr) : candidate_json(d.control);
+  if (!d.failures.empty()) {
+    Json failures = Json::array();
+    for (const auto& f : d.failures) failures.push_back(failure_json(f));
+    j["failures"] = failures;
+  }
 
   Json gaps{{"start", num(d.start_gap)},
             {"recalibrated", num(d.recalibrated_gap)},

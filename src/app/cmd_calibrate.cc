@@ -15,11 +15,11 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "config/toml_writer.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -112,6 +112,11 @@ int calibrate(const CalibrateArgs& a) {
       if (!c.sigma_given)
         std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
                      f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
+
+  for (const auto& f : r.files)
+    if (!f.model_error.empty())
+      std::fprintf(stderr, "recoil: note: %s: the fitted model could not be simulated for the plot: %s\n",
+                   f.name.c_str(), f.model_error.c_str());
 
   // Outputs, whole or not at all; also for a fit that did not converge (the best point).
   files::StagedDirectory out(a.out_dir);

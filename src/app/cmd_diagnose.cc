@@ -15,9 +15,10 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "model/effect_library.h"
-#include "common/text.h"
+#include "report/diagnosis.h"
 
 namespace recoil::app {
 namespace {
@@ -81,8 +82,7 @@ int diagnose(const DiagnoseArgs& a) {
   write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);
   // The answer on stdout: the verdict sentence and where the report is.
   std::printf("%s\nrecoil: diagnosis written to %s/ (index.html, report.pdf, diagnosis.json)\n",
-              d.verdict.sentence.empty() ? ("verdict: " + d.verdict.status).c_str() : d.verdict.sentence.c_str(),
-              a.out_dir.c_str());
+              report::verdict_sentence(d).c_str(), a.out_dir.c_str());
   if (std::fflush(stdout) != 0) throw OutputError("cannot write to stdout");
   return 0;
 }

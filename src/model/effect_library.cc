@@ -5,9 +5,9 @@
 #include <cstdio>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "common/units.h"
 #include "model/breech.h"
-#include "common/text.h"
 
 namespace recoil::model {
 namespace {
@@ -161,14 +161,16 @@ const std::vector<std::string> kAllPhases{"breech", "free_recoil", "backstop", "
 
 std::vector<Entry> make_entries() {
   std::vector<Entry> e;
-  e.push_back({{"rail_friction",
-                {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1, 200.0, true}},
-                {{"s"},
-                 kFreePhases,
-                 Stroke::Both,
-                 "slide velocity: opposes ds, constant magnitude above ~0.05 m/s",
-                 "dry friction on the slide rails, opposing the slide's motion in both strokes"}},
-               &create<RailFriction>});
+  e.push_back(
+      {{"rail_friction",
+        {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1, 200.0, true}},
+        {{"s"},
+         kFreePhases,
+         Stroke::Both,
+         "slide velocity: opposes ds, constant magnitude above ~0.05 m/s",
+         "dry friction on the slide rails, opposing the slide's motion in both strokes",
+         "a slow hand-cycled stroke measured both ways (friction reverses with the stroke, a preload does not)"}},
+       &create<RailFriction>});
   e.push_back(
       {{"spring_preload",
         {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0, -30.0, 60.0, false}},
@@ -177,7 +179,8 @@ std::vector<Entry> make_entries() {
          Stroke::Both,
          "none: a constant force on the slide while it is free",
          "the recoil spring's preload differs from its nominal value: the spring force "
-         "shifts everywhere"}},
+         "shifts everywhere",
+         "a slow hand-cycled stroke measured both ways (friction reverses with the stroke, a preload does not)"}},
        &create<SpringPreload>});
   e.push_back({{"hammer_cocking",
                 {{"F_hc", Dim::Force, "hammer spring resistance on the slide while it cocks the hammer", 30.0, 1.0,
@@ -188,7 +191,8 @@ std::vector<Entry> make_entries() {
                  Stroke::Recoil,
                  "slide position (the first s_hc of the stroke), rearward stroke only",
                  "the slide rotates the hammer back against its spring during the first part of the "
-                 "recoil stroke"}},
+                 "recoil stroke",
+                 "a cycle with the hammer already cocked (single action)"}},
                &create<HammerCocking>});
   e.push_back({{"feed_resistance",
                 {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0, 300.0, true}},
@@ -196,7 +200,8 @@ std::vector<Entry> make_entries() {
                  {"counter_recoil"},
                  Stroke::Counter,
                  "slide position (5-20 mm), counter-recoil only",
-                 "the slide strips the next cartridge from the magazine on its forward stroke"}},
+                 "the slide strips the next cartridge from the magazine on its forward stroke",
+                 "firing with an empty magazine (no cartridge to strip and chamber)"}},
                &create<FeedResistance>});
   e.push_back({{"gas_aftereffect",
                 {{"P_r", Dim::Force, "residual breech force at bullet exit", 300.0, 5.0, 5000.0, true},
@@ -206,7 +211,8 @@ std::vector<Entry> make_entries() {
                  Stroke::Recoil,
                  "time since bullet exit (impulse just after t_e)",
                  "residual gas pressure keeps pushing the slide (and, along the bore, the pistol) "
-                 "after the bullet has left the barrel"}},
+                 "after the bullet has left the barrel",
+                 "a load with another pressure at bullet exit (e.g. a longer barrel)"}},
                &create<GasAftereffect>});
   e.push_back(
       {{"hand_hardening",
@@ -217,7 +223,8 @@ std::vector<Entry> make_entries() {
          kAllPhases,
          Stroke::Both,
          "hand deflection amplitude (cubic in x_r and phi)",
-         "the hand stiffens as it is deflected further (tissue and joints harden)"}},
+         "the hand stiffens as it is deflected further (tissue and joints harden)",
+         "a lighter load, with smaller hand deflections"}},
        &create<HandHardening>});
   e.push_back({{"return_bounce",
                 {{"e", Dim::None, "coefficient of restitution of the slide at lock-up", 0.3, 0.02, 0.6, true}},
@@ -225,7 +232,8 @@ std::vector<Entry> make_entries() {
                  {"battery", "recovery"},
                  Stroke::Counter,
                  "impact velocity at lock-up: reverses ds",
-                 "the slide rebounds from the breech face instead of locking in a plastic impact"}},
+                 "the slide rebounds from the breech face instead of locking in a plastic impact",
+                 "a record of the slide at lock-up at a higher frame rate"}},
                &create<ReturnBounce>});
   e.push_back({{"muscle_reaction",
                 {{"M_0", Dim::Torque, "corrective wrist torque (muzzle down) after the latency", 0.5, 0.01, 10.0, true},
@@ -236,7 +244,8 @@ std::vector<Entry> make_entries() {
                  {"counter_recoil", "battery", "recovery"},
                  Stroke::Both,
                  "time since the shot, only after a latency of tens of milliseconds",
-                 "the shooter's muscles react to the climb and push the muzzle back down"}},
+                 "the shooter's muscles react to the climb and push the muzzle back down",
+                 "a shot from a machine rest, without the hand's reaction"}},
                &create<MuscleReaction>});
   return e;
 }

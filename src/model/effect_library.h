@@ -48,6 +48,9 @@ struct EffectSignature {
   Stroke stroke = Stroke::Both;          ///< stroke direction
   std::string state_dependence;          ///< e.g. "slide velocity (sign of ds)"
   std::string description;               ///< one line of physics
+  /// An experiment that changes this effect and not its look-alikes (what the diagnosis
+  /// proposes when it cannot tell the effect from another)
+  std::string separating_experiment;
 };
 
 /// One parameter of an effect. Values are SI in `dim`.

@@ -73,11 +73,22 @@ std::optional<Interval> find_ci(const std::map<std::string, Interval>& ci, const
   return it == ci.end() ? std::nullopt : std::optional<Interval>(it->second);
 }
 
+std::string params_text(const analysis::CandidateFit& c);
+
+// A library effect's parameters (the verdict's).
 std::string params_text(const std::string& effect, const std::map<std::string, double>& params,
                         const std::map<std::string, Interval>& ci) {
+  analysis::CandidateFit c;
+  c.effect = effect;
+  c.params = params;
+  c.ci95 = ci;
+  return params_text(c);
+}
+
+std::string params_text(const analysis::CandidateFit& c) {
   std::string out;
-  for (const auto& [name, v] : params)
-    out += (out.empty() ? "" : "; ") + param_text(name, v, find_ci(ci, name), candidate_param_dim(effect, name));
+  for (const auto& [name, v] : c.params)
+    out += (out.empty() ? "" : "; ") + param_text(name, v, find_ci(c.ci95, name), candidate_param_dim(c, name));
   return out.empty() ? "-" : out;
 }
 
@@ -87,20 +98,14 @@ std::string joined(const std::vector<std::string>& v, const std::string& sep = "
   return out;
 }
 
-// The coordinate and phase of a control's name "control:<coordinate>@<phase>".
-std::pair<std::string, std::string> control_target(const std::string& effect) {
-  const std::string rest = effect.substr(effect.find(':') + 1);
-  const size_t at = rest.find('@');
-  return {rest.substr(0, at), at == std::string::npos ? "" : rest.substr(at + 1)};
+// "constant force on s in counter recoil"
+std::string control_words(const analysis::ControlWindow& w) {
+  return "constant " + std::string(w.coordinate == "phi" ? "torque" : "force") + " on " + w.coordinate + " in " +
+         results::phase_label(w.phase);
 }
 
-bool is_control(const std::string& effect) { return effect.rfind("control:", 0) == 0; }
-
-// "constant force on s in counter recoil"
-std::string control_words(const std::string& effect) {
-  const auto [coordinate, phase] = control_target(effect);
-  return "constant " + std::string(coordinate == "phi" ? "torque" : "force") + " on " + coordinate +
-         (phase.empty() ? "" : " in " + results::phase_label(phase));
+std::string control_words(const analysis::CandidateFit& c) {
+  return c.window ? control_words(*c.window) : std::string("constant force");
 }
 
 Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
@@ -177,19 +182,13 @@ std::string scoring_words(const analysis::Diagnosis& d) {
 
 // --- 1. Verdict ----------------------------------------------------------------------------
 
-std::string fallback_sentence(const analysis::Diagnosis& d) {
-  const auto& v = d.verdict;
-  std::string s = "Verdict: " + v.status;
-  if (!v.where.empty()) s += "; the gap lies in " + v.where;
-  if (v.effect) s += "; best candidate " + candidate_label(*v.effect);
-  if (v.heldout_shrink) s += "; held-out shrink " + percent(*v.heldout_shrink);
-  return s + ".";
-}
-
 Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
   const auto& v = d.verdict;
+  const std::string status = analysis::to_string(v.status);
+  const bool no_gap = v.status == analysis::VerdictStatus::NoGap;
+  const std::string where = verdict_where(v);
   Section s{"verdict", "1. Verdict", {}};
-  s.blocks.push_back(Paragraph{v.sentence.empty() ? fallback_sentence(d) : v.sentence, true});
+  s.blocks.push_back(Paragraph{verdict_sentence(d), true});
   s.blocks.push_back(Paragraph{
       "The diagnosis compares the simulated recoil with measured records, first with the nominal model after "
       "calibrating its own parameters, then with each unmodelled effect of the candidate library added. \"Gap\" "
@@ -203,11 +202,11 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.header = {"item", "value"};
   t.widths = {1.3, 4.0};
   t.rows.push_back({text("status"),
-                    {v.status + ": " + status_meaning(v.status),
-                     v.status == "attributed" || v.status == "no_gap" ? Tone::Pass : Tone::Plain}});
+                    {status + ": " + status_meaning(status),
+                     v.status == analysis::VerdictStatus::Attributed || no_gap ? Tone::Pass : Tone::Plain}});
   // With no gap there is no place of a gap, only the largest cell of what is left (noise).
-  t.rows.push_back({text(v.status == "no_gap" ? "largest remaining residual" : "where the gap lies"),
-                    text(v.where.empty() ? "-" : v.where + (v.status == "no_gap" ? " (at the noise level)" : ""))});
+  t.rows.push_back({text(no_gap ? "largest remaining residual" : "where the gap lies"),
+                    text(where.empty() ? "-" : where + (no_gap ? " (at the noise level)" : ""))});
   t.rows.push_back({text("effect"), text(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
   if (v.effect)
     t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
@@ -241,7 +240,7 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
     g.rows.push_back({text("with the best candidate, " + candidate_label(b->effect)), text(scoring),
                       num(gap_text(b->heldout_gap)), num(percent(b->heldout_shrink, 1))});
   if (d.control.refitted)
-    g.rows.push_back({text("with the generic control (" + control_words(d.control.effect) + ")"), text(scoring),
+    g.rows.push_back({text("with the generic control (" + control_words(d.control) + ")"), text(scoring),
                       num(gap_text(d.control.heldout_gap)), num(percent(d.control.heldout_shrink, 1))});
   s.blocks.push_back(g);
 
@@ -580,10 +579,11 @@ std::vector<Cell> candidate_row(const std::string& rank, const analysis::Candida
   std::string note;
   if (!c.at_bound.empty()) note = "at a search bound: " + joined(c.at_bound);
   if (!c.refitted) note = note.empty() ? "screened only" : "screened only; " + note;
+  if (c.failure) note = c.failure->step + " failed: " + c.failure->message;
   auto refit_num = [&](const std::string& s) { return c.refitted ? num(s) : muted("-"); };
   return {num(rank),
-          text(candidate_label(c.effect)),
-          text(params_text(c.effect, c.params, c.ci95)),
+          text(candidate_label(c)),
+          text(params_text(c)),
           num(percent(c.screen_reduction)),
           refit_num(gap_text(c.fit_gap)),
           refit_num(gap_text(c.heldout_gap)),
@@ -613,13 +613,21 @@ Section candidate_section(const analysis::Diagnosis& d) {
   for (const auto& c : d.candidates) t.rows.push_back(candidate_row(std::to_string(++rank), c));
   if (!d.control.effect.empty()) {
     auto row = candidate_row("-", d.control);
-    row[1].text = "control: " + control_words(d.control.effect);
+    row[1].text = "control: " + control_words(d.control);
     t.rows.push_back(row);
   }
   if (t.rows.empty())
     t.rows.push_back({muted("-"), muted("no candidate was considered"), muted(""), muted(""), muted(""), muted(""),
                       muted(""), muted(""), muted("")});
   s.blocks.push_back(t);
+  if (!d.failures.empty()) {
+    Table f;
+    f.caption = "What could not be computed (kept out of the ranking, never scored as 0)";
+    f.header = {"step", "of", "error"};
+    f.widths = {0.8, 1.6, 4.0};
+    for (const auto& x : d.failures) f.rows.push_back({text(x.step), text(x.subject), text(x.message)});
+    s.blocks.push_back(f);
+  }
   if (in_sample(d))
     s.blocks.push_back(
         Paragraph{"No --holdout files were given: \"held-out gap\" and \"shrink\" are in-sample, on "
@@ -825,15 +833,123 @@ std::string feature_label(const std::string& name) {
 }
 
 std::string candidate_label(const std::string& effect) {
-  if (is_control(effect)) return "control: " + control_words(effect);
   return results::phase_label(effect);  // "feed_resistance" -> "feed resistance"
 }
 
-units::Dim candidate_param_dim(const std::string& effect, const std::string& param) {
-  if (is_control(effect)) return force_dim(control_target(effect).first);
-  if (const auto* spec = model::find_effect_spec(effect))
+std::string candidate_label(const analysis::CandidateFit& c) {
+  return c.window ? "control: " + control_words(*c.window) : candidate_label(c.effect);
+}
+
+units::Dim candidate_param_dim(const analysis::CandidateFit& c, const std::string& param) {
+  if (c.window) return force_dim(c.window->coordinate);
+  if (const auto* spec = model::find_effect_spec(c.effect))
     if (const auto* p = spec->param(param)) return p->dim;
   return Dim::None;
+}
+
+std::string verdict_where(const analysis::Verdict& v) {
+  return v.where ? results::phase_label(v.where->phase) + ", in " + v.where->channel : "";
+}
+
+namespace {
+
+// The verdict's sentences print numbers as %.3g with the display unit (as the first
+// versions of diagnosis.json did: the sentence is part of its contract).
+std::string g3(double v, int digits = 3) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+std::string human(const std::string& effect) {
+  std::string s = effect;
+  std::replace(s.begin(), s.end(), '_', ' ');
+  return s;
+}
+
+std::string quantity(double si, units::Dim dim) {
+  const auto& d = units::display(dim);
+  std::string s = g3(si * d.scale);
+  if (!d.symbol.empty() && d.symbol != "-") s += " " + std::string(d.symbol);
+  return s;
+}
+
+// "feed resistance with F_fd = 28 N (95 %: 22 to 34)"
+std::string effect_phrase(const analysis::CandidateFit& c) {
+  const auto& spec = model::effect_spec(c.effect);
+  std::string s = human(c.effect);
+  std::string parts;
+  for (const auto& p : spec.params) {
+    if (!p.fitted || !c.params.count(p.name)) continue;
+    const double v = c.params.at(p.name);
+    std::string part = p.name + " = " + quantity(v, p.dim);
+    if (const auto it = c.ci95.find(p.name); it != c.ci95.end() && std::isfinite(it->second.first)) {
+      const double lo = it->second.first, hi = it->second.second;
+      // As many digits as it takes for the interval's ends to differ (at most 6).
+      const auto& d = units::display(p.dim);
+      int digits = 3;
+      while (digits < 6 && g3(lo * d.scale, digits) == g3(hi * d.scale, digits)) ++digits;
+      part += " (95 %: " + g3(lo * d.scale, digits) + " to " + g3(hi * d.scale, digits) + ")";
+    }
+    parts += (parts.empty() ? "" : ", ") + part;
+  }
+  return parts.empty() ? s : s + " with " + parts;
+}
+
+const analysis::CandidateFit* candidate_named(const analysis::Diagnosis& d, const std::string& effect) {
+  for (const auto& c : d.candidates)
+    if (c.effect == effect) return &c;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string verdict_sentence(const analysis::Diagnosis& d) {
+  using analysis::VerdictStatus;
+  const auto& v = d.verdict;
+  const bool has_holdout = !in_sample(d);
+  const std::string where = verdict_where(v);
+  const analysis::CandidateFit* best = best_candidate(d);
+  const std::string shrink_text = g3(100.0 * (best ? best->heldout_shrink : 0.0)) + " %";
+  switch (v.status) {
+    case VerdictStatus::NoGap:
+      return "No gap: the recalibrated nominal model explains the " +
+             std::string(has_holdout ? "fitting and the held-out data" : "data") + " to their noise (gap " +
+             g3(std::max(d.recalibrated_gap, d.recalibrated_heldout_gap)) +
+             " noise RMS); no unmodelled effect is needed.";
+    case VerdictStatus::NotExplained: {
+      const std::string window = d.control.window ? d.control.window->coordinate + "@" + d.control.window->phase : "";
+      return "The gap lies in " + where + "; no library effect explains it better than a generic " + window +
+             " force (best: " + (best ? human(best->effect) : std::string("none")) + ", held-out shrink " +
+             shrink_text + "; control " + g3(100.0 * d.control.heldout_shrink) + " %); see the reconstructed force.";
+    }
+    case VerdictStatus::Ambiguous: {
+      const auto* rival = v.alternatives.empty() ? nullptr : candidate_named(d, v.alternatives.front());
+      if (!best || !rival) break;
+      return "The gap lies in " + where + "; " + human(best->effect) + " and " + human(rival->effect) +
+             (v.ranking_reversed
+                  ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
+                        g3(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
+                  : " explain it about equally well (held-out shrink " + shrink_text + " and " +
+                        g3(100.0 * rival->heldout_shrink) + " %)") +
+             "; " + v.separating_experiment + " would tell them apart.";
+    }
+    case VerdictStatus::Attributed:
+      if (!best) break;
+      return "The gap lies in " + where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +
+             (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ".";
+    case VerdictStatus::Partial:
+      if (!best) break;
+      return "The gap lies in " + where + "; " + effect_phrase(*best) + " explains part of it: adding it shrinks the " +
+             (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ", and " + g3(best->heldout_gap) +
+             " noise RMS remain" + (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
+  }
+  // A verdict without the candidate it names (a hand-made Diagnosis): the facts only.
+  std::string s = "Verdict: " + std::string(analysis::to_string(v.status));
+  if (!where.empty()) s += "; the gap lies in " + where;
+  if (v.effect) s += "; best candidate " + candidate_label(*v.effect);
+  if (v.heldout_shrink) s += "; held-out shrink " + percent(*v.heldout_shrink);
+  return s + ".";
 }
 
 ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
@@ -847,7 +963,8 @@ ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const Diagnosis
                    {"configuration hash", info.config_hash}};
   m.title_block.push_back({"fitting files", joined(d.fit_files)});
   m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});
-  m.title_block.push_back({"verdict", d.verdict.status + (d.verdict.effect ? ": " + *d.verdict.effect : "")});
+  m.title_block.push_back({"verdict", std::string(analysis::to_string(d.verdict.status)) +
+                                          (d.verdict.effect ? ": " + *d.verdict.effect : "")});
   m.title_block.push_back({"program", "recoil " + info.version});
   if (!info.date.empty()) m.title_block.push_back({"date", info.date});
   m.title_block.push_back({"command", info.command});

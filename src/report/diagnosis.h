@@ -42,10 +42,20 @@ std::string status_meaning(const std::string& status);
 /// Human label of a feature residual name ("s_peak" -> "peak slide travel").
 std::string feature_label(const std::string& name);
 
-/// Human label of a candidate: "feed resistance", "control: constant force on s in counter recoil".
+/// Human label of a library effect: "feed_resistance" -> "feed resistance".
 std::string candidate_label(const std::string& effect);
 
+/// Human label of a candidate: "feed resistance", "control: constant force on s in counter recoil".
+std::string candidate_label(const analysis::CandidateFit& c);
+
 /// Dimension of a candidate parameter (library spec; a control's force is N, or N m on phi).
-units::Dim candidate_param_dim(const std::string& effect, const std::string& param);
+units::Dim candidate_param_dim(const analysis::CandidateFit& c, const std::string& param);
+
+/// Where the gap lies, in words: "counter-recoil, in s" (empty when nothing was localised).
+std::string verdict_where(const analysis::Verdict& v);
+
+/// The verdict in one sentence, with its numbers in display units (diagnosis.json's
+/// verdict.sentence, the report's first paragraph and the command's answer on stdout).
+std::string verdict_sentence(const analysis::Diagnosis& d);
 
 }  // namespace recoil::report

@@ -32,9 +32,9 @@ Experiment experiment(const std::vector<TruthSetting>& effects, const std::vecto
 }
 
 std::string dump(const Diagnosis& d) {
-  std::string s = d.verdict.sentence + "\n gaps: start " + std::to_string(d.start_gap) + ", recalibrated " +
-                  std::to_string(d.recalibrated_gap) + ", held-out " + std::to_string(d.recalibrated_heldout_gap) +
-                  ", max z " + std::to_string(d.max_z) + "\n";
+  std::string s = std::string(to_string(d.verdict.status)) + "\n gaps: start " + std::to_string(d.start_gap) +
+                  ", recalibrated " + std::to_string(d.recalibrated_gap) + ", held-out " +
+                  std::to_string(d.recalibrated_heldout_gap) + ", max z " + std::to_string(d.max_z) + "\n";
   for (const auto& c : d.candidates) {
     s += " " + c.effect + ": screen " + std::to_string(c.screen_reduction) + " held-out gap " +
          std::to_string(c.heldout_gap) + " shrink " + std::to_string(c.heldout_shrink);
@@ -71,7 +71,7 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
   ASSERT_FALSE(d.localization.empty());
   EXPECT_EQ(d.localization.front().channel, "s");
   EXPECT_EQ(d.localization.front().phase, "counter_recoil");
-  EXPECT_EQ(d.verdict.status, "attributed") << dump(d);
+  EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   ASSERT_TRUE(d.verdict.effect.has_value());
   EXPECT_EQ(*d.verdict.effect, "feed_resistance");
   EXPECT_GT(*d.verdict.heldout_shrink, 0.7);
@@ -87,7 +87,7 @@ TEST(Diagnose, NoEffectGivesNoGap) {
   const auto fit = experiment({}, {}, 21, 1, 5e-6);
   const auto held = experiment({}, {"breech.P_max=9000"}, 21, 2, -15e-6);
   const Diagnosis d = diagnose({fit}, {held}, options());
-  EXPECT_EQ(d.verdict.status, "no_gap") << dump(d);
+  EXPECT_EQ(d.verdict.status, VerdictStatus::NoGap) << dump(d);
   EXPECT_FALSE(d.verdict.effect.has_value());
 }
 

@@ -87,6 +87,7 @@ analysis::Diagnosis make_diagnosis() {
   d.candidates = {feed, rail, bounce};
   d.control = rail;
   d.control.effect = "control:s@counter_recoil";
+  d.control.window = analysis::ControlWindow{"s", "counter_recoil"};
   d.control.params = {{"F", 15.0}};
   d.control.heldout_shrink = 0.45;
   d.control.heldout_gap = 2.2;
@@ -122,15 +123,12 @@ analysis::Diagnosis make_diagnosis() {
   cal.wall_time_s = 1.234;
 
   auto& v = d.verdict;
-  v.status = "attributed";
+  v.status = analysis::VerdictStatus::Attributed;
   v.effect = "feed_resistance";
   v.params = feed.params;
   v.ci95 = feed.ci95;
   v.heldout_shrink = 0.84;
-  v.where = "counter-recoil, in s";
-  v.sentence =
-      "The gap lies in counter-recoil, in s; feed resistance of 28 N (22-34) explains it; adding it "
-      "shrinks the held-out gap by 84 % <&>.";
+  v.where = d.gap_after[6];  // s in counter-recoil
   d.wall_time_s = 9.87;
   return d;
 }
@@ -216,7 +214,7 @@ TEST(DiagnosisJson, ListsTheLocalizationByShareDescending) {
 TEST(DiagnosisJson, GivesNullForWhatWasNotComputed) {
   auto d = make_diagnosis();
   d.verdict = {};
-  d.verdict.status = "no_gap";
+  d.verdict.status = analysis::VerdictStatus::NoGap;
   const auto j = app::diagnosis_json(d, {}, {});
   EXPECT_TRUE(j.at("verdict").at("effect").is_null());
   EXPECT_TRUE(j.at("verdict").at("heldout_shrink").is_null());
@@ -252,8 +250,39 @@ TEST(DiagnosisReport, OpensWithTheVerdictSentence) {
   const auto* p = std::get_if<report::Paragraph>(&m.sections[0].blocks.at(0));
   ASSERT_NE(p, nullptr);
   EXPECT_TRUE(p->lead);
-  EXPECT_EQ(p->text, d.verdict.sentence);
+  EXPECT_EQ(p->text, report::verdict_sentence(d));
   EXPECT_EQ(m.kind, "sim-to-real gap diagnosis");
+}
+
+TEST(DiagnosisReport, SaysTheVerdictInDisplayUnitsWithItsInterval) {
+  const auto d = make_diagnosis();
+  EXPECT_EQ(report::verdict_where(d.verdict), "counter recoil, in s");
+  EXPECT_EQ(report::verdict_sentence(d),
+            "The gap lies in counter recoil, in s; feed resistance with F_fd = 28 N (95 %: 22 to 34) explains it; "
+            "adding it shrinks the held-out gap by 84 %.");
+  auto none = d;
+  none.verdict = {};
+  none.verdict.status = analysis::VerdictStatus::NoGap;
+  EXPECT_EQ(report::verdict_sentence(none).rfind("No gap: the recalibrated nominal model explains the fitting and "
+                                                 "the held-out data to their noise (gap 4.2 noise RMS)",
+                                                 0),
+            0u)
+      << report::verdict_sentence(none);
+}
+
+TEST(DiagnosisReport, ListsWhatCouldNotBeComputedAndMarksTheFailedCandidate) {
+  auto d = make_diagnosis();
+  d.candidates[2].failure = analysis::Failure{"screen", "return_bounce", "step limit reached"};
+  d.failures = {*d.candidates[2].failure};
+  const auto m = report::build_diagnosis_report(d, {});
+  const auto tables = blocks<report::Table>(*section(m, "candidates"));
+  ASSERT_GE(tables.size(), 2u);
+  EXPECT_EQ(tables[0]->rows[2][8].text, "screen failed: step limit reached");
+  EXPECT_EQ(tables[1]->rows.at(0)[1].text, "return_bounce");
+  const auto j = app::diagnosis_json(d, {}, {});
+  EXPECT_EQ(j.at("failures")[0].at("step"), "screen");
+  EXPECT_EQ(j.at("candidates")[2].at("failure").at("message"), "step limit reached");
+  EXPECT_FALSE(j.at("candidates")[0].contains("failure"));
 }
 
 TEST(DiagnosisReport, HasEverySectionTheIssueAsksFor) {
@@ -341,7 +370,7 @@ TEST(DiagnosisOutput, WritesTheWholeDirectoryWithEscapedText) {
   }
 
   const auto j = nlohmann::json::parse(slurp(out / "diagnosis.json"));
-  EXPECT_EQ(j.at("verdict").at("sentence"), d.verdict.sentence);
+  EXPECT_EQ(j.at("verdict").at("sentence"), report::verdict_sentence(d));
   EXPECT_EQ(j.at("scoring").at("fit_files")[0], "fit <a&b>.csv");
   EXPECT_EQ(j.at("run").at("command"), "recoil diagnose x <y>");
 
@@ -351,7 +380,7 @@ TEST(DiagnosisOutput, WritesTheWholeDirectoryWithEscapedText) {
   std::string text = slurp(tmp.path / "r.txt");
   for (auto& ch : text)
     if (ch == '\n') ch = ' ';
-  EXPECT_NE(text.find("feed resistance of 28 N"), std::string::npos);
+  EXPECT_NE(text.find("feed resistance with F_fd = 28 N"), std::string::npos) << text;
   EXPECT_NE(text.find("SIM-TO-REAL GAP DIAGNOSIS"), std::string::npos);
 }
 

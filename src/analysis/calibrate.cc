@@ -12,6 +12,7 @@
 #include "common/error.h"
 #include "common/text.h"
 #include "config/schema.h"
+#include "results/phases.h"
 
 namespace recoil::analysis {
 namespace {
@@ -181,6 +182,25 @@ class Fit {
     return u;
   }
 
+  // Start point k of the global search: k = 0 the configuration's values; k >= 1 point k of
+  // a Halton sequence over the keyed variables, +-ln(spread) around the start in log space
+  // (+-ln(spread) scale units for a linear one), clamped into the bounds. Extras and time
+  // offsets keep their start.
+  VectorXd start_point(int k, double spread) const {
+    VectorXd u = start();
+    if (k == 0) return u;
+    static const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79};
+    const double half = std::log(std::max(spread, 1.0));
+    for (size_t j = 0; j < keyed_; ++j) {
+      const int base = primes[j % (sizeof primes / sizeof primes[0])];
+      double h = 0.0, f = 1.0;
+      for (int i = k; i > 0; i /= base) h += (f /= base) * (i % base);
+      const auto jj = static_cast<Eigen::Index>(j);
+      u[jj] = std::clamp(u[jj] + (2.0 * h - 1.0) * half, vars_[j].u_of(vars_[j].lower), vars_[j].u_of(vars_[j].upper));
+    }
+    return u;
+  }
+
   // The configuration of experiment f at u; nullopt if a value breaks a rule of the schema.
   std::optional<config::Config> config_at(size_t f, const VectorXd& u) const {
     config::Config c = e_[f].config;
@@ -234,6 +254,10 @@ class Fit {
 
   // Per-file and per-channel summaries, and the fitted model for plots.
   void summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out) const {
+    const auto& phase_names = results::phase_names();
+    const auto& channels = config::measurement_channels();
+    std::vector<double> cell_chi2(channels.size() * phase_names.size(), 0.0);
+    std::vector<size_t> cell_n(cell_chi2.size(), 0);
     std::vector<double> pooled_sum(config::measurement_channels().size(), 0.0);
     std::vector<size_t> pooled_n(pooled_sum.size(), 0);
     std::vector<bool> pooled_given(pooled_sum.size(), true);
@@ -276,6 +300,25 @@ class Fit {
             ff.model_values[c].push_back(channel_value(params, s.x, d.channels[c]));
         for (const auto& ev : obs.result.events)
           if (ev.type == "bullet_exit") ff.bullet_exits.push_back(ev.t - offset_at(f, u));
+        // chi-square per channel x phase (phases from the fitted run's own events)
+        const auto spans = results::phases(obs.result, d.t.back() + offset_at(f, u));
+        std::vector<size_t> phase_of(d.t.size());
+        for (size_t i = 0; i < d.t.size(); ++i) {
+          const auto it =
+              std::find(phase_names.begin(), phase_names.end(), results::phase_at(spans, d.t[i] + offset_at(f, u)));
+          phase_of[i] =
+              it == phase_names.end() ? phase_names.size() - 1 : static_cast<size_t>(it - phase_names.begin());
+        }
+        Eigen::Index k0 = static_cast<Eigen::Index>(offsets_[f]);
+        for (size_t c = 0; c < d.channels.size(); ++c) {
+          size_t row = 0;
+          while (row < channels.size() && channels[row].name != d.channels[c]) ++row;
+          for (size_t i = 0; i < d.t.size(); ++i, ++k0) {
+            if (row == channels.size()) continue;
+            cell_chi2[row * phase_names.size() + phase_of[i]] += r[k0] * r[k0];
+            cell_n[row * phase_names.size() + phase_of[i]] += 1;
+          }
+        }
       } catch (const SimulationError& e) {
         ff.model_t.clear();
         ff.model_values.clear();
@@ -290,6 +333,23 @@ class Fit {
                                 std::sqrt(pooled_sum[q] / static_cast<double>(pooled_n[q])), pooled_n[q], 0.0,
                                 pooled_given[q]});
     out.nrmse = std::sqrt(total / static_cast<double>(m_));
+    out.noise_known = true;
+    for (const auto& w : w_)
+      for (bool g : w.given) out.noise_known = out.noise_known && g;
+    for (size_t q = 0; q < cell_chi2.size(); ++q) {
+      if (cell_n[q] == 0) continue;
+      PhaseCell cell;
+      cell.channel = channels[q / phase_names.size()].name;
+      cell.phase = phase_names[q % phase_names.size()];
+      cell.n = cell_n[q];
+      cell.chi2 = cell_chi2[q];
+      const double n = static_cast<double>(cell.n);
+      cell.nrmse = std::sqrt(cell.chi2 / n);
+      cell.z = (cell.chi2 - n) / std::sqrt(2.0 * n);
+      cell.misfit = out.noise_known && cell.z > o_.misfit_z && cell.nrmse > o_.misfit_nrmse;
+      out.misfit = out.misfit || cell.misfit;
+      out.cells.push_back(std::move(cell));
+    }
   }
 
   // Name of fit variable j, for the unidentifiable directions.
@@ -363,12 +423,47 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
 CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
   Fit fit(experiments, o);
-  const LeastSquaresResult ls = least_squares(fit.problem(), fit.start(), o.solver);
-
+  const LeastSquaresProblem problem = fit.problem();
+  LeastSquaresOptions so = o.solver;
+  if (o.wall_budget_s > 0.0)
+    so.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(o.wall_budget_s));
   CalibrationResult out;
+  out.starts_planned = std::max(1, o.starts);
+  std::optional<LeastSquaresResult> best;
+  std::string first_error;
+  int evaluations = 0, jacobians = 0;
+  for (int k = 0; k < out.starts_planned; ++k) {
+    if (k > 0 && so.deadline && std::chrono::steady_clock::now() >= *so.deadline) {
+      out.budget_exhausted = true;
+      break;
+    }
+    try {
+      LeastSquaresResult r = least_squares(problem, fit.start_point(k, o.start_spread), so);
+      out.starts.push_back({r.cost, r.iterations, r.converged, r.reason});
+      evaluations += r.evaluations;
+      jacobians += r.jacobians;
+      out.budget_exhausted = out.budget_exhausted || r.budget_exhausted;
+      if (!best || r.cost < best->cost) {
+        best = std::move(r);
+        out.best_start = k;
+      }
+    } catch (const SimulationError& e) {
+      // A start where the model cannot be simulated: recorded; the others go on.
+      if (out.starts_planned == 1) throw;
+      if (first_error.empty()) first_error = e.what();
+      out.starts.push_back({std::numeric_limits<double>::infinity(), 0, false, e.what()});
+    }
+  }
+  if (!best) throw SimulationError("calibrate: no start point could be simulated: " + first_error);
+  const LeastSquaresResult& ls = *best;
+  out.starts_in_best_basin = 0;
+  for (const auto& st : out.starts)
+    if (st.cost <= ls.cost + std::max(1.0, 1e-3 * ls.cost)) ++out.starts_in_best_basin;
+
   out.iterations = ls.iterations;
-  out.evaluations = ls.evaluations;
-  out.jacobians = ls.jacobians;
+  out.evaluations = evaluations;
+  out.jacobians = jacobians;
   out.cost = ls.cost;
   out.start_cost = ls.start_cost;
   out.residuals = static_cast<size_t>(ls.r.size());
@@ -431,6 +526,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       const auto j = static_cast<Eigen::Index>(vars.size() + f);
       if (!unbounded[static_cast<size_t>(j)]) out.files[f].time_offset_ci95 = kZ95 * std::sqrt(var[j]) * kOffsetScale;
     }
+  out.intervals_valid = !out.misfit;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

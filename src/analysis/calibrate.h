@@ -69,6 +69,17 @@ struct CalibrationOptions {
   LeastSquaresOptions solver;  ///< LM settings (iterations, tolerances, progress)
   /// The model of a configuration (the nominal model by default; diagnose adds effects).
   std::function<model::Model(const config::Config&)> build_model;
+  /// Global search: how many start points (1: the configuration's values only). Start 0 is
+  /// the configuration's values; the others a Halton design in the fitted keys' log-scaled
+  /// box of a factor start_spread either way (inside their bounds). The lowest cost is kept.
+  int starts = 1;
+  double start_spread = 10.0;
+  /// Wall budget of the whole calibration (s; 0: none). Starts not begun are skipped and a
+  /// running fit stops at its best point; the result says so (budget_exhausted).
+  double wall_budget_s = 0;
+  /// Misfit: the fit is not at the noise level where a channel x phase cell has both
+  /// z = (chi2 - n) / sqrt(2 n) above misfit_z and an RMS above misfit_nrmse (noise units).
+  double misfit_z = 6.0, misfit_nrmse = 1.1;
 };
 
 struct FittedParam {
@@ -110,6 +121,24 @@ struct Direction {
   std::vector<std::pair<std::string, double>> components;  ///< (key or "offset:<file>", weight) with |weight| >= 0.1
 };
 
+/// The chi-square of one channel in one phase of the firing cycle (all files pooled).
+struct PhaseCell {
+  std::string channel, phase;
+  std::size_t n = 0;
+  double chi2 = 0;   ///< sum of squared residuals in noise units
+  double nrmse = 0;  ///< sqrt(chi2 / n)
+  double z = 0;      ///< (chi2 - n) / sqrt(2 n): 0 +- 1 at the noise level
+  bool misfit = false;
+};
+
+/// One start of the global search.
+struct StartFit {
+  double cost = 0;  ///< final cost (infinite: the model failed there)
+  int iterations = 0;
+  bool converged = false;
+  std::string reason;
+};
+
 struct CalibrationResult {
   std::vector<FittedParam> params;
   std::vector<FileFit> files;
@@ -124,6 +153,20 @@ struct CalibrationResult {
   std::string reason;
   std::string solver;  ///< "own" or "eigen"
   double wall_time_s = 0;
+  std::vector<StartFit> starts;  ///< every start run, in order (start 0: the configuration's values)
+  int starts_planned = 1;        ///< how many were asked for
+  int best_start = 0;
+  /// Starts whose cost is within max(1, 1e-3 cost) of the best: they reached its basin.
+  int starts_in_best_basin = 1;
+  bool budget_exhausted = false;  ///< the wall budget or an evaluation cap stopped it
+  /// Chi-square per channel x phase (channel-major, phases in cycle order, empty cells left out).
+  std::vector<PhaseCell> cells;
+  /// The fit is not at the noise level (some cell is a misfit): its intervals are not valid,
+  /// since they assume the model explains the data to the noise. Judged only where every
+  /// file gives its noise ("# sigma.<channel>"); noise_known says whether it could be.
+  bool misfit = false;
+  bool noise_known = true;
+  bool intervals_valid = true;
 };
 
 /// Fits o.fit (and the offsets) to every experiment jointly, starting from the values in the

@@ -30,6 +30,13 @@ void start(const LeastSquaresProblem& p, const VectorXd& u0, LeastSquaresResult&
   ++res.jacobians;
 }
 
+// Why the fit must stop now (evaluation cap or deadline), or nullptr.
+const char* out_of_budget(const LeastSquaresResult& res, const LeastSquaresOptions& o) {
+  if (o.max_evaluations > 0 && res.evaluations >= o.max_evaluations) return "evaluation limit reached";
+  if (o.deadline && std::chrono::steady_clock::now() >= *o.deadline) return "time budget reached";
+  return nullptr;
+}
+
 // Projected Levenberg-Marquardt (Madsen, Nielsen & Tingleff, "Methods for non-linear least
 // squares problems", 2004, alg. 3.16, with Marquardt's diagonal scaling and a box).
 LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const LeastSquaresOptions& o) {
@@ -43,6 +50,11 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
   for (;;) {
     if (res.jacobians > o.max_iterations) {
       res.reason = "iteration limit (" + std::to_string(o.max_iterations) + ") reached";
+      return res;
+    }
+    if (const char* why = out_of_budget(res, o)) {
+      res.budget_exhausted = true;
+      res.reason = why;
       return res;
     }
     // Variables at a bound whose descent direction points out of the box stay there.
@@ -116,15 +128,23 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
         }
         break;
       }
-      // A rejected step that no longer moves: the damping cannot find a lower cost nearby.
+      // A rejected step that no longer moves: the damping cannot find a lower cost nearby, so
+      // this is a minimum at the resolution of the finite differences (converged; exit 0).
       if (small_step && lambda > 1e8) {
-        res.reason = "no step lowers the cost (at the resolution of the finite differences)";
+        res.converged = true;
+        res.reason = "no step lowers the cost (a minimum at the resolution of the finite differences)";
         return res;
       }
       lambda *= nu;
       nu *= 2.0;
       if (lambda > 1e16) {
-        res.reason = "no step lowers the cost (damping exhausted)";
+        res.converged = true;
+        res.reason = "no step lowers the cost (a minimum: damping exhausted)";
+        return res;
+      }
+      if (const char* why = out_of_budget(res, o)) {
+        res.budget_exhausted = true;
+        res.reason = why;
         return res;
       }
     }

@@ -10,7 +10,9 @@
 // a failed evaluation (a simulation that failed at a trial point), which counts as an
 // infinite cost: the step is rejected and the damping raised.
 #pragma once
+#include <chrono>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <Eigen/Dense>
@@ -33,6 +35,9 @@ struct LeastSquaresOptions {
   double ftol = 1e-8;       ///< converged: relative cost reduction of an accepted step below this
   double xtol = 1e-8;       ///< converged: step below xtol (|u| + xtol)
   double gtol = 1e-10;      ///< converged: largest free gradient component below gtol (1 + cost)
+  int max_evaluations = 0;  ///< residual evaluations at most (0: no cap)
+  /// Wall-clock deadline (none: unbounded): the fit stops at the best point found so far.
+  std::optional<std::chrono::steady_clock::time_point> deadline;
   /// Called after each accepted step: iteration, cost, damping (Own solver only for damping).
   std::function<void(int, double, double)> progress;
 };
@@ -46,7 +51,8 @@ struct LeastSquaresResult {
   int evaluations = 0;  ///< residual evaluations (Jacobians not counted)
   int jacobians = 0;    ///< Jacobian evaluations
   bool converged = false;
-  std::string reason;  ///< why it stopped, e.g. "relative cost reduction below ftol = 1e-08"
+  bool budget_exhausted = false;  ///< stopped by max_evaluations or the deadline (not converged)
+  std::string reason;             ///< why it stopped, e.g. "relative cost reduction below ftol = 1e-08"
 };
 
 /// Throws SimulationError if r or J cannot be evaluated at the (clamped) start point.

@@ -116,6 +116,34 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["converged"] = r.converged;
   j["reason"] = r.reason;
   j["solver"] = r.solver;
+  // The global search: its starts, and how many reached the best basin.
+  Json starts = Json::array();
+  for (const auto& st : r.starts)
+    starts.push_back({{"cost", results::number_or_null(st.cost)},
+                      {"iterations", st.iterations},
+                      {"converged", st.converged},
+                      {"reason", st.reason}});
+  j["starts"] = {{"planned", r.starts_planned},
+                 {"run", r.starts.size()},
+                 {"best", r.best_start},
+                 {"in_best_basin", r.starts_in_best_basin},
+                 {"fits", starts}};
+  j["budget_exhausted"] = r.budget_exhausted;
+  // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
+  Json cells = Json::array();
+  for (const auto& c : r.cells)
+    cells.push_back({{"channel", c.channel},
+                     {"phase", c.phase},
+                     {"n", c.n},
+                     {"chi2", results::number_or_null(c.chi2)},
+                     {"nrmse", results::number_or_null(c.nrmse)},
+                     {"z", results::number_or_null(c.z)},
+                     {"misfit", c.misfit}});
+  j["misfit"] = r.misfit;
+  j["noise_known"] = r.noise_known;
+  j["intervals_valid"] = r.intervals_valid;
+  j["chi2_cells"] = cells;
+  j["status"] = !r.converged ? (r.budget_exhausted ? "stopped" : "not_converged") : r.misfit ? "misfit" : "converged";
   j["wall_time_s"] = r.wall_time_s;
   return j;
 }

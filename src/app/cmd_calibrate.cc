@@ -1,7 +1,8 @@
 // recoil calibrate CONFIG --data FILE.csv [--data ...] [--fit K1,K2,...] [-o DIR]
 // Fits the model to measurement files (analysis/calibrate.h) and writes calibration.json,
 // calibrated.toml and the fit plot (the paper's Fig. 7) to DIR, which appears whole.
-// A fit that does not converge still writes its outputs, says so, and exits 3.
+// A fit that does not converge still writes its outputs, says so, and exits 3; a converged
+// fit exits 0, also a misfit (not at the noise level: said on stderr and in calibration.json).
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,8 +28,11 @@ namespace {
 struct CalibrateArgs {
   std::string config;
   std::vector<std::string> data, sets;
-  std::string fit;  // "K1,K2,..."; empty: the default set
-  bool time_offset = false;
+  std::string fit;               // "K1,K2,..."; empty: the default set
+  bool time_offset = false;      // accepted for old command lines: offsets are fitted by default
+  bool fix_time_offset = false;  // --fix-time-offset: no offset fitted
+  int starts = 8;
+  double budget = 300;
   std::string solver = "own";
   int max_iterations = 60;
   int jobs = 0;
@@ -95,7 +99,9 @@ int calibrate(const CalibrateArgs& a) {
   analysis::CalibrationOptions o;
   if (!a.fit.empty()) o.fit = split_list(a.fit);
   o.fit = analysis::resolve_fit_keys(o.fit);
-  o.fit_time_offset = a.time_offset;
+  o.fit_time_offset = !a.fix_time_offset;
+  o.starts = a.starts;
+  o.wall_budget_s = a.budget;
   o.threads = a.jobs;
   o.solver.max_iterations = a.max_iterations;
   o.solver.solver = a.solver == "eigen" ? analysis::Solver::Eigen : analysis::Solver::Own;
@@ -130,6 +136,19 @@ int calibrate(const CalibrateArgs& a) {
   plot::write_pdf(fig, out.path("fit.pdf"), w_pt, h_pt);
   out.commit();
 
+  std::fprintf(stderr, "recoil: calibrate: %d of %zu start(s) reached the best basin (best: start %d)\n",
+               r.starts_in_best_basin, r.starts.size(), r.best_start);
+  if (r.misfit) {
+    std::string where;
+    for (const auto& c : r.cells)
+      if (c.misfit)
+        where += (where.empty() ? "" : ", ") + c.channel + " in " + c.phase + " (rms " +
+                 text::shortest(std::round(c.nrmse * 100) / 100) + ")";
+    std::fprintf(stderr,
+                 "recoil: note: misfit: the fit is not at the noise level in %s; its intervals are not valid "
+                 "(calibration.json: chi2_cells)\n",
+                 where.c_str());
+  }
   if (!r.converged) {
     std::string best;
     for (const auto& p : r.params) best += (best.empty() ? "" : ", ") + p.key + " = " + text::shortest(p.value);
@@ -153,7 +172,14 @@ Command register_calibrate(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--fit", a->fit,
                   "keys to fit, comma-separated (default: k_c1,b_c1,b_c2,k_hx,k_hy,k_hphi,b_hx,b_hy,b_hphi)");
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
-  sub->add_flag("--time-offset", a->time_offset, "also fit one time offset per file (bounded to +-50 us)");
+  sub->add_flag("--time-offset", a->time_offset,
+                "fit one time offset per file, bounded to +-50 us (the default; kept for old command lines)");
+  sub->add_flag("--fix-time-offset", a->fix_time_offset, "fit no time offset (the files' clocks are taken as exact)");
+  sub->add_option("--starts", a->starts,
+                  "start points of the global search (default 8; 1: the configuration's values only)")
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--budget", a->budget, "wall-time budget in seconds (default 300): then the best point so far")
+      ->check(CLI::PositiveNumber);
   sub->add_option("--solver", a->solver, "least-squares solver: own (projected LM, default) or eigen")
       ->check(CLI::IsMember({"own", "eigen"}));
   sub->add_option("--max-iterations", a->max_iterations, "Jacobian evaluations at most (default 60)")

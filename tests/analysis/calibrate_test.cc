@@ -5,7 +5,9 @@
 #include <cmath>
 
 #include "analysis/calibrate.h"
+#include "analysis/synth.h"
 #include "common/error.h"
+#include "config/loader.h"
 #include "synth.h"
 
 using namespace recoil;
@@ -187,4 +189,59 @@ TEST(Calibrate, DISABLED_NineParametersOnTwoHalfSecondFiles) {
         "evaluations, nrmse %.3f, worst relative error %.2e\n",
         threads, r.wall_time_s, r.iterations, r.jacobians, r.evaluations, r.nrmse, worst);
   }
+}
+
+// Issue 11's hard case: a stiff, well-damped backstop far from the defaults' basin
+// (k_c1 = 3e7, b_c1 = 2000, b_c2 = 120) with hand coefficients off theirs and a trigger
+// offset. From the defaults one start stops in a soft-backstop basin (k_c1 ~ 3e6, nrmse ~3.5
+// on s) and says "converged"; the global search reaches the noise on every channel and every
+// interval holds the truth. The data come from synthesize(), the library behind `recoil synth`.
+TEST(Calibrate, GlobalSearchLeavesTheSoftBackstopBasinAndReachesTheNoise) {
+  const std::map<std::string, double> truth{{"slide.k_c1", 3e7}, {"slide.b_c1", 2000}, {"slide.b_c2", 120},
+                                            {"hand.k_hx", 1300}, {"hand.k_hy", 4000},  {"hand.k_hphi", 26},
+                                            {"hand.b_hx", 150},  {"hand.b_hy", 190},   {"hand.b_hphi", 0.4}};
+  std::vector<std::string> sets;
+  for (const auto& [k, v] : truth) sets.push_back(k + "=" + std::to_string(v));
+  analysis::SynthSpec s;
+  s.params = config::load_default(sets).params;
+  s.sensor.rate = 10000.0;
+  s.sensor.duration = 0.3;
+  s.sensor.time_offset = 20e-6;
+  s.seed = 3;
+  s.name = "hand.csv";
+  const Experiment e{config::load_default({}), analysis::synthesize(s).measurement};
+  CalibrationOptions o;
+  o.fit_time_offset = true;
+  o.starts = 8;
+  const auto r = analysis::calibrate({e}, o);
+  ASSERT_TRUE(r.converged) << r.reason;
+  for (const auto& c : r.channels) EXPECT_LE(c.nrmse, 1.1) << c.channel;
+  EXPECT_FALSE(r.misfit);
+  EXPECT_TRUE(r.intervals_valid);
+  EXPECT_GE(r.starts_in_best_basin, 1);
+  for (const auto& p : r.params) {
+    ASSERT_TRUE(p.lo95 && p.hi95) << p.key;
+    EXPECT_LE(*p.lo95, truth.at(p.key)) << p.key << " = " << p.value;
+    EXPECT_GE(*p.hi95, truth.at(p.key)) << p.key << " = " << p.value;
+  }
+}
+
+// A fit that cannot reach the noise (a strong feed resistance the nominal model lacks) is a
+// misfit, said where (s in counter-recoil among the cells), and its intervals are not valid.
+TEST(Calibrate, AnImpossibleFitIsAMisfitWithInvalidIntervals) {
+  analysis::SynthSpec s;
+  s.params = config::load_default({}).params;
+  s.effects = {{"feed_resistance", {{"F_fd", 60.0}}}};
+  s.sensor.rate = 10000.0;
+  s.sensor.duration = 0.1;
+  s.name = "feed.csv";
+  const Experiment e{config::load_default({}), analysis::synthesize(s).measurement};
+  CalibrationOptions o;
+  o.fit_time_offset = true;
+  const auto r = analysis::calibrate({e}, o);
+  EXPECT_TRUE(r.misfit);
+  EXPECT_FALSE(r.intervals_valid);
+  bool counter_recoil_on_s = false;
+  for (const auto& c : r.cells) counter_recoil_on_s |= c.misfit && c.channel == "s" && c.phase == "counter_recoil";
+  EXPECT_TRUE(counter_recoil_on_s);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "app/pipeline.h"
+#include "report/diagnosis.h"
 #include "results/output.h"
 
 namespace recoil::app {
@@ -32,18 +33,24 @@ Json ci_json(const std::map<std::string, double>& params, const std::map<std::st
 
 // A candidate (or the control). Scores exist only for refitted candidates; a screened one
 // has null there rather than a number that was never computed.
+Json failure_json(const analysis::Failure& f) {
+  return {{"step", f.step}, {"subject", f.subject}, {"message", f.message}};
+}
+
 Json candidate_json(const analysis::CandidateFit& c) {
   const auto scored = [&](double v) { return c.refitted ? num(v) : Json(nullptr); };
-  return {{"effect", c.effect},
-          {"params", params_json(c.params)},
-          {"heldout_shrink", scored(c.heldout_shrink)},
-          {"delta_bic", scored(c.delta_bic)},
-          {"ci95", ci_json(c.params, c.ci95)},
-          {"at_bound", c.at_bound},
-          {"screen_reduction", num(c.screen_reduction)},
-          {"refitted", c.refitted},
-          {"fit_gap", scored(c.fit_gap)},
-          {"heldout_gap", scored(c.heldout_gap)}};
+  Json j = {{"effect", c.effect},
+            {"params", params_json(c.params)},
+            {"heldout_shrink", scored(c.heldout_shrink)},
+            {"delta_bic", scored(c.delta_bic)},
+            {"ci95", ci_json(c.params, c.ci95)},
+            {"at_bound", c.at_bound},
+            {"screen_reduction", num(c.screen_reduction)},
+            {"refitted", c.refitted},
+            {"fit_gap", scored(c.fit_gap)},
+            {"heldout_gap", scored(c.heldout_gap)}};
+  if (c.failure) j["failure"] = failure_json(*c.failure);  // only where something failed
+  return j;
 }
 
 Json cell_json(const analysis::GapCell& c) {
@@ -89,6 +96,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
         {"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
     file["time_offset"] = results::number_or_null(f.time_offset);
     file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
+    if (!f.model_error.empty()) file["model_error"] = f.model_error;  // only where it failed
     files.push_back(file);
   }
   j["files"] = files;
@@ -109,6 +117,34 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["converged"] = r.converged;
   j["reason"] = r.reason;
   j["solver"] = r.solver;
+  // The global search: its starts, and how many reached the best basin.
+  Json starts = Json::array();
+  for (const auto& st : r.starts)
+    starts.push_back({{"cost", results::number_or_null(st.cost)},
+                      {"iterations", st.iterations},
+                      {"converged", st.converged},
+                      {"reason", st.reason}});
+  j["starts"] = {{"planned", r.starts_planned},
+                 {"run", r.starts.size()},
+                 {"best", r.best_start},
+                 {"in_best_basin", r.starts_in_best_basin},
+                 {"fits", starts}};
+  j["budget_exhausted"] = r.budget_exhausted;
+  // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
+  Json cells = Json::array();
+  for (const auto& c : r.cells)
+    cells.push_back({{"channel", c.channel},
+                     {"phase", c.phase},
+                     {"n", c.n},
+                     {"chi2", results::number_or_null(c.chi2)},
+                     {"nrmse", results::number_or_null(c.nrmse)},
+                     {"z", results::number_or_null(c.z)},
+                     {"misfit", c.misfit}});
+  j["misfit"] = r.misfit;
+  j["noise_known"] = r.noise_known;
+  j["intervals_valid"] = r.intervals_valid;
+  j["chi2_cells"] = cells;
+  j["status"] = !r.converged ? (r.budget_exhausted ? "stopped" : "not_converged") : r.misfit ? "misfit" : "converged";
   j["wall_time_s"] = r.wall_time_s;
   return j;
 }
@@ -117,14 +153,14 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   Json j;
   const auto& v = d.verdict;
   j["verdict"] = {
-      {"status", v.status},
+      {"status", analysis::to_string(v.status)},
       {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
       {"alternatives", v.alternatives},
       {"params", params_json(v.params)},
       {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
       {"ci95", ci_json(v.params, v.ci95)},
-      {"where", v.where},
-      {"sentence", v.sentence},
+      {"where", report::verdict_where(v)},
+      {"sentence", report::verdict_sentence(d)},
       {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
 
   // Sorted by share (descending) here too, whatever order the diagnosis gave.
@@ -136,6 +172,11 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
   j["candidates"] = candidates;
   j["control"] = d.control.effect.empty() ? Json(nullptr) : candidate_json(d.control);
+  if (!d.failures.empty()) {
+    Json failures = Json::array();
+    for (const auto& f : d.failures) failures.push_back(failure_json(f));
+    j["failures"] = failures;
+  }
 
   Json gaps{{"start", num(d.start_gap)},
             {"recalibrated", num(d.recalibrated_gap)},

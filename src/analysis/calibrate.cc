@@ -10,8 +10,8 @@
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
-#include "config/schema.h"
 #include "common/text.h"
+#include "config/schema.h"
 
 namespace recoil::analysis {
 namespace {
@@ -234,7 +234,10 @@ class Fit {
 
   // Per-file and per-channel summaries, and the fitted model for plots.
   void summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out) const {
-    std::vector<double> pooled_sum(config::measurement_channels().size(), 0.0);
+    std::vector<std::string> all;
+    for (const auto& e : e_) all.insert(all.end(), e.data.channels.begin(), e.data.channels.end());
+    const std::vector<std::string> pooled = model::ordered_channels(all);
+    std::vector<double> pooled_sum(pooled.size(), 0.0);
     std::vector<size_t> pooled_n(pooled_sum.size(), 0);
     std::vector<bool> pooled_given(pooled_sum.size(), true);
     double total = 0.0;
@@ -253,7 +256,7 @@ class Fit {
         file_sum += sum;
         file_n += d.t.size();
         for (size_t q = 0; q < pooled_sum.size(); ++q)
-          if (config::measurement_channels()[q].name == d.channels[c]) {
+          if (pooled[q] == d.channels[c]) {
             pooled_sum[q] += sum;
             pooled_n[q] += d.t.size();
             pooled_given[q] = pooled_given[q] && w_[f].given[c];
@@ -271,9 +274,13 @@ class Fit {
           ff.model_t.push_back(s.t - offset_at(f, u));  // on the data's clock
         }
         ff.model_values.resize(d.channels.size());
-        for (size_t c = 0; c < d.channels.size(); ++c)
+        const std::vector<Probe> pr = probes(d);
+        const double h = obs.result.samples.size() > 1 ? obs.result.samples[1].t : 1.0;
+        for (size_t c = 0; c < d.channels.size(); ++c) {
+          const std::vector<double> y = grid_series(params, obs.result, h, pr[c]);
           for (const auto& s : obs.result.samples)
-            ff.model_values[c].push_back(channel_value(params, s.x, d.channels[c]));
+            ff.model_values[c].push_back(read_series(y, h, s.t, 0.0, {0.0, 0.0, 1, pr[c].sensor.delay}));
+        }
         for (const auto& ev : obs.result.events)
           if (ev.type == "bullet_exit") ff.bullet_exits.push_back(ev.t - offset_at(f, u));
       } catch (const SimulationError&) {
@@ -282,9 +289,8 @@ class Fit {
     }
     for (size_t q = 0; q < pooled_sum.size(); ++q)
       if (pooled_n[q] > 0)
-        out.channels.push_back({std::string(config::measurement_channels()[q].name),
-                                std::sqrt(pooled_sum[q] / static_cast<double>(pooled_n[q])), pooled_n[q], 0.0,
-                                pooled_given[q]});
+        out.channels.push_back({pooled[q], std::sqrt(pooled_sum[q] / static_cast<double>(pooled_n[q])), pooled_n[q],
+                                0.0, pooled_given[q]});
     out.nrmse = std::sqrt(total / static_cast<double>(m_));
   }
 

@@ -370,12 +370,11 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   const std::vector<Experiment>& scoring = has_holdout ? holdout : fit;
   for (const auto& e : scoring) out.scoring_files.push_back(e.data.name);
   out.scoring = has_holdout ? "holdout" : "in-sample (no --holdout files)";
-  for (const auto& ch : config::measurement_channels())
-    for (const auto& e : fit)
-      if (e.data.column(ch.name) >= 0) {
-        out.channels.emplace_back(ch.name);
-        break;
-      }
+  {
+    std::vector<std::string> all;
+    for (const auto& e : fit) all.insert(all.end(), e.data.channels.begin(), e.data.channels.end());
+    out.channels = model::ordered_channels(all);
+  }
 
   CalibrationOptions base;
   base.fit_time_offset = true;

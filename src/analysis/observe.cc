@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
+
+#include "common/error.h"
 
 namespace recoil::analysis {
 namespace {
@@ -58,17 +61,109 @@ sim::State state_at(const std::vector<sim::Sample>& s, double h, double tau) {
 
 }  // namespace
 
-double channel_value(const model::Params& p, const sim::State& x, std::string_view channel) {
-  if (channel == "phi") return x[0];
-  if (channel == "x_r") return x[1];
-  if (channel == "y_r") return x[2];
-  if (channel == "s") return x[3];
-  const sim::Derived d = sim::derive(p, x);
-  if (channel == "x_s") return d.x_s;
-  if (channel == "F_h") return d.F_h;
-  if (channel == "F_v") return d.F_v;
-  if (channel == "M_h") return d.M_h;
-  return std::numeric_limits<double>::quiet_NaN();
+bool Probe::on_grid() const { return row->needs == model::Needs::Accelerometer || !(sensor == config::SensorSpec{}); }
+
+std::vector<Probe> probes(const config::Measurement& d) {
+  std::vector<Probe> out;
+  for (const auto& c : d.channels) {
+    Probe pr = probe(c);
+    pr.point = d.point(c);
+    pr.sensor = d.sensor(c);
+    out.push_back(std::move(pr));
+  }
+  return out;
+}
+
+Probe probe(std::string_view channel) {
+  const auto ref = model::find_channel(channel);
+  if (!ref)
+    throw InputError("unknown channel '" + std::string(channel) + "' (channels: " + model::channel_list() + ")");
+  Probe pr;
+  pr.name = std::string(channel);
+  pr.row = ref->row;
+  return pr;
+}
+
+model::Kinematics kinematics(const sim::State& x) {
+  model::Kinematics k;
+  k.q = {x[0], x[1], x[2], x[3]};
+  k.qd = {x[4], x[5], x[6], x[7]};
+  return k;
+}
+
+model::Kinematics kinematics(const sim::Result& r, size_t j) {
+  model::Kinematics k = kinematics(r.samples[j].x);
+  if (j < r.accelerations.size()) {
+    const auto& a = r.accelerations[j];
+    k.qdd = {a[0], a[1], a[2], a[3]};
+  }
+  return k;
+}
+
+double channel_value(const model::Params& p, const model::Kinematics& k, const Probe& probe) {
+  return probe.row->get(p, k, probe.point);
+}
+
+std::vector<double> grid_series(const model::Params& p, const sim::Result& r, double h, const Probe& probe) {
+  std::vector<double> y(r.samples.size());
+  for (size_t j = 0; j < y.size(); ++j) y[j] = channel_value(p, kinematics(r, j), probe);
+  if (probe.sensor.lowpass > 0.0) lowpass_filter(y, h, probe.sensor.lowpass, probe.sensor.order);
+  return y;
+}
+
+double read_series(const std::vector<double>& y, double h, double t, double offset, const config::SensorSpec& s) {
+  if (s.rate > 0.0) t = std::floor(t * s.rate + 1e-9) / s.rate;
+  return interpolate(y, h, t + offset - s.delay);
+}
+
+void lag_filter(std::vector<double>& y, double h, double tau) {
+  if (tau <= 0.0 || y.empty()) return;
+  const double a = std::exp(-h / tau), c = tau / h * (1.0 - a);
+  double x_prev = y[0], out = y[0];
+  for (size_t j = 1; j < y.size(); ++j) {
+    const double x = y[j];
+    out = a * out + x - a * x_prev - c * (x - x_prev);
+    x_prev = x;
+    y[j] = out;
+  }
+}
+
+void lowpass_filter(std::vector<double>& y, double h, double cutoff, int order) {
+  if (cutoff <= 0.0 || y.empty()) return;
+  if (order <= 1) return lag_filter(y, h, 1.0 / (2.0 * std::numbers::pi * cutoff));
+  // Analog Butterworth prototype at the prewarped cutoff W: conjugate pole pairs
+  // s^2 + 2 sin(theta_k) W s + W^2 and, for odd n, s + W; each section by the bilinear
+  // transform s = c (1 - z^-1) / (1 + z^-1), c = 2 / h, with unit DC gain.
+  const double c = 2.0 / h, W = c * std::tan(std::numbers::pi * cutoff * h);
+  auto section = [&](double b0, double b1, double b2, double a0, double a1, double a2) {
+    double x1 = y[0], x2 = y[0], y1 = y[0], y2 = y[0];  // settled at the first value
+    for (auto& v : y) {
+      const double x = v;
+      const double out = (b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2) / a0;
+      x2 = x1, x1 = x, y2 = y1, y1 = out;
+      v = out;
+    }
+  };
+  for (int k = 0; k < order / 2; ++k) {
+    const double theta = std::numbers::pi * (2.0 * k + 1.0) / (2.0 * order);
+    const double a1s = 2.0 * std::sin(theta) * W, a0s = W * W;
+    section(a0s, 2 * a0s, a0s, c * c + a1s * c + a0s, 2 * a0s - 2 * c * c, c * c - a1s * c + a0s);
+  }
+  if (order % 2 == 1) section(W, W, 0.0, c + W, W - c, 0.0);
+}
+
+double interpolate(const std::vector<double>& y, double h, double t) {
+  if (y.empty()) return 0.0;
+  if (t <= 0.0) return y.front();
+  const double u = t / h;
+  auto k = static_cast<size_t>(std::floor(u));
+  double f = u - static_cast<double>(k);
+  if (f > 1.0 - 1e-9) ++k, f = 0.0;
+  if (k + 1 >= y.size()) return y.back();
+  if (f < 1e-9) return y[k];
+  const double p0 = k > 0 ? y[k - 1] : y[k], p1 = y[k], p2 = y[k + 1];
+  const double p3 = k + 2 < y.size() ? y[k + 2] : y[k + 1];
+  return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
 }
 
 Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
@@ -86,13 +181,23 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
   if (run.params.shots * run.params.interval < t_model_end)
     run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;
 
+  const std::vector<Probe> pr = probes(d);
+  for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
+
   Observation obs;
   obs.result = sim::simulate(run, o);
   const auto& samples = obs.result.samples;
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
+  // Channels of one instant from the interpolated state; the others from their grid series.
+  for (size_t c = 0; c < pr.size(); ++c) {
+    if (!pr[c].on_grid()) continue;
+    const std::vector<double> y = grid_series(m.params, obs.result, o.dt_out, pr[c]);
+    for (size_t i = 0; i < d.t.size(); ++i) obs.values[c][i] = read_series(y, o.dt_out, d.t[i], offset, pr[c].sensor);
+  }
   for (size_t i = 0; i < d.t.size(); ++i) {
-    const sim::State x = state_at(samples, o.dt_out, d.t[i] + offset);
-    for (size_t c = 0; c < d.channels.size(); ++c) obs.values[c][i] = channel_value(m.params, x, d.channels[c]);
+    const model::Kinematics k = kinematics(state_at(samples, o.dt_out, d.t[i] + offset));
+    for (size_t c = 0; c < pr.size(); ++c)
+      if (!pr[c].on_grid()) obs.values[c][i] = channel_value(m.params, k, pr[c]);
   }
   return obs;
 }

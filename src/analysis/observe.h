@@ -11,9 +11,48 @@
 
 namespace recoil::analysis {
 
-/// A channel of a measurement file from a state: phi, x_r, y_r, s from x; x_s, F_h, F_v, M_h
-/// from sim::derive. Unknown names give NaN.
-double channel_value(const model::Params& p, const sim::State& x, std::string_view channel);
+/// A measured channel resolved against the channel table (model/channels.h) with its file's
+/// declarations: the row's getter, the sensor's point and how the sensor records it.
+struct Probe {
+  std::string name;
+  const model::ChannelRow* row = nullptr;
+  model::SensorPoint point;
+  config::SensorSpec sensor;
+  /// Whether the value needs more than the state at one instant (q'', a filter, a delay, a
+  /// sampling rate of its own): such channels are computed on the simulator's grid first.
+  bool on_grid() const;
+};
+
+/// The probes of d's channels, in d's order (names the parser accepted).
+std::vector<Probe> probes(const config::Measurement& d);
+/// A probe of a whole-body channel ("phi", "F_h"; no declaration needed).
+Probe probe(std::string_view channel);
+
+/// The kinematics of grid sample j of `r` (q'' from r.accelerations when recorded, else 0).
+model::Kinematics kinematics(const sim::Result& r, size_t j);
+model::Kinematics kinematics(const sim::State& x);
+
+/// The model's value of a probe's channel (SI) at one instant, before the sensor's filter.
+double channel_value(const model::Params& p, const model::Kinematics& k, const Probe& probe);
+
+/// The probe's channel as its sensor records it, on r's grid of step h (filter applied; delay
+/// and own sampling are applied where the series is read, see read_series).
+std::vector<double> grid_series(const model::Params& p, const sim::Result& r, double h, const Probe& probe);
+
+/// The value of a grid series (step h from t = 0) as the sensor reports it at data time t:
+/// read at t + offset - delay, held at the sensor's own sampling instants, Catmull-Rom between
+/// grid points (exact on them).
+double read_series(const std::vector<double>& y, double h, double t, double offset, const config::SensorSpec& s);
+
+/// Sensor filters on a uniform grid of step h, starting settled (y_0 = x_0): a first-order lag
+/// (time constant tau; exact for a signal linear between samples) and a Butterworth low-pass of
+/// order n (bilinear transform with prewarping; n = 1 is the first-order lag at the cutoff).
+void lag_filter(std::vector<double>& y, double h, double tau);
+void lowpass_filter(std::vector<double>& y, double h, double cutoff, int order);
+
+/// Catmull-Rom interpolation of y (step h from t = 0) at time t; exact on grid points; the rest
+/// value before 0 and the last value past the end.
+double interpolate(const std::vector<double>& y, double h, double t);
 
 struct ObserveOptions {
   /// Output-grid points per data interval. 1 samples the simulator's dense output exactly at

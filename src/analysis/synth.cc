@@ -9,8 +9,8 @@
 
 #include "analysis/observe.h"
 #include "common/error.h"
-#include "common/units.h"
 #include "common/text.h"
+#include "common/units.h"
 
 namespace recoil::analysis {
 namespace {
@@ -24,12 +24,6 @@ std::vector<std::string_view> split(std::string_view s, char sep) {
     if (p == std::string_view::npos) return out;
     start = p + 1;
   }
-}
-
-std::string channel_list() {
-  std::string s;
-  for (const auto& c : config::measurement_channels()) s += (s.empty() ? "" : ", ") + std::string(c.name);
-  return s;
 }
 
 // Uniform and normal variates from the raw 64-bit output by fixed formulas, so a seed gives the
@@ -69,35 +63,6 @@ double* param_ref(model::Params& p, std::string_view key) {
   return nullptr;
 }
 
-// Catmull-Rom interpolation of y (step h from t = 0) at time t; exact on grid points; the rest
-// value before 0 and the last value past the end.
-double sample(const std::vector<double>& y, double h, double t) {
-  if (t <= 0.0) return y.front();
-  const double u = t / h;
-  auto k = static_cast<size_t>(std::floor(u));
-  double f = u - static_cast<double>(k);
-  if (f > 1.0 - 1e-9) ++k, f = 0.0;
-  if (k + 1 >= y.size()) return y.back();
-  if (f < 1e-9) return y[k];
-  const double p0 = k > 0 ? y[k - 1] : y[k], p1 = y[k], p2 = y[k + 1];
-  const double p3 = k + 2 < y.size() ? y[k + 2] : y[k + 1];
-  return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
-}
-
-// First-order lag tau y' = x - y on a uniform grid, exact for x linear between samples; the
-// sensor starts settled (y_0 = x_0).
-void lag_filter(std::vector<double>& y, double h, double tau) {
-  if (tau <= 0.0 || y.empty()) return;
-  const double a = std::exp(-h / tau), c = tau / h * (1.0 - a);
-  double x_prev = y[0], out = y[0];
-  for (size_t j = 1; j < y.size(); ++j) {
-    const double x = y[j];
-    out = a * out + x - a * x_prev - c * (x - x_prev);
-    x_prev = x;
-    y[j] = out;
-  }
-}
-
 void check_sensor(const SensorModel& s, int subdivisions) {
   std::vector<std::string> problems;
   if (!(s.rate > 0.0) || !std::isfinite(s.rate)) problems.push_back("--rate: must be > 0 Hz");
@@ -113,14 +78,22 @@ void check_sensor(const SensorModel& s, int subdivisions) {
   if (s.channels.empty()) problems.push_back("--channels: at least one channel");
   std::set<std::string> seen;
   for (const auto& c : s.channels) {
-    if (!config::find_channel(c))
-      problems.push_back("--channels: unknown channel '" + c + "' (channels: " + channel_list() + ")");
-    else if (!seen.insert(c).second)
+    const auto ref = model::find_channel(c);
+    if (!ref) {
+      problems.push_back("--channels: unknown channel '" + c + "'" + text::did_you_mean(c, model::channel_names()) +
+                         " (channels: " + model::channel_list() + ")");
+    } else if (!seen.insert(c).second) {
       problems.push_back("--channels: '" + c + "' given twice");
+    } else if (ref->row->needs != model::Needs::Nothing) {
+      const bool marker = ref->row->needs == model::Needs::Marker;
+      if (!(marker ? s.markers : s.accelerometers).contains(ref->sensor))
+        problems.push_back("--channels: " + c + ": no " + (marker ? "--marker " : "--acc ") + ref->sensor +
+                           "=receiver|slide,u,v declares where it is");
+    }
   }
   for (const auto& [c, v] : s.sigma) {
-    if (!config::find_channel(c))
-      problems.push_back("--noise: unknown channel '" + c + "' (channels: " + channel_list() + ")");
+    if (!model::find_channel(c))
+      problems.push_back("--noise: unknown channel '" + c + "' (channels: " + model::channel_list() + ")");
     else if (!(v >= 0.0) || !std::isfinite(v))
       problems.push_back("--noise: " + c + ": must be >= 0");
   }
@@ -134,12 +107,8 @@ void check_sensor(const SensorModel& s, int subdivisions) {
 }  // namespace
 
 double default_sigma(std::string_view channel) {
-  if (channel == "phi") return 2e-4;
-  if (channel == "x_r" || channel == "y_r") return 1e-5;
-  if (channel == "s" || channel == "x_s") return 2e-5;
-  if (channel == "F_h" || channel == "F_v") return 1.0;
-  if (channel == "M_h") return 0.02;
-  return 0.0;
+  const auto ref = model::find_channel(channel);
+  return ref ? ref->row->default_sigma : 0.0;
 }
 
 const std::vector<std::string>& perturbed_keys() {
@@ -182,7 +151,16 @@ SynthOutput synthesize(const SynthSpec& spec) {
   const double h = 1.0 / (sn.rate * spec.subdivisions);
   const auto n = static_cast<size_t>(std::llround(sn.duration * sn.rate)) + 1;
   const double t_last = static_cast<double>(n - 1) / sn.rate;
+  // The file's declarations, so that its channels resolve to the table's getters.
+  config::Measurement m;
+  m.name = spec.name;
+  m.markers = sn.markers;
+  m.accelerometers = sn.accelerometers;
+  m.channels = sn.channels;
+  const std::vector<Probe> pr = probes(m);
   sim::Options o;
+  o.accelerations =
+      std::any_of(pr.begin(), pr.end(), [](const Probe& q) { return q.row->needs == model::Needs::Accelerometer; });
   o.dt_out = h;
   o.t_end = t_last + std::max(sn.time_offset, 0.0) + 4.0 * h;
   o.max_steps = 20000000;
@@ -194,24 +172,21 @@ SynthOutput synthesize(const SynthSpec& spec) {
   std::vector<std::vector<double>> fine(nc, std::vector<double>(r.samples.size()));
   for (size_t j = 0; j < r.samples.size(); ++j)
     for (size_t c = 0; c < nc; ++c) {
-      double v = channel_value(p, r.samples[j].x, sn.channels[c]);
+      double v = channel_value(p, kinematics(r, j), pr[c]);
       for (const auto& term : sensor_terms) v += term(sn.channels[c], r.samples[j].t);
       fine[c][j] = v;
     }
   for (auto& y : fine) lag_filter(y, h, sn.lag);
 
   // Sampled at the file's times, read time_offset late.
-  config::Measurement m;
-  m.name = spec.name;
   m.notes = {"synthetic, seed " + std::to_string(spec.seed) +
              (spec.noise_seed ? ", noise seed " + std::to_string(*spec.noise_seed) : "")};
   m.sets = spec.sets;
-  m.channels = sn.channels;
   m.t.resize(n);
   for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
   m.values.assign(nc, std::vector<double>(n));
   for (size_t c = 0; c < nc; ++c)
-    for (size_t i = 0; i < n; ++i) m.values[c][i] = sample(fine[c], h, m.t[i] + sn.time_offset);
+    for (size_t i = 0; i < n; ++i) m.values[c][i] = interpolate(fine[c], h, m.t[i] + sn.time_offset);
   out.noiseless = m;
 
   // Noise, channel by channel in file order.
@@ -247,14 +222,28 @@ void parse_noise(std::string_view text, SensorModel& s) {
       continue;
     }
     const std::string ch(text::trim(part.substr(0, eq)));
-    const config::Channel* c = config::find_channel(ch);
+    const auto c = model::find_channel(ch);
     if (!c)
-      throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch + "' (channels: " + channel_list() +
-                       ")");
-    const auto v = units::to_si(text::trim(part.substr(eq + 1)), c->dim, &why);
+      throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch +
+                       "' (channels: " + model::channel_list() + ")");
+    const auto v = units::to_si(text::trim(part.substr(eq + 1)), c->row->dim, &why);
     if (!v || *v < 0.0) throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
     s.sigma[ch] = *v;
   }
+}
+
+void parse_point(std::string_view option, std::string_view text, std::map<std::string, model::SensorPoint>& points) {
+  const size_t eq = text.find('=');
+  const std::string name(text::trim(text.substr(0, eq)));
+  const std::string probe = std::string(option == "--marker" ? "marker." : "acc.") + name + ".x";
+  if (eq == std::string_view::npos || name.empty())
+    throw InputError(std::string(option) + " " + std::string(text) + ": expected NAME=receiver|slide,u,v");
+  if (!model::find_channel(option == "--marker" ? probe : "acc." + name + ".u"))
+    throw InputError(std::string(option) + " " + name + ": a sensor name is letters, digits, '_' or '-'");
+  std::string why;
+  const auto pt = config::parse_sensor_point(text.substr(eq + 1), &why);
+  if (!pt) throw InputError(std::string(option) + " " + std::string(text) + ": " + why);
+  if (!points.emplace(name, *pt).second) throw InputError(std::string(option) + " " + name + ": given twice");
 }
 
 TruthSetting parse_effect(std::string_view text) {

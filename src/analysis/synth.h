@@ -39,13 +39,16 @@ struct SensorModel {
   /// Noise of channels not in `sigma`: this fraction of the channel's range (max - min of the
   /// noiseless signal); unset: default_sigma(channel).
   std::optional<double> relative;
-  std::map<std::string, double> sigma;  ///< absolute noise per channel (SI); 0 = noiseless
-  double lag = 0.0;                     ///< first-order sensor lag time constant (s); 0 = none
-  double time_offset = 0.0;             ///< trigger offset (s), see above
+  std::map<std::string, double> sigma;                       ///< absolute noise per channel (SI); 0 = noiseless
+  double lag = 0.0;                                          ///< first-order sensor lag time constant (s); 0 = none
+  double time_offset = 0.0;                                  ///< trigger offset (s), see above
+  std::map<std::string, model::SensorPoint> markers;         ///< points of marker.<name>.x|y channels
+  std::map<std::string, model::SensorPoint> accelerometers;  ///< points of acc.<name>.u|v channels
 };
 
-/// Default noise of a channel (SI): a high-speed camera with marker tracking and a load cell:
-/// phi 2e-4 rad, x_r and y_r 1e-5 m, s and x_s 2e-5 m, F_h and F_v 1 N, M_h 0.02 N m.
+/// Default noise of a channel (SI): the channel table's (model/channels.h): a high-speed camera
+/// with marker tracking, a load cell and an accelerometer: phi 2e-4 rad, x_r, y_r and markers
+/// 1e-5 m, s and x_s 2e-5 m, F_h and F_v 1 N, M_h 0.02 N m, accelerometers 10 m/s^2.
 double default_sigma(std::string_view channel);
 
 /// The hand and contact coefficients that --perturb varies, in the order the draws are made.
@@ -82,6 +85,10 @@ SynthOutput synthesize(const SynthSpec& spec);
 /// (absolute, SI or with a unit: "x_r=20 um"), both mixed ("0.005,s=1e-5"), or "0" (noiseless).
 /// Throws InputError naming the bad part.
 void parse_noise(std::string_view text, SensorModel& s);
+
+/// Parses a --marker / --acc value "NAME=receiver|slide,u,v" (u, v SI or with a unit) into
+/// `points`. Throws InputError naming the bad part.
+void parse_point(std::string_view option, std::string_view text, std::map<std::string, model::SensorPoint>& points);
 
 /// Parses a --effect value "NAME:param=value,..." (values SI or with a unit of the parameter's
 /// dimension, e.g. "rail_friction:F_f=6 N"). Throws InputError.

@@ -15,11 +15,12 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "config/toml_writer.h"
+#include "model/channels.h"
 #include "render/plot/writers.h"
 #include "results/output.h"
-#include "common/text.h"
 
 namespace recoil::app {
 namespace {
@@ -49,12 +50,14 @@ plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analys
   plot::Figure fig;
   fig.title = "Calibration: measured (markers) and fitted model (lines)";
   fig.caption = "nrmse in noise units (1 = fitted to the noise); " + r.reason;
-  for (const auto& ch : config::measurement_channels()) {
+  std::vector<std::string> all;
+  for (const auto& x : e) all.insert(all.end(), x.data.channels.begin(), x.data.channels.end());
+  for (const auto& name : model::ordered_channels(all)) {
     plot::XYPanel panel;
     panel.x = {"t", units::Dim::Time, {}, {}};
-    panel.y = {std::string(ch.name), ch.dim, {}, {}};
+    panel.y = {name, model::find_channel(name)->row->dim, {}, {}};
     for (size_t f = 0; f < e.size(); ++f) {
-      const int c = e[f].data.column(ch.name);
+      const int c = e[f].data.column(name);
       if (c < 0) continue;
       const auto& ff = r.files[f];
       const std::string tag = e.size() > 1 ? ff.name + " " : "";
@@ -78,7 +81,7 @@ plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analys
       if (panel.markers.empty())
         for (double t : ff.bullet_exits)
           if (t >= e[f].data.t.front() && t <= e[f].data.t.back()) panel.markers.push_back({t, "bullet exit"});
-      panel.title += (panel.title.empty() ? std::string(ch.name) + ": nrmse " : ", ") +
+      panel.title += (panel.title.empty() ? name + ": nrmse " : ", ") +
                      text::shortest(std::round(ff.channels[c].nrmse * 100) / 100);
     }
     if (!panel.series.empty()) fig.panels.emplace_back(std::move(panel));

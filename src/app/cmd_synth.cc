@@ -8,7 +8,10 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/text.h"
+#include "common/units.h"
 #include "config/measurement.h"
+#include "model/channels.h"
 
 namespace recoil::app {
 namespace {
@@ -26,6 +29,7 @@ struct SynthArgs {
   double lag = 0.0;
   double perturb = 0.0;
   double time_offset = 0.0;
+  std::vector<std::string> markers, accelerometers;
   double rtol = 1e-11;
   std::string output;
 };
@@ -57,6 +61,8 @@ int synth(const SynthArgs& a) {
   for (const auto& e : a.effects) spec.effects.push_back(analysis::parse_effect(e));
   spec.sensor.rate = a.rate;
   spec.sensor.duration = a.duration;
+  for (const auto& m : a.markers) analysis::parse_point("--marker", m, spec.sensor.markers);
+  for (const auto& m : a.accelerometers) analysis::parse_point("--acc", m, spec.sensor.accelerometers);
   spec.sensor.channels = split_channels(a.channels);
   spec.sensor.lag = a.lag;
   spec.sensor.time_offset = a.time_offset;
@@ -81,15 +87,21 @@ Command register_synth(CLI::App& cli, const std::string&) {
   sub->add_option("--set", a->sets,
                   "the experiment's override section.key=value (repeatable); applied to the truth and "
                   "written to the file as '# set:'");
+  std::string library, outside;
+  for (const auto& t : analysis::truth_specs())
+    (t.in_library ? library : outside) += (t.in_library ? library : outside).empty() ? t.name : ", " + t.name;
   sub->add_option("--effect", a->effects,
                   "truth effect NAME:param=value,... (repeatable; values SI or with a unit). Names: the "
-                  "library's (rail_friction, spring_preload, hammer_cocking, feed_resistance, "
-                  "gas_aftereffect, hand_hardening, return_bounce, muscle_reaction) in their truth forms, "
-                  "and barrel_whip, grip_slip, sensor_drift");
+                  "library's (" +
+                      library + ") in their truth forms, and " + outside);
+  std::string noise_defaults;
+  for (const auto& row : model::channel_table())
+    noise_defaults += (noise_defaults.empty() ? "" : ", ") + std::string(row.name) + " " +
+                      text::shortest(row.default_sigma) + " " + std::string(units::si_symbol(row.dim));
   sub->add_option("--noise", a->noise,
                   "noise: a fraction of each channel's range (0.01), per channel sigma (x_r=2e-5,phi=1e-4, "
-                  "units allowed), both, or 0; default: phi 2e-4 rad, x_r, y_r 1e-5 m, s, x_s 2e-5 m, "
-                  "F_h, F_v 1 N, M_h 0.02 N m");
+                  "units allowed), both, or 0; default: " +
+                      noise_defaults);
   sub->add_option("--seed", a->seed, "random seed (perturbation and noise); default 1");
   sub->add_option("--noise-seed", a->noise_seed,
                   "seed of the noise alone (same --seed and another --noise-seed: a second experiment of the same "
@@ -97,7 +109,12 @@ Command register_synth(CLI::App& cli, const std::string&) {
   sub->add_option("--rate", a->rate, "sampling rate (Hz); default 20000")->check(CLI::PositiveNumber);
   sub->add_option("--duration", a->duration, "duration (s); default 0.5")->check(CLI::PositiveNumber);
   sub->add_option("--channels", a->channels,
-                  "comma-separated channels among phi,x_r,y_r,s,x_s,F_h,F_v,M_h; default phi,x_r,y_r,s");
+                  "comma-separated channels among " + model::channel_list() + "; default phi,x_r,y_r,s");
+  sub->add_option("--marker", a->markers,
+                  "a marker NAME=receiver|slide,u,v (body coordinates: u rearward along the slide axis, v up, from "
+                  "the receiver's reference point; m or with a unit) for channels marker.NAME.x|y (repeatable)");
+  sub->add_option("--acc", a->accelerometers,
+                  "a body-fixed accelerometer NAME=receiver|slide,u,v for channels acc.NAME.u|v (repeatable)");
   sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--perturb", a->perturb,

@@ -59,6 +59,8 @@ constexpr std::array kInputUnits{
     InputUnit{"rad/s", Dim::AngVelocity, 1.0},
     InputUnit{"deg/s", Dim::AngVelocity, kDeg},
     InputUnit{"m/s^2", Dim::Acceleration, 1.0},
+    InputUnit{"m/s2", Dim::Acceleration, 1.0},
+    InputUnit{"g", Dim::Acceleration, 9.80665},  // standard gravity (accelerometer data)
     InputUnit{"J", Dim::Energy, 1.0},
     InputUnit{"N s", Dim::Impulse, 1.0},
     InputUnit{"Ns", Dim::Impulse, 1.0},
@@ -138,9 +140,30 @@ std::optional<double> to_si(std::string_view text, Dim want, std::string* why) {
   if (!p) return std::nullopt;
   // A bare number is SI; a unit (also "-" or "%") must be of the key's dimension.
   if (p->dim == want || is_bare_number(text)) return p->si;
+  // A symbol of two dimensions ("g": gram or standard gravity) is read in the wanted one.
+  const std::string_view t = text::trim(text);
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
+  if (ec == std::errc())
+    if (const auto f = unit_to_si(std::string_view(ptr, static_cast<size_t>(t.data() + t.size() - ptr)), want, nullptr))
+      return value * *f;
   if (why)
     *why =
         "unit of the wrong dimension: expected " + std::string(si_symbol(want)) + " (or a unit of the same dimension)";
+  return std::nullopt;
+}
+
+std::optional<double> unit_to_si(std::string_view symbol, Dim want, std::string* why) {
+  symbol = text::trim(symbol);
+  bool known = false;
+  for (const auto& u : kInputUnits) {
+    if (u.symbol != symbol) continue;
+    if (u.dim == want) return u.to_si;
+    known = true;
+  }
+  if (why)
+    *why = known ? "unit '" + std::string(symbol) + "' is not a unit of " + std::string(si_symbol(want))
+                 : "unknown unit '" + std::string(symbol) + "'";
   return std::nullopt;
 }
 

@@ -49,6 +49,11 @@ std::optional<Parsed> parse_quantity(std::string_view text, std::string* why);
 /// On failure returns std::nullopt and sets `why` (unknown unit, wrong dimension, bad number).
 std::optional<double> to_si(std::string_view text, Dim want, std::string* why);
 
+/// SI factor of the unit `symbol` of dimension `want` ("ms" as Time: 1e-3; "g" as
+/// Acceleration: 9.80665, as Mass: 1e-3), or nullopt with `why` ("unknown unit 'x'", "unit 'N'
+/// is not a unit of m").
+std::optional<double> unit_to_si(std::string_view symbol, Dim want, std::string* why);
+
 /// One row of the display table: display value = SI value * scale.
 struct Display {
   Dim dim;

@@ -1,45 +1,125 @@
 #include "config/measurement.h"
 
 #include <algorithm>
-#include <cctype>
+#include <charconv>
 #include <cmath>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "config/input_file.h"
 #include "config/schema.h"
-#include "common/text.h"
 
 namespace recoil::config {
 namespace {
 
-std::string quoted(std::string_view s) { return "'" + std::string(s) + "'"; }
+// Characters of a cell or value quoted in a message: enough to recognise it, never a file's line.
+constexpr size_t kEcho = 24;
 
-std::vector<std::string> channel_names() {
-  std::vector<std::string> out;
-  for (const auto& c : measurement_channels()) out.emplace_back(c.name);
+std::string clip(std::string_view s) {
+  s = text::trim(s);
+  if (s.size() <= kEcho) return std::string(s);
+  return std::string(s.substr(0, kEcho)) + "...";
+}
+std::string quoted(std::string_view s) { return "'" + clip(s) + "'"; }
+std::string dquoted(std::string_view s) { return "\"" + clip(s) + "\""; }
+
+constexpr std::string_view kMetadataKeys =
+    "set, note, sigma.<channel>, marker.<name>, acc.<name>, rate.<channel>, lowpass.<channel>, delay.<channel>, "
+    "separator";
+
+std::string known_channels() { return "t, " + model::channel_list(); }
+
+// The lines of a text, numbered from 1, without their line end (LF or CRLF).
+template <class F>
+void for_each_line(std::string_view text, F&& f) {
+  int line_no = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.ends_with('\r')) line.remove_suffix(1);
+    if (!f(line, line_no)) return;
+  }
+}
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> out;
+  size_t start = 0;
+  while (true) {
+    const size_t p = s.find(sep, start);
+    out.push_back(text::trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
+    if (p == std::string_view::npos) return out;
+    start = p + 1;
+  }
+}
+
+// Words of a declaration value: comma-separated if it has a comma, else white-space-separated.
+std::vector<std::string_view> words(std::string_view s) {
+  if (s.find(',') != std::string_view::npos) return split(s, ',');
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    const size_t b = i;
+    while (i < s.size() && !std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    if (i > b) out.push_back(s.substr(b, i - b));
+  }
   return out;
 }
 
-std::string known_channels() {
-  std::string s = "t";
-  for (const auto& c : measurement_channels()) s += ", " + std::string(c.name);
-  return s;
-}
+class MetadataReader {
+ public:
+  MetadataReader(Measurement& m, std::vector<Problem>& out, char& separator)
+      : m_(m), out_(out), separator_(separator) {}
 
-// One "# key: value" line of the metadata block.
-void read_metadata(std::string_view body, int line_no, Measurement& m, std::vector<Problem>& out) {
-  const std::string at = m.name + ":" + std::to_string(line_no) + ": ";
-  auto problem = [&](const std::string& text) { out.push_back({line_no, at + text}); };
-  const size_t colon = body.find(':');
-  if (colon == std::string_view::npos) {
-    problem("expected a metadata line '# key: value' (keys: set, sigma.<channel>, note), got " + quoted(text::trim(body)));
-    return;
+  // One "# key: value" line of the metadata block.
+  void read(std::string_view body, int line_no) {
+    at_ = m_.name + ":" + std::to_string(line_no) + ": ";
+    line_ = line_no;
+    const size_t colon = body.find(':');
+    if (colon == std::string_view::npos) {
+      problem("expected a metadata line '# key: value' (keys: " + std::string(kMetadataKeys) + "), got " +
+              quoted(body));
+      return;
+    }
+    const std::string_view key = text::trim(body.substr(0, colon));
+    const std::string_view value = text::trim(body.substr(colon + 1));
+    if (key == "note") {
+      m_.notes.emplace_back(value);
+    } else if (key == "set") {
+      read_set(value);
+    } else if (key == "separator") {
+      read_separator(value);
+    } else if (key.starts_with("sigma.")) {
+      read_sigma(key, value);
+    } else if (key.starts_with("marker.") || key.starts_with("acc.")) {
+      read_point(key, value);
+    } else if (key.starts_with("rate.") || key.starts_with("lowpass.") || key.starts_with("delay.")) {
+      read_sensor(key, value);
+    } else {
+      std::vector<std::string> keys{"set", "note", "separator"};
+      for (const auto& n : model::channel_names()) keys.push_back("sigma." + n);
+      problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) +
+              " (keys: " + std::string(kMetadataKeys) + ")");
+    }
   }
-  const std::string_view key = text::trim(body.substr(0, colon));
-  const std::string_view value = text::trim(body.substr(colon + 1));
-  if (key == "note") {
-    m.notes.emplace_back(value);
-  } else if (key == "set") {
+
+ private:
+  void problem(const std::string& text) { out_.push_back({line_, at_ + text}); }
+
+  // The channel of a "<what>.<channel>" key, or nullopt after a problem.
+  std::optional<model::ChannelRef> channel_of(std::string_view key, std::string_view what) {
+    const std::string_view name = key.substr(what.size() + 1);
+    auto ref = model::find_channel(name);
+    if (!ref)
+      problem(std::string(what) + ": unknown channel " + quoted(name) +
+              text::did_you_mean(name, model::channel_names()) + " (channels: " + model::channel_list() + ")");
+    return ref;
+  }
+
+  void read_set(std::string_view value) {
     // Only the key is checked here; its value is validated with the experiment's configuration.
     const size_t eq = value.find('=');
     const std::string_view path = text::trim(value.substr(0, eq));
@@ -54,46 +134,172 @@ void read_metadata(std::string_view body, int line_no, Measurement& m, std::vect
       problem("set: unknown key " + quoted(path) + text::did_you_mean(path, keys));
       return;
     }
-    m.sets.push_back(std::string(path) + "=" + std::string(text::trim(value.substr(eq + 1))));
-    m.set_lines.push_back(line_no);
-  } else if (key.starts_with("sigma.")) {
-    const std::string_view name = key.substr(6);
-    const Channel* c = find_channel(name);
-    if (!c) {
-      problem("sigma: unknown channel " + quoted(name) + text::did_you_mean(name, channel_names()) +
-              " (channels: " + known_channels().substr(3) + ")");
-      return;
-    }
+    m_.sets.push_back(std::string(path) + "=" + std::string(text::trim(value.substr(eq + 1))));
+    m_.set_lines.push_back(line_);
+  }
+
+  void read_separator(std::string_view value) {
+    if (value == "," || value == "comma")
+      separator_ = ',';
+    else if (value == ";" || value == "semicolon")
+      separator_ = ';';
+    else if (value == "tab" || value == "\\t")
+      separator_ = '\t';
+    else
+      problem("separator: expected ',', ';' or tab, got " + quoted(value));
+  }
+
+  void read_sigma(std::string_view key, std::string_view value) {
+    const auto ref = channel_of(key, "sigma");
+    if (!ref) return;
     std::string why;
-    const auto v = units::to_si(value, c->dim, &why);
+    const auto v = units::to_si(value, ref->row->dim, &why);
+    const std::string name(key.substr(6));
     if (!v)
       problem(std::string(key) + ": " + why + ", got " + quoted(value));
     else if (!(*v > 0.0))
       problem(std::string(key) + ": must be > 0, got " + quoted(value));
-    else if (!m.sigma.emplace(std::string(name), *v).second)
+    else if (!m_.sigma.emplace(name, *v).second)
       problem(std::string(key) + ": given twice");
-  } else {
-    std::vector<std::string> keys{"set", "note"};
-    for (const auto& c : measurement_channels()) keys.push_back("sigma." + std::string(c.name));
-    problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) + " (keys: set, sigma.<channel>, note)");
   }
+
+  // "# marker.<name>: receiver|slide u v" and "# acc.<name>: ...".
+  void read_point(std::string_view key, std::string_view value) {
+    const bool marker = key.starts_with("marker.");
+    const std::string name(key.substr(marker ? 7 : 4));
+    const std::string probe = std::string(marker ? "marker." : "acc.") + name + (marker ? ".x" : ".u");
+    if (!model::find_channel(probe)) {
+      problem(std::string(key) + ": a sensor name is letters, digits, '_' or '-', got " + quoted(name));
+      return;
+    }
+    std::string why;
+    const auto pt = parse_sensor_point(value, &why);
+    if (!pt) {
+      problem(std::string(key) + ": " + why + ", got " + quoted(value));
+      return;
+    }
+    auto& points = marker ? m_.markers : m_.accelerometers;
+    if (!points.emplace(name, *pt).second) problem(std::string(key) + ": given twice");
+  }
+
+  // "# rate.<channel>: 5 kHz", "# lowpass.<channel>: 2 kHz, order 2", "# delay.<channel>: 20 us".
+  void read_sensor(std::string_view key, std::string_view value) {
+    const std::string_view what = key.substr(0, key.find('.'));
+    const auto ref = channel_of(key, what);
+    if (!ref) return;
+    SensorSpec& s = m_.sensors[std::string(key.substr(what.size() + 1))];
+    std::string why;
+    if (what == "delay") {
+      const auto v = units::to_si(value, units::Dim::Time, &why);
+      if (!v || !(*v >= 0.0) || *v > 0.1)
+        problem(std::string(key) + ": " + (v ? "must be in [0, 0.1] s" : why) + ", got " + quoted(value));
+      else
+        s.delay = *v;
+      return;
+    }
+    std::string_view f = value;
+    if (what == "lowpass") {
+      const size_t order_at = value.find("order");
+      if (order_at != std::string_view::npos) {
+        f = text::trim(value.substr(0, order_at));
+        if (f.ends_with(',')) f = text::trim(f.substr(0, f.size() - 1));
+        const std::string_view n = text::trim(value.substr(order_at + 5));
+        int order = 0;
+        const auto [ptr, ec] = std::from_chars(n.data(), n.data() + n.size(), order);
+        if (ec != std::errc() || ptr != n.data() + n.size() || order < 1 || order > 8) {
+          problem(std::string(key) + ": order: expected an integer in [1, 8], got " + quoted(n));
+          return;
+        }
+        s.order = order;
+      }
+    }
+    const auto v = units::to_si(f, units::Dim::Frequency, &why);
+    if (!v || !(*v > 0.0)) {
+      problem(std::string(key) + ": " + (v ? "must be > 0 Hz" : why) + ", got " + quoted(value));
+      return;
+    }
+    (what == "rate" ? s.rate : s.lowpass) = *v;
+  }
+
+  Measurement& m_;
+  std::vector<Problem>& out_;
+  char& separator_;
+  std::string at_;
+  int line_ = 0;
+};
+
+// "phi [deg]" -> name "phi", unit "deg"; "time" is "t".
+struct HeaderCell {
+  std::string name;
+  std::string unit;
+  bool bracket_error = false;
+};
+HeaderCell header_cell(std::string_view cell) {
+  HeaderCell h;
+  cell = text::trim(cell);
+  const size_t open = cell.find('[');
+  if (open != std::string_view::npos) {
+    if (!cell.ends_with(']')) h.bracket_error = true;
+    h.unit = std::string(text::trim(cell.substr(open + 1, cell.size() - open - (cell.ends_with(']') ? 2 : 1))));
+    cell = text::trim(cell.substr(0, open));
+  }
+  h.name = cell == "time" ? "t" : std::string(cell);
+  return h;
+}
+
+// Detected separator: the one of ';', tab, ',' the header holds most often (',' for one column).
+char detect_separator(std::string_view header) {
+  char best = ',';
+  long most = 0;
+  for (const char c : {';', '\t', ','}) {
+    const long n = std::count(header.begin(), header.end(), c);
+    if (n > most) most = n, best = c;
+  }
+  return best;
+}
+
+// Bad cells of one column: how many, and the first one.
+struct ColumnTrouble {
+  size_t count = 0;
+  int line = 0;
+  std::string what;  // "not a number, got \"abc\""
+};
+
+enum class Cell { Ok, Empty, NotANumber, NotFinite };
+Cell parse_cell(std::string_view s, double& v) {
+  s = text::trim(s);
+  if (s.empty()) return Cell::Empty;
+  if (s.front() == '+') s.remove_prefix(1);
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec == std::errc::result_out_of_range) return Cell::NotFinite;
+  if (ec != std::errc() || ptr != s.data() + s.size()) return Cell::NotANumber;
+  return std::isfinite(v) ? Cell::Ok : Cell::NotFinite;
+}
+
+std::string more(size_t n, const char* what) {
+  return n == 0 ? "" : " (and " + std::to_string(n) + " more " + what + ")";
 }
 
 }  // namespace
 
-const std::vector<Channel>& measurement_channels() {
-  using units::Dim;
-  static const std::vector<Channel> channels{
-      {"phi", Dim::Angle},  {"x_r", Dim::Length}, {"y_r", Dim::Length}, {"s", Dim::Length},
-      {"x_s", Dim::Length}, {"F_h", Dim::Force},  {"F_v", Dim::Force},  {"M_h", Dim::Torque},
-  };
-  return channels;
-}
-
-const Channel* find_channel(std::string_view name) {
-  for (const auto& c : measurement_channels())
-    if (c.name == name) return &c;
-  return nullptr;
+std::optional<model::SensorPoint> parse_sensor_point(std::string_view text, std::string* why) {
+  // The body, then u and v (separated by a comma, or by white space when there is none).
+  text = text::trim(text);
+  const size_t end = std::min(text.find(','), text.find_first_of(" \t"));
+  auto w = words(end == std::string_view::npos ? std::string_view{} : text::trim(text.substr(end + 1)));
+  w.insert(w.begin(), text.substr(0, end));
+  if (w.size() != 3 || (w[0] != "receiver" && w[0] != "slide")) {
+    *why = "expected 'receiver|slide u v' (body coordinates, m or with a unit)";
+    return std::nullopt;
+  }
+  model::SensorPoint pt;
+  pt.body = w[0] == "slide" ? model::Body::Slide : model::Body::Receiver;
+  const auto u = units::to_si(w[1], units::Dim::Length, why);
+  const auto v = u ? units::to_si(w[2], units::Dim::Length, why) : std::nullopt;
+  if (!u || !v) return std::nullopt;
+  pt.u = *u;
+  pt.v = *v;
+  return pt;
 }
 
 int Measurement::column(std::string_view channel) const {
@@ -102,83 +308,209 @@ int Measurement::column(std::string_view channel) const {
   return -1;
 }
 
+model::SensorPoint Measurement::point(std::string_view channel) const {
+  const auto ref = model::find_channel(channel);
+  if (!ref) return {};
+  const auto& points = ref->row->needs == model::Needs::Marker ? markers : accelerometers;
+  const auto it = points.find(ref->sensor);
+  return it == points.end() ? model::SensorPoint{} : it->second;
+}
+
+SensorSpec Measurement::sensor(std::string_view channel) const {
+  const auto it = sensors.find(std::string(channel));
+  return it == sensors.end() ? SensorSpec{} : it->second;
+}
+
 Measurement parse_measurement(std::string_view text, const std::string& name) {
   Measurement m;
   m.name = name;
   std::vector<Problem> problems;
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
 
-  // The metadata block: the leading '#' lines (blank lines between them are allowed). The
-  // numeric table below re-reads them as comments but without their line numbers.
+  // The metadata block: the leading '#' lines (blank lines between them are allowed).
+  char separator = 0;
+  MetadataReader metadata(m, problems, separator);
   bool any_line = false;
-  int line_no = 0;
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.ends_with('\r')) line.remove_suffix(1);
-    if (text::trim(line).empty()) continue;
+  int header_line = 0;
+  std::string_view header_text;
+  for_each_line(text, [&](std::string_view line, int line_no) {
+    if (text::trim(line).empty()) return true;
     any_line = true;
-    if (!line.starts_with('#')) break;
-    read_metadata(line.substr(1), line_no, m, problems);
-  }
+    if (!line.starts_with('#')) {
+      header_line = line_no;
+      header_text = line;
+      return false;
+    }
+    metadata.read(line.substr(1), line_no);
+    return true;
+  });
   if (!any_line) throw InputError(name + ": empty measurement file (expected a header 't,...' and rows)");
+  if (header_line == 0) problems.push_back({0, name + ": no header line"});
+  if (!separator) separator = detect_separator(header_text);
 
-  NumericCsv csv = parse_numeric_csv(text, name);
-  problems.insert(problems.end(), csv.problems.begin(), csv.problems.end());
-
-  // Header: t and known channels, each once.
+  // Header: t (or time) and known channels, each once, with optional units in brackets.
+  const auto cells = header_line ? split(header_text, separator) : std::vector<std::string_view>{};
+  const size_t width = cells.size();
   int t_col = -1;
-  std::vector<int> channel_col;  // CSV column of each entry of m.channels
-  const std::string header_at = name + ":" + std::to_string(csv.header_line) + ":";
-  for (size_t c = 0; c < csv.header.size(); ++c) {
-    const std::string& h = csv.header[c];
-    const std::string at = header_at + std::to_string(c + 1) + ": ";
-    const bool seen = h == "t" ? t_col >= 0 : m.column(h) >= 0;
-    if (seen) {
-      problems.push_back({csv.header_line, at + "column " + quoted(h) + " given twice"});
-    } else if (h == "t") {
+  double t_scale = 1.0;
+  std::vector<int> channel_col;  // column of each entry of m.channels
+  std::vector<double> scale;     // SI factor of each entry of m.channels
+  std::vector<std::string> declared;
+  for (const auto& [n, pt] : m.markers) declared.insert(declared.end(), {"marker." + n + ".x", "marker." + n + ".y"});
+  for (const auto& [n, pt] : m.accelerometers) declared.insert(declared.end(), {"acc." + n + ".u", "acc." + n + ".v"});
+  auto suggestions = model::channel_names();
+  suggestions.insert(suggestions.end(), declared.begin(), declared.end());
+  suggestions.push_back("t");
+  for (size_t c = 0; c < width; ++c) {
+    const HeaderCell h = header_cell(cells[c]);
+    const std::string at = name + ":" + std::to_string(header_line) + ":" + std::to_string(c + 1) + ": ";
+    auto problem = [&](const std::string& t) { problems.push_back({header_line, at + t}); };
+    const auto ref = h.name == "t" ? std::nullopt : model::find_channel(h.name);
+    if (h.bracket_error) {
+      problem("column " + quoted(cells[c]) + ": expected 'name [unit]'");
+      continue;
+    }
+    if (h.name == "t" ? t_col >= 0 : m.column(h.name) >= 0) {
+      problem("column " + quoted(h.name) + " given twice");
+      continue;
+    }
+    if (h.name != "t" && !ref) {
+      problem("unknown channel " + quoted(h.name) + text::did_you_mean(h.name, suggestions) +
+              " (known: " + known_channels() + ")");
+      continue;
+    }
+    if (ref && ref->row->needs != model::Needs::Nothing) {
+      const bool marker = ref->row->needs == model::Needs::Marker;
+      const auto& points = marker ? m.markers : m.accelerometers;
+      if (!points.contains(ref->sensor)) {
+        const std::string decl = std::string(marker ? "marker." : "acc.") + ref->sensor;
+        problem(h.name + ": no '# " + decl + ": receiver|slide u v' line declares where the " +
+                (marker ? "marker" : "accelerometer") + " is");
+        continue;
+      }
+    }
+    const units::Dim dim = ref ? ref->row->dim : units::Dim::Time;
+    double f = 1.0;
+    if (!h.unit.empty()) {
+      std::string why;
+      const auto s = units::unit_to_si(h.unit, dim, &why);
+      if (!s) {
+        problem(h.name + ": " + why);
+        continue;
+      }
+      f = *s;
+    }
+    if (h.name == "t") {
       t_col = static_cast<int>(c);
-    } else if (find_channel(h)) {
-      m.channels.push_back(h);
-      channel_col.push_back(static_cast<int>(c));
+      t_scale = f;
     } else {
-      problems.push_back({csv.header_line, at + "unknown channel " + quoted(h) + text::did_you_mean(h, channel_names()) +
-                                               " (known: " + known_channels() + ")"});
+      m.channels.push_back(h.name);
+      channel_col.push_back(static_cast<int>(c));
+      scale.push_back(f);
     }
   }
-  if (csv.header_line > 0) {
-    if (t_col < 0)
+  const std::string header_at = name + ":" + std::to_string(header_line) + ": ";
+  if (header_line > 0) {
+    if (t_col < 0 && std::none_of(cells.begin(), cells.end(), [](auto c) { return header_cell(c).name == "t"; }))
+      problems.push_back({header_line, header_at + "no column 't' (time, s) in the header" +
+                                           (width == 1 && separator == ',' &&
+                                                    header_text.find_first_of(";\t") != std::string_view::npos
+                                                ? " (declare the separator with '# separator: ;')"
+                                                : "")});
+    else if (m.channels.empty() && width == 1)
       problems.push_back(
-          {csv.header_line, name + ":" + std::to_string(csv.header_line) + ": no column 't' (time, s) in the header"});
-    else if (m.channels.empty() && csv.header.size() == 1)
-      problems.push_back({csv.header_line, name + ":" + std::to_string(csv.header_line) +
-                                               ": no measured channel besides 't' (known: " + known_channels() + ")"});
-    if (csv.rows.empty() && csv.problems.empty())
-      problems.push_back(
-          {csv.header_line, name + ": no data rows after the header (line " + std::to_string(csv.header_line) + ")"});
+          {header_line, header_at + "no measured channel besides 't' (known: " + known_channels() + ")"});
   }
 
-  // Rows: strictly increasing t.
+  // Rows: each cell a finite number; problems gathered per column.
+  std::vector<ColumnTrouble> trouble(width);
+  size_t wrong_width = 0, rows = 0;
+  int wrong_width_line = 0;
+  std::string wrong_width_what;
+  std::vector<std::vector<double>> table;  // rows without problems
+  std::vector<int> table_lines;
+  if (header_line > 0) {
+    std::vector<double> row(width);
+    for_each_line(text, [&](std::string_view line, int line_no) {
+      if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
+      ++rows;
+      const auto cs = split(line, separator);
+      if (cs.size() != width) {
+        if (wrong_width++ == 0) {
+          wrong_width_line = line_no;
+          wrong_width_what = "expected " + std::to_string(width) + " cells, got " + std::to_string(cs.size());
+        }
+        return true;
+      }
+      bool ok = true;
+      for (size_t c = 0; c < width; ++c) {
+        const Cell k = parse_cell(cs[c], row[c]);
+        if (k == Cell::Ok) continue;
+        ok = false;
+        if (trouble[c].count++ == 0) {
+          trouble[c].line = line_no;
+          trouble[c].what = k == Cell::Empty       ? std::string("empty cell")
+                            : k == Cell::NotFinite ? "must be finite, got " + clip(cs[c])
+                                                   : "not a number, got " + dquoted(cs[c]);
+        }
+      }
+      if (ok) {
+        table.push_back(row);
+        table_lines.push_back(line_no);
+      }
+      return true;
+    });
+    if (rows == 0)
+      problems.push_back(
+          {header_line, name + ": no data rows after the header (line " + std::to_string(header_line) + ")"});
+  }
+  if (wrong_width > 0)
+    problems.push_back({wrong_width_line, name + ":" + std::to_string(wrong_width_line) + ": " + wrong_width_what +
+                                              more(wrong_width - 1, "rows of the wrong width")});
+  for (size_t c = 0; c < width; ++c) {
+    const auto& tr = trouble[c];
+    if (tr.count == 0) continue;
+    const std::string col = header_cell(cells[c]).name;
+    problems.push_back({tr.line, name + ":" + std::to_string(tr.line) + ":" + std::to_string(c + 1) + ": " + col +
+                                     ": " + tr.what + more(tr.count - 1, "bad cells in this column")});
+  }
+
+  // Strictly increasing t: one line for the whole axis.
   m.values.resize(m.channels.size());
   if (t_col >= 0) {
-    for (size_t r = 0; r < csv.rows.size(); ++r) {
-      const double t = csv.rows[r][t_col];
+    size_t unsorted = 0, decreasing = 0;
+    Problem first;
+    for (size_t r = 0; r < table.size(); ++r) {
+      const double t = table[r][t_col] * t_scale;
       if (!m.t.empty() && !(t > m.t.back())) {
-        problems.push_back({csv.row_lines[r], name + ":" + std::to_string(csv.row_lines[r]) + ":" +
-                                                  std::to_string(t_col + 1) + ": t: must be strictly increasing, got " +
-                                                  text::shortest(t) + " after " + text::shortest(m.t.back())});
+        decreasing += t < m.t.back();
+        if (unsorted++ == 0)
+          first = {table_lines[r], name + ":" + std::to_string(table_lines[r]) + ":" + std::to_string(t_col + 1) +
+                                       ": t: must be strictly increasing, got " + text::shortest(t) + " after " +
+                                       text::shortest(m.t.back())};
         continue;
       }
       m.t.push_back(t);
-      m.lines.push_back(csv.row_lines[r]);
-      for (size_t c = 0; c < channel_col.size(); ++c) m.values[c].push_back(csv.rows[r][channel_col[c]]);
+      m.lines.push_back(table_lines[r]);
+      for (size_t c = 0; c < channel_col.size(); ++c) m.values[c].push_back(table[r][channel_col[c]] * scale[c]);
+    }
+    if (unsorted > 0) {
+      first.text += more(unsorted - 1, "rows out of order");
+      if (table.size() > 2 && decreasing + 1 == table.size()) first.text += "; the rows are in reverse order";
+      problems.push_back(first);
     }
   }
 
+  // The first few problems in line order, and how many more there are.
+  std::stable_sort(problems.begin(), problems.end(),
+                   [](const Problem& a, const Problem& b) { return a.line < b.line; });
+  const size_t total = problems.size();
+  if (total > kMaxProblems) {
+    problems.resize(kMaxProblems);
+    problems.push_back({0, name + ": " + std::to_string(total - kMaxProblems) + " more problems not listed"});
+  }
   ErrorList errors;
-  add_in_line_order(std::move(problems), errors);
+  for (auto& p : problems) errors.add(std::move(p.text));
   errors.throw_if_any();
   return m;
 }
@@ -192,9 +524,22 @@ Measurement read_measurement(const std::string& path) {
 
 std::string measurement_csv(const Measurement& m) {
   std::string out;
+  auto body = [](const model::SensorPoint& p) {
+    return std::string(p.body == model::Body::Slide ? "slide " : "receiver ") + text::shortest(p.u) + " " +
+           text::shortest(p.v);
+  };
   for (const auto& n : m.notes) out += "# note: " + n + "\n";
   for (const auto& s : m.sets) out += "# set: " + s + "\n";
   for (const auto& [channel, sigma] : m.sigma) out += "# sigma." + channel + ": " + text::shortest(sigma) + "\n";
+  for (const auto& [n, p] : m.markers) out += "# marker." + n + ": " + body(p) + "\n";
+  for (const auto& [n, p] : m.accelerometers) out += "# acc." + n + ": " + body(p) + "\n";
+  for (const auto& [channel, s] : m.sensors) {
+    if (s.rate > 0) out += "# rate." + channel + ": " + text::shortest(s.rate) + "\n";
+    if (s.lowpass > 0)
+      out += "# lowpass." + channel + ": " + text::shortest(s.lowpass) +
+             (s.order > 1 ? ", order " + std::to_string(s.order) : "") + "\n";
+    if (s.delay > 0) out += "# delay." + channel + ": " + text::shortest(s.delay) + "\n";
+  }
   out += "t";
   for (const auto& c : m.channels) out += "," + c;
   out += "\n";

@@ -5,9 +5,9 @@
 #include <cstdio>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "common/units.h"
 #include "model/breech.h"
-#include "common/text.h"
 
 namespace recoil::model {
 namespace {
@@ -249,9 +249,10 @@ const std::vector<Entry>& entries() {
 const Entry& entry(std::string_view name) {
   for (const auto& e : entries())
     if (e.spec.name == name) return e;
+  std::string all;
+  for (const auto& n : effect_names()) all += (all.empty() ? "" : ", ") + n;
   throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, effect_names()) +
-                   " (effects: rail_friction, spring_preload, hammer_cocking, feed_resistance, "
-                   "gas_aftereffect, hand_hardening, return_bounce, muscle_reaction)");
+                   " (effects: " + all + ")");
 }
 
 }  // namespace

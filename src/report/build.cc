@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "config/schema.h"
+#include "model/channels.h"
 #include "model/dynamics.h"
 #include "render/plot/writers.h"
 #include "report/format.h"
@@ -31,18 +32,22 @@ struct ChannelDef {
   Channel get;
 };
 const std::vector<ChannelDef>& channels() {
-  static const std::vector<ChannelDef> c{
-      {"phi", Dim::Angle, [](const model::Params&, const sim::Sample& s) { return s.x[0]; }},
-      {"x_r", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[1]; }},
-      {"y_r", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[2]; }},
-      {"s", Dim::Length, [](const model::Params&, const sim::Sample& s) { return s.x[3]; }},
-      {"x_s", Dim::Length, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).x_s; }},
-      {"F_h", Dim::Force, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).F_h; }},
-      {"F_v", Dim::Force, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).F_v; }},
-      {"M_h", Dim::Torque, [](const model::Params& p, const sim::Sample& s) { return sim::derive(p, s.x).M_h; }},
-      {"P_s", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.P_s; }},
-      {"Q", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.Q; }},
-  };
+  // The whole-body channels of the channel table (one instant of the state), and the breech load.
+  static const std::vector<ChannelDef> c = [] {
+    std::vector<ChannelDef> out;
+    for (const auto& row : model::channel_table()) {
+      if (row.needs != model::Needs::Nothing) continue;
+      out.push_back({std::string(row.name), row.dim, [get = row.get](const model::Params& p, const sim::Sample& s) {
+                       model::Kinematics k;
+                       k.q = {s.x[0], s.x[1], s.x[2], s.x[3]};
+                       k.qd = {s.x[4], s.x[5], s.x[6], s.x[7]};
+                       return get(p, k, {});
+                     }});
+    }
+    out.push_back({"P_s", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.P_s; }});
+    out.push_back({"Q", Dim::Force, [](const model::Params&, const sim::Sample& s) { return s.load.Q; }});
+    return out;
+  }();
   return c;
 }
 const ChannelDef& channel(const std::string& name) {
@@ -213,10 +218,8 @@ Section time_section(const Inputs& in) {
   // The paper's Fig. 7: receiver and slide coordinates.
   plot::Figure f1;
   f1.columns = 2;
-  const std::pair<const char*, const char*> coords[] = {
-      {"phi", "muzzle climb phi"}, {"x_r", "receiver, rearward x_r"}, {"y_r", "receiver, vertical y_r"},
-      {"s", "slide travel s"},     {"x_s", "slide, inertial x_s"},    {"F_h", "horizontal hand force F_h"}};
-  for (const auto& [ch, title] : coords) {
+  for (const char* ch : {"phi", "x_r", "y_r", "s", "x_s", "F_h"}) {
+    const std::string title = model::channel_title(ch);
     auto panel = time_panel(title, ch, 0.0, w);
     panel.series.push_back(series_of(p, r, ch, 0.0, w, ""));
     panel.markers = cycle_markers(r, w);

@@ -8,6 +8,7 @@
 
 #include "config/measurement.h"
 #include "config/schema.h"
+#include "model/channels.h"
 #include "model/effect_library.h"
 #include "report/format.h"
 #include "results/phases.h"
@@ -105,19 +106,11 @@ std::string control_words(const std::string& effect) {
 
 Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
 
-std::string channel_title(const std::string& c) {
-  static const std::map<std::string, std::string> titles{
-      {"phi", "muzzle climb phi"},        {"x_r", "receiver, rearward x_r"},
-      {"y_r", "receiver, vertical y_r"},  {"s", "slide travel s"},
-      {"x_s", "slide, inertial x_s"},     {"F_h", "horizontal hand force F_h"},
-      {"F_v", "vertical hand force F_v"}, {"M_h", "hand torque M_h"}};
-  const auto it = titles.find(c);
-  return it == titles.end() ? c : it->second;
-}
+std::string channel_title(const std::string& c) { return model::channel_title(c); }
 
 Dim channel_dim(const std::string& c) {
-  const auto* ch = config::find_channel(c);
-  return ch ? ch->dim : Dim::None;
+  const auto ch = model::find_channel(c);
+  return ch ? ch->row->dim : Dim::None;
 }
 
 Dim feature_dim(const std::string& dim) {

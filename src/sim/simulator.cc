@@ -139,6 +139,16 @@ class Integrator {
     }
   }
 
+  // q'' at a grid sample when asked for (not counted as an RHS evaluation of the integration).
+  void record_acceleration(const State& x, double t) {
+    if (!o_.accelerations) return;
+    const long count = rhs_count_;
+    State dx;
+    deriv(x, dx, t);
+    rhs_count_ = count;
+    res_.accelerations.push_back({dx[4], dx[5], dx[6], dx[7]});
+  }
+
   // --- scaling (per-coordinate absolute tolerance)
   static State scale(const State& x) {
     State z;
@@ -278,6 +288,7 @@ Result Integrator::run() {
   if (o_.dt_out > 0.0) {
     res_.samples.reserve(static_cast<size_t>(t_end_ / o_.dt_out) + 2);
     res_.samples.push_back({0.0, x0, false, {}});
+    record_acceleration(x0, 0.0);
     grid_i_ = 1;
   }
 
@@ -453,6 +464,7 @@ void Integrator::process(const Step& s, double t_stop) {
       if (tg > t_end_ + eps || tg > t_stop + eps) break;
       const double te = std::min(tg, t_stop);
       res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
+      record_acceleration(res_.samples.back().x, te);
       ++grid_i_;
     }
   }

@@ -36,6 +36,7 @@ struct Options {
   double dt_max = 5e-3;      ///< largest step (s): a tenth of the slowest hand period, so no extremum hides in a step
   double dt_first = 1e-7;    ///< first step after a shot or a restart (s)
   std::optional<State> initial;  ///< replaces the static equilibrium (tests, what-if runs)
+  bool accelerations = false;    ///< also record q'' at every grid sample (Result::accelerations)
 };
 
 /// One output sample on the grid.
@@ -99,7 +100,8 @@ struct Stats {
 struct Result {
   State initial{};
   std::vector<Sample> samples;
-  std::vector<Event> events;  ///< sorted by time
+  std::vector<std::array<double, 4>> accelerations;  ///< q'' at each sample (Options::accelerations), else empty
+  std::vector<Event> events;                         ///< sorted by time
   std::vector<ShotStats> shots;
   std::vector<LedgerPoint> ledger;  ///< at every accepted step end and event
   Stats stats;

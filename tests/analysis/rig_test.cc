@@ -1,0 +1,272 @@
+// Data as test rigs record it: markers and accelerometers checked against finite differences
+// of the simulated trajectory, the sensor declarations (rate, lowpass, delay) against their
+// definitions, and synth -> calibrate recovering the truth from a markers + accelerometer file
+// written the way a spreadsheet writes it (BOM, CRLF, units in the header).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "analysis/calibrate.h"
+#include "analysis/observe.h"
+#include "analysis/synth.h"
+#include "common/error.h"
+#include "common/text.h"
+#include "config/loader.h"
+#include "config/measurement.h"
+#include "model/channels.h"
+#include "sim/simulator.h"
+
+using namespace recoil;
+
+namespace {
+
+// Lab position of a body point by plain trigonometry (the point rotated by phi with y up and x
+// rearward, then carried by the receiver): the definition, written out independently.
+Eigen::Vector2d lab_point(const sim::State& x, bool on_slide, double u, double v) {
+  const double phi = x[0], uu = u + (on_slide ? x[3] : 0.0);
+  return {x[1] + uu * std::cos(phi) + v * std::sin(phi), x[2] - uu * std::sin(phi) + v * std::cos(phi)};
+}
+
+bool near_event(const sim::Result& r, double t, double window) {
+  for (const auto& e : r.events)
+    if (std::abs(e.t - t) < window) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(RigChannels, ASlideMarkerAtTheSlideMassCentreIsTheModelsSlidePosition) {
+  const model::Params p;
+  sim::Options o;
+  o.dt_out = 1e-4;
+  o.t_end = 0.03;
+  const auto r = sim::simulate(p, o);
+  const auto pr = [&] {
+    config::Measurement m;
+    m.markers["c"] = {model::Body::Slide, p.b, p.a};
+    m.channels = {"marker.c.x", "marker.c.y"};
+    return analysis::probes(m);
+  }();
+  for (size_t j = 0; j < r.samples.size(); j += 7) {
+    const auto d = sim::derive(p, r.samples[j].x);
+    const auto k = analysis::kinematics(r, j);
+    EXPECT_NEAR(analysis::channel_value(p, k, pr[0]), d.x_s, 1e-15) << r.samples[j].t;
+    EXPECT_NEAR(analysis::channel_value(p, k, pr[1]), d.y_s, 1e-15) << r.samples[j].t;
+  }
+}
+
+TEST(RigChannels, AccelerometerReadingsAreTheSecondDifferenceOfTheMarkerPathMinusGravity) {
+  model::Params p;
+  p.rtol = p.atol = 1e-12;
+  sim::Options o;
+  o.dt_out = 2e-6;
+  o.t_end = 0.03;
+  o.accelerations = true;
+  const auto r = sim::simulate(p, o);
+  ASSERT_EQ(r.accelerations.size(), r.samples.size());
+
+  struct Point {
+    const char* name;
+    bool slide;
+    double u, v;
+  };
+  const Point points[] = {{"rcv", false, 0.03, -0.04}, {"sld", true, -0.05, 0.015}};
+  config::Measurement m;
+  for (const auto& pt : points)
+    m.accelerometers[pt.name] = {pt.slide ? model::Body::Slide : model::Body::Receiver, pt.u, pt.v};
+  m.channels = {"acc.rcv.u", "acc.rcv.v", "acc.sld.u", "acc.sld.v"};
+  const auto pr = analysis::probes(m);
+
+  const double h = o.dt_out;
+  for (size_t q = 0; q < 2; ++q) {
+    const Point& pt = points[q];
+    double peak = 0.0, worst = 0.0, worst_t = 0.0;
+    size_t compared = 0;
+    for (size_t j = 1; j + 1 < r.samples.size(); ++j) {
+      const double t = r.samples[j].t;
+      // Second differences straddle no jump of q'' (shot, impacts, lock-up).
+      // Nor the breech phase, whose tabulated load has kinks and ends with a jump at no event.
+      const auto& before = r.samples[j - 1].load;
+      const auto& after = r.samples[j + 1].load;
+      // And the contact zones' edges (s = e_2, s = s_max - e_1), where the damper switches.
+      const double s0 = r.samples[j - 1].x[3], s1 = r.samples[j + 1].x[3];
+      auto crosses = [&](double edge) { return (s0 - edge) * (s1 - edge) <= 0.0; };
+      if (near_event(r, t, 3 * h) || r.samples[j - 1].free != r.samples[j + 1].free || before.P_s != 0.0 ||
+          after.P_s != 0.0 || before.Q != 0.0 || after.Q != 0.0 || crosses(p.e_2) || crosses(p.s_max - p.e_1))
+        continue;
+      const auto a = lab_point(r.samples[j - 1].x, pt.slide, pt.u, pt.v);
+      const auto b = lab_point(r.samples[j].x, pt.slide, pt.u, pt.v);
+      const auto c = lab_point(r.samples[j + 1].x, pt.slide, pt.u, pt.v);
+      const Eigen::Vector2d acc = (a - 2 * b + c) / (h * h);
+      const Eigen::Vector2d f(acc[0], acc[1] + p.g);  // specific force: gravity pulls down
+      const double phi = r.samples[j].x[0];
+      const double fu = f[0] * std::cos(phi) - f[1] * std::sin(phi);
+      const double fv = f[0] * std::sin(phi) + f[1] * std::cos(phi);
+      const auto k = analysis::kinematics(r, j);
+      const double mu = analysis::channel_value(p, k, pr[2 * q]), mv = analysis::channel_value(p, k, pr[2 * q + 1]);
+      peak = std::max({peak, std::abs(fu), std::abs(fv)});
+      if (std::max(std::abs(mu - fu), std::abs(mv - fv)) > worst) worst_t = t;
+      worst = std::max({worst, std::abs(mu - fu), std::abs(mv - fv)});
+      ++compared;
+    }
+    EXPECT_GT(compared, r.samples.size() * 9 / 10) << pt.name;
+    EXPECT_GT(peak, 1000.0) << pt.name;  // the shot shakes it by far more than g
+    EXPECT_LT(worst, 2e-3 * peak) << pt.name << ": worst " << worst << " at t = " << worst_t << " of peak " << peak;
+  }
+}
+
+TEST(RigChannels, AtRestTheAccelerometerReadsGravityAlongTheBodyAxes) {
+  const model::Params p;
+  sim::Options o;
+  o.dt_out = 1e-4;
+  o.t_end = 0.0;
+  o.accelerations = true;
+  const auto r = sim::simulate(p, o);
+  ASSERT_FALSE(r.samples.empty());
+  config::Measurement m;
+  m.accelerometers["a"] = {model::Body::Receiver, 0.02, 0.01};
+  m.channels = {"acc.a.u", "acc.a.v"};
+  const auto pr = analysis::probes(m);
+  const auto k = analysis::kinematics(r, 0);
+  const double phi = r.samples[0].x[0];
+  // Resting in the static equilibrium: a = 0, so the reading is -g rotated into the body: (0, +g)
+  // in the lab, (-g sin phi, g cos phi) on (e_u, e_v).
+  EXPECT_NEAR(analysis::channel_value(p, k, pr[0]), -p.g * std::sin(phi), 1e-6);
+  EXPECT_NEAR(analysis::channel_value(p, k, pr[1]), p.g * std::cos(phi), 1e-6);
+}
+
+TEST(RigSensors, AFirstOrderLowpassFollowsAStepAsOneMinusTheExponential) {
+  const double h = 1e-5, fc = 2000.0, tau = 1.0 / (2 * std::numbers::pi * fc);
+  std::vector<double> y(400, 1.0);
+  y[0] = 0.0;
+  analysis::lowpass_filter(y, h, fc, 1);
+  // Input linear from 0 at t = 0 to 1 at t = h, then 1: the exact response of the lag.
+  for (size_t j = 50; j < y.size(); j += 50) {
+    const double t = static_cast<double>(j) * h;
+    const double exact = 1.0 - tau / h * (std::exp(-(t - h) / tau) - std::exp(-t / tau));
+    EXPECT_NEAR(y[j], exact, 1e-12) << t;
+  }
+}
+
+TEST(RigSensors, AButterworthLowpassHasUnitGainAtDcAndHalfPowerAtTheCutoff) {
+  const double h = 1e-6, fc = 5000.0;
+  for (int order : {2, 3, 4}) {
+    // A sine at the cutoff: after the transient, amplitude 1 / sqrt(2) (any order).
+    std::vector<double> y(20000), dc(2000, 3.0);
+    for (size_t j = 0; j < y.size(); ++j) y[j] = std::sin(2 * std::numbers::pi * fc * static_cast<double>(j) * h);
+    analysis::lowpass_filter(y, h, fc, order);
+    double amp = 0.0;
+    for (size_t j = y.size() / 2; j < y.size(); ++j) amp = std::max(amp, std::abs(y[j]));
+    EXPECT_NEAR(amp, 1.0 / std::sqrt(2.0), 2e-3) << order;
+    // Twice the cutoff: |H| = 1 / sqrt(1 + 2^(2n)).
+    for (size_t j = 0; j < y.size(); ++j) y[j] = std::sin(4 * std::numbers::pi * fc * static_cast<double>(j) * h);
+    analysis::lowpass_filter(y, h, fc, order);
+    amp = 0.0;
+    for (size_t j = y.size() / 2; j < y.size(); ++j) amp = std::max(amp, std::abs(y[j]));
+    EXPECT_NEAR(amp, 1.0 / std::sqrt(1.0 + std::pow(4.0, order)), 3e-3) << order;
+    analysis::lowpass_filter(dc, h, fc, order);
+    EXPECT_NEAR(dc.back(), 3.0, 1e-12) << order;
+  }
+}
+
+TEST(RigSensors, DelayAndOwnSamplingReadTheSeriesEarlierAndHeld) {
+  const double h = 1e-5;
+  std::vector<double> y(1000);
+  for (size_t j = 0; j < y.size(); ++j) y[j] = static_cast<double>(j) * h;  // y = t
+  config::SensorSpec s;
+  s.delay = 20e-6;
+  EXPECT_NEAR(analysis::read_series(y, h, 1e-3, 0.0, s), 1e-3 - 20e-6, 1e-15);
+  s.delay = 0.0;
+  s.rate = 1000.0;  // held at k ms
+  EXPECT_NEAR(analysis::read_series(y, h, 2.7e-3, 0.0, s), 2e-3, 1e-15);
+}
+
+TEST(RigSensors, ObservationAppliesTheFilesDelayToItsChannel) {
+  const auto cfg = config::load_default({});
+  config::Measurement plain;
+  plain.channels = {"s"};
+  for (int i = 0; i <= 200; ++i) plain.t.push_back(i * 2e-5);
+  plain.values.assign(1, std::vector<double>(plain.t.size()));
+  config::Measurement delayed = plain;
+  delayed.sensors["s"].delay = 1e-4;
+  const model::Model m{cfg.params, {}};
+  const auto a = analysis::observe(m, plain, 0.0), b = analysis::observe(m, delayed, 0.0);
+  for (size_t i = 5; i < plain.t.size(); ++i) EXPECT_NEAR(b.values[0][i], a.values[0][i - 5], 1e-12) << i;
+}
+
+// Issue 12, "Done when": two slide markers, a receiver marker and a receiver accelerometer at
+// 10 kHz, written with a BOM, CRLF and units in the header, calibrate to the truth they were
+// made with.
+TEST(RigCalibration, MarkersAndAnAccelerometerInASpreadsheetFileCalibrateToTheTruth) {
+  analysis::SynthSpec spec;
+  spec.params = config::load_default({}).params;
+  spec.sensor.rate = 10000.0;
+  spec.sensor.duration = 0.05;
+  spec.sensor.markers = {{"front", {model::Body::Slide, -0.09, 0.012}},
+                         {"rear", {model::Body::Slide, 0.03, 0.015}},
+                         {"frame", {model::Body::Receiver, -0.02, -0.03}}};
+  spec.sensor.accelerometers = {{"grip", {model::Body::Receiver, 0.01, -0.05}}};
+  spec.sensor.channels = {"marker.front.x", "marker.front.y", "marker.rear.x", "marker.rear.y",
+                          "marker.frame.x", "marker.frame.y", "acc.grip.u",    "acc.grip.v"};
+  spec.perturb = 0.15;
+  spec.seed = 11;
+  spec.rtol = 1e-11;
+  const auto out = analysis::synthesize(spec);
+
+  // As a spreadsheet exports it: BOM, CRLF, ';', t in ms, markers in mm, the accelerometer in g.
+  const config::Measurement& m = out.measurement;
+  std::string text = "\xEF\xBB\xBF";
+  for (const auto& [n, pt] : m.markers)
+    text += "# marker." + n + ": " + (pt.body == model::Body::Slide ? "slide " : "receiver ") +
+            std::to_string(pt.u * 1e3) + " mm, " + std::to_string(pt.v * 1e3) + " mm\r\n";
+  text += "# acc.grip: receiver 10 mm, -50 mm\r\n";
+  for (const auto& [c, s] : m.sigma) text += "# sigma." + c + ": " + text::shortest(s) + "\r\n";
+  text += "t [ms]";
+  for (const auto& c : m.channels) text += ";" + c + (c.starts_with("acc") ? " [g]" : " [mm]");
+  text += "\r\n";
+  char buf[64];
+  for (size_t i = 0; i < m.t.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%.17g", m.t[i] * 1e3);
+    text += buf;
+    for (size_t c = 0; c < m.channels.size(); ++c) {
+      std::snprintf(buf, sizeof buf, ";%.17g", m.values[c][i] / (m.channels[c].starts_with("acc") ? 9.80665 : 1e-3));
+      text += buf;
+    }
+    text += "\r\n";
+  }
+  const auto read = config::parse_measurement(text, "rig.csv");
+  ASSERT_EQ(read.channels, m.channels);
+  ASSERT_EQ(read.t.size(), m.t.size());
+  for (size_t c = 0; c < m.channels.size(); ++c)
+    for (size_t i = 0; i < m.t.size(); i += 37)
+      EXPECT_NEAR(read.values[c][i], m.values[c][i], 1e-12 * (1.0 + std::abs(m.values[c][i]))) << m.channels[c];
+
+  analysis::CalibrationOptions o;
+  const auto r = analysis::calibrate({{config::load_default({}), read}}, o);
+  ASSERT_TRUE(r.converged) << r.reason;
+  EXPECT_NEAR(r.nrmse, 1.0, 0.05);
+  for (const auto& c : r.channels) EXPECT_NEAR(c.nrmse, 1.0, 0.1) << c.channel;
+  size_t bounded = 0;
+  for (const auto& p : r.params) {
+    const std::string key = p.key.substr(p.key.find('.') + 1);
+    const double truth = [&] {
+      // The truth: the default value times the seeded perturbation factor.
+      const auto& t = out.truth;
+      if (key == "k_c1") return t.k_c1;
+      if (key == "b_c1") return t.b_c1;
+      if (key == "b_c2") return t.b_c2;
+      if (key == "k_hx") return t.k_hx;
+      if (key == "k_hy") return t.k_hy;
+      if (key == "k_hphi") return t.k_hphi;
+      if (key == "b_hx") return t.b_hx;
+      if (key == "b_hy") return t.b_hy;
+      return t.b_hphi;
+    }();
+    if (!p.lo95 || !p.hi95) continue;
+    ++bounded;
+    EXPECT_LE(*p.lo95, truth) << p.key << " = " << p.value << ", truth " << truth;
+    EXPECT_GE(*p.hi95, truth) << p.key << " = " << p.value << ", truth " << truth;
+  }
+  EXPECT_GE(bounded, 7u);
+}

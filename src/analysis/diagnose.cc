@@ -793,12 +793,11 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   for (const auto& e : fit) out.fit_files.push_back(e.data.name);
   for (const auto& e : x.scoring) out.scoring_files.push_back(e.data.name);
   out.scoring = has_holdout ? "holdout" : "in-sample (no --holdout files)";
-  for (const auto& ch : config::measurement_channels())
-    for (const auto& e : fit)
-      if (e.data.column(ch.name) >= 0) {
-        out.channels.emplace_back(ch.name);
-        break;
-      }
+  {
+    std::vector<std::string> all;
+    for (const auto& e : fit) all.insert(all.end(), e.data.channels.begin(), e.data.channels.end());
+    out.channels = model::ordered_channels(all);
+  }
 
   // 1-2: align and calibrate.
   std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);

@@ -12,7 +12,7 @@ JOBS ?= $(shell nproc)
 # Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
 REPORT_FLAGS ?=
 
-.PHONY: all deps configure build test report bench clean format-check
+.PHONY: all deps configure build program test report bench clean format-check
 
 all: build
 
@@ -27,19 +27,25 @@ deps:
 configure: deps
 	cmake --preset default >/dev/null
 
+# `make report` builds only the program (and what it loads at run time: make such targets
+# dependencies of `recoil` in CMake); `make test` builds everything, tests and benchmarks included.
 build: configure
 	cmake --build build -j$(JOBS)
+
+program: configure
+	cmake --build build -j$(JOBS) --target recoil
 
 test: build
 	ctest --test-dir build --output-on-failure -j$(JOBS)
 
-report: build
+report: program
 	@shopt -s nullglob; cfgs=(reports/*.toml); \
 	build/recoil report "$${cfgs[@]}" -o reports/out --junit reports/out/junit.xml $(REPORT_FLAGS)
 
-bench: build
-	build/bench/recoil_bench
-	python3 bench/compare_scipy.py
+bench: configure
+	cmake --build build -j$(JOBS) --target recoil recoil_bench recoil_work_precision
+	build/bench/recoil_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+	python3 bench/compare_scipy.py --whole-process
 
 clean:
 	rm -rf build build-debug

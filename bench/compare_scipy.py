@@ -10,6 +10,10 @@
 (d) runs both at rtol 1e-10 and compares the trajectories on the common output grid:
     max |difference| / range per channel. Exit 1 if any channel differs by more than
     --fail-rel (1e-4) of its range, or if the C++ program fails. Exit 0 without C++.
+(e) whole process (--whole-process, or --only-whole-process to skip (a)-(d)): `recoil simulate`
+    of --process-shots (16) shots writing its CSV, against `scipy_model.py` doing the same as a
+    process (interpreter start and imports included), at the same tolerance and method pair,
+    runs interleaved so that both see the same load; medians of --runs.
 Run from the repository root:  /usr/bin/python3 bench/compare_scipy.py [--runs 5]
 The build tree is --build DIR, else $RECOIL_BUILD, else build/.
 Tolerance semantics differ slightly: the C++ atol is a fraction of each coordinate's scale
@@ -135,6 +139,44 @@ def bench_cpp(bench_exe, runs):
     return medians
 
 
+def whole_process(exe, shots, rtol, atol, runs, workdir):
+    """Median wall ms of `recoil simulate` and of `scipy_model.py` (DOP853 and RK45) as processes,
+    each writing its CSV of `shots` shots on the 1e-5 s grid; runs interleaved."""
+    tol = ["--rtol", f"{rtol:.17g}", "--atol", f"{atol:.17g}"]
+    cmds = {
+        "recoil simulate": [exe, "simulate", "--shots", str(shots), "--set", f"solver.rtol={rtol:.17g}",
+                            "--set", f"solver.atol={atol:.17g}", "--dt-out", "1e-5",
+                            "-o", os.path.join(workdir, "proc_cpp.csv")],
+        "scipy_model.py DOP853": ["/usr/bin/python3", os.path.join(HERE, "scipy_model.py"), "--shots", str(shots),
+                                  *tol, "--dt-out", "1e-5", "--method", "DOP853",
+                                  "-o", os.path.join(workdir, "proc_py853.csv")],
+        "scipy_model.py RK45": ["/usr/bin/python3", os.path.join(HERE, "scipy_model.py"), "--shots", str(shots),
+                                *tol, "--dt-out", "1e-5", "--method", "RK45",
+                                "-o", os.path.join(workdir, "proc_py45.csv")],
+    }
+    walls = {k: [] for k in cmds}
+    for _ in range(runs):
+        for name, cmd in cmds.items():
+            t0 = time.perf_counter()
+            p = subprocess.run(cmd, capture_output=True, text=True)
+            walls[name].append(time.perf_counter() - t0)
+            if p.returncode != 0:
+                raise RuntimeError(f"{' '.join(cmd)} failed with exit {p.returncode}: {p.stderr.strip()[:300]}")
+    med = {k: 1e3 * statistics.median(v) for k, v in walls.items()}
+    _, summ = run_cpp(exe, shots, rtol, atol, workdir, "proc_summary")
+    sim_ms = 1e3 * summ["solver"]["wall_time_s"]
+    load = os.getloadavg()[0]
+    print(f"\nwhole process, {shots} shots on the 1e-5 s grid, CSV written, rtol = {rtol:g}, atol = {atol:g}; "
+          f"median of {runs} interleaved runs, load average {load:.1f} on {os.cpu_count()} cores")
+    print(f"  {'process':24s} {'wall ms':>9s} {'ratio':>8s}")
+    cpp = med["recoil simulate"]
+    for name, ms in med.items():
+        ratio = "" if name == "recoil simulate" else f"{ms / cpp:8.1f}"
+        print(f"  {name:24s} {ms:9.1f} {ratio:>8s}")
+    print(f"  (of the recoil process, the simulation itself: {sim_ms:.2f} ms, summary.json wall_time_s)")
+    return med
+
+
 def read_cpp_csv(path, t_grid, dt):
     with open(path) as fh:
         header = fh.readline().strip().split(",")
@@ -195,9 +237,21 @@ def main():
     ap.add_argument("--shots", type=int, default=4, help="shots of the series and the comparison")
     ap.add_argument("--fail-rel", type=float, default=1e-4)
     ap.add_argument("--keep", default=None, help="directory for the CSV/JSON files (default: temporary)")
+    ap.add_argument("--whole-process", action="store_true",
+                    help="also time recoil simulate and scipy_model.py as whole processes")
+    ap.add_argument("--only-whole-process", action="store_true", help="only the whole-process timing")
+    ap.add_argument("--process-shots", type=int, default=16, help="shots of the whole-process runs")
     args = ap.parse_args()
 
     rtol, atol, note = solver_tolerances()
+    if args.only_whole_process:
+        exe = os.path.join(args.build, "recoil")
+        if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
+            raise RuntimeError(f"{exe} does not exist: build it first (make program)")
+        workdir = args.keep or tempfile.mkdtemp(prefix="recoil_cmp_")
+        os.makedirs(workdir, exist_ok=True)
+        whole_process(exe, args.process_shots, rtol, atol, args.runs, workdir)
+        return 0
     print(f"timing tolerance: rtol = {rtol:g}, atol = {atol:g} ({note}); median of {args.runs} runs")
     cases = [("one shot (0.25 s)", 1, "BM_OneShot"),
              (f"{args.shots}-shot series", args.shots, "BM_FourShotSeries")]
@@ -246,6 +300,8 @@ def main():
     compare_events(py["events"], summary)
     print(f"\nRHS evaluations at rtol {rt:g}: Python {py['nfev']}, C++ "
           f"{summary.get('solver', {}).get('rhs_evaluations')}")
+    if args.whole_process:
+        whole_process(exe, args.process_shots, rtol, atol, args.runs, workdir)
     print(f"files in {workdir}")
     if not worst <= args.fail_rel:
         print(f"FAIL: a channel differs by {worst:.3e} of its range (limit {args.fail_rel:g})")

@@ -6,9 +6,9 @@
 
 #include "analysis/parallel.h"
 #include "common/error.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "sim/simulator.h"
-#include "common/text.h"
 
 namespace recoil::analysis {
 namespace {
@@ -76,10 +76,12 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
   }
   if (total > 100000) throw InputError("sweep: " + std::to_string(total) + " points is too many (at most 100000)");
 
-  // Every point's configuration first, serially: a bad value is an input error before any run.
-  std::vector<config::Config> configs;
+  // Every point's configuration first (each a parse of the configuration with its --set
+  // overrides, as costly as a run: in parallel too): a bad value is an input error before any
+  // run, and parallel_for rethrows the one of the first bad point, as a serial loop would.
+  std::vector<config::Config> configs(total);
   out.points.resize(total);
-  for (size_t i = 0; i < total; ++i) {
+  parallel_for(total, thread_count(o.threads), [&](size_t i) {
     std::vector<std::string> sets;
     size_t rest = i;
     SweepPoint& p = out.points[i];
@@ -90,17 +92,17 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
     }
     for (size_t a = 0; a < axes.size(); ++a) sets.push_back(axes[a].key + "=" + p.text[a]);
     try {
-      configs.push_back(make_config(sets));
+      configs[i] = make_config(sets);
     } catch (const InputError& e) {
       throw InputError("--vary " + axes.front().key + (axes.size() > 1 ? " ..." : "") + ": " + e.what());
     }
     for (const auto& key : out.keys) {
       const config::Key& k = key_at(key);
-      const auto v = k.get(configs.back());
+      const auto v = k.get(configs[i]);
       if (!v || !std::holds_alternative<double>(*v)) throw InputError("--vary " + key + ": not a numeric key");
       p.values.push_back(std::get<double>(*v));
     }
-  }
+  });
   out.shots = configs.empty() ? 0 : configs.front().params.shots;
 
   out.threads = thread_count(o.threads);

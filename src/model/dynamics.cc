@@ -1,12 +1,45 @@
 #include "model/dynamics.h"
 
+#include <array>
 #include <cmath>
 
 namespace recoil::model {
 
+namespace {
+
+// Taylor coefficients (-1)^k / n! of cos (n = 2k, k = 0..8) and sin (n = 2k + 1, k = 0..7).
+template <int N>
+constexpr std::array<double, N> taylor(int first) {
+  std::array<double, N> c{};
+  double f = 1.0;
+  for (int n = 1; n <= first; ++n) f *= n;
+  for (int k = 0; k < N; ++k) {
+    c[k] = (k % 2 ? -1.0 : 1.0) / f;
+    f *= (first + 2 * k + 1.0) * (first + 2 * k + 2.0);
+  }
+  return c;
+}
+constexpr auto kCos = taylor<9>(0);
+constexpr auto kSin = taylor<8>(1);
+
+}  // namespace
+
+CosSin cos_sin(double phi) {
+  if (!(std::abs(phi) <= 0.5)) return {std::cos(phi), std::sin(phi)};
+  // Horner's rule in phi^2; the first omitted terms, phi^18/18! and phi^17/17!, are below
+  // 1e-20 of the result at |phi| = 0.5.
+  const double x2 = phi * phi;
+  double c = kCos[8], s = kSin[7];
+#pragma GCC unroll 8
+  for (int k = 7; k >= 0; --k) c = kCos[k] + x2 * c;
+#pragma GCC unroll 8
+  for (int k = 6; k >= 0; --k) s = kSin[k] + x2 * s;
+  return {c, phi * s};
+}
+
 Mat4 mass_matrix(const Params& p, const Vec4& q) {
-  const double phi = q[0], s = q[3];
-  const double c = std::cos(phi), sn = std::sin(phi);
+  const double s = q[3];
+  const auto [c, sn] = cos_sin(q[0]);
   const double bs = p.b + s;
   const double m = p.m_r + p.m_s;
   Mat4 A;
@@ -60,7 +93,8 @@ inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, cons
 
 Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
                   const Vec4& extra) {
-  return force_vector_cs(p, q, qd, f, r, extra, std::cos(q[0]), std::sin(q[0]));
+  const auto [c, sn] = cos_sin(q[0]);
+  return force_vector_cs(p, q, qd, f, r, extra, c, sn);
 }
 
 // The solves below use the structure of A (A22 = A33 = m = m_r + m_s, A23 = 0, A24 = m_s cos phi,
@@ -71,7 +105,7 @@ Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
 // Cholesky solve of A q'' = b to rounding, at a fraction of its cost (it runs in every RHS call).
 Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
                 const Vec4& extra) {
-  const double c = std::cos(q[0]), sn = std::sin(q[0]);
+  const auto [c, sn] = cos_sin(q[0]);
   const Vec4 b = force_vector_cs(p, q, qd, f, r, extra, c, sn);
   const double bs = p.b + q[3];
   const double m = p.m_r + p.m_s;
@@ -95,7 +129,7 @@ Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
   Vec4 q0 = q, qd0 = qd;
   q0[3] = 0.0;
   qd0[3] = 0.0;
-  const double c = std::cos(q[0]), sn = std::sin(q[0]);
+  const auto [c, sn] = cos_sin(q[0]);
   const Vec4 b = force_vector_cs(p, q0, qd0, f, Regions{false, false}, extra, c, sn);
   const double m = p.m_r + p.m_s;
   const double mu = p.m_r * p.m_s / m;
@@ -128,8 +162,9 @@ Vec4 equilibrium(const Params& p) {
     // since the gravity moment is small against the hand's angular stiffness.
     double phi = 0.0;
     for (int it = 0; it < 50; ++it) {
-      const double r = p.k_hphi * phi - p.m_s * p.g * (p.b * std::cos(phi) + p.a * std::sin(phi));
-      const double dr = p.k_hphi - p.m_s * p.g * (-p.b * std::sin(phi) + p.a * std::cos(phi));
+      const auto [c, sn] = cos_sin(phi);
+      const double r = p.k_hphi * phi - p.m_s * p.g * (p.b * c + p.a * sn);
+      const double dr = p.k_hphi - p.m_s * p.g * (-p.b * sn + p.a * c);
       const double step = r / dr;
       phi -= step;
       if (std::abs(step) < 1e-16) break;
@@ -140,8 +175,9 @@ Vec4 equilibrium(const Params& p) {
 }
 
 Eigen::Vector2d slide_position(const Params& p, const Vec4& q) {
-  const double phi = q[0], bs = p.b + q[3];
-  return {q[1] + bs * std::cos(phi) + p.a * std::sin(phi), q[2] - bs * std::sin(phi) + p.a * std::cos(phi)};
+  const double bs = p.b + q[3];
+  const auto [c, sn] = cos_sin(q[0]);
+  return {q[1] + bs * c + p.a * sn, q[2] - bs * sn + p.a * c};
 }
 
 HandLoads hand_loads(const Params& p, const Vec4& q, const Vec4& qd) {
@@ -160,8 +196,7 @@ double potential_energy(const Params& p, const Vec4& q) {
 
 Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r, bool slide_free,
             const Vec4& extra) {
-  const double phi = q[0];
-  const double c = std::cos(phi), sn = std::sin(phi);
+  const auto [c, sn] = cos_sin(q[0]);
   // Generalized direction of a force along the bore (i2) applied through the model's
   // virtual work: phi: (a - c), x_r: cos phi, y_r: -sin phi.
   const double bore_rate = (p.a - p.c) * qd[0] + c * qd[1] - sn * qd[2];

@@ -45,6 +45,14 @@ struct BreechLoad {
   double Q = 0.0;    ///< bore resistance, forward on the receiver (N)
 };
 
+/// cos and sin of a receiver angle: a Taylor polynomial for |phi| <= 0.5 rad (the pistol's
+/// range; within 2 ulp of std::cos/std::sin), the library functions outside it. Every model
+/// function takes its cos phi and sin phi from here (the RHS needs one pair per call).
+struct CosSin {
+  double c, s;
+};
+CosSin cos_sin(double phi);
+
 /// Mass matrix A(q) (kg, kg m, kg m^2). Depends on phi and s only.
 Mat4 mass_matrix(const Params& p, const Vec4& q);
 

@@ -7,7 +7,7 @@ if(RECOIL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${RECOIL_CCACHE})
 endif()
 
-# One flags target that every library links (ARCHITECTURE.md, "Build").
+# One flags target that every library links (docs/architecture.md, "Build").
 add_library(recoil_flags INTERFACE)
 target_compile_features(recoil_flags INTERFACE cxx_std_20)
 target_compile_options(recoil_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-psabi)

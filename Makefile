@@ -1,4 +1,4 @@
-# Front door (INTERFACE.md): `make report` and `make test` on a fresh Debian 12 machine, as root.
+# Front door (docs/interface.md): `make report` and `make test` on a fresh Debian 12 machine, as root.
 # Both install the missing Debian packages, configure (preset `default`, tree build/) and build.
 SHELL := /bin/bash
 PACKAGES := build-essential cmake pkg-config \

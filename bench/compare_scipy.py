@@ -71,8 +71,8 @@ def solver_tolerances():
 
 
 def check_config_against_defaults(cfg):
-    """Warn when reports/p64.toml states a value other than PARAMETERS.md (the Python side
-    always uses PARAMETERS.md, the C++ side its embedded default, which should equal p64.toml)."""
+    """Warn when reports/p64.toml states a value other than docs/parameters.md (the Python side
+    always uses docs/parameters.md, the C++ side its embedded default, which should equal p64.toml)."""
     ref = sm.default_params()
     for sec, vals in cfg.items():
         if sec not in ref or not isinstance(vals, dict) or sec in ("solver", "series"):
@@ -86,7 +86,7 @@ def check_config_against_defaults(cfg):
             except ValueError:
                 continue
             if not math.isclose(p[sec][key], ref[sec][key], rel_tol=1e-12):
-                print(f"warning: reports/p64.toml {sec}.{key} = {v} differs from PARAMETERS.md "
+                print(f"warning: reports/p64.toml {sec}.{key} = {v} differs from docs/parameters.md "
                       f"({ref[sec][key]})", file=sys.stderr)
 
 

@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""Independent reference implementation of shared/design/MODEL.md with scipy.
+"""Independent reference implementation of docs/model.md with scipy.
 
-Written from MODEL.md, PARAMETERS.md and the seed paper (section 5) only, never from the
+Written from docs/model.md, docs/parameters.md and the seed paper (section 5) only, never from the
 C++ sources, so that it can cross-check them (bench/compare_scipy.py).
 
 Model (SI units throughout), q = [phi, x_r, y_r, s]:
-  free slide (4 DOF):   A(q) q'' = b(q, q', t)       A: paper section 5; b: MODEL.md
+  free slide (4 DOF):   A(q) q'' = b(q, q', t)       A: paper section 5; b: docs/model.md
                                                      (corrected b3: 2 m_s phi' s' cos phi)
   locked slide (3 DOF): A[0:3,0:3](phi, s=0) q3'' = b[0:3](s = s' = 0)
   breech force:  P_s(tau) = P_max (tau/t_m) exp(1 - tau/t_m) for 0 < tau <= t_e, Q = kappa_Q P_s
@@ -29,14 +29,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-G = 9.81  # m/s^2 (PARAMETERS.md)
+G = 9.81  # m/s^2 (docs/parameters.md)
 # The return-to-battery event (s = 0 from above) is armed once s has risen to S_ARM after
 # unlocking: at unlock s = s' = 0 and s'' can be slightly negative for a fraction of a
 # microsecond (P_s has only just reached F_0 while the receiver is pushed forward by
 # F_0 - Q), so s dips by ~1e-13 m before the slide moves rearward; that dip is not a return.
 S_ARM = 1e-9  # m
 
-# Embedded P-64 defaults (PARAMETERS.md), sections as in INTERFACE.md.
+# Embedded P-64 defaults (docs/parameters.md), sections as in docs/interface.md.
 DEFAULTS = {
     "pistol": {"m_r": 0.420, "m_s": 0.240, "J_r": 7.0e-4, "J_s": 5.0e-4,
                "a": 0.035, "b": -0.015, "c": 0.005},
@@ -133,7 +133,7 @@ class Model:
                          [A13, 0.0, self.M, -m * sn],
                          [A14, m * c, -m * sn, m]])
 
-    # --- force vector (MODEL.md) --------------------------------------------------------
+    # --- force vector (docs/model.md) --------------------------------------------------------
     def b_vec(self, q, qd, P, in_contact, in_front):
         phi, x, y, s = q
         dphi, dx, dy, ds = qd
@@ -245,7 +245,7 @@ def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
     Returns dict: columns (name -> ndarray on t_out), events (list of (name, t)),
     nfev (RHS evaluations), extrema (non-terminal extremum events), energy (if requested).
     t_out defaults to k*dt_out over [0, shots*interval]. Raises OutOfBattery.
-    lockup="momentum" is MODEL.md; "velocity" (keep phi', x_r', y_r', drop s') exists only
+    lockup="momentum" is docs/model.md; "velocity" (keep phi', x_r', y_r', drop s') exists only
     to diagnose other implementations, it is not the model.
     """
     model = Model(params)
@@ -460,7 +460,7 @@ def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
 
 
 def metrics(res, params, shots):
-    """Per-shot figures used by the PARAMETERS.md checks (from events, extremum events, grid)."""
+    """Per-shot figures used by the docs/parameters.md checks (from events, extremum events, grid)."""
     c = res["columns"]
     t = c["t"]
     interval = params["series"]["interval"]

@@ -7,10 +7,10 @@ For every case of tests/diagnose/gap_bench_cases.tsv it runs
                                      --holdout tests/data/gap_bench/caseNN/holdout.csv -o WORK/caseNN
 
 (reports/p64.toml is the embedded default configuration itself), reads WORK/caseNN/diagnosis.json
-(INTERFACE.md: verdict.status, verdict.effect, verdict.alternatives, verdict.params,
+(docs/interface.md: verdict.status, verdict.effect, verdict.alternatives, verdict.params,
 verdict.heldout_shrink, candidates) and checks the verdict against the case's accepted answers.
 
-Figures, per family (GAP.md, "How it must be checked"):
+Figures, per family (docs/diagnosis.md, "How it must be checked"):
   top-1       weak / strong: share of cases with status attributed and effect = the truth
   named       weak / strong: share whose verdict names the truth at all (effect or alternative)
   false alarm none: share whose status is not no_gap

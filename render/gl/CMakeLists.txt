@@ -4,7 +4,7 @@
 #   map OSMesa or LLVM.
 # - recoil_renderer, the module loaded with dlopen on the first OffscreenContext: the OSMesa
 #   context, scene drawing and HUD text. Link only OSMesa for GL (libGL ahead of it sends every
-#   call to glvnd with no context; DEPENDENCIES.md). Only its entry point is exported.
+#   call to glvnd with no context; docs/dependencies.md). Only its entry point is exported.
 include(GNUInstallDirs)
 set(RECOIL_RENDERER_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/recoil)
 

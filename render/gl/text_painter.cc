@@ -34,7 +34,7 @@ struct TextPainter::Impl {
 TextPainter::TextPainter(const std::string& family) : impl_(std::make_unique<Impl>()) {
   Impl& t = *impl_;
   t.family = family;
-  // Our own font map: Pango's default one is per thread (DEPENDENCIES.md).
+  // Our own font map: Pango's default one is per thread (docs/dependencies.md).
   t.font_map = pango_cairo_font_map_new();
   if (!t.font_map) throw OutputError("Pango: cannot create a font map (is fontconfig configured?)");
   t.context = pango_font_map_create_context(t.font_map);

@@ -24,7 +24,7 @@ struct Image {
 /// Order of the rows in a pixel buffer handed to write_png.
 enum class RowOrder { TopDown, BottomUp };
 
-/// Tuning of the PNG encoder; the defaults favour speed (DEPENDENCIES.md: ~8 ms per 1280x720).
+/// Tuning of the PNG encoder; the defaults favour speed (docs/dependencies.md: ~8 ms per 1280x720).
 struct PngOptions {
   int zlib_level = 2;       ///< 0..9
   bool drop_alpha = false;  ///< write RGB (the buffer stays RGBA): 25 % less to compress for opaque frames

@@ -16,7 +16,7 @@ using recoil::units::Dim;
 
 namespace {
 
-// Fixed-seed noise (ARCHITECTURE.md, "Determinism").
+// Fixed-seed noise (docs/architecture.md, "Determinism").
 double noise(uint64_t& state) {
   state = state * 6364136223846793005ULL + 1442695040888963407ULL;
   return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;

@@ -1,5 +1,5 @@
 // A plot is pure data: a Figure of Panels, built by the caller and drawn by draw() into any
-// cairo_t (ARCHITECTURE.md, render/plot). Nothing here knows about Cairo or files.
+// cairo_t (docs/architecture.md, render/plot). Nothing here knows about Cairo or files.
 //
 // Units: every data value (series x/y, axis limits, markers, spans, reference lines, bar
 // values) is SI; the drawing converts to the display unit of the axis' units::Dim, so tick

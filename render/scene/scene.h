@@ -1,8 +1,8 @@
 // What to draw for one animation frame, as pure geometry in world metres (no OpenGL, no
 // Cairo): the render/gl stage only fills, strokes and labels what it is given
-// (ARCHITECTURE.md: a scene built without any graphics library, then drawn).
+// (docs/architecture.md: a scene built without any graphics library, then drawn).
 //
-// Coordinates are MODEL.md's inertial frame: x rearward (towards the shooter, to the right
+// Coordinates are docs/model.md's inertial frame: x rearward (towards the shooter, to the right
 // of the picture), y up. The receiver frame is i2 = (cos phi, -sin phi), j2 = (sin phi,
 // cos phi) at the receiver mass centre r_r; the slide mass centre is r_r + (b+s) i2 + a j2
 // and the bore axis runs (a - c) above r_r along i2, the muzzle on the -x2 side.

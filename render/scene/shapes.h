@@ -9,7 +9,7 @@ namespace recoil::scene::geom {
 
 using Path = std::vector<Vec2>;
 
-/// A rigid placement: origin (world m) and rotation phi with MODEL.md's i2 = (cos, -sin),
+/// A rigid placement: origin (world m) and rotation phi with docs/model.md's i2 = (cos, -sin),
 /// j2 = (sin, cos); local x2 rearward, y2 up.
 struct Placement {
   Vec2 origin;

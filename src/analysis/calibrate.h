@@ -1,4 +1,4 @@
-// Calibration by output error (the paper's sec. 6; GAP.md step 2): one shared parameter set,
+// Calibration by output error (the paper's sec. 6; docs/diagnosis.md step 2): one shared parameter set,
 // several experiments (measurement files, each with its own "# set:" overrides), whole
 // simulated trajectories sampled at the data's times against the data.
 //

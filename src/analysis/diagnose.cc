@@ -24,7 +24,7 @@ constexpr double kZ95 = 1.959963984540054;
 const std::vector<std::string> kCoordinates{"phi", "x_r", "y_r", "s"};
 
 // ---------------------------------------------------------------------------------------
-// The phase of the firing cycle an effect sees (INTERFACE.md phase names), decided from the
+// The phase of the firing cycle an effect sees (docs/interface.md phase names), decided from the
 // simulator's own state so that a window force switches exactly at the switching surfaces
 // and breakpoints, where the integrator restarts: smooth within every phase.
 // ---------------------------------------------------------------------------------------
@@ -281,7 +281,7 @@ bool covers(const CandidateFit& candidate, const CandidateFit& control) {
          std::find(sig.phases.begin(), sig.phases.end(), w.phase) != sig.phases.end();
 }
 
-// What would tell two effects apart (GAP.md, "ambiguous"): the experiment of the best's
+// What would tell two effects apart (docs/diagnosis.md, "ambiguous"): the experiment of the best's
 // signature, else the rival's.
 std::string separating_experiment(const std::string& best, const std::string& rival) {
   for (const auto& name : {best, rival})

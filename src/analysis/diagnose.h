@@ -1,4 +1,4 @@
-// The sim-to-real gap diagnosis (GAP.md, "What recoil diagnose does"): where the gap lies,
+// The sim-to-real gap diagnosis (docs/diagnosis.md, "What recoil diagnose does"): where the gap lies,
 // which unmodelled effect of the library causes it, and how far it shrinks once that effect
 // is added, scored on held-out experiments.
 //
@@ -136,7 +136,7 @@ struct Overlay {
 
 enum class VerdictStatus { NoGap, Attributed, Ambiguous, Partial, NotExplained };
 
-/// INTERFACE.md's word: "no_gap", "attributed", "ambiguous", "partial", "not_explained".
+/// docs/interface.md's word: "no_gap", "attributed", "ambiguous", "partial", "not_explained".
 const char* to_string(VerdictStatus s);
 
 /// The decision and the facts behind it; the sentences that say it are report/'s.

@@ -1,4 +1,4 @@
-// The measurement chain in the forward path (GAP.md, step 1): simulate one experiment and
+// The measurement chain in the forward path (docs/diagnosis.md, step 1): simulate one experiment and
 // sample the model's channels at the data's times, optionally shifted by a time offset.
 // Shared by calibrate and (later) diagnose.
 #pragma once

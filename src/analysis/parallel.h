@@ -1,4 +1,4 @@
-// A minimal parallel loop on std::thread (DEPENDENCIES.md: 1.9x on 2 cores): items are
+// A minimal parallel loop on std::thread (docs/dependencies.md: 1.9x on 2 cores): items are
 // claimed in order from a shared counter and each writes only its own result slot, so the
 // results do not depend on the number of threads or on scheduling.
 #pragma once

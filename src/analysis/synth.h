@@ -1,4 +1,4 @@
-// `recoil synth`: a measurement file from a TRUTH model and a sensor model (GAP.md, "How it must
+// `recoil synth`: a measurement file from a TRUTH model and a sensor model (docs/diagnosis.md, "How it must
 // be checked"). The truth is the nominal model of the experiment's configuration with
 //  - its own effect forms (analysis/synth_truth.h, never the library's),
 //  - the hand and contact coefficients perturbed (seeded), and a tighter tolerance (rtol = atol);

@@ -1,4 +1,4 @@
-// The TRUTH forms of `recoil synth` (GAP.md, "How it must be checked"): the effects that make
+// The TRUTH forms of `recoil synth` (docs/diagnosis.md, "How it must be checked"): the effects that make
 // the bench's synthetic measurements. They deliberately differ from the library's candidate
 // forms (model/effect_library.h), so that a diagnosis test is never an inverse crime:
 //
@@ -46,7 +46,7 @@ struct TruthParamSpec {
 
 struct TruthSpec {
   std::string name;  ///< a library name or an out-of-library one
-  bool in_library;   ///< true for the INTERFACE.md vocabulary
+  bool in_library;   ///< true for the docs/interface.md vocabulary
   std::string form;  ///< one line: the truth's formula
   std::vector<TruthParamSpec> params;
 };

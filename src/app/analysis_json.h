@@ -1,4 +1,4 @@
-// The JSON files of the analysis commands (INTERFACE.md, "Outputs"): calibration.json of
+// The JSON files of the analysis commands (docs/interface.md, "Outputs"): calibration.json of
 // `recoil calibrate` and diagnosis.json of `recoil diagnose`. SI units; a number that is
 // absent or not finite is null.
 #pragma once
@@ -16,7 +16,7 @@ using Json = nlohmann::ordered_json;
 /// identifiability, solver statistics; `meta` under "run".
 Json calibration_json(const analysis::CalibrationResult& r, const Json& meta);
 
-/// diagnosis.json (INTERFACE.md, "diagnose"): verdict, localization (sorted by share),
+/// diagnosis.json (docs/interface.md, "diagnose"): verdict, localization (sorted by share),
 /// candidates, control, calibration, gap map, features, forces, gaps, scoring, thresholds,
 /// `meta` under "run". Deterministic: the only clock reading is under "timing".
 Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& thresholds, const Json& meta);

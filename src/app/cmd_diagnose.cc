@@ -1,5 +1,5 @@
 // recoil diagnose CONFIG --data FILE.csv [--data ...] [--holdout FILE.csv ...] [-o DIR]
-// The sim-to-real gap diagnosis (analysis/diagnose.h, GAP.md): where the gap lies, which
+// The sim-to-real gap diagnosis (analysis/diagnose.h, docs/diagnosis.md): where the gap lies, which
 // effect of the library causes it, how far it shrinks on held-out data. Writes
 // diagnosis.json, index.html, report.pdf and plots/ to DIR, which appears whole. Every
 // verdict (no_gap ... not_explained) is a successful run: exit 0.

@@ -1,5 +1,5 @@
 // recoil synth CONFIG [--effect NAME:param=value,...]... [--noise ...] [--seed N] -o FILE.csv
-// A blind synthetic measurement file from a truth model (analysis/synth.h, GAP.md).
+// A blind synthetic measurement file from a truth model (analysis/synth.h, docs/diagnosis.md).
 #include <cstdint>
 #include <memory>
 

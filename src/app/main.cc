@@ -1,6 +1,6 @@
 // recoil: semi-automatic pistol recoil simulator and report generator.
 // Parses the command line, runs one pipeline function, and maps errors to the exit codes of
-// INTERFACE.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else
+// docs/interface.md: 0 ok, 2 bad input, 3 simulation failure, 4 output failure, 1 anything else
 // (and 5, returned by `report --fail-on-limit` itself when a design limit failed).
 #include <CLI/CLI.hpp>
 

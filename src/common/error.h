@@ -1,5 +1,5 @@
-// Error kinds of the program (ARCHITECTURE.md, "Errors"). Each maps to one exit code of
-// INTERFACE.md; they are caught only in main.
+// Error kinds of the program (docs/architecture.md, "Errors"). Each maps to one exit code of
+// docs/interface.md; they are caught only in main.
 #pragma once
 #include <stdexcept>
 #include <string>

@@ -1,4 +1,4 @@
-// File output with the guarantees of INTERFACE.md: a file appears whole or not at all.
+// File output with the guarantees of docs/interface.md: a file appears whole or not at all.
 #pragma once
 #include <optional>
 #include <string>

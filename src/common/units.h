@@ -1,4 +1,4 @@
-// Units at the edges of the program (ARCHITECTURE.md, "Units"): SI inside, always.
+// Units at the edges of the program (docs/architecture.md, "Units"): SI inside, always.
 //  - input: strings such as "30 mm", "8.6 kN", "0.375 ms", "240 g" in a configuration;
 //  - display: the one table from which axis labels, table headers and CSV headers are made.
 #pragma once

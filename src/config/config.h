@@ -1,4 +1,4 @@
-// A validated pistol configuration (INTERFACE.md, "Configuration (TOML)"): the model
+// A validated pistol configuration (docs/interface.md, "Configuration (TOML)"): the model
 // parameters plus the optional [limits], [study] and [report] settings, and where every
 // value came from. Plain data, SI units throughout; filled by loader.h.
 #pragma once
@@ -37,7 +37,7 @@ struct ReportSettings {
   double dt_out = 1e-5;  ///< output step of the report's time series (s)
 };
 
-/// One switched-on effect of [effects.<name>] (GAP.md; the forms: model/effect_library.h).
+/// One switched-on effect of [effects.<name>] (docs/diagnosis.md; the forms: model/effect_library.h).
 /// An effect is on as soon as one of its parameters is given; the others take their defaults.
 struct EffectSetting {
   std::string name;                      ///< library name, e.g. "rail_friction"

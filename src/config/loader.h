@@ -1,4 +1,4 @@
-// Configuration loading (INTERFACE.md, "Configuration (TOML)").
+// Configuration loading (docs/interface.md, "Configuration (TOML)").
 //  - Every configuration starts from the embedded default (reports/p64.toml, compiled in);
 //    a key left out keeps it. A number is SI; a string "30 mm" is converted to SI.
 //  - --set overrides ("pistol.m_s=0.25", "slide.s_max=31 mm") apply after the file, in order;

@@ -1,4 +1,4 @@
-// Measurement files (INTERFACE.md, "Measurement files"; docs/measurement-files.md): read by
+// Measurement files (docs/interface.md, "Measurement files"; docs/measurement-files.md): read by
 // calibrate and diagnose, written by synth.
 //
 //   # note: free text                      (may repeat)

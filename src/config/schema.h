@@ -1,5 +1,5 @@
 // The one table of configuration keys: where each key lives, the field it sets, its unit,
-// meaning, the origin of its default (PARAMETERS.md) and its validity rule; plus the
+// meaning, the origin of its default (docs/parameters.md) and its validity rule; plus the
 // rules that tie several keys together. The loader, the writer and the report's
 // provenance table are all driven from here.
 //
@@ -59,7 +59,7 @@ struct Key {
   units::Dim dim = units::Dim::None;                       ///< for Number, Integer, NumberList
   std::string symbol;                                      ///< the paper's symbol, e.g. "k_hphi"
   std::string meaning;                                     ///< e.g. "hand stiffness, angular"
-  std::string default_origin;                              ///< where the default comes from (PARAMETERS.md, "origin")
+  std::string default_origin;                              ///< where the default comes from (docs/parameters.md, "origin")
   Rule rule;                                               ///< for Number, Integer and each NumberList element
   std::vector<std::string> choices;                        ///< for Choice
   std::function<void(Config&, const Value&)> set;          ///< stores a validated value

@@ -1,5 +1,5 @@
 // Breech force P_s(tau) on the slide and bore resistance Q(tau) on the receiver, tau = t - t_k
-// (MODEL.md, "Breech force and barrel force").
+// (docs/model.md, "Breech force and barrel force").
 //   pulse: P_s = P_max (tau / t_m) exp(1 - tau / t_m) for 0 < tau <= t_e, else 0; Q = kappa_Q P_s
 //   table: linear interpolation of (tau, P_s, Q), zero outside the table.
 #pragma once

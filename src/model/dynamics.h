@@ -1,4 +1,4 @@
-// Equations of motion of the 4-DOF planar pistol model (MODEL.md; paper sec. 4-5).
+// Equations of motion of the 4-DOF planar pistol model (docs/model.md; paper sec. 4-5).
 //
 //   q = [phi, x_r, y_r, s]: receiver rotation (rad, > 0 muzzle up), receiver mass-centre
 //   position (m, x rearward, y up), slide travel relative to the receiver along i2 (m, > 0 rearward).
@@ -18,7 +18,7 @@
 //
 // The paper prints b3 with "2 m_s phi' s' sin phi"; its own eq. 4.4 (third line) gives cos phi,
 // and so does a re-derivation from T (tests/model checks b against finite differences of the
-// Lagrangian). MODEL.md stands where it differs from the paper: cos phi here, and the spring
+// Lagrangian). docs/model.md stands where it differs from the paper: cos phi here, and the spring
 // preload F_0 (F_0 = 0 is the paper's model).
 #pragma once
 #include <Eigen/Dense>
@@ -79,7 +79,7 @@ Vec3 lock_velocities(const Params& p, const Vec4& q, const Vec4& qd);
 /// Generalized momenta p = A(q) q' (row 1: angular momentum about ..., rows 2-3: linear momentum).
 Vec4 generalized_momenta(const Params& p, const Vec4& q, const Vec4& qd);
 
-/// Static equilibrium in battery with all velocities zero (MODEL.md, "Initial state"):
+/// Static equilibrium in battery with all velocities zero (docs/model.md, "Initial state"):
 /// x_r0 = 0, y_r0 = -(m_r + m_s) g / k_hy, k_hphi phi0 = m_s g (b cos phi0 + a sin phi0).
 /// With k_hy = 0 or k_hphi = 0 the corresponding coordinate starts at 0 (free flight, g = 0).
 Vec4 equilibrium(const Params& p);
@@ -87,7 +87,7 @@ Vec4 equilibrium(const Params& p);
 /// Slide mass-centre position in the inertial frame (m).
 Eigen::Vector2d slide_position(const Params& p, const Vec4& q);
 
-/// Loads on the hand (MODEL.md): F_h = k_hx x_r + b_hx x_r' (N), F_v = k_hy y_r + b_hy y_r'
+/// Loads on the hand (docs/model.md): F_h = k_hx x_r + b_hx x_r' (N), F_v = k_hy y_r + b_hy y_r'
 /// (N, includes the static weight), M_h = k_hphi phi + b_hphi phi' (N m).
 struct HandLoads {
   double F_h, F_v, M_h;

@@ -1,4 +1,4 @@
-// The effect library of the sim-to-real diagnosis (GAP.md, step 5): the candidate forms of
+// The effect library of the sim-to-real diagnosis (docs/diagnosis.md, step 5): the candidate forms of
 // the unmodelled effects that `recoil diagnose` fits, and that a configuration may switch on
 // with `[effects.<name>]` for "what if" runs. Each effect is a generalized force
 // Q_e(q, q', context) on q = [phi, x_r, y_r, s] (N m, N, N, N), added to the model's b vector,
@@ -18,7 +18,7 @@
 //   muscle_reaction  M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r,
 //                    r(u) = 1 - (1 + u / T) exp(-u / T) for u > 0 (C1 at u = 0), T = 20 ms
 //
-// Pure physics: no files (ARCHITECTURE.md). Thread-safe: effects are immutable.
+// Pure physics: no files (docs/architecture.md). Thread-safe: effects are immutable.
 #pragma once
 #include <map>
 #include <memory>
@@ -44,7 +44,7 @@ const char* to_string(Stroke s);
 /// Where and how an effect acts: what the diagnosis matches the localised gap against.
 struct EffectSignature {
   std::vector<std::string> coordinates;  ///< coordinates it acts on: "phi", "x_r", "y_r", "s"
-  std::vector<std::string> phases;       ///< phases it acts in (INTERFACE.md phase names)
+  std::vector<std::string> phases;       ///< phases it acts in (docs/interface.md phase names)
   Stroke stroke = Stroke::Both;          ///< stroke direction
   std::string state_dependence;          ///< e.g. "slide velocity (sign of ds)"
   std::string description;               ///< one line of physics
@@ -65,7 +65,7 @@ struct EffectParamSpec {
 };
 
 struct EffectSpec {
-  std::string name;                     ///< INTERFACE.md vocabulary, e.g. "rail_friction"
+  std::string name;                     ///< docs/interface.md vocabulary, e.g. "rail_friction"
   std::vector<EffectParamSpec> params;  ///< in a fixed order (the order of values vectors)
   EffectSignature signature;
 
@@ -76,7 +76,7 @@ struct EffectSpec {
 /// Parameter values by name (SI). A parameter left out takes its default.
 using EffectParams = std::map<std::string, double>;
 
-/// The library's effect names in INTERFACE.md order.
+/// The library's effect names in docs/interface.md order.
 const std::vector<std::string>& effect_names();
 
 /// Every effect's spec, in effect_names() order.

@@ -1,6 +1,6 @@
 // Optional extra generalized forces ("effects") added to the nominal model's b vector, and
 // the immutable Model that the simulator runs (parameters + effects). The nominal model has
-// no effects. The effect library of the sim-to-real diagnosis (GAP.md) implements Effect.
+// no effects. The effect library of the sim-to-real diagnosis (docs/diagnosis.md) implements Effect.
 #pragma once
 #include <memory>
 #include <string>

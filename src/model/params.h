@@ -1,4 +1,4 @@
-// Parameters of the 4-DOF recoil model (MODEL.md; values and provenance: PARAMETERS.md).
+// Parameters of the 4-DOF recoil model (docs/model.md; values and provenance: docs/parameters.md).
 // Plain data, SI units throughout; the configuration layer fills and validates it.
 #pragma once
 #include <string>

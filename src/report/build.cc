@@ -158,7 +158,7 @@ Section config_section(const Inputs& in) {
   Section s{"configuration", "Configuration", {}};
   s.blocks.push_back(
       Paragraph{"Every parameter of the model with its value in display units. \"origin\" says where a value "
-                "comes from: the estimate or source of the embedded P-64 default (PARAMETERS.md), or \"user\" "
+                "comes from: the estimate or source of the embedded P-64 default (docs/parameters.md), or \"user\" "
                 "with the place it was given (file and line, or a --set override)."});
   Table t;
   t.header = {"key", "meaning", "value", "unit", "origin"};
@@ -243,7 +243,7 @@ Section time_section(const Inputs& in) {
   }
   s.blocks.push_back(make_figure(
       "time_histories", "Figure 1. Receiver and slide motion over the firing cycle",
-      "Coordinates of MODEL.md (x rearward, y up, phi > 0 muzzle up) against time, with the firing-cycle "
+      "Coordinates of docs/model.md (x rearward, y up, phi > 0 muzzle up) against time, with the firing-cycle "
       "phases shaded and the bullet exit, first backstop contact and return to battery marked (the paper's Fig. 7).",
       f1, 0.95));
 

@@ -1,4 +1,4 @@
-// Builds the report model of one configuration from its simulated runs (INTERFACE.md,
+// Builds the report model of one configuration from its simulated runs (docs/interface.md,
 // "Outputs"; issue 4, "Content"). Pure: formats numbers and makes plot specs, writes nothing.
 #pragma once
 #include <optional>

@@ -1,4 +1,4 @@
-// Builds the report model of a sim-to-real gap diagnosis (GAP.md; INTERFACE.md, "diagnose"):
+// Builds the report model of a sim-to-real gap diagnosis (docs/diagnosis.md; docs/interface.md, "diagnose"):
 // the verdict in one sentence, the data and the method, the gap map (channel x phase, before
 // and after calibration), feature residuals, the reconstructed missing force, the candidate
 // ranking, the calibration, and overlays of the models on the scoring files. Pure: formats

@@ -1,4 +1,4 @@
-// Metrics of a run (INTERFACE.md, summary.json "metrics"), all SI, and the one table that
+// Metrics of a run (docs/interface.md, summary.json "metrics"), all SI, and the one table that
 // names them with their dimension and meaning (used by summary.json, sweep.csv and reports).
 #pragma once
 #include <optional>

@@ -1,4 +1,4 @@
-// The writers of simulation results (INTERFACE.md, "Outputs"): the time-series CSV of
+// The writers of simulation results (docs/interface.md, "Outputs"): the time-series CSV of
 // `recoil simulate` and summary.json. The only place that formats results as CSV/JSON.
 #pragma once
 #include <string>
@@ -13,7 +13,7 @@
 
 namespace recoil::results {
 
-/// Column header of the time series, exactly as INTERFACE.md promises.
+/// Column header of the time series, exactly as docs/interface.md promises.
 inline constexpr const char* kTimeseriesHeader = "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode";
 
 /// The grid samples as CSV (header first, SI, mode 0 locked / 1 free).

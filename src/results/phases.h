@@ -1,4 +1,4 @@
-// The phases of the firing cycle (INTERFACE.md, "Phase names"), from the simulator's own
+// The phases of the firing cycle (docs/interface.md, "Phase names"), from the simulator's own
 // events: breech (shot to bullet exit), free_recoil (to backstop contact), backstop (in
 // contact), counter_recoil (to the front zone), battery (front zone to lock), recovery
 // (locked, until the next shot). Used by plots (shaded spans) and by the gap diagnosis.

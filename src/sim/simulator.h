@@ -1,4 +1,4 @@
-// The firing-cycle integrator (MODEL.md, "Locked slide and the firing cycle").
+// The firing-cycle integrator (docs/model.md, "Locked slide and the firing cycle").
 //
 // Boost.Odeint's Dormand-Prince 5(4) controlled stepper with its 4th-order dense output,
 // driven by our own loop so that
@@ -12,7 +12,7 @@
 // Absolute tolerances are per coordinate: atol times the coordinate's scale (kScale), realised by
 // integrating the scaled state z = x / kScale with one scalar atol.
 //
-// Returns data only; it writes nothing (ARCHITECTURE.md).
+// Returns data only; it writes nothing (docs/architecture.md).
 #pragma once
 #include <array>
 #include <memory>

@@ -1,4 +1,4 @@
-# End-to-end: the CLI as users and CI drive it (INTERFACE.md).
+# End-to-end: the CLI as users and CI drive it (docs/interface.md).
 add_executable(cli_test cli_test.cc)
 target_link_libraries(cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_flags)
 target_compile_definitions(cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>" RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,4 +1,4 @@
-// The command line as INTERFACE.md promises it: columns, files, exit codes, error lines.
+// The command line as docs/interface.md promises it: columns, files, exit codes, error lines.
 #include <gtest/gtest.h>
 
 #include <cmath>

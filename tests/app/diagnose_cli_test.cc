@@ -1,4 +1,4 @@
-// `recoil diagnose` as INTERFACE.md promises it: usage, input errors with file and line, exit
+// `recoil diagnose` as docs/interface.md promises it: usage, input errors with file and line, exit
 // codes, and (end to end, on records made by `recoil synth`) the directory it writes.
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """bench/gap_bench/run_bench.py on fake diagnosis.json files: verdict matching, figures, --check.
 
-No recoil run: each test writes DIR/caseNN/diagnosis.json (the INTERFACE.md fields) and calls the
+No recoil run: each test writes DIR/caseNN/diagnosis.json (the docs/interface.md fields) and calls the
 bench with --reuse DIR. Python 3 standard library only.
 """
 import contextlib

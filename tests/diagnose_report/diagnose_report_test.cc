@@ -1,5 +1,5 @@
 // The outputs of `recoil diagnose` from a hand-made Diagnosis (no simulation): diagnosis.json
-// as INTERFACE.md promises it, the report model, and the written directory (escaping, files).
+// as docs/interface.md promises it, the report model, and the written directory (escaping, files).
 #include <gtest/gtest.h>
 
 #include <cmath>

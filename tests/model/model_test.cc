@@ -196,7 +196,7 @@ TEST(BreechPulse, UnlocksWhenTheBreechForceReachesThePreload) {
   Params p = test_params();
   const double tau_u = unlock_delay(p);
   EXPECT_NEAR(breech_load(p, tau_u).P_s, p.F_0, 1e-9);
-  EXPECT_NEAR(tau_u, 1.9e-7, 0.1e-7);  // PARAMETERS.md: about 0.19 us
+  EXPECT_NEAR(tau_u, 1.9e-7, 0.1e-7);  // docs/parameters.md: about 0.19 us
   p.F_0 = 0;
   EXPECT_EQ(unlock_delay(p), 0.0);
   p.F_0 = 2 * p.P_max;

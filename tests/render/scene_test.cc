@@ -32,7 +32,7 @@ TEST(SceneMarkers, MassCentreMarkersSitWhereTheModelPutsThem) {
   ASSERT_EQ(sc.markers.size(), 2u);
   EXPECT_NEAR(marker(sc, "receiver").centre.x, p.x_r, 1e-12);
   EXPECT_NEAR(marker(sc, "receiver").centre.y, p.y_r, 1e-12);
-  // MODEL.md: x_s = x_r + (b+s) cos phi + a sin phi, y_s = y_r - (b+s) sin phi + a cos phi.
+  // docs/model.md: x_s = x_r + (b+s) cos phi + a sin phi, y_s = y_r - (b+s) sin phi + a cos phi.
   const double bs = g.b + p.s;
   EXPECT_NEAR(marker(sc, "slide").centre.x, p.x_r + bs * std::cos(p.phi) + g.a * std::sin(p.phi), 1e-12);
   EXPECT_NEAR(marker(sc, "slide").centre.y, p.y_r - bs * std::sin(p.phi) + g.a * std::cos(p.phi), 1e-12);

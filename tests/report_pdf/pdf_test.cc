@@ -84,7 +84,7 @@ Table parameter_table() {
                       {"Stiffness of spring number " + k + " between the slide and the frame"},
                       {std::to_string(1000 + 7 * i) + ".0", Tone::Number},
                       {"N/m"},
-                      {i % 5 == 0 ? "user" : "PARAMETERS.md", i % 5 == 0 ? Tone::Plain : Tone::Muted}});
+                      {i % 5 == 0 ? "user" : "docs/parameters.md", i % 5 == 0 ? Tone::Plain : Tone::Muted}});
   }
   return t;
 }

@@ -154,7 +154,7 @@ TEST(FiringCycle, EventsComeInTheOrderOfTheCycle) {
 }
 
 TEST(FiringCycle, ReproducesTheIndependentReferenceFigures) {
-  // PARAMETERS.md ("Checks these defaults pass") and bench/scipy_model.py agree on these.
+  // docs/parameters.md ("Checks these defaults pass") and bench/scipy_model.py agree on these.
   const Params p;
   const auto r = sim::simulate(p);
   const auto m = results::compute_metrics(p, r).run;

@@ -5,14 +5,14 @@ PACKAGES := build-essential cmake pkg-config \
   libosmesa6-dev libcairo2-dev libpango1.0-dev libpng-dev libeigen3-dev libboost-dev \
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libtbb-dev \
   libkainjow-mustache-dev libgtest-dev libgmock-dev libbenchmark-dev \
-  fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy \
+  fonts-dejavu-core fonts-liberation2 poppler-utils python3-scipy ffmpeg clang-format clang-tidy ccache \
   libopenmpi-dev openmpi-bin \
   pybind11-dev python3-dev python3-numpy python3-pytest python3-jsonschema python3-matplotlib man-db
 JOBS ?= $(shell nproc)
 # Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
 REPORT_FLAGS ?=
 
-.PHONY: all deps configure build program test report bench clean format-check
+.PHONY: all deps configure build program test report bench clean format format-check lint
 
 all: build
 
@@ -35,7 +35,7 @@ build: configure
 program: configure
 	cmake --build build -j$(JOBS) --target recoil
 
-test: build
+test: format-check build
 	ctest --test-dir build --output-on-failure -j$(JOBS)
 
 report: program
@@ -46,6 +46,20 @@ bench: configure
 	cmake --build build -j$(JOBS) --target recoil recoil_bench recoil_work_precision
 	build/bench/recoil_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 	python3 bench/compare_scipy.py --whole-process
+
+# The C++ style: `make format` applies .clang-format; `make format-check` fails on any difference
+# (make test runs it first).
+CXX_SOURCES = $(shell git ls-files '*.cc' '*.h' 2>/dev/null)
+format:
+	clang-format -i $(CXX_SOURCES)
+
+format-check: deps
+	@command -v clang-format >/dev/null || { echo "format-check: clang-format not installed (apt-get install clang-format)"; exit 1; }
+	clang-format --dry-run --Werror $(CXX_SOURCES)
+
+# The agreed clang-tidy checks (.clang-tidy) over the project's own sources; every finding fails.
+lint: configure
+	run-clang-tidy -quiet -p build -j $(JOBS) '^$(CURDIR)/(src|render)/.*\.cc$$'
 
 clean:
 	rm -rf build build-debug

@@ -118,11 +118,7 @@ int run(const std::vector<std::string>& words) {
   for (const auto& w : words) command += " " + w;
   CLI::App cli{"recoil"};
   cli.require_subcommand(1);
-  const std::vector<app::Command> commands{
-      app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
-      app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
-      app::register_doc(cli, command),      app::register_schema(cli, command),
-  };
+  const std::vector<app::Command> commands = app::register_all(cli, command);
   std::vector<std::string> reversed(words.rbegin(), words.rend());
   try {
     cli.parse(reversed);

@@ -4,7 +4,12 @@
 #include <cmath>
 #include <limits>
 
+// Eigen's unsupported LM leaves m_iter unset until minimize() runs; GCC 12 cannot see that
+// minimize() sets it and warns (-Wmaybe-uninitialized) inside the header.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <unsupported/Eigen/LevenbergMarquardt>
+#pragma GCC diagnostic pop
 
 #include "common/error.h"
 

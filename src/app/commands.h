@@ -3,6 +3,7 @@
 #pragma once
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -28,5 +29,9 @@ Command register_montecarlo(CLI::App& cli, const std::string& command_line);
 Command register_merge(CLI::App& cli, const std::string& command_line);
 Command register_doc(CLI::App& cli, const std::string& command_line);
 Command register_schema(CLI::App& cli, const std::string& command_line);
+
+/// Every command above, registered on `cli` in the order `recoil --help` lists them (main and
+/// the Python module use this one list).
+std::vector<Command> register_all(CLI::App& cli, const std::string& command_line);
 
 }  // namespace recoil::app

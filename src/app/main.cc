@@ -72,15 +72,7 @@ int main(int argc, char** argv) {
   cli.require_subcommand(1);
   const std::string command = joined(argc, argv);
 
-  // One line per command; each lives in src/app/cmd_<name>.cc.
-  std::vector<app::Command> commands{
-      app::register_simulate(cli, command), app::register_calibrate(cli, command), app::register_sweep(cli, command),
-      app::register_report(cli, command),   app::register_synth(cli, command),     app::register_diagnose(cli, command),
-      app::register_compare(cli, command),
-      app::register_doc(cli, command),      app::register_schema(cli, command),
-  };
-  commands.push_back(app::register_montecarlo(cli, command));
-  commands.push_back(app::register_merge(cli, command));
+  const std::vector<app::Command> commands = app::register_all(cli, command);
 
   refuse_meaningless_values(cli);
 

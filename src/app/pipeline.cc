@@ -68,6 +68,8 @@ std::optional<std::time_t> source_date_epoch() {
   if (errno || *end || t < 0)
     throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" + text::clip(v, 20) + "'");
   return static_cast<std::time_t>(t);
+}
+
 Run run_to_failure(const config::Config& c, const sim::Options& o) {
   try {
     return run(c, o);

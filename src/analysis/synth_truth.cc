@@ -6,8 +6,8 @@
 #include <numbers>
 
 #include "common/error.h"
-#include "model/breech.h"
 #include "common/text.h"
+#include "model/breech.h"
 
 namespace recoil::analysis {
 namespace {
@@ -309,8 +309,8 @@ const Entry& entry(std::string_view name) {
     if (e.spec.name == name) return e;
   std::string all;
   for (const auto& n : names()) all += (all.empty() ? "" : ", ") + n;
-  throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, names()) + " (effects: " + all +
-                   ")");
+  throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, names()) +
+                   " (effects: " + all + ")");
 }
 
 }  // namespace

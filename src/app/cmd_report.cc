@@ -6,9 +6,9 @@
 
 #include "app/commands.h"
 #include "app/pipeline.h"
-#include "common/staged_dir.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/staged_dir.h"
 #include "results/junit.h"
 
 namespace recoil::app {

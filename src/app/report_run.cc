@@ -108,8 +108,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
         tile.width = 640;
         tile.height = 360;
         gl::write_contact_sheet(*ctx, geometry, frames.key_poses, tile,
-                                (root / frames.animation.contact_sheet).string(),
-                                report::FramePlan::kSheetColumns);
+                                (root / frames.animation.contact_sheet).string(), report::FramePlan::kSheetColumns);
         sheet_written.set_value();
       } catch (...) {
         sheet_written.set_exception(std::current_exception());

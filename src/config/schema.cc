@@ -296,8 +296,8 @@ std::vector<Key> make_schema() {
                      "the paper's series: 4 shots", &Study::shots));
   keys.push_back(row("study", "interval", Dim::Time, positive(), "time between shots in a study run",
                      "the paper's series: 0.25 s", &Study::interval));
-  keys.push_back(
-      row("report", "frames", Dim::None, integer(0, 10000), "animation frames (0: no animation)", kStudy, &ReportSettings::frames));
+  keys.push_back(row("report", "frames", Dim::None, integer(0, 10000), "animation frames (0: no animation)", kStudy,
+                     &ReportSettings::frames));
   keys.push_back(
       row("report", "width", Dim::None, integer(16, 8192), "frame width (pixels)", kStudy, &ReportSettings::width));
   keys.push_back(

@@ -56,13 +56,13 @@ struct Key {
   std::string section;  ///< "pistol", "effects.rail_friction"; "" for top-level keys
   std::string name;     ///< key inside the section, e.g. "k_hphi"
   Kind kind = Kind::Number;
-  units::Dim dim = units::Dim::None;                       ///< for Number, Integer, NumberList
-  std::string symbol;                                      ///< the paper's symbol, e.g. "k_hphi"
-  std::string meaning;                                     ///< e.g. "hand stiffness, angular"
-  std::string default_origin;                              ///< where the default comes from (docs/parameters.md, "origin")
-  Rule rule;                                               ///< for Number, Integer and each NumberList element
-  std::vector<std::string> choices;                        ///< for Choice
-  std::function<void(Config&, const Value&)> set;          ///< stores a validated value
+  units::Dim dim = units::Dim::None;               ///< for Number, Integer, NumberList
+  std::string symbol;                              ///< the paper's symbol, e.g. "k_hphi"
+  std::string meaning;                             ///< e.g. "hand stiffness, angular"
+  std::string default_origin;                      ///< where the default comes from (docs/parameters.md, "origin")
+  Rule rule;                                       ///< for Number, Integer and each NumberList element
+  std::vector<std::string> choices;                ///< for Choice
+  std::function<void(Config&, const Value&)> set;  ///< stores a validated value
   std::function<std::optional<Value>(const Config&)> get;  ///< nullopt: not set (limits)
 
   /// "pistol.m_s", or "name" for a top-level key.

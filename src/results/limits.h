@@ -41,9 +41,9 @@ enum class Status { Pass, Fail, NoLimits, FailedRun };
 struct Assessment {
   std::vector<LimitCheck> limits;
   Status status = Status::NoLimits;
-  std::string error;                ///< the simulation error of a failed run ("" otherwise)
+  std::string error;                  ///< the simulation error of a failed run ("" otherwise)
   std::optional<double> t_failure{};  ///< when a failed run stopped (s)
-  sim::State x_failure{};           ///< its state there (SI)
+  sim::State x_failure{};             ///< its state there (SI)
 };
 
 /// Every limit checked against `m`, in the order given. Throws std::invalid_argument for a

@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"BadBreechModel", "[breech]\nmodel = \"laser\"\n", "bad.toml:2: breech.model:"},
         BadConfig{"MissingTableFile", "[breech]\nmodel = \"table\"\nfile = \"nope.csv\"\n", "nope.csv"},
         BadConfig{"SeveralAtOnce", "[pistol]\nm_r = -1\nm_s = -2\n", "bad.toml:3: pistol.m_s: must be > 0, got -2"}),
-    [](const auto& info) { return std::string(info.param.name); });
+    [](const auto& test) { return std::string(test.param.name); });
 
 TEST(Cli, SeveralConfigErrorsAreAllReported) {
   TempDir d;
@@ -309,10 +309,11 @@ TEST(Cli, CompareDeltasAreTheDifferencesOfTheTwoSummaries) {
     EXPECT_EQ(m["values"][0].get<double>(), b) << name;
     EXPECT_EQ(m["values"][1].get<double>(), v) << name;
     EXPECT_EQ(m["delta"][1].get<double>(), v - b) << name;
-    if (b != 0)
+    if (b != 0) {
       EXPECT_NEAR(m["delta_pct"][1].get<double>(), 100 * (v - b) / std::abs(b),
                   1e-9 * std::abs(v - b) * 100 / std::abs(b))
           << name;
+    }
     ++checked;
   }
   EXPECT_GE(checked, 10);

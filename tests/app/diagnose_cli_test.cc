@@ -154,7 +154,9 @@ TEST_F(DiagnoseRun, DiagnosisJsonFollowsTheContract) {
   ASSERT_FALSE(loc.empty());
   for (size_t i = 0; i < loc.size(); ++i) {
     for (const char* k : {"channel", "phase", "share", "z"}) EXPECT_TRUE(loc[i].contains(k)) << k;
-    if (i) EXPECT_GE(loc[i - 1].at("share").get<double>(), loc[i].at("share").get<double>());
+    if (i) {
+      EXPECT_GE(loc[i - 1].at("share").get<double>(), loc[i].at("share").get<double>());
+    }
   }
   ASSERT_FALSE(j.at("candidates").empty());
   bool feed = false;

@@ -73,10 +73,11 @@ TEST(OutputPaths, ALongSafeNameWorksAgainAndAgain) {
     ASSERT_EQ(r.code, 0) << r.err;
   }
   EXPECT_TRUE(fs::exists(t.path / "out" / name / "summary.json"));
-  // Nothing but the result is left beside it.
-  int entries = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(t.path / "out")) ++entries;
-  EXPECT_EQ(entries, 1);
+  // Nothing but the result (and the reports' index page) is left beside it.
+  for (const auto& e : fs::directory_iterator(t.path / "out")) {
+    const std::string f = e.path().filename().string();
+    EXPECT_TRUE(f == name || f == "index.html") << f;
+  }
 }
 
 TEST(OutputPaths, AnExistingDirectoryOfTheUsersIsRefusedByEveryCommandBeforeAnyWork) {

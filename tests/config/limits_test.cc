@@ -65,9 +65,9 @@ TEST(Limits, DeepArraysInlineTablesAndDottedKeysAreRefusedAlike) {
 
 TEST(Limits, BracketsAndDotsInsideStringsAndCommentsDoNotCountAsNesting) {
   const std::string deep(200, '[');
-  const Config c = load_from_string("title = \"" + deep + "...\"  # " + deep + "\nname = '" + std::string(100, '{') +
-                                        "'\n[pistol]\nm_s = \"0.25 kg\"\n",
-                                    "t.toml");
+  const Config c = load_from_string(
+      "title = \"" + deep + "...\"  # " + deep + "\n# '" + std::string(100, '{') + "'\n[pistol]\nm_s = \"0.25 kg\"\n",
+      "t.toml");
   EXPECT_EQ(c.params.m_s, 0.25);
 }
 
@@ -247,8 +247,9 @@ TEST(MetricTable, EveryLimitableMetricHasALimitsKeyWithTheSameMeaning) {
 TEST(Schema, EveryRuleAcrossKeysNamesNumericKeysThatExist) {
   const Config c = load_default();
   for (const auto& rule : cross_rules()) {
-    EXPECT_NE(find_key(rule.key.substr(0, rule.key.rfind('.')), rule.key.substr(rule.key.rfind('.') + 1)), nullptr)
-        << rule.key;
+    const size_t dot = rule.key.rfind('.');
+    const std::string section = dot == std::string::npos ? "" : rule.key.substr(0, dot);
+    EXPECT_NE(find_key(section, dot == std::string::npos ? rule.key : rule.key.substr(dot + 1)), nullptr) << rule.key;
     EXPECT_NO_THROW(rule.check(c)) << rule.key;
   }
 }

@@ -37,11 +37,26 @@ TEST(ConfigSchema, EveryKeyIsDocumentedAndUnique) {
 }
 
 TEST(ConfigSchema, HasTheSectionsOfTheInterfaceInFileOrder) {
-  EXPECT_EQ(sections(), (std::vector<std::string>{
-                            "pistol", "spring", "slide", "hand", "breech", "series", "solver", "limits", "limits.run",
-                            "study", "report", "montecarlo", "effects.rail_friction", "effects.spring_preload",
-                            "effects.hammer_cocking", "effects.feed_resistance", "effects.gas_aftereffect",
-                            "effects.hand_hardening", "effects.return_bounce", "effects.muscle_reaction"}));
+  EXPECT_EQ(sections(), (std::vector<std::string>{"pistol",
+                                                  "spring",
+                                                  "slide",
+                                                  "hand",
+                                                  "breech",
+                                                  "series",
+                                                  "solver",
+                                                  "limits",
+                                                  "limits.run",
+                                                  "study",
+                                                  "report",
+                                                  "montecarlo",
+                                                  "effects.rail_friction",
+                                                  "effects.spring_preload",
+                                                  "effects.hammer_cocking",
+                                                  "effects.feed_resistance",
+                                                  "effects.gas_aftereffect",
+                                                  "effects.hand_hardening",
+                                                  "effects.return_bounce",
+                                                  "effects.muscle_reaction"}));
   EXPECT_TRUE(is_section_or_prefix("pistol"));
   EXPECT_FALSE(is_section_or_prefix("pist"));
   EXPECT_TRUE(is_section_or_prefix("effects"));

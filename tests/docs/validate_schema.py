@@ -5,7 +5,9 @@ Every file given must validate, and the schema must reject what the loader rejec
 key, a value out of its bounds, a unit of the wrong dimension, a bad choice) while accepting the
 forms the loader accepts (strings with a unit, integers, lists, effect sections)."""
 import argparse
+import os
 import subprocess
+import tempfile
 import sys
 import tomllib
 
@@ -34,8 +36,13 @@ for path in args.configs:
 
 def loader_accepts(text):
     # The program is the reference: the schema must agree with it on every sample.
-    p = subprocess.run([args.recoil, "simulate", "/dev/stdin", "--dt-out", "0.01", "--set", "series.shots=1"],
-                       input=text, capture_output=True, text=True)
+    # A regular file: recoil refuses pipes and devices as configuration files.
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "sample.toml")
+        with open(path, "w") as f:
+            f.write(text)
+        p = subprocess.run([args.recoil, "simulate", path, "--dt-out", "0.01", "--set", "series.shots=1"],
+                           capture_output=True, text=True)
     return p.returncode == 0
 
 

@@ -18,8 +18,6 @@ namespace recoil::files {
 namespace fs = std::filesystem;
 namespace {
 
-std::string in_quotes(const std::string& p) { return "'" + p + "'"; }
-
 [[noreturn]] void fail(const std::string& path, int err) {
   throw OutputError("cannot write " + in_quotes(path) + ": " + std::strerror(err));
 }
@@ -93,6 +91,8 @@ void write_atomic(const std::string& requested, const std::string& content) {
     fail(requested, err);
   }
 }
+
+std::string in_quotes(const std::string& path) { return "'" + path + "'"; }
 
 std::string read_all(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);

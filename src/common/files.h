@@ -14,6 +14,9 @@ namespace recoil::files {
 /// - a character device or FIFO (/dev/stdout, /dev/null, a pipe) is written in place;
 /// - a directory or block device is refused.
 /// Throws OutputError naming the path and the reason.
+/// A path as the error messages quote it: 'path'.
+std::string in_quotes(const std::string& path);
+
 void write_atomic(const std::string& path, const std::string& content);
 
 /// Reads a whole regular file. Throws InputError "cannot read <what> '<path>': <reason>".

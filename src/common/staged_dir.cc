@@ -14,14 +14,13 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/files.h"
 
 namespace recoil::files {
 namespace fs = std::filesystem;
 namespace {
 
 constexpr std::string_view kStagePrefix = ".recoil-stage-";
-
-std::string in_quotes(const std::string& p) { return "'" + p + "'"; }
 
 std::string parent_of(const std::string& dir) {
   const fs::path parent = fs::path(dir).parent_path();

@@ -17,6 +17,11 @@ option(RECOIL_WERROR "Treat every compiler warning as an error (the default pres
 if(RECOIL_WERROR)
   target_compile_options(recoil_flags INTERFACE -Werror)
 endif()
+if(CMAKE_UNITY_BUILD)
+  # A unity batch includes each source like a header: GCC then warns on fixtures in anonymous
+  # namespaces, which is right for headers and meaningless for a batch.
+  target_compile_options(recoil_flags INTERFACE -Wno-subobject-linkage)
+endif()
 option(RECOIL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 if(RECOIL_SANITIZE)
   # -fno-sanitize-recover: a UBSan finding ends the test with a failure instead of a message.
@@ -58,3 +63,12 @@ endforeach()
 
 # cmake --install build --prefix P: the program, man pages, completion, examples, docs.
 include(cmake/install.cmake)
+
+# Unity batches (CMAKE_UNITY_BUILD, on in the default preset) join the sources of a target into a
+# few translation units. These files define file-local helpers under names another file of the
+# same target also defines, so they compile alone until those helpers are merged (issue 9).
+foreach(item "src/report;compare.cc" "src/analysis;diagnose.cc" "tests/config;limits_test.cc")
+  list(GET item 0 dir)
+  list(GET item 1 file)
+  set_source_files_properties(${dir}/${file} DIRECTORY ${dir} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endforeach()

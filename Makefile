@@ -58,8 +58,11 @@ format-check: deps
 	clang-format --dry-run --Werror $(CXX_SOURCES)
 
 # The agreed clang-tidy checks (.clang-tidy) over the project's own sources; every finding fails.
-lint: configure
-	run-clang-tidy -quiet -p build -j $(JOBS) '^$(CURDIR)/(src|render)/.*\.cc$$'
+# It reads the per-source compile commands of the `dev` preset (build-dev/; the default preset's
+# unity batches hide the sources).
+lint: deps
+	cmake --preset dev >/dev/null
+	run-clang-tidy -quiet -p build-dev -j $(JOBS) '^$(CURDIR)/(src|render)/.*\.cc$$'
 
 clean:
-	rm -rf build build-debug
+	rm -rf build build-dev build-debug

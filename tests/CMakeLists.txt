@@ -1,5 +1,29 @@
 # Tests mirror src/ and render/: one folder per area, each with its own CMakeLists.txt.
 # RECOIL_TEST_AREAS (optional, e.g. "model;sim") limits the build to some areas.
+
+# recoil_add_gtests(target [SHARED_SUITES s1 s2 ...] [TIMEOUT sec]): every test of a GoogleTest
+# binary as its own ctest test, except the suites whose SetUpTestSuite makes one expensive result
+# (a whole report, a diagnosis) for all their tests: each of those runs as ONE ctest test
+# "<suite>.*", so the result is made once, not once per test process.
+function(recoil_add_gtests target)
+  cmake_parse_arguments(A "" "TIMEOUT" "SHARED_SUITES" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 1500)
+  endif()
+  set(filter "")
+  foreach(suite ${A_SHARED_SUITES})
+    add_test(NAME "${suite}.*" COMMAND ${target} --gtest_filter=${suite}.*)
+    set_tests_properties("${suite}.*" PROPERTIES TIMEOUT ${A_TIMEOUT})
+    list(APPEND filter "${suite}.*")
+  endforeach()
+  if(filter)
+    list(JOIN filter ":" joined)
+    gtest_discover_tests(${target} TEST_FILTER "-${joined}" PROPERTIES TIMEOUT ${A_TIMEOUT})
+  else()
+    gtest_discover_tests(${target} PROPERTIES TIMEOUT ${A_TIMEOUT})
+  endif()
+endfunction()
+
 file(GLOB test_areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT test_areas)
 foreach(area ${test_areas})

@@ -15,17 +15,6 @@
 namespace recoil::analysis {
 namespace {
 
-std::vector<std::string_view> split(std::string_view s, char sep) {
-  std::vector<std::string_view> out;
-  size_t start = 0;
-  while (true) {
-    const size_t p = s.find(sep, start);
-    out.push_back(text::trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
-    if (p == std::string_view::npos) return out;
-    start = p + 1;
-  }
-}
-
 // Uniform and normal variates from the raw 64-bit output by fixed formulas, so a seed gives the
 // same numbers with every standard library.
 class Random {
@@ -209,7 +198,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
 }
 
 void parse_noise(std::string_view text, SensorModel& s) {
-  for (const auto part : split(text, ',')) {
+  for (const auto part : text::split(text, ',')) {
     if (part.empty()) throw InputError("--noise " + std::string(text) + ": empty item");
     const size_t eq = part.find('=');
     std::string why;
@@ -252,7 +241,7 @@ TruthSetting parse_effect(std::string_view text) {
   t.name = std::string(text::trim(text.substr(0, colon)));
   const TruthSpec& spec = truth_spec(t.name);  // throws on an unknown name
   if (colon == std::string_view::npos || text::trim(text.substr(colon + 1)).empty()) return t;
-  for (const auto part : split(text.substr(colon + 1), ',')) {
+  for (const auto part : text::split(text.substr(colon + 1), ',')) {
     const size_t eq = part.find('=');
     if (eq == std::string_view::npos)
       throw InputError("--effect " + std::string(text) + ": expected NAME:param=value,..., got '" + std::string(part) +

@@ -38,6 +38,16 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> cells;
+  for (size_t start = 0;;) {
+    const size_t end = s.find(sep, start);
+    cells.push_back(trim(s.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start)));
+    if (end == std::string_view::npos) return cells;
+    start = end + 1;
+  }
+}
+
 int typo_distance(std::string_view a, std::string_view b) {
   // Weighted Levenshtein over one rolling row.
   std::vector<int> row(b.size() + 1);

@@ -11,6 +11,25 @@ namespace recoil::text {
 /// `s` without leading and trailing white space.
 std::string_view trim(std::string_view s);
 
+/// Calls f(line, line_no) for each line of `text`, numbered from 1, without its line end (LF or
+/// CRLF), until f returns false.
+template <class F>
+void for_each_line(std::string_view text, F&& f) {
+  int line_no = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.ends_with('\r')) line.remove_suffix(1);
+    if (!f(line, line_no)) return;
+  }
+}
+
+/// The cells of `s` between the separators, each trimmed; always at least one cell.
+std::vector<std::string_view> split(std::string_view s, char sep);
+
 /// Edit distance for "did you mean": insert/delete/substitute cost 2, a case-only change
 /// or a neighbouring key on a QWERTY keyboard costs 1.
 int typo_distance(std::string_view a, std::string_view b);

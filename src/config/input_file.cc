@@ -20,16 +20,6 @@
 namespace recoil::config {
 namespace {
 
-std::vector<std::string_view> split(std::string_view line, char sep) {
-  std::vector<std::string_view> cells;
-  for (size_t start = 0;;) {
-    const size_t end = line.find(sep, start);
-    cells.push_back(text::trim(line.substr(start, end - start)));
-    if (end == std::string_view::npos) return cells;
-    start = end + 1;
-  }
-}
-
 // A whole cell as a double; from_chars does not take a leading '+'.
 std::optional<double> parse_cell(std::string_view cell) {
   if (cell.starts_with('+')) cell.remove_prefix(1);
@@ -111,27 +101,20 @@ void add_in_line_order(std::vector<Problem> problems, ErrorList& errors) {
 
 NumericCsv parse_numeric_csv(std::string_view text, const std::string& name, double max_line_length) {
   NumericCsv csv;
-  int line_no = 0;
   // Past kMaxProblems, the text of a problem is not even built.
   auto room = [&csv] {
     if (csv.problems.size() < NumericCsv::kMaxProblems) return true;
     ++csv.more_problems;
     return false;
   };
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.ends_with('\r')) line.remove_suffix(1);
+  text::for_each_line(text, [&](std::string_view line, int line_no) {
     if (static_cast<double>(line.size()) > max_line_length) {
       if (room())
         csv.problems.push_back({line_no, name + ":" + std::to_string(line_no) + ": " + std::to_string(line.size()) +
                                              " characters, " + over_limit("max_line_length", max_line_length)});
-      continue;
+      return true;
     }
-    if (text::trim(line).empty()) continue;
+    if (text::trim(line).empty()) return true;
 
     // Leading comment (metadata) lines, then the header.
     if (csv.header_line == 0) {
@@ -139,20 +122,20 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name, dou
         line.remove_prefix(1);
         if (line.starts_with(' ')) line.remove_prefix(1);
         csv.comments.emplace_back(line);
-        continue;
+        return true;
       }
-      for (auto cell : split(line, ',')) csv.header.emplace_back(cell);
+      for (auto cell : text::split(line, ',')) csv.header.emplace_back(cell);
       csv.header_line = line_no;
-      continue;
+      return true;
     }
 
-    const auto cells = split(line, ',');
+    const auto cells = text::split(line, ',');
     if (cells.size() != csv.header.size()) {
       if (room())
         csv.problems.push_back({line_no, name + ":" + std::to_string(line_no) + ": expected " +
                                              std::to_string(csv.header.size()) + " cells, got " +
                                              std::to_string(cells.size())});
-      continue;
+      return true;
     }
     std::vector<double> row;
     for (size_t c = 0; c < cells.size(); ++c) {
@@ -169,10 +152,11 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name, dou
       else
         csv.problems.push_back({line_no, where + "must be finite, got " + text::clip(cells[c], kEchoChars)});
     }
-    if (row.size() != cells.size()) continue;
+    if (row.size() != cells.size()) return true;
     csv.rows.push_back(std::move(row));
     csv.row_lines.push_back(line_no);
-  }
+    return true;
+  });
   if (csv.header_line == 0) csv.problems.push_back({0, name + ": no header line"});
   return csv;
 }

@@ -20,8 +20,8 @@ std::string clip(std::string_view s) {
   if (s.size() <= kEcho) return std::string(s);
   return std::string(s.substr(0, kEcho)) + "...";
 }
-std::string quoted(std::string_view s) { return "'" + clip(s) + "'"; }
-std::string dquoted(std::string_view s) { return "\"" + clip(s) + "\""; }
+std::string echo_quoted(std::string_view s) { return "'" + clip(s) + "'"; }
+std::string echo_dquoted(std::string_view s) { return "\"" + clip(s) + "\""; }
 
 constexpr std::string_view kMetadataKeys =
     "set, note, sigma.<channel>, marker.<name>, acc.<name>, rate.<channel>, lowpass.<channel>, delay.<channel>, "
@@ -29,35 +29,9 @@ constexpr std::string_view kMetadataKeys =
 
 std::string known_channels() { return "t, " + model::channel_list(); }
 
-// The lines of a text, numbered from 1, without their line end (LF or CRLF).
-template <class F>
-void for_each_line(std::string_view text, F&& f) {
-  int line_no = 0;
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.ends_with('\r')) line.remove_suffix(1);
-    if (!f(line, line_no)) return;
-  }
-}
-
-std::vector<std::string_view> split(std::string_view s, char sep) {
-  std::vector<std::string_view> out;
-  size_t start = 0;
-  while (true) {
-    const size_t p = s.find(sep, start);
-    out.push_back(text::trim(s.substr(start, p == std::string_view::npos ? std::string_view::npos : p - start)));
-    if (p == std::string_view::npos) return out;
-    start = p + 1;
-  }
-}
-
 // Words of a declaration value: comma-separated if it has a comma, else white-space-separated.
 std::vector<std::string_view> words(std::string_view s) {
-  if (s.find(',') != std::string_view::npos) return split(s, ',');
+  if (s.find(',') != std::string_view::npos) return text::split(s, ',');
   std::vector<std::string_view> out;
   size_t i = 0;
   while (i < s.size()) {
@@ -81,7 +55,7 @@ class MetadataReader {
     const size_t colon = body.find(':');
     if (colon == std::string_view::npos) {
       problem("expected a metadata line '# key: value' (keys: " + std::string(kMetadataKeys) + "), got " +
-              quoted(body));
+              echo_quoted(body));
       return;
     }
     const std::string_view key = text::trim(body.substr(0, colon));
@@ -101,7 +75,7 @@ class MetadataReader {
     } else {
       std::vector<std::string> keys{"set", "note", "separator"};
       for (const auto& n : model::channel_names()) keys.push_back("sigma." + n);
-      problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) +
+      problem("unknown metadata key " + echo_quoted(key) + text::did_you_mean(key, keys) +
               " (keys: " + std::string(kMetadataKeys) + ")");
     }
   }
@@ -114,7 +88,7 @@ class MetadataReader {
     const std::string_view name = key.substr(what.size() + 1);
     auto ref = model::find_channel(name);
     if (!ref)
-      problem(std::string(what) + ": unknown channel " + quoted(name) +
+      problem(std::string(what) + ": unknown channel " + echo_quoted(name) +
               text::did_you_mean(name, model::channel_names()) + " (channels: " + model::channel_list() + ")");
     return ref;
   }
@@ -125,13 +99,13 @@ class MetadataReader {
     const std::string_view path = text::trim(value.substr(0, eq));
     const size_t dot = path.rfind('.');
     if (eq == std::string_view::npos || dot == std::string_view::npos) {
-      problem("set: expected 'section.key=value', got " + quoted(value));
+      problem("set: expected 'section.key=value', got " + echo_quoted(value));
       return;
     }
     if (!find_key(path.substr(0, dot), path.substr(dot + 1))) {
       std::vector<std::string> keys;
       for (const auto& k : schema()) keys.push_back(k.path());
-      problem("set: unknown key " + quoted(path) + text::did_you_mean(path, keys));
+      problem("set: unknown key " + echo_quoted(path) + text::did_you_mean(path, keys));
       return;
     }
     m_.sets.push_back(std::string(path) + "=" + std::string(text::trim(value.substr(eq + 1))));
@@ -146,7 +120,7 @@ class MetadataReader {
     else if (value == "tab" || value == "\\t")
       separator_ = '\t';
     else
-      problem("separator: expected ',', ';' or tab, got " + quoted(value));
+      problem("separator: expected ',', ';' or tab, got " + echo_quoted(value));
   }
 
   void read_sigma(std::string_view key, std::string_view value) {
@@ -156,9 +130,9 @@ class MetadataReader {
     const auto v = units::to_si(value, ref->row->dim, &why);
     const std::string name(key.substr(6));
     if (!v)
-      problem(std::string(key) + ": " + why + ", got " + quoted(value));
+      problem(std::string(key) + ": " + why + ", got " + echo_quoted(value));
     else if (!(*v > 0.0))
-      problem(std::string(key) + ": must be > 0, got " + quoted(value));
+      problem(std::string(key) + ": must be > 0, got " + echo_quoted(value));
     else if (!m_.sigma.emplace(name, *v).second)
       problem(std::string(key) + ": given twice");
   }
@@ -169,13 +143,13 @@ class MetadataReader {
     const std::string name(key.substr(marker ? 7 : 4));
     const std::string probe = std::string(marker ? "marker." : "acc.") + name + (marker ? ".x" : ".u");
     if (!model::find_channel(probe)) {
-      problem(std::string(key) + ": a sensor name is letters, digits, '_' or '-', got " + quoted(name));
+      problem(std::string(key) + ": a sensor name is letters, digits, '_' or '-', got " + echo_quoted(name));
       return;
     }
     std::string why;
     const auto pt = parse_sensor_point(value, &why);
     if (!pt) {
-      problem(std::string(key) + ": " + why + ", got " + quoted(value));
+      problem(std::string(key) + ": " + why + ", got " + echo_quoted(value));
       return;
     }
     auto& points = marker ? m_.markers : m_.accelerometers;
@@ -192,7 +166,7 @@ class MetadataReader {
     if (what == "delay") {
       const auto v = units::to_si(value, units::Dim::Time, &why);
       if (!v || !(*v >= 0.0) || *v > 0.1)
-        problem(std::string(key) + ": " + (v ? "must be in [0, 0.1] s" : why) + ", got " + quoted(value));
+        problem(std::string(key) + ": " + (v ? "must be in [0, 0.1] s" : why) + ", got " + echo_quoted(value));
       else
         s.delay = *v;
       return;
@@ -207,7 +181,7 @@ class MetadataReader {
         int order = 0;
         const auto [ptr, ec] = std::from_chars(n.data(), n.data() + n.size(), order);
         if (ec != std::errc() || ptr != n.data() + n.size() || order < 1 || order > 8) {
-          problem(std::string(key) + ": order: expected an integer in [1, 8], got " + quoted(n));
+          problem(std::string(key) + ": order: expected an integer in [1, 8], got " + echo_quoted(n));
           return;
         }
         s.order = order;
@@ -215,7 +189,7 @@ class MetadataReader {
     }
     const auto v = units::to_si(f, units::Dim::Frequency, &why);
     if (!v || !(*v > 0.0)) {
-      problem(std::string(key) + ": " + (v ? "must be > 0 Hz" : why) + ", got " + quoted(value));
+      problem(std::string(key) + ": " + (v ? "must be > 0 Hz" : why) + ", got " + echo_quoted(value));
       return;
     }
     (what == "rate" ? s.rate : s.lowpass) = *v;
@@ -333,7 +307,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   bool any_line = false;
   int header_line = 0;
   std::string_view header_text;
-  for_each_line(text, [&](std::string_view line, int line_no) {
+  text::for_each_line(text, [&](std::string_view line, int line_no) {
     if (text::trim(line).empty()) return true;
     any_line = true;
     if (!line.starts_with('#')) {
@@ -349,7 +323,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   if (!separator) separator = detect_separator(header_text);
 
   // Header: t (or time) and known channels, each once, with optional units in brackets.
-  const auto cells = header_line ? split(header_text, separator) : std::vector<std::string_view>{};
+  const auto cells = header_line ? text::split(header_text, separator) : std::vector<std::string_view>{};
   const size_t width = cells.size();
   int t_col = -1;
   double t_scale = 1.0;
@@ -367,15 +341,15 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
     auto problem = [&](const std::string& t) { problems.push_back({header_line, at + t}); };
     const auto ref = h.name == "t" ? std::nullopt : model::find_channel(h.name);
     if (h.bracket_error) {
-      problem("column " + quoted(cells[c]) + ": expected 'name [unit]'");
+      problem("column " + echo_quoted(cells[c]) + ": expected 'name [unit]'");
       continue;
     }
     if (h.name == "t" ? t_col >= 0 : m.column(h.name) >= 0) {
-      problem("column " + quoted(h.name) + " given twice");
+      problem("column " + echo_quoted(h.name) + " given twice");
       continue;
     }
     if (h.name != "t" && !ref) {
-      problem("unknown channel " + quoted(h.name) + text::did_you_mean(h.name, suggestions) +
+      problem("unknown channel " + echo_quoted(h.name) + text::did_you_mean(h.name, suggestions) +
               " (known: " + known_channels() + ")");
       continue;
     }
@@ -431,10 +405,10 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   std::vector<int> table_lines;
   if (header_line > 0) {
     std::vector<double> row(width);
-    for_each_line(text, [&](std::string_view line, int line_no) {
+    text::for_each_line(text, [&](std::string_view line, int line_no) {
       if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
       ++rows;
-      const auto cs = split(line, separator);
+      const auto cs = text::split(line, separator);
       if (cs.size() != width) {
         if (wrong_width++ == 0) {
           wrong_width_line = line_no;
@@ -451,7 +425,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
           trouble[c].line = line_no;
           trouble[c].what = k == Cell::Empty       ? std::string("empty cell")
                             : k == Cell::NotFinite ? "must be finite, got " + clip(cs[c])
-                                                   : "not a number, got " + dquoted(cs[c]);
+                                                   : "not a number, got " + echo_dquoted(cs[c]);
         }
       }
       if (ok) {

@@ -15,7 +15,7 @@ add_executable(diagnose_cli_test diagnose_cli_test.cc)
 target_link_libraries(diagnose_cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_flags)
 target_compile_definitions(diagnose_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(diagnose_cli_test recoil)
-gtest_discover_tests(diagnose_cli_test PROPERTIES TIMEOUT 300)
+recoil_add_gtests(diagnose_cli_test SHARED_SUITES DiagnoseRun TIMEOUT 300)
 
 # Output paths: `name` and `-o` never remove or replace what recoil did not write.
 add_executable(output_paths_test output_paths_test.cc)

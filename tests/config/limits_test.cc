@@ -10,6 +10,7 @@
 #include <functional>
 
 #include "common/error.h"
+#include "config_support.h"
 #include "common/limits.h"
 #include "common/metric_info.h"
 #include "common/text.h"
@@ -21,29 +22,11 @@ namespace recoil::config {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
-std::string load_error(const std::string& text, const std::vector<std::string>& sets = {}) {
-  return error_of([&] { load_from_string(text, "t.toml", sets); });
-}
+using testing::error_of;
+using testing::load_error;
+using testing::test_dir;
 
 size_t lines_of(const std::string& s) { return std::count(s.begin(), s.end(), '\n') + 1; }
-
-fs::path test_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / ("recoil_limits_test_" + std::to_string(getpid())) / info->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 TEST(Limits, ATableHeaderNestedAHundredThousandDeepIsRefusedBeforeParsing) {
   std::string header = "[a";

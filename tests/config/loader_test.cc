@@ -10,35 +10,16 @@
 #include <numbers>
 
 #include "common/error.h"
+#include "config_support.h"
 #include "config/schema.h"
 
 namespace recoil::config {
 namespace {
 
 namespace fs = std::filesystem;
-
-// what() of the InputError that `f` throws, or a note that it threw none.
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
-
-std::string load_error(const std::string& text, const std::vector<std::string>& sets = {}) {
-  return error_of([&] { load_from_string(text, "t.toml", sets); });
-}
-
-// A fresh directory for the files of one test.
-fs::path test_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path dir = fs::temp_directory_path() / ("recoil_config_test_" + std::to_string(getpid())) / info->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using testing::error_of;
+using testing::load_error;
+using testing::test_dir;
 
 void write_file(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 

@@ -4,7 +4,7 @@ target_link_libraries(report_test PRIVATE GTest::gtest_main nlohmann_json::nlohm
 target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
 target_compile_definitions(report_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(report_test recoil)
-gtest_discover_tests(report_test PROPERTIES TIMEOUT 300)
+recoil_add_gtests(report_test SHARED_SUITES Report TIMEOUT 300)
 
 # Limits, status and the JUnit file (results/limits, results/junit).
 add_executable(limits_test limits_test.cc)

@@ -31,8 +31,8 @@ inline std::string load_error(const std::string& text, const std::vector<std::st
 // A fresh directory for the files of the running test.
 inline std::filesystem::path test_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("recoil_config_test_" + std::to_string(getpid())) / info->test_suite_name() / info->name();
+  const auto dir = std::filesystem::temp_directory_path() / ("recoil_config_test_" + std::to_string(getpid())) /
+                   info->test_suite_name() / info->name();
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -10,13 +10,13 @@
 #include <functional>
 
 #include "common/error.h"
-#include "config_support.h"
 #include "common/limits.h"
 #include "common/metric_info.h"
 #include "common/text.h"
 #include "config/input_file.h"
 #include "config/loader.h"
 #include "config/schema.h"
+#include "config_support.h"
 
 namespace recoil::config {
 namespace {

@@ -10,8 +10,8 @@
 #include <numbers>
 
 #include "common/error.h"
-#include "config_support.h"
 #include "config/schema.h"
+#include "config_support.h"
 
 namespace recoil::config {
 namespace {

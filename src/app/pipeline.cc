@@ -33,7 +33,8 @@ std::vector<std::string> split_list(const std::string& s) {
   }
 }
 
-// Each file is its own experiment: the base configuration with the file's "# set:" lines.
+// Each file is its own experiment: the base configuration with the file's "# set:" lines (a file
+// whose slower sensors leave cells empty is one experiment per time axis, see by_time_axis).
 std::vector<analysis::Experiment> load_experiments(const std::string& config_path, const std::vector<std::string>& sets,
                                                    const std::vector<std::string>& paths) {
   std::vector<analysis::Experiment> experiments;
@@ -47,7 +48,7 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
     } catch (const InputError& e) {
       throw InputError(path + ": in its '# set:' lines: " + e.what());
     }
-    experiments.push_back({std::move(c), std::move(m)});
+    for (auto& part : m.by_time_axis()) experiments.push_back({c, std::move(part)});
   }
   return experiments;
 }

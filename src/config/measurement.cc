@@ -25,7 +25,7 @@ std::string dquoted(std::string_view s) { return "\"" + clip(s) + "\""; }
 
 constexpr std::string_view kMetadataKeys =
     "set, note, sigma.<channel>, marker.<name>, acc.<name>, rate.<channel>, lowpass.<channel>, delay.<channel>, "
-    "separator";
+    "separator, decimal";
 
 std::string known_channels() { return "t, " + model::channel_list(); }
 
@@ -71,8 +71,11 @@ std::vector<std::string_view> words(std::string_view s) {
 
 class MetadataReader {
  public:
-  MetadataReader(Measurement& m, std::vector<Problem>& out, char& separator)
-      : m_(m), out_(out), separator_(separator) {}
+  MetadataReader(Measurement& m, std::vector<Problem>& out, char& separator, char& decimal)
+      : m_(m), out_(out), separator_(separator), decimal_(decimal) {}
+
+  int separator_line() const { return separator_line_; }
+  int decimal_line() const { return decimal_line_; }
 
   // One "# key: value" line of the metadata block.
   void read(std::string_view body, int line_no) {
@@ -92,6 +95,8 @@ class MetadataReader {
       read_set(value);
     } else if (key == "separator") {
       read_separator(value);
+    } else if (key == "decimal") {
+      read_decimal(value);
     } else if (key.starts_with("sigma.")) {
       read_sigma(key, value);
     } else if (key.starts_with("marker.") || key.starts_with("acc.")) {
@@ -99,7 +104,7 @@ class MetadataReader {
     } else if (key.starts_with("rate.") || key.starts_with("lowpass.") || key.starts_with("delay.")) {
       read_sensor(key, value);
     } else {
-      std::vector<std::string> keys{"set", "note", "separator"};
+      std::vector<std::string> keys{"set", "note", "separator", "decimal"};
       for (const auto& n : model::channel_names()) keys.push_back("sigma." + n);
       problem("unknown metadata key " + quoted(key) + text::did_you_mean(key, keys) +
               " (keys: " + std::string(kMetadataKeys) + ")");
@@ -147,6 +152,18 @@ class MetadataReader {
       separator_ = '\t';
     else
       problem("separator: expected ',', ';' or tab, got " + quoted(value));
+    separator_line_ = line_;
+  }
+
+  // "# decimal: ," (spreadsheet exports of locales that write 0,0012) or "# decimal: .".
+  void read_decimal(std::string_view value) {
+    if (value == "," || value == "comma")
+      decimal_ = ',';
+    else if (value == "." || value == "point")
+      decimal_ = '.';
+    else
+      problem("decimal: expected '.' or ',', got " + quoted(value));
+    decimal_line_ = line_;
   }
 
   void read_sigma(std::string_view key, std::string_view value) {
@@ -224,6 +241,8 @@ class MetadataReader {
   Measurement& m_;
   std::vector<Problem>& out_;
   char& separator_;
+  char& decimal_;
+  int separator_line_ = 0, decimal_line_ = 0;
   std::string at_;
   int line_ = 0;
 };
@@ -266,14 +285,28 @@ struct ColumnTrouble {
 };
 
 enum class Cell { Ok, Empty, NotANumber, NotFinite };
-Cell parse_cell(std::string_view s, double& v) {
+// One number; with decimal ',' the cell's one comma is its decimal mark (a '.' is then not a number).
+Cell parse_cell(std::string_view s, char decimal, double& v) {
   s = text::trim(s);
   if (s.empty()) return Cell::Empty;
   if (s.front() == '+') s.remove_prefix(1);
+  char buf[64];
+  if (decimal == ',') {
+    if (s.size() >= sizeof buf || s.find('.') != std::string_view::npos) return Cell::NotANumber;
+    std::copy(s.begin(), s.end(), buf);
+    std::replace(buf, buf + s.size(), ',', '.');
+    s = std::string_view(buf, s.size());
+  }
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec == std::errc::result_out_of_range) return Cell::NotFinite;
   if (ec != std::errc() || ptr != s.data() + s.size()) return Cell::NotANumber;
   return std::isfinite(v) ? Cell::Ok : Cell::NotFinite;
+}
+
+// The decimal mark a cell shows: ',' or '.', or 0 when it has none ("0", "12", "1e-3").
+char decimal_mark(std::string_view cell) {
+  const bool comma = cell.find(',') != std::string_view::npos, point = cell.find('.') != std::string_view::npos;
+  return comma && !point ? ',' : point && !comma ? '.' : 0;
 }
 
 std::string more(size_t n, const char* what) {
@@ -321,6 +354,56 @@ SensorSpec Measurement::sensor(std::string_view channel) const {
   return it == sensors.end() ? SensorSpec{} : it->second;
 }
 
+bool Measurement::complete() const {
+  return std::none_of(values.begin(), values.end(), [](const auto& v) {
+    return std::any_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+  });
+}
+
+std::vector<Measurement> Measurement::by_time_axis() const {
+  if (complete()) return {*this};
+  // Channels grouped by the rows they fill, in file order of each group's first channel.
+  std::vector<std::vector<bool>> masks;
+  std::vector<std::vector<size_t>> groups;
+  for (size_t c = 0; c < channels.size(); ++c) {
+    std::vector<bool> mask(t.size());
+    for (size_t i = 0; i < t.size(); ++i) mask[i] = !std::isnan(values[c][i]);
+    const auto it = std::find(masks.begin(), masks.end(), mask);
+    if (it == masks.end()) {
+      masks.push_back(std::move(mask));
+      groups.push_back({c});
+    } else {
+      groups[static_cast<size_t>(it - masks.begin())].push_back(c);
+    }
+  }
+  std::vector<Measurement> out;
+  for (size_t g = 0; g < groups.size(); ++g) {
+    Measurement p = *this;
+    p.name =
+        groups.size() == 1 ? name : name + " [" + channels[groups[g][0]] + (groups[g].size() > 1 ? ", ..." : "") + "]";
+    p.channels.clear();
+    p.values.assign(groups[g].size(), {});
+    p.t.clear();
+    p.lines.clear();
+    p.sigma.clear();
+    p.sensors.clear();
+    for (size_t k = 0; k < groups[g].size(); ++k) {
+      const std::string& ch = channels[groups[g][k]];
+      p.channels.push_back(ch);
+      if (const auto s = sigma.find(ch); s != sigma.end()) p.sigma.insert(*s);
+      if (const auto s = sensors.find(ch); s != sensors.end()) p.sensors.insert(*s);
+    }
+    for (size_t i = 0; i < t.size(); ++i) {
+      if (!masks[g][i]) continue;
+      p.t.push_back(t[i]);
+      p.lines.push_back(lines[i]);
+      for (size_t k = 0; k < groups[g].size(); ++k) p.values[k].push_back(values[groups[g][k]][i]);
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
 Measurement parse_measurement(std::string_view text, const std::string& name) {
   Measurement m;
   m.name = name;
@@ -328,8 +411,8 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
 
   // The metadata block: the leading '#' lines (blank lines between them are allowed).
-  char separator = 0;
-  MetadataReader metadata(m, problems, separator);
+  char separator = 0, decimal = 0;
+  MetadataReader metadata(m, problems, separator, decimal);
   bool any_line = false;
   int header_line = 0;
   std::string_view header_text;
@@ -347,6 +430,13 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   if (!any_line) throw InputError(name + ": empty measurement file (expected a header 't,...' and rows)");
   if (header_line == 0) problems.push_back({0, name + ": no header line"});
   if (!separator) separator = detect_separator(header_text);
+  if (decimal == ',' && separator == ',') {
+    const int at = metadata.decimal_line();
+    problems.push_back({at, name + ":" + std::to_string(at) +
+                                ": decimal: ',' needs cells separated by something else (declare '# separator: ;' "
+                                "or tab)"});
+    decimal = '.';
+  }
 
   // Header: t (or time) and known channels, each once, with optional units in brackets.
   const auto cells = header_line ? split(header_text, separator) : std::vector<std::string_view>{};
@@ -422,8 +512,46 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
           {header_line, header_at + "no measured channel besides 't' (known: " + known_channels() + ")"});
   }
 
-  // Rows: each cell a finite number; problems gathered per column.
+  // The decimal mark: declared, or what the cells show when they are not comma-separated; a file
+  // that shows both is an error, never read half one way.
+  auto data_rows = [&](auto&& f) {
+    for_each_line(text, [&](std::string_view line, int line_no) {
+      if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
+      return f(line, line_no);
+    });
+  };
+  if (header_line > 0 && !decimal && separator != ',') {
+    struct Seen {
+      int line = 0;
+      size_t col = 0;
+      std::string cell;
+    } comma, point;
+    data_rows([&](std::string_view line, int line_no) {
+      const auto cs = split(line, separator);
+      for (size_t c = 0; c < cs.size(); ++c) {
+        const char mark = decimal_mark(cs[c]);
+        Seen& seen = mark == ',' ? comma : point;
+        if (mark && seen.line == 0) seen = {line_no, c + 1, clip(cs[c])};
+      }
+      return comma.line == 0 || point.line == 0;
+    });
+    if (comma.line > 0 && point.line > 0) {
+      const Seen& later = comma.line > point.line ? comma : point;
+      problems.push_back({later.line, name + ":" + std::to_string(later.line) + ":" + std::to_string(later.col) +
+                                          ": mixed decimal marks: " + dquoted(comma.cell) + " (line " +
+                                          std::to_string(comma.line) + ") has a decimal comma, " + dquoted(point.cell) +
+                                          " (line " + std::to_string(point.line) +
+                                          ") a decimal point (declare '# decimal: ,' or '# decimal: .')"});
+    }
+    decimal = comma.line > 0 && point.line == 0 ? ',' : '.';
+  }
+  if (!decimal) decimal = '.';
+
+  // Rows: t a finite number, each channel's cell a finite number or empty (a slower sensor
+  // leaves its cells empty between its samples: missing for that channel only); problems
+  // gathered per column.
   std::vector<ColumnTrouble> trouble(width);
+  std::vector<size_t> filled(width, 0), empty(width, 0);
   size_t wrong_width = 0, rows = 0;
   int wrong_width_line = 0;
   std::string wrong_width_what;
@@ -431,8 +559,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   std::vector<int> table_lines;
   if (header_line > 0) {
     std::vector<double> row(width);
-    for_each_line(text, [&](std::string_view line, int line_no) {
-      if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
+    data_rows([&](std::string_view line, int line_no) {
       ++rows;
       const auto cs = split(line, separator);
       if (cs.size() != width) {
@@ -444,14 +571,27 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       }
       bool ok = true;
       for (size_t c = 0; c < width; ++c) {
-        const Cell k = parse_cell(cs[c], row[c]);
-        if (k == Cell::Ok) continue;
+        const Cell k = parse_cell(cs[c], decimal, row[c]);
+        if (k == Cell::Ok) {
+          ++filled[c];
+          continue;
+        }
+        if (k == Cell::Empty && static_cast<int>(c) != t_col) {
+          row[c] = kMissing;
+          ++empty[c];
+          continue;
+        }
         ok = false;
         if (trouble[c].count++ == 0) {
+          const char mark = k == Cell::NotANumber ? decimal_mark(cs[c]) : 0;
+          const std::string hint = mark == ',' && separator != ',' ? " (a decimal comma: declare '# decimal: ,')"
+                                   : mark == '.' && decimal == ','
+                                       ? " (a decimal point in a file read with decimal commas)"
+                                       : "";
           trouble[c].line = line_no;
           trouble[c].what = k == Cell::Empty       ? std::string("empty cell")
                             : k == Cell::NotFinite ? "must be finite, got " + clip(cs[c])
-                                                   : "not a number, got " + dquoted(cs[c]);
+                                                   : "not a number, got " + dquoted(cs[c]) + hint;
         }
       }
       if (ok) {
@@ -467,6 +607,12 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   if (wrong_width > 0)
     problems.push_back({wrong_width_line, name + ":" + std::to_string(wrong_width_line) + ": " + wrong_width_what +
                                               more(wrong_width - 1, "rows of the wrong width")});
+  for (size_t c = 0; c < channel_col.size(); ++c) {
+    const size_t col = static_cast<size_t>(channel_col[c]);
+    if (filled[col] == 0 && empty[col] > 0 && trouble[col].count == 0)
+      problems.push_back({header_line, name + ":" + std::to_string(header_line) + ":" + std::to_string(col + 1) + ": " +
+                                           m.channels[c] + ": no values (every cell of the column is empty)"});
+  }
   for (size_t c = 0; c < width; ++c) {
     const auto& tr = trouble[c];
     if (tr.count == 0) continue;
@@ -545,7 +691,8 @@ std::string measurement_csv(const Measurement& m) {
   out += "\n";
   for (size_t i = 0; i < m.t.size(); ++i) {
     out += text::shortest(m.t[i]);
-    for (const auto& column : m.values) out += "," + text::shortest(column[i]);
+    for (const auto& column : m.values)
+      out += "," + (std::isnan(column[i]) ? std::string() : text::shortest(column[i]));
     out += "\n";
   }
   return out;

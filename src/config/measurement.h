@@ -10,16 +10,22 @@
 //   # lowpass.acc.a1.u: 2 kHz, order 2     (first order, or Butterworth of the order given)
 //   # delay.marker.m1.x: 20 us             (the sensor's output lags the motion)
 //   # separator: ;                         (',', ';' or tab; detected from the header if not given)
+//   # decimal: ,                           ('.' or ','; with ';' or tab separators detected from the
+//                                           cells if not given; a file showing both is an error)
 //   t,phi [deg],x_r [mm],s                 (t or time, any subset of the channels, any order,
 //   0,-0.1,0,0                              units in brackets converted to SI)
 //   ...                                    (strictly increasing t, on the simulation's clock)
 //
+// A cell left empty is a missing sample of that channel only (a sensor sampled at a lower rate
+// than the file's rows leaves its cells empty between its samples): kMissing in values, never 0;
+// by_time_axis() gives each such channel its own time axis. The t cell is never empty.
 // A UTF-8 byte-order mark and CRLF line ends are accepted. Every problem is an InputError naming
 // the file, line and column; a column that is bad in many rows is one line ("data.csv:3:2: x_r:
 // not a number in 2999 of 3000 rows, first \"abc\""), an unsorted time axis is one line, and at
 // most kMaxProblems lines are listed per file, followed by a count of the rest. A bad cell is
 // quoted to its first few characters only.
 #pragma once
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -33,6 +39,9 @@ namespace recoil::config {
 
 /// Problem lines listed per file before "... and N more problems".
 inline constexpr size_t kMaxProblems = 5;
+
+/// A channel's value in a row where its cell was empty (no sample of that channel at that t).
+inline constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
 /// How a channel's sensor records it (applied in the observation, analysis/observe).
 struct SensorSpec {
@@ -54,7 +63,7 @@ struct Measurement {
   std::map<std::string, SensorSpec> sensors;                 ///< "# rate|lowpass|delay.<channel>:", by channel
   std::vector<std::string> channels;                         ///< measured channels in file order (t excluded)
   std::vector<double> t;                                     ///< sample times (s), strictly increasing
-  std::vector<std::vector<double>> values;                   ///< values[c][i]: channel c at t[i] (SI)
+  std::vector<std::vector<double>> values;                   ///< values[c][i]: channel c at t[i] (SI), or kMissing
   std::vector<int> lines;                                    ///< 1-based line of each sample
 
   /// Index of `channel` in channels, or -1.
@@ -63,6 +72,13 @@ struct Measurement {
   model::SensorPoint point(std::string_view channel) const;
   /// The sensor of `channel` (defaults when nothing was declared).
   SensorSpec sensor(std::string_view channel) const;
+  /// Whether every channel has a value in every row (no kMissing).
+  bool complete() const;
+  /// The file as complete measurements, one per time axis: the channels sampled in the same rows
+  /// go together, with those rows' t (a file without empty cells gives itself). Declarations,
+  /// notes and sets go with every part; when there is more than one, each is named
+  /// "<file> [<its first channel>...]".
+  std::vector<Measurement> by_time_axis() const;
 };
 
 /// A point declaration "receiver|slide u v" (or comma-separated; u, v SI or with a unit), or
@@ -77,7 +93,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name);
 Measurement read_measurement(const std::string& path);
 
 /// The file text of `m`: notes, sets, sigmas, declarations, header, rows (shortest round-trip
-/// numbers, SI, comma-separated).
+/// numbers, SI, comma-separated; a missing value is an empty cell).
 /// parse_measurement(measurement_csv(m), ...) gives back m's values exactly.
 std::string measurement_csv(const Measurement& m);
 

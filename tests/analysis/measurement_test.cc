@@ -81,7 +81,7 @@ TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of("# sgma.x_r: 1\nt,x_r\n0,0\n"),
             "data.csv:1: unknown metadata key 'sgma.x_r', did you mean 'sigma.x_r'? "
             "(keys: set, note, sigma.<channel>, marker.<name>, acc.<name>, rate.<channel>, lowpass.<channel>, "
-            "delay.<channel>, separator)");
+            "delay.<channel>, separator, decimal)");
   EXPECT_EQ(error_of("# sigma.x_r: -1\nt,x_r\n0,0\n"), "data.csv:1: sigma.x_r: must be > 0, got '-1'");
   EXPECT_EQ(error_of("# sigma.x_r: 3 N\nt,x_r\n0,0\n"),
             "data.csv:1: sigma.x_r: unit of the wrong dimension: expected m (or a unit of the same "
@@ -91,7 +91,7 @@ TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of("# just a comment\nt,x_r\n0,0\n"),
             "data.csv:1: expected a metadata line '# key: value' "
             "(keys: set, note, sigma.<channel>, marker.<name>, acc.<name>, rate.<channel>, lowpass.<channel>, "
-            "delay.<channel>, separator), got 'just a comment'");
+            "delay.<channel>, separator, decimal), got 'just a comment'");
   EXPECT_EQ(error_of(""), "data.csv: empty measurement file (expected a header 't,...' and rows)");
   EXPECT_EQ(error_of("# note: only metadata\n"), "data.csv: no header line");
   EXPECT_EQ(error_of("t,x_r\n"), "data.csv: no data rows after the header (line 1)");
@@ -214,7 +214,7 @@ TEST(Measurement, OneBadColumnOrTimeAxisIsOneErrorLineHoweverLongTheFile) {
 TEST(Measurement, NonFiniteCellsAreRejectedAndLongCellsClipped) {
   EXPECT_EQ(error_of("t,x_r\n0,inf\n"), "data.csv:2:2: x_r: must be finite, got inf");
   EXPECT_EQ(error_of("t,x_r\n0,1e999\n"), "data.csv:2:2: x_r: must be finite, got 1e999");
-  EXPECT_EQ(error_of("t,x_r\n0,\n"), "data.csv:2:2: x_r: empty cell");
+  EXPECT_EQ(error_of("t,x_r\n0,\n"), "data.csv:1:2: x_r: no values (every cell of the column is empty)");
   const std::string secret(5000, 'S');
   const std::string e = error_of("t,x_r\n0," + secret + "\n");
   EXPECT_EQ(e, "data.csv:2:2: x_r: not a number, got \"" + secret.substr(0, 24) + "...\"");

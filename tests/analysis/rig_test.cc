@@ -1,13 +1,16 @@
 // Data as test rigs record it: markers and accelerometers checked against finite differences
 // of the simulated trajectory, the sensor declarations (rate, lowpass, delay) against their
 // definitions, and synth -> calibrate recovering the truth from a markers + accelerometer file
-// written the way a spreadsheet writes it (BOM, CRLF, units in the header).
+// written the way a spreadsheet writes it (BOM, CRLF, units in the header); spreadsheet exports
+// with decimal commas and slower sensors' empty cells; and diagnose attributing a library effect
+// hidden in a markers + accelerometer file.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
 #include "analysis/calibrate.h"
+#include "analysis/diagnose.h"
 #include "analysis/observe.h"
 #include "analysis/synth.h"
 #include "common/error.h"
@@ -26,6 +29,16 @@ namespace {
 Eigen::Vector2d lab_point(const sim::State& x, bool on_slide, double u, double v) {
   const double phi = x[0], uu = u + (on_slide ? x[3] : 0.0);
   return {x[1] + uu * std::cos(phi) + v * std::sin(phi), x[2] - uu * std::sin(phi) + v * std::cos(phi)};
+}
+
+// The one error line of parsing `text`, or "" when it parses.
+std::string error_of(const std::string& text) {
+  try {
+    config::parse_measurement(text, "rig.csv");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 bool near_event(const sim::Result& r, double t, double window) {
@@ -269,4 +282,131 @@ TEST(RigCalibration, MarkersAndAnAccelerometerInASpreadsheetFileCalibrateToTheTr
     EXPECT_GE(*p.hi95, truth) << p.key << " = " << p.value << ", truth " << truth;
   }
   EXPECT_GE(bounded, 7u);
+}
+
+// Issue 12, "Done when": a spreadsheet export with ';', decimal commas and t in ms is read.
+TEST(RigFiles, ASemicolonExportWithDecimalCommasAndTInMsIsRead) {
+  const auto m = config::parse_measurement("t [ms];x_r [mm];phi [deg]\n0;0;0\n0,5;1,25;-0,5\n1;2,5e-1;1\n", "rig.csv");
+  ASSERT_EQ(m.t.size(), 3u);
+  EXPECT_DOUBLE_EQ(m.t[1], 0.5e-3);
+  EXPECT_DOUBLE_EQ(m.values[0][1], 1.25e-3);
+  EXPECT_DOUBLE_EQ(m.values[0][2], 0.25e-3);
+  EXPECT_DOUBLE_EQ(m.values[1][1], -0.5 * std::numbers::pi / 180.0);
+  // Declared, with tabs; and a declared point reads the same numbers written the other way.
+  const auto d = config::parse_measurement("# decimal: ,\nt\ts\n0\t0,001\n0,001\t0,002\n", "rig.csv");
+  EXPECT_DOUBLE_EQ(d.t[1], 0.001);
+  EXPECT_DOUBLE_EQ(d.values[0][1], 0.002);
+  const auto p = config::parse_measurement("# decimal: .\nt;s\n0;0.001\n0.001;0.002\n", "rig.csv");
+  EXPECT_EQ(p.values, d.values);
+}
+
+TEST(RigFiles, DecimalMarksAreNeverMixedSilently) {
+  // Both marks in one file: one line naming both cells, not a file read half one way.
+  const std::string mixed = error_of("t;s\n0;0,001\n0.001;0,002\n0.002;0,003\n");
+  EXPECT_NE(mixed.find("mixed decimal marks"), std::string::npos) << mixed;
+  EXPECT_NE(mixed.find("0,001"), std::string::npos) << mixed;
+  EXPECT_NE(mixed.find("0.001"), std::string::npos) << mixed;
+  EXPECT_NE(mixed.find("# decimal:"), std::string::npos) << mixed;
+  // A point in a file declared with commas, and a comma in a file declared with points: the
+  // column named once, with what it looks like.
+  const std::string point = error_of("# decimal: ,\nt;s\n0;0,001\n0,001;0.002\n0,002;0.003\n");
+  EXPECT_EQ(point,
+            "rig.csv:4:2: s: not a number, got \"0.002\" (a decimal point in a file read with decimal "
+            "commas) (and 1 more bad cells in this column)");
+  const std::string comma = error_of("# decimal: .\nt;s\n0;0.001\n0.001;0,002\n");
+  EXPECT_EQ(comma, "rig.csv:4:2: s: not a number, got \"0,002\" (a decimal comma: declare '# decimal: ,')");
+  // Commas cannot be both the separator and the decimal mark.
+  const std::string both = error_of("# decimal: ,\nt,s\n0,1\n");
+  EXPECT_NE(both.find("rig.csv:1: decimal: ',' needs cells separated by something else"), std::string::npos) << both;
+  EXPECT_NE(error_of("# decimal: ;\nt;s\n0;1\n").find("decimal: expected '.' or ','"), std::string::npos);
+}
+
+// Issue 12, "Done when": a bad column gives one error line naming it, however long the file.
+TEST(RigFiles, ABadColumnInASpreadsheetExportIsOneErrorLineNamingIt) {
+  std::string text = "t [ms];s [mm];x_r [mm]\n";
+  for (int i = 0; i < 3000; ++i) text += std::to_string(i) + ",5;" + "1,5;n/a\n";
+  const std::string e = error_of(text);
+  EXPECT_EQ(e, "rig.csv:2:3: x_r: not a number, got \"n/a\" (and 2999 more bad cells in this column)");
+}
+
+// A sensor sampled at a lower rate than the file's rows leaves its cells empty between its
+// samples: missing for that channel only, on its own time axis, never read as 0.
+TEST(RigFiles, EmptyCellsOfASlowerSensorAreMissingForThatChannelOnlyOnItsOwnTimeAxis) {
+  std::string text = "# acc.g: receiver 0 0\n# sigma.acc.g.u: 5\nt [ms];s [mm];acc.g.u\n";
+  for (int i = 0; i < 12; ++i)
+    text += std::to_string(i) + ";" + std::to_string(i) + (i % 3 == 0 ? ";" + std::to_string(100 + i) : ";") + "\n";
+  const auto m = config::parse_measurement(text, "rig.csv");
+  ASSERT_EQ(m.t.size(), 12u);
+  EXPECT_FALSE(m.complete());
+  for (size_t i = 0; i < 12; ++i) {
+    EXPECT_DOUBLE_EQ(m.values[0][i], i * 1e-3);
+    EXPECT_EQ(std::isnan(m.values[1][i]), i % 3 != 0) << i;  // missing, not 0
+  }
+  const auto parts = m.by_time_axis();
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].name, "rig.csv [s]");
+  EXPECT_EQ(parts[0].channels, std::vector<std::string>{"s"});
+  EXPECT_EQ(parts[0].t, m.t);
+  EXPECT_TRUE(parts[0].sigma.empty());
+  EXPECT_EQ(parts[1].name, "rig.csv [acc.g.u]");
+  EXPECT_EQ(parts[1].channels, std::vector<std::string>{"acc.g.u"});
+  EXPECT_EQ(parts[1].t, (std::vector<double>{m.t[0], m.t[3], m.t[6], m.t[9]}));
+  EXPECT_EQ(parts[1].values[0], (std::vector<double>{100.0, 103.0, 106.0, 109.0}));
+  EXPECT_EQ(parts[1].lines, (std::vector<int>{4, 7, 10, 13}));
+  EXPECT_EQ(parts[1].sigma.at("acc.g.u"), 5.0);
+  EXPECT_EQ(parts[1].accelerometers.count("g"), 1u);
+  for (const auto& part : parts) EXPECT_TRUE(part.complete());
+  // Written back, the missing samples are empty cells again.
+  const auto again = config::parse_measurement(config::measurement_csv(m), "again.csv");
+  EXPECT_EQ(again.by_time_axis()[1].values, parts[1].values);
+  EXPECT_EQ(again.by_time_axis()[0].values, parts[0].values);
+  // A file without empty cells is itself.
+  const auto full = config::parse_measurement("t,s\n0,0\n1,1\n", "full.csv");
+  ASSERT_EQ(full.by_time_axis().size(), 1u);
+  EXPECT_EQ(full.by_time_axis()[0].name, "full.csv");
+}
+
+TEST(RigFiles, AnEmptyTimeCellOrAColumnWithoutValuesIsAnError) {
+  EXPECT_EQ(error_of("t;s\n0;1\n;2\n1;3\n"), "rig.csv:3:1: t: empty cell");
+  EXPECT_EQ(error_of("t;s;x_r\n0;1;\n1;2;\n"), "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
+}
+
+// Issue 12, "Done when": diagnose attributes a library effect hidden in a file of markers and
+// an accelerometer as well as it does with the generalized coordinates (the same truth, seeds
+// and verdict as Diagnose.StrongFeedResistanceIsAttributedInCounterRecoil in diagnose_test.cc).
+TEST(RigDiagnosis, AFeedResistanceHiddenInMarkersAndAnAccelerometerIsAttributed) {
+  auto experiment = [](const std::vector<std::string>& sets, std::uint64_t noise_seed, double offset) {
+    const config::Config c = config::load_default(sets);
+    analysis::SynthSpec s;
+    s.params = c.params;
+    s.sets = sets;
+    s.effects = {{"feed_resistance", {{"F_fd", 40.0}}}};
+    s.sensor.rate = 10000.0;
+    s.sensor.duration = 0.3;
+    s.sensor.time_offset = offset;
+    s.sensor.markers = {{"front", {model::Body::Slide, -0.09, 0.012}},
+                        {"rear", {model::Body::Slide, 0.03, 0.015}},
+                        {"frame", {model::Body::Receiver, -0.02, -0.03}}};
+    s.sensor.accelerometers = {{"grip", {model::Body::Receiver, 0.01, -0.05}}};
+    s.sensor.channels = {"marker.front.x", "marker.front.y", "marker.rear.x", "marker.rear.y",
+                         "marker.frame.x", "marker.frame.y", "acc.grip.u",    "acc.grip.v"};
+    s.perturb = 0.1;
+    s.seed = 11;
+    s.noise_seed = noise_seed;
+    s.name = "rig-" + std::to_string(noise_seed) + ".csv";
+    // Through the file format, as the command reads it.
+    const auto m = analysis::synthesize(s).measurement;
+    return analysis::Experiment{c, config::parse_measurement(config::measurement_csv(m), m.name)};
+  };
+  const auto fit = experiment({}, 1, 12e-6);
+  const auto held = experiment({"breech.P_max=9000"}, 2, -8e-6);
+  analysis::DiagnoseOptions o;
+  o.build_model = config::build_model;
+  const auto d = analysis::diagnose({fit}, {held}, o);
+  std::string why = std::string(analysis::to_string(d.verdict.status)) + ":";
+  for (const auto& c : d.candidates) why += " " + c.effect + " shrink " + std::to_string(c.heldout_shrink);
+  EXPECT_EQ(d.verdict.status, analysis::VerdictStatus::Attributed) << why;
+  ASSERT_TRUE(d.verdict.effect.has_value()) << why;
+  EXPECT_EQ(*d.verdict.effect, "feed_resistance") << why;
+  EXPECT_GT(*d.verdict.heldout_shrink, 0.7) << why;
 }

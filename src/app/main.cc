@@ -9,6 +9,7 @@
 #include <exception>
 #include <new>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/text.h"
+#include "config/schema.h"
 
 namespace {
 
@@ -61,6 +63,26 @@ void refuse_meaningless_values(CLI::App& app) {
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) refuse_meaningless_values(*sub);
 }
 
+// --max-<name> N on every command that takes --set, one per [limits.run] key of the schema (the
+// one table of the limits): the same as --set limits.run.<name>=N, added to that command's sets
+// as it is parsed, so the key's rule and message apply.
+void add_limit_options(CLI::App& app) {
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    CLI::Option* set = sub->get_option_no_throw("--set");
+    if (!set) continue;
+    for (const auto& key : recoil::config::schema()) {
+      if (key.section != "limits.run") continue;
+      sub->add_option_function<std::string>(
+             recoil::limit_option(key.name),
+             [set, path = key.path()](const std::string& v) { set->add_result(path + "=" + v); },
+             key.meaning + " (the same as --set " + key.path() + "=N; docs/limits.md)")
+          ->type_name("N")
+          ->group("Run limits")
+          ->trigger_on_parse();
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,6 +96,7 @@ int main(int argc, char** argv) {
 
   const std::vector<app::Command> commands = app::register_all(cli, command);
 
+  add_limit_options(cli);
   refuse_meaningless_values(cli);
 
   try {
@@ -98,7 +121,12 @@ int main(int argc, char** argv) {
     report_error("output error", e.what());
     return 4;
   } catch (const std::bad_alloc&) {
-    const char* what = Building::current();
+    const char* what = Building::failed();
+    report_error("error", std::string("out of memory while building ") + (what ? what : "the command's results") +
+                              " (a smaller run, or raise the limits of [limits.run] only with the memory to match)");
+    return 1;
+  } catch (const std::length_error&) {  // a size past what a container can hold: the same failure
+    const char* what = Building::failed();
     report_error("error", std::string("out of memory while building ") + (what ? what : "the command's results") +
                               " (a smaller run, or raise the limits of [limits.run] only with the memory to match)");
     return 1;

@@ -1,7 +1,8 @@
 // Run limits: how much work and memory one command may take before it starts, so that a
 // hostile or mistaken input ends in a clear exit 2 instead of an open-ended run.
-// Each limit is a key of [limits.run] (raise it in the configuration, or with
-// --set limits.run.<name>=N for the limits that govern reading the configuration itself);
+// Each limit is a key of [limits.run] (raise it in the configuration, with --max-<name> N on the
+// command line, or --set limits.run.<name>=N: the options are generated from the schema's
+// [limits.run] keys, see app/main.cc);
 // docs/limits.md lists them. [limits] itself holds design limits (phi_max, ...), not these.
 #pragma once
 #include <cstddef>
@@ -22,8 +23,11 @@ struct RunLimits {
   int max_depth = 32;                           ///< nesting depth of a TOML document (tables, arrays, dotted keys)
 };
 
-/// "more than the limit of 1e+06 (raise it with --set limits.run.max_samples=N or
-/// [limits.run] max_samples = N)": the tail of every limit message.
+/// The command-line option of a limit: "max_samples" -> "--max-samples".
+std::string limit_option(std::string_view limit_name);
+
+/// "more than the limit of 1e+06 (raise it with --max-samples N, --set limits.run.max_samples=N
+/// or [limits.run] max_samples = N)": the tail of every limit message.
 std::string over_limit(std::string_view limit_name, double limit);
 
 /// Throws InputError "<what>: <value> <noun>, more than the limit ..." when value > limit.
@@ -40,10 +44,15 @@ class Building {
 
   /// The innermost live scope of this thread, or nullptr.
   static const char* current();
+  /// What was being built when the exception now being handled was thrown: the innermost scope
+  /// it unwound through since the outermost scope last began, else current(); for the catch in
+  /// main, after the scopes are gone.
+  static const char* failed();
 
  private:
   const char* what_;
   const char* outer_;
+  int exceptions_;
 };
 
 }  // namespace recoil

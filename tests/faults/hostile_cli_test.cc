@@ -174,4 +174,43 @@ TEST_F(Hostile, AWriteErrorOnStdoutIsAnOutputFailure) {
   EXPECT_EQ(r.code, 4) << r.err;
 }
 
+// --max-<name> is generated for every [limits.run] key: the same as --set limits.run.<name>=N,
+// with the key's rule; the limit messages name the option.
+TEST_F(Hostile, EveryRunLimitHasACommandLineOverride) {
+  const Output help = bounded("simulate --help", dir.path);
+  EXPECT_EQ(help.code, 0);
+  for (const char* o :
+       {"--max-samples", "--max-sim-time", "--max-study-runs", "--max-sweep-points", "--max-input-bytes",
+        "--max-config-bytes", "--max-line-length", "--max-text-length", "--max-depth"})
+    EXPECT_NE(help.out.find(o), std::string::npos) << o << "\n" << help.out;
+  // Lowered: the default run is over it, and the message says how to raise it.
+  expect_input_error("simulate --max-samples 100", "more than the limit of 100 (raise it with --max-samples N, --set");
+  // Raised: a 300-character name... title is refused by default and runs with the option.
+  const std::string title = "title=" + std::string(300, 'T');
+  expect_input_error("simulate --set " + title + " --dt-out 1e-3", "title: 300 characters, more than the limit of 256");
+  const Output r = bounded("simulate --set " + title + " --max-text-length 400 --dt-out 1e-3 -o ts.csv", dir.path);
+  EXPECT_EQ(r.code, 0) << r.err;
+  // Read before the file, like --set: a deep configuration passes only with --max-depth.
+  dir.write("deep.toml", "[a.b.c.d.e]\nx = 1\n");
+  expect_input_error("simulate deep.toml --max-depth 3", "max_depth");
+  // The key's rule, and the usual refusals of an option value.
+  expect_input_error("simulate --max-samples 0", "limits.run.max_samples");
+  expect_input_error("simulate --max-samples 2.5", "limits.run.max_samples");
+  expect_input_error("simulate --max-samples nan", "must be a finite number");
+  dir.write("c.toml", "");
+  expect_input_error("sweep c.toml --max-sweep-points 2 --vary spring.k=500,600,700 -o sw",
+                     "3 points, more than the limit of 2 (raise it with --max-sweep-points N");
+}
+
+// An allocation that fails (here under the 500 MB cap, a run of 1e9 samples let through by a
+// raised limit) is one line naming what was being built, exit 1, never a bare std::bad_alloc.
+TEST_F(Hostile, AnAllocationFailureNamesWhatWasBeingBuilt) {
+  const Output r = bounded("simulate --dt-out 1e-9 --max-samples 1e12 -o ts.csv", dir.path);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("recoil: error: out of memory while building the simulated time series"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_FALSE(fs::exists(dir.path / "ts.csv"));
+}
+
 }  // namespace

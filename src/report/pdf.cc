@@ -18,6 +18,7 @@
 #include <string_view>
 
 #include "common/error.h"
+#include "common/files.h"
 #include "render/plot/text.h"
 #include "render/plot/writers.h"
 
@@ -747,13 +748,21 @@ void write_pdf(const ReportModel& m, const std::string& report_dir, const std::s
     throw OutputError(what + e.what());
   }
 
-  // Pass 2, the file itself.
-  errno = 0;
-  Surface pdf(cairo_pdf_surface_create(pdf_path.c_str(), kPageW, kPageH));
-  const int open_errno = errno;
+  // Pass 2, the document itself, into memory: Cairo 1.16's PDF surface aborts the process (an
+  // assertion in cairo-array.c) when a write to its file fails half-way (a full disk), so Cairo
+  // never sees the file; the bytes go to it in one files::write_atomic (exit 4 naming the path).
+  std::string bytes;
+  const cairo_write_func_t append = [](void* out, const unsigned char* data, unsigned int n) {
+    try {
+      static_cast<std::string*>(out)->append(reinterpret_cast<const char*>(data), n);
+      return CAIRO_STATUS_SUCCESS;
+    } catch (...) {  // nothing may unwind through Cairo
+      return CAIRO_STATUS_NO_MEMORY;
+    }
+  };
+  Surface pdf(cairo_pdf_surface_create_for_stream(append, &bytes, kPageW, kPageH));
   if (cairo_status_t st = cairo_surface_status(pdf.get()); st != CAIRO_STATUS_SUCCESS)
-    throw OutputError(what + cairo_status_to_string(st) +
-                      (open_errno ? std::string(" (") + std::strerror(open_errno) + ")" : ""));
+    throw OutputError(what + cairo_status_to_string(st));
   try {
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE, (m.title.empty() ? m.name : m.title).c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_SUBJECT,
@@ -764,14 +773,18 @@ void write_pdf(const ReportModel& m, const std::string& report_dir, const std::s
     const Plan written = compose(pdf.get(), m, report_dir, &plan);
     if (written.pages != plan.pages || written.section_page != plan.section_page)
       throw OutputError("internal: the two layout passes disagree on the page numbers");
+    cairo_surface_finish(pdf.get());
+    if (cairo_status_t st = cairo_surface_status(pdf.get()); st != CAIRO_STATUS_SUCCESS)
+      throw OutputError(cairo_status_to_string(st));
   } catch (const OutputError& e) {
-    pdf.reset();
-    std::remove(pdf_path.c_str());
     throw OutputError(what + e.what());
-  } catch (...) {
-    pdf.reset();
-    std::remove(pdf_path.c_str());
-    throw;
+  }
+  pdf.reset();
+  try {
+    files::write_atomic(pdf_path, bytes);
+  } catch (const OutputError& e) {  // "cannot write 'x.pdf': why" as "cannot write PDF 'x.pdf': why"
+    const std::string text = e.what(), head = "cannot write " + files::in_quotes(pdf_path) + ": ";
+    throw OutputError(what + (text.starts_with(head) ? text.substr(head.size()) : text));
   }
 }
 

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -83,18 +84,41 @@ TEST(OutputFaults, AReadOnlyOutputDirectoryGivesExit4NamingIt) {
   EXPECT_EQ(r.listing, "");
 }
 
-// DISABLED: found by this test, not yet fixed: `recoil report` in this setup ends in SIGABRT
-// (exit 134) instead of exit 0 / exit 4; to be enabled with the atomic staged directory.
-TEST(OutputFaults, DISABLED_AFullDiskDuringAReportKeepsTheEarlierReport) {
+// A report that meets a full disk at any point (a figure, the CSV, the PDF, the frames) fails
+// whole: exit 4 naming the path, the earlier report intact, no staging directory left. Cairo
+// aborted the process (SIGABRT, an assertion in its PDF surface) when the PDF's file filled up
+// half-way; the PDF is now composed in memory and written like every other file. The disk is
+// filled to leave a few fractions of the report's size, and then a little less than the whole
+// (by eighths of the PDF's size), so that each stage meets it in turn, the PDF in particular
+// (before the fix, 2 of these 10 runs aborted).
+TEST(OutputFaults, AFullDiskDuringAReportKeepsTheEarlierReport) {
   if (!can_mount()) GTEST_SKIP() << "cannot mount a tmpfs here";
-  // A first report fits; then the disk is filled and a second run must fail whole.
-  const Output r = on_tmpfs("8m", "",
-                            RECOIL_BINARY
-                            " report -o out >/dev/null 2>&1 && cp out/p64/summary.json first.json && "
-                            "head -c $(( $(df --output=avail -B1 . | tail -1) - 65536 )) /dev/zero > filler",
-                            "report -o out", "cmp -s out/p64/summary.json first.json && echo earlier-report-intact");
-  EXPECT_EQ(r.code, 4) << r.err;
-  EXPECT_NE(r.listing.find("earlier-report-intact"), std::string::npos) << r.listing << r.err;
+  const std::string recoil = RECOIL_BINARY " report -o out --set report.frames=12";
+  const std::string levels =
+      "$(( size / 50 )) $(( size / 2 )) $(for k in 1 2 3 4 5 6 7 8 9 10; do echo $(( size - k * pdf / 8 )); done)";
+  const std::string loop =
+      recoil + " >/dev/null 2>&1 && cp out/p64/summary.json first.json && size=$(du -sk out/p64 | cut -f1) && " +
+      "pdf=$(du -sk out/p64/report.pdf | cut -f1) && " + "for left in " + levels + "; do " +
+      "head -c $(( $(df --output=avail -B1 . | tail -1) - left * 1024 )) /dev/zero > filler; " + recoil +
+      " >/dev/null 2>err.txt; rc=$?; rm -f filler; " +
+      "if [ $rc = 0 ]; then cp out/p64/summary.json first.json; state=replaced; " +
+      "elif cmp -s out/p64/summary.json first.json; then state=intact; else state=BROKEN; fi; " +
+      "named=$(grep -c \"'out/\" err.txt); stages=$(ls -A out | grep -c recoil-stage); " +
+      "echo \"left=${left}k rc=$rc $state stage-dirs=$stages $named $(tail -1 err.txt)\" >> results.txt; done; true";
+  const Output r = on_tmpfs("24m", "", loop, "report --help", "cat results.txt");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream results(r.listing.substr(r.listing.find("left=")));
+  int failed = 0, runs = 0;
+  for (std::string line; std::getline(results, line);) {
+    ++runs;
+    const bool ok = line.find(" rc=0 replaced stage-dirs=0 ") != std::string::npos;
+    const bool full = line.find(" rc=4 intact stage-dirs=0 1 ") != std::string::npos;
+    EXPECT_TRUE(ok || full) << line;
+    failed += full;
+  }
+  EXPECT_EQ(runs, 12) << r.listing;
+  std::printf("%s", r.listing.substr(r.listing.find("left=")).c_str());  // which stage met the full disk
+  EXPECT_GE(failed, 2) << r.listing;                                     // the smaller fractions cannot hold a report
 }
 
 }  // namespace

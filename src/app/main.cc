@@ -108,9 +108,16 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  std::string results;  // outlives the catch clauses that name it
   try {
     for (const auto& c : commands)
-      if (*c.sub) return c.action();
+      if (*c.sub) {
+        // The outermost scope of what is being built: an allocation failure outside any inner
+        // scope still names the command whose results they were.
+        results = "the results of 'recoil " + c.sub->get_name() + "'";
+        Building whole(results.c_str());
+        return c.action();
+      }
   } catch (const InputError& e) {
     report_error("input error", e.what());
     return 2;

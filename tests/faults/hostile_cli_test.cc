@@ -211,6 +211,14 @@ TEST_F(Hostile, AnAllocationFailureNamesWhatWasBeingBuilt) {
       << r.err;
   EXPECT_EQ(lines(r.err), 1u) << r.err;
   EXPECT_FALSE(fs::exists(dir.path / "ts.csv"));
+  // Outside any named scope, the command whose results they were.
+  const Output rep = bounded("report --set report.dt_out=1e-9 --max-samples 1e12 -o out -q", dir.path);
+  EXPECT_EQ(rep.code, 1) << rep.err;
+  EXPECT_NE(rep.err.find("recoil: error: out of memory while building the results of 'recoil report'"),
+            std::string::npos)
+      << rep.err;
+  EXPECT_EQ(lines(rep.err), 1u) << rep.err;
+  EXPECT_FALSE(fs::exists(dir.path / "out" / "p64"));
 }
 
 }  // namespace

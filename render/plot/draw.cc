@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "render/plot/panels.h"
 
@@ -77,6 +78,63 @@ void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& p
   if (label.empty()) return;
   if (label_h == 0.0) label_h = c.text.measure("0", Font::Tick).h;
   c.text.draw(label, Font::Label, plot.x + plot.w / 2, bottom + label_h + kTickGap, 0.5, 0.0);
+}
+
+namespace {
+constexpr Rgb hex(unsigned v) { return {((v >> 16) & 0xFF) / 255.0, ((v >> 8) & 0xFF) / 255.0, (v & 0xFF) / 255.0}; }
+}  // namespace
+
+const Stops kSequentialStops{hex(0xFFFFCC), hex(0xA1DAB4), hex(0x41B6C4), hex(0x2C7FB8), hex(0x253494)};
+const Stops kDivergingStops{hex(0x0571B0), hex(0x92C5DE), hex(0xF7F7F7), hex(0xF4A582), hex(0xCA0020)};
+const Stops kLineStops{hex(0x440154), hex(0x3B528B), hex(0x21918C), hex(0x5EC962), hex(0xAADC32)};
+
+Rgb ramp(const Stops& stops, double u) {
+  u = std::clamp(std::isfinite(u) ? u : 0.0, 0.0, 1.0) * (stops.size() - 1);
+  const size_t i = std::min(static_cast<size_t>(u), stops.size() - 2);
+  const double f = u - static_cast<double>(i);
+  const Rgb a = stops[i], b = stops[i + 1];
+  return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b)};
+}
+
+ColorBarLayout lay_out_color_bar(const Canvas& c, double lo, double hi, double height, const std::string& label) {
+  ColorBarLayout l;
+  l.ticks = fit_y_ticks(lo, hi, height, false);
+  l.label = label;
+  for (const auto& t : l.ticks.labels) l.tick_w = std::max(l.tick_w, c.text.measure(t, Font::Tick).w);
+  l.label_h = label.empty() ? 0.0 : c.text.measure(label, Font::Label).h;
+  return l;
+}
+
+Rect draw_color_bar(const Canvas& c, const ColorBarLayout& l, const Stops& stops, const Rect& bar) {
+  cairo_pattern_t* g = cairo_pattern_create_linear(0, bar.bottom(), 0, bar.y);
+  for (size_t i = 0; i < stops.size(); ++i)
+    cairo_pattern_add_color_stop_rgb(g, static_cast<double>(i) / (stops.size() - 1), stops[i].r, stops[i].g,
+                                     stops[i].b);
+  cairo_rectangle(c.cr, bar.x, bar.y, bar.w, bar.h);
+  cairo_set_source(c.cr, g);
+  cairo_fill(c.cr);
+  cairo_pattern_destroy(g);
+  draw_frame(c, bar);
+  const Scale sb{l.ticks.lo, l.ticks.hi, bar.bottom(), bar.y};
+  set_grey(c.cr, 0.35);
+  cairo_set_line_width(c.cr, 0.6);
+  for (double v : l.ticks.values) {
+    cairo_move_to(c.cr, bar.right(), sb(v));
+    cairo_line_to(c.cr, bar.right() + kTickLength, sb(v));
+  }
+  cairo_stroke(c.cr);
+  set_grey(c.cr, 0.15);
+  double labels_w = 0.0;
+  for (size_t i = 0; i < l.ticks.values.size(); ++i)
+    labels_w = std::max(labels_w, c.text
+                                      .draw(l.ticks.labels[i], Font::Tick, bar.right() + kTickLength + kTickGap,
+                                            sb(l.ticks.values[i]), 0.0, 0.5)
+                                      .w);
+  const double label_x = bar.right() + kTickLength + kTickGap + labels_w + kPad;
+  if (!l.label.empty())
+    c.text.draw(l.label, Font::Label, label_x, bar.y + bar.h / 2, 0.5, 0.0, std::numbers::pi / 2, bar.h + 40.0,
+                Fit::Ellipsize);
+  return {bar.x, bar.y, label_x + l.label_h - bar.x, bar.h};
 }
 
 void draw_frame(const Canvas& c, const Rect& plot) {

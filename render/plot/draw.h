@@ -30,6 +30,7 @@ struct Layout {
     LayoutBox plot;                                                 ///< the plot frame
     std::vector<LayoutBox> labels;                                  ///< event, span, reference and callout names
     std::vector<LayoutBox> legends;                                 ///< the panel's legend, if any
+    std::vector<LayoutBox> color_bars;                              ///< its colour bar with labels, if any
     std::vector<std::vector<std::pair<double, double>>> polylines;  ///< each series as drawn (NaN breaks)
   };
   std::vector<Panel> panels;       ///< XY panels, in order

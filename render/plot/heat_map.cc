@@ -9,23 +9,6 @@
 namespace recoil::plot {
 namespace {
 
-using Stops = std::array<Rgb, 5>;
-
-constexpr Rgb hex(unsigned v) { return {((v >> 16) & 0xFF) / 255.0, ((v >> 8) & 0xFF) / 255.0, (v & 0xFF) / 255.0}; }
-
-// ColorBrewer YlGnBu and RdBu (reversed: low = blue), both colour-blind safe.
-constexpr Stops kSequential{hex(0xFFFFCC), hex(0xA1DAB4), hex(0x41B6C4), hex(0x2C7FB8), hex(0x253494)};
-constexpr Stops kDiverging{hex(0x0571B0), hex(0x92C5DE), hex(0xF7F7F7), hex(0xF4A582), hex(0xCA0020)};
-
-// Colour at u in [0, 1], linear between equally spaced stops (as the bar's gradient is).
-Rgb ramp(const Stops& stops, double u) {
-  u = std::clamp(u, 0.0, 1.0) * (stops.size() - 1);
-  const size_t i = std::min(static_cast<size_t>(u), stops.size() - 2);
-  const double f = u - static_cast<double>(i);
-  const Rgb a = stops[i], b = stops[i + 1];
-  return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b)};
-}
-
 double luminance(Rgb c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
 
 }  // namespace
@@ -45,7 +28,7 @@ void draw_heat_map(const Canvas& c, const HeatMapPanel& p, const Rect& cell) {
   double hi = p.max ? *p.max * scale : ev.empty() ? 1.0 : ev.hi;
   const bool diverging = p.scale == ColorScale::Diverging || (p.scale == ColorScale::Auto && lo < 0.0 && hi > 0.0);
   if (diverging && !p.min && !p.max) hi = std::max(std::abs(lo), std::abs(hi)), lo = -hi;
-  const Stops& stops = diverging ? kDiverging : kSequential;
+  const Stops& stops = diverging ? kDivergingStops : kSequentialStops;
 
   Rect area = cell;
   const double title_h = draw_panel_title(c, p.title, cell);
@@ -57,15 +40,11 @@ void draw_heat_map(const Canvas& c, const HeatMapPanel& p, const Rect& cell) {
   }
 
   // Colour bar on the right: bar, tick labels, rotated label.
-  const std::string bar_label = p.value_name.empty() ? "" : units::label(p.value_name, p.value_dim);
-  const double bar_w = 9.0;
-  const Ticks bt = fit_y_ticks(lo, hi, std::min(area.h, 160.0), false);
-  lo = bt.lo;  // a zero-width range has been widened
-  hi = bt.hi;
-  double tick_w = 0.0;
-  for (const auto& l : bt.labels) tick_w = std::max(tick_w, c.text.measure(l, Font::Tick).w);
-  const double label_h = bar_label.empty() ? 0.0 : c.text.measure(bar_label, Font::Label).h;
-  const double bar_zone = 2 * kPad + bar_w + kTickLength + kTickGap + tick_w + kPad + label_h;
+  const ColorBarLayout bar_layout = lay_out_color_bar(
+      c, lo, hi, std::min(area.h, 160.0), p.value_name.empty() ? "" : units::label(p.value_name, p.value_dim));
+  lo = bar_layout.ticks.lo;  // a zero-width range has been widened
+  hi = bar_layout.ticks.hi;
+  const double bar_zone = bar_layout.zone_w();
 
   // Row labels on the left, column labels (wrapped) on top.
   double row_w = 0.0;
@@ -111,33 +90,7 @@ void draw_heat_map(const Canvas& c, const HeatMapPanel& p, const Rect& cell) {
     }
 
   // Colour bar: the same stops as a gradient, low at the bottom.
-  const Rect bar{grid.right() + 2 * kPad, grid.y, bar_w, std::max(grid.h, 40.0)};
-  cairo_pattern_t* g = cairo_pattern_create_linear(0, bar.bottom(), 0, bar.y);
-  for (size_t i = 0; i < stops.size(); ++i)
-    cairo_pattern_add_color_stop_rgb(g, static_cast<double>(i) / (stops.size() - 1), stops[i].r, stops[i].g,
-                                     stops[i].b);
-  cairo_rectangle(c.cr, bar.x, bar.y, bar.w, bar.h);
-  cairo_set_source(c.cr, g);
-  cairo_fill(c.cr);
-  cairo_pattern_destroy(g);
-  draw_frame(c, bar);
-  const Scale sb{lo, hi, bar.bottom(), bar.y};
-  set_grey(c.cr, 0.35);
-  cairo_set_line_width(c.cr, 0.6);
-  for (double v : bt.values) {
-    cairo_move_to(c.cr, bar.right(), sb(v));
-    cairo_line_to(c.cr, bar.right() + kTickLength, sb(v));
-  }
-  cairo_stroke(c.cr);
-  set_grey(c.cr, 0.15);
-  double labels_w = 0.0;
-  for (size_t i = 0; i < bt.values.size(); ++i)
-    labels_w = std::max(
-        labels_w,
-        c.text.draw(bt.labels[i], Font::Tick, bar.right() + kTickLength + kTickGap, sb(bt.values[i]), 0.0, 0.5).w);
-  if (!bar_label.empty())
-    c.text.draw(bar_label, Font::Label, bar.right() + kTickLength + kTickGap + labels_w + kPad, bar.y + bar.h / 2, 0.5,
-                0.0, std::numbers::pi / 2, bar.h + 40.0, Fit::Ellipsize);
+  draw_color_bar(c, bar_layout, stops, {grid.right() + 2 * kPad, grid.y, bar_layout.bar_w, std::max(grid.h, 40.0)});
 }
 
 }  // namespace recoil::plot

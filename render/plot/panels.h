@@ -3,6 +3,7 @@
 #pragma once
 #include <cairo.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,33 @@ void draw_grid_y(const Canvas& c, const Ticks& t, const Scale& sy, const Rect& p
 
 /// Tick marks and labels below `plot`, and the axis label (if not empty) under them.
 void draw_x_axis(const Canvas& c, const Ticks& t, const Scale& sx, const Rect& plot, const std::string& label);
+
+/// A colour ramp: colours at equally spaced stops, linear between them.
+using Stops = std::array<Rgb, 5>;
+/// ColorBrewer YlGnBu (low = light) for cells.
+extern const Stops kSequentialStops;
+/// ColorBrewer RdBu reversed (low = blue) for signed cells.
+extern const Stops kDivergingStops;
+/// Viridis up to 0.9 (dark at both ends, no light yellow) for lines on white.
+extern const Stops kLineStops;
+
+/// Colour at u in [0, 1] (clamped) on `stops`, as the colour bar's gradient shows it.
+Rgb ramp(const Stops& stops, double u);
+
+/// A vertical colour bar: the ramp from `ticks.lo` (bottom) to `ticks.hi`, its tick labels and
+/// the rotated `label` on the right.
+struct ColorBarLayout {
+  Ticks ticks;
+  std::string label;
+  double bar_w = 9.0;
+  double tick_w = 0.0;   ///< widest tick label
+  double label_h = 0.0;  ///< height of the rotated label (0 when none)
+  /// Width taken right of the data, the gap before the bar included.
+  double zone_w() const { return 2 * kPad + bar_w + kTickLength + kTickGap + tick_w + kPad + label_h; }
+};
+ColorBarLayout lay_out_color_bar(const Canvas& c, double lo, double hi, double height, const std::string& label);
+/// Draws the bar in `bar` (x, y, bar_w, h); returns the box taken by the bar and its labels.
+Rect draw_color_bar(const Canvas& c, const ColorBarLayout& l, const Stops& stops, const Rect& bar);
 
 /// Thin dark frame around `plot`.
 void draw_frame(const Canvas& c, const Rect& plot);

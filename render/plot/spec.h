@@ -33,6 +33,10 @@ struct Series {
   int color = -1;           ///< palette index; -1 = by label, see SeriesColors
   double line_width = 1.2;  ///< pt
   bool dashed = false;
+  /// Position on the panel's colour bar (SI, in the bar's dimension): with XYPanel::color_bar
+  /// set, the series takes its colour from there instead of the palette.
+  std::optional<double> value = {};
+  double alpha = 1.0;  ///< opacity of the line (many thin overlaid lines read as a density)
 };
 
 /// A vertical event line (e.g. "bullet exit"), named in a strip above the plot frame.
@@ -63,6 +67,15 @@ struct Callout {
 
 enum class LegendPlace { Auto, Inside, Outside, None };
 
+/// A continuous colour scale for panels of many series (beyond ~8 a legend cannot be read):
+/// series with a `value` are coloured by it, and a bar right of the plot shows the scale with
+/// the quantity's name and unit, "spring.k (N/mm)".
+struct ColorBar {
+  std::string name;
+  units::Dim dim = units::Dim::None;
+  std::optional<double> min, max;  ///< SI; automatic (the series' values) when empty
+};
+
 /// Time-history panel. Auto legend: inside, in the corner that hides no data; outside at
 /// the top right when every corner is crowded.
 struct XYPanel {
@@ -74,6 +87,7 @@ struct XYPanel {
   std::vector<RefLine> ref_lines;
   std::vector<Callout> callouts;
   LegendPlace legend = LegendPlace::Auto;
+  std::optional<ColorBar> color_bar = {};  ///< set: series with a value are coloured by it
 };
 
 enum class ColorScale { Auto, Sequential, Diverging };

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "render/plot/panels.h"
@@ -19,14 +20,48 @@ struct Point {
   double x, y;
 };
 
-// Series points in user space; a NaN point (a break in the line) stays NaN.
-std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx, const Scale& sy) {
+// Series points in user space; a NaN point (a break in the line) stays NaN. Consecutive
+// points within one `column` of x (user units) are reduced to their first, lowest, highest
+// and last point, in order: the line looks the same and a 20000-point trace costs only what
+// the plot can show.
+std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx, const Scale& sy,
+                           double column = 0.25) {
   const size_t n = std::min(s.x.size(), s.y.size());
-  std::vector<Point> out(n);
+  std::vector<Point> out;
+  out.reserve(std::min<size_t>(n, 8192));
+  struct Run {
+    size_t first = 0, lo = 0, hi = 0, last = 0, count = 0;
+    double col = NAN;
+  } run;
+  std::vector<Point> pts(n);
+  auto flush = [&] {
+    if (run.count == 0) return;
+    std::array<size_t, 4> idx{run.first, run.lo, run.hi, run.last};
+    std::sort(idx.begin(), idx.end());
+    for (size_t k = 0; k < idx.size(); ++k)
+      if (k == 0 || idx[k] != idx[k - 1]) out.push_back(pts[idx[k]]);
+    run.count = 0;
+  };
   for (size_t i = 0; i < n; ++i) {
     const double x = s.x[i] * sx_scale, y = s.y[i] * sy_scale;
-    out[i] = finite(x) && finite(y) ? Point{sx(x), sy(y)} : Point{NAN, NAN};
+    if (!finite(x) || !finite(y)) {
+      flush();
+      out.push_back({NAN, NAN});
+      continue;
+    }
+    pts[i] = {sx(x), sy(y)};
+    const double col = std::floor(pts[i].x / column);
+    if (run.count == 0 || col != run.col) {
+      flush();
+      run = {i, i, i, i, 1, col};
+      continue;
+    }
+    if (pts[i].y < pts[run.lo].y) run.lo = i;
+    if (pts[i].y > pts[run.hi].y) run.hi = i;
+    run.last = i;
+    ++run.count;
   }
+  flush();
   return out;
 }
 
@@ -63,8 +98,8 @@ void stroke_style(cairo_t* cr, const Series& s) {
 
 double marker_radius(const Series& s) { return 1.2 + 0.5 * s.line_width; }
 
-void draw_series(const Canvas& c, const Series& s, const std::vector<Point>& pts) {
-  set_color(c.cr, palette_color(c.colors.index(s)));
+void draw_series(const Canvas& c, const Series& s, const std::vector<Point>& pts, Rgb color) {
+  set_color(c.cr, color, std::clamp(s.alpha, 0.0, 1.0));
   if (s.style != SeriesStyle::Markers) {
     bool pen_down = false;
     for (const Point& q : pts) {
@@ -248,7 +283,8 @@ void text_backdrop(cairo_t* cr, const Rect& r) {
 std::vector<const Series*> legend_series(const XYPanel& p) {
   std::vector<const Series*> out;
   for (const auto& s : p.series)
-    if (!s.label.empty() && std::none_of(out.begin(), out.end(), [&](const Series* o) { return o->label == s.label; }))
+    if (!s.label.empty() && !(p.color_bar && s.value) &&
+        std::none_of(out.begin(), out.end(), [&](const Series* o) { return o->label == s.label; }))
       out.push_back(&s);
   return out;
 }
@@ -281,6 +317,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     const size_t n = std::min(s.x.size(), s.y.size());
     for (size_t i = 0; i < n; ++i) {
       if (!finite(s.x[i]) || !finite(s.y[i])) continue;
+      if ((p.x.min && s.x[i] < *p.x.min) || (p.x.max && s.x[i] > *p.x.max)) continue;  // not shown
       ex.add(s.x[i] * ux.scale);
       ey.add(s.y[i] * uy.scale);
     }
@@ -332,7 +369,20 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
   for (const auto& l : yt.labels) tick_w = std::max(tick_w, c.text.measure(l, Font::Tick).w);
   const double y_label_w = y_label.empty() ? 0.0 : c.text.measure(y_label, Font::Label).h + kPad;
   plot.x += y_label_w + tick_w + kTickGap + kTickLength;
-  plot.w = cell.right() - 8.0 - plot.x;
+  // A colour bar takes a zone at the right, before any outside legend.
+  std::optional<ColorBarLayout> bar;
+  if (p.color_bar) {
+    const units::Display& ub = units::display(p.color_bar->dim);
+    Extent ev;
+    for (const auto& s : p.series)
+      if (s.value) ev.add(*s.value * ub.scale);
+    const double lo = p.color_bar->min ? *p.color_bar->min * ub.scale : ev.empty() ? 0.0 : ev.lo;
+    const double hi = p.color_bar->max ? *p.color_bar->max * ub.scale : ev.empty() ? 1.0 : ev.hi;
+    bar = lay_out_color_bar(c, lo, hi, std::min(plot.h, 160.0),
+                            p.color_bar->name.empty() ? "" : units::label(p.color_bar->name, p.color_bar->dim));
+  }
+  const double right_edge = bar ? cell.right() - bar->zone_w() : cell.right() - 8.0;
+  plot.w = right_edge - plot.x;
 
   std::vector<std::vector<Point>> user(p.series.size());
   auto map_series = [&] {
@@ -354,7 +404,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     const bool fits = legend.w < 0.6 * plot.w && legend.h < 0.5 * plot.h;
     if (place == LegendPlace::Auto) place = best_hits == 0 && fits ? LegendPlace::Inside : LegendPlace::Outside;
   }
-  if (place == LegendPlace::Outside) plot.w = cell.right() - legend.w - 2 * kPad - plot.x;
+  if (place == LegendPlace::Outside) plot.w = right_edge - legend.w - 2 * kPad - plot.x;
   if (plot.w < 10) return;
 
   // Span names in one or two rows above the plot; the plot gives up a row when two are used.
@@ -444,7 +494,13 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     taken.push_back(box);
   }
 
-  for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], user[i]);
+  // Series on the colour bar take their colour from it (clamped to its ends).
+  auto color_of = [&](const Series& s) {
+    if (!bar || !s.value) return palette_color(c.colors.index(s));
+    const double v = *s.value * units::display(p.color_bar->dim).scale;
+    return ramp(kLineStops, (v - bar->ticks.lo) / (bar->ticks.hi - bar->ticks.lo));
+  };
+  for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], user[i], color_of(p.series[i]));
 
   // Event markers: thin lines across the plot (their names are in the strip above it).
   for (const auto& m : p.markers) {
@@ -518,6 +574,8 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
                 Fit::Ellipsize);
   draw_x_axis(c, xt, sx, plot, x_label);
 
+  Rect bar_box{};
+  if (bar) bar_box = draw_color_bar(c, *bar, kLineStops, {right_edge + 2 * kPad, plot.y, bar->bar_w, plot.h});
   Rect legend_box{};
   if (place == LegendPlace::Inside)
     draw_legend(c, legend, legend_box = legend_corners(plot, legend)[corner]);
@@ -529,6 +587,7 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     rec.plot = device_box(c, plot);
     for (const Rect& r : drawn_labels) rec.labels.push_back(device_box(c, r));
     if (place == LegendPlace::Inside || place == LegendPlace::Outside) rec.legends.push_back(device_box(c, legend_box));
+    if (bar) rec.color_bars.push_back(device_box(c, bar_box));
     for (const auto& pts : user) {
       auto& line = rec.polylines.emplace_back();
       for (const Point& q : pts) {

@@ -1,7 +1,8 @@
 // recoil sweep CONFIG --vary K=V1,V2,... [--vary ...] [-o DIR]
 // A full grid over the varied keys (analysis/sweep.h), run in parallel; writes sweep.csv (one
 // row per point: varied values, every metric, drift, status), overlay plots of phi and x_r,
-// and the normalised sensitivities of the main metrics (sensitivity.json, tornado.png).
+// the tornado chart of the swept keys over their ranges (tornado.png) and the normalised
+// sensitivities of the main metrics to every parameter (sensitivity.json, sensitivity.png).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -75,10 +76,13 @@ int sweep(const SweepArgs& a) {
   const plot::Figure overlay = report::sweep_overlay_figure(r);
   plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
   plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
-  const plot::Figure tornado = report::tornado_figure(s);
-  plot::write_png(tornado, out.path("tornado.png"), 1440, 1400, 2.0);
+  const plot::Figure tornado = report::tornado_figure(r, s);
+  plot::write_png(tornado, out.path("tornado.png"), 1440, tornado.panels.size() > 2 ? 1400 : 800, 2.0);
+  const plot::Figure local = report::tornado_figure(s);
+  plot::write_png(local, out.path("sensitivity.png"), 1440, 1400, 2.0);
   out.commit();
-  progress.finish(a.out_dir + "/ (sweep.csv, sensitivity.json, overlay.png, overlay.pdf, tornado.png)");
+  progress.finish(a.out_dir +
+                  "/ (sweep.csv, sensitivity.json, overlay.png, overlay.pdf, tornado.png, sensitivity.png)");
 
   size_t failed = 0;
   for (const auto& p : r.points) failed += p.ok ? 0 : 1;

@@ -385,12 +385,39 @@ Section study_section(const Inputs& in) {
       xr.series.push_back(series_of(p, *v.result, "x_r", 0.0, t_end, v.label, 2000));
     }
     f.panels = {phi, xr};
+    // The variants differ most in the first cycle, which the whole series squeezes into a few
+    // points: a second row shows it at full resolution, each variant's return to battery marked.
+    double w = 0.0;
+    for (const auto& v : in.variants)
+      if (v.group == group && v.result) w = std::max(w, cycle_window(*v.result, t_end));
+    const bool zoom = w > 0.0 && w < 0.5 * t_end;
+    if (zoom) {
+      plot::XYPanel zphi = time_panel("phi, first cycle", "phi", 0.0, w),
+                    zs = time_panel("s, first cycle", "s", 0.0, w);
+      for (const auto& v : in.variants) {
+        if (v.group != group || !v.result) continue;
+        model::Params p = c.params;
+        p.P_max = v.P_max;
+        p.k = v.k;
+        zphi.series.push_back(series_of(p, *v.result, "phi", 0.0, w, v.label));
+        zs.series.push_back(series_of(p, *v.result, "s", 0.0, w, v.label));
+        if (const auto* b = first_event(*v.result, "battery"); b && b->t <= w)
+          zs.markers.push_back({b->t, v.label + ": " + format_display(b->t, Dim::Time, 3) + " " + unit_of(Dim::Time)});
+      }
+      f.panels.push_back(zphi);
+      f.panels.push_back(zs);
+    }
     const bool breech = std::string(group) == "breech force";
+    const std::string zoom_note =
+        zoom ? " Below, the first cycle (" + format_display(w, Dim::Time, 3) + " " + unit_of(Dim::Time) +
+                   ") at full resolution; the lines on s mark each variant's return to battery."
+             : "";
     s.blocks.push_back(make_figure(breech ? "study_breech" : "study_spring",
                                    "Figure " + std::to_string(fig++) + ". Varying the " + group,
-                                   breech ? "Peak breech force P_max scaled; the paper's Fig. 9."
-                                          : "Recoil spring rate k varied; the paper's Fig. 10.",
-                                   f, 0.42));
+                                   (breech ? "Peak breech force P_max scaled; the paper's Fig. 9."
+                                           : "Recoil spring rate k varied; the paper's Fig. 10.") +
+                                       zoom_note,
+                                   f, zoom ? 0.84 : 0.42));
   }
   Table t;
   t.caption = "Metrics per variant";

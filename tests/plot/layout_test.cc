@@ -4,6 +4,7 @@
 #include <cairo.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -154,6 +155,117 @@ TEST(Layout, ALegendStaysInsideOnlyInACornerNoCurveCrosses) {
   const Layout::Panel& p = l.panels[0];
   ASSERT_EQ(p.legends.size(), 1u);
   EXPECT_EQ(curve_hits(p, p.legends[0]), 0);
+}
+
+// A sweep of n spring rates: x_r-like curves whose amplitude grows with k.
+XYPanel many_curves_panel(int n, int samples) {
+  XYPanel p;
+  p.title = "receiver travel";
+  p.x = {"t", units::Dim::Time, {}, {}};
+  p.y = {"x_r", units::Dim::Length, {}, {}};
+  p.color_bar = ColorBar{"spring.k", units::Dim::Stiffness, {}, {}};
+  for (int k = 0; k < n; ++k) {
+    Series s;
+    s.value = 500.0 + 1500.0 * k / std::max(1, n - 1);
+    s.line_width = 0.45;
+    s.alpha = 0.2;
+    for (int i = 0; i < samples; ++i) {
+      const double t = 0.03 * i / (samples - 1);
+      s.x.push_back(t);
+      s.y.push_back(0.01 * (1.0 + *s.value / 2000.0) * std::sin(std::numbers::pi * t / 0.03));
+    }
+    p.series.push_back(std::move(s));
+  }
+  return p;
+}
+
+TEST(Layout, ManySeriesGetAColourBarBesideThePlotInsteadOfALegend) {
+  Figure fig;
+  fig.panels.push_back(many_curves_panel(40, 200));
+  const Layout l = layout_of(fig, 964, 500);
+  const Layout::Panel& p = l.panels[0];
+  EXPECT_TRUE(p.legends.empty()) << "no legend of 40 entries";
+  ASSERT_EQ(p.color_bars.size(), 1u);
+  const LayoutBox& bar = p.color_bars[0];
+  EXPECT_GE(bar.x, p.plot.right()) << "the bar is right of the plot frame";
+  EXPECT_LE(bar.right(), 964.0) << "and inside the figure";
+  EXPECT_GT(bar.w, 20.0) << "with room for its tick labels and the key's name";
+  EXPECT_EQ(curve_hits(p, bar), 0);
+}
+
+TEST(Layout, AColourBarAndAnOutsideLegendDoNotOverlap) {
+  Figure fig;
+  XYPanel panel = many_curves_panel(20, 100);
+  Series named;
+  named.label = "nominal design";
+  for (int i = 0; i <= 100; ++i) named.x.push_back(0.03 * i / 100), named.y.push_back(0.015);
+  panel.series.push_back(named);
+  panel.legend = LegendPlace::Outside;
+  fig.panels.push_back(panel);
+  const Layout l = layout_of(fig, 964, 500);
+  const Layout::Panel& p = l.panels[0];
+  ASSERT_EQ(p.legends.size(), 1u) << "the one labelled series without a value";
+  ASSERT_EQ(p.color_bars.size(), 1u);
+  EXPECT_FALSE(overlaps(p.legends[0], p.color_bars[0]));
+  EXPECT_FALSE(overlaps(p.legends[0], p.plot));
+  EXPECT_FALSE(overlaps(p.color_bars[0], p.plot));
+}
+
+TEST(Layout, ALongTraceIsDrawnWithAtMostFourPointsPerColumnAndKeepsItsExtremes) {
+  // 20000 samples of a fast oscillation on a plot some 450 pt wide: the drawn line has far
+  // fewer vertices and reaches the same lowest and highest point as the samples.
+  Figure fig;
+  XYPanel panel;
+  panel.x = {"t", units::Dim::Time, {}, {}};
+  panel.y = {"x_r", units::Dim::Length, {}, {}};
+  Series s;
+  for (int i = 0; i < 20000; ++i) {
+    s.x.push_back(1e-4 * i);
+    s.y.push_back(1e-3 * std::sin(0.37 * i) * (1.0 + i / 20000.0));
+  }
+  panel.series.push_back(s);
+  fig.panels.push_back(panel);
+  const Layout l = layout_of(fig, 964, 400);
+  const auto& line = l.panels[0].polylines.at(0);
+  const double columns = l.panels[0].plot.w / 2.0 / 0.25;  // device px at 2x, 0.25 pt columns
+  EXPECT_LT(static_cast<double>(line.size()), 4.0 * (columns + 2.0));
+  EXPECT_LT(line.size(), 20000u / 2);
+  double lo = 1e300, hi = -1e300;
+  for (const auto& [x, y] : line) lo = std::min(lo, y), hi = std::max(hi, y);
+  // The same panel with only the samples' extremes: where they map is where the line reaches.
+  Figure ref = fig;
+  auto& rs = std::get<XYPanel>(ref.panels[0]).series[0];
+  const auto [mn, mx] = std::minmax_element(rs.y.begin(), rs.y.end());
+  const double y_min = *mn, y_max = *mx;
+  rs.x = {0.0, 1.0, 1.9999};
+  rs.y = {y_min, y_max, y_min};
+  const Layout lr = layout_of(ref, 964, 400);
+  const auto& rline = lr.panels[0].polylines.at(0);
+  EXPECT_NEAR(hi, rline[0].second, 0.01) << "the lowest value (bottom in device y)";
+  EXPECT_NEAR(lo, rline[1].second, 0.01) << "the highest value";
+}
+
+TEST(Layout, AZoomedPanelScalesItsYAxisToTheDataItShows) {
+  // A trace that peaks at 10 mm at 5 ms and climbs to 1 m only later: zoomed onto the first
+  // 8 ms, the peak reaches the top of the plot instead of a hundredth of its height.
+  Figure fig;
+  XYPanel panel;
+  panel.x = {"t", units::Dim::Time, 0.0, 0.008};
+  panel.y = {"s", units::Dim::Length, {}, {}};
+  Series s;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t = 1e-4 * i;
+    s.x.push_back(t);
+    s.y.push_back(t < 0.01 ? 0.01 * std::sin(std::numbers::pi * t / 0.01) : 10.0 * (t - 0.01));
+  }
+  panel.series.push_back(s);
+  fig.panels.push_back(panel);
+  const Layout l = layout_of(fig, 964, 400);
+  const auto& p = l.panels[0];
+  double top = 1e300;
+  for (const auto& [x, y] : p.polylines[0])
+    if (std::isfinite(x) && x >= p.plot.x && x <= p.plot.right()) top = std::min(top, y);
+  EXPECT_LT(top - p.plot.y, 0.25 * p.plot.h) << "the 10 mm peak reaches the upper quarter of the plot";
 }
 
 }  // namespace

@@ -10,3 +10,8 @@ gtest_discover_tests(report_test PROPERTIES TIMEOUT 300)
 add_executable(limits_test limits_test.cc)
 target_link_libraries(limits_test PRIVATE GTest::gtest_main recoil_results)
 gtest_discover_tests(limits_test)
+
+# The figures of `recoil sweep` (report/sweep_figures).
+add_executable(sweep_figures_test sweep_figures_test.cc)
+target_link_libraries(sweep_figures_test PRIVATE GTest::gtest_main recoil_report_sweep)
+gtest_discover_tests(sweep_figures_test)

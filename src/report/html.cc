@@ -3,6 +3,7 @@
 #include <kainjow/mustache.hpp>
 
 #include "common/error.h"
+#include "report/format.h"
 #include "report/templates.h"
 
 namespace recoil::report {
@@ -29,6 +30,22 @@ const char* tone_class(Tone t) {
   return "";
 }
 
+// A cell's text escaped, each number in a span that keeps it on one line (a cell of numbers
+// is kept on one line whole, by its class).
+std::string cell_html(const std::string& text) {
+  std::string out;
+  size_t at = 0;
+  for (const auto& [begin, length] : number_runs(text)) {
+    out += kainjow::mustache::html_escape(text.substr(at, begin - at));
+    out += "<span class=\"nobr\">" + kainjow::mustache::html_escape(text.substr(begin, length)) + "</span>";
+    at = begin + length;
+  }
+  return out + kainjow::mustache::html_escape(text.substr(at));
+}
+
+// At most this many rows: short enough for a printed page.
+constexpr size_t kShortTableRows = 25;
+
 // One mustache object per block; exactly one of its keys (paragraph, table, figure,
 // animation) is set, which selects the template's section.
 struct BlockData {
@@ -46,13 +63,16 @@ struct BlockData {
     for (const auto& r : t.rows) {
       list cells;
       for (const auto& c : r) {
-        object cell{{"text", c.text}, {"tone", tone_class(c.tone)}};
+        object cell{{"text", c.text},
+                    {"html", c.tone == Tone::Number ? kainjow::mustache::html_escape(c.text) : cell_html(c.text)},
+                    {"tone", tone_class(c.tone)}};
         if (!c.href.empty()) cell["href"] = c.href;
         cells.push_back(cell);
       }
       rows.push_back(object{{"cells", cells}});
     }
-    object o{{"header", header}, {"rows", rows}};
+    // A table that fits on a printed page is printed whole (print CSS).
+    object o{{"header", header}, {"rows", rows}, {"short", data(t.rows.size() <= kShortTableRows)}};
     if (!t.caption.empty()) o["caption"] = t.caption;
     return object{{"table", o}};
   }

@@ -20,6 +20,7 @@
 #include "common/error.h"
 #include "render/plot/text.h"
 #include "render/plot/writers.h"
+#include "report/format.h"
 
 namespace recoil::report {
 namespace {
@@ -288,11 +289,21 @@ class Composer {
     furniture();
   }
 
-  // Running header (from page 2) and footer: config title, current section, page N of M.
+  // The sections on this page: the one it starts in, and (known from the first pass) the last
+  // one that begins on it, "3. Time histories – 5. Verification".
+  std::string running_header() const {
+    std::string last;
+    if (known_)
+      for (size_t i = 0; i < known_->section_page.size() && i < m_.sections.size(); ++i)
+        if (known_->section_page[i] == page_) last = m_.sections[i].title;
+    return last.empty() || last == running_ ? running_ : running_ + " \u2013 " + last;
+  }
+
+  // Running header (from page 2) and footer: config title, the sections on the page, page N of M.
   void furniture() const {
     if (page_ > 1) {
-      show(m_.title, kRunning, kLeft, kHeaderTop, kTextW * 0.58, PANGO_ALIGN_LEFT, true);
-      show(running_, kRunning, kLeft + kTextW * 0.6, kHeaderTop, kTextW * 0.4, PANGO_ALIGN_RIGHT, true);
+      show(m_.title, kRunning, kLeft, kHeaderTop, kTextW * 0.43, PANGO_ALIGN_LEFT, true);
+      show(running_header(), kRunning, kLeft + kTextW * 0.45, kHeaderTop, kTextW * 0.55, PANGO_ALIGN_RIGHT, true);
       rule(kLeft, kLeft + kTextW, kHeaderRule, 0.4, kRule);
     }
     rule(kLeft, kLeft + kTextW, kFooterRule, 0.4, kRule);
@@ -497,6 +508,42 @@ class Composer {
     double caption_h = 0;
   };
 
+  double text_width(std::string_view text, const Style& s) const {
+    PangoRectangle logical;
+    pango_layout_get_extents(make(text, s, -1).get(), nullptr, &logical);
+    return static_cast<double>(logical.width) / PANGO_SCALE;
+  }
+
+  // A number never breaks inside a cell: each column is made at least as wide as its widest
+  // number (a cell of numbers whole), the room taken from the columns that have more than
+  // they need, in proportion to their spare width.
+  void widen_for_numbers(const Table& t, std::vector<double>& widths) const {
+    const size_t n = widths.size();
+    std::vector<double> need(n, 0.0);
+    for (const auto& r : t.rows)
+      for (size_t c = 0; c < std::min(n, r.size()); ++c) {
+        const Style& st = cell_style(r[c].tone);
+        if (r[c].tone == Tone::Number)
+          need[c] = std::max(need[c], text_width(r[c].text, st));
+        else
+          for (const auto& [begin, length] : number_runs(r[c].text))
+            need[c] = std::max(need[c], text_width(std::string_view(r[c].text).substr(begin, length), st));
+      }
+    double short_by = 0.0, spare = 0.0;
+    for (size_t c = 0; c < n; ++c) {
+      need[c] = std::min(need[c] + 2 * kCellPadX + 0.5, kTextW / static_cast<double>(n) * 3.0);
+      if (widths[c] < need[c])
+        short_by += need[c] - widths[c];
+      else
+        spare += widths[c] - need[c];
+    }
+    if (short_by <= 0.0 || spare <= 0.0) return;
+    const double give = std::min(1.0, short_by / spare), take = std::min(1.0, spare / short_by);
+    for (size_t c = 0; c < n; ++c)
+      widths[c] =
+          widths[c] < need[c] ? widths[c] + take * (need[c] - widths[c]) : widths[c] - give * (widths[c] - need[c]);
+  }
+
   TableLayout lay_out(const Table& t) const {
     TableLayout out;
     size_t n = t.header.size();
@@ -507,6 +554,7 @@ class Composer {
                                                            [](double w) { return std::isfinite(w) && w > 0; });
     const double sum = given ? std::accumulate(t.widths.begin(), t.widths.end(), 0.0) : n;
     for (size_t c = 0; c < n; ++c) out.widths.push_back(kTextW * (given ? t.widths[c] : 1.0) / sum);
+    widen_for_numbers(t, out.widths);
     // A column of numbers has its header right-aligned too.
     std::vector<bool> numeric(n, false);
     if (!t.rows.empty())

@@ -15,3 +15,8 @@ gtest_discover_tests(limits_test)
 add_executable(sweep_figures_test sweep_figures_test.cc)
 target_link_libraries(sweep_figures_test PRIVATE GTest::gtest_main recoil_report_sweep)
 gtest_discover_tests(sweep_figures_test)
+
+# The HTML writer: numbers kept whole in cells, print CSS of tables.
+add_executable(html_test html_test.cc)
+target_link_libraries(html_test PRIVATE GTest::gtest_main recoil_report)
+gtest_discover_tests(html_test)

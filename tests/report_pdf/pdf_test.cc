@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "common/error.h"
 #include "tests/plot/figures.h"
@@ -330,6 +332,85 @@ TEST_F(ReportPdf, AnEmptyModelStillGivesAFirstPage) {
   const std::string pdf = write(m);
   EXPECT_EQ(pages(pdf), 1);
   EXPECT_TRUE(contains(page_text(pdf, 1), "page 1 of 1"));
+}
+
+// Words of page `page` with their boxes (pt, origin top left), from pdftotext -bbox.
+struct Word {
+  double x0, y0, x1, y1;
+  std::string text;
+};
+std::vector<Word> page_words(const std::string& pdf, int page) {
+  const std::string p = std::to_string(page);
+  const std::string xml = command_output("pdftotext -bbox -f " + p + " -l " + p + " '" + pdf + "' -");
+  std::vector<Word> out;
+  const std::regex word(
+      R"re(<word xMin="([0-9.]+)" yMin="([0-9.]+)" xMax="([0-9.]+)" yMax="([0-9.]+)">([^<]*)</word>)re");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), word); it != std::sregex_iterator(); ++it)
+    out.push_back({std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4]), (*it)[5]});
+  return out;
+}
+
+TEST_F(ReportPdf, NumbersStayWholeOnOneLineInNarrowCells) {
+  // Nine columns, the numeric ones given a sliver of the width: without room made for them,
+  // "1.032e+04" would break inside, as it did in the variant tables.
+  ReportModel m;
+  m.name = "narrow";
+  m.title = "Narrow cells";
+  Section s{"t", "1. Table", {}};
+  Table t;
+  t.header = {"variant", "a", "b", "c", "d", "e", "f", "g", "note"};
+  t.widths = {3, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 3};
+  for (int i = 0; i < 3; ++i) {
+    std::vector<Cell> row{{"variant " + std::to_string(i)}};
+    for (int c = 0; c < 7; ++c) row.push_back({"1.032e+04", Tone::Number});
+    row.push_back({"k = -2.0466e-05 N/m after 27.3 ms"});
+    t.rows.push_back(row);
+  }
+  s.blocks.push_back(t);
+  m.sections = {s};
+  const std::string pdf = write(m);
+  int whole = 0, signed_whole = 0;
+  for (int p = 1; p <= pages(pdf); ++p)
+    for (const Word& w : page_words(pdf, p)) {
+      whole += w.text == "1.032e+04";
+      signed_whole += w.text == "-2.0466e-05";
+      EXPECT_FALSE(w.text != "1.032e+04" && w.text.find("1.032") != std::string::npos) << "broken: " << w.text;
+      EXPECT_FALSE(w.text != "-2.0466e-05" && w.text.find("2.04") != std::string::npos) << "broken: " << w.text;
+    }
+  EXPECT_EQ(whole, 21) << "every number cell on one line";
+  EXPECT_EQ(signed_whole, 3) << "the number inside a text cell on one line";
+}
+
+TEST_F(ReportPdf, RunningHeadersNameTheSectionsOnTheirPage) {
+  const std::string pdf = write(sample_model());
+  const std::vector<std::string> titles{"1. Summary", "2. The configuration", "3. Time histories", "4. Animation",
+                                        "5. Verification"};
+  auto join = [](const std::vector<Word>& ws, bool header) {
+    std::string out;
+    for (const Word& w : ws)
+      if ((w.y1 < 45.0) == header) out += w.text + " ";
+    return out;
+  };
+  std::string running;  // the section in progress at the end of the previous page
+  int headed_pages = 0;
+  for (int p = 2; p <= pages(pdf); ++p) {
+    const auto words = page_words(pdf, p);
+    const std::string header = join(words, true), body = join(words, false);
+    std::string last;
+    for (const auto& t : titles)
+      if (contains(body, t + " ")) last = t;
+    const bool opens_with_heading =
+        std::any_of(titles.begin(), titles.end(), [&](const std::string& t) { return body.rfind(t + " ", 0) == 0; });
+    if (!running.empty() && !opens_with_heading) {
+      EXPECT_TRUE(contains(header, running)) << "page " << p << " starts in " << running << ": " << header;
+    }
+    if (!last.empty()) {
+      EXPECT_TRUE(contains(header, last)) << "page " << p << " has " << last << ": " << header;
+      running = last;
+      ++headed_pages;
+    }
+  }
+  EXPECT_GE(headed_pages, 3);
 }
 
 }  // namespace

@@ -25,7 +25,7 @@ struct Point {
 // and last point, in order: the line looks the same and a 20000-point trace costs only what
 // the plot can show.
 std::vector<Point> to_user(const Series& s, double sx_scale, double sy_scale, const Scale& sx, const Scale& sy,
-                           double column = 0.25) {
+                           double column = 0.5) {
   const size_t n = std::min(s.x.size(), s.y.size());
   std::vector<Point> out;
   out.reserve(std::min<size_t>(n, 8192));

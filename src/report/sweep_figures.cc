@@ -65,7 +65,34 @@ plot::Figure sweep_overlay_figure(const analysis::SweepResult& r) {
     phi.series.push_back(std::move(sp));
     x_r.series.push_back(std::move(sx));
   };
-  for (const auto* p : ok) add(*p, width, alpha);
+  // Beyond kMaxLines points, kMaxLines members evenly spread over the key's order are drawn
+  // (a PDF of 1000 overlaid traces is tens of MB and no more readable), and the envelope of
+  // all of them (lowest and highest value at each instant of the common time grid) in grey.
+  const size_t shown = std::min(ok.size(), kMaxLines);
+  for (size_t j = 0; j < shown; ++j) {
+    const size_t i = shown < 2 ? 0 : j * (ok.size() - 1) / (shown - 1);
+    add(*ok[i], width, alpha);
+  }
+  size_t enveloped = 0;
+  if (ok.size() > shown) {
+    const auto& grid = ok.front()->t;
+    std::vector<double> phi_lo(grid.size(), INFINITY), phi_hi(grid.size(), -INFINITY);
+    std::vector<double> x_lo = phi_lo, x_hi = phi_hi;
+    for (const auto* p : ok) {
+      if (p->t != grid || p->phi.size() != grid.size() || p->x_r.size() != grid.size()) continue;
+      ++enveloped;
+      for (size_t i = 0; i < grid.size(); ++i) {
+        phi_lo[i] = std::min(phi_lo[i], p->phi[i]), phi_hi[i] = std::max(phi_hi[i], p->phi[i]);
+        x_lo[i] = std::min(x_lo[i], p->x_r[i]), x_hi[i] = std::max(x_hi[i], p->x_r[i]);
+      }
+    }
+    const int grey = 6;  // the palette's black, drawn light
+    for (auto* v : {&phi_lo, &phi_hi, &x_lo, &x_hi}) {
+      plot::Series e{"", grid, *v, plot::SeriesStyle::Line, grey, 0.8, true};
+      e.alpha = 0.6;
+      (v == &phi_lo || v == &phi_hi ? phi : x_r).series.push_back(std::move(e));
+    }
+  }
   if (scale)
     for (size_t i : {size_t{0}, ok.size() / 2, ok.size() - 1}) add(*ok[i], 1.4, 1.0);
 
@@ -91,7 +118,10 @@ plot::Figure sweep_overlay_figure(const analysis::SweepResult& r) {
   for (const auto& p : r.points) failed += p.ok ? 0 : 1;
   if (scale)
     fig.caption = std::to_string(ok.size()) + " points coloured by " + r.keys[key] +
-                  "; its lowest, middle and highest value drawn bold.";
+                  (shown < ok.size() ? " (" + std::to_string(shown) + " of them drawn, evenly spread)" : "") +
+                  "; its lowest, middle and highest value drawn bold" +
+                  (enveloped ? "; dashed grey: the envelope of all " + std::to_string(enveloped) + " points" : "") +
+                  ".";
   if (failed)
     fig.caption +=
         (fig.caption.empty() ? "" : " ") + std::to_string(failed) + " failed point(s) not shown: see sweep.csv";

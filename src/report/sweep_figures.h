@@ -8,6 +8,8 @@ namespace recoil::report {
 
 /// Most series a legend names; beyond, a colour bar of the swept key replaces it.
 inline constexpr size_t kMaxLegend = 8;
+/// Most points drawn as lines in an overlay; beyond, as many evenly spread and the envelope.
+inline constexpr size_t kMaxLines = 60;
 
 /// Climb and receiver travel of every point that ran; the failed ones named in the caption.
 /// Beyond kMaxLegend points the lines are coloured by a swept key on a colour bar; over

@@ -227,7 +227,7 @@ TEST(Layout, ALongTraceIsDrawnWithAtMostFourPointsPerColumnAndKeepsItsExtremes) 
   fig.panels.push_back(panel);
   const Layout l = layout_of(fig, 964, 400);
   const auto& line = l.panels[0].polylines.at(0);
-  const double columns = l.panels[0].plot.w / 2.0 / 0.25;  // device px at 2x, 0.25 pt columns
+  const double columns = l.panels[0].plot.w / 2.0 / 0.5;  // device px at 2x, 0.5 pt columns
   EXPECT_LT(static_cast<double>(line.size()), 4.0 * (columns + 2.0));
   EXPECT_LT(line.size(), 20000u / 2);
   double lo = 1e300, hi = -1e300;

@@ -77,16 +77,34 @@ TEST(SweepOverlay, AThousandPointsAreColouredByTheSweptKeyOnAColourBarWithItsUni
     ASSERT_TRUE(p.color_bar);
     EXPECT_EQ(p.color_bar->name, "spring.k");
     EXPECT_EQ(p.color_bar->dim, units::Dim::Stiffness) << "the key's dimension from the schema";
-    ASSERT_EQ(p.series.size(), 1003u) << "every point, and the lowest, middle and highest again in bold";
-    for (const auto& s : p.series) {
-      EXPECT_TRUE(s.label.empty()) << "no legend entries";
-      ASSERT_TRUE(s.value);
-    }
+    ASSERT_EQ(p.series.size(), kMaxLines + 2 + 3)
+        << "evenly spread members, the envelope's two lines, the lowest, middle and highest in bold";
+    for (const auto& s : p.series) EXPECT_TRUE(s.label.empty()) << "no legend entries";
+    for (size_t i = 0; i < kMaxLines; ++i) ASSERT_TRUE(p.series[i].value);
+    EXPECT_DOUBLE_EQ(*p.series.front().value, 500.0);
+    EXPECT_DOUBLE_EQ(*p.series[kMaxLines - 1].value, 2000.0) << "the members span the whole range";
     EXPECT_LT(p.series.front().alpha, 0.5) << "many lines are light";
     EXPECT_LT(p.series.front().line_width, 1.0) << "and thin";
-    EXPECT_DOUBLE_EQ(*p.series[1000].value, 500.0);
-    EXPECT_DOUBLE_EQ(*p.series[1002].value, 2000.0);
-    EXPECT_GT(p.series[1002].line_width, p.series.front().line_width);
+    // The envelope is the lowest and highest of all 1000 points at every instant.
+    const auto& lo = p.series[kMaxLines];
+    const auto& hi = p.series[kMaxLines + 1];
+    EXPECT_FALSE(lo.value);
+    EXPECT_TRUE(lo.dashed);
+    const bool climb = p.title == "climb";
+    const auto r = spring_sweep(1000, 1, 100);
+    for (size_t i = 0; i < lo.y.size(); i += 7) {
+      double a = INFINITY, b = -INFINITY;
+      for (const auto& pt : r.points) {
+        const double v = climb ? pt.phi[i] : pt.x_r[i];
+        a = std::min(a, v), b = std::max(b, v);
+      }
+      EXPECT_EQ(lo.y[i], a);
+      EXPECT_EQ(hi.y[i], b);
+    }
+    const auto& last = p.series.back();
+    EXPECT_DOUBLE_EQ(*p.series[p.series.size() - 3].value, 500.0);
+    EXPECT_DOUBLE_EQ(*last.value, 2000.0);
+    EXPECT_GT(last.line_width, p.series.front().line_width);
   }
   const plot::Layout l = layout_of(fig, 1440, 1000);
   ASSERT_EQ(l.panels.size(), 2u);

@@ -2,6 +2,7 @@
 // written aside and renamed into place (docs/interface.md, "Outputs"). A run that fails part-way is
 // reported with its trajectory up to the failure (status failed_run).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <future>
 #include <memory>
@@ -40,6 +41,20 @@ report::Variant run_variant(const config::Config& c, report::Variant v) {
     v.failure = e.what();
   }
   return v;
+}
+
+// The report's timeseries.csv: every sample at a report.dt_out of kCsvStep or more, else every
+// k-th (k = kCsvStep / dt_out) so the file stays about 0.5 MB per 250 ms shot; the full rate is
+// `recoil simulate --dt-out S -o FILE.csv` (docs/interface.md).
+constexpr double kCsvStep = 1e-4;
+
+sim::Result csv_samples(const sim::Result& r, double dt_out) {
+  sim::Result out;
+  const auto every = static_cast<size_t>(std::max(1.0, std::floor(kCsvStep / dt_out * (1.0 + 1e-9))));
+  out.samples.reserve(r.samples.size() / every + 1);
+  for (size_t i = 0; i < r.samples.size(); i += every) out.samples.push_back(r.samples[i]);
+  if (every > 1 && !r.samples.empty() && (r.samples.size() - 1) % every) out.samples.push_back(r.samples.back());
+  return out;
 }
 
 }  // namespace
@@ -141,7 +156,8 @@ results::Assessment write_report(const config::Config& c, const std::string& out
     files::write_atomic((root / "index.html").string(), report::render_html(model, RECOIL_VERSION));
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta, &assessment).dump(2) + "\n");
-    files::write_atomic((root / "timeseries.csv").string(), results::timeseries_csv(c.params, main.result));
+    files::write_atomic((root / "timeseries.csv").string(),
+                        results::timeseries_csv(c.params, csv_samples(main.result, o.dt_out)));
     if (sheet_done.valid()) sheet_done.get();  // rethrows a render failure of the sheet
     stage("writing the PDF");
     report::write_pdf(model, root.string(), (root / "report.pdf").string());

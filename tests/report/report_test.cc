@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <regex>
 #include <set>
+#include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -158,4 +160,19 @@ TEST(ReportCommand, ABadConfigurationWritesNothing) {
   auto r = run("report bad.toml -o out", d.path);
   EXPECT_EQ(r.code, 2);
   EXPECT_FALSE(fs::exists(d.path / "out" / "bad"));
+}
+
+TEST_F(Report, TheTimeSeriesIsWrittenAtATenthOfAMillisecondFromTheFullRateRun) {
+  // report.dt_out = 1e-5 s (the default): the CSV keeps every 10th sample, t = 0, 0.1 ms, ...,
+  // and the last one (0.25 s), with the header of recoil simulate's CSV.
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  std::istringstream in(cli::slurp(root() / "timeseries.csv"));
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("t,phi,", 0), 0u) << header;
+  std::vector<double> t;
+  while (std::getline(in, line)) t.push_back(std::stod(line.substr(0, line.find(','))));
+  ASSERT_EQ(t.size(), 2501u);
+  for (size_t i = 0; i < t.size(); i += 250) EXPECT_NEAR(t[i], 1e-4 * static_cast<double>(i), 1e-12) << i;
+  EXPECT_NEAR(t.back(), 0.25, 1e-12);
 }

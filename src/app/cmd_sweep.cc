@@ -77,7 +77,10 @@ int sweep(const SweepArgs& a) {
   plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
   plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
   const plot::Figure tornado = report::tornado_figure(r, s);
-  plot::write_png(tornado, out.path("tornado.png"), 1440, tornado.panels.size() > 2 ? 1400 : 800, 2.0);
+  // As tall as its bars need: a row of two panels per 2 metrics, a bar per swept key.
+  const int tornado_rows = static_cast<int>((tornado.panels.size() + 1) / 2);
+  const int tornado_h = std::clamp(2 * (50 + tornado_rows * (70 + 24 * static_cast<int>(r.keys.size()))), 400, 2800);
+  plot::write_png(tornado, out.path("tornado.png"), 1440, tornado_h, 2.0);
   const plot::Figure local = report::tornado_figure(s);
   plot::write_png(local, out.path("sensitivity.png"), 1440, 1400, 2.0);
   out.commit();

@@ -10,3 +10,13 @@ recoil_add_gtests(report_test SHARED_SUITES Report TIMEOUT 300)
 add_executable(limits_test limits_test.cc)
 target_link_libraries(limits_test PRIVATE GTest::gtest_main recoil_results)
 gtest_discover_tests(limits_test)
+
+# The figures of `recoil sweep` (report/sweep_figures).
+add_executable(sweep_figures_test sweep_figures_test.cc)
+target_link_libraries(sweep_figures_test PRIVATE GTest::gtest_main recoil_report_sweep)
+gtest_discover_tests(sweep_figures_test)
+
+# The HTML writer: numbers kept whole in cells, print CSS of tables.
+add_executable(html_test html_test.cc)
+target_link_libraries(html_test PRIVATE GTest::gtest_main recoil_report)
+gtest_discover_tests(html_test)

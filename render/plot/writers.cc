@@ -7,19 +7,12 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/files.h"
+#include "render/plot/cairo_owner.h"
 #include "render/plot/draw.h"
 
 namespace recoil::plot {
 namespace {
-
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* cr) const { cairo_destroy(cr); }
-};
-using Surface = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
-using Context = std::unique_ptr<cairo_t, ContextDeleter>;
 
 [[noreturn]] void fail(const std::string& what, const std::string& path, cairo_status_t status) {
   throw OutputError("cannot write " + what + " '" + path + "': " + cairo_status_to_string(status));
@@ -39,9 +32,21 @@ void check(const std::string& what, const std::string& path, cairo_t* cr) {
   if (cairo_status_t st = cairo_status(cr); st != CAIRO_STATUS_SUCCESS) fail(what, path, st);
 }
 
-// Draws one page on a vector surface and finishes it (which writes the file).
-void write_vector(const std::string& what, const std::string& path, Surface surface, const Figure& fig, double w,
-                  double h) {
+// The collected bytes of a figure to `path` in one atomic write: "cannot write PNG 'x.png': why".
+void write_bytes(const std::string& what, const std::string& path, const std::string& bytes) {
+  try {
+    files::write_atomic(path, bytes);
+  } catch (const OutputError& e) {
+    const std::string text = e.what(), head = "cannot write " + files::in_quotes(path) + ": ";
+    throw OutputError("cannot write " + what + " '" + path +
+                      "': " + (text.starts_with(head) ? text.substr(head.size()) : text));
+  }
+}
+
+// Draws one page on a vector surface whose stream collects into `bytes`, finishes it and writes
+// the bytes to `path` (append_to_string: Cairo never sees the file).
+void write_vector(const std::string& what, const std::string& path, Surface surface, const std::string& bytes,
+                  const Figure& fig, double w, double h) {
   check(what, path, surface.get());
   Context cr(cairo_create(surface.get()));
   check(what, path, cr.get());
@@ -51,6 +56,8 @@ void write_vector(const std::string& what, const std::string& path, Surface surf
   cr.reset();
   cairo_surface_finish(surface.get());
   check(what, path, surface.get());
+  surface.reset();
+  write_bytes(what, path, bytes);
 }
 
 }  // namespace
@@ -69,25 +76,39 @@ void write_png(const Figure& fig, const std::string& path, int width_px, int hei
   check(what, path, cr.get());
   cr.reset();
   cairo_surface_flush(surface.get());
-  if (cairo_status_t st = cairo_surface_write_to_png(surface.get(), path.c_str()); st != CAIRO_STATUS_SUCCESS)
+  std::string bytes;
+  if (cairo_status_t st = cairo_surface_write_to_png_stream(surface.get(), append_to_string, &bytes);
+      st != CAIRO_STATUS_SUCCESS)
     fail(what, path, st);
+  write_bytes(what, path, bytes);
 }
 
 void write_svg(const Figure& fig, const std::string& path, double width_pt, double height_pt) {
   check_size("SVG", path, width_pt, height_pt);
-  write_vector("SVG", path, Surface(cairo_svg_surface_create(path.c_str(), width_pt, height_pt)), fig, width_pt,
-               height_pt);
+  std::string bytes;
+  write_vector("SVG", path, Surface(cairo_svg_surface_create_for_stream(append_to_string, &bytes, width_pt, height_pt)),
+               bytes, fig, width_pt, height_pt);
 }
 
 void write_pdf(const Figure& fig, const std::string& path, double width_pt, double height_pt) {
   check_size("PDF", path, width_pt, height_pt);
-  Surface surface(cairo_pdf_surface_create(path.c_str(), width_pt, height_pt));
+  std::string bytes;
+  Surface surface(cairo_pdf_surface_create_for_stream(append_to_string, &bytes, width_pt, height_pt));
   // No clock in the file: Cairo stamps the current time unless told otherwise (byte-identical figures).
   if (cairo_surface_status(surface.get()) == CAIRO_STATUS_SUCCESS)
     cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_CREATE_DATE, "");
   if (cairo_surface_status(surface.get()) == CAIRO_STATUS_SUCCESS && !fig.title.empty())
     cairo_pdf_surface_set_metadata(surface.get(), CAIRO_PDF_METADATA_TITLE, fig.title.c_str());
-  write_vector("PDF", path, std::move(surface), fig, width_pt, height_pt);
+  write_vector("PDF", path, std::move(surface), bytes, fig, width_pt, height_pt);
+}
+
+cairo_status_t append_to_string(void* closure, const unsigned char* data, unsigned int length) {
+  try {
+    static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+    return CAIRO_STATUS_SUCCESS;
+  } catch (...) {  // nothing may unwind through Cairo
+    return CAIRO_STATUS_NO_MEMORY;
+  }
 }
 
 void draw_on_page(cairo_t* cr, const Figure& fig, double x, double y, double w, double h) {

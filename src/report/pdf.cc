@@ -19,6 +19,7 @@
 
 #include "common/error.h"
 #include "common/files.h"
+#include "render/plot/cairo_owner.h"
 #include "render/plot/text.h"
 #include "render/plot/writers.h"
 #include "report/format.h"
@@ -100,17 +101,11 @@ Style cell_style(Tone tone) {
 
 // ---------------------------------------------------------------------------------------
 // Owners of the C objects.
-struct SurfaceDeleter {
-  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
-};
-struct ContextDeleter {
-  void operator()(cairo_t* cr) const { cairo_destroy(cr); }
-};
 struct GObjectDeleter {
   void operator()(void* p) const { g_object_unref(p); }
 };
-using Surface = std::unique_ptr<cairo_surface_t, SurfaceDeleter>;
-using Context = std::unique_ptr<cairo_t, ContextDeleter>;
+using plot::Context;
+using plot::Surface;
 using Layout = std::unique_ptr<PangoLayout, GObjectDeleter>;
 using PangoCtx = std::unique_ptr<PangoContext, GObjectDeleter>;
 
@@ -796,19 +791,10 @@ void write_pdf(const ReportModel& m, const std::string& report_dir, const std::s
     throw OutputError(what + e.what());
   }
 
-  // Pass 2, the document itself, into memory: Cairo 1.16's PDF surface aborts the process (an
-  // assertion in cairo-array.c) when a write to its file fails half-way (a full disk), so Cairo
-  // never sees the file; the bytes go to it in one files::write_atomic (exit 4 naming the path).
+  // Pass 2, the document itself, into memory (plot::append_to_string: Cairo never sees the file);
+  // the bytes go to it in one files::write_atomic (exit 4 naming the path).
   std::string bytes;
-  const cairo_write_func_t append = [](void* out, const unsigned char* data, unsigned int n) {
-    try {
-      static_cast<std::string*>(out)->append(reinterpret_cast<const char*>(data), n);
-      return CAIRO_STATUS_SUCCESS;
-    } catch (...) {  // nothing may unwind through Cairo
-      return CAIRO_STATUS_NO_MEMORY;
-    }
-  };
-  Surface pdf(cairo_pdf_surface_create_for_stream(append, &bytes, kPageW, kPageH));
+  Surface pdf(cairo_pdf_surface_create_for_stream(plot::append_to_string, &bytes, kPageW, kPageH));
   if (cairo_status_t st = cairo_surface_status(pdf.get()); st != CAIRO_STATUS_SUCCESS)
     throw OutputError(what + cairo_status_to_string(st));
   try {

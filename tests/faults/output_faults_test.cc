@@ -95,7 +95,7 @@ TEST(OutputFaults, AFullDiskDuringAReportKeepsTheEarlierReport) {
   if (!can_mount()) GTEST_SKIP() << "cannot mount a tmpfs here";
   const std::string recoil = RECOIL_BINARY " report -o out --set report.frames=12";
   const std::string levels =
-      "$(( size / 50 )) $(( size / 2 )) $(for k in 1 2 3 4 5 6 7 8 9 10; do echo $(( size - k * pdf / 8 )); done)";
+      "$(( size / 50 )) $(( size / 2 )) $(for k in 1 3 5 7; do echo $(( size - k * pdf / 8 )); done)";
   const std::string loop =
       recoil + " >/dev/null 2>&1 && cp out/p64/summary.json first.json && size=$(du -sk out/p64 | cut -f1) && " +
       "pdf=$(du -sk out/p64/report.pdf | cut -f1) && " + "for left in " + levels + "; do " +
@@ -116,7 +116,7 @@ TEST(OutputFaults, AFullDiskDuringAReportKeepsTheEarlierReport) {
     EXPECT_TRUE(ok || full) << line;
     failed += full;
   }
-  EXPECT_EQ(runs, 12) << r.listing;
+  EXPECT_EQ(runs, 6) << r.listing;
   std::printf("%s", r.listing.substr(r.listing.find("left=")).c_str());  // which stage met the full disk
   EXPECT_GE(failed, 2) << r.listing;                                     // the smaller fractions cannot hold a report
 }

@@ -47,6 +47,13 @@ Variable make_variable(const config::Key& k, double start, double factor) {
   if (k.rule.lo >= 0.0 && start > 0.0) {
     v.lower = start / factor;
     v.upper = start * factor;
+  } else if (std::isfinite(k.rule.lo) && std::isfinite(k.rule.hi) && k.rule.hi > k.rule.lo) {
+    // Signed with a declared range (an effect's parameter): linear within that range, the
+    // physics' bounds, never a cage of +-factor around wherever the start happens to be.
+    v.log_space = false;
+    v.scale = std::max(std::abs(start), 0.01 * (k.rule.hi - k.rule.lo));
+    v.lower = k.rule.lo;
+    v.upper = k.rule.hi;
   } else {
     // Signed (or zero) start: linear, within +-factor of its magnitude (or of 1 SI unit).
     v.log_space = false;
@@ -113,7 +120,8 @@ class Fit {
       vars_.push_back(make_variable(k, start, o_.bound_factor));
     }
     keyed_ = vars_.size();
-    if (!o_.extra.empty() && !o_.add_extra) throw InputError("calibrate: extra fit variables need add_extra");
+    if (!o_.extra.empty() && !o_.add_extra && !o_.observe_extra)
+      throw InputError("calibrate: extra fit variables need add_extra or observe_extra");
     for (const auto& x : o_.extra) {
       Variable v;
       v.name = x.name;
@@ -225,11 +233,10 @@ class Fit {
     const auto c = config_at(f, u);
     if (!c) throw SimulationError("parameters outside the schema's rules");
     model::Model m = build_(*c);
-    if (keyed_ < vars_.size()) {
-      std::vector<double> extra;
-      for (size_t j = keyed_; j < vars_.size(); ++j) extra.push_back(vars_[j].value(u[static_cast<Eigen::Index>(j)]));
-      o_.add_extra(m, extra);
-    }
+    std::vector<double> extra;
+    for (size_t j = keyed_; j < vars_.size(); ++j) extra.push_back(vars_[j].value(u[static_cast<Eigen::Index>(j)]));
+    if (!extra.empty() && o_.add_extra) o_.add_extra(m, extra);
+    if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo_, extra);
     return observe(m, e_[f].data, offset_at(f, u), oo_);
   }
 
@@ -518,10 +525,11 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
     const double prob_u_lo = v.u_of(v.lower), prob_u_hi = v.u_of(v.upper);
     p.at_bound = u <= prob_u_lo + 1e-9 || u >= prob_u_hi - 1e-9;
     const double half = kZ95 * std::sqrt(var[static_cast<Eigen::Index>(j)]);
-    // Wider than a factor 1e20 (log) or not finite: the data do not bound it.
+    // Wider than a factor 1e20 (log) or not finite: the data do not bound it. An end past its
+    // search bound is left out (the data bound only the other side: "< hi" or "> lo").
     if (!unbounded[j] && std::isfinite(half) && half < 46.0) {
-      p.lo95 = v.value(u - half);
-      p.hi95 = v.value(u + half);
+      if (const double lo = v.value(u - half); lo > v.lower) p.lo95 = lo;
+      if (const double hi = v.value(u + half); hi < v.upper) p.hi95 = hi;
     }
     out.params.push_back(p);
   }
@@ -534,6 +542,11 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   out.intervals_valid = !out.misfit;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
+}
+
+std::pair<double, double> interval_of(const FittedParam& p) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  return {p.lo95.value_or(-inf), p.hi95.value_or(inf)};
 }
 
 config::Config apply_fit(const config::Config& c, const CalibrationResult& r) {

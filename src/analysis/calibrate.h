@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "analysis/least_squares.h"
+#include "analysis/observe.h"
 #include "config/config.h"
 #include "config/measurement.h"
 #include "model/effects.h"
@@ -56,8 +57,15 @@ struct CalibrationOptions {
   /// Key paths (see resolve_fit_keys); may be empty when extra variables or time offsets are fitted.
   std::vector<std::string> fit = default_fit_keys();
   std::vector<ExtraVariable> extra;  ///< fitted after the keys
-  /// Adds the extra variables' forces to a model (values in `extra` order). Needed with `extra`.
+  /// Adds the extra variables' forces to a model (values in `extra` order). Needed with `extra`
+  /// unless observe_extra is given.
   std::function<void(model::Model&, const std::vector<double>&)> add_extra;
+  /// The observation of a file with the extra variables' values (e.g. a sensor fault on a
+  /// channel: the measurement chain, not the physics); unset: observe(). Called also without
+  /// extra variables (empty values), so it may carry fixed ones of its own.
+  std::function<Observation(const model::Model&, const config::Measurement&, double offset, const ObserveOptions&,
+                            const std::vector<double>& extra)>
+      observe_extra;
   bool fit_time_offset = false;    ///< one time offset per file
   double max_time_offset = 50e-6;  ///< its bound (s)
   double bound_factor = 100.0;     ///< positive keys: bounds [start / f, start * f]
@@ -83,13 +91,15 @@ struct CalibrationOptions {
 };
 
 struct FittedParam {
-  std::string key;                   ///< "slide.k_c1", or an extra variable's name
-  double start = 0;                  ///< start value (SI)
-  double value = 0;                  ///< fitted value (SI)
-  std::optional<double> lo95, hi95;  ///< 95 % interval; empty when the data do not bound it
-  double lower = 0, upper = 0;       ///< search bounds (SI)
-  bool log_space = true;             ///< fitted as ln(value)
-  bool at_bound = false;             ///< ended on a search bound
+  std::string key;   ///< "slide.k_c1", or an extra variable's name
+  double start = 0;  ///< start value (SI)
+  double value = 0;  ///< fitted value (SI)
+  /// 95 % interval, within the search bounds: an end is empty where the data do not bound that
+  /// side inside them (only hi95: "< hi95"; only lo95: "> lo95"; neither: not bounded)
+  std::optional<double> lo95, hi95;
+  double lower = 0, upper = 0;  ///< search bounds (SI)
+  bool log_space = true;        ///< fitted as ln(value)
+  bool at_bound = false;        ///< ended on a search bound
 };
 
 struct ChannelFit {
@@ -172,6 +182,9 @@ struct CalibrationResult {
 /// Fits o.fit (and the offsets) to every experiment jointly, starting from the values in the
 /// first experiment's configuration.
 CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o = {});
+
+/// p's 95 % interval as a pair, -inf / +inf on a side the data do not bound.
+std::pair<double, double> interval_of(const FittedParam& p);
 
 /// `c` with the fitted values set (provenance: "set", where "calibrate").
 config::Config apply_fit(const config::Config& c, const CalibrationResult& r);

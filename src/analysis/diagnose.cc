@@ -14,6 +14,7 @@
 #include "common/error.h"
 #include "config/schema.h"
 #include "model/breech.h"
+#include "model/channels.h"
 #include "model/effect_library.h"
 #include "results/phases.h"
 
@@ -247,24 +248,126 @@ struct Score {
   std::vector<double> offsets;
 };
 
+using ObserveFn = decltype(CalibrationOptions::observe_extra);
+
 // The gap of `e` (configurations as given) with only each file's time offset refitted:
-// the held-out score.
-Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o) {
+// the held-out score. `obs`: the measurement chain of a sensor candidate (unset: observe()).
+Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
+            const ObserveFn& obs = {}) {
   CalibrationOptions co;
   co.fit.clear();
   co.fit_time_offset = true;
   co.max_time_offset = o.max_time_offset;
   co.threads = o.threads;
   co.build_model = build;
+  co.observe_extra = obs;
   co.solver.max_iterations = 8;
   const CalibrationResult r = calibrate(e, co);
   Score s;
   s.gap = gap_of(2.0 * r.cost, r.residuals);
   s.n = r.residuals;
   for (const auto& f : r.files) s.offsets.push_back(f.time_offset.value_or(0.0));
-  for (size_t f = 0; f < e.size(); ++f)
-    s.values.push_back(observe_at(e[f], e[f].config, s.offsets[f], o.max_time_offset, build).values);
+  for (size_t f = 0; f < e.size(); ++f) {
+    if (!obs) {
+      s.values.push_back(observe_at(e[f], e[f].config, s.offsets[f], o.max_time_offset, build).values);
+      continue;
+    }
+    config::Config cc = e[f].config;
+    cc.params.rtol = co.rtol;
+    cc.params.atol = co.atol;
+    ObserveOptions oo;
+    oo.subdivisions = 4;
+    oo.max_offset = o.max_time_offset;
+    s.values.push_back(obs(build(cc), e[f].data, s.offsets[f], oo, {}).values);
+  }
   return s;
+}
+
+// ---------------------------------------------------------------------------------------
+// Parameter and sensor candidates: one extra fit variable each, acting on the model's
+// parameters (a wrong fixed parameter) or on one channel's measurement chain (a sensor fault).
+// ---------------------------------------------------------------------------------------
+struct ExtraCause {
+  std::string name;  // the candidate's id
+  CauseKind kind = CauseKind::Parameter;
+  std::string subject;               // key path or channel
+  const config::Key* key = nullptr;  // parameter
+  bool relative = true;              // parameter: a factor (else a difference)
+  std::string fault;                 // sensor: one of sensor_faults()
+  ExtraVariable var;                 // its fit variable (start: no error)
+};
+
+// The model with parameter cause c at value v (a factor or a difference on the configured value).
+void apply_parameter(model::Model& m, const ExtraCause& c, double v) {
+  config::Config cfg;
+  cfg.params = m.params;
+  const double x = std::get<double>(*c.key->get(cfg));
+  c.key->set(cfg, config::Value{c.relative ? x * v : x + v});
+  m.params = cfg.params;
+}
+
+SensorFault fault_of(const ExtraCause& c, double v) {
+  SensorFault f;
+  f.channel = c.subject;
+  if (c.fault == "delay") f.delay = v;
+  if (c.fault == "lowpass") f.tau = v;
+  if (c.fault == "gain") f.gain = v;
+  if (c.fault == "offset") f.offset = v;
+  return f;
+}
+
+std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, const DiagnoseOptions& o) {
+  std::vector<ExtraCause> out;
+  if (o.parameters)
+    for (const auto& path : parameter_candidates()) {
+      const size_t dot = path.rfind('.');
+      ExtraCause c;
+      c.key = config::find_key(path.substr(0, dot), path.substr(dot + 1));
+      if (!c.key) throw InputError("diagnose: no configuration key " + path);
+      c.name = c.key->name;
+      c.subject = path;
+      c.relative = c.key->rule.lo >= 0.0;
+      // A factor within -25 % .. +33 %, or a difference of +-10 mm (the offsets are lengths).
+      c.var = c.relative ? ExtraVariable{"factor", 1.0, 0.75, 4.0 / 3.0, 0.1}
+                         : ExtraVariable{"delta", 0.0, -0.01, 0.01, 1e-3};
+      out.push_back(std::move(c));
+    }
+  if (o.sensors)
+    for (const auto& ch : channels) {
+      const auto ref = model::find_channel(ch);
+      const double sigma = ref ? ref->row->default_sigma : 1.0;
+      for (const auto& fault : sensor_faults()) {
+        ExtraCause c;
+        c.kind = CauseKind::Sensor;
+        c.name = fault + ":" + ch;
+        c.subject = ch;
+        c.fault = fault;
+        if (fault == "delay") c.var = {"delay", 0.0, 0.0, 300e-6, 1e-5};
+        if (fault == "lowpass") c.var = {"tau", 0.0, 0.0, 500e-6, 1e-5};
+        if (fault == "gain") c.var = {"gain", 1.0, 0.8, 1.25, 0.01};
+        if (fault == "offset") c.var = {"offset", 0.0, -300.0 * sigma, 300.0 * sigma, 3.0 * sigma};
+        out.push_back(std::move(c));
+      }
+    }
+  return out;
+}
+
+// Cause c as a free variable of a fit, from `start` (after any extra variables co has: a
+// second cause chains onto the first's hooks).
+void attach(CalibrationOptions& co, const ExtraCause& c, double start) {
+  const size_t i = co.extra.size();
+  co.extra.push_back({c.var.name, start, c.var.lower, c.var.upper, c.var.scale});
+  if (c.kind == CauseKind::Parameter) {
+    co.add_extra = [&c, i, before = co.add_extra](model::Model& m, const std::vector<double>& e) {
+      if (before) before(m, e);
+      apply_parameter(m, c, e[i]);
+    };
+  } else {
+    // One sensor fault per fit (a second one would replace the first's chain).
+    co.observe_extra = [&c, i](const model::Model& m, const config::Measurement& d, double offset,
+                               const ObserveOptions& oo,
+                               const std::vector<double>& e) { return observe(m, d, offset, oo, fault_of(c, e[i])); };
+  }
 }
 
 // Whether the control's window (a coordinate in a phase) lies inside the candidate's declared
@@ -279,6 +382,23 @@ bool covers(const CandidateFit& candidate, const CandidateFit& control) {
   const auto& w = *control.window;
   return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.coordinate) != sig.coordinates.end() &&
          std::find(sig.phases.begin(), sig.phases.end(), w.phase) != sig.phases.end();
+}
+
+// The parameters of c that end on a search bound other than their declared "off" value (the
+// bound where that term vanishes: a physical answer, e.g. no hardening in phi).
+std::vector<std::string> caged(const CandidateFit& c) {
+  std::vector<std::string> out;
+  const auto* spec = model::find_effect_spec(c.effect);
+  for (const auto& name : c.at_bound) {
+    const auto* p = spec ? spec->param(name) : nullptr;
+    const auto it = c.params.find(name);
+    bool off = p && std::isfinite(p->off) && it != c.params.end() &&
+               std::abs(it->second - p->off) <= 1e-6 * std::max(1.0, std::abs(p->off));
+    // A delay or lag of 0: the fault's own "off" value.
+    off = off || (c.kind == CauseKind::Sensor && it != c.params.end() && it->second == 0.0);
+    if (!off) out.push_back(name);
+  }
+  return out;
 }
 
 // What would tell two effects apart (docs/diagnosis.md, "ambiguous"): the experiment of the best's
@@ -339,6 +459,58 @@ Recalibration align_and_calibrate(const Context& x) {
   r.recal = with_config(x.fit, [&](const config::Config& c) { return apply_fit(c, r.cal); });
   for (const auto& f : r.cal.files) r.offsets.push_back(f.time_offset.value_or(0.0));
   return r;
+}
+
+/// Step 1b: the calibration keys the present channels can see. A key whose change by a factor
+/// e moves the fitting residuals by less than one noise unit (norm, at the configured point)
+/// is invisible to them: it is held at its configured value (its prior) instead of being run
+/// to a stiff bound by what little the data say (e.g. the vertical hand coefficients without
+/// y_r). Later, keys the calibration still leaves on a bound inside a direction the data do
+/// not pin down are held too (held_after_calibration).
+std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>& held) {
+  const auto& keys = default_fit_keys();
+  const auto stack = [&](const std::function<config::Config(const config::Config&)>& f) {
+    std::vector<double> r;
+    for (const auto& e : x.fit)
+      for (const auto& ch : residuals_of(e, f(e.config), 0.0, 0.0, x.build).r) r.insert(r.end(), ch.begin(), ch.end());
+    return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size())).eval();
+  };
+  const Eigen::VectorXd r0 = stack([](const config::Config& c) { return c; });
+  std::vector<double> norm(keys.size(), 1e300);
+  constexpr double h = 0.05;  // in log units
+  parallel_for(keys.size(), thread_count(x.o.threads), [&](size_t j) {
+    const size_t dot = keys[j].rfind('.');
+    const config::Key* k = config::find_key(keys[j].substr(0, dot), keys[j].substr(dot + 1));
+    try {
+      norm[j] = (stack([&](const config::Config& c) {
+                   config::Config cc = c;
+                   k->set(cc, config::Value{std::get<double>(*k->get(cc)) * std::exp(h)});
+                   return cc;
+                 }) -
+                 r0)
+                    .norm() /
+                h;
+    } catch (const SimulationError&) {
+      // cannot tell: keep it fitted
+    }
+  });
+  std::vector<std::string> out;
+  for (size_t j = 0; j < keys.size(); ++j) (norm[j] >= 1.0 ? out : held).push_back(keys[j]);
+  return out;
+}
+
+// Keys the calibration left on a search bound inside a direction the data do not pin down.
+std::vector<std::string> held_after_calibration(const CalibrationResult& cal) {
+  std::vector<std::string> out;
+  for (const auto& p : cal.params) {
+    if (!p.at_bound) continue;
+    for (const auto& d : cal.unidentifiable)
+      if (std::any_of(d.components.begin(), d.components.end(), [&](const auto& c) { return c.first == p.key; })) {
+        out.push_back(p.key);
+        break;
+      }
+  }
+  return out;
 }
 
 /// Step 3: where the gap that calibration leaves lies.
@@ -416,7 +588,7 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
   };
   const auto base_cfg = [&](size_t f) { return recal[f].config; };
   const Eigen::VectorXd r0 = stack(base_cfg, offsets, nullptr);
-  const auto& keys = default_fit_keys();
+  const auto& keys = x.base.fit;
   const size_t nw = windows.size(), nk = keys.size(), nf = offsets.size();
   const size_t ncol = nw + nk + nf;
   auto column_name = [&](size_t j) {
@@ -509,8 +681,29 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
 
 // Step 5: every candidate's own parameters fitted on top of the recalibrated model. A
 // candidate whose screen fails is recorded as failed and ranks last.
-std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc) {
+std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, const std::vector<ExtraCause>& causes) {
   std::vector<CandidateFit> out;
+  for (const auto& cause : causes) {
+    CandidateFit c;
+    c.effect = cause.name;
+    c.kind = cause.kind;
+    c.subject = cause.subject;
+    CalibrationOptions co = x.base;
+    co.fit.clear();
+    attach(co, cause, cause.var.start);
+    // One variable (and the offsets), nearly linear near "no error": a few iterations rank it.
+    co.solver.max_iterations = std::min(x.o.max_iterations, 3);
+    try {
+      const CalibrationResult r = calibrate(rc.recal, co);
+      c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
+      c.config = rc.recal.front().config;
+      c.params[cause.var.name] = r.params.back().value;
+    } catch (const SimulationError& e) {
+      c.failure = Failure{"screen", cause.name, e.what()};
+    }
+    out.push_back(std::move(c));
+  }
+  x.say("screened " + std::to_string(causes.size()) + " parameter and sensor candidates");
   for (const auto& name : x.candidates) {
     x.say("screening " + name);
     CandidateFit c;
@@ -550,7 +743,8 @@ class Refitter {
   CalibrationResult operator()(CandidateFit& c, const std::vector<std::vector<Experiment>>& starts,
                                const CalibrationOptions& co,
                                const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
-                               const BuildFn& scoring_build, size_t k_extra) const {
+                               const BuildFn& scoring_build, size_t k_extra,
+                               const ObserveFn& scoring_observe = {}) const {
     std::optional<CalibrationResult> best_fit;
     std::string failure;
     for (const auto& exps : starts) {
@@ -571,10 +765,10 @@ class Refitter {
       if (std::find(default_fit_keys().begin(), default_fit_keys().end(), p.key) != default_fit_keys().end()) continue;
       const std::string pname = p.key.substr(p.key.rfind('.') + 1);
       c.params[pname] = p.value;
-      if (p.lo95) c.ci95[pname] = {*p.lo95, *p.hi95};
+      if (p.lo95 || p.hi95) c.ci95[pname] = interval_of(p);
       if (p.at_bound) c.at_bound.push_back(pname);
     }
-    const Score s = score(scoring_of(r), scoring_build, x_.o);
+    const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe);
     c.heldout_gap = s.gap;
     c.heldout_values = s.values;
     const double reference = ref_.recalibrated.gap;
@@ -589,15 +783,54 @@ class Refitter {
   double log_n_ = 0;
 };
 
+// The joint refit of a parameter or sensor candidate, from the recalibrated and the nominal
+// calibration parameters (its variable where the screen left it), scored with its value fixed.
+void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refit, const ExtraCause& cause,
+                 CandidateFit& c) {
+  CalibrationOptions co = x.base;
+  co.fit = x.base.fit;
+  attach(co, cause, c.params.at(cause.var.name));
+  double fitted = c.params.at(cause.var.name);
+  const BuildFn build = cause.kind != CauseKind::Parameter ? x.build : BuildFn([&](const config::Config& cc) {
+    model::Model m = x.build(cc);
+    apply_parameter(m, cause, fitted);
+    return m;
+  });
+  ObserveFn obs;
+  if (cause.kind == CauseKind::Sensor)
+    obs = [&](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+              const std::vector<double>&) { return observe(m, d, offset, oo, fault_of(cause, fitted)); };
+  const auto r = refit(
+      c, {rc.recal, x.fit}, co,
+      [&](const CalibrationResult& rr) {
+        fitted = rr.params.back().value;
+        return with_config(x.scoring, [&](const config::Config& cc) { return apply_fit(apply_fit(cc, rc.cal), rr); });
+      },
+      build, 1, obs);
+  c.config = apply_fit(rc.recal.front().config, r);
+}
+
 void refit_candidates(const Context& x, const Recalibration& rc, const Refitter& refit,
-                      std::vector<CandidateFit>& candidates) {
+                      const std::vector<ExtraCause>& causes, std::vector<CandidateFit>& candidates) {
   const int n_refit = std::min<int>(x.o.refit, static_cast<int>(candidates.size()));
   for (int i = 0; i < n_refit; ++i) {
     CandidateFit& c = candidates[static_cast<size_t>(i)];
     if (c.failure) continue;  // its screen failed: nothing to start from
+    if (c.kind != CauseKind::Effect) {
+      x.say("refitting " + c.effect + " with the calibration parameters");
+      const auto cause =
+          std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& e) { return e.name == c.effect; });
+      try {
+        refit_extra(x, rc, refit, *cause, c);
+      } catch (const SimulationError& e) {
+        c.refitted = false;
+        c.failure = Failure{"refit", c.effect, e.what()};
+      }
+      continue;
+    }
     x.say("refitting " + c.effect + " with the calibration parameters");
     CalibrationOptions co = x.base;
-    co.fit = default_fit_keys();
+    co.fit = x.base.fit;
     const auto keys = fitted_keys(c.effect);
     co.fit.insert(co.fit.end(), keys.begin(), keys.end());
     // Two starts, the effect where the screen left it in both: the calibration parameters
@@ -653,11 +886,12 @@ CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refi
   const Window w = windows[best];  // forces are in all_windows() order
   CandidateFit c;
   c.effect = "control:" + w.name();
+  c.kind = CauseKind::Control;
   c.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
                            results::phase_names()[static_cast<size_t>(w.phase)]};
   x.say("refitting the generic control (" + w.name() + ")");
   CalibrationOptions co = x.base;
-  co.fit = default_fit_keys();
+  co.fit = x.base.fit;
   const double sc = force_scale(w.coordinate);
   co.extra.push_back({"F", forces[best].force, -1e4 * sc, 1e4 * sc, sc});
   co.add_extra = [w](model::Model& m, const std::vector<double>& v) {
@@ -684,6 +918,187 @@ CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refi
   return c;
 }
 
+// ---------------------------------------------------------------------------------------
+// Step 6b: a compound gap. The gap the first cause leaves is localised again (the best other
+// candidates re-screened on top of its refitted model); the best of those refitted jointly with
+// it and the calibration parameters, scored on the held-out files; kept if the gap shrinks.
+// ---------------------------------------------------------------------------------------
+
+// `to` with the calibration parameters of `from`.
+config::Config with_calibration_of(const config::Config& from, config::Config to) {
+  for (const auto& path : default_fit_keys()) {
+    const size_t dot = path.rfind('.');
+    const config::Key* k = config::find_key(path.substr(0, dot), path.substr(dot + 1));
+    if (const auto v = k ? k->get(from) : std::nullopt) k->set(to, *v);
+  }
+  return to;
+}
+
+const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const std::string& name) {
+  const auto it = std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& c) { return c.name == name; });
+  return it == causes.end() ? nullptr : &*it;
+}
+
+// A configuration with the library effects among `fits` switched on at their values.
+config::Config with_effects(config::Config c, const std::vector<const CandidateFit*>& fits) {
+  for (const auto* f : fits)
+    if (f->kind == CauseKind::Effect) c = with_effect(c, f->effect, f->params);
+  return c;
+}
+
+void second_cause(const Context& x, const Recalibration& rc, const Refitter& refit,
+                  const std::vector<ExtraCause>& causes, Diagnosis& out) {
+  const Thresholds& T = x.o.thresholds;
+  const CandidateFit* first =
+      !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
+  if (!first || first->heldout_shrink < T.partial_shrink || first->heldout_gap <= T.attributed_gap) return;
+  const ExtraCause* first_extra = extra_named(causes, first->effect);
+  const double first_value = first_extra ? first->params.at(first_extra->var.name) : 0.0;
+  // The first cause fixed where its refit left it, on every fitting file.
+  const auto first_fixed = with_config(
+      x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(first->config, cc), {first}); });
+  BuildFn first_build = x.build;
+  if (first_extra && first_extra->kind == CauseKind::Parameter)
+    first_build = [&](const config::Config& cc) {
+      model::Model m = x.build(cc);
+      apply_parameter(m, *first_extra, first_value);
+      return m;
+    };
+  ObserveFn first_observe;
+  if (first_extra && first_extra->kind == CauseKind::Sensor)
+    first_observe = [&](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                        const std::vector<double>&) {
+      return observe(m, d, offset, oo, fault_of(*first_extra, first_value));
+    };
+  double first_cost = 0.0;
+  {
+    CalibrationOptions co = x.base;
+    co.fit.clear();
+    co.build_model = first_build;
+    co.observe_extra = first_observe;
+    co.solver.max_iterations = 1;
+    first_cost = calibrate(first_fixed, co).cost;
+  }
+  // Re-screen: the pool's own parameters on top of the first.
+  struct Pick {
+    CandidateFit fit;
+    double reduction = 0;
+  };
+  std::vector<Pick> picks;
+  for (const auto& c : out.candidates) {
+    if (static_cast<int>(picks.size()) >= x.o.second_pool) break;
+    if (&c == first || c.failure || c.kind == CauseKind::Control || c.effect == first->effect) continue;
+    const ExtraCause* extra = extra_named(causes, c.effect);
+    if (extra && extra->kind == CauseKind::Sensor && first_observe) continue;  // one sensor fault per fit
+    x.say("re-screening " + c.effect + " on top of " + first->effect);
+    CalibrationOptions co = x.base;
+    co.fit.clear();
+    co.build_model = first_build;
+    co.observe_extra = first_observe;
+    co.solver.max_iterations = std::min(x.o.max_iterations, 6);
+    Pick p{c, 0.0};
+    try {
+      std::vector<Experiment> exps = first_fixed;
+      if (extra) {
+        attach(co, *extra, extra->var.start);
+      } else {
+        co.fit = fitted_keys(c.effect);
+        exps = with_config(first_fixed, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+      }
+      const CalibrationResult r = calibrate(exps, co);
+      p.reduction = first_cost > 0.0 ? 1.0 - r.cost / first_cost : 0.0;
+      p.fit.params.clear();
+      for (const auto& fp : r.params) p.fit.params[fp.key.substr(fp.key.rfind('.') + 1)] = fp.value;
+    } catch (const SimulationError& e) {
+      out.failures.push_back({"second", c.effect, e.what()});
+      continue;
+    }
+    picks.push_back(std::move(p));
+  }
+  std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) { return a.reduction > b.reduction; });
+  // The joint refits.
+  std::optional<CandidateFit> kept;
+  for (int i = 0; i < std::min<int>(x.o.second_refit, static_cast<int>(picks.size())); ++i) {
+    const CandidateFit& second = picks[static_cast<size_t>(i)].fit;
+    if (picks[static_cast<size_t>(i)].reduction <= 0.0) break;
+    const ExtraCause* second_extra = extra_named(causes, second.effect);
+    x.say("refitting " + first->effect + " and " + second.effect + " jointly");
+    CandidateFit joint;
+    joint.effect = first->effect + "+" + second.effect;
+    joint.kind = first->kind;
+    CalibrationOptions co = x.base;
+    co.fit = x.base.fit;
+    size_t k_extra = 0;
+    for (const auto* c : {first, &second}) {
+      if (c->kind != CauseKind::Effect) continue;
+      const auto keys = fitted_keys(c->effect);
+      co.fit.insert(co.fit.end(), keys.begin(), keys.end());
+      k_extra += keys.size();
+    }
+    std::vector<const ExtraCause*> extras;
+    if (first_extra) extras.push_back(first_extra);
+    if (second_extra) extras.push_back(second_extra);
+    for (const auto* e : extras) {
+      attach(co, *e, e == first_extra ? first_value : second.params.at(e->var.name));
+      ++k_extra;
+    }
+    std::vector<double> fitted(extras.size(), 0.0);
+    const BuildFn build = [&](const config::Config& cc) {
+      model::Model m = x.build(cc);
+      for (size_t j = 0; j < extras.size(); ++j)
+        if (extras[j]->kind == CauseKind::Parameter) apply_parameter(m, *extras[j], fitted[j]);
+      return m;
+    };
+    ObserveFn obs;
+    for (size_t j = 0; j < extras.size(); ++j)
+      if (extras[j]->kind == CauseKind::Sensor)
+        obs = [&, j](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                     const std::vector<double>&) { return observe(m, d, offset, oo, fault_of(*extras[j], fitted[j])); };
+    const std::vector<const CandidateFit*> both{first, &second};
+    const auto start = with_config(
+        x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(first->config, cc), both); });
+    try {
+      const CalibrationResult r = refit(
+          joint, {start}, co,
+          [&](const CalibrationResult& rr) {
+            for (size_t j = 0; j < extras.size(); ++j)
+              fitted[j] = rr.params[rr.params.size() - extras.size() + j].value;
+            return with_config(x.scoring, [&](const config::Config& cc) {
+              return apply_fit(with_effects(apply_fit(cc, rc.cal), both), rr);
+            });
+          },
+          build, k_extra, obs);
+      // The second's own parameters from the joint fit.
+      CandidateFit s2 = second;
+      s2.refitted = true;
+      s2.params.clear();
+      s2.ci95.clear();
+      s2.at_bound.clear();
+      for (size_t j = 0; j < r.params.size(); ++j) {
+        const auto& fp = r.params[j];
+        const bool mine =
+            second_extra ? j == r.params.size() - 1 : fp.key.starts_with("effects." + second.effect + ".");
+        if (!mine) continue;
+        const std::string pname = fp.key.substr(fp.key.rfind('.') + 1);
+        s2.params[pname] = fp.value;
+        if (fp.lo95 || fp.hi95) s2.ci95[pname] = interval_of(fp);
+        if (fp.at_bound) s2.at_bound.push_back(pname);
+      }
+      s2.fit_gap = joint.fit_gap;
+      s2.heldout_gap = joint.heldout_gap;
+      s2.delta_bic = joint.delta_bic;
+      s2.heldout_values = joint.heldout_values;
+      s2.heldout_shrink = first->heldout_gap > 0.0 ? 1.0 - joint.heldout_gap / first->heldout_gap : 0.0;
+      joint.heldout_shrink = s2.heldout_shrink;
+      out.second_tried.push_back(joint);
+      if (s2.heldout_shrink >= T.second_shrink && (!kept || s2.heldout_gap < kept->heldout_gap)) kept = s2;
+    } catch (const SimulationError& e) {
+      out.failures.push_back({"second", joint.effect, e.what()});
+    }
+  }
+  out.second = kept;
+}
+
 // Overlays of nominal, recalibrated and best candidate on the scoring files.
 std::vector<Overlay> overlays(const Context& x, const Reference& ref, const std::vector<CandidateFit>& candidates) {
   const CandidateFit* best = !candidates.empty() && candidates.front().refitted ? &candidates.front() : nullptr;
@@ -702,6 +1117,8 @@ std::vector<Overlay> overlays(const Context& x, const Reference& ref, const std:
   return out;
 }
 
+}  // namespace
+
 // Step 7: the verdict, from the ranked candidates and the control.
 Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_holdout) {
   Verdict v;
@@ -711,12 +1128,19 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
     return v;
   }
   const CandidateFit* best = !d.candidates.empty() && d.candidates.front().refitted ? &d.candidates.front() : nullptr;
+  // Both at the noise floor, the shrink (capped at 1) cannot separate the best from the
+  // control: the tie goes to the named explanation, never against it.
+  const auto at_noise = [&](const CandidateFit& c) { return c.refitted && c.heldout_gap <= T.attributed_gap; };
+  const bool tie_at_noise = best && at_noise(*best) && at_noise(d.control);
   if (!best || best->heldout_shrink < T.partial_shrink ||
-      (!covers(*best, d.control) && best->heldout_shrink < d.control.heldout_shrink + T.control_margin)) {
+      (!covers(*best, d.control) && !tie_at_noise &&
+       best->heldout_shrink < d.control.heldout_shrink + T.control_margin)) {
     v.status = VerdictStatus::NotExplained;
     return v;
   }
   v.effect = best->effect;
+  v.kind = best->kind;
+  v.subject = best->subject;
   v.params = best->params;
   v.ci95 = best->ci95;
   v.heldout_shrink = best->heldout_shrink;
@@ -726,7 +1150,7 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   const CandidateFit* rival = nullptr;
   for (size_t i = 1; i < d.candidates.size() && !rival; ++i) {
     const CandidateFit& c = d.candidates[i];
-    if (!c.refitted) continue;
+    if (!c.refitted || (d.second && c.effect == d.second->effect)) continue;  // a co-cause is no rival
     if (c.heldout_shrink >= best->heldout_shrink - T.ambiguous_margin && c.heldout_shrink >= T.attributed_shrink) {
       rival = &c;
     } else if (has_holdout && c.fit_gap < best->fit_gap && c.heldout_shrink >= T.partial_shrink) {
@@ -742,15 +1166,50 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
           d.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
         v.alternatives.push_back(d.candidates[i].effect);
     v.separating_experiment = separating_experiment(best->effect, rival->effect);
-  } else if (best->heldout_shrink >= T.attributed_shrink && best->at_bound.empty()) {
-    v.status = VerdictStatus::Attributed;
-  } else {
-    v.status = VerdictStatus::Partial;
+    return v;
   }
+  // The causes kept: the best, and a second where a compound gap was found.
+  const auto cause_of = [](const CandidateFit& c) {
+    return Cause{c.effect, c.kind, c.subject, c.params, c.ci95, c.heldout_shrink};
+  };
+  v.effects.push_back(cause_of(*best));
+  const CandidateFit* second = d.second ? &*d.second : nullptr;
+  if (second) v.effects.push_back(cause_of(*second));
+  // What remains after every cause kept, and whether any of them is caged.
+  const double left = second ? second->heldout_gap : best->heldout_gap;
+  const bool any_caged = !caged(*best).empty() || (second && !caged(*second).empty());
+  const double shrink =
+      second && d.recalibrated_heldout_gap > 0.0 ? 1.0 - left / d.recalibrated_heldout_gap : best->heldout_shrink;
+  v.status = shrink >= T.attributed_shrink && left <= T.attributed_gap && !any_caged ? VerdictStatus::Attributed
+                                                                                     : VerdictStatus::Partial;
   return v;
 }
 
-}  // namespace
+const char* to_string(CauseKind k) {
+  switch (k) {
+    case CauseKind::Effect:
+      return "effect";
+    case CauseKind::Parameter:
+      return "parameter";
+    case CauseKind::Sensor:
+      return "sensor";
+    case CauseKind::Control:
+      return "control";
+  }
+  return "effect";
+}
+
+const std::vector<std::string>& parameter_candidates() {
+  static const std::vector<std::string> keys{"pistol.m_s",   "pistol.m_r", "pistol.J_r",    "pistol.J_s", "pistol.a",
+                                             "pistol.b",     "pistol.c",   "spring.k",      "spring.F_0", "slide.s_max",
+                                             "breech.P_max", "breech.t_m", "breech.kappa_Q"};
+  return keys;
+}
+
+const std::vector<std::string>& sensor_faults() {
+  static const std::vector<std::string> faults{"delay", "lowpass", "gain", "offset"};
+  return faults;
+}
 
 const char* to_string(VerdictStatus s) {
   switch (s) {
@@ -801,7 +1260,19 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
 
   // 1-2: align and calibrate.
   std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);
-  const Recalibration rc = align_and_calibrate(x);
+  std::vector<std::string> held;
+  x.base.fit = visible_keys(x, held);
+  Recalibration rc = align_and_calibrate(x);
+  if (const auto more = held_after_calibration(rc.cal); !more.empty()) {
+    std::vector<std::string> keep;
+    for (const auto& k : x.base.fit)
+      if (std::find(more.begin(), more.end(), k) == more.end()) keep.push_back(k);
+    x.base.fit = keep;
+    held.insert(held.end(), more.begin(), more.end());
+    x.say("holding " + std::to_string(more.size()) + " key(s) the data cannot pin down at their configured values");
+    rc = align_and_calibrate(x);
+  }
+  for (const auto& k : held) x.say("held at its configured value (the data cannot see it): " + k);
   out.calibration = rc.cal;
   out.recalibrated_gap = rc.gap;
   // 3: localise.
@@ -817,13 +1288,15 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z);
   // 4: reconstruct.
   out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
-  // 5: screen.
-  out.candidates = screen(x, rc);
+  // 5: screen (library effects, then the parameter and sensor candidates).
+  const std::vector<ExtraCause> causes = extra_causes(out.channels, o);
+  out.candidates = screen(x, rc, causes);
   // 6: refit the best screened candidates and the generic control; score them.
   if (!no_gap) {
     const Refitter refit(x, rc, ref);
-    refit_candidates(x, rc, refit, out.candidates);
+    refit_candidates(x, rc, refit, causes, out.candidates);
     out.control = refit_control(x, rc, refit, out.forces);
+    second_cause(x, rc, refit, causes, out);
   }
   for (const auto& c : out.candidates)
     if (c.failure) out.failures.push_back(*c.failure);

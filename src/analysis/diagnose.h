@@ -45,17 +45,46 @@ struct Thresholds {
   double no_gap = 0.12;
   double no_gap_z = 6.0;           ///< ... and no channel x phase cell with a larger z
   double attributed_shrink = 0.6;  ///< best candidate's held-out shrink for "attributed"
-  double partial_shrink = 0.2;     ///< below this the best explains nothing ("not_explained")
+  /// ... and the absolute test on what remains: its held-out gap at most this (an RMS of 1.1
+  /// noise units, calibration's misfit level), else "partial". Also the noise floor at which
+  /// a tie with the control cannot count against a library effect (the shrink is capped at 1).
+  double attributed_gap = 0.46;
+  double partial_shrink = 0.2;  ///< below this the best explains nothing ("not_explained")
   /// Best must beat the control's shrink by this, unless the control's window lies inside the
   /// best's signature (then the control is that effect's own generic form, not a rival)
   double control_margin = 0.02;
   double ambiguous_margin = 0.05;  ///< a second candidate within this shrink: "ambiguous"
+  /// Compound gaps: a second cause is kept when, fitted jointly with the first, it shrinks the
+  /// held-out gap the first leaves by at least this (1 - gap of both / gap of the first).
+  double second_shrink = 0.3;
 };
+
+/// What a candidate is: a library effect (physics the model lacks), an error of a fixed
+/// parameter (the model's value is wrong), a fault of one channel's sensor (the measurement
+/// chain, never the physics), or the generic control.
+enum class CauseKind { Effect, Parameter, Sensor, Control };
+
+/// diagnosis.json's word: "effect", "parameter", "sensor", "control".
+const char* to_string(CauseKind k);
+
+/// The fixed parameters whose error is a candidate (calibration never fits them), as key paths
+/// of the configuration schema (their units and meanings come from there). Positive keys are
+/// fitted as a factor on the configured value (breech.P_max: on every file's load), signed
+/// ones (the offsets a, b, c) as a difference.
+const std::vector<std::string>& parameter_candidates();
+
+/// The sensor faults tried on each channel present, with their parameter: "delay" (s), "lowpass"
+/// (tau, s), "gain" (-), "offset" (SI of the channel); candidate names "<fault>:<channel>".
+const std::vector<std::string>& sensor_faults();
 
 struct DiagnoseOptions {
   /// The model of a configuration (nominal plus the configuration's own effects).
   std::function<model::Model(const config::Config&)> build_model;
   std::vector<std::string> candidates;  ///< library effects to consider (empty: all)
+  bool parameters = true;               ///< also errors of the fixed parameters (parameter_candidates())
+  bool sensors = true;                  ///< also sensor faults on every channel present (sensor_faults())
+  int second_pool = 6;                  ///< compound gaps: candidates re-screened on top of the first
+  int second_refit = 2;                 ///< ... and how many of them are refitted jointly with it
   int refit = 8;                        ///< how many screened candidates are refitted
   int max_iterations = 25;              ///< LM iterations of each fit
   double max_time_offset = 50e-6;
@@ -107,7 +136,11 @@ struct Failure {
 };
 
 struct CandidateFit {
-  std::string effect;                    ///< library name, or "control:<coordinate>@<phase>" (an id, never parsed)
+  /// library name; a parameter's bare key name ("m_s"); "<fault>:<channel>" ("delay:s"); or
+  /// "control:<coordinate>@<phase>" (an id, never parsed)
+  std::string effect;
+  CauseKind kind = CauseKind::Effect;
+  std::string subject;                   ///< parameter: its key path ("pistol.m_s"); sensor: the channel
   std::optional<ControlWindow> window;   ///< set for the generic control only
   std::map<std::string, double> params;  ///< fitted (SI), by parameter name
   std::map<std::string, std::pair<double, double>> ci95;  ///< where the data bound them
@@ -139,10 +172,24 @@ enum class VerdictStatus { NoGap, Attributed, Ambiguous, Partial, NotExplained }
 /// docs/interface.md's word: "no_gap", "attributed", "ambiguous", "partial", "not_explained".
 const char* to_string(VerdictStatus s);
 
+/// One cause of the verdict (Verdict::effects), in order of selection.
+struct Cause {
+  std::string effect;  ///< CandidateFit::effect
+  CauseKind kind = CauseKind::Effect;
+  std::string subject;
+  std::map<std::string, double> params;
+  std::map<std::string, std::pair<double, double>> ci95;
+  /// The first: its own held-out shrink (against the recalibrated nominal model); a later
+  /// one: 1 - held-out gap with it / held-out gap without it.
+  double heldout_shrink = 0;
+};
+
 /// The decision and the facts behind it; the sentences that say it are report/'s.
 struct Verdict {
   VerdictStatus status = VerdictStatus::NotExplained;
   std::optional<std::string> effect;
+  CauseKind kind = CauseKind::Effect;     ///< of `effect`
+  std::string subject;                    ///< of `effect` (CandidateFit::subject)
   std::vector<std::string> alternatives;  ///< ambiguous: the rival first
   std::map<std::string, double> params;
   std::map<std::string, std::pair<double, double>> ci95;
@@ -151,6 +198,9 @@ struct Verdict {
   /// ambiguous: the rival ranks above the best in sample (fits the fitting files better)
   bool ranking_reversed = false;
   std::string separating_experiment;  ///< ambiguous: from the effects' signatures
+  /// attributed / partial: every cause kept, in order (the first is `effect`; a second only
+  /// where a compound gap was found, Diagnosis::second)
+  std::vector<Cause> effects;
 };
 
 struct Diagnosis {
@@ -169,8 +219,13 @@ struct Diagnosis {
   std::vector<ForceWindow> forces;       ///< coordinate-major, phases in cycle order
   std::vector<CandidateFit> candidates;  ///< ranked: refitted by held-out gap, then screened
   CandidateFit control;
-  std::vector<Failure> failures;  ///< every step that could not be computed, in the order met
-  std::vector<Overlay> overlays;  ///< one per scoring file
+  /// Step 6b: a second cause kept after the best one (a compound gap): its parameters from the
+  /// joint fit with the first; heldout_gap that of both; heldout_shrink its own (1 - gap of
+  /// both / gap of the first alone). Tried only where the first leaves a gap above the noise.
+  std::optional<CandidateFit> second;
+  std::vector<CandidateFit> second_tried;  ///< the joint fits tried (effect "first+second"), kept or not
+  std::vector<Failure> failures;           ///< every step that could not be computed, in the order met
+  std::vector<Overlay> overlays;           ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
   Verdict verdict;
   double wall_time_s = 0;
@@ -178,6 +233,10 @@ struct Diagnosis {
 
 /// The gap of residuals in noise units with sum of squares `ss` over `n` samples.
 double gap_of(double ss, std::size_t n);
+
+/// Step 7 alone: the verdict from d's ranked candidates and control (d.localization gives
+/// `where`); `no_gap` from the recalibrated gaps, `has_holdout` whether d's scores are held out.
+Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_holdout);
 
 /// Runs steps 1-7. `fit` must not be empty; `holdout` may be.
 Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experiment>& holdout,

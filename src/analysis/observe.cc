@@ -166,8 +166,10 @@ double interpolate(const std::vector<double>& y, double h, double t) {
   return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
 }
 
-Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-                    sim::Options o) {
+namespace {
+
+Observation observe_probes(const model::Model& m, const config::Measurement& d, const std::vector<Probe>& pr,
+                           double offset, const ObserveOptions& oo, sim::Options o) {
   const DataGrid g = data_grid(d.t);
   const bool exact = g.on_grid && oo.subdivisions <= 1 && oo.max_offset == 0.0;
   o.dt_out = exact ? g.step : std::min(g.step / std::max(1, oo.subdivisions), kMaxInterpolatedStep);
@@ -181,7 +183,6 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
   if (run.params.shots * run.params.interval < t_model_end)
     run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;
 
-  const std::vector<Probe> pr = probes(d);
   for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
 
   Observation obs;
@@ -199,6 +200,29 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
     for (size_t c = 0; c < pr.size(); ++c)
       if (!pr[c].on_grid()) obs.values[c][i] = channel_value(m.params, k, pr[c]);
   }
+  return obs;
+}
+
+}  // namespace
+
+Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                    sim::Options o) {
+  return observe_probes(m, d, probes(d), offset, oo, o);
+}
+
+Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                    const SensorFault& fault, sim::Options o) {
+  std::vector<Probe> pr = probes(d);
+  const auto it = std::find_if(pr.begin(), pr.end(), [&](const Probe& p) { return p.name == fault.channel; });
+  if (it == pr.end()) return observe_probes(m, d, pr, offset, oo, o);
+  it->sensor.delay += std::max(0.0, fault.delay);
+  // A lag on a channel without a filter of its own (a declared filter stays as declared).
+  if (fault.tau > kMinFaultTau && it->sensor.lowpass == 0.0) {
+    it->sensor.lowpass = 1.0 / (2.0 * std::numbers::pi * fault.tau);
+    it->sensor.order = 1;
+  }
+  Observation obs = observe_probes(m, d, pr, offset, oo, o);
+  for (double& v : obs.values[static_cast<size_t>(it - pr.begin())]) v = fault.gain * v + fault.offset;
   return obs;
 }
 

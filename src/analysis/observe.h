@@ -2,6 +2,7 @@
 // sample the model's channels at the data's times, optionally shifted by a time offset.
 // Shared by calibrate and (later) diagnose.
 #pragma once
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -77,5 +78,22 @@ struct Observation {
 /// are chosen here; the rest of `o` is used. Throws SimulationError.
 Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo = {},
                     sim::Options o = {});
+
+/// A fault of one channel's sensor (the diagnosis' sensor candidates), in the measurement chain,
+/// never the physics: the channel reads gain * (its sensor's output, `delay` later and through a
+/// first-order low-pass of time constant `tau`) + offset. tau <= kMinFaultTau: no filter; a
+/// channel with a declared low-pass of its own keeps that one.
+struct SensorFault {
+  std::string channel;
+  double delay = 0;   ///< extra pure delay (s, >= 0)
+  double tau = 0;     ///< first-order lag time constant (s); cutoff 1 / (2 pi tau)
+  double gain = 1;    ///< scale of the reading
+  double offset = 0;  ///< added to the reading (SI of the channel)
+};
+inline constexpr double kMinFaultTau = 1e-7;
+
+/// observe() with `fault` applied to its channel (a channel d does not have: no fault).
+Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                    const SensorFault& fault, sim::Options o = {});
 
 }  // namespace recoil::analysis

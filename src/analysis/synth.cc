@@ -177,6 +177,12 @@ SynthOutput synthesize(const SynthSpec& spec) {
       fine[c][j] = v;
     }
   for (auto& y : fine) lag_filter(y, h, sn.lag);
+  std::vector<double> delay(nc, 0.0);
+  for (size_t c = 0; c < nc; ++c)
+    if (const auto it = sn.channel_sensors.find(sn.channels[c]); it != sn.channel_sensors.end()) {
+      lowpass_filter(fine[c], h, it->second.lowpass, it->second.order);
+      delay[c] = it->second.delay;
+    }
 
   // Sampled at the file's times, read time_offset late.
   m.notes = {"synthetic, seed " + std::to_string(spec.seed) +
@@ -186,7 +192,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
   for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
   m.values.assign(nc, std::vector<double>(n));
   for (size_t c = 0; c < nc; ++c)
-    for (size_t i = 0; i < n; ++i) m.values[c][i] = interpolate(fine[c], h, m.t[i] + sn.time_offset);
+    for (size_t i = 0; i < n; ++i) m.values[c][i] = interpolate(fine[c], h, m.t[i] + sn.time_offset - delay[c]);
   out.noiseless = m;
 
   // Noise, channel by channel in file order.
@@ -230,6 +236,34 @@ void parse_noise(std::string_view text, SensorModel& s) {
     if (!v || *v < 0.0) throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
     s.sigma[ch] = *v;
   }
+}
+
+void parse_channel_sensor(std::string_view text, SensorModel& s) {
+  const size_t colon = text.find(':');
+  const std::string ch(text::trim(text.substr(0, colon)));
+  if (colon == std::string_view::npos || !model::find_channel(ch))
+    throw InputError("--sensor " + std::string(text) +
+                     ": expected CHANNEL:delay=S,lowpass=HZ,order=N (channels: " + model::channel_list() + ")");
+  config::SensorSpec spec;
+  for (const auto part : split(text.substr(colon + 1), ',')) {
+    const size_t eq = part.find('=');
+    const std::string key(text::trim(part.substr(0, eq)));
+    const units::Dim dim = key == "delay"     ? units::Dim::Time
+                           : key == "lowpass" ? units::Dim::Frequency
+                                              : units::Dim::None;
+    std::string why;
+    const auto v =
+        eq == std::string_view::npos ? std::nullopt : units::to_si(text::trim(part.substr(eq + 1)), dim, &why);
+    if (!v || *v < 0.0 || (key != "delay" && key != "lowpass" && key != "order") ||
+        (key == "order" && (*v < 1.0 || *v > 8.0 || *v != std::floor(*v))))
+      throw InputError("--sensor " + std::string(text) + ": '" + std::string(part) +
+                       "': expected delay=S (>= 0), lowpass=HZ (>= 0) or order=N (1-8)" +
+                       (why.empty() ? "" : " (" + why + ")"));
+    if (key == "delay") spec.delay = *v;
+    if (key == "lowpass") spec.lowpass = *v;
+    if (key == "order") spec.order = static_cast<int>(*v);
+  }
+  if (!s.channel_sensors.emplace(ch, spec).second) throw InputError("--sensor " + ch + ": given twice");
 }
 
 void parse_point(std::string_view option, std::string_view text, std::map<std::string, model::SensorPoint>& points) {

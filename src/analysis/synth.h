@@ -39,8 +39,12 @@ struct SensorModel {
   /// Noise of channels not in `sigma`: this fraction of the channel's range (max - min of the
   /// noiseless signal); unset: default_sigma(channel).
   std::optional<double> relative;
-  std::map<std::string, double> sigma;                       ///< absolute noise per channel (SI); 0 = noiseless
-  double lag = 0.0;                                          ///< first-order sensor lag time constant (s); 0 = none
+  std::map<std::string, double> sigma;  ///< absolute noise per channel (SI); 0 = noiseless
+  double lag = 0.0;                     ///< first-order sensor lag time constant (s); 0 = none
+  /// One channel's own sensor chain on top (a faulty sensor): a pure delay, and a low-pass of
+  /// its order (Butterworth for order > 1, so that an order-2 truth differs from the
+  /// diagnosis' first-order candidate). Not written to the file (blind).
+  std::map<std::string, config::SensorSpec> channel_sensors;
   double time_offset = 0.0;                                  ///< trigger offset (s), see above
   std::map<std::string, model::SensorPoint> markers;         ///< points of marker.<name>.x|y channels
   std::map<std::string, model::SensorPoint> accelerometers;  ///< points of acc.<name>.u|v channels
@@ -85,6 +89,10 @@ SynthOutput synthesize(const SynthSpec& spec);
 /// (absolute, SI or with a unit: "x_r=20 um"), both mixed ("0.005,s=1e-5"), or "0" (noiseless).
 /// Throws InputError naming the bad part.
 void parse_noise(std::string_view text, SensorModel& s);
+
+/// Parses a --sensor value "CHANNEL:delay=S,lowpass=HZ,order=N" (any of the three; values SI or
+/// with a unit) into s.channel_sensors. Throws InputError naming the bad part.
+void parse_channel_sensor(std::string_view text, SensorModel& s);
 
 /// Parses a --marker / --acc value "NAME=receiver|slide,u,v" (u, v SI or with a unit) into
 /// `points`. Throws InputError naming the bad part.

@@ -1,6 +1,7 @@
 #include "app/analysis_json.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "app/pipeline.h"
 #include "report/diagnosis.h"
@@ -40,6 +41,8 @@ Json failure_json(const analysis::Failure& f) {
 Json candidate_json(const analysis::CandidateFit& c) {
   const auto scored = [&](double v) { return c.refitted ? num(v) : Json(nullptr); };
   Json j = {{"effect", c.effect},
+            {"kind", analysis::to_string(c.kind)},
+            {"subject", c.subject.empty() ? Json(nullptr) : Json(c.subject)},
             {"params", params_json(c.params)},
             {"heldout_shrink", scored(c.heldout_shrink)},
             {"delta_bic", scored(c.delta_bic)},
@@ -72,7 +75,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   Json params = Json::object(), ci = Json::object(), start = Json::object(), bounds = Json::object();
   for (const auto& p : r.params) {
     params[p.key] = p.value;
-    ci[p.key] = p.lo95 ? Json::array({*p.lo95, *p.hi95}) : Json(nullptr);
+    ci[p.key] = p.lo95 || p.hi95 ? Json::array({num(p.lo95.value_or(NAN)), num(p.hi95.value_or(NAN))}) : Json(nullptr);
     start[p.key] = p.start;
     bounds[p.key] = {{"lower", p.lower}, {"upper", p.upper}, {"log_space", p.log_space}, {"at_bound", p.at_bound}};
   }
@@ -155,6 +158,8 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   j["verdict"] = {
       {"status", analysis::to_string(v.status)},
       {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
+      {"kind", v.effect ? Json(analysis::to_string(v.kind)) : Json(nullptr)},
+      {"subject", v.subject.empty() ? Json(nullptr) : Json(v.subject)},
       {"alternatives", v.alternatives},
       {"params", params_json(v.params)},
       {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
@@ -162,6 +167,18 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
       {"where", report::verdict_where(v)},
       {"sentence", report::verdict_sentence(d)},
       {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
+
+  Json causes = Json::array();
+  for (const auto& c : v.effects)
+    causes.push_back({{"effect", c.effect},
+                      {"kind", analysis::to_string(c.kind)},
+                      {"subject", c.subject.empty() ? Json(nullptr) : Json(c.subject)},
+                      {"params", params_json(c.params)},
+                      {"ci95", ci_json(c.params, c.ci95)},
+                      {"heldout_shrink", num(c.heldout_shrink)}});
+  j["verdict"]["effects"] = causes;
+  j["second_tried"] = Json::array();
+  for (const auto& c : d.second_tried) j["second_tried"].push_back(candidate_json(c));
 
   // Sorted by share (descending) here too, whatever order the diagnosis gave.
   std::vector<analysis::GapCell> loc = d.localization;

@@ -30,6 +30,7 @@ struct SynthArgs {
   double perturb = 0.0;
   double time_offset = 0.0;
   std::vector<std::string> markers, accelerometers;
+  std::vector<std::string> truth_sets, channel_sensors;
   double rtol = 1e-11;
   std::string output;
 };
@@ -49,7 +50,9 @@ std::vector<std::string> split_channels(const std::string& text) {
 
 int synth(const SynthArgs& a) {
   // The experiment: the configuration with its sets (written as "# set:"), no library effects.
-  const config::Config cfg = load(a.config, a.sets);
+  auto truth_sets = a.sets;  // --truth-set: the truth's parameters only, never in the file
+  truth_sets.insert(truth_sets.end(), a.truth_sets.begin(), a.truth_sets.end());
+  const config::Config cfg = load(a.config, truth_sets);
   if (!cfg.effects.empty())
     throw InputError((a.config.empty() ? std::string("the configuration") : a.config) + ": [effects." +
                      cfg.effects.front().name +
@@ -65,6 +68,7 @@ int synth(const SynthArgs& a) {
   for (const auto& m : a.accelerometers) analysis::parse_point("--acc", m, spec.sensor.accelerometers);
   spec.sensor.channels = split_channels(a.channels);
   spec.sensor.lag = a.lag;
+  for (const auto& c : a.channel_sensors) analysis::parse_channel_sensor(c, spec.sensor);
   spec.sensor.time_offset = a.time_offset;
   if (!a.noise.empty()) analysis::parse_noise(a.noise, spec.sensor);
   spec.perturb = a.perturb;
@@ -117,6 +121,12 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "a body-fixed accelerometer NAME=receiver|slide,u,v for channels acc.NAME.u|v (repeatable)");
   sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--sensor", a->channel_sensors,
+                  "one channel's faulty sensor CHANNEL:delay=S,lowpass=HZ,order=N (repeatable; not written to the "
+                  "file)");
+  sub->add_option("--truth-set", a->truth_sets,
+                  "section.key=value applied to the truth only and never written to the file: a parameter the "
+                  "configuration has wrong (repeatable)");
   sub->add_option("--perturb", a->perturb,
                   "perturb k_c1, b_c1, b_c2 and the hand coefficients by up to +-FRACTION (seeded); default 0")
       ->check(CLI::Range(0.0, 0.99));

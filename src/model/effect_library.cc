@@ -217,8 +217,9 @@ std::vector<Entry> make_entries() {
   e.push_back(
       {{"hand_hardening",
         {{"x_0", Dim::Length, "horizontal deflection at which the hand's stiffness has doubled (k_hx (x_r/x_0)^2)",
-          0.02, 2e-3, 0.5, true},
-         {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2, 0.02, 5.0, true}},
+          0.02, 2e-3, 0.5, true, true, 0.5},
+         {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2, 0.02, 5.0, true, true,
+          5.0}},
         {{"x_r", "phi"},
          kAllPhases,
          Stroke::Both,

@@ -20,6 +20,7 @@
 //
 // Pure physics: no files (docs/architecture.md). Thread-safe: effects are immutable.
 #pragma once
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -62,6 +63,10 @@ struct EffectParamSpec {
   double lower, upper;   ///< admissible range, closed (SI); also the fit's bounds
   bool log = false;      ///< fitted in log space (positive parameters)
   bool fitted = true;    ///< fitted by the diagnosis (false: kept at its value, e.g. an optional term)
+  /// The bound at which this parameter's term vanishes (NaN: none), e.g. hand_hardening's phi_0
+  /// at its upper bound (no hardening in phi). A fit ending there has switched that part of
+  /// the effect off: a physical answer, not a fit caged by its search range.
+  double off = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct EffectSpec {

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
+#include <numbers>
 #include <optional>
 
 #include "config/measurement.h"
@@ -41,7 +43,13 @@ std::string gap_text(double g) { return format_number(g, 3); }
 
 // "22.4–34" for a positive range, "-5 to 3" when a sign makes the dash ambiguous; with more
 // digits where a narrow interval would print its ends alike ("33.77–33.80", not "33.8–33.8").
+// One-sided where the data bound only one end (the other infinite: "< 34", "> 22"), "not
+// bounded" where they bound neither.
 std::string range_text(const Interval& ci, Dim d, int sig = 3) {
+  const bool has_lo = std::isfinite(ci.first), has_hi = std::isfinite(ci.second);
+  if (!has_lo && !has_hi) return "not bounded";
+  if (!has_lo) return "< " + format_display(ci.second, d, sig);
+  if (!has_hi) return "> " + format_display(ci.first, d, sig);
   std::string lo = format_display(ci.first, d, sig), hi = format_display(ci.second, d, sig);
   for (int more = sig + 1; lo == hi && ci.first != ci.second && more <= 8; ++more)
     lo = format_display(ci.first, d, more), hi = format_display(ci.second, d, more);
@@ -669,9 +677,9 @@ Section calibration_section(const analysis::Diagnosis& d) {
   for (const auto& p : r.params) {
     const auto* key = key_of(p.key);
     const Dim dim = key ? key->dim : Dim::None;
-    const std::string ci = p.lo95 && p.hi95 ? range_text({*p.lo95, *p.hi95}, dim, 4) : "not bounded";
+    const std::string ci = range_text(analysis::interval_of(p), dim, 4);
     t.rows.push_back({text(p.key), text(key ? key->meaning : ""), num(format_display(p.start, dim)),
-                      num(format_display(p.value, dim)), p.lo95 ? num(ci) : muted(ci), text(unit_of(dim)),
+                      num(format_display(p.value, dim)), p.lo95 || p.hi95 ? num(ci) : muted(ci), text(unit_of(dim)),
                       num(p.start != 0 ? format_number(p.value / p.start, 3) : "-"),
                       p.at_bound ? Cell{"at a search bound", Tone::Fail} : muted("")});
   }
@@ -825,8 +833,21 @@ std::string feature_label(const std::string& name) {
   return it == labels.end() ? name : it->second + " (" + name + ")";
 }
 
+// The schema key of a parameter candidate's bare name ("m_s" -> pistol.m_s), or nullptr.
+const config::Key* parameter_key(const std::string& name) {
+  for (const auto& path : analysis::parameter_candidates())
+    if (path.size() > name.size() && path.ends_with("." + name))
+      return config::find_key(path.substr(0, path.size() - name.size() - 1), name);
+  return nullptr;
+}
+
 std::string candidate_label(const std::string& effect) {
-  return results::phase_label(effect);  // "feed_resistance" -> "feed resistance"
+  if (model::find_effect_spec(effect)) return results::phase_label(effect);  // "feed_resistance" -> "feed resistance"
+  if (const auto colon = effect.find(':'); colon != std::string::npos && !effect.starts_with("control:"))
+    return (effect.starts_with("lowpass:") ? std::string("low-pass") : effect.substr(0, colon)) + " on " +
+           effect.substr(colon + 1);  // "delay:s" -> "delay on s"
+  if (const auto* k = parameter_key(effect)) return effect + " (" + k->meaning + ")";
+  return results::phase_label(effect);
 }
 
 std::string candidate_label(const analysis::CandidateFit& c) {
@@ -835,6 +856,15 @@ std::string candidate_label(const analysis::CandidateFit& c) {
 
 units::Dim candidate_param_dim(const analysis::CandidateFit& c, const std::string& param) {
   if (c.window) return force_dim(c.window->coordinate);
+  if (c.kind == analysis::CauseKind::Parameter) {
+    const auto* k = parameter_key(c.effect);
+    return param == "delta" && k ? k->dim : Dim::None;  // "factor": a ratio
+  }
+  if (c.kind == analysis::CauseKind::Sensor) {
+    if (param == "delay" || param == "tau") return Dim::Time;
+    const auto ref = model::find_channel(c.subject);
+    return param == "offset" && ref ? ref->row->dim : Dim::None;
+  }
   if (const auto* spec = model::find_effect_spec(c.effect))
     if (const auto* p = spec->param(param)) return p->dim;
   return Dim::None;
@@ -867,8 +897,41 @@ std::string quantity(double si, units::Dim dim) {
   return s;
 }
 
+// "m_s 8 % higher than configured (95 %: 6 to 10 %)", "a 100 us delay on s (95 %: ...)"
+std::string cause_phrase(const analysis::CandidateFit& c) {
+  const std::string param = c.params.empty() ? "" : c.params.begin()->first;
+  const double v = c.params.empty() ? 0.0 : c.params.begin()->second;
+  const auto it = c.ci95.find(param);
+  const std::optional<Interval> ci = it == c.ci95.end() ? std::nullopt : std::optional<Interval>(it->second);
+  const auto ci_text = [&](const std::function<double(double)>& f, Dim d, const std::string& unit) {
+    if (!ci) return std::string();
+    const double lo = std::isfinite(ci->first) ? f(ci->first) : ci->first;
+    const double hi = std::isfinite(ci->second) ? f(ci->second) : ci->second;
+    return " (95 %: " + range_text({std::min(lo, hi), std::max(lo, hi)}, d) + unit + ")";
+  };
+  if (c.kind == analysis::CauseKind::Parameter) {
+    if (param == "factor") {
+      const auto pct = [](double f) { return 100.0 * (f - 1.0); };
+      return c.effect + " " + g3(std::abs(pct(v)), 2) + " % " + (v >= 1.0 ? "higher" : "lower") + " than configured" +
+             ci_text(pct, Dim::None, " %");
+    }
+    const Dim d = candidate_param_dim(c, param);
+    return c.effect + " " + quantity(std::abs(v), d) + (v >= 0.0 ? " more" : " less") + " than configured" +
+           ci_text([](double x) { return x; }, d, "");
+  }
+  const Dim d = candidate_param_dim(c, param);
+  const auto same = [](double x) { return x; };
+  if (param == "delay") return "a sensor delay of " + quantity(v, d) + " on " + c.subject + ci_text(same, d, "");
+  if (param == "tau")
+    return "a sensor low-pass on " + c.subject + " (time constant " + quantity(v, d) + ", cutoff " +
+           g3(v > 0.0 ? 1.0 / (2.0 * std::numbers::pi * v) : 0.0) + " Hz)" + ci_text(same, d, "");
+  if (param == "gain") return "a sensor gain of " + g3(v, 4) + " on " + c.subject + ci_text(same, d, "");
+  return "a sensor offset of " + quantity(v, d) + " on " + c.subject + ci_text(same, d, "");
+}
+
 // "feed resistance with F_fd = 28 N (95 %: 22 to 34)"
 std::string effect_phrase(const analysis::CandidateFit& c) {
+  if (c.kind == analysis::CauseKind::Parameter || c.kind == analysis::CauseKind::Sensor) return cause_phrase(c);
   const auto& spec = model::effect_spec(c.effect);
   std::string s = human(c.effect);
   std::string parts;
@@ -876,13 +939,17 @@ std::string effect_phrase(const analysis::CandidateFit& c) {
     if (!p.fitted || !c.params.count(p.name)) continue;
     const double v = c.params.at(p.name);
     std::string part = p.name + " = " + quantity(v, p.dim);
-    if (const auto it = c.ci95.find(p.name); it != c.ci95.end() && std::isfinite(it->second.first)) {
+    if (const auto it = c.ci95.find(p.name); it != c.ci95.end()) {
       const double lo = it->second.first, hi = it->second.second;
-      // As many digits as it takes for the interval's ends to differ (at most 6).
-      const auto& d = units::display(p.dim);
-      int digits = 3;
-      while (digits < 6 && g3(lo * d.scale, digits) == g3(hi * d.scale, digits)) ++digits;
-      part += " (95 %: " + g3(lo * d.scale, digits) + " to " + g3(hi * d.scale, digits) + ")";
+      if (!std::isfinite(lo) || !std::isfinite(hi)) {
+        part += " (95 %: " + range_text(it->second, p.dim) + ")";  // one-sided
+      } else {
+        // As many digits as it takes for the interval's ends to differ (at most 6).
+        const auto& d = units::display(p.dim);
+        int digits = 3;
+        while (digits < 6 && g3(lo * d.scale, digits) == g3(hi * d.scale, digits)) ++digits;
+        part += " (95 %: " + g3(lo * d.scale, digits) + " to " + g3(hi * d.scale, digits) + ")";
+      }
     }
     parts += (parts.empty() ? "" : ", ") + part;
   }
@@ -912,14 +979,16 @@ std::string verdict_sentence(const analysis::Diagnosis& d) {
              " noise RMS); no unmodelled effect is needed.";
     case VerdictStatus::NotExplained: {
       const std::string window = d.control.window ? d.control.window->coordinate + "@" + d.control.window->phase : "";
-      return "The gap lies in " + where + "; no library effect explains it better than a generic " + window +
-             " force (best: " + (best ? human(best->effect) : std::string("none")) + ", held-out shrink " +
+      return "The gap lies in " + where +
+             "; no candidate (effect, parameter or sensor) explains it better than a generic " + window +
+             " force (best: " + (best ? candidate_label(best->effect) : std::string("none")) + ", held-out shrink " +
              shrink_text + "; control " + g3(100.0 * d.control.heldout_shrink) + " %); see the reconstructed force.";
     }
     case VerdictStatus::Ambiguous: {
       const auto* rival = v.alternatives.empty() ? nullptr : candidate_named(d, v.alternatives.front());
       if (!best || !rival) break;
-      return "The gap lies in " + where + "; " + human(best->effect) + " and " + human(rival->effect) +
+      return "The gap lies in " + where + "; " + candidate_label(best->effect) + " and " +
+             candidate_label(rival->effect) +
              (v.ranking_reversed
                   ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
                         g3(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
@@ -929,13 +998,22 @@ std::string verdict_sentence(const analysis::Diagnosis& d) {
     }
     case VerdictStatus::Attributed:
       if (!best) break;
+      if (d.second)
+        return "The gap lies in " + where + "; " + effect_phrase(*best) + " and " + effect_phrase(*d.second) +
+               " explain it together: the first shrinks the " + (has_holdout ? "held-out" : "in-sample") + " gap by " +
+               shrink_text + ", the second what remains by " + g3(100.0 * d.second->heldout_shrink) + " %.";
       return "The gap lies in " + where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +
              (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ".";
     case VerdictStatus::Partial:
       if (!best) break;
-      return "The gap lies in " + where + "; " + effect_phrase(*best) + " explains part of it: adding it shrinks the " +
-             (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ", and " + g3(best->heldout_gap) +
-             " noise RMS remain" + (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
+      return "The gap lies in " + where + "; " + effect_phrase(*best) +
+             (d.second ? " and " + effect_phrase(*d.second) + " explain" : " explains") + " part of it: adding " +
+             (d.second ? "both" : "it") + " shrinks the " + (has_holdout ? "held-out" : "in-sample") + " gap by " +
+             (d.second && d.recalibrated_heldout_gap > 0.0
+                  ? g3(100.0 * (1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap)) + " %"
+                  : shrink_text) +
+             ", and " + g3(d.second ? d.second->heldout_gap : best->heldout_gap) + " noise RMS remain" +
+             (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
   }
   // A verdict without the candidate it names (a hand-made Diagnosis): the facts only.
   std::string s = "Verdict: " + std::string(analysis::to_string(v.status));

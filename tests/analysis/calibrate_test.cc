@@ -250,3 +250,38 @@ TEST(Calibrate, AnImpossibleFitIsAMisfitWithInvalidIntervals) {
   for (const auto& c : r.cells) counter_recoil_on_s |= c.misfit && c.channel == "s" && c.phase == "counter_recoil";
   EXPECT_TRUE(counter_recoil_on_s);
 }
+
+// A signed effect parameter (spring_preload's dF_0, declared in [-30, 60] N) started near 0 is
+// searched over its declared range, not caged within +-100 x |start|; and every interval end
+// lies inside the search bounds (an end past a bound is left out: a one-sided interval).
+TEST(Calibrate, SearchesASignedEffectParameterWithinItsDeclaredRangeAndKeepsIntervalsInsideTheBounds) {
+  testdata::SynthSpec s;
+  s.truth_sets = {"slide.b_c1=1100"};
+  s.t_end = 0.02;
+  const auto m = testdata::synthesize(s);
+  const Experiment e{config::load_default({"effects.spring_preload.dF_0=0.001", "effects.hand_hardening.phi_0=4"}), m};
+  CalibrationOptions o;
+  o.fit = {"effects.spring_preload.dF_0", "effects.hand_hardening.phi_0"};
+  o.build_model = config::build_model;
+  o.solver.max_iterations = 3;
+  const auto r = analysis::calibrate({e}, o);
+  ASSERT_EQ(r.params.size(), 2u);
+  const auto& dF = r.params[0];
+  EXPECT_EQ(dF.lower, -30.0);
+  EXPECT_EQ(dF.upper, 60.0);
+  EXPECT_FALSE(dF.log_space);
+  for (const auto& p : r.params) {
+    if (p.lo95) {
+      EXPECT_GT(*p.lo95, p.lower) << p.key;
+    }
+    if (p.hi95) {
+      EXPECT_LT(*p.hi95, p.upper) << p.key;
+    }
+    const auto ci = analysis::interval_of(p);
+    EXPECT_EQ(std::isfinite(ci.first), p.lo95.has_value()) << p.key;
+    EXPECT_EQ(std::isfinite(ci.second), p.hi95.has_value()) << p.key;
+  }
+  // No hardening in the data: phi_0 is bounded below at most (a hardening that strong would
+  // show), never above inside its search range.
+  EXPECT_FALSE(r.params[1].hi95.has_value()) << r.params[1].value;
+}

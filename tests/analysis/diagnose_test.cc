@@ -14,11 +14,18 @@ namespace recoil::analysis {
 namespace {
 
 // One experiment of a truth (pistol and hand perturbed by `seed`), with its own noise.
+// truth_sets: the truth's parameters only (a parameter the configuration has wrong); sensors:
+// faulty channels of the truth's sensor.
 Experiment experiment(const std::vector<TruthSetting>& effects, const std::vector<std::string>& sets,
-                      std::uint64_t seed, std::uint64_t noise_seed, double offset) {
+                      std::uint64_t seed, std::uint64_t noise_seed, double offset,
+                      const std::vector<std::string>& truth_sets = {},
+                      const std::map<std::string, config::SensorSpec>& sensors = {}) {
   const config::Config c = config::load_default(sets);
   SynthSpec s;
-  s.params = c.params;
+  auto all = sets;
+  all.insert(all.end(), truth_sets.begin(), truth_sets.end());
+  s.params = config::load_default(all).params;
+  s.sensor.channel_sensors = sensors;
   s.sets = sets;
   s.effects = effects;
   s.sensor.rate = 10000.0;
@@ -36,8 +43,8 @@ std::string dump(const Diagnosis& d) {
                   ", recalibrated " + std::to_string(d.recalibrated_gap) + ", held-out " +
                   std::to_string(d.recalibrated_heldout_gap) + ", max z " + std::to_string(d.max_z) + "\n";
   for (const auto& c : d.candidates) {
-    s += " " + c.effect + ": screen " + std::to_string(c.screen_reduction) + " held-out gap " +
-         std::to_string(c.heldout_gap) + " shrink " + std::to_string(c.heldout_shrink);
+    s += " " + c.effect + " (" + to_string(c.kind) + "): screen " + std::to_string(c.screen_reduction) +
+         " held-out gap " + std::to_string(c.heldout_gap) + " shrink " + std::to_string(c.heldout_shrink);
     for (const auto& [k, v] : c.params) s += " " + k + "=" + std::to_string(v);
     s += "\n";
   }
@@ -83,12 +90,113 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
     }
 }
 
+TEST(Diagnose, AWrongSlideMassIsNamedAsAParameterNotAnEffect) {
+  // The slide 8 % heavier than configured, in the truth only.
+  const std::vector<std::string> wrong{"pistol.m_s=0.2592"};
+  const auto fit = experiment({}, {}, 31, 1, 9e-6, wrong);
+  const auto held = experiment({}, {"breech.P_max=9000"}, 31, 2, -12e-6, wrong);
+  const Diagnosis d = diagnose({fit}, {held}, options());
+  ASSERT_TRUE(d.verdict.effect.has_value()) << dump(d);
+  EXPECT_EQ(d.verdict.kind, CauseKind::Parameter) << dump(d);
+  EXPECT_EQ(*d.verdict.effect, "m_s") << dump(d);
+  EXPECT_EQ(d.verdict.subject, "pistol.m_s");
+  EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
+  ASSERT_TRUE(d.verdict.params.count("factor"));
+  EXPECT_NEAR(d.verdict.params.at("factor"), 1.08, 0.02) << dump(d);
+}
+
+TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
+  // The slide's sensor 100 us late (the others on time): the measurement chain, not the pistol.
+  config::SensorSpec late;
+  late.delay = 100e-6;
+  const auto fit = experiment({}, {}, 41, 1, 6e-6, {}, {{"s", late}});
+  const auto held = experiment({}, {"breech.P_max=9000"}, 41, 2, -10e-6, {}, {{"s", late}});
+  const Diagnosis d = diagnose({fit}, {held}, options());
+  ASSERT_TRUE(d.verdict.effect.has_value()) << dump(d);
+  EXPECT_EQ(d.verdict.kind, CauseKind::Sensor) << dump(d);
+  EXPECT_EQ(*d.verdict.effect, "delay:s") << dump(d);
+  EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
+  // Delay relative to the other channels (the trigger offsets absorb a common shift).
+  EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
+}
+
 TEST(Diagnose, NoEffectGivesNoGap) {
   const auto fit = experiment({}, {}, 21, 1, 5e-6);
   const auto held = experiment({}, {"breech.P_max=9000"}, 21, 2, -15e-6);
   const Diagnosis d = diagnose({fit}, {held}, options());
   EXPECT_EQ(d.verdict.status, VerdictStatus::NoGap) << dump(d);
   EXPECT_FALSE(d.verdict.effect.has_value());
+}
+
+}  // namespace
+}  // namespace recoil::analysis
+
+// ---------------------------------------------------------------------------------------
+// The verdict rules (step 7) on hand-made rankings: no simulation.
+// ---------------------------------------------------------------------------------------
+namespace recoil::analysis {
+namespace {
+
+CandidateFit refitted(const std::string& effect, std::map<std::string, double> params, double shrink, double gap) {
+  CandidateFit c;
+  c.effect = effect;
+  c.params = std::move(params);
+  c.refitted = true;
+  c.heldout_shrink = shrink;
+  c.heldout_gap = gap;
+  c.fit_gap = gap;
+  return c;
+}
+
+CandidateFit control(const std::string& coordinate, const std::string& phase, double shrink, double gap) {
+  CandidateFit c = refitted("control:" + coordinate + "@" + phase, {{"F", 1.0}}, shrink, gap);
+  c.window = ControlWindow{coordinate, phase};
+  return c;
+}
+
+Diagnosis ranked(std::vector<CandidateFit> candidates, CandidateFit ctl) {
+  Diagnosis d;
+  d.candidates = std::move(candidates);
+  d.control = std::move(ctl);
+  d.localization = {{"s", "free_recoil", 1.0, 50.0, 3.0, 1000}};
+  return d;
+}
+
+TEST(DiagnoseVerdict, AttributesOnlyWhenTheHeldOutGapLeftIsNearTheNoise) {
+  // The issue's wrong slide mass: a 62 % shrink with 2.2 noise RMS left is partial, not attributed.
+  auto d = ranked({refitted("spring_preload", {{"dF_0", 4.0}}, 0.62, 2.2)}, control("x_r", "recovery", 0.1, 5.0));
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Partial);
+  d.candidates[0].heldout_gap = 0.3;
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
+}
+
+TEST(DiagnoseVerdict, AParameterAtItsDeclaredOffBoundIsNoReasonForPartial) {
+  // Hardening in x only: phi_0 ends at 5 rad, the bound where the phi term vanishes.
+  auto hard = refitted("hand_hardening", {{"x_0", 0.011}, {"phi_0", 5.0}}, 0.9, 0.2);
+  hard.at_bound = {"phi_0"};
+  auto d = ranked({hard}, control("x_r", "free_recoil", 0.85, 0.5));
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
+  // x_0 at its lower search bound 2 mm is a caged fit: partial.
+  d.candidates[0].params = {{"x_0", 2e-3}, {"phi_0", 0.3}};
+  d.candidates[0].at_bound = {"x_0"};
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Partial);
+}
+
+TEST(DiagnoseVerdict, ATieWithTheControlAtTheNoiseFloorGoesToTheLibraryEffect) {
+  // A weak gas after-effect: both reach the noise, the control (outside gas' signature) by a
+  // hair more; the shrink, capped at 1, cannot separate them.
+  auto d = ranked({refitted("gas_aftereffect", {{"P_r", 309.0}, {"tau_g", 1e-4}}, 0.97, 0.05)},
+                  control("s", "breech", 1.0, 0.0));
+  const Verdict v = decide(d, {}, false, true);
+  EXPECT_EQ(v.status, VerdictStatus::Attributed);
+  ASSERT_TRUE(v.effect.has_value());
+  EXPECT_EQ(*v.effect, "gas_aftereffect");
+  // Off the noise floor, a control outside the signature that does better still wins.
+  d.candidates[0].heldout_gap = 1.5;
+  d.candidates[0].heldout_shrink = 0.7;
+  d.control.heldout_gap = 1.0;
+  d.control.heldout_shrink = 0.8;
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::NotExplained);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "app/analysis_json.h"
@@ -400,4 +401,30 @@ TEST(DiagnosisOutput, AFailedWriteKeepsTheEarlierDirectory) {
   app::write_diagnosis({&d, &base, nullptr, nullptr, {}, "", ""}, out.string());
   EXPECT_FALSE(fs::exists(out / "earlier.txt"));  // replaced whole
   EXPECT_TRUE(fs::exists(out / "diagnosis.json"));
+}
+
+TEST(DiagnosisReport, PrintsAOneSidedIntervalAsABoundAndNeverAsHugeNumbers) {
+  auto d = make_diagnosis();
+  const double inf = std::numeric_limits<double>::infinity();
+  d.verdict.ci95 = d.candidates[0].ci95 = {{"F_fd", {-inf, 34.0}}};
+  EXPECT_NE(report::verdict_sentence(d).find("F_fd = 28 N (95 %: < 34)"), std::string::npos)
+      << report::verdict_sentence(d);
+  d.verdict.ci95 = d.candidates[0].ci95 = {{"F_fd", {22.0, inf}}};
+  EXPECT_NE(report::verdict_sentence(d).find("F_fd = 28 N (95 %: > 22)"), std::string::npos)
+      << report::verdict_sentence(d);
+  const auto j = app::diagnosis_json(d, {}, {{"name", "p64"}});
+  const auto& ci = j.at("verdict").at("ci95").at("F_fd");
+  EXPECT_EQ(ci.at(0).get<double>(), 22.0);
+  EXPECT_TRUE(ci.at(1).is_null());
+  // The calibration table: an interval bounded on one side only reads "< x"; neither: "not bounded".
+  d.calibration.params[0].lo95.reset();
+  const auto m = report::build_diagnosis_report(d, {});
+  std::string all;
+  for (const auto& s : m.sections)
+    for (const auto* t : blocks<report::Table>(s))
+      for (const auto& row : t->rows)
+        for (const auto& c : row) all += c.text + "|";
+  EXPECT_NE(all.find("< 140.6|"), std::string::npos) << all;
+  EXPECT_NE(all.find("not bounded|"), std::string::npos);
+  EXPECT_EQ(all.find("e+"), std::string::npos);
 }

@@ -25,6 +25,13 @@ out="$root/tests/data/gap_bench"
 
 list=0
 if [[ "${1:-}" == "--list" ]]; then list=1; shift; fi
+# --extended: the extended families (wrong parameters, sensor faults, two causes at once, more
+# no-effect cases): tests/diagnose/gap_bench_extended_cases.tsv -> tests/data/gap_bench_extended
+if [[ "${1:-}" == "--extended" ]]; then
+  tsv="$root/tests/diagnose/gap_bench_extended_cases.tsv"
+  out="$root/tests/data/gap_bench_extended"
+  shift
+fi
 recoil="${1:-${RECOIL:-$root/build/recoil}}"
 if [[ $list == 0 && ! -x "$recoil" ]]; then
   echo "make_dataset.sh: no recoil binary at '$recoil' (pass it as the first argument or set RECOIL)" >&2
@@ -60,6 +67,22 @@ design case22 "$default_channels" breech.P_max=9890
 design case23 "$default_channels" spring.k=1250
 design case24 "$default_channels" breech.P_max=7740
 design case25 "$default_channels" breech.P_max=9890
+# The extended families (--extended).
+design case26 "$default_channels" breech.P_max=9890
+design case27 "$default_channels" breech.P_max=7740
+design case28 "$default_channels" breech.P_max=9890
+design case29 "$default_channels" spring.k=1250   # the truth's P_max is wrong: the held-out file varies the spring
+design case30 "$default_channels" breech.P_max=7740
+design case31 "$default_channels" breech.P_max=9890
+design case32 "$default_channels" breech.P_max=7740
+design case33 "$default_channels" breech.P_max=9890
+design case34 "$default_channels" breech.P_max=7740
+design case35 "$default_channels" breech.P_max=9890
+design case36 "$default_channels" spring.k=1250
+design case37 "$default_channels" breech.P_max=7740
+design case38 "$default_channels" breech.P_max=9890
+design case39 "phi,s"             breech.P_max=9890 # video of slide and muzzle only
+design case40 "$default_channels" spring.k=1250
 
 # Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0.
 offset() {
@@ -78,7 +101,17 @@ synth_args() {
     --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role")"
   [[ $role == holdout ]] && printf '%s\n' --set "${holdout_set[$case]}"
   local e
-  if [[ $truth != - ]]; then for e in $truth; do printf '%s\n' --effect "$e"; done; fi
+  # Truth tokens: an effect (NAME:p=v,...), "set:K=V" (a parameter the configuration has wrong:
+  # the truth's only, never in the file) or "sensor:CH:delay=S,lowpass=HZ,order=N" (a faulty sensor).
+  if [[ $truth != - ]]; then
+    for e in $truth; do
+      case $e in
+        set:*) printf '%s\n' --truth-set "${e#set:}" ;;
+        sensor:*) printf '%s\n' --sensor "${e#sensor:}" ;;
+        *) printf '%s\n' --effect "$e" ;;
+      esac
+    done
+  fi
 }
 
 # Rounds each value to 10^-d with d = ceil(-log10(sigma / 10)) of its channel (t and channels

@@ -50,7 +50,11 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
-FAMILIES = ["none", "weak", "strong", "pair", "outside"]
+FAMILIES = ["none", "weak", "strong", "pair", "outside", "parameter", "sensor", "compound"]
+# Candidates that are not library effects (issue 11): errors of fixed parameters (bare key names)
+# and sensor faults "<fault>:<channel>".
+PARAMETERS = ["m_s", "m_r", "J_r", "J_s", "a", "b", "c", "k", "s_max", "P_max", "t_m", "kappa_Q"]
+SENSOR_ID = re.compile(r"(delay|lowpass|gain|offset):[A-Za-z_][A-Za-z0-9_.]*")
 LIBRARY = ["rail_friction", "spring_preload", "hammer_cocking", "feed_resistance", "gas_aftereffect",
            "hand_hardening", "return_bounce", "muscle_reaction"]
 OUTSIDE = ["barrel_whip", "grip_slip", "sensor_drift"]
@@ -95,8 +99,9 @@ def parse_expected(text, path, n):
     status, _, effect = text.strip().partition(":")
     if status not in STATUSES:
         raise BenchError("%s:%d: expected '%s': status must be one of %s" % (path, n, text, STATUSES))
-    if effect and effect not in LIBRARY:
-        raise BenchError("%s:%d: expected '%s': '%s' is not a library effect" % (path, n, text, effect))
+    if effect and effect not in LIBRARY and effect not in PARAMETERS and not SENSOR_ID.fullmatch(effect):
+        raise BenchError("%s:%d: expected '%s': '%s' is not a library effect, a parameter or a sensor fault" % (
+            path, n, text, effect))
     return (status, effect or None)
 
 
@@ -179,6 +184,9 @@ def evaluate(case, d, wall, error=None):
         return r
     v = d["verdict"]
     named = ([v["effect"]] if v.get("effect") else []) + list(v.get("alternatives") or [])
+    # A compound truth ("a+b"): both named, by verdict.effects (the ordered causes) or as alternatives.
+    truths = case["effect"].split("+")
+    listed = named + [e.get("effect") for e in (v.get("effects") or []) if isinstance(e, dict)]
     shrink = v.get("heldout_shrink")
     r.update({
         "status": v["status"],
@@ -187,8 +195,10 @@ def evaluate(case, d, wall, error=None):
         "params": v.get("params") or {},
         "heldout_shrink": shrink if isinstance(shrink, (int, float)) else None,
         "pass": matches(v, case["accepted"]),
-        "top1": v["status"] == "attributed" and v.get("effect") == case["effect"],
-        "named": case["effect"] in named,
+        "top1": v["status"] == "attributed" and v.get("effect") in truths,
+        "named": any(t in named for t in truths),
+        "all_named": all(t in listed for t in truths),
+        "kind": v.get("kind"),
         "param_error": param_error(case, d),
         "best_candidate": (d.get("candidates") or [{}])[0].get("effect"),
         "analysis_wall_time_s": (d.get("timing") or {}).get("wall_time_s"),
@@ -268,7 +278,7 @@ def figures(results):
              "errors": sum(1 for r in rs if r["status"] == "error"),
              "statuses": {s: sum(1 for r in rs if r["status"] == s) for s in STATUSES + ["error"]},
              "heldout_shrink_median": median(r["heldout_shrink"] for r in rs)}
-        if f in ("weak", "strong", "pair"):
+        if f in ("weak", "strong", "pair", "parameter", "sensor", "compound"):
             e["top1_rate"] = rate(r["top1"] for r in rs)
             e["named_rate"] = rate(r["named"] for r in rs)
             errs = [r["param_error"] for r in rs if r["param_error"] is not None]
@@ -276,6 +286,8 @@ def figures(results):
             e["param_error_max"] = max(errs) if errs else None
             e["param_error_cases"] = len(errs)
             e["heldout_shrink_attributed_median"] = median(r["heldout_shrink"] for r in rs if r["top1"])
+        if f == "compound":
+            e["all_named_rate"] = rate(r.get("all_named") for r in rs)
         if f == "none":
             e["false_alarms"] = sum(1 for r in rs if r["status"] not in ("no_gap", "error"))
             e["false_alarm_rate"] = rate(r["status"] != "no_gap" for r in rs)
@@ -354,6 +366,8 @@ def print_table(results, fig, out=sys.stdout):
             line += "; top-1 %s, named %s; parameter error (equivalent amplitude) median %s, max %s over %d" % (
                 pct(e["top1_rate"]), pct(e["named_rate"]), pct(e["param_error_median"]), pct(e["param_error_max"]),
                 e["param_error_cases"])
+        if "all_named_rate" in e:
+            line += "; all causes named %s" % pct(e["all_named_rate"])
         if "false_alarms" in e:
             line += "; false alarms %d (%s)" % (e["false_alarms"], pct(e["false_alarm_rate"]))
         if "false_attributions" in e:

@@ -9,9 +9,13 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 # strong top-1 is 7 of 8 (goal 90 %): case17, a strong rail friction, comes out "ambiguous"
 # between spring preload and rail friction (README, "The gap bench"). A regression below
 # these fails the test; the figures themselves are printed by run_bench.py and quoted in the README.
+# Its answer key names library effects, so it runs the diagnosis with the library effects alone
+# (--kinds effect): with parameter candidates, a weak gas after-effect has true look-alikes among
+# the fixed parameters (a P_max scale, t_m), which the extended bench below judges.
 add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
                  --min-top1-strong 0.85 --min-top1-weak 0.7 --min-shrink 0.7
+                 --diagnose-arg=--kinds=effect
                  --recoil $<TARGET_FILE:recoil>)
 # It uses both cores itself (the diagnosis is parallel): nothing else runs beside it.
 set_tests_properties(the_gap_bench_verdicts_match_the_expected_answers PROPERTIES
@@ -21,3 +25,16 @@ set_tests_properties(the_gap_bench_verdicts_match_the_expected_answers PROPERTIE
 add_test(NAME the_gap_bench_reads_verdicts_and_computes_its_figures
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_bench_test.py)
 set_tests_properties(the_gap_bench_reads_verdicts_and_computes_its_figures PROPERTIES TIMEOUT 60)
+
+# The extended families (issue 11: wrong fixed parameters, sensor faults, two causes at once, more
+# no-effect cases), tests/data/gap_bench_extended: run by hand, `ctest -L bench_gap_extended`; not in
+# CI's 15-minute budget (`make test` leaves the label out). Checked: no false alarm on its no-effect
+# cases, every diagnosis runs; its per-family figures are printed.
+add_test(NAME the_extended_gap_bench_runs_and_raises_no_false_alarm
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
+                 --min-top1-strong 0 --min-top1-weak 0 --min-shrink 0
+                 --data ${PROJECT_SOURCE_DIR}/tests/data/gap_bench_extended
+                 --cases ${CMAKE_CURRENT_SOURCE_DIR}/gap_bench_extended_cases.tsv
+                 --recoil $<TARGET_FILE:recoil>)
+set_tests_properties(the_extended_gap_bench_runs_and_raises_no_false_alarm PROPERTIES
+                     LABELS bench_gap_extended TIMEOUT 3600 PROCESSORS 2)

@@ -1180,8 +1180,9 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   const bool any_caged = !caged(*best).empty() || (second && !caged(*second).empty());
   const double shrink =
       second && d.recalibrated_heldout_gap > 0.0 ? 1.0 - left / d.recalibrated_heldout_gap : best->heldout_shrink;
-  v.status = shrink >= T.attributed_shrink && left <= T.attributed_gap && !any_caged ? VerdictStatus::Attributed
-                                                                                     : VerdictStatus::Partial;
+  const bool near_noise = left <= T.attributed_gap || shrink >= T.dominant_shrink;
+  v.status =
+      shrink >= T.attributed_shrink && near_noise && !any_caged ? VerdictStatus::Attributed : VerdictStatus::Partial;
   return v;
 }
 
@@ -1199,10 +1200,12 @@ const char* to_string(CauseKind k) {
   return "effect";
 }
 
+// spring.F_0 is not among them: its error is the library's spring_preload (the same force on
+// the slide while it is free), which would otherwise rival itself under two names.
 const std::vector<std::string>& parameter_candidates() {
-  static const std::vector<std::string> keys{"pistol.m_s",   "pistol.m_r", "pistol.J_r",    "pistol.J_s", "pistol.a",
-                                             "pistol.b",     "pistol.c",   "spring.k",      "spring.F_0", "slide.s_max",
-                                             "breech.P_max", "breech.t_m", "breech.kappa_Q"};
+  static const std::vector<std::string> keys{"pistol.m_s",  "pistol.m_r",   "pistol.J_r", "pistol.J_s",
+                                             "pistol.a",    "pistol.b",     "pistol.c",   "spring.k",
+                                             "slide.s_max", "breech.P_max", "breech.t_m", "breech.kappa_Q"};
   return keys;
 }
 
@@ -1241,7 +1244,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   Context x{fit, has_holdout ? holdout : fit, has_holdout, o, {}, {}, {}};
   // The candidates are switched on in the configuration, so the model must honour its effects.
   x.build = o.build_model ? o.build_model : BuildFn(config::build_model);
-  x.candidates = o.candidates.empty() ? model::effect_names() : o.candidates;
+  x.candidates = !o.effects ? std::vector<std::string>{} : o.candidates.empty() ? model::effect_names() : o.candidates;
   x.base.fit_time_offset = true;
   x.base.max_time_offset = o.max_time_offset;
   x.base.threads = o.threads;

@@ -49,6 +49,10 @@ struct Thresholds {
   /// noise units, calibration's misfit level), else "partial". Also the noise floor at which
   /// a tie with the control cannot count against a library effect (the shrink is capped at 1).
   double attributed_gap = 0.46;
+  /// ... unless the cause removes at least this share of the gap: what little remains is then
+  /// the library form's mismatch with the real one, not another cause (the wrong slide
+  /// mass blamed on a preload, 62 % with 2.2 noise RMS left, stays partial)
+  double dominant_shrink = 0.85;
   double partial_shrink = 0.2;  ///< below this the best explains nothing ("not_explained")
   /// Best must beat the control's shrink by this, unless the control's window lies inside the
   /// best's signature (then the control is that effect's own generic form, not a rival)
@@ -81,6 +85,7 @@ struct DiagnoseOptions {
   /// The model of a configuration (nominal plus the configuration's own effects).
   std::function<model::Model(const config::Config&)> build_model;
   std::vector<std::string> candidates;  ///< library effects to consider (empty: all)
+  bool effects = true;                  ///< the library effects (candidates)
   bool parameters = true;               ///< also errors of the fixed parameters (parameter_candidates())
   bool sensors = true;                  ///< also sensor faults on every channel present (sensor_faults())
   int second_pool = 6;                  ///< compound gaps: candidates re-screened on top of the first

@@ -28,6 +28,7 @@ struct DiagnoseArgs {
   std::vector<std::string> data, holdout, sets;
   std::string candidates;  // "a,b,..."; empty: the whole library
   int refit = 8;
+  std::string kinds = "effect,parameter,sensor";  // which kinds of cause are candidates
   int jobs = 0;
   int max_iterations = 25;
   std::string out_dir = "diagnosis";
@@ -67,6 +68,16 @@ int diagnose(const DiagnoseArgs& a) {
   o.build_model = build_model;
   if (!a.candidates.empty()) o.candidates = candidate_names(a.candidates);
   o.refit = a.refit;
+  {
+    const auto kinds = split_list(a.kinds);
+    for (const auto& k : kinds)
+      if (k != "effect" && k != "parameter" && k != "sensor")
+        throw InputError("--kinds: '" + k + "' is not one of effect, parameter, sensor");
+    const auto has = [&](const char* k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); };
+    o.parameters = has("parameter");
+    o.sensors = has("sensor");
+    o.effects = has("effect");
+  }
   o.max_iterations = a.max_iterations;
   o.threads = a.jobs;
   Progress progress("diagnose", a.quiet);
@@ -118,6 +129,8 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line) {
                   "measurement file to score on, never fitted (e.g. another load or spring); repeatable");
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
   sub->add_option("--candidates", a->candidates, "library effects to consider, comma-separated (default: all)");
+  sub->add_option("--kinds", a->kinds,
+                  "kinds of cause to consider, comma-separated among effect, parameter, sensor (default: all)");
   sub->add_option("--refit", a->refit, "how many screened candidates are refitted jointly (default 8)")
       ->check(CLI::Range(1, 64));
   sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iterations of each fit (default 25)")

@@ -168,6 +168,10 @@ TEST(DiagnoseVerdict, AttributesOnlyWhenTheHeldOutGapLeftIsNearTheNoise) {
   EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Partial);
   d.candidates[0].heldout_gap = 0.3;
   EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
+  // A cause that removes 90 % of a large gap: the rest is its form's mismatch, not another cause.
+  d.candidates[0].heldout_shrink = 0.9;
+  d.candidates[0].heldout_gap = 1.5;
+  EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
 }
 
 TEST(DiagnoseVerdict, AParameterAtItsDeclaredOffBoundIsNoReasonForPartial) {

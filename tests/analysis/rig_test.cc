@@ -402,6 +402,9 @@ TEST(RigDiagnosis, AFeedResistanceHiddenInMarkersAndAnAccelerometerIsAttributed)
   const auto held = experiment({"breech.P_max=9000"}, 2, -8e-6);
   analysis::DiagnoseOptions o;
   o.build_model = config::build_model;
+  // What is checked here is the file format's path into the diagnosis; that parameter and sensor
+  // candidates do not steal a library effect is Diagnose.StrongFeedResistance...'s (all kinds).
+  o.parameters = o.sensors = false;
   const auto d = analysis::diagnose({fit}, {held}, o);
   std::string why = std::string(analysis::to_string(d.verdict.status)) + ":";
   for (const auto& c : d.candidates) why += " " + c.effect + " shrink " + std::to_string(c.heldout_shrink);

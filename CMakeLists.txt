@@ -63,12 +63,3 @@ endforeach()
 
 # cmake --install build --prefix P: the program, man pages, completion, examples, docs.
 include(cmake/install.cmake)
-
-# Unity batches (CMAKE_UNITY_BUILD, on in the default preset) join the sources of a target into a
-# few translation units. These files define file-local helpers under names another file of the
-# same target also defines, so they compile alone until those helpers are merged (issue 9).
-foreach(item "src/report;compare.cc" "src/analysis;diagnose.cc" "tests/config;limits_test.cc")
-  list(GET item 0 dir)
-  list(GET item 1 file)
-  set_source_files_properties(${dir}/${file} DIRECTORY ${dir} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-endforeach()

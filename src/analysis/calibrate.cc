@@ -68,7 +68,6 @@ Variable make_variable(const config::Key& k, double start, double factor) {
 
 // Scale of the offset fit variable (s): u = delta / kOffsetScale keeps u of order 1.
 constexpr double kOffsetScale = 1e-5;
-constexpr double kZ95 = 1.959963984540054;
 
 // The weights of one file: 1 / sigma per channel.
 struct FileWeights {

@@ -27,6 +27,9 @@
 
 namespace recoil::analysis {
 
+/// The two-sided 95 % quantile of the standard normal distribution (intervals are +- kZ95 se).
+inline constexpr double kZ95 = 1.959963984540054;
+
 /// One experiment: its configuration (the base with the file's "# set:" overrides applied)
 /// and its data.
 struct Experiment {

@@ -21,7 +21,6 @@
 namespace recoil::analysis {
 namespace {
 
-constexpr double kZ95 = 1.959963984540054;
 const std::vector<std::string> kCoordinates{"phi", "x_r", "y_r", "s"};
 
 // ---------------------------------------------------------------------------------------

@@ -17,12 +17,9 @@ namespace {
 
 using units::Dim;
 
-Cell num(const std::string& s) { return {s, Tone::Number}; }
-Cell text(const std::string& s) { return {s, Tone::Plain}; }
 Cell verdict(bool ok, const char* yes = "holds", const char* no = "does not hold") {
   return {ok ? yes : no, ok ? Tone::Pass : Tone::Fail};
 }
-std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
 
 // A channel of a sample, SI.
 using Channel = std::function<double(const model::Params&, const sim::Sample&)>;
@@ -178,10 +175,10 @@ Section config_section(const Inputs& in) {
     }
     const bool numeric =
         key.kind == config::Kind::Number || key.kind == config::Kind::Integer || key.kind == config::Kind::NumberList;
-    t.rows.push_back({text(path),
-                      text(key.meaning),
-                      numeric ? num(value_text(*v, key.dim)) : text(value_text(*v, key.dim)),
-                      text(numeric ? unit_of(key.dim) : ""),
+    t.rows.push_back({text_cell(path),
+                      text_cell(key.meaning),
+                      numeric ? num_cell(value_text(*v, key.dim)) : text_cell(value_text(*v, key.dim)),
+                      text_cell(numeric ? unit_of(key.dim) : ""),
                       {origin, tone}});
   }
   s.blocks.push_back(t);
@@ -289,8 +286,9 @@ Section time_section(const Inputs& in) {
   ph.header = {"phase", "start (ms)", "end (ms)", "duration (ms)"};
   for (const auto& span : results::phases(r, t_end))
     if (span.shot == 0)
-      ph.rows.push_back({text(results::phase_label(span.name)), num(format_display(span.t0, Dim::Time)),
-                         num(format_display(span.t1, Dim::Time)), num(format_display(span.t1 - span.t0, Dim::Time))});
+      ph.rows.push_back({text_cell(results::phase_label(span.name)), num_cell(format_display(span.t0, Dim::Time)),
+                         num_cell(format_display(span.t1, Dim::Time)),
+                         num_cell(format_display(span.t1 - span.t0, Dim::Time))});
   s.blocks.push_back(ph);
 
   Table ev;
@@ -299,9 +297,10 @@ Section time_section(const Inputs& in) {
   for (const auto& e : r.events) {
     if (e.shot > 0 && c.params.shots > 4) continue;
     const bool peak = e.type == "peak_climb";
-    ev.rows.push_back({text(results::phase_label(e.type)), num(std::to_string(e.shot + 1)),
-                       num(format_display(e.t, Dim::Time, 6)), num(peak ? "-" : format_display(e.x[3], Dim::Length)),
-                       num(format_display(e.x[0], Dim::Angle)), num(peak ? "-" : format_display(e.x[1], Dim::Length))});
+    ev.rows.push_back(
+        {text_cell(results::phase_label(e.type)), num_cell(std::to_string(e.shot + 1)),
+         num_cell(format_display(e.t, Dim::Time, 6)), num_cell(peak ? "-" : format_display(e.x[3], Dim::Length)),
+         num_cell(format_display(e.x[0], Dim::Angle)), num_cell(peak ? "-" : format_display(e.x[1], Dim::Length))});
   }
   s.blocks.push_back(ev);
   return s;
@@ -349,10 +348,11 @@ Section series_section(const Inputs& in) {
               "peak x_r (mm)", "F_h max (N)",     "back in battery (ms)"};
   for (size_t k = 0; k < r.shots.size(); ++k) {
     const auto& ms = m.shots[k];
-    t.rows.push_back({num(std::to_string(k + 1)), num(format_display(r.shots[k].before[1], Dim::Length)),
-                      num(format_display(r.shots[k].before[0], Dim::Angle)),
-                      num(format_display(ms.phi_max, Dim::Angle)), num(format_display(ms.x_r_max, Dim::Length)),
-                      num(format_display(ms.F_h_max, Dim::Force)), num(format_display(ms.t_battery, Dim::Time))});
+    t.rows.push_back(
+        {num_cell(std::to_string(k + 1)), num_cell(format_display(r.shots[k].before[1], Dim::Length)),
+         num_cell(format_display(r.shots[k].before[0], Dim::Angle)), num_cell(format_display(ms.phi_max, Dim::Angle)),
+         num_cell(format_display(ms.x_r_max, Dim::Length)), num_cell(format_display(ms.F_h_max, Dim::Force)),
+         num_cell(format_display(ms.t_battery, Dim::Time))});
   }
   s.blocks.push_back(t);
   s.blocks.push_back(
@@ -427,26 +427,26 @@ Section study_section(const Inputs& in) {
   t.widths = {1.6, 0.9, 0.8, 0.9, 0.9, 0.9, 1.0, 0.8, 1.6};
   for (const auto& v : in.variants) {
     if (!v.result) {
-      t.rows.push_back({text(v.label),
-                        num(format_display(v.P_max, Dim::Force)),
-                        num(format_display(v.k, Dim::Stiffness)),
-                        num("-"),
-                        num("-"),
-                        num("-"),
-                        num("-"),
-                        num("-"),
+      t.rows.push_back({text_cell(v.label),
+                        num_cell(format_display(v.P_max, Dim::Force)),
+                        num_cell(format_display(v.k, Dim::Stiffness)),
+                        num_cell("-"),
+                        num_cell("-"),
+                        num_cell("-"),
+                        num_cell("-"),
+                        num_cell("-"),
                         {v.failure, Tone::Fail}});
       continue;
     }
     const auto& m = v.metrics;
-    t.rows.push_back({text(v.label),
-                      num(format_display(v.P_max, Dim::Force)),
-                      num(format_display(v.k, Dim::Stiffness)),
-                      num(format_display(m.run.phi_max, Dim::Angle)),
-                      num(format_display(m.run.x_r_max, Dim::Length)),
-                      num(format_display(m.run.F_h_max, Dim::Force)),
-                      num(format_display(m.run.t_battery, Dim::Time)),
-                      num(format_display(m.drift, Dim::Length)),
+    t.rows.push_back({text_cell(v.label),
+                      num_cell(format_display(v.P_max, Dim::Force)),
+                      num_cell(format_display(v.k, Dim::Stiffness)),
+                      num_cell(format_display(m.run.phi_max, Dim::Angle)),
+                      num_cell(format_display(m.run.x_r_max, Dim::Length)),
+                      num_cell(format_display(m.run.F_h_max, Dim::Force)),
+                      num_cell(format_display(m.run.t_battery, Dim::Time)),
+                      num_cell(format_display(m.drift, Dim::Length)),
                       {"ok", Tone::Pass}});
   }
   s.blocks.push_back(t);
@@ -500,22 +500,22 @@ Section verification_section(const Inputs& in) {
   et.caption = "Energy ledger over the run (J)";
   et.header = {"item", "energy (J)"};
   const auto items = ledger_items(r);
-  for (const auto& [label, v] : items) et.rows.push_back({text(label), num(format_number(v, 5))});
-  et.rows.push_back(
-      {text("largest residual / work of P_s"), num(format_number(worst / std::max(1e-300, L.work_breech), 3))});
+  for (const auto& [label, v] : items) et.rows.push_back({text_cell(label), num_cell(format_number(v, 5))});
+  et.rows.push_back({text_cell("largest residual / work of P_s"),
+                     num_cell(format_number(worst / std::max(1e-300, L.work_breech), 3))});
   s.blocks.push_back(et);
 
   Table sv;
   sv.caption = "Solver";
   sv.header = {"item", "value"};
-  sv.rows = {
-      {text("method"), text("Dormand-Prince 5(4), Boost.Odeint, dense output, events by toms748")},
-      {text("relative tolerance rtol"), num(format_number(r.stats.rtol, 3))},
-      {text("absolute tolerance atol (fraction of each coordinate's scale)"), num(format_number(r.stats.atol, 3))},
-      {text("accepted steps"), num(std::to_string(r.stats.steps))},
-      {text("rejected steps"), num(std::to_string(r.stats.rejected))},
-      {text("right-hand-side evaluations"), num(std::to_string(r.stats.rhs_evaluations))},
-      {text("wall time of the run (ms)"), num(format_number(r.stats.wall_time_s * 1e3, 3))}};
+  sv.rows = {{text_cell("method"), text_cell("Dormand-Prince 5(4), Boost.Odeint, dense output, events by toms748")},
+             {text_cell("relative tolerance rtol"), num_cell(format_number(r.stats.rtol, 3))},
+             {text_cell("absolute tolerance atol (fraction of each coordinate's scale)"),
+              num_cell(format_number(r.stats.atol, 3))},
+             {text_cell("accepted steps"), num_cell(std::to_string(r.stats.steps))},
+             {text_cell("rejected steps"), num_cell(std::to_string(r.stats.rejected))},
+             {text_cell("right-hand-side evaluations"), num_cell(std::to_string(r.stats.rhs_evaluations))},
+             {text_cell("wall time of the run (ms)"), num_cell(format_number(r.stats.wall_time_s * 1e3, 3))}};
   s.blocks.push_back(sv);
 
   // The paper's findings (its section 8), checked with this run's numbers.
@@ -525,10 +525,10 @@ Section verification_section(const Inputs& in) {
   ft.widths = {3.0, 3.6, 1.0};
   const bool f1 = std::abs(m.x_r_exit) < 0.02 * m.x_r_max && std::abs(m.phi_exit) < 0.05 * m.phi_max;
   ft.rows.push_back(
-      {text("At bullet exit the pistol displacements are negligible."),
-       text("x_r " + format_display(m.x_r_exit, Dim::Length) + " mm of a peak " +
-            format_display(m.x_r_max, Dim::Length) + " mm; phi " + format_display(m.phi_exit, Dim::Angle) +
-            " deg of a peak " + format_display(m.phi_max, Dim::Angle) + " deg (limits: 2 % and 5 %)"),
+      {text_cell("At bullet exit the pistol displacements are negligible."),
+       text_cell("x_r " + format_display(m.x_r_exit, Dim::Length) + " mm of a peak " +
+                 format_display(m.x_r_max, Dim::Length) + " mm; phi " + format_display(m.phi_exit, Dim::Angle) +
+                 " deg of a peak " + format_display(m.phi_max, Dim::Angle) + " deg (limits: 2 % and 5 %)"),
        verdict(f1)});
   const auto& sr = *in.series;
   const auto& sm = *in.series_metrics;
@@ -536,19 +536,19 @@ Section verification_section(const Inputs& in) {
   for (size_t k = 1; k < sr.shots.size(); ++k)
     worst_phi = std::max(worst_phi, std::abs(sr.shots[k].before[0] - sr.initial[0]));
   const bool f2 = sr.shots.size() > 1 && worst_phi < 0.05 * sm.run.phi_max;
-  ft.rows.push_back(
-      {text("A break of " + format_display(c.study.interval, Dim::Time) +
-            " ms almost completely damps out the angular motion."),
-       text("largest phi left before a shot: " + format_display(worst_phi, Dim::Angle) + " deg, " +
-            format_number(100 * worst_phi / std::max(1e-300, sm.run.phi_max), 2) + " % of the peak climb (limit 5 %)"),
-       verdict(f2)});
+  ft.rows.push_back({text_cell("A break of " + format_display(c.study.interval, Dim::Time) +
+                               " ms almost completely damps out the angular motion."),
+                     text_cell("largest phi left before a shot: " + format_display(worst_phi, Dim::Angle) + " deg, " +
+                               format_number(100 * worst_phi / std::max(1e-300, sm.run.phi_max), 2) +
+                               " % of the peak climb (limit 5 %)"),
+                     verdict(f2)});
   bool grows = sm.x_r_before_shot.size() > 1;
   for (size_t k = 1; k < sm.x_r_before_shot.size(); ++k) grows &= sm.x_r_before_shot[k] > sm.x_r_before_shot[k - 1];
   std::string before;
   for (size_t k = 0; k < sm.x_r_before_shot.size(); ++k)
     before += (k ? ", " : "") + format_display(sm.x_r_before_shot[k], Dim::Length);
-  ft.rows.push_back({text("The longitudinal displacements accumulate over a series."),
-                     text("x_r before each shot: " + before + " mm"), verdict(grows)});
+  ft.rows.push_back({text_cell("The longitudinal displacements accumulate over a series."),
+                     text_cell("x_r before each shot: " + before + " mm"), verdict(grows)});
   const Variant *lo = nullptr, *hi = nullptr;
   for (const auto& v : in.variants)
     if (v.group == "breech force" && v.result) {
@@ -558,9 +558,9 @@ Section verification_section(const Inputs& in) {
   if (lo && hi && hi->P_max > lo->P_max) {
     const double el = std::log(hi->metrics.run.phi_max / lo->metrics.run.phi_max) / std::log(hi->P_max / lo->P_max);
     const double ex = std::log(hi->metrics.run.x_r_max / lo->metrics.run.x_r_max) / std::log(hi->P_max / lo->P_max);
-    ft.rows.push_back({text("The breech force has a strong influence on the displacements."),
-                       text("elasticity of peak climb to P_max: " + format_number(el, 3) +
-                            ", of peak x_r: " + format_number(ex, 3) + " (strong: above 0.5)"),
+    ft.rows.push_back({text_cell("The breech force has a strong influence on the displacements."),
+                       text_cell("elasticity of peak climb to P_max: " + format_number(el, 3) +
+                                 ", of peak x_r: " + format_number(ex, 3) + " (strong: above 0.5)"),
                        verdict(el > 0.5 && ex > 0.5)});
   }
   if (const auto* lock = first_event(r, "battery")) {
@@ -570,9 +570,9 @@ Section verification_section(const Inputs& in) {
     const double v_rel = std::abs(x[7]);
     const bool f5 = std::abs(v_slide) < 0.5 * v_rel;
     ft.rows.push_back(
-        {text("The receiver hits an almost motionless slide at the end of the cycle."),
-         text("at lock-up: slide speed " + format_number(std::abs(v_slide), 3) + " m/s in the inertial frame, " +
-              "closing speed " + format_number(v_rel, 3) + " m/s (limit: half)"),
+        {text_cell("The receiver hits an almost motionless slide at the end of the cycle."),
+         text_cell("at lock-up: slide speed " + format_number(std::abs(v_slide), 3) + " m/s in the inertial frame, " +
+                   "closing speed " + format_number(v_rel, 3) + " m/s (limit: half)"),
          verdict(f5)});
   }
   s.blocks.push_back(ft);
@@ -684,8 +684,8 @@ Table metrics_table(const results::Metrics& m, const results::Assessment* a) {
     std::string limit = "-";
     if (check)
       limit = std::string(check->kind == results::LimitKind::Max ? "" : ">= ") + format_display(check->limit, info.dim);
-    t.rows.push_back({text(std::string(info.name)), text(std::string(info.meaning)), num(format_display(v, info.dim)),
-                      text(unit_of(info.dim)), num(limit), status});
+    t.rows.push_back({text_cell(std::string(info.name)), text_cell(std::string(info.meaning)),
+                      num_cell(format_display(v, info.dim)), text_cell(unit_of(info.dim)), num_cell(limit), status});
   }
   return t;
 }
@@ -712,7 +712,7 @@ Section failure_section(const results::Assessment& a) {
                                                          {"receiver y_r", x[2], Dim::Length},
                                                          {"receiver speed x_r'", x[5], Dim::Velocity}};
     for (const auto& [label, v, d] : rows)
-      t.rows.push_back({text(label), num(format_display(v, d, 5)), text(unit_of(d))});
+      t.rows.push_back({text_cell(label), num_cell(format_display(v, d, 5)), text_cell(unit_of(d))});
     s.blocks.push_back(t);
   }
   return s;

@@ -13,10 +13,6 @@ namespace {
 using units::Dim;
 using Json = nlohmann::ordered_json;
 
-Cell num(const std::string& s) { return {s, Tone::Number, ""}; }
-Cell text(const std::string& s) { return {s, Tone::Plain, ""}; }
-std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
-
 bool numeric(const config::Key& k) {
   return k.kind == config::Kind::Number || k.kind == config::Kind::Integer || k.kind == config::Kind::NumberList;
 }
@@ -195,9 +191,9 @@ ReportModel build_comparison(const CompareInputs& in) {
     for (const auto& n : header_names) t.header.push_back(n);
     t.header.push_back("origin (variants)");
     for (const auto& d : differing_keys(configs_of(in))) {
-      std::vector<Cell> row{text(d.key->path()), text(numeric(*d.key) ? unit_of(d.key->dim) : "")};
+      std::vector<Cell> row{text_cell(d.key->path()), text_cell(numeric(*d.key) ? unit_of(d.key->dim) : "")};
       for (const auto& v : d.values)
-        row.push_back(numeric(*d.key) ? num(value_text(v, *d.key)) : text(value_text(v, *d.key)));
+        row.push_back(numeric(*d.key) ? num_cell(value_text(v, *d.key)) : text_cell(value_text(v, *d.key)));
       std::string origins;
       for (size_t i = 1; i < d.origins.size(); ++i) origins += (i > 1 ? "; " : "") + d.origins[i];
       row.push_back({origins, Tone::Muted, ""});
@@ -224,12 +220,13 @@ ReportModel build_comparison(const CompareInputs& in) {
       t.header.push_back("delta %");
     }
     for (const auto& r : metric_rows(in)) {
-      std::vector<Cell> row{text(r.name), text(unit_of(r.dim)), num(format_display(r.values.front(), r.dim))};
+      std::vector<Cell> row{text_cell(r.name), text_cell(unit_of(r.dim)),
+                            num_cell(format_display(r.values.front(), r.dim))};
       for (size_t i = 1; i < r.values.size(); ++i) {
-        row.push_back(num(format_display(r.values[i], r.dim)));
-        row.push_back(num(signed_text(delta(r.values[i], r.values.front()), r.dim)));
+        row.push_back(num_cell(format_display(r.values[i], r.dim)));
+        row.push_back(num_cell(signed_text(delta(r.values[i], r.values.front()), r.dim)));
         const auto p = delta_pct(r.values[i], r.values.front());
-        row.push_back(num(p ? (*p > 0 ? "+" : "") + format_number(*p, 3) : "-"));
+        row.push_back(num_cell(p ? (*p > 0 ? "+" : "") + format_number(*p, 3) : "-"));
       }
       t.rows.push_back(row);
     }
@@ -250,10 +247,10 @@ ReportModel build_comparison(const CompareInputs& in) {
       const Tone tone = st == results::Status::Pass       ? Tone::Pass
                         : st == results::Status::NoLimits ? Tone::Muted
                                                           : Tone::Fail;
-      t.rows.push_back({text(e.config->name),
+      t.rows.push_back({text_cell(e.config->name),
                         {std::string(results::status_name(st)), tone, ""},
-                        num(std::to_string(e.assessment->limits.size())),
-                        text(failed.empty() ? "-" : failed)});
+                        num_cell(std::to_string(e.assessment->limits.size())),
+                        text_cell(failed.empty() ? "-" : failed)});
     }
     s.blocks.push_back(t);
     for (const auto& e : in.entries) {
@@ -337,8 +334,8 @@ ReportModel build_comparison(const CompareInputs& in) {
     std::vector<std::vector<std::pair<std::string, double>>> ledgers;
     for (const auto& e : in.entries) ledgers.push_back(ledger_items(*e.main));
     for (size_t i = 0; i < ledgers.front().size(); ++i) {
-      std::vector<Cell> row{text(ledgers.front()[i].first)};
-      for (const auto& l : ledgers) row.push_back(num(format_number(l[i].second, 5)));
+      std::vector<Cell> row{text_cell(ledgers.front()[i].first)};
+      for (const auto& l : ledgers) row.push_back(num_cell(format_number(l[i].second, 5)));
       t.rows.push_back(row);
     }
     s.blocks.push_back(t);
@@ -375,14 +372,14 @@ ReportModel build_index(const std::vector<std::pair<std::string, nlohmann::json>
         failed += !l.value("pass", false);
       }
     std::vector<Cell> row{{dir, Tone::Plain, dir + "/index.html"},
-                          text(j.contains("run") ? j["run"].value("title", std::string()) : ""),
+                          text_cell(j.contains("run") ? j["run"].value("title", std::string()) : ""),
                           {status, tone, ""},
-                          num(n ? std::to_string(failed) + " of " + std::to_string(n) : "-")};
+                          num_cell(n ? std::to_string(failed) + " of " + std::to_string(n) : "-")};
     for (const auto& [k, d] : keys) {
       std::optional<double> v;
       if (j.contains("metrics") && j["metrics"].contains(k) && j["metrics"][k].is_number())
         v = j["metrics"][k].get<double>();
-      row.push_back(num(format_display(v, d)));
+      row.push_back(num_cell(format_display(v, d)));
     }
     t.rows.push_back(row);
   }

@@ -21,10 +21,7 @@ namespace {
 using units::Dim;
 using Interval = std::pair<double, double>;
 
-Cell num(const std::string& s) { return {s, Tone::Number}; }
-Cell text(const std::string& s) { return {s, Tone::Plain}; }
 Cell muted(const std::string& s) { return {s, Tone::Muted}; }
-std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
 
 // A number with a fixed count of decimals ("84.3"); "-" when not finite.
 std::string fixed(double v, int decimals) {
@@ -202,25 +199,27 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.caption = "The verdict";
   t.header = {"item", "value"};
   t.widths = {1.3, 4.0};
-  t.rows.push_back({text("status"),
+  t.rows.push_back({text_cell("status"),
                     {status + ": " + status_meaning(status),
                      v.status == analysis::VerdictStatus::Attributed || no_gap ? Tone::Pass : Tone::Plain}});
   // With no gap there is no place of a gap, only the largest cell of what is left (noise).
-  t.rows.push_back({text(no_gap ? "largest remaining residual" : "where the gap lies"),
-                    text(where.empty() ? "-" : where + (no_gap ? " (at the noise level)" : ""))});
-  t.rows.push_back({text("effect"), text(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
+  t.rows.push_back({text_cell(no_gap ? "largest remaining residual" : "where the gap lies"),
+                    text_cell(where.empty() ? "-" : where + (no_gap ? " (at the noise level)" : ""))});
+  t.rows.push_back(
+      {text_cell("effect"), text_cell(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
   if (v.effect)
-    t.rows.push_back({text("its parameters (95 % interval)"), text(params_text(*v.effect, v.params, v.ci95))});
-  t.rows.push_back({text("held-out shrink"), text(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
+    t.rows.push_back(
+        {text_cell("its parameters (95 % interval)"), text_cell(params_text(*v.effect, v.params, v.ci95))});
+  t.rows.push_back({text_cell("held-out shrink"), text_cell(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
   if (!v.alternatives.empty()) {
     std::vector<std::string> alt;
     for (const auto& a : v.alternatives) alt.push_back(candidate_label(a) + " (" + a + ")");
-    t.rows.push_back({text("alternatives within the scatter"), text(joined(alt))});
+    t.rows.push_back({text_cell("alternatives within the scatter"), text_cell(joined(alt))});
   }
   if (!v.separating_experiment.empty())
-    t.rows.push_back({text("experiment that would separate them"), text(v.separating_experiment)});
-  t.rows.push_back(
-      {text("scored on"), text(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
+    t.rows.push_back({text_cell("experiment that would separate them"), text_cell(v.separating_experiment)});
+  t.rows.push_back({text_cell("scored on"),
+                    text_cell(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
   s.blocks.push_back(t);
 
   // The gap at each stage, the numbers behind the verdict.
@@ -229,20 +228,20 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
   g.widths = {3.0, 1.6, 0.8, 1.3};
   const std::string scoring = in_sample(d) ? "fitting files, as scored" : "held-out files";
-  g.rows.push_back(
-      {text("nominal model, before calibration"), text("fitting files"), num(gap_text(d.start_gap)), muted("")});
-  g.rows.push_back(
-      {text("nominal model, recalibrated"), text("fitting files"), num(gap_text(d.recalibrated_gap)), muted("")});
-  g.rows.push_back(
-      {text("nominal model, before calibration"), text(scoring), num(gap_text(d.nominal_heldout_gap)), muted("")});
-  g.rows.push_back({text("nominal model, recalibrated (the reference)"), text(scoring),
-                    num(gap_text(d.recalibrated_heldout_gap)), num("0 %")});
+  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell("fitting files"),
+                    num_cell(gap_text(d.start_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, recalibrated"), text_cell("fitting files"),
+                    num_cell(gap_text(d.recalibrated_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell(scoring),
+                    num_cell(gap_text(d.nominal_heldout_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, recalibrated (the reference)"), text_cell(scoring),
+                    num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
   if (const auto* b = best_candidate(d))
-    g.rows.push_back({text("with the best candidate, " + candidate_label(b->effect)), text(scoring),
-                      num(gap_text(b->heldout_gap)), num(percent(b->heldout_shrink, 1))});
+    g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->effect)), text_cell(scoring),
+                      num_cell(gap_text(b->heldout_gap)), num_cell(percent(b->heldout_shrink, 1))});
   if (d.control.refitted)
-    g.rows.push_back({text("with the generic control (" + control_words(d.control) + ")"), text(scoring),
-                      num(gap_text(d.control.heldout_gap)), num(percent(d.control.heldout_shrink, 1))});
+    g.rows.push_back({text_cell("with the generic control (" + control_words(d.control) + ")"), text_cell(scoring),
+                      num_cell(gap_text(d.control.heldout_gap)), num_cell(percent(d.control.heldout_shrink, 1))});
   s.blocks.push_back(g);
 
   const auto& th = info.thresholds;
@@ -292,16 +291,16 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
   };
   for (const auto& f : info.files) {
     const auto* ff = f.held_out ? nullptr : fit_of(f.name);
-    t.rows.push_back({text(f.name), text(f.held_out ? "held out" : "fitting"), text(joined(f.channels)),
-                      num(std::to_string(f.samples)), num(format_display(f.t1 - f.t0, Dim::Time)),
-                      f.sets.empty() ? muted("-") : text(joined(f.sets, "; ")),
-                      ff ? num(format_number(ff->nrmse, 3)) : num("-"),
-                      ff ? num(format_display(ff->time_offset, Dim::Time, 3)) : muted("refitted per model")});
+    t.rows.push_back({text_cell(f.name), text_cell(f.held_out ? "held out" : "fitting"), text_cell(joined(f.channels)),
+                      num_cell(std::to_string(f.samples)), num_cell(format_display(f.t1 - f.t0, Dim::Time)),
+                      f.sets.empty() ? muted("-") : text_cell(joined(f.sets, "; ")),
+                      ff ? num_cell(format_number(ff->nrmse, 3)) : num_cell("-"),
+                      ff ? num_cell(format_display(ff->time_offset, Dim::Time, 3)) : muted("refitted per model")});
   }
   if (info.files.empty())
     for (const auto& f : d.calibration.files)
-      t.rows.push_back({text(f.name), text("fitting"), muted("-"), muted("-"), muted("-"), muted("-"),
-                        num(format_number(f.nrmse, 3)), num(format_display(f.time_offset, Dim::Time, 3))});
+      t.rows.push_back({text_cell(f.name), text_cell("fitting"), muted("-"), muted("-"), muted("-"), muted("-"),
+                        num_cell(format_number(f.nrmse, 3)), num_cell(format_display(f.time_offset, Dim::Time, 3))});
   s.blocks.push_back(t);
 
   // Noise levels: what "noise units" means per file and channel.
@@ -312,8 +311,9 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
   for (const auto& f : d.calibration.files)
     for (const auto& c : f.channels) {
       const Dim dim = channel_dim(c.channel);
-      n.rows.push_back({text(f.name), text(c.channel), num(format_display(c.sigma, dim, 3)), text(unit_of(dim)),
-                        c.sigma_given ? text("the file's '# sigma." + c.channel + "' line")
+      n.rows.push_back({text_cell(f.name), text_cell(c.channel), num_cell(format_display(c.sigma, dim, 3)),
+                        text_cell(unit_of(dim)),
+                        c.sigma_given ? text_cell("the file's '# sigma." + c.channel + "' line")
                                       : muted("not given: 1 % of the channel's range")});
     }
   s.blocks.push_back(n);
@@ -378,9 +378,9 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
   for (const auto& c : d.localization) {
     if (rank >= 12 || (rank >= 3 && c.share < 0.01)) break;
     ++rank;
-    t.rows.push_back({num(std::to_string(rank)), text(c.channel), text(results::phase_label(c.phase)),
-                      num(percent(c.share, 1)), num(z_text(c.z)), num(format_number(c.nrmse, 3)),
-                      num(std::to_string(c.n)), c.z > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
+    t.rows.push_back({num_cell(std::to_string(rank)), text_cell(c.channel), text_cell(results::phase_label(c.phase)),
+                      num_cell(percent(c.share, 1)), num_cell(z_text(c.z)), num_cell(format_number(c.nrmse, 3)),
+                      num_cell(std::to_string(c.n)), c.z > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   if (t.rows.empty())
     t.rows.push_back(
@@ -430,9 +430,9 @@ Section feature_section(const analysis::Diagnosis& d) {
   for (const auto& f : d.features) {
     const Dim dim = feature_dim(f.dim);
     const double ratio = f.sigma > 0 ? f.residual / f.sigma : NAN;
-    t.rows.push_back({text(feature_label(f.name)), text(f.file), num(format_display(f.data, dim)),
-                      num(format_display(f.model, dim)), num(format_display(f.residual, dim, 3)), text(unit_of(dim)),
-                      num(format_display(f.sigma, dim, 2)), num(z_text(ratio)),
+    t.rows.push_back({text_cell(feature_label(f.name)), text_cell(f.file), num_cell(format_display(f.data, dim)),
+                      num_cell(format_display(f.model, dim)), num_cell(format_display(f.residual, dim, 3)),
+                      text_cell(unit_of(dim)), num_cell(format_display(f.sigma, dim, 2)), num_cell(z_text(ratio)),
                       std::abs(ratio) > 3 ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   if (t.rows.empty())
@@ -560,10 +560,11 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
     const Dim dim = force_dim(fw.coordinate);
     const double ratio = fw.se > 0 ? fw.force / fw.se : NAN;
     const bool significant = std::abs(ratio) >= 3;
-    t.rows.push_back({text(fw.coordinate), text(results::phase_label(fw.phase)), num(format_display(fw.t0, Dim::Time)),
-                      num(format_display(fw.duration, Dim::Time, 3)), num(compact(units::to_display(fw.force, dim), 3)),
-                      num(compact(units::to_display(1.96 * fw.se, dim), 2)), text(unit_of(dim)),
-                      num(format_number(fw.impulse, 3)), num(z_text(ratio)),
+    t.rows.push_back({text_cell(fw.coordinate), text_cell(results::phase_label(fw.phase)),
+                      num_cell(format_display(fw.t0, Dim::Time)), num_cell(format_display(fw.duration, Dim::Time, 3)),
+                      num_cell(compact(units::to_display(fw.force, dim), 3)),
+                      num_cell(compact(units::to_display(1.96 * fw.se, dim), 2)), text_cell(unit_of(dim)),
+                      num_cell(format_number(fw.impulse, 3)), num_cell(z_text(ratio)),
                       significant ? Cell{"yes", Tone::Fail} : muted("no")});
   }
   s.blocks.push_back(t);
@@ -581,11 +582,11 @@ std::vector<Cell> candidate_row(const std::string& rank, const analysis::Candida
   if (!c.at_bound.empty()) note = "at a search bound: " + joined(c.at_bound);
   if (!c.refitted) note = note.empty() ? "screened only" : "screened only; " + note;
   if (c.failure) note = c.failure->step + " failed: " + c.failure->message;
-  auto refit_num = [&](const std::string& s) { return c.refitted ? num(s) : muted("-"); };
-  return {num(rank),
-          text(candidate_label(c)),
-          text(params_text(c)),
-          num(percent(c.screen_reduction)),
+  auto refit_num = [&](const std::string& s) { return c.refitted ? num_cell(s) : muted("-"); };
+  return {num_cell(rank),
+          text_cell(candidate_label(c)),
+          text_cell(params_text(c)),
+          num_cell(percent(c.screen_reduction)),
           refit_num(gap_text(c.fit_gap)),
           refit_num(gap_text(c.heldout_gap)),
           refit_num(percent(c.heldout_shrink, 1)),
@@ -626,7 +627,7 @@ Section candidate_section(const analysis::Diagnosis& d) {
     f.caption = "What could not be computed (kept out of the ranking, never scored as 0)";
     f.header = {"step", "of", "error"};
     f.widths = {0.8, 1.6, 4.0};
-    for (const auto& x : d.failures) f.rows.push_back({text(x.step), text(x.subject), text(x.message)});
+    for (const auto& x : d.failures) f.rows.push_back({text_cell(x.step), text_cell(x.subject), text_cell(x.message)});
     s.blocks.push_back(f);
   }
   if (in_sample(d))
@@ -642,9 +643,10 @@ Section candidate_section(const analysis::Diagnosis& d) {
   for (const auto& spec : model::effect_specs()) {
     std::vector<std::string> ph;
     for (const auto& p : spec.signature.phases) ph.push_back(results::phase_label(p));
-    lib.rows.push_back(
-        {text(spec.name), text(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
-         text(joined(spec.signature.coordinates)), text(joined(ph)), text(model::to_string(spec.signature.stroke))});
+    lib.rows.push_back({text_cell(spec.name),
+                        text_cell(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
+                        text_cell(joined(spec.signature.coordinates)), text_cell(joined(ph)),
+                        text_cell(model::to_string(spec.signature.stroke))});
   }
   s.blocks.push_back(lib);
   return s;
@@ -678,9 +680,9 @@ Section calibration_section(const analysis::Diagnosis& d) {
     const auto* key = key_of(p.key);
     const Dim dim = key ? key->dim : Dim::None;
     const std::string ci = range_text(analysis::interval_of(p), dim, 4);
-    t.rows.push_back({text(p.key), text(key ? key->meaning : ""), num(format_display(p.start, dim)),
-                      num(format_display(p.value, dim)), p.lo95 || p.hi95 ? num(ci) : muted(ci), text(unit_of(dim)),
-                      num(p.start != 0 ? format_number(p.value / p.start, 3) : "-"),
+    t.rows.push_back({text_cell(p.key), text_cell(key ? key->meaning : ""), num_cell(format_display(p.start, dim)),
+                      num_cell(format_display(p.value, dim)), p.lo95 || p.hi95 ? num_cell(ci) : muted(ci),
+                      text_cell(unit_of(dim)), num_cell(p.start != 0 ? format_number(p.value / p.start, 3) : "-"),
                       p.at_bound ? Cell{"at a search bound", Tone::Fail} : muted("")});
   }
   s.blocks.push_back(t);
@@ -689,7 +691,8 @@ Section calibration_section(const analysis::Diagnosis& d) {
   c.caption = "RMS residual per channel after calibration (noise units; 1 = at the noise)";
   c.header = {"channel", "samples", "RMS"};
   for (const auto& ch : r.channels)
-    c.rows.push_back({text(ch.channel), num(std::to_string(ch.samples)), num(format_number(ch.nrmse, 3))});
+    c.rows.push_back(
+        {text_cell(ch.channel), num_cell(std::to_string(ch.samples)), num_cell(format_number(ch.nrmse, 3))});
   s.blocks.push_back(c);
 
   if (!r.unidentifiable.empty()) {
@@ -700,7 +703,7 @@ Section calibration_section(const analysis::Diagnosis& d) {
     for (const auto& dir : r.unidentifiable) {
       std::string comp;
       for (const auto& [k, w] : dir.components) comp += (comp.empty() ? "" : ", ") + k + " " + format_number(w, 2);
-      u.rows.push_back({num(format_number(dir.singular_value, 3)), text(comp)});
+      u.rows.push_back({num_cell(format_number(dir.singular_value, 3)), text_cell(comp)});
     }
     s.blocks.push_back(u);
   } else {

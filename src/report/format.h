@@ -19,6 +19,9 @@ std::string format_number(double v, int sig = 4);
 /// An SI value in the display unit of `d`, without the unit ("5.861" for 0.1023 rad).
 std::string format_display(double si, units::Dim d, int sig = 4);
 
+/// The display unit's symbol of `d` ("mm", "deg", "N m").
+inline std::string unit_of(units::Dim d) { return std::string(units::display(d).symbol); }
+
 /// As format_display, "-" when absent.
 std::string format_display(std::optional<double> si, units::Dim d, int sig = 4);
 

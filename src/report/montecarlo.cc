@@ -11,9 +11,6 @@ namespace {
 namespace amc = analysis::mc;
 using units::Dim;
 
-Cell num(const std::string& s) { return {s, Tone::Number}; }
-Cell text(const std::string& s) { return {s, Tone::Plain}; }
-std::string unit_of(Dim d) { return std::string(units::display(d).symbol); }
 std::string with_unit(double si, Dim d, int sig = 4) {
   const std::string u = unit_of(d);
   return format_display(si, d, sig) + (u.empty() || u == "-" ? "" : " " + u);
@@ -79,9 +76,9 @@ Section answer_section(const amc::Design& d, const amc::Summary& s, const MonteC
       const auto* pc = percentile(*c, p);
       return pc ? format_display(pc->value, c->dim) + " " + interval(pc->lo, pc->hi, c->dim) : "-";
     };
-    t.rows.push_back({text(name), text(unit_of(c->dim)), num(std::to_string(c->n)),
-                      num(format_display(c->mean, c->dim)), num(format_display(c->sd, c->dim)), num(pv(0.05)),
-                      num(pv(0.5)), num(pci(0.95)), num(pci(0.99))});
+    t.rows.push_back({text_cell(name), text_cell(unit_of(c->dim)), num_cell(std::to_string(c->n)),
+                      num_cell(format_display(c->mean, c->dim)), num_cell(format_display(c->sd, c->dim)),
+                      num_cell(pv(0.05)), num_cell(pv(0.5)), num_cell(pci(0.95)), num_cell(pci(0.99))});
   }
   sec.blocks.push_back(t);
   return sec;
@@ -101,9 +98,10 @@ Section input_section(const amc::Design& d, const amc::Summary& s, const MonteCa
   for (size_t k = 0; k < d.inputs.size(); ++k) {
     const auto& in = d.inputs[k];
     const auto& c = s.inputs[k];
-    t.rows.push_back({text(in.key), text(in.text), num(percent(in.u_hi - in.u_lo)),
-                      num(format_display(in.dist.mean(), in.dim)), num(format_display(in.dist.sd(), in.dim)),
-                      num(format_display(c.mean, in.dim)), num(format_display(c.sd, in.dim)), text(unit_of(in.dim))});
+    t.rows.push_back({text_cell(in.key), text_cell(in.text), num_cell(percent(in.u_hi - in.u_lo)),
+                      num_cell(format_display(in.dist.mean(), in.dim)), num_cell(format_display(in.dist.sd(), in.dim)),
+                      num_cell(format_display(c.mean, in.dim)), num_cell(format_display(c.sd, in.dim)),
+                      text_cell(unit_of(in.dim))});
   }
   sec.blocks.push_back(t);
   if (!d.correlations.empty()) {
@@ -111,8 +109,9 @@ Section input_section(const amc::Design& d, const amc::Summary& s, const MonteCa
     ct.caption = "Correlations (of the inputs' normal scores, a Gaussian copula) and the rank correlation sampled.";
     ct.header = {"key", "key", "rho given", "rank correlation expected", "samples"};
     for (const auto& c : d.correlations)
-      ct.rows.push_back({text(c.a), text(c.b), num(format_number(c.rho, 3)),
-                         num(format_number(6 / M_PI * std::asin(c.rho / 2), 3)), num(std::to_string(s.rows))});
+      ct.rows.push_back({text_cell(c.a), text_cell(c.b), num_cell(format_number(c.rho, 3)),
+                         num_cell(format_number(6 / M_PI * std::asin(c.rho / 2), 3)),
+                         num_cell(std::to_string(s.rows))});
     sec.blocks.push_back(ct);
   }
   return sec;
@@ -125,20 +124,20 @@ Section limit_section(const amc::Summary& s) {
   t.header = {"metric", "limit", "failures", "samples", "probability", "Wilson 95 %"};
   for (const auto& l : s.limits) {
     const Dim dim = amc::metric_dim(l.metric);
-    t.rows.push_back({text(l.metric),
-                      num(with_unit(l.limit, dim)),
+    t.rows.push_back({text_cell(l.metric),
+                      num_cell(with_unit(l.limit, dim)),
                       {std::to_string(l.failures), l.failures ? Tone::Fail : Tone::Pass},
-                      num(std::to_string(l.n)),
-                      num(percent(l.p)),
-                      num(percent(l.lo) + " to " + percent(l.hi))});
+                      num_cell(std::to_string(l.n)),
+                      num_cell(percent(l.p)),
+                      num_cell(percent(l.lo) + " to " + percent(l.hi))});
   }
   auto add = [&](const std::string& what, const amc::LimitStats& l) {
-    t.rows.push_back({text(what),
-                      text(""),
+    t.rows.push_back({text_cell(what),
+                      text_cell(""),
                       {std::to_string(l.failures), l.failures ? Tone::Fail : Tone::Pass},
-                      num(std::to_string(l.n)),
-                      num(percent(l.p)),
-                      num(percent(l.lo) + " to " + percent(l.hi))});
+                      num_cell(std::to_string(l.n)),
+                      num_cell(percent(l.p)),
+                      num_cell(percent(l.lo) + " to " + percent(l.hi))});
   };
   add("failed run", s.failed_run);
   if (!s.limits.empty()) add("any limit or failed run", s.any_limit);
@@ -150,7 +149,7 @@ Section limit_section(const amc::Summary& s) {
     r.caption = "Why runs failed (see samples.csv for each sample).";
     r.header = {"reason", "samples"};
     r.widths = {5, 1};
-    for (const auto& [why, n] : s.failure_reasons) r.rows.push_back({text(why), num(std::to_string(n))});
+    for (const auto& [why, n] : s.failure_reasons) r.rows.push_back({text_cell(why), num_cell(std::to_string(n))});
     sec.blocks.push_back(r);
   }
   return sec;

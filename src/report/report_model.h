@@ -25,6 +25,9 @@ struct Cell {
   std::string href{};  ///< a link (relative), shown on the text in the HTML; "" = none
 };
 
+inline Cell num_cell(const std::string& s) { return {s, Tone::Number}; }
+inline Cell text_cell(const std::string& s) { return {s, Tone::Plain}; }
+
 struct Table {
   std::string caption;              ///< shown above the table
   std::vector<std::string> header;  ///< column titles (with units where they apply)

@@ -32,7 +32,7 @@ Eigen::Vector2d lab_point(const sim::State& x, bool on_slide, double u, double v
 }
 
 // The one error line of parsing `text`, or "" when it parses.
-std::string error_of(const std::string& text) {
+std::string rig_parse_error(const std::string& text) {
   try {
     config::parse_measurement(text, "rig.csv");
   } catch (const InputError& e) {
@@ -302,30 +302,30 @@ TEST(RigFiles, ASemicolonExportWithDecimalCommasAndTInMsIsRead) {
 
 TEST(RigFiles, DecimalMarksAreNeverMixedSilently) {
   // Both marks in one file: one line naming both cells, not a file read half one way.
-  const std::string mixed = error_of("t;s\n0;0,001\n0.001;0,002\n0.002;0,003\n");
+  const std::string mixed = rig_parse_error("t;s\n0;0,001\n0.001;0,002\n0.002;0,003\n");
   EXPECT_NE(mixed.find("mixed decimal marks"), std::string::npos) << mixed;
   EXPECT_NE(mixed.find("0,001"), std::string::npos) << mixed;
   EXPECT_NE(mixed.find("0.001"), std::string::npos) << mixed;
   EXPECT_NE(mixed.find("# decimal:"), std::string::npos) << mixed;
   // A point in a file declared with commas, and a comma in a file declared with points: the
   // column named once, with what it looks like.
-  const std::string point = error_of("# decimal: ,\nt;s\n0;0,001\n0,001;0.002\n0,002;0.003\n");
+  const std::string point = rig_parse_error("# decimal: ,\nt;s\n0;0,001\n0,001;0.002\n0,002;0.003\n");
   EXPECT_EQ(point,
             "rig.csv:4:2: s: not a number, got \"0.002\" (a decimal point in a file read with decimal "
             "commas) (and 1 more bad cells in this column)");
-  const std::string comma = error_of("# decimal: .\nt;s\n0;0.001\n0.001;0,002\n");
+  const std::string comma = rig_parse_error("# decimal: .\nt;s\n0;0.001\n0.001;0,002\n");
   EXPECT_EQ(comma, "rig.csv:4:2: s: not a number, got \"0,002\" (a decimal comma: declare '# decimal: ,')");
   // Commas cannot be both the separator and the decimal mark.
-  const std::string both = error_of("# decimal: ,\nt,s\n0,1\n");
+  const std::string both = rig_parse_error("# decimal: ,\nt,s\n0,1\n");
   EXPECT_NE(both.find("rig.csv:1: decimal: ',' needs cells separated by something else"), std::string::npos) << both;
-  EXPECT_NE(error_of("# decimal: ;\nt;s\n0;1\n").find("decimal: expected '.' or ','"), std::string::npos);
+  EXPECT_NE(rig_parse_error("# decimal: ;\nt;s\n0;1\n").find("decimal: expected '.' or ','"), std::string::npos);
 }
 
 // Issue 12, "Done when": a bad column gives one error line naming it, however long the file.
 TEST(RigFiles, ABadColumnInASpreadsheetExportIsOneErrorLineNamingIt) {
   std::string text = "t [ms];s [mm];x_r [mm]\n";
   for (int i = 0; i < 3000; ++i) text += std::to_string(i) + ",5;" + "1,5;n/a\n";
-  const std::string e = error_of(text);
+  const std::string e = rig_parse_error(text);
   EXPECT_EQ(e, "rig.csv:2:3: x_r: not a number, got \"n/a\" (and 2999 more bad cells in this column)");
 }
 
@@ -367,8 +367,8 @@ TEST(RigFiles, EmptyCellsOfASlowerSensorAreMissingForThatChannelOnlyOnItsOwnTime
 }
 
 TEST(RigFiles, AnEmptyTimeCellOrAColumnWithoutValuesIsAnError) {
-  EXPECT_EQ(error_of("t;s\n0;1\n;2\n1;3\n"), "rig.csv:3:1: t: empty cell");
-  EXPECT_EQ(error_of("t;s;x_r\n0;1;\n1;2;\n"), "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
+  EXPECT_EQ(rig_parse_error("t;s\n0;1\n;2\n1;3\n"), "rig.csv:3:1: t: empty cell");
+  EXPECT_EQ(rig_parse_error("t;s;x_r\n0;1;\n1;2;\n"), "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
 }
 
 // Issue 12, "Done when": diagnose attributes a library effect hidden in a file of markers and

@@ -1,5 +1,6 @@
 #include "analysis/sweep.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -79,11 +80,15 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
   // Every point's configuration first (each a parse of the configuration with its --set
   // overrides, as costly as a run: in parallel too): a bad value is an input error before any
   // run, and parallel_for rethrows the one of the first bad point, as a serial loop would.
-  std::vector<config::Config> configs(total);
-  out.points.resize(total);
-  parallel_for(total, thread_count(o.threads), [&](size_t i) {
+  out.total = total;
+  out.first = std::min(o.first, total);
+  const size_t last = std::max(out.first, std::min(o.last, total));
+  const size_t count = last - out.first;
+  std::vector<config::Config> configs(count);
+  out.points.resize(count);
+  parallel_for(count, thread_count(o.threads), [&](size_t i) {
     std::vector<std::string> sets;
-    size_t rest = i;
+    size_t rest = out.first + i;
     SweepPoint& p = out.points[i];
     p.text.resize(axes.size());
     for (size_t a = axes.size(); a-- > 0;) {
@@ -108,11 +113,11 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
   out.threads = thread_count(o.threads);
   std::mutex m;
   size_t done = 0;
-  parallel_for(total, out.threads, [&](size_t i) {
+  parallel_for(count, out.threads, [&](size_t i) {
     run_point(configs[i], o, out.points[i]);
     if (o.progress) {
       std::lock_guard<std::mutex> lock(m);
-      o.progress(++done, total);
+      o.progress(++done, count);
     }
   });
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

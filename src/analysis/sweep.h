@@ -39,6 +39,9 @@ struct SweepOptions {
   /// Called after each finished point with (done, total); calls are serialised.
   std::function<void(std::size_t, std::size_t)> progress;
   ModelBuilder build_model;  ///< the nominal model when empty
+  /// sweep(): run only the grid points [first, last) (a shard or an MPI rank's block; last is
+  /// clamped to the grid). SweepResult::points then holds just those, in grid order.
+  std::size_t first = 0, last = static_cast<std::size_t>(-1);
 };
 
 struct SweepPoint {
@@ -53,6 +56,8 @@ struct SweepPoint {
 struct SweepResult {
   std::vector<std::string> keys;   ///< varied key paths
   std::vector<SweepPoint> points;  ///< grid order: the last key varies fastest
+  std::size_t total = 0;           ///< points of the whole grid (points.size() for a full run)
+  std::size_t first = 0;           ///< grid index of points.front()
   int shots = 0;                   ///< shots simulated (all points)
   double wall_time_s = 0;
   int threads = 1;

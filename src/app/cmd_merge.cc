@@ -1,8 +1,11 @@
 // recoil merge DIR... -o DIR
-// Combines the shards of one Monte Carlo study (`recoil montecarlo --shard i/N`): checks that
-// they are of the same study (design, configuration hash, limits) and together cover every
-// sample index once, concatenates their samples.csv in index order, and writes the statistics
-// and the report as a single run would (montecarlo.json and samples.csv byte-identical).
+// Combines the shards of one Monte Carlo study (`recoil montecarlo --shard i/N`) or of one
+// sweep (`recoil sweep --shard i/N`; the kind is read from shard.json, a mix is refused):
+// checks that they are of the same study (design or grid, configuration hash, limits) and
+// together cover every sample or grid point once, concatenates their samples.csv / sweep.csv
+// in index order, and writes what a single run would: for Monte Carlo the statistics and the
+// report (montecarlo.json and samples.csv byte-identical), for a sweep sweep.csv (byte-
+// identical) with the sensitivity.json and tornado.png of shard 1.
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -29,7 +32,8 @@ struct MergeArgs {
 
 struct Shard {
   std::string dir;
-  mc::Study study;
+  std::string kind;  ///< "montecarlo" or "sweep"
+  mc::Study study;   ///< Monte Carlo only
   mc::Json study_json;
   int index = 0, count = 0;
   std::uint64_t first = 0, last = 0;
@@ -39,7 +43,7 @@ Shard read_shard(const std::string& dir) {
   namespace fs = std::filesystem;
   const std::string path = (fs::path(dir) / "shard.json").string();
   if (!fs::exists(path))
-    throw InputError(dir + ": no shard.json (not a directory written by recoil montecarlo --shard i/N)");
+    throw InputError(dir + ": no shard.json (not a directory written by recoil montecarlo|sweep --shard i/N)");
   mc::Json j;
   try {
     j = mc::Json::parse(files::read_all(path, "shard file"));
@@ -48,8 +52,13 @@ Shard read_shard(const std::string& dir) {
   }
   Shard s;
   s.dir = dir;
-  if (!j.contains("study") || !j.contains("shard")) throw InputError(path + ": missing 'study' or 'shard'");
-  s.study = mc::study_from_json(j["study"], path);
+  if (!j.is_object() || !j.contains("study") || !j.contains("shard"))
+    throw InputError(path + ": missing 'study' or 'shard'");
+  s.kind = j.value("kind", std::string("montecarlo"));  // Monte Carlo shards came first, without a kind
+  if (s.kind == "montecarlo")
+    s.study = mc::study_from_json(j["study"], path);
+  else if (s.kind != "sweep")
+    throw InputError(path + ": kind: expected montecarlo or sweep, got '" + s.kind + "'");
   s.study_json = j["study"];
   try {
     s.index = j["shard"].at("index").get<int>();
@@ -62,6 +71,50 @@ Shard read_shard(const std::string& dir) {
   return s;
 }
 
+// Sweep shards: sweep.csv rows concatenated in grid order (each shard's row count checked
+// against its range), sensitivity.json and tornado.png copied from shard 1 (they do not
+// depend on the grid).
+int merge_sweep(const MergeArgs& a, const std::map<int, const Shard*>& by_index,
+                std::chrono::steady_clock::time_point wall0) {
+  namespace fs = std::filesystem;
+  files::StagedDirectory out(a.out_dir);
+  std::string csv, header;
+  std::uint64_t expected = 0;
+  for (const auto& [index, s] : by_index) {
+    const std::string path = (fs::path(s->dir) / "sweep.csv").string();
+    if (s->first != expected)
+      throw InputError(s->dir + ": shard starts at grid point " + std::to_string(s->first) + ", expected " +
+                       std::to_string(expected));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError("cannot read '" + path + "'");
+    std::string line;
+    if (!std::getline(in, line)) throw InputError(path + ":1: empty (no header)");
+    if (header.empty()) header = line, csv = line + "\n";
+    if (line != header) throw InputError(path + ":1: the header does not match that of the first shard");
+    for (; std::getline(in, line); ++expected) csv += line + "\n";
+    if (expected != s->last)
+      throw InputError(path + ": " + std::to_string(expected - s->first) + " rows, the shard has grid points " +
+                       std::to_string(s->first) + ".." + std::to_string(s->last - 1) + " (incomplete shard?)");
+  }
+  files::write_atomic(out.path("sweep.csv"), csv);
+  const Shard& one = *by_index.at(1);
+  for (const char* name : {"sensitivity.json", "tornado.png"}) {
+    const std::string from = (fs::path(one.dir) / name).string();
+    if (!fs::exists(from)) throw InputError(one.dir + ": no " + name + " (shard 1 of a sweep writes it)");
+    std::error_code ec;
+    fs::copy_file(from, out.path(name), ec);
+    if (ec) throw OutputError("cannot write '" + out.path(name) + "': " + ec.message());
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  mc::Json run = {{"command", a.command}, {"merged", a.dirs}, {"wall_time_s", wall}};
+  files::write_atomic(out.path("run.json"), run.dump(2) + "\n");
+  out.commit();
+  if (!a.quiet)
+    std::fprintf(stderr, "recoil: merge: %zu sweep shards, %llu grid points; wrote %s\n", by_index.size(),
+                 static_cast<unsigned long long>(expected), a.out_dir.c_str());
+  return 0;
+}
+
 int merge(const MergeArgs& a) {
   namespace fs = std::filesystem;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -70,9 +123,12 @@ int merge(const MergeArgs& a) {
   const Shard& ref = shards.front();
   std::map<int, const Shard*> by_index;
   for (const auto& s : shards) {
+    if (s.kind != ref.kind)
+      throw InputError(s.dir + ": a " + s.kind + " shard, " + ref.dir + " is a " + ref.kind + " shard (cannot mix)");
     if (s.study_json != ref.study_json)
-      throw InputError(s.dir + ": a shard of another study than " + ref.dir +
-                       " (design, configuration or limits differ)");
+      throw InputError(
+          s.dir + ": a shard of another study than " + ref.dir +
+          (ref.kind == "sweep" ? " (grid or configuration differ)" : " (design, configuration or limits differ)"));
     if (s.count != ref.count)
       throw InputError(s.dir + ": shard of " + std::to_string(s.count) + ", " + ref.dir + " of " +
                        std::to_string(ref.count));
@@ -83,6 +139,8 @@ int merge(const MergeArgs& a) {
   for (int i = 1; i <= ref.count; ++i)
     if (!by_index.count(i)) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
   if (!missing.empty()) throw InputError("merge: missing shard(s) " + missing + " of " + std::to_string(ref.count));
+
+  if (ref.kind == "sweep") return merge_sweep(a, by_index, wall0);
 
   const analysis::mc::Design design = mc::design_of(ref.study);
   const std::string header = mc::csv_header(design);
@@ -130,7 +188,8 @@ int merge(const MergeArgs& a) {
 Command register_merge(CLI::App& cli, const std::string& command_line) {
   auto a = std::make_shared<MergeArgs>();
   a->command = command_line;
-  auto* sub = cli.add_subcommand("merge", "combine the shards of a Monte Carlo study (montecarlo --shard i/N)");
+  auto* sub = cli.add_subcommand("merge",
+                                 "combine the shards of a Monte Carlo study or a sweep (montecarlo|sweep --shard i/N)");
   sub->add_option("dirs", a->dirs, "shard directories (any order)")->required()->check(CLI::ExistingDirectory);
   sub->add_option("-o,--output", a->out_dir, "output directory")->required();
   sub->add_flag("-q,--quiet", a->quiet, "no summary line on stderr");

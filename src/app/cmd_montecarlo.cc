@@ -115,28 +115,6 @@ mc::Study make_study(const config::Config& c, const MonteCarloArgs& a) {
   return s;
 }
 
-std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& t, std::uint64_t samples, int& index,
-                                                    int& count) {
-  const size_t slash = t.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("");
-    size_t p1 = 0, p2 = 0;
-    index = std::stoi(t.substr(0, slash), &p1);
-    count = std::stoi(t.substr(slash + 1), &p2);
-    if (p1 != slash || p2 != t.size() - slash - 1) throw std::invalid_argument("");
-  } catch (const std::logic_error&) {
-    throw InputError("--shard " + t + ": expected i/N, e.g. 1/4");
-  }
-  if (count < 1 || index < 1 || index > count)
-    throw InputError("--shard " + t + ": must have 1 <= i <= N, got i = " + std::to_string(index) +
-                     ", N = " + std::to_string(count));
-  if (static_cast<std::uint64_t>(count) > samples)
-    throw InputError("--shard " + t + ": more shards than samples (" + std::to_string(samples) + ")");
-  const std::uint64_t first = samples * static_cast<std::uint64_t>(index - 1) / static_cast<std::uint64_t>(count);
-  const std::uint64_t last = samples * static_cast<std::uint64_t>(index) / static_cast<std::uint64_t>(count);
-  return {first, last};
-}
-
 int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
   namespace fs = std::filesystem;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -145,7 +123,8 @@ int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
   const amc::Design design = mc::design_of(study);
   int shard_index = 0, shard_count = 0;
   std::uint64_t first = 0, last = study.samples;
-  if (!a.shard.empty()) std::tie(first, last) = parse_shard(a.shard, study.samples, shard_index, shard_count);
+  if (!a.shard.empty())
+    std::tie(first, last) = mc::shard_range(a.shard, study.samples, "samples", shard_index, shard_count);
   const bool root = world.rank() == 0;
   const int threads = analysis::thread_count(a.jobs);
 
@@ -226,23 +205,7 @@ int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
 
 int montecarlo(const MonteCarloArgs& a) {
   MpiWorld world;
-  if (world.size() <= 1) return montecarlo_run(a, world);
-  // Several ranks: an error only one rank sees (rank 0 cannot write) must end all of them.
-  try {
-    return montecarlo_run(a, world);
-  } catch (const InputError& e) {
-    if (world.rank() == 0) std::fprintf(stderr, "recoil: input error: %s\n", e.what());
-    world.abort(2);
-  } catch (const SimulationError& e) {
-    std::fprintf(stderr, "recoil: simulation failed: %s\n", e.what());
-    world.abort(3);
-  } catch (const OutputError& e) {
-    std::fprintf(stderr, "recoil: output error: %s\n", e.what());
-    world.abort(4);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "recoil: error: %s\n", e.what());
-    world.abort(1);
-  }
+  return world.run([&] { return montecarlo_run(a, world); });
 }
 
 }  // namespace

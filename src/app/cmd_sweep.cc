@@ -6,10 +6,14 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
+#include <tuple>
 
 #include "analysis/sweep.h"
 #include "app/analysis_json.h"
 #include "app/commands.h"
+#include "app/montecarlo_files.h"
+#include "app/mpi_world.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -32,11 +36,18 @@ struct SweepArgs {
   std::string out_dir = "sweep";
   std::string command;
   bool quiet = false;
+  std::string shard;
 };
 
 using Json = nlohmann::ordered_json;
 
-int sweep(const SweepArgs& a) {
+// The grid's identity in shard.json: shards merge only with shards of the same grid.
+Json sweep_study(const config::Config& base, const SweepArgs& a, std::size_t points) {
+  const Json meta = run_meta(base, a.command);
+  return {{"vary", a.vary}, {"points", points}, {"config", meta["config"]}, {"config_hash", meta["config_hash"]}};
+}
+
+int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   const config::Config base = load(a.config, a.sets);
   std::vector<analysis::SweepAxis> axes;
   for (const auto& v : a.vary) axes.push_back(analysis::parse_vary(v));
@@ -51,11 +62,37 @@ int sweep(const SweepArgs& a) {
   analysis::SweepOptions o;
   o.threads = a.jobs;
   o.build_model = build_model;
-  files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the sweep, not after
-  Progress progress("sweep", a.quiet);
+  const bool root = world.rank() == 0;
+  if (root) files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the sweep, not after
+  // --shard i/N: the i-th of N contiguous blocks of grid points; several MPI ranks split
+  // the block again into contiguous parts, gathered in rank order on rank 0.
+  int shard_index = 0, shard_count = 0;
+  std::uint64_t first = 0, last = static_cast<std::uint64_t>(points);
+  const std::size_t grid = static_cast<std::size_t>(last);
+  if (!a.shard.empty()) std::tie(first, last) = mc::shard_range(a.shard, last, "grid points", shard_index, shard_count);
+  const auto rank = static_cast<std::uint64_t>(world.rank()), ranks = static_cast<std::uint64_t>(world.size());
+  o.first = first + (last - first) * rank / ranks;
+  o.last = first + (last - first) * (rank + 1) / ranks;
+  Progress progress("sweep", a.quiet || !root);
   o.progress = [&](size_t done, size_t total) { progress.update(done, total, "points"); };
   const auto r = analysis::sweep(axes, make_config, o);
-  progress.update("sensitivities");
+  std::vector<results::SweepRow> rows;
+  for (const auto& p : r.points) rows.push_back({p.values, p.ok ? &p.metrics : nullptr, p.reason});
+  const std::string mine = results::sweep_csv(r.keys, rows);
+  const size_t header_end = mine.find('\n') + 1;
+  const auto parts = world.gather(mine.substr(header_end));
+  size_t failed = 0;
+  for (const auto& p : r.points) failed += p.ok ? 0 : 1;
+  const auto failed_per_rank = world.gather(std::to_string(failed));
+  if (!root) return 0;
+  failed = 0;
+  for (const auto& f : failed_per_rank) failed += std::stoul(f);
+  std::string csv = mine.substr(0, header_end);
+  for (const auto& p : parts) csv += p;
+
+  // The sensitivities do not depend on the grid: a shard run computes them in shard 1 only.
+  const bool with_sensitivities = shard_count == 0 || shard_index == 1;
+  if (with_sensitivities) progress.update("sensitivities");
 
   // Sensitivities over the report study's series, so that the drift is defined.
   const config::Config study = make_config(
@@ -63,29 +100,45 @@ int sweep(const SweepArgs& a) {
   analysis::SweepOptions so;
   so.threads = a.jobs;
   so.build_model = build_model;
-  const auto s = analysis::sensitivities(study, so);
+  std::optional<analysis::SensitivityResult> s;
+  if (with_sensitivities) s = analysis::sensitivities(study, so);
 
   files::StagedDirectory out(a.out_dir);
-  std::vector<results::SweepRow> rows;
-  for (const auto& p : r.points) rows.push_back({p.values, p.ok ? &p.metrics : nullptr, p.reason});
-  files::write_atomic(out.path("sweep.csv"), results::sweep_csv(r.keys, rows));
-  Json sj = sensitivity_json(s);
-  sj["run"] = run_meta(base, a.command);
-  files::write_atomic(out.path("sensitivity.json"), sj.dump(2) + "\n");
-  const plot::Figure overlay = report::sweep_overlay_figure(r);
-  plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
-  plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
-  const plot::Figure tornado = report::tornado_figure(s);
-  plot::write_png(tornado, out.path("tornado.png"), 1440, 1400, 2.0);
+  files::write_atomic(out.path("sweep.csv"), csv);
+  std::string written = "sweep.csv";
+  if (s) {
+    Json sj = sensitivity_json(*s);
+    sj["run"] = run_meta(base, a.command);
+    files::write_atomic(out.path("sensitivity.json"), sj.dump(2) + "\n");
+    const plot::Figure tornado = report::tornado_figure(*s);
+    plot::write_png(tornado, out.path("tornado.png"), 1440, 1400, 2.0);
+    written += ", sensitivity.json, tornado.png";
+  }
+  // The overlay needs every point's traces, which only a single whole-grid process holds.
+  if (shard_count == 0 && world.size() == 1) {
+    const plot::Figure overlay = report::sweep_overlay_figure(r);
+    plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
+    plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
+    written += ", overlay.png, overlay.pdf";
+  }
+  if (shard_count) {
+    const Json shard = {{"kind", "sweep"},
+                        {"study", sweep_study(base, a, grid)},
+                        {"shard", {{"index", shard_index}, {"count", shard_count}, {"first", first}, {"last", last}}}};
+    files::write_atomic(out.path("shard.json"), shard.dump(2) + "\n");
+    written += ", shard.json";
+  }
   out.commit();
-  progress.finish(a.out_dir + "/ (sweep.csv, sensitivity.json, overlay.png, overlay.pdf, tornado.png)");
-
-  size_t failed = 0;
-  for (const auto& p : r.points) failed += p.ok ? 0 : 1;
+  progress.finish(a.out_dir + "/ (" + written + ")");
   if (failed)
-    std::fprintf(stderr, "recoil: sweep: %zu of %zu points failed (see %s/sweep.csv)\n", failed, r.points.size(),
-                 a.out_dir.c_str());
+    std::fprintf(stderr, "recoil: sweep: %zu of %zu points failed (see %s/sweep.csv)\n", failed,
+                 static_cast<std::size_t>(last - first), a.out_dir.c_str());
   return 0;
+}
+
+int sweep(const SweepArgs& a) {
+  MpiWorld world;
+  return world.run([&] { return sweep_run(a, world); });
 }
 
 }  // namespace
@@ -100,6 +153,9 @@ Command register_sweep(CLI::App& cli, const std::string& command_line) {
   sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./sweep)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
+  sub->add_option("--shard", a->shard,
+                  "run only the i-th of N contiguous blocks of grid points (1-based) and write a partial result "
+                  "for recoil merge");
   return {sub, [a] { return sweep(*a); }};
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 #include "common/error.h"
 #include "common/files.h"
@@ -121,6 +122,28 @@ amc::Design design_of(const Study& s) {
   std::vector<amc::Correlation> corr;
   for (const auto& c : s.correlations) corr.push_back(amc::parse_correlation(c));
   return amc::make_design(std::move(in), std::move(corr), amc::parse_sampler(s.sampler), s.seed, s.samples);
+}
+
+std::pair<std::uint64_t, std::uint64_t> shard_range(const std::string& t, std::uint64_t items, const std::string& what,
+                                                    int& index, int& count) {
+  const size_t slash = t.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    size_t p1 = 0, p2 = 0;
+    index = std::stoi(t.substr(0, slash), &p1);
+    count = std::stoi(t.substr(slash + 1), &p2);
+    if (p1 != slash || p2 != t.size() - slash - 1) throw std::invalid_argument("");
+  } catch (const std::logic_error&) {
+    throw InputError("--shard " + t + ": expected i/N, e.g. 1/4");
+  }
+  if (count < 1 || index < 1 || index > count)
+    throw InputError("--shard " + t + ": must have 1 <= i <= N, got i = " + std::to_string(index) +
+                     ", N = " + std::to_string(count));
+  if (static_cast<std::uint64_t>(count) > items)
+    throw InputError("--shard " + t + ": more shards than " + what + " (" + std::to_string(items) + ")");
+  const std::uint64_t first = items * static_cast<std::uint64_t>(index - 1) / static_cast<std::uint64_t>(count);
+  const std::uint64_t last = items * static_cast<std::uint64_t>(index) / static_cast<std::uint64_t>(count);
+  return {first, last};
 }
 
 std::string csv_header(const amc::Design& d) {

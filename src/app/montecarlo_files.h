@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -35,6 +36,12 @@ Json study_json(const Study& s);
 /// Throws InputError naming `where` for a malformed object.
 Study study_from_json(const Json& j, const std::string& where);
 analysis::mc::Design design_of(const Study& s);
+
+/// A shard's index range for `--shard i/N` over `items` things (samples, grid points): the i-th
+/// of N contiguous blocks [items (i-1)/N, items i/N). Sets index and count; throws InputError
+/// naming the text for a malformed i/N or more shards than `what` ("samples").
+std::pair<std::uint64_t, std::uint64_t> shard_range(const std::string& text, std::uint64_t items,
+                                                    const std::string& what, int& index, int& count);
 
 /// The first line of samples.csv (no newline).
 std::string csv_header(const analysis::mc::Design& d);

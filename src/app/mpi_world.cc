@@ -1,6 +1,9 @@
 #include "app/mpi_world.h"
 
+#include <cstdio>
 #include <cstdlib>
+
+#include "common/error.h"
 
 #ifdef RECOIL_HAVE_MPI
 #include <mpi.h>
@@ -79,6 +82,25 @@ void MpiWorld::abort(int code) const {
   if (active_) MPI_Abort(MPI_COMM_WORLD, code);
 #endif
   std::exit(code);
+}
+
+int MpiWorld::run(const std::function<int()>& body) const {
+  if (size_ <= 1) return body();
+  try {
+    return body();
+  } catch (const InputError& e) {
+    if (rank_ == 0) std::fprintf(stderr, "recoil: input error: %s\n", e.what());
+    abort(2);
+  } catch (const SimulationError& e) {
+    std::fprintf(stderr, "recoil: simulation failed: %s\n", e.what());
+    abort(3);
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "recoil: output error: %s\n", e.what());
+    abort(4);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "recoil: error: %s\n", e.what());
+    abort(1);
+  }
 }
 
 }  // namespace recoil::app

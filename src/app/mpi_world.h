@@ -2,6 +2,7 @@
 // started only when the process was launched by mpirun (its environment says so), so a plain
 // run never touches it; a build without MPI always sees one rank.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,10 @@ class MpiWorld {
   bool broadcast_ok(bool ok) const;
   /// Ends every rank with `code` (after rank 0 reported an error that the others cannot see).
   [[noreturn]] void abort(int code) const;
+  /// Runs a command's body on every rank. With one rank, errors propagate as usual; with
+  /// several, an error one rank sees (rank 0 cannot write) is reported and ends all of them
+  /// with the project's exit code (2 input, 3 simulation, 4 output, 1 other).
+  int run(const std::function<int()>& body) const;
 
  private:
   int rank_ = 0, size_ = 1;

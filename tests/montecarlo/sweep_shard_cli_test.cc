@@ -42,7 +42,7 @@ void expect_same_sweep(const fs::path& a, const fs::path& b) {
   }
   EXPECT_TRUE(slurp(a / "sweep.csv") == slurp(b / "sweep.csv")) << "sweep.csv differs between " << a << " and " << b;
   EXPECT_TRUE(slurp(a / "tornado.png") == slurp(b / "tornado.png")) << "tornado.png differs";
-  EXPECT_TRUE(without_command(slurp(a / "sensitivity.json")) == without_command(slurp(b / "sensitivity.json")))
+  EXPECT_EQ(without_command(slurp(a / "sensitivity.json")), without_command(slurp(b / "sensitivity.json")))
       << "sensitivity.json differs between " << a << " and " << b;
 }
 

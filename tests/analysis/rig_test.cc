@@ -368,7 +368,8 @@ TEST(RigFiles, EmptyCellsOfASlowerSensorAreMissingForThatChannelOnlyOnItsOwnTime
 
 TEST(RigFiles, AnEmptyTimeCellOrAColumnWithoutValuesIsAnError) {
   EXPECT_EQ(rig_parse_error("t;s\n0;1\n;2\n1;3\n"), "rig.csv:3:1: t: empty cell");
-  EXPECT_EQ(rig_parse_error("t;s;x_r\n0;1;\n1;2;\n"), "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
+  EXPECT_EQ(rig_parse_error("t;s;x_r\n0;1;\n1;2;\n"),
+            "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
 }
 
 // Issue 12, "Done when": diagnose attributes a library effect hidden in a file of markers and

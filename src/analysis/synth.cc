@@ -234,7 +234,7 @@ void parse_channel_sensor(std::string_view text, SensorModel& s) {
     throw InputError("--sensor " + std::string(text) +
                      ": expected CHANNEL:delay=S,lowpass=HZ,order=N (channels: " + model::channel_list() + ")");
   config::SensorSpec spec;
-  for (const auto part : split(text.substr(colon + 1), ',')) {
+  for (const auto part : text::split(text.substr(colon + 1), ',')) {
     const size_t eq = part.find('=');
     const std::string key(text::trim(part.substr(0, eq)));
     const units::Dim dim = key == "delay"     ? units::Dim::Time

@@ -3,6 +3,7 @@
 add_executable(hostile_cli_test hostile_cli_test.cc)
 target_link_libraries(hostile_cli_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(hostile_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_include_directories(hostile_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
 add_dependencies(hostile_cli_test recoil)
 gtest_discover_tests(hostile_cli_test PROPERTIES LABELS "faults" TIMEOUT 120)
 
@@ -10,6 +11,7 @@ gtest_discover_tests(hostile_cli_test PROPERTIES LABELS "faults" TIMEOUT 120)
 add_executable(determinism_test determinism_test.cc)
 target_link_libraries(determinism_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(determinism_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_include_directories(determinism_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
 add_dependencies(determinism_test recoil)
 gtest_discover_tests(determinism_test PROPERTIES LABELS "faults" TIMEOUT 300)
 

@@ -14,25 +14,14 @@
 #include <sstream>
 #include <string>
 
+#include "cli_support.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/recoil-determinism-XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
+using cli::slurp;
+using cli::TempDir;
 
 int run(const std::string& args, const fs::path& cwd, const std::string& env = "SOURCE_DATE_EPOCH=1700000000") {
   const std::string cmd =

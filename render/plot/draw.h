@@ -32,6 +32,11 @@ struct Layout {
     std::vector<LayoutBox> legends;                                 ///< the panel's legend, if any
     std::vector<LayoutBox> color_bars;                              ///< its colour bar with labels, if any
     std::vector<std::vector<std::pair<double, double>>> polylines;  ///< each series as drawn (NaN breaks)
+    struct Leader {
+      std::pair<double, double> from, to;  ///< from the event name down to the plot frame
+      LayoutBox name;                      ///< the name it belongs to
+    };
+    std::vector<Leader> leaders;  ///< of the event names
   };
   std::vector<Panel> panels;       ///< XY panels, in order
   std::vector<LayoutBox> legends;  ///< the figure's shared legend, if any

@@ -3,8 +3,10 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "render/plot/panels.h"
@@ -225,20 +227,75 @@ struct EventLabel {
   bool elide;   ///< cut to w
 };
 
-// Event names in a strip of at most `max_rows` rows above the plot frame, each centred on its
-// line where it can be; a name that finds no room in any row is moved right of the names in
-// the emptiest row, or cut, or (no room at all) left out (its line stays).
-std::vector<EventLabel> place_event_labels(const Canvas& c, const std::vector<EventMarker>& markers, const Scale& sx,
-                                           double scale, const Rect& plot, int max_rows) {
-  std::vector<EventLabel> out;
-  for (const auto& m : markers) {
-    const double line = sx(m.x * scale);
-    if (m.label.empty() || !(line >= plot.x && line <= plot.right())) continue;
-    const double w = c.text.measure(m.label, Font::Note).w;
-    const double x = std::clamp(line - w / 2, plot.x, std::max(plot.x, plot.right() - w));
-    out.push_back({&m, line, x, w, 0, false});
+// Event names in a strip of at most `max_rows` rows above the plot frame. Each name's leader
+// runs from the name down to the frame, through the rows below it, and never through another
+// name. A name sits centred on its line, or with its line at its left or right end. When no
+// such placement exists, a name that finds no room is moved right of the names in the
+// emptiest row, or cut, or (no room at all) left out (its line stays).
+
+enum class Anchor { Centre, LineAtLeft, LineAtRight };
+
+double anchored_x(const EventLabel& l, Anchor a, const Rect& plot) {
+  constexpr double inset = 3.0;  // the line this far inside the name's box
+  const double x = a == Anchor::Centre       ? l.line - l.w / 2
+                   : a == Anchor::LineAtLeft ? l.line - inset
+                                             : l.line - l.w + inset;
+  return std::clamp(x, plot.x, std::max(plot.x, plot.right() - l.w));
+}
+
+// The horizontal extent of a name's leader (it starts at the line when the line is under the
+// name, else at the name's centre), widened by a pixel each side.
+std::pair<double, double> leader_extent(const EventLabel& l) {
+  const double start = l.line >= l.x && l.line <= l.x + l.w ? l.line : l.x + l.w / 2;
+  return {std::min(start, l.line) - 1.0, std::max(start, l.line) + 1.0};
+}
+
+// Can `l` go in its row next to the names already placed, without a box or a leader crossing?
+bool fits(const EventLabel& l, const std::vector<EventLabel>& placed) {
+  constexpr double gap = 4.0;
+  const auto [lo, hi] = leader_extent(l);
+  for (const auto& k : placed) {
+    if (k.row == l.row && l.x < k.x + k.w + gap && k.x < l.x + l.w + gap) return false;
+    if (k.row < l.row && lo < k.x + k.w && k.x < hi) return false;  // my leader through a name below
+    const auto [klo, khi] = leader_extent(k);
+    if (k.row > l.row && klo < l.x + l.w && l.x < khi) return false;  // its leader through me
   }
-  std::sort(out.begin(), out.end(), [](const EventLabel& a, const EventLabel& b) { return a.line < b.line; });
+  return true;
+}
+
+// The placement of every name at an anchor in the fewest rows, then nearest to centred:
+// a depth-first search over (row, anchor) for each name, left to right, pruned by the best
+// found so far and stopped after a bounded number of steps (a panel has a handful of names).
+struct Placement {
+  std::vector<EventLabel> labels;
+  double cost = std::numeric_limits<double>::infinity();  // rows used x 1e6 + summed distance from centred
+};
+
+void search_placement(const std::vector<EventLabel>& names, size_t i, std::vector<EventLabel>& placed, int rows,
+                      double offset, const Rect& plot, int max_rows, Placement& best, int& budget) {
+  if (--budget < 0) return;
+  const double cost = rows * 1e6 + offset;
+  if (cost >= best.cost) return;
+  if (i == names.size()) {
+    best = {placed, cost};
+    return;
+  }
+  EventLabel l = names[i];
+  const double centred = anchored_x(l, Anchor::Centre, plot);
+  for (int r = 0; r < max_rows; ++r)
+    for (Anchor a : {Anchor::Centre, Anchor::LineAtLeft, Anchor::LineAtRight}) {
+      l.row = r;
+      l.x = anchored_x(l, a, plot);
+      if (!fits(l, placed)) continue;
+      placed.push_back(l);
+      search_placement(names, i + 1, placed, std::max(rows, r + 1), offset + std::abs(l.x - centred), plot, max_rows,
+                       best, budget);
+      placed.pop_back();
+    }
+}
+
+// No placement of all names at their anchors: the older rule, left to right.
+std::vector<EventLabel> place_crowded(std::vector<EventLabel> out, const Rect& plot, int max_rows) {
   constexpr double gap = 4.0, min_w = 14.0;
   std::vector<double> row_end(static_cast<size_t>(std::max(max_rows, 1)), -1e300);
   std::vector<EventLabel> kept;
@@ -263,6 +320,26 @@ std::vector<EventLabel> place_event_labels(const Canvas& c, const std::vector<Ev
     kept.push_back(l);
   }
   return kept;
+}
+
+std::vector<EventLabel> place_event_labels(const Canvas& c, const std::vector<EventMarker>& markers, const Scale& sx,
+                                           double scale, const Rect& plot, int max_rows) {
+  std::vector<EventLabel> out;
+  for (const auto& m : markers) {
+    const double line = sx(m.x * scale);
+    if (m.label.empty() || !(line >= plot.x && line <= plot.right())) continue;
+    const double w = c.text.measure(m.label, Font::Note).w;
+    EventLabel l{&m, line, 0.0, w, 0, false};
+    l.x = anchored_x(l, Anchor::Centre, plot);
+    out.push_back(l);
+  }
+  std::sort(out.begin(), out.end(), [](const EventLabel& a, const EventLabel& b) { return a.line < b.line; });
+  max_rows = std::max(max_rows, 1);
+  Placement best;
+  std::vector<EventLabel> placed;
+  int budget = 20000;
+  search_placement(out, 0, placed, 0, 0.0, plot, max_rows, best, budget);
+  return std::isfinite(best.cost) ? best.labels : place_crowded(out, plot, max_rows);
 }
 
 int rows_used(const std::vector<EventLabel>& labels) {
@@ -432,6 +509,11 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     cairo_fill(c.cr);
   }
   std::vector<Rect> drawn_labels;  // every name drawn, for the layout record
+  struct DrawnLeader {
+    Point from, to;
+    Rect name;
+  };
+  std::vector<DrawnLeader> leaders;  // likewise
   set_grey(c.cr, 0.35);
   for (const auto& l : names) {
     const double base = plot.y - 1.0 - event_strip_h - l.row * name_row_h;
@@ -447,13 +529,15 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     cairo_set_line_width(c.cr, 0.5);
     const double centre = l.x + l.w / 2;
     const double foot = std::clamp(l.line, l.x, l.x + l.w);
-    cairo_move_to(c.cr, foot == l.line ? l.line : centre, base);
-    cairo_line_to(c.cr, l.line, plot.y);
+    const Point from{foot == l.line ? l.line : centre, base}, to{l.line, plot.y};
+    cairo_move_to(c.cr, from.x, from.y);
+    cairo_line_to(c.cr, to.x, to.y);
     cairo_stroke(c.cr);
     set_grey(c.cr, 0.2);
     c.text.draw(l.marker->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
                 l.elide ? Fit::Ellipsize : Fit::None);
     drawn_labels.push_back({l.x, base - name_row_h + 1.0, l.w, name_row_h - 1.0});
+    leaders.push_back({from, to, drawn_labels.back()});
   }
 
   draw_grid_x(c, xt, sx, plot);
@@ -586,6 +670,12 @@ void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool fig
     Layout::Panel rec;
     rec.plot = device_box(c, plot);
     for (const Rect& r : drawn_labels) rec.labels.push_back(device_box(c, r));
+    auto device_point = [&](Point q) {
+      cairo_user_to_device(c.cr, &q.x, &q.y);
+      return std::pair{q.x, q.y};
+    };
+    for (const auto& l : leaders)
+      rec.leaders.push_back({device_point(l.from), device_point(l.to), device_box(c, l.name)});
     if (place == LegendPlace::Inside || place == LegendPlace::Outside) rec.legends.push_back(device_box(c, legend_box));
     if (bar) rec.color_bars.push_back(device_box(c, bar_box));
     for (const auto& pts : user) {

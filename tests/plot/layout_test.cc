@@ -117,6 +117,33 @@ TEST(Layout, ALimitLineAndThePeakCalloutAreNamedWhereNoCurveRuns) {
   EXPECT_EQ(inside, 2u) << "the limit's name and the callout are inside the plot";
 }
 
+// The zoomed first-cycle panel of the spring study: three long names on lines less than a
+// name's width apart, in a panel half the report's figure wide (and wider).
+TEST(Layout, CrowdedEventNamesGetRowsWhoseLeadersCrossNoOtherName) {
+  for (const double width : {723.0, 964.0, 1446.0}) {
+    XYPanel panel = hand_force_panel();
+    panel.x = {"t", units::Dim::Time, 0.0, 0.044};
+    panel.spans.clear();
+    panel.markers = {
+        {0.0203, "k = 2000 N/m: 20.3 ms"}, {0.0242, "k = 1000 N/m: 24.2 ms"}, {0.0273, "k = 500 N/m: 27.3 ms"}};
+    Figure fig;
+    fig.panels.push_back(panel);
+    const Layout l = layout_of(fig, static_cast<int>(width), 300);
+    const Layout::Panel& p = l.panels[0];
+    ASSERT_EQ(p.leaders.size(), 3u) << "every name is drawn at " << width;
+
+    for (const auto& leader : p.leaders) {
+      for (const LayoutBox& b : p.labels) {
+        const bool own = b.x == leader.name.x && b.y == leader.name.y;
+        EXPECT_TRUE(own || !segment_in(leader.from, leader.to, b)) << "a leader crosses a name at width " << width;
+      }
+      EXPECT_LE(std::abs(leader.from.first - leader.to.first), 0.5) << "the name sits over its line";
+    }
+    for (size_t i = 0; i < p.labels.size(); ++i)
+      for (size_t j = i + 1; j < p.labels.size(); ++j) EXPECT_FALSE(overlaps(p.labels[i], p.labels[j]));
+  }
+}
+
 TEST(Layout, ALegendGoesOutsideWhenCurvesCrossEveryCorner) {
   Figure fig;
   XYPanel panel;

@@ -12,6 +12,7 @@
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
+#include "common/text.h"
 #include "config/schema.h"
 #include "model/breech.h"
 #include "model/channels.h"
@@ -427,8 +428,32 @@ struct Context {
   BuildFn build;
   CalibrationOptions base;  // every fit's settings (offsets fitted, threads, iterations)
   std::vector<std::string> candidates;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  TimeBudget* budget = nullptr;  // where what the budget leaves out is recorded
   void say(const std::string& m) const {
     if (o.progress) o.progress(m);
+  }
+  // Is the time budget spent? If so, `subject` of `step` is recorded as not tried.
+  bool out_of_time(const std::string& step, const std::string& subject) const {
+    if (!(o.wall_budget_s > 0.0)) return false;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!budget->stopped && elapsed < o.wall_budget_s) return false;
+    if (!budget->stopped) {
+      budget->stopped = true;
+      budget->stopped_after_s = elapsed;
+      say("the time budget of " + text::shortest(o.wall_budget_s) + " s is spent: the remaining steps are left out");
+    }
+    budget->not_tried.push_back({step, subject});
+    return true;
+  }
+  // A fit the budget stopped at its best point before it converged: recorded ("unfinished").
+  void unfinished(const CalibrationResult& r, const std::string& subject) const {
+    if (!r.budget_exhausted || !(o.wall_budget_s > 0.0)) return;
+    if (!budget->stopped) {
+      budget->stopped = true;
+      budget->stopped_after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    }
+    budget->not_tried.push_back({"unfinished", subject});
   }
 };
 
@@ -683,6 +708,7 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
 std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, const std::vector<ExtraCause>& causes) {
   std::vector<CandidateFit> out;
   for (const auto& cause : causes) {
+    if (x.out_of_time("screen", cause.name)) continue;
     CandidateFit c;
     c.effect = cause.name;
     c.kind = cause.kind;
@@ -704,6 +730,7 @@ std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, cons
   }
   x.say("screened " + std::to_string(causes.size()) + " parameter and sensor candidates");
   for (const auto& name : x.candidates) {
+    if (x.out_of_time("screen", name)) continue;
     x.say("screening " + name);
     CandidateFit c;
     c.effect = name;
@@ -756,6 +783,7 @@ class Refitter {
     }
     if (!best_fit) throw SimulationError(failure);
     const CalibrationResult& r = *best_fit;
+    x_.unfinished(r, c.effect);
     c.refitted = true;
     c.fit_gap = gap_of(2.0 * r.cost, r.residuals);
     c.delta_bic = 2.0 * (r.cost - rc_.cal.cost) + static_cast<double>(k_extra) * log_n_;
@@ -764,7 +792,7 @@ class Refitter {
       if (std::find(default_fit_keys().begin(), default_fit_keys().end(), p.key) != default_fit_keys().end()) continue;
       const std::string pname = p.key.substr(p.key.rfind('.') + 1);
       c.params[pname] = p.value;
-      if (p.lo95 || p.hi95) c.ci95[pname] = interval_of(p);
+      if ((p.lo95 || p.hi95) && !r.budget_exhausted) c.ci95[pname] = interval_of(p);  // none before convergence
       if (p.at_bound) c.at_bound.push_back(pname);
     }
     const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe);
@@ -814,7 +842,8 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
   const int n_refit = std::min<int>(x.o.refit, static_cast<int>(candidates.size()));
   for (int i = 0; i < n_refit; ++i) {
     CandidateFit& c = candidates[static_cast<size_t>(i)];
-    if (c.failure) continue;  // its screen failed: nothing to start from
+    if (c.failure) continue;                         // its screen failed: nothing to start from
+    if (x.out_of_time("refit", c.effect)) continue;  // stays screened only
     if (c.kind != CauseKind::Effect) {
       x.say("refitting " + c.effect + " with the calibration parameters");
       const auto cause =
@@ -872,6 +901,9 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
 // (the coordinate whose windows explain most, and in it the window of the largest z).
 CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refitter& refit,
                            const std::vector<ForceWindow>& forces) {
+  CandidateFit c;
+  c.kind = CauseKind::Control;
+  if (x.out_of_time("control", "the generic control") || forces.empty()) return c;  // not refitted
   const auto windows = all_windows();
   double best_red = -1.0;
   for (const auto& f : forces) best_red = std::max(best_red, f.reduction);
@@ -883,9 +915,7 @@ CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refi
     if (z > best_z) best_z = z, best = j;
   }
   const Window w = windows[best];  // forces are in all_windows() order
-  CandidateFit c;
   c.effect = "control:" + w.name();
-  c.kind = CauseKind::Control;
   c.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
                            results::phase_names()[static_cast<size_t>(w.phase)]};
   x.say("refitting the generic control (" + w.name() + ")");
@@ -951,6 +981,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   const CandidateFit* first =
       !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
   if (!first || first->heldout_shrink < T.partial_shrink || first->heldout_gap <= T.attributed_gap) return;
+  if (x.out_of_time("second", "on top of " + first->effect)) return;
   const ExtraCause* first_extra = extra_named(causes, first->effect);
   const double first_value = first_extra ? first->params.at(first_extra->var.name) : 0.0;
   // The first cause fixed where its refit left it, on every fitting file.
@@ -989,6 +1020,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     if (&c == first || c.failure || c.kind == CauseKind::Control || c.effect == first->effect) continue;
     const ExtraCause* extra = extra_named(causes, c.effect);
     if (extra && extra->kind == CauseKind::Sensor && first_observe) continue;  // one sensor fault per fit
+    if (x.out_of_time("second", c.effect + " on top of " + first->effect)) continue;
     x.say("re-screening " + c.effect + " on top of " + first->effect);
     CalibrationOptions co = x.base;
     co.fit.clear();
@@ -1021,6 +1053,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     const CandidateFit& second = picks[static_cast<size_t>(i)].fit;
     if (picks[static_cast<size_t>(i)].reduction <= 0.0) break;
     const ExtraCause* second_extra = extra_named(causes, second.effect);
+    if (x.out_of_time("second", first->effect + " and " + second.effect + " jointly")) continue;
     x.say("refitting " + first->effect + " and " + second.effect + " jointly");
     CandidateFit joint;
     joint.effect = first->effect + "+" + second.effect;
@@ -1249,8 +1282,14 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   x.base.threads = o.threads;
   x.base.build_model = x.build;
   x.base.solver.max_iterations = o.max_iterations;
+  if (o.wall_budget_s > 0.0)  // every fit stops at its best point when the budget is spent
+    x.base.solver.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                         std::chrono::duration<double>(o.wall_budget_s));
 
   Diagnosis out;
+  out.budget.limit_s = o.wall_budget_s > 0.0 ? o.wall_budget_s : 0.0;
+  x.started = wall0;
+  x.budget = &out.budget;
   for (const auto& e : fit) out.fit_files.push_back(e.data.name);
   for (const auto& e : x.scoring) out.scoring_files.push_back(e.data.name);
   out.scoring = has_holdout ? "holdout" : "in-sample (no --holdout files)";
@@ -1275,6 +1314,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     rc = align_and_calibrate(x);
   }
   for (const auto& k : held) x.say("held at its configured value (the data cannot see it): " + k);
+  x.unfinished(rc.cal, "the nominal recalibration");
   out.calibration = rc.cal;
   out.recalibrated_gap = rc.gap;
   // 3: localise.
@@ -1289,7 +1329,8 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.recalibrated_heldout_gap = ref.recalibrated.gap;
   const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z);
   // 4: reconstruct.
-  out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
+  if (!x.out_of_time("reconstruct", "the missing generalized force"))
+    out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
   // 5: screen (library effects, then the parameter and sensor candidates).
   const std::vector<ExtraCause> causes = extra_causes(out.channels, o);
   out.candidates = screen(x, rc, causes);

@@ -94,6 +94,10 @@ struct DiagnoseOptions {
   int max_iterations = 25;              ///< LM iterations of each fit
   double max_time_offset = 50e-6;
   int threads = 0;  ///< <= 0: all cores
+  /// A wall-time budget of the whole diagnosis (s; 0: none). A fit running when it is spent
+  /// stops at its best point; every later step, candidate or refit is left out and recorded
+  /// (Diagnosis::budget), and the verdict is decided from what was done (provisional).
+  double wall_budget_s = 0;
   Thresholds thresholds;
   std::function<void(const std::string&)> progress;  ///< stage messages (may be empty)
 };
@@ -138,6 +142,21 @@ struct Failure {
   std::string step;     ///< "screen", "refit", "control", "reconstruct"
   std::string subject;  ///< the candidate, or the window / calibration direction
   std::string message;  ///< the error
+};
+
+/// What the time budget (DiagnoseOptions::wall_budget_s) left out.
+struct NotTried {
+  /// "reconstruct", "screen", "refit", "control", "second" (the compound-gap search); or
+  /// "unfinished": a fit the budget stopped at its best point (its intervals left out)
+  std::string step;
+  std::string subject;  ///< the candidate, or what the step would have computed
+};
+
+struct TimeBudget {
+  double limit_s = 0;               ///< 0: none
+  bool stopped = false;             ///< it was spent before the last step
+  double stopped_after_s = 0;       ///< wall time when the first thing was left out
+  std::vector<NotTried> not_tried;  ///< in the order met
 };
 
 struct CandidateFit {
@@ -232,7 +251,8 @@ struct Diagnosis {
   std::vector<Failure> failures;           ///< every step that could not be computed, in the order met
   std::vector<Overlay> overlays;           ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
-  Verdict verdict;
+  Verdict verdict;  ///< from what was done: provisional when budget.stopped
+  TimeBudget budget;
   double wall_time_s = 0;
 };
 

@@ -177,6 +177,13 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                       {"ci95", ci_json(c.params, c.ci95)},
                       {"heldout_shrink", num(c.heldout_shrink)}});
   j["verdict"]["effects"] = causes;
+  j["verdict"]["provisional"] = d.budget.stopped;
+
+  Json not_tried = Json::array();
+  for (const auto& n : d.budget.not_tried) not_tried.push_back({{"step", n.step}, {"subject", n.subject}});
+  j["budget"] = {{"limit_s", d.budget.limit_s > 0.0 ? Json(d.budget.limit_s) : Json(nullptr)},
+                 {"stopped", d.budget.stopped},
+                 {"not_tried", not_tried}};
   j["second_tried"] = Json::array();
   for (const auto& c : d.second_tried) j["second_tried"].push_back(candidate_json(c));
 
@@ -250,6 +257,7 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                      {"ambiguous_margin", th.ambiguous_margin}};
   j["run"] = meta;
   j["timing"] = {{"wall_time_s", d.wall_time_s}, {"calibration_wall_time_s", cal_wall}};
+  if (d.budget.stopped) j["timing"]["budget_spent_after_s"] = d.budget.stopped_after_s;
   return j;
 }
 

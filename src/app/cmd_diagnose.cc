@@ -31,6 +31,7 @@ struct DiagnoseArgs {
   std::string kinds = "effect,parameter,sensor";  // which kinds of cause are candidates
   int jobs = 0;
   int max_iterations = 25;
+  double budget = 600;  // s
   std::string out_dir = "diagnosis";
   std::string command;
   bool quiet = false;
@@ -79,6 +80,7 @@ int diagnose(const DiagnoseArgs& a) {
     o.effects = has("effect");
   }
   o.max_iterations = a.max_iterations;
+  o.wall_budget_s = a.budget;
   o.threads = a.jobs;
   Progress progress("diagnose", a.quiet);
   o.progress = [&](const std::string& stage) { progress.update(stage); };
@@ -90,6 +92,7 @@ int diagnose(const DiagnoseArgs& a) {
         std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
                      f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
 
+  if (d.budget.stopped) std::fprintf(stderr, "recoil: note: %s\n", report::budget_sentence(d).c_str());
   write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);
   progress.finish(a.out_dir + "/ (diagnosis.json, index.html, report.pdf)");
   // The answer on stdout: the verdict sentence and where the report is.
@@ -135,6 +138,10 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line) {
       ->check(CLI::Range(1, 64));
   sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iterations of each fit (default 25)")
       ->check(CLI::Range(1, 10000));
+  sub->add_option("--budget", a->budget,
+                  "wall-time budget in seconds (default 600): then the candidates not yet tried are left out, listed, "
+                  "and the verdict is marked provisional")
+      ->check(CLI::PositiveNumber);
   sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./diagnosis)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");

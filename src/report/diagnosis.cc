@@ -187,6 +187,7 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   const std::string where = verdict_where(v);
   Section s{"verdict", "1. Verdict", {}};
   s.blocks.push_back(Paragraph{verdict_sentence(d), true});
+  if (d.budget.stopped) s.blocks.push_back(Paragraph{budget_sentence(d), true});
   s.blocks.push_back(Paragraph{
       "The diagnosis compares the simulated recoil with measured records, first with the nominal model after "
       "calibrating its own parameters, then with each unmodelled effect of the candidate library added. \"Gap\" "
@@ -199,9 +200,16 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.caption = "The verdict";
   t.header = {"item", "value"};
   t.widths = {1.3, 4.0};
-  t.rows.push_back({text_cell("status"),
-                    {status + ": " + status_meaning(status),
-                     v.status == analysis::VerdictStatus::Attributed || no_gap ? Tone::Pass : Tone::Plain}});
+  t.rows.push_back(
+      {text_cell("status"),
+       {status + ": " + status_meaning(status),
+        (v.status == analysis::VerdictStatus::Attributed || no_gap) && !d.budget.stopped ? Tone::Pass : Tone::Plain}});
+  if (d.budget.stopped)
+    t.rows.push_back(
+        {text_cell("time budget"),
+         {"spent after " + format_number(d.budget.stopped_after_s, 3) + " s of " + format_number(d.budget.limit_s, 3) +
+              " s: " + std::to_string(d.budget.not_tried.size()) + " step(s) not tried, the verdict is provisional",
+          Tone::Fail}});
   // With no gap there is no place of a gap, only the largest cell of what is left (noise).
   t.rows.push_back({text_cell(no_gap ? "largest remaining residual" : "where the gap lies"),
                     text_cell(where.empty() ? "-" : where + (no_gap ? " (at the noise level)" : ""))});
@@ -967,7 +975,9 @@ const analysis::CandidateFit* candidate_named(const analysis::Diagnosis& d, cons
 
 }  // namespace
 
-std::string verdict_sentence(const analysis::Diagnosis& d) {
+namespace {
+
+std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
   using analysis::VerdictStatus;
   const auto& v = d.verdict;
   const bool has_holdout = !in_sample(d);
@@ -982,6 +992,10 @@ std::string verdict_sentence(const analysis::Diagnosis& d) {
              " noise RMS); no unmodelled effect is needed.";
     case VerdictStatus::NotExplained: {
       const std::string window = d.control.window ? d.control.window->coordinate + "@" + d.control.window->phase : "";
+      if (!d.control.refitted)
+        return "The gap lies in " + where + "; no candidate (effect, parameter or sensor) explains it (best: " +
+               (best ? candidate_label(best->effect) : std::string("none")) + ", held-out shrink " + shrink_text +
+               "; the generic control was not refitted).";
       return "The gap lies in " + where +
              "; no candidate (effect, parameter or sensor) explains it better than a generic " + window +
              " force (best: " + (best ? candidate_label(best->effect) : std::string("none")) + ", held-out shrink " +
@@ -1026,6 +1040,48 @@ std::string verdict_sentence(const analysis::Diagnosis& d) {
   return s + ".";
 }
 
+}  // namespace
+
+std::string verdict_sentence(const analysis::Diagnosis& d) {
+  return (d.budget.stopped ? "Provisional (the time budget was spent before every step ran): " : "") +
+         complete_verdict_sentence(d);
+}
+
+std::string budget_sentence(const analysis::Diagnosis& d) {
+  const auto& b = d.budget;
+  if (!b.stopped) return "";
+  // Grouped by step, in the order met: "refit: a, b; control".
+  std::vector<std::pair<std::string, std::vector<std::string>>> steps;
+  for (const auto& n : b.not_tried) {
+    if (steps.empty() || steps.back().first != n.step) steps.push_back({n.step, {}});
+    steps.back().second.push_back(n.subject);
+  }
+  std::string left, unfinished;
+  for (const auto& [step, subjects] : steps) {
+    std::string names;
+    const size_t shown = std::min<size_t>(subjects.size(), 6);
+    for (size_t i = 0; i < shown; ++i) names += (i ? ", " : "") + subjects[i];
+    if (subjects.size() > shown) names += " and " + std::to_string(subjects.size() - shown) + " more";
+    if (step == "unfinished") {
+      unfinished += (unfinished.empty() ? "" : ", ") + names;
+      continue;
+    }
+    const std::string what = step == "reconstruct" ? "the reconstruction of " + names
+                             : step == "screen"    ? "screening " + names
+                             : step == "refit"     ? "refitting " + names
+                             : step == "control"   ? names
+                             : step == "second"    ? "the search for a second cause " + names
+                                                   : step + " " + names;
+    left += (left.empty() ? "" : "; ") + what;
+  }
+  std::string s = "The diagnosis stopped after " + g3(b.stopped_after_s) + " s, its time budget of " + g3(b.limit_s) +
+                  " s (--budget) spent.";
+  if (!unfinished.empty())
+    s += " Stopped before converging, at their best point so far (no intervals): " + unfinished + ".";
+  if (!left.empty()) s += " Not tried: " + left + ".";
+  return s + " The verdict is decided from what was done: raise --budget for a complete diagnosis.";
+}
+
 ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
   ReportModel m;
   m.name = info.name;
@@ -1038,7 +1094,8 @@ ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const Diagnosis
   m.title_block.push_back({"fitting files", joined(d.fit_files)});
   m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});
   m.title_block.push_back({"verdict", std::string(analysis::to_string(d.verdict.status)) +
-                                          (d.verdict.effect ? ": " + *d.verdict.effect : "")});
+                                          (d.verdict.effect ? ": " + *d.verdict.effect : "") +
+                                          (d.budget.stopped ? " (provisional: the time budget was spent)" : "")});
   m.title_block.push_back({"program", "recoil " + info.version});
   if (!info.date.empty()) m.title_block.push_back({"date", info.date});
   m.title_block.push_back({"command", info.command});

@@ -58,4 +58,8 @@ std::string verdict_where(const analysis::Verdict& v);
 /// verdict.sentence, the report's first paragraph and the command's answer on stdout).
 std::string verdict_sentence(const analysis::Diagnosis& d);
 
+/// "The diagnosis stopped after 12.1 s, its time budget of 10 s (--budget) spent; not tried:
+/// refit of a, b; control of ...": empty when the budget was not spent.
+std::string budget_sentence(const analysis::Diagnosis& d);
+
 }  // namespace recoil::report

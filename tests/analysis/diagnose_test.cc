@@ -75,6 +75,8 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
   const auto fit = experiment(truth, {}, 11, 1, 12e-6);
   const auto held = experiment(truth, {"breech.P_max=9000"}, 11, 2, -8e-6);
   const Diagnosis d = diagnose({fit}, {held}, options());
+  EXPECT_FALSE(d.budget.stopped);
+  EXPECT_TRUE(d.budget.not_tried.empty());
   ASSERT_FALSE(d.localization.empty());
   EXPECT_EQ(d.localization.front().channel, "s");
   EXPECT_EQ(d.localization.front().phase, "counter_recoil");
@@ -118,6 +120,52 @@ TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   // Delay relative to the other channels (the trigger offsets absorb a common shift).
   EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
+}
+
+// The time budget: spent at a chosen step (the test lowers it from the progress callback,
+// so no clock decides), the remaining screens, every refit and the control are left out and
+// listed, and the verdict, decided from what was done, is provisional.
+TEST(Diagnose, ASpentTimeBudgetLeavesTheRestOutListsItAndMarksTheVerdictProvisional) {
+  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 40.0}}}};
+  const auto fit = experiment(truth, {}, 11, 1, 12e-6);
+  const auto held = experiment(truth, {"breech.P_max=9000"}, 11, 2, -8e-6);
+  DiagnoseOptions o = options();
+  o.wall_budget_s = 3600.0;
+  o.parameters = o.sensors = false;
+  o.candidates = {"rail_friction", "feed_resistance", "gas_aftereffect"};
+  o.progress = [&o](const std::string& m) {
+    if (m == "screening rail_friction") o.wall_budget_s = 1e-9;  // spent from here on
+  };
+  const Diagnosis d = diagnose({fit}, {held}, o);
+  ASSERT_TRUE(d.budget.stopped);
+  EXPECT_GT(d.budget.stopped_after_s, 0.0);
+  std::vector<std::string> left;
+  for (const auto& n : d.budget.not_tried) left.push_back(n.step + ":" + n.subject);
+  const std::vector<std::string> expected{"screen:feed_resistance", "screen:gas_aftereffect", "refit:rail_friction",
+                                          "control:the generic control"};
+  EXPECT_EQ(left, expected);
+  ASSERT_EQ(d.candidates.size(), 1u) << "only rail_friction was screened";
+  EXPECT_EQ(d.candidates.front().effect, "rail_friction");
+  EXPECT_FALSE(d.candidates.front().refitted);
+  EXPECT_FALSE(d.control.refitted);
+  EXPECT_EQ(d.verdict.status, VerdictStatus::NotExplained) << "nothing refitted explains anything";
+}
+
+// A budget spent before the calibration ends: the calibration stops at its best point, every
+// later step is listed as not tried; the run still ends with a diagnosis.
+TEST(Diagnose, ABudgetSpentDuringTheCalibrationStillGivesADiagnosis) {
+  const auto fit = experiment({}, {}, 21, 1, 5e-6);
+  DiagnoseOptions o = options();
+  o.wall_budget_s = 1e-6;
+  o.parameters = o.sensors = false;
+  o.candidates = {"rail_friction"};
+  const Diagnosis d = diagnose({fit}, {}, o);
+  EXPECT_TRUE(d.calibration.budget_exhausted);
+  ASSERT_TRUE(d.budget.stopped);
+  ASSERT_FALSE(d.budget.not_tried.empty());
+  EXPECT_EQ(d.budget.not_tried.front().step, "reconstruct");
+  EXPECT_TRUE(d.candidates.empty());
+  EXPECT_TRUE(d.forces.empty());
 }
 
 TEST(Diagnose, NoEffectGivesNoGap) {

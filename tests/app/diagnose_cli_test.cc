@@ -69,6 +69,30 @@ TEST(DiagnoseCli, RejectsUnknownCandidatesAndAFileGivenTwice) {
   EXPECT_NE(r.err.find("both as --data and as --holdout"), std::string::npos) << r.err;
   r = run("diagnose p.toml --data fit.csv --refit 0", d.path);
   EXPECT_EQ(r.code, 2);
+  for (const char* bad : {"0", "-1", "nan", "abc"}) {
+    r = run(std::string("diagnose p.toml --data fit.csv --budget ") + bad, d.path);
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.err.find("--budget"), std::string::npos) << r.err;
+  }
+}
+
+// A budget too small for the diagnosis: the directory is still written, whole, exit 0; one
+// note on stderr names what was not tried; diagnosis.json says the verdict is provisional.
+TEST(DiagnoseCli, ASpentBudgetStillWritesTheWholeDirectoryAndSaysWhatWasLeftOut) {
+  TempDir d;
+  d.write("p.toml", "name = \"p\"\n");
+  ASSERT_EQ(run("synth --effect feed_resistance:F_fd=30 --duration 0.1 -o fit.csv", d.path).code, 0);
+  auto r = run("diagnose p.toml --data fit.csv --budget 0.001 --kinds effect -o out", d.path);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("recoil: note: The diagnosis stopped after"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Not tried: the reconstruction of"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.rfind("Provisional", 0), 0u) << r.out;
+  for (const char* f : {"diagnosis.json", "index.html", "report.pdf"}) EXPECT_TRUE(fs::exists(d.path / "out" / f)) << f;
+  const auto j = nlohmann::json::parse(cli::slurp(d.path / "out" / "diagnosis.json"));
+  EXPECT_TRUE(j.at("verdict").at("provisional").get<bool>());
+  EXPECT_TRUE(j.at("budget").at("stopped").get<bool>());
+  EXPECT_DOUBLE_EQ(j.at("budget").at("limit_s").get<double>(), 0.001);
+  EXPECT_GE(j.at("budget").at("not_tried").size(), 8u) << "the reconstruction, 8 screens, the control";
 }
 
 TEST(DiagnoseCli, ABadSetLineInADataFileNamesTheFile) {

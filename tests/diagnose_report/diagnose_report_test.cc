@@ -255,6 +255,42 @@ TEST(DiagnosisReport, OpensWithTheVerdictSentence) {
   EXPECT_EQ(m.kind, "sim-to-real gap diagnosis");
 }
 
+// A diagnosis stopped by its time budget says so in the sentence, in its own paragraph (what
+// was not tried, grouped by step), in the JSON (budget, verdict.provisional) and keeps the
+// clock under timing.
+TEST(DiagnosisReport, AStoppedDiagnosisSaysWhatItLeftOutAndThatItsVerdictIsProvisional) {
+  auto d = make_diagnosis();
+  EXPECT_EQ(report::budget_sentence(d), "");
+  d.budget.limit_s = 20;
+  d.budget.stopped = true;
+  d.budget.stopped_after_s = 20.4;
+  d.budget.not_tried = {
+      {"unfinished", "rail_friction"}, {"refit", "gain:s"}, {"refit", "m_s"}, {"control", "the generic control"}};
+  const std::string sentence = report::verdict_sentence(d);
+  EXPECT_EQ(sentence.rfind("Provisional", 0), 0u) << sentence;
+  EXPECT_EQ(report::budget_sentence(d),
+            "The diagnosis stopped after 20.4 s, its time budget of 20 s (--budget) spent. Stopped before converging, "
+            "at their best point so far (no intervals): rail_friction. Not tried: refitting gain:s, m_s; the generic "
+            "control. The verdict is decided from what was done: raise --budget for a complete diagnosis.");
+  const auto m = report::build_diagnosis_report(d, {});
+  const auto* p = std::get_if<report::Paragraph>(&m.sections[0].blocks.at(1));
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->text, report::budget_sentence(d));
+
+  auto j = app::diagnosis_json(d, {}, {});
+  EXPECT_TRUE(j.at("verdict").at("provisional").get<bool>());
+  EXPECT_DOUBLE_EQ(j.at("budget").at("limit_s").get<double>(), 20.0);
+  ASSERT_EQ(j.at("budget").at("not_tried").size(), 4u);
+  EXPECT_EQ(j.at("budget").at("not_tried")[1].at("step"), "refit");
+  EXPECT_EQ(j.at("budget").at("not_tried")[1].at("subject"), "gain:s");
+  EXPECT_DOUBLE_EQ(j.at("timing").at("budget_spent_after_s").get<double>(), 20.4);
+  j.erase("timing");
+  d.budget.stopped_after_s = 31;
+  auto k = app::diagnosis_json(d, {}, {});
+  k.erase("timing");
+  EXPECT_EQ(j.dump(), k.dump()) << "the clock only under timing";
+}
+
 TEST(DiagnosisReport, SaysTheVerdictInDisplayUnitsWithItsInterval) {
   const auto d = make_diagnosis();
   EXPECT_EQ(report::verdict_where(d.verdict), "counter recoil, in s");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <optional>
 
 #include "common/error.h"
 #include "common/text.h"
@@ -619,6 +620,30 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       if (table.size() > 2 && decreasing + 1 == table.size()) first.text += "; the rows are in reverse order";
       problems.push_back(first);
     }
+  }
+
+  // A record in which nothing moves (every channel one constant value): a dead sensor or a
+  // broken export, never a shot; fitting it drives the model to its bounds for minutes.
+  if (problems.empty() && m.t.size() > 2 && !m.channels.empty()) {
+    std::string values;
+    bool all_constant = true;
+    for (size_t c = 0; c < m.values.size() && all_constant; ++c) {
+      std::optional<double> first;
+      for (const double v : m.values[c]) {
+        if (!std::isfinite(v)) continue;  // a missing cell of a slower sensor
+        if (!first) first = v;
+        if (v != *first) {
+          all_constant = false;
+          break;
+        }
+      }
+      values += (c ? ", " : "") + m.channels[c] + " = " + (first ? text::shortest(*first) : std::string("none"));
+    }
+    if (all_constant)
+      problems.push_back({header_line, name + ":" + std::to_string(header_line) + ": every channel is constant (" +
+                                           values + " over " + std::to_string(m.t.size()) +
+                                           " rows): nothing moves, so there is no shot to fit (a dead sensor or a "
+                                           "broken export?); a record needs at least one channel that changes"});
   }
 
   // The first few problems in line order, and how many more there are.

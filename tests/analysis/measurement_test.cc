@@ -109,6 +109,15 @@ TEST(Measurement, ReportsEveryProblemInLineOrder) {
       "data.csv:3:2: x_r: not a number, got \"x\"");
 }
 
+// A record in which nothing moves is no shot (a dead sensor, a broken export): one error line
+// naming each channel's value, before any fit runs; one channel that changes is enough.
+TEST(Measurement, ARecordInWhichNoChannelChangesIsRejected) {
+  EXPECT_EQ(error_of("t,s,phi\n0,0,0.1\n1e-4,0,0.1\n2e-4,,0.1\n3e-4,0,0.1\n"),
+            "data.csv:1: every channel is constant (s = 0, phi = 0.1 over 4 rows): nothing moves, so there is no shot "
+            "to fit (a dead sensor or a broken export?); a record needs at least one channel that changes");
+  EXPECT_EQ(error_of("t,s,phi\n0,0,0.1\n1e-4,0,0.1\n2e-4,0,0.1\n3e-4,0,0.2\n"), "");
+}
+
 TEST(Measurement, MissingFileIsAnInputError) {
   try {
     config::read_measurement("/nonexistent/data.csv");

@@ -17,7 +17,9 @@ if(NOT pybind11_FOUND)
 endif()
 
 set(RECOIL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "where `import recoil` is found in the build tree")
-pybind11_add_module(recoil_python module.cc)
+# NO_EXTRAS: no link-time optimisation (it links the whole app library again, serially, and
+# its lto-wrapper note is the one line a -Werror build would otherwise print).
+pybind11_add_module(recoil_python NO_EXTRAS module.cc)
 target_link_libraries(recoil_python PRIVATE recoil_app recoil_flags)
 set_target_properties(recoil_python PROPERTIES OUTPUT_NAME _recoil LIBRARY_OUTPUT_DIRECTORY ${RECOIL_PYTHON_DIR}/recoil)
 

@@ -1,5 +1,6 @@
 #include "results/output.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
@@ -11,16 +12,22 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
   std::string out = kTimeseriesHeader;
   out += '\n';
   out.reserve(r.samples.size() * 200 + 100);
+  // std::to_chars with a precision prints exactly as printf's %.10g, about 4x faster (the CSV of
+  // a 16-shot run has 6.4 million numbers).
   char buf[512];
   for (const auto& s : r.samples) {
     const auto& x = s.x;
     const auto d = sim::derive(p, x);
-    const int n = std::snprintf(
-        buf, sizeof buf,
-        "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n", s.t,
-        x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q,
-        s.free ? 1 : 0);
-    out.append(buf, static_cast<size_t>(n));
+    const double row[] = {s.t,  x[0], x[1], x[2],  x[3],  d.x_s, d.y_s,      x[4],
+                          x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q};
+    char* end = buf;
+    for (const double v : row) {
+      end = std::to_chars(end, buf + sizeof buf, v, std::chars_format::general, 10).ptr;
+      *end++ = ',';
+    }
+    *end++ = s.free ? '1' : '0';
+    *end++ = '\n';
+    out.append(buf, static_cast<size_t>(end - buf));
   }
   return out;
 }

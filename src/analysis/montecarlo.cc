@@ -602,41 +602,70 @@ std::int64_t bin_key(double x) {
 void LogHistogram::add(double x) {
   if (!std::isfinite(x)) return;
   if (x == 0.0) x = 0.0;  // -0 and +0 together
-  auto [it, fresh] = bins_.try_emplace(bin_key(x), Bin{0, x, x});
-  Bin& b = it->second;
-  ++b.count;
-  b.min = std::min(b.min, x);
-  b.max = std::max(b.max, x);
-  ++n_;
-  frozen_ = false;
+  add_entry({bin_key(x), Bin{1, x, x}});
 }
 
-void LogHistogram::add_bin(std::int64_t key, const Bin& o) {
-  auto [it, fresh] = bins_.try_emplace(key, o);
-  if (!fresh) {
-    it->second.count += o.count;
-    it->second.min = std::min(it->second.min, o.min);
-    it->second.max = std::max(it->second.max, o.max);
-  }
-  n_ += o.count;
+void LogHistogram::add_bin(std::int64_t key, const Bin& o) { add_entry({key, o}); }
+
+namespace {
+void combine(LogHistogram::Bin& into, const LogHistogram::Bin& o) {
+  into.count += o.count;
+  into.min = std::min(into.min, o.min);
+  into.max = std::max(into.max, o.max);
+}
+}  // namespace
+
+void LogHistogram::add_entry(const Entry& e) {
+  n_ += e.bin.count;
   frozen_ = false;
+  const auto it =
+      std::lower_bound(sorted_.begin(), sorted_.end(), e.key, [](const Entry& a, std::int64_t k) { return a.key < k; });
+  if (it != sorted_.end() && it->key == e.key) {
+    combine(it->bin, e.bin);
+    return;
+  }
+  pending_.push_back(e);
+  if (pending_.size() >= std::max<size_t>(1024, sorted_.size() / 4)) flush();
+}
+
+void LogHistogram::flush() const {
+  if (pending_.empty()) return;
+  std::stable_sort(pending_.begin(), pending_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  std::vector<Entry> merged;
+  merged.reserve(sorted_.size() + pending_.size());
+  auto p = pending_.begin();
+  auto s = sorted_.begin();
+  while (p != pending_.end() || s != sorted_.end()) {
+    const bool from_sorted = p == pending_.end() || (s != sorted_.end() && s->key <= p->key);
+    const Entry& e = from_sorted ? *s++ : *p++;
+    if (!merged.empty() && merged.back().key == e.key)
+      combine(merged.back().bin, e.bin);
+    else
+      merged.push_back(e);
+  }
+  sorted_ = std::move(merged);
+  pending_.clear();
+  pending_.shrink_to_fit();
+}
+
+std::size_t LogHistogram::bins() const {
+  flush();
+  return sorted_.size();
 }
 
 void LogHistogram::merge(const LogHistogram& o) {
-  for (const auto& [k, b] : o.bins_) add_bin(k, b);
+  o.flush();
+  for (const auto& e : o.sorted_) add_entry(e);
 }
 
 void LogHistogram::freeze() const {
   if (frozen_) return;
-  keys_.clear();
-  below_.clear();
-  counts_.clear();
+  flush();
+  below_.resize(sorted_.size());
   std::uint64_t below = 0;
-  for (const auto& [k, b] : bins_) {
-    keys_.push_back(k);
-    below_.push_back(below);
-    counts_.push_back(b.count);
-    below += b.count;
+  for (size_t j = 0; j < sorted_.size(); ++j) {
+    below_[j] = below;
+    below += sorted_[j].bin.count;
   }
   frozen_ = true;
 }
@@ -646,7 +675,7 @@ double LogHistogram::order_statistic(std::uint64_t k) const {
   if (n_ == 0) return std::nan("");
   k = std::clamp<std::uint64_t>(k, 1, n_);
   const size_t j = static_cast<size_t>(std::upper_bound(below_.begin(), below_.end(), k - 1) - below_.begin()) - 1;
-  const Bin& b = bins_.at(keys_[j]);
+  const Bin& b = sorted_[j].bin;
   const std::uint64_t inside = k - 1 - below_[j];
   if (b.count == 1) return b.min;
   return b.min + (b.max - b.min) * static_cast<double>(inside) / static_cast<double>(b.count - 1);
@@ -656,37 +685,40 @@ std::uint64_t LogHistogram::twice_midrank(double x) const {
   freeze();
   if (x == 0.0) x = 0.0;
   const std::int64_t key = bin_key(x);
-  const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
-  const size_t j = static_cast<size_t>(it - keys_.begin());
-  if (it == keys_.end() || *it != key) return 2 * (j < below_.size() ? below_[j] : n_) + 1;
-  return 2 * below_[j] + counts_[j] + 1;
+  const auto it =
+      std::lower_bound(sorted_.begin(), sorted_.end(), key, [](const Entry& a, std::int64_t k) { return a.key < k; });
+  const size_t j = static_cast<size_t>(it - sorted_.begin());
+  if (it == sorted_.end() || it->key != key) return 2 * (j < below_.size() ? below_[j] : n_) + 1;
+  return 2 * below_[j] + it->bin.count + 1;
 }
 
 double LogHistogram::ecdf(double x) const {
-  freeze();
+  flush();
   std::uint64_t c = 0;
-  for (const auto& [k, b] : bins_)
-    if (b.max <= x) c += b.count;
+  for (const auto& e : sorted_)
+    if (e.bin.max <= x) c += e.bin.count;
   return n_ ? static_cast<double>(c) / static_cast<double>(n_) : 0.0;
 }
 
 std::vector<std::pair<double, double>> LogHistogram::cdf_points() const {
+  flush();
   std::vector<std::pair<double, double>> out;
   std::uint64_t c = 0;
-  for (const auto& [k, b] : bins_) {
-    c += b.count;
-    out.emplace_back(b.max, static_cast<double>(c) / static_cast<double>(n_));
+  for (const auto& e : sorted_) {
+    c += e.bin.count;
+    out.emplace_back(e.bin.max, static_cast<double>(c) / static_cast<double>(n_));
   }
   return out;
 }
 
 std::vector<double> LogHistogram::counts(double lo, double hi, int n) const {
+  flush();
   std::vector<double> out(static_cast<size_t>(std::max(1, n)), 0.0);
   const double w = hi > lo ? (hi - lo) / n : 1.0;
-  for (const auto& [k, b] : bins_) {
-    const double mid = 0.5 * (b.min + b.max);
+  for (const auto& e : sorted_) {
+    const double mid = 0.5 * (e.bin.min + e.bin.max);
     const int i = std::clamp(static_cast<int>(std::floor((mid - lo) / w)), 0, n - 1);
-    out[static_cast<size_t>(i)] += static_cast<double>(b.count);
+    out[static_cast<size_t>(i)] += static_cast<double>(e.bin.count);
   }
   return out;
 }

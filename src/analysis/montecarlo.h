@@ -167,7 +167,10 @@ class ExactSum {
   int pending_ = 0;
 };
 
-/// Log-binned histogram: bins of 2^-14 relative width keyed by the value's bits.
+/// Log-binned histogram: bins of 2^-14 relative width keyed by the value's bits. The occupied
+/// bins are a sorted array (40 bytes a bin with the rank index) with a small unsorted buffer of
+/// new keys merged in batches, so that memory is bounded by the range of the values (at most
+/// 2^14 bins per octave), not by their number.
 class LogHistogram {
  public:
   struct Bin {
@@ -177,7 +180,7 @@ class LogHistogram {
   void add(double x);
   void merge(const LogHistogram& o);
   std::uint64_t count() const { return n_; }
-  std::size_t bins() const { return bins_.size(); }
+  std::size_t bins() const;
   /// The k-th smallest value (1-based), interpolated inside its bin between the bin's min and max.
   double order_statistic(std::uint64_t k) const;
   /// 2 x mid-rank of x among the values (ties = same bin): 2 (count below) + count + 1.
@@ -188,16 +191,20 @@ class LogHistogram {
   std::vector<std::pair<double, double>> cdf_points() const;
   /// Counts in `n` equal bins over [lo, hi] (values of a log bin go to where its midpoint falls).
   std::vector<double> counts(double lo, double hi, int n) const;
-  const std::map<std::int64_t, Bin>& raw() const { return bins_; }
   void add_bin(std::int64_t key, const Bin& b);  ///< for merging partial results
 
  private:
-  void freeze() const;
-  std::map<std::int64_t, Bin> bins_;
+  struct Entry {
+    std::int64_t key;
+    Bin bin;
+  };
+  void add_entry(const Entry& e);
+  void flush() const;                   // merges the buffer into the sorted bins
+  void freeze() const;                  // flush, then the rank index
+  mutable std::vector<Entry> sorted_;   // by key, one entry per occupied bin
+  mutable std::vector<Entry> pending_;  // new keys, unsorted, possibly repeated
   std::uint64_t n_ = 0;
-  mutable std::vector<std::int64_t> keys_;
-  mutable std::vector<std::uint64_t> below_;  // count of values in bins before each key
-  mutable std::vector<std::uint64_t> counts_;
+  mutable std::vector<std::uint64_t> below_;  // count of values in bins before each sorted entry
   mutable bool frozen_ = false;
 };
 

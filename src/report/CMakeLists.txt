@@ -19,7 +19,7 @@ endforeach()
 add_library(recoil_report_pdf pdf.cc)
 target_link_libraries(recoil_report_pdf PUBLIC recoil_plot)
 
-add_library(recoil_report build.cc format.cc html.cc animation.cc compare.cc ${embedded})
+add_library(recoil_report build.cc figures.cc format.cc html.cc animation.cc compare.cc ${embedded})
 target_link_libraries(recoil_report PUBLIC recoil_report_pdf recoil_results recoil_config recoil_plot recoil_scene)
 
 # The diagnosis report (sim-to-real gap): the report model of an analysis::Diagnosis, written by

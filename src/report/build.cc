@@ -9,6 +9,7 @@
 #include "model/channels.h"
 #include "model/dynamics.h"
 #include "render/plot/writers.h"
+#include "report/figures.h"
 #include "report/format.h"
 #include "results/phases.h"
 
@@ -110,11 +111,6 @@ double cycle_window(const sim::Result& r, double t_end) {
 }
 
 double run_end(const config::Config& c) { return c.params.shots * c.params.interval; }
-
-Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
-                   double aspect) {
-  return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
-}
 
 // --- 1. Title block and 2. Summary -------------------------------------------------------
 

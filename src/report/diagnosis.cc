@@ -12,6 +12,7 @@
 #include "config/schema.h"
 #include "model/channels.h"
 #include "model/effect_library.h"
+#include "report/figures.h"
 #include "report/format.h"
 #include "results/phases.h"
 
@@ -153,11 +154,6 @@ double cycle_window(const analysis::Diagnosis& d) {
   for (const auto& [name, span] : d.phase_spans)
     if (name == "battery" || name == "counter_recoil") battery = std::max(battery, span.second);
   return std::max(0.03, 1.6 * battery);
-}
-
-Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
-                   double aspect) {
-  return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
 }
 
 // The best model of the overlays: the attributed effect, else the top refitted candidate.
@@ -343,21 +339,14 @@ double largest_nrmse(const analysis::Diagnosis& d) {
 
 plot::HeatMapPanel gap_panel(const analysis::Diagnosis& d, const std::vector<analysis::GapCell>& cells,
                              const std::vector<std::string>& phases, const std::string& title, bool share) {
-  plot::HeatMapPanel h;
-  h.title = title;
-  h.rows = d.channels;
-  for (const auto& ph : phases) h.columns.push_back(results::phase_label(ph));
-  h.values.assign(d.channels.size(), std::vector<double>(phases.size(), NAN));
-  for (const auto& c : cells) {
-    const auto r = std::find(d.channels.begin(), d.channels.end(), c.channel) - d.channels.begin();
-    const auto k = std::find(phases.begin(), phases.end(), c.phase) - phases.begin();
-    if (r < static_cast<long>(d.channels.size()) && k < static_cast<long>(phases.size()) && c.n > 0)
-      h.values[r][k] = share ? 100 * c.share : c.nrmse;
-  }
-  h.scale = plot::ColorScale::Sequential;
-  h.min = share ? 0.0 : 1.0;  // colour from the noise level (1) up
-  h.decimals = share ? 0 : 2;
-  h.max = share ? 100.0 : std::max(1.5, largest_nrmse(d));  // before and after on one scale
+  std::vector<std::string> labels;
+  for (const auto& ph : phases) labels.push_back(results::phase_label(ph));
+  // Colour from the noise level (1) up; before and after calibration on one scale.
+  auto h = heat_map(title, d.channels, labels,
+                    share ? HeatMapScale{plot::ColorScale::Sequential, 0.0, 100.0, 0}
+                          : HeatMapScale{plot::ColorScale::Sequential, 1.0, std::max(1.5, largest_nrmse(d)), 2});
+  for (const auto& c : cells)
+    if (c.n > 0) set_cell(h, d.channels, phases, c.channel, c.phase, share ? 100 * c.share : c.nrmse);
   return h;
 }
 
@@ -396,13 +385,11 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
   f.columns = 1;
   f.panels.push_back(gap_panel(d, d.gap_before, phases, "Before calibration: RMS residual in noise units", false));
   f.panels.push_back(gap_panel(d, d.gap_after, phases, "After calibration: RMS residual in noise units", false));
-  const double rows = static_cast<double>(std::max<size_t>(1, d.channels.size()));
-  const double panel_h = 46 + 22 * rows;  // title, column labels and rows (pt at the 482 pt text width)
   s.blocks.push_back(make_figure(
       "gap_map", "Figure " + std::to_string(fig++) + ". Gap map: channel x phase, before and after calibration",
       "Rows: measured channels; columns: phases of the firing cycle. A dash: no samples of that channel in that "
       "phase. Colours start at the noise level (RMS 1); before and after share one colour scale.",
-      f, std::min(1.0, 2 * panel_h / 482.0)));
+      f, heat_map_aspect(d.channels.size(), 2)));
   plot::Figure share;
   share.panels.push_back(
       gap_panel(d, d.gap_after, phases, "After calibration: share of the remaining excess (%)", true));
@@ -410,7 +397,7 @@ Section gap_section(const analysis::Diagnosis& d, int& fig) {
                                  "Figure " + std::to_string(fig++) + ". Where the remaining gap lies: share per cell",
                                  "Each cell's part of the excess sum of squares left after calibration; the cells add "
                                  "up to 100 %.",
-                                 share, std::min(0.6, panel_h / 482.0)));
+                                 share, heat_map_aspect(d.channels.size())));
 
   return s;
 }
@@ -454,24 +441,15 @@ std::vector<std::string> force_coordinates(const analysis::Diagnosis& d) {
 
 // Signed significance of the force per coordinate x phase: force / standard error.
 plot::HeatMapPanel force_map(const analysis::Diagnosis& d, const std::vector<std::string>& coords) {
-  plot::HeatMapPanel h;
-  h.title = "Reconstructed force in standard errors (force / error; + along the coordinate)";
-  std::vector<std::string> phases;
+  std::vector<std::string> phases, labels;
   for (const auto& ph : results::phase_names())
     if (std::any_of(d.forces.begin(), d.forces.end(), [&](const auto& f) { return f.phase == ph; }))
-      phases.push_back(ph);
-  h.rows = coords;
-  for (const auto& ph : phases) h.columns.push_back(results::phase_label(ph));
-  h.values.assign(coords.size(), std::vector<double>(phases.size(), NAN));
-  for (const auto& f : d.forces) {
-    const auto r = std::find(coords.begin(), coords.end(), f.coordinate) - coords.begin();
-    const auto k = std::find(phases.begin(), phases.end(), f.phase) - phases.begin();
-    if (k < static_cast<long>(phases.size()) && f.se > 0) h.values[r][k] = f.force / f.se;
-  }
-  h.scale = plot::ColorScale::Diverging;
-  h.min = -10.0;  // beyond ten standard errors the colour saturates; the cell prints the value
-  h.max = 10.0;
-  h.decimals = 1;
+      phases.push_back(ph), labels.push_back(results::phase_label(ph));
+  // Beyond ten standard errors the colour saturates; the cell prints the value.
+  auto h = heat_map("Reconstructed force in standard errors (force / error; + along the coordinate)", coords, labels,
+                    {plot::ColorScale::Diverging, -10.0, 10.0, 1});
+  for (const auto& f : d.forces)
+    if (f.se > 0) set_cell(h, coords, phases, f.coordinate, f.phase, f.force / f.se);
   return h;
 }
 
@@ -508,7 +486,7 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
       "force_map", "Figure " + std::to_string(fig++) + ". Where a force is missing: coordinate x phase",
       "Each cell: the reconstructed force divided by its standard error. Beyond about 3 (either sign) the force is "
       "distinguishable from zero; red pushes along the coordinate, blue against it.",
-      map, std::min(0.6, (70 + 26.0 * static_cast<double>(coords.size())) / 482.0)));
+      map, heat_map_aspect(coords.size())));
 
   const double w = cycle_window(d);
   plot::Figure f;

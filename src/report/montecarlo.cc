@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "report/figures.h"
 #include "report/format.h"
 
 namespace recoil::report {
@@ -33,11 +34,6 @@ const amc::Percentile* percentile(const amc::ColumnStats& c, double p) {
   for (const auto& pc : c.percentiles)
     if (std::abs(pc.p - p) < 1e-12) return &pc;
   return nullptr;
-}
-
-Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
-                   double aspect) {
-  return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
 }
 
 std::string p95_sentence(const amc::ColumnStats& c) {
@@ -228,26 +224,20 @@ Section correlation_section(const amc::Design& d, const amc::Summary& s, int& fi
   sec.blocks.push_back(Paragraph{
       "Rank (Spearman) correlation of every input with every metric: +1 when the metric always rises with the "
       "input, 0 when the input does not matter; below, the samples of the strongest pairs."});
-  plot::HeatMapPanel h;
-  h.title = "rank correlation";
-  for (const auto& in : d.inputs) h.rows.push_back(in.key);
+  std::vector<std::string> inputs, metrics;
+  for (const auto& in : d.inputs) inputs.push_back(in.key);
   std::vector<size_t> cols;
   for (const auto& name : montecarlo_main_metrics()) cols.push_back(metric_index(name));
-  for (size_t q : cols) h.columns.push_back(amc::metric_names()[q]);
-  for (size_t k = 0; k < d.inputs.size(); ++k) {
-    std::vector<double> row;
-    for (size_t q : cols) row.push_back(s.rank[k][q] ? *s.rank[k][q] : std::nan(""));
-    h.values.push_back(row);
-  }
-  h.value_name = "rho";
-  h.scale = plot::ColorScale::Diverging;
-  h.min = -1.0;
-  h.max = 1.0;
+  for (size_t q : cols) metrics.push_back(amc::metric_names()[q]);
+  auto h = heat_map("rank correlation", inputs, metrics, {plot::ColorScale::Diverging, -1.0, 1.0, 2, "rho"});
+  for (size_t k = 0; k < d.inputs.size(); ++k)
+    for (size_t j = 0; j < cols.size(); ++j)
+      if (s.rank[k][cols[j]]) h.values[k][j] = *s.rank[k][cols[j]];
   plot::Figure hf;
   hf.panels.emplace_back(h);
   sec.blocks.push_back(make_figure("mc_rank_correlation", "Figure " + std::to_string(fig++) + ": rank correlations",
                                    "Spearman correlation of each input (rows) with each metric (columns).", hf,
-                                   std::clamp(0.15 + 0.06 * static_cast<double>(d.inputs.size()), 0.35, 1.2)));
+                                   heat_map_aspect(d.inputs.size())));
   if (!s.scatters.empty()) {
     plot::Figure sf;
     sf.columns = 2;

@@ -55,8 +55,19 @@ FAMILIES = ["none", "weak", "strong", "pair", "outside", "parameter", "sensor", 
 # and sensor faults "<fault>:<channel>".
 PARAMETERS = ["m_s", "m_r", "J_r", "J_s", "a", "b", "c", "k", "s_max", "P_max", "t_m", "kappa_Q"]
 SENSOR_ID = re.compile(r"(delay|lowpass|gain|offset):[A-Za-z_][A-Za-z0-9_.]*")
-LIBRARY = ["rail_friction", "spring_preload", "hammer_cocking", "feed_resistance", "gas_aftereffect",
-           "hand_hardening", "return_bounce", "muscle_reaction"]
+
+
+def library_effects():
+    """The library's effect names, in order: the headings of docs/effects.md, which `recoil doc
+    effects` writes from the effect registry (a ctest keeps the page equal to the registry)."""
+    with open(os.path.join(ROOT, "docs", "effects.md")) as f:
+        names = re.findall(r"^## `([A-Za-z0-9_]+)`$", f.read(), re.M)
+    if not names:
+        raise SystemExit("run_bench.py: no effect headings in docs/effects.md")
+    return names
+
+
+LIBRARY = library_effects()
 OUTSIDE = ["barrel_whip", "grip_slip", "sensor_drift"]
 STATUSES = ["attributed", "ambiguous", "partial", "not_explained", "no_gap"]
 

@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "common/text.h"
 #include "model/breech.h"
+#include "model/effect_library.h"
 
 namespace recoil::analysis {
 namespace {
@@ -204,7 +205,6 @@ std::function<TruthEffect(const Values&)> force_only() {
 std::vector<Entry> make_entries() {
   std::vector<Entry> e;
   e.push_back({{"rail_friction",
-                true,
                 "Stribeck: -(F_f + (r_st - 1) F_f exp(-(v/v_s)^2)) v / sqrt(v^2 + v_eps^2) - b_v v",
                 {{"F_f", Dim::Force, 5.0, 0.0, 500.0, "Coulomb friction level"},
                  {"r_st", Dim::None, 1.6, 1.0, 5.0, "static-to-Coulomb ratio"},
@@ -213,19 +213,16 @@ std::vector<Entry> make_entries() {
                  {"v_eps", Dim::Velocity, 0.005, 1e-4, 0.1, "regularisation speed"}}},
                force_only<TruthRailFriction>()});
   e.push_back({{"spring_preload",
-                true,
                 "-dF_0 (1 + beta s / 30 mm) while free",
                 {{"dF_0", Dim::Force, 10.0, -100.0, 100.0, "extra preload"},
                  {"beta", Dim::None, 0.3, -1.0, 1.0, "rate change that goes with it"}}},
                force_only<TruthSpringPreload>()});
   e.push_back({{"hammer_cocking",
-                true,
                 "-F_hc sin^2(pi s / s_hc) on [0, s_hc], rearward stroke",
                 {{"F_hc", Dim::Force, 30.0, 0.0, 1000.0, "peak hammer resistance"},
                  {"s_hc", Dim::Length, 0.012, 1e-3, 0.03, "cocking stroke"}}},
                force_only<TruthHammerCocking>()});
   e.push_back({{"feed_resistance",
-                true,
                 "+F_fd tukey(s; s_a, s_b, taper) (1 + c_v |v|) in counter-recoil",
                 {{"F_fd", Dim::Force, 20.0, 0.0, 1000.0, "feed resistance level"},
                  {"s_a", Dim::Length, 0.004, 0.0, 0.03, "window start"},
@@ -234,47 +231,40 @@ std::vector<Entry> make_entries() {
                  {"c_v", Dim::None, 0.05, 0.0, 1.0, "speed dependence (s/m)"}}},
                force_only<TruthFeedResistance>()});
   e.push_back({{"gas_aftereffect",
-                true,
                 "P_r u / (u + 4 us) (1 + u / ((n - 1) tau_g))^-n, u = tau - t_e, along the bore",
                 {{"P_r", Dim::Force, 300.0, 0.0, 20000.0, "residual force at bullet exit"},
                  {"tau_g", Dim::Time, 2e-4, 1e-6, 0.01, "decay time (impulse P_r tau_g)"},
                  {"n", Dim::None, 2.5, 1.2, 10.0, "power-law exponent"}}},
                force_only<TruthGasAftereffect>()});
   e.push_back({{"hand_hardening",
-                true,
                 "-k_hx |x_r / x_0|^p x_r, -k_hphi |phi / phi_0|^p phi",
                 {{"x_0", Dim::Length, 0.02, 1e-4, 10.0, "horizontal hardening scale"},
                  {"phi_0", Dim::Angle, 0.2, 1e-3, 100.0, "angular hardening scale"},
                  {"p", Dim::None, 1.5, 0.5, 4.0, "exponent"}}},
                force_only<TruthHandHardening>()});
   e.push_back({{"return_bounce",
-                true,
                 "restitution e plus a viscous buffer -b_buf v (1 + cos(pi s / d_buf)) / 2",
                 {{"e", Dim::None, 0.3, 0.0, 0.9, "restitution at lock-up"},
                  {"b_buf", Dim::Damping, 40.0, 0.0, 1000.0, "front buffer damping"},
                  {"d_buf", Dim::Length, 1.5e-3, 1e-4, 0.01, "front buffer length"}}},
                force_only<TruthReturnBounce>()});
   e.push_back({{"muscle_reaction",
-                true,
                 "-M_0 smoothstep((tau - t_lat) / T_r) on phi",
                 {{"M_0", Dim::Torque, 0.5, 0.0, 50.0, "corrective torque"},
                  {"t_lat", Dim::Time, 0.055, 0.0, 0.25, "latency"},
                  {"T_r", Dim::Time, 0.03, 1e-3, 0.25, "ramp time"}}},
                force_only<TruthMuscleReaction>()});
   e.push_back({{"barrel_whip",
-                false,
                 "A sin(2 pi f tau) exp(-tau / T_d) on phi",
                 {{"A", Dim::Torque, 2.0, 0.0, 50.0, "torque amplitude"},
                  {"f", Dim::Frequency, 250.0, 1.0, 20000.0, "frequency"},
                  {"T_d", Dim::Time, 0.01, 1e-5, 0.25, "decay time"}}},
                force_only<BarrelWhip>()});
   e.push_back({{"grip_slip",
-                false,
                 "hand damper b_hx v saturates to F_s tanh(b_hx v / F_s)",
                 {{"F_s", Dim::Force, 300.0, 1.0, 1e5, "grip slip force"}}},
                force_only<GripSlip>()});
   e.push_back({{"sensor_drift",
-                false,
                 "camera drift d (1 - cos(2 pi t / T)) / 2 on phi, x_r, x_s",
                 {{"d_x", Dim::Length, 1e-4, -0.01, 0.01, "drift of x_r and x_s"},
                  {"d_phi", Dim::Angle, 1e-3, -0.1, 0.1, "drift of phi"},
@@ -325,6 +315,8 @@ const std::vector<TruthSpec>& truth_specs() {
 }
 
 const TruthSpec& truth_spec(std::string_view name) { return entry(name).spec; }
+
+bool TruthSpec::in_library() const { return model::find_effect_spec(name) != nullptr; }
 
 TruthEffect make_truth_effect(const TruthSetting& s) {
   const Entry& e = entry(s.name);

@@ -46,12 +46,14 @@ struct TruthParamSpec {
 
 struct TruthSpec {
   std::string name;  ///< a library name or an out-of-library one
-  bool in_library;   ///< true for the docs/interface.md vocabulary
   std::string form;  ///< one line: the truth's formula
   std::vector<TruthParamSpec> params;
+
+  /// Whether `name` is a library effect (model/effect_library.h), i.e. a candidate of the diagnosis.
+  bool in_library() const;
 };
 
-/// Every truth effect: the eight library names first, then the out-of-library ones.
+/// Every truth effect: the library's names first (in their order), then the out-of-library ones.
 const std::vector<TruthSpec>& truth_specs();
 
 /// The spec called `name`. Throws InputError ("unknown effect 'x', did you mean 'y'?").

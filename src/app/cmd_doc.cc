@@ -14,7 +14,6 @@
 #include <map>
 #include <memory>
 #include <sstream>
-#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -85,33 +84,6 @@ std::string rule_text(const Key& k) {
 }
 
 // ---- doc config --------------------------------------------------------------------------
-
-// The effects' forms, in the library's words (model/effect_library.h). Every library effect
-// must have one: a new effect without it makes `doc effects` fail, and the docs test with it.
-const std::map<std::string, std::string>& effect_forms() {
-  static const std::map<std::string, std::string> forms{
-      {"rail_friction", "F_s = -F_f tanh(s' / v_eps), v_eps = 0.05 m/s, while the slide is free"},
-      {"spring_preload", "F_s = -dF_0 while the slide is free (an extra preload; may be negative)"},
-      {"hammer_cocking",
-       "F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2, d = 1 mm, v_eps = 0.05 m/s "
-       "(L(u) = 1 / (1 + exp(-u)), the logistic function)"},
-      {"feed_resistance",
-       "F_s = +F_fd L((s - s_a) / d2) L((s_b - s) / d2) in counter-recoil only, s_a = 5 mm, s_b = 20 mm, "
-       "d2 = 0.5 mm"},
-      {"gas_aftereffect",
-       "Q_e = P_r (1 - exp(-u / t_r)) exp(-u / tau_g) [a - c, cos phi, -sin phi, 1] on [phi, x_r, y_r, s], "
-       "u = tau - t_e > 0 (time since bullet exit), t_r = 3 us (a continuous onset); the direction is that of "
-       "the breech force P_s"},
-      {"hand_hardening", "F_x = -k_hx (x_r / x_0)^2 x_r on x_r, M = -k_hphi (phi / phi_0)^2 phi on phi"},
-      {"return_bounce",
-       "at lock-up the slide rebounds with s' = -e s' instead of locking (a plastic impact when off); the "
-       "simulator applies it at the return to battery"},
-      {"muscle_reaction",
-       "M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r, r(u) = 1 - (1 + u / T) exp(-u / T) "
-       "for u > 0, else 0 (C1 at u = 0), T = 20 ms; tau is the time since the shot"},
-  };
-  return forms;
-}
 
 std::string section_title(const std::string& s) { return s.empty() ? "Top level" : "[" + s + "]"; }
 
@@ -206,9 +178,6 @@ std::string doc_effects() {
        "contact), `backstop` (in contact), `counter_recoil` (to the front zone), `battery` (front zone\n"
        "to lock), `recovery` (locked, until the next shot).\n";
   for (const auto& e : model::effect_specs()) {
-    const auto f = effect_forms().find(e.name);
-    if (f == effect_forms().end())
-      throw std::logic_error("doc effects: effect '" + e.name + "' has no documented form (src/app/cmd_doc.cc)");
     const auto& s = e.signature;
     auto list = [](const std::vector<std::string>& v) {
       std::string out;
@@ -220,7 +189,7 @@ std::string doc_effects() {
     if (!sentence.ends_with('.')) sentence += '.';
     o << "\n## `" << e.name << "`\n\n"
       << sentence << "\n\n"
-      << "- form: " << f->second << "\n"
+      << "- form: " << e.form << "\n"
       << "- acts on: " << list(s.coordinates) << "\n"
       << "- phases: " << list(s.phases) << "\n"
       << "- stroke: " << model::to_string(s.stroke) << "\n"

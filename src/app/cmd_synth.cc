@@ -93,7 +93,7 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "written to the file as '# set:'");
   std::string library, outside;
   for (const auto& t : analysis::truth_specs())
-    (t.in_library ? library : outside) += (t.in_library ? library : outside).empty() ? t.name : ", " + t.name;
+    (t.in_library() ? library : outside) += (t.in_library() ? library : outside).empty() ? t.name : ", " + t.name;
   sub->add_option("--effect", a->effects,
                   "truth effect NAME:param=value,... (repeatable; values SI or with a unit). Names: the "
                   "library's (" +

@@ -164,6 +164,7 @@ std::vector<Entry> make_entries() {
   e.push_back(
       {{"rail_friction",
         {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1, 200.0, true}},
+        "F_s = -F_f tanh(s' / v_eps), v_eps = 0.05 m/s, while the slide is free",
         {{"s"},
          kFreePhases,
          Stroke::Both,
@@ -174,6 +175,7 @@ std::vector<Entry> make_entries() {
   e.push_back(
       {{"spring_preload",
         {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0, -30.0, 60.0, false}},
+        "F_s = -dF_0 while the slide is free (an extra preload; may be negative)",
         {{"s"},
          kFreePhases,
          Stroke::Both,
@@ -186,6 +188,8 @@ std::vector<Entry> make_entries() {
                 {{"F_hc", Dim::Force, "hammer spring resistance on the slide while it cocks the hammer", 30.0, 1.0,
                   400.0, true},
                  {"s_hc", Dim::Length, "slide travel over which the hammer is cocked", 0.012, 0.003, 0.025, true}},
+                "F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2, d = 1 mm, v_eps = 0.05 m/s "
+                "(L(u) = 1 / (1 + exp(-u)), the logistic function)",
                 {{"s"},
                  {"breech", "free_recoil"},
                  Stroke::Recoil,
@@ -196,6 +200,8 @@ std::vector<Entry> make_entries() {
                &create<HammerCocking>});
   e.push_back({{"feed_resistance",
                 {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0, 300.0, true}},
+                "F_s = +F_fd L((s - s_a) / d2) L((s_b - s) / d2) in counter-recoil only, s_a = 5 mm, s_b = 20 mm, "
+                "d2 = 0.5 mm",
                 {{"s"},
                  {"counter_recoil"},
                  Stroke::Counter,
@@ -206,6 +212,9 @@ std::vector<Entry> make_entries() {
   e.push_back({{"gas_aftereffect",
                 {{"P_r", Dim::Force, "residual breech force at bullet exit", 300.0, 5.0, 5000.0, true},
                  {"tau_g", Dim::Time, "decay time of the residual gas force", 2e-4, 2e-5, 3e-3, true}},
+                "Q_e = P_r (1 - exp(-u / t_r)) exp(-u / tau_g) [a - c, cos phi, -sin phi, 1] on [phi, x_r, y_r, s], "
+                "u = tau - t_e > 0 (time since bullet exit), t_r = 3 us (a continuous onset); the direction is that of "
+                "the breech force P_s",
                 {{"phi", "x_r", "y_r", "s"},
                  {"free_recoil"},
                  Stroke::Recoil,
@@ -220,6 +229,7 @@ std::vector<Entry> make_entries() {
           0.02, 2e-3, 0.5, true, true, 0.5},
          {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2, 0.02, 5.0, true, true,
           5.0}},
+        "F_x = -k_hx (x_r / x_0)^2 x_r on x_r, M = -k_hphi (phi / phi_0)^2 phi on phi",
         {{"x_r", "phi"},
          kAllPhases,
          Stroke::Both,
@@ -229,6 +239,8 @@ std::vector<Entry> make_entries() {
        &create<HandHardening>});
   e.push_back({{"return_bounce",
                 {{"e", Dim::None, "coefficient of restitution of the slide at lock-up", 0.3, 0.02, 0.6, true}},
+                "at lock-up the slide rebounds with s' = -e s' instead of locking (a plastic impact when off); the "
+                "simulator applies it at the return to battery",
                 {{"s"},
                  {"battery", "recovery"},
                  Stroke::Counter,
@@ -241,6 +253,8 @@ std::vector<Entry> make_entries() {
                  {"t_lat", Dim::Time, "reaction latency after the shot", 0.04, 0.01, 0.15, true},
                  {"F_m", Dim::Force, "corrective forward push on the receiver (optional, not fitted)", 0.0, 0.0, 50.0,
                   false, false}},
+                "M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r, r(u) = 1 - (1 + u / T) exp(-u / T) "
+                "for u > 0, else 0 (C1 at u = 0), T = 20 ms; tau is the time since the shot",
                 {{"phi", "x_r"},
                  {"counter_recoil", "battery", "recovery"},
                  Stroke::Both,

@@ -3,20 +3,11 @@
 // with `[effects.<name>]` for "what if" runs. Each effect is a generalized force
 // Q_e(q, q', context) on q = [phi, x_r, y_r, s] (N m, N, N, N), added to the model's b vector,
 // smooth within every phase of the firing cycle (tanh / logistic regularisation, never a raw
-// sign or step inside a phase), with one or two named parameters and a declared signature.
+// sign or step inside a phase), with one to three named parameters and a declared signature.
 //
-//   rail_friction    F_s = -F_f tanh(s' / v_eps),  v_eps = 0.05 m/s, while the slide is free
-//   spring_preload   F_s = -dF_0 while the slide is free (extra preload; may be negative)
-//   hammer_cocking   F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2,  d = 1 mm
-//   feed_resistance  F_s = +F_fd L((s - s_a) / d2) L((s_b - s) / d2) in counter-recoil,
-//                    s_a = 5 mm, s_b = 20 mm, d2 = 0.5 mm       (L the logistic function)
-//   gas_aftereffect  P_r (1 - exp(-u / t_r)) exp(-u / tau_g), u = tau - t_e > 0, t_r = 3 us (a
-//                    continuous onset), through the direction of P_s: [a - c, cos phi, -sin phi, 1]
-//                    (t_e: end of the breech load)
-//   hand_hardening   F_x = -k_hx (x_r / x_0)^2 x_r,  M = -k_hphi (phi / phi_0)^2 phi
-//   return_bounce    lock-up restitution e: the slide rebounds with -e s' (the simulator)
-//   muscle_reaction  M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r,
-//                    r(u) = 1 - (1 + u / T) exp(-u / T) for u > 0 (C1 at u = 0), T = 20 ms
+// Each entry of the registry (effect_library.cc) carries its form (the documented force law),
+// its parameters with their bounds and its signature; `recoil doc effects` prints them
+// (docs/effects.md).
 //
 // Pure physics: no files (docs/architecture.md). Thread-safe: effects are immutable.
 #pragma once
@@ -72,6 +63,8 @@ struct EffectParamSpec {
 struct EffectSpec {
   std::string name;                     ///< docs/interface.md vocabulary, e.g. "rail_friction"
   std::vector<EffectParamSpec> params;  ///< in a fixed order (the order of values vectors)
+  /// The documented force law, one line in the parameters' names (docs/effects.md shows it)
+  std::string form;
   EffectSignature signature;
 
   /// The parameter called `name`, or nullptr.

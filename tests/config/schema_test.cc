@@ -1,5 +1,6 @@
 #include "config/schema.h"
 #include "common/text.h"
+#include "model/effect_library.h"
 
 #include <gtest/gtest.h>
 
@@ -37,26 +38,10 @@ TEST(ConfigSchema, EveryKeyIsDocumentedAndUnique) {
 }
 
 TEST(ConfigSchema, HasTheSectionsOfTheInterfaceInFileOrder) {
-  EXPECT_EQ(sections(), (std::vector<std::string>{"pistol",
-                                                  "spring",
-                                                  "slide",
-                                                  "hand",
-                                                  "breech",
-                                                  "series",
-                                                  "solver",
-                                                  "limits",
-                                                  "limits.run",
-                                                  "study",
-                                                  "report",
-                                                  "montecarlo",
-                                                  "effects.rail_friction",
-                                                  "effects.spring_preload",
-                                                  "effects.hammer_cocking",
-                                                  "effects.feed_resistance",
-                                                  "effects.gas_aftereffect",
-                                                  "effects.hand_hardening",
-                                                  "effects.return_bounce",
-                                                  "effects.muscle_reaction"}));
+  std::vector<std::string> expected{"pistol", "spring", "slide",      "hand",  "breech", "series",
+                                    "solver", "limits", "limits.run", "study", "report", "montecarlo"};
+  for (const auto& name : model::effect_names()) expected.push_back("effects." + name);  // one per library effect
+  EXPECT_EQ(sections(), expected);
   EXPECT_TRUE(is_section_or_prefix("pistol"));
   EXPECT_FALSE(is_section_or_prefix("pist"));
   EXPECT_TRUE(is_section_or_prefix("effects"));

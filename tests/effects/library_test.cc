@@ -63,12 +63,16 @@ int coordinate_index(const std::string& c) {
 
 }  // namespace
 
-TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedParametersAndSignatures) {
-  EXPECT_EQ(model::effect_names(),
-            (std::vector<std::string>{"rail_friction", "spring_preload", "hammer_cocking", "feed_resistance",
-                                      "gas_aftereffect", "hand_hardening", "return_bounce", "muscle_reaction"}));
+TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedFormsParametersAndSignatures) {
+  // The interface's names come first and in this order (an added effect extends the list).
+  const std::vector<std::string> vocabulary{"rail_friction",   "spring_preload", "hammer_cocking", "feed_resistance",
+                                            "gas_aftereffect", "hand_hardening", "return_bounce",  "muscle_reaction"};
+  const auto& names = model::effect_names();
+  ASSERT_GE(names.size(), vocabulary.size());
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + static_cast<long>(vocabulary.size())), vocabulary);
   const auto& phases = results::phase_names();
   for (const auto& spec : model::effect_specs()) {
+    EXPECT_FALSE(spec.form.empty()) << spec.name << " has no documented form";
     EXPECT_FALSE(spec.params.empty()) << spec.name;
     EXPECT_LE(spec.params.size(), 3u) << spec.name;
     for (const auto& p : spec.params) {

@@ -191,6 +191,26 @@ TEST(Synth, PerturbationIsSeededAndBounded) {
   EXPECT_EQ(analysis::synthesize(spec).factors, a.factors);
 }
 
+TEST(SynthTruth, EveryLibraryEffectHasATruthFormOfItsOwn) {
+  // The bench's measurements come from these forms: a library effect without one could not be
+  // tested blind, and one equal to the library's would be an inverse crime.
+  for (const auto& lib : model::effect_specs()) {
+    const auto* truth = [&]() -> const analysis::TruthSpec* {
+      for (const auto& t : analysis::truth_specs())
+        if (t.name == lib.name) return &t;
+      return nullptr;
+    }();
+    ASSERT_NE(truth, nullptr) << lib.name << " has no truth form in analysis/synth_truth.cc";
+    EXPECT_TRUE(truth->in_library()) << lib.name;
+    EXPECT_FALSE(truth->form.empty()) << lib.name;
+    EXPECT_NE(truth->form, lib.form) << lib.name;
+  }
+  size_t in_library = 0;
+  for (const auto& t : analysis::truth_specs()) in_library += t.in_library();
+  EXPECT_EQ(in_library, model::effect_specs().size());
+  EXPECT_FALSE(analysis::truth_spec("barrel_whip").in_library());
+}
+
 TEST(SynthTruth, EveryTruthEffectChangesTheMeasurement) {
   auto quiet = short_spec();
   quiet.sensor.duration = 0.1;

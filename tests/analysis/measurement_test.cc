@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "config/measurement.h"
+#include "model/channels.h"
 
 using namespace recoil;
 using config::parse_measurement;
@@ -72,10 +73,10 @@ TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of("t,x_r\n0,0\n0,1\n"), "data.csv:3:1: t: must be strictly increasing, got 0 after 0");
   EXPECT_EQ(error_of("t,x_r\n0.1,0\n0.05,1\n"), "data.csv:3:1: t: must be strictly increasing, got 0.05 after 0.1");
   EXPECT_EQ(error_of("x_r,phi\n0,0\n"), "data.csv:1: no column 't' (time, s) in the header");
-  EXPECT_EQ(
-      error_of("t,x_r,xr\n0,0,0\n"),
-      "data.csv:1:3: unknown channel 'xr', did you mean 'x_r'? "
-      "(known: t, phi, x_r, y_r, s, x_s, F_h, F_v, M_h, marker.<name>.x, marker.<name>.y, acc.<name>.u, acc.<name>.v)");
+  // The list of channels is the channel table's (a new channel is one row there).
+  const std::string known = "(known: t, " + model::channel_list() + ")";
+  EXPECT_TRUE(known.starts_with("(known: t, phi, x_r, y_r, s, x_s, F_h, F_v, M_h, ")) << known;
+  EXPECT_EQ(error_of("t,x_r,xr\n0,0,0\n"), "data.csv:1:3: unknown channel 'xr', did you mean 'x_r'? " + known);
   EXPECT_EQ(error_of("t,x_r,x_r\n0,0,0\n"), "data.csv:1:3: column 'x_r' given twice");
   EXPECT_EQ(error_of("t,x_r\n0,0\n1e-5,0,3\n"), "data.csv:3: expected 2 cells, got 3");
   EXPECT_EQ(error_of("# sgma.x_r: 1\nt,x_r\n0,0\n"),
@@ -95,18 +96,13 @@ TEST(Measurement, RejectsEachProblemWithFileLineAndColumn) {
   EXPECT_EQ(error_of(""), "data.csv: empty measurement file (expected a header 't,...' and rows)");
   EXPECT_EQ(error_of("# note: only metadata\n"), "data.csv: no header line");
   EXPECT_EQ(error_of("t,x_r\n"), "data.csv: no data rows after the header (line 1)");
-  EXPECT_EQ(
-      error_of("t\n0\n"),
-      "data.csv:1: no measured channel besides 't' "
-      "(known: t, phi, x_r, y_r, s, x_s, F_h, F_v, M_h, marker.<name>.x, marker.<name>.y, acc.<name>.u, acc.<name>.v)");
+  EXPECT_EQ(error_of("t\n0\n"), "data.csv:1: no measured channel besides 't' " + known);
 }
 
 TEST(Measurement, ReportsEveryProblemInLineOrder) {
-  EXPECT_EQ(
-      error_of("# sigma.q: 1\nt,x_r\n0,x\n0,1\n"),
-      "data.csv:1: sigma: unknown channel 'q', did you mean 's'? (channels: phi, x_r, y_r, s, x_s, F_h, F_v, M_h, "
-      "marker.<name>.x, marker.<name>.y, acc.<name>.u, acc.<name>.v)\n"
-      "data.csv:3:2: x_r: not a number, got \"x\"");
+  EXPECT_EQ(error_of("# sigma.q: 1\nt,x_r\n0,x\n0,1\n"),
+            "data.csv:1: sigma: unknown channel 'q', did you mean 's'? (channels: " + model::channel_list() +
+                ")\ndata.csv:3:2: x_r: not a number, got \"x\"");
 }
 
 TEST(Measurement, MissingFileIsAnInputError) {

@@ -1,5 +1,5 @@
-// Monte Carlo throughput (issue 15: >= 2000 samples/s on 2 cores, one shot each): the design of
-// the issue's "done when" (shooter: six hand coefficients; lot: P_max and t_m, correlated;
+// Monte Carlo throughput (goal: >= 2000 samples/s on 2 cores, one shot each): a design of ten
+// inputs (shooter: six hand coefficients; lot: P_max and t_m, correlated;
 // spring: k and F_0) on the embedded P-64, run by analysis::mc::run_samples on 1 and 2 threads,
 // with the first statistics pass on every row. samples/s is the "items_per_second" counter.
 #include <benchmark/benchmark.h>

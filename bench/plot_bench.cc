@@ -1,5 +1,5 @@
-// The sweep overlay at 10, 100 and 1000 points (issue 10: "sweep overlays readable at 1000
-// points"): drawing it into a 1440 x 1000 PNG surface and into a PDF, with the file sizes as
+// The sweep overlay at 10, 100 and 1000 points (the goal: an overlay of 1000 sweep
+// points stays readable): drawing it into a 1440 x 1000 PNG surface and into a PDF, with the file sizes as
 // counters (png_bytes, pdf_bytes). Traces as `recoil sweep` stores them for one 250 ms shot of
 // the embedded P-64 (5000 samples at 50 us), x_r and phi from a damped oscillation whose
 // amplitude and period change with the swept spring rate.

@@ -1,4 +1,4 @@
-// Timings of the simulation core (issue 2, "Numbers to reach and report"):
+// Timings of the simulation core against its goals (README, "Measured figures"):
 //   BM_OneShot         one shot, 0.25 s of motion, default Params and tolerance, 1e-5 s grid
 //                      (what `recoil simulate` does); goal: under 0.5 ms median
 //   BM_OneShotNoGrid   the same without grid samples (integration, events, ledger only)

@@ -1,4 +1,4 @@
-// Work-precision table of the simulation core (issue 2, "Numbers to reach and report").
+// Work-precision table of the simulation core (README, "Measured figures": accuracy goal 1e-6 of range).
 //
 // For rtol = atol = 1e-4 ... 1e-11 (atol as a fraction of each coordinate's scale, as in
 // model::Params), one run of the default configuration on the 1e-5 s output grid is compared

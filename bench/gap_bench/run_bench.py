@@ -26,7 +26,7 @@ Figures, per family (docs/diagnosis.md, "How it must be checked"):
 
 --check exits 1 unless: every none, pair and outside case gets an accepted verdict (no false
 alarm, no confident attribution out of the library); top-1 >= 90 % on strong and >= 70 % on weak
-cases (issue 6's numbers); the median held-out shrink of the cases attributed to their truth
+cases (the bench's goals); the median held-out shrink of the cases attributed to their truth
 is >= 70 %; every diagnosis ran (exit 0, diagnosis.json readable); and no data file names an
 effect (blindness).
 
@@ -51,7 +51,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 FAMILIES = ["none", "weak", "strong", "pair", "outside", "parameter", "sensor", "compound"]
-# Candidates that are not library effects (issue 11): errors of fixed parameters (bare key names)
+# Candidates that are not library effects (`diagnose --kinds parameter,sensor`): errors of fixed parameters (bare key names)
 # and sensor faults "<fault>:<channel>".
 PARAMETERS = ["m_s", "m_r", "J_r", "J_s", "a", "b", "c", "k", "s_max", "P_max", "t_m", "kappa_Q"]
 SENSOR_ID = re.compile(r"(delay|lowpass|gain|offset):[A-Za-z_][A-Za-z0-9_.]*")

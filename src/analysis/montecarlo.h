@@ -1,4 +1,4 @@
-// Monte Carlo over shooters, ammunition and tolerances (recoil montecarlo, issue 15).
+// Monte Carlo over shooters, ammunition and tolerances (recoil montecarlo, docs/montecarlo.md).
 //
 // A Design is a list of Inputs (a configuration key and its distribution, truncated to the
 // key's schema bounds), optional correlations between inputs (a Gaussian copula), a sampler

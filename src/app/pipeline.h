@@ -1,5 +1,9 @@
-// The program's stages, read top to bottom: config -> model -> sim -> results (-> render ->
-// report). Each command of the CLI is one function here; main() only parses and maps errors.
+// The steps the commands share, read top to bottom: config -> model -> sim -> results (load a
+// configuration and its experiments, run it, its limits, the run metadata), then the runs that
+// are defined apart from their command's options (simulate, write_report in report_run.cc,
+// compare, write_diagnosis in diagnose_run.cc; the tests call them). Each command's options live
+// in its cmd_<name>.cc (commands.h); main() only parses the command line and maps errors to
+// exit codes.
 #pragma once
 #include <ctime>
 #include <optional>

@@ -1,5 +1,5 @@
 // `recoil report`: one configuration -> simulation runs -> frames and plots -> HTML and PDF,
-// written aside and renamed into place (docs/interface.md, "Outputs"). A run that fails part-way is
+// written aside and renamed into place (docs/interface.md, "Output files"). A run that fails part-way is
 // reported with its trajectory up to the failure (status failed_run).
 #include <algorithm>
 #include <cmath>

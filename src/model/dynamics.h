@@ -76,7 +76,9 @@ Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
 /// the generalized momenta of phi, x_r, y_r: v3+ = A33^-1 (A[0:3, 0:4] q'-), A at s = 0.
 Vec3 lock_velocities(const Params& p, const Vec4& q, const Vec4& qd);
 
-/// Generalized momenta p = A(q) q' (row 1: angular momentum about ..., rows 2-3: linear momentum).
+/// Generalized momenta p = A(q) q' = dT/dq', in the order of q: p_phi (angular momentum about the
+/// receiver's reference point), p_x and p_y (the total linear momentum of both bodies), p_s (the
+/// slide's momentum along its axis).
 Vec4 generalized_momenta(const Params& p, const Vec4& q, const Vec4& qd);
 
 /// Static equilibrium in battery with all velocities zero (docs/model.md, "Initial state"):

@@ -1,5 +1,5 @@
 // Builds the report model of one configuration from its simulated runs (docs/interface.md,
-// "Outputs"; issue 4, "Content"). Pure: formats numbers and makes plot specs, writes nothing.
+// "Output files"). Pure: formats numbers and makes plot specs, writes nothing.
 #pragma once
 #include <optional>
 #include <string>

@@ -1,4 +1,4 @@
-// The writers of simulation results (docs/interface.md, "Outputs"): the time-series CSV of
+// The writers of simulation results (docs/interface.md, "Output files"): the time-series CSV of
 // `recoil simulate` and summary.json. The only place that formats results as CSV/JSON.
 #pragma once
 #include <string>

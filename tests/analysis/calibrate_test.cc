@@ -191,7 +191,7 @@ TEST(Calibrate, DISABLED_NineParametersOnTwoHalfSecondFiles) {
   }
 }
 
-// Issue 11's hard case: a stiff, well-damped backstop far from the defaults' basin
+// The global search's hard case: a stiff, well-damped backstop far from the defaults' basin
 // (k_c1 = 3e7, b_c1 = 2000, b_c2 = 120) with hand coefficients off theirs and a trigger
 // offset. From the defaults one start stops in a soft-backstop basin (k_c1 ~ 3e6, nrmse ~3.5
 // on s) and says "converged"; the global search reaches the noise on every channel and every

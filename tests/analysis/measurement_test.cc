@@ -190,7 +190,7 @@ TEST(Measurement, RejectsSensorChannelsWithoutTheirDeclarationAndBadUnits) {
             "data.csv:1: lowpass.s: order: expected an integer in [1, 8], got '11'");
 }
 
-// Issue 16: a bad column, an unsorted or reversed time axis, a missing column: one line each.
+// A bad column, an unsorted or reversed time axis, a missing column: one line each.
 TEST(Measurement, OneBadColumnOrTimeAxisIsOneErrorLineHoweverLongTheFile) {
   std::string bad_column = "t,x_r,s\n", reversed = "t,x_r\n", narrow = "t,x_r,s\n";
   for (int i = 0; i < 3000; ++i) {

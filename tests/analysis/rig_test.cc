@@ -208,7 +208,7 @@ TEST(RigSensors, ObservationAppliesTheFilesDelayToItsChannel) {
   for (size_t i = 5; i < plain.t.size(); ++i) EXPECT_NEAR(b.values[0][i], a.values[0][i - 5], 1e-12) << i;
 }
 
-// Issue 12, "Done when": two slide markers, a receiver marker and a receiver accelerometer at
+// Rig files: two slide markers, a receiver marker and a receiver accelerometer at
 // 10 kHz, written with a BOM, CRLF and units in the header, calibrate to the truth they were
 // made with.
 TEST(RigCalibration, MarkersAndAnAccelerometerInASpreadsheetFileCalibrateToTheTruth) {
@@ -284,7 +284,7 @@ TEST(RigCalibration, MarkersAndAnAccelerometerInASpreadsheetFileCalibrateToTheTr
   EXPECT_GE(bounded, 7u);
 }
 
-// Issue 12, "Done when": a spreadsheet export with ';', decimal commas and t in ms is read.
+// Rig files: a spreadsheet export with ';', decimal commas and t in ms is read.
 TEST(RigFiles, ASemicolonExportWithDecimalCommasAndTInMsIsRead) {
   const auto m = config::parse_measurement("t [ms];x_r [mm];phi [deg]\n0;0;0\n0,5;1,25;-0,5\n1;2,5e-1;1\n", "rig.csv");
   ASSERT_EQ(m.t.size(), 3u);
@@ -321,7 +321,7 @@ TEST(RigFiles, DecimalMarksAreNeverMixedSilently) {
   EXPECT_NE(rig_parse_error("# decimal: ;\nt;s\n0;1\n").find("decimal: expected '.' or ','"), std::string::npos);
 }
 
-// Issue 12, "Done when": a bad column gives one error line naming it, however long the file.
+// Rig files: a bad column gives one error line naming it, however long the file.
 TEST(RigFiles, ABadColumnInASpreadsheetExportIsOneErrorLineNamingIt) {
   std::string text = "t [ms];s [mm];x_r [mm]\n";
   for (int i = 0; i < 3000; ++i) text += std::to_string(i) + ",5;" + "1,5;n/a\n";
@@ -372,7 +372,7 @@ TEST(RigFiles, AnEmptyTimeCellOrAColumnWithoutValuesIsAnError) {
             "rig.csv:1:3: x_r: no values (every cell of the column is empty)");
 }
 
-// Issue 12, "Done when": diagnose attributes a library effect hidden in a file of markers and
+// Rig files: diagnose attributes a library effect hidden in a file of markers and
 // an accelerometer as well as it does with the generalized coordinates (the same truth, seeds
 // and verdict as Diagnose.StrongFeedResistanceIsAttributedInCounterRecoil in diagnose_test.cc).
 TEST(RigDiagnosis, AFeedResistanceHiddenInMarkersAndAnAccelerometerIsAttributed) {

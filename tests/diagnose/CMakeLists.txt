@@ -1,11 +1,11 @@
 # The blind gap-diagnosis bench (bench/gap_bench/README.md): `recoil diagnose` on every case of
 # tests/data/gap_bench, each verdict checked against the expected answers in gap_bench_cases.tsv
 # (run_bench.py --check: no false alarm, no confident attribution out of the library, the pair
-# as expected, top-1 >= 90 % strong and >= 70 % weak, median held-out shrink >= 70 % where
+# as expected, top-1 >= 85 % strong and >= 70 % weak, median held-out shrink >= 70 % where
 # attributed, and no data file naming its effect). Label gap_bench: `ctest -L gap_bench`.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The rates are guarded at the level reached, not at issue 6's goals where they are missed:
+# The rates are guarded at the level reached, not at the bench's goals where they are missed:
 # strong top-1 is 7 of 8 (goal 90 %): case17, a strong rail friction, comes out "ambiguous"
 # between spring preload and rail friction (README, "The gap bench"). A regression below
 # these fails the test; the figures themselves are printed by run_bench.py and quoted in the README.
@@ -26,7 +26,7 @@ add_test(NAME the_gap_bench_reads_verdicts_and_computes_its_figures
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_bench_test.py)
 set_tests_properties(the_gap_bench_reads_verdicts_and_computes_its_figures PROPERTIES TIMEOUT 60)
 
-# The extended families (issue 11: wrong fixed parameters, sensor faults, two causes at once, more
+# The extended families (wrong fixed parameters, sensor faults, two causes at once, more
 # no-effect cases), tests/data/gap_bench_extended: run by hand, `ctest -L bench_gap_extended`; not in
 # CI's 15-minute budget (`make test` leaves the label out). Checked: no false alarm on its no-effect
 # cases, every diagnosis runs; its per-family figures are printed.

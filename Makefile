@@ -62,7 +62,7 @@ format-check: deps
 # unity batches hide the sources).
 lint: deps
 	cmake --preset dev >/dev/null
-	run-clang-tidy -quiet -p build-dev -j $(JOBS) '^$(CURDIR)/(src|render)/.*\.cc$$'
+	run-clang-tidy -quiet -p build-dev -j $(JOBS) '^$(CURDIR)/(src|render|tests|bench)/.*\.cc$$'
 
 clean:
 	rm -rf build build-dev build-debug

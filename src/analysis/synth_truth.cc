@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 
 #include "common/error.h"
@@ -16,12 +15,6 @@ namespace {
 using model::Vec4;
 using units::Dim;
 constexpr double kPi = std::numbers::pi;
-
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 // Smooth unit step in the velocity: 0 for v << -eps, 1 for v >> eps (algebraic, not tanh).
 double rearward(double v, double eps) { return 0.5 * (1.0 + v / std::sqrt(v * v + eps * eps)); }
@@ -326,7 +319,9 @@ TruthEffect make_truth_effect(const TruthSetting& s) {
     v.v[p.name] = p.default_value;
     known.push_back(p.name);
   }
-  for (const auto& [k, value] : s.params) {
+  for (const auto& given : s.params) {
+    const std::string& k = given.first;  // not a structured binding: a lambda captures it (clang before 16 cannot)
+    const double value = given.second;
     auto it = std::find_if(e.spec.params.begin(), e.spec.params.end(), [&](const auto& p) { return p.name == k; });
     if (it == e.spec.params.end()) {
       std::string all;
@@ -335,8 +330,9 @@ TruthEffect make_truth_effect(const TruthSetting& s) {
                        " (parameters: " + all + ")");
     }
     if (!std::isfinite(value) || value < it->lower || value > it->upper)
-      throw InputError("effect " + s.name + ": " + k + ": must be in [" + number(it->lower) + ", " + number(it->upper) +
-                       "] " + std::string(units::si_symbol(it->dim)) + ", got " + number(value));
+      throw InputError("effect " + s.name + ": " + k + ": must be in [" + text::shortest(it->lower) + ", " +
+                       text::shortest(it->upper) + "] " + std::string(units::si_symbol(it->dim)) + ", got " +
+                       text::shortest(value));
     v.v[k] = value;
   }
   return e.make(v);

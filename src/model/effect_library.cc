@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "common/error.h"
 #include "common/text.h"
@@ -20,12 +19,6 @@ Vec4 bore_direction(const Params& p, const Vec4& q) { return {p.a - p.c, std::co
 
 // A force on the slide only (the slide-receiver pair is internal: it acts on s alone).
 Vec4 on_slide(double f) { return {0.0, 0.0, 0.0, f}; }
-
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 // --- the forms ---------------------------------------------------------------------------
 
@@ -349,8 +342,9 @@ std::vector<double> effect_values(const EffectSpec& spec, const EffectParams& gi
                        }() +
                        ")");
     if (!std::isfinite(v) || v < p->lower || v > p->upper)
-      throw InputError("effect " + spec.name + ": " + k + ": must be in [" + number(p->lower) + ", " +
-                       number(p->upper) + "] " + std::string(units::si_symbol(p->dim)) + ", got " + number(v));
+      throw InputError("effect " + spec.name + ": " + k + ": must be in [" + text::shortest(p->lower) + ", " +
+                       text::shortest(p->upper) + "] " + std::string(units::si_symbol(p->dim)) + ", got " +
+                       text::shortest(v));
   }
   std::vector<double> out;
   for (const auto& p : spec.params) {

@@ -518,7 +518,7 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
     p.ref_lines.push_back({0.0, ""});
     f.panels.push_back(p);
   }
-  const double rows = static_cast<double>((f.panels.size() + f.columns - 1) / f.columns);
+  const double rows = static_cast<double>(grid_rows(f));
   s.blocks.push_back(make_figure(
       "force", "Figure " + std::to_string(fig++) + ". Reconstructed extra force over the first cycle",
       "A step per phase of the first shot of the first fitting file, phases shaded; dashed: its 95 % interval "
@@ -758,7 +758,7 @@ Section overlay_section(const analysis::Diagnosis& d, int& fig) {
     plot::Figure f;
     f.columns = o.channels.size() > 1 ? 2 : 1;
     for (size_t c = 0; c < o.channels.size(); ++c) f.panels.push_back(overlay_panel(o, c, t0, t1, best_label));
-    const double rows = static_cast<double>((f.panels.size() + f.columns - 1) / f.columns);
+    const double rows = static_cast<double>(grid_rows(f));
     const std::string id = "overlay_" + std::to_string(file_no);
     s.blocks.push_back(make_figure(id, "Figure " + std::to_string(fig++) + ". " + o.file + ": the first cycle",
                                    "Measured (markers) and models (lines) from " + format_display(t0, Dim::Time, 3) +

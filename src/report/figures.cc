@@ -11,6 +11,11 @@ Figure make_figure(const std::string& id, const std::string& title, const std::s
   return Figure{id, title, caption, std::move(spec), aspect, "plots/" + id + ".png"};
 }
 
+size_t grid_rows(const plot::Figure& f) {
+  const size_t columns = static_cast<size_t>(std::max(1, f.columns));
+  return (f.panels.size() + columns - 1) / columns;
+}
+
 plot::HeatMapPanel heat_map(std::string title, std::vector<std::string> rows, std::vector<std::string> columns,
                             const HeatMapScale& scale) {
   plot::HeatMapPanel h;

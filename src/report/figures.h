@@ -15,6 +15,9 @@ namespace recoil::report {
 Figure make_figure(const std::string& id, const std::string& title, const std::string& caption, plot::Figure spec,
                    double aspect);
 
+/// The rows of `f`'s grid of panels (`columns` to a row, filled row by row).
+size_t grid_rows(const plot::Figure& f);
+
 /// How a heat map colours and prints its cells.
 struct HeatMapScale {
   plot::ColorScale colors = plot::ColorScale::Sequential;

@@ -1,8 +1,10 @@
-// Running the recoil binary from tests: exit code, stdout and stderr of one invocation.
+// Running the recoil binary from tests: exit code, stdout and stderr of one invocation (run(), for
+// tests that define RECOIL_BINARY); and the output of an external tool (command_output()).
 #pragma once
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -37,13 +39,27 @@ struct TempDir {
   }
 };
 
-/// Runs `RECOIL_BINARY args` in `cwd`.
-inline Output run(const std::string& args, const std::filesystem::path& cwd = std::filesystem::temp_directory_path()) {
+/// The standard output of the shell command `cmd` (e.g. pdftotext); "" when it cannot start.
+inline std::string command_output(const std::string& cmd) {
+  std::string out;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return out;
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  ::pclose(pipe);
+  return out;
+}
+
+#ifdef RECOIL_BINARY
+/// Runs `RECOIL_BINARY args` in `cwd`, with the environment assignments `env` ("A=1 B=2") before it.
+inline Output run(const std::string& args, const std::filesystem::path& cwd = std::filesystem::temp_directory_path(),
+                  const std::string& env = "") {
   TempDir io;
-  const std::string cmd = "cd '" + cwd.string() + "' && " RECOIL_BINARY " " + args + " >" + (io.path / "out").string() +
-                          " 2>" + (io.path / "err").string() + " </dev/null";
+  const std::string cmd = "cd '" + cwd.string() + "' && " + env + " " RECOIL_BINARY " " + args + " >" +
+                          (io.path / "out").string() + " 2>" + (io.path / "err").string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
 }
+#endif
 
 }  // namespace cli

@@ -12,12 +12,14 @@
 #include <utility>
 
 #include "common/error.h"
+#include "tests/app/cli_support.h"
 #include "tests/plot/figures.h"
 
 namespace recoil::plot {
 namespace {
 
 namespace fs = std::filesystem;
+using cli::command_output;
 
 // A fresh directory per test under the system temp directory.
 class Writers : public ::testing::Test {
@@ -31,16 +33,6 @@ class Writers : public ::testing::Test {
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
   fs::path dir_;
 };
-
-std::string command_output(const std::string& cmd) {
-  std::string out;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return out;
-  char buf[4096];
-  while (size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  ::pclose(pipe);
-  return out;
-}
 
 TEST_F(Writers, WriteANonEmptyPngOfTheRequestedPixelSize) {
   const std::string png = path("fig.png");

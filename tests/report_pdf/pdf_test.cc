@@ -15,22 +15,14 @@
 #include <vector>
 
 #include "common/error.h"
+#include "tests/app/cli_support.h"
 #include "tests/plot/figures.h"
 
 namespace recoil::report {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string command_output(const std::string& cmd) {
-  std::string out;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) return out;
-  char buf[4096];
-  while (size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  ::pclose(pipe);
-  return out;
-}
+using cli::command_output;
 
 std::string read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -48,7 +40,8 @@ void write_contact_sheet(const std::string& path) {
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
   for (int i = 0; i < 8; ++i) {
-    const double x = (i % 4) * 240.0, y = (i / 4) * 240.0;
+    const int column = i % 4, row = i / 4;  // 4 frames per row
+    const double x = column * 240.0, y = row * 240.0;
     cairo_set_source_rgb(cr, 0.93, 0.94, 0.95);
     cairo_rectangle(cr, x + 4, y + 4, 232, 232);
     cairo_fill(cr);

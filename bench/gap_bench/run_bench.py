@@ -26,7 +26,7 @@ Figures, per family (docs/diagnosis.md, "How it must be checked"):
 
 --check exits 1 unless: every none, pair and outside case gets an accepted verdict (no false
 alarm, no confident attribution out of the library); top-1 >= 90 % on strong and >= 70 % on weak
-cases (issue 6's numbers); the median held-out shrink of the cases attributed to their truth
+cases (the bench's goals); the median held-out shrink of the cases attributed to their truth
 is >= 70 %; every diagnosis ran (exit 0, diagnosis.json readable); and no data file names an
 effect (blindness).
 
@@ -51,12 +51,23 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 FAMILIES = ["none", "weak", "strong", "pair", "outside", "parameter", "sensor", "compound"]
-# Candidates that are not library effects (issue 11): errors of fixed parameters (bare key names)
+# Candidates that are not library effects (`diagnose --kinds parameter,sensor`): errors of fixed parameters (bare key names)
 # and sensor faults "<fault>:<channel>".
 PARAMETERS = ["m_s", "m_r", "J_r", "J_s", "a", "b", "c", "k", "s_max", "P_max", "t_m", "kappa_Q"]
 SENSOR_ID = re.compile(r"(delay|lowpass|gain|offset):[A-Za-z_][A-Za-z0-9_.]*")
-LIBRARY = ["rail_friction", "spring_preload", "hammer_cocking", "feed_resistance", "gas_aftereffect",
-           "hand_hardening", "return_bounce", "muscle_reaction"]
+
+
+def library_effects():
+    """The library's effect names, in order: the headings of docs/effects.md, which `recoil doc
+    effects` writes from the effect registry (a ctest keeps the page equal to the registry)."""
+    with open(os.path.join(ROOT, "docs", "effects.md")) as f:
+        names = re.findall(r"^## `([A-Za-z0-9_]+)`$", f.read(), re.M)
+    if not names:
+        raise SystemExit("run_bench.py: no effect headings in docs/effects.md")
+    return names
+
+
+LIBRARY = library_effects()
 OUTSIDE = ["barrel_whip", "grip_slip", "sensor_drift"]
 STATUSES = ["attributed", "ambiguous", "partial", "not_explained", "no_gap"]
 

@@ -257,8 +257,9 @@ void draw(cairo_t* cr, const Figure& fig, double width, double height, Layout* l
   const double cell_w = inner_w / columns;
   const double cell_h = rows > 0 ? (bottom - top) / rows : 0.0;
   for (int i = 0; i < n; ++i) {
-    const Rect cell{kMargin + (i % columns) * cell_w + kCellInset, top + (i / columns) * cell_h + kCellInset,
-                    cell_w - 2 * kCellInset, cell_h - 2 * kCellInset};
+    const int row = i / columns, column = i % columns;  // row-major grid
+    const Rect cell{kMargin + column * cell_w + kCellInset, top + row * cell_h + kCellInset, cell_w - 2 * kCellInset,
+                    cell_h - 2 * kCellInset};
     if (cell.w <= 0 || cell.h <= 0) continue;
     cairo_save(cr);
     std::visit(

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <numeric>
 
 #include <Eigen/SVD>
 
@@ -150,33 +153,56 @@ class Fit {
   const std::vector<Variable>& vars() const { return vars_; }
 
   LeastSquaresProblem problem() const {
+    std::vector<size_t> all(n_);
+    std::iota(all.begin(), all.end(), size_t{0});
+    return problem(all, start(), {});
+  }
+
+  // The sub-problem of the staged search: only the variables in `free` move (the others are
+  // held at their values in `held`), and only the residuals with mask[i] != 0 count (the others
+  // are 0; an empty mask: all count). Its u holds the free variables, in `free` order.
+  LeastSquaresProblem problem(const std::vector<size_t>& free, const VectorXd& held,
+                              const std::vector<char>& mask) const {
     LeastSquaresProblem p;
-    p.lower.resize(static_cast<Eigen::Index>(n_));
-    p.upper.resize(static_cast<Eigen::Index>(n_));
-    for (size_t j = 0; j < n_; ++j) {
-      if (j < vars_.size()) {
-        p.lower[j] = vars_[j].u_of(vars_[j].lower);
-        p.upper[j] = vars_[j].u_of(vars_[j].upper);
-      } else {
-        p.lower[j] = -o_.max_time_offset / kOffsetScale;
-        p.upper[j] = o_.max_time_offset / kOffsetScale;
-      }
+    const auto nf = static_cast<Eigen::Index>(free.size());
+    p.lower.resize(nf);
+    p.upper.resize(nf);
+    for (Eigen::Index i = 0; i < nf; ++i) {
+      const size_t j = free[static_cast<size_t>(i)];
+      p.lower[i] = lower(j);
+      p.upper[i] = upper(j);
     }
+    const auto full = [free, held](const VectorXd& v) {
+      VectorXd u = held;
+      for (size_t i = 0; i < free.size(); ++i) u[static_cast<Eigen::Index>(free[i])] = v[static_cast<Eigen::Index>(i)];
+      return u;
+    };
+    const auto masked = [mask](VectorXd& r) {
+      for (size_t i = 0; i < mask.size(); ++i)
+        if (!mask[i]) r[static_cast<Eigen::Index>(i)] = 0.0;
+    };
     // Residuals: the files in parallel. Jacobian: the columns in parallel (each column
     // evaluates every file serially), so both cores are busy in either phase.
-    p.residuals = [this](const VectorXd& u, VectorXd& r) { return residuals(u, r, threads()); };
-    p.jacobian = [this](const VectorXd& u, const VectorXd& r, MatrixXd& J) {
-      J.resize(static_cast<Eigen::Index>(m_), static_cast<Eigen::Index>(n_));
-      std::vector<char> ok(n_, 0);
-      parallel_for(n_, threads(), [&](size_t j) {
-        VectorXd up = u;
+    p.residuals = [this, full, masked](const VectorXd& v, VectorXd& r) {
+      const bool ok = residuals(full(v), r, threads());
+      masked(r);
+      return ok;
+    };
+    const VectorXd ub = p.upper;
+    p.jacobian = [this, full, masked, nf, ub](const VectorXd& v, const VectorXd& r, MatrixXd& J) {
+      J.resize(static_cast<Eigen::Index>(m_), nf);
+      std::vector<char> ok(static_cast<size_t>(nf), 0);
+      parallel_for(static_cast<size_t>(nf), threads(), [&](size_t i) {
+        VectorXd vp = v;
         // Step inwards at an upper bound, so the point stays in the box.
         double h = o_.fd_step;
-        if (up[j] + h > upper(j)) h = -h;
-        up[j] += h;
+        const auto ii = static_cast<Eigen::Index>(i);
+        if (vp[ii] + h > ub[ii]) h = -h;
+        vp[ii] += h;
         VectorXd rp;
-        ok[j] = residuals(up, rp, 1);
-        if (ok[j]) J.col(static_cast<Eigen::Index>(j)) = (rp - r) / h;
+        ok[i] = residuals(full(vp), rp, 1);
+        masked(rp);
+        if (ok[i]) J.col(ii) = (rp - r) / h;
       });
       return std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
     };
@@ -258,6 +284,208 @@ class Fit {
     return std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
   }
 
+  // The phase of the firing cycle (index into results::phase_names()) of every sample of file
+  // f, from the run `obs` at u (its own events).
+  std::vector<size_t> sample_phases(size_t f, const Observation& obs, const VectorXd& u) const {
+    const auto& d = e_[f].data;
+    const auto& names = results::phase_names();
+    const auto spans = results::phases(obs.result, d.t.back() + offset_at(f, u));
+    std::vector<size_t> out(d.t.size());
+    for (size_t i = 0; i < d.t.size(); ++i) {
+      const auto it = std::find(names.begin(), names.end(), results::phase_at(spans, d.t[i] + offset_at(f, u)));
+      out[i] = it == names.end() ? names.size() - 1 : static_cast<size_t>(it - names.begin());
+    }
+    return out;
+  }
+
+  // The residuals (all channels) of the samples whose phase at u is one of `phases`: 1, else 0.
+  // Throws SimulationError if the model fails at u.
+  std::vector<char> phase_mask(const VectorXd& u, const std::vector<std::string>& phases) const {
+    const auto& names = results::phase_names();
+    std::vector<char> mask(m_, 0);
+    for (size_t f = 0; f < e_.size(); ++f) {
+      const std::vector<size_t> ph = sample_phases(f, observe_at(f, u), u);
+      const auto& d = e_[f].data;
+      size_t k = offsets_[f];
+      for (size_t c = 0; c < d.channels.size(); ++c)
+        for (size_t i = 0; i < d.t.size(); ++i, ++k)
+          mask[k] = std::find(phases.begin(), phases.end(), names[ph[i]]) != phases.end() ? 1 : 0;
+    }
+    return mask;
+  }
+
+  // The staged start applies when the fit holds hand and contact coefficients.
+  bool staged_applies() const { return !group("hand").empty() && !group("contact").empty(); }
+
+  // The staged start (docs/diagnosis.md, "Global search"): from the configuration's values,
+  //  1. "hand": the hand coefficients (and the offsets) on the phases where no contact force
+  //     acts (breech, free recoil, recovery: samples placed by the start's own run), the
+  //     contact coefficients held;
+  //  2. "contact": a profile over the contact stiffness (k_c1 on a log grid of `profile`
+  //     points a factor `spread` either way of its start), at each point the contact damping
+  //     (and the offsets) fitted on the impact windows (backstop, counter-recoil, battery), the
+  //     hand held; the lowest cost is kept. At a sampling interval comparable to the contact's
+  //     duration the data fix its restitution (the damping ratio) far better than its stiffness,
+  //     and along that valley the cost has several minima: a local search from one stiffness
+  //     slides into whichever is nearest (a soft backstop absorbing a stiff one's rebound);
+  //  3. "joint": every variable on every sample from there.
+  // Returns the joint stage's result, with the evaluations and Jacobians of all three, and
+  // the stages' costs in `stages`. Throws SimulationError where the model fails at the start.
+  LeastSquaresResult staged(const LeastSquaresOptions& so, double spread, int profile,
+                            std::vector<StartStage>& stages) const {
+    const VectorXd u0 = start();
+    int evaluations = 0, jacobians = 0;
+    bool exhausted = false;
+    const auto run = [&](const std::vector<size_t>& free, const VectorXd& held, const std::vector<char>& mask) {
+      const LeastSquaresProblem p = problem(free, held, mask);
+      VectorXd v(static_cast<Eigen::Index>(free.size()));
+      for (size_t i = 0; i < free.size(); ++i)
+        v[static_cast<Eigen::Index>(i)] = held[static_cast<Eigen::Index>(free[i])];
+      LeastSquaresResult r = least_squares(p, v, so);
+      evaluations += r.evaluations;
+      jacobians += r.jacobians;
+      exhausted = exhausted || r.budget_exhausted;
+      VectorXd u = held;
+      for (size_t i = 0; i < free.size(); ++i)
+        u[static_cast<Eigen::Index>(free[i])] = r.u[static_cast<Eigen::Index>(i)];
+      return std::pair{u, r};
+    };
+    const auto past_deadline = [&] { return so.deadline && std::chrono::steady_clock::now() >= *so.deadline; };
+    std::vector<size_t> offsets(n_ - vars_.size());
+    std::iota(offsets.begin(), offsets.end(), vars_.size());
+    const auto with_offsets = [&](std::vector<size_t> v) {
+      v.insert(v.end(), offsets.begin(), offsets.end());
+      return v;
+    };
+
+    // The contact's stiffness (profiled) and its damping keys.
+    std::optional<size_t> stiffness;
+    std::vector<size_t> damping, hand = group("hand");
+    for (size_t j : group("contact")) {
+      if (vars_[j].name == "slide.k_c1" && vars_[j].log_space)
+        stiffness = j;
+      else
+        damping.push_back(j);
+    }
+    std::vector<size_t> first = hand;
+    first.insert(first.end(), damping.begin(), damping.end());
+
+    // 1. the hand, with the contact's damping (its restitution sets the state every later phase
+    //    starts from, so the hand cannot be fitted with it wrong), the stiffness held
+    auto [u1, r1] = run(with_offsets(first), u0, {});
+    stages.push_back({"hand", "hand coefficients and contact damping, the stiffness held", r1.cost});
+
+    // 2. the contact. The cost of a grid of points (one simulation each, in parallel); the best
+    //    `keep` are fitted locally (contact keys and offsets, the hand held); the best kept.
+    VectorXd u2 = u1;
+    double c2 = r1.cost;
+    int points = 0;
+    const std::vector<size_t> contact = with_offsets(group("contact"));
+    const auto search = [&](const std::vector<VectorXd>& grid, size_t keep) {
+      std::vector<double> cost(grid.size(), std::numeric_limits<double>::infinity());
+      parallel_for(grid.size(), threads(), [&](size_t g) {
+        VectorXd r;
+        if (residuals(grid[g], r, 1)) cost[g] = 0.5 * r.squaredNorm();
+      });
+      evaluations += static_cast<int>(grid.size());
+      points += static_cast<int>(grid.size());
+      std::vector<size_t> order(grid.size());
+      std::iota(order.begin(), order.end(), size_t{0});
+      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost[a] < cost[b]; });
+      for (size_t q = 0; q < std::min(keep, order.size()) && !past_deadline(); ++q) {
+        if (!std::isfinite(cost[order[q]])) break;
+        try {
+          auto fitted = run(contact, grid[order[q]], {});
+          if (fitted.second.cost < c2) {
+            c2 = fitted.second.cost;
+            u2 = fitted.first;
+          }
+        } catch (const SimulationError&) {
+          // the model fails there: the next point
+        }
+      }
+    };
+    if (!past_deadline() && stiffness && !damping.empty()) {
+      const auto js = static_cast<Eigen::Index>(*stiffness), jb = static_cast<Eigen::Index>(damping.front());
+      const double lo_b = lower(damping.front()), hi_b = upper(damping.front());
+      // 2a. the damping ratio at the stiffness held: b_c1 over a factor 1.5 either way in steps of
+      //     0.4 %. Where the contact lasts about a sampling interval, the data fix its restitution
+      //     (the damping ratio b / (2 sqrt(k m))) sharply and the cost has minima within a
+      //     percent of each other along it, so a local search from one ratio lands in whichever
+      //     is nearest.
+      std::vector<VectorXd> grid;
+      constexpr int kRatioPoints = 201;
+      for (int i = 0; i < kRatioPoints; ++i) {
+        VectorXd u = u2;
+        u[jb] = std::clamp(u2[jb] + std::log(1.5) * (-1.0 + 2.0 * i / (kRatioPoints - 1)), lo_b, hi_b);
+        grid.push_back(u);
+      }
+      search(grid, 3);
+      // 2b. the stiffness along that ratio (b with sqrt(k)): `profile` points a factor `spread`
+      //     either way, each with the ratio refined +-4 % in steps of 0.4 %;
+      //     2c. the same once more between the neighbours of the best stiffness, at a step
+      //     `profile - 1` times finer.
+      const int nk = std::max(2, profile);
+      double half = std::log(std::max(spread, 1.0));
+      for (int pass = 0; pass < 2 && !past_deadline(); ++pass, half *= 2.0 / (nk - 1)) {
+        grid.clear();
+        const VectorXd base = u2;
+        for (int i = 0; i < nk; ++i)
+          for (int z = -10; z <= 10; ++z) {
+            VectorXd u = base;
+            u[js] = std::clamp(base[js] + (-1.0 + 2.0 * i / (nk - 1)) * half, lower(*stiffness), upper(*stiffness));
+            u[jb] = std::clamp(base[jb] + 0.5 * (u[js] - base[js]) + 0.004 * z, lo_b, hi_b);
+            grid.push_back(u);
+          }
+        search(grid, 3);
+      }
+      char detail[240];
+      std::snprintf(detail, sizeof detail,
+                    "%d points over the damping ratio (x1.5 either way) and %s along it (x%g either way), the "
+                    "contact fitted from the best; %s = %.3g",
+                    points, vars_[*stiffness].name.c_str(), spread, vars_[*stiffness].name.c_str(),
+                    vars_[*stiffness].value(u2[js]));
+      stages.push_back({"contact", detail, c2});
+    } else if (!past_deadline()) {
+      auto fitted = run(contact, u1, {});
+      if (fitted.second.cost < c2) u2 = fitted.first, c2 = fitted.second.cost;
+      stages.push_back({"contact", "contact coefficients, the hand held", c2});
+    }
+
+    // 2d. the hand and the damping again at that stiffness (the hand of step 1 was fitted
+    //     against the starting contact), so the joint fit starts inside the valley.
+    if (!past_deadline() && stiffness) {
+      auto fitted = run(with_offsets(first), u2, {});
+      if (fitted.second.cost < c2) u2 = fitted.first, c2 = fitted.second.cost;
+    }
+
+    // 3. everything, on every sample
+    std::vector<size_t> all(n_);
+    std::iota(all.begin(), all.end(), size_t{0});
+    auto [u3, r3] = run(all, u2, {});
+    stages.push_back({"joint", "every variable on every sample", r3.cost});
+    r3.evaluations = evaluations;
+    r3.jacobians = jacobians;
+    r3.budget_exhausted = exhausted;
+    VectorXd r0;
+    if (residuals(u0, r0, threads())) r3.start_cost = 0.5 * r0.squaredNorm();
+    r3.u = u3;
+    return r3;
+  }
+
+  // The fitted keys of a group: "hand" (the hand's coefficients), "contact" (the slide-receiver
+  // contact: k_c1, b_c1, b_c2); indices into vars().
+  std::vector<size_t> group(const std::string& name) const {
+    std::vector<size_t> out;
+    for (size_t j = 0; j < keyed_; ++j) {
+      const std::string& k = vars_[j].name;
+      const bool in =
+          name == "hand" ? k.starts_with("hand.") : k == "slide.k_c1" || k == "slide.b_c1" || k == "slide.b_c2";
+      if (in) out.push_back(j);
+    }
+    return out;
+  }
+
   // Per-file and per-channel summaries, and the fitted model for plots.
   void summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out) const {
     std::vector<std::string> all;
@@ -313,14 +541,7 @@ class Fit {
         for (const auto& ev : obs.result.events)
           if (ev.type == "bullet_exit") ff.bullet_exits.push_back(ev.t - offset_at(f, u));
         // chi-square per channel x phase (phases from the fitted run's own events)
-        const auto spans = results::phases(obs.result, d.t.back() + offset_at(f, u));
-        std::vector<size_t> phase_of(d.t.size());
-        for (size_t i = 0; i < d.t.size(); ++i) {
-          const auto it =
-              std::find(phase_names.begin(), phase_names.end(), results::phase_at(spans, d.t[i] + offset_at(f, u)));
-          phase_of[i] =
-              it == phase_names.end() ? phase_names.size() - 1 : static_cast<size_t>(it - phase_names.begin());
-        }
+        const std::vector<size_t> phase_of = sample_phases(f, obs, u);
         Eigen::Index k0 = static_cast<Eigen::Index>(offsets_[f]);
         for (size_t c = 0; c < d.channels.size(); ++c) {
           size_t row = 0;
@@ -376,6 +597,9 @@ class Fit {
   int threads() const { return thread_count(o_.threads); }
   double upper(size_t j) const {
     return j < vars_.size() ? vars_[j].u_of(vars_[j].upper) : o_.max_time_offset / kOffsetScale;
+  }
+  double lower(size_t j) const {
+    return j < vars_.size() ? vars_[j].u_of(vars_[j].lower) : -o_.max_time_offset / kOffsetScale;
   }
 
   const std::vector<Experiment>& e_;
@@ -436,6 +660,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   Fit fit(experiments, o);
   const LeastSquaresProblem problem = fit.problem();
   LeastSquaresOptions so = o.solver;
+  if (so.stall_cost == 0.0) so.stall_cost = o.stall_cost;
   if (o.wall_budget_s > 0.0)
     so.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(o.wall_budget_s));
@@ -449,9 +674,19 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       out.budget_exhausted = true;
       break;
     }
+    // Start 1 is the staged search where it applies; the Halton points follow it.
+    const bool staged = k == 1 && o.staged && fit.staged_applies();
+    const int halton = k >= 1 && o.staged && fit.staged_applies() ? k - 1 : k;
+    StartFit sf;
+    sf.kind = k == 0 ? "configuration" : staged ? "staged" : "halton";
     try {
-      LeastSquaresResult r = least_squares(problem, fit.start_point(k, o.start_spread), so);
-      out.starts.push_back({r.cost, r.iterations, r.converged, r.reason});
+      LeastSquaresResult r = staged ? fit.staged(so, o.start_spread, o.stiffness_profile, sf.stages)
+                                    : least_squares(problem, fit.start_point(halton, o.start_spread), so);
+      sf.cost = r.cost;
+      sf.iterations = r.iterations;
+      sf.converged = r.converged;
+      sf.reason = r.reason;
+      out.starts.push_back(sf);
       evaluations += r.evaluations;
       jacobians += r.jacobians;
       out.budget_exhausted = out.budget_exhausted || r.budget_exhausted;
@@ -463,7 +698,9 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       // A start where the model cannot be simulated: recorded; the others go on.
       if (out.starts_planned == 1) throw;
       if (first_error.empty()) first_error = e.what();
-      out.starts.push_back({std::numeric_limits<double>::infinity(), 0, false, e.what()});
+      sf.cost = std::numeric_limits<double>::infinity();
+      sf.reason = e.what();
+      out.starts.push_back(sf);
     }
   }
   if (!best) throw SimulationError("calibrate: no start point could be simulated: " + first_error);

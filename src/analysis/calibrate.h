@@ -85,6 +85,15 @@ struct CalibrationOptions {
   /// box of a factor start_spread either way (inside their bounds). The lowest cost is kept.
   int starts = 1;
   double start_spread = 10.0;
+  /// With starts >= 2 and both hand and contact coefficients fitted, start 1 is the staged
+  /// search (hand on the contact-free phases, a profile of stiffness_profile points over the
+  /// contact stiffness with the damping fitted on the impact windows, then all jointly; see
+  /// calibrate.cc) and the Halton points follow it.
+  bool staged = true;
+  /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
+  /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).
+  double stall_cost = 0.5;
+  int stiffness_profile = 9;
   /// Wall budget of the whole calibration (s; 0: none). Starts not begun are skipped and a
   /// running fit stops at its best point; the result says so (budget_exhausted).
   double wall_budget_s = 0;
@@ -144,9 +153,19 @@ struct PhaseCell {
   bool misfit = false;
 };
 
+/// One stage of the staged start.
+struct StartStage {
+  std::string name;    ///< "hand", "contact", "joint"
+  std::string detail;  ///< what it fitted, on which samples
+  double cost = 0;     ///< its final cost on its own samples
+};
+
 /// One start of the global search.
 struct StartFit {
-  double cost = 0;  ///< final cost (infinite: the model failed there)
+  /// "configuration" (start 0), "staged" or "halton"
+  std::string kind = "configuration";
+  std::vector<StartStage> stages;  ///< the staged start's stages, in order
+  double cost = 0;                 ///< final cost (infinite: the model failed there)
   int iterations = 0;
   bool converged = false;
   std::string reason;
@@ -168,7 +187,7 @@ struct CalibrationResult {
   double wall_time_s = 0;
   std::vector<StartFit> starts;  ///< every start run, in order (start 0: the configuration's values)
   int starts_planned = 1;        ///< how many were asked for
-  int best_start = 0;
+  int best_start = 0;            ///< index into starts (its kind says which start won)
   /// Starts whose cost is within max(1, 1e-3 cost) of the best: they reached its basin.
   int starts_in_best_basin = 1;
   bool budget_exhausted = false;  ///< the wall budget or an evaluation cap stopped it

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <vector>
 
 // Eigen's unsupported LM leaves m_iter unset until minimize() runs; GCC 12 cannot see that
 // minimize() sets it and warns (-Wmaybe-uninitialized) inside the header.
@@ -51,6 +53,7 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
   MatrixXd A = res.J.transpose() * res.J;
   VectorXd g = res.J.transpose() * res.r;
   double lambda = 1e-3, nu = 2.0;
+  std::vector<double> history{res.cost};  // the cost after each accepted step
 
   for (;;) {
     if (res.jacobians > o.max_iterations) {
@@ -129,6 +132,16 @@ LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const L
         if (small_step) {
           res.converged = true;
           res.reason = "step below xtol";
+          return res;
+        }
+        history.push_back(res.cost);
+        const auto back = static_cast<size_t>(std::max(1, o.stall_iterations));
+        if (o.stall_cost > 0.0 && history.size() > back &&
+            history[history.size() - 1 - back] - res.cost < o.stall_cost) {
+          res.converged = true;
+          char why[120];
+          std::snprintf(why, sizeof why, "cost fell by less than %g over the last %zu steps", o.stall_cost, back);
+          res.reason = why;
           return res;
         }
         break;

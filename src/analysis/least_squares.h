@@ -36,6 +36,11 @@ struct LeastSquaresOptions {
   double xtol = 1e-8;       ///< converged: step below xtol (|u| + xtol)
   double gtol = 1e-10;      ///< converged: largest free gradient component below gtol (1 + cost)
   int max_evaluations = 0;  ///< residual evaluations at most (0: no cap)
+  /// converged: the cost fell by less than stall_cost over the last stall_iterations accepted
+  /// steps (0: off). A fit in noise units uses 0.5 (a chi-square change of 1): progress below
+  /// what the data can tell apart, e.g. a crawl along a rippled valley.
+  double stall_cost = 0;
+  int stall_iterations = 10;
   /// Wall-clock deadline (none: unbounded): the fit stops at the best point found so far.
   std::optional<std::chrono::steady_clock::time_point> deadline;
   /// Called after each accepted step: iteration, cost, damping (Own solver only for damping).

@@ -122,14 +122,26 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["solver"] = r.solver;
   // The global search: its starts, and how many reached the best basin.
   Json starts = Json::array();
-  for (const auto& st : r.starts)
-    starts.push_back({{"cost", results::number_or_null(st.cost)},
-                      {"iterations", st.iterations},
-                      {"converged", st.converged},
-                      {"reason", st.reason}});
+  for (const auto& st : r.starts) {
+    Json fit{{"kind", st.kind},
+             {"cost", results::number_or_null(st.cost)},
+             {"iterations", st.iterations},
+             {"converged", st.converged},
+             {"reason", st.reason}};
+    if (!st.stages.empty()) {
+      Json stages = Json::array();
+      for (const auto& sg : st.stages)
+        stages.push_back({{"stage", sg.name}, {"detail", sg.detail}, {"cost", results::number_or_null(sg.cost)}});
+      fit["stages"] = stages;
+    }
+    starts.push_back(fit);
+  }
+  const std::string best_kind =
+      r.best_start < static_cast<int>(r.starts.size()) ? r.starts[static_cast<size_t>(r.best_start)].kind : "";
   j["starts"] = {{"planned", r.starts_planned},
                  {"run", r.starts.size()},
                  {"best", r.best_start},
+                 {"best_kind", best_kind},
                  {"in_best_basin", r.starts_in_best_basin},
                  {"fits", starts}};
   j["budget_exhausted"] = r.budget_exhausted;

@@ -141,8 +141,10 @@ int calibrate(const CalibrateArgs& a) {
   out.commit();
   progress.finish(a.out_dir + "/ (calibration.json, calibrated.toml, fit.png, fit.pdf)");
 
-  std::fprintf(stderr, "recoil: calibrate: %d of %zu start(s) reached the best basin (best: start %d)\n",
-               r.starts_in_best_basin, r.starts.size(), r.best_start);
+  std::fprintf(
+      stderr, "recoil: calibrate: %d of %zu start(s) reached the best basin (best: start %d, %s)\n",
+      r.starts_in_best_basin, r.starts.size(), r.best_start,
+      r.best_start < static_cast<int>(r.starts.size()) ? r.starts[static_cast<size_t>(r.best_start)].kind.c_str() : "");
   if (r.misfit) {
     std::string where;
     for (const auto& c : r.cells)

@@ -191,30 +191,93 @@ TEST(Calibrate, DISABLED_NineParametersOnTwoHalfSecondFiles) {
   }
 }
 
-// Issue 11's hard case: a stiff, well-damped backstop far from the defaults' basin
-// (k_c1 = 3e7, b_c1 = 2000, b_c2 = 120) with hand coefficients off theirs and a trigger
-// offset. From the defaults one start stops in a soft-backstop basin (k_c1 ~ 3e6, nrmse ~3.5
-// on s) and says "converged"; the global search reaches the noise on every channel and every
-// interval holds the truth. The data come from synthesize(), the library behind `recoil synth`.
-// NOT MET YET: the Halton starts (a factor 10 around the defaults) all end in wrong basins on
-// this case (measured with `recoil calibrate --starts 8` on the same kind of data: best cost
-// 8.2e4 for ~2e4 samples, k_c1 at 4.9e9, reported as a misfit). Disabled until the staged
-// search (hand coefficients on the slow phases first) is built; run with
-// --gtest_also_run_disabled_tests.
-TEST(Calibrate, DISABLED_GlobalSearchLeavesTheSoftBackstopBasinAndReachesTheNoise) {
-  const std::map<std::string, double> truth{{"slide.k_c1", 3e7}, {"slide.b_c1", 2000}, {"slide.b_c2", 120},
-                                            {"hand.k_hx", 1300}, {"hand.k_hy", 4000},  {"hand.k_hphi", 26},
-                                            {"hand.b_hx", 150},  {"hand.b_hy", 190},   {"hand.b_hphi", 0.4}};
+namespace {
+
+// A synthetic record of 0.3 s at 10 kHz (the data of `recoil synth --truth-set ... --rate 10000
+// --duration 0.3 --time-offset ...`) made with `truth`, to be calibrated from the defaults.
+Experiment hard_case(const std::map<std::string, double>& truth, double offset, std::uint64_t seed) {
   std::vector<std::string> sets;
   for (const auto& [k, v] : truth) sets.push_back(k + "=" + std::to_string(v));
   analysis::SynthSpec s;
   s.params = config::load_default(sets).params;
   s.sensor.rate = 10000.0;
   s.sensor.duration = 0.3;
-  s.sensor.time_offset = 20e-6;
-  s.seed = 3;
+  s.sensor.time_offset = offset;
+  s.seed = seed;
   s.name = "hand.csv";
-  const Experiment e{config::load_default({}), analysis::synthesize(s).measurement};
+  return {config::load_default({}), analysis::synthesize(s).measurement};
+}
+
+// Issue 11's hard case: a stiff, well-damped backstop far from the defaults' basin
+// (k_c1 = 3e7, b_c1 = 2000, b_c2 = 120) with hand coefficients off theirs and a 20 us trigger offset.
+const std::map<std::string, double> kStiffBackstop{{"slide.k_c1", 3e7}, {"slide.b_c1", 2000}, {"slide.b_c2", 120},
+                                                   {"hand.k_hx", 1300}, {"hand.k_hy", 4000},  {"hand.k_hphi", 26},
+                                                   {"hand.b_hx", 150},  {"hand.b_hy", 190},   {"hand.b_hphi", 0.4}};
+// A second one of another kind: a soft backstop under a firm grip (b_hx 600).
+const std::map<std::string, double> kFirmGrip{{"slide.k_c1", 1e7}, {"slide.b_c1", 1000}, {"slide.b_c2", 200},
+                                              {"hand.k_hx", 1600}, {"hand.k_hy", 6000},  {"hand.k_hphi", 15},
+                                              {"hand.b_hx", 600},  {"hand.b_hy", 250},   {"hand.b_hphi", 0.8}};
+
+void expect_at_the_noise(const analysis::CalibrationResult& r) {
+  ASSERT_TRUE(r.converged) << r.reason;
+  for (const auto& c : r.channels) EXPECT_LE(c.nrmse, 1.1) << c.channel;
+  EXPECT_FALSE(r.misfit);
+  EXPECT_TRUE(r.intervals_valid);
+  ASSERT_EQ(r.starts.size(), 2u);
+  // The configuration's start stops in a wrong basin (a cost several times the noise's); the
+  // staged start leaves it.
+  EXPECT_EQ(r.starts[0].kind, "configuration");
+  EXPECT_GT(r.starts[0].cost, 3.0 * r.cost);
+  EXPECT_EQ(r.starts[static_cast<size_t>(r.best_start)].kind, "staged");
+  ASSERT_EQ(r.starts[1].stages.size(), 3u);
+  EXPECT_EQ(r.starts[1].stages[1].name, "contact");
+}
+
+void expect_interval_holds(const analysis::FittedParam& p, double truth) {
+  ASSERT_TRUE(p.lo95 && p.hi95) << p.key;
+  EXPECT_LE(*p.lo95, truth) << p.key << " = " << p.value;
+  EXPECT_GE(*p.hi95, truth) << p.key << " = " << p.value;
+}
+
+}  // namespace
+
+// From the defaults one start stops in a soft-backstop basin (k_c1 ~ 3e6, nrmse ~4.4 on s) and
+// says "converged"; the staged start (hand with the contact damping, a grid over the contact's
+// damping ratio and stiffness, then all jointly) reaches the noise on every channel, and the
+// hand's intervals hold the truth. The data come from synthesize(), the library behind `recoil synth`.
+TEST(Calibrate, StagedSearchLeavesTheSoftBackstopBasinAndReachesTheNoise) {
+  const Experiment e = hard_case(kStiffBackstop, 20e-6, 3);
+  CalibrationOptions o;
+  o.fit_time_offset = true;
+  o.starts = 2;
+  const auto r = analysis::calibrate({e}, o);
+  expect_at_the_noise(r);
+  for (const auto& p : r.params)
+    if (p.key.starts_with("hand.")) expect_interval_holds(p, kStiffBackstop.at(p.key));
+  // The backstop lies on the truth's restitution: b_c1 / sqrt(k_c1) within 1 %.
+  const double ratio = r.params[1].value / std::sqrt(r.params[0].value);
+  EXPECT_NEAR(ratio / (2000.0 / std::sqrt(3e7)), 1.0, 0.01);
+}
+
+TEST(Calibrate, StagedSearchFindsASoftBackstopUnderAFirmGrip) {
+  const Experiment e = hard_case(kFirmGrip, -15e-6, 5);
+  CalibrationOptions o;
+  o.fit_time_offset = true;
+  o.starts = 2;
+  const auto r = analysis::calibrate({e}, o);
+  expect_at_the_noise(r);
+  for (const auto& p : r.params) expect_interval_holds(p, kFirmGrip.at(p.key));
+}
+
+// NOT MET YET (issue 11): on the stiff-backstop case every interval holding the truth. The fit
+// reaches the noise (cost 6052 for ~1.2e4 residuals, the truth's own cost) but stops at
+// k_c1 = 2.84e7, b_c1 = 1946 with linearised intervals [2.82e7, 2.86e7] and [1938, 1954]: along
+// the restitution valley (b_c1 with sqrt(k_c1)) the cost is rippled at the scale of a percent
+// (b_c1 at 1990 or 2010 with k_c1 = 3e7 costs 3x more than at 2000), and a fit started at the
+// truth stops at an equal cost (6051.8) at 3.0e7. A linearised interval cannot describe that
+// valley; a profile-likelihood interval along it would. Run with --gtest_also_run_disabled_tests.
+TEST(Calibrate, DISABLED_GlobalSearchOnTheStiffBackstopGivesIntervalsHoldingTheTruth) {
+  const Experiment e = hard_case(kStiffBackstop, 20e-6, 3);
   CalibrationOptions o;
   o.fit_time_offset = true;
   o.starts = 8;
@@ -222,13 +285,8 @@ TEST(Calibrate, DISABLED_GlobalSearchLeavesTheSoftBackstopBasinAndReachesTheNois
   ASSERT_TRUE(r.converged) << r.reason;
   for (const auto& c : r.channels) EXPECT_LE(c.nrmse, 1.1) << c.channel;
   EXPECT_FALSE(r.misfit);
-  EXPECT_TRUE(r.intervals_valid);
   EXPECT_GE(r.starts_in_best_basin, 1);
-  for (const auto& p : r.params) {
-    ASSERT_TRUE(p.lo95 && p.hi95) << p.key;
-    EXPECT_LE(*p.lo95, truth.at(p.key)) << p.key << " = " << p.value;
-    EXPECT_GE(*p.hi95, truth.at(p.key)) << p.key << " = " << p.value;
-  }
+  for (const auto& p : r.params) expect_interval_holds(p, kStiffBackstop.at(p.key));
 }
 
 // A fit that cannot reach the noise (a strong feed resistance the nominal model lacks) is a

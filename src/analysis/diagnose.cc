@@ -435,6 +435,7 @@ struct Context {
 /// Steps 1-2: the nominal model recalibrated (offsets aligned) on the fitting files.
 struct Recalibration {
   CalibrationResult cal;
+  GlobalRecalibration global;
   std::vector<Experiment> recal;  // the fitting files at the recalibrated point
   std::vector<double> offsets;    // fitted time offsets, per fitting file
   double gap = 0;                 // on the fitting files
@@ -454,6 +455,24 @@ Recalibration align_and_calibrate(const Context& x) {
   x.say("calibrating the nominal model on " + std::to_string(x.fit.size()) + " file(s)");
   Recalibration r;
   r.cal = calibrate(x.fit, x.base);
+  r.global.one_start_cost = r.cal.cost;
+  // A misfit from one start may be a wrong basin (a soft backstop absorbing a firm grip's and an
+  // effect's signature): the global search, the better kept.
+  if (r.cal.misfit && x.o.recalibration_starts > 1) {
+    x.say("the nominal recalibration is a misfit: again from " + std::to_string(x.o.recalibration_starts) +
+          " starts (global search)");
+    CalibrationOptions g = x.base;
+    g.starts = x.o.recalibration_starts;
+    CalibrationResult global = calibrate(x.fit, g);
+    r.global.tried = true;
+    r.global.starts_run = 1 + g.starts;
+    r.global.global_cost = global.cost;
+    if (global.cost < r.cal.cost - std::max(1.0, 1e-3 * r.cal.cost)) {
+      r.global.changed = true;
+      r.global.starts = g.starts;
+      r.cal = std::move(global);
+    }
+  }
   r.gap = gap_of(2.0 * r.cal.cost, r.cal.residuals);
   r.recal = with_config(x.fit, [&](const config::Config& c) { return apply_fit(c, r.cal); });
   for (const auto& f : r.cal.files) r.offsets.push_back(f.time_offset.value_or(0.0));
@@ -1276,6 +1295,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   }
   for (const auto& k : held) x.say("held at its configured value (the data cannot see it): " + k);
   out.calibration = rc.cal;
+  out.global_recalibration = rc.global;
   out.recalibrated_gap = rc.gap;
   // 3: localise.
   Localisation loc = localise(x, rc, out.channels);

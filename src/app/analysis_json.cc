@@ -220,6 +220,13 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   cal.erase("run");
   cal.erase("wall_time_s");
   j["calibration"] = cal;
+  const auto& gr = d.global_recalibration;
+  j["recalibration"] = {{"starts", gr.starts},
+                        {"starts_run", gr.starts_run},
+                        {"global_search", gr.tried},
+                        {"changed_by_global_search", gr.changed},
+                        {"one_start_cost", num(gr.one_start_cost)},
+                        {"global_cost", gr.tried ? num(gr.global_cost) : Json(nullptr)}};
 
   j["gap_map"] = {{"channels", d.channels},
                   {"max_z", num(d.max_z)},

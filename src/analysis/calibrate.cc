@@ -669,7 +669,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   std::optional<LeastSquaresResult> best;
   std::string first_error;
   int evaluations = 0, jacobians = 0;
-  for (int k = 0; k < out.starts_planned; ++k) {
+  for (int k = std::clamp(o.first_start, 0, out.starts_planned - 1); k < out.starts_planned; ++k) {
     if (k > 0 && so.deadline && std::chrono::steady_clock::now() >= *so.deadline) {
       out.budget_exhausted = true;
       break;
@@ -692,7 +692,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       out.budget_exhausted = out.budget_exhausted || r.budget_exhausted;
       if (!best || r.cost < best->cost) {
         best = std::move(r);
-        out.best_start = k;
+        out.best_start = static_cast<int>(out.starts.size()) - 1;
       }
     } catch (const SimulationError& e) {
       // A start where the model cannot be simulated: recorded; the others go on.

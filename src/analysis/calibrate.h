@@ -90,6 +90,9 @@ struct CalibrationOptions {
   /// contact stiffness with the damping fitted on the impact windows, then all jointly; see
   /// calibrate.cc) and the Halton points follow it.
   bool staged = true;
+  /// The starts before this one are not run (a caller that has run them already, e.g. the
+  /// diagnosis' one-start recalibration): starts = 2, first_start = 1 runs the staged start alone.
+  int first_start = 0;
   /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
   /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).
   double stall_cost = 0.5;

@@ -463,9 +463,10 @@ Recalibration align_and_calibrate(const Context& x) {
           " starts (global search)");
     CalibrationOptions g = x.base;
     g.starts = x.o.recalibration_starts;
+    g.first_start = 1;  // start 0 is the fit just made
     CalibrationResult global = calibrate(x.fit, g);
     r.global.tried = true;
-    r.global.starts_run = 1 + g.starts;
+    r.global.starts_run = g.starts;
     r.global.global_cost = global.cost;
     if (global.cost < r.cal.cost - std::max(1.0, 1e-3 * r.cal.cost)) {
       r.global.changed = true;

@@ -92,9 +92,9 @@ struct DiagnoseOptions {
   int second_refit = 2;                 ///< ... and how many of them are refitted jointly with it
   int refit = 8;                        ///< how many screened candidates are refitted
   int max_iterations = 25;              ///< LM iterations of each fit
-  /// Where the nominal recalibration (one start) is a misfit, it is redone by the global
-  /// search with this many starts (the configuration's, the staged one, then Halton points;
-  /// CalibrationOptions::starts) and the better kept. 1: never.
+  /// Where the nominal recalibration (one start) is a misfit, the global search goes on from it
+  /// to this many starts in all (the one-start fit is its start 0; then the staged start, then
+  /// Halton points; CalibrationOptions::starts) and the lowest cost is kept. 1: never.
   int recalibration_starts = 2;
   double max_time_offset = 50e-6;
   int threads = 0;  ///< <= 0: all cores
@@ -216,7 +216,7 @@ struct Verdict {
 struct GlobalRecalibration {
   bool tried = false;         ///< the one-start recalibration was a misfit, so it was run
   int starts = 1;             ///< starts of the recalibration kept (1: the one-start fit)
-  int starts_run = 1;         ///< starts run in all (1 + the global search's)
+  int starts_run = 1;         ///< starts run in all (the one-start fit is the global search's start 0)
   bool changed = false;       ///< the global search found a lower cost (its result is kept)
   double one_start_cost = 0;  ///< cost of the one-start fit
   double global_cost = 0;     ///< cost of the global search's best (when tried)

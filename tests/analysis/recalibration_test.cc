@@ -52,7 +52,7 @@ TEST(GlobalRecalibration, AFirmGripWithAGasAfterEffectIsNotAbsorbedIntoASoftBack
   ASSERT_TRUE(g.tried);
   EXPECT_TRUE(g.changed);
   EXPECT_EQ(g.starts, 2);
-  EXPECT_EQ(g.starts_run, 3);
+  EXPECT_EQ(g.starts_run, 2);
   // The one-start fit was in another basin: a cost far above the global search's.
   EXPECT_GT(g.one_start_cost, 1.2 * g.global_cost);
   EXPECT_EQ(d.calibration.cost, g.global_cost);

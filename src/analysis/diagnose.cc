@@ -468,6 +468,7 @@ Recalibration align_and_calibrate(const Context& x) {
     r.global.tried = true;
     r.global.starts_run = g.starts;
     r.global.global_cost = global.cost;
+    r.global.wall_time_s = global.wall_time_s;
     if (global.cost < r.cal.cost - std::max(1.0, 1e-3 * r.cal.cost)) {
       r.global.changed = true;
       r.global.starts = g.starts;

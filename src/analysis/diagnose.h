@@ -220,6 +220,7 @@ struct GlobalRecalibration {
   bool changed = false;       ///< the global search found a lower cost (its result is kept)
   double one_start_cost = 0;  ///< cost of the one-start fit
   double global_cost = 0;     ///< cost of the global search's best (when tried)
+  double wall_time_s = 0;     ///< of the global search
 };
 
 struct Diagnosis {

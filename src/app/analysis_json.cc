@@ -268,7 +268,9 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                      {"control_margin", th.control_margin},
                      {"ambiguous_margin", th.ambiguous_margin}};
   j["run"] = meta;
-  j["timing"] = {{"wall_time_s", d.wall_time_s}, {"calibration_wall_time_s", cal_wall}};
+  j["timing"] = {{"wall_time_s", d.wall_time_s},
+                 {"calibration_wall_time_s", cal_wall},
+                 {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
   return j;
 }
 

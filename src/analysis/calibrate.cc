@@ -473,6 +473,65 @@ class Fit {
     return r3;
   }
 
+  // The profile likelihood of the contact stiffness along its restitution valley (docs/diagnosis.md,
+  // "Staged search"): from the best point u (cost `best`), k_c1 stepped by a factor 1.03 either
+  // way, b_c1 carried along with sqrt(k_c1) and every other variable refitted at each step; the
+  // steps whose cost stays within 1.92 (a chi-square of 3.84, one degree of freedom) of the best
+  // span the 95 % region. A side ends after two steps above it or at 8 steps. Returns the
+  // range of k_c1 and of b_c1 over that region (u's own values where nothing qualifies).
+  struct ValleyRange {
+    double k_lo, k_hi, b_lo, b_hi;
+  };
+  std::optional<ValleyRange> valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so) const {
+    std::optional<size_t> js, jb;
+    for (size_t j : group("contact")) {
+      if (vars_[j].name == "slide.k_c1" && vars_[j].log_space) js = j;
+      if (vars_[j].name == "slide.b_c1" && vars_[j].log_space) jb = j;
+    }
+    if (!js || !jb) return std::nullopt;
+    std::vector<size_t> free;
+    for (size_t j = 0; j < n_; ++j)
+      if (j != *js) free.push_back(j);
+    ValleyRange out{
+        vars_[*js].value(u[static_cast<Eigen::Index>(*js)]), vars_[*js].value(u[static_cast<Eigen::Index>(*js)]),
+        vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)])};
+    const double step = std::log(1.03), limit = best + 0.5 * 3.841458820694124;
+    for (const double dir : {-1.0, 1.0}) {
+      VectorXd at = u;
+      int above = 0;
+      for (int i = 1; i <= 8 && above < 2; ++i) {
+        if (so.deadline && std::chrono::steady_clock::now() >= *so.deadline) break;
+        VectorXd held = at;
+        const auto k = static_cast<Eigen::Index>(*js), b = static_cast<Eigen::Index>(*jb);
+        held[k] = u[k] + dir * step * i;
+        if (held[k] < lower(*js) || held[k] > upper(*js)) break;
+        held[b] = std::clamp(at[b] + 0.5 * (held[k] - at[k]), lower(*jb), upper(*jb));
+        try {
+          const LeastSquaresProblem p = problem(free, held, {});
+          VectorXd v(static_cast<Eigen::Index>(free.size()));
+          for (size_t q = 0; q < free.size(); ++q)
+            v[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];
+          const LeastSquaresResult r = least_squares(p, v, so);
+          for (size_t q = 0; q < free.size(); ++q)
+            held[static_cast<Eigen::Index>(free[q])] = r.u[static_cast<Eigen::Index>(q)];
+          at = held;
+          if (r.cost <= limit) {
+            above = 0;
+            out.k_lo = std::min(out.k_lo, vars_[*js].value(held[k]));
+            out.k_hi = std::max(out.k_hi, vars_[*js].value(held[k]));
+            out.b_lo = std::min(out.b_lo, vars_[*jb].value(held[b]));
+            out.b_hi = std::max(out.b_hi, vars_[*jb].value(held[b]));
+          } else {
+            ++above;
+          }
+        } catch (const SimulationError&) {
+          break;
+        }
+      }
+    }
+    return out;
+  }
+
   // The fitted keys of a group: "hand" (the hand's coefficients), "contact" (the slide-receiver
   // contact: k_c1, b_c1, b_c2); indices into vars().
   std::vector<size_t> group(const std::string& name) const {
@@ -776,6 +835,19 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       if (!unbounded[static_cast<size_t>(j)]) out.files[f].time_offset_ci95 = kZ95 * std::sqrt(var[j]) * kOffsetScale;
     }
   out.intervals_valid = !out.misfit;
+  // The staged start won: the contact's intervals also cover its profile along the restitution
+  // valley, where the cost is rippled and a linearised interval is far too narrow.
+  if (o.valley_profile && out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged")
+    if (const auto v = fit.valley_profile(ls.u, ls.cost, so)) {
+      for (auto& p : out.params) {
+        const bool k = p.key == "slide.k_c1", b = p.key == "slide.b_c1";
+        if (!k && !b) continue;
+        const double lo = k ? v->k_lo : v->b_lo, hi = k ? v->k_hi : v->b_hi;
+        if (p.lo95 && lo < *p.lo95) p.lo95 = lo > p.lower ? std::optional<double>(lo) : std::nullopt;
+        if (p.hi95 && hi > *p.hi95) p.hi95 = hi < p.upper ? std::optional<double>(hi) : std::nullopt;
+      }
+      out.valley_profiled = true;
+    }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

@@ -93,6 +93,9 @@ struct CalibrationOptions {
   /// The starts before this one are not run (a caller that has run them already, e.g. the
   /// diagnosis' one-start recalibration): starts = 2, first_start = 1 runs the staged start alone.
   int first_start = 0;
+  /// Where the staged start wins (and the fit is at the noise), the intervals of k_c1 and b_c1
+  /// also cover their profile likelihood along the restitution valley (calibrate.cc).
+  bool valley_profile = true;
   /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
   /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).
   double stall_cost = 0.5;
@@ -202,6 +205,8 @@ struct CalibrationResult {
   bool misfit = false;
   bool noise_known = true;
   bool intervals_valid = true;
+  /// The intervals of k_c1 and b_c1 were widened to their profile along the restitution valley.
+  bool valley_profiled = false;
 };
 
 /// Fits o.fit (and the offsets) to every experiment jointly, starting from the values in the

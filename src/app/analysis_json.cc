@@ -145,6 +145,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
                  {"in_best_basin", r.starts_in_best_basin},
                  {"fits", starts}};
   j["budget_exhausted"] = r.budget_exhausted;
+  j["valley_profiled"] = r.valley_profiled;
   // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
   Json cells = Json::array();
   for (const auto& c : r.cells)

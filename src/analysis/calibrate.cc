@@ -155,14 +155,12 @@ class Fit {
   LeastSquaresProblem problem() const {
     std::vector<size_t> all(n_);
     std::iota(all.begin(), all.end(), size_t{0});
-    return problem(all, start(), {});
+    return problem(all, start());
   }
 
   // The sub-problem of the staged search: only the variables in `free` move (the others are
-  // held at their values in `held`), and only the residuals with mask[i] != 0 count (the others
-  // are 0; an empty mask: all count). Its u holds the free variables, in `free` order.
-  LeastSquaresProblem problem(const std::vector<size_t>& free, const VectorXd& held,
-                              const std::vector<char>& mask) const {
+  // held at their values in `held`). Its u holds the free variables, in `free` order.
+  LeastSquaresProblem problem(const std::vector<size_t>& free, const VectorXd& held) const {
     LeastSquaresProblem p;
     const auto nf = static_cast<Eigen::Index>(free.size());
     p.lower.resize(nf);
@@ -177,19 +175,11 @@ class Fit {
       for (size_t i = 0; i < free.size(); ++i) u[static_cast<Eigen::Index>(free[i])] = v[static_cast<Eigen::Index>(i)];
       return u;
     };
-    const auto masked = [mask](VectorXd& r) {
-      for (size_t i = 0; i < mask.size(); ++i)
-        if (!mask[i]) r[static_cast<Eigen::Index>(i)] = 0.0;
-    };
     // Residuals: the files in parallel. Jacobian: the columns in parallel (each column
     // evaluates every file serially), so both cores are busy in either phase.
-    p.residuals = [this, full, masked](const VectorXd& v, VectorXd& r) {
-      const bool ok = residuals(full(v), r, threads());
-      masked(r);
-      return ok;
-    };
+    p.residuals = [this, full](const VectorXd& v, VectorXd& r) { return residuals(full(v), r, threads()); };
     const VectorXd ub = p.upper;
-    p.jacobian = [this, full, masked, nf, ub](const VectorXd& v, const VectorXd& r, MatrixXd& J) {
+    p.jacobian = [this, full, nf, ub](const VectorXd& v, const VectorXd& r, MatrixXd& J) {
       J.resize(static_cast<Eigen::Index>(m_), nf);
       std::vector<char> ok(static_cast<size_t>(nf), 0);
       parallel_for(static_cast<size_t>(nf), threads(), [&](size_t i) {
@@ -201,7 +191,6 @@ class Fit {
         vp[ii] += h;
         VectorXd rp;
         ok[i] = residuals(full(vp), rp, 1);
-        masked(rp);
         if (ok[i]) J.col(ii) = (rp - r) / h;
       });
       return std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
@@ -298,36 +287,15 @@ class Fit {
     return out;
   }
 
-  // The residuals (all channels) of the samples whose phase at u is one of `phases`: 1, else 0.
-  // Throws SimulationError if the model fails at u.
-  std::vector<char> phase_mask(const VectorXd& u, const std::vector<std::string>& phases) const {
-    const auto& names = results::phase_names();
-    std::vector<char> mask(m_, 0);
-    for (size_t f = 0; f < e_.size(); ++f) {
-      const std::vector<size_t> ph = sample_phases(f, observe_at(f, u), u);
-      const auto& d = e_[f].data;
-      size_t k = offsets_[f];
-      for (size_t c = 0; c < d.channels.size(); ++c)
-        for (size_t i = 0; i < d.t.size(); ++i, ++k)
-          mask[k] = std::find(phases.begin(), phases.end(), names[ph[i]]) != phases.end() ? 1 : 0;
-    }
-    return mask;
-  }
-
   // The staged start applies when the fit holds hand and contact coefficients.
   bool staged_applies() const { return !group("hand").empty() && !group("contact").empty(); }
 
-  // The staged start (docs/diagnosis.md, "Global search"): from the configuration's values,
-  //  1. "hand": the hand coefficients (and the offsets) on the phases where no contact force
-  //     acts (breech, free recoil, recovery: samples placed by the start's own run), the
-  //     contact coefficients held;
-  //  2. "contact": a profile over the contact stiffness (k_c1 on a log grid of `profile`
-  //     points a factor `spread` either way of its start), at each point the contact damping
-  //     (and the offsets) fitted on the impact windows (backstop, counter-recoil, battery), the
-  //     hand held; the lowest cost is kept. At a sampling interval comparable to the contact's
-  //     duration the data fix its restitution (the damping ratio) far better than its stiffness,
-  //     and along that valley the cost has several minima: a local search from one stiffness
-  //     slides into whichever is nearest (a soft backstop absorbing a stiff one's rebound);
+  // The staged start (docs/diagnosis.md, "Staged search"): from the configuration's values,
+  // the offsets fitted in every stage,
+  //  1. "hand": the hand coefficients with the contact damping, the contact stiffness held;
+  //  2. "contact": grids of costs over the damping ratio and the stiffness along it (below),
+  //     the contact fitted locally from the best points, the hand held; then the hand and the
+  //     damping again at the stiffness found;
   //  3. "joint": every variable on every sample from there.
   // Returns the joint stage's result, with the evaluations and Jacobians of all three, and
   // the stages' costs in `stages`. Throws SimulationError where the model fails at the start.
@@ -336,8 +304,8 @@ class Fit {
     const VectorXd u0 = start();
     int evaluations = 0, jacobians = 0;
     bool exhausted = false;
-    const auto run = [&](const std::vector<size_t>& free, const VectorXd& held, const std::vector<char>& mask) {
-      const LeastSquaresProblem p = problem(free, held, mask);
+    const auto run = [&](const std::vector<size_t>& free, const VectorXd& held) {
+      const LeastSquaresProblem p = problem(free, held);
       VectorXd v(static_cast<Eigen::Index>(free.size()));
       for (size_t i = 0; i < free.size(); ++i)
         v[static_cast<Eigen::Index>(i)] = held[static_cast<Eigen::Index>(free[i])];
@@ -372,7 +340,7 @@ class Fit {
 
     // 1. the hand, with the contact's damping (its restitution sets the state every later phase
     //    starts from, so the hand cannot be fitted with it wrong), the stiffness held
-    auto [u1, r1] = run(with_offsets(first), u0, {});
+    auto [u1, r1] = run(with_offsets(first), u0);
     stages.push_back({"hand", "hand coefficients and contact damping, the stiffness held", r1.cost});
 
     // 2. the contact. The cost of a grid of points (one simulation each, in parallel); the best
@@ -395,7 +363,7 @@ class Fit {
       for (size_t q = 0; q < std::min(keep, order.size()) && !past_deadline(); ++q) {
         if (!std::isfinite(cost[order[q]])) break;
         try {
-          auto fitted = run(contact, grid[order[q]], {});
+          auto fitted = run(contact, grid[order[q]]);
           if (fitted.second.cost < c2) {
             c2 = fitted.second.cost;
             u2 = fitted.first;
@@ -447,7 +415,7 @@ class Fit {
                     vars_[*stiffness].value(u2[js]));
       stages.push_back({"contact", detail, c2});
     } else if (!past_deadline()) {
-      auto fitted = run(contact, u1, {});
+      auto fitted = run(contact, u1);
       if (fitted.second.cost < c2) u2 = fitted.first, c2 = fitted.second.cost;
       stages.push_back({"contact", "contact coefficients, the hand held", c2});
     }
@@ -455,14 +423,14 @@ class Fit {
     // 2d. the hand and the damping again at that stiffness (the hand of step 1 was fitted
     //     against the starting contact), so the joint fit starts inside the valley.
     if (!past_deadline() && stiffness) {
-      auto fitted = run(with_offsets(first), u2, {});
+      auto fitted = run(with_offsets(first), u2);
       if (fitted.second.cost < c2) u2 = fitted.first, c2 = fitted.second.cost;
     }
 
     // 3. everything, on every sample
     std::vector<size_t> all(n_);
     std::iota(all.begin(), all.end(), size_t{0});
-    auto [u3, r3] = run(all, u2, {});
+    auto [u3, r3] = run(all, u2);
     stages.push_back({"joint", "every variable on every sample", r3.cost});
     r3.evaluations = evaluations;
     r3.jacobians = jacobians;
@@ -507,7 +475,7 @@ class Fit {
         if (held[k] < lower(*js) || held[k] > upper(*js)) break;
         held[b] = std::clamp(at[b] + 0.5 * (held[k] - at[k]), lower(*jb), upper(*jb));
         try {
-          const LeastSquaresProblem p = problem(free, held, {});
+          const LeastSquaresProblem p = problem(free, held);
           VectorXd v(static_cast<Eigen::Index>(free.size()));
           for (size_t q = 0; q < free.size(); ++q)
             v[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];

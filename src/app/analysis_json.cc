@@ -122,17 +122,30 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["solver"] = r.solver;
   // The global search: its starts, and how many reached the best basin.
   Json starts = Json::array();
-  for (const auto& st : r.starts)
-    starts.push_back({{"cost", results::number_or_null(st.cost)},
-                      {"iterations", st.iterations},
-                      {"converged", st.converged},
-                      {"reason", st.reason}});
+  for (const auto& st : r.starts) {
+    Json fit{{"kind", st.kind},
+             {"cost", results::number_or_null(st.cost)},
+             {"iterations", st.iterations},
+             {"converged", st.converged},
+             {"reason", st.reason}};
+    if (!st.stages.empty()) {
+      Json stages = Json::array();
+      for (const auto& sg : st.stages)
+        stages.push_back({{"stage", sg.name}, {"detail", sg.detail}, {"cost", results::number_or_null(sg.cost)}});
+      fit["stages"] = stages;
+    }
+    starts.push_back(fit);
+  }
+  const std::string best_kind =
+      r.best_start < static_cast<int>(r.starts.size()) ? r.starts[static_cast<size_t>(r.best_start)].kind : "";
   j["starts"] = {{"planned", r.starts_planned},
                  {"run", r.starts.size()},
                  {"best", r.best_start},
+                 {"best_kind", best_kind},
                  {"in_best_basin", r.starts_in_best_basin},
                  {"fits", starts}};
   j["budget_exhausted"] = r.budget_exhausted;
+  j["valley_profiled"] = r.valley_profiled;
   // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
   Json cells = Json::array();
   for (const auto& c : r.cells)
@@ -215,6 +228,13 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   cal.erase("run");
   cal.erase("wall_time_s");
   j["calibration"] = cal;
+  const auto& gr = d.global_recalibration;
+  j["recalibration"] = {{"starts", gr.starts},
+                        {"starts_run", gr.starts_run},
+                        {"global_search", gr.tried},
+                        {"changed_by_global_search", gr.changed},
+                        {"one_start_cost", num(gr.one_start_cost)},
+                        {"global_cost", gr.tried ? num(gr.global_cost) : Json(nullptr)}};
 
   j["gap_map"] = {{"channels", d.channels},
                   {"max_z", num(d.max_z)},
@@ -256,7 +276,9 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                      {"control_margin", th.control_margin},
                      {"ambiguous_margin", th.ambiguous_margin}};
   j["run"] = meta;
-  j["timing"] = {{"wall_time_s", d.wall_time_s}, {"calibration_wall_time_s", cal_wall}};
+  j["timing"] = {{"wall_time_s", d.wall_time_s},
+                 {"calibration_wall_time_s", cal_wall},
+                 {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
   if (d.budget.stopped) j["timing"]["budget_spent_after_s"] = d.budget.stopped_after_s;
   return j;
 }

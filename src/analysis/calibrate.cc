@@ -397,7 +397,8 @@ class Fit {
       double half = std::log(std::max(spread, 1.0));
       for (int pass = 0; pass < 2 && !past_deadline(); ++pass, half *= 2.0 / (nk - 1)) {
         grid.clear();
-        const VectorXd base = u2;
+        // A snapshot: search() below moves u2 to the best point it finds.
+        const VectorXd base = u2;  // NOLINT(performance-unnecessary-copy-initialization)
         for (int i = 0; i < nk; ++i)
           for (int z = -10; z <= 10; ++z) {
             VectorXd u = base;
@@ -752,7 +753,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   const double dof = std::max<double>(1.0, static_cast<double>(ls.r.size()) - static_cast<double>(n));
   const double s2 = ls.r.squaredNorm() / dof;
   Eigen::JacobiSVD<MatrixXd> svd(ls.J, Eigen::ComputeThinV);
-  const VectorXd sv = svd.singularValues();
+  const VectorXd& sv = svd.singularValues();
   const MatrixXd& V = svd.matrixV();
   VectorXd var = VectorXd::Zero(n);
   std::vector<bool> unbounded(static_cast<size_t>(n), false);

@@ -161,7 +161,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["intervals_valid"] = r.intervals_valid;
   j["chi2_cells"] = cells;
   j["status"] = !r.converged ? (r.budget_exhausted ? "stopped" : "not_converged") : r.misfit ? "misfit" : "converged";
-  j["wall_time_s"] = r.wall_time_s;
+  j["wall_time_s"] = source_date_epoch() ? 0.0 : r.wall_time_s;  // reproducible output: no clock
   return j;
 }
 
@@ -280,6 +280,8 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                  {"calibration_wall_time_s", cal_wall},
                  {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
   if (d.budget.stopped) j["timing"]["budget_spent_after_s"] = d.budget.stopped_after_s;
+  if (source_date_epoch())  // reproducible output: no clock
+    for (auto& [key, value] : j["timing"].items()) value = 0.0;
   return j;
 }
 

@@ -134,7 +134,8 @@ int calibrate(const CalibrateArgs& a) {
   files::write_atomic(out.path("calibration.json"), calibration_json(r, run_meta(base, a.command)).dump(2) + "\n");
   files::write_atomic(out.path("calibrated.toml"), config::to_toml(fitted));
   const plot::Figure fig = fit_figure(experiments, r);
-  const double rows = static_cast<double>((fig.panels.size() + 1) / 2);
+  const size_t panel_rows = (fig.panels.size() + 1) / 2;  // two panels a row
+  const double rows = static_cast<double>(panel_rows);
   const double w_pt = 720, h_pt = 80 + 190 * rows;
   plot::write_png(fig, out.path("fit.png"), static_cast<int>(2 * w_pt), static_cast<int>(2 * h_pt), 2.0);
   plot::write_pdf(fig, out.path("fit.pdf"), w_pt, h_pt);

@@ -731,6 +731,8 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       out.starts.push_back(sf);
     }
   }
+  if (!best && first_error.empty())
+    throw SimulationError("calibrate: the wall budget was spent before any start ran (raise --budget)");
   if (!best) throw SimulationError("calibrate: no start point could be simulated: " + first_error);
   const LeastSquaresResult& ls = *best;
   out.starts_in_best_basin = 0;

@@ -483,7 +483,8 @@ Recalibration align_and_calibrate(const Context& x) {
   r.global.one_start_cost = r.cal.cost;
   // A misfit from one start may be a wrong basin (a soft backstop absorbing a firm grip's and an
   // effect's signature): the global search, the better kept.
-  if (r.cal.misfit && x.o.recalibration_starts > 1) {
+  if (r.cal.misfit && x.o.recalibration_starts > 1 &&
+      !x.out_of_time("recalibration", "the global search of the nominal recalibration")) {
     x.say("the nominal recalibration is a misfit: again from " + std::to_string(x.o.recalibration_starts) +
           " starts (global search)");
     CalibrationOptions g = x.base;

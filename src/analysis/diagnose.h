@@ -150,7 +150,8 @@ struct Failure {
 
 /// What the time budget (DiagnoseOptions::wall_budget_s) left out.
 struct NotTried {
-  /// "reconstruct", "screen", "refit", "control", "second" (the compound-gap search); or
+  /// "recalibration" (its global search), "reconstruct", "screen", "refit", "control", "second"
+  /// (the compound-gap search); or
   /// "unfinished": a fit the budget stopped at its best point (its intervals left out)
   std::string step;
   std::string subject;  ///< the candidate, or what the step would have computed

@@ -1044,12 +1044,12 @@ std::string budget_sentence(const analysis::Diagnosis& d) {
       unfinished += (unfinished.empty() ? "" : ", ") + names;
       continue;
     }
-    const std::string what = step == "reconstruct" ? "the reconstruction of " + names
-                             : step == "screen"    ? "screening " + names
-                             : step == "refit"     ? "refitting " + names
-                             : step == "control"   ? names
-                             : step == "second"    ? "the search for a second cause " + names
-                                                   : step + " " + names;
+    const std::string what = step == "reconstruct"                          ? "the reconstruction of " + names
+                             : step == "screen"                             ? "screening " + names
+                             : step == "refit"                              ? "refitting " + names
+                             : step == "control" || step == "recalibration" ? names
+                             : step == "second"                             ? "the search for a second cause " + names
+                                                                            : step + " " + names;
     left += (left.empty() ? "" : "; ") + what;
   }
   std::string s = "The diagnosis stopped after " + g3(b.stopped_after_s) + " s, its time budget of " + g3(b.limit_s) +

@@ -3,6 +3,7 @@
 // without an effect gives no_gap. The full blind bench is tests/diagnose (gap_bench).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -162,8 +163,10 @@ TEST(Diagnose, ABudgetSpentDuringTheCalibrationStillGivesADiagnosis) {
   const Diagnosis d = diagnose({fit}, {}, o);
   EXPECT_TRUE(d.calibration.budget_exhausted);
   ASSERT_TRUE(d.budget.stopped);
-  ASSERT_FALSE(d.budget.not_tried.empty());
-  EXPECT_EQ(d.budget.not_tried.front().step, "reconstruct");
+  std::vector<std::string> steps;
+  for (const auto& n : d.budget.not_tried) steps.push_back(n.step);
+  EXPECT_NE(std::find(steps.begin(), steps.end(), "unfinished"), steps.end()) << "the calibration";
+  EXPECT_NE(std::find(steps.begin(), steps.end(), "reconstruct"), steps.end());
   EXPECT_TRUE(d.candidates.empty());
   EXPECT_TRUE(d.forces.empty());
 }

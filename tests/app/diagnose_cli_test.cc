@@ -85,7 +85,7 @@ TEST(DiagnoseCli, ASpentBudgetStillWritesTheWholeDirectoryAndSaysWhatWasLeftOut)
   auto r = run("diagnose p.toml --data fit.csv --budget 0.001 --kinds effect -o out", d.path);
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("recoil: note: The diagnosis stopped after"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("Not tried: the reconstruction of"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the reconstruction of the missing generalized force"), std::string::npos) << r.err;
   EXPECT_EQ(r.out.rfind("Provisional", 0), 0u) << r.out;
   for (const char* f : {"diagnosis.json", "index.html", "report.pdf"}) EXPECT_TRUE(fs::exists(d.path / "out" / f)) << f;
   const auto j = nlohmann::json::parse(cli::slurp(d.path / "out" / "diagnosis.json"));

@@ -239,6 +239,15 @@ void expect_interval_holds(const analysis::FittedParam& p, double truth) {
   EXPECT_GE(*p.hi95, truth) << p.key << " = " << p.value;
 }
 
+// The hard case's record calibrated from the defaults with `starts` starts, offsets fitted.
+CalibrationResult calibrate_hard_case(const std::map<std::string, double>& truth, double offset, std::uint64_t seed,
+                                      int starts) {
+  CalibrationOptions o;
+  o.fit_time_offset = true;
+  o.starts = starts;
+  return analysis::calibrate({hard_case(truth, offset, seed)}, o);
+}
+
 }  // namespace
 
 // From the defaults one start stops in a soft-backstop basin (k_c1 ~ 3e6, nrmse ~4.4 on s) and
@@ -246,11 +255,7 @@ void expect_interval_holds(const analysis::FittedParam& p, double truth) {
 // damping ratio and stiffness, then all jointly) reaches the noise on every channel, and the
 // hand's intervals hold the truth. The data come from synthesize(), the library behind `recoil synth`.
 TEST(Calibrate, StagedSearchLeavesTheSoftBackstopBasinAndReachesTheNoise) {
-  const Experiment e = hard_case(kStiffBackstop, 20e-6, 3);
-  CalibrationOptions o;
-  o.fit_time_offset = true;
-  o.starts = 2;
-  const auto r = analysis::calibrate({e}, o);
+  const auto r = calibrate_hard_case(kStiffBackstop, 20e-6, 3, 2);
   expect_at_the_noise(r);
   for (const auto& p : r.params)
     if (p.key.starts_with("hand.")) expect_interval_holds(p, kStiffBackstop.at(p.key));
@@ -260,11 +265,7 @@ TEST(Calibrate, StagedSearchLeavesTheSoftBackstopBasinAndReachesTheNoise) {
 }
 
 TEST(Calibrate, StagedSearchFindsASoftBackstopUnderAFirmGrip) {
-  const Experiment e = hard_case(kFirmGrip, -15e-6, 5);
-  CalibrationOptions o;
-  o.fit_time_offset = true;
-  o.starts = 2;
-  const auto r = analysis::calibrate({e}, o);
+  const auto r = calibrate_hard_case(kFirmGrip, -15e-6, 5, 2);
   expect_at_the_noise(r);
   for (const auto& p : r.params) expect_interval_holds(p, kFirmGrip.at(p.key));
 }
@@ -276,11 +277,7 @@ TEST(Calibrate, StagedSearchFindsASoftBackstopUnderAFirmGrip) {
 // intervals [2.82e7, 2.86e7] and [1938, 1954]); the contact's intervals therefore also cover its
 // profile likelihood along that valley.
 TEST(Calibrate, GlobalSearchOnTheStiffBackstopGivesIntervalsHoldingTheTruth) {
-  const Experiment e = hard_case(kStiffBackstop, 20e-6, 3);
-  CalibrationOptions o;
-  o.fit_time_offset = true;
-  o.starts = 8;
-  const auto r = analysis::calibrate({e}, o);
+  const auto r = calibrate_hard_case(kStiffBackstop, 20e-6, 3, 8);
   ASSERT_TRUE(r.converged) << r.reason;
   for (const auto& c : r.channels) EXPECT_LE(c.nrmse, 1.1) << c.channel;
   EXPECT_FALSE(r.misfit);

@@ -240,8 +240,8 @@ void expect_interval_holds(const analysis::FittedParam& p, double truth) {
 }
 
 // The hard case's record calibrated from the defaults with `starts` starts, offsets fitted.
-CalibrationResult calibrate_hard_case(const std::map<std::string, double>& truth, double offset, std::uint64_t seed,
-                                      int starts) {
+analysis::CalibrationResult calibrate_hard_case(const std::map<std::string, double>& truth, double offset,
+                                                std::uint64_t seed, int starts) {
   CalibrationOptions o;
   o.fit_time_offset = true;
   o.starts = starts;

@@ -433,27 +433,27 @@ struct Context {
   void say(const std::string& m) const {
     if (o.progress) o.progress(m);
   }
+  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); }
+  // Records what the budget left out; the first record marks the budget spent.
+  void record(NotTried n) const {
+    if (!budget->stopped) {
+      budget->stopped = true;
+      budget->stopped_after_s = elapsed();
+    }
+    budget->not_tried.push_back(std::move(n));
+  }
   // Is the time budget spent? If so, `subject` of `step` is recorded as not tried.
   bool out_of_time(const std::string& step, const std::string& subject) const {
     if (!(o.wall_budget_s > 0.0)) return false;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    if (!budget->stopped && elapsed < o.wall_budget_s) return false;
-    if (!budget->stopped) {
-      budget->stopped = true;
-      budget->stopped_after_s = elapsed;
+    if (!budget->stopped && elapsed() < o.wall_budget_s) return false;
+    if (!budget->stopped)
       say("the time budget of " + text::shortest(o.wall_budget_s) + " s is spent: the remaining steps are left out");
-    }
-    budget->not_tried.push_back({step, subject});
+    record({step, subject});
     return true;
   }
   // A fit the budget stopped at its best point before it converged: recorded ("unfinished").
   void unfinished(const CalibrationResult& r, const std::string& subject) const {
-    if (!r.budget_exhausted || !(o.wall_budget_s > 0.0)) return;
-    if (!budget->stopped) {
-      budget->stopped = true;
-      budget->stopped_after_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    }
-    budget->not_tried.push_back({"unfinished", subject});
+    if (r.budget_exhausted && o.wall_budget_s > 0.0) record({"unfinished", subject});
   }
 };
 

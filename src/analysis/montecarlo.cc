@@ -605,8 +605,6 @@ void LogHistogram::add(double x) {
   add_entry({bin_key(x), Bin{1, x, x}});
 }
 
-void LogHistogram::add_bin(std::int64_t key, const Bin& o) { add_entry({key, o}); }
-
 namespace {
 void combine(LogHistogram::Bin& into, const LogHistogram::Bin& o) {
   into.count += o.count;

@@ -191,7 +191,6 @@ class LogHistogram {
   std::vector<std::pair<double, double>> cdf_points() const;
   /// Counts in `n` equal bins over [lo, hi] (values of a log bin go to where its midpoint falls).
   std::vector<double> counts(double lo, double hi, int n) const;
-  void add_bin(std::int64_t key, const Bin& b);  ///< for merging partial results
 
  private:
   struct Entry {

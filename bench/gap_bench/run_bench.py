@@ -144,9 +144,12 @@ def read_diagnosis(path):
     return d
 
 
-def matches(verdict, accepted):
+def matches(verdict, accepted, compound=False):
+    """Whether the verdict is one of the accepted ones. For a compound truth (compound=True), an
+    attributed or partial verdict names every cause it kept (verdict.effects), not only the first."""
     status, effect = verdict.get("status"), verdict.get("effect")
     named = ([effect] if effect else []) + list(verdict.get("alternatives") or [])
+    kept = [e.get("effect") for e in (verdict.get("effects") or []) if isinstance(e, dict)]
     for want_status, want_effect in accepted:
         if status != want_status:
             continue
@@ -155,6 +158,8 @@ def matches(verdict, accepted):
         if status == "ambiguous" and want_effect in named:
             return True
         if effect == want_effect:
+            return True
+        if compound and status in ("attributed", "partial") and want_effect in kept:
             return True
     return False
 
@@ -197,7 +202,8 @@ def evaluate(case, d, wall, error=None):
     named = ([v["effect"]] if v.get("effect") else []) + list(v.get("alternatives") or [])
     # A compound truth ("a+b"): both named, by verdict.effects (the ordered causes) or as alternatives.
     truths = case["effect"].split("+")
-    listed = named + [e.get("effect") for e in (v.get("effects") or []) if isinstance(e, dict)]
+    listed = (named + [e.get("effect") for e in (v.get("effects") or []) if isinstance(e, dict)] +
+              list(v.get("first_alternatives") or []) + list(v.get("second_alternatives") or []))
     shrink = v.get("heldout_shrink")
     r.update({
         "status": v["status"],
@@ -205,7 +211,7 @@ def evaluate(case, d, wall, error=None):
         "alternatives": list(v.get("alternatives") or []),
         "params": v.get("params") or {},
         "heldout_shrink": shrink if isinstance(shrink, (int, float)) else None,
-        "pass": matches(v, case["accepted"]),
+        "pass": matches(v, case["accepted"], compound=len(truths) > 1),
         "top1": v["status"] == "attributed" and v.get("effect") in truths,
         "named": any(t in named for t in truths),
         "all_named": all(t in listed for t in truths),

@@ -352,6 +352,33 @@ std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, c
   return out;
 }
 
+// The measurement chain of one or more sensor causes (observe() with all their faults): each
+// at a fit variable (`var`, an index into the fit's extra variables) or at a value held
+// elsewhere (`value`, read at each call: a refit updates it before scoring).
+struct SensorChain {
+  struct Link {
+    const ExtraCause* cause;
+    size_t var;
+    const double* value;  // set: the fault's value is *value, not e[var]
+  };
+  std::vector<Link> links;
+  Observation operator()(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
+                         const std::vector<double>& e) const {
+    std::vector<SensorFault> faults;
+    for (const auto& l : links) faults.push_back(fault_of(*l.cause, l.value ? *l.value : e[l.var]));
+    return observe(m, d, offset, oo, faults);
+  }
+};
+
+// `fn` with `link` added to its sensor chain (a new chain when `fn` holds none).
+void chain_sensor(ObserveFn& fn, SensorChain::Link link) {
+  if (auto* chain = fn.target<SensorChain>()) {
+    chain->links.push_back(link);
+    return;
+  }
+  fn = SensorChain{{link}};
+}
+
 // Cause c as a free variable of a fit, from `start` (after any extra variables co has: a
 // second cause chains onto the first's hooks).
 void attach(CalibrationOptions& co, const ExtraCause& c, double start) {
@@ -363,10 +390,7 @@ void attach(CalibrationOptions& co, const ExtraCause& c, double start) {
       apply_parameter(m, c, e[i]);
     };
   } else {
-    // One sensor fault per fit (a second one would replace the first's chain).
-    co.observe_extra = [&c, i](const model::Model& m, const config::Measurement& d, double offset,
-                               const ObserveOptions& oo,
-                               const std::vector<double>& e) { return observe(m, d, offset, oo, fault_of(c, e[i])); };
+    chain_sensor(co.observe_extra, {&c, i, nullptr});
   }
 }
 
@@ -846,9 +870,7 @@ void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refi
     return m;
   });
   ObserveFn obs;
-  if (cause.kind == CauseKind::Sensor)
-    obs = [&](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-              const std::vector<double>&) { return observe(m, d, offset, oo, fault_of(cause, fitted)); };
+  if (cause.kind == CauseKind::Sensor) chain_sensor(obs, {&cause, 0, &fitted});
   const auto r = refit(
       c, {rc.recal, x.fit}, co,
       [&](const CalibrationResult& rr) {
@@ -1018,10 +1040,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     };
   ObserveFn first_observe;
   if (first_extra && first_extra->kind == CauseKind::Sensor)
-    first_observe = [&](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-                        const std::vector<double>&) {
-      return observe(m, d, offset, oo, fault_of(*first_extra, first_value));
-    };
+    chain_sensor(first_observe, {first_extra, 0, &first_value});
   double first_cost = 0.0;
   {
     CalibrationOptions co = x.base;
@@ -1038,10 +1057,9 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   };
   std::vector<Pick> picks;
   for (const auto& c : out.candidates) {
-    if (static_cast<int>(picks.size()) >= x.o.second_pool) break;
+    if (x.o.second_pool > 0 && static_cast<int>(picks.size()) >= x.o.second_pool) break;
     if (&c == first || c.failure || c.kind == CauseKind::Control || c.effect == first->effect) continue;
     const ExtraCause* extra = extra_named(causes, c.effect);
-    if (extra && extra->kind == CauseKind::Sensor && first_observe) continue;  // one sensor fault per fit
     if (x.out_of_time("second", c.effect + " on top of " + first->effect)) continue;
     x.say("re-screening " + c.effect + " on top of " + first->effect);
     CalibrationOptions co = x.base;
@@ -1069,34 +1087,47 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     picks.push_back(std::move(p));
   }
   std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) { return a.reduction > b.reduction; });
-  // The joint refits.
-  std::optional<CandidateFit> kept;
-  for (int i = 0; i < std::min<int>(x.o.second_refit, static_cast<int>(picks.size())); ++i) {
-    const CandidateFit& second = picks[static_cast<size_t>(i)].fit;
-    if (picks[static_cast<size_t>(i)].reduction <= 0.0) break;
-    const ExtraCause* second_extra = extra_named(causes, second.effect);
-    if (x.out_of_time("second", first->effect + " and " + second.effect + " jointly")) continue;
-    x.say("refitting " + first->effect + " and " + second.effect + " jointly");
+  // The joint refits: the second_refit best picks, and any further one that the re-screen ranks
+  // near the best (at least half its reduction, up to second_refit_max): look-alikes of the
+  // true second (a P_max scale, t_m and a gas after-effect on top of a spring preload) re-screen
+  // within a few percent of each other, and only the joint fit tells them apart.
+  int n_joint = std::min<int>(x.o.second_refit, static_cast<int>(picks.size()));
+  while (n_joint < std::min<int>(x.o.second_refit_max, static_cast<int>(picks.size())) &&
+         picks[static_cast<size_t>(n_joint)].reduction >= 0.5 * picks.front().reduction)
+    ++n_joint;
+  // The joint fit of causes a and b with the calibration parameters, from a's refitted point:
+  // both as fitted jointly (their params, ci95, at_bound), b's heldout_gap that of both and its
+  // heldout_shrink its own (1 - gap of both / gap of a alone). Recorded in second_tried; none
+  // when the budget is spent or the model fails.
+  struct Pair {
+    CandidateFit first, second;
+  };
+  const auto joint_fit = [&](const CandidateFit& a, const CandidateFit& b) -> std::optional<Pair> {
+    const ExtraCause* a_extra = extra_named(causes, a.effect);
+    const ExtraCause* b_extra = extra_named(causes, b.effect);
+    if (x.out_of_time("second", a.effect + " and " + b.effect + " jointly")) return std::nullopt;
+    x.say("refitting " + a.effect + " and " + b.effect + " jointly");
     CandidateFit joint;
-    joint.effect = first->effect + "+" + second.effect;
-    joint.kind = first->kind;
+    joint.effect = a.effect + "+" + b.effect;
+    joint.kind = a.kind;
     CalibrationOptions co = x.base;
     co.fit = x.base.fit;
     size_t k_extra = 0;
-    for (const auto* c : {first, &second}) {
+    for (const auto* c : {&a, &b}) {
       if (c->kind != CauseKind::Effect) continue;
       const auto keys = fitted_keys(c->effect);
       co.fit.insert(co.fit.end(), keys.begin(), keys.end());
       k_extra += keys.size();
     }
     std::vector<const ExtraCause*> extras;
-    if (first_extra) extras.push_back(first_extra);
-    if (second_extra) extras.push_back(second_extra);
-    for (const auto* e : extras) {
-      attach(co, *e, e == first_extra ? first_value : second.params.at(e->var.name));
-      ++k_extra;
-    }
-    std::vector<double> fitted(extras.size(), 0.0);
+    std::vector<double> fitted;
+    for (const auto& [c, e] : {std::pair{&a, a_extra}, std::pair{&b, b_extra}})
+      if (e) {
+        extras.push_back(e);
+        fitted.push_back(c->params.at(e->var.name));
+        attach(co, *e, fitted.back());
+        ++k_extra;
+      }
     const BuildFn build = [&](const config::Config& cc) {
       model::Model m = x.build(cc);
       for (size_t j = 0; j < extras.size(); ++j)
@@ -1105,12 +1136,10 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     };
     ObserveFn obs;
     for (size_t j = 0; j < extras.size(); ++j)
-      if (extras[j]->kind == CauseKind::Sensor)
-        obs = [&, j](const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-                     const std::vector<double>&) { return observe(m, d, offset, oo, fault_of(*extras[j], fitted[j])); };
-    const std::vector<const CandidateFit*> both{first, &second};
+      if (extras[j]->kind == CauseKind::Sensor) chain_sensor(obs, {extras[j], 0, &fitted[j]});
+    const std::vector<const CandidateFit*> both{&a, &b};
     const auto start = with_config(
-        x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(first->config, cc), both); });
+        x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(a.config, cc), both); });
     try {
       const CalibrationResult r = refit(
           joint, {start}, co,
@@ -1122,35 +1151,79 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
             });
           },
           build, k_extra, obs);
-      // The second's own parameters from the joint fit.
-      CandidateFit s2 = second;
-      s2.refitted = true;
-      s2.params.clear();
-      s2.ci95.clear();
-      s2.at_bound.clear();
-      for (size_t j = 0; j < r.params.size(); ++j) {
-        const auto& fp = r.params[j];
-        const bool mine =
-            second_extra ? j == r.params.size() - 1 : fp.key.starts_with("effects." + second.effect + ".");
-        if (!mine) continue;
-        const std::string pname = fp.key.substr(fp.key.rfind('.') + 1);
-        s2.params[pname] = fp.value;
-        if (fp.lo95 || fp.hi95) s2.ci95[pname] = interval_of(fp);
-        if (fp.at_bound) s2.at_bound.push_back(pname);
-      }
+      // Each cause's own parameters from the joint fit (the extra variables come last, a's
+      // before b's).
+      const auto own = [&](const CandidateFit& c, const ExtraCause* extra, size_t from_end) {
+        CandidateFit f = c;
+        f.refitted = true;
+        f.params.clear();
+        f.ci95.clear();
+        f.at_bound.clear();
+        for (size_t j = 0; j < r.params.size(); ++j) {
+          const auto& fp = r.params[j];
+          const bool mine = extra ? j == r.params.size() - from_end : fp.key.starts_with("effects." + c.effect + ".");
+          if (!mine) continue;
+          const std::string pname = fp.key.substr(fp.key.rfind('.') + 1);
+          f.params[pname] = fp.value;
+          if ((fp.lo95 || fp.hi95) && !r.budget_exhausted) f.ci95[pname] = interval_of(fp);
+          if (fp.at_bound) f.at_bound.push_back(pname);
+        }
+        return f;
+      };
+      CandidateFit s2 = own(b, b_extra, 1);
+      CandidateFit s1 = own(a, a_extra, b_extra ? 2 : 1);
       s2.fit_gap = joint.fit_gap;
       s2.heldout_gap = joint.heldout_gap;
       s2.delta_bic = joint.delta_bic;
       s2.heldout_values = joint.heldout_values;
-      s2.heldout_shrink = first->heldout_gap > 0.0 ? 1.0 - joint.heldout_gap / first->heldout_gap : 0.0;
+      s2.heldout_shrink = a.heldout_gap > 0.0 ? 1.0 - joint.heldout_gap / a.heldout_gap : 0.0;
       joint.heldout_shrink = s2.heldout_shrink;
       out.second_tried.push_back(joint);
-      if (s2.heldout_shrink >= T.second_shrink && (!kept || s2.heldout_gap < kept->heldout_gap)) kept = s2;
+      return Pair{std::move(s1), std::move(s2)};
     } catch (const SimulationError& e) {
       out.failures.push_back({"second", joint.effect, e.what()});
+      return std::nullopt;
     }
+  };
+  std::vector<Pair> pairs;  // each joint fit, as fitted
+  for (int i = 0; i < n_joint; ++i) {
+    if (picks[static_cast<size_t>(i)].reduction <= 0.0) break;
+    if (auto p = joint_fit(*first, picks[static_cast<size_t>(i)].fit)) pairs.push_back(std::move(*p));
   }
-  out.second = kept;
+  const Pair* kept_pair = nullptr;
+  for (const auto& p : pairs)
+    if (p.second.heldout_shrink >= T.second_shrink &&
+        (!kept_pair || p.second.heldout_gap < kept_pair->second.heldout_gap))
+      kept_pair = &p;
+  if (!kept_pair) return;
+  const CandidateFit* kept = &kept_pair->second;
+  out.second = *kept;
+  out.first_in_pair = kept_pair->first;
+  // Seconds that explain what remains about as well (within ambiguous_margin of the kept one's
+  // own shrink, none caged): named beside it, as the first's rivals are.
+  for (const auto& p : pairs)
+    if (const CandidateFit& s2 = p.second; &s2 != kept && s2.heldout_shrink >= T.second_shrink &&
+                                           s2.heldout_shrink >= kept->heldout_shrink - T.ambiguous_margin &&
+                                           caged(s2).empty())
+      out.second_alternatives.push_back(s2.effect);
+  // The first's look-alikes (alone within ambiguous_margin of its shrink: a rail friction beside
+  // a spring preload) refitted jointly with the kept second: one that explains as much with it
+  // is named beside the first, since the data cannot tell which of the two it is.
+  const double pair_gap = kept->heldout_gap;
+  const std::string second_name = kept->effect;
+  const CandidateFit second_fit = *kept;
+  int rivals = 0;
+  for (size_t i = 1; i < out.candidates.size() && rivals < 2; ++i) {
+    const CandidateFit& c = out.candidates[i];
+    if (!c.refitted || c.failure || c.effect == second_name ||
+        c.heldout_shrink < first->heldout_shrink - T.ambiguous_margin || c.heldout_shrink < T.partial_shrink)
+      continue;
+    ++rivals;
+    const auto with_rival = joint_fit(c, second_fit);
+    const double reference = out.recalibrated_heldout_gap;
+    if (with_rival && reference > 0.0 && with_rival->second.heldout_gap <= pair_gap + T.ambiguous_margin * reference)
+      out.first_alternatives.push_back(c.effect);
+  }
 }
 
 // Overlays of nominal, recalibrated and best candidate on the scoring files.
@@ -1226,12 +1299,24 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   const auto cause_of = [](const CandidateFit& c) {
     return Cause{c.effect, c.kind, c.subject, c.params, c.ci95, c.heldout_shrink};
   };
-  v.effects.push_back(cause_of(*best));
   const CandidateFit* second = d.second ? &*d.second : nullptr;
+  // With a second cause, the first's parameters are those of the joint fit (alone, it also
+  // absorbed some of the second's signature).
+  if (second && d.first_in_pair) {
+    v.params = d.first_in_pair->params;
+    v.ci95 = d.first_in_pair->ci95;
+    v.effects.push_back(cause_of(*d.first_in_pair));
+    v.effects.back().heldout_shrink = best->heldout_shrink;
+  } else {
+    v.effects.push_back(cause_of(*best));
+  }
   if (second) v.effects.push_back(cause_of(*second));
+  if (second) v.second_alternatives = d.second_alternatives;
+  if (second) v.first_alternatives = d.first_alternatives;
   // What remains after every cause kept, and whether any of them is caged.
   const double left = second ? second->heldout_gap : best->heldout_gap;
-  const bool any_caged = !caged(*best).empty() || (second && !caged(*second).empty());
+  const CandidateFit& first = second && d.first_in_pair ? *d.first_in_pair : *best;
+  const bool any_caged = !caged(first).empty() || (second && !caged(*second).empty());
   const double shrink =
       second && d.recalibrated_heldout_gap > 0.0 ? 1.0 - left / d.recalibrated_heldout_gap : best->heldout_shrink;
   const bool near_noise = left <= T.attributed_gap || shrink >= T.dominant_shrink;
@@ -1321,6 +1406,12 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     out.channels = model::ordered_channels(all);
   }
 
+  auto lap0 = wall0;
+  const auto lap = [&](const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    out.step_times.emplace_back(step, std::chrono::duration<double>(now - lap0).count());
+    lap0 = now;
+  };
   // 1-2: align and calibrate.
   std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);
   std::vector<std::string> held;
@@ -1340,6 +1431,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.calibration = rc.cal;
   out.global_recalibration = rc.global;
   out.recalibrated_gap = rc.gap;
+  lap("calibration");
   // 3: localise.
   Localisation loc = localise(x, rc, out.channels);
   out.gap_after = std::move(loc.gap_after);
@@ -1351,18 +1443,23 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.nominal_heldout_gap = ref.nominal.gap;
   out.recalibrated_heldout_gap = ref.recalibrated.gap;
   const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z);
+  lap("localise");
   // 4: reconstruct.
   if (!x.out_of_time("reconstruct", "the missing generalized force"))
     out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
+  lap("reconstruct");
   // 5: screen (library effects, then the parameter and sensor candidates).
   const std::vector<ExtraCause> causes = extra_causes(out.channels, o);
   out.candidates = screen(x, rc, causes);
+  lap("screen");
   // 6: refit the best screened candidates and the generic control; score them.
   if (!no_gap) {
     const Refitter refit(x, rc, ref);
     refit_candidates(x, rc, refit, causes, out.candidates);
     out.control = refit_control(x, rc, refit, out.forces);
+    lap("refit");
     second_cause(x, rc, refit, causes, out);
+    lap("second");
   }
   for (const auto& c : out.candidates)
     if (c.failure) out.failures.push_back(*c.failure);
@@ -1370,6 +1467,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   out.overlays = overlays(x, ref, out.candidates);
   // 7: the verdict.
   out.verdict = decide(out, o.thresholds, no_gap, has_holdout);
+  lap("verdict");
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

@@ -88,10 +88,14 @@ struct DiagnoseOptions {
   bool effects = true;                  ///< the library effects (candidates)
   bool parameters = true;               ///< also errors of the fixed parameters (parameter_candidates())
   bool sensors = true;                  ///< also sensor faults on every channel present (sensor_faults())
-  int second_pool = 6;                  ///< compound gaps: candidates re-screened on top of the first
-  int second_refit = 2;                 ///< ... and how many of them are refitted jointly with it
-  int refit = 8;                        ///< how many screened candidates are refitted
-  int max_iterations = 25;              ///< LM iterations of each fit
+  /// Compound gaps: how many of the ranked candidates are re-screened on top of the first (0:
+  /// every one screened; a second cause the first screen ranked low, such as a delay on s beside
+  /// a hammer that dominates s, is then still found)
+  int second_pool = 0;
+  int second_refit = 2;      ///< ... and how many of them are refitted jointly with it (at least)
+  int second_refit_max = 6;  ///< ... at most, where more re-screen near the best (look-alikes)
+  int refit = 8;             ///< how many screened candidates are refitted
+  int max_iterations = 25;   ///< LM iterations of each fit
   /// Where the nominal recalibration (one start) is a misfit, the global search goes on from it
   /// to this many starts in all (the one-start fit is its start 0; then the staged start, then
   /// Halton points; CalibrationOptions::starts) and the lowest cost is kept. 1: never.
@@ -230,6 +234,10 @@ struct Verdict {
   /// attributed / partial: every cause kept, in order (the first is `effect`; a second only
   /// where a compound gap was found, Diagnosis::second)
   std::vector<Cause> effects;
+  /// attributed / partial with a second cause: other seconds that explain what the first leaves
+  /// about as well (Diagnosis::second_alternatives)
+  std::vector<std::string> second_alternatives;
+  std::vector<std::string> first_alternatives;  ///< ... and of the first (Diagnosis::first_alternatives)
 };
 
 /// The nominal recalibration's global search (DiagnoseOptions::recalibration_starts).
@@ -264,13 +272,27 @@ struct Diagnosis {
   /// joint fit with the first; heldout_gap that of both; heldout_shrink its own (1 - gap of
   /// both / gap of the first alone). Tried only where the first leaves a gap above the noise.
   std::optional<CandidateFit> second;
+  /// With `second`: the first cause as fitted jointly with it (its params, ci95, at_bound; the
+  /// verdict's parameters of the first); its heldout_shrink is that of the first alone.
+  std::optional<CandidateFit> first_in_pair;
   std::vector<CandidateFit> second_tried;  ///< the joint fits tried (effect "first+second"), kept or not
-  std::vector<Failure> failures;           ///< every step that could not be computed, in the order met
-  std::vector<Overlay> overlays;           ///< one per scoring file
+  /// Other seconds whose joint fit explains what the first leaves about as well as `second`'s
+  /// (own shrink within Thresholds::ambiguous_margin, none at a bound): look-alikes the data
+  /// cannot tell apart, named beside it
+  std::vector<std::string> second_alternatives;
+  /// With a second cause: look-alikes of the first (alone within ambiguous_margin of its shrink)
+  /// whose joint fit with the second explains the held-out data about as well as the pair kept
+  std::vector<std::string> first_alternatives;
+  std::vector<Failure> failures;  ///< every step that could not be computed, in the order met
+  std::vector<Overlay> overlays;  ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
   Verdict verdict;  ///< from what was done: provisional when budget.stopped
   TimeBudget budget;
   double wall_time_s = 0;
+  /// Wall time of each step, in the order run: calibration (align, visibility, recalibration
+  /// with its global search), localise, reconstruct, screen, refit (candidates and control),
+  /// second (the compound-gap search), verdict (overlays and decision).
+  std::vector<std::pair<std::string, double>> step_times;
 };
 
 /// The gap of residuals in noise units with sum of squares `ss` over `n` samples.

@@ -211,18 +211,24 @@ Observation observe(const model::Model& m, const config::Measurement& d, double 
 }
 
 Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-                    const SensorFault& fault, sim::Options o) {
+                    const std::vector<SensorFault>& faults, sim::Options o) {
   std::vector<Probe> pr = probes(d);
-  const auto it = std::find_if(pr.begin(), pr.end(), [&](const Probe& p) { return p.name == fault.channel; });
-  if (it == pr.end()) return observe_probes(m, d, pr, offset, oo, o);
-  it->sensor.delay += std::max(0.0, fault.delay);
-  // A lag on a channel without a filter of its own (a declared filter stays as declared).
-  if (fault.tau > kMinFaultTau && it->sensor.lowpass == 0.0) {
-    it->sensor.lowpass = 1.0 / (2.0 * std::numbers::pi * fault.tau);
-    it->sensor.order = 1;
+  for (const auto& fault : faults) {
+    const auto it = std::find_if(pr.begin(), pr.end(), [&](const Probe& p) { return p.name == fault.channel; });
+    if (it == pr.end()) continue;
+    it->sensor.delay += std::max(0.0, fault.delay);
+    // A lag on a channel without a filter of its own (a declared filter stays as declared).
+    if (fault.tau > kMinFaultTau && it->sensor.lowpass == 0.0) {
+      it->sensor.lowpass = 1.0 / (2.0 * std::numbers::pi * fault.tau);
+      it->sensor.order = 1;
+    }
   }
   Observation obs = observe_probes(m, d, pr, offset, oo, o);
-  for (double& v : obs.values[static_cast<size_t>(it - pr.begin())]) v = fault.gain * v + fault.offset;
+  for (const auto& fault : faults) {
+    const auto it = std::find_if(pr.begin(), pr.end(), [&](const Probe& p) { return p.name == fault.channel; });
+    if (it == pr.end()) continue;
+    for (double& v : obs.values[static_cast<size_t>(it - pr.begin())]) v = fault.gain * v + fault.offset;
+  }
   return obs;
 }
 

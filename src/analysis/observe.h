@@ -92,8 +92,10 @@ struct SensorFault {
 };
 inline constexpr double kMinFaultTau = 1e-7;
 
-/// observe() with `fault` applied to its channel (a channel d does not have: no fault).
+/// observe() with every fault of `faults` applied to its channel (a channel d does not have: no
+/// fault). Faults on one channel compose: their delays add, the first lag applies (a declared
+/// filter stays as declared), then each gain and offset in turn.
 Observation observe(const model::Model& m, const config::Measurement& d, double offset, const ObserveOptions& oo,
-                    const SensorFault& fault, sim::Options o = {});
+                    const std::vector<SensorFault>& faults, sim::Options o = {});
 
 }  // namespace recoil::analysis

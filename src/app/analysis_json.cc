@@ -190,6 +190,8 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                       {"ci95", ci_json(c.params, c.ci95)},
                       {"heldout_shrink", num(c.heldout_shrink)}});
   j["verdict"]["effects"] = causes;
+  j["verdict"]["second_alternatives"] = v.second_alternatives;
+  j["verdict"]["first_alternatives"] = v.first_alternatives;
   j["verdict"]["provisional"] = d.budget.stopped;
 
   Json not_tried = Json::array();
@@ -280,8 +282,13 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                  {"calibration_wall_time_s", cal_wall},
                  {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
   if (d.budget.stopped) j["timing"]["budget_spent_after_s"] = d.budget.stopped_after_s;
-  if (source_date_epoch())  // reproducible output: no clock
+  const bool no_clock = static_cast<bool>(source_date_epoch());  // reproducible output
+  if (no_clock)
     for (auto& [key, value] : j["timing"].items()) value = 0.0;
+  Json steps = Json::array();  // in the order run
+  for (const auto& [step, seconds] : d.step_times)
+    steps.push_back({{"step", step}, {"wall_time_s", no_clock ? 0.0 : seconds}});
+  j["timing"]["steps"] = steps;
   return j;
 }
 

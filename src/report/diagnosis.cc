@@ -962,6 +962,20 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
   const std::string where = verdict_where(v);
   const analysis::CandidateFit* best = best_candidate(d);
   const std::string shrink_text = g3(100.0 * (best ? best->heldout_shrink : 0.0)) + " %";
+  // With a second cause, the first as fitted jointly with it.
+  const analysis::CandidateFit* first_of_pair = d.second && d.first_in_pair ? &*d.first_in_pair : best;
+  // Look-alikes of either cause of a pair that the data cannot tell from it.
+  const auto in_place_of = [](const std::vector<std::string>& names, const char* which) {
+    std::string list;
+    for (size_t i = 0; i < names.size(); ++i)
+      list += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + candidate_label(names[i]);
+    return list.empty() ? list
+                        : "; " + list + " in place of the " + which + " explain" + (names.size() == 1 ? "s" : "") +
+                              " the data about as well";
+  };
+  std::string pair_alternatives =
+      in_place_of(v.first_alternatives, "first") + in_place_of(v.second_alternatives, "second");
+  if (!pair_alternatives.empty()) pair_alternatives = " (" + pair_alternatives.substr(2) + ")";
   switch (v.status) {
     case VerdictStatus::NoGap:
       return "No gap: the recalibrated nominal model explains the " +
@@ -994,21 +1008,22 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
     case VerdictStatus::Attributed:
       if (!best) break;
       if (d.second)
-        return "The gap lies in " + where + "; " + effect_phrase(*best) + " and " + effect_phrase(*d.second) +
+        return "The gap lies in " + where + "; " + effect_phrase(*first_of_pair) + " and " + effect_phrase(*d.second) +
                " explain it together: the first shrinks the " + (has_holdout ? "held-out" : "in-sample") + " gap by " +
-               shrink_text + ", the second what remains by " + g3(100.0 * d.second->heldout_shrink) + " %.";
+               shrink_text + ", the second what remains by " + g3(100.0 * d.second->heldout_shrink) + " %" +
+               pair_alternatives + ".";
       return "The gap lies in " + where + "; " + effect_phrase(*best) + " explains it; adding it shrinks the " +
              (has_holdout ? "held-out" : "in-sample") + " gap by " + shrink_text + ".";
     case VerdictStatus::Partial:
       if (!best) break;
-      return "The gap lies in " + where + "; " + effect_phrase(*best) +
+      return "The gap lies in " + where + "; " + effect_phrase(*first_of_pair) +
              (d.second ? " and " + effect_phrase(*d.second) + " explain" : " explains") + " part of it: adding " +
              (d.second ? "both" : "it") + " shrinks the " + (has_holdout ? "held-out" : "in-sample") + " gap by " +
              (d.second && d.recalibrated_heldout_gap > 0.0
                   ? g3(100.0 * (1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap)) + " %"
                   : shrink_text) +
              ", and " + g3(d.second ? d.second->heldout_gap : best->heldout_gap) + " noise RMS remain" +
-             (best->at_bound.empty() ? "" : " (a parameter ends on its bound)") + ".";
+             (first_of_pair->at_bound.empty() ? "" : " (a parameter ends on its bound)") + pair_alternatives + ".";
   }
   // A verdict without the candidate it names (a hand-made Diagnosis): the facts only.
   std::string s = "Verdict: " + std::string(analysis::to_string(v.status));

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "analysis/diagnose.h"
+#include "analysis/observe.h"
 #include "analysis/synth.h"
 #include "config/loader.h"
 
@@ -121,6 +122,56 @@ TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   // Delay relative to the other channels (the trigger offsets absorb a common shift).
   EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
+}
+
+// Two sensor faults at once (the slide channel 100 us late, the angle 120 us late): both named as
+// sensor faults, on their channels, with their delays from the joint fit.
+TEST(Diagnose, TwoLateSensorsAreBothNamedAsSensorFaults) {
+  config::SensorSpec s_late, phi_late;
+  s_late.delay = 100e-6;
+  phi_late.delay = 120e-6;
+  const std::map<std::string, config::SensorSpec> sensors{{"s", s_late}, {"phi", phi_late}};
+  const auto fit = experiment({}, {}, 51, 1, 7e-6, {}, sensors);
+  const auto held = experiment({}, {"breech.P_max=9000"}, 51, 2, -9e-6, {}, sensors);
+  DiagnoseOptions o = options();
+  o.effects = o.parameters = false;
+  const Diagnosis d = diagnose({fit}, {held}, o);
+  EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
+  ASSERT_EQ(d.verdict.effects.size(), 2u) << dump(d);
+  std::map<std::string, double> delays;
+  for (const auto& c : d.verdict.effects) {
+    EXPECT_EQ(c.kind, CauseKind::Sensor) << c.effect;
+    delays[c.effect] = c.params.at("delay");
+  }
+  ASSERT_TRUE(delays.count("delay:s") && delays.count("delay:phi")) << dump(d);
+  // Relative to the other channels (the trigger offsets absorb a common shift).
+  EXPECT_NEAR(delays["delay:s"], 100e-6, 10e-6);
+  EXPECT_NEAR(delays["delay:phi"], 120e-6, 10e-6);
+}
+
+// Faults on one channel compose: two delays add, a gain and an offset apply in turn.
+TEST(Observe, FaultsOnOneChannelCompose) {
+  const auto e = experiment({}, {}, 3, 1, 0.0);
+  const model::Model m = config::build_model(e.config);
+  ObserveOptions oo;
+  oo.max_offset = 5e-5;
+  const auto once = observe(m, e.data, 0.0, oo, std::vector<SensorFault>{{"s", 80e-6, 0, 2.0, 1e-4}});
+  const auto twice =
+      observe(m, e.data, 0.0, oo, std::vector<SensorFault>{{"s", 30e-6, 0, 1.0, 0.0}, {"s", 50e-6, 0, 2.0, 1e-4}});
+  const auto plain = observe(m, e.data, 0.0, oo, std::vector<SensorFault>{});
+  size_t s = 0;
+  while (e.data.channels[s] != "s") ++s;
+  double worst = 0, moved = 0;
+  for (size_t i = 0; i < e.data.t.size(); ++i) {
+    worst = std::max(worst, std::abs(once.values[s][i] - twice.values[s][i]));
+    moved = std::max(moved, std::abs(once.values[s][i] - plain.values[s][i]));
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(moved, 1e-3);  // the faults did act
+  for (size_t c = 0; c < e.data.channels.size(); ++c)
+    if (c != s) {
+      EXPECT_EQ(once.values[c], plain.values[c]) << e.data.channels[c];
+    }
 }
 
 // The time budget: spent at a chosen step (the test lowers it from the progress callback,

@@ -307,6 +307,43 @@ TEST(DiagnosisReport, SaysTheVerdictInDisplayUnitsWithItsInterval) {
       << report::verdict_sentence(none);
 }
 
+// A compound gap: the verdict is decided from the pair, the first's parameters are those of
+// the joint fit (not of the first alone), and look-alikes of either cause are named beside it.
+TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAndTheirLookAlikes) {
+  auto d = make_diagnosis();
+  d.candidates[0].heldout_shrink = 0.4;  // the first alone leaves most of the gap
+  d.candidates[0].heldout_gap = 2.4;
+  d.candidates[1].heldout_shrink = 0.1;  // no rival of the first
+  d.control.heldout_shrink = 0.1;
+  analysis::CandidateFit first = d.candidates[0];
+  first.params = {{"F_fd", 11.5}};
+  first.ci95 = {{"F_fd", {11.0, 12.0}}};
+  analysis::CandidateFit gas;
+  gas.effect = "gas_aftereffect";
+  gas.refitted = true;
+  gas.params = {{"P_r", 1500.0}, {"tau_g", 1.5e-4}};
+  gas.heldout_gap = 0.2;
+  gas.heldout_shrink = 1.0 - 0.2 / 2.4;
+  d.second = gas;
+  d.first_in_pair = first;
+  d.second_alternatives = {"t_m"};
+  d.first_alternatives = {"rail_friction"};
+  d.verdict = analysis::decide(d, analysis::Thresholds{}, false, true);
+  EXPECT_EQ(d.verdict.status, analysis::VerdictStatus::Attributed);
+  ASSERT_EQ(d.verdict.effects.size(), 2u);
+  EXPECT_EQ(d.verdict.effects[0].params.at("F_fd"), 11.5);  // the joint fit's, not 28
+  EXPECT_EQ(d.verdict.effects[0].heldout_shrink, 0.4);      // the first's own
+  EXPECT_EQ(d.verdict.params.at("F_fd"), 11.5);
+  const std::string s = report::verdict_sentence(d);
+  EXPECT_NE(s.find("feed resistance with F_fd = 11.5 N (95 %: 11 to 12) and gas aftereffect with P_r = 1.5e+03 N"),
+            std::string::npos)
+      << s;
+  EXPECT_NE(s.find("rail friction in place of the first explains the data about as well; t_m"), std::string::npos) << s;
+  const auto j = app::diagnosis_json(d, {}, {});
+  EXPECT_EQ(j.at("verdict").at("second_alternatives"), nlohmann::json::array({"t_m"}));
+  EXPECT_EQ(j.at("verdict").at("first_alternatives"), nlohmann::json::array({"rail_friction"}));
+}
+
 TEST(DiagnosisReport, ListsWhatCouldNotBeComputedAndMarksTheFailedCandidate) {
   auto d = make_diagnosis();
   d.candidates[2].failure = analysis::Failure{"screen", "return_bounce", "step limit reached"};

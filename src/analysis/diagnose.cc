@@ -297,6 +297,11 @@ struct ExtraCause {
   ExtraVariable var;                 // its fit variable (start: no error)
 };
 
+const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const std::string& name) {
+  const auto it = std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& c) { return c.name == name; });
+  return it == causes.end() ? nullptr : &*it;
+}
+
 // The model with parameter cause c at value v (a factor or a difference on the configured value).
 void apply_parameter(model::Model& m, const ExtraCause& c, double v) {
   config::Config cfg;
@@ -427,11 +432,25 @@ std::vector<std::string> caged(const CandidateFit& c) {
 
 // What would tell two effects apart (docs/diagnosis.md, "ambiguous"): the experiment of the best's
 // signature, else the rival's.
-std::string separating_experiment(const std::string& best, const std::string& rival) {
-  for (const auto& name : {best, rival})
-    if (const auto* spec = model::find_effect_spec(name); spec && !spec->signature.separating_experiment.empty())
+// A sensor candidate: a check of that sensor alone; a parameter: a direct measurement of it.
+std::string separating_experiment(const CandidateFit& best, const CandidateFit& rival) {
+  for (const auto* c : {&best, &rival})
+    if (c->kind == CauseKind::Sensor) {
+      const bool lags =
+          (best.kind == CauseKind::Sensor && rival.kind == CauseKind::Sensor && best.subject == rival.subject);
+      return "a check of the " + c->subject + " sensor alone against a reference (" +
+             (lags ? "its response to a fast step: a delay shifts it, a low-pass rounds it off"
+                   : "a known motion or a step") +
+             ")";
+    }
+  for (const auto* c : {&best, &rival})
+    if (const auto* spec = model::find_effect_spec(c->effect); spec && !spec->signature.separating_experiment.empty())
       return spec->signature.separating_experiment;
-  return "";
+  std::string keys;
+  for (const auto* c : {&best, &rival})
+    if (c->kind == CauseKind::Parameter) keys += (keys.empty() ? "" : " and ") + c->subject;
+  if (!keys.empty()) return "a direct measurement of " + keys + " (a weighing or a swing test of the parts)";
+  return "an experiment that changes one of them alone";
 }
 
 // "%.3g" for the progress messages.
@@ -884,10 +903,9 @@ void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refi
 void refit_candidates(const Context& x, const Recalibration& rc, const Refitter& refit,
                       const std::vector<ExtraCause>& causes, std::vector<CandidateFit>& candidates) {
   const int n_refit = std::min<int>(x.o.refit, static_cast<int>(candidates.size()));
-  for (int i = 0; i < n_refit; ++i) {
-    CandidateFit& c = candidates[static_cast<size_t>(i)];
-    if (c.failure) continue;                         // its screen failed: nothing to start from
-    if (x.out_of_time("refit", c.effect)) continue;  // stays screened only
+  const auto refit_one = [&](CandidateFit& c) {
+    if (c.failure) return;                         // its screen failed: nothing to start from
+    if (x.out_of_time("refit", c.effect)) return;  // stays screened only
     if (c.kind != CauseKind::Effect) {
       x.say("refitting " + c.effect + " with the calibration parameters");
       const auto cause =
@@ -898,7 +916,7 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
         c.refitted = false;
         c.failure = Failure{"refit", c.effect, e.what()};
       }
-      continue;
+      return;
     }
     x.say("refitting " + c.effect + " with the calibration parameters");
     CalibrationOptions co = x.base;
@@ -929,6 +947,25 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
       c.failure = Failure{"refit", c.effect, e.what()};
       x.say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
     }
+  };
+  for (int i = 0; i < n_refit; ++i) refit_one(candidates[static_cast<size_t>(i)]);
+  // The two lag forms of one channel (a pure delay and a first-order low-pass of the same time
+  // constant) look alike on slow signals and differ only in the impacts' transients, where the
+  // screen from no lag sees little: a refitted lag brings the other form of its channel, started
+  // at its fitted time, so that the joint fits tell them apart.
+  for (int i = 0; i < n_refit; ++i) {
+    const CandidateFit& c = candidates[static_cast<size_t>(i)];
+    if (!c.refitted || c.kind != CauseKind::Sensor) continue;
+    const ExtraCause* cause = extra_named(causes, c.effect);
+    if (!cause || (cause->fault != "delay" && cause->fault != "lowpass")) continue;
+    const std::string other = cause->fault == "delay" ? "lowpass" : "delay";
+    const ExtraCause* sibling = extra_named(causes, other + ":" + cause->subject);
+    const auto it = std::find_if(candidates.begin() + n_refit, candidates.end(),
+                                 [&](const CandidateFit& f) { return sibling && f.effect == sibling->name; });
+    if (it == candidates.end() || it->refitted) continue;
+    const double lag = c.params.at(cause->var.name);
+    it->params[sibling->var.name] = std::clamp(lag, sibling->var.lower, sibling->var.upper);
+    refit_one(*it);
   }
   // Refitted first, by held-out gap; then the screened ones, by screen; failed screens last.
   std::stable_sort(candidates.begin(), candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
@@ -1005,11 +1042,6 @@ config::Config with_calibration_of(const config::Config& from, config::Config to
     if (const auto v = k ? k->get(from) : std::nullopt) k->set(to, *v);
   }
   return to;
-}
-
-const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const std::string& name) {
-  const auto it = std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& c) { return c.name == name; });
-  return it == causes.end() ? nullptr : &*it;
 }
 
 // A configuration with the library effects among `fits` switched on at their values.
@@ -1292,7 +1324,7 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
       if (&d.candidates[i] != rival && d.candidates[i].refitted &&
           d.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
         v.alternatives.push_back(d.candidates[i].effect);
-    v.separating_experiment = separating_experiment(best->effect, rival->effect);
+    v.separating_experiment = separating_experiment(*best, *rival);
     return v;
   }
   // The causes kept: the best, and a second where a compound gap was found.

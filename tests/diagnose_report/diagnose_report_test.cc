@@ -344,6 +344,37 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
   EXPECT_EQ(j.at("verdict").at("first_alternatives"), nlohmann::json::array({"rail_friction"}));
 }
 
+// Look-alikes that are not library effects get an experiment too: a check of the sensor alone
+// for two lag forms of one channel, a direct measurement for two parameters.
+TEST(DiagnosisReport, NamesTheExperimentThatSeparatesTwoSensorOrTwoParameterLookAlikes) {
+  auto d = make_diagnosis();
+  auto& lowpass = d.candidates[0];
+  lowpass.effect = "lowpass:x_r";
+  lowpass.kind = analysis::CauseKind::Sensor;
+  lowpass.subject = "x_r";
+  lowpass.params = {{"tau", 1.06e-4}};
+  auto& delay = d.candidates[1];
+  delay = lowpass;
+  delay.effect = "delay:x_r";
+  delay.params = {{"delay", 1.06e-4}};
+  delay.heldout_shrink = lowpass.heldout_shrink - 0.03;
+  auto v = analysis::decide(d, analysis::Thresholds{}, false, true);
+  EXPECT_EQ(v.status, analysis::VerdictStatus::Ambiguous);
+  EXPECT_NE(v.separating_experiment.find("x_r sensor alone"), std::string::npos) << v.separating_experiment;
+  EXPECT_NE(v.separating_experiment.find("a low-pass rounds it off"), std::string::npos) << v.separating_experiment;
+  for (auto* c : {&lowpass, &delay}) {
+    c->kind = analysis::CauseKind::Parameter;
+    c->params = {{"factor", 1.1}};
+  }
+  lowpass.effect = "J_s";
+  lowpass.subject = "pistol.J_s";
+  delay.effect = "J_r";
+  delay.subject = "pistol.J_r";
+  v = analysis::decide(d, analysis::Thresholds{}, false, true);
+  EXPECT_EQ(v.separating_experiment.rfind("a direct measurement of pistol.J_s and pistol.J_r", 0), 0u)
+      << v.separating_experiment;
+}
+
 TEST(DiagnosisReport, ListsWhatCouldNotBeComputedAndMarksTheFailedCandidate) {
   auto d = make_diagnosis();
   d.candidates[2].failure = analysis::Failure{"screen", "return_bounce", "step limit reached"};

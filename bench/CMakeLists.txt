@@ -18,7 +18,7 @@ if(TARGET benchmark::benchmark)
   set_target_properties(recoil_montecarlo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
   # The sweep overlay at 10, 100 and 1000 points: draw time and PNG/PDF size.
   add_executable(recoil_plot_bench plot_bench.cc)
-  target_link_libraries(recoil_plot_bench PRIVATE recoil_report_sweep recoil_flags benchmark::benchmark)
+  target_link_libraries(recoil_plot_bench PRIVATE recoil_report_sweep recoil_plot recoil_flags benchmark::benchmark)
   set_target_properties(recoil_plot_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 else()
   message(STATUS "Google Benchmark not found (libbenchmark-dev): recoil_bench not built")

@@ -1,4 +1,7 @@
-# Plot specs (pure data) drawn with Cairo and Pango; PNG, SVG and PDF writers.
+# Plot specs (pure data) drawn with Cairo and Pango; PNG, SVG and PDF writers. This static
+# library is the drawing itself: the program reaches it only through the plot module
+# (src/report/plot_module.h, built from it and the report's PDF composer), so it never maps
+# Cairo or Pango at start-up; tests and tools that draw directly link it.
 add_library(recoil_plot
   ticks.cc palette.cc text.cc draw.cc xy_panel.cc heat_map.cc bar_panel.cc writers.cc)
 target_link_libraries(recoil_plot PUBLIC recoil_common PkgConfig::CAIRO PkgConfig::PANGOCAIRO)

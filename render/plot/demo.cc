@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "render/plot/draw.h"
 #include "render/plot/writers.h"
 
 namespace plot = recoil::plot;

@@ -45,4 +45,9 @@ struct Layout {
 /// Same, recording the layout into `layout` (cleared first).
 void draw(cairo_t* cr, const Figure& fig, double width, double height, Layout* layout);
 
+/// Draws `fig` into the region (x, y, w, h) of a page the caller owns (e.g. a report's PDF
+/// surface), clipped to it; the state of `cr` is restored. Throws OutputError when `cr` is
+/// in an error state afterwards. (Defined in writers.cc.)
+void draw_on_page(cairo_t* cr, const Figure& fig, double x, double y, double w, double h);
+
 }  // namespace recoil::plot

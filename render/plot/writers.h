@@ -1,9 +1,11 @@
 // Figure writers: each owns its Cairo surface and checks every status. All throw
 // recoil::OutputError naming the file and Cairo's reason on failure (and when no font is
 // found, see draw.h).
+//
+// No Cairo type appears here: in the program these are forwarders into the plot module
+// (report/plot_module.h, loaded on the first call); recoil_plot, linked into the module and
+// into tests that draw directly, holds the real ones (writers.cc).
 #pragma once
-#include <cairo.h>
-
 #include <string>
 
 #include "render/plot/spec.h"
@@ -20,10 +22,5 @@ void write_svg(const Figure& fig, const std::string& path, double width_pt, doub
 
 /// One-page PDF of width_pt x height_pt points, text embedded and searchable.
 void write_pdf(const Figure& fig, const std::string& path, double width_pt, double height_pt);
-
-/// Draws `fig` into the region (x, y, w, h) of a page the caller owns (e.g. a report's PDF
-/// surface), clipped to it; the state of `cr` is restored. Throws OutputError when `cr` is
-/// in an error state afterwards.
-void draw_on_page(cairo_t* cr, const Figure& fig, double x, double y, double w, double h);
 
 }  // namespace recoil::plot

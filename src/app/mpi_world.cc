@@ -3,20 +3,32 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "app/mpi_module.h"
 #include "common/error.h"
-
-#ifdef RECOIL_HAVE_MPI
-#include <mpi.h>
-#endif
+#include "common/module_loader.h"
 
 namespace recoil::app {
 
 namespace {
+#ifdef RECOIL_HAVE_MPI
 bool launched_by_mpirun() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
     if (std::getenv(v)) return true;
   return false;
 }
+
+constexpr modules::ModuleSpec kMpiModule{
+    .title = "MPI module",
+    .file = RECOIL_MPI_MODULE_FILE,
+    .install_dir = RECOIL_MPI_MODULE_INSTALL_DIR,
+    .build_path = RECOIL_MPI_MODULE_BUILD_PATH,
+    .env = "RECOIL_MPI_MODULE",
+    .entry = kMpiModuleEntry,
+    .version = kMpiModuleVersion,
+    .purpose = "needed under mpirun; is libopenmpi3 installed?",
+    .target = "recoil_mpi_module",
+};
+#endif
 }  // namespace
 
 bool MpiWorld::available() {
@@ -30,57 +42,28 @@ bool MpiWorld::available() {
 MpiWorld::MpiWorld() {
 #ifdef RECOIL_HAVE_MPI
   if (!launched_by_mpirun()) return;
-  int initialised = 0;
-  MPI_Initialized(&initialised);
-  if (!initialised) MPI_Init(nullptr, nullptr);
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
-  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  mpi_ = &modules::api<MpiModuleApi>(kMpiModule);
+  mpi_->init(&rank_, &size_);
   active_ = true;
 #endif
 }
 
 MpiWorld::~MpiWorld() {
-#ifdef RECOIL_HAVE_MPI
-  if (active_) MPI_Finalize();
-#endif
+  if (active_) mpi_->finalize();
 }
 
 std::vector<std::string> MpiWorld::gather(const std::string& mine) const {
-#ifdef RECOIL_HAVE_MPI
-  if (active_ && size_ > 1) {
-    int n = static_cast<int>(mine.size());
-    std::vector<int> sizes(rank_ == 0 ? size_ : 0), offsets(rank_ == 0 ? size_ : 0);
-    MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-    std::string all;
-    if (rank_ == 0) {
-      int total = 0;
-      for (int r = 0; r < size_; ++r) offsets[r] = total, total += sizes[r];
-      all.resize(static_cast<size_t>(total));
-    }
-    MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
-    std::vector<std::string> out;
-    for (int r = 0; rank_ == 0 && r < size_; ++r) out.push_back(all.substr(offsets[r], sizes[r]));
-    return out;
-  }
-#endif
+  if (active_ && size_ > 1) return mpi_->gather(mine);
   return {mine};
 }
 
 bool MpiWorld::broadcast_ok(bool ok) const {
-#ifdef RECOIL_HAVE_MPI
-  if (active_ && size_ > 1) {
-    int v = ok ? 1 : 0;
-    MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    return v != 0;
-  }
-#endif
+  if (active_ && size_ > 1) return mpi_->broadcast(ok);
   return ok;
 }
 
 void MpiWorld::abort(int code) const {
-#ifdef RECOIL_HAVE_MPI
-  if (active_) MPI_Abort(MPI_COMM_WORLD, code);
-#endif
+  if (active_) mpi_->abort(code);
   std::exit(code);
 }
 

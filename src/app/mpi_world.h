@@ -1,6 +1,7 @@
-// The MPI world of one `recoil montecarlo` run (Open MPI; optional at build time). MPI is
-// started only when the process was launched by mpirun (its environment says so), so a plain
-// run never touches it; a build without MPI always sees one rank.
+// The MPI world of one `recoil montecarlo` or `recoil sweep` run (Open MPI; optional at build
+// time). MPI is started only when the process was launched by mpirun (its environment says
+// so): only then is the MPI module (mpi_module.h, the one part of the program linked to Open
+// MPI) loaded, so a plain run never maps libmpi. A build without MPI always sees one rank.
 #pragma once
 #include <functional>
 #include <string>
@@ -8,9 +9,12 @@
 
 namespace recoil::app {
 
+struct MpiModuleApi;
+
 class MpiWorld {
  public:
-  /// Initialises MPI when launched by mpirun and built with MPI; else one rank.
+  /// Initialises MPI when launched by mpirun and built with MPI; else one rank. Throws
+  /// recoil::OutputError (exit 4) when the MPI module is needed and cannot be loaded.
   MpiWorld();
   ~MpiWorld();  ///< finalises MPI if it was initialised
   MpiWorld(const MpiWorld&) = delete;
@@ -19,7 +23,7 @@ class MpiWorld {
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool active() const { return active_; }
-  /// True if this build has MPI.
+  /// True if this build has MPI (the MPI module was built).
   static bool available();
 
   /// Every rank passes its text; rank 0 gets all of them in rank order (others get {}).
@@ -36,6 +40,7 @@ class MpiWorld {
  private:
   int rank_ = 0, size_ = 1;
   bool active_ = false;
+  const MpiModuleApi* mpi_ = nullptr;  ///< set when active
 };
 
 }  // namespace recoil::app

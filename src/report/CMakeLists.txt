@@ -15,12 +15,22 @@ foreach(item "report.html.mustache;report_template" "report.css;report_css" "pla
   list(APPEND embedded ${out})
 endforeach()
 
-# PDF writer of the report model (Cairo/Pango).
+# PDF writer of the report model (Cairo/Pango): linked into the plot module and into its tests.
 add_library(recoil_report_pdf pdf.cc)
 target_link_libraries(recoil_report_pdf PUBLIC recoil_plot)
 
+# The plot module (plot_module.h): every function that calls Cairo or Pango (recoil_plot and
+# recoil_report_pdf) in one shared object, loaded on the first figure or PDF; and its front,
+# recoil_plot_front, the forwarders of plot::write_png/svg/pdf and report::write_pdf that the
+# program links instead (so it maps no Cairo, Pango or fontconfig at start-up).
+add_library(recoil_plot_module MODULE plot_module.cc)
+target_link_libraries(recoil_plot_module PRIVATE recoil_report_pdf recoil_plot recoil_common)
+add_library(recoil_plot_front plot_front.cc)
+target_link_libraries(recoil_plot_front PUBLIC recoil_flags PRIVATE recoil_common)
+recoil_run_time_module(recoil_plot_module FRONT recoil_plot_front PREFIX RECOIL_PLOT_MODULE)
+
 add_library(recoil_report build.cc figures.cc format.cc html.cc animation.cc compare.cc ${embedded})
-target_link_libraries(recoil_report PUBLIC recoil_report_pdf recoil_results recoil_config recoil_plot recoil_scene)
+target_link_libraries(recoil_report PUBLIC recoil_plot_front recoil_results recoil_config recoil_scene)
 
 # The diagnosis report (sim-to-real gap): the report model of an analysis::Diagnosis, written by
 # the same HTML and PDF writers. Its own library, so the engineering report needs no analysis.
@@ -32,4 +42,4 @@ add_library(recoil_report_montecarlo montecarlo.cc)
 target_link_libraries(recoil_report_montecarlo PUBLIC recoil_report recoil_analysis)
 # The figures of `recoil sweep` (plot specs of analysis::SweepResult and its sensitivities).
 add_library(recoil_report_sweep sweep_figures.cc)
-target_link_libraries(recoil_report_sweep PUBLIC recoil_plot recoil_analysis)
+target_link_libraries(recoil_report_sweep PUBLIC recoil_analysis)

@@ -20,8 +20,8 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "render/plot/cairo_owner.h"
+#include "render/plot/draw.h"
 #include "render/plot/text.h"
-#include "render/plot/writers.h"
 #include "report/format.h"
 
 namespace recoil::report {

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "render/plot/draw.h"
 #include "tests/app/cli_support.h"
 #include "tests/plot/figures.h"
 

@@ -8,3 +8,23 @@ target_link_libraries(renderer_module_test PRIVATE GTest::gtest_main recoil_flag
 target_compile_definitions(renderer_module_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(renderer_module_test recoil)
 gtest_discover_tests(renderer_module_test)
+
+# The plot and MPI modules seen from the program (module_loading_test) and the plot module's
+# front in one process (plot_front_test: loaded once, from several threads at once).
+add_library(stale_plot_module MODULE stale_plot_module.cc)
+target_link_libraries(stale_plot_module PRIVATE recoil_flags)
+add_executable(module_loading_test module_loading_test.cc)
+target_link_libraries(module_loading_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(module_loading_test PRIVATE
+  RECOIL_BINARY="$<TARGET_FILE:recoil>" RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RECOIL_RENDERER_MODULE_PATH="$<TARGET_FILE:recoil_renderer>"
+  STALE_PLOT_MODULE_PATH="$<TARGET_FILE:stale_plot_module>")
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  target_compile_definitions(module_loading_test PRIVATE RECOIL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
+add_dependencies(module_loading_test recoil stale_plot_module)
+gtest_discover_tests(module_loading_test PROPERTIES TIMEOUT 120)
+
+add_executable(plot_front_test plot_front_test.cc)
+target_link_libraries(plot_front_test PRIVATE GTest::gtest_main recoil_plot_front recoil_common)
+gtest_discover_tests(plot_front_test)

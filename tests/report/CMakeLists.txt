@@ -13,7 +13,7 @@ gtest_discover_tests(limits_test)
 
 # The figures of `recoil sweep` (report/sweep_figures).
 add_executable(sweep_figures_test sweep_figures_test.cc)
-target_link_libraries(sweep_figures_test PRIVATE GTest::gtest_main recoil_report_sweep)
+target_link_libraries(sweep_figures_test PRIVATE GTest::gtest_main recoil_report_sweep recoil_plot)
 gtest_discover_tests(sweep_figures_test)
 
 # The HTML writer: numbers kept whole in cells, print CSS of tables.

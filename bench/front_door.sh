@@ -5,7 +5,10 @@
 # 20 kHz. Each is run RUNS times (default 5; --version 20 times) under /usr/bin/time; the table
 # gives the median wall time, the median CPU time (user + sys) and the largest peak RSS, and
 # the machine's load average before and after, because wall times on a shared machine
-# measure the load as much as the code.
+# measure the load as much as the code. /usr/bin/time counts in 10 ms, so the start-up
+# (`--version`, `--help`) is also timed to the microsecond (median of 50, from python3) and,
+# with valgrind installed, counted in instructions (callgrind: user space with the dynamic
+# loader, the same on a loaded machine).
 set -euo pipefail
 
 build=build
@@ -14,7 +17,7 @@ while getopts "b:r:h" opt; do
   case $opt in
     b) build=$OPTARG ;;
     r) runs=$OPTARG ;;
-    *) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
+    *) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;
   esac
 done
 recoil=$build/recoil
@@ -71,5 +74,33 @@ measure "recoil sweep, 1000 one-shot points" "$runs" "$recoil" sweep "$root/repo
   --vary "spring.k=$ks" --vary "breech.P_max=$loads" -o "$work/out" -q
 measure "recoil diagnose, two 0.5 s files at 20 kHz" 1 "$recoil" diagnose "$root/reports/p64.toml" \
   --data "$work/fit.csv" --holdout "$work/hold.csv" -o "$work/out" -q
+echo
+echo "Start-up to the microsecond (median of 50 runs from python3; instructions from callgrind when installed):"
+echo
+echo "| what | median wall | fastest | instructions |"
+echo "|---|---:|---:|---:|"
+startup() {
+  local name=$1
+  shift
+  local times ir="-"
+  times=$(python3 - "$@" <<'PY'
+import statistics, subprocess, sys, time
+walls = []
+for _ in range(50):
+    t0 = time.perf_counter()
+    subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    walls.append(time.perf_counter() - t0)
+print(f"{statistics.median(walls) * 1e3:.2f} ms | {min(walls) * 1e3:.2f} ms")
+PY
+)
+  if command -v valgrind >/dev/null; then
+    ir=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 >/dev/null |
+      sed -n 's/.*Collected : *\([0-9]*\).*/\1/p' | awk '{printf "%.2f million", $1 / 1e6}')
+  fi
+  echo "| $name | $times | $ir |"
+}
+startup "recoil --version" "$recoil" --version
+startup "recoil --help" "$recoil" --help
+startup "/bin/true (a C program: the floor)" /bin/true
 echo
 echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -14,7 +14,9 @@ Command register_simulate(CLI::App& cli, const std::string& command_line) {
       sub->add_option("--shots", *shots, "number of shots (overrides series.shots)")->check(CLI::Range(1, 1000));
   // Checked with the run's size (config::check_output_size): finite, > 0, within max_samples.
   sub->add_option("--dt-out", a->dt_out, "output step of the time series (s); default 1e-5");
-  sub->add_option("-o,--output", a->csv_path, "write the CSV here instead of stdout");
+  sub->add_option("-o,--output", a->csv_path,
+                  "write the CSV here instead of stdout; a name ending in .npy writes a NumPy structured array "
+                  "(the same columns at full precision: numpy.load(path)['x_r'])");
   sub->add_option("--summary", a->summary_path, "write summary.json (metrics, events, solver, energy)");
   return {sub, [a, shots, shots_opt] {
             if (*shots_opt) a->shots = *shots;

@@ -130,8 +130,11 @@ int simulate(const SimulateArgs& a) {
     Building b("the simulated time series");
     return run(cfg, o);
   }();
-  Building b("the time-series CSV");
-  const std::string csv = results::timeseries_csv(cfg.params, r.result);
+  // A file name ending in .npy: the NumPy array (full precision, no text to format); else CSV.
+  const bool npy = a.csv_path.ends_with(".npy");
+  Building b(npy ? "the time-series .npy array" : "the time-series CSV");
+  const std::string csv =
+      npy ? results::timeseries_npy(cfg.params, r.result) : results::timeseries_csv(cfg.params, r.result);
   // Summary first: if it cannot be written, nothing has gone to stdout yet.
   if (!a.summary_path.empty()) {
     const auto j = results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command));

@@ -1,12 +1,28 @@
 #include "results/output.h"
 
+#include <array>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "common/text.h"
 
 namespace recoil::results {
+
+namespace {
+
+constexpr size_t kTimeseriesValues = 16;  // every column but mode
+
+// One sample's values in the columns' order (kTimeseriesHeader), mode apart.
+std::array<double, kTimeseriesValues> timeseries_row(const model::Params& p, const sim::Sample& s) {
+  const auto& x = s.x;
+  const auto d = sim::derive(p, x);
+  return {s.t, x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q};
+}
+
+}  // namespace
 
 std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
   std::string out = kTimeseriesHeader;
@@ -16,18 +32,43 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
   // a 16-shot run has 6.4 million numbers).
   char buf[512];
   for (const auto& s : r.samples) {
-    const auto& x = s.x;
-    const auto d = sim::derive(p, x);
-    const double row[] = {s.t,  x[0], x[1], x[2],  x[3],  d.x_s, d.y_s,      x[4],
-                          x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q};
     char* end = buf;
-    for (const double v : row) {
+    for (const double v : timeseries_row(p, s)) {
       end = std::to_chars(end, buf + sizeof buf, v, std::chars_format::general, 10).ptr;
       *end++ = ',';
     }
     *end++ = s.free ? '1' : '0';
     *end++ = '\n';
     out.append(buf, static_cast<size_t>(end - buf));
+  }
+  return out;
+}
+
+std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
+  static_assert(std::endian::native == std::endian::little, "the .npy writer stores native doubles as '<f8'");
+  std::string descr = "[";
+  for (const auto name : text::split(kTimeseriesHeader, ','))
+    descr += "('" + std::string(name) + "', '" + (name == "mode" ? "|i1" : "<f8") + "'), ";
+  descr += "]";
+  std::string header =
+      "{'descr': " + descr + ", 'fortran_order': False, 'shape': (" + std::to_string(r.samples.size()) + ",), }";
+  // Magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of 64
+  // and ended by a newline.
+  const size_t unpadded = 10 + header.size() + 1;
+  header.append((64 - unpadded % 64) % 64, ' ');
+  header += '\n';
+  std::string out("\x93NUMPY\x01\x00", 8);
+  out += static_cast<char>(header.size() & 0xff);
+  out += static_cast<char>(header.size() >> 8);
+  out += header;
+  constexpr size_t kRecord = kTimeseriesValues * sizeof(double) + 1;
+  out.reserve(out.size() + r.samples.size() * kRecord);
+  char record[kRecord];
+  for (const auto& s : r.samples) {
+    const auto row = timeseries_row(p, s);
+    std::memcpy(record, row.data(), sizeof(double) * kTimeseriesValues);
+    record[kRecord - 1] = s.free ? 1 : 0;
+    out.append(record, kRecord);
   }
   return out;
 }

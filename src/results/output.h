@@ -19,6 +19,11 @@ inline constexpr const char* kTimeseriesHeader = "t,phi,x_r,y_r,s,x_s,y_s,dphi,d
 /// The grid samples as CSV (header first, SI, mode 0 locked / 1 free).
 std::string timeseries_csv(const model::Params& p, const sim::Result& r);
 
+/// The same samples as a NumPy .npy file (format 1.0): a one-dimensional structured array, one
+/// record per sample, fields named as the CSV's columns, every value a little-endian double at
+/// full precision except `mode` (int8). numpy.load(path)["x_r"] is the x_r column.
+std::string timeseries_npy(const model::Params& p, const sim::Result& r);
+
 /// summary.json: metrics, per-shot metrics, events, solver statistics, energy balance.
 /// `meta` (name, config hash, version, ...) is copied in under "run". With an assessment, also
 /// "status" (pass, fail, no_limits, failed_run), "error" (a failed run's error, with "failed_at":

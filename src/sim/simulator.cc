@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include <Eigen/Dense>
@@ -91,6 +92,67 @@ constexpr double kDense[6][5] = {
     {0.0, -331320693.0 / 205662961.0, 31361737.0 / 7433601.0, -2426908385.0 / 822651844.0,
      97305120.0 / 205662961.0},                                                                                // k6
     {0.0, 44764047.0 / 29380423.0, -1532549.0 / 353981.0, 90730570.0 / 29380423.0, -8293050.0 / 29380423.0}};  // k7
+
+// Appends the grid samples i * dt_out, i = first, first + 1, ... while <= limit, of a step with
+// its dense-output polynomial and no breech load, and returns the next index. The arithmetic is
+// that of Integrator::interp() operation for operation, so the samples are the same to the bit;
+// in packets of four (GCC vector extensions), which the "avx" clone runs as one instruction and
+// the baseline x86-64 clone as two (AVX has no fused multiply-add, so nothing is contracted).
+// Each sample is made in its place in the vector (no temporary, no zero fill).
+using V4 = double __attribute__((vector_size(32)));
+struct GridStep {
+  V4 x0[2], c[5][2];
+  const State *first, *last;  // the step's end points
+  double t0, t1, h;
+  bool free;
+};
+struct GridSample {  // converts to the Sample at tg straight into emplace_back's storage
+  const GridStep& g;
+  double tg, te;
+  operator Sample() const {
+    Sample r;
+    r.t = tg;
+    r.free = g.free;
+    r.load = {};
+    if (te <= g.t0) {
+      r.x = *g.first;
+    } else if (te >= g.t1) {
+      r.x = *g.last;
+    } else {
+      const double th = (te - g.t0) / g.h;
+      const V4 tv = {th, th, th, th};
+      for (int k = 0; k < 2; ++k) {
+        V4 v = g.c[3][k] + tv * g.c[4][k];
+        v = g.c[2][k] + tv * v;
+        v = g.c[1][k] + tv * v;
+        v = g.c[0][k] + tv * v;
+        const V4 x = g.x0[k] + tv * v;
+        std::memcpy(r.x.data() + 4 * k, &x, sizeof x);
+      }
+    }
+    return r;
+  }
+};
+__attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<Sample>& out, const Step& s,
+                                                                    size_t first, double dt_out, double limit,
+                                                                    double t_stop, bool free) {
+  GridStep g;
+  std::memcpy(g.x0, s.x0.data(), sizeof g.x0);
+  for (int j = 0; j < 5; ++j) std::memcpy(g.c[j], s.c[j].data(), sizeof g.c[j]);
+  g.first = &s.x0;
+  g.last = &s.x1;
+  g.t0 = s.t0;
+  g.t1 = s.t1;
+  g.h = s.t1 - s.t0;
+  g.free = free;
+  size_t i = first;
+  for (;; ++i) {
+    const double tg = static_cast<double>(i) * dt_out;
+    if (tg > limit) break;
+    out.emplace_back(GridSample{g, tg, std::min(tg, t_stop)});
+  }
+  return i;
+}
 
 class Integrator {
  public:
@@ -218,6 +280,7 @@ class Integrator {
   std::optional<Crossing> find_switch(const Step& s) const;
   double locate(const Step& s, int component, double offset, double lo, double hi) const;
   void process(const Step& s, double t_stop);
+  void sample_grid(const Step& s, double t_stop);
   void apply_switch(const Crossing& c, State x);
   void add_event(const std::string& type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
@@ -458,18 +521,7 @@ std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const
 void Integrator::process(const Step& s, double t_stop) {
   const bool have_shot = !res_.shots.empty();
 
-  // Grid samples from the dense output.
-  if (o_.dt_out > 0.0) {
-    const double eps = 1e-12 * o_.dt_out;
-    while (true) {
-      const double tg = static_cast<double>(grid_i_) * o_.dt_out;
-      if (tg > t_end_ + eps || tg > t_stop + eps) break;
-      const double te = std::min(tg, t_stop);
-      res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
-      record_acceleration(res_.samples.back().x, te);
-      ++grid_i_;
-    }
-  }
+  if (o_.dt_out > 0.0) sample_grid(s, t_stop);
 
   // Energy ledger: 3-point Gauss-Legendre quadrature of the power flows over [t0, t_stop].
   const double h = t_stop - s.t0;
@@ -512,6 +564,26 @@ void Integrator::process(const Step& s, double t_stop) {
   extremum(0, 4, shot.phi_max);
   extremum(1, 5, shot.x_r_max);
   if (x_stop[3] > shot.s_max.value) shot.s_max = {x_stop[3], t_stop};
+}
+
+// Grid samples from the dense output: the grid times i * dt_out up to t_stop (and t_end), each
+// evaluated by the step's polynomial straight into the result (append_grid) when no breech load
+// acts and no q'' is asked for, as in most of the cycle; else by interp() one at a time.
+void Integrator::sample_grid(const Step& s, double t_stop) {
+  const double dt_out = o_.dt_out;
+  // min(t_end_ + eps, t_stop + eps), as rounding is monotonic.
+  const double limit = std::min(t_end_, t_stop) + 1e-12 * dt_out;
+  if (s.poly && !d_.load_active && !o_.accelerations) {
+    grid_i_ = append_grid(res_.samples, s, grid_i_, dt_out, limit, t_stop, d_.free);
+    return;
+  }
+  for (;; ++grid_i_) {
+    const double tg = static_cast<double>(grid_i_) * dt_out;
+    if (tg > limit) break;
+    const double te = std::min(tg, t_stop);
+    res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
+    record_acceleration(res_.samples.back().x, te);
+  }
 }
 
 void Integrator::track_loads(double t, const State& x) {

@@ -22,24 +22,39 @@ constexpr std::array<double, N> taylor(int first) {
 constexpr auto kCos = taylor<9>(0);
 constexpr auto kSin = taylor<8>(1);
 
+// cos_sin's body, inlined into this file's functions (a call to an exported function is not
+// inlined in position-independent code, and the RHS makes one per call). Horner's rule in phi^2
+// for cos and sin side by side in one packet of two (the same operations lane by lane, so the
+// same results as two scalar loops); the first omitted terms, phi^18/18! and phi^17/17!, are below
+// 1e-20 of the result at |phi| = 0.5.
+using D2 = double __attribute__((vector_size(16)));
+inline CosSin small_angle_cos_sin(double phi) {
+  if (!(std::abs(phi) <= 0.5)) return {std::cos(phi), std::sin(phi)};
+  const double x2 = phi * phi;
+  const D2 x2v = {x2, x2};
+  D2 v = {kCos[8], kSin[7]};
+#pragma GCC unroll 8
+  for (int j = 0; j < 7; ++j) v = D2{kCos[7 - j], kSin[6 - j]} + x2v * v;
+  return {kCos[0] + x2 * v[0], phi * v[1]};
+}
+
+// contact_force's body, inlined into the force vector for the same reason.
+inline double contact(const Params& p, double s, double ds, const Regions& r) {
+  double f = 0.0;
+  // Backstop: elasto-plastic Kelvin-Voigt element over the last e_1 of travel.
+  if (r.backstop) f += -p.k_c1 * (s - (p.s_max - p.e_1)) - p.b_c1 * ds;
+  // Front zone: plastic damper over the first e_2 of travel.
+  if (r.front) f += -p.b_c2 * ds;
+  return f;
+}
+
 }  // namespace
 
-CosSin cos_sin(double phi) {
-  if (!(std::abs(phi) <= 0.5)) return {std::cos(phi), std::sin(phi)};
-  // Horner's rule in phi^2; the first omitted terms, phi^18/18! and phi^17/17!, are below
-  // 1e-20 of the result at |phi| = 0.5.
-  const double x2 = phi * phi;
-  double c = kCos[8], s = kSin[7];
-#pragma GCC unroll 8
-  for (int k = 7; k >= 0; --k) c = kCos[k] + x2 * c;
-#pragma GCC unroll 8
-  for (int k = 6; k >= 0; --k) s = kSin[k] + x2 * s;
-  return {c, phi * s};
-}
+CosSin cos_sin(double phi) { return small_angle_cos_sin(phi); }
 
 Mat4 mass_matrix(const Params& p, const Vec4& q) {
   const double s = q[3];
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   const double bs = p.b + s;
   const double m = p.m_r + p.m_s;
   Mat4 A;
@@ -58,14 +73,7 @@ Mat4 mass_matrix(const Params& p, const Vec4& q) {
   return A;
 }
 
-double contact_force(const Params& p, double s, double ds, const Regions& r) {
-  double f = 0.0;
-  // Backstop: elasto-plastic Kelvin-Voigt element over the last e_1 of travel.
-  if (r.backstop) f += -p.k_c1 * (s - (p.s_max - p.e_1)) - p.b_c1 * ds;
-  // Front zone: plastic damper over the first e_2 of travel.
-  if (r.front) f += -p.b_c2 * ds;
-  return f;
-}
+double contact_force(const Params& p, double s, double ds, const Regions& r) { return contact(p, s, ds, r); }
 
 namespace {
 
@@ -85,7 +93,7 @@ inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, cons
   // Corrected Coriolis term: cos phi (the paper prints sin phi).
   b[2] = 2.0 * p.m_s * dphi * ds * c + p.m_s * (p.a * c - bs * sn) * dphi * dphi - m * p.g - net * sn - p.k_hy * y -
          p.b_hy * dy;
-  b[3] = contact_force(p, s, ds, r) + p.m_s * bs * dphi * dphi + p.m_s * p.g * sn - (p.F_0 + p.k * s) + f.P_s;
+  b[3] = contact(p, s, ds, r) + p.m_s * bs * dphi * dphi + p.m_s * p.g * sn - (p.F_0 + p.k * s) + f.P_s;
   return b + extra;
 }
 
@@ -93,7 +101,7 @@ inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, cons
 
 Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
                   const Vec4& extra) {
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   return force_vector_cs(p, q, qd, f, r, extra, c, sn);
 }
 
@@ -105,7 +113,7 @@ Vec4 force_vector(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
 // Cholesky solve of A q'' = b to rounding, at a fraction of its cost (it runs in every RHS call).
 Vec4 accel_free(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
                 const Vec4& extra) {
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   const Vec4 b = force_vector_cs(p, q, qd, f, r, extra, c, sn);
   const double bs = p.b + q[3];
   const double m = p.m_r + p.m_s;
@@ -129,7 +137,7 @@ Vec3 accel_locked(const Params& p, const Vec4& q, const Vec4& qd, const BreechLo
   Vec4 q0 = q, qd0 = qd;
   q0[3] = 0.0;
   qd0[3] = 0.0;
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   const Vec4 b = force_vector_cs(p, q0, qd0, f, Regions{false, false}, extra, c, sn);
   const double m = p.m_r + p.m_s;
   const double mu = p.m_r * p.m_s / m;
@@ -162,7 +170,7 @@ Vec4 equilibrium(const Params& p) {
     // since the gravity moment is small against the hand's angular stiffness.
     double phi = 0.0;
     for (int it = 0; it < 50; ++it) {
-      const auto [c, sn] = cos_sin(phi);
+      const auto [c, sn] = small_angle_cos_sin(phi);
       const double r = p.k_hphi * phi - p.m_s * p.g * (p.b * c + p.a * sn);
       const double dr = p.k_hphi - p.m_s * p.g * (-p.b * sn + p.a * c);
       const double step = r / dr;
@@ -176,7 +184,7 @@ Vec4 equilibrium(const Params& p) {
 
 Eigen::Vector2d slide_position(const Params& p, const Vec4& q) {
   const double bs = p.b + q[3];
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   return {q[1] + bs * c + p.a * sn, q[2] - bs * sn + p.a * c};
 }
 
@@ -196,7 +204,7 @@ double potential_energy(const Params& p, const Vec4& q) {
 
 Power power(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r, bool slide_free,
             const Vec4& extra) {
-  const auto [c, sn] = cos_sin(q[0]);
+  const auto [c, sn] = small_angle_cos_sin(q[0]);
   // Generalized direction of a force along the bore (i2) applied through the model's
   // virtual work: phi: (a - c), x_r: cos phi, y_r: -sin phi.
   const double bore_rate = (p.a - p.c) * qd[0] + c * qd[1] - sn * qd[2];

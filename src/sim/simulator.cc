@@ -154,6 +154,28 @@ __attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<
   return i;
 }
 
+// The dense-output coefficients of a step: c[j] = (h kScale) (sum_i kDense[i][j] k_i) over the
+// stages k1, k3, k4, k5, k6, k7 (scaled derivatives), summed left to right, in packets of four as
+// append_grid (the same operations lane by lane in either clone).
+__attribute__((target_clones("avx", "default"))) void dense_coefficients(const std::array<const State*, 6>& k, double h,
+                                                                         std::array<Arr8, 5>& c) {
+  V4 kv[6][2], hs[2];
+  for (int i = 0; i < 6; ++i) std::memcpy(kv[i], k[i]->data(), sizeof kv[i]);
+  const V4 hv = {h, h, h, h};
+  std::memcpy(hs, kScale.data(), sizeof hs);
+  for (int q = 0; q < 2; ++q) hs[q] = hv * hs[q];
+#pragma GCC unroll 5
+  for (int j = 0; j < 5; ++j)
+#pragma GCC unroll 2
+    for (int q = 0; q < 2; ++q) {
+      V4 sum = kDense[0][j] * kv[0][q];
+#pragma GCC unroll 6
+      for (int i = 1; i < 6; ++i) sum = sum + kDense[i][j] * kv[i][q];
+      const V4 r = hs[q] * sum;
+      std::memcpy(c[j].data() + 4 * q, &r, sizeof r);
+    }
+}
+
 class Integrator {
  public:
   Integrator(const model::Model& m, const Options& o)
@@ -236,12 +258,8 @@ class Integrator {
     s.x1 = unscale(s.z1);
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
-    const Arr8 hs = (s.t1 - s.t0) * kScaleArr;
-    const auto k1 = carr(s.dz0), k3 = carr(stage_[1]), k4 = carr(stage_[2]), k5 = carr(stage_[3]), k6 = carr(stage_[4]),
-               k7 = carr(s.dz1);
-    for (int j = 0; j < 5; ++j)
-      s.c[j] = hs * (kDense[0][j] * k1 + kDense[1][j] * k3 + kDense[2][j] * k4 + kDense[3][j] * k5 + kDense[4][j] * k6 +
-                     kDense[5][j] * k7);
+    const std::array<const State*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
+    dense_coefficients(k, s.t1 - s.t0, s.c);
   }
   State interp(const Step& s, double t) const {
     if (t <= s.t0) return s.x0;

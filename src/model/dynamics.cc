@@ -79,8 +79,8 @@ namespace {
 
 // b(q, q', t) with cos phi and sin phi given: force_vector and the accelerations share one
 // sincos per right-hand side.
-inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f, const Regions& r,
-                            const Vec4& extra, double c, double sn) {
+[[gnu::always_inline]] inline Vec4 force_vector_cs(const Params& p, const Vec4& q, const Vec4& qd, const BreechLoad& f,
+                                                   const Regions& r, const Vec4& extra, double c, double sn) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3];
   const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3];
   const double bs = p.b + s;

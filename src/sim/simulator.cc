@@ -11,15 +11,27 @@
 #include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>
 #include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "common/error.h"
 #include "model/breech.h"
+
+// The stepper works on the scaled state as an Eigen vector: odeint's vector-space algebra then
+// runs its stage sums as Eigen expressions in SIMD packets, the same operations per component as
+// its array algebra over a std::array (results to the bit). Its internal vectors start at zero
+// (odeint copies default-constructed steppers, and a default Eigen vector is uninitialised).
+template <>
+struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 8, 1>> {
+  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 8, 1>>;
+  Eigen::Matrix<double, 8, 1> m_v = Eigen::Matrix<double, 8, 1>::Zero();
+};
 
 namespace recoil::sim {
 namespace {
 
 namespace odeint = boost::numeric::odeint;
-using Dopri = odeint::runge_kutta_dopri5<State>;
+using Vec8 = Eigen::Matrix<double, 8, 1>;
+using Dopri = odeint::runge_kutta_dopri5<Vec8, double, Vec8, double, odeint::vector_space_algebra>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;
 using model::Vec3;
 using model::Vec4;
@@ -66,7 +78,7 @@ constexpr State kInvScale{1 / kScale[0], 1 / kScale[1], 1 / kScale[2], 1 / kScal
 // One accepted step, in scaled variables, with what its dense output needs.
 struct Step {
   double t0, t1;
-  State z0, dz0, z1, dz1;
+  Vec8 z0, dz0, z1, dz1;
   // Dense output in SI variables: x(t) = x0 + th (c[0] + th (c[1] + ... + th c[4])),
   // th = (t - t0) / (t1 - t0); x0, x1 the end points. poly is false when the stage
   // derivatives of the step were not captured (then odeint's calc_state is used).
@@ -157,10 +169,10 @@ __attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<
 // The dense-output coefficients of a step: c[j] = (h kScale) (sum_i kDense[i][j] k_i) over the
 // stages k1, k3, k4, k5, k6, k7 (scaled derivatives), summed left to right, in packets of four as
 // append_grid (the same operations lane by lane in either clone).
-__attribute__((target_clones("avx", "default"))) void dense_coefficients(const std::array<const State*, 6>& k, double h,
-                                                                         std::array<Arr8, 5>& c) {
+__attribute__((target_clones("avx", "default"))) void dense_coefficients(const std::array<const double*, 6>& k,
+                                                                         double h, std::array<Arr8, 5>& c) {
   V4 kv[6][2], hs[2];
-  for (int i = 0; i < 6; ++i) std::memcpy(kv[i], k[i]->data(), sizeof kv[i]);
+  for (int i = 0; i < 6; ++i) std::memcpy(kv[i], k[i], sizeof kv[i]);
   const V4 hv = {h, h, h, h};
   std::memcpy(hs, kScale.data(), sizeof hs);
   for (int q = 0; q < 2; ++q) hs[q] = hv * hs[q];
@@ -236,17 +248,17 @@ class Integrator {
   }
 
   // --- scaling (per-coordinate absolute tolerance)
-  static State scale(const State& x) {
-    State z;
+  static Vec8 scale(const State& x) {
+    Vec8 z;
     for (int i = 0; i < 8; ++i) z[i] = x[i] / kScale[i];
     return z;
   }
-  static State unscale(const State& z) {
+  static State unscale(const Vec8& z) {
     State x;
     for (int i = 0; i < 8; ++i) x[i] = z[i] * kScale[i];
     return x;
   }
-  void rhs_scaled(const State& z, State& dz, double t) const {
+  void rhs_scaled(const Vec8& z, Vec8& dz, double t) const {
     State dx;
     deriv(unscale(z), dx, t);
     for (int i = 0; i < 8; ++i) dz[i] = dx[i] * kInvScale[i];  // a multiply, not a division, per RHS
@@ -258,14 +270,15 @@ class Integrator {
     s.x1 = unscale(s.z1);
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
-    const std::array<const State*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
+    const std::array<const double*, 6> k{s.dz0.data(),     stage_[1].data(), stage_[2].data(),
+                                         stage_[3].data(), stage_[4].data(), s.dz1.data()};
     dense_coefficients(k, s.t1 - s.t0, s.c);
   }
   State interp(const Step& s, double t) const {
     if (t <= s.t0) return s.x0;
     if (t >= s.t1) return s.x1;
     if (!s.poly) {
-      State z;
+      Vec8 z;
       stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
       return unscale(z);
     }
@@ -311,12 +324,12 @@ class Integrator {
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
   // Stage derivatives of the latest try_step (k2 .. k7), for the dense output.
-  std::array<State, 6> stage_{};
+  std::array<Vec8, 6> stage_{};
   int n_stage_ = 0;
 
   Discrete d_;
   double t_ = 0.0;
-  State z_{}, dz_{};
+  Vec8 z_ = Vec8::Zero(), dz_ = Vec8::Zero();
   double dt_next_ = 1e-7;
   long attempts_ = 0;
   double t_end_ = 0.0;
@@ -458,11 +471,11 @@ void Integrator::integrate_to(double tb) {
     if (++attempts_ > o_.max_steps)
       throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
                             " s: the integration stalled (check stiffness and tolerances)");
-    State z1, dz1;
+    Vec8 z1, dz1;
     double t_try = t_, dt_try = dt;
     n_stage_ = 0;
     const auto r = stepper_.try_step(
-        [this](const State& z, State& dz, double t) {
+        [this](const Vec8& z, Vec8& dz, double t) {
           rhs_scaled(z, dz, t);
           if (n_stage_ < 6) stage_[n_stage_] = dz;
           ++n_stage_;

@@ -4,8 +4,19 @@
 //   BM_OneShotNoGrid   the same without grid samples (integration, events, ledger only)
 //   BM_FourShotSeries  the paper's 4-shot series on the 1e-5 s grid; goal: under 2 ms median
 //   BM_MassMatrixSolve one accel_free call (mass matrix, force vector, 4x4 SPD solve)
+//   BM_DiagnosisRun    one simulation as the diagnosis runs it for two 0.5 s records at 20 kHz:
+//                      2 shots (0.5 s), grid 1.25e-5 s (a quarter of the sampling step); a
+//                      diagnosis of that case runs about 4000 of them
+//   BM_SweepShots/N    the simulations of `recoil sweep`'s 1000-point grid (40 spring rates x 25
+//                      peak breech forces, one shot each on its 5e-5 s trace grid) on N threads;
+//                      items_per_second = shots/s (wall). Without the configuration parsing, the
+//                      metrics and the report the whole command adds; goal: 2000 shots/s on 2 cores
 // bench/compare_scipy.py runs this with --benchmark_repetitions and reads the medians.
 #include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <thread>
+#include <vector>
 
 #include "model/dynamics.h"
 #include "model/params.h"
@@ -39,6 +50,7 @@ void run_series(benchmark::State& state, int shots, double dt_out) {
 void BM_OneShot(benchmark::State& state) { run_series(state, 1, 1e-5); }
 void BM_OneShotNoGrid(benchmark::State& state) { run_series(state, 1, 0.0); }
 void BM_FourShotSeries(benchmark::State& state) { run_series(state, 4, 1e-5); }
+void BM_DiagnosisRun(benchmark::State& state) { run_series(state, 2, 1.25e-5); }
 
 void BM_MassMatrixSolve(benchmark::State& state) {
   const Params p;
@@ -54,11 +66,47 @@ void BM_MassMatrixSolve(benchmark::State& state) {
   }
 }
 
+void BM_SweepShots(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  std::vector<Params> points;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 25; ++j) {
+      Params p;
+      p.k = 500.0 + 50.0 * i;
+      p.P_max = 8000.0 + 100.0 * j;
+      points.push_back(p);
+    }
+  sim::Options o;
+  o.dt_out = 5e-5;  // analysis::SweepOptions::dt_trace
+  std::atomic<long> failed{0};
+  for (auto _ : state) {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      for (size_t i; (i = next++) < points.size();) {
+        try {
+          auto r = sim::simulate(points[i], o);
+          benchmark::DoNotOptimize(r.samples.data());
+        } catch (const recoil::SimulationError&) {
+          ++failed;  // a point out of battery is a result of the sweep, as in recoil sweep
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * points.size()));
+  state.counters["failed_points"] = static_cast<double>(failed) / static_cast<double>(state.iterations());
+}
+
 }  // namespace
 
 BENCHMARK(BM_OneShot)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotNoGrid)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FourShotSeries)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DiagnosisRun)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MassMatrixSolve)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_SweepShots)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -220,31 +220,23 @@ class Integrator {
     if (m_.effects.empty()) return Vec4::Zero();
     return m_.extra_force(q, qd, context(t));
   }
-  void deriv(const State& x, State& dx, double t) const {
+  // q'' at (q, q', t) under the current discrete state (s'' = 0 with the slide locked).
+  Vec4 accel(const Vec4& q, const Vec4& qd, double t) const {
     ++rhs_count_;
-    const Vec4 q = q_of(x), qd = qd_of(x);
     const auto load = load_at(t);
     const Vec4 extra = extra_at(q, qd, t);
-    if (d_.free) {
-      const Vec4 qdd = model::accel_free(p_, q, qd, load, d_.regions, extra);
-      for (int i = 0; i < 4; ++i) {
-        dx[i] = qd[i];
-        dx[4 + i] = qdd[i];
-      }
-    } else {
-      const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
-      dx = {qd[0], qd[1], qd[2], 0.0, a[0], a[1], a[2], 0.0};
-    }
+    if (d_.free) return model::accel_free(p_, q, qd, load, d_.regions, extra);
+    const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
+    return {a[0], a[1], a[2], 0.0};
   }
 
   // q'' at a grid sample when asked for (not counted as an RHS evaluation of the integration).
   void record_acceleration(const State& x, double t) {
     if (!o_.accelerations) return;
     const long count = rhs_count_;
-    State dx;
-    deriv(x, dx, t);
+    const Vec4 a = accel(q_of(x), qd_of(x), t);
     rhs_count_ = count;
-    res_.accelerations.push_back({dx[4], dx[5], dx[6], dx[7]});
+    res_.accelerations.push_back({a[0], a[1], a[2], a[3]});
   }
 
   // --- scaling (per-coordinate absolute tolerance)
@@ -258,10 +250,14 @@ class Integrator {
     for (int i = 0; i < 8; ++i) x[i] = z[i] * kScale[i];
     return x;
   }
+  // The derivative of the scaled state: (q', q'') / kScale, with s' = 0 while the slide is locked.
   void rhs_scaled(const Vec8& z, Vec8& dz, double t) const {
-    State dx;
-    deriv(unscale(z), dx, t);
-    for (int i = 0; i < 8; ++i) dz[i] = dx[i] * kInvScale[i];  // a multiply, not a division, per RHS
+    const Vec4 q{z[0] * kScale[0], z[1] * kScale[1], z[2] * kScale[2], z[3] * kScale[3]};
+    const Vec4 qd{z[4] * kScale[4], z[5] * kScale[5], z[6] * kScale[6], z[7] * kScale[7]};
+    const Vec4 a = accel(q, qd, t);
+    for (int i = 0; i < 3; ++i) dz[i] = qd[i] * kInvScale[i];  // a multiply, not a division, per RHS
+    dz[3] = (d_.free ? qd[3] : 0.0) * kInvScale[3];
+    for (int i = 0; i < 4; ++i) dz[4 + i] = a[i] * kInvScale[4 + i];
   }
   // Fills the dense-output polynomial of an accepted step from the stage derivatives that
   // the RHS wrapper captured during its try_step (k2 .. k7, in odeint's order).

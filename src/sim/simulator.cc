@@ -5,20 +5,33 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>
 #include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "common/error.h"
 #include "model/breech.h"
+
+// The stepper works on the scaled state as an Eigen vector: odeint's vector-space algebra then
+// runs its stage sums as Eigen expressions in SIMD packets, the same operations per component as
+// its array algebra over a std::array (results to the bit). Its internal vectors start at zero
+// (odeint copies default-constructed steppers, and a default Eigen vector is uninitialised).
+template <>
+struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 8, 1>> {
+  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 8, 1>>;
+  Eigen::Matrix<double, 8, 1> m_v = Eigen::Matrix<double, 8, 1>::Zero();
+};
 
 namespace recoil::sim {
 namespace {
 
 namespace odeint = boost::numeric::odeint;
-using Dopri = odeint::runge_kutta_dopri5<State>;
+using Vec8 = Eigen::Matrix<double, 8, 1>;
+using Dopri = odeint::runge_kutta_dopri5<Vec8, double, Vec8, double, odeint::vector_space_algebra>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;
 using model::Vec3;
 using model::Vec4;
@@ -65,7 +78,7 @@ constexpr State kInvScale{1 / kScale[0], 1 / kScale[1], 1 / kScale[2], 1 / kScal
 // One accepted step, in scaled variables, with what its dense output needs.
 struct Step {
   double t0, t1;
-  State z0, dz0, z1, dz1;
+  Vec8 z0, dz0, z1, dz1;
   // Dense output in SI variables: x(t) = x0 + th (c[0] + th (c[1] + ... + th c[4])),
   // th = (t - t0) / (t1 - t0); x0, x1 the end points. poly is false when the stage
   // derivatives of the step were not captured (then odeint's calc_state is used).
@@ -91,6 +104,89 @@ constexpr double kDense[6][5] = {
     {0.0, -331320693.0 / 205662961.0, 31361737.0 / 7433601.0, -2426908385.0 / 822651844.0,
      97305120.0 / 205662961.0},                                                                                // k6
     {0.0, 44764047.0 / 29380423.0, -1532549.0 / 353981.0, 90730570.0 / 29380423.0, -8293050.0 / 29380423.0}};  // k7
+
+// Appends the grid samples i * dt_out, i = first, first + 1, ... while <= limit, of a step with
+// its dense-output polynomial and no breech load, and returns the next index. The arithmetic is
+// that of Integrator::interp() operation for operation, so the samples are the same to the bit;
+// in packets of four (GCC vector extensions), which the "avx" clone runs as one instruction and
+// the baseline x86-64 clone as two (AVX has no fused multiply-add, so nothing is contracted).
+// Each sample is made in its place in the vector (no temporary, no zero fill).
+using V4 = double __attribute__((vector_size(32)));
+struct GridStep {
+  V4 x0[2], c[5][2];
+  const State *first, *last;  // the step's end points
+  double t0, t1, h;
+  bool free;
+};
+struct GridSample {  // converts to the Sample at tg straight into emplace_back's storage
+  const GridStep& g;
+  double tg, te;
+  operator Sample() const {
+    Sample r;
+    r.t = tg;
+    r.free = g.free;
+    r.load = {};
+    if (te <= g.t0) {
+      r.x = *g.first;
+    } else if (te >= g.t1) {
+      r.x = *g.last;
+    } else {
+      const double th = (te - g.t0) / g.h;
+      const V4 tv = {th, th, th, th};
+      for (int k = 0; k < 2; ++k) {
+        V4 v = g.c[3][k] + tv * g.c[4][k];
+        v = g.c[2][k] + tv * v;
+        v = g.c[1][k] + tv * v;
+        v = g.c[0][k] + tv * v;
+        const V4 x = g.x0[k] + tv * v;
+        std::memcpy(r.x.data() + 4 * k, &x, sizeof x);
+      }
+    }
+    return r;
+  }
+};
+__attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<Sample>& out, const Step& s,
+                                                                    size_t first, double dt_out, double limit,
+                                                                    double t_stop, bool free) {
+  GridStep g;
+  std::memcpy(g.x0, s.x0.data(), sizeof g.x0);
+  for (int j = 0; j < 5; ++j) std::memcpy(g.c[j], s.c[j].data(), sizeof g.c[j]);
+  g.first = &s.x0;
+  g.last = &s.x1;
+  g.t0 = s.t0;
+  g.t1 = s.t1;
+  g.h = s.t1 - s.t0;
+  g.free = free;
+  size_t i = first;
+  for (;; ++i) {
+    const double tg = static_cast<double>(i) * dt_out;
+    if (tg > limit) break;
+    out.emplace_back(GridSample{g, tg, std::min(tg, t_stop)});
+  }
+  return i;
+}
+
+// The dense-output coefficients of a step: c[j] = (h kScale) (sum_i kDense[i][j] k_i) over the
+// stages k1, k3, k4, k5, k6, k7 (scaled derivatives), summed left to right, in packets of four as
+// append_grid (the same operations lane by lane in either clone).
+__attribute__((target_clones("avx", "default"))) void dense_coefficients(const std::array<const double*, 6>& k,
+                                                                         double h, std::array<Arr8, 5>& c) {
+  V4 kv[6][2], hs[2];
+  for (int i = 0; i < 6; ++i) std::memcpy(kv[i], k[i], sizeof kv[i]);
+  const V4 hv = {h, h, h, h};
+  std::memcpy(hs, kScale.data(), sizeof hs);
+  for (int q = 0; q < 2; ++q) hs[q] = hv * hs[q];
+#pragma GCC unroll 5
+  for (int j = 0; j < 5; ++j)
+#pragma GCC unroll 2
+    for (int q = 0; q < 2; ++q) {
+      V4 sum = kDense[0][j] * kv[0][q];
+#pragma GCC unroll 6
+      for (int i = 1; i < 6; ++i) sum = sum + kDense[i][j] * kv[i][q];
+      const V4 r = hs[q] * sum;
+      std::memcpy(c[j].data() + 4 * q, &r, sizeof r);
+    }
+}
 
 class Integrator {
  public:
@@ -124,48 +220,44 @@ class Integrator {
     if (m_.effects.empty()) return Vec4::Zero();
     return m_.extra_force(q, qd, context(t));
   }
-  void deriv(const State& x, State& dx, double t) const {
+  // q'' at (q, q', t) under the current discrete state (s'' = 0 with the slide locked).
+  Vec4 accel(const Vec4& q, const Vec4& qd, double t) const {
     ++rhs_count_;
-    const Vec4 q = q_of(x), qd = qd_of(x);
     const auto load = load_at(t);
     const Vec4 extra = extra_at(q, qd, t);
-    if (d_.free) {
-      const Vec4 qdd = model::accel_free(p_, q, qd, load, d_.regions, extra);
-      for (int i = 0; i < 4; ++i) {
-        dx[i] = qd[i];
-        dx[4 + i] = qdd[i];
-      }
-    } else {
-      const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
-      dx = {qd[0], qd[1], qd[2], 0.0, a[0], a[1], a[2], 0.0};
-    }
+    if (d_.free) return model::accel_free(p_, q, qd, load, d_.regions, extra);
+    const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
+    return {a[0], a[1], a[2], 0.0};
   }
 
   // q'' at a grid sample when asked for (not counted as an RHS evaluation of the integration).
   void record_acceleration(const State& x, double t) {
     if (!o_.accelerations) return;
     const long count = rhs_count_;
-    State dx;
-    deriv(x, dx, t);
+    const Vec4 a = accel(q_of(x), qd_of(x), t);
     rhs_count_ = count;
-    res_.accelerations.push_back({dx[4], dx[5], dx[6], dx[7]});
+    res_.accelerations.push_back({a[0], a[1], a[2], a[3]});
   }
 
   // --- scaling (per-coordinate absolute tolerance)
-  static State scale(const State& x) {
-    State z;
+  static Vec8 scale(const State& x) {
+    Vec8 z;
     for (int i = 0; i < 8; ++i) z[i] = x[i] / kScale[i];
     return z;
   }
-  static State unscale(const State& z) {
+  static State unscale(const Vec8& z) {
     State x;
     for (int i = 0; i < 8; ++i) x[i] = z[i] * kScale[i];
     return x;
   }
-  void rhs_scaled(const State& z, State& dz, double t) const {
-    State dx;
-    deriv(unscale(z), dx, t);
-    for (int i = 0; i < 8; ++i) dz[i] = dx[i] * kInvScale[i];  // a multiply, not a division, per RHS
+  // The derivative of the scaled state: (q', q'') / kScale, with s' = 0 while the slide is locked.
+  void rhs_scaled(const Vec8& z, Vec8& dz, double t) const {
+    const Vec4 q{z[0] * kScale[0], z[1] * kScale[1], z[2] * kScale[2], z[3] * kScale[3]};
+    const Vec4 qd{z[4] * kScale[4], z[5] * kScale[5], z[6] * kScale[6], z[7] * kScale[7]};
+    const Vec4 a = accel(q, qd, t);
+    for (int i = 0; i < 3; ++i) dz[i] = qd[i] * kInvScale[i];  // a multiply, not a division, per RHS
+    dz[3] = (d_.free ? qd[3] : 0.0) * kInvScale[3];
+    for (int i = 0; i < 4; ++i) dz[4 + i] = a[i] * kInvScale[4 + i];
   }
   // Fills the dense-output polynomial of an accepted step from the stage derivatives that
   // the RHS wrapper captured during its try_step (k2 .. k7, in odeint's order).
@@ -174,18 +266,15 @@ class Integrator {
     s.x1 = unscale(s.z1);
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
-    const Arr8 hs = (s.t1 - s.t0) * kScaleArr;
-    const auto k1 = carr(s.dz0), k3 = carr(stage_[1]), k4 = carr(stage_[2]), k5 = carr(stage_[3]), k6 = carr(stage_[4]),
-               k7 = carr(s.dz1);
-    for (int j = 0; j < 5; ++j)
-      s.c[j] = hs * (kDense[0][j] * k1 + kDense[1][j] * k3 + kDense[2][j] * k4 + kDense[3][j] * k5 + kDense[4][j] * k6 +
-                     kDense[5][j] * k7);
+    const std::array<const double*, 6> k{s.dz0.data(),     stage_[1].data(), stage_[2].data(),
+                                         stage_[3].data(), stage_[4].data(), s.dz1.data()};
+    dense_coefficients(k, s.t1 - s.t0, s.c);
   }
   State interp(const Step& s, double t) const {
     if (t <= s.t0) return s.x0;
     if (t >= s.t1) return s.x1;
     if (!s.poly) {
-      State z;
+      Vec8 z;
       stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
       return unscale(z);
     }
@@ -218,6 +307,7 @@ class Integrator {
   std::optional<Crossing> find_switch(const Step& s) const;
   double locate(const Step& s, int component, double offset, double lo, double hi) const;
   void process(const Step& s, double t_stop);
+  void sample_grid(const Step& s, double t_stop);
   void apply_switch(const Crossing& c, State x);
   void add_event(const std::string& type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
@@ -230,12 +320,12 @@ class Integrator {
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
   // Stage derivatives of the latest try_step (k2 .. k7), for the dense output.
-  std::array<State, 6> stage_{};
+  std::array<Vec8, 6> stage_{};
   int n_stage_ = 0;
 
   Discrete d_;
   double t_ = 0.0;
-  State z_{}, dz_{};
+  Vec8 z_ = Vec8::Zero(), dz_ = Vec8::Zero();
   double dt_next_ = 1e-7;
   long attempts_ = 0;
   double t_end_ = 0.0;
@@ -377,11 +467,11 @@ void Integrator::integrate_to(double tb) {
     if (++attempts_ > o_.max_steps)
       throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
                             " s: the integration stalled (check stiffness and tolerances)");
-    State z1, dz1;
+    Vec8 z1, dz1;
     double t_try = t_, dt_try = dt;
     n_stage_ = 0;
     const auto r = stepper_.try_step(
-        [this](const State& z, State& dz, double t) {
+        [this](const Vec8& z, Vec8& dz, double t) {
           rhs_scaled(z, dz, t);
           if (n_stage_ < 6) stage_[n_stage_] = dz;
           ++n_stage_;
@@ -458,18 +548,7 @@ std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const
 void Integrator::process(const Step& s, double t_stop) {
   const bool have_shot = !res_.shots.empty();
 
-  // Grid samples from the dense output.
-  if (o_.dt_out > 0.0) {
-    const double eps = 1e-12 * o_.dt_out;
-    while (true) {
-      const double tg = static_cast<double>(grid_i_) * o_.dt_out;
-      if (tg > t_end_ + eps || tg > t_stop + eps) break;
-      const double te = std::min(tg, t_stop);
-      res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
-      record_acceleration(res_.samples.back().x, te);
-      ++grid_i_;
-    }
-  }
+  if (o_.dt_out > 0.0) sample_grid(s, t_stop);
 
   // Energy ledger: 3-point Gauss-Legendre quadrature of the power flows over [t0, t_stop].
   const double h = t_stop - s.t0;
@@ -512,6 +591,26 @@ void Integrator::process(const Step& s, double t_stop) {
   extremum(0, 4, shot.phi_max);
   extremum(1, 5, shot.x_r_max);
   if (x_stop[3] > shot.s_max.value) shot.s_max = {x_stop[3], t_stop};
+}
+
+// Grid samples from the dense output: the grid times i * dt_out up to t_stop (and t_end), each
+// evaluated by the step's polynomial straight into the result (append_grid) when no breech load
+// acts and no q'' is asked for, as in most of the cycle; else by interp() one at a time.
+void Integrator::sample_grid(const Step& s, double t_stop) {
+  const double dt_out = o_.dt_out;
+  // min(t_end_ + eps, t_stop + eps), as rounding is monotonic.
+  const double limit = std::min(t_end_, t_stop) + 1e-12 * dt_out;
+  if (s.poly && !d_.load_active && !o_.accelerations) {
+    grid_i_ = append_grid(res_.samples, s, grid_i_, dt_out, limit, t_stop, d_.free);
+    return;
+  }
+  for (;; ++grid_i_) {
+    const double tg = static_cast<double>(grid_i_) * dt_out;
+    if (tg > limit) break;
+    const double te = std::min(tg, t_stop);
+    res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
+    record_acceleration(res_.samples.back().x, te);
+  }
 }
 
 void Integrator::track_loads(double t, const State& x) {

@@ -153,6 +153,13 @@ def whole_process(exe, shots, rtol, atol, runs, workdir):
         "scipy_model.py RK45": ["/usr/bin/python3", os.path.join(HERE, "scipy_model.py"), "--shots", str(shots),
                                 *tol, "--dt-out", "1e-5", "--method", "RK45",
                                 "-o", os.path.join(workdir, "proc_py45.csv")],
+        # The same series as NumPy arrays (no text to format): what a script or notebook would load.
+        "recoil simulate .npy": [exe, "simulate", "--shots", str(shots), "--set", f"solver.rtol={rtol:.17g}",
+                                 "--set", f"solver.atol={atol:.17g}", "--dt-out", "1e-5",
+                                 "-o", os.path.join(workdir, "proc_cpp.npy")],
+        "scipy_model.py DOP853 .npy": ["/usr/bin/python3", os.path.join(HERE, "scipy_model.py"), "--shots",
+                                       str(shots), *tol, "--dt-out", "1e-5", "--method", "DOP853",
+                                       "-o", os.path.join(workdir, "proc_py853.npy")],
     }
     walls = {k: [] for k in cmds}
     for _ in range(runs):
@@ -166,13 +173,13 @@ def whole_process(exe, shots, rtol, atol, runs, workdir):
     _, summ = run_cpp(exe, shots, rtol, atol, workdir, "proc_summary")
     sim_ms = 1e3 * summ["solver"]["wall_time_s"]
     load = os.getloadavg()[0]
-    print(f"\nwhole process, {shots} shots on the 1e-5 s grid, CSV written, rtol = {rtol:g}, atol = {atol:g}; "
+    print(f"\nwhole process, {shots} shots on the 1e-5 s grid, CSV or .npy written, rtol = {rtol:g}, atol = {atol:g}; "
           f"median of {runs} interleaved runs, load average {load:.1f} on {os.cpu_count()} cores")
-    print(f"  {'process':24s} {'wall ms':>9s} {'ratio':>8s}")
-    cpp = med["recoil simulate"]
+    print(f"  {'process':28s} {'wall ms':>9s} {'ratio':>8s}  (ratio: to recoil writing the same format)")
     for name, ms in med.items():
-        ratio = "" if name == "recoil simulate" else f"{ms / cpp:8.1f}"
-        print(f"  {name:24s} {ms:9.1f} {ratio:>8s}")
+        cpp = med["recoil simulate .npy" if name.endswith(".npy") else "recoil simulate"]
+        ratio = "" if name.startswith("recoil") else f"{ms / cpp:8.1f}"
+        print(f"  {name:28s} {ms:9.1f} {ratio:>8s}")
     print(f"  (of the recoil process, the simulation itself: {sim_ms:.2f} ms, summary.json wall_time_s)")
     return med
 

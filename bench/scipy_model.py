@@ -496,7 +496,17 @@ def exit_state(params, rtol=1e-10, atol=1e-12):
     return c["x_r"][1] - c["x_r"][0], c["phi"][1] - c["phi"][0]
 
 
+def write_npy(path, cols):
+    """The columns as recoil's .npy: a structured array, doubles, mode int8."""
+    a = np.empty(len(cols["t"]), dtype=[(n, "|i1" if n == "mode" else "<f8") for n in COLUMNS])
+    for n in COLUMNS:
+        a[n] = cols[n]
+    np.save(path, a)
+
+
 def write_csv(path, cols):
+    if path is not None and path.endswith(".npy"):
+        return write_npy(path, cols)
     data = np.vstack([cols[n] for n in COLUMNS]).T
     fh = sys.stdout if path in (None, "-") else open(path, "w")
     try:
@@ -516,7 +526,7 @@ def main(argv=None):
     ap.add_argument("--dt-out", type=float, default=1e-5)
     ap.add_argument("--method", default="DOP853", choices=["DOP853", "RK45"])
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    ap.add_argument("-o", "--output", default=None, help="CSV file (default stdout)")
+    ap.add_argument("-o", "--output", default=None, help="CSV file (default stdout); NAME.npy: a NumPy array")
     ap.add_argument("--energy", action="store_true", help="print the energy balance")
     ap.add_argument("--metrics", action="store_true", help="print per-shot metrics")
     args = ap.parse_args(argv)

@@ -50,6 +50,18 @@ def test_simulate_gives_the_time_series_of_the_cli_as_arrays(tmp_path):
     assert series["mode"].dtype.kind == "i" and set(np.unique(series["mode"])) == {0, 1}
 
 
+def test_simulate_to_an_npy_file_gives_the_time_series_at_full_precision(tmp_path):
+    out = tmp_path / "series.npy"
+    cli("simulate", "--shots", "2", "--dt-out", "1e-4", "-o", out)
+    a = np.load(out)
+    series = recoil.simulate(shots=2, dt_out=1e-4)["timeseries"]
+    assert list(a.dtype.names) == COLUMNS and a.shape == (len(series["t"]),)
+    for name in COLUMNS:
+        # Every bit of every value, not the CSV's 10 digits.
+        assert np.array_equal(a[name], series[name]), name
+    assert a["mode"].dtype == np.int8
+
+
 def test_simulate_with_a_file_and_overrides_gives_what_the_cli_gives(tmp_path, source):
     paper = os.path.join(source, "reports", "paper.toml")
     _, expected = cli_simulate(tmp_path, paper, "--set", "spring.k=1500", "--set", "slide.s_max=31 mm",

@@ -836,15 +836,29 @@ class Refitter {
                                const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
                                const BuildFn& scoring_build, size_t k_extra,
                                const ObserveFn& scoring_observe = {}) const {
+    // The starts side by side, the cores shared among them (a fit's Jacobian keeps about 1.5 of
+    // 2 cores busy; two fits at once, both): the same results, since neither a fit nor the pick
+    // of the lowest cost depends on the threads or their order.
+    const int cores = thread_count(co.threads);
+    const int side_by_side = std::min<int>(cores, static_cast<int>(starts.size()));
+    CalibrationOptions each = co;
+    each.threads = std::max(1, cores / std::max(1, side_by_side));
+    std::vector<std::optional<CalibrationResult>> fits(starts.size());
+    std::vector<std::string> failures(starts.size());
+    parallel_for(starts.size(), side_by_side, [&](std::size_t i) {
+      try {
+        fits[i] = calibrate(starts[i], each);
+      } catch (const SimulationError& e) {
+        failures[i] = e.what();
+      }
+    });
     std::optional<CalibrationResult> best_fit;
     std::string failure;
-    for (const auto& exps : starts) {
-      try {
-        CalibrationResult r = calibrate(exps, co);
-        if (!best_fit || r.cost < best_fit->cost) best_fit = std::move(r);
-      } catch (const SimulationError& e) {
-        failure = e.what();
-      }
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+      if (!fits[i])
+        failure = failures[i];
+      else if (!best_fit || fits[i]->cost < best_fit->cost)
+        best_fit = std::move(fits[i]);
     }
     if (!best_fit) throw SimulationError(failure);
     const CalibrationResult& r = *best_fit;

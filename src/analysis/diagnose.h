@@ -59,8 +59,11 @@ struct Thresholds {
   double control_margin = 0.02;
   double ambiguous_margin = 0.05;  ///< a second candidate within this shrink: "ambiguous"
   /// Compound gaps: a second cause is kept when, fitted jointly with the first, it shrinks the
-  /// held-out gap the first leaves by at least this (1 - gap of both / gap of the first).
-  double second_shrink = 0.3;
+  /// held-out gap the first leaves by at least this (1 - gap of both / gap of the first): the
+  /// first's own standard (attributed_shrink). Less is mostly the mismatch of a library form
+  /// with the truth's absorbed by a look-alike (beside a feed resistance, a recoil spring 6 %
+  /// softer: 0.42); the true seconds of the bench remove 0.86-1.0.
+  double second_shrink = 0.6;
 };
 
 /// What a candidate is: a library effect (physics the model lacks), an error of a fixed

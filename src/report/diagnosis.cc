@@ -215,6 +215,24 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
     t.rows.push_back(
         {text_cell("its parameters (95 % interval)"), text_cell(params_text(*v.effect, v.params, v.ci95))});
   t.rows.push_back({text_cell("held-out shrink"), text_cell(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
+  // A compound gap: the second cause, fitted jointly with the first, and the look-alikes of each.
+  const auto labels = [](const std::vector<std::string>& names) {
+    std::vector<std::string> out;
+    for (const auto& n : names) out.push_back(candidate_label(n) + " (" + n + ")");
+    return joined(out);
+  };
+  if (v.effects.size() > 1) {
+    const auto& c2 = v.effects[1];
+    t.rows.push_back({text_cell("second cause"), text_cell(candidate_label(c2.effect) + " (" + c2.effect + ")")});
+    t.rows.push_back(
+        {text_cell("its parameters, fitted jointly (95 %)"), text_cell(params_text(c2.effect, c2.params, c2.ci95))});
+    t.rows.push_back(
+        {text_cell("what it removes of the gap the first leaves"), text_cell(percent(c2.heldout_shrink, 1))});
+    if (!v.first_alternatives.empty())
+      t.rows.push_back({text_cell("look-alikes of the first"), text_cell(labels(v.first_alternatives))});
+    if (!v.second_alternatives.empty())
+      t.rows.push_back({text_cell("look-alikes of the second"), text_cell(labels(v.second_alternatives))});
+  }
   if (!v.alternatives.empty()) {
     std::vector<std::string> alt;
     for (const auto& a : v.alternatives) alt.push_back(candidate_label(a) + " (" + a + ")");
@@ -1086,8 +1104,10 @@ ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const Diagnosis
                    {"configuration hash", info.config_hash}};
   m.title_block.push_back({"fitting files", joined(d.fit_files)});
   m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});
+  std::string causes = d.verdict.effect.value_or("");
+  for (size_t i = 1; i < d.verdict.effects.size(); ++i) causes += " + " + d.verdict.effects[i].effect;
   m.title_block.push_back({"verdict", std::string(analysis::to_string(d.verdict.status)) +
-                                          (d.verdict.effect ? ": " + *d.verdict.effect : "") +
+                                          (causes.empty() ? "" : ": " + causes) +
                                           (d.budget.stopped ? " (provisional: the time budget was spent)" : "")});
   m.title_block.push_back({"program", "recoil " + info.version});
   if (!info.date.empty()) m.title_block.push_back({"date", info.date});

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 
 #include "app/analysis_json.h"
@@ -342,6 +343,17 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
   const auto j = app::diagnosis_json(d, {}, {});
   EXPECT_EQ(j.at("verdict").at("second_alternatives"), nlohmann::json::array({"t_m"}));
   EXPECT_EQ(j.at("verdict").at("first_alternatives"), nlohmann::json::array({"rail_friction"}));
+  // The cover names both causes; the verdict table has the second and the look-alikes.
+  const auto m = report::build_diagnosis_report(d, {});
+  bool cover = false;
+  for (const auto& [key, value] : m.title_block)
+    cover |= key == "verdict" && value == "attributed: feed_resistance + gas_aftereffect";
+  EXPECT_TRUE(cover);
+  std::set<std::string> rows;
+  for (const auto* t : blocks<report::Table>(m.sections.at(0)))
+    for (const auto& r : t->rows) rows.insert(r.at(0).text + " = " + r.at(1).text);
+  EXPECT_TRUE(rows.count("second cause = gas aftereffect (gas_aftereffect)")) << testing::PrintToString(rows);
+  EXPECT_TRUE(rows.count("look-alikes of the first = rail friction (rail_friction)")) << testing::PrintToString(rows);
 }
 
 // Look-alikes that are not library effects get an experiment too: a check of the sensor alone

@@ -519,34 +519,46 @@ std::pair<double, std::vector<GapCell>> gap_before_calibration(const Context& x,
   return {gap_of(ss, n), gap_map(x.fit, before, channels)};
 }
 
-Recalibration align_and_calibrate(const Context& x) {
+// The gap, the recalibrated configurations and the offsets of r.cal.
+void settle(const Context& x, Recalibration& r) {
+  r.gap = gap_of(2.0 * r.cal.cost, r.cal.residuals);
+  r.recal = with_config(x.fit, [&](const config::Config& c) { return apply_fit(c, r.cal); });
+  r.offsets.clear();
+  for (const auto& f : r.cal.files) r.offsets.push_back(f.time_offset.value_or(0.0));
+}
+
+// A misfit from one start may be a wrong basin (a soft backstop absorbing a firm grip's and an
+// effect's signature): the global search from r's one-start fit, the better kept.
+void search_globally(const Context& x, Recalibration& r) {
+  if (!r.cal.misfit || x.o.recalibration_starts <= 1 ||
+      x.out_of_time("recalibration", "the global search of the nominal recalibration"))
+    return;
+  x.say("the nominal recalibration is a misfit: again from " + std::to_string(x.o.recalibration_starts) +
+        " starts (global search)");
+  CalibrationOptions g = x.base;
+  g.starts = x.o.recalibration_starts;
+  g.first_start = 1;  // start 0 is the fit just made
+  CalibrationResult global = calibrate(x.fit, g);
+  r.global.tried = true;
+  r.global.starts_run = g.starts;
+  r.global.global_cost = global.cost;
+  r.global.wall_time_s = global.wall_time_s;
+  if (global.cost < r.cal.cost - std::max(1.0, 1e-3 * r.cal.cost)) {
+    r.global.changed = true;
+    r.global.starts = g.starts;
+    r.cal = std::move(global);
+    settle(x, r);
+  }
+}
+
+// The nominal recalibration from one start (`global`: then the global search where it is a misfit).
+Recalibration align_and_calibrate(const Context& x, bool global) {
   x.say("calibrating the nominal model on " + std::to_string(x.fit.size()) + " file(s)");
   Recalibration r;
   r.cal = calibrate(x.fit, x.base);
   r.global.one_start_cost = r.cal.cost;
-  // A misfit from one start may be a wrong basin (a soft backstop absorbing a firm grip's and an
-  // effect's signature): the global search, the better kept.
-  if (r.cal.misfit && x.o.recalibration_starts > 1 &&
-      !x.out_of_time("recalibration", "the global search of the nominal recalibration")) {
-    x.say("the nominal recalibration is a misfit: again from " + std::to_string(x.o.recalibration_starts) +
-          " starts (global search)");
-    CalibrationOptions g = x.base;
-    g.starts = x.o.recalibration_starts;
-    g.first_start = 1;  // start 0 is the fit just made
-    CalibrationResult global = calibrate(x.fit, g);
-    r.global.tried = true;
-    r.global.starts_run = g.starts;
-    r.global.global_cost = global.cost;
-    r.global.wall_time_s = global.wall_time_s;
-    if (global.cost < r.cal.cost - std::max(1.0, 1e-3 * r.cal.cost)) {
-      r.global.changed = true;
-      r.global.starts = g.starts;
-      r.cal = std::move(global);
-    }
-  }
-  r.gap = gap_of(2.0 * r.cal.cost, r.cal.residuals);
-  r.recal = with_config(x.fit, [&](const config::Config& c) { return apply_fit(c, r.cal); });
-  for (const auto& f : r.cal.files) r.offsets.push_back(f.time_offset.value_or(0.0));
+  settle(x, r);
+  if (global) search_globally(x, r);
   return r;
 }
 
@@ -588,16 +600,23 @@ std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>
   return out;
 }
 
-// Keys the calibration left on a search bound inside a direction the data do not pin down.
+// Keys the calibration left on a search bound inside a direction the data do not pin down, or
+// on or next to a bound at all (within 10 %: two decades from the configured value). Such a value
+// is not a measurement: the fit bends a coefficient the present channels barely see (without
+// y_r, the vertical hand stiffness runs to 5e5 N/m and its damping to 1.5 N s/m, phi alone
+// feeling them), the model turns stiff and every later fit slows down (a phi + s diagnosis took
+// 52 s instead of 13). Held at their configured values, the gap they would have absorbed stays
+// for the candidates to explain.
 std::vector<std::string> held_after_calibration(const CalibrationResult& cal) {
   std::vector<std::string> out;
   for (const auto& p : cal.params) {
-    if (!p.at_bound) continue;
+    const bool next_to_bound = p.log_space && p.value > 0.0 && p.lower > 0.0 &&
+                               std::min(std::log(p.value / p.lower), std::log(p.upper / p.value)) <= std::log(1.1);
+    bool unseen = false;
     for (const auto& d : cal.unidentifiable)
-      if (std::any_of(d.components.begin(), d.components.end(), [&](const auto& c) { return c.first == p.key; })) {
-        out.push_back(p.key);
-        break;
-      }
+      unseen = unseen ||
+               std::any_of(d.components.begin(), d.components.end(), [&](const auto& c) { return c.first == p.key; });
+    if (next_to_bound || (p.at_bound && unseen)) out.push_back(p.key);
   }
   return out;
 }
@@ -1462,7 +1481,8 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);
   std::vector<std::string> held;
   x.base.fit = visible_keys(x, held);
-  Recalibration rc = align_and_calibrate(x);
+  // One start first: the keys it leaves on a bound are held before any global search is spent.
+  Recalibration rc = align_and_calibrate(x, false);
   if (const auto more = held_after_calibration(rc.cal); !more.empty()) {
     std::vector<std::string> keep;
     for (const auto& k : x.base.fit)
@@ -1470,7 +1490,9 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     x.base.fit = keep;
     held.insert(held.end(), more.begin(), more.end());
     x.say("holding " + std::to_string(more.size()) + " key(s) the data cannot pin down at their configured values");
-    rc = align_and_calibrate(x);
+    rc = align_and_calibrate(x, true);
+  } else {
+    search_globally(x, rc);
   }
   for (const auto& k : held) x.say("held at its configured value (the data cannot see it): " + k);
   x.unfinished(rc.cal, "the nominal recalibration");

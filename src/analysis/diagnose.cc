@@ -600,17 +600,19 @@ std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>
   return out;
 }
 
-// Keys the calibration left on a search bound inside a direction the data do not pin down, or
-// on or next to a bound at all (within 10 %: two decades from the configured value). Such a value
-// is not a measurement: the fit bends a coefficient the present channels barely see (without
-// y_r, the vertical hand stiffness runs to 5e5 N/m and its damping to 1.5 N s/m, phi alone
-// feeling them), the model turns stiff and every later fit slows down (a phi + s diagnosis took
-// 52 s instead of 13). Held at their configured values, the gap they would have absorbed stays
-// for the candidates to explain.
+// Keys the calibration left on a search bound inside a direction the data do not pin down, and
+// hand coefficients on or next to a bound at all (within 10 %: two decades from the configured
+// value). Such a hand is not a measurement: the fit bends a coefficient the present channels
+// barely see (without y_r, the vertical hand stiffness runs to 5e5 N/m and its damping to
+// 1.5 N s/m, phi alone feeling them), the model turns stiff and every later fit slows down (a
+// phi + s diagnosis took 52 s instead of 16). Held at their configured values, the gap they would
+// have absorbed stays for the candidates to explain. The contact's stiffness is not held there:
+// its upper bound is the rigid backstop, a physical limit (a wrong slide mass-centre height is
+// fitted with k_c1 on it and named right).
 std::vector<std::string> held_after_calibration(const CalibrationResult& cal) {
   std::vector<std::string> out;
   for (const auto& p : cal.params) {
-    const bool next_to_bound = p.log_space && p.value > 0.0 && p.lower > 0.0 &&
+    const bool next_to_bound = p.key.starts_with("hand.") && p.log_space && p.value > 0.0 && p.lower > 0.0 &&
                                std::min(std::log(p.value / p.lower), std::log(p.upper / p.value)) <= std::log(1.1);
     bool unseen = false;
     for (const auto& d : cal.unidentifiable)

@@ -21,13 +21,15 @@ namespace {
 Experiment experiment(const std::vector<TruthSetting>& effects, const std::vector<std::string>& sets,
                       std::uint64_t seed, std::uint64_t noise_seed, double offset,
                       const std::vector<std::string>& truth_sets = {},
-                      const std::map<std::string, config::SensorSpec>& sensors = {}) {
+                      const std::map<std::string, config::SensorSpec>& sensors = {},
+                      const std::vector<std::string>& channels = {}) {
   const config::Config c = config::load_default(sets);
   SynthSpec s;
   auto all = sets;
   all.insert(all.end(), truth_sets.begin(), truth_sets.end());
   s.params = config::load_default(all).params;
   s.sensor.channel_sensors = sensors;
+  if (!channels.empty()) s.sensor.channels = channels;
   s.sets = sets;
   s.effects = effects;
   s.sensor.rate = 10000.0;
@@ -122,6 +124,27 @@ TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   // Delay relative to the other channels (the trigger offsets absorb a common shift).
   EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
+}
+
+// Without x_r and y_r the vertical hand coefficients are barely seen (through phi alone): the
+// one-start recalibration runs them to their bounds (a stiff model, slow fits), so they are held
+// at their configured values and the effect is still found.
+TEST(Diagnose, HandCoefficientsLeftNextToABoundAreHeldAtTheirConfiguredValues) {
+  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 30.0}}}};
+  const std::vector<std::string> video{"phi", "s"};
+  const auto fit = experiment(truth, {}, 3, 1, 5e-6, {}, {}, video);
+  const auto held = experiment(truth, {"breech.P_max=9000"}, 3, 7, -7e-6, {}, {}, video);
+  DiagnoseOptions o = options();
+  o.parameters = o.sensors = false;
+  const Diagnosis d = diagnose({fit}, {held}, o);
+  for (const auto& p : d.calibration.params) {
+    EXPECT_NE(p.key, "hand.k_hy");
+    EXPECT_NE(p.key, "hand.b_hy");
+    if (p.key.starts_with("hand.")) {
+      EXPECT_FALSE(p.at_bound) << p.key << " = " << p.value;
+    }
+  }
+  EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
 }
 
 // Two sensor faults at once (the slide channel 100 us late, the angle 120 us late): both named as

@@ -82,11 +82,13 @@ std::optional<Interval> find_ci(const std::map<std::string, Interval>& ci, const
 
 std::string params_text(const analysis::CandidateFit& c);
 
-// A library effect's parameters (the verdict's).
-std::string params_text(const std::string& effect, const std::map<std::string, double>& params,
-                        const std::map<std::string, Interval>& ci) {
+// A cause's parameters (the verdict's), in the display units of its kind.
+std::string params_text(const std::string& effect, analysis::CauseKind kind, const std::string& subject,
+                        const std::map<std::string, double>& params, const std::map<std::string, Interval>& ci) {
   analysis::CandidateFit c;
   c.effect = effect;
+  c.kind = kind;
+  c.subject = subject;
   c.params = params;
   c.ci95 = ci;
   return params_text(c);
@@ -212,8 +214,8 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.rows.push_back(
       {text_cell("effect"), text_cell(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
   if (v.effect)
-    t.rows.push_back(
-        {text_cell("its parameters (95 % interval)"), text_cell(params_text(*v.effect, v.params, v.ci95))});
+    t.rows.push_back({text_cell("its parameters (95 % interval)"),
+                      text_cell(params_text(*v.effect, v.kind, v.subject, v.params, v.ci95))});
   t.rows.push_back({text_cell("held-out shrink"), text_cell(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
   // A compound gap: the second cause, fitted jointly with the first, and the look-alikes of each.
   const auto labels = [](const std::vector<std::string>& names) {
@@ -224,8 +226,8 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   if (v.effects.size() > 1) {
     const auto& c2 = v.effects[1];
     t.rows.push_back({text_cell("second cause"), text_cell(candidate_label(c2.effect) + " (" + c2.effect + ")")});
-    t.rows.push_back(
-        {text_cell("its parameters, fitted jointly (95 %)"), text_cell(params_text(c2.effect, c2.params, c2.ci95))});
+    t.rows.push_back({text_cell("its parameters, fitted jointly (95 %)"),
+                      text_cell(params_text(c2.effect, c2.kind, c2.subject, c2.params, c2.ci95))});
     t.rows.push_back(
         {text_cell("what it removes of the gap the first leaves"), text_cell(percent(c2.heldout_shrink, 1))});
     if (!v.first_alternatives.empty())
@@ -258,9 +260,15 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
                     num_cell(gap_text(d.nominal_heldout_gap)), muted("")});
   g.rows.push_back({text_cell("nominal model, recalibrated (the reference)"), text_cell(scoring),
                     num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
-  if (const auto* b = best_candidate(d))
+  const auto* b = best_candidate(d);
+  if (b)
     g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->effect)), text_cell(scoring),
                       num_cell(gap_text(b->heldout_gap)), num_cell(percent(b->heldout_shrink, 1))});
+  if (b && d.second && d.recalibrated_heldout_gap > 0.0)
+    g.rows.push_back(
+        {text_cell("with both causes, " + candidate_label(b->effect) + " and " + candidate_label(d.second->effect)),
+         text_cell(scoring), num_cell(gap_text(d.second->heldout_gap)),
+         num_cell(percent(1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap, 1))});
   if (d.control.refitted)
     g.rows.push_back({text_cell("with the generic control (" + control_words(d.control) + ")"), text_cell(scoring),
                       num_cell(gap_text(d.control.heldout_gap)), num_cell(percent(d.control.heldout_shrink, 1))});
@@ -819,10 +827,11 @@ Section overlay_section(const analysis::Diagnosis& d, int& fig) {
 
 std::string status_meaning(const std::string& status) {
   if (status == "attributed")
-    return "one library effect explains the gap, clearly better than the other candidates and than a generic force";
+    return "one cause (a library effect, a wrong fixed parameter or a sensor fault), or two together, explains the "
+           "gap, clearly better than the other candidates and than a generic force";
   if (status == "ambiguous")
     return "two or more effects explain the gap about equally well; the data cannot tell them apart";
-  if (status == "partial") return "the best effect removes part of the gap, but a clear gap remains";
+  if (status == "partial") return "the best cause (or pair) removes part of the gap, but a clear gap remains";
   if (status == "not_explained")
     return "no library effect explains the gap better than a generic force: its cause is not in the library";
   if (status == "no_gap") return "after calibration the nominal model matches the data to the measurement noise";

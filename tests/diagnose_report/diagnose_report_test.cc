@@ -354,6 +354,8 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
     for (const auto& r : t->rows) rows.insert(r.at(0).text + " = " + r.at(1).text);
   EXPECT_TRUE(rows.count("second cause = gas aftereffect (gas_aftereffect)")) << testing::PrintToString(rows);
   EXPECT_TRUE(rows.count("look-alikes of the first = rail friction (rail_friction)")) << testing::PrintToString(rows);
+  EXPECT_TRUE(rows.count("with both causes, feed resistance and gas aftereffect = held-out files"))
+      << testing::PrintToString(rows);
 }
 
 // Look-alikes that are not library effects get an experiment too: a check of the sensor alone

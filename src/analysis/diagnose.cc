@@ -943,10 +943,8 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
     if (x.out_of_time("refit", c.effect)) return;  // stays screened only
     if (c.kind != CauseKind::Effect) {
       x.say("refitting " + c.effect + " with the calibration parameters");
-      const auto cause =
-          std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& e) { return e.name == c.effect; });
       try {
-        refit_extra(x, rc, refit, *cause, c);
+        refit_extra(x, rc, refit, *extra_named(causes, c.effect), c);
       } catch (const SimulationError& e) {
         c.refitted = false;
         c.failure = Failure{"refit", c.effect, e.what()};
@@ -995,8 +993,9 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
     if (!cause || (cause->fault != "delay" && cause->fault != "lowpass")) continue;
     const std::string other = cause->fault == "delay" ? "lowpass" : "delay";
     const ExtraCause* sibling = extra_named(causes, other + ":" + cause->subject);
+    if (!sibling) continue;
     const auto it = std::find_if(candidates.begin() + n_refit, candidates.end(),
-                                 [&](const CandidateFit& f) { return sibling && f.effect == sibling->name; });
+                                 [&](const CandidateFit& f) { return f.effect == sibling->name; });
     if (it == candidates.end() || it->refitted) continue;
     const double lag = c.params.at(cause->var.name);
     it->params[sibling->var.name] = std::clamp(lag, sibling->var.lower, sibling->var.upper);

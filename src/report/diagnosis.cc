@@ -235,11 +235,8 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
     if (!v.second_alternatives.empty())
       t.rows.push_back({text_cell("look-alikes of the second"), text_cell(labels(v.second_alternatives))});
   }
-  if (!v.alternatives.empty()) {
-    std::vector<std::string> alt;
-    for (const auto& a : v.alternatives) alt.push_back(candidate_label(a) + " (" + a + ")");
-    t.rows.push_back({text_cell("alternatives within the scatter"), text_cell(joined(alt))});
-  }
+  if (!v.alternatives.empty())
+    t.rows.push_back({text_cell("alternatives within the scatter"), text_cell(labels(v.alternatives))});
   if (!v.separating_experiment.empty())
     t.rows.push_back({text_cell("experiment that would separate them"), text_cell(v.separating_experiment)});
   t.rows.push_back({text_cell("scored on"),

@@ -242,16 +242,19 @@ class Fit {
     return o_.fit_time_offset ? u[static_cast<Eigen::Index>(vars_.size() + f)] * kOffsetScale : 0.0;
   }
 
-  // The model's observation of experiment f at u. Throws SimulationError.
-  Observation observe_at(size_t f, const VectorXd& u) const {
+  // The model's observation of experiment f at u: at the data's times only, or (`grid`) with
+  // the simulator's grid in its result, for the fit plot. Throws SimulationError.
+  Observation observe_at(size_t f, const VectorXd& u, bool grid = false) const {
     const auto c = config_at(f, u);
     if (!c) throw SimulationError("parameters outside the schema's rules");
     model::Model m = build_(*c);
     std::vector<double> extra;
     for (size_t j = keyed_; j < vars_.size(); ++j) extra.push_back(vars_[j].value(u[static_cast<Eigen::Index>(j)]));
     if (!extra.empty() && o_.add_extra) o_.add_extra(m, extra);
-    if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo_, extra);
-    return observe(m, e_[f].data, offset_at(f, u), oo_);
+    ObserveOptions oo = oo_;
+    oo.at_samples = !grid;
+    if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo, extra);
+    return observe(m, e_[f].data, offset_at(f, u), oo);
   }
 
   bool residuals(const VectorXd& u, VectorXd& r, int threads) const {
@@ -553,7 +556,7 @@ class Fit {
 
       // The fitted model on the simulator's grid, for the fit plot.
       try {
-        const Observation obs = observe_at(f, u);
+        const Observation obs = observe_at(f, u, true);
         const auto params = config_at(f, u)->params;
         for (const auto& s : obs.result.samples) {
           ff.model_t.push_back(s.t - offset_at(f, u));  // on the data's clock

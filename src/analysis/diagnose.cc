@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <mutex>
 #include <numeric>
+#include <optional>
 
 #include <Eigen/SVD>
 
@@ -101,6 +103,7 @@ Observation observe_at(const Experiment& e, const config::Config& c, double offs
   ObserveOptions oo;
   oo.subdivisions = 4;
   oo.max_offset = max_offset;
+  oo.at_samples = true;
   return observe(m, e.data, offset, oo);
 }
 
@@ -252,13 +255,14 @@ using ObserveFn = decltype(CalibrationOptions::observe_extra);
 
 // The gap of `e` (configurations as given) with only each file's time offset refitted:
 // the held-out score. `obs`: the measurement chain of a sensor candidate (unset: observe()).
+// `threads`: <= 0, the diagnosis' own (o.threads).
 Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
-            const ObserveFn& obs = {}) {
+            const ObserveFn& obs = {}, int threads = 0) {
   CalibrationOptions co;
   co.fit.clear();
   co.fit_time_offset = true;
   co.max_time_offset = o.max_time_offset;
-  co.threads = o.threads;
+  co.threads = threads > 0 ? threads : o.threads;
   co.build_model = build;
   co.observe_extra = obs;
   co.solver.max_iterations = 8;
@@ -278,6 +282,7 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
     ObserveOptions oo;
     oo.subdivisions = 4;
     oo.max_offset = o.max_time_offset;
+    oo.at_samples = true;
     s.values.push_back(obs(build(cc), e[f].data, s.offsets[f], oo, {}).values);
   }
   return s;
@@ -473,12 +478,18 @@ struct Context {
   std::vector<std::string> candidates;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   TimeBudget* budget = nullptr;  // where what the budget leaves out is recorded
+  // Progress lines and the budget's records come from jobs side by side (side_by_side): one
+  // at a time. Recursive: out_of_time says why it stops.
+  mutable std::recursive_mutex lock{};
+
   void say(const std::string& m) const {
+    const std::lock_guard<std::recursive_mutex> hold(lock);
     if (o.progress) o.progress(m);
   }
   double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); }
   // Records what the budget left out; the first record marks the budget spent.
   void record(NotTried n) const {
+    const std::lock_guard<std::recursive_mutex> hold(lock);
     if (!budget->stopped) {
       budget->stopped = true;
       budget->stopped_after_s = elapsed();
@@ -487,6 +498,7 @@ struct Context {
   }
   // Is the time budget spent? If so, `subject` of `step` is recorded as not tried.
   bool out_of_time(const std::string& step, const std::string& subject) const {
+    const std::lock_guard<std::recursive_mutex> hold(lock);
     if (!(o.wall_budget_s > 0.0)) return false;
     if (!budget->stopped && elapsed() < o.wall_budget_s) return false;
     if (!budget->stopped)
@@ -496,7 +508,21 @@ struct Context {
   }
   // A fit the budget stopped at its best point before it converged: recorded ("unfinished").
   void unfinished(const CalibrationResult& r, const std::string& subject) const {
+    const std::lock_guard<std::recursive_mutex> hold(lock);
     if (r.budget_exhausted && o.wall_budget_s > 0.0) record({"unfinished", subject});
+  }
+  // n independent fits side by side, the cores shared among them: a fit of few variables keeps
+  // about 1.4 of 2 cores busy (its line search and its base point are serial), two at once
+  // both. start(i) is job i's progress line and budget check, made in job order (so what the
+  // budget leaves out is recorded in that order, whatever the threads); false leaves the job
+  // out. run(i, threads) fits it with `threads` threads and writes only job i's own slot. The
+  // results do not depend on the threads: a fit's do not, and each job is a fit of its own.
+  void side_by_side(std::size_t n, const std::function<bool(std::size_t)>& start,
+                    const std::function<void(std::size_t, int)>& run) const {
+    const int cores = thread_count(o.threads);
+    const int workers = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(cores), n));
+    const int each = std::max(1, cores / std::max(1, workers));
+    parallel_for_ordered(n, workers, start, [&](std::size_t i) { run(i, each); });
   }
 };
 
@@ -792,48 +818,53 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
 // Step 5: every candidate's own parameters fitted on top of the recalibrated model. A
 // candidate whose screen fails is recorded as failed and ranks last.
 std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, const std::vector<ExtraCause>& causes) {
+  // The parameter and sensor candidates first, then the library's effects: one job each.
+  const std::size_t n_extra = causes.size();
+  const auto name_of = [&](std::size_t i) { return i < n_extra ? causes[i].name : x.candidates[i - n_extra]; };
+  std::vector<std::optional<CandidateFit>> slots(n_extra + x.candidates.size());
+  if (n_extra > 0) x.say("screening " + std::to_string(n_extra) + " parameter and sensor candidates");
+  x.side_by_side(
+      slots.size(),
+      [&](std::size_t i) {
+        if (x.out_of_time("screen", name_of(i))) return false;
+        if (i >= n_extra) x.say("screening " + name_of(i));
+        return true;
+      },
+      [&](std::size_t i, int threads) {
+        CandidateFit c;
+        c.effect = name_of(i);
+        CalibrationOptions co = x.base;
+        co.threads = threads;
+        try {
+          if (i < n_extra) {
+            const ExtraCause& cause = causes[i];
+            c.kind = cause.kind;
+            c.subject = cause.subject;
+            co.fit.clear();
+            attach(co, cause, cause.var.start);
+            // One variable (and the offsets), nearly linear near "no error": a few iterations rank it.
+            co.solver.max_iterations = std::min(x.o.max_iterations, 3);
+            const CalibrationResult r = calibrate(rc.recal, co);
+            c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
+            c.config = rc.recal.front().config;
+            c.params[cause.var.name] = r.params.back().value;
+          } else {
+            co.fit = fitted_keys(c.effect);
+            co.solver.max_iterations = std::min(x.o.max_iterations, 8);
+            const auto exps = with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+            const CalibrationResult r = calibrate(exps, co);
+            c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
+            c.config = apply_fit(exps.front().config, r);
+            for (const auto& p : r.params) c.params[p.key.substr(p.key.rfind('.') + 1)] = p.value;
+          }
+        } catch (const SimulationError& e) {
+          c.failure = Failure{"screen", c.effect, e.what()};
+        }
+        slots[i] = std::move(c);
+      });
   std::vector<CandidateFit> out;
-  for (const auto& cause : causes) {
-    if (x.out_of_time("screen", cause.name)) continue;
-    CandidateFit c;
-    c.effect = cause.name;
-    c.kind = cause.kind;
-    c.subject = cause.subject;
-    CalibrationOptions co = x.base;
-    co.fit.clear();
-    attach(co, cause, cause.var.start);
-    // One variable (and the offsets), nearly linear near "no error": a few iterations rank it.
-    co.solver.max_iterations = std::min(x.o.max_iterations, 3);
-    try {
-      const CalibrationResult r = calibrate(rc.recal, co);
-      c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
-      c.config = rc.recal.front().config;
-      c.params[cause.var.name] = r.params.back().value;
-    } catch (const SimulationError& e) {
-      c.failure = Failure{"screen", cause.name, e.what()};
-    }
-    out.push_back(std::move(c));
-  }
-  x.say("screened " + std::to_string(causes.size()) + " parameter and sensor candidates");
-  for (const auto& name : x.candidates) {
-    if (x.out_of_time("screen", name)) continue;
-    x.say("screening " + name);
-    CandidateFit c;
-    c.effect = name;
-    CalibrationOptions co = x.base;
-    co.fit = fitted_keys(name);
-    co.solver.max_iterations = std::min(x.o.max_iterations, 8);
-    try {
-      const auto exps = with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, name); });
-      const CalibrationResult r = calibrate(exps, co);
-      c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
-      c.config = apply_fit(exps.front().config, r);
-      for (const auto& p : r.params) c.params[p.key.substr(p.key.rfind('.') + 1)] = p.value;
-    } catch (const SimulationError& e) {
-      c.failure = Failure{"screen", name, e.what()};
-    }
-    out.push_back(std::move(c));
-  }
+  for (auto& c : slots)
+    if (c) out.push_back(std::move(*c));
   std::stable_sort(out.begin(), out.end(), [](const CandidateFit& a, const CandidateFit& b) {
     if (a.failure.has_value() != b.failure.has_value()) return !a.failure;
     return a.screen_reduction > b.screen_reduction;
@@ -857,9 +888,9 @@ class Refitter {
                                const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of,
                                const BuildFn& scoring_build, size_t k_extra,
                                const ObserveFn& scoring_observe = {}) const {
-    // The starts side by side, the cores shared among them (a fit's Jacobian keeps about 1.5 of
-    // 2 cores busy; two fits at once, both): the same results, since neither a fit nor the pick
-    // of the lowest cost depends on the threads or their order.
+    // The starts side by side, co's threads shared among them (a fit's Jacobian keeps about 1.4
+    // of 2 cores busy; two fits at once, both): the same results, since neither a fit nor the
+    // pick of the lowest cost depends on the threads or their order.
     const int cores = thread_count(co.threads);
     const int side_by_side = std::min<int>(cores, static_cast<int>(starts.size()));
     CalibrationOptions each = co;
@@ -895,7 +926,7 @@ class Refitter {
       if ((p.lo95 || p.hi95) && !r.budget_exhausted) c.ci95[pname] = interval_of(p);  // none before convergence
       if (p.at_bound) c.at_bound.push_back(pname);
     }
-    const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe);
+    const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe, co.threads);
     c.heldout_gap = s.gap;
     c.heldout_values = s.values;
     const double reference = ref_.recalibrated.gap;
@@ -913,9 +944,10 @@ class Refitter {
 // The joint refit of a parameter or sensor candidate, from the recalibrated and the nominal
 // calibration parameters (its variable where the screen left it), scored with its value fixed.
 void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refit, const ExtraCause& cause,
-                 CandidateFit& c) {
+                 int threads, CandidateFit& c) {
   CalibrationOptions co = x.base;
   co.fit = x.base.fit;
+  co.threads = threads;
   attach(co, cause, c.params.at(cause.var.name));
   double fitted = c.params.at(cause.var.name);
   const BuildFn build = cause.kind != CauseKind::Parameter ? x.build : BuildFn([&](const config::Config& cc) {
@@ -935,91 +967,10 @@ void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refi
   c.config = apply_fit(rc.recal.front().config, r);
 }
 
-void refit_candidates(const Context& x, const Recalibration& rc, const Refitter& refit,
-                      const std::vector<ExtraCause>& causes, std::vector<CandidateFit>& candidates) {
-  const int n_refit = std::min<int>(x.o.refit, static_cast<int>(candidates.size()));
-  const auto refit_one = [&](CandidateFit& c) {
-    if (c.failure) return;                         // its screen failed: nothing to start from
-    if (x.out_of_time("refit", c.effect)) return;  // stays screened only
-    if (c.kind != CauseKind::Effect) {
-      x.say("refitting " + c.effect + " with the calibration parameters");
-      try {
-        refit_extra(x, rc, refit, *extra_named(causes, c.effect), c);
-      } catch (const SimulationError& e) {
-        c.refitted = false;
-        c.failure = Failure{"refit", c.effect, e.what()};
-      }
-      return;
-    }
-    x.say("refitting " + c.effect + " with the calibration parameters");
-    CalibrationOptions co = x.base;
-    co.fit = x.base.fit;
-    const auto keys = fitted_keys(c.effect);
-    co.fit.insert(co.fit.end(), keys.begin(), keys.end());
-    // Two starts, the effect where the screen left it in both: the calibration parameters
-    // where the nominal fit left them, and at their nominal values (the nominal fit may have
-    // bent them to mimic the effect, e.g. a stiffer, more damped backstop for a rail
-    // friction: a basin the joint fit should also be tried outside of).
-    const std::map<std::string, double> start = c.params;
-    const auto from_recal =
-        with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
-    const auto from_nominal =
-        with_config(x.fit, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
-    try {
-      const auto r = refit(
-          c, {from_recal, from_nominal}, co,
-          [&](const CalibrationResult& rr) {
-            return with_config(x.scoring, [&](const config::Config& cc) {
-              return apply_fit(with_effect(apply_fit(cc, rc.cal), c.effect, start), rr);
-            });
-          },
-          x.build, keys.size());
-      c.config = apply_fit(from_recal.front().config, r);
-    } catch (const SimulationError& e) {
-      c.refitted = false;
-      c.failure = Failure{"refit", c.effect, e.what()};
-      x.say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
-    }
-  };
-  for (int i = 0; i < n_refit; ++i) refit_one(candidates[static_cast<size_t>(i)]);
-  // The two lag forms of one channel (a pure delay and a first-order low-pass of the same time
-  // constant) look alike on slow signals and differ only in the impacts' transients, where the
-  // screen from no lag sees little: a refitted lag brings the other form of its channel, started
-  // at its fitted time, so that the joint fits tell them apart.
-  for (int i = 0; i < n_refit; ++i) {
-    const CandidateFit& c = candidates[static_cast<size_t>(i)];
-    if (!c.refitted || c.kind != CauseKind::Sensor) continue;
-    const ExtraCause* cause = extra_named(causes, c.effect);
-    if (!cause || (cause->fault != "delay" && cause->fault != "lowpass")) continue;
-    const std::string other = cause->fault == "delay" ? "lowpass" : "delay";
-    const ExtraCause* sibling = extra_named(causes, other + ":" + cause->subject);
-    if (!sibling) continue;
-    const auto it = std::find_if(candidates.begin() + n_refit, candidates.end(),
-                                 [&](const CandidateFit& f) { return f.effect == sibling->name; });
-    if (it == candidates.end() || it->refitted) continue;
-    const double lag = c.params.at(cause->var.name);
-    it->params[sibling->var.name] = std::clamp(lag, sibling->var.lower, sibling->var.upper);
-    refit_one(*it);
-  }
-  // Refitted first, by held-out gap; then the screened ones, by screen; failed screens last.
-  std::stable_sort(candidates.begin(), candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
-    if (a.refitted != b.refitted) return a.refitted;
-    if (a.refitted) return a.heldout_gap < b.heldout_gap;
-    const bool screened_a = !a.failure || a.failure->step != "screen";
-    const bool screened_b = !b.failure || b.failure->step != "screen";
-    if (screened_a != screened_b) return screened_a;
-    return a.screen_reduction > b.screen_reduction;
-  });
-}
-
 // The generic control: one constant force on the window of the largest reconstructed gap
 // (the coordinate whose windows explain most, and in it the window of the largest z).
-CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refitter& refit,
-                           const std::vector<ForceWindow>& forces) {
-  CandidateFit c;
-  c.kind = CauseKind::Control;
-  if (x.out_of_time("control", "the generic control") || forces.empty()) return c;  // not refitted
-  const auto windows = all_windows();
+// Its index in `forces` (which are in all_windows() order).
+size_t control_window(const std::vector<ForceWindow>& forces) {
   double best_red = -1.0;
   for (const auto& f : forces) best_red = std::max(best_red, f.reduction);
   size_t best = 0;
@@ -1029,15 +980,19 @@ CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refi
     const double z = std::isfinite(forces[j].se) && forces[j].se > 0.0 ? std::abs(forces[j].force) / forces[j].se : 0.0;
     if (z > best_z) best_z = z, best = j;
   }
-  const Window w = windows[best];  // forces are in all_windows() order
-  c.effect = "control:" + w.name();
-  c.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
-                           results::phase_names()[static_cast<size_t>(w.phase)]};
-  x.say("refitting the generic control (" + w.name() + ")");
+  return best;
+}
+
+// The control's refit on window `at` of forces (c: its effect and window set), from the
+// reconstructed force there.
+void refit_control(const Context& x, const Recalibration& rc, const Refitter& refit,
+                   const std::vector<ForceWindow>& forces, size_t at, int threads, CandidateFit& c) {
+  const Window w = all_windows()[at];
   CalibrationOptions co = x.base;
   co.fit = x.base.fit;
+  co.threads = threads;
   const double sc = force_scale(w.coordinate);
-  co.extra.push_back({"F", forces[best].force, -1e4 * sc, 1e4 * sc, sc});
+  co.extra.push_back({"F", forces[at].force, -1e4 * sc, 1e4 * sc, sc});
   co.add_extra = [w](model::Model& m, const std::vector<double>& v) {
     m.effects.push_back(std::make_shared<WindowForce>(w.coordinate, w.phase, v[0]));
   };
@@ -1059,7 +1014,114 @@ CandidateFit refit_control(const Context& x, const Recalibration& rc, const Refi
     c.refitted = false;
     c.failure = Failure{"control", c.effect, e.what()};
   }
-  return c;
+}
+
+// The refit of effect candidate c with the calibration parameters (`threads` threads).
+void refit_effect(const Context& x, const Recalibration& rc, const Refitter& refit, int threads, CandidateFit& c) {
+  CalibrationOptions co = x.base;
+  co.fit = x.base.fit;
+  co.threads = threads;
+  const auto keys = fitted_keys(c.effect);
+  co.fit.insert(co.fit.end(), keys.begin(), keys.end());
+  // Two starts, the effect where the screen left it in both: the calibration parameters
+  // where the nominal fit left them, and at their nominal values (the nominal fit may have
+  // bent them to mimic the effect, e.g. a stiffer, more damped backstop for a rail
+  // friction: a basin the joint fit should also be tried outside of).
+  const std::map<std::string, double> start = c.params;
+  const auto from_recal =
+      with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
+  const auto from_nominal =
+      with_config(x.fit, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
+  try {
+    const auto r = refit(
+        c, {from_recal, from_nominal}, co,
+        [&](const CalibrationResult& rr) {
+          return with_config(x.scoring, [&](const config::Config& cc) {
+            return apply_fit(with_effect(apply_fit(cc, rc.cal), c.effect, start), rr);
+          });
+        },
+        x.build, keys.size());
+    c.config = apply_fit(from_recal.front().config, r);
+  } catch (const SimulationError& e) {
+    c.refitted = false;
+    c.failure = Failure{"refit", c.effect, e.what()};
+    x.say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
+  }
+}
+
+// Step 6: the best screened candidates refitted, and the generic control, side by side.
+void refit_candidates(const Context& x, const Recalibration& rc, const Refitter& refit,
+                      const std::vector<ExtraCause>& causes, const std::vector<ForceWindow>& forces,
+                      std::vector<CandidateFit>& candidates, CandidateFit& control) {
+  const auto start_one = [&](const CandidateFit& c) {
+    if (c.failure) return false;                         // its screen failed: nothing to start from
+    if (x.out_of_time("refit", c.effect)) return false;  // stays screened only
+    x.say("refitting " + c.effect + " with the calibration parameters");
+    return true;
+  };
+  const auto refit_one = [&](CandidateFit& c, int threads) {
+    if (c.kind == CauseKind::Effect) return refit_effect(x, rc, refit, threads, c);
+    try {
+      refit_extra(x, rc, refit, *extra_named(causes, c.effect), threads, c);
+    } catch (const SimulationError& e) {
+      c.refitted = false;
+      c.failure = Failure{"refit", c.effect, e.what()};
+    }
+  };
+  // The best n_refit, then the control (last, so that a spent budget lists it after them).
+  control = CandidateFit{};
+  control.kind = CauseKind::Control;
+  const size_t n_refit = std::min<size_t>(static_cast<size_t>(std::max(0, x.o.refit)), candidates.size());
+  x.side_by_side(
+      n_refit + 1,
+      [&](size_t i) {
+        if (i < n_refit) return start_one(candidates[i]);
+        if (x.out_of_time("control", "the generic control") || forces.empty()) return false;  // not refitted
+        const Window w = all_windows()[control_window(forces)];
+        control.effect = "control:" + w.name();
+        control.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
+                                       results::phase_names()[static_cast<size_t>(w.phase)]};
+        x.say("refitting the generic control (" + w.name() + ")");
+        return true;
+      },
+      [&](size_t i, int threads) {
+        if (i < n_refit) return refit_one(candidates[i], threads);
+        refit_control(x, rc, refit, forces, control_window(forces), threads, control);
+      });
+  // The two lag forms of one channel (a pure delay and a first-order low-pass of the same time
+  // constant) look alike on slow signals and differ only in the impacts' transients, where the
+  // screen from no lag sees little: a refitted lag brings the other form of its channel, started
+  // at its fitted time, so that the joint fits tell them apart.
+  std::vector<CandidateFit*> siblings;
+  for (size_t i = 0; i < n_refit; ++i) {
+    const CandidateFit& c = candidates[i];
+    if (!c.refitted || c.kind != CauseKind::Sensor) continue;
+    const ExtraCause* cause = extra_named(causes, c.effect);
+    if (!cause || (cause->fault != "delay" && cause->fault != "lowpass")) continue;
+    const std::string other = cause->fault == "delay" ? "lowpass" : "delay";
+    const ExtraCause* sibling = extra_named(causes, other + ":" + cause->subject);
+    if (!sibling) continue;
+    const auto it = std::find_if(candidates.begin() + static_cast<std::ptrdiff_t>(n_refit), candidates.end(),
+                                 [&](const CandidateFit& f) { return f.effect == sibling->name; });
+    if (it == candidates.end() || it->refitted ||
+        std::find(siblings.begin(), siblings.end(), &*it) != siblings.end())
+      continue;
+    const double lag = c.params.at(cause->var.name);
+    it->params[sibling->var.name] = std::clamp(lag, sibling->var.lower, sibling->var.upper);
+    siblings.push_back(&*it);
+  }
+  x.side_by_side(
+      siblings.size(), [&](size_t i) { return start_one(*siblings[i]); },
+      [&](size_t i, int threads) { refit_one(*siblings[i], threads); });
+  // Refitted first, by held-out gap; then the screened ones, by screen; failed screens last.
+  std::stable_sort(candidates.begin(), candidates.end(), [](const CandidateFit& a, const CandidateFit& b) {
+    if (a.refitted != b.refitted) return a.refitted;
+    if (a.refitted) return a.heldout_gap < b.heldout_gap;
+    const bool screened_a = !a.failure || a.failure->step != "screen";
+    const bool screened_b = !b.failure || b.failure->step != "screen";
+    if (screened_a != screened_b) return screened_a;
+    return a.screen_reduction > b.screen_reduction;
+  });
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1116,41 +1178,57 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     co.solver.max_iterations = 1;
     first_cost = calibrate(first_fixed, co).cost;
   }
-  // Re-screen: the pool's own parameters on top of the first.
+  // Re-screen: the pool's own parameters on top of the first, side by side.
   struct Pick {
     CandidateFit fit;
     double reduction = 0;
   };
-  std::vector<Pick> picks;
+  std::vector<const CandidateFit*> pool;
   for (const auto& c : out.candidates) {
-    if (x.o.second_pool > 0 && static_cast<int>(picks.size()) >= x.o.second_pool) break;
+    if (x.o.second_pool > 0 && static_cast<int>(pool.size()) >= x.o.second_pool) break;
     if (&c == first || c.failure || c.kind == CauseKind::Control || c.effect == first->effect) continue;
-    const ExtraCause* extra = extra_named(causes, c.effect);
-    if (x.out_of_time("second", c.effect + " on top of " + first->effect)) continue;
-    x.say("re-screening " + c.effect + " on top of " + first->effect);
-    CalibrationOptions co = x.base;
-    co.fit.clear();
-    co.build_model = first_build;
-    co.observe_extra = first_observe;
-    co.solver.max_iterations = std::min(x.o.max_iterations, 6);
-    Pick p{c, 0.0};
-    try {
-      std::vector<Experiment> exps = first_fixed;
-      if (extra) {
-        attach(co, *extra, extra->var.start);
-      } else {
-        co.fit = fitted_keys(c.effect);
-        exps = with_config(first_fixed, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
-      }
-      const CalibrationResult r = calibrate(exps, co);
-      p.reduction = first_cost > 0.0 ? 1.0 - r.cost / first_cost : 0.0;
-      p.fit.params.clear();
-      for (const auto& fp : r.params) p.fit.params[fp.key.substr(fp.key.rfind('.') + 1)] = fp.value;
-    } catch (const SimulationError& e) {
-      out.failures.push_back({"second", c.effect, e.what()});
-      continue;
-    }
-    picks.push_back(std::move(p));
+    pool.push_back(&c);
+  }
+  std::vector<std::optional<Pick>> screened(pool.size());
+  std::vector<std::optional<Failure>> screen_failed(pool.size());
+  x.side_by_side(
+      pool.size(),
+      [&](size_t i) {
+        if (x.out_of_time("second", pool[i]->effect + " on top of " + first->effect)) return false;
+        x.say("re-screening " + pool[i]->effect + " on top of " + first->effect);
+        return true;
+      },
+      [&](size_t i, int threads) {
+        const CandidateFit& c = *pool[i];
+        const ExtraCause* extra = extra_named(causes, c.effect);
+        CalibrationOptions co = x.base;
+        co.fit.clear();
+        co.threads = threads;
+        co.build_model = first_build;
+        co.observe_extra = first_observe;
+        co.solver.max_iterations = std::min(x.o.max_iterations, 6);
+        Pick p{c, 0.0};
+        try {
+          std::vector<Experiment> exps = first_fixed;
+          if (extra) {
+            attach(co, *extra, extra->var.start);
+          } else {
+            co.fit = fitted_keys(c.effect);
+            exps = with_config(first_fixed, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+          }
+          const CalibrationResult r = calibrate(exps, co);
+          p.reduction = first_cost > 0.0 ? 1.0 - r.cost / first_cost : 0.0;
+          p.fit.params.clear();
+          for (const auto& fp : r.params) p.fit.params[fp.key.substr(fp.key.rfind('.') + 1)] = fp.value;
+          screened[i] = std::move(p);
+        } catch (const SimulationError& e) {
+          screen_failed[i] = Failure{"second", c.effect, e.what()};
+        }
+      });
+  std::vector<Pick> picks;
+  for (size_t i = 0; i < pool.size(); ++i) {
+    if (screen_failed[i]) out.failures.push_back(*screen_failed[i]);
+    if (screened[i]) picks.push_back(std::move(*screened[i]));
   }
   std::stable_sort(picks.begin(), picks.end(), [](const Pick& a, const Pick& b) { return a.reduction > b.reduction; });
   // The joint refits: the second_refit best picks, and any further one that the re-screen ranks
@@ -1163,21 +1241,26 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     ++n_joint;
   // The joint fit of causes a and b with the calibration parameters, from a's refitted point:
   // both as fitted jointly (their params, ci95, at_bound), b's heldout_gap that of both and its
-  // heldout_shrink its own (1 - gap of both / gap of a alone). Recorded in second_tried; none
-  // when the budget is spent or the model fails.
+  // heldout_shrink its own (1 - gap of both / gap of a alone); `joint` the pair's own record
+  // (second_tried). No pair where the model fails (`failure`).
   struct Pair {
     CandidateFit first, second;
   };
-  const auto joint_fit = [&](const CandidateFit& a, const CandidateFit& b) -> std::optional<Pair> {
+  struct Joint {
+    std::optional<Pair> pair;
+    CandidateFit joint;
+    std::optional<Failure> failure;
+  };
+  const auto joint_fit = [&](const CandidateFit& a, const CandidateFit& b, int threads) {
     const ExtraCause* a_extra = extra_named(causes, a.effect);
     const ExtraCause* b_extra = extra_named(causes, b.effect);
-    if (x.out_of_time("second", a.effect + " and " + b.effect + " jointly")) return std::nullopt;
-    x.say("refitting " + a.effect + " and " + b.effect + " jointly");
-    CandidateFit joint;
+    Joint out_j;
+    CandidateFit& joint = out_j.joint;
     joint.effect = a.effect + "+" + b.effect;
     joint.kind = a.kind;
     CalibrationOptions co = x.base;
     co.fit = x.base.fit;
+    co.threads = threads;
     size_t k_extra = 0;
     for (const auto* c : {&a, &b}) {
       if (c->kind != CauseKind::Effect) continue;
@@ -1244,18 +1327,43 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
       s2.heldout_values = joint.heldout_values;
       s2.heldout_shrink = a.heldout_gap > 0.0 ? 1.0 - joint.heldout_gap / a.heldout_gap : 0.0;
       joint.heldout_shrink = s2.heldout_shrink;
-      out.second_tried.push_back(joint);
-      return Pair{std::move(s1), std::move(s2)};
+      out_j.pair = Pair{std::move(s1), std::move(s2)};
     } catch (const SimulationError& e) {
-      out.failures.push_back({"second", joint.effect, e.what()});
-      return std::nullopt;
+      out_j.failure = Failure{"second", joint.effect, e.what()};
     }
+    return out_j;
   };
+  // The pairs (a, b) fitted side by side; each tried one recorded in order (second_tried, or a
+  // failure). None where the budget is spent.
+  const auto joint_fits = [&](const std::vector<std::pair<const CandidateFit*, const CandidateFit*>>& ab) {
+    std::vector<std::optional<Joint>> done(ab.size());
+    x.side_by_side(
+        ab.size(),
+        [&](size_t i) {
+          const std::string what = ab[i].first->effect + " and " + ab[i].second->effect;
+          if (x.out_of_time("second", what + " jointly")) return false;
+          x.say("refitting " + what + " jointly");
+          return true;
+        },
+        [&](size_t i, int threads) { done[i] = joint_fit(*ab[i].first, *ab[i].second, threads); });
+    std::vector<std::optional<Pair>> pairs(ab.size());
+    for (size_t i = 0; i < ab.size(); ++i) {
+      if (!done[i]) continue;
+      if (done[i]->failure) {
+        out.failures.push_back(*done[i]->failure);
+        continue;
+      }
+      out.second_tried.push_back(done[i]->joint);
+      pairs[i] = std::move(done[i]->pair);
+    }
+    return pairs;
+  };
+  std::vector<std::pair<const CandidateFit*, const CandidateFit*>> tries;
+  for (int i = 0; i < n_joint && picks[static_cast<size_t>(i)].reduction > 0.0; ++i)
+    tries.emplace_back(first, &picks[static_cast<size_t>(i)].fit);
   std::vector<Pair> pairs;  // each joint fit, as fitted
-  for (int i = 0; i < n_joint; ++i) {
-    if (picks[static_cast<size_t>(i)].reduction <= 0.0) break;
-    if (auto p = joint_fit(*first, picks[static_cast<size_t>(i)].fit)) pairs.push_back(std::move(*p));
-  }
+  for (auto& p : joint_fits(tries))
+    if (p) pairs.push_back(std::move(*p));
   const Pair* kept_pair = nullptr;
   for (const auto& p : pairs)
     if (p.second.heldout_shrink >= T.second_shrink &&
@@ -1278,18 +1386,22 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   const double pair_gap = kept->heldout_gap;
   const std::string second_name = kept->effect;
   const CandidateFit second_fit = *kept;
-  int rivals = 0;
-  for (size_t i = 1; i < out.candidates.size() && rivals < 2; ++i) {
+  std::vector<const CandidateFit*> rivals;
+  for (size_t i = 1; i < out.candidates.size() && rivals.size() < 2; ++i) {
     const CandidateFit& c = out.candidates[i];
     if (!c.refitted || c.failure || c.effect == second_name ||
         c.heldout_shrink < first->heldout_shrink - T.ambiguous_margin || c.heldout_shrink < T.partial_shrink)
       continue;
-    ++rivals;
-    const auto with_rival = joint_fit(c, second_fit);
-    const double reference = out.recalibrated_heldout_gap;
-    if (with_rival && reference > 0.0 && with_rival->second.heldout_gap <= pair_gap + T.ambiguous_margin * reference)
-      out.first_alternatives.push_back(c.effect);
+    rivals.push_back(&c);
   }
+  tries.clear();
+  for (const auto* c : rivals) tries.emplace_back(c, &second_fit);
+  const auto with_rivals = joint_fits(tries);
+  const double reference = out.recalibrated_heldout_gap;
+  for (size_t i = 0; i < rivals.size(); ++i)
+    if (with_rivals[i] && reference > 0.0 &&
+        with_rivals[i]->second.heldout_gap <= pair_gap + T.ambiguous_margin * reference)
+      out.first_alternatives.push_back(rivals[i]->effect);
 }
 
 // Overlays of nominal, recalibrated and best candidate on the scoring files.
@@ -1524,8 +1636,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   // 6: refit the best screened candidates and the generic control; score them.
   if (!no_gap) {
     const Refitter refit(x, rc, ref);
-    refit_candidates(x, rc, refit, causes, out.candidates);
-    out.control = refit_control(x, rc, refit, out.forces);
+    refit_candidates(x, rc, refit, causes, out.forces, out.candidates, out.control);
     lap("refit");
     second_cause(x, rc, refit, causes, out);
     lap("second");

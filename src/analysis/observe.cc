@@ -186,6 +186,22 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
   for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
 
   Observation obs;
+  if (oo.at_samples && std::none_of(pr.begin(), pr.end(), [](const Probe& p) { return p.on_grid(); })) {
+    std::vector<double> at(d.t.size());
+    for (size_t i = 0; i < at.size(); ++i) at[i] = d.t[i] + offset;
+    o.at = &at;
+    o.ledger = false;
+    obs.result = sim::simulate(run, o);
+    o.at = nullptr;
+    const auto& samples = obs.result.samples;
+    obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
+    for (size_t i = 0; i < d.t.size(); ++i) {
+      // Past the run's end (not asked for by observe's t_end): its last state, as on the grid.
+      const model::Kinematics k = kinematics(samples[std::min(i, samples.size() - 1)].x);
+      for (size_t c = 0; c < pr.size(); ++c) obs.values[c][i] = channel_value(m.params, k, pr[c]);
+    }
+    return obs;
+  }
   obs.result = sim::simulate(run, o);
   const auto& samples = obs.result.samples;
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));

@@ -63,6 +63,13 @@ struct ObserveOptions {
   /// in the offset, so finite differences in the offset are smooth.
   int subdivisions = 1;
   double max_offset = 0.0;  ///< largest |offset| to be asked for (s); extends the run
+  /// A fit's evaluation: the channels of one instant read from the simulator's dense output
+  /// exactly at the data's times (t_i + offset), with no grid between them and no energy
+  /// ledger; Observation::result then holds those samples only (its events and shots as
+  /// ever). The dense output is C1 in time, so finite differences in the offset stay smooth.
+  /// Where a channel needs the grid (a filter, a delay, an accelerometer), the grid is used as
+  /// without this option.
+  bool at_samples = false;
 };
 
 struct Observation {

@@ -45,4 +45,46 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
   if (error) std::rethrow_exception(error);
 }
 
+void parallel_for_ordered(std::size_t n, int threads, const std::function<bool(std::size_t)>& start,
+                          const std::function<void(std::size_t)>& body) {
+  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(std::max(1, threads)));
+  std::mutex claim;  // held while the next job is claimed and started
+  std::size_t next = 0;
+  bool failed = false;
+  std::size_t first_failed = n;
+  std::exception_ptr error;
+  const auto fail = [&](std::size_t i) {  // under `claim`
+    if (i < first_failed) first_failed = i, error = std::current_exception();
+    failed = true;
+  };
+  auto work = [&] {
+    for (;;) {
+      std::size_t i = 0;
+      {
+        std::lock_guard<std::mutex> lock(claim);
+        if (failed || next >= n) return;
+        i = next++;
+        try {
+          if (!start(i)) continue;
+        } catch (...) {
+          fail(i);
+          return;
+        }
+      }
+      try {
+        body(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(claim);
+        fail(i);
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
 }  // namespace recoil::analysis

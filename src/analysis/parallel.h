@@ -15,4 +15,11 @@ int thread_count(int requested);
 /// finished, the exception of the smallest such i is rethrown (deterministic).
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& body);
 
+/// Jobs side by side whose starts are in order: start(i) runs under one lock, for i = 0, 1, ...
+/// in turn (a progress line, a budget check: what it records is in job order whatever the
+/// threads), and body(i) runs, unlocked, only where start(i) returned true. Exceptions as in
+/// parallel_for (of start or body, the smallest i's is rethrown).
+void parallel_for_ordered(std::size_t n, int threads, const std::function<bool(std::size_t)>& start,
+                          const std::function<void(std::size_t)>& body);
+
 }  // namespace recoil::analysis

@@ -308,6 +308,7 @@ class Integrator {
   double locate(const Step& s, int component, double offset, double lo, double hi) const;
   void process(const Step& s, double t_stop);
   void sample_grid(const Step& s, double t_stop);
+  void sample_at(const Step& s, double t_stop);
   void apply_switch(const Crossing& c, State x);
   void add_event(const std::string& type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
@@ -377,7 +378,13 @@ Result Integrator::run() {
   ledger_.potential = model::potential_energy(p_, q_of(x0));
   e0_ = ledger_.kinetic + ledger_.potential;
   push_ledger(0.0, x0);
-  if (o_.dt_out > 0.0) {
+  if (o_.at) {
+    res_.samples.reserve(o_.at->size());
+    for (; grid_i_ < o_.at->size() && (*o_.at)[grid_i_] <= 0.0; ++grid_i_) {
+      res_.samples.push_back({(*o_.at)[grid_i_], x0, false, {}});
+      record_acceleration(x0, 0.0);
+    }
+  } else if (o_.dt_out > 0.0) {
     res_.samples.reserve(static_cast<size_t>(t_end_ / o_.dt_out) + 2);
     res_.samples.push_back({0.0, x0, false, {}});
     record_acceleration(x0, 0.0);
@@ -548,10 +555,13 @@ std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const
 void Integrator::process(const Step& s, double t_stop) {
   const bool have_shot = !res_.shots.empty();
 
-  if (o_.dt_out > 0.0) sample_grid(s, t_stop);
+  if (o_.at)
+    sample_at(s, t_stop);
+  else if (o_.dt_out > 0.0)
+    sample_grid(s, t_stop);
 
   // Energy ledger: 3-point Gauss-Legendre quadrature of the power flows over [t0, t_stop].
-  const double h = t_stop - s.t0;
+  const double h = o_.ledger ? t_stop - s.t0 : 0.0;
   static constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
   static constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
   if (h > 0.0) {
@@ -573,7 +583,7 @@ void Integrator::process(const Step& s, double t_stop) {
     }
   }
   const State x_stop = interp(s, t_stop);
-  push_ledger(t_stop, x_stop);
+  if (o_.ledger) push_ledger(t_stop, x_stop);
   if (!have_shot) return;
   auto& shot = res_.shots.back();
   track_loads(t_stop, x_stop);
@@ -610,6 +620,17 @@ void Integrator::sample_grid(const Step& s, double t_stop) {
     const double te = std::min(tg, t_stop);
     res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
     record_acceleration(res_.samples.back().x, te);
+  }
+}
+
+// Samples at the times Options::at asks for, in (t0, min(t_stop, t_end)], from the dense output.
+void Integrator::sample_at(const Step& s, double t_stop) {
+  const std::vector<double>& at = *o_.at;
+  const double limit = std::min(t_end_, t_stop);
+  for (; grid_i_ < at.size() && at[grid_i_] <= limit; ++grid_i_) {
+    const double t = at[grid_i_];
+    res_.samples.push_back({t, interp(s, t), d_.free, load_at(t)});
+    record_acceleration(res_.samples.back().x, t);
   }
 }
 

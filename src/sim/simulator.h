@@ -39,6 +39,14 @@ struct Options {
   double dt_first = 1e-7;    ///< first step after a shot or a restart (s)
   std::optional<State> initial;  ///< replaces the static equilibrium (tests, what-if runs)
   bool accelerations = false;    ///< also record q'' at every grid sample (Result::accelerations)
+  /// Samples at these times (s, ascending; not owned) instead of the grid i * dt_out: one
+  /// sample each, the dense output exactly there (a time <= 0: the initial state; one past
+  /// t_end: none). For a fit, which reads the model at its data's times and nothing between.
+  const std::vector<double>* at = nullptr;
+  /// The energy ledger (Result::ledger) and the hand-load extremes inside steps. false: a
+  /// fit's run, which reads only samples, events and shot times; the trajectory, events and
+  /// samples are the same either way.
+  bool ledger = true;
 };
 
 /// One output sample on the grid.

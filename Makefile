@@ -36,7 +36,7 @@ program: configure
 	cmake --build build -j$(JOBS) --target recoil
 
 test: format-check build
-	ctest --test-dir build --output-on-failure -j$(JOBS) -LE bench_gap_extended
+	ctest --test-dir build --output-on-failure -j$(JOBS)
 
 report: program
 	@shopt -s nullglob; cfgs=(reports/*.toml); \

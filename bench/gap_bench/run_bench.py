@@ -28,7 +28,8 @@ Figures, per family (docs/diagnosis.md, "How it must be checked"):
 alarm, no confident attribution out of the library); top-1 >= 90 % on strong and >= 70 % on weak
 cases (the bench's goals); the median held-out shrink of the cases attributed to their truth
 is >= 70 %; every diagnosis ran (exit 0, diagnosis.json readable); and no data file names an
-effect (blindness).
+effect (blindness). `--every-case-of parameter,sensor` also requires an accepted verdict on
+every case of those families (the extended bench in CI).
 
 Usage:
   run_bench.py [--recoil BIN] [--only case01,case02] [--work DIR] [--json] [--check]
@@ -335,7 +336,7 @@ def check(results, fig, blind, limits):
     for r in results:
         if r["status"] == "error":
             problems.append("%s: diagnosis failed: %s" % (r["case"], r["error"]))
-        elif r["family"] in ("none", "pair", "outside") and not r["pass"]:
+        elif r["family"] in ("none", "pair", "outside", *limits.get("every", ())) and not r["pass"]:
             problems.append("%s (%s, truth %s): verdict %s%s, expected %s" % (
                 r["case"], r["family"], r["truth"], r["status"], ":" + r["effect"] if r["effect"] else "",
                 r["expected"]))
@@ -420,6 +421,8 @@ def main(argv=None):
     ap.add_argument("--min-top1-strong", type=float, default=0.9)
     ap.add_argument("--min-top1-weak", type=float, default=0.7)
     ap.add_argument("--min-shrink", type=float, default=0.7)
+    ap.add_argument("--every-case-of", default="",
+                    help="with --check: families (comma-separated) every case of which must get an accepted verdict")
     a = ap.parse_args(argv)
 
     try:
@@ -462,7 +465,8 @@ def main(argv=None):
     fig = figures(results)
     blind = blindness_problems(a.data, cases) if a.reuse is None or os.path.isdir(a.data) else []
     problems = check(results, fig, blind, {"strong": a.min_top1_strong, "weak": a.min_top1_weak,
-                                           "shrink": a.min_shrink})
+                                           "shrink": a.min_shrink,
+                                           "every": tuple(f for f in a.every_case_of.split(",") if f)})
     if a.json:
         json.dump({"cases": results, "figures": fig, "problems": problems}, sys.stdout, indent=1)
         sys.stdout.write("\n")

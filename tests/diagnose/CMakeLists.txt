@@ -27,14 +27,18 @@ add_test(NAME the_gap_bench_reads_verdicts_and_computes_its_figures
 set_tests_properties(the_gap_bench_reads_verdicts_and_computes_its_figures PROPERTIES TIMEOUT 60)
 
 # The extended families (wrong fixed parameters, sensor faults, two causes at once, more
-# no-effect cases), tests/data/gap_bench_extended: run by hand, `ctest -L bench_gap_extended`; not in
-# CI's 15-minute budget (`make test` leaves the label out). Checked: no false alarm on its no-effect
-# cases, every diagnosis runs; its per-family figures are printed.
-add_test(NAME the_extended_gap_bench_runs_and_raises_no_false_alarm
+# no-effect cases), tests/data/gap_bench_extended, with every family's diagnosis (parameter,
+# sensor and effect candidates). Checked: every case of every family gets an accepted verdict
+# (wrong parameters named as parameters, sensor faults as sensors on their channel, a compound
+# gap's first cause named, no false alarm); its per-family figures are printed. About a minute
+# on 2 cores since fits run side by side and read the dense output (it was 2 minutes, and
+# left out of CI); `ctest -L gap_bench` runs both benches.
+add_test(NAME the_extended_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
                  --min-top1-strong 0 --min-top1-weak 0 --min-shrink 0
+                 --every-case-of parameter,sensor,compound
                  --data ${PROJECT_SOURCE_DIR}/tests/data/gap_bench_extended
                  --cases ${CMAKE_CURRENT_SOURCE_DIR}/gap_bench_extended_cases.tsv
                  --recoil $<TARGET_FILE:recoil>)
-set_tests_properties(the_extended_gap_bench_runs_and_raises_no_false_alarm PROPERTIES
-                     LABELS bench_gap_extended TIMEOUT 3600 PROCESSORS 2)
+set_tests_properties(the_extended_gap_bench_verdicts_match_the_expected_answers PROPERTIES
+                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2)

@@ -137,6 +137,15 @@ class GapBenchTest(unittest.TestCase):
         self.assertEqual(rc, 1)
         self.assertTrue(any(p.startswith("weak: top-1") for p in r["problems"]), r["problems"])
 
+    def test_every_case_of_a_named_family_must_pass(self):
+        case = self.first("weak")[0]
+        self.write({case: verdict("not_explained")})
+        rc, r = self.run_bench()
+        self.assertEqual(rc, 0, "one weak miss is within the weak family's 70 %")
+        rc, r = self.run_bench("--every-case-of", "weak")
+        self.assertEqual(rc, 1)
+        self.assertTrue(any(p.startswith(case) for p in r["problems"]), r["problems"])
+
     def test_one_missed_strong_case_fails_the_check(self):
         strong = self.first("strong")[0]
         self.write({strong: verdict("ambiguous", self.cases[strong]["effect"], alternatives=["rail_friction"],

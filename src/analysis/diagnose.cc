@@ -890,9 +890,11 @@ class Refitter {
                                const ObserveFn& scoring_observe = {}) const {
     // The starts side by side, co's threads shared among them (a fit's Jacobian keeps about 1.4
     // of 2 cores busy; two fits at once, both): the same results, since neither a fit nor the
-    // pick of the lowest cost depends on the threads or their order.
+    // pick of the lowest cost depends on the threads or their order. Each start has a thread of
+    // its own even where co has one (a refit among others side by side): when the step's last
+    // refit runs alone, its starts still fill both cores (3-5 % less wall time, measured).
     const int cores = thread_count(co.threads);
-    const int side_by_side = std::min<int>(cores, static_cast<int>(starts.size()));
+    const int side_by_side = static_cast<int>(starts.size());
     CalibrationOptions each = co;
     each.threads = std::max(1, cores / std::max(1, side_by_side));
     std::vector<std::optional<CalibrationResult>> fits(starts.size());

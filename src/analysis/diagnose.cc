@@ -256,8 +256,8 @@ using ObserveFn = decltype(CalibrationOptions::observe_extra);
 // The gap of `e` (configurations as given) with only each file's time offset refitted:
 // the held-out score. `obs`: the measurement chain of a sensor candidate (unset: observe()).
 // `threads`: <= 0, the diagnosis' own (o.threads).
-Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
-            const ObserveFn& obs = {}, int threads = 0) {
+Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o, const ObserveFn& obs = {},
+            int threads = 0) {
   CalibrationOptions co;
   co.fit.clear();
   co.fit_time_offset = true;
@@ -851,7 +851,8 @@ std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, cons
           } else {
             co.fit = fitted_keys(c.effect);
             co.solver.max_iterations = std::min(x.o.max_iterations, 8);
-            const auto exps = with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+            const auto exps =
+                with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
             const CalibrationResult r = calibrate(exps, co);
             c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
             c.config = apply_fit(exps.front().config, r);
@@ -945,8 +946,8 @@ class Refitter {
 
 // The joint refit of a parameter or sensor candidate, from the recalibrated and the nominal
 // calibration parameters (its variable where the screen left it), scored with its value fixed.
-void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refit, const ExtraCause& cause,
-                 int threads, CandidateFit& c) {
+void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refit, const ExtraCause& cause, int threads,
+                 CandidateFit& c) {
   CalibrationOptions co = x.base;
   co.fit = x.base.fit;
   co.threads = threads;
@@ -1105,8 +1106,7 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
     if (!sibling) continue;
     const auto it = std::find_if(candidates.begin() + static_cast<std::ptrdiff_t>(n_refit), candidates.end(),
                                  [&](const CandidateFit& f) { return f.effect == sibling->name; });
-    if (it == candidates.end() || it->refitted ||
-        std::find(siblings.begin(), siblings.end(), &*it) != siblings.end())
+    if (it == candidates.end() || it->refitted || std::find(siblings.begin(), siblings.end(), &*it) != siblings.end())
       continue;
     const double lag = c.params.at(cause->var.name);
     it->params[sibling->var.name] = std::clamp(lag, sibling->var.lower, sibling->var.upper);

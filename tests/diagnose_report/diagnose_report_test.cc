@@ -341,8 +341,8 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
       << s;
   EXPECT_NE(s.find("rail friction in place of the first explains the data about as well; t_m"), std::string::npos) << s;
   const auto j = app::diagnosis_json(d, {}, {});
-  EXPECT_EQ(j.at("verdict").at("second_alternatives"), nlohmann::json::array({"t_m"}));
-  EXPECT_EQ(j.at("verdict").at("first_alternatives"), nlohmann::json::array({"rail_friction"}));
+  EXPECT_EQ(j.at("verdict").at("second_alternatives"), nlohmann::ordered_json::array({"t_m"}));
+  EXPECT_EQ(j.at("verdict").at("first_alternatives"), nlohmann::ordered_json::array({"rail_friction"}));
   // The cover names both causes; the verdict table has the second and the look-alikes.
   const auto m = report::build_diagnosis_report(d, {});
   bool cover = false;

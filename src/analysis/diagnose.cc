@@ -634,10 +634,41 @@ std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>
 // phi + s diagnosis took 52 s instead of 16). Held at their configured values, the gap they would
 // have absorbed stays for the candidates to explain. The contact's stiffness is not held there:
 // its upper bound is the rigid backstop, a physical limit (a wrong slide mass-centre height is
-// fitted with k_c1 on it and named right).
-std::vector<std::string> held_after_calibration(const CalibrationResult& cal) {
+// fitted with k_c1 on it and named right). Also held: both coefficients of a hand direction the
+// fit left nearly undamped (below).
+constexpr double kMinHandDampingRatio = 0.05;
+
+std::vector<std::string> held_after_calibration(const CalibrationResult& cal, const model::Params& configured) {
   std::vector<std::string> out;
+  // A hand direction the fit left nearly undamped (damping ratio below kMinHandDampingRatio,
+  // with the mass or inertia it carries): not a hand, which is soft and heavily damped (the
+  // configured P-64 grip: 1.3-3.8 in its three directions), but a direction the channels barely
+  // see bent to absorb a gap (x_r and phi alone: k_hy 3.2e5 N/m and b_hy 2.7 N s/m, 0.003, and
+  // every simulation then steps through its ringing). Both coefficients held.
+  const auto value = [&](const std::string& key, double fallback) {
+    for (const auto& p : cal.params)
+      if (p.key == key) return p.value;
+    return fallback;
+  };
+  const double m = configured.m_r + configured.m_s;
+  const double J = configured.J_r + configured.J_s +
+                   configured.m_r * configured.m_s / m * (configured.a * configured.a + configured.b * configured.b);
+  const struct {
+    const char *k, *b;
+    double kv, bv, inertia;
+  } directions[] = {{"hand.k_hx", "hand.b_hx", configured.k_hx, configured.b_hx, m},
+                    {"hand.k_hy", "hand.b_hy", configured.k_hy, configured.b_hy, m},
+                    {"hand.k_hphi", "hand.b_hphi", configured.k_hphi, configured.b_hphi, J}};
+  for (const auto& d : directions) {
+    const double k = value(d.k, d.kv), b = value(d.b, d.bv);
+    if (k > 0.0 && b / (2.0 * std::sqrt(k * d.inertia)) < kMinHandDampingRatio) {
+      for (const char* key : {d.k, d.b})
+        if (std::any_of(cal.params.begin(), cal.params.end(), [&](const auto& p) { return p.key == key; }))
+          out.emplace_back(key);
+    }
+  }
   for (const auto& p : cal.params) {
+    if (std::find(out.begin(), out.end(), p.key) != out.end()) continue;
     const bool next_to_bound = p.key.starts_with("hand.") && p.log_space && p.value > 0.0 && p.lower > 0.0 &&
                                std::min(std::log(p.value / p.lower), std::log(p.upper / p.value)) <= std::log(1.1);
     bool unseen = false;
@@ -1598,7 +1629,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   x.base.fit = visible_keys(x, held);
   // One start first: the keys it leaves on a bound are held before any global search is spent.
   Recalibration rc = align_and_calibrate(x, false);
-  if (const auto more = held_after_calibration(rc.cal); !more.empty()) {
+  if (const auto more = held_after_calibration(rc.cal, fit.front().config.params); !more.empty()) {
     std::vector<std::string> keep;
     for (const auto& k : x.base.fit)
       if (std::find(more.begin(), more.end(), k) == more.end()) keep.push_back(k);

@@ -145,9 +145,16 @@ struct GridSample {  // converts to the Sample at tg straight into emplace_back'
     return r;
   }
 };
-__attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<Sample>& out, const Step& s,
-                                                                    size_t first, double dt_out, double limit,
-                                                                    double t_stop, bool free) {
+// An AVX clone and a default one, picked at load time by an ifunc resolver. Under ThreadSanitizer
+// the resolver would run instrumented before the sanitizer's runtime is set up (a crash at
+// start-up), so that build has the default clone only.
+#if defined(__SANITIZE_THREAD__)
+#define RECOIL_AVX_CLONES
+#else
+#define RECOIL_AVX_CLONES __attribute__((target_clones("avx", "default")))
+#endif
+RECOIL_AVX_CLONES size_t append_grid(std::vector<Sample>& out, const Step& s, size_t first, double dt_out, double limit,
+                                     double t_stop, bool free) {
   GridStep g;
   std::memcpy(g.x0, s.x0.data(), sizeof g.x0);
   for (int j = 0; j < 5; ++j) std::memcpy(g.c[j], s.c[j].data(), sizeof g.c[j]);
@@ -169,8 +176,7 @@ __attribute__((target_clones("avx", "default"))) size_t append_grid(std::vector<
 // The dense-output coefficients of a step: c[j] = (h kScale) (sum_i kDense[i][j] k_i) over the
 // stages k1, k3, k4, k5, k6, k7 (scaled derivatives), summed left to right, in packets of four as
 // append_grid (the same operations lane by lane in either clone).
-__attribute__((target_clones("avx", "default"))) void dense_coefficients(const std::array<const double*, 6>& k,
-                                                                         double h, std::array<Arr8, 5>& c) {
+RECOIL_AVX_CLONES void dense_coefficients(const std::array<const double*, 6>& k, double h, std::array<Arr8, 5>& c) {
   V4 kv[6][2], hs[2];
   for (int i = 0; i < 6; ++i) std::memcpy(kv[i], k[i], sizeof kv[i]);
   const V4 hv = {h, h, h, h};

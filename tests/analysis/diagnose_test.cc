@@ -147,6 +147,27 @@ TEST(Diagnose, HandCoefficientsLeftNextToABoundAreHeldAtTheirConfiguredValues) {
   EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
 }
 
+// With x_r and phi alone the recalibration bends the vertical hand (seen through phi only) into
+// a stiff, nearly undamped mode that absorbs part of the gap: a damping ratio of 0.003 where a
+// hand is heavily damped (the configured grip: 1.3), and every later simulation steps through its
+// ringing (a 0.5 s diagnosis took 14-19 s). Both coefficients are held at their configured
+// values; the effect is still found.
+TEST(Diagnose, ANearlyUndampedHandDirectionIsHeldAtItsConfiguredValues) {
+  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 30.0}}}};
+  const std::vector<std::string> channels{"x_r", "phi"};
+  const auto fit = experiment(truth, {}, 3, 1, 5e-6, {}, {}, channels);
+  const auto held = experiment(truth, {"breech.P_max=9000"}, 3, 2, -7e-6, {}, {}, channels);
+  DiagnoseOptions o = options();
+  o.parameters = o.sensors = false;
+  const Diagnosis d = diagnose({fit}, {held}, o);
+  std::vector<std::string> fitted;
+  for (const auto& p : d.calibration.params) fitted.push_back(p.key);
+  EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.k_hy"), 0) << dump(d);
+  EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.b_hy"), 0) << dump(d);
+  EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.k_hx"), 1) << "the horizontal hand is seen: fitted";
+  EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
+}
+
 // Two sensor faults at once (the slide channel 100 us late, the angle 120 us late): both named as
 // sensor faults, on their channels, with their delays from the joint fit.
 TEST(Diagnose, TwoLateSensorsAreBothNamedAsSensorFaults) {

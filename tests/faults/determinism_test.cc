@@ -1,6 +1,7 @@
 // The same input gives byte-identical outputs: the time-series CSV and summary.json of
 // simulate, every file of a report (summary.json, report.pdf, plots/*.png, frames/*.png)
-// across two runs, and a sweep's sweep.csv, sensitivity.json and figures across -j 1 and -j 2.
+// across two runs, a sweep's sweep.csv, sensitivity.json and figures across -j 1 and -j 2, and a
+// diagnosis' diagnosis.json and figures across -j 1, 2 and 3.
 // SOURCE_DATE_EPOCH fixes the report's date (and the PDF's creation date) and writes wall
 // times as 0; without it the PDF carries the run's date, never the clock's time.
 #include <gtest/gtest.h>
@@ -108,6 +109,44 @@ TEST(Determinism, ASweepIsByteIdenticalAcrossThreadCounts) {
   };
   EXPECT_TRUE(without_command(slurp(a / "sensitivity.json")) == without_command(slurp(b / "sensitivity.json")));
   EXPECT_EQ(files_under(a), files_under(b));
+}
+
+// The diagnosis runs its fits side by side (screens, refits, the compound-gap search): its
+// diagnosis.json and figures are byte-identical across -j 1, 2 and 3 (3 threads on 2 cores give
+// the jobs other threads and another interleaving), apart from the command line it records.
+TEST(Determinism, ADiagnosisIsByteIdenticalAcrossThreadCounts) {
+  TempDir d;
+  std::ofstream(d.path / "c.toml") << "";
+  const std::string synth =
+      "synth --effect feed_resistance:F_fd=30 --seed 3 --perturb 0.1 --duration 0.3 "
+      "--rate 10000 --channels phi,s ";
+  ASSERT_EQ(run(synth + "-o fit.csv", d.path), 0) << slurp(d.path / "stderr.txt");
+  ASSERT_EQ(run(synth + "--noise-seed 2 --set breech.P_max=9000 -o hold.csv", d.path), 0)
+      << slurp(d.path / "stderr.txt");
+  const auto without_command = [](std::string s) {
+    for (size_t at = s.find("\"command\":"); at != std::string::npos; at = s.find("\"command\":", at + 1))
+      s.erase(at, s.find('\n', at) - at);
+    return s;
+  };
+  std::string first;
+  std::set<std::string> first_plots;
+  for (const char* j : {"1", "2", "3"}) {
+    const fs::path out = d.path / ("j" + std::string(j));
+    ASSERT_EQ(
+        run("diagnose c.toml --data fit.csv --holdout hold.csv -o " + out.filename().string() + " -j " + j, d.path), 0)
+        << slurp(d.path / "stderr.txt");
+    const std::string json = without_command(slurp(out / "diagnosis.json"));
+    const auto plots = files_under(out / "plots");
+    if (first.empty()) {
+      first = json;
+      first_plots = plots;
+      continue;
+    }
+    EXPECT_TRUE(json == first) << "diagnosis.json differs between -j 1 and -j " << j;
+    EXPECT_EQ(plots, first_plots);
+    for (const auto& f : plots)
+      EXPECT_TRUE(slurp(out / "plots" / f) == slurp(d.path / "j1" / "plots" / f)) << f << " differs at -j " << j;
+  }
 }
 
 TEST(Determinism, AMalformedSourceDateEpochIsAnInputError) {

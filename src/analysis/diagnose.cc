@@ -638,8 +638,12 @@ std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>
 // fit left nearly undamped (below).
 constexpr double kMinHandDampingRatio = 0.05;
 
-std::vector<std::string> held_after_calibration(const CalibrationResult& cal, const model::Params& configured) {
-  std::vector<std::string> out;
+std::vector<std::pair<std::string, std::string>> held_after_calibration(const CalibrationResult& cal,
+                                                                        const model::Params& configured) {
+  std::vector<std::pair<std::string, std::string>> out;  // key, why
+  const auto has = [&](const std::string& key) {
+    return std::any_of(out.begin(), out.end(), [&](const auto& o) { return o.first == key; });
+  };
   // A hand direction the fit left nearly undamped (damping ratio below kMinHandDampingRatio,
   // with the mass or inertia it carries): not a hand, which is soft and heavily damped (the
   // configured P-64 grip: 1.3-3.8 in its three directions), but a direction the channels barely
@@ -664,18 +668,20 @@ std::vector<std::string> held_after_calibration(const CalibrationResult& cal, co
     if (k > 0.0 && b / (2.0 * std::sqrt(k * d.inertia)) < kMinHandDampingRatio) {
       for (const char* key : {d.k, d.b})
         if (std::any_of(cal.params.begin(), cal.params.end(), [&](const auto& p) { return p.key == key; }))
-          out.emplace_back(key);
+          out.emplace_back(key, "its hand direction was left nearly undamped (damping ratio under 0.05)");
     }
   }
   for (const auto& p : cal.params) {
-    if (std::find(out.begin(), out.end(), p.key) != out.end()) continue;
+    if (has(p.key)) continue;
     const bool next_to_bound = p.key.starts_with("hand.") && p.log_space && p.value > 0.0 && p.lower > 0.0 &&
                                std::min(std::log(p.value / p.lower), std::log(p.upper / p.value)) <= std::log(1.1);
     bool unseen = false;
     for (const auto& d : cal.unidentifiable)
       unseen = unseen ||
                std::any_of(d.components.begin(), d.components.end(), [&](const auto& c) { return c.first == p.key; });
-    if (next_to_bound || (p.at_bound && unseen)) out.push_back(p.key);
+    if (next_to_bound || (p.at_bound && unseen))
+      out.emplace_back(p.key, next_to_bound ? "a hand coefficient left on or next to a search bound"
+                                            : "left on a search bound in a direction the data do not pin down");
   }
   return out;
 }
@@ -1625,14 +1631,16 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   };
   // 1-2: align and calibrate.
   std::tie(out.start_gap, out.gap_before) = gap_before_calibration(x, out.channels);
-  std::vector<std::string> held;
-  x.base.fit = visible_keys(x, held);
+  std::vector<std::string> unseen;
+  x.base.fit = visible_keys(x, unseen);
+  std::vector<std::pair<std::string, std::string>> held;  // key, why
+  for (const auto& k : unseen) held.emplace_back(k, "the channels barely see it (under one noise unit per e-fold)");
   // One start first: the keys it leaves on a bound are held before any global search is spent.
   Recalibration rc = align_and_calibrate(x, false);
   if (const auto more = held_after_calibration(rc.cal, fit.front().config.params); !more.empty()) {
     std::vector<std::string> keep;
     for (const auto& k : x.base.fit)
-      if (std::find(more.begin(), more.end(), k) == more.end()) keep.push_back(k);
+      if (std::none_of(more.begin(), more.end(), [&](const auto& m) { return m.first == k; })) keep.push_back(k);
     x.base.fit = keep;
     held.insert(held.end(), more.begin(), more.end());
     x.say("holding " + std::to_string(more.size()) + " key(s) the data cannot pin down at their configured values");
@@ -1640,7 +1648,12 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   } else {
     search_globally(x, rc);
   }
-  for (const auto& k : held) x.say("held at its configured value (the data cannot see it): " + k);
+  for (const auto& [k, why] : held) {
+    x.say("held at its configured value (" + why + "): " + k);
+    const size_t dot = k.rfind('.');
+    const config::Key* key = config::find_key(k.substr(0, dot), k.substr(dot + 1));
+    out.held.push_back({k, key ? std::get<double>(*key->get(fit.front().config)) : 0.0, why});
+  }
   x.unfinished(rc.cal, "the nominal recalibration");
   out.calibration = rc.cal;
   out.global_recalibration = rc.global;

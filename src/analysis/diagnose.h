@@ -254,9 +254,17 @@ struct GlobalRecalibration {
   double wall_time_s = 0;     ///< of the global search
 };
 
+/// A calibration key the recalibration held at its configured value (not in calibration.params).
+struct HeldKey {
+  std::string key;   ///< "hand.k_hy"
+  double value = 0;  ///< the configured value it was held at (SI)
+  std::string why;   ///< "the channels barely see it ...", "... nearly undamped ...", "... search bound"
+};
+
 struct Diagnosis {
   CalibrationResult calibration;  ///< nominal model, recalibrated on the fitting files
   GlobalRecalibration global_recalibration;
+  std::vector<HeldKey> held;  ///< keys the recalibration held (docs/diagnosis.md, step 1b)
   std::vector<std::string> fit_files, scoring_files;
   std::string scoring;                         ///< "holdout" or "in-sample (no --holdout files)"
   double start_gap = 0;                        ///< nominal model before calibration (fitting files)

@@ -237,6 +237,9 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                         {"changed_by_global_search", gr.changed},
                         {"one_start_cost", num(gr.one_start_cost)},
                         {"global_cost", gr.tried ? num(gr.global_cost) : Json(nullptr)}};
+  Json held = Json::array();
+  for (const auto& h : d.held) held.push_back({{"key", h.key}, {"value", num(h.value)}, {"why", h.why}});
+  j["recalibration"]["held"] = held;
 
   j["gap_map"] = {{"channels", d.channels},
                   {"max_z", num(d.max_z)},

@@ -695,6 +695,19 @@ Section calibration_section(const analysis::Diagnosis& d) {
                       p.at_bound ? Cell{"at a search bound", Tone::Fail} : muted("")});
   }
   s.blocks.push_back(t);
+  if (!d.held.empty()) {
+    Table h;
+    h.caption = "Held at their configured values (not fitted; the gap they would absorb is left to the candidates)";
+    h.header = {"key", "meaning", "held at", "unit", "why"};
+    h.widths = {1.1, 2.0, 0.9, 0.8, 3.2};
+    for (const auto& k : d.held) {
+      const auto* key = key_of(k.key);
+      const Dim dim = key ? key->dim : Dim::None;
+      h.rows.push_back({text_cell(k.key), text_cell(key ? key->meaning : ""), num_cell(format_display(k.value, dim)),
+                        text_cell(unit_of(dim)), text_cell(k.why)});
+    }
+    s.blocks.push_back(h);
+  }
 
   Table c;
   c.caption = "RMS residual per channel after calibration (noise units; 1 = at the noise)";

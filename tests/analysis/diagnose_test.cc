@@ -165,6 +165,16 @@ TEST(Diagnose, ANearlyUndampedHandDirectionIsHeldAtItsConfiguredValues) {
   EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.k_hy"), 0) << dump(d);
   EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.b_hy"), 0) << dump(d);
   EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.k_hx"), 1) << "the horizontal hand is seen: fitted";
+  std::vector<std::string> held_keys;
+  for (const auto& h : d.held) {
+    held_keys.push_back(h.key);
+    if (h.key == "hand.k_hy") {
+      EXPECT_EQ(h.value, 5000.0) << "held at the configured value";
+      EXPECT_NE(h.why.find("undamped"), std::string::npos) << h.why;
+    }
+  }
+  EXPECT_EQ(std::count(held_keys.begin(), held_keys.end(), "hand.k_hy"), 1) << "listed as held";
+  EXPECT_EQ(std::count(held_keys.begin(), held_keys.end(), "hand.b_hy"), 1) << "listed as held";
   EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
 }
 

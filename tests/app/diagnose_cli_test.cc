@@ -192,8 +192,9 @@ TEST_F(DiagnoseRun, DiagnosisJsonFollowsTheContract) {
   EXPECT_EQ(j.at("scoring").at("scoring_files")[0], "hold.csv");
   // The nominal recalibration: how many starts, and whether the global search changed it.
   const auto& rc = j.at("recalibration");
-  for (const char* k : {"starts", "starts_run", "global_search", "changed_by_global_search", "one_start_cost"})
+  for (const char* k : {"starts", "starts_run", "global_search", "changed_by_global_search", "one_start_cost", "held"})
     EXPECT_TRUE(rc.contains(k)) << k;
+  EXPECT_TRUE(rc.at("held").is_array());
   EXPECT_GE(rc.at("starts_run").get<int>(), rc.at("starts").get<int>());
   EXPECT_EQ(j.at("calibration").at("starts").at("fits")[0].at("kind"), "configuration");
 }

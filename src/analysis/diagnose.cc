@@ -330,9 +330,8 @@ std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, c
   std::vector<ExtraCause> out;
   if (o.parameters)
     for (const auto& path : parameter_candidates()) {
-      const size_t dot = path.rfind('.');
       ExtraCause c;
-      c.key = config::find_key(path.substr(0, dot), path.substr(dot + 1));
+      c.key = config::find_key_path(path);
       if (!c.key) throw InputError("diagnose: no configuration key " + path);
       c.name = c.key->name;
       c.subject = path;
@@ -606,8 +605,7 @@ std::vector<std::string> visible_keys(const Context& x, std::vector<std::string>
   std::vector<double> norm(keys.size(), 1e300);
   constexpr double h = 0.05;  // in log units
   parallel_for(keys.size(), thread_count(x.o.threads), [&](size_t j) {
-    const size_t dot = keys[j].rfind('.');
-    const config::Key* k = config::find_key(keys[j].substr(0, dot), keys[j].substr(dot + 1));
+    const config::Key* k = config::find_key_path(keys[j]);
     try {
       norm[j] = (stack([&](const config::Config& c) {
                    config::Config cc = c;
@@ -649,10 +647,9 @@ std::vector<std::pair<std::string, std::string>> held_after_calibration(const Ca
   // configured P-64 grip: 1.3-3.8 in its three directions), but a direction the channels barely
   // see bent to absorb a gap (x_r and phi alone: k_hy 3.2e5 N/m and b_hy 2.7 N s/m, 0.003, and
   // every simulation then steps through its ringing). Both coefficients held.
-  const auto value = [&](const std::string& key, double fallback) {
-    for (const auto& p : cal.params)
-      if (p.key == key) return p.value;
-    return fallback;
+  const auto fitted = [&](const std::string& key) {
+    const auto it = std::find_if(cal.params.begin(), cal.params.end(), [&](const auto& p) { return p.key == key; });
+    return it == cal.params.end() ? nullptr : &*it;
   };
   const double m = configured.m_r + configured.m_s;
   const double J = configured.J_r + configured.J_s +
@@ -664,12 +661,11 @@ std::vector<std::pair<std::string, std::string>> held_after_calibration(const Ca
                     {"hand.k_hy", "hand.b_hy", configured.k_hy, configured.b_hy, m},
                     {"hand.k_hphi", "hand.b_hphi", configured.k_hphi, configured.b_hphi, J}};
   for (const auto& d : directions) {
-    const double k = value(d.k, d.kv), b = value(d.b, d.bv);
-    if (k > 0.0 && b / (2.0 * std::sqrt(k * d.inertia)) < kMinHandDampingRatio) {
-      for (const char* key : {d.k, d.b})
-        if (std::any_of(cal.params.begin(), cal.params.end(), [&](const auto& p) { return p.key == key; }))
-          out.emplace_back(key, "its hand direction was left nearly undamped (damping ratio under 0.05)");
-    }
+    const auto *pk = fitted(d.k), *pb = fitted(d.b);
+    const double k = pk ? pk->value : d.kv, b = pb ? pb->value : d.bv;
+    if (k > 0.0 && b / (2.0 * std::sqrt(k * d.inertia)) < kMinHandDampingRatio)
+      for (const auto* p : {pk, pb})
+        if (p) out.emplace_back(p->key, "its hand direction was left nearly undamped (damping ratio under 0.05)");
   }
   for (const auto& p : cal.params) {
     if (has(p.key)) continue;
@@ -777,8 +773,7 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
         h = force_scale(windows[j].coordinate);
         rj = stack(base_cfg, offsets, std::make_shared<WindowForce>(windows[j].coordinate, windows[j].phase, h));
       } else if (j < nw + nk) {
-        const std::string& path = keys[j - nw];
-        const config::Key* k = config::find_key(path.substr(0, path.rfind('.')), path.substr(path.rfind('.') + 1));
+        const config::Key* k = config::find_key_path(keys[j - nw]);
         h = 1e-3;  // in log units
         rj = stack(
             [&](size_t f) {
@@ -1112,12 +1107,13 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
   control = CandidateFit{};
   control.kind = CauseKind::Control;
   const size_t n_refit = std::min<size_t>(static_cast<size_t>(std::max(0, x.o.refit)), candidates.size());
+  const size_t window = forces.empty() ? 0 : control_window(forces);
   x.side_by_side(
       n_refit + 1,
       [&](size_t i) {
         if (i < n_refit) return start_one(candidates[i]);
         if (x.out_of_time("control", "the generic control") || forces.empty()) return false;  // not refitted
-        const Window w = all_windows()[control_window(forces)];
+        const Window w = all_windows()[window];
         control.effect = "control:" + w.name();
         control.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
                                        results::phase_names()[static_cast<size_t>(w.phase)]};
@@ -1126,7 +1122,7 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
       },
       [&](size_t i, int threads) {
         if (i < n_refit) return refit_one(candidates[i], threads);
-        refit_control(x, rc, refit, forces, control_window(forces), threads, control);
+        refit_control(x, rc, refit, forces, window, threads, control);
       });
   // The two lag forms of one channel (a pure delay and a first-order low-pass of the same time
   // constant) look alike on slow signals and differ only in the impacts' transients, where the
@@ -1172,8 +1168,7 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
 // `to` with the calibration parameters of `from`.
 config::Config with_calibration_of(const config::Config& from, config::Config to) {
   for (const auto& path : default_fit_keys()) {
-    const size_t dot = path.rfind('.');
-    const config::Key* k = config::find_key(path.substr(0, dot), path.substr(dot + 1));
+    const config::Key* k = config::find_key_path(path);
     if (const auto v = k ? k->get(from) : std::nullopt) k->set(to, *v);
   }
   return to;
@@ -1650,8 +1645,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   }
   for (const auto& [k, why] : held) {
     x.say("held at its configured value (" + why + "): " + k);
-    const size_t dot = k.rfind('.');
-    const config::Key* key = config::find_key(k.substr(0, dot), k.substr(dot + 1));
+    const config::Key* key = config::find_key_path(k);
     out.held.push_back({k, key ? std::get<double>(*key->get(fit.front().config)) : 0.0, why});
   }
   x.unfinished(rc.cal, "the nominal recalibration");

@@ -112,9 +112,7 @@ bool model_section(const std::string& section) {
 }
 
 const config::Key& numeric_key(const std::string& path, const std::string& where) {
-  const size_t dot = path.rfind('.');
-  const config::Key* k =
-      dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
+  const config::Key* k = config::find_key_path(path);
   if (!k) {
     std::vector<std::string> names;
     for (const auto& key : config::schema())
@@ -497,9 +495,7 @@ Row run_sample(const Design& d, std::uint64_t index, config::Config& c, const Mo
   r.index = index;
   r.inputs = sample_values(d, index);
   for (size_t j = 0; j < d.inputs.size(); ++j) {
-    const auto& in = d.inputs[j];
-    const size_t dot = in.key.rfind('.');
-    config::find_key(in.key.substr(0, dot), in.key.substr(dot + 1))->set(c, config::Value{r.inputs[j]});
+    config::find_key_path(d.inputs[j].key)->set(c, config::Value{r.inputs[j]});
   }
   for (const auto& rule : config::cross_rules())
     if (auto why = rule.check(c)) {

@@ -185,34 +185,32 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
 
   for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
 
-  Observation obs;
-  if (oo.at_samples && std::none_of(pr.begin(), pr.end(), [](const Probe& p) { return p.on_grid(); })) {
-    std::vector<double> at(d.t.size());
+  // A fit's evaluation: the dense output at the data's times themselves, where no channel needs
+  // the grid (ObserveOptions::at_samples).
+  const bool at_samples =
+      oo.at_samples && std::none_of(pr.begin(), pr.end(), [](const Probe& p) { return p.on_grid(); });
+  std::vector<double> at;
+  if (at_samples) {
+    at.resize(d.t.size());
     for (size_t i = 0; i < at.size(); ++i) at[i] = d.t[i] + offset;
     o.at = &at;
     o.ledger = false;
-    obs.result = sim::simulate(run, o);
-    o.at = nullptr;
-    const auto& samples = obs.result.samples;
-    obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
-    for (size_t i = 0; i < d.t.size(); ++i) {
-      // Past the run's end (not asked for by observe's t_end): its last state, as on the grid.
-      const model::Kinematics k = kinematics(samples[std::min(i, samples.size() - 1)].x);
-      for (size_t c = 0; c < pr.size(); ++c) obs.values[c][i] = channel_value(m.params, k, pr[c]);
-    }
-    return obs;
   }
+
+  Observation obs;
   obs.result = sim::simulate(run, o);
   const auto& samples = obs.result.samples;
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
-  // Channels of one instant from the interpolated state; the others from their grid series.
+  // Channels of one instant from the state at t_i + offset; the others from their grid series.
   for (size_t c = 0; c < pr.size(); ++c) {
     if (!pr[c].on_grid()) continue;
     const std::vector<double> y = grid_series(m.params, obs.result, o.dt_out, pr[c]);
     for (size_t i = 0; i < d.t.size(); ++i) obs.values[c][i] = read_series(y, o.dt_out, d.t[i], offset, pr[c].sensor);
   }
   for (size_t i = 0; i < d.t.size(); ++i) {
-    const model::Kinematics k = kinematics(state_at(samples, o.dt_out, d.t[i] + offset));
+    // At the samples, one past the run's end (not asked for by observe's t_end) reads its last state, as on the grid.
+    const model::Kinematics k = kinematics(at_samples ? samples[std::min(i, samples.size() - 1)].x
+                                                      : state_at(samples, o.dt_out, d.t[i] + offset));
     for (size_t c = 0; c < pr.size(); ++c)
       if (!pr[c].on_grid()) obs.values[c][i] = channel_value(m.params, k, pr[c]);
   }

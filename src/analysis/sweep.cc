@@ -38,9 +38,7 @@ void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
 }
 
 const config::Key& key_at(const std::string& path) {
-  const size_t dot = path.rfind('.');
-  const config::Key* k =
-      dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
+  const config::Key* k = config::find_key_path(path);
   if (!k) throw InputError("unknown key '" + path + "'");
   return *k;
 }

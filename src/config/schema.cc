@@ -419,6 +419,11 @@ const Key* find_key(std::string_view section, std::string_view name) {
   return nullptr;
 }
 
+const Key* find_key_path(std::string_view path) {
+  const size_t dot = path.rfind('.');
+  return dot == std::string_view::npos ? nullptr : find_key(path.substr(0, dot), path.substr(dot + 1));
+}
+
 std::vector<std::string> sections() {
   std::vector<std::string> out;
   for (const auto& k : schema())

@@ -74,6 +74,9 @@ const std::vector<Key>& schema();
 
 /// The key at `section`.`name`, or nullptr.
 const Key* find_key(std::string_view section, std::string_view name);
+/// The key of a "section.name" path ("hand.k_hy", "effects.rail_friction.F_f"), or nullptr (also
+/// for a path without a section).
+const Key* find_key_path(std::string_view path);
 
 /// Section paths in schema order, without "" (top level).
 std::vector<std::string> sections();

@@ -17,10 +17,7 @@ std::string point_label(const analysis::SweepResult& r, const analysis::SweepPoi
   return s;
 }
 
-const config::Key* key_info(const std::string& path) {
-  const auto dot = path.rfind('.');
-  return dot == std::string::npos ? nullptr : config::find_key(path.substr(0, dot), path.substr(dot + 1));
-}
+const config::Key* key_info(const std::string& path) { return config::find_key_path(path); }
 
 }  // namespace
 

@@ -126,17 +126,22 @@ TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
   EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
 }
 
+// A 30 N feed resistance measured on `channels` only (pistol and hand of seed 3), diagnosed with
+// the library effects: the held-out file at another load and noise seed.
+Diagnosis feed_resistance_on(const std::vector<std::string>& channels, std::uint64_t holdout_noise_seed) {
+  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 30.0}}}};
+  const auto fit = experiment(truth, {}, 3, 1, 5e-6, {}, {}, channels);
+  const auto held = experiment(truth, {"breech.P_max=9000"}, 3, holdout_noise_seed, -7e-6, {}, {}, channels);
+  DiagnoseOptions o = options();
+  o.parameters = o.sensors = false;
+  return diagnose({fit}, {held}, o);
+}
+
 // Without x_r and y_r the vertical hand coefficients are barely seen (through phi alone): the
 // one-start recalibration runs them to their bounds (a stiff model, slow fits), so they are held
 // at their configured values and the effect is still found.
 TEST(Diagnose, HandCoefficientsLeftNextToABoundAreHeldAtTheirConfiguredValues) {
-  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 30.0}}}};
-  const std::vector<std::string> video{"phi", "s"};
-  const auto fit = experiment(truth, {}, 3, 1, 5e-6, {}, {}, video);
-  const auto held = experiment(truth, {"breech.P_max=9000"}, 3, 7, -7e-6, {}, {}, video);
-  DiagnoseOptions o = options();
-  o.parameters = o.sensors = false;
-  const Diagnosis d = diagnose({fit}, {held}, o);
+  const Diagnosis d = feed_resistance_on({"phi", "s"}, 7);
   for (const auto& p : d.calibration.params) {
     EXPECT_NE(p.key, "hand.k_hy");
     EXPECT_NE(p.key, "hand.b_hy");
@@ -153,13 +158,7 @@ TEST(Diagnose, HandCoefficientsLeftNextToABoundAreHeldAtTheirConfiguredValues) {
 // ringing (a 0.5 s diagnosis took 14-19 s). Both coefficients are held at their configured
 // values; the effect is still found.
 TEST(Diagnose, ANearlyUndampedHandDirectionIsHeldAtItsConfiguredValues) {
-  const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 30.0}}}};
-  const std::vector<std::string> channels{"x_r", "phi"};
-  const auto fit = experiment(truth, {}, 3, 1, 5e-6, {}, {}, channels);
-  const auto held = experiment(truth, {"breech.P_max=9000"}, 3, 2, -7e-6, {}, {}, channels);
-  DiagnoseOptions o = options();
-  o.parameters = o.sensors = false;
-  const Diagnosis d = diagnose({fit}, {held}, o);
+  const Diagnosis d = feed_resistance_on({"x_r", "phi"}, 2);
   std::vector<std::string> fitted;
   for (const auto& p : d.calibration.params) fitted.push_back(p.key);
   EXPECT_EQ(std::count(fitted.begin(), fitted.end(), "hand.k_hy"), 0) << dump(d);

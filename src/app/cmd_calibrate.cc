@@ -15,6 +15,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 #include "common/text.h"
 #include "config/schema.h"
@@ -115,7 +116,7 @@ int calibrate(const CalibrateArgs& a) {
     progress.update("iteration " + std::to_string(it) + ", cost " + text::shortest(cost));
   };
 
-  files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the fit, not after
+  files::OutputPlan().directory(a.out_dir, "-o").check();  // refuse a directory of the user's before the fit
   const auto r = analysis::calibrate(experiments, o);
   for (const auto& f : r.files)
     for (const auto& c : f.channels)

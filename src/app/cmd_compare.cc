@@ -11,6 +11,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 #include "render/gl/frames.h"
 #include "report/animation.h"
@@ -82,6 +83,7 @@ int compare(const CompareArgs& a) {
     runs.push_back(run_compared(configs[i]));
   }
 
+  files::OutputPlan().directory(a.out_dir, "-o").check();
   files::StagedDirectory dir(a.out_dir);
   const fs::path root(dir.path(""));
   std::error_code ec;

@@ -14,6 +14,7 @@
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "common/error.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 #include "common/text.h"
 #include "config/schema.h"
@@ -62,7 +63,9 @@ int diagnose(const DiagnoseArgs& a) {
   const config::Config base = load(a.config, a.sets);
   const std::vector<analysis::Experiment> fit = load_experiments(a.config, a.sets, a.data);
   const std::vector<analysis::Experiment> holdout = load_experiments(a.config, a.sets, a.holdout);
-  // The output's place first: an unwritable one fails now, not after the diagnosis.
+  // The output's place first: an unwritable one, or one holding an input, fails now, not after
+  // the diagnosis.
+  files::OutputPlan().directory(a.out_dir, "-o").check();
   files::StagedDirectory out(a.out_dir);
 
   analysis::DiagnoseOptions o;

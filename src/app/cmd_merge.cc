@@ -18,6 +18,7 @@
 #include "app/montecarlo_files.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 
 namespace recoil::app {
@@ -118,6 +119,12 @@ int merge_sweep(const MergeArgs& a, const std::map<int, const Shard*>& by_index,
 int merge(const MergeArgs& a) {
   namespace fs = std::filesystem;
   const auto wall0 = std::chrono::steady_clock::now();
+  {
+    // The shards are inputs: the output may neither be one of them nor hold one.
+    files::OutputPlan plan;
+    for (const auto& d : a.dirs) plan.input(d, "a shard");
+    plan.directory(a.out_dir, "-o").check();
+  }
   std::vector<Shard> shards;
   for (const auto& d : a.dirs) shards.push_back(read_shard(d));
   const Shard& ref = shards.front();

@@ -24,6 +24,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 #include "common/text.h"
 
@@ -131,6 +132,7 @@ int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
   std::unique_ptr<files::StagedDirectory> out;
   std::ofstream csv;
   if (root) {
+    files::OutputPlan().directory(a.out_dir, "-o").check();
     out = std::make_unique<files::StagedDirectory>(a.out_dir);
     csv.open(out->path("samples.csv"), std::ios::binary);
     if (!csv) throw OutputError("cannot write '" + out->path("samples.csv") + "'");

@@ -8,6 +8,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/staged_dir.h"
 #include "results/junit.h"
 
@@ -40,9 +41,15 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
             std::vector<config::Config> configs;
             if (a->configs.empty()) configs.push_back(load("", a->sets));
             for (const auto& path : a->configs) configs.push_back(load(path, a->sets));
-            // Every output place before any work: a directory of the user's is refused now.
-            for (const auto& c : configs) files::check_replaceable(a->out + "/" + c.name);
+            // Every output place before any work: a directory or file of the user's is refused now.
             check_unique_names(configs);
+            files::OutputPlan plan;
+            plan.collection(a->out, "-o");
+            for (const auto& c : configs) plan.directory(a->out + "/" + c.name, "the report of '" + c.name + "'");
+            plan.placed_file(a->out + "/index.html", "the index of the reports");
+            if (!a->junit.empty()) plan.file(a->junit, "--junit");
+            plan.check();
+            files::make_collection(a->out);
             Progress progress("report", a->quiet);
             std::vector<results::JunitSuite> suites;
             bool failed_run = false, failed_limit = false;

@@ -18,6 +18,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/limits.h"
 #include "common/progress.h"
 #include "common/staged_dir.h"
@@ -64,7 +65,7 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   o.threads = a.jobs;
   o.build_model = build_model;
   const bool root = world.rank() == 0;
-  if (root) files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the sweep, not after
+  if (root) files::OutputPlan().directory(a.out_dir, "-o").check();  // a directory of the user's: before the sweep
   // --shard i/N: the i-th of N contiguous blocks of grid points; several MPI ranks split
   // the block again into contiguous parts, gathered in rank order on rank 0.
   int shard_index = 0, shard_count = 0;

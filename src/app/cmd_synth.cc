@@ -8,6 +8,7 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/text.h"
 #include "common/units.h"
 #include "config/measurement.h"
@@ -53,6 +54,7 @@ int synth(const SynthArgs& a) {
   auto truth_sets = a.sets;  // --truth-set: the truth's parameters only, never in the file
   truth_sets.insert(truth_sets.end(), a.truth_sets.begin(), a.truth_sets.end());
   const config::Config cfg = load(a.config, truth_sets);
+  files::OutputPlan().file(a.output, "-o").check();  // never over the configuration it reads
   if (!cfg.effects.empty())
     throw InputError((a.config.empty() ? std::string("the configuration") : a.config) + ": [effects." +
                      cfg.effects.front().name +

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "common/cleanup.h"
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/text.h"
@@ -87,6 +88,7 @@ void add_limit_options(CLI::App& app) {
 
 int main(int argc, char** argv) {
   using namespace recoil;
+  files::install_signal_cleanup();  // before any thread: a stopped run removes its staging
   CLI::App cli{
       "recoil: simulates the recoil of a semi-automatic pistol (4-DOF planar model of\n"
       "the P-64) and writes engineering reports of recoil, muzzle climb and hand loads."};

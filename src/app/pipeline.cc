@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/files.h"
+#include "common/output_plan.h"
 #include "common/hash.h"
 #include "common/limits.h"
 #include "common/text.h"
@@ -124,6 +125,12 @@ int simulate(const SimulateArgs& a) {
   if (a.shots) sets.push_back("series.shots=" + std::to_string(*a.shots));
   const auto cfg = load(a.config, sets);
   config::check_output_size(cfg, a.dt_out, "--dt-out");
+  {
+    files::OutputPlan plan;
+    if (!a.csv_path.empty()) plan.file(a.csv_path, "-o");
+    if (!a.summary_path.empty()) plan.file(a.summary_path, "--summary");
+    plan.check();
+  }
   sim::Options o;
   o.dt_out = a.dt_out;
   const Run r = [&] {
@@ -135,19 +142,14 @@ int simulate(const SimulateArgs& a) {
   Building b(npy ? "the time-series .npy array" : "the time-series CSV");
   const std::string csv =
       npy ? results::timeseries_npy(cfg.params, r.result) : results::timeseries_csv(cfg.params, r.result);
-  // Summary first: if it cannot be written, nothing has gone to stdout yet.
-  if (!a.summary_path.empty()) {
-    const auto j = results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command));
-    files::write_atomic(a.summary_path, j.dump(2) + "\n");
-  }
-  // A failed time series takes the summary of this run with it: no half result.
-  struct SummaryGuard {
-    const std::string& path;
-    bool keep = false;
-    ~SummaryGuard() {
-      if (!keep && !path.empty()) std::remove(path.c_str());
-    }
-  } guard{a.summary_path};
+  // Both files written before either is put in place: a failure of one (a full disk, a missing
+  // directory) leaves the earlier version of both as it was. The summary first: if it cannot be
+  // written, nothing has gone to stdout yet.
+  files::OutputFiles outputs;
+  if (!a.summary_path.empty())
+    outputs.add(a.summary_path,
+                results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command)).dump(2) + "\n");
+  if (!a.csv_path.empty()) outputs.add(a.csv_path, csv);
   if (a.csv_path.empty()) {
     // A full disk, /dev/full or a closed stdout is an output failure, not a silent exit 0.
     errno = 0;
@@ -155,10 +157,8 @@ int simulate(const SimulateArgs& a) {
     if (written != csv.size() || std::fflush(stdout) != 0 || std::ferror(stdout))
       throw OutputError(std::string("cannot write the time series to stdout: ") +
                         (errno ? std::strerror(errno) : "write failed"));
-  } else {
-    files::write_atomic(a.csv_path, csv);
   }
-  guard.keep = true;
+  outputs.commit();
   return 0;
 }
 

@@ -1,5 +1,7 @@
 #include "common/progress.h"
 
+#include "common/cleanup.h"
+
 #include <unistd.h>
 
 namespace recoil {
@@ -39,9 +41,13 @@ void Progress::emit(const std::string& text, bool force) {
   last_ = now;
 }
 
-void Progress::update(const std::string& what) { emit(what, false); }
+void Progress::update(const std::string& what) {
+  files::fault_point();  // long work reports progress: where the fault tests stop a run
+  emit(what, false);
+}
 
 void Progress::update(std::size_t done, std::size_t total, const std::string& what) {
+  files::fault_point();
   emit(std::to_string(done) + "/" + std::to_string(total) + " " + what, false);
 }
 

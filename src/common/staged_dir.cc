@@ -20,29 +20,6 @@ namespace recoil::files {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr std::string_view kStagePrefix = ".recoil-stage-";
-
-std::string parent_of(const std::string& dir) {
-  const fs::path parent = fs::path(dir).parent_path();
-  return parent.empty() ? std::string(".") : parent.string();
-}
-
-bool process_alive(long pid) { return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM); }
-
-// Staging directories of runs whose process is gone: ours by name and by marker.
-void remove_stale_staging(const std::string& parent) {
-  std::error_code ec;
-  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    if (!name.starts_with(kStagePrefix)) continue;
-    const long pid = std::strtol(name.c_str() + kStagePrefix.size(), nullptr, 10);
-    if (process_alive(pid)) continue;
-    std::error_code e2;
-    if (!it->is_directory(e2) || it->is_symlink(e2) || !fs::exists(it->path() / kMarker, e2)) continue;
-    fs::remove_all(it->path(), e2);
-  }
-}
-
 // Atomic swap or move-into-place; -1 with errno when the file system cannot do it atomically.
 int rename2(const std::string& from, const std::string& to, unsigned flags) {
   return ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), flags);
@@ -71,50 +48,66 @@ StagedDirectory::StagedDirectory(std::string dir) : dir_(std::move(dir)) {
   if (dir_.empty() || dir_ == "." || dir_ == ".." || dir_ == "/" || fs::path(dir_).filename() == "." ||
       fs::path(dir_).filename() == "..")
     throw InputError("refusing to write " + in_quotes(dir_) + ": an output directory needs a name of its own");
-  const std::string parent = parent_of(dir_);
+  const std::string parent = parent_dir(dir_);
   std::error_code ec;
   if (!fs::is_directory(parent, ec))
     throw OutputError("cannot write " + in_quotes(dir_) + ": directory " + in_quotes(parent) + " does not exist");
   check_replaceable(dir_);
-  remove_stale_staging(parent);
-  std::string pattern = parent + "/" + std::string(kStagePrefix) + std::to_string(::getpid()) + "-XXXXXX";
-  std::vector<char> buf(pattern.begin(), pattern.end());
-  buf.push_back('\0');
-  if (!mkdtemp(buf.data()))
+  check_not_an_input(dir_, true, "the output directory");
+  remove_leftovers(parent);
+  const LockedFile lock = create_locked_file(parent, ".recoil-stage-", ".lock");
+  if (lock.fd < 0)
     throw OutputError("cannot create a directory beside " + in_quotes(dir_) + ": " + std::strerror(errno));
-  staging_ = buf.data();
-  // mkdtemp makes it private (0700); the result is an ordinary directory.
-  using fs::perms;
-  fs::permissions(
-      staging_, perms::owner_all | perms::group_read | perms::group_exec | perms::others_read | perms::others_exec, ec);
+  lock_fd_ = lock.fd;
+  lock_path_ = lock.path;
+  staging_ = parent + "/.recoil-stage-" + lock.id;
+  if (::mkdir(staging_.c_str(), 0777) != 0) {
+    const int err = errno;
+    release();
+    throw OutputError("cannot create a directory beside " + in_quotes(dir_) + ": " + std::strerror(err));
+  }
+  cleanup_ = CleanupEntry(staging_, lock_path_);
   std::ofstream marker(fs::path(staging_) / kMarker);
   marker << "This directory was written by recoil; recoil replaces it whole when asked to write here again.\n";
   if (!marker.flush()) {
-    fs::remove_all(staging_, ec);
-    throw OutputError("cannot write " + in_quotes(staging_ + "/" + kMarker) + ": " + std::strerror(errno));
+    const int err = errno;
+    discard_directory(staging_);
+    release();
+    throw OutputError("cannot write " + in_quotes(staging_ + "/" + kMarker) + ": " + std::strerror(err));
   }
 }
 
+void StagedDirectory::release() {
+  cleanup_ = CleanupEntry();
+  if (!lock_path_.empty()) ::unlink(lock_path_.c_str());
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+  lock_fd_ = -1;
+  lock_path_.clear();
+}
+
 StagedDirectory::~StagedDirectory() {
-  if (committed_) return;
-  std::error_code ec;
-  fs::remove_all(staging_, ec);
+  if (!committed_ && !staging_.empty()) discard_directory(staging_);
+  release();
 }
 
 std::string StagedDirectory::path(const std::string& name) const { return staging_ + "/" + name; }
 
 void StagedDirectory::commit() {
   check_replaceable(dir_);  // the path may have changed while we worked
+  check_not_an_input(dir_, true, "the output directory");  // inputs read since the start
+  fault_point();
   std::error_code ec;
   const bool exists = fs::symlink_status(dir_, ec).type() != fs::file_type::not_found;
   if (!exists) {
     if (rename2(staging_, dir_, RENAME_NOREPLACE) == 0) {
       committed_ = true;
+      release();
       return;
     }
     if (errno == EINVAL || errno == ENOSYS) {  // no renameat2 here: a plain rename is atomic too
       if (std::rename(staging_.c_str(), dir_.c_str()) == 0) {
         committed_ = true;
+        release();
         return;
       }
     }
@@ -124,13 +117,15 @@ void StagedDirectory::commit() {
   }
   if (rename2(staging_, dir_, RENAME_EXCHANGE) == 0) {
     committed_ = true;
-    fs::remove_all(staging_, ec);  // now holds the earlier result
+    fault_point();
+    discard_directory(staging_);  // now holds the earlier result
+    release();
     return;
   }
   if (errno != EINVAL && errno != ENOSYS)
     throw OutputError("cannot replace " + in_quotes(dir_) + ": " + std::strerror(errno));
   // A file system without RENAME_EXCHANGE: the earlier result aside, then the new one in.
-  const std::string old = staging_ + ".old";
+  const std::string old = parent_dir(dir_) + "/.recoil-trash-" + fs::path(staging_).filename().string();
   if (std::rename(dir_.c_str(), old.c_str()) != 0)
     throw OutputError("cannot replace " + in_quotes(dir_) + ": " + std::strerror(errno));
   if (std::rename(staging_.c_str(), dir_.c_str()) != 0) {
@@ -140,6 +135,7 @@ void StagedDirectory::commit() {
   }
   committed_ = true;
   fs::remove_all(old, ec);
+  release();
 }
 
 }  // namespace recoil::files

@@ -7,10 +7,18 @@
 // Only our own directories are ever replaced: every directory we write carries a marker file
 // (kMarker). An existing path that is not a real directory (a file, a device, a symbolic link),
 // or a directory without the marker that is not empty, is refused (InputError, exit 2) before any
-// work starts and again at commit. Staging directories left by killed runs (their process is
-// gone) are removed by the next run into the same parent directory.
+// work starts and again at commit. Nor is a directory that holds an input of the run (note_input).
+//
+// A staging directory is owned by a lock: the file <staging>.lock beside it, locked (flock) by
+// the run from before the directory exists until after it is gone. Another run, in any PID
+// namespace or on any host of a shared file system, removes a staging directory only when it
+// can take that lock (its run is gone) or when the lock file is missing (a removal stopped half
+// way); the removal renames it to a trash name first. SIGINT, SIGTERM and SIGHUP remove a run's
+// own staging directory (cleanup.h).
 #pragma once
 #include <string>
+
+#include "common/cleanup.h"
 
 namespace recoil::files {
 
@@ -37,7 +45,10 @@ class StagedDirectory {
   void commit();
 
  private:
-  std::string dir_, staging_;
+  void release();
+  std::string dir_, staging_, lock_path_;
+  int lock_fd_ = -1;
+  CleanupEntry cleanup_;
   bool committed_ = false;
 };
 

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "common/error.h"
+#include "common/files.h"
 #include "common/limits.h"
 #include "common/text.h"
 
@@ -65,6 +66,7 @@ std::optional<std::string> read_text_file(const std::string& path, std::string* 
   // file, so that it cannot change between the check and the read.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return fail(std::strerror(errno));
+  files::note_input(path);  // an input of this run: no output of it may replace it
   struct Closer {
     int fd;
     ~Closer() { ::close(fd); }

@@ -90,6 +90,9 @@ void on_signal(int sig) {
   errno = saved;
   // SA_RESETHAND restored the default action: the signal now ends the process as it would have.
   ::raise(sig);
+  // Still here: PID 1 of a PID namespace (a container) ignores signals of default action. The
+  // run is over all the same (kubectl delete sends SIGTERM), with the shell's code for it.
+  ::_exit(128 + sig);
 }
 
 // RECOIL_FAULT, parsed once.

@@ -82,10 +82,10 @@ OutputPlan& OutputPlan::placed_file(const std::string& path, const std::string& 
 }
 
 void OutputPlan::check() const {
+  // The most specific rule first: a directory or page of the user's, then the collection.
   for (const auto& e : entries_) {
     if (e.kind == Kind::Input) note_input(e.path);
     if (e.kind == Kind::Directory) check_replaceable(e.path);
-    if (e.kind == Kind::Collection) check_collection(e.path, e.role);
     if (e.kind == Kind::PlacedFile) {
       std::error_code ec;
       const auto st = fs::symlink_status(e.path, ec);
@@ -96,6 +96,8 @@ void OutputPlan::check() const {
                          "output directory");
     }
   }
+  for (const auto& e : entries_)
+    if (e.kind == Kind::Collection) check_collection(e.path, e.role);
   // No two outputs at one path, and none inside a directory another replaces whole.
   for (size_t i = 0; i < entries_.size(); ++i) {
     const auto& a = entries_[i];

@@ -2,7 +2,10 @@
 // replace anything that recoil did not write, and a result appears whole or not at all.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
@@ -73,10 +76,10 @@ TEST(OutputPaths, ALongSafeNameWorksAgainAndAgain) {
     ASSERT_EQ(r.code, 0) << r.err;
   }
   EXPECT_TRUE(fs::exists(t.path / "out" / name / "summary.json"));
-  // Nothing but the result (and the reports' index page) is left beside it.
+  // Nothing but the result (and the reports' index page and the collection's marker) is left beside it.
   for (const auto& e : fs::directory_iterator(t.path / "out")) {
     const std::string f = e.path().filename().string();
-    EXPECT_TRUE(f == name || f == "index.html") << f;
+    EXPECT_TRUE(f == name || f == "index.html" || f == ".recoil-collection") << f;
   }
 }
 
@@ -171,27 +174,64 @@ TEST(OutputPaths, AFileOutputKeepsTheExistingFilesPermissions) {
             fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
 }
 
-TEST(OutputPaths, StagingDirectoriesOfKilledRunsAreCleanedByTheNextRunButNotOthers) {
+// Holds an flock on `path` (created) in a child process until the returned pid is killed: a live
+// run of another process, as far as the lock says.
+static pid_t hold_lock(const fs::path& path) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
+    if (fd < 0 || ::flock(fd, LOCK_EX) != 0) _exit(1);
+    for (;;) ::pause();
+  }
+  for (int i = 0; i < 1000; ++i) {  // until the child holds it
+    const int fd = ::open(path.c_str(), O_RDWR);
+    if (fd >= 0) {
+      const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+      ::close(fd);
+      if (held) break;
+    }
+    ::usleep(1000);
+  }
+  return pid;
+}
+
+TEST(OutputPaths, StagingDirectoriesOfStoppedRunsAreFoundByTheirLockNotByAProcessId) {
   Scratch t;
-  // A dead process: a child that has exited and been reaped.
-  const pid_t dead = fork();
-  if (dead == 0) _exit(0);
-  int status = 0;
-  waitpid(dead, &status, 0);
-  const fs::path stale = t.path / (".recoil-stage-" + std::to_string(dead) + "-abcdef");
+  // Stopped runs: a lock file no process holds, or none at all (a removal stopped half way, or
+  // the marker gone first); an empty one too.
+  const fs::path stale = t.path / ".recoil-stage-dead01";
   fs::create_directories(stale / "frames");
-  t.write(stale.filename().string() + "/.recoil-output", "");
-  const fs::path foreign = t.path / (".recoil-stage-" + std::to_string(dead) + "-notour");  // no marker
-  fs::create_directories(foreign);
-  const fs::path alive = t.path / (".recoil-stage-" + std::to_string(::getpid()) + "-living");
+  t.write(".recoil-stage-dead01.lock", "");
+  const fs::path no_lock = t.path / ".recoil-stage-nolock";
+  fs::create_directories(no_lock / "plots");
+  const fs::path empty = t.path / ".recoil-stage-empty1";
+  fs::create_directories(empty);
+  t.write(".recoil-stage-empty1.lock", "");
+  const fs::path trash = t.path / ".recoil-trash-half01";
+  fs::create_directories(trash / "frames");
+  t.write(".recoil-tmp-killed", std::string(4096, 'x'));  // a single-file write that was killed
+  // A live run, whatever its process id says in this namespace: its lock is held.
+  const fs::path alive = t.path / ".recoil-stage-living";
   fs::create_directories(alive);
-  t.write(alive.filename().string() + "/.recoil-output", "");
+  const pid_t holder = hold_lock(t.path / ".recoil-stage-living.lock");
+  const pid_t tmp_holder = hold_lock(t.path / ".recoil-tmp-living");
 
   auto r = run(kQuickSweep + " -o result", t.path);
+  ::kill(holder, SIGKILL);
+  ::kill(tmp_holder, SIGKILL);
+  int status = 0;
+  waitpid(holder, &status, 0);
+  waitpid(tmp_holder, &status, 0);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(fs::exists(stale));
-  EXPECT_TRUE(fs::exists(foreign));
+  EXPECT_FALSE(fs::exists(t.path / ".recoil-stage-dead01.lock"));
+  EXPECT_FALSE(fs::exists(no_lock));
+  EXPECT_FALSE(fs::exists(empty));
+  EXPECT_FALSE(fs::exists(trash));
+  EXPECT_FALSE(fs::exists(t.path / ".recoil-tmp-killed"));
   EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(t.path / ".recoil-stage-living.lock"));
+  EXPECT_TRUE(fs::exists(t.path / ".recoil-tmp-living"));
 }
 
 // Runs a bash script in `cwd` with $R the recoil binary: exit code, stdout and stderr.
@@ -210,22 +250,20 @@ TEST(OutputPaths, AReportKilledWhileWritingLeavesTheEarlierReportWholeAndTheNext
   ASSERT_EQ(first.code, 0) << first.err;
   const std::string before = cli::slurp(t.path / "out/p64/summary.json");
   ASSERT_FALSE(before.empty());
-  // The second run is killed while its staging directory is being filled (at most 60 s of waiting).
-  auto killed = bash(
-      "$R report --set report.frames=60 -o out & pid=$!\n"
-      "for i in $(seq 6000); do ls -a out | grep -q '^.recoil-stage-' && break; kill -0 $pid || break; sleep 0.01; "
-      "done\n"
-      "kill -9 $pid; wait $pid; echo \"exit $?\"; ls -a out",
-      t.path);
-  EXPECT_NE(killed.out.find("exit 137"), std::string::npos) << killed.out << killed.err;  // 128 + SIGKILL
-  EXPECT_NE(killed.out.find(".recoil-stage-"), std::string::npos) << "not killed while staging: " << killed.out;
+  // The second run is killed at its 4th fault point: its staging directory is being filled.
+  auto killed = run("report " + kQuick + " --set spring.k=1200 -o out", t.path, "RECOIL_FAULT=KILL@4");
+  EXPECT_EQ(killed.code, 128 + SIGKILL) << killed.err;  // ended by the signal (the shell's code for it)
+  bool staging = false;
+  for (const auto& e : fs::directory_iterator(t.path / "out"))
+    staging = staging || e.path().filename().string().starts_with(".recoil-stage-");
+  EXPECT_TRUE(staging) << "not killed while staging";
   EXPECT_EQ(cli::slurp(t.path / "out/p64/summary.json"), before);
   EXPECT_TRUE(fs::exists(t.path / "out/p64/report.pdf"));
   // The next run into the same place removes what the killed one left.
   auto next = run("report " + kQuick + " -o out", t.path);
   ASSERT_EQ(next.code, 0) << next.err;
   for (const auto& e : fs::directory_iterator(t.path / "out"))
-    EXPECT_EQ(e.path().filename().string().find(".recoil-stage-"), std::string::npos) << e.path();
+    EXPECT_FALSE(e.path().filename().string().starts_with(".recoil-stage-")) << e.path();
 }
 
 TEST(OutputPaths, ConcurrentRunsIntoOneDirectoryLeaveOneWholeResult) {
@@ -243,4 +281,87 @@ TEST(OutputPaths, ConcurrentRunsIntoOneDirectoryLeaveOneWholeResult) {
     ++entries;
   }
   EXPECT_EQ(entries, 2);  // p.toml and the one result
+}
+
+TEST(OutputPaths, AFailedTimeSeriesKeepsTheEarlierSummary) {
+  Scratch t;
+  t.write("notes.json", "my earlier summary\n");
+  auto r = run("simulate --dt-out 0.01 -o nodir/ts.csv --summary notes.json", t.path);
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_NE(r.err.find("nodir/ts.csv"), std::string::npos) << r.err;
+  EXPECT_EQ(cli::slurp(t.path / "notes.json"), "my earlier summary\n");
+}
+
+TEST(OutputPaths, TwoOutputsOfOneRunNeverShareAPath) {
+  Scratch t;
+  auto r = run("simulate --dt-out 0.01 -o same.json --summary ./same.json", t.path);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("two outputs of this run would share one path"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t.path / "same.json"));
+  // A configuration named like the reports' index page or the JUnit file beside it.
+  for (const std::string name : {"index.html", "junit.xml"}) {
+    auto q = run("report --set name=" + name + " " + kQuick + " -o out --junit out/junit.xml", t.path);
+    EXPECT_EQ(q.code, 2) << name << ": " << q.err;
+    EXPECT_NE(q.err.find("two outputs of this run would share one path"), std::string::npos) << q.err;
+    EXPECT_FALSE(fs::exists(t.path / "out" / name)) << name;
+  }
+}
+
+TEST(OutputPaths, TheReportNeverReplacesAPageOrADirectoryOfTheUsers) {
+  Scratch t;
+  ASSERT_EQ(run("report " + kQuick + " -o out", t.path).code, 0);
+  t.write("out/index.html", "<html>my own index</html>\n");  // the user's page where ours was
+  auto r = run("report " + kQuick + " -o out", t.path);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("recoil did not write it"), std::string::npos) << r.err;
+  EXPECT_EQ(cli::slurp(t.path / "out/index.html"), "<html>my own index</html>\n");
+
+  // A directory of the user's (the file-system root, a home directory) is not a place for reports.
+  const auto home = users_directory(t, "home");
+  auto h = run("report " + kQuick + " -o home", t.path);
+  EXPECT_EQ(h.code, 2) << h.err;
+  EXPECT_NE(h.err.find("recoil did not make"), std::string::npos) << h.err;
+  EXPECT_FALSE(fs::exists(home / "p64"));
+  EXPECT_FALSE(fs::exists(home / "index.html"));
+  expect_intact(home);
+
+  // An earlier report directory (before the collection's marker) is one of ours: written again.
+  fs::remove(t.path / "out/index.html");
+  fs::remove(t.path / "out/.recoil-collection");
+  ASSERT_EQ(run("report " + kQuick + " -o out", t.path).code, 0);
+  auto again = run("report " + kQuick + " -o out", t.path);
+  EXPECT_EQ(again.code, 0) << again.err;
+}
+
+TEST(OutputPaths, AnInputInsideTheOutputIsNeverDeletedByTheRunThatReadsIt) {
+  Scratch t;
+  ASSERT_EQ(run("synth --seed 1 --duration 0.05 -o data.csv", t.path).code, 0);
+  ASSERT_EQ(run("calibrate p.toml --data data.csv --fit k_c1 --starts 1 -o out", t.path).code, 0);
+  // The user keeps the data and the configuration beside the results of an earlier run.
+  fs::copy_file(t.path / "data.csv", t.path / "out/m.csv");
+  fs::copy_file(t.path / "p.toml", t.path / "out/p.toml");
+  const std::string data = cli::slurp(t.path / "out/m.csv");
+  auto d = run("calibrate p.toml --data out/m.csv --fit k_c1 --starts 1 -o out", t.path);
+  EXPECT_EQ(d.code, 2) << d.err;
+  EXPECT_NE(d.err.find("this run reads"), std::string::npos) << d.err;
+  auto c = run("calibrate out/p.toml --data data.csv --fit k_c1 --starts 1 -o out", t.path);
+  EXPECT_EQ(c.code, 2) << c.err;
+  auto g = run("diagnose p.toml --data data.csv --holdout out/m.csv -o out", t.path);
+  EXPECT_EQ(g.code, 2) << g.err;
+  EXPECT_EQ(cli::slurp(t.path / "out/m.csv"), data);
+  EXPECT_TRUE(fs::exists(t.path / "out/p.toml"));
+  // A file output over the configuration the run reads.
+  auto s = run("synth out/p.toml --duration 0.01 -o out/p.toml", t.path);
+  EXPECT_EQ(s.code, 2) << s.err;
+  EXPECT_EQ(cli::slurp(t.path / "out/p.toml"), "name = \"p\"\n");
+
+  // merge into one of its own shards.
+  for (int i = 1; i <= 2; ++i)
+    ASSERT_EQ(run(kQuickSweep + " --shard " + std::to_string(i) + "/2 -o s" + std::to_string(i), t.path).code, 0);
+  const std::string shard = cli::slurp(t.path / "s1/shard.json");
+  auto m = run("merge s1 s2 -o s1", t.path);
+  EXPECT_EQ(m.code, 2) << m.err;
+  EXPECT_EQ(cli::slurp(t.path / "s1/shard.json"), shard);
+  auto ok = run("merge s1 s2 -o merged", t.path);
+  EXPECT_EQ(ok.code, 0) << ok.err;
 }

@@ -21,3 +21,11 @@ target_link_libraries(output_faults_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(output_faults_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(output_faults_test recoil)
 gtest_discover_tests(output_faults_test PROPERTIES LABELS "faults" TIMEOUT 300)
+
+# Chaos: runs stopped at fault points (kill -9, SIGINT, SIGTERM, SIGHUP), other PID namespaces.
+add_executable(chaos_test chaos_test.cc)
+target_link_libraries(chaos_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(chaos_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_include_directories(chaos_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
+add_dependencies(chaos_test recoil)
+gtest_discover_tests(chaos_test PROPERTIES LABELS "faults" TIMEOUT 600)

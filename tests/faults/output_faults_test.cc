@@ -73,6 +73,14 @@ TEST(OutputFaults, AFailedSummaryOnAFullDiskLeavesNoFile) {
   EXPECT_EQ(r.listing, "") << "left behind: " << r.listing;
 }
 
+TEST(OutputFaults, AFullDiskKeepsTheEarlierSummaryAndTimeSeries) {
+  if (!can_mount()) GTEST_SKIP() << "cannot mount a tmpfs here";
+  const Output r = on_tmpfs("64k", "", "echo earlier-summary > s.json && echo earlier-series > ts.csv",
+                            "simulate --dt-out 1e-5 --summary s.json -o ts.csv", "cat s.json ts.csv");
+  EXPECT_EQ(r.code, 4) << r.err;
+  EXPECT_EQ(r.listing, "s.json\nts.csv\nearlier-summary\nearlier-series\n") << r.listing;
+}
+
 TEST(OutputFaults, AReadOnlyOutputDirectoryGivesExit4NamingIt) {
   if (!can_mount()) GTEST_SKIP() << "cannot mount a tmpfs here";
   Output r = on_tmpfs("1m", "ro", "", "simulate --dt-out 1e-3 -o ts.csv");

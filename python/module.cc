@@ -12,7 +12,9 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <new>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "common/error.h"
+#include "common/limits.h"
 #include "config/schema.h"
 #include "results/output.h"
 
@@ -30,14 +33,23 @@ namespace {
 
 using namespace recoil;
 
+// Text from the C++ side as a Python str: a byte that is not UTF-8 (a file name's, an echoed
+// input's) comes through as its surrogate escape, as os.fsdecode would give it, never as an error.
+py::str text(const std::string& s) {
+  PyObject* o = PyUnicode_DecodeUTF8(s.data(), static_cast<py::ssize_t>(s.size()), "surrogateescape");
+  if (!o) throw py::error_already_set();
+  return py::reinterpret_steal<py::str>(o);
+}
+
 py::object from_json(const nlohmann::ordered_json& j) {
-  // Through Python's json module: exact for numbers (round-trip text), keeps key order.
-  return py::module_::import("json").attr("loads")(j.dump());
+  // Through Python's json module: exact for numbers (round-trip text), keeps key order; a string
+  // that is not UTF-8 (a file name's) gets U+FFFD rather than failing the whole result.
+  return py::module_::import("json").attr("loads")(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 py::object value_object(const config::Value& v) {
   if (const auto* d = std::get_if<double>(&v)) return py::float_(*d);
-  if (const auto* s = std::get_if<std::string>(&v)) return py::str(*s);
+  if (const auto* s = std::get_if<std::string>(&v)) return text(*s);
   return py::cast(std::get<std::vector<double>>(v));
 }
 
@@ -66,17 +78,22 @@ py::dict series_arrays(const model::Params& p, const sim::Result& r) {
   return out;
 }
 
+// The CLI's simulate (app::simulate_run): the same loading, the same check of the output step
+// against [limits.run] (named "dt_out"), the same run. The C++ work runs without the GIL, so
+// that threads calling simulate run side by side; the Python objects are made with it.
 py::tuple simulate(const std::string& config, const std::vector<std::string>& sets, double dt_out,
                    const std::string& command) {
   app::Run r;
+  nlohmann::ordered_json summary;
   {
     py::gil_scoped_release unlocked;
-    const config::Config cfg = app::load(config, sets);
-    sim::Options o;
-    o.dt_out = dt_out;
-    r = app::run(cfg, o);
+    app::SimulateArgs a;
+    a.config = config;
+    a.sets = sets;
+    a.dt_out = dt_out;
+    r = app::simulate_run(a, "dt_out");
+    summary = results::summary_json(r.config.params, r.result, r.metrics, app::run_meta(r.config, command));
   }
-  const auto summary = results::summary_json(r.config.params, r.result, r.metrics, app::run_meta(r.config, command));
   return py::make_tuple(series_arrays(r.config.params, r.result), from_json(summary));
 }
 
@@ -103,15 +120,18 @@ py::dict load_config(const std::string& config, const std::vector<std::string>& 
     const auto it = c.provenance.find(k.path());
     py::dict origin;
     origin["origin"] = it == c.provenance.end() ? "default" : config::to_string(it->second.origin);
-    origin["where"] = it == c.provenance.end() ? "" : it->second.where;
+    origin["where"] = text(it == c.provenance.end() ? "" : it->second.where);
     provenance[k.path().c_str()] = origin;
   }
   out["provenance"] = provenance;
-  out["source"] = c.source_path;
+  out["source"] = text(c.source_path);
   return out;
 }
 
-// A command of the CLI, in-process. `words` are the arguments after "recoil".
+// A command of the CLI, in-process. `words` are the arguments after "recoil". The same front
+// door as main(): app::register_all (the commands, their --max-<name> limit options and their
+// checks of every value), then the chosen command's action, all without the GIL (nothing here
+// touches a Python object).
 int run(const std::vector<std::string>& words) {
   py::gil_scoped_release unlocked;
   std::string command = "recoil";
@@ -126,8 +146,18 @@ int run(const std::vector<std::string>& words) {
     throw InputError(e.what());
   }
   for (const auto& c : commands)
-    if (*c.sub) return c.action();
+    if (*c.sub) {
+      const std::string results = "the results of 'recoil " + c.sub->get_name() + "'";
+      Building whole(results.c_str());
+      return c.action();
+    }
   return 1;
+}
+
+// The text `recoil schema` prints (no standard output to capture: threads may print meanwhile).
+std::string schema_json() {
+  py::gil_scoped_release unlocked;
+  return app::schema_json();
 }
 
 py::list schema() {
@@ -152,19 +182,44 @@ PYBIND11_MODULE(_recoil, m) {
   m.attr("__version__") = RECOIL_VERSION;
   // The exception classes live in recoil/__init__.py (so that they carry exit_code); the
   // translator raises them by name.
+  // NumPy imported here, once, under the GIL and the import lock: pybind11's NumPy API table is
+  // a function-local static (npy_api::get()) whose first use imports numpy; made lazily by
+  // threads, its initialization guard and the GIL deadlock (pybind/pybind11#4877). Making an
+  // array of each element type the module returns initializes every such static now.
+  py::module_::import("numpy");
+  (void)py::array_t<double>(0);
+  (void)py::array_t<int>(0);
+  // The exception classes live in recoil/_errors.py (so that they carry exit_code); the
+  // translator raises them by name. The CLI's errors keep their kind; an allocation failure is
+  // the CLI's "out of memory while building ..." (exit code 1), any other C++ error a
+  // recoil.Error with its message: nothing from the C++ side comes out as another type.
   py::register_exception_translator([](std::exception_ptr p) {
-    auto raise = [](const char* kind, const std::exception& e) {
+    auto raise = [](const char* kind, const std::string& what) {
       const py::object errors = py::module_::import("recoil._errors");
-      PyErr_SetObject(errors.attr(kind).ptr(), py::str(e.what()).ptr());
+      // A message is printed: a byte that is not UTF-8 shows as \xNN, never fails to print.
+      PyObject* message = PyUnicode_DecodeUTF8(what.data(), static_cast<py::ssize_t>(what.size()), "backslashreplace");
+      if (!message) return;  // the decoding's own error stands
+      PyErr_SetObject(errors.attr(kind).ptr(), message);
+      Py_DECREF(message);
     };
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      raise("InputError", e);
+      raise("InputError", e.what());
     } catch (const SimulationError& e) {
-      raise("SimulationError", e);
+      raise("SimulationError", e.what());
     } catch (const OutputError& e) {
-      raise("OutputError", e);
+      raise("OutputError", e.what());
+    } catch (const std::bad_alloc&) {
+      raise("Error", app::out_of_memory_message());
+    } catch (const std::length_error&) {
+      raise("Error", app::out_of_memory_message());
+    } catch (const py::error_already_set&) {
+      throw;  // a Python exception on its way back: pybind11 restores it
+    } catch (const py::builtin_exception&) {
+      throw;  // pybind11's own (py::cast_error, ...), raised as their Python types
+    } catch (const std::exception& e) {
+      raise("Error", e.what());
     }
   });
   m.def("simulate", &simulate, py::arg("config"), py::arg("sets"), py::arg("dt_out"), py::arg("command"),
@@ -173,4 +228,5 @@ PYBIND11_MODULE(_recoil, m) {
         "The validated configuration: nested dict of SI values, plus 'provenance' and 'source'.");
   m.def("run", &run, py::arg("words"), "Runs a CLI command in-process; returns its exit code.");
   m.def("schema", &schema, "The configuration keys (path, unit, meaning, origin of the default).");
+  m.def("schema_json", &schema_json, "The JSON Schema of the configuration: the text `recoil schema` prints.");
 }

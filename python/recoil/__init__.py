@@ -14,6 +14,7 @@ InputError (exit code 2), SimulationError (3), OutputError (4), all subclasses o
 
 import json as _json
 import math as _math
+import numbers as _numbers
 import os as _os
 import shutil as _shutil
 import tempfile as _tempfile
@@ -26,43 +27,97 @@ __all__ = ["simulate", "load_config", "calibrate", "diagnose", "report", "schema
            "Error", "InputError", "SimulationError", "OutputError"]
 
 
+def _fs(name, path):
+    # A path as the C++ side reads it: the bytes of the file name (os.fsencode), so that any name
+    # the file system can hold gets through and anything else is an InputError naming the argument.
+    if isinstance(path, bool) or not isinstance(path, (str, bytes, _os.PathLike)):
+        raise InputError(f"{name}: expected a path, got {type(path).__name__}")
+    try:
+        word = _os.fsencode(path)
+    except (TypeError, UnicodeError):
+        raise InputError(f"{name}: not a file name this system can hold") from None
+    return _no_nul(name, word)
+
+
+def _no_nul(name, word):
+    # A command line cannot hold a NUL character; neither can the words the module passes on.
+    if b"\0" in word:
+        raise InputError(f"{name}: must not contain a NUL character")
+    return word
+
+
 def _config_path(config):
-    if config is None:
-        return ""
-    if isinstance(config, (str, _os.PathLike)):
-        return _os.fspath(config)
-    raise InputError(f"config: expected a path or None, got {type(config).__name__}")
+    return b"" if config is None else _fs("config", config)
 
 
-def _value_text(key, v):
+def _value_text(key, v, inner=False):
     # --set reads the value as TOML (or, failing that, as a string).
     if isinstance(v, bool):
         raise InputError(f"--set {key}: expected a number or a string with a unit, got {v!r}")
     if isinstance(v, int):
-        return str(v)
+        try:
+            return str(v)
+        except ValueError:  # more digits than Python prints: as far out of range as inf
+            return _value_text(key, (_math.inf if v > 0 else -_math.inf))
     if isinstance(v, float):
         return repr(v) if _math.isfinite(v) else _json.dumps(str(v))  # the loader names the rule
     if isinstance(v, str):
-        return _json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value_text(key, x) for x in v) + "]"
-    try:  # NumPy scalars
-        return repr(float(v))
-    except (TypeError, ValueError):
-        raise InputError(f"--set {key}: cannot use a value of type {type(v).__name__}") from None
+        return _json.dumps(v)  # ASCII, every control character escaped
+    if isinstance(v, (list, tuple)) and not inner:
+        return "[" + ", ".join(_value_text(key, x, inner=True) for x in v) + "]"
+    if isinstance(v, _numbers.Real):  # NumPy scalars
+        try:
+            return _value_text(key, float(v))
+        except (TypeError, ValueError, OverflowError):
+            pass
+    what = "a list inside a list" if isinstance(v, (list, tuple)) else f"a value of type {type(v).__name__}"
+    raise InputError(f"--set {key}: cannot use {what} (a number, a string with a unit, or a list of numbers)")
+
+
+def _set_word(s, name="set"):
+    if not isinstance(s, (str, bytes)):
+        raise InputError(f"{name}: expected 'section.key=value' strings, got {type(s).__name__}")
+    # A word of bytes, whatever the string holds.
+    return _no_nul(name, s if isinstance(s, bytes) else s.encode("utf-8", "surrogatepass"))
 
 
 def _sets(set, shots=None):
     # {"spring.k": 1200} or ["spring.k=1200"] -> the --set words of the CLI.
     out = []
-    if set:
+    if set is not None:
         if hasattr(set, "items"):
-            out += [f"{k}={_value_text(k, v)}" for k, v in set.items()]
+            for k, v in set.items():
+                if not isinstance(k, str):
+                    raise InputError(f"set: expected 'section.key' names, got a key of type {type(k).__name__}")
+                out.append(_set_word(f"{k}=") + _value_text(k, v).encode())
+        elif isinstance(set, (list, tuple)):
+            out += [_set_word(s) for s in set]
         else:
-            out += [str(s) for s in set]
+            raise InputError(f"set: expected a dict {{'section.key': value}} or a list of 'section.key=value' "
+                             f"strings, got {type(set).__name__}")
     if shots is not None:
-        out.append(f"series.shots={shots}")
+        out.append(f"series.shots={shots}".encode())
     return out
+
+
+def _shots(shots):
+    # An integer; its range is series.shots's rule, checked by the loader.
+    if shots is None:
+        return None
+    if isinstance(shots, bool) or not isinstance(shots, _numbers.Integral):
+        raise InputError(f"shots: expected an integer, got {type(shots).__name__}")
+    return _value_text("series.shots", int(shots))
+
+
+def _seconds(name, v):
+    # A number of seconds; its rule (finite, > 0, within [limits.run] max_samples) is the CLI's,
+    # checked on the C++ side.
+    if isinstance(v, bool) or not isinstance(v, _numbers.Real):
+        raise InputError(f"{name}: expected a number of seconds, got {type(v).__name__}")
+    try:
+        return float(v)
+    except OverflowError:  # an integer past the largest float: as far out as inf
+        return (_math.inf if v > 0 else -_math.inf)
 
 
 def simulate(config=None, set=None, shots=None, dt_out=1e-5):
@@ -70,15 +125,16 @@ def simulate(config=None, set=None, shots=None, dt_out=1e-5):
 
     config: path of a TOML configuration, or None for the embedded P-64 default.
     set: {"section.key": value} overrides (numbers SI, or strings with a unit, "31 mm").
+    dt_out: the output step (s); as for --dt-out it must be finite, > 0, and give no more than
+    [limits.run] max_samples samples.
     Returns summary.json as a dict (run, metrics, shots, events, solver, energy) with one more
     key, "timeseries": {column: numpy array} in the CSV's columns (t, phi, x_r, ..., mode).
     """
-    if isinstance(dt_out, bool) or not isinstance(dt_out, (int, float)) or not dt_out > 0:
-        raise InputError(f"dt_out: must be > 0 (s), got {dt_out!r}")
-    if shots is not None and (isinstance(shots, bool) or not isinstance(shots, int) or not 1 <= shots <= 1000):
-        raise InputError(f"shots: must be an integer in [1, 1000], got {shots!r}")
-    command = f"recoil.simulate(config={config!r}, set={set!r}, shots={shots!r}, dt_out={dt_out!r})"
-    series, summary = _recoil.simulate(_config_path(config), _sets(set, shots), float(dt_out), command)
+    dt = _seconds("dt_out", dt_out)
+    path, words = _config_path(config), _sets(set, _shots(shots))
+    command = f"recoil.simulate(config={_os.fsdecode(path) or None!r}, set={[_os.fsdecode(w) for w in words]!r}, " \
+              f"dt_out={dt!r})"
+    series, summary = _recoil.simulate(path, words, dt, command)
     summary["timeseries"] = series
     return summary
 
@@ -91,38 +147,38 @@ def load_config(config=None, set=None):
 
 def schema():
     """The JSON Schema of the configuration (what `recoil schema` prints), as a dict."""
-    return _json.loads(_run_capture(["schema"]))
-
-
-def _run_capture(words):
-    # `recoil schema` prints to stdout; read it back through a file descriptor.
-    import sys
-    sys.stdout.flush()
-    with _tempfile.TemporaryFile(mode="w+b") as f:
-        saved = _os.dup(1)
-        try:
-            _os.dup2(f.fileno(), 1)
-            _run(words)
-        finally:
-            _os.dup2(saved, 1)
-            _os.close(saved)
-        f.seek(0)
-        return f.read().decode()
+    return _json.loads(_recoil.schema_json())
 
 
 def _run(words):
-    code = _recoil.run([str(w) for w in words])
+    code = _recoil.run(words)
     if code != 0:
-        raise Error(f"recoil {words[0]} exited with code {code}")
+        raise Error(f"recoil {_os.fsdecode(words[0])} exited with code {code}")
     return code
 
 
-def _words(name, config, data=(), sets=None, options=None):
+def _option_text(name, v):
+    # An option's value as its word on the command line; the CLI checks what it says.
+    if isinstance(v, (list, tuple)):
+        return ",".join(_option_text(name, x) for x in v)
+    if isinstance(v, bool) or not isinstance(v, (str, bytes, _numbers.Real)):
+        raise InputError(f"{name}: cannot use a value of type {type(v).__name__}")
+    if isinstance(v, (str, bytes)):
+        return _os.fsdecode(v)
+    if isinstance(v, _numbers.Integral):
+        try:
+            return str(int(v))
+        except ValueError:  # more digits than Python prints
+            v = (_math.inf if v > 0 else -_math.inf)
+    return repr(float(v))
+
+
+def _words(name, positional=(), data=(), sets=None, options=None):
+    # The command line of `recoil NAME`: options first, then "--" and the configurations, so
+    # that a file name that starts with "-" is a file name.
     words = [name]
-    if config is not None:
-        words.append(_config_path(config))
     for d in data:
-        words += ["--data", _os.fspath(d)]
+        words += ["--data", _fs("data", d)]
     for s in _sets(sets):
         words += ["--set", s]
     for k, v in (options or {}).items():
@@ -130,8 +186,12 @@ def _words(name, config, data=(), sets=None, options=None):
             continue
         words.append(k)
         if v is not True:
-            words.append(",".join(map(str, v)) if isinstance(v, (list, tuple)) else str(v))
-    return words
+            words.append(_fs(k, v) if k == "-o" else _set_word(_option_text(k, v), k))
+    return words + ["--", *positional] if positional else words
+
+
+def _output_dir(output):
+    return _os.fsdecode(_fs("output", output))
 
 
 class _Output:
@@ -140,7 +200,7 @@ class _Output:
     def __init__(self, output):
         self.keep = output is not None
         self.base = None if self.keep else _tempfile.mkdtemp(prefix="recoil-")
-        self.path = _os.fspath(output) if self.keep else _os.path.join(self.base, "out")
+        self.path = _output_dir(output) if self.keep else _os.path.join(self.base, "out")
 
     def __enter__(self):
         return self
@@ -150,8 +210,18 @@ class _Output:
             _shutil.rmtree(self.base, ignore_errors=True)
 
 
-def _as_list(x):
-    return [] if x is None else [x] if isinstance(x, (str, _os.PathLike)) else list(x)
+def _as_list(name, x):
+    if x is None:
+        return []
+    if isinstance(x, (str, bytes, _os.PathLike)):
+        return [x]
+    if not isinstance(x, (list, tuple)):
+        raise InputError(f"{name}: expected a path or a list of paths, got {type(x).__name__}")
+    return list(x)
+
+
+def _configs(config):
+    return [_config_path(c) for c in _as_list("config", config)]
 
 
 def calibrate(config, data, fit=None, set=None, time_offset=False, solver=None, max_iterations=None, jobs=None,
@@ -164,10 +234,10 @@ def calibrate(config, data, fit=None, set=None, time_offset=False, solver=None, 
     SimulationError (exit code 3 in the CLI); its `result` attribute holds the JSON anyway.
     """
     with _Output(output) as out:
-        words = _words("calibrate", config, _as_list(data), set,
+        words = _words("calibrate", _configs(config), _as_list("data", data), set,
                        {"--fit": fit, "--time-offset": time_offset, "--solver": solver,
                         "--max-iterations": max_iterations, "-j": jobs, "-o": out.path})
-        code = _recoil.run(words)
+        code = _recoil.run(words)  # an error of the CLI is raised as its exception
         result = _read_json(_os.path.join(out.path, "calibration.json"))
         with open(_os.path.join(out.path, "calibrated.toml")) as f:
             result["calibrated_toml"] = f.read()
@@ -188,11 +258,10 @@ def diagnose(config, data, holdout=None, set=None, candidates=None, refit=None, 
     to keep diagnosis.json, index.html, report.pdf and plots/ in; None uses a temporary one.
     """
     with _Output(output) as out:
-        words = _words("diagnose", config, _as_list(data), set,
+        words = _words("diagnose", _configs(config), _as_list("data", data), set,
                        {"--candidates": candidates, "--refit": refit, "--max-iterations": max_iterations,
                         "-j": jobs, "-o": out.path})
-        for h in _as_list(holdout):
-            words += ["--holdout", _os.fspath(h)]
+        words[1:1] = [w for h in _as_list("holdout", holdout) for w in ("--holdout", _fs("holdout", h))]
         _run(words)
         return _read_json(_os.path.join(out.path, "diagnosis.json"))
 
@@ -203,16 +272,15 @@ def report(config=None, set=None, output="reports/out"):
     config: a path, a list of paths, or None (the embedded default). Returns summary.json of the
     report as a dict (a list of them for a list of configurations), each with "directory" added.
     """
-    configs = _as_list(config)
-    words = ["report", *map(_os.fspath, configs)]
-    for s in _sets(set):
-        words += ["--set", s]
-    words += ["-o", _os.fspath(output)]
+    # The CLI's command line, run by the CLI's code: its checks, its limits and its rules for
+    # where it may write apply as they do to `recoil report`.
+    configs = _configs(config)
+    output = _output_dir(output)
+    _run(_words("report", configs, sets=set, options={"-o": output}))
     names = [load_config(c, set)["name"] for c in configs] or [load_config(None, set)["name"]]
-    _run(words)
     out = []
     for n in names:
-        d = _os.path.join(_os.fspath(output), n)
+        d = _os.path.join(output, n)
         s = _read_json(_os.path.join(d, "summary.json"))
         s["directory"] = d
         out.append(s)

@@ -272,6 +272,8 @@ Json object_schema(std::string description) {
               {"properties", Json::object()}};
 }
 
+}  // namespace
+
 std::string schema_json() {
   const config::Config defaults = config::load_default();
   Json root{
@@ -319,6 +321,8 @@ std::string schema_json() {
   }
   return root.dump(2) + "\n";
 }
+
+namespace {
 
 // ---- man pages and completion ------------------------------------------------------------
 

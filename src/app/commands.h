@@ -30,8 +30,18 @@ Command register_merge(CLI::App& cli, const std::string& command_line);
 Command register_doc(CLI::App& cli, const std::string& command_line);
 Command register_schema(CLI::App& cli, const std::string& command_line);
 
-/// Every command above, registered on `cli` in the order `recoil --help` lists them (main and
-/// the Python module use this one list).
+/// Every command above, registered on `cli` in the order `recoil --help` lists them, with the
+/// options and checks every command shares: --max-<name> for each [limits.run] key, and no
+/// option value that says nothing ("", "nan", "inf"). main and the Python module parse with
+/// this one front door.
 std::vector<Command> register_all(CLI::App& cli, const std::string& command_line);
+
+/// What an allocation failure (std::bad_alloc, std::length_error) during a command is reported
+/// as: what was being built (Building::failed()) and what to do about it. main and the Python
+/// module say the same.
+std::string out_of_memory_message();
+
+/// The JSON Schema (draft 2020-12) of the configuration file: what `recoil schema` prints.
+std::string schema_json();
 
 }  // namespace recoil::app

@@ -4,7 +4,6 @@
 // (and 5, returned by `report --fail-on-limit` itself when a design limit failed).
 #include <CLI/CLI.hpp>
 
-#include <cctype>
 #include <cstdio>
 #include <exception>
 #include <new>
@@ -16,8 +15,6 @@
 #include "app/commands.h"
 #include "common/error.h"
 #include "common/limits.h"
-#include "common/text.h"
-#include "config/schema.h"
 
 namespace {
 
@@ -38,51 +35,6 @@ void report_error(const char* kind, const std::string& what) {
     if (!line.empty()) std::fprintf(stderr, "recoil: %s: %s\n", kind, line.c_str());
 }
 
-// Every option value must say something: "" is refused everywhere ("--fit ''"), and a value
-// that reads as a non-finite number ("nan", "inf") everywhere but where it could be a file name.
-// CLI11's Range and PositiveNumber let NaN through (every comparison with NaN is false).
-std::string meaningful_value(const std::string& value, bool path) {
-  if (recoil::text::trim(value).empty()) return "must not be empty";
-  if (path) return "";
-  std::string v(recoil::text::trim(value));
-  for (auto& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (!v.empty() && (v[0] == '+' || v[0] == '-')) v.erase(0, 1);
-  if (v == "nan" || v == "inf" || v == "infinity" || v.starts_with("nan("))
-    return "must be a finite number, got " + recoil::text::clip(value, 20);
-  return "";
-}
-
-void refuse_meaningless_values(CLI::App& app) {
-  for (CLI::Option* opt : app.get_options()) {
-    if (opt->get_type_size() == 0) continue;  // a flag
-    bool path = false;
-    for (const char* name : {"config", "configs", "--output", "--summary", "--data", "--holdout"})
-      path = path || opt->check_name(name);
-    opt->check(CLI::Validator([path](std::string& v) { return meaningful_value(v, path); }, "", "meaningful"));
-  }
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) refuse_meaningless_values(*sub);
-}
-
-// --max-<name> N on every command that takes --set, one per [limits.run] key of the schema (the
-// one table of the limits): the same as --set limits.run.<name>=N, added to that command's sets
-// as it is parsed, so the key's rule and message apply.
-void add_limit_options(CLI::App& app) {
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
-    CLI::Option* set = sub->get_option_no_throw("--set");
-    if (!set) continue;
-    for (const auto& key : recoil::config::schema()) {
-      if (key.section != "limits.run") continue;
-      sub->add_option_function<std::string>(
-             recoil::limit_option(key.name),
-             [set, path = key.path()](const std::string& v) { set->add_result(path + "=" + v); },
-             key.meaning + " (the same as --set " + key.path() + "=N; docs/limits.md)")
-          ->type_name("N")
-          ->group("Run limits")
-          ->trigger_on_parse();
-    }
-  }
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -95,9 +47,6 @@ int main(int argc, char** argv) {
   const std::string command = joined(argc, argv);
 
   const std::vector<app::Command> commands = app::register_all(cli, command);
-
-  add_limit_options(cli);
-  refuse_meaningless_values(cli);
 
   try {
     cli.parse(argc, argv);
@@ -128,14 +77,10 @@ int main(int argc, char** argv) {
     report_error("output error", e.what());
     return 4;
   } catch (const std::bad_alloc&) {
-    const char* what = Building::failed();
-    report_error("error", std::string("out of memory while building ") + (what ? what : "the command's results") +
-                              " (a smaller run, or raise the limits of [limits.run] only with the memory to match)");
+    report_error("error", app::out_of_memory_message());
     return 1;
   } catch (const std::length_error&) {  // a size past what a container can hold: the same failure
-    const char* what = Building::failed();
-    report_error("error", std::string("out of memory while building ") + (what ? what : "the command's results") +
-                              " (a smaller run, or raise the limits of [limits.run] only with the memory to match)");
+    report_error("error", app::out_of_memory_message());
     return 1;
   } catch (const std::exception& e) {
     report_error("error", e.what());

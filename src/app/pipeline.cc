@@ -119,17 +119,20 @@ nlohmann::ordered_json run_meta(const config::Config& c, const std::string& comm
           {"command", command}};
 }
 
-int simulate(const SimulateArgs& a) {
+Run simulate_run(const SimulateArgs& a, std::string_view dt_out_name) {
   auto sets = a.sets;
   if (a.shots) sets.push_back("series.shots=" + std::to_string(*a.shots));
   const auto cfg = load(a.config, sets);
-  config::check_output_size(cfg, a.dt_out, "--dt-out");
+  config::check_output_size(cfg, a.dt_out, dt_out_name);
   sim::Options o;
   o.dt_out = a.dt_out;
-  const Run r = [&] {
-    Building b("the simulated time series");
-    return run(cfg, o);
-  }();
+  Building b("the simulated time series");
+  return run(cfg, o);
+}
+
+int simulate(const SimulateArgs& a) {
+  const Run r = simulate_run(a, "--dt-out");
+  const config::Config& cfg = r.config;
   // A file name ending in .npy: the NumPy array (full precision, no text to format); else CSV.
   const bool npy = a.csv_path.ends_with(".npy");
   Building b(npy ? "the time-series .npy array" : "the time-series CSV");

@@ -8,6 +8,7 @@
 #include <ctime>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -79,6 +80,12 @@ struct SimulateArgs {
   std::string summary_path;  ///< "" = none
   std::string command;       ///< the command line, for the record
 };
+/// The run of `recoil simulate` (and of the Python module's simulate): the configuration with
+/// its sets (and series.shots), the output step checked against the limits
+/// (config::check_output_size; named `dt_out_name` in the message). Throws InputError,
+/// SimulationError.
+Run simulate_run(const SimulateArgs& a, std::string_view dt_out_name);
+/// `recoil simulate`: simulate_run, then the time series and the summary written.
 int simulate(const SimulateArgs& a);
 
 }  // namespace recoil::app

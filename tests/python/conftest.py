@@ -31,3 +31,20 @@ def measured(tmp_path_factory):
             "--duration", "0.3", "--seed", str(i + 1), "-o", f)
         files.append(f)
     return files
+
+
+def isolated(code, timeout=120, memory_mb=None):
+    """Runs `code` in a fresh interpreter (the same one, the same PYTHONPATH), under an address
+    space limit of `memory_mb` when given. Returns (returncode or None on timeout, stdout, stderr)."""
+    import sys
+    import textwrap
+    prelude = ""
+    if memory_mb:
+        prelude = ("import resource\n"
+                   f"resource.setrlimit(resource.RLIMIT_AS, ({memory_mb << 20}, {memory_mb << 20}))\n")
+    try:
+        p = subprocess.run([sys.executable, "-c", prelude + textwrap.dedent(code)], capture_output=True, text=True,
+                           timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        return None, e.stdout or "", e.stderr or ""
+    return p.returncode, p.stdout, p.stderr

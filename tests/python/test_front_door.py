@@ -1,0 +1,192 @@
+"""The module goes through the CLI's front door (issue 23): the same checks and limits on every
+argument, the CLI's own code for what it writes, its errors as recoil's exceptions, and threads
+that neither deadlock nor hold the GIL through the C++ work."""
+import json
+import os
+import threading
+
+import pytest
+
+import recoil
+from conftest import cli, isolated
+from test_module import cli_error
+
+# Enough for the module and a simulation; a run that grows without bound fails inside it.
+MEMORY_MB = 1500
+
+
+def simulate_isolated(kwargs_code):
+    """recoil.simulate(**kwargs) in a fresh, memory-bounded interpreter: ('ok', samples) or
+    (exception type, message, exit_code)."""
+    code, out, err = isolated(f"""
+        import json, recoil
+        try:
+            r = recoil.simulate(**{kwargs_code})
+            print(json.dumps(["ok", len(r["timeseries"]["t"])]))
+        except BaseException as e:
+            print(json.dumps([type(e).__name__, str(e), getattr(e, "exit_code", None)]))
+        """, timeout=120, memory_mb=MEMORY_MB)
+    assert code == 0, f"exit {code}: {err[-2000:]}"
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("dt_out", ["float('inf')", "float('nan')", "1e-300", "0.0", "-1e-5", "10**400", "-10**400"])
+def test_a_dt_out_that_is_not_finite_and_positive_is_an_input_error(dt_out):
+    r = simulate_isolated(f"dict(dt_out={dt_out})")
+    assert r[0] == "InputError" and r[2] == 2, r
+    assert r[1].startswith("dt_out") and "\n" not in r[1], r
+
+
+def test_dt_out_is_held_to_max_samples_with_the_message_of_the_cli():
+    # The CLI's message for --dt-out, with the argument named as the module names it.
+    limit = 1000
+    code, message, _ = cli_error("simulate", "--dt-out", "1e-7", "--set", f"limits.run.max_samples={limit}")
+    assert code == 2
+    r = simulate_isolated(f"dict(dt_out=1e-7, set={{'limits.run.max_samples': {limit}}})")
+    assert r[0] == "InputError" and r[2] == 2, r
+    assert r[1] == message.replace("--dt-out", "dt_out")
+    # Within the limit the run is made, with the number of samples the limit counts.
+    step = 0.25 / (limit - 1)
+    r = recoil.simulate(dt_out=step, set={"limits.run.max_samples": limit, "series.interval": 0.25})
+    assert len(r["timeseries"]["t"]) <= limit
+
+
+def test_eight_threads_calling_simulate_first_do_not_deadlock():
+    # A fresh interpreter that has not imported numpy: the first NumPy arrays are made by eight
+    # threads at once.
+    code, out, err = isolated("""
+        import sys, threading
+        assert "numpy" not in sys.modules
+        import recoil
+        barrier = threading.Barrier(8)
+        results = []
+        def work():
+            barrier.wait()
+            results.append(len(recoil.simulate(dt_out=1e-4)["timeseries"]["t"]))
+        threads = [threading.Thread(target=work) for _ in range(8)]
+        for t in threads: t.start()
+        for t in threads: t.join()
+        assert len(results) == 8 and len(set(results)) == 1, results
+        print("ok")
+        """, timeout=120)
+    assert code is not None, "eight threads calling recoil.simulate deadlocked (no exit in 120 s)"
+    assert code == 0 and out.strip() == "ok", err[-2000:]
+
+
+def test_the_c_plus_plus_work_runs_without_the_gil():
+    # While another thread simulates, this one keeps running Python.
+    done = threading.Event()
+    def work():
+        try:
+            for _ in range(5):
+                recoil.simulate(shots=4, dt_out=1e-3)
+        finally:
+            done.set()
+    spins = 0
+    t = threading.Thread(target=work)
+    t.start()
+    while not done.is_set():
+        spins += 1
+    t.join()
+    # With the GIL held through each run, this thread would only run between them (at most a
+    # switch interval's worth of work per run); it runs throughout.
+    assert spins > 1000
+
+
+def test_schema_does_not_take_what_other_threads_print():
+    # recoil.schema() must not read the process's standard output: another thread printing
+    # meanwhile is not part of the schema.
+    expected = json.loads(cli("schema").stdout)
+    stop = threading.Event()
+    def noise():
+        while not stop.is_set():
+            os.write(1, b"noise\n")
+    t = threading.Thread(target=noise)
+    t.start()
+    try:
+        results = [recoil.schema() for _ in range(20)]
+    finally:
+        stop.set()
+        t.join()
+    assert all(r == expected for r in results)
+
+
+HOSTILE = [
+    # (call, the argument its message must name)
+    (lambda: recoil.simulate(set=5), "set"),
+    (lambda: recoil.simulate(set="spring.k=1200"), "set"),
+    (lambda: recoil.simulate(set=[5]), "set"),
+    (lambda: recoil.simulate(set={5: 1}), "set"),
+    (lambda: recoil.simulate(set={"spring.k": 10**5000}), "spring.k"),
+    (lambda: recoil.simulate(set={"spring.k": [[1.0]]}), "spring.k"),
+    (lambda: recoil.simulate(set={"spring.k": object()}), "spring.k"),
+    (lambda: recoil.simulate(set={"spring.k\0": 1}), "set"),
+    (lambda: recoil.simulate(shots=10**5000), "shots"),
+    (lambda: recoil.simulate(shots=2.5), "shots"),
+    (lambda: recoil.simulate(dt_out="1e-5"), "dt_out"),
+    (lambda: recoil.simulate(dt_out=None), "dt_out"),
+    (lambda: recoil.simulate(config="\ud800.toml"), "config"),
+    (lambda: recoil.simulate(config="p64\0.toml"), "config"),
+    (lambda: recoil.simulate(config=b"/nonexistent/\xff.toml"), "config"),
+    (lambda: recoil.load_config(set=3.5), "set"),
+    (lambda: recoil.load_config(config=1), "config"),
+    (lambda: recoil.report(config=5, output="unused"), "config"),
+    (lambda: recoil.report(output=5), "output"),
+    (lambda: recoil.calibrate(None, data=5), "data"),
+    (lambda: recoil.calibrate(None, data=[5]), "data"),
+    (lambda: recoil.calibrate(None, data="m.csv", jobs=object()), "-j"),
+    (lambda: recoil.diagnose(None, data="m.csv", holdout=3), "holdout"),
+]
+
+
+@pytest.mark.parametrize("call,argument", HOSTILE, ids=range(len(HOSTILE)))
+def test_a_bad_argument_is_an_input_error_naming_it(call, argument, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(recoil.Error) as e:
+        call()
+    assert isinstance(e.value, recoil.InputError) and e.value.exit_code == 2, repr(e.value)
+    message = str(e.value)
+    assert argument in message and len(message) < 500 and "\n" not in message, message
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_message_with_bytes_that_are_not_utf8_is_still_raised():
+    with pytest.raises(recoil.InputError) as e:
+        recoil.simulate(config=b"/nonexistent/\xff.toml")
+    assert "\\xff" in str(e.value)
+
+
+def test_an_option_that_says_nothing_is_refused_as_by_the_cli(tmp_path, measured, source):
+    # The CLI's check of every option value applies to the module's commands too.
+    cfg = os.path.join(source, "reports", "p64.toml")
+    code, message, _ = cli_error("calibrate", cfg, "--data", measured[0], "--fit", "", "-o", tmp_path / "cli")
+    assert code == 2
+    with pytest.raises(recoil.InputError) as e:
+        recoil.calibrate(cfg, measured[0], fit="", output=tmp_path / "py")
+    assert str(e.value) == message.splitlines()[0] == "--fit: must not be empty"
+    assert not (tmp_path / "py").exists()
+
+
+def test_a_configuration_whose_name_starts_with_a_dash_is_a_file(tmp_path, source):
+    cfg = tmp_path / "-p.toml"
+    with open(os.path.join(source, "reports", "p64.toml")) as f:
+        cfg.write_text(f.read())
+    r = recoil.report(str(cfg), set={"report.frames": 2, "report.width": 160, "report.height": 90},
+                      output=tmp_path / "out")
+    assert os.path.exists(os.path.join(r["directory"], "summary.json"))
+
+
+@pytest.mark.xfail(strict=True, reason="needs the output policy of issue 23 (main)")
+def test_report_into_the_file_system_root_is_refused():
+    before = set(os.listdir("/"))
+    try:
+        with pytest.raises(recoil.InputError):
+            recoil.report(set={"report.frames": 2, "report.width": 160, "report.height": 90}, output="/")
+        assert set(os.listdir("/")) == before
+    finally:
+        # What this test made in / on a build without the policy: only new entries, only recoil's.
+        import shutil
+        for name in set(os.listdir("/")) - before:
+            if name in ("p64", "index.html") or name.startswith(".recoil"):
+                path = os.path.join("/", name)
+                shutil.rmtree(path) if os.path.isdir(path) else os.remove(path)

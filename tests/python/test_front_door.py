@@ -167,12 +167,13 @@ def test_an_option_that_says_nothing_is_refused_as_by_the_cli(tmp_path, measured
     assert not (tmp_path / "py").exists()
 
 
-def test_a_configuration_whose_name_starts_with_a_dash_is_a_file(tmp_path, source):
-    cfg = tmp_path / "-p.toml"
+def test_a_configuration_whose_name_starts_with_a_dash_is_a_file(tmp_path, source, monkeypatch):
+    # On the command line it would be an option; the module passes it as the file it is.
+    monkeypatch.chdir(tmp_path)
     with open(os.path.join(source, "reports", "p64.toml")) as f:
-        cfg.write_text(f.read())
-    r = recoil.report(str(cfg), set={"report.frames": 2, "report.width": 160, "report.height": 90},
-                      output=tmp_path / "out")
+        (tmp_path / "-p.toml").write_text(f.read())
+    r = recoil.report("-p.toml", set={"report.frames": 2, "report.width": 160, "report.height": 90}, output="out")
+    assert r["run"]["config"] == "-p.toml"
     assert os.path.exists(os.path.join(r["directory"], "summary.json"))
 
 

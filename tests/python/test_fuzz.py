@@ -80,10 +80,11 @@ with tempfile.TemporaryDirectory() as tmp:
             call()
             results["ok"] += 1
         except recoil.Error as e:
-            results["errors"] += 1
             lines = str(e).splitlines()
             if not lines or len(lines) > 20 or any(len(l) > 1200 or not l.strip() for l in lines):
                 results["bad"].append([n, name, "unbounded message", str(e)[:300]])
+            else:
+                results["errors"] += 1
         except BaseException as e:
             results["bad"].append([n, name, type(e).__name__, "".join(traceback.format_exception(e))[-600:]])
 print(json.dumps(results))

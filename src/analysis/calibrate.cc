@@ -13,7 +13,9 @@
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
+#include "common/limits.h"
 #include "common/text.h"
+#include "config/loader.h"
 #include "config/schema.h"
 #include "results/phases.h"
 
@@ -98,6 +100,16 @@ FileWeights weights(const config::Measurement& d) {
   return w;
 }
 
+}  // namespace
+
+double fit_memory(double data_samples, double unknowns, double grid_samples, int threads) {
+  namespace mm = memory_model;
+  return mm::kBaseline + data_samples * (mm::kFitSample + unknowns * mm::kFitSampleUnknown) +
+         grid_samples * mm::kGridSample * std::max(1, threads);
+}
+
+namespace {
+
 class Fit {
  public:
   Fit(const std::vector<Experiment>& e, const CalibrationOptions& o) : e_(e), o_(o) {
@@ -147,6 +159,20 @@ class Fit {
                        " unknowns");
     oo_.subdivisions = o_.fit_time_offset ? 4 : 1;
     oo_.max_offset = o_.fit_time_offset ? o_.max_time_offset : 0.0;
+    // The grids the fit will allocate, before it starts (docs/limits.md, "Memory model"): each
+    // file's observation, and the fit's residuals and Jacobian over every data sample.
+    for (const auto& x : e_) check_observation_size(x.config.run_limits, x.data, oo_);
+    enforce("the fit's data: rows x channels of every --data file", static_cast<double>(m_), "data samples",
+            "max_samples", e_.front().config.run_limits.max_samples);
+    double grid = 0;
+    for (const auto& x : e_) {
+      const ObservationGrid g = observation_grid(x.data, oo_.max_offset, oo_);
+      grid = std::max(grid, config::grid_samples(g.t_end, g.dt_out));
+    }
+    config::check_memory(e_.front().config.run_limits,
+                         "the fit: " + std::to_string(m_) + " data samples x " + std::to_string(n_) + " unknowns, " +
+                             text::shortest(grid) + " grid samples on " + std::to_string(threads()) + " threads",
+                         fit_memory(static_cast<double>(m_), static_cast<double>(n_), grid, threads()));
   }
 
   size_t unknowns() const { return n_; }

@@ -209,6 +209,11 @@ struct CalibrationResult {
   bool valley_profiled = false;
 };
 
+/// The memory model of a fit (docs/limits.md): the bytes held at its peak with `data_samples`
+/// samples (rows x channels of every file), `unknowns` fitted values and observation grids of
+/// `grid_samples` on `threads` threads. calibrate() checks it against max_memory before it starts.
+double fit_memory(double data_samples, double unknowns, double grid_samples, int threads);
+
 /// Fits o.fit (and the offsets) to every experiment jointly, starting from the values in the
 /// first experiment's configuration.
 CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o = {});

@@ -90,6 +90,16 @@ struct FileResiduals {
 
 using BuildFn = std::function<model::Model(const config::Config&)>;
 
+// How every evaluation of the diagnosis observes a file: offset-capable interpolation up to
+// `max_offset`, at the samples.
+ObserveOptions scoring_observation(double max_offset) {
+  ObserveOptions oo;
+  oo.subdivisions = 4;
+  oo.max_offset = max_offset;
+  oo.at_samples = true;
+  return oo;
+}
+
 // The model of configuration `c` (plus an optional extra force) observed at e's samples read
 // `offset` late, at the calibration's tolerance and with the offset-capable interpolation:
 // every evaluation of the diagnosis goes through here, as calibrate's own do.
@@ -100,11 +110,7 @@ Observation observe_at(const Experiment& e, const config::Config& c, double offs
   cc.params.atol = CalibrationOptions{}.atol;
   model::Model m = build(cc);
   if (extra) m.effects.push_back(extra);
-  ObserveOptions oo;
-  oo.subdivisions = 4;
-  oo.max_offset = max_offset;
-  oo.at_samples = true;
-  return observe(m, e.data, offset, oo);
+  return observe(m, e.data, offset, scoring_observation(max_offset));
 }
 
 FileResiduals residuals_of(const Experiment& e, const config::Config& c, double offset, double max_offset,
@@ -279,11 +285,7 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
     config::Config cc = e[f].config;
     cc.params.rtol = co.rtol;
     cc.params.atol = co.atol;
-    ObserveOptions oo;
-    oo.subdivisions = 4;
-    oo.max_offset = o.max_time_offset;
-    oo.at_samples = true;
-    s.values.push_back(obs(build(cc), e[f].data, s.offsets[f], oo, {}).values);
+    s.values.push_back(obs(build(cc), e[f].data, s.offsets[f], scoring_observation(o.max_time_offset), {}).values);
   }
   return s;
 }
@@ -1592,6 +1594,10 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   if (fit.empty()) throw InputError("diagnose: no --data file given");
   for (const auto& c : o.candidates) model::effect_spec(c);  // unknown names: InputError
   const bool has_holdout = !holdout.empty();
+  // Every file's grid within the limits before any fit (the fits check theirs again).
+  for (const auto* files : {&fit, &holdout})
+    for (const auto& e : *files)
+      check_observation_size(e.config.run_limits, e.data, scoring_observation(o.max_time_offset));
   Context x{fit, has_holdout ? holdout : fit, has_holdout, o, {}, {}, {}};
   // The candidates are switched on in the configuration, so the model must honour its effects.
   x.build = o.build_model ? o.build_model : BuildFn(config::build_model);

@@ -314,6 +314,16 @@ Input parse_input(const std::string& given) {
   in.u_lo = std::isfinite(in.lo) ? in.dist.cdf(in.lo) : 0.0;
   in.u_hi = std::isfinite(in.hi) ? in.dist.cdf(in.hi) : 1.0;
   if (!(in.u_hi - in.u_lo > 1e-9)) bad("no probability left inside the key's rule (" + k.rule.text() + ")");
+  // Values derived from the parameters (hi - lo, the sd, the extreme quantiles a sample can
+  // reach) must stay finite: +-1e308 bounds would give infinite inputs.
+  const double u_min = 0x1p-53, u_max = 1.0 - 0x1p-53;
+  for (const auto& [what, v] : {std::pair<const char*, double>{"the mean", in.dist.mean()},
+                                {"the sd", in.dist.sd()},
+                                {"the smallest value", in.value(u_min)},
+                                {"the largest value", in.value(u_max)}})
+    if (!std::isfinite(v))
+      bad(std::string(what) + " overflows to " + text::shortest(v) +
+          ": the parameters must keep every value, the mean and the sd finite (|x| <= 1.8e308)");
   return in;
 }
 
@@ -505,7 +515,8 @@ Row run_sample(const Design& d, std::uint64_t index, config::Config& c, const Mo
   try {
     const model::Model m = build ? build(c) : config::build_model(c);
     sim::Options so;
-    so.dt_out = 0.0;  // metrics only
+    so.dt_out = 0.0;           // metrics only
+    so.ledger_points = false;  // a stalled sample's memory does not grow with its steps
     const results::RunMetrics rm = results::compute_metrics(c.params, sim::simulate(m, so));
     for (const auto& mi : results::metric_table()) r.metrics.push_back(results::metric_value(rm.run, mi.name));
     r.metrics.emplace_back(rm.drift);

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/error.h"
+#include "config/loader.h"
 
 namespace recoil::analysis {
 namespace {
@@ -166,15 +167,30 @@ double interpolate(const std::vector<double>& y, double h, double t) {
   return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
 }
 
+ObservationGrid observation_grid(const config::Measurement& d, double offset_bound, const ObserveOptions& oo) {
+  const DataGrid g = data_grid(d.t);
+  const bool exact = g.on_grid && oo.subdivisions <= 1 && oo.max_offset == 0.0;
+  ObservationGrid out;
+  out.dt_out = exact ? g.step : std::min(g.step / std::max(1, oo.subdivisions), kMaxInterpolatedStep);
+  const double t_last = d.t.empty() ? 0.0 : d.t.back();
+  out.t_end = t_last + std::max(std::abs(offset_bound), oo.max_offset) + 2.0 * out.dt_out;
+  return out;
+}
+
+void check_observation_size(const RunLimits& limits, const config::Measurement& d, const ObserveOptions& oo) {
+  const ObservationGrid g = observation_grid(d, oo.max_offset, oo);
+  config::check_grid_size(limits, d.name + ": the model's grid for its samples", g.t_end, g.dt_out);
+}
+
 namespace {
 
 Observation observe_probes(const model::Model& m, const config::Measurement& d, const std::vector<Probe>& pr,
                            double offset, const ObserveOptions& oo, sim::Options o) {
-  const DataGrid g = data_grid(d.t);
-  const bool exact = g.on_grid && oo.subdivisions <= 1 && oo.max_offset == 0.0;
-  o.dt_out = exact ? g.step : std::min(g.step / std::max(1, oo.subdivisions), kMaxInterpolatedStep);
+  const ObservationGrid grid = observation_grid(d, offset, oo);
+  o.dt_out = grid.dt_out;
+  o.t_end = grid.t_end;
+  o.ledger_points = false;  // nothing reads an observation's ledger: its memory stays that of the grid
   const double t_last = d.t.empty() ? 0.0 : d.t.back();
-  o.t_end = t_last + std::max(std::abs(offset), oo.max_offset) + 2.0 * o.dt_out;
 
   // Shot k fires at k * interval on the data's clock: a record longer than the configured
   // series is taken to show the series continuing.

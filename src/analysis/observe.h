@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/limits.h"
 #include "config/measurement.h"
 #include "model/effects.h"
 #include "sim/simulator.h"
@@ -71,6 +72,20 @@ struct ObserveOptions {
   /// without this option.
   bool at_samples = false;
 };
+
+/// The simulator's grid an observation of `d` sets up (the run of observe()): its output step
+/// and end. `offset_bound`: the largest |offset| it is asked for (a fit's max_time_offset).
+struct ObservationGrid {
+  double dt_out = 0.0;
+  double t_end = 0.0;
+};
+ObservationGrid observation_grid(const config::Measurement& d, double offset_bound, const ObserveOptions& oo);
+
+/// Throws InputError naming the file when the grid of observation_grid(d, oo.max_offset, oo)
+/// holds more than `limits` max_samples samples (config::check_grid_size): before a fit or a
+/// diagnosis starts. A fit's evaluation at the samples holds fewer, but its plot and every
+/// channel read on the grid (a filter, a delay, an accelerometer) hold this grid.
+void check_observation_size(const RunLimits& limits, const config::Measurement& d, const ObserveOptions& oo);
 
 struct Observation {
   /// values[c][i]: model channel d.channels[c] at d.t[i] + offset.

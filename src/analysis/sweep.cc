@@ -7,7 +7,9 @@
 
 #include "analysis/parallel.h"
 #include "common/error.h"
+#include "common/limits.h"
 #include "common/text.h"
+#include "config/loader.h"
 #include "config/schema.h"
 #include "sim/simulator.h"
 
@@ -23,8 +25,12 @@ void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
   try {
     sim::Options so;
     so.dt_out = o.dt_trace;
+    so.ledger_points = false;  // metrics and traces only: a stalled point does not grow with its steps
     const sim::Result r = sim::simulate(build(o, c), so);
     p.metrics = results::compute_metrics(c.params, r);
+    p.t.reserve(r.samples.size());
+    p.phi.reserve(r.samples.size());
+    p.x_r.reserve(r.samples.size());
     for (const auto& s : r.samples) {
       p.t.push_back(s.t);
       p.phi.push_back(s.x[0]);
@@ -107,6 +113,20 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
     }
   });
   out.shots = configs.empty() ? 0 : configs.front().params.shots;
+  if (!configs.empty()) {
+    double traces = 0, longest = 0;
+    for (const auto& c : configs) {
+      const double n = config::grid_samples(c.params.shots * c.params.interval, o.dt_trace);
+      traces += n;
+      longest = std::max(longest, n);
+    }
+    const double drawn = static_cast<double>(std::min(o.drawn_traces, count));
+    config::check_memory(configs.front().run_limits,
+                         "sweep: " + std::to_string(count) + " points keeping " + text::shortest(traces) +
+                             " trace samples (series.shots x series.interval / " + text::shortest(o.dt_trace) +
+                             " s each; --shard splits them)",
+                         sweep_memory(static_cast<double>(count), traces, longest, drawn));
+  }
 
   out.threads = thread_count(o.threads);
   std::mutex m;
@@ -120,6 +140,12 @@ SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_co
   });
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
+}
+
+double sweep_memory(double points, double trace_samples, double longest, double drawn) {
+  namespace mm = memory_model;
+  return mm::kBaseline + points * mm::kSweepPoint + trace_samples * mm::kTraceSample +
+         drawn * longest * mm::kDrawnSample;
 }
 
 const std::vector<std::string>& sensitivity_metrics() {
@@ -176,6 +202,7 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
     try {
       sim::Options so;
       so.dt_out = 0.0;  // metrics only
+      so.ledger_points = false;
       runs[i].metrics = results::compute_metrics(ci.params, sim::simulate(build(o, ci), so));
     } catch (const SimulationError& e) {
       if (i == 0) throw;

@@ -42,7 +42,15 @@ struct SweepOptions {
   /// sweep(): run only the grid points [first, last) (a shard or an MPI rank's block; last is
   /// clamped to the grid). SweepResult::points then holds just those, in grid order.
   std::size_t first = 0, last = static_cast<std::size_t>(-1);
+  /// Points whose traces the caller copies into a figure (the overlay's lines): part of the
+  /// memory model that sweep() checks against max_memory before any run.
+  std::size_t drawn_traces = 0;
 };
+
+/// The memory model of a sweep (docs/limits.md): the bytes held at its peak by `points` points
+/// keeping `trace_samples` trace samples in all, with `drawn` traces of up to `longest` samples
+/// copied into a figure.
+double sweep_memory(double points, double trace_samples, double longest, double drawn);
 
 struct SweepPoint {
   std::vector<std::string> text;  ///< the varied values as given
@@ -63,7 +71,8 @@ struct SweepResult {
   int threads = 1;
 };
 
-/// Runs every point of the grid. Validates every point before running any.
+/// Runs every point of the grid. Validates every point, and the sweep's memory (sweep_memory
+/// against the first point's max_memory), before running any.
 SweepResult sweep(const std::vector<SweepAxis>& axes, const ConfigMaker& make_config, const SweepOptions& o = {});
 
 /// Normalised sensitivities S = d ln(metric) / d ln(param), by central differences at

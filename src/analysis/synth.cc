@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/text.h"
 #include "common/units.h"
+#include "config/loader.h"
 
 namespace recoil::analysis {
 namespace {
@@ -112,6 +113,15 @@ SynthOutput synthesize(const SynthSpec& spec) {
   if (!(spec.perturb >= 0.0 && spec.perturb < 1.0)) throw InputError("--perturb: must be in [0, 1)");
   if (!(spec.rtol >= 1e-14 && spec.rtol <= 1e-4)) throw InputError("--rtol: must be in [1e-14, 1e-4]");
 
+  // The truth's fine grid, checked before anything runs.
+  const double h = 1.0 / (sn.rate * spec.subdivisions);
+  const double t_end = std::round(sn.duration * sn.rate) / sn.rate + std::max(sn.time_offset, 0.0) + 4.0 * h;
+  config::check_grid_size(spec.limits,
+                          "--duration " + text::shortest(sn.duration) + " s at --rate " + text::shortest(sn.rate) +
+                              " Hz x " + std::to_string(spec.subdivisions) + " truth points per sample",
+                          t_end, h);
+  const auto n = static_cast<size_t>(std::llround(sn.duration * sn.rate)) + 1;
+
   SynthOutput out;
   Random rnd(spec.seed);
 
@@ -137,9 +147,6 @@ SynthOutput synthesize(const SynthSpec& spec) {
   out.truth = p;
 
   // The truth on a fine grid: exact dense output there.
-  const double h = 1.0 / (sn.rate * spec.subdivisions);
-  const auto n = static_cast<size_t>(std::llround(sn.duration * sn.rate)) + 1;
-  const double t_last = static_cast<double>(n - 1) / sn.rate;
   // The file's declarations, so that its channels resolve to the table's getters.
   config::Measurement m;
   m.name = spec.name;
@@ -151,7 +158,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
   o.accelerations =
       std::any_of(pr.begin(), pr.end(), [](const Probe& q) { return q.row->needs == model::Needs::Accelerometer; });
   o.dt_out = h;
-  o.t_end = t_last + std::max(sn.time_offset, 0.0) + 4.0 * h;
+  o.t_end = t_end;
   o.max_steps = 20000000;
   const sim::Result r = sim::simulate(truth, o);
   out.events = r.events;

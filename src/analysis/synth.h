@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "analysis/synth_truth.h"
+#include "common/limits.h"
 #include "config/measurement.h"
 #include "model/params.h"
 #include "sim/simulator.h"
@@ -71,6 +72,7 @@ struct SynthSpec {
   double rtol = 1e-11;             ///< truth tolerance (rtol = atol)
   int subdivisions = 10;           ///< truth output points per sampling interval (interpolation, lag)
   std::string name = "synth.csv";  ///< Measurement::name
+  RunLimits limits;                ///< the experiment's [limits.run]: its truth grid is checked against max_samples
 };
 
 struct SynthOutput {

@@ -24,8 +24,10 @@
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
+#include "common/limits.h"
 #include "common/staged_dir.h"
 #include "common/text.h"
+#include "config/schema.h"
 
 namespace recoil::app {
 namespace {
@@ -35,7 +37,9 @@ namespace amc = analysis::mc;
 struct MonteCarloArgs {
   std::string config;
   std::vector<std::string> sets, dists, corrs;
-  std::optional<long long> samples, seed;
+  std::optional<double>
+      samples;  // checked by make_study: an integer within montecarlo.samples' rule and max_mc_samples
+  std::optional<long long> seed;
   std::optional<std::string> sampler;
   std::string shard;
   int jobs = 0;
@@ -73,7 +77,15 @@ std::string where_of(const config::Config& c, const std::string& key) {
 // The study of the configuration's [montecarlo] section with the command line on top.
 mc::Study make_study(const config::Config& c, const MonteCarloArgs& a) {
   mc::Study s;
-  s.samples = static_cast<std::uint64_t>(a.samples ? *a.samples : c.montecarlo.samples);
+  // The number of samples, before any work: an integer within the key's rule and the run limit.
+  std::string name = where_of(c, "montecarlo.samples");  // "p.toml:3: montecarlo.samples: "
+  name = a.samples ? "--samples" : name.substr(0, name.size() - 2);
+  const double samples = a.samples ? *a.samples : static_cast<double>(c.montecarlo.samples);
+  const config::Key& samples_key = *config::find_key_path("montecarlo.samples");
+  if (!samples_key.rule.admits(samples))
+    throw InputError(name + ": " + samples_key.rule.text() + ", got " + text::shortest(samples));
+  enforce(name + " = " + text::shortest(samples), samples, "samples", "max_mc_samples", c.run_limits.max_mc_samples);
+  s.samples = static_cast<std::uint64_t>(samples);
   s.seed = static_cast<std::uint64_t>(a.seed ? *a.seed : c.montecarlo.seed);
   s.sampler = a.sampler ? *a.sampler : c.montecarlo.sampler;
   amc::parse_sampler(s.sampler);
@@ -216,8 +228,8 @@ Command register_montecarlo(CLI::App& cli, const std::string& command_line) {
   auto* sub = cli.add_subcommand(
       "montecarlo", "Monte Carlo over shooters, ammunition and tolerances: percentiles, limit-failure probabilities");
   sub->add_option("config", a->config, "configuration TOML (default: the embedded P-64)");
-  sub->add_option("-n,--samples", a->samples, "number of samples (default: [montecarlo] samples, 1000)")
-      ->check(CLI::Range(1LL, 1000000000000LL));
+  sub->add_option("-n,--samples", a->samples,
+                  "number of samples (default: [montecarlo] samples, 1000; at most limits.run.max_mc_samples)");
   sub->add_option("--dist", a->dists,
                   "KEY=DIST: normal(mean, sd), lognormal(median, gsd), uniform(lo, hi), triangular(lo, mode, hi); "
                   "units allowed, e.g. spring.k=normal(1000 N/m, 40 N/m) (repeatable)");

@@ -63,6 +63,7 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   analysis::SweepOptions o;
   o.threads = a.jobs;
   o.build_model = build_model;
+  o.drawn_traces = report::kMaxLines;  // the overlay's lines (memory model)
   const bool root = world.rank() == 0;
   if (root) files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the sweep, not after
   // --shard i/N: the i-th of N contiguous blocks of grid points; several MPI ranks split

@@ -60,6 +60,7 @@ int synth(const SynthArgs& a) {
                      "diagnosis' candidates, never the truth); remove the [effects.*] tables");
   analysis::SynthSpec spec;
   spec.params = cfg.params;
+  spec.limits = cfg.run_limits;
   spec.sets = a.sets;
   for (const auto& e : a.effects) spec.effects.push_back(analysis::parse_effect(e));
   spec.sensor.rate = a.rate;

@@ -12,16 +12,32 @@
 namespace recoil {
 
 struct RunLimits {
-  double max_samples = 1e6;                     ///< output samples of one simulated run (rows of the time series)
-  double max_sim_time = 1000.0;                 ///< simulated time of one run: shots x interval (s)
-  int max_study_runs = 100;                     ///< [study] variants of a report (P_max_scale + k_values)
-  int max_sweep_points = 10000;                 ///< points of a sweep grid (product of the --vary lists)
+  double max_samples = 1e6;      ///< output samples of one simulated run (rows of the time series)
+  double max_sim_time = 1000.0;  ///< simulated time of one run: shots x interval (s)
+  int max_study_runs = 100;      ///< [study] variants of a report (P_max_scale + k_values)
+  int max_sweep_points = 10000;  ///< points of a sweep grid (product of the --vary lists)
+  double max_mc_samples = 1e7;   ///< samples of a Monte Carlo design (--samples, montecarlo.samples)
+  double max_memory = 5e8;       ///< bytes a command may hold by the memory model (docs/limits.md): a sweep's points
   double max_input_bytes = 64.0 * 1024 * 1024;  ///< size of a data file (measurement, breech table)
   double max_config_bytes = 4.0 * 1024 * 1024;  ///< size of a configuration file
   double max_line_length = 64.0 * 1024;         ///< characters of one line of a CSV file
   int max_text_length = 256;                    ///< characters of a text key (title, name)
   int max_depth = 32;                           ///< nesting depth of a TOML document (tables, arrays, dotted keys)
 };
+
+/// The memory model (docs/limits.md, "Memory model"): bytes per unit of what a command holds,
+/// from which its peak follows. Upper bounds measured on x86-64 glibc (tests/faults/
+/// memory_model_test.cc checks them against the peak RSS of the binary).
+namespace memory_model {
+inline constexpr double kBaseline = 40e6;        ///< the program, its libraries and a configuration
+inline constexpr double kOutputSample = 400;     ///< a sample of a simulated run's output (simulate: state, CSV row)
+inline constexpr double kGridSample = 200;       ///< a sample of a fit's observation grid (per fit running at once)
+inline constexpr double kFitSampleUnknown = 24;  ///< a data sample of a fit, per unknown (Jacobian and its copies)
+inline constexpr double kFitSample = 200;        ///< a data sample of a fit (the file, residuals, plot data)
+inline constexpr double kSweepPoint = 16e3;      ///< a sweep point: its configuration, metrics and values
+inline constexpr double kTraceSample = 24;       ///< a sample of a sweep point's kept traces (t, phi, x_r)
+inline constexpr double kDrawnSample = 128;      ///< a sample of a trace drawn in a figure (copies, PNG and PDF paths)
+}  // namespace memory_model
 
 /// The command-line option of a limit: "max_samples" -> "--max-samples".
 std::string limit_option(std::string_view limit_name);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "common/error.h"
@@ -490,13 +491,27 @@ Config load_config(const std::string& path, const std::vector<std::string>& sets
   return load_from_string(*text, path, sets);
 }
 
+double grid_samples(double t_end, double dt) {
+  if (!(std::isfinite(dt) && dt > 0)) return std::numeric_limits<double>::infinity();
+  return std::floor(std::max(0.0, t_end) / dt) + 1;
+}
+
 void check_output_size(const Config& c, double dt_out, std::string_view dt_out_name) {
   const double t = c.params.shots * c.params.interval;
   if (!(std::isfinite(dt_out) && dt_out > 0))
     throw InputError(std::string(dt_out_name) + ": must be a finite number > 0, got " + text::shortest(dt_out));
   enforce(std::string(dt_out_name) + " = " + text::shortest(dt_out) +
               " s over series.shots x series.interval = " + text::shortest(t) + " s",
-          std::floor(t / dt_out) + 1, "output samples", "max_samples", c.run_limits.max_samples);
+          grid_samples(t, dt_out), "output samples", "max_samples", c.run_limits.max_samples);
+}
+
+void check_grid_size(const RunLimits& limits, std::string_view what, double t_end, double dt) {
+  enforce(std::string(what) + ": t = 0 .. " + text::shortest(t_end) + " s at a step of " + text::shortest(dt) + " s",
+          grid_samples(t_end, dt), "output samples", "max_samples", limits.max_samples);
+}
+
+void check_memory(const RunLimits& limits, std::string_view what, double bytes) {
+  enforce(what, std::ceil(bytes), "bytes by the memory model of docs/limits.md", "max_memory", limits.max_memory);
 }
 
 Config load_default(const std::vector<std::string>& sets) {

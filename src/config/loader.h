@@ -37,6 +37,21 @@ RunLimits limits_from_sets(const std::vector<std::string>& sets);
 /// samples, or when dt_out is not a finite number > 0.
 void check_output_size(const Config& c, double dt_out, std::string_view dt_out_name);
 
+/// The samples of a grid of step `dt` from t = 0 to `t_end`: floor(t_end / dt) + 1 (the count
+/// check_output_size and check_grid_size check; +inf when dt is not a finite number > 0).
+double grid_samples(double t_end, double dt);
+
+/// Throws InputError "<what>: t = 0 .. <t_end> s at a step of <dt> s: N output samples, more
+/// than the limit of ..." when such a grid (a run the program sets up itself: a fit's
+/// observation of a measurement file, synth's fine grid) would hold more than `limits`
+/// max_samples samples. The one rule of check_output_size, for a grid not given by an option.
+void check_grid_size(const RunLimits& limits, std::string_view what, double t_end, double dt);
+
+/// Throws InputError "<what>: N bytes (<how>), more than the limit of ... max_memory ..." when
+/// the memory model's estimate `bytes` of what a command holds at once (docs/limits.md, "Memory
+/// model") exceeds [limits.run] max_memory.
+void check_memory(const RunLimits& limits, std::string_view what, double bytes);
+
 /// The text of reports/p64.toml as compiled into the binary.
 std::string_view default_config_text();
 

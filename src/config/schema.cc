@@ -275,6 +275,13 @@ std::vector<Key> make_schema() {
   keys.push_back(run_limit("max_sweep_points", Dim::None, integer(1, 1e9),
                            "points of a sweep grid (the product of the --vary lists)", kRun,
                            &RunLimits::max_sweep_points));
+  keys.push_back(run_limit("max_mc_samples", Dim::None, integer(1, 1e12),
+                           "samples of a Monte Carlo design (--samples, montecarlo.samples)", kRun,
+                           &RunLimits::max_mc_samples));
+  keys.push_back(run_limit("max_memory", Dim::None, integer(1e6, kBig),
+                           "bytes a command may hold at once by the memory model of docs/limits.md (a sweep's points "
+                           "and traces)",
+                           kRun, &RunLimits::max_memory));
   keys.push_back(run_limit("max_input_bytes", Dim::None, integer(1, kBig),
                            "bytes of a data file (measurement, breech table)", kRun, &RunLimits::max_input_bytes));
   keys.push_back(run_limit("max_config_bytes", Dim::None, integer(1, kBig),

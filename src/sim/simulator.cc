@@ -735,7 +735,10 @@ void Integrator::push_ledger(double t, const State& x) {
   ledger_.potential = model::potential_energy(p_, q_of(x));
   const double work = ledger_.work_breech + ledger_.work_bore + ledger_.work_extra;
   const double residual = ledger_.kinetic + ledger_.potential - e0_ - (work - ledger_.dissipated());
-  res_.ledger.push_back({t, ledger_, residual});
+  if (!o_.ledger_points && res_.ledger.size() >= 2)
+    res_.ledger.back() = {t, ledger_, residual};
+  else
+    res_.ledger.push_back({t, ledger_, residual});
 }
 
 }  // namespace

@@ -47,6 +47,11 @@ struct Options {
   /// fit's run, which reads only samples, events and shot times; the trajectory, events and
   /// samples are the same either way.
   bool ledger = true;
+  /// Keep every point of the ledger (Result::ledger: one per accepted step and event, 104 bytes
+  /// each, so up to max_steps of them in a run that stalls). false: only the first and the
+  /// latest point, for runs whose caller reads metrics, events and samples only (Monte Carlo,
+  /// sweep points, sensitivities, fits): their memory then does not grow with the steps.
+  bool ledger_points = true;
 };
 
 /// One output sample on the grid.

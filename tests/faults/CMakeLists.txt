@@ -21,3 +21,12 @@ target_link_libraries(output_faults_test PRIVATE GTest::gtest_main recoil_flags)
 target_compile_definitions(output_faults_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
 add_dependencies(output_faults_test recoil)
 gtest_discover_tests(output_faults_test PROPERTIES LABELS "faults" TIMEOUT 300)
+
+# Memory bounded before work starts: each finding of issue 23 ends in exit 2 under ulimit -v,
+# and the memory model of docs/limits.md holds against the binary's measured peak RSS.
+add_executable(memory_test memory_test.cc)
+target_link_libraries(memory_test PRIVATE GTest::gtest_main recoil_flags)
+target_compile_definitions(memory_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_include_directories(memory_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app ${PROJECT_SOURCE_DIR}/src)
+add_dependencies(memory_test recoil)
+gtest_discover_tests(memory_test PROPERTIES LABELS "faults" TIMEOUT 300 RUN_SERIAL ON)

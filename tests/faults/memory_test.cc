@@ -112,9 +112,11 @@ TEST_F(Memory, StalledMonteCarloSamplesRunInBoundedMemory) {
 }
 
 TEST_F(Memory, AMonteCarloRequestOverTheSampleLimitIsRefused) {
+  expect_refused("montecarlo c.toml --samples 1000000000000 --dist 'spring.k=normal(1000 N/m, 40 N/m)' -o mc -q",
+                 "--samples = 1e+12: 1e+12 samples", 20);
   expect_refused("montecarlo c.toml --samples 1e12 -o mc -q", "--samples = 1e+12: 1e+12 samples", 20);
   expect_refused("montecarlo c.toml --samples 1e12 -o mc -q", "limits.run.max_mc_samples=N", 20);
-  dir.write("n.toml", "[montecarlo]\nsamples = 1e11\n");
+  dir.write("n.toml", "[montecarlo]\nsamples = 1e11\ndist = \"spring.k=normal(1000 N/m, 40 N/m)\"\n");
   expect_refused("montecarlo n.toml -o mc -q", "montecarlo.samples = 1e+11", 20);
   expect_refused("montecarlo c.toml --samples 1.5 -o mc -q", "--samples: must be an integer in [1, 1e+12], got 1.5");
   EXPECT_FALSE(fs::exists(dir.path / "mc"));
@@ -123,8 +125,7 @@ TEST_F(Memory, AMonteCarloRequestOverTheSampleLimitIsRefused) {
 TEST_F(Memory, DistributionsWhoseValuesOverflowAreRefused) {
   expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=uniform(-1e308, 1e308)' -o mc -q",
                  "spring.k=uniform(-1e308, 1e308)': the sd overflows to inf");
-  expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=lognormal(1e300, 1e10)' -o mc -q",
-                 "overflows to inf");
+  expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=lognormal(1e300, 1e10)' -o mc -q", "overflows to inf");
   expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=normal(1e308, 1e308)' -o mc -q", "overflows to inf");
   EXPECT_FALSE(fs::exists(dir.path / "mc"));
 }

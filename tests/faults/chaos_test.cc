@@ -171,7 +171,9 @@ TEST(Chaos, ARunInAnotherPidNamespaceNeverRemovesALiveStagingDirectory) {
                             (t.path / "a.out").string() + "' 2>&1; echo $? >'" + (t.path / "a.rc").string() + "'";
     std::system(cmd.c_str());
   });
-  while (!fs::exists(go.string() + ".paused")) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // (Until A pauses, or ends without pausing: then the checks below fail instead of hanging.)
+  while (!fs::exists(go.string() + ".paused") && !fs::exists(t.path / "a.rc"))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   bool staging = false;
   for (const auto& e : fs::directory_iterator(t.path / "shared"))
     staging = staging || e.path().filename().string().starts_with(".recoil-stage-");
@@ -198,7 +200,7 @@ TEST(Chaos, WhatAKilledPid1LeftIsRemovedByTheNextPid1AndSigtermEndsAPid1) {
   t.write("kill.sh", "cd '" + t.path.string() + "'\nRECOIL_FAULT='pause@4:" + (t.path / "go").string() +
                          "' unshare -pf --mount-proc --kill-child=SIGKILL " RECOIL_BINARY
                          " sweep p.toml --vary spring.k=900,1000 -q -o sw >/dev/null 2>&1 &\npid=$!\n"
-                         "while [ ! -e go.paused ]; do sleep 0.02; done\nkill -9 $pid; wait $pid\n"
+                         "while [ ! -e go.paused ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done\nkill -9 $pid; wait $pid\n"
                          "for l in .recoil-stage-*.lock; do flock \"$l\" true; done\n");
   std::system(("bash '" + (t.path / "kill.sh").string() + "'").c_str());
   EXPECT_FALSE(leftovers(t.path).empty()) << "the kill left no staging directory to find";

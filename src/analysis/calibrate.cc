@@ -668,7 +668,7 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
           for (const auto& cand : {k.path(), k.name})
             if (const int d = text::typo_distance(name, cand); d < best_d) best_d = d, best = k.path();
       throw InputError(
-          "--fit " + name + ": unknown key" +
+          "--fit " + text::echo(name) + ": unknown key" +
           (best_d <= std::max<int>(2, static_cast<int>(name.size())) ? ", did you mean '" + best + "'?" : ""));
     }
     if (found.size() > 1) {

@@ -103,7 +103,7 @@ double quantity(const std::string& s, units::Dim dim, const std::string& where) 
   if (ec == std::errc() && ptr == end && std::isfinite(v)) return v;
   std::string why;
   if (auto si = units::to_si(s, dim, &why); si && std::isfinite(*si)) return *si;
-  throw InputError(where + ": '" + s + "': " + (why.empty() ? "not a number" : why));
+  throw InputError(where + ": '" + text::echo(s) + "': " + (why.empty() ? "not a number" : why));
 }
 
 bool model_section(const std::string& section) {
@@ -258,7 +258,7 @@ double Input::value(double u) const {
 }
 
 Input parse_input(const std::string& given) {
-  const std::string where = "distribution '" + given + "'";
+  const std::string where = "distribution '" + text::echo(given) + "'";
   const size_t eq = given.find('=');
   if (eq == std::string::npos) throw InputError(where + ": expected section.key=DIST(...)");
   Input in;
@@ -276,7 +276,7 @@ Input parse_input(const std::string& given) {
   const std::vector<std::string> names{"normal", "lognormal", "uniform", "triangular"};
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end())
-    throw InputError(where + ": unknown distribution '" + name + "'" + text::did_you_mean(name, names));
+    throw InputError(where + ": unknown distribution '" + text::echo(name) + "'" + text::did_you_mean(name, names));
   in.dist.kind = static_cast<DistKind>(it - names.begin());
   const auto args = split_args(std::string_view(dist).substr(open + 1, dist.size() - open - 2));
   const auto pnames = in.dist.param_names();
@@ -318,7 +318,7 @@ Input parse_input(const std::string& given) {
 }
 
 Correlation parse_correlation(const std::string& given) {
-  const std::string where = "correlation '" + given + "'";
+  const std::string where = "correlation '" + text::echo(given) + "'";
   const size_t eq = given.find('=');
   const size_t comma = given.find(',');
   if (eq == std::string::npos || comma == std::string::npos || comma > eq)
@@ -348,7 +348,7 @@ Sampler parse_sampler(const std::string& t) {
   if (t == "random") return Sampler::Random;
   if (t == "lhs") return Sampler::Lhs;
   if (t == "sobol") return Sampler::Sobol;
-  throw InputError("sampler '" + t + "': must be random, lhs or sobol" +
+  throw InputError("sampler '" + text::echo(t) + "': must be random, lhs or sobol" +
                    text::did_you_mean(t, std::vector<std::string>{"random", "lhs", "sobol"}));
 }
 

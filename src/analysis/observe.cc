@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/error.h"
+#include "common/text.h"
 
 namespace recoil::analysis {
 namespace {
@@ -76,8 +77,7 @@ std::vector<Probe> probes(const config::Measurement& d) {
 
 Probe probe(std::string_view channel) {
   const auto ref = model::find_channel(channel);
-  if (!ref)
-    throw InputError("unknown channel '" + std::string(channel) + "' (channels: " + model::channel_list() + ")");
+  if (!ref) throw InputError("unknown channel '" + text::echo(channel) + "' (channels: " + model::channel_list() + ")");
   Probe pr;
   pr.name = std::string(channel);
   pr.row = ref->row;

@@ -69,8 +69,8 @@ void check_sensor(const SensorModel& s, int subdivisions) {
   for (const auto& c : s.channels) {
     const auto ref = model::find_channel(c);
     if (!ref) {
-      problems.push_back("--channels: unknown channel '" + c + "'" + text::did_you_mean(c, model::channel_names()) +
-                         " (channels: " + model::channel_list() + ")");
+      problems.push_back("--channels: unknown channel '" + text::echo(c) + "'" +
+                         text::did_you_mean(c, model::channel_names()) + " (channels: " + model::channel_list() + ")");
     } else if (!seen.insert(c).second) {
       problems.push_back("--channels: '" + c + "' given twice");
     } else if (ref->row->needs != model::Needs::Nothing) {
@@ -82,7 +82,7 @@ void check_sensor(const SensorModel& s, int subdivisions) {
   }
   for (const auto& [c, v] : s.sigma) {
     if (!model::find_channel(c))
-      problems.push_back("--noise: unknown channel '" + c + "' (channels: " + model::channel_list() + ")");
+      problems.push_back("--noise: unknown channel '" + text::echo(c) + "' (channels: " + model::channel_list() + ")");
     else if (!(v >= 0.0) || !std::isfinite(v))
       problems.push_back("--noise: " + c + ": must be >= 0");
   }
@@ -219,10 +219,10 @@ void parse_noise(std::string_view text, SensorModel& s) {
     const std::string ch(text::trim(part.substr(0, eq)));
     const auto c = model::find_channel(ch);
     if (!c)
-      throw InputError("--noise " + std::string(part) + ": unknown channel '" + ch +
+      throw InputError("--noise " + text::echo(part) + ": unknown channel '" + text::echo(ch) +
                        "' (channels: " + model::channel_list() + ")");
     const auto v = units::to_si(text::trim(part.substr(eq + 1)), c->row->dim, &why);
-    if (!v || *v < 0.0) throw InputError("--noise " + std::string(part) + ": " + (why.empty() ? "must be >= 0" : why));
+    if (!v || *v < 0.0) throw InputError("--noise " + text::echo(part) + ": " + (why.empty() ? "must be >= 0" : why));
     s.sigma[ch] = *v;
   }
 }
@@ -231,7 +231,7 @@ void parse_channel_sensor(std::string_view text, SensorModel& s) {
   const size_t colon = text.find(':');
   const std::string ch(text::trim(text.substr(0, colon)));
   if (colon == std::string_view::npos || !model::find_channel(ch))
-    throw InputError("--sensor " + std::string(text) +
+    throw InputError("--sensor " + text::echo(text) +
                      ": expected CHANNEL:delay=S,lowpass=HZ,order=N (channels: " + model::channel_list() + ")");
   config::SensorSpec spec;
   for (const auto part : text::split(text.substr(colon + 1), ',')) {
@@ -245,7 +245,7 @@ void parse_channel_sensor(std::string_view text, SensorModel& s) {
         eq == std::string_view::npos ? std::nullopt : units::to_si(text::trim(part.substr(eq + 1)), dim, &why);
     if (!v || *v < 0.0 || (key != "delay" && key != "lowpass" && key != "order") ||
         (key == "order" && (*v < 1.0 || *v > 8.0 || *v != std::floor(*v))))
-      throw InputError("--sensor " + std::string(text) + ": '" + std::string(part) +
+      throw InputError("--sensor " + text::echo(text) + ": '" + text::echo(part) +
                        "': expected delay=S (>= 0), lowpass=HZ (>= 0) or order=N (1-8)" +
                        (why.empty() ? "" : " (" + why + ")"));
     if (key == "delay") spec.delay = *v;
@@ -260,12 +260,12 @@ void parse_point(std::string_view option, std::string_view text, std::map<std::s
   const std::string name(text::trim(text.substr(0, eq)));
   const std::string probe = std::string(option == "--marker" ? "marker." : "acc.") + name + ".x";
   if (eq == std::string_view::npos || name.empty())
-    throw InputError(std::string(option) + " " + std::string(text) + ": expected NAME=receiver|slide,u,v");
+    throw InputError(std::string(option) + " " + text::echo(text) + ": expected NAME=receiver|slide,u,v");
   if (!model::find_channel(option == "--marker" ? probe : "acc." + name + ".u"))
-    throw InputError(std::string(option) + " " + name + ": a sensor name is letters, digits, '_' or '-'");
+    throw InputError(std::string(option) + " " + text::echo(name) + ": a sensor name is letters, digits, '_' or '-'");
   std::string why;
   const auto pt = config::parse_sensor_point(text.substr(eq + 1), &why);
-  if (!pt) throw InputError(std::string(option) + " " + std::string(text) + ": " + why);
+  if (!pt) throw InputError(std::string(option) + " " + text::echo(text) + ": " + why);
   if (!points.emplace(name, *pt).second) throw InputError(std::string(option) + " " + name + ": given twice");
 }
 
@@ -278,7 +278,7 @@ TruthSetting parse_effect(std::string_view text) {
   for (const auto part : text::split(text.substr(colon + 1), ',')) {
     const size_t eq = part.find('=');
     if (eq == std::string_view::npos)
-      throw InputError("--effect " + std::string(text) + ": expected NAME:param=value,..., got '" + std::string(part) +
+      throw InputError("--effect " + text::echo(text) + ": expected NAME:param=value,..., got '" + text::echo(part) +
                        "'");
     const std::string key(text::trim(part.substr(0, eq)));
     auto it = std::find_if(spec.params.begin(), spec.params.end(), [&](const auto& p) { return p.name == key; });

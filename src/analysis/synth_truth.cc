@@ -292,7 +292,7 @@ const Entry& entry(std::string_view name) {
     if (e.spec.name == name) return e;
   std::string all;
   for (const auto& n : names()) all += (all.empty() ? "" : ", ") + n;
-  throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, names()) +
+  throw InputError("unknown effect '" + text::echo(name) + "'" + text::did_you_mean(name, names()) +
                    " (effects: " + all + ")");
 }
 
@@ -326,8 +326,8 @@ TruthEffect make_truth_effect(const TruthSetting& s) {
     if (it == e.spec.params.end()) {
       std::string all;
       for (const auto& n : known) all += (all.empty() ? "" : ", ") + n;
-      throw InputError("effect " + s.name + ": unknown parameter '" + k + "'" + text::did_you_mean(k, known) +
-                       " (parameters: " + all + ")");
+      throw InputError("effect " + s.name + ": unknown parameter '" + text::echo(k) + "'" +
+                       text::did_you_mean(k, known) + " (parameters: " + all + ")");
     }
     if (!std::isfinite(value) || value < it->lower || value > it->upper)
       throw InputError("effect " + s.name + ": " + k + ": must be in [" + text::shortest(it->lower) + ", " +

@@ -186,14 +186,15 @@ Command register_calibrate(CLI::App& cli, const std::string& command_line) {
   sub->add_flag("--fix-time-offset", a->fix_time_offset, "fit no time offset (the files' clocks are taken as exact)");
   sub->add_option("--starts", a->starts,
                   "start points of the global search (default 8; 1: the configuration's values only)")
-      ->check(CLI::Range(1, 256));
+      ->check(in_range(1, 256, Low::Closed, Whole::Yes));
   sub->add_option("--budget", a->budget, "wall-time budget in seconds (default 300): then the best point so far")
-      ->check(CLI::PositiveNumber);
+      ->check(in_range(0, kMaxBudgetS, Low::Open, Whole::No, "s"));
   sub->add_option("--solver", a->solver, "least-squares solver: own (projected LM, default) or eigen")
       ->check(CLI::IsMember({"own", "eigen"}));
   sub->add_option("--max-iterations", a->max_iterations, "Jacobian evaluations at most (default 60)")
-      ->check(CLI::Range(1, 10000));
-  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
+      ->check(in_range(1, 10000, Low::Closed, Whole::Yes));
+  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")
+      ->check(in_range(0, 256, Low::Closed, Whole::Yes));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./calibration)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a] { return calibrate(*a); }};

@@ -51,7 +51,7 @@ void check_disjoint(const std::vector<std::string>& data, const std::vector<std:
 std::vector<std::string> candidate_names(const std::string& list) {
   std::vector<std::string> out;
   for (const auto& name : split_list(list)) {
-    if (name.empty()) throw InputError("--candidates: empty name in '" + list + "'");
+    if (name.empty()) throw InputError("--candidates: empty name in '" + text::echo(list) + "'");
     out.push_back(model::effect_spec(name).name);  // throws InputError with the nearest name
   }
   return out;
@@ -73,7 +73,7 @@ int diagnose(const DiagnoseArgs& a) {
     const auto kinds = split_list(a.kinds);
     for (const auto& k : kinds)
       if (k != "effect" && k != "parameter" && k != "sensor")
-        throw InputError("--kinds: '" + k + "' is not one of effect, parameter, sensor");
+        throw InputError("--kinds: '" + text::echo(k) + "' is not one of effect, parameter, sensor");
     const auto has = [&](const char* k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); };
     o.parameters = has("parameter");
     o.sensors = has("sensor");
@@ -135,14 +135,15 @@ Command register_diagnose(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--kinds", a->kinds,
                   "kinds of cause to consider, comma-separated among effect, parameter, sensor (default: all)");
   sub->add_option("--refit", a->refit, "how many screened candidates are refitted jointly (default 8)")
-      ->check(CLI::Range(1, 64));
+      ->check(in_range(1, 64, Low::Closed, Whole::Yes));
   sub->add_option("--max-iterations", a->max_iterations, "Levenberg-Marquardt iterations of each fit (default 25)")
-      ->check(CLI::Range(1, 10000));
+      ->check(in_range(1, 10000, Low::Closed, Whole::Yes));
   sub->add_option("--budget", a->budget,
                   "wall-time budget in seconds (default 600): then the candidates not yet tried are left out, listed, "
                   "and the verdict is marked provisional")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
+      ->check(in_range(0, kMaxBudgetS, Low::Open, Whole::No, "s"));
+  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")
+      ->check(in_range(0, 256, Low::Closed, Whole::Yes));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./diagnosis)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a] { return diagnose(*a); }};

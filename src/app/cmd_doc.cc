@@ -33,9 +33,9 @@ using Json = nlohmann::ordered_json;
 using config::Key;
 using config::Kind;
 
+// A write error is exit 4: main checks stdout after every command.
 int print(const std::string& s) {
   std::fwrite(s.data(), 1, s.size(), stdout);
-  if (std::fflush(stdout) != 0) throw OutputError("cannot write to stdout");
   return 0;
 }
 

@@ -217,16 +217,17 @@ Command register_montecarlo(CLI::App& cli, const std::string& command_line) {
       "montecarlo", "Monte Carlo over shooters, ammunition and tolerances: percentiles, limit-failure probabilities");
   sub->add_option("config", a->config, "configuration TOML (default: the embedded P-64)");
   sub->add_option("-n,--samples", a->samples, "number of samples (default: [montecarlo] samples, 1000)")
-      ->check(CLI::Range(1LL, 1000000000000LL));
+      ->check(in_range(1, 1e12, Low::Closed, Whole::Yes));
   sub->add_option("--dist", a->dists,
                   "KEY=DIST: normal(mean, sd), lognormal(median, gsd), uniform(lo, hi), triangular(lo, mode, hi); "
                   "units allowed, e.g. spring.k=normal(1000 N/m, 40 N/m) (repeatable)");
   sub->add_option("--corr", a->corrs, "KEY1,KEY2=RHO: correlation of the two inputs' normal scores (repeatable)");
   sub->add_option("--seed", a->seed, "seed (default: [montecarlo] seed, 1)")
-      ->check(CLI::Range(0LL, 9007199254740992LL));
+      ->check(in_range(0, 9007199254740992.0, Low::Closed, Whole::Yes));
   sub->add_option("--sampler", a->sampler, "random, lhs or sobol (default: [montecarlo] sampler, random)");
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
-  sub->add_option("-j,--jobs", a->jobs, "threads per process (default: all cores)")->check(CLI::Range(0, 256));
+  sub->add_option("-j,--jobs", a->jobs, "threads per process (default: all cores)")
+      ->check(in_range(0, 256, Low::Closed, Whole::Yes));
   sub->add_option("--shard", a->shard, "run only shard i of N (1-based) and write a partial result for recoil merge");
   sub->add_flag("-q,--quiet", a->quiet, "no progress or summary line on stderr");
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./montecarlo)");

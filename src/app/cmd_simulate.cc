@@ -10,8 +10,8 @@ Command register_simulate(CLI::App& cli, const std::string& command_line) {
   auto* sub = cli.add_subcommand("simulate", "simulate one configuration; CSV time series to stdout or -o");
   sub->add_option("config", a->config, "configuration TOML (default: the embedded P-64)");
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
-  auto* shots_opt =
-      sub->add_option("--shots", *shots, "number of shots (overrides series.shots)")->check(CLI::Range(1, 1000));
+  auto* shots_opt = sub->add_option("--shots", *shots, "number of shots (overrides series.shots)")
+                        ->check(in_range(1, 1000, Low::Closed, Whole::Yes));
   // Checked with the run's size (config::check_output_size): finite, > 0, within max_samples.
   sub->add_option("--dt-out", a->dt_out, "output step of the time series (s); default 1e-5");
   sub->add_option("-o,--output", a->csv_path,

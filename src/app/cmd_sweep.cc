@@ -157,7 +157,8 @@ Command register_sweep(CLI::App& cli, const std::string& command_line) {
   sub->add_option("config", a->config, "configuration TOML")->required();
   sub->add_option("--vary", a->vary, "key and values: section.key=V1,V2,... (units allowed; repeatable)")->required();
   sub->add_option("--set", a->sets, "override a key: section.key=value (repeatable)");
-  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")->check(CLI::Range(0, 256));
+  sub->add_option("-j,--jobs", a->jobs, "threads (default: all cores)")
+      ->check(in_range(0, 256, Low::Closed, Whole::Yes));
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./sweep)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   sub->add_option("--shard", a->shard,

@@ -1,5 +1,6 @@
 // recoil synth CONFIG [--effect NAME:param=value,...]... [--noise ...] [--seed N] -o FILE.csv
 // A blind synthetic measurement file from a truth model (analysis/synth.h, docs/diagnosis.md).
+#include <cmath>
 #include <cstdint>
 #include <memory>
 
@@ -110,8 +111,10 @@ Command register_synth(CLI::App& cli, const std::string&) {
   sub->add_option("--noise-seed", a->noise_seed,
                   "seed of the noise alone (same --seed and another --noise-seed: a second experiment of the same "
                   "pistol and hand); default: from --seed");
-  sub->add_option("--rate", a->rate, "sampling rate (Hz); default 20000")->check(CLI::PositiveNumber);
-  sub->add_option("--duration", a->duration, "duration (s); default 0.5")->check(CLI::PositiveNumber);
+  sub->add_option("--rate", a->rate, "sampling rate (Hz); default 20000")
+      ->check(in_range(0, HUGE_VAL, Low::Open, Whole::No, "Hz"));
+  sub->add_option("--duration", a->duration, "duration (s); default 0.5")
+      ->check(in_range(0, HUGE_VAL, Low::Open, Whole::No, "s"));
   sub->add_option("--channels", a->channels,
                   "comma-separated channels among " + model::channel_list() + "; default phi,x_r,y_r,s");
   sub->add_option("--marker", a->markers,
@@ -119,8 +122,7 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "the receiver's reference point; m or with a unit) for channels marker.NAME.x|y (repeatable)");
   sub->add_option("--acc", a->accelerometers,
                   "a body-fixed accelerometer NAME=receiver|slide,u,v for channels acc.NAME.u|v (repeatable)");
-  sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")
-      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")->check(in_range(0, HUGE_VAL));
   sub->add_option("--sensor", a->channel_sensors,
                   "one channel's faulty sensor CHANNEL:delay=S,lowpass=HZ,order=N (repeatable; not written to the "
                   "file)");
@@ -129,10 +131,10 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "configuration has wrong (repeatable)");
   sub->add_option("--perturb", a->perturb,
                   "perturb k_c1, b_c1, b_c2 and the hand coefficients by up to +-FRACTION (seeded); default 0")
-      ->check(CLI::Range(0.0, 0.99));
+      ->check(in_range(0, 0.99));
   sub->add_option("--time-offset", a->time_offset,
                   "trigger offset (s): the file's sample at t holds the truth at t + offset; default 0");
-  sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")->check(CLI::Range(1e-14, 1e-4));
+  sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")->check(in_range(1e-14, 1e-4));
   sub->add_option("-o,--output", a->output, "the CSV file to write")->required();
   return {sub, [a] { return synth(*a); }};
 }

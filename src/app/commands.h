@@ -30,6 +30,18 @@ Command register_merge(CLI::App& cli, const std::string& command_line);
 Command register_doc(CLI::App& cli, const std::string& command_line);
 Command register_schema(CLI::App& cli, const std::string& command_line);
 
+/// The largest --budget of calibrate and diagnose (s, 11.6 days; docs/interface.md).
+constexpr double kMaxBudgetS = 1e6;
+
+/// What a numeric option accepts: a finite number in [lo, hi] ((lo, hi] with Low::Open; no upper
+/// bound for an infinite hi; whole with Whole::Yes), else "must be a number in [1, 256], got 1e3"
+/// with the bounds in shortest form and the value quoted as text::echo does. CLI11's own Range prints the largest
+/// double in 309 digits and quotes the value whole.
+enum class Low { Closed, Open };
+enum class Whole { No, Yes };
+CLI::Validator in_range(double lo, double hi, Low low = Low::Closed, Whole whole = Whole::No,
+                        const std::string& unit = "");
+
 /// Every command above, registered on `cli` in the order `recoil --help` lists them (main and
 /// the Python module use this one list).
 std::vector<Command> register_all(CLI::App& cli, const std::string& command_line);

@@ -4,9 +4,13 @@
 // (and 5, returned by `report --fail-on-limit` itself when a design limit failed).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <iostream>
 #include <new>
 #include <sstream>
 #include <stdexcept>
@@ -30,12 +34,13 @@ std::string joined(int argc, char** argv) {
   return s;
 }
 
-// One line per problem on stderr, nothing on stdout.
+// One line per problem on stderr, nothing on stdout; each in its visible form (text::visible),
+// whatever a message quotes: valid UTF-8 without control characters.
 void report_error(const char* kind, const std::string& what) {
   std::istringstream lines(what);
   std::string line;
   while (std::getline(lines, line))
-    if (!line.empty()) std::fprintf(stderr, "recoil: %s: %s\n", kind, line.c_str());
+    if (!line.empty()) std::fprintf(stderr, "recoil: %s: %s\n", kind, recoil::text::visible(line).c_str());
 }
 
 // Every option value must say something: "" is refused everywhere ("--fit ''"), and a value
@@ -48,8 +53,40 @@ std::string meaningful_value(const std::string& value, bool path) {
   for (auto& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   if (!v.empty() && (v[0] == '+' || v[0] == '-')) v.erase(0, 1);
   if (v == "nan" || v == "inf" || v == "infinity" || v.starts_with("nan("))
-    return "must be a finite number, got " + recoil::text::clip(value, 20);
+    return "must be a finite number, got " + recoil::text::echo(value);
   return "";
+}
+
+// CLI11's messages quote arguments whole ("Could not convert: --dt-out = <value>", "The following
+// argument was not expected: <arg>"): each argument (and the value of --name=value) is quoted
+// in them as text::echo quotes any input.
+std::string bounded_quotes(std::string message, int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (const size_t eq = a.find('='); a.starts_with("--") && eq != std::string::npos) args.push_back(a.substr(eq + 1));
+    args.push_back(a);
+  }
+  // Longest first, so that an argument inside a longer one is not replaced in it first.
+  std::stable_sort(args.begin(), args.end(), [](const auto& x, const auto& y) { return x.size() > y.size(); });
+  for (const auto& a : args) {
+    if (a.size() <= recoil::text::kEchoChars) continue;
+    const std::string e = recoil::text::echo(a);
+    for (size_t at = message.find(a); at != std::string::npos; at = message.find(a, at + e.size()))
+      message.replace(at, a.size(), e);
+  }
+  return message;
+}
+
+// Whatever a command printed on stdout (a reference, the help, a time series): a full disk,
+// /dev/full or a closed stdout is exit 4, never a silent 0.
+int checked_stdout(int code) {
+  std::cout.flush();
+  errno = 0;
+  if (std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good()) return code;
+  report_error("output error",
+               std::string("cannot write to stdout") + (errno ? std::string(": ") + std::strerror(errno) : ""));
+  return 4;
 }
 
 void refuse_meaningless_values(CLI::App& app) {
@@ -102,8 +139,8 @@ int main(int argc, char** argv) {
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return cli.exit(e);
-    report_error("error", e.what());
+    if (e.get_exit_code() == 0) return checked_stdout(cli.exit(e));  // --help, --version
+    report_error("error", bounded_quotes(e.what(), argc, argv));
     std::fprintf(stderr, "recoil: run 'recoil --help' for usage\n");
     return 2;
   }
@@ -116,7 +153,7 @@ int main(int argc, char** argv) {
         // scope still names the command whose results they were.
         results = "the results of 'recoil " + c.sub->get_name() + "'";
         Building whole(results.c_str());
-        return c.action();
+        return checked_stdout(c.action());
       }
   } catch (const InputError& e) {
     report_error("input error", e.what());

@@ -67,7 +67,7 @@ std::optional<std::time_t> source_date_epoch() {
   errno = 0;
   const long long t = std::strtoll(v, &end, 10);
   if (errno || *end || t < 0)
-    throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" + text::clip(v, 20) + "'");
+    throw InputError("SOURCE_DATE_EPOCH: must be whole seconds since 1970, got '" + text::echo(v) + "'");
   return static_cast<std::time_t>(t);
 }
 

@@ -91,11 +91,78 @@ std::string shortest(double v) {
   return ec == std::errc() ? std::string(buf.data(), end) : std::string("?");
 }
 
-std::string clip(std::string_view s, size_t n) {
-  if (s.size() <= n) return std::string(s);
-  size_t cut = n;  // not inside a UTF-8 sequence
-  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
-  return std::string(s.substr(0, cut)) + "... (" + std::to_string(s.size()) + " characters)";
+namespace {
+
+// One character of `s` at `i`: its bytes and code point, or a single byte that is not UTF-8
+// (cp < 0: a stray continuation byte, an overlong or truncated sequence, a surrogate).
+struct Char {
+  size_t bytes = 1;
+  long cp = -1;
+};
+Char char_at(std::string_view s, size_t i) {
+  const auto byte = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return {1, c};
+  size_t n = 0;
+  long cp = 0;
+  if (c >= 0xC2 && c <= 0xDF)
+    n = 2, cp = c & 0x1F;
+  else if (c >= 0xE0 && c <= 0xEF)
+    n = 3, cp = c & 0x0F;
+  else if (c >= 0xF0 && c <= 0xF4)
+    n = 4, cp = c & 0x07;
+  else
+    return {};
+  if (i + n > s.size()) return {};
+  for (size_t k = 1; k < n; ++k) {
+    if ((byte(i + k) & 0xC0) != 0x80) return {};
+    cp = cp << 6 | (byte(i + k) & 0x3F);
+  }
+  const bool overlong = (n == 3 && cp < 0x800) || (n == 4 && cp < 0x10000);
+  if (overlong || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return {};
+  return {n, cp};
+}
+
+// Code points a terminal acts on: C0 and C1 controls, DEL, and the bidirectional controls
+// that reorder what is shown (U+200E-200F, U+202A-202E, U+2066-2069).
+bool acts_on_terminal(long cp) {
+  return cp < 0x20 || (cp >= 0x7F && cp <= 0x9F) || cp == 0x200E || cp == 0x200F || (cp >= 0x202A && cp <= 0x202E) ||
+         (cp >= 0x2066 && cp <= 0x2069);
+}
+
+// Appends the character at `i` in its visible form; returns its size in bytes.
+size_t append_visible(std::string& out, std::string_view s, size_t i) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  const Char ch = char_at(s, i);
+  if (ch.cp < 0 || (ch.cp < 0x80 && acts_on_terminal(ch.cp))) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    out += {'\\', 'x', kHex[b >> 4], kHex[b & 15]};
+  } else if (acts_on_terminal(ch.cp)) {
+    out += "\\u";
+    for (int shift = 12; shift >= 0; shift -= 4) out += kHex[(ch.cp >> shift) & 15];
+  } else {
+    out.append(s.substr(i, ch.bytes));
+  }
+  return ch.bytes;
+}
+
+}  // namespace
+
+std::string visible(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  for (size_t i = 0; i < s.size();) i += append_visible(out, s, i);
+  return out;
+}
+
+std::string echo(std::string_view s) {
+  std::string out;
+  size_t i = 0, shown = 0;
+  for (; i < s.size() && shown < kEchoChars; ++shown) i += append_visible(out, s, i);
+  if (i == s.size()) return out;
+  size_t total = shown;
+  for (; i < s.size(); ++total) i += char_at(s, i).bytes;
+  return out + "... (" + std::to_string(total) + " characters)";
 }
 
 }  // namespace recoil::text

@@ -40,9 +40,19 @@ std::optional<std::string> nearest(std::string_view word, const std::vector<std:
 /// ", did you mean 'x'?" for the nearest candidate, or "" when none is close.
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
 
-/// At most `n` characters of `s` for an error message, "..." and its length when cut:
-/// clip("root:$y$j9T$abc", 8) == "root:$y$... (15 characters)". Never echoes a whole input.
-std::string clip(std::string_view s, size_t n);
+/// How many characters of an input a message quotes, at most (docs/limits.md, "Echoes").
+constexpr size_t kEchoChars = 16;
+
+/// `s` as a message may show it: control characters (C0, DEL, C1), bidirectional overrides and
+/// bytes that are not UTF-8 as "\x1b" or "\u202e", so that a message is valid UTF-8 and cannot
+/// move a terminal's cursor or colour it. Idempotent: visible(visible(s)) == visible(s).
+std::string visible(std::string_view s);
+
+/// At most the first kEchoChars characters of `s`, visible(), and when cut "..." and the
+/// length in characters: echo(a 5,000-character line) == "aaa...a... (5000 characters)".
+/// Never cuts inside a UTF-8 sequence. Every piece of an input quoted in a message goes
+/// through it (a cell, a header, a metadata value, a configuration key or value, an option value).
+std::string echo(std::string_view s);
 
 /// Shortest decimal text that reads back to the same double ("0.03", "1e-08", "8600").
 std::string shortest(double v);

@@ -138,7 +138,7 @@ std::optional<Parsed> parse_quantity(std::string_view text, std::string* why) {
   if (unit.empty()) return Parsed{value, Dim::None};
   for (const auto& u : kInputUnits)
     if (u.symbol == unit) return Parsed{value * u.to_si, u.dim};
-  if (why) *why = "unknown unit '" + std::string(unit) + "'";
+  if (why) *why = "unknown unit '" + text::echo(unit) + "'";
   return std::nullopt;
 }
 
@@ -169,8 +169,8 @@ std::optional<double> unit_to_si(std::string_view symbol, Dim want, std::string*
     known = true;
   }
   if (why)
-    *why = known ? "unit '" + std::string(symbol) + "' is not a unit of " + std::string(si_symbol(want))
-                 : "unknown unit '" + std::string(symbol) + "'";
+    *why = known ? "unit '" + text::echo(symbol) + "' is not a unit of " + std::string(si_symbol(want))
+                 : "unknown unit '" + text::echo(symbol) + "'";
   return std::nullopt;
 }
 

@@ -145,12 +145,12 @@ NumericCsv parse_numeric_csv(std::string_view text, const std::string& name, dou
         continue;
       }
       if (!room()) continue;
-      const std::string where = name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) + ": " +
-                                text::clip(csv.header[c], 2 * kEchoChars) + ": ";
+      const std::string where =
+          name + ":" + std::to_string(line_no) + ":" + std::to_string(c + 1) + ": " + text::echo(csv.header[c]) + ": ";
       if (!v)
-        csv.problems.push_back({line_no, where + "not a number, got \"" + text::clip(cells[c], kEchoChars) + "\""});
+        csv.problems.push_back({line_no, where + "not a number, got \"" + text::echo(cells[c]) + "\""});
       else
-        csv.problems.push_back({line_no, where + "must be finite, got " + text::clip(cells[c], kEchoChars)});
+        csv.problems.push_back({line_no, where + "must be finite, got " + text::echo(cells[c])});
     }
     if (row.size() != cells.size()) return true;
     csv.rows.push_back(std::move(row));

@@ -74,7 +74,4 @@ struct NumericCsv {
 NumericCsv parse_numeric_csv(std::string_view text, const std::string& name,
                              double max_line_length = RunLimits{}.max_line_length);
 
-/// How much of a cell of an input file an error message may show.
-constexpr size_t kEchoChars = 8;
-
 }  // namespace recoil::config

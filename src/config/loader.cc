@@ -21,9 +21,6 @@ namespace fs = std::filesystem;
 
 std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
-// How much of a value or key name of a configuration an error message quotes.
-constexpr size_t kQuoteChars = 60;
-
 // The nesting depth of a TOML document and the line where it is deepest, by a scan that
 // knows strings, comments, brackets and dotted keys; run before toml++ parses (and recurses).
 // It may overestimate (a dot of a dotted key inside brackets counts both), never underestimate.
@@ -92,7 +89,7 @@ Depth toml_depth(std::string_view t) {
 
 // A TOML value as the user wrote it, for "got ..." in messages.
 std::string describe(const toml::node& n) {
-  if (auto s = n.as_string()) return in_quotes(text::clip(s->get(), kQuoteChars));
+  if (auto s = n.as_string()) return in_quotes(text::echo(s->get()));
   if (auto i = n.as_integer()) return std::to_string(i->get());
   if (auto f = n.as_floating_point()) return text::shortest(f->get());
   if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
@@ -236,7 +233,7 @@ model::BreechTable breech_table(std::string_view text, const std::string& name, 
   model::BreechTable table;
   if (csv.header_line != 0 && csv.header != std::vector<std::string>{"tau", "P_s", "Q"}) {
     errors.add(name + ":" + std::to_string(csv.header_line) + ": expected the header tau,P_s,Q, got \"" +
-               text::clip(join(csv.header, ","), kEchoChars) + "\"");
+               text::echo(join(csv.header, ",")) + "\"");
     return table;
   }
   auto problems = std::move(csv.problems);
@@ -295,7 +292,7 @@ class Loader {
   }
 
   void set(const std::string& arg) {
-    const std::string where = "--set " + text::clip(arg, 2 * kQuoteChars);
+    const std::string where = "--set " + text::echo(arg);
     const size_t eq = arg.find('=');
     const std::string path = eq == std::string::npos ? "" : arg.substr(0, eq);
     if (path.empty()) {
@@ -309,8 +306,7 @@ class Loader {
     if (!k) {
       const bool known = section.empty() || is_section_or_prefix(section);
       errors_.add(where + ": " +
-                  (known ? unknown_key(section, text::clip(name, kQuoteChars))
-                         : unknown_section(text::clip(section, kQuoteChars))));
+                  (known ? unknown_key(section, text::echo(name)) : unknown_section(text::echo(section))));
       return;
     }
     const toml::table holder = parse_set_value(std::string_view(arg).substr(eq + 1));
@@ -360,9 +356,9 @@ class Loader {
         else
           errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " + describe(node));
       } else if (node.is_table() && !is_section(section)) {
-        errors_.add(where + ": " + unknown_section(text::clip(path, kQuoteChars)));
+        errors_.add(where + ": " + unknown_section(text::echo(path)));
       } else {
-        errors_.add(where + ": " + unknown_key(section, text::clip(name, kQuoteChars)));
+        errors_.add(where + ": " + unknown_key(section, text::echo(name)));
       }
     }
   }
@@ -421,7 +417,7 @@ class Loader {
     const auto& limits = config_.run_limits;
     const auto text = read_text_file(file, &why, limits.max_input_bytes);
     if (!text) {
-      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + text::clip(file, 200) + "': " + why);
+      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + text::visible(file) + "': " + why);
       return;
     }
     config_.params.table = breech_table(*text, file, limits.max_line_length, errors_);
@@ -486,7 +482,7 @@ RunLimits limits_from_sets(const std::vector<std::string>& sets) {
 Config load_config(const std::string& path, const std::vector<std::string>& sets) {
   std::string why;
   const auto text = read_text_file(path, &why, limits_from_sets(sets).max_config_bytes, "max_config_bytes");
-  if (!text) throw InputError("cannot read config '" + text::clip(path, 200) + "': " + why);
+  if (!text) throw InputError("cannot read config '" + text::visible(path) + "': " + why);
   return load_from_string(*text, path, sets);
 }
 

@@ -13,14 +13,8 @@
 namespace recoil::config {
 namespace {
 
-// Characters of a cell or value quoted in a message: enough to recognise it, never a file's line.
-constexpr size_t kEcho = 24;
-
-std::string clip(std::string_view s) {
-  s = text::trim(s);
-  if (s.size() <= kEcho) return std::string(s);
-  return std::string(s.substr(0, kEcho)) + "...";
-}
+// A cell or value quoted in a message: its first few characters (text::echo), never a file's line.
+std::string clip(std::string_view s) { return text::echo(text::trim(s)); }
 std::string echo_quoted(std::string_view s) { return "'" + clip(s) + "'"; }
 std::string echo_dquoted(std::string_view s) { return "\"" + clip(s) + "\""; }
 
@@ -449,7 +443,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       const auto& points = marker ? m.markers : m.accelerometers;
       if (!points.contains(ref->sensor)) {
         const std::string decl = std::string(marker ? "marker." : "acc.") + ref->sensor;
-        problem(h.name + ": no '# " + decl + ": receiver|slide u v' line declares where the " +
+        problem(clip(h.name) + ": no '# " + clip(decl) + ": receiver|slide u v' line declares where the " +
                 (marker ? "marker" : "accelerometer") + " is");
         continue;
       }
@@ -460,7 +454,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
       std::string why;
       const auto s = units::unit_to_si(h.unit, dim, &why);
       if (!s) {
-        problem(h.name + ": " + why);
+        problem(clip(h.name) + ": " + why);
         continue;
       }
       f = *s;
@@ -591,7 +585,7 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   for (size_t c = 0; c < width; ++c) {
     const auto& tr = trouble[c];
     if (tr.count == 0) continue;
-    const std::string col = header_cell(cells[c]).name;
+    const std::string col = clip(header_cell(cells[c]).name);
     problems.push_back({tr.line, name + ":" + std::to_string(tr.line) + ":" + std::to_string(c + 1) + ": " + col +
                                      ": " + tr.what + more(tr.count - 1, "bad cells in this column")});
   }

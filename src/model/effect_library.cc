@@ -268,7 +268,7 @@ const Entry& entry(std::string_view name) {
     if (e.spec.name == name) return e;
   std::string all;
   for (const auto& n : effect_names()) all += (all.empty() ? "" : ", ") + n;
-  throw InputError("unknown effect '" + std::string(name) + "'" + text::did_you_mean(name, effect_names()) +
+  throw InputError("unknown effect '" + text::echo(name) + "'" + text::did_you_mean(name, effect_names()) +
                    " (effects: " + all + ")");
 }
 
@@ -333,8 +333,8 @@ std::vector<double> effect_values(const EffectSpec& spec, const EffectParams& gi
   for (const auto& [k, v] : given) {
     const EffectParamSpec* p = spec.param(k);
     if (!p)
-      throw InputError("effect " + spec.name + ": unknown parameter '" + k + "'" + text::did_you_mean(k, names) +
-                       " (parameters: " +
+      throw InputError("effect " + spec.name + ": unknown parameter '" + text::echo(k) + "'" +
+                       text::did_you_mean(k, names) + " (parameters: " +
                        [&] {
                          std::string s;
                          for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;

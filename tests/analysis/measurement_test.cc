@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "common/error.h"
+#include "common/text.h"
 #include "config/measurement.h"
 #include "model/channels.h"
 
@@ -222,7 +223,8 @@ TEST(Measurement, NonFiniteCellsAreRejectedAndLongCellsClipped) {
   EXPECT_EQ(error_of("t,x_r\n0,\n"), "data.csv:1:2: x_r: no values (every cell of the column is empty)");
   const std::string secret(5000, 'S');
   const std::string e = error_of("t,x_r\n0," + secret + "\n");
-  EXPECT_EQ(e, "data.csv:2:2: x_r: not a number, got \"" + secret.substr(0, 24) + "...\"");
+  EXPECT_EQ(e,
+            "data.csv:2:2: x_r: not a number, got \"" + secret.substr(0, text::kEchoChars) + "... (5000 characters)\"");
   const std::string m = error_of("# note: x\n# " + secret + "\nt,x_r\n0,0\n");
   EXPECT_LT(m.size(), 300u) << m;
 }

@@ -5,9 +5,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 
 #include "common/error.h"
 #include "common/limits.h"
@@ -137,9 +139,13 @@ TEST(Limits, ABreechFileThatIsNotATableShowsAFewCharactersOfItAtMost) {
 
 TEST(Limits, ABadCellIsQuotedByItsFirstCharactersOnly) {
   const fs::path dir = test_dir();
-  std::ofstream(dir / "b.csv") << "tau,P_s,Q\n0,0,0\n1e-4,password123456,0\n";
+  const std::string cell = "password" + std::string(text::kEchoChars, '9');
+  std::ofstream(dir / "b.csv") << "tau,P_s,Q\n0,0,0\n1e-4," << cell << ",0\n";
   const std::string e = load_error("[breech]\nmodel = \"table\"\nfile = \"" + (dir / "b.csv").string() + "\"\n");
-  EXPECT_NE(e.find("P_s: not a number, got \"password... (14 characters)\""), std::string::npos) << e;
+  EXPECT_NE(e.find("P_s: not a number, got \"" + cell.substr(0, text::kEchoChars) + "... (" +
+                   std::to_string(cell.size()) + " characters)\""),
+            std::string::npos)
+      << e;
 }
 
 TEST(Limits, AnUnsortedBreechTableOfThousandsOfRowsIsOneLine) {
@@ -205,10 +211,75 @@ TEST(Limits, ALineLongerThanTheLimitIsOneProblemAndIsNotSplit) {
   EXPECT_EQ(csv.rows.size(), 1u);
 }
 
-TEST(Limits, ClipShowsTheStartAndTheLengthAndNeverCutsACharacterInTwo) {
-  EXPECT_EQ(text::clip("short", 8), "short");
-  EXPECT_EQ(text::clip("root:$y$j9T$abc", 8), "root:$y$... (15 characters)");
-  EXPECT_EQ(text::clip("aaaaaaa\xc3\xa9zz", 8), "aaaaaaa... (11 characters)");
+// A UTF-8 check written here, not the one under test: every byte sequence it accepts is
+// well-formed (no overlong form, surrogate or code point past U+10FFFF).
+bool valid_utf8(std::string_view s) {
+  for (size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+    if (n == 0 || i + n > s.size()) return false;
+    unsigned long cp = n == 1 ? c : c & (0x7F >> n);
+    for (size_t k = 1; k < n; ++k) {
+      const auto d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0) != 0x80) return false;
+      cp = cp << 6 | (d & 0x3F);
+    }
+    const unsigned long least[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < least[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n;
+  }
+  return true;
+}
+
+// The characters of a valid UTF-8 string.
+size_t characters(std::string_view s) {
+  return static_cast<size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+}
+
+TEST(Echo, ShowsTheFirstCharactersAndTheLengthAndNeverCutsACharacterInTwo) {
+  EXPECT_EQ(text::echo("short"), "short");
+  const std::string n(text::kEchoChars, 'n');
+  EXPECT_EQ(text::echo(n), n);
+  EXPECT_EQ(text::echo(n + "xyz"), n + "... (" + std::to_string(text::kEchoChars + 3) + " characters)");
+  // A two-byte character on the cut is shown whole or not at all, and counts as one character.
+  const std::string e = std::string(text::kEchoChars - 1, 'a') + "\xc3\xa9\xc3\xa9zz";
+  EXPECT_EQ(text::echo(e), std::string(text::kEchoChars - 1, 'a') + "\xc3\xa9... (" +
+                               std::to_string(text::kEchoChars + 3) + " characters)");
+}
+
+TEST(Echo, EscapesControlCharactersAndBytesThatAreNotUtf8) {
+  EXPECT_EQ(text::echo("\x1b[31mred\x1b[0m"), "\\x1b[31mred\\x1b[0m");
+  EXPECT_EQ(text::echo("a\nb\tc\x7f"), "a\\x0ab\\x09c\\x7f");
+  EXPECT_EQ(text::echo("m_\xe9"), "m_\\xe9");                // Latin-1, not UTF-8
+  EXPECT_EQ(text::echo("\xc0\xaf"), "\\xc0\\xaf");           // an overlong '/'
+  EXPECT_EQ(text::echo("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a surrogate
+  EXPECT_EQ(text::echo("\xc2\x9b"
+                       "2J"),
+            "\\u009b2J");  // C1 CSI
+  EXPECT_EQ(text::echo("abc\xe2\x80\xae"
+                       "fed"),
+            "abc\\u202efed");                                       // right-to-left override
+  EXPECT_EQ(text::echo("\xc3\xa9t\xc3\xa9"), "\xc3\xa9t\xc3\xa9");  // valid UTF-8 stays
+  EXPECT_EQ(text::visible(text::visible("\x1b\xe9")), text::visible("\x1b\xe9"));
+}
+
+TEST(Echo, RandomBytesGiveBoundedValidUtf8WithoutControlCharacters) {
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<int> byte(0, 255), length(0, 200);
+  for (int trial = 0; trial < 20000; ++trial) {
+    std::string s(static_cast<size_t>(length(rng)), '\0');
+    for (auto& c : s) c = static_cast<char>(byte(rng));
+    if (trial % 2) s = std::string(static_cast<size_t>(trial % 40), 'a') + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80" + s;
+    const std::string out = text::echo(s);
+    ASSERT_TRUE(valid_utf8(out)) << trial;
+    for (char c : out) ASSERT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7f) << trial;
+    // The quoted part: at most kEchoChars input characters, each at most 6 visible ones ("\u202e").
+    const size_t cut = out.rfind("... (");
+    const std::string shown = cut == std::string::npos ? out : out.substr(0, cut);
+    ASSERT_LE(characters(shown), 6 * text::kEchoChars) << trial;
+    ASSERT_LE(out.size(), 6 * text::kEchoChars + 24) << trial;
+    ASSERT_TRUE(valid_utf8(text::visible(s))) << trial;
+  }
 }
 
 TEST(MetricTable, EveryLimitableMetricHasALimitsKeyWithTheSameMeaning) {

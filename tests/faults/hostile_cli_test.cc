@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -36,6 +37,39 @@ Output bounded(const std::string& args, const fs::path& cwd, const std::string& 
 }
 
 size_t lines(const std::string& s) { return std::count(s.begin(), s.end(), '\n'); }
+
+size_t longest_line(const std::string& s) {
+  size_t most = 0;
+  std::istringstream in(s);
+  for (std::string line; std::getline(in, line);) most = std::max(most, line.size());
+  return most;
+}
+
+// Well-formed UTF-8 (no overlong form, surrogate or code point past U+10FFFF).
+bool valid_utf8(const std::string& s) {
+  for (size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+    if (n == 0 || i + n > s.size()) return false;
+    unsigned long cp = n == 1 ? c : c & (0x7F >> n);
+    for (size_t k = 1; k < n; ++k) {
+      const auto d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0) != 0x80) return false;
+      cp = cp << 6 | (d & 0x3F);
+    }
+    const unsigned long least[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (cp < least[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n;
+  }
+  return true;
+}
+
+// The longest run of decimal digits in `s` (a range message that prints 1.8e308 in full has 309).
+size_t longest_number(const std::string& s) {
+  size_t most = 0, run = 0;
+  for (char c : s) most = std::max(most, run = std::isdigit(static_cast<unsigned char>(c)) ? run + 1 : 0);
+  return most;
+}
 
 class Hostile : public ::testing::Test {
  protected:
@@ -200,6 +234,113 @@ TEST_F(Hostile, AnAllocationFailureNamesWhatWasBeingBuilt) {
       << rep.err;
   EXPECT_EQ(lines(rep.err), 1u) << rep.err;
   EXPECT_FALSE(fs::exists(dir.path / "out" / "p64"));
+}
+
+// Bounded echo (docs/limits.md, "Echoes"): a message quotes at most the first few characters of
+// an input, never a file's line, with control characters escaped, always in valid UTF-8.
+TEST_F(Hostile, AShadowLikeMeasurementFileIsNotEchoed) {
+  dir.write("c.toml", "");
+  const std::string hash(43, 'H'), salt(22, 'S');
+  dir.write("shadow", "root:$y$j9T$" + salt + "$" + hash + ":19000:0:99999:7:::\nbin:*:19000:0:99999:7:::\n");
+  const Output r = bounded("calibrate c.toml --data shadow -o cal", dir.path);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.find("HHHH"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(salt), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("bin:*:19000:0:99999:7:::"), std::string::npos) << r.err;  // never a whole line
+}
+
+TEST_F(Hostile, AFiveThousandCharacterHeaderGivesABoundedMessage) {
+  dir.write("c.toml", "");
+  const std::string name(5000, 'a');
+  for (const std::string& header : {"t," + name, "t," + name + " [mm]", "t,marker." + name + ".x", name}) {
+    dir.write("m.csv", header + "\n0,1\n1e-4,2\n");
+    const Output r = bounded("calibrate c.toml --data m.csv -o cal", dir.path);
+    EXPECT_EQ(r.code, 2) << header.substr(0, 20) << "\n" << r.err.substr(0, 500);
+    EXPECT_LE(longest_line(r.err), 400u) << header.substr(0, 20) << "\n" << r.err.substr(0, 500);
+    EXPECT_NE(r.err.find("(5"), std::string::npos) << r.err.substr(0, 500);  // the length, e.g. "(5000 characters)"
+  }
+}
+
+TEST_F(Hostile, TerminalEscapeSequencesAreShownEscaped) {
+  dir.write("c.toml", "");
+  const std::string esc = "\x1b[2J\x1b]0;owned\x07";
+  dir.write("m.csv", "t," + esc + "\n0,1\n");
+  dir.write("k.toml", "[pistol]\nm_" + esc + " = 1\n");
+  dir.write("v.toml", "[pistol]\nm_s = \"1 \\u001b[2J\"\n");  // TOML's escape: the string holds ESC
+  for (const std::string& args : {std::string("calibrate c.toml --data m.csv -o cal"), std::string("simulate k.toml"),
+                                  std::string("simulate v.toml"), "simulate --set 'pistol.m_s=" + esc + "'",
+                                  "simulate --shots '" + esc + "'", "simulate --dt-out '" + esc + "'"}) {
+    const Output r = bounded(args, dir.path);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << args << "\n" << r.err;
+    EXPECT_EQ(r.err.find('\x07'), std::string::npos) << args << "\n" << r.err;
+    // Escaped here, or by the TOML parser's own message ("saw '\u001B'").
+    EXPECT_TRUE(r.err.find("\\x1b") != std::string::npos || r.err.find("\\u001B") != std::string::npos) << args << "\n"
+                                                                                                        << r.err;
+  }
+}
+
+TEST_F(Hostile, EveryMessageIsValidUtf8) {
+  dir.write("c.toml", "");
+  const std::string latin1 = "\xe9\xff\x80", cut = "\xc3\xa9\xc3";  // not UTF-8; a sequence cut short
+  dir.write("key.toml", "pist" + latin1 + "l = 1\n");
+  dir.write("value.toml", "[pistol]\nm_s = \"1 " + latin1 + "\"\n");
+  dir.write("name.toml", "name = \"\xc3\xa9t\xc3\xa9\"\n");  // valid UTF-8, but a name must start with a letter
+  dir.write("m.csv", "t,x_r [m" + latin1 + "]\n0,1\n");
+  dir.write("s.csv", "# sigma.x_r: " + cut + "\nt,x_r\n0,1\n1e-4,2\n");
+  for (const std::string& args :
+       {std::string("simulate key.toml"), std::string("simulate value.toml"), std::string("simulate name.toml"),
+        std::string("calibrate c.toml --data m.csv -o cal"), std::string("calibrate c.toml --data s.csv -o cal"),
+        "simulate --set 'pistol.m_" + latin1 + "=1'", "simulate --set 'pistol.m_s=" + latin1 + "'",
+        "simulate --dt-out '" + latin1 + "'", "simulate --shots '" + cut + "'", "simulate extra" + latin1}) {
+    const Output r = bounded(args, dir.path);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_FALSE(r.err.empty()) << args;
+    EXPECT_TRUE(valid_utf8(r.err)) << args << "\n" << r.err;
+  }
+}
+
+// Option ranges: a readable rule (no 309-digit bound), and --budget within what the clock holds.
+TEST_F(Hostile, AHugeOrZeroBudgetIsRefusedWithAReadableRange) {
+  dir.write("c.toml", "");
+  ASSERT_EQ(bounded("synth c.toml -o m.csv", dir.path).code, 0);
+  for (const char* command : {"calibrate c.toml --data m.csv -o cal", "diagnose c.toml --data m.csv -o diag"})
+    for (const char* budget : {"1e10", "0", "-5"}) {
+      const std::string args = std::string(command) + " --budget " + budget;
+      const Output r = bounded(args, dir.path);
+      EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+      EXPECT_NE(r.err.find("--budget: must be a number > 0 and <= "), std::string::npos) << args << "\n" << r.err;
+      EXPECT_LE(longest_number(r.err), 16u) << args << "\n" << r.err;
+    }
+}
+
+TEST_F(Hostile, EveryOptionRangeMessageIsReadable) {
+  dir.write("c.toml", "");
+  const std::string sim = "simulate", cal = "calibrate c.toml --data m.csv", diag = "diagnose c.toml --data m.csv",
+                    syn = "synth c.toml -o s.csv", mc = "montecarlo c.toml --dist 'spring.k=normal(1000,10)'";
+  for (const std::string& args :
+       {sim + " --shots 0", cal + " --starts 0", cal + " --max-iterations 0", cal + " --jobs 999",
+        diag + " --max-iterations 0", diag + " --jobs -1", syn + " --rate 0", syn + " --duration -1", syn + " --lag -1",
+        syn + " --perturb 1", syn + " --rtol 1", mc + " --samples 0", mc + " --seed -1",
+        std::string("sweep c.toml --vary spring.k=1,2 --jobs 999")}) {
+    const Output r = bounded(args + " -o out", dir.path);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(": must be a "), std::string::npos) << args << "\n" << r.err;
+    EXPECT_LE(longest_number(r.err), 16u) << args << "\n" << r.err;
+  }
+}
+
+// Every command that prints to stdout: a write error there is exit 4 (main checks it once).
+TEST_F(Hostile, AWriteErrorOnStdoutIsAnOutputFailureForEveryPrintingCommand) {
+  for (const char* args :
+       {"schema", "doc config", "doc effects", "doc completion", "--help", "--version", "simulate --help"}) {
+    Output r = bounded(args, dir.path, ">/dev/full");
+    EXPECT_EQ(r.code, 4) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find("cannot write to stdout"), std::string::npos) << args << "\n" << r.err;
+    r = bounded(args, dir.path, ">&-");
+    EXPECT_EQ(r.code, 4) << args << "\n" << r.err;
+    EXPECT_EQ(bounded(args, dir.path, ">/dev/null").code, 0) << args;
+  }
 }
 
 }  // namespace

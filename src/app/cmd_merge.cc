@@ -6,7 +6,6 @@
 // in index order, and writes what a single run would: for Monte Carlo the statistics and the
 // report (montecarlo.json and samples.csv byte-identical), for a sweep sweep.csv (byte-
 // identical) with the sensitivity.json and sensitivity.png of shard 1.
-#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +18,7 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/staged_dir.h"
+#include "config/input_file.h"
 
 namespace recoil::app {
 namespace {
@@ -44,9 +44,13 @@ Shard read_shard(const std::string& dir) {
   const std::string path = (fs::path(dir) / "shard.json").string();
   if (!fs::exists(path))
     throw InputError(dir + ": no shard.json (not a directory written by recoil montecarlo|sweep --shard i/N)");
+  // Read as every input is: no FIFO or device, at most max_input_bytes (docs/limits.md).
+  std::string why;
+  const auto text = config::read_text_file(path, &why);
+  if (!text) throw InputError("cannot read shard file '" + path + "': " + why);
   mc::Json j;
   try {
-    j = mc::Json::parse(files::read_all(path, "shard file"));
+    j = mc::Json::parse(*text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": not JSON: " + e.what());
   }
@@ -85,13 +89,13 @@ int merge_sweep(const MergeArgs& a, const std::map<int, const Shard*>& by_index,
     if (s->first != expected)
       throw InputError(s->dir + ": shard starts at grid point " + std::to_string(s->first) + ", expected " +
                        std::to_string(expected));
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError("cannot read '" + path + "'");
-    std::string line;
-    if (!std::getline(in, line)) throw InputError(path + ":1: empty (no header)");
+    std::string why, line;
+    const auto in = config::LineReader::open(path, &why);
+    if (!in) throw InputError("cannot read '" + path + "': " + why);
+    if (!in->next(line)) throw InputError(path + ":1: empty (no header)");
     if (header.empty()) header = line, csv = line + "\n";
     if (line != header) throw InputError(path + ":1: the header does not match that of the first shard");
-    for (; std::getline(in, line); ++expected) csv += line + "\n";
+    for (; expected <= s->last && in->next(line); ++expected) csv += line + "\n";
     if (expected != s->last)
       throw InputError(path + ": " + std::to_string(expected - s->first) + " rows, the shard has grid points " +
                        std::to_string(s->first) + ".." + std::to_string(s->last - 1) + " (incomplete shard?)");
@@ -154,17 +158,14 @@ int merge(const MergeArgs& a) {
     if (s->first != expected)
       throw InputError(s->dir + ": shard starts at sample " + std::to_string(s->first) + ", expected " +
                        std::to_string(expected));
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError("cannot read '" + path + "'");
-    std::string line;
-    if (!std::getline(in, line) || line != header) throw InputError(path + ":1: the header does not match the study");
-    for (size_t lineno = 2; std::getline(in, line); ++lineno) {
-      std::uint64_t idx = 0;
-      const auto [p, ec] = std::from_chars(line.data(), line.data() + line.size(), idx);
-      if (ec != std::errc() || p == line.data() + line.size() || *p != ',' || idx != expected)
-        throw InputError(path + ":" + std::to_string(lineno) + ": expected sample " + std::to_string(expected));
+    // Each row checked here, so that a bad cell is named by its shard file, line and column;
+    // no more rows read than the shard has (a runaway file stops one row past its range).
+    const auto in = mc::open_samples(path, design);
+    for (std::string line; expected <= s->last && in->next(line); ++expected) {
+      const std::string where = path + ":" + std::to_string(in->line_no());
+      if (mc::parse_sample(line, design, where).index != expected)
+        throw InputError(where + ": expected sample " + std::to_string(expected));
       csv << line << "\n";
-      ++expected;
     }
     if (expected != s->last)
       throw InputError(path + ": ends at sample " + std::to_string(expected) + ", the shard ends at " +

@@ -3,12 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <stdexcept>
 
 #include "common/error.h"
 #include "common/files.h"
 #include "common/text.h"
+#include "config/input_file.h"
 #include "report/build.h"
 #include "report/html.h"
 #include "report/montecarlo.h"
@@ -165,43 +165,56 @@ std::string csv_row(const amc::Row& r) {
   return out + "\n";
 }
 
-void read_samples(const std::string& path, const amc::Design& d, const std::function<void(const amc::Row&)>& row) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read '" + path + "'");
-  std::string line;
-  if (!std::getline(in, line) || line != csv_header(d))
-    throw InputError(path + ":1: the header does not match the design (expected '" + csv_header(d) + "')");
+amc::Row parse_sample(const std::string& line, const amc::Design& d, const std::string& where) {
   const size_t ni = d.inputs.size(), nm = amc::metric_names().size();
   const size_t columns = 1 + ni + nm + 2;
+  const auto cells = split_csv(line);
+  if (cells.size() != columns)
+    throw InputError(where + ": " + std::to_string(cells.size()) + " columns, expected " + std::to_string(columns));
+  // Every number finite: a NaN or an infinity would be left out of the statistics unseen.
+  auto parse = [&](const std::string& cell, size_t col) {
+    double v = 0;
+    const auto [p, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+    const std::string at = where + ":" + std::to_string(col + 1) + ": ";
+    const bool whole = p == cell.data() + cell.size();
+    if (!whole || (ec != std::errc() && ec != std::errc::result_out_of_range))
+      throw InputError(at + "not a number, got \"" + text::echo(cell) + "\"");
+    if (ec != std::errc() || !std::isfinite(v)) throw InputError(at + "must be finite, got " + text::echo(cell));
+    return v;
+  };
   amc::Row r;
-  for (size_t lineno = 2; std::getline(in, line); ++lineno) {
-    const std::string where = path + ":" + std::to_string(lineno);
-    const auto cells = split_csv(line);
-    if (cells.size() != columns)
-      throw InputError(where + ": " + std::to_string(cells.size()) + " columns, expected " + std::to_string(columns));
-    auto parse = [&](const std::string& cell, size_t col) {
-      double v = 0;
-      const auto [p, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
-      if (ec != std::errc() || p != cell.data() + cell.size())
-        throw InputError(where + ": column " + std::to_string(col + 1) + ": not a number: '" + cell + "'");
-      return v;
-    };
-    const auto [p, ec] = std::from_chars(cells[0].data(), cells[0].data() + cells[0].size(), r.index);
-    if (ec != std::errc() || p != cells[0].data() + cells[0].size())
-      throw InputError(where + ": column 1: not a sample index: '" + cells[0] + "'");
-    r.inputs.resize(ni);
-    for (size_t j = 0; j < ni; ++j) r.inputs[j] = parse(cells[1 + j], 1 + j);
-    const std::string& status = cells[1 + ni + nm];
-    if (status != "ok" && status != "failed")
-      throw InputError(where + ": status must be ok or failed, got '" + status + "'");
-    r.ok = status == "ok";
-    r.reason = cells.back();
-    r.metrics.assign(r.ok ? nm : 0, std::nullopt);
-    if (r.ok)
-      for (size_t q = 0; q < nm; ++q)
-        if (!cells[1 + ni + q].empty()) r.metrics[q] = parse(cells[1 + ni + q], 1 + ni + q);
-    row(r);
-  }
+  const auto [p, ec] = std::from_chars(cells[0].data(), cells[0].data() + cells[0].size(), r.index);
+  if (ec != std::errc() || p != cells[0].data() + cells[0].size())
+    throw InputError(where + ":1: not a sample index, got \"" + text::echo(cells[0]) + "\"");
+  r.inputs.resize(ni);
+  for (size_t j = 0; j < ni; ++j) r.inputs[j] = parse(cells[1 + j], 1 + j);
+  const std::string& status = cells[1 + ni + nm];
+  if (status != "ok" && status != "failed")
+    throw InputError(where + ":" + std::to_string(2 + ni + nm) + ": status must be ok or failed, got '" +
+                     text::echo(status) + "'");
+  r.ok = status == "ok";
+  r.reason = cells.back();
+  r.metrics.assign(r.ok ? nm : 0, std::nullopt);
+  if (r.ok)
+    for (size_t q = 0; q < nm; ++q)
+      if (!cells[1 + ni + q].empty()) r.metrics[q] = parse(cells[1 + ni + q], 1 + ni + q);
+  return r;
+}
+
+std::unique_ptr<config::LineReader> open_samples(const std::string& path, const amc::Design& d) {
+  std::string why;
+  auto in = config::LineReader::open(path, &why);
+  if (!in) throw InputError("cannot read '" + path + "': " + why);
+  std::string line;
+  if (!in->next(line) || line != csv_header(d))
+    throw InputError(path + ":1: the header does not match the study (expected '" + text::echo(csv_header(d)) +
+                     "', got '" + text::echo(line) + "')");
+  return in;
+}
+
+void read_samples(const std::string& path, const amc::Design& d, const std::function<void(const amc::Row&)>& row) {
+  const auto in = open_samples(path, d);
+  for (std::string line; in->next(line);) row(parse_sample(line, d, path + ":" + std::to_string(in->line_no())));
 }
 
 Json summary_json(const Study& s, const amc::Design& d, const amc::Summary& m) {

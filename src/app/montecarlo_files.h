@@ -6,6 +6,7 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,6 +15,7 @@
 
 #include "analysis/montecarlo.h"
 #include "config/config.h"
+#include "config/input_file.h"
 
 namespace recoil::app::mc {
 
@@ -47,6 +49,14 @@ std::pair<std::uint64_t, std::uint64_t> shard_range(const std::string& text, std
 std::string csv_header(const analysis::mc::Design& d);
 /// One row with its newline.
 std::string csv_row(const analysis::mc::Row& r);
+
+/// One row of samples.csv; `where` is "<file>:<line>". Throws InputError naming it and the
+/// column for a cell that is not a finite number, a wrong width or status.
+analysis::mc::Row parse_sample(const std::string& line, const analysis::mc::Design& d, const std::string& where);
+
+/// samples.csv at `path` opened as every input is (config::LineReader: no special files, lines
+/// bounded), its header checked against the design and read.
+std::unique_ptr<config::LineReader> open_samples(const std::string& path, const analysis::mc::Design& d);
 
 /// Streams samples.csv at `path`: checks the header against the design and calls `row` for
 /// every row. Throws InputError naming file and line for anything malformed.

@@ -53,6 +53,30 @@ const char* refused_type(mode_t mode) {
   return "is not a regular file";
 }
 
+// The file opened for reading, or -1 with `why` set: the system's reason, or the type of a
+// special file. O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked on
+// the open file, so that it cannot change between the check and the read.
+int open_regular(const std::string& path, std::string* why, struct stat& st) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (why) *why = std::strerror(errno);
+    return -1;
+  }
+  const char* refused = ::fstat(fd, &st) != 0 ? std::strerror(errno) : refused_type(st.st_mode);
+  if (!refused) return fd;
+  if (why) *why = refused;
+  ::close(fd);
+  return -1;
+}
+
+// read(2) without EINTR.
+ssize_t read_some(int fd, char* buf, size_t n) {
+  for (;;) {
+    const ssize_t got = ::read(fd, buf, n);
+    if (got >= 0 || errno != EINTR) return got;
+  }
+}
+
 }  // namespace
 
 std::optional<std::string> read_text_file(const std::string& path, std::string* why, double max_bytes,
@@ -61,17 +85,13 @@ std::optional<std::string> read_text_file(const std::string& path, std::string* 
     if (why) *why = std::move(reason);
     return std::nullopt;
   };
-  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked on the open
-  // file, so that it cannot change between the check and the read.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) return fail(std::strerror(errno));
+  struct stat st {};
+  const int fd = open_regular(path, why, st);
+  if (fd < 0) return std::nullopt;
   struct Closer {
     int fd;
     ~Closer() { ::close(fd); }
   } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) return fail(std::strerror(errno));
-  if (const char* refused = refused_type(st.st_mode)) return fail(refused);
   const double limit = std::max(0.0, max_bytes);
   if (static_cast<double>(st.st_size) > limit)
     return fail(std::to_string(st.st_size) + " bytes, " + over_limit(limit_name, limit));
@@ -79,11 +99,8 @@ std::optional<std::string> read_text_file(const std::string& path, std::string* 
   text.reserve(static_cast<size_t>(st.st_size));
   char buf[65536];
   for (;;) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return fail(std::strerror(errno));
-    }
+    const ssize_t n = read_some(fd, buf, sizeof buf);
+    if (n < 0) return fail(std::strerror(errno));
     if (n == 0) break;
     text.append(buf, static_cast<size_t>(n));
     // A file that grows while read (or a /proc file that reports size 0) stops here too.
@@ -91,6 +108,44 @@ std::optional<std::string> read_text_file(const std::string& path, std::string* 
       return fail("more than " + text::shortest(limit) + " bytes, " + over_limit(limit_name, limit));
   }
   return text;
+}
+
+std::unique_ptr<LineReader> LineReader::open(const std::string& path, std::string* why, double max_line_length) {
+  struct stat st {};
+  const int fd = open_regular(path, why, st);
+  if (fd < 0) return nullptr;
+  return std::unique_ptr<LineReader>(new LineReader(fd, path, max_line_length));
+}
+
+LineReader::~LineReader() { ::close(fd_); }
+
+bool LineReader::next(std::string& line) {
+  line.clear();
+  for (;;) {
+    const size_t end = buf_.find('\n', pos_);
+    const size_t stop = end == std::string::npos ? buf_.size() : end;
+    line.append(buf_, pos_, stop - pos_);
+    pos_ = stop;
+    if (static_cast<double>(line.size()) > max_line_length_)
+      throw InputError(path_ + ":" + std::to_string(line_no_ + 1) + ": more than " + text::shortest(max_line_length_) +
+                       " characters, " + over_limit("max_line_length", max_line_length_));
+    if (end != std::string::npos) {
+      ++pos_;
+      break;
+    }
+    buf_.resize(65536);
+    const ssize_t n = read_some(fd_, buf_.data(), buf_.size());
+    if (n < 0) throw InputError("cannot read '" + path_ + "': " + std::strerror(errno));
+    buf_.resize(static_cast<size_t>(n));
+    pos_ = 0;
+    if (n == 0) {
+      if (line.empty()) return false;  // the end (a last line without its LF is still a line)
+      break;
+    }
+  }
+  ++line_no_;
+  if (line.ends_with('\r')) line.pop_back();
+  return true;
 }
 
 void add_in_line_order(std::vector<Problem> problems, ErrorList& errors) {

@@ -1,6 +1,7 @@
 // Plumbing shared by every input file: reading text, numeric CSV, and collecting errors so
 // that one InputError reports every problem at once, one line each.
 #pragma once
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,6 +46,34 @@ class ErrorList {
 std::optional<std::string> read_text_file(const std::string& path, std::string* why,
                                           double max_bytes = RunLimits{}.max_input_bytes,
                                           std::string_view limit_name = "max_input_bytes");
+
+/// The lines of an input file as they are needed (a samples.csv of millions of rows): opened
+/// as read_text_file opens (devices, FIFOs, sockets, directories refused without blocking or
+/// reading), and a line longer than `max_line_length` is an error, so that memory is one line.
+class LineReader {
+ public:
+  /// nullptr with `why` set as read_text_file sets it.
+  static std::unique_ptr<LineReader> open(const std::string& path, std::string* why,
+                                          double max_line_length = RunLimits{}.max_line_length);
+  ~LineReader();
+  LineReader(const LineReader&) = delete;
+  LineReader& operator=(const LineReader&) = delete;
+  /// The next line without its end (LF or CRLF); false at the end of the file. Throws
+  /// InputError "<path>:<line>: more than N characters, ..." for a line over the limit.
+  bool next(std::string& line);
+  /// The 1-based number of the line next() returned last.
+  int line_no() const { return line_no_; }
+
+ private:
+  LineReader(int fd, std::string path, double max_line_length)
+      : fd_(fd), path_(std::move(path)), max_line_length_(max_line_length) {}
+  int fd_;
+  std::string path_;
+  double max_line_length_;
+  std::string buf_;
+  size_t pos_ = 0;
+  int line_no_ = 0;
+};
 
 /// A problem in a line-oriented file: the full message and the line it is about (0: the file).
 struct Problem {

@@ -343,4 +343,56 @@ TEST_F(Hostile, AWriteErrorOnStdoutIsAnOutputFailureForEveryPrintingCommand) {
   }
 }
 
+// merge reads its inputs as every reader does: no FIFO or device (a FIFO hung it, /dev/zero was
+// read for gigabytes), shard.json within max_input_bytes, finite cells only, the shard file named.
+class HostileMerge : public Hostile {
+ protected:
+  void SetUp() override {
+    dir.write("c.toml", "");
+    for (const char* i : {"1", "2"}) {
+      const Output r =
+          bounded(std::string("montecarlo c.toml --samples 4 --dist 'spring.k=normal(1000,10)' -q --shard ") + i +
+                      "/2 -o s" + i,
+                  dir.path);
+      ASSERT_EQ(r.code, 0) << r.err;
+    }
+    ASSERT_EQ(bounded("merge s1 s2 -o ok -q", dir.path).code, 0);
+  }
+  void replace_with_fifo(const fs::path& p) {
+    fs::remove(p);
+    ASSERT_EQ(::mkfifo(p.c_str(), 0600), 0);
+  }
+};
+
+TEST_F(HostileMerge, AFifoAsSamplesOrShardFileIsRefused) {
+  replace_with_fifo(dir.path / "s1" / "samples.csv");
+  expect_input_error("merge s1 s2 -o m", "s1/samples.csv': is a FIFO, not a regular file");
+  replace_with_fifo(dir.path / "s2" / "shard.json");
+  expect_input_error("merge s2 s1 -o m", "s2/shard.json': is a FIFO, not a regular file");
+}
+
+TEST_F(HostileMerge, ALinkToADeviceIsRefused) {
+  fs::remove(dir.path / "s2" / "samples.csv");
+  fs::create_symlink("/dev/zero", dir.path / "s2" / "samples.csv");
+  expect_input_error("merge s1 s2 -o m", "s2/samples.csv': is a character device, not a regular file");
+}
+
+TEST_F(HostileMerge, AShardFileOverTheSizeLimitIsNotRead) {
+  // 80 MB, sparse: refused by its size before a byte is read.
+  ASSERT_EQ(::truncate((dir.path / "s1" / "shard.json").c_str(), 80 << 20), 0);
+  expect_input_error("merge s1 s2 -o m", "s1/shard.json': 83886080 bytes, more than the limit of");
+}
+
+TEST_F(HostileMerge, NonFiniteCellsAreRefusedNamingTheShardFileLineAndColumn) {
+  const std::string csv = slurp(dir.path / "s2" / "samples.csv");
+  const size_t row2 = csv.find('\n') + 1, cell2 = csv.find(',', row2) + 1;
+  for (const char* bad : {"nan", "inf", "-inf", "1e999"}) {
+    dir.write("s2/samples.csv", csv.substr(0, cell2) + bad + csv.substr(csv.find(',', cell2)));
+    expect_input_error("merge s1 s2 -o m", std::string("s2/samples.csv:2:2: must be finite, got ") + bad);
+  }
+  dir.write("s2/samples.csv", csv.substr(0, cell2) + "x" + csv.substr(csv.find(',', cell2)));
+  expect_input_error("merge s1 s2 -o m", "s2/samples.csv:2:2: not a number, got \"x\"");
+  EXPECT_FALSE(fs::exists(dir.path / "m"));
+}
+
 }  // namespace

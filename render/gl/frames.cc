@@ -1,6 +1,7 @@
 #include "render/gl/frames.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -8,6 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -116,6 +119,15 @@ std::string find_ffmpeg() {
   return "";
 }
 
+double video_timeout_s(size_t count) {
+  if (const char* v = std::getenv("RECOIL_FFMPEG_TIMEOUT")) {
+    char* end = nullptr;
+    const double t = std::strtod(v, &end);
+    if (end != v && *end == '\0' && t > 0 && std::isfinite(t)) return t;
+  }
+  return 60.0 + static_cast<double>(count);
+}
+
 void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path) {
   if (count == 0) throw OutputError("video '" + path + "': no frames");
   int digits = 4;
@@ -161,12 +173,38 @@ void write_video(const std::string& ffmpeg, const std::string& dir, size_t count
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  // A process group of its own, so that a timeout kills whatever it started too.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
   pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, ffmpeg.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawn(&pid, ffmpeg.c_str(), &actions, &attr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
   if (spawned != 0) throw OutputError("video '" + path + "': cannot run " + ffmpeg + ": " + std::strerror(spawned));
+  // A bounded wait: polled, since a child has no timeout of its own to wait on.
+  const double timeout = video_timeout_s(count);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  bool timed_out = false;
+  for (;;) {
+    const pid_t done = waitpid(pid, &status, WNOHANG);
+    if (done == pid || (done < 0 && errno != EINTR)) break;
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(-pid, SIGKILL);
+      while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (timed_out) {
+    std::remove(log.c_str());
+    std::remove(path.c_str());
+    throw VideoTimedOut("ffmpeg did not finish within " + std::to_string(std::lround(timeout)) + " s for " +
+                        std::to_string(count) + " frames and was stopped (RECOIL_FFMPEG_TIMEOUT=S sets the wait)");
   }
   std::string message;
   if (std::FILE* f = std::fopen(log.c_str(), "r")) {

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "common/error.h"
 #include "render/gl/offscreen_context.h"
 #include "render/scene/scene.h"
 
@@ -25,8 +26,19 @@ std::string find_ffmpeg();
 
 /// Encodes frames `dir`/frame_0000.png ... (as write_frames names them, `count` of them) into an
 /// H.264 MP4 at `fps` (yuv420p, even size, fast start: plays in every browser). `ffmpeg` is the
-/// program (find_ffmpeg()). Throws recoil::OutputError with ffmpeg's last message on a failure.
+/// program (find_ffmpeg()). Throws recoil::OutputError with ffmpeg's last message on a failure,
+/// and VideoTimedOut when ffmpeg has not finished within video_timeout_s(count) (it is then
+/// killed with its process group and no MP4 is left).
 void write_video(const std::string& ffmpeg, const std::string& dir, size_t count, double fps, const std::string& path);
+
+/// ffmpeg did not finish in time (a hung or stopped ffmpeg must not hang the report).
+struct VideoTimedOut : OutputError {
+  using OutputError::OutputError;
+};
+
+/// How long write_video waits for ffmpeg: 60 s + 1 s per frame (about 100 times what it needs),
+/// or the seconds in $RECOIL_FFMPEG_TIMEOUT when that is a number > 0 (docs/report.md).
+double video_timeout_s(size_t count);
 
 /// Same with a context of its own.
 std::vector<std::string> write_frames(const scene::Geometry& geometry, const std::vector<scene::Pose>& poses,

@@ -3,6 +3,7 @@
 // reported with its trajectory up to the failure (status failed_run).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <future>
 #include <memory>
@@ -111,6 +112,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   fo.magnify = c.report.magnify;
   // The contact sheet first: the PDF needs only it, so the PDF is composed while the frames
   // are still being drawn.
+  std::string video_stopped;  // why the MP4 was left out (a hung ffmpeg), set by the frames thread
   std::promise<void> sheet_written;
   std::future<void> sheet_done, frames_done;
   if (!frames.poses.empty()) sheet_done = sheet_written.get_future();
@@ -130,9 +132,12 @@ results::Assessment write_report(const config::Config& c, const std::string& out
         throw;
       }
       gl::write_frames(*ctx, geometry, frames.poses, fo, (root / "frames").string());
-      if (!ffmpeg.empty())
-        gl::write_video(ffmpeg, (root / "frames").string(), frames.poses.size(), frames.animation.fps,
-                        (root / frames.animation.video).string());
+      if (!ffmpeg.empty()) try {
+          gl::write_video(ffmpeg, (root / "frames").string(), frames.poses.size(), frames.animation.fps,
+                          (root / frames.animation.video).string());
+        } catch (const gl::VideoTimedOut& e) {
+          video_stopped = e.what();  // the report goes on with the frames alone
+        }
     });
 
   report::Inputs in;
@@ -166,6 +171,13 @@ results::Assessment write_report(const config::Config& c, const std::string& out
     throw;
   }
   if (frames_done.valid()) frames_done.get();  // rethrows a render failure of the frames
+  if (!video_stopped.empty()) {
+    // The page was written naming the MP4: again, with the frame player alone.
+    std::fprintf(stderr, "recoil: warning: %s/%s/%s left out: %s; the report has the frames without the video\n",
+                 out_dir.c_str(), c.name.c_str(), frames.animation.video.c_str(), video_stopped.c_str());
+    in.animation.video.clear();
+    files::write_atomic((root / "index.html").string(), report::render_html(report::build_report(in), RECOIL_VERSION));
+  }
   dir.commit();
   return assessment;
 }

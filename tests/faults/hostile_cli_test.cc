@@ -395,4 +395,23 @@ TEST_F(HostileMerge, NonFiniteCellsAreRefusedNamingTheShardFileLineAndColumn) {
   EXPECT_FALSE(fs::exists(dir.path / "m"));
 }
 
+// A hung ffmpeg does not hang the report: past its wait (RECOIL_FFMPEG_TIMEOUT, 1 s here, against
+// a fake ffmpeg that sleeps 1000 s) it is stopped and the report is written with the frames alone.
+// `timeout 300` only turns the old hang into a failure; the run needs a few seconds.
+TEST_F(Hostile, AHungFfmpegIsStoppedAndTheReportHasTheFramesWithoutTheVideo) {
+  fs::create_directories(dir.path / "bin");
+  dir.write("bin/ffmpeg", "#!/bin/sh\nsleep 1000\n");
+  fs::permissions(dir.path / "bin" / "ffmpeg", fs::perms::owner_all);
+  dir.write("c.toml", "name = \"hung\"\n");
+  const std::string env = "PATH='" + (dir.path / "bin").string() + "':\"$PATH\" RECOIL_FFMPEG_TIMEOUT=1 timeout 300";
+  const Output r = cli::run("report c.toml -o out -q", dir.path, env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  const fs::path out = dir.path / "out" / "hung";
+  EXPECT_FALSE(fs::exists(out / "animation.mp4"));
+  EXPECT_TRUE(fs::exists(out / "frames" / "frame_0000.png"));
+  EXPECT_EQ(slurp(out / "index.html").find("animation.mp4"), std::string::npos);
+  EXPECT_NE(r.err.find("warning: out/hung/animation.mp4 left out: ffmpeg did not finish within 1 s"), std::string::npos)
+      << r.err;
+}
+
 }  // namespace

@@ -95,6 +95,31 @@ plot::Figure fit_figure(const std::vector<analysis::Experiment>& e, const analys
   return fig;
 }
 
+// The fit figure's page: two panels a row, 190 pt each; fit.png is drawn at twice that.
+struct FigureSize {
+  double w_pt, h_pt;
+};
+FigureSize fit_figure_size(size_t panels) {
+  const double rows = static_cast<double>((panels + 1) / 2);
+  return {720, 80 + 190 * rows};
+}
+constexpr double kPngScale = 2.0;
+constexpr double kMaxPngSide = 32767;  // Cairo's largest image side (px)
+
+// The channels of the fit figure (one panel each), checked before the fit: past what one PNG
+// can hold, fit.png could not be written after all the work.
+void check_figure_fits(const std::vector<analysis::Experiment>& e) {
+  std::vector<std::string> all;
+  for (const auto& x : e) all.insert(all.end(), x.data.channels.begin(), x.data.channels.end());
+  const size_t channels = model::ordered_channels(all).size();
+  size_t most = 0;
+  while (kPngScale * fit_figure_size(most + 1).h_pt <= kMaxPngSide) ++most;
+  if (channels > most)
+    throw InputError("--data: " + std::to_string(channels) + " channels in the measurement files, more than the " +
+                     std::to_string(most) + " the fit figure (fit.png, one panel each) can show; calibrate with " +
+                     "fewer channels at a time");
+}
+
 int calibrate(const CalibrateArgs& a) {
   const config::Config base = load(a.config, a.sets);
 
@@ -115,6 +140,7 @@ int calibrate(const CalibrateArgs& a) {
     progress.update("iteration " + std::to_string(it) + ", cost " + text::shortest(cost));
   };
 
+  check_figure_fits(experiments);
   files::check_replaceable(a.out_dir);  // refuse a directory of the user's before the fit, not after
   const auto r = analysis::calibrate(experiments, o);
   for (const auto& f : r.files)
@@ -134,10 +160,9 @@ int calibrate(const CalibrateArgs& a) {
   files::write_atomic(out.path("calibration.json"), calibration_json(r, run_meta(base, a.command)).dump(2) + "\n");
   files::write_atomic(out.path("calibrated.toml"), config::to_toml(fitted));
   const plot::Figure fig = fit_figure(experiments, r);
-  const size_t panel_rows = (fig.panels.size() + 1) / 2;  // two panels a row
-  const double rows = static_cast<double>(panel_rows);
-  const double w_pt = 720, h_pt = 80 + 190 * rows;
-  plot::write_png(fig, out.path("fit.png"), static_cast<int>(2 * w_pt), static_cast<int>(2 * h_pt), 2.0);
+  const auto [w_pt, h_pt] = fit_figure_size(fig.panels.size());
+  plot::write_png(fig, out.path("fit.png"), static_cast<int>(kPngScale * w_pt), static_cast<int>(kPngScale * h_pt),
+                  kPngScale);
   plot::write_pdf(fig, out.path("fit.pdf"), w_pt, h_pt);
   out.commit();
   progress.finish(a.out_dir + "/ (calibration.json, calibrated.toml, fit.png, fit.pdf)");

@@ -414,4 +414,35 @@ TEST_F(Hostile, AHungFfmpegIsStoppedAndTheReportHasTheFramesWithoutTheVideo) {
       << r.err;
 }
 
+// Hundreds of marker channels: refused before the fit when fit.png (one panel per channel, two a
+// row, 190 pt a row at 2 px/pt) would pass Cairo's 32767-pixel side, instead of exit 4 after it;
+// up to that, the outputs are written.
+TEST_F(Hostile, MoreChannelsThanTheFitFigureHoldsAreRefusedBeforeTheFit) {
+  dir.write("c.toml", "");
+  const int most = ((32767 / 2 - 80) / 190) * 2;  // rows of the figure x 2 panels
+  auto synth = [&](int markers, const std::string& file) {
+    std::string args, channels;
+    for (int i = 1; i <= markers; ++i) {
+      args += " --marker m" + std::to_string(i) + "=receiver,0.01,0.01";
+      channels += (i > 1 ? ",marker.m" : "marker.m") + std::to_string(i) + ".x,marker.m" + std::to_string(i) + ".y";
+    }
+    const Output r = bounded(
+        "synth c.toml" + args + " --channels " + channels + " --duration 0.02 --rate 5000 -o " + file, dir.path);
+    ASSERT_EQ(r.code, 0) << r.err;
+  };
+  synth(150, "many.csv");
+  const Output r = bounded("calibrate c.toml --data many.csv --starts 1 --max-iterations 1 -o cal", dir.path);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--data: 300 channels in the measurement files, more than the " + std::to_string(most) +
+                       " the fit figure"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("start(s)"), std::string::npos) << r.err;  // no fit ran
+  EXPECT_FALSE(fs::exists(dir.path / "cal"));
+  synth(most / 2, "most.csv");
+  const Output ok = bounded("calibrate c.toml --data most.csv --starts 1 --max-iterations 1 -o cal -q", dir.path);
+  EXPECT_TRUE(ok.code == 0 || ok.code == 3) << ok.err;  // 3: one iteration does not converge
+  EXPECT_TRUE(fs::exists(dir.path / "cal" / "fit.png")) << ok.err;
+}
+
 }  // namespace

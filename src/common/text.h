@@ -41,7 +41,7 @@ std::optional<std::string> nearest(std::string_view word, const std::vector<std:
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
 
 /// How many characters of an input a message quotes, at most (docs/limits.md, "Echoes").
-constexpr size_t kEchoChars = 16;
+constexpr size_t kEchoChars = 24;
 
 /// `s` as a message may show it: control characters (C0, DEL, C1), bidirectional overrides and
 /// bytes that are not UTF-8 as "\x1b" or "\u202e", so that a message is valid UTF-8 and cannot

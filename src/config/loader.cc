@@ -114,16 +114,18 @@ std::string section_label(const std::string& section) {
   return section.empty() ? "the top level" : "[" + section + "]";
 }
 
-// "unknown key 'm_x' in [pistol], did you mean 'm_s'?" and its variants.
+// "unknown key 'm_x' in [pistol], did you mean 'm_s'?" and its variants; `name` quoted as
+// text::echo quotes it, the suggestions made from the whole of it.
 std::string unknown_key(const std::string& section, const std::string& name) {
+  const std::string shown = text::echo(name);
   std::string msg =
-      section.empty() ? "unknown top-level key '" + name + "'" : "unknown key '" + name + "' in [" + section + "]";
+      section.empty() ? "unknown top-level key '" + shown + "'" : "unknown key '" + shown + "' in [" + section + "]";
   std::vector<std::string> homes, here;
   for (const auto& k : schema()) {
     if (k.name == name) homes.push_back(section_label(k.section));
     if (k.section == section) here.push_back(k.name);
   }
-  if (!homes.empty()) return msg + "; '" + name + "' belongs in " + join(homes, " or ");
+  if (!homes.empty()) return msg + "; '" + shown + "' belongs in " + join(homes, " or ");
   if (auto best = text::nearest(name, here)) return msg + ", did you mean '" + *best + "'?";
   if (here.empty()) return msg;
   return msg + " (valid keys: " + join(here, ", ") + ")";
@@ -131,7 +133,7 @@ std::string unknown_key(const std::string& section, const std::string& name) {
 
 std::string unknown_section(const std::string& path) {
   const auto all = sections();
-  std::string msg = "unknown section [" + path + "]";
+  std::string msg = "unknown section [" + text::echo(path) + "]";
   if (auto best = text::nearest(path, all)) return msg + ", did you mean [" + *best + "]?";
   return msg + " (valid sections: " + join(all, ", ") + ")";
 }
@@ -305,8 +307,7 @@ class Loader {
     const Key* k = find_key(section, name);
     if (!k) {
       const bool known = section.empty() || is_section_or_prefix(section);
-      errors_.add(where + ": " +
-                  (known ? unknown_key(section, text::echo(name)) : unknown_section(text::echo(section))));
+      errors_.add(where + ": " + (known ? unknown_key(section, name) : unknown_section(section)));
       return;
     }
     const toml::table holder = parse_set_value(std::string_view(arg).substr(eq + 1));
@@ -356,9 +357,9 @@ class Loader {
         else
           errors_.add(where + ": " + path + ": must be a table (section [" + path + "]), got " + describe(node));
       } else if (node.is_table() && !is_section(section)) {
-        errors_.add(where + ": " + unknown_section(text::echo(path)));
+        errors_.add(where + ": " + unknown_section(path));
       } else {
-        errors_.add(where + ": " + unknown_key(section, text::echo(name)));
+        errors_.add(where + ": " + unknown_key(section, name));
       }
     }
   }

@@ -19,6 +19,7 @@
 #include "config/loader.h"
 #include "config/schema.h"
 #include "config_support.h"
+#include "tests/utf8_check.h"
 
 namespace recoil::config {
 namespace {
@@ -213,26 +214,6 @@ TEST(Limits, ALineLongerThanTheLimitIsOneProblemAndIsNotSplit) {
   EXPECT_EQ(csv.rows.size(), 1u);
 }
 
-// A UTF-8 check written here, not the one under test: every byte sequence it accepts is
-// well-formed (no overlong form, surrogate or code point past U+10FFFF).
-bool valid_utf8(std::string_view s) {
-  for (size_t i = 0; i < s.size();) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
-    if (n == 0 || i + n > s.size()) return false;
-    unsigned long cp = n == 1 ? c : c & (0x7F >> n);
-    for (size_t k = 1; k < n; ++k) {
-      const auto d = static_cast<unsigned char>(s[i + k]);
-      if ((d & 0xC0) != 0x80) return false;
-      cp = cp << 6 | (d & 0x3F);
-    }
-    const unsigned long least[] = {0, 0, 0x80, 0x800, 0x10000};
-    if (cp < least[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
-    i += n;
-  }
-  return true;
-}
-
 // The characters of a valid UTF-8 string.
 size_t characters(std::string_view s) {
   return static_cast<size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
@@ -273,14 +254,14 @@ TEST(Echo, RandomBytesGiveBoundedValidUtf8WithoutControlCharacters) {
     for (auto& c : s) c = static_cast<char>(byte(rng));
     if (trial % 2) s = std::string(static_cast<size_t>(trial % 40), 'a') + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80" + s;
     const std::string out = text::echo(s);
-    ASSERT_TRUE(valid_utf8(out)) << trial;
+    ASSERT_TRUE(test_utf8::valid(out)) << trial;
     for (char c : out) ASSERT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7f) << trial;
     // The quoted part: at most kEchoChars input characters, each at most 6 visible ones ("\u202e").
     const size_t cut = out.rfind("... (");
     const std::string shown = cut == std::string::npos ? out : out.substr(0, cut);
     ASSERT_LE(characters(shown), 6 * text::kEchoChars) << trial;
     ASSERT_LE(out.size(), 6 * text::kEchoChars + 24) << trial;
-    ASSERT_TRUE(valid_utf8(text::visible(s))) << trial;
+    ASSERT_TRUE(test_utf8::valid(text::visible(s))) << trial;
   }
 }
 

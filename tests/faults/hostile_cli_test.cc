@@ -16,6 +16,7 @@
 #include <string>
 
 #include "cli_support.h"
+#include "tests/utf8_check.h"
 
 namespace {
 
@@ -43,25 +44,6 @@ size_t longest_line(const std::string& s) {
   std::istringstream in(s);
   for (std::string line; std::getline(in, line);) most = std::max(most, line.size());
   return most;
-}
-
-// Well-formed UTF-8 (no overlong form, surrogate or code point past U+10FFFF).
-bool valid_utf8(const std::string& s) {
-  for (size_t i = 0; i < s.size();) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    const size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
-    if (n == 0 || i + n > s.size()) return false;
-    unsigned long cp = n == 1 ? c : c & (0x7F >> n);
-    for (size_t k = 1; k < n; ++k) {
-      const auto d = static_cast<unsigned char>(s[i + k]);
-      if ((d & 0xC0) != 0x80) return false;
-      cp = cp << 6 | (d & 0x3F);
-    }
-    const unsigned long least[] = {0, 0, 0x80, 0x800, 0x10000};
-    if (cp < least[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
-    i += n;
-  }
-  return true;
 }
 
 // The longest run of decimal digits in `s` (a range message that prints 1.8e308 in full has 309).
@@ -296,7 +278,7 @@ TEST_F(Hostile, EveryMessageIsValidUtf8) {
     const Output r = bounded(args, dir.path);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
     EXPECT_FALSE(r.err.empty()) << args;
-    EXPECT_TRUE(valid_utf8(r.err)) << args << "\n" << r.err;
+    EXPECT_TRUE(test_utf8::valid(r.err)) << args << "\n" << r.err;
   }
 }
 

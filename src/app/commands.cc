@@ -1,6 +1,8 @@
 #include "app/commands.h"
 
 #include <cctype>
+#include <charconv>
+#include <cmath>
 
 #include "common/limits.h"
 #include "common/text.h"
@@ -19,7 +21,7 @@ std::string meaningful_value(const std::string& value, bool path) {
   for (auto& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   if (!v.empty() && (v[0] == '+' || v[0] == '-')) v.erase(0, 1);
   if (v == "nan" || v == "inf" || v == "infinity" || v.starts_with("nan("))
-    return "must be a finite number, got " + text::clip(value, 20);
+    return "must be a finite number, got " + text::echo(value);
   return "";
 }
 
@@ -60,6 +62,28 @@ std::string out_of_memory_message() {
   const char* what = Building::failed();
   return std::string("out of memory while building ") + (what ? what : "the command's results") +
          " (a smaller run, or raise the limits of [limits.run] only with the memory to match)";
+}
+
+CLI::Validator in_range(double lo, double hi, Low low, Whole whole, const std::string& unit) {
+  // An infinite hi: no upper bound.
+  const std::string high = std::isinf(hi) ? "" : " and <= " + text::shortest(hi);
+  const std::string rule =
+      std::string(whole == Whole::Yes ? "a whole number" : "a number") +
+      (low == Low::Open || std::isinf(hi) ? (low == Low::Open ? " > " : " >= ") + text::shortest(lo) + high
+                                          : " in [" + text::shortest(lo) + ", " + text::shortest(hi) + "]") +
+      (unit.empty() ? "" : " (" + unit + ")");
+  return CLI::Validator(
+      [=](std::string& value) -> std::string {
+        std::string_view t = text::trim(value);
+        if (t.starts_with('+')) t.remove_prefix(1);
+        double v = 0;
+        const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+        const bool number = ec == std::errc() && end == t.data() + t.size() && std::isfinite(v);
+        const bool inside = number && (low == Low::Open ? v > lo : v >= lo) && v <= hi;
+        if (inside && (whole == Whole::No || v == std::floor(v))) return "";
+        return "must be " + rule + ", got " + text::echo(value);
+      },
+      rule, "in_range");
 }
 
 std::vector<Command> register_all(CLI::App& cli, const std::string& command_line) {

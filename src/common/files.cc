@@ -348,7 +348,8 @@ std::optional<std::string> output_name_problem(std::string_view name) {
   else if (name.size() > kMaxName)
     why = "is " + std::to_string(name.size()) + " characters long";
   else if (!plain(name.front()))
-    why = "starts with '" + std::string(1, name.front()) + "'";
+    why = name.front() >= 0x20 && name.front() < 0x7f ? "starts with '" + std::string(1, name.front()) + "'"
+                                                       : "starts with a control or non-ASCII byte";
   else
     for (char c : name)
       if (!plain(c) && c != '.' && c != '_' && c != '-') {

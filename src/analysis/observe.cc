@@ -6,8 +6,8 @@
 #include <numbers>
 
 #include "common/error.h"
-#include "config/loader.h"
 #include "common/text.h"
+#include "config/loader.h"
 
 namespace recoil::analysis {
 namespace {

@@ -9,9 +9,9 @@
 
 #include "common/error.h"
 #include "common/files.h"
-#include "common/output_plan.h"
 #include "common/hash.h"
 #include "common/limits.h"
+#include "common/output_plan.h"
 #include "common/text.h"
 #include "config/loader.h"
 #include "config/measurement.h"

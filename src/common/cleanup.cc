@@ -134,9 +134,7 @@ FaultPlan& fault_plan() {
     }
     if (const char* c = std::getenv("RECOIL_FAULT_COUNT")) {
       p->count_file = c;
-      std::atexit([] {
-        std::ofstream(fault_plan().count_file) << fault_plan().reached.load() << "\n";
-      });
+      std::atexit([] { std::ofstream(fault_plan().count_file) << fault_plan().reached.load() << "\n"; });
     }
     return p;
   }();

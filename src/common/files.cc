@@ -19,6 +19,7 @@
 
 #include "common/cleanup.h"
 #include "common/error.h"
+#include "common/text.h"
 
 namespace recoil::files {
 namespace fs = std::filesystem;
@@ -206,7 +207,7 @@ void write_atomic(const std::string& path, const std::string& content) {
   f.commit();
 }
 
-std::string in_quotes(const std::string& path) { return "'" + path + "'"; }
+std::string in_quotes(const std::string& path) { return "'" + text::echo_path(path) + "'"; }
 
 std::string parent_dir(const std::string& path) {
   const fs::path parent = fs::path(path).parent_path();
@@ -349,7 +350,7 @@ std::optional<std::string> output_name_problem(std::string_view name) {
     why = "is " + std::to_string(name.size()) + " characters long";
   else if (!plain(name.front()))
     why = name.front() >= 0x20 && name.front() < 0x7f ? "starts with '" + std::string(1, name.front()) + "'"
-                                                       : "starts with a control or non-ASCII byte";
+                                                      : "starts with a control or non-ASCII byte";
   else
     for (char c : name)
       if (!plain(c) && c != '.' && c != '_' && c != '-') {

@@ -53,8 +53,8 @@ void check_collection(const std::string& dir, const std::string& role) {
   }
   if (fs::exists(fs::path(dir) / kCollectionMarker, ec)) return;
   if ((fs::is_empty(dir, ec) && !ec) || holds_only_ours(dir)) return;
-  throw InputError("refusing to write into " + named(dir, role) +
-                   ": it is a directory that recoil did not make (no " + std::string(kCollectionMarker) +
+  throw InputError("refusing to write into " + named(dir, role) + ": it is a directory that recoil did not make (no " +
+                   std::string(kCollectionMarker) +
                    " inside) and it holds files that are not recoil's; name a new or empty directory");
 }
 

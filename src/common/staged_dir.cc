@@ -93,7 +93,7 @@ StagedDirectory::~StagedDirectory() {
 std::string StagedDirectory::path(const std::string& name) const { return staging_ + "/" + name; }
 
 void StagedDirectory::commit() {
-  check_replaceable(dir_);  // the path may have changed while we worked
+  check_replaceable(dir_);                                 // the path may have changed while we worked
   check_not_an_input(dir_, true, "the output directory");  // inputs read since the start
   fault_point();
   std::error_code ec;

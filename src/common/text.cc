@@ -155,10 +155,14 @@ std::string visible(std::string_view s) {
   return out;
 }
 
-std::string echo(std::string_view s) {
+std::string echo(std::string_view s) { return echo_at_most(s, kEchoChars); }
+
+std::string echo_path(std::string_view s) { return echo_at_most(s, kPathChars); }
+
+std::string echo_at_most(std::string_view s, size_t chars) {
   std::string out;
   size_t i = 0, shown = 0;
-  for (; i < s.size() && shown < kEchoChars; ++shown) i += append_visible(out, s, i);
+  for (; i < s.size() && shown < chars; ++shown) i += append_visible(out, s, i);
   if (i == s.size()) return out;
   size_t total = shown;
   for (; i < s.size(); ++total) i += char_at(s, i).bytes;

@@ -54,6 +54,14 @@ std::string visible(std::string_view s);
 /// through it (a cell, a header, a metadata value, a configuration key or value, an option value).
 std::string echo(std::string_view s);
 
+/// How many characters of a file name a message quotes, at most: a name is what the user must
+/// find, so it is cut only past any real path (docs/limits.md, "Echoes").
+constexpr size_t kPathChars = 256;
+/// A file name as a message shows it: visible(), cut like echo() past kPathChars characters.
+std::string echo_path(std::string_view s);
+/// echo() with another bound: at most the first `chars` characters.
+std::string echo_at_most(std::string_view s, size_t chars);
+
 /// Shortest decimal text that reads back to the same double ("0.03", "1e-08", "8600").
 std::string shortest(double v);
 

@@ -139,7 +139,7 @@ bool LineReader::next(std::string& line) {
     }
     buf_.resize(65536);
     const ssize_t n = read_some(fd_, buf_.data(), buf_.size());
-    if (n < 0) throw InputError("cannot read '" + path_ + "': " + std::strerror(errno));
+    if (n < 0) throw InputError("cannot read '" + text::echo_path(path_) + "': " + std::strerror(errno));
     buf_.resize(static_cast<size_t>(n));
     pos_ = 0;
     if (n == 0) {

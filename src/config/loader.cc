@@ -419,7 +419,7 @@ class Loader {
     const auto& limits = config_.run_limits;
     const auto text = read_text_file(file, &why, limits.max_input_bytes);
     if (!text) {
-      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + text::visible(file) + "': " + why);
+      errors_.add(where_of({"breech.file"}) + ": breech.file: cannot read '" + text::echo_path(file) + "': " + why);
       return;
     }
     config_.params.table = breech_table(*text, file, limits.max_line_length, errors_);
@@ -484,7 +484,7 @@ RunLimits limits_from_sets(const std::vector<std::string>& sets) {
 Config load_config(const std::string& path, const std::vector<std::string>& sets) {
   std::string why;
   const auto text = read_text_file(path, &why, limits_from_sets(sets).max_config_bytes, "max_config_bytes");
-  if (!text) throw InputError("cannot read config '" + text::visible(path) + "': " + why);
+  if (!text) throw InputError("cannot read config '" + text::echo_path(path) + "': " + why);
   return load_from_string(*text, path, sets);
 }
 

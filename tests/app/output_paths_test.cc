@@ -1,8 +1,8 @@
 // Output paths that cannot hurt: a configuration's `name` and a command's `-o` never remove or
 // replace anything that recoil did not write, and a result appears whole or not at all.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>

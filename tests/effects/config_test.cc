@@ -78,8 +78,9 @@ TEST(EffectConfig, RejectsAnUnknownParameterWithTheNearestName) {
   EXPECT_EQ(load_error("[effects.rail_friction]\nF_g = 4\n"),
             "t.toml:2: unknown key 'F_g' in [effects.rail_friction], did you mean 'F_f'?");
   EXPECT_EQ(load_error("", {"effects.hammer_cocking.s_hk=10 mm"}),
-            "--set effects.hammer_cocking.s_hk=10 mm: unknown key 's_hk' in [effects.hammer_cocking], did "
-            "you mean 's_hc'?");
+            // the --set quoted by its first 24 characters, as every input (docs/limits.md, "Echoes")
+            "--set effects.hammer_cocking.s... (33 characters): unknown key 's_hk' in [effects.hammer_cocking], "
+            "did you mean 's_hc'?");
 }
 
 TEST(EffectConfig, RejectsOutOfBoundsAndWrongUnitsWithFileAndLine) {

@@ -126,7 +126,8 @@ TEST_P(Chaos, AStoppedRunLeavesTheEarlierOutputWholeAndTheNextRunCleansUp) {
     }
     if (sig != "KILL") {
       for (const auto& l : leftovers(parent))  // a kill -9 before may have left some: none new
-        EXPECT_NE(std::find(left_before.begin(), left_before.end(), l), left_before.end()) << "left by SIG" << sig << ": " << l;
+        EXPECT_NE(std::find(left_before.begin(), left_before.end(), l), left_before.end())
+            << "left by SIG" << sig << ": " << l;
     }
   }
   // The next run removes what the kills left.
@@ -197,23 +198,25 @@ TEST(Chaos, WhatAKilledPid1LeftIsRemovedByTheNextPid1AndSigtermEndsAPid1) {
   // PID 1 ignores its own SIGKILL: it is killed from outside (unshare's parent-death signal), while
   // paused at a fault point with its staging directory live.
   // Then wait until the lock is free: the process is gone.
-  t.write("kill.sh", "cd '" + t.path.string() + "'\nRECOIL_FAULT='pause@4:" + (t.path / "go").string() +
-                         "' unshare -pf --mount-proc --kill-child=SIGKILL " RECOIL_BINARY
-                         " sweep p.toml --vary spring.k=900,1000 -q -o sw >/dev/null 2>&1 &\npid=$!\n"
-                         "while [ ! -e go.paused ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done\nkill -9 $pid; wait $pid\n"
-                         "for l in .recoil-stage-*.lock; do flock \"$l\" true; done\n");
+  t.write("kill.sh",
+          "cd '" + t.path.string() + "'\nRECOIL_FAULT='pause@4:" + (t.path / "go").string() +
+              "' unshare -pf --mount-proc --kill-child=SIGKILL " RECOIL_BINARY
+              " sweep p.toml --vary spring.k=900,1000 -q -o sw >/dev/null 2>&1 &\npid=$!\n"
+              "while [ ! -e go.paused ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done\nkill -9 $pid; wait $pid\n"
+              "for l in .recoil-stage-*.lock; do flock \"$l\" true; done\n");
   std::system(("bash '" + (t.path / "kill.sh").string() + "'").c_str());
   EXPECT_FALSE(leftovers(t.path).empty()) << "the kill left no staging directory to find";
   const std::string dir = "cd '" + t.path.string() + "' && ";
-  EXPECT_EQ(std::system((dir + in_namespace("sweep p.toml --vary spring.k=900,1000 -q -o sw2", true) + " >/dev/null 2>&1")
-                            .c_str()),
-            0);
+  EXPECT_EQ(
+      std::system(
+          (dir + in_namespace("sweep p.toml --vary spring.k=900,1000 -q -o sw2", true) + " >/dev/null 2>&1").c_str()),
+      0);
   EXPECT_EQ(leftovers(t.path), std::vector<std::string>{});
   // SIGTERM (kubectl delete) to PID 1: its staging removed and the run ended, not carried on.
-  const int status = std::system(
-      (dir + "RECOIL_FAULT=TERM@4 " + in_namespace("sweep p.toml --vary spring.k=900,1000 -q -o sw3", true) +
-       " >/dev/null 2>&1")
-          .c_str());
+  const int status =
+      std::system((dir + "RECOIL_FAULT=TERM@4 " +
+                   in_namespace("sweep p.toml --vary spring.k=900,1000 -q -o sw3", true) + " >/dev/null 2>&1")
+                      .c_str());
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
   EXPECT_FALSE(fs::exists(t.path / "sw3"));
   EXPECT_EQ(leftovers(t.path), std::vector<std::string>{});

@@ -307,7 +307,9 @@ TEST_F(Hostile, EveryOptionRangeMessageIsReadable) {
         std::string("sweep c.toml --vary spring.k=1,2 --jobs 999")}) {
     const Output r = bounded(args + " -o out", dir.path);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
-    EXPECT_NE(r.err.find(": must be a "), std::string::npos) << args << "\n" << r.err;
+    EXPECT_TRUE(r.err.find(": must be a ") != std::string::npos || r.err.find(": must be an ") != std::string::npos)
+        << args << "\n"
+        << r.err;
     EXPECT_LE(longest_number(r.err), 16u) << args << "\n" << r.err;
   }
 }

@@ -124,7 +124,7 @@ TEST_F(Memory, AMonteCarloRequestOverTheSampleLimitIsRefused) {
 
 TEST_F(Memory, DistributionsWhoseValuesOverflowAreRefused) {
   expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=uniform(-1e308, 1e308)' -o mc -q",
-                 "spring.k=uniform(-1e308, 1e308)': the sd overflows to inf");
+                 "the sd overflows to inf");
   expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=lognormal(1e300, 1e10)' -o mc -q", "overflows to inf");
   expect_refused("montecarlo c.toml --samples 4 --dist 'spring.k=normal(1e308, 1e308)' -o mc -q", "overflows to inf");
   EXPECT_FALSE(fs::exists(dir.path / "mc"));

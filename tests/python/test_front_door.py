@@ -74,23 +74,25 @@ def test_eight_threads_calling_simulate_first_do_not_deadlock():
 
 
 def test_the_c_plus_plus_work_runs_without_the_gil():
-    # While another thread simulates, this one keeps running Python.
-    done = threading.Event()
-    def work():
-        try:
-            for _ in range(5):
-                recoil.simulate(shots=4, dt_out=1e-3)
-        finally:
-            done.set()
-    spins = 0
-    t = threading.Thread(target=work)
-    t.start()
-    while not done.is_set():
-        spins += 1
-    t.join()
-    # With the GIL held through each run, this thread would only run between them (at most a
-    # switch interval's worth of work per run); it runs throughout.
-    assert spins > 1000
+    # No timing window: with a switch interval of 1000 s, a thread waiting for the GIL gets it only
+    # when its holder gives it up. The other thread is woken just before simulate() and needs the
+    # GIL to take its time stamp, so the stamp falls inside the run only if the run released it.
+    import sys, time
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1000)
+    try:
+        go = threading.Event()
+        stamp = []
+        t = threading.Thread(target=lambda: (go.wait(), stamp.append(time.perf_counter_ns())))
+        t.start()
+        go.set()
+        before = time.perf_counter_ns()
+        recoil.simulate(shots=16, dt_out=1e-4)
+        after = time.perf_counter_ns()
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert before < stamp[0] < after, "the other thread ran only after the simulation"
 
 
 def test_schema_does_not_take_what_other_threads_print():

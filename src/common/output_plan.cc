@@ -60,24 +60,8 @@ void check_collection(const std::string& dir, const std::string& role) {
 
 }  // namespace
 
-OutputPlan& OutputPlan::input(const std::string& path, const std::string& role) {
-  entries_.push_back({Kind::Input, path, role});
-  return *this;
-}
-OutputPlan& OutputPlan::file(const std::string& path, const std::string& role) {
-  entries_.push_back({Kind::File, path, role});
-  return *this;
-}
-OutputPlan& OutputPlan::directory(const std::string& path, const std::string& role) {
-  entries_.push_back({Kind::Directory, path, role});
-  return *this;
-}
-OutputPlan& OutputPlan::collection(const std::string& path, const std::string& role) {
-  entries_.push_back({Kind::Collection, path, role});
-  return *this;
-}
-OutputPlan& OutputPlan::placed_file(const std::string& path, const std::string& role) {
-  entries_.push_back({Kind::PlacedFile, path, role});
+OutputPlan& OutputPlan::add(Kind kind, const std::string& path, const std::string& role) {
+  entries_.push_back({kind, path, role});
   return *this;
 }
 

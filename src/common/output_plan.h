@@ -23,16 +23,19 @@ inline constexpr const char* kCollectionMarker = ".recoil-collection";
 
 class OutputPlan {
  public:
-  OutputPlan& input(const std::string& path, const std::string& role);
-  OutputPlan& file(const std::string& path, const std::string& role);
-  OutputPlan& directory(const std::string& path, const std::string& role);
-  OutputPlan& collection(const std::string& path, const std::string& role);
-  OutputPlan& placed_file(const std::string& path, const std::string& role);
+  OutputPlan& input(const std::string& path, const std::string& role) { return add(Kind::Input, path, role); }
+  OutputPlan& file(const std::string& path, const std::string& role) { return add(Kind::File, path, role); }
+  OutputPlan& directory(const std::string& path, const std::string& role) { return add(Kind::Directory, path, role); }
+  OutputPlan& collection(const std::string& path, const std::string& role) { return add(Kind::Collection, path, role); }
+  OutputPlan& placed_file(const std::string& path, const std::string& role) {
+    return add(Kind::PlacedFile, path, role);
+  }
   /// Throws InputError (exit 2) naming the paths, their roles and the rule.
   void check() const;
 
  private:
   enum class Kind { Input, File, Directory, Collection, PlacedFile };
+  OutputPlan& add(Kind kind, const std::string& path, const std::string& role);
   struct Entry {
     Kind kind;
     std::string path, role;

@@ -25,7 +25,7 @@ done
 python3 - "$work" "$OUT" <<'PY'
 import json, os, re, shutil, sys
 work, out = sys.argv[1], sys.argv[2]
-drop = re.compile(r"wall|^command$|elapsed")
+drop = re.compile(r"wall|^command$|elapsed|per_s$")
 def clean(j):
     if isinstance(j, dict):
         return {k: clean(v) for k, v in j.items() if not drop.search(k)}

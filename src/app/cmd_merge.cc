@@ -19,6 +19,7 @@
 #include "common/files.h"
 #include "common/output_plan.h"
 #include "common/staged_dir.h"
+#include "common/text.h"
 #include "config/input_file.h"
 
 namespace recoil::app {
@@ -53,17 +54,21 @@ Shard read_shard(const std::string& dir) {
   try {
     j = mc::Json::parse(*text);
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(path + ": not JSON: " + e.what());
+    throw InputError(path + ": not JSON: " + mc::json_problem(e));
   }
   Shard s;
   s.dir = dir;
   if (!j.is_object() || !j.contains("study") || !j.contains("shard"))
     throw InputError(path + ": missing 'study' or 'shard'");
-  s.kind = j.value("kind", std::string("montecarlo"));  // Monte Carlo shards came first, without a kind
+  try {
+    s.kind = j.value("kind", std::string("montecarlo"));  // Monte Carlo shards came first, without a kind
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": kind: " + mc::json_problem(e));
+  }
   if (s.kind == "montecarlo")
     s.study = mc::study_from_json(j["study"], path);
   else if (s.kind != "sweep")
-    throw InputError(path + ": kind: expected montecarlo or sweep, got '" + s.kind + "'");
+    throw InputError(path + ": kind: expected montecarlo or sweep, got '" + text::echo(s.kind) + "'");
   s.study_json = j["study"];
   try {
     s.index = j["shard"].at("index").get<int>();
@@ -71,7 +76,7 @@ Shard read_shard(const std::string& dir) {
     s.first = j["shard"].at("first").get<std::uint64_t>();
     s.last = j["shard"].at("last").get<std::uint64_t>();
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(path + ": shard: " + e.what());
+    throw InputError(path + ": shard: " + mc::json_problem(e));
   }
   return s;
 }

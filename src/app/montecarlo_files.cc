@@ -95,6 +95,12 @@ Json study_json(const Study& s) {
           {"config_hash", s.config_hash}};
 }
 
+std::string json_problem(const nlohmann::json::exception& e) {
+  if (const auto* p = dynamic_cast<const nlohmann::json::parse_error*>(&e))
+    return "syntax error at byte " + std::to_string(p->byte);
+  return text::echo_at_most(e.what(), 120);  // type and key errors: the rule, no input text
+}
+
 Study study_from_json(const Json& j, const std::string& where) {
   try {
     Study s;
@@ -112,7 +118,7 @@ Study study_from_json(const Json& j, const std::string& where) {
     s.config_hash = j.at("config_hash").get<std::string>();
     return s;
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(where + ": not a montecarlo study: " + e.what());
+    throw InputError(where + ": not a montecarlo study: " + json_problem(e));
   }
 }
 

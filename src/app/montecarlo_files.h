@@ -37,6 +37,9 @@ struct Study {
 Json study_json(const Study& s);
 /// Throws InputError naming `where` for a malformed object.
 Study study_from_json(const Json& j, const std::string& where);
+/// What is wrong with a JSON input, bounded whatever the input: the parser's message names the
+/// byte and the rule, never the text it read ("syntax error at byte 1483").
+std::string json_problem(const nlohmann::json::exception& e);
 analysis::mc::Design design_of(const Study& s);
 
 /// A shard's index range for `--shard i/N` over `items` things (samples, grid points): the i-th

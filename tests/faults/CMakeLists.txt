@@ -10,7 +10,7 @@ function(recoil_fault_test name timeout)
 endfunction()
 
 # The command line under hostile input, huge requests and faults: each ends in its exit code
-# within 10 s and 500 MB (run under ulimit -v and timeout), and stdout write errors exit 4.
+# within 10 s of CPU and 500 MB (run under ulimit -v -t), and stdout write errors exit 4.
 recoil_fault_test(hostile_cli_test 120)
 
 # Byte-identical outputs across runs and thread counts (SOURCE_DATE_EPOCH fixes the dates).

@@ -1,7 +1,7 @@
 // Each input of the hostile-input review gets its clear exit code (2 bad input, 3 simulation
-// failure, 4 output failure) within 10 s and 500 MB: the binary runs under `ulimit -v 512000`
-// and `timeout 10` (exit 124 = still running; an allocation failure under the cap would be
-// exit 1). Messages name the key or option, the value and the limit, on a few lines.
+// failure, 4 output failure) within 10 s of CPU time and 500 MB: the binary runs under
+// `ulimit -v 512000 -t 10` (killed past them; an allocation failure under the cap would be exit 1)
+// and `timeout 300` against a hang (exit 124). Messages name the key or option, the value and the limit, on a few lines.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -26,13 +26,15 @@ using cli::Output;
 using cli::slurp;
 using cli::TempDir;
 
-// `recoil args` in `cwd`, bounded to 500 MB of address space and 10 s; `redirect` replaces
+// `recoil args` in `cwd`, bounded to 500 MB of address space and 10 s of CPU; `redirect` replaces
 // the default stdout capture (e.g. ">/dev/full", ">&-").
 Output bounded(const std::string& args, const fs::path& cwd, const std::string& redirect = "") {
   TempDir io;
   const std::string out = redirect.empty() ? ">" + (io.path / "out").string() : redirect;
-  const std::string cmd = "cd '" + cwd.string() + "' && ulimit -v 512000 && timeout 10 " RECOIL_BINARY " " + args +
-                          " " + out + " 2>" + (io.path / "err").string() + " </dev/null";
+  // 500 MB of address space and 10 s of CPU time (not of the wall clock: a loaded machine must not
+  // fail a test); the wall-clock timeout only turns a hang (a FIFO waited on) into a failure.
+  const std::string cmd = "cd '" + cwd.string() + "' && ulimit -v 512000 -t 10 && timeout 300 " RECOIL_BINARY " " +
+                          args + " " + out + " 2>" + (io.path / "err").string() + " </dev/null";
   const int status = std::system(("bash -c \"" + cmd + "\"").c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
 }

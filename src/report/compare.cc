@@ -151,9 +151,11 @@ Json comparison_json(const CompareInputs& in) {
   return j;
 }
 
-ReportModel build_comparison(const CompareInputs& in) {
+namespace {
+
+// The comparison's title, title block and downloads.
+void title_comparison(ReportModel& m, const CompareInputs& in) {
   const auto& base = *in.entries.front().config;
-  ReportModel m;
   m.name = "comparison";
   m.kind = "comparison";
   std::string names;
@@ -166,11 +168,16 @@ ReportModel build_comparison(const CompareInputs& in) {
   m.title_block.push_back({"date", in.date});
   m.title_block.push_back({"command", in.command});
   m.downloads = {{"report.pdf", "PDF report"}, {"comparison.json", "comparison.json"}};
+}
 
-  std::vector<std::string> header_names;
-  for (const auto& e : in.entries) header_names.push_back(e.config->name);
+std::vector<std::string> entry_names(const CompareInputs& in) {
+  std::vector<std::string> out;
+  for (const auto& e : in.entries) out.push_back(e.config->name);
+  return out;
+}
 
-  // Failed runs first: they are the finding.
+// One failure section per failed run.
+void add_failures(ReportModel& m, const CompareInputs& in) {
   for (const auto& e : in.entries)
     if (e.assessment->status == results::Status::FailedRun) {
       Section f = failure_section(*e.assessment);
@@ -178,169 +185,189 @@ ReportModel build_comparison(const CompareInputs& in) {
       f.title += ": " + e.config->name;
       m.sections.push_back(f);
     }
+}
 
-  // What differs.
-  {
-    Section s{"differences", "What differs", {}};
-    s.blocks.push_back(
-        Paragraph{"Every configuration key whose value is not the same in all configurations, in "
-                  "display units, with where each value comes from. The baseline is " +
-                  base.name + "."});
-    Table t;
-    t.header = {"key", "unit"};
-    for (const auto& n : header_names) t.header.push_back(n);
-    t.header.push_back("origin (variants)");
-    for (const auto& d : differing_keys(configs_of(in))) {
-      std::vector<Cell> row{text_cell(d.key->path()), text_cell(numeric(*d.key) ? unit_of(d.key->dim) : "")};
-      for (const auto& v : d.values)
-        row.push_back(numeric(*d.key) ? num_cell(value_text(v, *d.key)) : text_cell(value_text(v, *d.key)));
-      std::string origins;
-      for (size_t i = 1; i < d.origins.size(); ++i) origins += (i > 1 ? "; " : "") + d.origins[i];
-      row.push_back({origins, Tone::Muted, ""});
-      t.rows.push_back(row);
-    }
-    if (t.rows.empty())
-      s.blocks.push_back(Paragraph{"The configurations do not differ in any key."});
-    else
-      s.blocks.push_back(t);
-    m.sections.push_back(s);
+Section differences_section(const CompareInputs& in) {
+  const auto& base = *in.entries.front().config;
+  Section s{"differences", "What differs", {}};
+  s.blocks.push_back(
+      Paragraph{"Every configuration key whose value is not the same in all configurations, in "
+                "display units, with where each value comes from. The baseline is " +
+                base.name + "."});
+  Table t;
+  t.header = {"key", "unit"};
+  for (const auto& n : entry_names(in)) t.header.push_back(n);
+  t.header.push_back("origin (variants)");
+  for (const auto& d : differing_keys(configs_of(in))) {
+    std::vector<Cell> row{text_cell(d.key->path()), text_cell(numeric(*d.key) ? unit_of(d.key->dim) : "")};
+    for (const auto& v : d.values)
+      row.push_back(numeric(*d.key) ? num_cell(value_text(v, *d.key)) : text_cell(value_text(v, *d.key)));
+    std::string origins;
+    for (size_t i = 1; i < d.origins.size(); ++i) origins += (i > 1 ? "; " : "") + d.origins[i];
+    row.push_back({origins, Tone::Muted, ""});
+    t.rows.push_back(row);
   }
-
-  // Metrics with deltas.
-  {
-    Section s{"metrics", "Metrics", {}};
-    s.blocks.push_back(
-        Paragraph{"Metrics of each configuration's own run (the drift: of its study series) in "
-                  "display units; delta and delta % of each variant against the baseline."});
-    Table t;
-    t.header = {"metric", "unit", base.name};
-    for (size_t i = 1; i < in.entries.size(); ++i) {
-      t.header.push_back(header_names[i]);
-      t.header.push_back("delta");
-      t.header.push_back("delta %");
-    }
-    for (const auto& r : metric_rows(in)) {
-      std::vector<Cell> row{text_cell(r.name), text_cell(unit_of(r.dim)),
-                            num_cell(format_display(r.values.front(), r.dim))};
-      for (size_t i = 1; i < r.values.size(); ++i) {
-        row.push_back(num_cell(format_display(r.values[i], r.dim)));
-        row.push_back(num_cell(signed_text(delta(r.values[i], r.values.front()), r.dim)));
-        const auto p = delta_pct(r.values[i], r.values.front());
-        row.push_back(num_cell(p ? (*p > 0 ? "+" : "") + format_number(*p, 3) : "-"));
-      }
-      t.rows.push_back(row);
-    }
+  if (t.rows.empty())
+    s.blocks.push_back(Paragraph{"The configurations do not differ in any key."});
+  else
     s.blocks.push_back(t);
-    m.sections.push_back(s);
-  }
+  return s;
+}
 
-  // Limits per configuration.
-  {
-    Section s{"limits", "Design limits", {}};
-    Table t;
-    t.header = {"configuration", "status", "limits", "failed"};
-    for (const auto& e : in.entries) {
-      std::string failed;
-      for (const auto& c : e.assessment->limits)
-        if (!c.pass) failed += (failed.empty() ? "" : ", ") + c.metric;
-      const auto st = e.assessment->status;
-      const Tone tone = st == results::Status::Pass       ? Tone::Pass
-                        : st == results::Status::NoLimits ? Tone::Muted
-                                                          : Tone::Fail;
-      t.rows.push_back({text_cell(e.config->name),
-                        {std::string(results::status_name(st)), tone, ""},
-                        num_cell(std::to_string(e.assessment->limits.size())),
-                        text_cell(failed.empty() ? "-" : failed)});
-    }
-    s.blocks.push_back(t);
-    for (const auto& e : in.entries) {
-      Table lt = metrics_table(e.main_metrics->run, e.assessment);
-      lt.caption = e.config->name;
-      std::erase_if(lt.rows, [](const std::vector<Cell>& r) { return r[4].text == "-"; });
-      if (!lt.rows.empty()) s.blocks.push_back(lt);
-    }
-    m.sections.push_back(s);
+Section metrics_section(const CompareInputs& in) {
+  const auto header_names = entry_names(in);
+  Section s{"metrics", "Metrics", {}};
+  s.blocks.push_back(
+      Paragraph{"Metrics of each configuration's own run (the drift: of its study series) in "
+                "display units; delta and delta % of each variant against the baseline."});
+  Table t;
+  t.header = {"metric", "unit", in.entries.front().config->name};
+  for (size_t i = 1; i < in.entries.size(); ++i) {
+    t.header.push_back(header_names[i]);
+    t.header.push_back("delta");
+    t.header.push_back("delta %");
   }
+  for (const auto& r : metric_rows(in)) {
+    std::vector<Cell> row{text_cell(r.name), text_cell(unit_of(r.dim)),
+                          num_cell(format_display(r.values.front(), r.dim))};
+    for (size_t i = 1; i < r.values.size(); ++i) {
+      row.push_back(num_cell(format_display(r.values[i], r.dim)));
+      row.push_back(num_cell(signed_text(delta(r.values[i], r.values.front()), r.dim)));
+      const auto p = delta_pct(r.values[i], r.values.front());
+      row.push_back(num_cell(p ? (*p > 0 ? "+" : "") + format_number(*p, 3) : "-"));
+    }
+    t.rows.push_back(row);
+  }
+  s.blocks.push_back(t);
+  return s;
+}
 
-  // Overlays.
-  {
-    Section s{"overlays", "Time histories and shot series overlaid", {}};
-    double w = 0, t_series = 0;
-    for (const auto& e : in.entries) {
-      const auto& p = e.config->params;
-      w = std::max(w, first_cycle_window(*e.main, p.shots * p.interval));
-      t_series = std::max(t_series, e.config->study.shots * e.config->study.interval);
-    }
-    plot::Figure f1;
-    f1.columns = 2;
-    const std::pair<const char*, const char*> chans[] = {
-        {"phi", "muzzle climb phi"},          {"x_r", "receiver, rearward x_r"},  {"s", "slide travel s"},
-        {"F_h", "horizontal hand force F_h"}, {"F_v", "vertical hand force F_v"}, {"M_h", "hand torque M_h"}};
-    for (const auto& [ch, title] : chans) {
-      auto panel = channel_panel(title, ch, 0.0, w);
-      for (const auto& e : in.entries)
-        panel.series.push_back(channel_series(e.config->params, *e.main, ch, 0.0, w, e.config->name));
-      f1.panels.push_back(panel);
-    }
-    s.blocks.push_back(Figure{"compare_cycle", "Figure 1. The first shot's cycle",
-                              "Each configuration's own run over "
-                              "the first shot; the legend names the configurations.",
-                              f1, 0.95, "plots/compare_cycle.png"});
-    plot::Figure f2;
-    f2.columns = 1;
-    for (const char* ch : {"phi", "x_r"}) {
-      auto panel = channel_panel(std::string(ch) + " over the study series", ch, 0.0, t_series);
-      for (const auto& e : in.entries) {
-        model::Params p = e.config->params;
-        p.shots = e.config->study.shots;
-        p.interval = e.config->study.interval;
-        panel.series.push_back(channel_series(p, *e.series, ch, 0.0, t_series, e.config->name, 2000));
-      }
-      f2.panels.push_back(panel);
-    }
-    s.blocks.push_back(Figure{"compare_series", "Figure 2. The shot series",
-                              "Muzzle climb and receiver drift over each configuration's study series.", f2, 0.6,
-                              "plots/compare_series.png"});
-    m.sections.push_back(s);
+Section limits_section(const CompareInputs& in) {
+  Section s{"limits", "Design limits", {}};
+  Table t;
+  t.header = {"configuration", "status", "limits", "failed"};
+  for (const auto& e : in.entries) {
+    std::string failed;
+    for (const auto& c : e.assessment->limits)
+      if (!c.pass) failed += (failed.empty() ? "" : ", ") + c.metric;
+    const auto st = e.assessment->status;
+    const Tone tone = st == results::Status::Pass       ? Tone::Pass
+                      : st == results::Status::NoLimits ? Tone::Muted
+                                                        : Tone::Fail;
+    t.rows.push_back({text_cell(e.config->name),
+                      {std::string(results::status_name(st)), tone, ""},
+                      num_cell(std::to_string(e.assessment->limits.size())),
+                      text_cell(failed.empty() ? "-" : failed)});
   }
+  s.blocks.push_back(t);
+  for (const auto& e : in.entries) {
+    Table lt = metrics_table(e.main_metrics->run, e.assessment);
+    lt.caption = e.config->name;
+    std::erase_if(lt.rows, [](const std::vector<Cell>& r) { return r[4].text == "-"; });
+    if (!lt.rows.empty()) s.blocks.push_back(lt);
+  }
+  return s;
+}
 
-  // Frames at the same instants.
-  {
-    Section s{"frames", "Frames at the same instants", {}};
-    std::string times;
-    for (double t : in.instants) times += (times.empty() ? "" : ", ") + format_display(t, Dim::Time);
-    s.blocks.push_back(Paragraph{
-        "Side views of each configuration before the shot and at t = " + times + " " + unit_of(Dim::Time) +
-        " (the baseline's bullet exit, peak slide travel, mid counter-recoil and return to battery), one row per "
-        "configuration, the same instant in each column."});
-    for (const auto& e : in.entries) {
-      Animation a;
-      a.contact_sheet = e.sheet;
-      a.sheet_aspect =
-          9.0 / (16.0 * static_cast<double>(in.instants.size() + 1));  // the initial pose, then the instants
-      a.note = e.config->name;
-      s.blocks.push_back(a);
-    }
-    m.sections.push_back(s);
+// Figure 1: the first shot's cycle of every configuration, over the longest first-cycle window.
+Figure cycle_overlay(const CompareInputs& in) {
+  double w = 0;
+  for (const auto& e : in.entries) {
+    const auto& p = e.config->params;
+    w = std::max(w, first_cycle_window(*e.main, p.shots * p.interval));
   }
+  plot::Figure f1;
+  f1.columns = 2;
+  const std::pair<const char*, const char*> chans[] = {
+      {"phi", "muzzle climb phi"},          {"x_r", "receiver, rearward x_r"},  {"s", "slide travel s"},
+      {"F_h", "horizontal hand force F_h"}, {"F_v", "vertical hand force F_v"}, {"M_h", "hand torque M_h"}};
+  for (const auto& [ch, title] : chans) {
+    auto panel = channel_panel(title, ch, 0.0, w);
+    for (const auto& e : in.entries)
+      panel.series.push_back(channel_series(e.config->params, *e.main, ch, 0.0, w, e.config->name));
+    f1.panels.push_back(panel);
+  }
+  return Figure{"compare_cycle",
+                "Figure 1. The first shot's cycle",
+                "Each configuration's own run over "
+                "the first shot; the legend names the configurations.",
+                f1,
+                0.95,
+                "plots/compare_cycle.png"};
+}
 
-  // Energy ledgers side by side.
-  {
-    Section s{"energy", "Energy ledgers", {}};
-    Table t;
-    t.caption = "Energy ledger of each configuration's own run (J)";
-    t.header = {"item"};
-    for (const auto& n : header_names) t.header.push_back(n);
-    std::vector<std::vector<std::pair<std::string, double>>> ledgers;
-    for (const auto& e : in.entries) ledgers.push_back(ledger_items(*e.main));
-    for (size_t i = 0; i < ledgers.front().size(); ++i) {
-      std::vector<Cell> row{text_cell(ledgers.front()[i].first)};
-      for (const auto& l : ledgers) row.push_back(num_cell(format_number(l[i].second, 5)));
-      t.rows.push_back(row);
+// Figure 2: the study shot series of every configuration, over the longest series.
+Figure series_overlay(const CompareInputs& in) {
+  double t_series = 0;
+  for (const auto& e : in.entries) t_series = std::max(t_series, e.config->study.shots * e.config->study.interval);
+  plot::Figure f2;
+  f2.columns = 1;
+  for (const char* ch : {"phi", "x_r"}) {
+    auto panel = channel_panel(std::string(ch) + " over the study series", ch, 0.0, t_series);
+    for (const auto& e : in.entries) {
+      model::Params p = e.config->params;
+      p.shots = e.config->study.shots;
+      p.interval = e.config->study.interval;
+      panel.series.push_back(channel_series(p, *e.series, ch, 0.0, t_series, e.config->name, 2000));
     }
-    s.blocks.push_back(t);
-    m.sections.push_back(s);
+    f2.panels.push_back(panel);
   }
+  return Figure{"compare_series",
+                "Figure 2. The shot series",
+                "Muzzle climb and receiver drift over each configuration's study series.",
+                f2,
+                0.6,
+                "plots/compare_series.png"};
+}
+
+Section frames_section(const CompareInputs& in) {
+  Section s{"frames", "Frames at the same instants", {}};
+  std::string times;
+  for (double t : in.instants) times += (times.empty() ? "" : ", ") + format_display(t, Dim::Time);
+  s.blocks.push_back(Paragraph{
+      "Side views of each configuration before the shot and at t = " + times + " " + unit_of(Dim::Time) +
+      " (the baseline's bullet exit, peak slide travel, mid counter-recoil and return to battery), one row per "
+      "configuration, the same instant in each column."});
+  for (const auto& e : in.entries) {
+    Animation a;
+    a.contact_sheet = e.sheet;
+    a.sheet_aspect = 9.0 / (16.0 * static_cast<double>(in.instants.size() + 1));  // the initial pose, then the instants
+    a.note = e.config->name;
+    s.blocks.push_back(a);
+  }
+  return s;
+}
+
+Section energy_section(const CompareInputs& in) {
+  Section s{"energy", "Energy ledgers", {}};
+  Table t;
+  t.caption = "Energy ledger of each configuration's own run (J)";
+  t.header = {"item"};
+  for (const auto& n : entry_names(in)) t.header.push_back(n);
+  std::vector<std::vector<std::pair<std::string, double>>> ledgers;
+  for (const auto& e : in.entries) ledgers.push_back(ledger_items(*e.main));
+  for (size_t i = 0; i < ledgers.front().size(); ++i) {
+    std::vector<Cell> row{text_cell(ledgers.front()[i].first)};
+    for (const auto& l : ledgers) row.push_back(num_cell(format_number(l[i].second, 5)));
+    t.rows.push_back(row);
+  }
+  s.blocks.push_back(t);
+  return s;
+}
+
+}  // namespace
+
+ReportModel build_comparison(const CompareInputs& in) {
+  ReportModel m;
+  title_comparison(m, in);
+  add_failures(m, in);  // failed runs first: they are the finding
+  m.sections.push_back(differences_section(in));
+  m.sections.push_back(metrics_section(in));
+  m.sections.push_back(limits_section(in));
+  m.sections.push_back(
+      {"overlays", "Time histories and shot series overlaid", {cycle_overlay(in), series_overlay(in)}});
+  m.sections.push_back(frames_section(in));
+  m.sections.push_back(energy_section(in));
   number_sections(m);
   return m;
 }

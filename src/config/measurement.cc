@@ -373,130 +373,143 @@ std::vector<Measurement> Measurement::by_time_axis() const {
   return out;
 }
 
-Measurement parse_measurement(std::string_view text, const std::string& name) {
-  Measurement m;
-  m.name = name;
-  std::vector<Problem> problems;
-  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
+namespace {
 
-  // The metadata block: the leading '#' lines (blank lines between them are allowed).
+// What parse_measurement has read so far, step by step (metadata, header, decimal mark, rows,
+// time axis), and every problem found on the way with its line.
+struct Reading {
+  Reading(std::string_view file_text, const std::string& file_name, Measurement& out)
+      : text(file_text), name(file_name), m(out) {}
+  std::string_view text;
+  const std::string& name;
+  Measurement& m;
+  std::vector<Problem> problems;
   char separator = 0, decimal = 0;
-  MetadataReader metadata(m, problems, separator, decimal);
-  bool any_line = false;
-  int header_line = 0;
+  int header_line = 0;  // 0: no header
   std::string_view header_text;
-  text::for_each_line(text, [&](std::string_view line, int line_no) {
+  std::vector<std::string_view> cells;  // of the header
+  size_t width = 0;
+  int t_col = -1;
+  double t_scale = 1.0;
+  std::vector<int> channel_col;            // column of each entry of m.channels
+  std::vector<double> scale;               // SI factor of each entry of m.channels
+  std::vector<std::vector<double>> table;  // rows without problems
+  std::vector<int> table_lines;
+
+  // Calls f(line, line_no) on each data row (after the header, not blank, not '#') until it returns false.
+  template <class F>
+  void data_rows(F&& f) const {
+    text::for_each_line(text, [&](std::string_view line, int line_no) {
+      if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
+      return f(line, line_no);
+    });
+  }
+};
+
+// The metadata block: the leading '#' lines (blank lines between them are allowed), up to the
+// header line; then the separator (declared or detected) and a decimal comma it rules out.
+void read_metadata(Reading& r) {
+  MetadataReader metadata(r.m, r.problems, r.separator, r.decimal);
+  bool any_line = false;
+  text::for_each_line(r.text, [&](std::string_view line, int line_no) {
     if (text::trim(line).empty()) return true;
     any_line = true;
     if (!line.starts_with('#')) {
-      header_line = line_no;
-      header_text = line;
+      r.header_line = line_no;
+      r.header_text = line;
       return false;
     }
     metadata.read(line.substr(1), line_no);
     return true;
   });
-  if (!any_line) throw InputError(name + ": empty measurement file (expected a header 't,...' and rows)");
-  if (header_line == 0) problems.push_back({0, name + ": no header line"});
-  if (!separator) separator = detect_separator(header_text);
-  if (decimal == ',' && separator == ',') {
+  if (!any_line) throw InputError(r.name + ": empty measurement file (expected a header 't,...' and rows)");
+  if (r.header_line == 0) r.problems.push_back({0, r.name + ": no header line"});
+  if (!r.separator) r.separator = detect_separator(r.header_text);
+  if (r.decimal == ',' && r.separator == ',') {
     const int at = metadata.decimal_line();
-    problems.push_back({at, name + ":" + std::to_string(at) +
-                                ": decimal: ',' needs cells separated by something else (declare '# separator: ;' "
-                                "or tab)"});
-    decimal = '.';
+    r.problems.push_back({at, r.name + ":" + std::to_string(at) +
+                                  ": decimal: ',' needs cells separated by something else (declare '# separator: ;' "
+                                  "or tab)"});
+    r.decimal = '.';
   }
+}
 
-  // Header: t (or time) and known channels, each once, with optional units in brackets.
-  const auto cells = header_line ? text::split(header_text, separator) : std::vector<std::string_view>{};
-  const size_t width = cells.size();
-  int t_col = -1;
-  double t_scale = 1.0;
-  std::vector<int> channel_col;  // column of each entry of m.channels
-  std::vector<double> scale;     // SI factor of each entry of m.channels
+// One header cell: t (or time) or a known channel, once, with an optional unit in brackets.
+void read_column(Reading& r, size_t c, const std::vector<std::string>& suggestions) {
+  Measurement& m = r.m;
+  const HeaderCell h = header_cell(r.cells[c]);
+  const std::string at = r.name + ":" + std::to_string(r.header_line) + ":" + std::to_string(c + 1) + ": ";
+  auto problem = [&](const std::string& t) { r.problems.push_back({r.header_line, at + t}); };
+  const auto ref = h.name == "t" ? std::nullopt : model::find_channel(h.name);
+  if (h.bracket_error) return problem("column " + echo_quoted(r.cells[c]) + ": expected 'name [unit]'");
+  if (h.name == "t" ? r.t_col >= 0 : m.column(h.name) >= 0)
+    return problem("column " + echo_quoted(h.name) + " given twice");
+  if (h.name != "t" && !ref)
+    return problem("unknown channel " + echo_quoted(h.name) + text::did_you_mean(h.name, suggestions) +
+                   " (known: " + known_channels() + ")");
+  if (ref && ref->row->needs != model::Needs::Nothing) {
+    const bool marker = ref->row->needs == model::Needs::Marker;
+    const auto& points = marker ? m.markers : m.accelerometers;
+    if (!points.contains(ref->sensor)) {
+      const std::string decl = std::string(marker ? "marker." : "acc.") + ref->sensor;
+      return problem(clip(h.name) + ": no '# " + clip(decl) + ": receiver|slide u v' line declares where the " +
+                     (marker ? "marker" : "accelerometer") + " is");
+    }
+  }
+  const units::Dim dim = ref ? ref->row->dim : units::Dim::Time;
+  double f = 1.0;
+  if (!h.unit.empty()) {
+    std::string why;
+    const auto s = units::unit_to_si(h.unit, dim, &why);
+    if (!s) return problem(clip(h.name) + ": " + why);
+    f = *s;
+  }
+  if (h.name == "t") {
+    r.t_col = static_cast<int>(c);
+    r.t_scale = f;
+  } else {
+    m.channels.push_back(h.name);
+    r.channel_col.push_back(static_cast<int>(c));
+    r.scale.push_back(f);
+  }
+}
+
+// The header: its columns, then a missing 't' or no measured channel.
+void read_header(Reading& r) {
+  if (r.header_line) r.cells = text::split(r.header_text, r.separator);
+  r.width = r.cells.size();
   std::vector<std::string> declared;
-  for (const auto& [n, pt] : m.markers) declared.insert(declared.end(), {"marker." + n + ".x", "marker." + n + ".y"});
-  for (const auto& [n, pt] : m.accelerometers) declared.insert(declared.end(), {"acc." + n + ".u", "acc." + n + ".v"});
+  for (const auto& [n, pt] : r.m.markers) declared.insert(declared.end(), {"marker." + n + ".x", "marker." + n + ".y"});
+  for (const auto& [n, pt] : r.m.accelerometers)
+    declared.insert(declared.end(), {"acc." + n + ".u", "acc." + n + ".v"});
   auto suggestions = model::channel_names();
   suggestions.insert(suggestions.end(), declared.begin(), declared.end());
   suggestions.push_back("t");
-  for (size_t c = 0; c < width; ++c) {
-    const HeaderCell h = header_cell(cells[c]);
-    const std::string at = name + ":" + std::to_string(header_line) + ":" + std::to_string(c + 1) + ": ";
-    auto problem = [&](const std::string& t) { problems.push_back({header_line, at + t}); };
-    const auto ref = h.name == "t" ? std::nullopt : model::find_channel(h.name);
-    if (h.bracket_error) {
-      problem("column " + echo_quoted(cells[c]) + ": expected 'name [unit]'");
-      continue;
-    }
-    if (h.name == "t" ? t_col >= 0 : m.column(h.name) >= 0) {
-      problem("column " + echo_quoted(h.name) + " given twice");
-      continue;
-    }
-    if (h.name != "t" && !ref) {
-      problem("unknown channel " + echo_quoted(h.name) + text::did_you_mean(h.name, suggestions) +
-              " (known: " + known_channels() + ")");
-      continue;
-    }
-    if (ref && ref->row->needs != model::Needs::Nothing) {
-      const bool marker = ref->row->needs == model::Needs::Marker;
-      const auto& points = marker ? m.markers : m.accelerometers;
-      if (!points.contains(ref->sensor)) {
-        const std::string decl = std::string(marker ? "marker." : "acc.") + ref->sensor;
-        problem(clip(h.name) + ": no '# " + clip(decl) + ": receiver|slide u v' line declares where the " +
-                (marker ? "marker" : "accelerometer") + " is");
-        continue;
-      }
-    }
-    const units::Dim dim = ref ? ref->row->dim : units::Dim::Time;
-    double f = 1.0;
-    if (!h.unit.empty()) {
-      std::string why;
-      const auto s = units::unit_to_si(h.unit, dim, &why);
-      if (!s) {
-        problem(clip(h.name) + ": " + why);
-        continue;
-      }
-      f = *s;
-    }
-    if (h.name == "t") {
-      t_col = static_cast<int>(c);
-      t_scale = f;
-    } else {
-      m.channels.push_back(h.name);
-      channel_col.push_back(static_cast<int>(c));
-      scale.push_back(f);
-    }
-  }
-  const std::string header_at = name + ":" + std::to_string(header_line) + ": ";
-  if (header_line > 0) {
-    if (t_col < 0 && std::none_of(cells.begin(), cells.end(), [](auto c) { return header_cell(c).name == "t"; }))
-      problems.push_back({header_line, header_at + "no column 't' (time, s) in the header" +
-                                           (width == 1 && separator == ',' &&
-                                                    header_text.find_first_of(";\t") != std::string_view::npos
-                                                ? " (declare the separator with '# separator: ;')"
-                                                : "")});
-    else if (m.channels.empty() && width == 1)
-      problems.push_back(
-          {header_line, header_at + "no measured channel besides 't' (known: " + known_channels() + ")"});
-  }
+  for (size_t c = 0; c < r.width; ++c) read_column(r, c, suggestions);
+  if (r.header_line == 0) return;
+  const std::string header_at = r.name + ":" + std::to_string(r.header_line) + ": ";
+  if (r.t_col < 0 && std::none_of(r.cells.begin(), r.cells.end(), [](auto c) { return header_cell(c).name == "t"; }))
+    r.problems.push_back({r.header_line, header_at + "no column 't' (time, s) in the header" +
+                                             (r.width == 1 && r.separator == ',' &&
+                                                      r.header_text.find_first_of(";\t") != std::string_view::npos
+                                                  ? " (declare the separator with '# separator: ;')"
+                                                  : "")});
+  else if (r.m.channels.empty() && r.width == 1)
+    r.problems.push_back(
+        {r.header_line, header_at + "no measured channel besides 't' (known: " + known_channels() + ")"});
+}
 
-  // The decimal mark: declared, or what the cells show when they are not comma-separated; a file
-  // that shows both is an error, never read half one way.
-  auto data_rows = [&](auto&& f) {
-    text::for_each_line(text, [&](std::string_view line, int line_no) {
-      if (line_no <= header_line || text::trim(line).empty() || line.starts_with('#')) return true;
-      return f(line, line_no);
-    });
-  };
-  if (header_line > 0 && !decimal && separator != ',') {
+// The decimal mark: declared, or what the cells show when they are not comma-separated; a file
+// that shows both is an error, never read half one way.
+void choose_decimal(Reading& r) {
+  if (r.header_line > 0 && !r.decimal && r.separator != ',') {
     struct Seen {
       int line = 0;
       size_t col = 0;
       std::string cell;
     } comma, point;
-    data_rows([&](std::string_view line, int line_no) {
-      const auto cs = text::split(line, separator);
+    r.data_rows([&](std::string_view line, int line_no) {
+      const auto cs = text::split(line, r.separator);
       for (size_t c = 0; c < cs.size(); ++c) {
         const char mark = decimal_mark(cs[c]);
         Seen& seen = mark == ',' ? comma : point;
@@ -506,141 +519,162 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
     });
     if (comma.line > 0 && point.line > 0) {
       const Seen& later = comma.line > point.line ? comma : point;
-      problems.push_back({later.line, name + ":" + std::to_string(later.line) + ":" + std::to_string(later.col) +
-                                          ": mixed decimal marks: " + echo_dquoted(comma.cell) + " (line " +
-                                          std::to_string(comma.line) + ") has a decimal comma, " +
-                                          echo_dquoted(point.cell) + " (line " + std::to_string(point.line) +
-                                          ") a decimal point (declare '# decimal: ,' or '# decimal: .')"});
+      r.problems.push_back({later.line, r.name + ":" + std::to_string(later.line) + ":" + std::to_string(later.col) +
+                                            ": mixed decimal marks: " + echo_dquoted(comma.cell) + " (line " +
+                                            std::to_string(comma.line) + ") has a decimal comma, " +
+                                            echo_dquoted(point.cell) + " (line " + std::to_string(point.line) +
+                                            ") a decimal point (declare '# decimal: ,' or '# decimal: .')"});
     }
-    decimal = comma.line > 0 && point.line == 0 ? ',' : '.';
+    r.decimal = comma.line > 0 && point.line == 0 ? ',' : '.';
   }
-  if (!decimal) decimal = '.';
+  if (!r.decimal) r.decimal = '.';
+}
 
-  // Rows: t a finite number, each channel's cell a finite number or empty (a slower sensor
-  // leaves its cells empty between its samples: missing for that channel only); problems
-  // gathered per column.
-  std::vector<ColumnTrouble> trouble(width);
-  std::vector<size_t> filled(width, 0), empty(width, 0);
+// What the rows showed per column: bad cells, filled and empty cells; and the rows of the wrong width.
+struct RowsSeen {
+  explicit RowsSeen(size_t width) : trouble(width), filled(width, 0), empty(width, 0) {}
+  std::vector<ColumnTrouble> trouble;
+  std::vector<size_t> filled, empty;
   size_t wrong_width = 0, rows = 0;
   int wrong_width_line = 0;
   std::string wrong_width_what;
-  std::vector<std::vector<double>> table;  // rows without problems
-  std::vector<int> table_lines;
-  if (header_line > 0) {
-    std::vector<double> row(width);
-    data_rows([&](std::string_view line, int line_no) {
-      ++rows;
-      const auto cs = text::split(line, separator);
-      if (cs.size() != width) {
-        if (wrong_width++ == 0) {
-          wrong_width_line = line_no;
-          wrong_width_what = "expected " + std::to_string(width) + " cells, got " + std::to_string(cs.size());
-        }
-        return true;
-      }
-      bool ok = true;
-      for (size_t c = 0; c < width; ++c) {
-        const Cell k = parse_cell(cs[c], decimal, row[c]);
-        if (k == Cell::Ok) {
-          ++filled[c];
-          continue;
-        }
-        if (k == Cell::Empty && static_cast<int>(c) != t_col) {
-          row[c] = kMissing;
-          ++empty[c];
-          continue;
-        }
-        ok = false;
-        if (trouble[c].count++ == 0) {
-          const char mark = k == Cell::NotANumber ? decimal_mark(cs[c]) : 0;
-          const std::string hint = mark == ',' && separator != ',' ? " (a decimal comma: declare '# decimal: ,')"
-                                   : mark == '.' && decimal == ','
-                                       ? " (a decimal point in a file read with decimal commas)"
-                                       : "";
-          trouble[c].line = line_no;
-          trouble[c].what = k == Cell::Empty       ? std::string("empty cell")
-                            : k == Cell::NotFinite ? "must be finite, got " + clip(cs[c])
-                                                   : "not a number, got " + echo_dquoted(cs[c]) + hint;
-        }
-      }
-      if (ok) {
-        table.push_back(row);
-        table_lines.push_back(line_no);
-      }
+};
+
+// One data row: t a finite number, each channel's cell a finite number or empty (a slower
+// sensor leaves its cells empty between its samples: missing for that channel only). A row
+// without problems goes to the table.
+void read_row(Reading& r, RowsSeen& seen, std::vector<double>& row, std::string_view line, int line_no) {
+  ++seen.rows;
+  const auto cs = text::split(line, r.separator);
+  if (cs.size() != r.width) {
+    if (seen.wrong_width++ == 0) {
+      seen.wrong_width_line = line_no;
+      seen.wrong_width_what = "expected " + std::to_string(r.width) + " cells, got " + std::to_string(cs.size());
+    }
+    return;
+  }
+  bool ok = true;
+  for (size_t c = 0; c < r.width; ++c) {
+    const Cell k = parse_cell(cs[c], r.decimal, row[c]);
+    if (k == Cell::Ok) {
+      ++seen.filled[c];
+      continue;
+    }
+    if (k == Cell::Empty && static_cast<int>(c) != r.t_col) {
+      row[c] = kMissing;
+      ++seen.empty[c];
+      continue;
+    }
+    ok = false;
+    if (seen.trouble[c].count++ == 0) {
+      const char mark = k == Cell::NotANumber ? decimal_mark(cs[c]) : 0;
+      const std::string hint = mark == ',' && r.separator != ',' ? " (a decimal comma: declare '# decimal: ,')"
+                               : mark == '.' && r.decimal == ','
+                                   ? " (a decimal point in a file read with decimal commas)"
+                                   : "";
+      seen.trouble[c].line = line_no;
+      seen.trouble[c].what = k == Cell::Empty       ? std::string("empty cell")
+                             : k == Cell::NotFinite ? "must be finite, got " + clip(cs[c])
+                                                    : "not a number, got " + echo_dquoted(cs[c]) + hint;
+    }
+  }
+  if (ok) {
+    r.table.push_back(row);
+    r.table_lines.push_back(line_no);
+  }
+}
+
+// The rows, then their problems gathered per column: no rows, the wrong width, a column
+// with no values, the first bad cell of each column.
+void read_rows(Reading& r) {
+  RowsSeen seen(r.width);
+  if (r.header_line > 0) {
+    std::vector<double> row(r.width);
+    r.data_rows([&](std::string_view line, int line_no) {
+      read_row(r, seen, row, line, line_no);
       return true;
     });
-    if (rows == 0)
-      problems.push_back(
-          {header_line, name + ": no data rows after the header (line " + std::to_string(header_line) + ")"});
+    if (seen.rows == 0)
+      r.problems.push_back(
+          {r.header_line, r.name + ": no data rows after the header (line " + std::to_string(r.header_line) + ")"});
   }
-  if (wrong_width > 0)
-    problems.push_back({wrong_width_line, name + ":" + std::to_string(wrong_width_line) + ": " + wrong_width_what +
-                                              more(wrong_width - 1, "rows of the wrong width")});
-  for (size_t c = 0; c < channel_col.size(); ++c) {
-    const size_t col = static_cast<size_t>(channel_col[c]);
-    if (filled[col] == 0 && empty[col] > 0 && trouble[col].count == 0)
-      problems.push_back({header_line, name + ":" + std::to_string(header_line) + ":" + std::to_string(col + 1) + ": " +
-                                           m.channels[c] + ": no values (every cell of the column is empty)"});
+  if (seen.wrong_width > 0)
+    r.problems.push_back({seen.wrong_width_line, r.name + ":" + std::to_string(seen.wrong_width_line) + ": " +
+                                                     seen.wrong_width_what +
+                                                     more(seen.wrong_width - 1, "rows of the wrong width")});
+  for (size_t c = 0; c < r.channel_col.size(); ++c) {
+    const size_t col = static_cast<size_t>(r.channel_col[c]);
+    if (seen.filled[col] == 0 && seen.empty[col] > 0 && seen.trouble[col].count == 0)
+      r.problems.push_back({r.header_line, r.name + ":" + std::to_string(r.header_line) + ":" +
+                                               std::to_string(col + 1) + ": " + r.m.channels[c] +
+                                               ": no values (every cell of the column is empty)"});
   }
-  for (size_t c = 0; c < width; ++c) {
-    const auto& tr = trouble[c];
+  for (size_t c = 0; c < r.width; ++c) {
+    const auto& tr = seen.trouble[c];
     if (tr.count == 0) continue;
-    const std::string col = clip(header_cell(cells[c]).name);
-    problems.push_back({tr.line, name + ":" + std::to_string(tr.line) + ":" + std::to_string(c + 1) + ": " + col +
-                                     ": " + tr.what + more(tr.count - 1, "bad cells in this column")});
+    const std::string col = clip(header_cell(r.cells[c]).name);
+    r.problems.push_back({tr.line, r.name + ":" + std::to_string(tr.line) + ":" + std::to_string(c + 1) + ": " + col +
+                                       ": " + tr.what + more(tr.count - 1, "bad cells in this column")});
   }
+}
 
-  // Strictly increasing t: one line for the whole axis.
+// The table into t and the channels' values (SI), t strictly increasing: one line for the whole axis.
+void fill_time_axis(Reading& r) {
+  Measurement& m = r.m;
   m.values.resize(m.channels.size());
-  if (t_col >= 0) {
-    size_t unsorted = 0, decreasing = 0;
-    Problem first;
-    for (size_t r = 0; r < table.size(); ++r) {
-      const double t = table[r][t_col] * t_scale;
-      if (!m.t.empty() && !(t > m.t.back())) {
-        decreasing += t < m.t.back();
-        if (unsorted++ == 0)
-          first = {table_lines[r], name + ":" + std::to_string(table_lines[r]) + ":" + std::to_string(t_col + 1) +
+  if (r.t_col < 0) return;
+  size_t unsorted = 0, decreasing = 0;
+  Problem first;
+  for (size_t i = 0; i < r.table.size(); ++i) {
+    const double t = r.table[i][r.t_col] * r.t_scale;
+    if (!m.t.empty() && !(t > m.t.back())) {
+      decreasing += t < m.t.back();
+      if (unsorted++ == 0)
+        first = {r.table_lines[i], r.name + ":" + std::to_string(r.table_lines[i]) + ":" + std::to_string(r.t_col + 1) +
                                        ": t: must be strictly increasing, got " + text::shortest(t) + " after " +
                                        text::shortest(m.t.back())};
-        continue;
-      }
-      m.t.push_back(t);
-      m.lines.push_back(table_lines[r]);
-      for (size_t c = 0; c < channel_col.size(); ++c) m.values[c].push_back(table[r][channel_col[c]] * scale[c]);
+      continue;
     }
-    if (unsorted > 0) {
-      first.text += more(unsorted - 1, "rows out of order");
-      if (table.size() > 2 && decreasing + 1 == table.size()) first.text += "; the rows are in reverse order";
-      problems.push_back(first);
-    }
+    m.t.push_back(t);
+    m.lines.push_back(r.table_lines[i]);
+    for (size_t c = 0; c < r.channel_col.size(); ++c) m.values[c].push_back(r.table[i][r.channel_col[c]] * r.scale[c]);
   }
-
-  // A record in which nothing moves (every channel one constant value): a dead sensor or a
-  // broken export, never a shot; fitting it drives the model to its bounds for minutes.
-  if (problems.empty() && m.t.size() > 2 && !m.channels.empty()) {
-    std::string values;
-    bool all_constant = true;
-    for (size_t c = 0; c < m.values.size() && all_constant; ++c) {
-      std::optional<double> first;
-      for (const double v : m.values[c]) {
-        if (!std::isfinite(v)) continue;  // a missing cell of a slower sensor
-        if (!first) first = v;
-        if (v != *first) {
-          all_constant = false;
-          break;
-        }
-      }
-      values += (c ? ", " : "") + m.channels[c] + " = " + (first ? text::shortest(*first) : std::string("none"));
-    }
-    if (all_constant)
-      problems.push_back({header_line, name + ":" + std::to_string(header_line) + ": every channel is constant (" +
-                                           values + " over " + std::to_string(m.t.size()) +
-                                           " rows): nothing moves, so there is no shot to fit (a dead sensor or a "
-                                           "broken export?); a record needs at least one channel that changes"});
+  if (unsorted > 0) {
+    first.text += more(unsorted - 1, "rows out of order");
+    if (r.table.size() > 2 && decreasing + 1 == r.table.size()) first.text += "; the rows are in reverse order";
+    r.problems.push_back(first);
   }
+}
 
-  // The first few problems in line order, and how many more there are.
+// A record in which nothing moves (every channel one constant value): a dead sensor or a
+// broken export, never a shot; fitting it drives the model to its bounds for minutes.
+void refuse_constant_record(Reading& r) {
+  const Measurement& m = r.m;
+  if (!r.problems.empty() || m.t.size() <= 2 || m.channels.empty()) return;
+  std::string values;
+  bool all_constant = true;
+  for (size_t c = 0; c < m.values.size() && all_constant; ++c) {
+    std::optional<double> first;
+    for (const double v : m.values[c]) {
+      if (!std::isfinite(v)) continue;  // a missing cell of a slower sensor
+      if (!first) first = v;
+      if (v != *first) {
+        all_constant = false;
+        break;
+      }
+    }
+    values += (c ? ", " : "") + m.channels[c] + " = " + (first ? text::shortest(*first) : std::string("none"));
+  }
+  if (all_constant)
+    r.problems.push_back({r.header_line, r.name + ":" + std::to_string(r.header_line) +
+                                             ": every channel is constant (" + values + " over " +
+                                             std::to_string(m.t.size()) +
+                                             " rows): nothing moves, so there is no shot to fit (a dead sensor or a "
+                                             "broken export?); a record needs at least one channel that changes"});
+}
+
+// The first few problems in line order, and how many more there are, as one InputError.
+void throw_problems(std::vector<Problem> problems, const std::string& name) {
   std::stable_sort(problems.begin(), problems.end(),
                    [](const Problem& a, const Problem& b) { return a.line < b.line; });
   const size_t total = problems.size();
@@ -651,6 +685,22 @@ Measurement parse_measurement(std::string_view text, const std::string& name) {
   ErrorList errors;
   for (auto& p : problems) errors.add(std::move(p.text));
   errors.throw_if_any();
+}
+
+}  // namespace
+
+Measurement parse_measurement(std::string_view text, const std::string& name) {
+  Measurement m;
+  m.name = name;
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
+  Reading r(text, name, m);
+  read_metadata(r);
+  read_header(r);
+  choose_decimal(r);
+  read_rows(r);
+  fill_time_axis(r);
+  refuse_constant_record(r);
+  throw_problems(std::move(r.problems), name);
   return m;
 }
 

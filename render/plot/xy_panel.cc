@@ -355,6 +355,394 @@ void text_backdrop(cairo_t* cr, const Rect& r) {
   cairo_fill(cr);
 }
 
+// The axes of a panel: display units and labels.
+struct Axes {
+  const units::Display& ux;
+  const units::Display& uy;
+  std::string x_label, y_label;
+};
+
+Axes axes_of(const XYPanel& p) {
+  return {units::display(p.x.dim), units::display(p.y.dim), p.x.name.empty() ? "" : units::label(p.x.name, p.x.dim),
+          p.y.name.empty() ? "" : units::label(p.y.name, p.y.dim)};
+}
+
+// The data ranges in display units: the x range final, the y range before it is widened to its ticks.
+struct DataRange {
+  bool has_data = false;
+  double x_lo = 0.0, x_hi = 1.0, y_lo = 0.0, y_hi = 1.0;
+};
+
+// Series, plus reference lines on y; markers and spans set the x range only when there is no data.
+DataRange data_range(const XYPanel& p, const Axes& a) {
+  const units::Display &ux = a.ux, &uy = a.uy;
+  Extent ex, ey;
+  for (const auto& s : p.series) {
+    const size_t n = std::min(s.x.size(), s.y.size());
+    for (size_t i = 0; i < n; ++i) {
+      if (!finite(s.x[i]) || !finite(s.y[i])) continue;
+      if ((p.x.min && s.x[i] < *p.x.min) || (p.x.max && s.x[i] > *p.x.max)) continue;  // not shown
+      ex.add(s.x[i] * ux.scale);
+      ey.add(s.y[i] * uy.scale);
+    }
+  }
+  DataRange d;
+  d.has_data = !ex.empty();
+  for (const auto& r : p.ref_lines) ey.add(r.y * uy.scale);
+  if (!d.has_data) {
+    for (const auto& m : p.markers) ex.add(m.x * ux.scale);
+    for (const auto& s : p.spans) ex.add(s.x0 * ux.scale), ex.add(s.x1 * ux.scale);
+  }
+  const Ticks x_range = make_ticks(p.x.min      ? *p.x.min * ux.scale
+                                   : ex.empty() ? 0.0
+                                                : ex.lo,
+                                   p.x.max      ? *p.x.max * ux.scale
+                                   : ex.empty() ? 1.0
+                                                : ex.hi,
+                                   2,
+                                   false);  // kept as is, only a zero-width range is widened
+  d.x_lo = x_range.lo, d.x_hi = x_range.hi;
+  d.y_lo = p.y.min ? *p.y.min * uy.scale : ey.empty() ? 0.0 : ey.lo;
+  d.y_hi = p.y.max ? *p.y.max * uy.scale : ey.empty() ? 1.0 : ey.hi;
+  return d;
+}
+
+// Where a panel's parts go, worked out (title aside) before anything is drawn.
+struct XYLayout {
+  Rect plot;
+  double name_row_h = 0.0;     ///< one row of span or event names
+  int event_rows = 0;          ///< rows of the event strip above the plot
+  double event_strip_h = 0.0;  ///< its height
+  Ticks yt, xt;
+  std::optional<ColorBarLayout> bar;
+  double right_edge = 0.0;  ///< of the plot, legend and colour bar
+  Legend legend;
+  LegendPlace place = LegendPlace::None;
+  size_t corner = 0;  ///< of an inside legend, see legend_corners
+  std::vector<SpanLabel> span_names;
+  Scale sx{}, sy{};
+  std::vector<std::vector<Point>> user;  ///< each series in user space
+};
+
+// Vertical layout, first estimate: title (drawn), one row of span names, the event strip,
+// plot, x axis. The strip has as many rows (up to 3) as the names need on a first estimate of
+// the plot width; the final placement keeps to that number.
+void lay_out_rows(const Canvas& c, const XYPanel& p, const Rect& cell, const Axes& a, const DataRange& d, XYLayout& g) {
+  const double title_h = draw_panel_title(c, p.title, cell);
+  g.name_row_h = c.text.measure("Ag", Font::Note).h + 1.0;
+  const bool span_names = std::any_of(p.spans.begin(), p.spans.end(), [](const Span& s) { return !s.label.empty(); });
+  g.plot = cell;
+  g.plot.y += title_h + (span_names ? g.name_row_h + 1.0 : 0.0);
+  constexpr int kMaxEventRows = 3;
+  const Rect guess{cell.x + 40.0, 0.0, std::max(10.0, cell.w - 48.0), 0.0};
+  g.event_rows = rows_used(
+      place_event_labels(c, p.markers, {d.x_lo, d.x_hi, guess.x, guess.right()}, a.ux.scale, guess, kMaxEventRows));
+  g.event_strip_h = g.event_rows > 0 ? g.event_rows * g.name_row_h + 2.0 : 0.0;
+  g.plot.y += g.event_strip_h;
+  g.plot.h = cell.bottom() - x_axis_height(c, !a.x_label.empty()) - g.plot.y;
+}
+
+// The y ticks (the range widened to its outer ticks unless both limits are fixed), then the
+// horizontal layout: y label, y tick labels, plot, a colour bar's zone at the right.
+void lay_out_columns(const Canvas& c, const XYPanel& p, const Rect& cell, const Axes& a, const DataRange& d,
+                     XYLayout& g) {
+  g.yt = fit_y_ticks(d.y_lo, d.y_hi, g.plot.h, !(p.y.min && p.y.max));
+  double tick_w = 0.0;
+  for (const auto& l : g.yt.labels) tick_w = std::max(tick_w, c.text.measure(l, Font::Tick).w);
+  const double y_label_w = a.y_label.empty() ? 0.0 : c.text.measure(a.y_label, Font::Label).h + kPad;
+  g.plot.x += y_label_w + tick_w + kTickGap + kTickLength;
+  if (p.color_bar) {
+    const units::Display& ub = units::display(p.color_bar->dim);
+    Extent ev;
+    for (const auto& s : p.series)
+      if (s.value) ev.add(*s.value * ub.scale);
+    const double lo = p.color_bar->min ? *p.color_bar->min * ub.scale : ev.empty() ? 0.0 : ev.lo;
+    const double hi = p.color_bar->max ? *p.color_bar->max * ub.scale : ev.empty() ? 1.0 : ev.hi;
+    g.bar = lay_out_color_bar(c, lo, hi, std::min(g.plot.h, 160.0),
+                              p.color_bar->name.empty() ? "" : units::label(p.color_bar->name, p.color_bar->dim));
+  }
+  g.right_edge = g.bar ? cell.right() - g.bar->zone_w() : cell.right() - 8.0;
+  g.plot.w = g.right_edge - g.plot.x;
+}
+
+// The series in user space on the current plot rectangle.
+void map_series(const XYPanel& p, const Axes& a, const DataRange& d, XYLayout& g) {
+  const Scale sx{d.x_lo, d.x_hi, g.plot.x, g.plot.right()};
+  const Scale sy{g.yt.lo, g.yt.hi, g.plot.bottom(), g.plot.y};
+  g.user.resize(p.series.size());
+  for (size_t i = 0; i < p.series.size(); ++i) g.user[i] = to_user(p.series[i], a.ux.scale, a.uy.scale, sx, sy);
+}
+
+// Legend: inside, in the corner crossed by no data; outside top right when all are crowded
+// (the plot narrows for it).
+void place_legend(const Canvas& c, const XYPanel& p, bool figure_legend, const Axes& a, const DataRange& d,
+                  XYLayout& g) {
+  g.legend = make_legend(c, p);
+  g.place = g.legend.entries.empty() || figure_legend ? LegendPlace::None : p.legend;
+  if (g.place == LegendPlace::Auto || g.place == LegendPlace::Inside) {
+    map_series(p, a, d, g);
+    const auto corners = legend_corners(g.plot, g.legend);
+    size_t best_hits = SIZE_MAX;
+    for (size_t k = 0; k < corners.size(); ++k)
+      if (const size_t hits = segments_hitting(g.user, corners[k]); hits < best_hits) g.corner = k, best_hits = hits;
+    const bool fits = g.legend.w < 0.6 * g.plot.w && g.legend.h < 0.5 * g.plot.h;
+    if (g.place == LegendPlace::Auto) g.place = best_hits == 0 && fits ? LegendPlace::Inside : LegendPlace::Outside;
+  }
+  if (g.place == LegendPlace::Outside) g.plot.w = g.right_edge - g.legend.w - 2 * kPad - g.plot.x;
+}
+
+// Span names in one or two rows above the plot (the plot gives up a row when two are used);
+// then the final scales, the series on them and the x ticks.
+void finish_layout(const Canvas& c, const XYPanel& p, const Axes& a, const DataRange& d, XYLayout& g) {
+  g.sx = {d.x_lo, d.x_hi, g.plot.x, g.plot.right()};
+  g.span_names = place_span_labels(c, p.spans, g.sx, a.ux.scale, g.plot);
+  if (std::any_of(g.span_names.begin(), g.span_names.end(), [](const SpanLabel& l) { return l.row == 1; })) {
+    g.plot.y += g.name_row_h;
+    g.plot.h -= g.name_row_h;
+  }
+  g.sy = {g.yt.lo, g.yt.hi, g.plot.bottom(), g.plot.y};
+  map_series(p, a, d, g);
+  g.xt = fit_x_ticks(c, d.x_lo, d.x_hi, g.plot.w, false);
+}
+
+// Every name drawn and every event leader, for the layout record.
+struct DrawnLeader {
+  Point from, to;
+  Rect name;
+};
+struct Drawn {
+  std::vector<Rect> labels;
+  std::vector<DrawnLeader> leaders;
+};
+
+// Spans: light fills (alternating greys unless coloured) and their names.
+void draw_spans(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g, Drawn& drawn) {
+  const Rect& plot = g.plot;
+  int grey_turn = 0;
+  for (const auto& s : p.spans) {
+    const double lo = std::clamp(g.sx(std::min(s.x0, s.x1) * a.ux.scale), plot.x, plot.right());
+    const double hi = std::clamp(g.sx(std::max(s.x0, s.x1) * a.ux.scale), plot.x, plot.right());
+    if (!(hi > lo)) continue;
+    cairo_rectangle(c.cr, lo, plot.y, hi - lo, plot.h);
+    if (s.color >= 0)
+      set_color(c.cr, palette_color(s.color), 0.13);
+    else
+      set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
+    cairo_fill(c.cr);
+  }
+  set_grey(c.cr, 0.35);
+  for (const auto& l : g.span_names) {
+    const double base = plot.y - 1.0 - g.event_strip_h - l.row * g.name_row_h;
+    c.text.draw(l.span->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
+                l.elide ? Fit::Ellipsize : Fit::None);
+    drawn.labels.push_back({l.x, base - g.name_row_h + 1.0, l.w, g.name_row_h - 1.0});
+  }
+}
+
+// Event names in their strip, with a leader down to the frame where the line starts.
+void draw_event_names(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g, Drawn& drawn) {
+  const Rect& plot = g.plot;
+  const auto events = place_event_labels(c, p.markers, g.sx, a.ux.scale, plot, std::max(g.event_rows, 1));
+  for (const auto& l : events) {
+    const double base = plot.y - 2.0 - l.row * g.name_row_h;
+    set_grey(c.cr, 0.55);
+    cairo_set_line_width(c.cr, 0.5);
+    const double centre = l.x + l.w / 2;
+    const double foot = std::clamp(l.line, l.x, l.x + l.w);
+    const Point from{foot == l.line ? l.line : centre, base}, to{l.line, plot.y};
+    cairo_move_to(c.cr, from.x, from.y);
+    cairo_line_to(c.cr, to.x, to.y);
+    cairo_stroke(c.cr);
+    set_grey(c.cr, 0.2);
+    c.text.draw(l.marker->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
+                l.elide ? Fit::Ellipsize : Fit::None);
+    drawn.labels.push_back({l.x, base - g.name_row_h + 1.0, l.w, g.name_row_h - 1.0});
+    drawn.leaders.push_back({from, to, drawn.labels.back()});
+  }
+}
+
+using RefName = std::pair<const RefLine*, Rect>;
+
+// Reference lines; each name's box above its line at the right end, else below it, else at
+// the left end: the first that covers no data (the right end above when all do; below the line
+// at the very top). The names are drawn last (draw_ref_names).
+std::vector<RefName> draw_ref_lines(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g) {
+  const Rect& plot = g.plot;
+  std::vector<RefName> ref_names;
+  for (const auto& r : p.ref_lines) {
+    const double y = g.sy(r.y * a.uy.scale);
+    set_grey(c.cr, 0.25);
+    cairo_set_line_width(c.cr, 0.8);
+    cairo_set_dash(c.cr, kDash.data(), 2, 0.0);
+    cairo_move_to(c.cr, plot.x, y);
+    cairo_line_to(c.cr, plot.right(), y);
+    cairo_stroke(c.cr);
+    cairo_set_dash(c.cr, nullptr, 0, 0.0);
+    if (r.label.empty()) continue;
+    const TextSize t = c.text.measure(r.label, Font::Note);
+    const double xr = plot.right() - 3.0 - t.w, xl = plot.x + 3.0;
+    const Rect tries[] = {
+        {xr, y - 1.0 - t.h, t.w, t.h}, {xr, y + 1.5, t.w, t.h}, {xl, y - 1.0 - t.h, t.w, t.h}, {xl, y + 1.5, t.w, t.h}};
+    Rect box = tries[0];
+    for (const Rect& b : tries)
+      if (b.y >= plot.y && b.bottom() <= plot.bottom() && segments_hitting(g.user, b) == 0) {
+        box = b;
+        break;
+      }
+    if (box.y < plot.y + 1.0) box.y = y + 1.5;
+    ref_names.emplace_back(&r, box);
+  }
+  return ref_names;
+}
+
+// The series (those on the colour bar take their colour from it, clamped to its ends), then
+// the event markers: thin lines across the plot (their names are in the strip above it).
+void draw_data(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g) {
+  auto color_of = [&](const Series& s) {
+    if (!g.bar || !s.value) return palette_color(c.colors.index(s));
+    const double v = *s.value * units::display(p.color_bar->dim).scale;
+    return ramp(kLineStops, (v - g.bar->ticks.lo) / (g.bar->ticks.hi - g.bar->ticks.lo));
+  };
+  for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], g.user[i], color_of(p.series[i]));
+  for (const auto& m : p.markers) {
+    const double x = g.sx(m.x * a.ux.scale);
+    if (!(x >= g.plot.x && x <= g.plot.right())) continue;
+    set_grey(c.cr, 0.3);
+    cairo_set_line_width(c.cr, 0.6);
+    cairo_move_to(c.cr, x, g.plot.y);
+    cairo_line_to(c.cr, x, g.plot.bottom());
+    cairo_stroke(c.cr);
+  }
+}
+
+// Callouts: a dot and its value beside it, on the side that covers no data and no other name
+// (`taken`: the reference names' boxes, then each callout's).
+void draw_callouts(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g, std::vector<Rect> taken,
+                   Drawn& drawn) {
+  const Rect& plot = g.plot;
+  for (const auto& k : p.callouts) {
+    const double x = g.sx(k.x * a.ux.scale), y = g.sy(k.y * a.uy.scale);
+    if (!finite(x) || !finite(y)) continue;
+    set_grey(c.cr, 0.1);
+    cairo_new_sub_path(c.cr);
+    cairo_arc(c.cr, x, y, 2.2, 0.0, 2 * std::numbers::pi);
+    cairo_fill(c.cr);
+    if (k.label.empty()) continue;
+    const TextSize t = c.text.measure(k.label, Font::Note);
+    const double d = 4.0;
+    const Rect tries[] = {{x + d, y - d - t.h, t.w, t.h},
+                          {x - d - t.w, y - d - t.h, t.w, t.h},
+                          {x + d, y + d, t.w, t.h},
+                          {x - d - t.w, y + d, t.w, t.h},
+                          {x + d, y - t.h / 2, t.w, t.h},
+                          {x - d - t.w, y - t.h / 2, t.w, t.h},
+                          {x - t.w / 2, y - 2 * d - t.h, t.w, t.h},
+                          {x - t.w / 2, y + 2 * d, t.w, t.h}};
+    const Rect* best = nullptr;
+    size_t best_hits = SIZE_MAX;
+    for (const Rect& b : tries) {
+      if (b.x < plot.x || b.right() > plot.right() || b.y < plot.y || b.bottom() > plot.bottom()) continue;
+      if (std::any_of(taken.begin(), taken.end(), [&](const Rect& o) { return o.intersects(b); })) continue;
+      const size_t hits = segments_hitting(g.user, b);
+      if (hits < best_hits) best = &b, best_hits = hits;
+      if (hits == 0) break;
+    }
+    if (!best) continue;
+    taken.push_back(*best);
+    text_backdrop(c.cr, *best);
+    set_grey(c.cr, 0.1);
+    c.text.draw(k.label, Font::Note, best->x, best->y, 0.0, 0.0);
+    drawn.labels.push_back(*best);
+  }
+}
+
+void draw_ref_names(const Canvas& c, const std::vector<RefName>& ref_names, Drawn& drawn) {
+  for (const auto& [r, box] : ref_names) {
+    text_backdrop(c.cr, box);
+    set_grey(c.cr, 0.2);
+    c.text.draw(r->label, Font::Note, box.x, box.y, 0.0, 0.0);
+    drawn.labels.push_back(box);
+  }
+}
+
+// Grid, then the data, reference and event lines, callouts and names, clipped to the plot;
+// then its frame.
+void draw_plot_area(const Canvas& c, const XYPanel& p, const Axes& a, const DataRange& d, const XYLayout& g,
+                    Drawn& drawn) {
+  draw_grid_x(c, g.xt, g.sx, g.plot);
+  draw_grid_y(c, g.yt, g.sy, g.plot);
+  cairo_save(c.cr);
+  cairo_rectangle(c.cr, g.plot.x, g.plot.y, g.plot.w, g.plot.h);
+  cairo_clip(c.cr);
+  const auto ref_names = draw_ref_lines(c, p, a, g);
+  std::vector<Rect> taken;  // annotation boxes already placed
+  for (const auto& [r, box] : ref_names) taken.push_back(box);
+  draw_data(c, p, a, g);
+  draw_callouts(c, p, a, g, std::move(taken), drawn);
+  draw_ref_names(c, ref_names, drawn);
+  cairo_restore(c.cr);
+  draw_frame(c, g.plot);
+  if (!d.has_data) draw_note(c, "no data", g.plot);
+}
+
+// Axes: y tick labels right-aligned at the left edge, rotated y label, x axis below.
+void draw_axes(const Canvas& c, const Rect& cell, const Axes& a, const XYLayout& g) {
+  const Rect& plot = g.plot;
+  set_grey(c.cr, 0.35);
+  cairo_set_line_width(c.cr, 0.6);
+  for (double v : g.yt.values) {
+    cairo_move_to(c.cr, plot.x - kTickLength, g.sy(v));
+    cairo_line_to(c.cr, plot.x, g.sy(v));
+  }
+  cairo_stroke(c.cr);
+  set_grey(c.cr, 0.15);
+  for (size_t i = 0; i < g.yt.values.size(); ++i)
+    c.text.draw(g.yt.labels[i], Font::Tick, plot.x - kTickLength - kTickGap, g.sy(g.yt.values[i]), 1.0, 0.5);
+  if (!a.y_label.empty())
+    c.text.draw(a.y_label, Font::Label, cell.x, plot.y + plot.h / 2, 0.5, 0.0, std::numbers::pi / 2, plot.h,
+                Fit::Ellipsize);
+  draw_x_axis(c, g.xt, g.sx, plot, a.x_label);
+}
+
+// The colour bar and the legend, where the layout put them; their boxes (empty when not drawn).
+struct KeyBoxes {
+  Rect bar, legend;
+};
+KeyBoxes draw_keys(const Canvas& c, const XYLayout& g) {
+  KeyBoxes k;
+  if (g.bar) k.bar = draw_color_bar(c, *g.bar, kLineStops, {g.right_edge + 2 * kPad, g.plot.y, g.bar->bar_w, g.plot.h});
+  if (g.place == LegendPlace::Inside)
+    draw_legend(c, g.legend, k.legend = legend_corners(g.plot, g.legend)[g.corner]);
+  else if (g.place == LegendPlace::Outside)
+    draw_legend(c, g.legend, k.legend = {g.plot.right() + 2 * kPad, g.plot.y, g.legend.w, g.legend.h});
+  return k;
+}
+
+// The layout record of the panel, in device space: plot, names, leaders, legend, colour bar, polylines.
+void record_layout(const Canvas& c, const XYLayout& g, const Drawn& drawn, const KeyBoxes& keys) {
+  Layout::Panel rec;
+  rec.plot = device_box(c, g.plot);
+  for (const Rect& r : drawn.labels) rec.labels.push_back(device_box(c, r));
+  auto device_point = [&](Point q) {
+    cairo_user_to_device(c.cr, &q.x, &q.y);
+    return std::pair{q.x, q.y};
+  };
+  for (const auto& l : drawn.leaders)
+    rec.leaders.push_back({device_point(l.from), device_point(l.to), device_box(c, l.name)});
+  if (g.place == LegendPlace::Inside || g.place == LegendPlace::Outside)
+    rec.legends.push_back(device_box(c, keys.legend));
+  if (g.bar) rec.color_bars.push_back(device_box(c, keys.bar));
+  for (const auto& pts : g.user) {
+    auto& line = rec.polylines.emplace_back();
+    for (const Point& q : pts) {
+      double x = q.x, y = q.y;
+      if (finite(x)) cairo_user_to_device(c.cr, &x, &y);
+      line.emplace_back(x, y);
+    }
+  }
+  c.layout->panels.push_back(std::move(rec));
+}
+
 }  // namespace
 
 std::vector<const Series*> legend_series(const XYPanel& p) {
@@ -382,312 +770,24 @@ void draw_legend_sample(const Canvas& c, const Series& s, double x0, double x1, 
 }
 
 void draw_xy_panel(const Canvas& c, const XYPanel& p, const Rect& cell, bool figure_legend) {
-  const units::Display& ux = units::display(p.x.dim);
-  const units::Display& uy = units::display(p.y.dim);
-  const std::string x_label = p.x.name.empty() ? "" : units::label(p.x.name, p.x.dim);
-  const std::string y_label = p.y.name.empty() ? "" : units::label(p.y.name, p.y.dim);
+  // The layout first (the title drawn on the way), then the parts from the back to the front.
+  const Axes a = axes_of(p);
+  const DataRange d = data_range(p, a);
+  XYLayout g;
+  lay_out_rows(c, p, cell, a, d, g);
+  if (g.plot.h < 10) return;
+  lay_out_columns(c, p, cell, a, d, g);
+  place_legend(c, p, figure_legend, a, d, g);
+  if (g.plot.w < 10) return;
+  finish_layout(c, p, a, d, g);
 
-  // Data ranges in display units: series, plus reference lines on y; markers and spans set
-  // the x range only when there is no data.
-  Extent ex, ey;
-  for (const auto& s : p.series) {
-    const size_t n = std::min(s.x.size(), s.y.size());
-    for (size_t i = 0; i < n; ++i) {
-      if (!finite(s.x[i]) || !finite(s.y[i])) continue;
-      if ((p.x.min && s.x[i] < *p.x.min) || (p.x.max && s.x[i] > *p.x.max)) continue;  // not shown
-      ex.add(s.x[i] * ux.scale);
-      ey.add(s.y[i] * uy.scale);
-    }
-  }
-  const bool has_data = !ex.empty();
-  for (const auto& r : p.ref_lines) ey.add(r.y * uy.scale);
-  if (!has_data) {
-    for (const auto& m : p.markers) ex.add(m.x * ux.scale);
-    for (const auto& s : p.spans) ex.add(s.x0 * ux.scale), ex.add(s.x1 * ux.scale);
-  }
-  const Ticks x_range = make_ticks(p.x.min      ? *p.x.min * ux.scale
-                                   : ex.empty() ? 0.0
-                                                : ex.lo,
-                                   p.x.max      ? *p.x.max * ux.scale
-                                   : ex.empty() ? 1.0
-                                                : ex.hi,
-                                   2,
-                                   false);  // kept as is, only a zero-width range is widened
-  const double x_lo = x_range.lo, x_hi = x_range.hi;
-  const double y_lo0 = p.y.min ? *p.y.min * uy.scale : ey.empty() ? 0.0 : ey.lo;
-  const double y_hi0 = p.y.max ? *p.y.max * uy.scale : ey.empty() ? 1.0 : ey.hi;
-
-  // Vertical layout, first estimate: title, one row of span names, plot, x axis.
-  const double title_h = draw_panel_title(c, p.title, cell);
-  const double name_row_h = c.text.measure("Ag", Font::Note).h + 1.0;
-  const bool span_names = std::any_of(p.spans.begin(), p.spans.end(), [](const Span& s) { return !s.label.empty(); });
-  Rect plot = cell;
-  plot.y += title_h + (span_names ? name_row_h + 1.0 : 0.0);
-  // The event strip: as many rows (up to 3) as the names need on a first estimate of the plot
-  // width; the final placement keeps to that number.
-  constexpr int kMaxEventRows = 3;
-  int event_rows = 0;
-  {
-    const Rect guess{cell.x + 40.0, 0.0, std::max(10.0, cell.w - 48.0), 0.0};
-    event_rows = rows_used(
-        place_event_labels(c, p.markers, {x_lo, x_hi, guess.x, guess.right()}, ux.scale, guess, kMaxEventRows));
-  }
-  const double event_strip_h = event_rows > 0 ? event_rows * name_row_h + 2.0 : 0.0;
-  plot.y += event_strip_h;
-  plot.h = cell.bottom() - x_axis_height(c, !x_label.empty()) - plot.y;
-  if (plot.h < 10) return;
-
-  // The y range is widened to its outer ticks unless both limits are fixed.
-  const Ticks yt = fit_y_ticks(y_lo0, y_hi0, plot.h, !(p.y.min && p.y.max));
-  const double y_lo = yt.lo, y_hi = yt.hi;
-
-  // Horizontal layout: y label, y tick labels, plot, room for half the last x tick label.
-  double tick_w = 0.0;
-  for (const auto& l : yt.labels) tick_w = std::max(tick_w, c.text.measure(l, Font::Tick).w);
-  const double y_label_w = y_label.empty() ? 0.0 : c.text.measure(y_label, Font::Label).h + kPad;
-  plot.x += y_label_w + tick_w + kTickGap + kTickLength;
-  // A colour bar takes a zone at the right, before any outside legend.
-  std::optional<ColorBarLayout> bar;
-  if (p.color_bar) {
-    const units::Display& ub = units::display(p.color_bar->dim);
-    Extent ev;
-    for (const auto& s : p.series)
-      if (s.value) ev.add(*s.value * ub.scale);
-    const double lo = p.color_bar->min ? *p.color_bar->min * ub.scale : ev.empty() ? 0.0 : ev.lo;
-    const double hi = p.color_bar->max ? *p.color_bar->max * ub.scale : ev.empty() ? 1.0 : ev.hi;
-    bar = lay_out_color_bar(c, lo, hi, std::min(plot.h, 160.0),
-                            p.color_bar->name.empty() ? "" : units::label(p.color_bar->name, p.color_bar->dim));
-  }
-  const double right_edge = bar ? cell.right() - bar->zone_w() : cell.right() - 8.0;
-  plot.w = right_edge - plot.x;
-
-  std::vector<std::vector<Point>> user(p.series.size());
-  auto map_series = [&] {
-    const Scale sx{x_lo, x_hi, plot.x, plot.right()};
-    const Scale sy{y_lo, y_hi, plot.bottom(), plot.y};
-    for (size_t i = 0; i < p.series.size(); ++i) user[i] = to_user(p.series[i], ux.scale, uy.scale, sx, sy);
-  };
-
-  // Legend: inside, in the corner crossed by no data; outside top right when all are crowded.
-  const Legend legend = make_legend(c, p);
-  LegendPlace place = legend.entries.empty() || figure_legend ? LegendPlace::None : p.legend;
-  size_t corner = 0;
-  if (place == LegendPlace::Auto || place == LegendPlace::Inside) {
-    map_series();
-    const auto corners = legend_corners(plot, legend);
-    size_t best_hits = SIZE_MAX;
-    for (size_t k = 0; k < corners.size(); ++k)
-      if (const size_t hits = segments_hitting(user, corners[k]); hits < best_hits) corner = k, best_hits = hits;
-    const bool fits = legend.w < 0.6 * plot.w && legend.h < 0.5 * plot.h;
-    if (place == LegendPlace::Auto) place = best_hits == 0 && fits ? LegendPlace::Inside : LegendPlace::Outside;
-  }
-  if (place == LegendPlace::Outside) plot.w = right_edge - legend.w - 2 * kPad - plot.x;
-  if (plot.w < 10) return;
-
-  // Span names in one or two rows above the plot; the plot gives up a row when two are used.
-  const Scale sx{x_lo, x_hi, plot.x, plot.right()};
-  const auto names = place_span_labels(c, p.spans, sx, ux.scale, plot);
-  if (std::any_of(names.begin(), names.end(), [](const SpanLabel& l) { return l.row == 1; })) {
-    plot.y += name_row_h;
-    plot.h -= name_row_h;
-  }
-  const Scale sy{y_lo, y_hi, plot.bottom(), plot.y};
-  map_series();
-  const Ticks xt = fit_x_ticks(c, x_lo, x_hi, plot.w, false);
-
-  // Spans: light fills (alternating greys unless coloured) and their names.
-  int grey_turn = 0;
-  for (const auto& s : p.spans) {
-    const double a = std::clamp(sx(std::min(s.x0, s.x1) * ux.scale), plot.x, plot.right());
-    const double b = std::clamp(sx(std::max(s.x0, s.x1) * ux.scale), plot.x, plot.right());
-    if (!(b > a)) continue;
-    cairo_rectangle(c.cr, a, plot.y, b - a, plot.h);
-    if (s.color >= 0)
-      set_color(c.cr, palette_color(s.color), 0.13);
-    else
-      set_grey(c.cr, grey_turn++ % 2 ? 0.955 : 0.915);
-    cairo_fill(c.cr);
-  }
-  std::vector<Rect> drawn_labels;  // every name drawn, for the layout record
-  struct DrawnLeader {
-    Point from, to;
-    Rect name;
-  };
-  std::vector<DrawnLeader> leaders;  // likewise
-  set_grey(c.cr, 0.35);
-  for (const auto& l : names) {
-    const double base = plot.y - 1.0 - event_strip_h - l.row * name_row_h;
-    c.text.draw(l.span->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
-                l.elide ? Fit::Ellipsize : Fit::None);
-    drawn_labels.push_back({l.x, base - name_row_h + 1.0, l.w, name_row_h - 1.0});
-  }
-  // Event names in their strip, with a leader down to the frame where the line starts.
-  const auto events = place_event_labels(c, p.markers, sx, ux.scale, plot, std::max(event_rows, 1));
-  for (const auto& l : events) {
-    const double base = plot.y - 2.0 - l.row * name_row_h;
-    set_grey(c.cr, 0.55);
-    cairo_set_line_width(c.cr, 0.5);
-    const double centre = l.x + l.w / 2;
-    const double foot = std::clamp(l.line, l.x, l.x + l.w);
-    const Point from{foot == l.line ? l.line : centre, base}, to{l.line, plot.y};
-    cairo_move_to(c.cr, from.x, from.y);
-    cairo_line_to(c.cr, to.x, to.y);
-    cairo_stroke(c.cr);
-    set_grey(c.cr, 0.2);
-    c.text.draw(l.marker->label, Font::Note, l.x, base, 0.0, 1.0, 0.0, l.elide ? l.w : -1.0,
-                l.elide ? Fit::Ellipsize : Fit::None);
-    drawn_labels.push_back({l.x, base - name_row_h + 1.0, l.w, name_row_h - 1.0});
-    leaders.push_back({from, to, drawn_labels.back()});
-  }
-
-  draw_grid_x(c, xt, sx, plot);
-  draw_grid_y(c, yt, sy, plot);
-
-  // Data, reference and event lines are clipped to the plot.
-  cairo_save(c.cr);
-  cairo_rectangle(c.cr, plot.x, plot.y, plot.w, plot.h);
-  cairo_clip(c.cr);
-
-  // Reference lines; each name above its line at the right end (below it at the very top).
-  std::vector<Rect> taken;  // annotation boxes already placed
-  std::vector<std::pair<const RefLine*, Rect>> ref_names;
-  for (const auto& r : p.ref_lines) {
-    const double y = sy(r.y * uy.scale);
-    set_grey(c.cr, 0.25);
-    cairo_set_line_width(c.cr, 0.8);
-    cairo_set_dash(c.cr, kDash.data(), 2, 0.0);
-    cairo_move_to(c.cr, plot.x, y);
-    cairo_line_to(c.cr, plot.right(), y);
-    cairo_stroke(c.cr);
-    cairo_set_dash(c.cr, nullptr, 0, 0.0);
-    if (r.label.empty()) continue;
-    const TextSize t = c.text.measure(r.label, Font::Note);
-    // Above the line at the right end, else below it, else at the left end; the first that
-    // covers no data (the right end above when all do).
-    const double xr = plot.right() - 3.0 - t.w, xl = plot.x + 3.0;
-    const Rect tries[] = {
-        {xr, y - 1.0 - t.h, t.w, t.h}, {xr, y + 1.5, t.w, t.h}, {xl, y - 1.0 - t.h, t.w, t.h}, {xl, y + 1.5, t.w, t.h}};
-    Rect box = tries[0];
-    for (const Rect& b : tries)
-      if (b.y >= plot.y && b.bottom() <= plot.bottom() && segments_hitting(user, b) == 0) {
-        box = b;
-        break;
-      }
-    if (box.y < plot.y + 1.0) box.y = y + 1.5;
-    ref_names.emplace_back(&r, box);
-    taken.push_back(box);
-  }
-
-  // Series on the colour bar take their colour from it (clamped to its ends).
-  auto color_of = [&](const Series& s) {
-    if (!bar || !s.value) return palette_color(c.colors.index(s));
-    const double v = *s.value * units::display(p.color_bar->dim).scale;
-    return ramp(kLineStops, (v - bar->ticks.lo) / (bar->ticks.hi - bar->ticks.lo));
-  };
-  for (size_t i = 0; i < p.series.size(); ++i) draw_series(c, p.series[i], user[i], color_of(p.series[i]));
-
-  // Event markers: thin lines across the plot (their names are in the strip above it).
-  for (const auto& m : p.markers) {
-    const double x = sx(m.x * ux.scale);
-    if (!(x >= plot.x && x <= plot.right())) continue;
-    set_grey(c.cr, 0.3);
-    cairo_set_line_width(c.cr, 0.6);
-    cairo_move_to(c.cr, x, plot.y);
-    cairo_line_to(c.cr, x, plot.bottom());
-    cairo_stroke(c.cr);
-  }
-  // Callouts: a dot and its value beside it, on the side that covers no data.
-  for (const auto& k : p.callouts) {
-    const double x = sx(k.x * ux.scale), y = sy(k.y * uy.scale);
-    if (!finite(x) || !finite(y)) continue;
-    set_grey(c.cr, 0.1);
-    cairo_new_sub_path(c.cr);
-    cairo_arc(c.cr, x, y, 2.2, 0.0, 2 * std::numbers::pi);
-    cairo_fill(c.cr);
-    if (k.label.empty()) continue;
-    const TextSize t = c.text.measure(k.label, Font::Note);
-    const double d = 4.0;
-    const Rect tries[] = {{x + d, y - d - t.h, t.w, t.h},
-                          {x - d - t.w, y - d - t.h, t.w, t.h},
-                          {x + d, y + d, t.w, t.h},
-                          {x - d - t.w, y + d, t.w, t.h},
-                          {x + d, y - t.h / 2, t.w, t.h},
-                          {x - d - t.w, y - t.h / 2, t.w, t.h},
-                          {x - t.w / 2, y - 2 * d - t.h, t.w, t.h},
-                          {x - t.w / 2, y + 2 * d, t.w, t.h}};
-    const Rect* best = nullptr;
-    size_t best_hits = SIZE_MAX;
-    for (const Rect& b : tries) {
-      if (b.x < plot.x || b.right() > plot.right() || b.y < plot.y || b.bottom() > plot.bottom()) continue;
-      if (std::any_of(taken.begin(), taken.end(), [&](const Rect& o) { return o.intersects(b); })) continue;
-      const size_t hits = segments_hitting(user, b);
-      if (hits < best_hits) best = &b, best_hits = hits;
-      if (hits == 0) break;
-    }
-    if (!best) continue;
-    taken.push_back(*best);
-    text_backdrop(c.cr, *best);
-    set_grey(c.cr, 0.1);
-    c.text.draw(k.label, Font::Note, best->x, best->y, 0.0, 0.0);
-    drawn_labels.push_back(*best);
-  }
-  for (const auto& [r, box] : ref_names) {
-    text_backdrop(c.cr, box);
-    set_grey(c.cr, 0.2);
-    c.text.draw(r->label, Font::Note, box.x, box.y, 0.0, 0.0);
-    drawn_labels.push_back(box);
-  }
-  cairo_restore(c.cr);
-
-  draw_frame(c, plot);
-  if (!has_data) draw_note(c, "no data", plot);
-
-  // Axes: y tick labels right-aligned at the left edge, rotated y label, x axis below.
-  set_grey(c.cr, 0.35);
-  cairo_set_line_width(c.cr, 0.6);
-  for (double v : yt.values) {
-    cairo_move_to(c.cr, plot.x - kTickLength, sy(v));
-    cairo_line_to(c.cr, plot.x, sy(v));
-  }
-  cairo_stroke(c.cr);
-  set_grey(c.cr, 0.15);
-  for (size_t i = 0; i < yt.values.size(); ++i)
-    c.text.draw(yt.labels[i], Font::Tick, plot.x - kTickLength - kTickGap, sy(yt.values[i]), 1.0, 0.5);
-  if (!y_label.empty())
-    c.text.draw(y_label, Font::Label, cell.x, plot.y + plot.h / 2, 0.5, 0.0, std::numbers::pi / 2, plot.h,
-                Fit::Ellipsize);
-  draw_x_axis(c, xt, sx, plot, x_label);
-
-  Rect bar_box{};
-  if (bar) bar_box = draw_color_bar(c, *bar, kLineStops, {right_edge + 2 * kPad, plot.y, bar->bar_w, plot.h});
-  Rect legend_box{};
-  if (place == LegendPlace::Inside)
-    draw_legend(c, legend, legend_box = legend_corners(plot, legend)[corner]);
-  else if (place == LegendPlace::Outside)
-    draw_legend(c, legend, legend_box = {plot.right() + 2 * kPad, plot.y, legend.w, legend.h});
-
-  if (c.layout) {
-    Layout::Panel rec;
-    rec.plot = device_box(c, plot);
-    for (const Rect& r : drawn_labels) rec.labels.push_back(device_box(c, r));
-    auto device_point = [&](Point q) {
-      cairo_user_to_device(c.cr, &q.x, &q.y);
-      return std::pair{q.x, q.y};
-    };
-    for (const auto& l : leaders)
-      rec.leaders.push_back({device_point(l.from), device_point(l.to), device_box(c, l.name)});
-    if (place == LegendPlace::Inside || place == LegendPlace::Outside) rec.legends.push_back(device_box(c, legend_box));
-    if (bar) rec.color_bars.push_back(device_box(c, bar_box));
-    for (const auto& pts : user) {
-      auto& line = rec.polylines.emplace_back();
-      for (const Point& q : pts) {
-        double x = q.x, y = q.y;
-        if (finite(x)) cairo_user_to_device(c.cr, &x, &y);
-        line.emplace_back(x, y);
-      }
-    }
-    c.layout->panels.push_back(std::move(rec));
-  }
+  Drawn drawn;
+  draw_spans(c, p, a, g, drawn);
+  draw_event_names(c, p, a, g, drawn);
+  draw_plot_area(c, p, a, d, g, drawn);
+  draw_axes(c, cell, a, g);
+  const KeyBoxes keys = draw_keys(c, g);
+  if (c.layout) record_layout(c, g, drawn, keys);
 }
 
 }  // namespace recoil::plot

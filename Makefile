@@ -12,7 +12,7 @@ JOBS ?= $(shell nproc)
 # Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
 REPORT_FLAGS ?=
 
-.PHONY: all deps configure build program test report bench clean format format-check lint
+.PHONY: all deps configure build program test report bench clean format format-check lint lint-changed long-functions
 
 all: build
 
@@ -63,6 +63,25 @@ format-check: deps
 lint: deps
 	cmake --preset dev >/dev/null
 	run-clang-tidy -quiet -p build-dev -j $(JOBS) '^$(CURDIR)/(src|render|tests|bench)/.*\.cc$$'
+
+# `make lint` on the files a change touches: the .cc files of src/, render/, tests/ and bench/
+# changed since BASE (default: the previous commit; CI sets it to the base of the commit range
+# it tests), deleted files left out. It only configures build-dev/ (no second build: clang-tidy
+# needs the per-source compile commands, not the objects; the sources generated at build time
+# are not linted). Measured on 2 shared cores, the 3 files of a refactoring (xy_panel.cc,
+# measurement.cc, compare.cc): 13 s configure + 38 s clang-tidy = 51 s, well under the 2 min budget.
+BASE ?= HEAD~1
+LINT_DIRS := src render tests bench
+lint-changed: deps
+	@files=$$(git diff --name-only --diff-filter=d $(BASE) -- $(addsuffix /*.cc,$(LINT_DIRS))); \
+	if [ -z "$$files" ]; then echo "lint-changed: no .cc file of $(LINT_DIRS) changed since $(BASE)"; exit 0; fi; \
+	echo "lint-changed: clang-tidy on" $$files; \
+	cmake --preset dev >/dev/null && \
+	run-clang-tidy -quiet -p build-dev -j $(JOBS) $$(for f in $$files; do echo "^$(CURDIR)/$$f$$"; done)
+
+# The line budget: no function over 120 lines in src/ and render/ (tables marked [table] exempt).
+long-functions:
+	python3 .ci/long_functions.py src render
 
 clean:
 	rm -rf build build-dev build-debug

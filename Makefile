@@ -66,14 +66,17 @@ lint: deps
 
 # `make lint` on the files a change touches: the .cc files of src/, render/, tests/ and bench/
 # changed since BASE (default: the previous commit; CI sets it to the base of the commit range
-# it tests), deleted files left out. It only configures build-dev/ (no second build: clang-tidy
-# needs the per-source compile commands, not the objects; the sources generated at build time
-# are not linted). Measured on 2 shared cores, the 3 files of a refactoring (xy_panel.cc,
-# measurement.cc, compare.cc): 13 s configure + 38 s clang-tidy = 51 s, well under the 2 min budget.
+# it tests), deleted files left out; a header is checked through the changed .cc files that
+# include it (`make lint`, all of them, is the weekly run). It only configures build-dev/ (no
+# second build: clang-tidy needs the per-source compile commands, not the objects; the sources
+# generated at build time are not linted). Measured on 2 shared cores for the 3 files of a
+# refactoring (xy_panel.cc, measurement.cc, compare.cc): 51 s from a fresh clone (13 s
+# configure + 38 s clang-tidy), 26-45 s with build-dev/ configured before; the budget is 2 min.
 BASE ?= HEAD~1
 LINT_DIRS := src render tests bench
 lint-changed: deps
-	@files=$$(git diff --name-only --diff-filter=d $(BASE) -- $(addsuffix /*.cc,$(LINT_DIRS))); \
+	@git rev-parse --verify -q '$(BASE)^{commit}' >/dev/null || { echo "lint-changed: BASE=$(BASE) is not a commit" >&2; exit 1; }
+	@files=$$(git diff --name-only --diff-filter=d '$(BASE)' -- $(addsuffix /*.cc,$(LINT_DIRS))); \
 	if [ -z "$$files" ]; then echo "lint-changed: no .cc file of $(LINT_DIRS) changed since $(BASE)"; exit 0; fi; \
 	echo "lint-changed: clang-tidy on" $$files; \
 	cmake --preset dev >/dev/null && \

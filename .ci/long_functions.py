@@ -8,7 +8,7 @@ included. Tables (a brace block opened by `=` or `{` alone) are not functions, a
 function that only builds a table, when the comment line just above it says "[table]". Exit 1 when any
 function is over the budget, with one line each: file:line: name: N lines.
 
-Usage: .ci/long_functions.py [--max N] [PATH ...]   (default: src render python tests bench)
+Usage: .ci/long_functions.py [--max N] [PATH ...]   (files or directories; default: src render python tests bench)
 """
 import argparse
 import os
@@ -102,7 +102,11 @@ def main():
     a = ap.parse_args()
     over = []
     for top in a.paths:
-        for root, _, files in os.walk(top):
+        if not os.path.exists(top):
+            ap.error(f"no such file or directory: {top}")
+        # A file is checked itself (os.walk of a file yields nothing).
+        tree = [(os.path.dirname(top), [], [os.path.basename(top)])] if os.path.isfile(top) else os.walk(top)
+        for root, _, files in tree:
             for f in sorted(files):
                 if f.endswith((".cc", ".h")):
                     p = os.path.join(root, f)

@@ -295,17 +295,14 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
 // parameters (a wrong fixed parameter) or on one channel's measurement chain (a sensor fault).
 // ---------------------------------------------------------------------------------------
 struct ExtraCause {
-  std::string name;  // the candidate's id
-  CauseKind kind = CauseKind::Parameter;
-  std::string subject;               // key path or channel
+  CauseId id;                        // a parameter or a sensor fault
   const config::Key* key = nullptr;  // parameter
   bool relative = true;              // parameter: a factor (else a difference)
-  std::string fault;                 // sensor: one of sensor_faults()
   ExtraVariable var;                 // its fit variable (start: no error)
 };
 
-const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const std::string& name) {
-  const auto it = std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& c) { return c.name == name; });
+const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const CauseId& id) {
+  const auto it = std::find_if(causes.begin(), causes.end(), [&](const ExtraCause& c) { return c.id == id; });
   return it == causes.end() ? nullptr : &*it;
 }
 
@@ -320,11 +317,8 @@ void apply_parameter(model::Model& m, const ExtraCause& c, double v) {
 
 SensorFault fault_of(const ExtraCause& c, double v) {
   SensorFault f;
-  f.channel = c.subject;
-  if (c.fault == "delay") f.delay = v;
-  if (c.fault == "lowpass") f.tau = v;
-  if (c.fault == "gain") f.gain = v;
-  if (c.fault == "offset") f.offset = v;
+  f.channel = c.id.channel;
+  f.*(c.id.fault->field) = v;
   return f;
 }
 
@@ -335,8 +329,7 @@ std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, c
       ExtraCause c;
       c.key = config::find_key_path(path);
       if (!c.key) throw InputError("diagnose: no configuration key " + path);
-      c.name = c.key->name;
-      c.subject = path;
+      c.id = CauseId::of_parameter(path);
       c.relative = c.key->rule.lo >= 0.0;
       // A factor within -25 % .. +33 %, or a difference of +-10 mm (the offsets are lengths).
       c.var = c.relative ? ExtraVariable{"factor", 1.0, 0.75, 4.0 / 3.0, 0.1}
@@ -347,16 +340,11 @@ std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, c
     for (const auto& ch : channels) {
       const auto ref = model::find_channel(ch);
       const double sigma = ref ? ref->row->default_sigma : 1.0;
-      for (const auto& fault : sensor_faults()) {
+      for (const auto& row : sensor_fault_table()) {
         ExtraCause c;
-        c.kind = CauseKind::Sensor;
-        c.name = fault + ":" + ch;
-        c.subject = ch;
-        c.fault = fault;
-        if (fault == "delay") c.var = {"delay", 0.0, 0.0, 300e-6, 1e-5};
-        if (fault == "lowpass") c.var = {"tau", 0.0, 0.0, 500e-6, 1e-5};
-        if (fault == "gain") c.var = {"gain", 1.0, 0.8, 1.25, 0.01};
-        if (fault == "offset") c.var = {"offset", 0.0, -300.0 * sigma, 300.0 * sigma, 3.0 * sigma};
+        c.id = CauseId::of_sensor(row, ch);
+        const double u = row.in_sigma ? sigma : 1.0;  // the offset's bounds: in noise units
+        c.var = {row.param, row.start * u, row.lower * u, row.upper * u, row.scale * u};
         out.push_back(std::move(c));
       }
     }
@@ -395,7 +383,7 @@ void chain_sensor(ObserveFn& fn, SensorChain::Link link) {
 void attach(CalibrationOptions& co, const ExtraCause& c, double start) {
   const size_t i = co.extra.size();
   co.extra.push_back({c.var.name, start, c.var.lower, c.var.upper, c.var.scale});
-  if (c.kind == CauseKind::Parameter) {
+  if (c.id.kind == CauseKind::Parameter) {
     co.add_extra = [&c, i, before = co.add_extra](model::Model& m, const std::vector<double>& e) {
       if (before) before(m, e);
       apply_parameter(m, c, e[i]);
@@ -411,10 +399,10 @@ void attach(CalibrationOptions& co, const ExtraCause& c, double start) {
 // against the effect, whose form also says what happens outside that window. A control
 // outside the signature that does as well shows that the gap is not that effect's.
 bool covers(const CandidateFit& candidate, const CandidateFit& control) {
-  const auto* spec = model::find_effect_spec(candidate.effect);
-  if (!spec || !control.window) return false;
+  const auto* spec = model::find_effect_spec(candidate.cause.effect);
+  if (!spec || !control.cause.window) return false;
   const auto& sig = spec->signature;
-  const auto& w = *control.window;
+  const auto& w = *control.cause.window;
   return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.coordinate) != sig.coordinates.end() &&
          std::find(sig.phases.begin(), sig.phases.end(), w.phase) != sig.phases.end();
 }
@@ -423,40 +411,17 @@ bool covers(const CandidateFit& candidate, const CandidateFit& control) {
 // bound where that term vanishes: a physical answer, e.g. no hardening in phi).
 std::vector<std::string> caged(const CandidateFit& c) {
   std::vector<std::string> out;
-  const auto* spec = model::find_effect_spec(c.effect);
+  const auto* spec = model::find_effect_spec(c.cause.effect);
   for (const auto& name : c.at_bound) {
     const auto* p = spec ? spec->param(name) : nullptr;
     const auto it = c.params.find(name);
     bool off = p && std::isfinite(p->off) && it != c.params.end() &&
                std::abs(it->second - p->off) <= 1e-6 * std::max(1.0, std::abs(p->off));
     // A delay or lag of 0: the fault's own "off" value.
-    off = off || (c.kind == CauseKind::Sensor && it != c.params.end() && it->second == 0.0);
+    off = off || (c.cause.kind == CauseKind::Sensor && it != c.params.end() && it->second == 0.0);
     if (!off) out.push_back(name);
   }
   return out;
-}
-
-// What would tell two effects apart (docs/diagnosis.md, "ambiguous"): the experiment of the best's
-// signature, else the rival's.
-// A sensor candidate: a check of that sensor alone; a parameter: a direct measurement of it.
-std::string separating_experiment(const CandidateFit& best, const CandidateFit& rival) {
-  for (const auto* c : {&best, &rival})
-    if (c->kind == CauseKind::Sensor) {
-      const bool lags =
-          (best.kind == CauseKind::Sensor && rival.kind == CauseKind::Sensor && best.subject == rival.subject);
-      return "a check of the " + c->subject + " sensor alone against a reference (" +
-             (lags ? "its response to a fast step: a delay shifts it, a low-pass rounds it off"
-                   : "a known motion or a step") +
-             ")";
-    }
-  for (const auto* c : {&best, &rival})
-    if (const auto* spec = model::find_effect_spec(c->effect); spec && !spec->signature.separating_experiment.empty())
-      return spec->signature.separating_experiment;
-  std::string keys;
-  for (const auto* c : {&best, &rival})
-    if (c->kind == CauseKind::Parameter) keys += (keys.empty() ? "" : " and ") + c->subject;
-  if (!keys.empty()) return "a direct measurement of " + keys + " (a weighing or a swing test of the parts)";
-  return "an experiment that changes one of them alone";
 }
 
 // "%.3g" for the progress messages.
@@ -854,7 +819,10 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
 std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, const std::vector<ExtraCause>& causes) {
   // The parameter and sensor candidates first, then the library's effects: one job each.
   const std::size_t n_extra = causes.size();
-  const auto name_of = [&](std::size_t i) { return i < n_extra ? causes[i].name : x.candidates[i - n_extra]; };
+  const auto id_of = [&](std::size_t i) {
+    return i < n_extra ? causes[i].id : CauseId::of_effect(x.candidates[i - n_extra]);
+  };
+  const auto name_of = [&](std::size_t i) { return to_string(id_of(i)); };
   std::vector<std::optional<CandidateFit>> slots(n_extra + x.candidates.size());
   if (n_extra > 0) x.say("screening " + std::to_string(n_extra) + " parameter and sensor candidates");
   x.side_by_side(
@@ -866,14 +834,12 @@ std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, cons
       },
       [&](std::size_t i, int threads) {
         CandidateFit c;
-        c.effect = name_of(i);
+        c.cause = id_of(i);
         CalibrationOptions co = x.base;
         co.threads = threads;
         try {
           if (i < n_extra) {
             const ExtraCause& cause = causes[i];
-            c.kind = cause.kind;
-            c.subject = cause.subject;
             co.fit.clear();
             attach(co, cause, cause.var.start);
             // One variable (and the offsets), nearly linear near "no error": a few iterations rank it.
@@ -883,17 +849,17 @@ std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, cons
             c.config = rc.recal.front().config;
             c.params[cause.var.name] = r.params.back().value;
           } else {
-            co.fit = fitted_keys(c.effect);
+            co.fit = fitted_keys(c.cause.effect);
             co.solver.max_iterations = std::min(x.o.max_iterations, 8);
             const auto exps =
-                with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+                with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.cause.effect); });
             const CalibrationResult r = calibrate(exps, co);
             c.screen_reduction = rc.cal.cost > 0.0 ? 1.0 - r.cost / rc.cal.cost : 0.0;
             c.config = apply_fit(exps.front().config, r);
             for (const auto& p : r.params) c.params[p.key.substr(p.key.rfind('.') + 1)] = p.value;
           }
         } catch (const SimulationError& e) {
-          c.failure = Failure{"screen", c.effect, e.what()};
+          c.failure = Failure{"screen", to_string(c.cause), e.what()};
         }
         slots[i] = std::move(c);
       });
@@ -951,7 +917,7 @@ class Refitter {
     }
     if (!best_fit) throw SimulationError(failure);
     const CalibrationResult& r = *best_fit;
-    x_.unfinished(r, c.effect);
+    x_.unfinished(r, to_string(c.cause));
     c.refitted = true;
     c.fit_gap = gap_of(2.0 * r.cost, r.residuals);
     c.delta_bic = 2.0 * (r.cost - rc_.cal.cost) + static_cast<double>(k_extra) * log_n_;
@@ -987,13 +953,13 @@ void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refi
   co.threads = threads;
   attach(co, cause, c.params.at(cause.var.name));
   double fitted = c.params.at(cause.var.name);
-  const BuildFn build = cause.kind != CauseKind::Parameter ? x.build : BuildFn([&](const config::Config& cc) {
+  const BuildFn build = cause.id.kind != CauseKind::Parameter ? x.build : BuildFn([&](const config::Config& cc) {
     model::Model m = x.build(cc);
     apply_parameter(m, cause, fitted);
     return m;
   });
   ObserveFn obs;
-  if (cause.kind == CauseKind::Sensor) chain_sensor(obs, {&cause, 0, &fitted});
+  if (cause.id.kind == CauseKind::Sensor) chain_sensor(obs, {&cause, 0, &fitted});
   const auto r = refit(
       c, {rc.recal, x.fit}, co,
       [&](const CalibrationResult& rr) {
@@ -1049,7 +1015,7 @@ void refit_control(const Context& x, const Recalibration& rc, const Refitter& re
         control_build, 1);
   } catch (const SimulationError& e) {
     c.refitted = false;
-    c.failure = Failure{"control", c.effect, e.what()};
+    c.failure = Failure{"control", to_string(c.cause), e.what()};
   }
 }
 
@@ -1058,7 +1024,8 @@ void refit_effect(const Context& x, const Recalibration& rc, const Refitter& ref
   CalibrationOptions co = x.base;
   co.fit = x.base.fit;
   co.threads = threads;
-  const auto keys = fitted_keys(c.effect);
+  const std::string& effect = c.cause.effect;
+  const auto keys = fitted_keys(effect);
   co.fit.insert(co.fit.end(), keys.begin(), keys.end());
   // Two starts, the effect where the screen left it in both: the calibration parameters
   // where the nominal fit left them, and at their nominal values (the nominal fit may have
@@ -1066,23 +1033,23 @@ void refit_effect(const Context& x, const Recalibration& rc, const Refitter& ref
   // friction: a basin the joint fit should also be tried outside of).
   const std::map<std::string, double> start = c.params;
   const auto from_recal =
-      with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
+      with_config(rc.recal, [&](const config::Config& cc) { return with_effect(cc, effect, start); });
   const auto from_nominal =
-      with_config(x.fit, [&](const config::Config& cc) { return with_effect(cc, c.effect, start); });
+      with_config(x.fit, [&](const config::Config& cc) { return with_effect(cc, effect, start); });
   try {
     const auto r = refit(
         c, {from_recal, from_nominal}, co,
         [&](const CalibrationResult& rr) {
           return with_config(x.scoring, [&](const config::Config& cc) {
-            return apply_fit(with_effect(apply_fit(cc, rc.cal), c.effect, start), rr);
+            return apply_fit(with_effect(apply_fit(cc, rc.cal), effect, start), rr);
           });
         },
         x.build, keys.size());
     c.config = apply_fit(from_recal.front().config, r);
   } catch (const SimulationError& e) {
     c.refitted = false;
-    c.failure = Failure{"refit", c.effect, e.what()};
-    x.say("  " + c.effect + ": the refit failed (" + std::string(e.what()) + ")");
+    c.failure = Failure{"refit", effect, e.what()};
+    x.say("  " + effect + ": the refit failed (" + std::string(e.what()) + ")");
   }
 }
 
@@ -1091,23 +1058,23 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
                       const std::vector<ExtraCause>& causes, const std::vector<ForceWindow>& forces,
                       std::vector<CandidateFit>& candidates, CandidateFit& control) {
   const auto start_one = [&](const CandidateFit& c) {
-    if (c.failure) return false;                         // its screen failed: nothing to start from
-    if (x.out_of_time("refit", c.effect)) return false;  // stays screened only
-    x.say("refitting " + c.effect + " with the calibration parameters");
+    if (c.failure) return false;                                   // its screen failed: nothing to start from
+    if (x.out_of_time("refit", to_string(c.cause))) return false;  // stays screened only
+    x.say("refitting " + to_string(c.cause) + " with the calibration parameters");
     return true;
   };
   const auto refit_one = [&](CandidateFit& c, int threads) {
-    if (c.kind == CauseKind::Effect) return refit_effect(x, rc, refit, threads, c);
+    if (c.cause.kind == CauseKind::Effect) return refit_effect(x, rc, refit, threads, c);
     try {
-      refit_extra(x, rc, refit, *extra_named(causes, c.effect), threads, c);
+      refit_extra(x, rc, refit, *extra_named(causes, c.cause), threads, c);
     } catch (const SimulationError& e) {
       c.refitted = false;
-      c.failure = Failure{"refit", c.effect, e.what()};
+      c.failure = Failure{"refit", to_string(c.cause), e.what()};
     }
   };
   // The best n_refit, then the control (last, so that a spent budget lists it after them).
   control = CandidateFit{};
-  control.kind = CauseKind::Control;
+  control.cause = CauseId::of_control(std::nullopt);
   const size_t n_refit = std::min<size_t>(static_cast<size_t>(std::max(0, x.o.refit)), candidates.size());
   const size_t window = forces.empty() ? 0 : control_window(forces);
   x.side_by_side(
@@ -1116,9 +1083,8 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
         if (i < n_refit) return start_one(candidates[i]);
         if (x.out_of_time("control", "the generic control") || forces.empty()) return false;  // not refitted
         const Window w = all_windows()[window];
-        control.effect = "control:" + w.name();
-        control.window = ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
-                                       results::phase_names()[static_cast<size_t>(w.phase)]};
+        control.cause = CauseId::of_control(ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
+                                                          results::phase_names()[static_cast<size_t>(w.phase)]});
         x.say("refitting the generic control (" + w.name() + ")");
         return true;
       },
@@ -1133,14 +1099,14 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
   std::vector<CandidateFit*> siblings;
   for (size_t i = 0; i < n_refit; ++i) {
     const CandidateFit& c = candidates[i];
-    if (!c.refitted || c.kind != CauseKind::Sensor) continue;
-    const ExtraCause* cause = extra_named(causes, c.effect);
-    if (!cause || (cause->fault != "delay" && cause->fault != "lowpass")) continue;
-    const std::string other = cause->fault == "delay" ? "lowpass" : "delay";
-    const ExtraCause* sibling = extra_named(causes, other + ":" + cause->subject);
+    if (!c.refitted || c.cause.kind != CauseKind::Sensor || !c.cause.fault->lag_sibling) continue;
+    const ExtraCause* cause = extra_named(causes, c.cause);
+    const SensorFaultRow* other = find_sensor_fault(c.cause.fault->lag_sibling);
+    const ExtraCause* sibling =
+        cause && other ? extra_named(causes, CauseId::of_sensor(*other, c.cause.channel)) : nullptr;
     if (!sibling) continue;
     const auto it = std::find_if(candidates.begin() + static_cast<std::ptrdiff_t>(n_refit), candidates.end(),
-                                 [&](const CandidateFit& f) { return f.effect == sibling->name; });
+                                 [&](const CandidateFit& f) { return f.cause == sibling->id; });
     if (it == candidates.end() || it->refitted || std::find(siblings.begin(), siblings.end(), &*it) != siblings.end())
       continue;
     const double lag = c.params.at(cause->var.name);
@@ -1179,7 +1145,7 @@ config::Config with_calibration_of(const config::Config& from, config::Config to
 // A configuration with the library effects among `fits` switched on at their values.
 config::Config with_effects(config::Config c, const std::vector<const CandidateFit*>& fits) {
   for (const auto* f : fits)
-    if (f->kind == CauseKind::Effect) c = with_effect(c, f->effect, f->params);
+    if (f->cause.kind == CauseKind::Effect) c = with_effect(c, f->cause.effect, f->params);
   return c;
 }
 
@@ -1189,21 +1155,22 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   const CandidateFit* first =
       !out.candidates.empty() && out.candidates.front().refitted ? &out.candidates.front() : nullptr;
   if (!first || first->heldout_shrink < T.partial_shrink || first->heldout_gap <= T.attributed_gap) return;
-  if (x.out_of_time("second", "on top of " + first->effect)) return;
-  const ExtraCause* first_extra = extra_named(causes, first->effect);
+  const std::string first_name = to_string(first->cause);
+  if (x.out_of_time("second", "on top of " + first_name)) return;
+  const ExtraCause* first_extra = extra_named(causes, first->cause);
   const double first_value = first_extra ? first->params.at(first_extra->var.name) : 0.0;
   // The first cause fixed where its refit left it, on every fitting file.
   const auto first_fixed = with_config(
       x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(first->config, cc), {first}); });
   BuildFn first_build = x.build;
-  if (first_extra && first_extra->kind == CauseKind::Parameter)
+  if (first_extra && first_extra->id.kind == CauseKind::Parameter)
     first_build = [&](const config::Config& cc) {
       model::Model m = x.build(cc);
       apply_parameter(m, *first_extra, first_value);
       return m;
     };
   ObserveFn first_observe;
-  if (first_extra && first_extra->kind == CauseKind::Sensor)
+  if (first_extra && first_extra->id.kind == CauseKind::Sensor)
     chain_sensor(first_observe, {first_extra, 0, &first_value});
   double first_cost = 0.0;
   {
@@ -1222,7 +1189,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   std::vector<const CandidateFit*> pool;
   for (const auto& c : out.candidates) {
     if (x.o.second_pool > 0 && static_cast<int>(pool.size()) >= x.o.second_pool) break;
-    if (&c == first || c.failure || c.kind == CauseKind::Control || c.effect == first->effect) continue;
+    if (&c == first || c.failure || c.cause.kind == CauseKind::Control || c.cause == first->cause) continue;
     pool.push_back(&c);
   }
   std::vector<std::optional<Pick>> screened(pool.size());
@@ -1230,13 +1197,14 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   x.side_by_side(
       pool.size(),
       [&](size_t i) {
-        if (x.out_of_time("second", pool[i]->effect + " on top of " + first->effect)) return false;
-        x.say("re-screening " + pool[i]->effect + " on top of " + first->effect);
+        const std::string what = to_string(pool[i]->cause) + " on top of " + first_name;
+        if (x.out_of_time("second", what)) return false;
+        x.say("re-screening " + what);
         return true;
       },
       [&](size_t i, int threads) {
         const CandidateFit& c = *pool[i];
-        const ExtraCause* extra = extra_named(causes, c.effect);
+        const ExtraCause* extra = extra_named(causes, c.cause);
         CalibrationOptions co = x.base;
         co.fit.clear();
         co.threads = threads;
@@ -1249,8 +1217,8 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
           if (extra) {
             attach(co, *extra, extra->var.start);
           } else {
-            co.fit = fitted_keys(c.effect);
-            exps = with_config(first_fixed, [&](const config::Config& cc) { return with_effect(cc, c.effect); });
+            co.fit = fitted_keys(c.cause.effect);
+            exps = with_config(first_fixed, [&](const config::Config& cc) { return with_effect(cc, c.cause.effect); });
           }
           const CalibrationResult r = calibrate(exps, co);
           p.reduction = first_cost > 0.0 ? 1.0 - r.cost / first_cost : 0.0;
@@ -1258,7 +1226,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
           for (const auto& fp : r.params) p.fit.params[fp.key.substr(fp.key.rfind('.') + 1)] = fp.value;
           screened[i] = std::move(p);
         } catch (const SimulationError& e) {
-          screen_failed[i] = Failure{"second", c.effect, e.what()};
+          screen_failed[i] = Failure{"second", to_string(c.cause), e.what()};
         }
       });
   std::vector<Pick> picks;
@@ -1288,19 +1256,18 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     std::optional<Failure> failure;
   };
   const auto joint_fit = [&](const CandidateFit& a, const CandidateFit& b, int threads) {
-    const ExtraCause* a_extra = extra_named(causes, a.effect);
-    const ExtraCause* b_extra = extra_named(causes, b.effect);
+    const ExtraCause* a_extra = extra_named(causes, a.cause);
+    const ExtraCause* b_extra = extra_named(causes, b.cause);
     Joint out_j;
     CandidateFit& joint = out_j.joint;
-    joint.effect = a.effect + "+" + b.effect;
-    joint.kind = a.kind;
+    joint.cause = CauseId::of_pair(a.cause, b.cause);
     CalibrationOptions co = x.base;
     co.fit = x.base.fit;
     co.threads = threads;
     size_t k_extra = 0;
     for (const auto* c : {&a, &b}) {
-      if (c->kind != CauseKind::Effect) continue;
-      const auto keys = fitted_keys(c->effect);
+      if (c->cause.kind != CauseKind::Effect) continue;
+      const auto keys = fitted_keys(c->cause.effect);
       co.fit.insert(co.fit.end(), keys.begin(), keys.end());
       k_extra += keys.size();
     }
@@ -1316,12 +1283,12 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     const BuildFn build = [&](const config::Config& cc) {
       model::Model m = x.build(cc);
       for (size_t j = 0; j < extras.size(); ++j)
-        if (extras[j]->kind == CauseKind::Parameter) apply_parameter(m, *extras[j], fitted[j]);
+        if (extras[j]->id.kind == CauseKind::Parameter) apply_parameter(m, *extras[j], fitted[j]);
       return m;
     };
     ObserveFn obs;
     for (size_t j = 0; j < extras.size(); ++j)
-      if (extras[j]->kind == CauseKind::Sensor) chain_sensor(obs, {extras[j], 0, &fitted[j]});
+      if (extras[j]->id.kind == CauseKind::Sensor) chain_sensor(obs, {extras[j], 0, &fitted[j]});
     const std::vector<const CandidateFit*> both{&a, &b};
     const auto start = with_config(
         x.fit, [&](const config::Config& cc) { return with_effects(with_calibration_of(a.config, cc), both); });
@@ -1346,7 +1313,8 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
         f.at_bound.clear();
         for (size_t j = 0; j < r.params.size(); ++j) {
           const auto& fp = r.params[j];
-          const bool mine = extra ? j == r.params.size() - from_end : fp.key.starts_with("effects." + c.effect + ".");
+          const bool mine =
+              extra ? j == r.params.size() - from_end : fp.key.starts_with("effects." + c.cause.effect + ".");
           if (!mine) continue;
           const std::string pname = fp.key.substr(fp.key.rfind('.') + 1);
           f.params[pname] = fp.value;
@@ -1365,7 +1333,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
       joint.heldout_shrink = s2.heldout_shrink;
       out_j.pair = Pair{std::move(s1), std::move(s2)};
     } catch (const SimulationError& e) {
-      out_j.failure = Failure{"second", joint.effect, e.what()};
+      out_j.failure = Failure{"second", to_string(joint.cause), e.what()};
     }
     return out_j;
   };
@@ -1376,7 +1344,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     x.side_by_side(
         ab.size(),
         [&](size_t i) {
-          const std::string what = ab[i].first->effect + " and " + ab[i].second->effect;
+          const std::string what = to_string(ab[i].first->cause) + " and " + to_string(ab[i].second->cause);
           if (x.out_of_time("second", what + " jointly")) return false;
           x.say("refitting " + what + " jointly");
           return true;
@@ -1415,17 +1383,17 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
     if (const CandidateFit& s2 = p.second; &s2 != kept && s2.heldout_shrink >= T.second_shrink &&
                                            s2.heldout_shrink >= kept->heldout_shrink - T.ambiguous_margin &&
                                            caged(s2).empty())
-      out.second_alternatives.push_back(s2.effect);
+      out.second_alternatives.push_back(s2.cause);
   // The first's look-alikes (alone within ambiguous_margin of its shrink: a rail friction beside
   // a spring preload) refitted jointly with the kept second: one that explains as much with it
   // is named beside the first, since the data cannot tell which of the two it is.
   const double pair_gap = kept->heldout_gap;
-  const std::string second_name = kept->effect;
+  const CauseId second_name = kept->cause;
   const CandidateFit second_fit = *kept;
   std::vector<const CandidateFit*> rivals;
   for (size_t i = 1; i < out.candidates.size() && rivals.size() < 2; ++i) {
     const CandidateFit& c = out.candidates[i];
-    if (!c.refitted || c.failure || c.effect == second_name ||
+    if (!c.refitted || c.failure || c.cause == second_name ||
         c.heldout_shrink < first->heldout_shrink - T.ambiguous_margin || c.heldout_shrink < T.partial_shrink)
       continue;
     rivals.push_back(&c);
@@ -1437,7 +1405,7 @@ void second_cause(const Context& x, const Recalibration& rc, const Refitter& ref
   for (size_t i = 0; i < rivals.size(); ++i)
     if (with_rivals[i] && reference > 0.0 &&
         with_rivals[i]->second.heldout_gap <= pair_gap + T.ambiguous_margin * reference)
-      out.first_alternatives.push_back(rivals[i]->effect);
+      out.first_alternatives.push_back(rivals[i]->cause);
 }
 
 // Overlays of nominal, recalibrated and best candidate on the scoring files.
@@ -1479,9 +1447,7 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
     v.status = VerdictStatus::NotExplained;
     return v;
   }
-  v.effect = best->effect;
-  v.kind = best->kind;
-  v.subject = best->subject;
+  v.cause = best->cause;
   v.params = best->params;
   v.ci95 = best->ci95;
   v.heldout_shrink = best->heldout_shrink;
@@ -1491,7 +1457,7 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   const CandidateFit* rival = nullptr;
   for (size_t i = 1; i < d.candidates.size() && !rival; ++i) {
     const CandidateFit& c = d.candidates[i];
-    if (!c.refitted || (d.second && c.effect == d.second->effect)) continue;  // a co-cause is no rival
+    if (!c.refitted || (d.second && c.cause == d.second->cause)) continue;  // a co-cause is no rival
     if (c.heldout_shrink >= best->heldout_shrink - T.ambiguous_margin && c.heldout_shrink >= T.attributed_shrink) {
       rival = &c;
     } else if (has_holdout && c.fit_gap < best->fit_gap && c.heldout_shrink >= T.partial_shrink) {
@@ -1501,18 +1467,16 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   }
   if (rival) {
     v.status = VerdictStatus::Ambiguous;
-    v.alternatives.push_back(rival->effect);
+    v.alternatives.push_back(rival->cause);
     for (size_t i = 1; i < d.candidates.size(); ++i)
       if (&d.candidates[i] != rival && d.candidates[i].refitted &&
           d.candidates[i].heldout_shrink >= best->heldout_shrink - T.ambiguous_margin)
-        v.alternatives.push_back(d.candidates[i].effect);
-    v.separating_experiment = separating_experiment(*best, *rival);
+        v.alternatives.push_back(d.candidates[i].cause);
+    v.separate = {best->cause, rival->cause};
     return v;
   }
   // The causes kept: the best, and a second where a compound gap was found.
-  const auto cause_of = [](const CandidateFit& c) {
-    return Cause{c.effect, c.kind, c.subject, c.params, c.ci95, c.heldout_shrink};
-  };
+  const auto cause_of = [](const CandidateFit& c) { return Cause{c.cause, c.params, c.ci95, c.heldout_shrink}; };
   const CandidateFit* second = d.second ? &*d.second : nullptr;
   // With a second cause, the first's parameters are those of the joint fit (alone, it also
   // absorbed some of the second's signature).
@@ -1537,34 +1501,6 @@ Verdict decide(const Diagnosis& d, const Thresholds& T, bool no_gap, bool has_ho
   v.status =
       shrink >= T.attributed_shrink && near_noise && !any_caged ? VerdictStatus::Attributed : VerdictStatus::Partial;
   return v;
-}
-
-const char* to_string(CauseKind k) {
-  switch (k) {
-    case CauseKind::Effect:
-      return "effect";
-    case CauseKind::Parameter:
-      return "parameter";
-    case CauseKind::Sensor:
-      return "sensor";
-    case CauseKind::Control:
-      return "control";
-  }
-  return "effect";
-}
-
-// spring.F_0 is not among them: its error is the library's spring_preload (the same force on
-// the slide while it is free), which would otherwise rival itself under two names.
-const std::vector<std::string>& parameter_candidates() {
-  static const std::vector<std::string> keys{"pistol.m_s",  "pistol.m_r",   "pistol.J_r", "pistol.J_s",
-                                             "pistol.a",    "pistol.b",     "pistol.c",   "spring.k",
-                                             "slide.s_max", "breech.P_max", "breech.t_m", "breech.kappa_Q"};
-  return keys;
-}
-
-const std::vector<std::string>& sensor_faults() {
-  static const std::vector<std::string> faults{"delay", "lowpass", "gain", "offset"};
-  return faults;
 }
 
 const char* to_string(VerdictStatus s) {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "analysis/calibrate.h"
+#include "analysis/causes.h"
 
 namespace recoil::analysis {
 
@@ -66,31 +67,13 @@ struct Thresholds {
   double second_shrink = 0.6;
 };
 
-/// What a candidate is: a library effect (physics the model lacks), an error of a fixed
-/// parameter (the model's value is wrong), a fault of one channel's sensor (the measurement
-/// chain, never the physics), or the generic control.
-enum class CauseKind { Effect, Parameter, Sensor, Control };
-
-/// diagnosis.json's word: "effect", "parameter", "sensor", "control".
-const char* to_string(CauseKind k);
-
-/// The fixed parameters whose error is a candidate (calibration never fits them), as key paths
-/// of the configuration schema (their units and meanings come from there). Positive keys are
-/// fitted as a factor on the configured value (breech.P_max: on every file's load), signed
-/// ones (the offsets a, b, c) as a difference.
-const std::vector<std::string>& parameter_candidates();
-
-/// The sensor faults tried on each channel present, with their parameter: "delay" (s), "lowpass"
-/// (tau, s), "gain" (-), "offset" (SI of the channel); candidate names "<fault>:<channel>".
-const std::vector<std::string>& sensor_faults();
-
 struct DiagnoseOptions {
   /// The model of a configuration (nominal plus the configuration's own effects).
   std::function<model::Model(const config::Config&)> build_model;
   std::vector<std::string> candidates;  ///< library effects to consider (empty: all)
   bool effects = true;                  ///< the library effects (candidates)
   bool parameters = true;               ///< also errors of the fixed parameters (parameter_candidates())
-  bool sensors = true;                  ///< also sensor faults on every channel present (sensor_faults())
+  bool sensors = true;                  ///< also sensor faults on every channel present (sensor_fault_table())
   /// Compound gaps: how many of the ranked candidates are re-screened on top of the first (0:
   /// every one screened; a second cause the first screen ranked low, such as a delay on s beside
   /// a hammer that dominates s, is then still found)
@@ -141,12 +124,6 @@ struct ForceWindow {
   double t0 = 0, t1 = 0;     ///< the phase's span in the first shot (s)
 };
 
-/// The window of the generic control: one constant generalized force on `coordinate`
-/// ("phi", "x_r", "y_r", "s") during `phase` (results::phase_names()).
-struct ControlWindow {
-  std::string coordinate, phase;
-};
-
 /// Something the diagnosis tried that could not be computed (a simulation that failed at a
 /// trial point): recorded, reported and kept out of the ranking, never scored as 0.
 struct Failure {
@@ -172,13 +149,8 @@ struct TimeBudget {
 };
 
 struct CandidateFit {
-  /// library name; a parameter's bare key name ("m_s"); "<fault>:<channel>" ("delay:s"); or
-  /// "control:<coordinate>@<phase>" (an id, never parsed)
-  std::string effect;
-  CauseKind kind = CauseKind::Effect;
-  std::string subject;                   ///< parameter: its key path ("pistol.m_s"); sensor: the channel
-  std::optional<ControlWindow> window;   ///< set for the generic control only
-  std::map<std::string, double> params;  ///< fitted (SI), by parameter name
+  CauseId cause;                                          ///< which cause (the control: its window set once tried)
+  std::map<std::string, double> params;                   ///< fitted (SI), by parameter name
   std::map<std::string, std::pair<double, double>> ci95;  ///< where the data bound them
   std::vector<std::string> at_bound;                      ///< parameters ending on a search bound
   double screen_reduction = 0;  ///< share of the recalibrated cost the screen (effect alone) removes
@@ -210,9 +182,7 @@ const char* to_string(VerdictStatus s);
 
 /// One cause of the verdict (Verdict::effects), in order of selection.
 struct Cause {
-  std::string effect;  ///< CandidateFit::effect
-  CauseKind kind = CauseKind::Effect;
-  std::string subject;
+  CauseId cause;  ///< CandidateFit::cause
   std::map<std::string, double> params;
   std::map<std::string, std::pair<double, double>> ci95;
   /// The first: its own held-out shrink (against the recalibrated nominal model); a later
@@ -223,24 +193,24 @@ struct Cause {
 /// The decision and the facts behind it; the sentences that say it are report/'s.
 struct Verdict {
   VerdictStatus status = VerdictStatus::NotExplained;
-  std::optional<std::string> effect;
-  CauseKind kind = CauseKind::Effect;     ///< of `effect`
-  std::string subject;                    ///< of `effect` (CandidateFit::subject)
-  std::vector<std::string> alternatives;  ///< ambiguous: the rival first
+  std::optional<CauseId> cause;       ///< the best cause (CandidateFit::cause)
+  std::vector<CauseId> alternatives;  ///< ambiguous: the rival first
   std::map<std::string, double> params;
   std::map<std::string, std::pair<double, double>> ci95;
   std::optional<double> heldout_shrink;
   std::optional<GapCell> where;  ///< the cell with the largest share of the remaining gap
   /// ambiguous: the rival ranks above the best in sample (fits the fitting files better)
   bool ranking_reversed = false;
-  std::string separating_experiment;  ///< ambiguous: from the effects' signatures
-  /// attributed / partial: every cause kept, in order (the first is `effect`; a second only
+  /// ambiguous: the two causes an experiment should tell apart (the best, the rival); its
+  /// words are report/'s (report::separating_experiment)
+  std::optional<std::pair<CauseId, CauseId>> separate;
+  /// attributed / partial: every cause kept, in order (the first is `cause`; a second only
   /// where a compound gap was found, Diagnosis::second)
   std::vector<Cause> effects;
   /// attributed / partial with a second cause: other seconds that explain what the first leaves
   /// about as well (Diagnosis::second_alternatives)
-  std::vector<std::string> second_alternatives;
-  std::vector<std::string> first_alternatives;  ///< ... and of the first (Diagnosis::first_alternatives)
+  std::vector<CauseId> second_alternatives;
+  std::vector<CauseId> first_alternatives;  ///< ... and of the first (Diagnosis::first_alternatives)
 };
 
 /// The nominal recalibration's global search (DiagnoseOptions::recalibration_starts).
@@ -286,14 +256,14 @@ struct Diagnosis {
   /// With `second`: the first cause as fitted jointly with it (its params, ci95, at_bound; the
   /// verdict's parameters of the first); its heldout_shrink is that of the first alone.
   std::optional<CandidateFit> first_in_pair;
-  std::vector<CandidateFit> second_tried;  ///< the joint fits tried (effect "first+second"), kept or not
+  std::vector<CandidateFit> second_tried;  ///< the joint fits tried (CauseKind::Compound), kept or not
   /// Other seconds whose joint fit explains what the first leaves about as well as `second`'s
   /// (own shrink within Thresholds::ambiguous_margin, none at a bound): look-alikes the data
   /// cannot tell apart, named beside it
-  std::vector<std::string> second_alternatives;
+  std::vector<CauseId> second_alternatives;
   /// With a second cause: look-alikes of the first (alone within ambiguous_margin of its shrink)
   /// whose joint fit with the second explains the held-out data about as well as the pair kept
-  std::vector<std::string> first_alternatives;
+  std::vector<CauseId> first_alternatives;
   std::vector<Failure> failures;  ///< every step that could not be computed, in the order met
   std::vector<Overlay> overlays;  ///< one per scoring file
   std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1

@@ -38,11 +38,24 @@ Json failure_json(const analysis::Failure& f) {
   return {{"step", f.step}, {"subject", f.subject}, {"message", f.message}};
 }
 
+// A cause's id, as diagnosis.json spells it ("m_s", "delay:s", "control:s@counter_recoil", "a+b").
+Json names_json(const std::vector<analysis::CauseId>& ids) {
+  Json j = Json::array();
+  for (const auto& id : ids) j.push_back(analysis::to_string(id));
+  return j;
+}
+
+// A cause's subject: a parameter's key path, a sensor's channel; null for the others.
+Json subject_json(const analysis::CauseId& id) {
+  const std::string s = id.subject();
+  return s.empty() ? Json(nullptr) : Json(s);
+}
+
 Json candidate_json(const analysis::CandidateFit& c) {
   const auto scored = [&](double v) { return c.refitted ? num(v) : Json(nullptr); };
-  Json j = {{"effect", c.effect},
-            {"kind", analysis::to_string(c.kind)},
-            {"subject", c.subject.empty() ? Json(nullptr) : Json(c.subject)},
+  Json j = {{"effect", analysis::to_string(c.cause)},
+            {"kind", analysis::to_string(c.cause.json_kind())},
+            {"subject", subject_json(c.cause)},
             {"params", params_json(c.params)},
             {"heldout_shrink", scored(c.heldout_shrink)},
             {"delta_bic", scored(c.delta_bic)},
@@ -170,28 +183,29 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   const auto& v = d.verdict;
   j["verdict"] = {
       {"status", analysis::to_string(v.status)},
-      {"effect", v.effect ? Json(*v.effect) : Json(nullptr)},
-      {"kind", v.effect ? Json(analysis::to_string(v.kind)) : Json(nullptr)},
-      {"subject", v.subject.empty() ? Json(nullptr) : Json(v.subject)},
-      {"alternatives", v.alternatives},
+      {"effect", v.cause ? Json(analysis::to_string(*v.cause)) : Json(nullptr)},
+      {"kind", v.cause ? Json(analysis::to_string(v.cause->json_kind())) : Json(nullptr)},
+      {"subject", v.cause ? subject_json(*v.cause) : Json(nullptr)},
+      {"alternatives", names_json(v.alternatives)},
       {"params", params_json(v.params)},
       {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
       {"ci95", ci_json(v.params, v.ci95)},
       {"where", report::verdict_where(v)},
       {"sentence", report::verdict_sentence(d)},
-      {"separating_experiment", v.separating_experiment.empty() ? Json(nullptr) : Json(v.separating_experiment)}};
+      {"separating_experiment",
+       v.separate ? Json(report::separating_experiment(v.separate->first, v.separate->second)) : Json(nullptr)}};
 
   Json causes = Json::array();
   for (const auto& c : v.effects)
-    causes.push_back({{"effect", c.effect},
-                      {"kind", analysis::to_string(c.kind)},
-                      {"subject", c.subject.empty() ? Json(nullptr) : Json(c.subject)},
+    causes.push_back({{"effect", analysis::to_string(c.cause)},
+                      {"kind", analysis::to_string(c.cause.json_kind())},
+                      {"subject", subject_json(c.cause)},
                       {"params", params_json(c.params)},
                       {"ci95", ci_json(c.params, c.ci95)},
                       {"heldout_shrink", num(c.heldout_shrink)}});
   j["verdict"]["effects"] = causes;
-  j["verdict"]["second_alternatives"] = v.second_alternatives;
-  j["verdict"]["first_alternatives"] = v.first_alternatives;
+  j["verdict"]["second_alternatives"] = names_json(v.second_alternatives);
+  j["verdict"]["first_alternatives"] = names_json(v.first_alternatives);
   j["verdict"]["provisional"] = d.budget.stopped;
 
   Json not_tried = Json::array();
@@ -210,7 +224,7 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   Json candidates = Json::array();
   for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
   j["candidates"] = candidates;
-  j["control"] = d.control.effect.empty() ? Json(nullptr) : candidate_json(d.control);
+  j["control"] = d.control.cause.window ? candidate_json(d.control) : Json(nullptr);
   if (!d.failures.empty()) {
     Json failures = Json::array();
     for (const auto& f : d.failures) failures.push_back(failure_json(f));

@@ -83,12 +83,10 @@ std::optional<Interval> find_ci(const std::map<std::string, Interval>& ci, const
 std::string params_text(const analysis::CandidateFit& c);
 
 // A cause's parameters (the verdict's), in the display units of its kind.
-std::string params_text(const std::string& effect, analysis::CauseKind kind, const std::string& subject,
-                        const std::map<std::string, double>& params, const std::map<std::string, Interval>& ci) {
+std::string params_text(const analysis::CauseId& cause, const std::map<std::string, double>& params,
+                        const std::map<std::string, Interval>& ci) {
   analysis::CandidateFit c;
-  c.effect = effect;
-  c.kind = kind;
-  c.subject = subject;
+  c.cause = cause;
   c.params = params;
   c.ci95 = ci;
   return params_text(c);
@@ -114,7 +112,7 @@ std::string control_words(const analysis::ControlWindow& w) {
 }
 
 std::string control_words(const analysis::CandidateFit& c) {
-  return c.window ? control_words(*c.window) : std::string("constant force");
+  return c.cause.window ? control_words(*c.cause.window) : std::string("constant force");
 }
 
 Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
@@ -160,9 +158,9 @@ double cycle_window(const analysis::Diagnosis& d) {
 
 // The best model of the overlays: the attributed effect, else the top refitted candidate.
 const analysis::CandidateFit* best_candidate(const analysis::Diagnosis& d) {
-  if (d.verdict.effect)
+  if (d.verdict.cause)
     for (const auto& c : d.candidates)
-      if (c.effect == *d.verdict.effect) return &c;
+      if (c.cause == *d.verdict.cause) return &c;
   for (const auto& c : d.candidates)
     if (c.refitted) return &c;
   return nullptr;
@@ -200,7 +198,7 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   t.widths = {1.3, 4.0};
   t.rows.push_back(
       {text_cell("status"),
-       {status + ": " + status_meaning(status),
+       {status + ": " + status_meaning(v.status),
         (v.status == analysis::VerdictStatus::Attributed || no_gap) && !d.budget.stopped ? Tone::Pass : Tone::Plain}});
   if (d.budget.stopped)
     t.rows.push_back(
@@ -211,23 +209,23 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   // With no gap there is no place of a gap, only the largest cell of what is left (noise).
   t.rows.push_back({text_cell(no_gap ? "largest remaining residual" : "where the gap lies"),
                     text_cell(where.empty() ? "-" : where + (no_gap ? " (at the noise level)" : ""))});
-  t.rows.push_back(
-      {text_cell("effect"), text_cell(v.effect ? candidate_label(*v.effect) + " (" + *v.effect + ")" : "none")});
-  if (v.effect)
-    t.rows.push_back({text_cell("its parameters (95 % interval)"),
-                      text_cell(params_text(*v.effect, v.kind, v.subject, v.params, v.ci95))});
+  // "feed resistance (feed_resistance)"
+  const auto named = [](const analysis::CauseId& c) { return candidate_label(c) + " (" + to_string(c) + ")"; };
+  t.rows.push_back({text_cell("effect"), text_cell(v.cause ? named(*v.cause) : "none")});
+  if (v.cause)
+    t.rows.push_back({text_cell("its parameters (95 % interval)"), text_cell(params_text(*v.cause, v.params, v.ci95))});
   t.rows.push_back({text_cell("held-out shrink"), text_cell(v.heldout_shrink ? percent(*v.heldout_shrink, 1) : "-")});
   // A compound gap: the second cause, fitted jointly with the first, and the look-alikes of each.
-  const auto labels = [](const std::vector<std::string>& names) {
+  const auto labels = [&](const std::vector<analysis::CauseId>& names) {
     std::vector<std::string> out;
-    for (const auto& n : names) out.push_back(candidate_label(n) + " (" + n + ")");
+    for (const auto& n : names) out.push_back(named(n));
     return joined(out);
   };
   if (v.effects.size() > 1) {
     const auto& c2 = v.effects[1];
-    t.rows.push_back({text_cell("second cause"), text_cell(candidate_label(c2.effect) + " (" + c2.effect + ")")});
-    t.rows.push_back({text_cell("its parameters, fitted jointly (95 %)"),
-                      text_cell(params_text(c2.effect, c2.kind, c2.subject, c2.params, c2.ci95))});
+    t.rows.push_back({text_cell("second cause"), text_cell(named(c2.cause))});
+    t.rows.push_back(
+        {text_cell("its parameters, fitted jointly (95 %)"), text_cell(params_text(c2.cause, c2.params, c2.ci95))});
     t.rows.push_back(
         {text_cell("what it removes of the gap the first leaves"), text_cell(percent(c2.heldout_shrink, 1))});
     if (!v.first_alternatives.empty())
@@ -237,8 +235,9 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
   }
   if (!v.alternatives.empty())
     t.rows.push_back({text_cell("alternatives within the scatter"), text_cell(labels(v.alternatives))});
-  if (!v.separating_experiment.empty())
-    t.rows.push_back({text_cell("experiment that would separate them"), text_cell(v.separating_experiment)});
+  if (v.separate)
+    t.rows.push_back({text_cell("experiment that would separate them"),
+                      text_cell(separating_experiment(v.separate->first, v.separate->second))});
   t.rows.push_back({text_cell("scored on"),
                     text_cell(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
   s.blocks.push_back(t);
@@ -259,11 +258,11 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
                     num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
   const auto* b = best_candidate(d);
   if (b)
-    g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->effect)), text_cell(scoring),
+    g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->cause)), text_cell(scoring),
                       num_cell(gap_text(b->heldout_gap)), num_cell(percent(b->heldout_shrink, 1))});
   if (b && d.second && d.recalibrated_heldout_gap > 0.0)
     g.rows.push_back(
-        {text_cell("with both causes, " + candidate_label(b->effect) + " and " + candidate_label(d.second->effect)),
+        {text_cell("with both causes, " + candidate_label(b->cause) + " and " + candidate_label(d.second->cause)),
          text_cell(scoring), num_cell(gap_text(d.second->heldout_gap)),
          num_cell(percent(1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap, 1))});
   if (d.control.refitted)
@@ -593,7 +592,7 @@ std::vector<Cell> candidate_row(const std::string& rank, const analysis::Candida
   if (c.failure) note = c.failure->step + " failed: " + c.failure->message;
   auto refit_num = [&](const std::string& s) { return c.refitted ? num_cell(s) : muted("-"); };
   return {num_cell(rank),
-          text_cell(candidate_label(c)),
+          text_cell(candidate_label(c.cause)),
           text_cell(params_text(c)),
           num_cell(percent(c.screen_reduction)),
           refit_num(gap_text(c.fit_gap)),
@@ -622,7 +621,7 @@ Section candidate_section(const analysis::Diagnosis& d) {
   t.widths = {0.35, 1.35, 2.2, 0.8, 0.6, 0.8, 0.75, 1.0, 1.1};
   int rank = 0;
   for (const auto& c : d.candidates) t.rows.push_back(candidate_row(std::to_string(++rank), c));
-  if (!d.control.effect.empty()) {
+  if (d.control.cause.window) {
     auto row = candidate_row("-", d.control);
     row[1].text = "control: " + control_words(d.control);
     t.rows.push_back(row);
@@ -785,11 +784,11 @@ Section overlay_section(const analysis::Diagnosis& d, int& fig) {
             in_sample(d) ? "8. Models against the data (fitting files)" : "8. Models against the held-out data",
             {}};
   const auto* best = best_candidate(d);
-  const std::string best_label = best ? "with " + candidate_label(best->effect) : "best candidate";
+  const std::string best_label = best ? "with " + candidate_label(best->cause) : "best candidate";
   s.blocks.push_back(Paragraph{
       "Each scoring file with the models' predictions at its sample times (time offsets refitted per model): the "
       "nominal model as configured, the recalibrated nominal model and the nominal model " +
-      (best ? "with its best candidate, " + candidate_label(best->effect) : std::string("with the best candidate")) +
+      (best ? "with its best candidate, " + candidate_label(best->cause) : std::string("with the best candidate")) +
       ". The measured samples are markers (thinned for legibility), the models lines. Below each, the residual "
       "(model - data) averaged in short bins over the whole record: the noise averages out and what stays is the "
       "systematic gap."});
@@ -835,16 +834,20 @@ Section overlay_section(const analysis::Diagnosis& d, int& fig) {
 
 }  // namespace
 
-std::string status_meaning(const std::string& status) {
-  if (status == "attributed")
-    return "one cause (a library effect, a wrong fixed parameter or a sensor fault), or two together, explains the "
-           "gap, clearly better than the other candidates and than a generic force";
-  if (status == "ambiguous")
-    return "two or more effects explain the gap about equally well; the data cannot tell them apart";
-  if (status == "partial") return "the best cause (or pair) removes part of the gap, but a clear gap remains";
-  if (status == "not_explained")
-    return "no library effect explains the gap better than a generic force: its cause is not in the library";
-  if (status == "no_gap") return "after calibration the nominal model matches the data to the measurement noise";
+std::string status_meaning(analysis::VerdictStatus status) {
+  switch (status) {
+    case analysis::VerdictStatus::Attributed:
+      return "one cause (a library effect, a wrong fixed parameter or a sensor fault), or two together, explains the "
+             "gap, clearly better than the other candidates and than a generic force";
+    case analysis::VerdictStatus::Ambiguous:
+      return "two or more effects explain the gap about equally well; the data cannot tell them apart";
+    case analysis::VerdictStatus::Partial:
+      return "the best cause (or pair) removes part of the gap, but a clear gap remains";
+    case analysis::VerdictStatus::NotExplained:
+      return "no library effect explains the gap better than a generic force: its cause is not in the library";
+    case analysis::VerdictStatus::NoGap:
+      return "after calibration the nominal model matches the data to the measurement noise";
+  }
   return "unknown status";
 }
 
@@ -859,41 +862,67 @@ std::string feature_label(const std::string& name) {
   return it == labels.end() ? name : it->second + " (" + name + ")";
 }
 
-// The schema key of a parameter candidate's bare name ("m_s" -> pistol.m_s), or nullptr.
-const config::Key* parameter_key(const std::string& name) {
-  for (const auto& path : analysis::parameter_candidates())
-    if (path.size() > name.size() && path.ends_with("." + name))
-      return config::find_key(path.substr(0, path.size() - name.size() - 1), name);
-  return nullptr;
-}
-
-std::string candidate_label(const std::string& effect) {
-  if (model::find_effect_spec(effect)) return results::phase_label(effect);  // "feed_resistance" -> "feed resistance"
-  if (const auto colon = effect.find(':'); colon != std::string::npos && !effect.starts_with("control:"))
-    return (effect.starts_with("lowpass:") ? std::string("low-pass") : effect.substr(0, colon)) + " on " +
-           effect.substr(colon + 1);  // "delay:s" -> "delay on s"
-  if (const auto* k = parameter_key(effect)) return effect + " (" + k->meaning + ")";
-  return results::phase_label(effect);
-}
-
-std::string candidate_label(const analysis::CandidateFit& c) {
-  return c.window ? "control: " + control_words(*c.window) : candidate_label(c.effect);
+std::string candidate_label(const analysis::CauseId& c) {
+  using analysis::CauseKind;
+  switch (c.kind) {
+    case CauseKind::Effect:
+      return results::phase_label(c.effect);  // "feed_resistance" -> "feed resistance"
+    case CauseKind::Parameter:
+      if (const auto* k = config::find_key_path(c.key)) return to_string(c) + " (" + k->meaning + ")";
+      return results::phase_label(to_string(c));
+    case CauseKind::Sensor:
+      return std::string(c.fault ? c.fault->label : "fault") + " on " + c.channel;  // "delay on s"
+    case CauseKind::Control:
+      return c.window ? "control: " + control_words(*c.window) : std::string("control");
+    case CauseKind::Compound: {
+      std::string s;
+      for (const auto& p : c.parts) s += (s.empty() ? "" : " and ") + candidate_label(p);
+      return s;
+    }
+  }
+  return to_string(c);
 }
 
 units::Dim candidate_param_dim(const analysis::CandidateFit& c, const std::string& param) {
-  if (c.window) return force_dim(c.window->coordinate);
-  if (c.kind == analysis::CauseKind::Parameter) {
-    const auto* k = parameter_key(c.effect);
+  const auto& id = c.cause;
+  if (id.window) return force_dim(id.window->coordinate);
+  if (id.kind == analysis::CauseKind::Parameter) {
+    const auto* k = config::find_key_path(id.key);
     return param == "delta" && k ? k->dim : Dim::None;  // "factor": a ratio
   }
-  if (c.kind == analysis::CauseKind::Sensor) {
-    if (param == "delay" || param == "tau") return Dim::Time;
-    const auto ref = model::find_channel(c.subject);
-    return param == "offset" && ref ? ref->row->dim : Dim::None;
+  if (id.kind == analysis::CauseKind::Sensor) {
+    if (!id.fault || param != id.fault->param) return Dim::None;
+    if (!id.fault->channel_dim) return id.fault->dim;
+    const auto ref = model::find_channel(id.channel);
+    return ref ? ref->row->dim : Dim::None;  // the channel's own (an offset)
   }
-  if (const auto* spec = model::find_effect_spec(c.effect))
+  if (const auto* spec = model::find_effect_spec(id.effect))
     if (const auto* p = spec->param(param)) return p->dim;
   return Dim::None;
+}
+
+// What would tell two causes apart (docs/diagnosis.md, "ambiguous"): a sensor candidate, a check
+// of that sensor alone (two of one channel: the step response that tells the lags apart); else
+// the experiment of the best's signature, else the rival's; a parameter, a direct measurement.
+std::string separating_experiment(const analysis::CauseId& best, const analysis::CauseId& rival) {
+  using analysis::CauseKind;
+  for (const auto* c : {&best, &rival})
+    if (c->kind == CauseKind::Sensor) {
+      const bool lags =
+          best.kind == CauseKind::Sensor && rival.kind == CauseKind::Sensor && best.channel == rival.channel;
+      return "a check of the " + c->channel + " sensor alone against a reference (" +
+             (lags ? std::string("its response to a fast step: a delay shifts it, a low-pass rounds it off")
+                   : std::string(c->fault->check)) +
+             ")";
+    }
+  for (const auto* c : {&best, &rival})
+    if (const auto* spec = model::find_effect_spec(c->effect); spec && !spec->signature.separating_experiment.empty())
+      return spec->signature.separating_experiment;
+  std::string keys;
+  for (const auto* c : {&best, &rival})
+    if (c->kind == CauseKind::Parameter) keys += (keys.empty() ? "" : " and ") + c->key;
+  if (!keys.empty()) return "a direct measurement of " + keys + " (a weighing or a swing test of the parts)";
+  return "an experiment that changes one of them alone";
 }
 
 std::string verdict_where(const analysis::Verdict& v) {
@@ -935,31 +964,36 @@ std::string cause_phrase(const analysis::CandidateFit& c) {
     const double hi = std::isfinite(ci->second) ? f(ci->second) : ci->second;
     return " (95 %: " + range_text({std::min(lo, hi), std::max(lo, hi)}, d) + unit + ")";
   };
-  if (c.kind == analysis::CauseKind::Parameter) {
+  const std::string name = to_string(c.cause);
+  if (c.cause.kind == analysis::CauseKind::Parameter) {
     if (param == "factor") {
       const auto pct = [](double f) { return 100.0 * (f - 1.0); };
-      return c.effect + " " + g3(std::abs(pct(v)), 2) + " % " + (v >= 1.0 ? "higher" : "lower") + " than configured" +
+      return name + " " + g3(std::abs(pct(v)), 2) + " % " + (v >= 1.0 ? "higher" : "lower") + " than configured" +
              ci_text(pct, Dim::None, " %");
     }
     const Dim d = candidate_param_dim(c, param);
-    return c.effect + " " + quantity(std::abs(v), d) + (v >= 0.0 ? " more" : " less") + " than configured" +
+    return name + " " + quantity(std::abs(v), d) + (v >= 0.0 ? " more" : " less") + " than configured" +
            ci_text([](double x) { return x; }, d, "");
   }
   const Dim d = candidate_param_dim(c, param);
   const auto same = [](double x) { return x; };
-  if (param == "delay") return "a sensor delay of " + quantity(v, d) + " on " + c.subject + ci_text(same, d, "");
-  if (param == "tau")
-    return "a sensor low-pass on " + c.subject + " (time constant " + quantity(v, d) + ", cutoff " +
-           g3(v > 0.0 ? 1.0 / (2.0 * std::numbers::pi * v) : 0.0) + " Hz)" + ci_text(same, d, "");
-  if (param == "gain") return "a sensor gain of " + g3(v, 4) + " on " + c.subject + ci_text(same, d, "");
-  return "a sensor offset of " + quantity(v, d) + " on " + c.subject + ci_text(same, d, "");
+  const auto* fault = c.cause.fault;
+  const std::string& channel = c.cause.channel;
+  if (fault && std::string(fault->param) == "tau")  // a lag: its cutoff too
+    return "a sensor " + std::string(fault->label) + " on " + channel + " (time constant " + quantity(v, d) +
+           ", cutoff " + g3(v > 0.0 ? 1.0 / (2.0 * std::numbers::pi * v) : 0.0) + " Hz)" + ci_text(same, d, "");
+  // "a sensor delay of 100 us on s"; a ratio (a gain) to 4 digits
+  const std::string value = d == Dim::None ? g3(v, 4) : quantity(v, d);
+  return "a sensor " + std::string(fault ? fault->label : "fault") + " of " + value + " on " + channel +
+         ci_text(same, d, "");
 }
 
 // "feed resistance with F_fd = 28 N (95 %: 22 to 34)"
 std::string effect_phrase(const analysis::CandidateFit& c) {
-  if (c.kind == analysis::CauseKind::Parameter || c.kind == analysis::CauseKind::Sensor) return cause_phrase(c);
-  const auto& spec = model::effect_spec(c.effect);
-  std::string s = human(c.effect);
+  if (c.cause.kind == analysis::CauseKind::Parameter || c.cause.kind == analysis::CauseKind::Sensor)
+    return cause_phrase(c);
+  const auto& spec = model::effect_spec(c.cause.effect);
+  std::string s = human(c.cause.effect);
   std::string parts;
   for (const auto& p : spec.params) {
     if (!p.fitted || !c.params.count(p.name)) continue;
@@ -982,9 +1016,9 @@ std::string effect_phrase(const analysis::CandidateFit& c) {
   return parts.empty() ? s : s + " with " + parts;
 }
 
-const analysis::CandidateFit* candidate_named(const analysis::Diagnosis& d, const std::string& effect) {
+const analysis::CandidateFit* candidate_named(const analysis::Diagnosis& d, const analysis::CauseId& cause) {
   for (const auto& c : d.candidates)
-    if (c.effect == effect) return &c;
+    if (c.cause == cause) return &c;
   return nullptr;
 }
 
@@ -1002,7 +1036,7 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
   // With a second cause, the first as fitted jointly with it.
   const analysis::CandidateFit* first_of_pair = d.second && d.first_in_pair ? &*d.first_in_pair : best;
   // Look-alikes of either cause of a pair that the data cannot tell from it.
-  const auto in_place_of = [](const std::vector<std::string>& names, const char* which) {
+  const auto in_place_of = [](const std::vector<analysis::CauseId>& names, const char* which) {
     std::string list;
     for (size_t i = 0; i < names.size(); ++i)
       list += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + candidate_label(names[i]);
@@ -1020,27 +1054,29 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
              g3(std::max(d.recalibrated_gap, d.recalibrated_heldout_gap)) +
              " noise RMS); no unmodelled effect is needed.";
     case VerdictStatus::NotExplained: {
-      const std::string window = d.control.window ? d.control.window->coordinate + "@" + d.control.window->phase : "";
+      const auto& cw = d.control.cause.window;
+      const std::string window = cw ? cw->coordinate + "@" + cw->phase : "";
       if (!d.control.refitted)
         return "The gap lies in " + where + "; no candidate (effect, parameter or sensor) explains it (best: " +
-               (best ? candidate_label(best->effect) : std::string("none")) + ", held-out shrink " + shrink_text +
+               (best ? candidate_label(best->cause) : std::string("none")) + ", held-out shrink " + shrink_text +
                "; the generic control was not refitted).";
       return "The gap lies in " + where +
              "; no candidate (effect, parameter or sensor) explains it better than a generic " + window +
-             " force (best: " + (best ? candidate_label(best->effect) : std::string("none")) + ", held-out shrink " +
+             " force (best: " + (best ? candidate_label(best->cause) : std::string("none")) + ", held-out shrink " +
              shrink_text + "; control " + g3(100.0 * d.control.heldout_shrink) + " %); see the reconstructed force.";
     }
     case VerdictStatus::Ambiguous: {
       const auto* rival = v.alternatives.empty() ? nullptr : candidate_named(d, v.alternatives.front());
       if (!best || !rival) break;
-      return "The gap lies in " + where + "; " + candidate_label(best->effect) + " and " +
-             candidate_label(rival->effect) +
+      return "The gap lies in " + where + "; " + candidate_label(best->cause) + " and " +
+             candidate_label(rival->cause) +
              (v.ranking_reversed
                   ? " rank differently in and out of sample (held-out shrink " + shrink_text + " and " +
                         g3(100.0 * rival->heldout_shrink) + " %, the second fitting the fitting files better)"
                   : " explain it about equally well (held-out shrink " + shrink_text + " and " +
                         g3(100.0 * rival->heldout_shrink) + " %)") +
-             "; " + v.separating_experiment + " would tell them apart.";
+             "; " + (v.separate ? separating_experiment(v.separate->first, v.separate->second) : std::string()) +
+             " would tell them apart.";
     }
     case VerdictStatus::Attributed:
       if (!best) break;
@@ -1065,7 +1101,7 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
   // A verdict without the candidate it names (a hand-made Diagnosis): the facts only.
   std::string s = "Verdict: " + std::string(analysis::to_string(v.status));
   if (!where.empty()) s += "; the gap lies in " + where;
-  if (v.effect) s += "; best candidate " + candidate_label(*v.effect);
+  if (v.cause) s += "; best candidate " + candidate_label(*v.cause);
   if (v.heldout_shrink) s += "; held-out shrink " + percent(*v.heldout_shrink);
   return s + ".";
 }
@@ -1123,8 +1159,8 @@ ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const Diagnosis
                    {"configuration hash", info.config_hash}};
   m.title_block.push_back({"fitting files", joined(d.fit_files)});
   m.title_block.push_back({"scoring", d.scoring + (in_sample(d) ? "" : ": " + joined(d.scoring_files))});
-  std::string causes = d.verdict.effect.value_or("");
-  for (size_t i = 1; i < d.verdict.effects.size(); ++i) causes += " + " + d.verdict.effects[i].effect;
+  std::string causes = d.verdict.cause ? to_string(*d.verdict.cause) : "";
+  for (size_t i = 1; i < d.verdict.effects.size(); ++i) causes += " + " + to_string(d.verdict.effects[i].cause);
   m.title_block.push_back({"verdict", std::string(analysis::to_string(d.verdict.status)) +
                                           (causes.empty() ? "" : ": " + causes) +
                                           (d.budget.stopped ? " (provisional: the time budget was spent)" : "")});

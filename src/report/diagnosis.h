@@ -36,17 +36,20 @@ struct DiagnosisInfo {
 
 ReportModel build_diagnosis_report(const analysis::Diagnosis& d, const DiagnosisInfo& info);
 
-/// Human label of a verdict status ("attributed" -> "attributed: one effect explains the gap").
-std::string status_meaning(const std::string& status);
+/// Human label of a verdict status (Attributed -> "one cause ... explains the gap ...").
+std::string status_meaning(analysis::VerdictStatus status);
 
 /// Human label of a feature residual name ("s_peak" -> "peak slide travel").
 std::string feature_label(const std::string& name);
 
-/// Human label of a library effect: "feed_resistance" -> "feed resistance".
-std::string candidate_label(const std::string& effect);
+/// Human label of a cause: "feed resistance", "m_s (slide mass)", "low-pass on x_r",
+/// "control: constant force on s in counter recoil".
+std::string candidate_label(const analysis::CauseId& c);
 
-/// Human label of a candidate: "feed resistance", "control: constant force on s in counter recoil".
-std::string candidate_label(const analysis::CandidateFit& c);
+/// What would tell two causes apart, in words (Verdict::separate; diagnosis.json's
+/// verdict.separating_experiment): a check of a sensor alone, the experiment of an effect's
+/// signature, a direct measurement of a parameter.
+std::string separating_experiment(const analysis::CauseId& best, const analysis::CauseId& rival);
 
 /// Dimension of a candidate parameter (library spec; a control's force is N, or N m on phi).
 units::Dim candidate_param_dim(const analysis::CandidateFit& c, const std::string& param);

@@ -47,12 +47,12 @@ std::string dump(const Diagnosis& d) {
                   ", recalibrated " + std::to_string(d.recalibrated_gap) + ", held-out " +
                   std::to_string(d.recalibrated_heldout_gap) + ", max z " + std::to_string(d.max_z) + "\n";
   for (const auto& c : d.candidates) {
-    s += " " + c.effect + " (" + to_string(c.kind) + "): screen " + std::to_string(c.screen_reduction) +
+    s += " " + to_string(c.cause) + " (" + to_string(c.cause.kind) + "): screen " + std::to_string(c.screen_reduction) +
          " held-out gap " + std::to_string(c.heldout_gap) + " shrink " + std::to_string(c.heldout_shrink);
     for (const auto& [k, v] : c.params) s += " " + k + "=" + std::to_string(v);
     s += "\n";
   }
-  s += " " + d.control.effect + ": shrink " + std::to_string(d.control.heldout_shrink);
+  s += " " + to_string(d.control.cause) + ": shrink " + std::to_string(d.control.heldout_shrink);
   for (const auto& [k, v] : d.control.params) s += " " + k + "=" + std::to_string(v);
   s += "\n";
   for (const auto& f : d.forces)
@@ -85,8 +85,8 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
   EXPECT_EQ(d.localization.front().channel, "s");
   EXPECT_EQ(d.localization.front().phase, "counter_recoil");
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
-  ASSERT_TRUE(d.verdict.effect.has_value());
-  EXPECT_EQ(*d.verdict.effect, "feed_resistance");
+  ASSERT_TRUE(d.verdict.cause.has_value());
+  EXPECT_EQ(to_string(*d.verdict.cause), "feed_resistance");
   EXPECT_GT(*d.verdict.heldout_shrink, 0.7);
   // The reconstructed force on s in counter-recoil is forward... the truth resists the
   // forward stroke (+s): positive, of the order of the truth's level.
@@ -102,10 +102,10 @@ TEST(Diagnose, AWrongSlideMassIsNamedAsAParameterNotAnEffect) {
   const auto fit = experiment({}, {}, 31, 1, 9e-6, wrong);
   const auto held = experiment({}, {"breech.P_max=9000"}, 31, 2, -12e-6, wrong);
   const Diagnosis d = diagnose({fit}, {held}, options());
-  ASSERT_TRUE(d.verdict.effect.has_value()) << dump(d);
-  EXPECT_EQ(d.verdict.kind, CauseKind::Parameter) << dump(d);
-  EXPECT_EQ(*d.verdict.effect, "m_s") << dump(d);
-  EXPECT_EQ(d.verdict.subject, "pistol.m_s");
+  ASSERT_TRUE(d.verdict.cause.has_value()) << dump(d);
+  EXPECT_EQ(d.verdict.cause->kind, CauseKind::Parameter) << dump(d);
+  EXPECT_EQ(to_string(*d.verdict.cause), "m_s") << dump(d);
+  EXPECT_EQ(d.verdict.cause->subject(), "pistol.m_s");
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   ASSERT_TRUE(d.verdict.params.count("factor"));
   EXPECT_NEAR(d.verdict.params.at("factor"), 1.08, 0.02) << dump(d);
@@ -118,9 +118,9 @@ TEST(Diagnose, ALaggingSlideSensorIsNamedAsASensorNotAsPhysics) {
   const auto fit = experiment({}, {}, 41, 1, 6e-6, {}, {{"s", late}});
   const auto held = experiment({}, {"breech.P_max=9000"}, 41, 2, -10e-6, {}, {{"s", late}});
   const Diagnosis d = diagnose({fit}, {held}, options());
-  ASSERT_TRUE(d.verdict.effect.has_value()) << dump(d);
-  EXPECT_EQ(d.verdict.kind, CauseKind::Sensor) << dump(d);
-  EXPECT_EQ(*d.verdict.effect, "delay:s") << dump(d);
+  ASSERT_TRUE(d.verdict.cause.has_value()) << dump(d);
+  EXPECT_EQ(d.verdict.cause->kind, CauseKind::Sensor) << dump(d);
+  EXPECT_EQ(to_string(*d.verdict.cause), "delay:s") << dump(d);
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   // Delay relative to the other channels (the trigger offsets absorb a common shift).
   EXPECT_NEAR(d.verdict.params.at("delay"), 100e-6, 15e-6) << dump(d);
@@ -149,7 +149,7 @@ TEST(Diagnose, HandCoefficientsLeftNextToABoundAreHeldAtTheirConfiguredValues) {
       EXPECT_FALSE(p.at_bound) << p.key << " = " << p.value;
     }
   }
-  EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
+  EXPECT_EQ((d.verdict.cause ? to_string(*d.verdict.cause) : ""), "feed_resistance") << dump(d);
 }
 
 // With x_r and phi alone the recalibration bends the vertical hand (seen through phi only) into
@@ -174,7 +174,7 @@ TEST(Diagnose, ANearlyUndampedHandDirectionIsHeldAtItsConfiguredValues) {
   }
   EXPECT_EQ(std::count(held_keys.begin(), held_keys.end(), "hand.k_hy"), 1) << "listed as held";
   EXPECT_EQ(std::count(held_keys.begin(), held_keys.end(), "hand.b_hy"), 1) << "listed as held";
-  EXPECT_EQ(d.verdict.effect.value_or(""), "feed_resistance") << dump(d);
+  EXPECT_EQ((d.verdict.cause ? to_string(*d.verdict.cause) : ""), "feed_resistance") << dump(d);
 }
 
 // Two sensor faults at once (the slide channel 100 us late, the angle 120 us late): both named as
@@ -193,8 +193,8 @@ TEST(Diagnose, TwoLateSensorsAreBothNamedAsSensorFaults) {
   ASSERT_EQ(d.verdict.effects.size(), 2u) << dump(d);
   std::map<std::string, double> delays;
   for (const auto& c : d.verdict.effects) {
-    EXPECT_EQ(c.kind, CauseKind::Sensor) << c.effect;
-    delays[c.effect] = c.params.at("delay");
+    EXPECT_EQ(c.cause.kind, CauseKind::Sensor) << to_string(c.cause);
+    delays[to_string(c.cause)] = c.params.at("delay");
   }
   ASSERT_TRUE(delays.count("delay:s") && delays.count("delay:phi")) << dump(d);
   // Relative to the other channels (the trigger offsets absorb a common shift).
@@ -250,7 +250,7 @@ TEST(Diagnose, ASpentTimeBudgetLeavesTheRestOutListsItAndMarksTheVerdictProvisio
                                           "control:the generic control"};
   EXPECT_EQ(left, expected);
   ASSERT_EQ(d.candidates.size(), 1u) << "only rail_friction was screened";
-  EXPECT_EQ(d.candidates.front().effect, "rail_friction");
+  EXPECT_EQ(to_string(d.candidates.front().cause), "rail_friction");
   EXPECT_FALSE(d.candidates.front().refitted);
   EXPECT_FALSE(d.control.refitted);
   EXPECT_EQ(d.verdict.status, VerdictStatus::NotExplained) << "nothing refitted explains anything";
@@ -280,7 +280,7 @@ TEST(Diagnose, NoEffectGivesNoGap) {
   const auto held = experiment({}, {"breech.P_max=9000"}, 21, 2, -15e-6);
   const Diagnosis d = diagnose({fit}, {held}, options());
   EXPECT_EQ(d.verdict.status, VerdictStatus::NoGap) << dump(d);
-  EXPECT_FALSE(d.verdict.effect.has_value());
+  EXPECT_FALSE(d.verdict.cause.has_value());
 }
 
 }  // namespace
@@ -294,7 +294,7 @@ namespace {
 
 CandidateFit refitted(const std::string& effect, std::map<std::string, double> params, double shrink, double gap) {
   CandidateFit c;
-  c.effect = effect;
+  c.cause = CauseId::of_effect(effect);
   c.params = std::move(params);
   c.refitted = true;
   c.heldout_shrink = shrink;
@@ -305,7 +305,7 @@ CandidateFit refitted(const std::string& effect, std::map<std::string, double> p
 
 CandidateFit control(const std::string& coordinate, const std::string& phase, double shrink, double gap) {
   CandidateFit c = refitted("control:" + coordinate + "@" + phase, {{"F", 1.0}}, shrink, gap);
-  c.window = ControlWindow{coordinate, phase};
+  c.cause = CauseId::of_control(ControlWindow{coordinate, phase});
   return c;
 }
 
@@ -348,8 +348,8 @@ TEST(DiagnoseVerdict, ATieWithTheControlAtTheNoiseFloorGoesToTheLibraryEffect) {
                   control("s", "breech", 1.0, 0.0));
   const Verdict v = decide(d, {}, false, true);
   EXPECT_EQ(v.status, VerdictStatus::Attributed);
-  ASSERT_TRUE(v.effect.has_value());
-  EXPECT_EQ(*v.effect, "gas_aftereffect");
+  ASSERT_TRUE(v.cause.has_value());
+  EXPECT_EQ(to_string(*v.cause), "gas_aftereffect");
   // Off the noise floor, a control outside the signature that does better still wins.
   d.candidates[0].heldout_gap = 1.5;
   d.candidates[0].heldout_shrink = 0.7;

@@ -61,7 +61,8 @@ TEST(GlobalRecalibration, AFirmGripWithAGasAfterEffectIsNotAbsorbedIntoASoftBack
   ASSERT_EQ(d.calibration.params[0].key, "slide.k_c1");
   EXPECT_NEAR(d.calibration.params[0].value / k_true, 1.0, 0.25) << k_true;
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed);
-  EXPECT_EQ(d.verdict.effect.value_or(""), "gas_aftereffect");
+  ASSERT_TRUE(d.verdict.cause.has_value());
+  EXPECT_EQ(to_string(*d.verdict.cause), "gas_aftereffect");
 }
 
 }  // namespace

@@ -408,9 +408,10 @@ TEST(RigDiagnosis, AFeedResistanceHiddenInMarkersAndAnAccelerometerIsAttributed)
   o.parameters = o.sensors = false;
   const auto d = analysis::diagnose({fit}, {held}, o);
   std::string why = std::string(analysis::to_string(d.verdict.status)) + ":";
-  for (const auto& c : d.candidates) why += " " + c.effect + " shrink " + std::to_string(c.heldout_shrink);
+  for (const auto& c : d.candidates)
+    why += " " + analysis::to_string(c.cause) + " shrink " + std::to_string(c.heldout_shrink);
   EXPECT_EQ(d.verdict.status, analysis::VerdictStatus::Attributed) << why;
-  ASSERT_TRUE(d.verdict.effect.has_value()) << why;
-  EXPECT_EQ(*d.verdict.effect, "feed_resistance") << why;
+  ASSERT_TRUE(d.verdict.cause.has_value()) << why;
+  EXPECT_EQ(analysis::to_string(*d.verdict.cause), "feed_resistance") << why;
   EXPECT_GT(*d.verdict.heldout_shrink, 0.7) << why;
 }

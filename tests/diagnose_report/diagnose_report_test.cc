@@ -66,7 +66,7 @@ analysis::Diagnosis make_diagnosis() {
     t += dt;
   }
   analysis::CandidateFit feed;
-  feed.effect = "feed_resistance";
+  feed.cause = analysis::CauseId::of_effect("feed_resistance");
   feed.params = {{"F_fd", 28.0}};
   feed.ci95 = {{"F_fd", {22.0, 34.0}}};
   feed.screen_reduction = 0.6;
@@ -76,20 +76,19 @@ analysis::Diagnosis make_diagnosis() {
   feed.heldout_shrink = 0.84;
   feed.delta_bic = -5000;
   analysis::CandidateFit rail = feed;
-  rail.effect = "rail_friction";
+  rail.cause = analysis::CauseId::of_effect("rail_friction");
   rail.params = {{"F_f", 9.0}};
   rail.ci95.clear();  // not bounded by the data
   rail.heldout_gap = 2.4;
   rail.heldout_shrink = 0.4;
   rail.delta_bic = -900;
   analysis::CandidateFit bounce;
-  bounce.effect = "return_bounce";
+  bounce.cause = analysis::CauseId::of_effect("return_bounce");
   bounce.screen_reduction = 0.01;
   bounce.refitted = false;  // screened only
   d.candidates = {feed, rail, bounce};
   d.control = rail;
-  d.control.effect = "control:s@counter_recoil";
-  d.control.window = analysis::ControlWindow{"s", "counter_recoil"};
+  d.control.cause = analysis::CauseId::of_control(analysis::ControlWindow{"s", "counter_recoil"});
   d.control.params = {{"F", 15.0}};
   d.control.heldout_shrink = 0.45;
   d.control.heldout_gap = 2.2;
@@ -126,7 +125,7 @@ analysis::Diagnosis make_diagnosis() {
 
   auto& v = d.verdict;
   v.status = analysis::VerdictStatus::Attributed;
-  v.effect = "feed_resistance";
+  v.cause = analysis::CauseId::of_effect("feed_resistance");
   v.params = feed.params;
   v.ci95 = feed.ci95;
   v.heldout_shrink = 0.84;
@@ -320,15 +319,15 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
   first.params = {{"F_fd", 11.5}};
   first.ci95 = {{"F_fd", {11.0, 12.0}}};
   analysis::CandidateFit gas;
-  gas.effect = "gas_aftereffect";
+  gas.cause = analysis::CauseId::of_effect("gas_aftereffect");
   gas.refitted = true;
   gas.params = {{"P_r", 1500.0}, {"tau_g", 1.5e-4}};
   gas.heldout_gap = 0.2;
   gas.heldout_shrink = 1.0 - 0.2 / 2.4;
   d.second = gas;
   d.first_in_pair = first;
-  d.second_alternatives = {"t_m"};
-  d.first_alternatives = {"rail_friction"};
+  d.second_alternatives = {analysis::CauseId::of_parameter("breech.t_m")};
+  d.first_alternatives = {analysis::CauseId::of_effect("rail_friction")};
   d.verdict = analysis::decide(d, analysis::Thresholds{}, false, true);
   EXPECT_EQ(d.verdict.status, analysis::VerdictStatus::Attributed);
   ASSERT_EQ(d.verdict.effects.size(), 2u);
@@ -363,30 +362,25 @@ TEST(DiagnosisReport, NamesBothCausesOfACompoundGapWithTheJointFitsParametersAnd
 TEST(DiagnosisReport, NamesTheExperimentThatSeparatesTwoSensorOrTwoParameterLookAlikes) {
   auto d = make_diagnosis();
   auto& lowpass = d.candidates[0];
-  lowpass.effect = "lowpass:x_r";
-  lowpass.kind = analysis::CauseKind::Sensor;
-  lowpass.subject = "x_r";
+  lowpass.cause = analysis::CauseId::of_sensor(*analysis::find_sensor_fault("lowpass"), "x_r");
   lowpass.params = {{"tau", 1.06e-4}};
   auto& delay = d.candidates[1];
   delay = lowpass;
-  delay.effect = "delay:x_r";
+  delay.cause = analysis::CauseId::of_sensor(*analysis::find_sensor_fault("delay"), "x_r");
   delay.params = {{"delay", 1.06e-4}};
   delay.heldout_shrink = lowpass.heldout_shrink - 0.03;
   auto v = analysis::decide(d, analysis::Thresholds{}, false, true);
   EXPECT_EQ(v.status, analysis::VerdictStatus::Ambiguous);
-  EXPECT_NE(v.separating_experiment.find("x_r sensor alone"), std::string::npos) << v.separating_experiment;
-  EXPECT_NE(v.separating_experiment.find("a low-pass rounds it off"), std::string::npos) << v.separating_experiment;
-  for (auto* c : {&lowpass, &delay}) {
-    c->kind = analysis::CauseKind::Parameter;
-    c->params = {{"factor", 1.1}};
-  }
-  lowpass.effect = "J_s";
-  lowpass.subject = "pistol.J_s";
-  delay.effect = "J_r";
-  delay.subject = "pistol.J_r";
+  const auto experiment = [](const analysis::Verdict& w) {
+    return w.separate ? report::separating_experiment(w.separate->first, w.separate->second) : std::string();
+  };
+  EXPECT_NE(experiment(v).find("x_r sensor alone"), std::string::npos) << experiment(v);
+  EXPECT_NE(experiment(v).find("a low-pass rounds it off"), std::string::npos) << experiment(v);
+  for (auto* c : {&lowpass, &delay}) c->params = {{"factor", 1.1}};
+  lowpass.cause = analysis::CauseId::of_parameter("pistol.J_s");
+  delay.cause = analysis::CauseId::of_parameter("pistol.J_r");
   v = analysis::decide(d, analysis::Thresholds{}, false, true);
-  EXPECT_EQ(v.separating_experiment.rfind("a direct measurement of pistol.J_s and pistol.J_r", 0), 0u)
-      << v.separating_experiment;
+  EXPECT_EQ(experiment(v).rfind("a direct measurement of pistol.J_s and pistol.J_r", 0), 0u) << experiment(v);
 }
 
 TEST(DiagnosisReport, ListsWhatCouldNotBeComputedAndMarksTheFailedCandidate) {

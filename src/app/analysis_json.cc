@@ -178,22 +178,23 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   return j;
 }
 
-Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th, const Json& meta) {
-  Json j;
+namespace {
+
+// diagnosis.json's "verdict": the decision, its causes and its sentence.
+Json verdict_json(const analysis::Diagnosis& d) {
   const auto& v = d.verdict;
-  j["verdict"] = {
-      {"status", analysis::to_string(v.status)},
-      {"effect", v.cause ? Json(analysis::to_string(*v.cause)) : Json(nullptr)},
-      {"kind", v.cause ? Json(analysis::to_string(v.cause->json_kind())) : Json(nullptr)},
-      {"subject", v.cause ? subject_json(*v.cause) : Json(nullptr)},
-      {"alternatives", names_json(v.alternatives)},
-      {"params", params_json(v.params)},
-      {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
-      {"ci95", ci_json(v.params, v.ci95)},
-      {"where", report::verdict_where(v)},
-      {"sentence", report::verdict_sentence(d)},
-      {"separating_experiment",
-       v.separate ? Json(report::separating_experiment(v.separate->first, v.separate->second)) : Json(nullptr)}};
+  Json j = {{"status", analysis::to_string(v.status)},
+            {"effect", v.cause ? Json(analysis::to_string(*v.cause)) : Json(nullptr)},
+            {"kind", v.cause ? Json(analysis::to_string(v.cause->json_kind())) : Json(nullptr)},
+            {"subject", v.cause ? subject_json(*v.cause) : Json(nullptr)},
+            {"alternatives", names_json(v.alternatives)},
+            {"params", params_json(v.params)},
+            {"heldout_shrink", v.heldout_shrink ? num(*v.heldout_shrink) : Json(nullptr)},
+            {"ci95", ci_json(v.params, v.ci95)},
+            {"where", report::verdict_where(v)},
+            {"sentence", report::verdict_sentence(d)},
+            {"separating_experiment",
+             v.separate ? Json(report::separating_experiment(v.separate->first, v.separate->second)) : Json(nullptr)}};
 
   Json causes = Json::array();
   for (const auto& c : v.effects)
@@ -203,63 +204,38 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                       {"params", params_json(c.params)},
                       {"ci95", ci_json(c.params, c.ci95)},
                       {"heldout_shrink", num(c.heldout_shrink)}});
-  j["verdict"]["effects"] = causes;
-  j["verdict"]["second_alternatives"] = names_json(v.second_alternatives);
-  j["verdict"]["first_alternatives"] = names_json(v.first_alternatives);
-  j["verdict"]["provisional"] = d.budget.stopped;
+  j["effects"] = causes;
+  j["second_alternatives"] = names_json(v.second_alternatives);
+  j["first_alternatives"] = names_json(v.first_alternatives);
+  j["provisional"] = d.budget.stopped;
+  return j;
+}
 
+// "budget": what the time budget left out.
+Json budget_json(const analysis::TimeBudget& b) {
   Json not_tried = Json::array();
-  for (const auto& n : d.budget.not_tried) not_tried.push_back({{"step", n.step}, {"subject", n.subject}});
-  j["budget"] = {{"limit_s", d.budget.limit_s > 0.0 ? Json(d.budget.limit_s) : Json(nullptr)},
-                 {"stopped", d.budget.stopped},
-                 {"not_tried", not_tried}};
-  j["second_tried"] = Json::array();
-  for (const auto& c : d.second_tried) j["second_tried"].push_back(candidate_json(c));
+  for (const auto& n : b.not_tried) not_tried.push_back({{"step", n.step}, {"subject", n.subject}});
+  return {
+      {"limit_s", b.limit_s > 0.0 ? Json(b.limit_s) : Json(nullptr)}, {"stopped", b.stopped}, {"not_tried", not_tried}};
+}
 
-  // Sorted by share (descending) here too, whatever order the diagnosis gave.
-  std::vector<analysis::GapCell> loc = d.localization;
-  std::stable_sort(loc.begin(), loc.end(), [](const auto& a, const auto& b) { return a.share > b.share; });
-  j["localization"] = cells_json(loc);
-
-  Json candidates = Json::array();
-  for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
-  j["candidates"] = candidates;
-  j["control"] = d.control.cause.window ? candidate_json(d.control) : Json(nullptr);
-  if (!d.failures.empty()) {
-    Json failures = Json::array();
-    for (const auto& f : d.failures) failures.push_back(failure_json(f));
-    j["failures"] = failures;
-  }
-
-  Json gaps{{"start", num(d.start_gap)},
-            {"recalibrated", num(d.recalibrated_gap)},
-            {"nominal_heldout", num(d.nominal_heldout_gap)},
-            {"recalibrated_heldout", num(d.recalibrated_heldout_gap)},
-            {"definition", "sqrt(max(0, mean(r^2) - 1)) over residuals r in noise units"}};
-  j["gaps"] = gaps;
-  j["scoring"] = {{"method", d.scoring}, {"fit_files", d.fit_files}, {"scoring_files", d.scoring_files}};
-
-  Json cal = calibration_json(d.calibration, Json::object());
-  const double cal_wall = d.calibration.wall_time_s;
-  cal.erase("run");
-  cal.erase("wall_time_s");
-  j["calibration"] = cal;
+// "recalibration": the global search and the keys held.
+Json recalibration_json(const analysis::Diagnosis& d) {
   const auto& gr = d.global_recalibration;
-  j["recalibration"] = {{"starts", gr.starts},
-                        {"starts_run", gr.starts_run},
-                        {"global_search", gr.tried},
-                        {"changed_by_global_search", gr.changed},
-                        {"one_start_cost", num(gr.one_start_cost)},
-                        {"global_cost", gr.tried ? num(gr.global_cost) : Json(nullptr)}};
+  Json j = {{"starts", gr.starts},
+            {"starts_run", gr.starts_run},
+            {"global_search", gr.tried},
+            {"changed_by_global_search", gr.changed},
+            {"one_start_cost", num(gr.one_start_cost)},
+            {"global_cost", gr.tried ? num(gr.global_cost) : Json(nullptr)}};
   Json held = Json::array();
   for (const auto& h : d.held) held.push_back({{"key", h.key}, {"value", num(h.value)}, {"why", h.why}});
-  j["recalibration"]["held"] = held;
+  j["held"] = held;
+  return j;
+}
 
-  j["gap_map"] = {{"channels", d.channels},
-                  {"max_z", num(d.max_z)},
-                  {"before", cells_json(d.gap_before)},
-                  {"after", cells_json(d.gap_after)}};
-
+// "features", "forces" and "phases": what localisation and reconstruction measured.
+void measured_json(const analysis::Diagnosis& d, Json& j) {
   Json features = Json::array();
   for (const auto& f : d.features)
     features.push_back({{"name", f.name},
@@ -287,7 +263,67 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
   for (const auto& [name, span] : d.phase_spans)
     phases.push_back({{"phase", name}, {"t0", num(span.first)}, {"t1", num(span.second)}});
   j["phases"] = phases;
+}
 
+// "timing": wall times (zero without a clock: SOURCE_DATE_EPOCH), of the whole and each step.
+Json timing_json(const analysis::Diagnosis& d) {
+  Json t = {{"wall_time_s", d.wall_time_s},
+            {"calibration_wall_time_s", d.calibration.wall_time_s},
+            {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
+  if (d.budget.stopped) t["budget_spent_after_s"] = d.budget.stopped_after_s;
+  const bool no_clock = static_cast<bool>(source_date_epoch());  // reproducible output
+  if (no_clock)
+    for (auto& [key, value] : t.items()) value = 0.0;
+  Json steps = Json::array();  // in the order run
+  for (const auto& [step, seconds] : d.step_times)
+    steps.push_back({{"step", step}, {"wall_time_s", no_clock ? 0.0 : seconds}});
+  t["steps"] = steps;
+  return t;
+}
+
+}  // namespace
+
+Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th, const Json& meta) {
+  Json j;
+  j["verdict"] = verdict_json(d);
+  j["budget"] = budget_json(d.budget);
+  j["second_tried"] = Json::array();
+  for (const auto& c : d.second_tried) j["second_tried"].push_back(candidate_json(c));
+
+  // Sorted by share (descending) here too, whatever order the diagnosis gave.
+  std::vector<analysis::GapCell> loc = d.localization;
+  std::stable_sort(loc.begin(), loc.end(), [](const auto& a, const auto& b) { return a.share > b.share; });
+  j["localization"] = cells_json(loc);
+
+  Json candidates = Json::array();
+  for (const auto& c : d.candidates) candidates.push_back(candidate_json(c));
+  j["candidates"] = candidates;
+  j["control"] = d.control.cause.window ? candidate_json(d.control) : Json(nullptr);
+  if (!d.failures.empty()) {
+    Json failures = Json::array();
+    for (const auto& f : d.failures) failures.push_back(failure_json(f));
+    j["failures"] = failures;
+  }
+
+  Json gaps{{"start", num(d.start_gap)},
+            {"recalibrated", num(d.recalibrated_gap)},
+            {"nominal_heldout", num(d.nominal_heldout_gap)},
+            {"recalibrated_heldout", num(d.recalibrated_heldout_gap)},
+            {"definition", "sqrt(max(0, mean(r^2) - 1)) over residuals r in noise units"}};
+  j["gaps"] = gaps;
+  j["scoring"] = {{"method", d.scoring}, {"fit_files", d.fit_files}, {"scoring_files", d.scoring_files}};
+
+  Json cal = calibration_json(d.calibration, Json::object());
+  cal.erase("run");
+  cal.erase("wall_time_s");
+  j["calibration"] = cal;
+  j["recalibration"] = recalibration_json(d);
+  j["gap_map"] = {{"channels", d.channels},
+                  {"max_z", num(d.max_z)},
+                  {"before", cells_json(d.gap_before)},
+                  {"after", cells_json(d.gap_after)}};
+
+  measured_json(d, j);
   j["thresholds"] = {{"no_gap", th.no_gap},
                      {"no_gap_z", th.no_gap_z},
                      {"attributed_shrink", th.attributed_shrink},
@@ -295,17 +331,7 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
                      {"control_margin", th.control_margin},
                      {"ambiguous_margin", th.ambiguous_margin}};
   j["run"] = meta;
-  j["timing"] = {{"wall_time_s", d.wall_time_s},
-                 {"calibration_wall_time_s", cal_wall},
-                 {"global_recalibration_wall_time_s", d.global_recalibration.wall_time_s}};
-  if (d.budget.stopped) j["timing"]["budget_spent_after_s"] = d.budget.stopped_after_s;
-  const bool no_clock = static_cast<bool>(source_date_epoch());  // reproducible output
-  if (no_clock)
-    for (auto& [key, value] : j["timing"].items()) value = 0.0;
-  Json steps = Json::array();  // in the order run
-  for (const auto& [step, seconds] : d.step_times)
-    steps.push_back({{"step", step}, {"wall_time_s", no_clock ? 0.0 : seconds}});
-  j["timing"]["steps"] = steps;
+  j["timing"] = timing_json(d);
   return j;
 }
 

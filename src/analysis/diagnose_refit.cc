@@ -77,6 +77,67 @@ std::vector<CandidateFit> screen(const Context& x, const Recalibration& rc, cons
   return out;
 }
 
+// Step 6: a joint refit with the calibration parameters from one or more starts (the lowest
+// cost kept; a start where the model fails is skipped), scored on the scoring files.
+Refitter::Refitter(const Context& x, const Recalibration& rc, const Reference& ref) : x_(x), rc_(rc), ref_(ref) {
+  size_t n_fit = 0;
+  for (const auto& e : x.fit)
+    for (const auto& col : e.data.values) n_fit += col.size();
+  log_n_ = std::log(static_cast<double>(n_fit));
+}
+
+CalibrationResult Refitter::operator()(
+    CandidateFit& c, const std::vector<std::vector<Experiment>>& starts, const CalibrationOptions& co,
+    const std::function<std::vector<Experiment>(const CalibrationResult&)>& scoring_of, const BuildFn& scoring_build,
+    size_t k_extra, const ObserveFn& scoring_observe) const {
+  // The starts side by side, co's threads shared among them (a fit's Jacobian keeps about 1.4
+  // of 2 cores busy; two fits at once, both): the same results, since neither a fit nor the
+  // pick of the lowest cost depends on the threads or their order. Each start has a thread of
+  // its own even where co has one (a refit among others side by side): when the step's last
+  // refit runs alone, its starts still fill both cores (3-5 % less wall time, measured).
+  const int cores = thread_count(co.threads);
+  const int side_by_side = static_cast<int>(starts.size());
+  CalibrationOptions each = co;
+  each.threads = std::max(1, cores / std::max(1, side_by_side));
+  std::vector<std::optional<CalibrationResult>> fits(starts.size());
+  std::vector<std::string> failures(starts.size());
+  parallel_for(starts.size(), side_by_side, [&](std::size_t i) {
+    try {
+      fits[i] = calibrate(starts[i], each);
+    } catch (const SimulationError& e) {
+      failures[i] = e.what();
+    }
+  });
+  std::optional<CalibrationResult> best_fit;
+  std::string failure;
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    if (!fits[i])
+      failure = failures[i];
+    else if (!best_fit || fits[i]->cost < best_fit->cost)
+      best_fit = std::move(fits[i]);
+  }
+  if (!best_fit) throw SimulationError(failure);
+  const CalibrationResult& r = *best_fit;
+  x_.unfinished(r, to_string(c.cause));
+  c.refitted = true;
+  c.fit_gap = gap_of(2.0 * r.cost, r.residuals);
+  c.delta_bic = 2.0 * (r.cost - rc_.cal.cost) + static_cast<double>(k_extra) * log_n_;
+  c.params.clear();
+  for (const auto& p : r.params) {
+    if (std::find(default_fit_keys().begin(), default_fit_keys().end(), p.key) != default_fit_keys().end()) continue;
+    const std::string pname = p.key.substr(p.key.rfind('.') + 1);
+    c.params[pname] = p.value;
+    if ((p.lo95 || p.hi95) && !r.budget_exhausted) c.ci95[pname] = interval_of(p);  // none before convergence
+    if (p.at_bound) c.at_bound.push_back(pname);
+  }
+  const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe, co.threads);
+  c.heldout_gap = s.gap;
+  c.heldout_values = s.values;
+  const double reference = ref_.recalibrated.gap;
+  c.heldout_shrink = reference > 0.0 ? 1.0 - s.gap / reference : 0.0;
+  return r;
+}
+
 // The joint refit of a parameter or sensor candidate, from the recalibrated and the nominal
 // calibration parameters (its variable where the screen left it), scored with its value fixed.
 void refit_extra(const Context& x, const Recalibration& rc, const Refitter& refit, const ExtraCause& cause, int threads,

@@ -540,3 +540,37 @@ TEST(DiagnosisReport, PrintsAOneSidedIntervalAsABoundAndNeverAsHugeNumbers) {
   EXPECT_NE(all.find("not bounded|"), std::string::npos);
   EXPECT_EQ(all.find("e+"), std::string::npos);
 }
+
+// A cause is a type; diagnosis.json's spelling and the report's words are made from it.
+TEST(DiagnosisCauses, EveryKindIsSpeltAsDiagnosisJsonSpellsItAndLabelledInWords) {
+  using analysis::CauseId;
+  const auto* delay = analysis::find_sensor_fault("delay");
+  const auto* lowpass = analysis::find_sensor_fault("lowpass");
+  ASSERT_TRUE(delay && lowpass);
+  EXPECT_EQ(to_string(CauseId::of_effect("feed_resistance")), "feed_resistance");
+  EXPECT_EQ(to_string(CauseId::of_parameter("pistol.m_s")), "m_s");
+  EXPECT_EQ(to_string(CauseId::of_sensor(*delay, "s")), "delay:s");
+  EXPECT_EQ(to_string(CauseId::of_control(analysis::ControlWindow{"s", "counter_recoil"})), "control:s@counter_recoil");
+  const auto pair = CauseId::of_pair(CauseId::of_effect("spring_preload"), CauseId::of_parameter("breech.t_m"));
+  EXPECT_EQ(to_string(pair), "spring_preload+t_m");
+  EXPECT_EQ(pair.json_kind(), analysis::CauseKind::Effect);  // diagnosis.json: the first's kind
+  EXPECT_EQ(CauseId::of_parameter("pistol.m_s").subject(), "pistol.m_s");
+  EXPECT_EQ(CauseId::of_sensor(*lowpass, "x_r").subject(), "x_r");
+  EXPECT_EQ(report::candidate_label(CauseId::of_effect("feed_resistance")), "feed resistance");
+  EXPECT_EQ(report::candidate_label(CauseId::of_sensor(*lowpass, "x_r")), "low-pass on x_r");
+  EXPECT_EQ(report::candidate_label(CauseId::of_parameter("pistol.m_s")).rfind("m_s (", 0), 0u);
+  EXPECT_FALSE(CauseId::of_sensor(*delay, "s") == CauseId::of_sensor(*lowpass, "s"));
+}
+
+TEST(DiagnosisCauses, EverySensorFaultRowIsFoundByNameAndItsLagSiblingNamesItBack) {
+  for (const auto& row : analysis::sensor_fault_table()) {
+    EXPECT_EQ(analysis::find_sensor_fault(row.name), &row) << row.name;
+    EXPECT_LE(row.lower, row.start) << row.name;
+    EXPECT_LE(row.start, row.upper) << row.name;
+    if (!row.lag_sibling) continue;
+    const auto* sibling = analysis::find_sensor_fault(row.lag_sibling);
+    ASSERT_TRUE(sibling) << row.name;
+    ASSERT_TRUE(sibling->lag_sibling) << row.name;
+    EXPECT_EQ(std::string(sibling->lag_sibling), row.name);
+  }
+}

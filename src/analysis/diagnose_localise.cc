@@ -58,16 +58,20 @@ bool is_no_gap(const Thresholds& T, const Recalibration& rc, const Reference& re
   return at_noise(rc.gap, rc.cal.residuals) && at_noise(ref.recalibrated.gap, ref.recalibrated.n) && max_z < T.no_gap_z;
 }
 
-// Step 4: the missing generalized force, a constant force per coordinate x phase window, by
-// linear least squares on the output sensitivities at the recalibrated point, together with
-// the calibration directions (so that no force is credited with what the calibration
-// parameters already explain). No derivative of the data is taken. A sensitivity that
-// cannot be computed (the model fails there) is a Failure, its window gets no force.
-std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
-                                     const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
-                                     std::vector<Failure>& failures) {
-  x.say("reconstructing the missing generalized force");
-  const auto windows = all_windows();
+namespace {
+
+// The output sensitivities at the recalibrated point: the residuals r0 there and one column of J
+// per window force, calibration key (in log units) and file offset; a column the model cannot
+// compute is zero, its error recorded (`error`, and a Failure).
+struct Sensitivities {
+  Eigen::VectorXd r0;
+  Eigen::MatrixXd J;
+  std::vector<std::string> error;  // per column: empty where it was computed
+  size_t nw = 0, ncol = 0;         // window columns (first), all columns
+};
+
+Sensitivities sensitivities(const Context& x, const Recalibration& rc, const std::vector<Window>& windows,
+                            std::vector<Failure>& failures) {
   const auto& recal = rc.recal;
   const auto& offsets = rc.offsets;
   const auto stack = [&](const std::function<config::Config(size_t)>& cfg, const std::vector<double>& off,
@@ -121,52 +125,73 @@ std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
       J.col(static_cast<Eigen::Index>(j)).setZero();
       failures.push_back({"reconstruct", column_name(j), error[j]});
     }
-  // Per coordinate (its windows are far less collinear with each other than with the other
-  // coordinates' windows in the same short phase): solve min |r0 + J_c x| by SVD over its
-  // windows and the calibration directions (rank-revealing: windows the data do not see get
-  // no force), standard errors from s^2 (J_c^T J_c)^-1.
-  std::vector<ForceWindow> forces;
-  for (int coord = 0; coord < 4; ++coord) {
-    std::vector<size_t> cols;
-    for (size_t j = 0; j < nw; ++j)
-      if (windows[j].coordinate == coord) cols.push_back(j);
-    const size_t nc = cols.size();
-    for (size_t j = nw; j < ncol; ++j) cols.push_back(j);
-    Eigen::MatrixXd Jc(J.rows(), static_cast<Eigen::Index>(cols.size()));
-    for (size_t k = 0; k < cols.size(); ++k)
-      Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jc, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    svd.setThreshold(1e-9);
-    const Eigen::VectorXd u = -svd.solve(r0);
-    const Eigen::VectorXd r1 = r0 + Jc * u;
-    const double dof = std::max(1.0, static_cast<double>(r0.size()) - static_cast<double>(svd.rank()));
-    const double s2 = r1.squaredNorm() / dof;
-    const Eigen::VectorXd& sv = svd.singularValues();
-    const Eigen::MatrixXd& V = svd.matrixV();
-    x.say("  " + kCoordinates[static_cast<size_t>(coord)] + " windows: cost " + short_number(0.5 * r0.squaredNorm()) +
-          " -> " + short_number(0.5 * r1.squaredNorm()));
-    for (size_t k = 0; k < nc; ++k) {
-      const size_t j = cols[k];
-      ForceWindow fw;
-      fw.coordinate = kCoordinates[static_cast<size_t>(coord)];
-      fw.phase = results::phase_names()[static_cast<size_t>(windows[j].phase)];
-      const bool seen = error[j].empty() && J.col(static_cast<Eigen::Index>(j)).norm() > 0.0;
-      double var = 0.0;
-      for (Eigen::Index i = 0; i < svd.rank(); ++i)
-        var += V(static_cast<Eigen::Index>(k), i) * V(static_cast<Eigen::Index>(k), i) / (sv[i] * sv[i]);
-      fw.force = seen ? u[static_cast<Eigen::Index>(k)] : 0.0;
-      fw.se = seen ? std::sqrt(s2 * var) : std::numeric_limits<double>::infinity();
-      fw.reduction = r0.squaredNorm() > 0.0 ? 1.0 - r1.squaredNorm() / r0.squaredNorm() : 0.0;
-      for (const auto& [name, span] : phase_spans)
-        if (name == fw.phase) {
-          fw.t0 = span.first;
-          fw.t1 = span.second;
-          fw.duration = span.second - span.first;
-        }
-      fw.impulse = fw.force * fw.duration;
-      forces.push_back(fw);
-    }
+  return {r0, J, error, nw, ncol};
+}
+
+// Per coordinate (its windows are far less collinear with each other than with the other
+// coordinates' windows in the same short phase): solve min |r0 + J_c x| by SVD over its
+// windows and the calibration directions (rank-revealing: windows the data do not see get
+// no force), standard errors from s^2 (J_c^T J_c)^-1.
+void solve_coordinate(const Context& x, const Sensitivities& s, const std::vector<Window>& windows, int coord,
+                      const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+                      std::vector<ForceWindow>& forces) {
+  const auto& [r0, J, error, nw, ncol] = s;
+  std::vector<size_t> cols;
+  for (size_t j = 0; j < nw; ++j)
+    if (windows[j].coordinate == coord) cols.push_back(j);
+  const size_t nc = cols.size();
+  for (size_t j = nw; j < ncol; ++j) cols.push_back(j);
+  Eigen::MatrixXd Jc(J.rows(), static_cast<Eigen::Index>(cols.size()));
+  for (size_t k = 0; k < cols.size(); ++k)
+    Jc.col(static_cast<Eigen::Index>(k)) = J.col(static_cast<Eigen::Index>(cols[k]));
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jc, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  svd.setThreshold(1e-9);
+  const Eigen::VectorXd u = -svd.solve(r0);
+  const Eigen::VectorXd r1 = r0 + Jc * u;
+  const double dof = std::max(1.0, static_cast<double>(r0.size()) - static_cast<double>(svd.rank()));
+  const double s2 = r1.squaredNorm() / dof;
+  const Eigen::VectorXd& sv = svd.singularValues();
+  const Eigen::MatrixXd& V = svd.matrixV();
+  x.say("  " + kCoordinates[static_cast<size_t>(coord)] + " windows: cost " + short_number(0.5 * r0.squaredNorm()) +
+        " -> " + short_number(0.5 * r1.squaredNorm()));
+  for (size_t k = 0; k < nc; ++k) {
+    const size_t j = cols[k];
+    ForceWindow fw;
+    fw.coordinate = kCoordinates[static_cast<size_t>(coord)];
+    fw.phase = results::phase_names()[static_cast<size_t>(windows[j].phase)];
+    const bool seen = error[j].empty() && J.col(static_cast<Eigen::Index>(j)).norm() > 0.0;
+    double var = 0.0;
+    for (Eigen::Index i = 0; i < svd.rank(); ++i)
+      var += V(static_cast<Eigen::Index>(k), i) * V(static_cast<Eigen::Index>(k), i) / (sv[i] * sv[i]);
+    fw.force = seen ? u[static_cast<Eigen::Index>(k)] : 0.0;
+    fw.se = seen ? std::sqrt(s2 * var) : std::numeric_limits<double>::infinity();
+    fw.reduction = r0.squaredNorm() > 0.0 ? 1.0 - r1.squaredNorm() / r0.squaredNorm() : 0.0;
+    for (const auto& [name, span] : phase_spans)
+      if (name == fw.phase) {
+        fw.t0 = span.first;
+        fw.t1 = span.second;
+        fw.duration = span.second - span.first;
+      }
+    fw.impulse = fw.force * fw.duration;
+    forces.push_back(fw);
   }
+}
+
+}  // namespace
+
+// Step 4: the missing generalized force, a constant force per coordinate x phase window, by
+// linear least squares on the output sensitivities at the recalibrated point, together with
+// the calibration directions (so that no force is credited with what the calibration
+// parameters already explain). No derivative of the data is taken. A sensitivity that
+// cannot be computed (the model fails there) is a Failure, its window gets no force.
+std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
+                                     const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+                                     std::vector<Failure>& failures) {
+  x.say("reconstructing the missing generalized force");
+  const auto windows = all_windows();
+  const Sensitivities s = sensitivities(x, rc, windows, failures);
+  std::vector<ForceWindow> forces;
+  for (int coord = 0; coord < 4; ++coord) solve_coordinate(x, s, windows, coord, phase_spans, forces);
   return forces;
 }
 

@@ -25,13 +25,6 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-// Sections whose keys do not describe the pistol: never fitted.
-bool is_model_section(const std::string& section) {
-  for (const char* s : {"", "series", "solver", "study", "report", "limits"})
-    if (section == s) return false;
-  return true;
-}
-
 // How a fitted key maps to its fit variable u.
 struct Variable {
   const config::Key* key = nullptr;        // null: an extra variable
@@ -317,7 +310,7 @@ class Fit {
   }
 
   // The staged start applies when the fit holds hand and contact coefficients.
-  bool staged_applies() const { return !group("hand").empty() && !group("contact").empty(); }
+  bool staged_applies() const { return !group(config::Group::Hand).empty() && !group(config::Group::Contact).empty(); }
 
   // The staged start (docs/diagnosis.md, "Staged search"): from the configuration's values,
   // the offsets fitted in every stage,
@@ -357,8 +350,8 @@ class Fit {
 
     // The contact's stiffness (profiled) and its damping keys.
     std::optional<size_t> stiffness;
-    std::vector<size_t> damping, hand = group("hand");
-    for (size_t j : group("contact")) {
+    std::vector<size_t> damping, hand = group(config::Group::Hand);
+    for (size_t j : group(config::Group::Contact)) {
       if (vars_[j].name == "slide.k_c1" && vars_[j].log_space)
         stiffness = j;
       else
@@ -377,7 +370,7 @@ class Fit {
     VectorXd u2 = u1;
     double c2 = r1.cost;
     int points = 0;
-    const std::vector<size_t> contact = with_offsets(group("contact"));
+    const std::vector<size_t> contact = with_offsets(group(config::Group::Contact));
     const auto search = [&](const std::vector<VectorXd>& grid, size_t keep) {
       std::vector<double> cost(grid.size(), std::numeric_limits<double>::infinity());
       parallel_for(grid.size(), threads(), [&](size_t g) {
@@ -482,7 +475,7 @@ class Fit {
   };
   std::optional<ValleyRange> valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so) const {
     std::optional<size_t> js, jb;
-    for (size_t j : group("contact")) {
+    for (size_t j : group(config::Group::Contact)) {
       if (vars_[j].name == "slide.k_c1" && vars_[j].log_space) js = j;
       if (vars_[j].name == "slide.b_c1" && vars_[j].log_space) jb = j;
     }
@@ -530,16 +523,11 @@ class Fit {
     return out;
   }
 
-  // The fitted keys of a group: "hand" (the hand's coefficients), "contact" (the slide-receiver
-  // contact: k_c1, b_c1, b_c2); indices into vars().
-  std::vector<size_t> group(const std::string& name) const {
+  // The fitted keys of a group of the schema (the hand, the contact); indices into vars().
+  std::vector<size_t> group(config::Group g) const {
     std::vector<size_t> out;
-    for (size_t j = 0; j < keyed_; ++j) {
-      const std::string& k = vars_[j].name;
-      const bool in =
-          name == "hand" ? k.starts_with("hand.") : k == "slide.k_c1" || k == "slide.b_c1" || k == "slide.b_c2";
-      if (in) out.push_back(j);
-    }
+    for (size_t j = 0; j < keyed_; ++j)
+      if (vars_[j].key->group == g) out.push_back(j);
     return out;
   }
 
@@ -675,8 +663,7 @@ class Fit {
 std::vector<double> noise_sigma(const config::Measurement& d) { return weights(d).sigma; }
 
 const std::vector<std::string>& default_fit_keys() {
-  static const std::vector<std::string> keys{"slide.k_c1",  "slide.b_c1", "slide.b_c2", "hand.k_hx",  "hand.k_hy",
-                                             "hand.k_hphi", "hand.b_hx",  "hand.b_hy",  "hand.b_hphi"};
+  static const std::vector<std::string> keys = config::paths_with(config::Role::Calibrated);
   return keys;
 }
 
@@ -690,7 +677,7 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
       std::string best;
       int best_d = std::numeric_limits<int>::max();
       for (const auto& k : config::schema())
-        if (is_model_section(k.section) && k.kind == config::Kind::Number)
+        if (k.role != config::Role::Setting && k.kind == config::Kind::Number)
           for (const auto& cand : {k.path(), k.name})
             if (const int d = text::typo_distance(name, cand); d < best_d) best_d = d, best = k.path();
       throw InputError(
@@ -703,8 +690,9 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
       throw InputError("--fit " + name + ": ambiguous, name one of " + list);
     }
     const config::Key& k = *found.front();
-    if (k.kind != config::Kind::Number || !is_model_section(k.section))
+    if (k.kind != config::Kind::Number)
       throw InputError("--fit " + name + ": " + k.path() + " cannot be fitted (only real-valued model parameters can)");
+    if (const auto why = config::setting_refused(k, "fitted")) throw InputError("--fit " + name + ": " + *why);
     if (std::find(out.begin(), out.end(), k.path()) != out.end()) throw InputError("--fit " + name + ": given twice");
     out.push_back(k.path());
   }

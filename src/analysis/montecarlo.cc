@@ -106,23 +106,19 @@ double quantity(const std::string& s, units::Dim dim, const std::string& where) 
   throw InputError(where + ": '" + text::echo(s) + "': " + (why.empty() ? "not a number" : why));
 }
 
-bool model_section(const std::string& section) {
-  return section == "pistol" || section == "spring" || section == "slide" || section == "hand" || section == "breech" ||
-         section.starts_with("effects.");
-}
-
 const config::Key& numeric_key(const std::string& path, const std::string& where) {
   const config::Key* k = config::find_key_path(path);
   if (!k) {
     std::vector<std::string> names;
     for (const auto& key : config::schema())
-      if (key.kind == config::Kind::Number && model_section(key.section)) names.push_back(key.path());
+      if (key.kind == config::Kind::Number && key.role != config::Role::Setting) names.push_back(key.path());
     throw InputError(where + ": unknown key '" + path + "'" + text::did_you_mean(path, names));
   }
-  if (k->kind != config::Kind::Number || !model_section(k->section))
+  if (k->kind != config::Kind::Number)
     throw InputError(where + ": '" + path +
                      "' cannot be distributed (only real-valued keys of pistol, spring, slide, hand, breech, "
                      "effects.*)");
+  if (const auto why = config::setting_refused(*k, "distributed")) throw InputError(where + ": " + *why);
   return *k;
 }
 

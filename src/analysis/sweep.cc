@@ -56,6 +56,9 @@ SweepAxis parse_vary(const std::string& text) {
   if (eq == std::string::npos) throw InputError("--vary " + text + ": expected section.key=V1,V2,...");
   SweepAxis a;
   a.key = std::string(text::trim(std::string_view(text).substr(0, eq)));
+  // An unknown key is reported by its --set, with the nearest valid key.
+  if (const config::Key* k = config::find_key_path(a.key))
+    if (const auto why = config::setting_refused(*k, "varied")) throw InputError("--vary " + a.key + ": " + *why);
   const std::string_view list = std::string_view(text).substr(eq + 1);
   for (size_t start = 0;;) {
     const size_t end = list.find(',', start);
@@ -165,12 +168,10 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
   out.rel_step = rel_step;
   out.shots = c.params.shots;
 
-  // The parameters: real numbers of the model sections (not series, solver, study, ...).
+  // The parameters: real numbers that are not settings (not series, solver, study, ...).
   std::vector<const config::Key*> keys;
   for (const auto& k : config::schema())
-    if (k.kind == config::Kind::Number &&
-        (k.section == "pistol" || k.section == "spring" || k.section == "slide" || k.section == "hand" ||
-         k.section == "breech" || k.section.starts_with("effects.")) &&
+    if (k.kind == config::Kind::Number && k.role != config::Role::Setting &&
         k.get(c))  // an effect that is off has no value to perturb
       keys.push_back(&k);
 

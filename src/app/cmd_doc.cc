@@ -85,6 +85,12 @@ std::string rule_text(const Key& k) {
 
 // ---- doc config --------------------------------------------------------------------------
 
+// "calibrated (hand)", "setting".
+std::string role_text(const Key& k) {
+  const std::string group = config::to_string(k.group);
+  return std::string(config::to_string(k.role)) + (group.empty() ? "" : " (" + group + ")");
+}
+
 std::string section_title(const std::string& s) { return s.empty() ? "Top level" : "[" + s + "]"; }
 
 std::string doc_config() {
@@ -101,7 +107,16 @@ std::string doc_config() {
        "A number is in SI units. A string with a unit is converted: `\"30 mm\"`, `\"8.6 kN\"`, `\"0.375 ms\"`,\n"
        "`\"240 g\"`; the unit must be of the key's dimension (the accepted units are listed at the end).\n"
        "The default column shows the embedded default in SI; \"origin\" says where it comes from\n"
-       "(see [parameters.md](parameters.md)).\n";
+       "(see [parameters.md](parameters.md)).\n\n"
+       "The role column says what a key is to the analyses, and the group (in parentheses) which part of\n"
+       "the pistol or shooter it describes:\n\n"
+       "- `setting`: how a run is done or reported; never a variable: `calibrate --fit`, `sweep --vary` and\n"
+       "  `montecarlo --dist` refuse it (exit 2).\n"
+       "- `physical`: a property of the pistol or the shooter; a real-valued one may be fitted, varied and\n"
+       "  distributed.\n"
+       "- `calibrated`: physical, and fitted by default (`calibrate` without `--fit`, the diagnosis'\n"
+       "  recalibration).\n"
+       "- `candidate`: physical, and a cause the diagnosis screens (a wrong configured value).\n";
   std::string current = "\x01";
   for (const Key& k : config::schema()) {
     if (k.section.starts_with("effects.")) continue;
@@ -112,19 +127,19 @@ std::string doc_config() {
         o << "Design limits, one optional key per summary.json metric (see "
              "[outputs-summary.md](outputs-summary.md)); the report shows each as pass or fail. None is set by "
              "default.\n\n";
-      o << "| key | unit | default | rule | meaning | origin of the default |\n|---|---|---|---|---|---|\n";
+      o << "| key | unit | default | rule | role | meaning | origin of the default |\n|---|---|---|---|---|---|---|\n";
     }
     const auto v = k.get(defaults);
     o << "| `" << k.name << "` | "
       << cell(k.kind == Kind::Text || k.kind == Kind::Choice || k.kind == Kind::Path ? "" : unit_of(k.dim)) << " | "
-      << (v ? "`" + cell(value_text(*v)) + "`" : "none") << " | " << cell(rule_text(k)) << " | " << cell(k.meaning)
-      << " | " << cell(k.default_origin) << " |\n";
+      << (v ? "`" + cell(value_text(*v)) + "`" : "none") << " | " << cell(rule_text(k)) << " | " << role_text(k)
+      << " | " << cell(k.meaning) << " | " << cell(k.default_origin) << " |\n";
   }
 
   o << "\n## [effects.<name>]\n\n"
        "Switches on an effect of the library for a \"what if\" run: giving any parameter of an effect\n"
        "switches it on, the others take their defaults. The forms, signatures and bounds are in\n"
-       "[effects.md](effects.md).\n\n"
+       "[effects.md](effects.md). Every effect parameter is `physical (effect)`.\n\n"
        "| key | unit | default | rule | meaning |\n|---|---|---|---|---|\n";
   for (const auto& e : model::effect_specs())
     for (const auto& p : e.params)

@@ -145,11 +145,26 @@ Key breech_file() {
   return k;
 }
 
+// A key of the pistol or the shooter: its role and group (a key left as built is a setting).
+Key as(Role role, Group group, Key k) {
+  k.role = role;
+  k.group = group;
+  return k;
+}
+
+// A candidate of the diagnosis' screen, screened in `rank` order.
+Key as(Role role, Group group, int rank, Key k) {
+  k.rank = rank;
+  return as(role, group, std::move(k));
+}
+
 // [effects.<name>]: one row per parameter of a library effect (model/effect_library.h).
 // Giving any parameter switches the effect on; get() is nullopt while it is off, so
 // writers and reports skip it, and a value reads back as it was given or defaulted.
 Key effect_param(const model::EffectSpec& e, const model::EffectParamSpec& p) {
   Key k;
+  k.role = Role::Physical;
+  k.group = Group::Effect;
   k.section = "effects." + e.name;
   k.symbol = k.name = p.name;
   k.dim = p.dim;
@@ -189,66 +204,94 @@ Key run_limit(std::string name, Dim dim, Rule rule, std::string meaning, std::st
   return k;
 }
 
+// [table]
 std::vector<Key> make_schema() {
   const char* kEstimate = "estimate";
   std::vector<Key> keys{
       text<Config>("", "name", "short identifier; names the output directory", "p64", &Config::name),
       text<Config>("", "title", "one-line title of the configuration", "p64", &Config::title),
 
-      row("pistol", "m_r", Dim::Mass, positive(), "receiver mass",
-          "receiver + barrel + magazine with 3 cartridges (paper, sec. 3); total ≈ 0.636 kg empty "
-          "(commonly quoted spec)",
-          &Params::m_r),
-      row("pistol", "m_s", Dim::Mass, positive(), "slide mass",
-          "estimate, 0.22-0.28 kg (Makarov PM student model 0.292 kg of 0.730 kg, scaled)", &Params::m_s),
-      row("pistol", "J_r", Dim::Inertia, positive(), "receiver moment of inertia about its mass centre",
-          "estimate, sum of parts about the receiver mass centre", &Params::J_r),
-      row("pistol", "J_s", Dim::Inertia, positive(), "slide moment of inertia about its mass centre",
-          "estimate, slab 155 x 28 mm: m (L² + h²) / 12", &Params::J_s),
-      row("pistol", "a", Dim::Length, finite(), "slide mass centre above the receiver mass centre",
-          "bore ≈ 30 mm above the receiver mass centre, slide centre 5 mm above bore", &Params::a),
-      row("pistol", "b", Dim::Length, finite(),
-          "slide mass centre behind the receiver mass centre (signed, x is rearward)",
-          "slide mass centre 15 mm ahead of the receiver mass centre", &Params::b),
-      row("pistol", "c", Dim::Length, finite(), "slide mass centre above the bore axis", kEstimate, &Params::c),
+      as(Role::Candidate, Group::Body, 2,
+         row("pistol", "m_r", Dim::Mass, positive(), "receiver mass",
+             "receiver + barrel + magazine with 3 cartridges (paper, sec. 3); total ≈ 0.636 kg empty "
+             "(commonly quoted spec)",
+             &Params::m_r)),
+      as(Role::Candidate, Group::Body, 1,
+         row("pistol", "m_s", Dim::Mass, positive(), "slide mass",
+             "estimate, 0.22-0.28 kg (Makarov PM student model 0.292 kg of 0.730 kg, scaled)", &Params::m_s)),
+      as(Role::Candidate, Group::Body, 3,
+         row("pistol", "J_r", Dim::Inertia, positive(), "receiver moment of inertia about its mass centre",
+             "estimate, sum of parts about the receiver mass centre", &Params::J_r)),
+      as(Role::Candidate, Group::Body, 4,
+         row("pistol", "J_s", Dim::Inertia, positive(), "slide moment of inertia about its mass centre",
+             "estimate, slab 155 x 28 mm: m (L² + h²) / 12", &Params::J_s)),
+      as(Role::Candidate, Group::Body, 5,
+         row("pistol", "a", Dim::Length, finite(), "slide mass centre above the receiver mass centre",
+             "bore ≈ 30 mm above the receiver mass centre, slide centre 5 mm above bore", &Params::a)),
+      as(Role::Candidate, Group::Body, 6,
+         row("pistol", "b", Dim::Length, finite(),
+             "slide mass centre behind the receiver mass centre (signed, x is rearward)",
+             "slide mass centre 15 mm ahead of the receiver mass centre", &Params::b)),
+      as(Role::Candidate, Group::Body, 7,
+         row("pistol", "c", Dim::Length, finite(), "slide mass centre above the bore axis", kEstimate, &Params::c)),
 
-      row("spring", "k", Dim::Stiffness, non_negative(), "recoil spring rate", "estimate (500-3200 N/m)", &Params::k),
-      row("spring", "F_0", Dim::Force, non_negative(), "recoil spring preload in battery",
-          "estimate (30-60 N); 0 reproduces the paper's model", &Params::F_0),
+      as(Role::Candidate, Group::Spring, 8,
+         row("spring", "k", Dim::Stiffness, non_negative(), "recoil spring rate", "estimate (500-3200 N/m)",
+             &Params::k)),
+      as(Role::Physical, Group::Spring,
+         row("spring", "F_0", Dim::Force, non_negative(), "recoil spring preload in battery",
+             "estimate (30-60 N); 0 reproduces the paper's model", &Params::F_0)),
 
-      row("slide", "s_max", Dim::Length, positive(), "maximal slide travel", "must exceed the 25 mm cartridge length",
-          &Params::s_max),
-      row("slide", "e_1", Dim::Length, non_negative(),
-          "backstop Kelvin-Voigt element length (contact from s = s_max - e_1)", kEstimate, &Params::e_1),
-      row("slide", "e_2", Dim::Length, non_negative(), "front damper zone length (0 <= s < e_2)", kEstimate,
-          &Params::e_2),
-      row("slide", "k_c1", Dim::Stiffness, positive(), "backstop contact stiffness",
-          "estimate (contact time ≈ 0.17 ms)", &Params::k_c1),
-      row("slide", "b_c1", Dim::Damping, non_negative(), "backstop contact damping", "estimate (restitution ≈ 0.4)",
-          &Params::b_c1),
-      row("slide", "b_c2", Dim::Damping, non_negative(), "front-zone damping",
-          "estimate, small enough that the slide reaches s = 0", &Params::b_c2),
+      as(Role::Candidate, Group::Slide, 9,
+         row("slide", "s_max", Dim::Length, positive(), "maximal slide travel",
+             "must exceed the 25 mm cartridge length", &Params::s_max)),
+      as(Role::Physical, Group::Slide,
+         row("slide", "e_1", Dim::Length, non_negative(),
+             "backstop Kelvin-Voigt element length (contact from s = s_max - e_1)", kEstimate, &Params::e_1)),
+      as(Role::Physical, Group::Slide,
+         row("slide", "e_2", Dim::Length, non_negative(), "front damper zone length (0 <= s < e_2)", kEstimate,
+             &Params::e_2)),
+      as(Role::Calibrated, Group::Contact,
+         row("slide", "k_c1", Dim::Stiffness, positive(), "backstop contact stiffness",
+             "estimate (contact time ≈ 0.17 ms)", &Params::k_c1)),
+      as(Role::Calibrated, Group::Contact,
+         row("slide", "b_c1", Dim::Damping, non_negative(), "backstop contact damping", "estimate (restitution ≈ 0.4)",
+             &Params::b_c1)),
+      as(Role::Calibrated, Group::Contact,
+         row("slide", "b_c2", Dim::Damping, non_negative(), "front-zone damping",
+             "estimate, small enough that the slide reaches s = 0", &Params::b_c2)),
 
-      row("hand", "k_hx", Dim::Stiffness, non_negative(), "hand stiffness, horizontal",
-          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::k_hx),
-      row("hand", "k_hy", Dim::Stiffness, positive(), "hand stiffness, vertical", kEstimate, &Params::k_hy),
-      row("hand", "k_hphi", Dim::RotStiffness, non_negative(), "hand stiffness, angular",
-          "climb damped out well within 0.25 s (paper, sec. 8)", &Params::k_hphi),
-      row("hand", "b_hx", Dim::Damping, non_negative(), "hand damping, horizontal",
-          "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::b_hx),
-      row("hand", "b_hy", Dim::Damping, non_negative(), "hand damping, vertical", kEstimate, &Params::b_hy),
-      row("hand", "b_hphi", Dim::RotDamping, non_negative(), "hand damping, angular",
-          "climb damped out well within 0.25 s (paper, sec. 8)", &Params::b_hphi),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "k_hx", Dim::Stiffness, non_negative(), "hand stiffness, horizontal",
+             "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::k_hx)),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "k_hy", Dim::Stiffness, positive(), "hand stiffness, vertical", kEstimate, &Params::k_hy)),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "k_hphi", Dim::RotStiffness, non_negative(), "hand stiffness, angular",
+             "climb damped out well within 0.25 s (paper, sec. 8)", &Params::k_hphi)),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "b_hx", Dim::Damping, non_negative(), "hand damping, horizontal",
+             "soft and heavily damped, so displacements accumulate over a series (paper, sec. 8)", &Params::b_hx)),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "b_hy", Dim::Damping, non_negative(), "hand damping, vertical", kEstimate, &Params::b_hy)),
+      as(Role::Calibrated, Group::Hand,
+         row("hand", "b_hphi", Dim::RotDamping, non_negative(), "hand damping, angular",
+             "climb damped out well within 0.25 s (paper, sec. 8)", &Params::b_hphi)),
 
-      breech_model(),
-      row("breech", "P_max", Dim::Force, non_negative(), "peak breech force",
-          "≈ 128 MPa on a 9.2 mm bore; 9x18 limits are quoted at 140-166 MPa", &Params::P_max),
-      row("breech", "t_m", Dim::Time, positive(), "time of peak breech force after the shot", kEstimate, &Params::t_m),
-      row("breech", "t_e", Dim::Time, positive(), "bullet exit after the shot; the pulse ends there",
-          "paper: ≈ 0.375 ms", &Params::t_e),
-      row("breech", "kappa_Q", Dim::None, half_open(0.0, 1.0), "bore resistance Q as a fraction of P_s",
-          "gives ≈ 1.93 N s to a 6.1 g bullet, ≈ 316 m/s", &Params::kappa_Q),
-      breech_file(),
+      as(Role::Physical, Group::Breech, breech_model()),
+      as(Role::Candidate, Group::Breech, 10,
+         row("breech", "P_max", Dim::Force, non_negative(), "peak breech force",
+             "≈ 128 MPa on a 9.2 mm bore; 9x18 limits are quoted at 140-166 MPa", &Params::P_max)),
+      as(Role::Candidate, Group::Breech, 11,
+         row("breech", "t_m", Dim::Time, positive(), "time of peak breech force after the shot", kEstimate,
+             &Params::t_m)),
+      as(Role::Physical, Group::Breech,
+         row("breech", "t_e", Dim::Time, positive(), "bullet exit after the shot; the pulse ends there",
+             "paper: ≈ 0.375 ms", &Params::t_e)),
+      as(Role::Candidate, Group::Breech, 12,
+         row("breech", "kappa_Q", Dim::None, half_open(0.0, 1.0), "bore resistance Q as a fraction of P_s",
+             "gives ≈ 1.93 N s to a 6.1 g bullet, ≈ 316 m/s", &Params::kappa_Q)),
+      as(Role::Physical, Group::Breech, breech_file()),
 
       row("series", "shots", Dim::None, integer(1, 1000), "number of shots", "1; the paper's series uses 4 shots",
           &Params::shots),
@@ -442,6 +485,70 @@ bool is_section_or_prefix(std::string_view path) {
   for (const auto& s : sections())
     if (s == path || (s.size() > path.size() && s.starts_with(path) && s[path.size()] == '.')) return true;
   return false;
+}
+
+const char* to_string(Role r) {
+  switch (r) {
+    case Role::Setting:
+      return "setting";
+    case Role::Physical:
+      return "physical";
+    case Role::Calibrated:
+      return "calibrated";
+    case Role::Candidate:
+      return "candidate";
+  }
+  return "setting";
+}
+
+const char* to_string(Group g) {
+  switch (g) {
+    case Group::None:
+      return "";
+    case Group::Body:
+      return "body";
+    case Group::Spring:
+      return "spring";
+    case Group::Slide:
+      return "slide";
+    case Group::Contact:
+      return "contact";
+    case Group::Hand:
+      return "hand";
+    case Group::Breech:
+      return "breech";
+    case Group::Effect:
+      return "effect";
+  }
+  return "";
+}
+
+std::vector<const Key*> keys_with(Role r) {
+  std::vector<const Key*> out;
+  for (const auto& k : schema())
+    if (k.role == r) out.push_back(&k);
+  std::stable_sort(out.begin(), out.end(), [](const Key* a, const Key* b) { return a->rank < b->rank; });
+  return out;
+}
+
+std::vector<const Key*> keys_with(Group g) {
+  std::vector<const Key*> out;
+  for (const auto& k : schema())
+    if (k.group == g) out.push_back(&k);
+  return out;
+}
+
+std::vector<std::string> paths_with(Role r) {
+  std::vector<std::string> out;
+  for (const Key* k : keys_with(r)) out.push_back(k->path());
+  return out;
+}
+
+std::optional<std::string> setting_refused(const Key& k, std::string_view verb) {
+  if (k.role != Role::Setting) return std::nullopt;
+  return k.path() +
+         " is a setting, not a property of the pistol: only physical, calibrated and candidate keys can be " +
+         std::string(verb) + " (roles: recoil doc config)";
 }
 
 const std::vector<CrossRule>& cross_rules() {

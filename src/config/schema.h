@@ -52,6 +52,33 @@ Rule closed(double lo, double hi);     ///< [lo, hi]
 Rule half_open(double lo, double hi);  ///< [lo, hi)
 Rule integer(double lo, double hi);    ///< whole number in [lo, hi]
 
+/// What a key is to the analyses: whether it may be a variable of `calibrate --fit`, `sweep --vary`
+/// and `montecarlo --dist` (a real number that is not a setting), and which a command takes by
+/// default. One place decides; `config::keys_with` answers (docs/configuration.md, "Roles").
+enum class Role {
+  Setting,     ///< how a run is done or reported (name, series, solver, limits, study, report, montecarlo)
+  Physical,    ///< a property of the pistol or the shooter: may be fitted, varied and distributed
+  Calibrated,  ///< physical, and fitted by default (calibrate's --fit, the diagnosis' recalibration)
+  Candidate,   ///< physical, and a cause the diagnosis screens (a wrong configured value)
+};
+
+/// The part of the pistol or shooter a physical key describes (Group::None for settings).
+enum class Group {
+  None,
+  Body,     ///< [pistol]: masses, inertias, geometry
+  Spring,   ///< [spring]
+  Slide,    ///< [slide]: travel and damper zones
+  Contact,  ///< the slide-receiver contact: k_c1, b_c1, b_c2
+  Hand,     ///< [hand]: the shooter's hand
+  Breech,   ///< [breech]
+  Effect,   ///< [effects.<name>]
+};
+
+/// "setting", "physical", "calibrated", "candidate".
+const char* to_string(Role r);
+/// "", "body", "spring", "slide", "contact", "hand", "breech", "effect".
+const char* to_string(Group g);
+
 struct Key {
   std::string section;  ///< "pistol", "effects.rail_friction"; "" for top-level keys
   std::string name;     ///< key inside the section, e.g. "k_hphi"
@@ -64,6 +91,11 @@ struct Key {
   std::vector<std::string> choices;                ///< for Choice
   std::function<void(Config&, const Value&)> set;  ///< stores a validated value
   std::function<std::optional<Value>(const Config&)> get;  ///< nullopt: not set (limits)
+  Role role = Role::Setting;
+  Group group = Group::None;
+  /// Order among the keys of its role where a command goes through them in turn (the diagnosis
+  /// screens its candidates by rank); keys_with() sorts by it, ties in schema order.
+  int rank = 0;
 
   /// "pistol.m_s", or "name" for a top-level key.
   std::string path() const;
@@ -83,6 +115,19 @@ std::vector<std::string> sections();
 
 /// True if `path` is a section or a prefix of one ("effects" for "effects.x").
 bool is_section_or_prefix(std::string_view path);
+
+/// The keys of a role, by rank (ties in schema order).
+std::vector<const Key*> keys_with(Role r);
+/// The keys of a group, in schema order.
+std::vector<const Key*> keys_with(Group g);
+/// The paths ("slide.k_c1") of keys_with(r).
+std::vector<std::string> paths_with(Role r);
+
+/// The one rule of the analyses' variables: nullopt where `k` may be one, else why not (a setting),
+/// e.g. "limits.run.max_samples is a setting, not a property of the pistol: only physical,
+/// calibrated and candidate keys can be fitted (roles: recoil doc config)". `verb`: "fitted",
+/// "varied", "distributed". The kind (a real number) is each command's own check.
+std::optional<std::string> setting_refused(const Key& k, std::string_view verb);
 
 /// A rule over several keys. `check` returns the problem ("must be < slide.s_max (0.03),
 /// got 0.03") or nullopt; the error is reported against `key`, or against the first of

@@ -145,6 +145,21 @@ TEST(Calibrate, RejectsBadFitKeys) {
   EXPECT_EQ(message({"k_c1", "slide.k_c1"}), "--fit slide.k_c1: given twice");
 }
 
+TEST(Calibrate, RefusesASettingNamingTheRule) {
+  // A run limit is a real number but not a property of the pistol (accepted before the roles).
+  try {
+    analysis::resolve_fit_keys({"limits.run.max_samples"});
+    FAIL() << "limits.run.max_samples was accepted as a fit key";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--fit limits.run.max_samples: limits.run.max_samples is a setting, not a property of the pistol: only "
+              "physical, calibrated and candidate keys can be fitted (roles: recoil doc config)");
+  }
+  EXPECT_THROW(analysis::resolve_fit_keys({"solver.rtol"}), InputError);
+  EXPECT_EQ(analysis::resolve_fit_keys({"slide.e_1", "s_max"}),
+            (std::vector<std::string>{"slide.e_1", "slide.s_max"}));  // physical and candidate
+}
+
 TEST(Calibrate, RejectsAFileThatSetsAFittedKey) {
   testdata::SynthSpec s;
   s.t_end = 0.002;

@@ -88,6 +88,20 @@ TEST(Sweep, RejectsBadValuesBeforeRunning) {
   EXPECT_EQ(message("spring.k"), "--vary spring.k: expected section.key=V1,V2,...");
 }
 
+TEST(Sweep, RefusesASettingNamingTheRule) {
+  // A run limit or the shot count describes the run, not the pistol (both were swept before the roles).
+  try {
+    analysis::parse_vary("limits.run.max_samples=1e6,2e6");
+    FAIL() << "limits.run.max_samples was accepted as a sweep axis";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--vary limits.run.max_samples: limits.run.max_samples is a setting, not a property of the pistol: "
+              "only physical, calibrated and candidate keys can be varied (roles: recoil doc config)");
+  }
+  EXPECT_THROW(analysis::parse_vary("series.shots=1,2"), InputError);
+  EXPECT_NO_THROW(analysis::parse_vary("breech.model=pulse,table"));  // physical, if not a number
+}
+
 TEST(Sensitivity, SignsAndSizesOfTheMainEffects) {
   auto c = config::load_default({"series.shots=2"});
   const auto s = analysis::sensitivities(c);

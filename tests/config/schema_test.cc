@@ -61,5 +61,33 @@ TEST(Text, FormatsNumbersShortestRoundTrip) {
   EXPECT_EQ(text::shortest(1e-14), "1e-14");
 }
 
+// The roles reproduce the lists they replaced: calibrate's default fit keys, the diagnosis'
+// candidates (in its screening order), the contact and hand groups of the staged search, and the
+// real numbers of pistol, spring, slide, hand, breech and effects.* that sweep and montecarlo took.
+TEST(ConfigSchema, RolesReproduceTheListsTheyReplaced) {
+  EXPECT_EQ(paths_with(Role::Calibrated),
+            (std::vector<std::string>{"slide.k_c1", "slide.b_c1", "slide.b_c2", "hand.k_hx", "hand.k_hy", "hand.k_hphi",
+                                      "hand.b_hx", "hand.b_hy", "hand.b_hphi"}));
+  EXPECT_EQ(paths_with(Role::Candidate),
+            (std::vector<std::string>{"pistol.m_s", "pistol.m_r", "pistol.J_r", "pistol.J_s", "pistol.a", "pistol.b",
+                                      "pistol.c", "spring.k", "slide.s_max", "breech.P_max", "breech.t_m",
+                                      "breech.kappa_Q"}));
+  const auto paths = [](const std::vector<const Key*>& keys) {
+    std::vector<std::string> out;
+    for (const Key* k : keys) out.push_back(k->path());
+    return out;
+  };
+  EXPECT_EQ(paths(keys_with(Group::Contact)), (std::vector<std::string>{"slide.k_c1", "slide.b_c1", "slide.b_c2"}));
+  for (const Key* k : keys_with(Group::Hand)) EXPECT_TRUE(k->path().starts_with("hand.")) << k->path();
+  EXPECT_EQ(keys_with(Group::Hand).size(), 6u);
+  for (const auto& k : schema()) {
+    const bool model_section = k.section == "pistol" || k.section == "spring" || k.section == "slide" ||
+                               k.section == "hand" || k.section == "breech" || k.section.starts_with("effects.");
+    EXPECT_EQ(k.role != Role::Setting, model_section) << k.path();
+    EXPECT_EQ(k.group == Group::None, k.role == Role::Setting) << k.path();
+    EXPECT_EQ(setting_refused(k, "fitted").has_value(), k.role == Role::Setting) << k.path();
+  }
+}
+
 }  // namespace
 }  // namespace recoil::config

@@ -196,6 +196,13 @@ TEST(MonteCarloDistributions, BadDistributionsAreInputErrorsNamingTheProblem) {
   EXPECT_NE(message("spring.k=gauss(1000, 4)").find("unknown distribution"), std::string::npos);
   EXPECT_NE(message("spring.k=normal(1000)").find("takes 2 values"), std::string::npos);
   EXPECT_NE(message("series.shots=normal(3, 1)").find("cannot be distributed"), std::string::npos);
+  // a real-valued setting: refused by the roles' rule, which the message names
+  EXPECT_NE(message("limits.run.max_samples=uniform(1e6, 2e6)")
+                .find("limits.run.max_samples is a setting, not a property of the pistol: only physical, calibrated "
+                      "and candidate keys can be distributed"),
+            std::string::npos)
+      << message("limits.run.max_samples=uniform(1e6, 2e6)");
+  EXPECT_NE(message("solver.rtol=uniform(1e-9, 1e-8)").find("is a setting"), std::string::npos);
   EXPECT_NE(message("spring.k=uniform(-5, -1)").find("no probability left"), std::string::npos);
   EXPECT_THROW(parse_correlation("a,b=1.5"), InputError);
   EXPECT_THROW(make_design({parse_input("spring.k=normal(1000, 4)")}, {parse_correlation("spring.k,hand.k_hx=0.3")},

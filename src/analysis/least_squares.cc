@@ -45,129 +45,169 @@ const char* out_of_budget(const LeastSquaresResult& res, const LeastSquaresOptio
 }
 
 // Projected Levenberg-Marquardt (Madsen, Nielsen & Tingleff, "Methods for non-linear least
-// squares problems", 2004, alg. 3.16, with Marquardt's diagonal scaling and a box).
-LeastSquaresResult own(const LeastSquaresProblem& p, const VectorXd& u0, const LeastSquaresOptions& o) {
-  LeastSquaresResult res;
-  start(p, u0, res);
-  const Eigen::Index n = res.u.size();
-  MatrixXd A = res.J.transpose() * res.J;
-  VectorXd g = res.J.transpose() * res.r;
-  double lambda = 1e-3, nu = 2.0;
-  std::vector<double> history{res.cost};  // the cost after each accepted step
+// squares problems", 2004, alg. 3.16, with Marquardt's diagonal scaling and a box). One outer
+// iteration: the stopping tests, the free variables, then damped steps on them until one lowers
+// the cost (accept) or the damping is exhausted (reject).
+class ProjectedLM {
+ public:
+  ProjectedLM(const LeastSquaresProblem& p, const LeastSquaresOptions& o) : p_(p), o_(o) {}
 
-  for (;;) {
-    if (res.jacobians > o.max_iterations) {
-      res.reason = "iteration limit (" + std::to_string(o.max_iterations) + ") reached";
-      return res;
-    }
-    if (const char* why = out_of_budget(res, o)) {
-      res.budget_exhausted = true;
-      res.reason = why;
-      return res;
-    }
-    // Variables at a bound whose descent direction points out of the box stay there.
-    std::vector<Eigen::Index> free;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const bool out_low = res.u[j] <= p.lower[j] && g[j] > 0.0;
-      const bool out_high = res.u[j] >= p.upper[j] && g[j] < 0.0;
-      if (!out_low && !out_high) free.push_back(j);
-    }
-    double gmax = 0.0;
-    for (auto j : free) gmax = std::max(gmax, std::abs(g[j]));
-    if (free.empty() || gmax <= o.gtol * (1.0 + res.cost)) {
-      res.converged = true;
-      res.reason = free.empty() ? "every parameter held at a bound" : "gradient below gtol";
-      return res;
-    }
-    const auto nf = static_cast<Eigen::Index>(free.size());
-    MatrixXd Af(nf, nf);
-    VectorXd gf(nf), Df(nf);
-    for (Eigen::Index a = 0; a < nf; ++a) {
-      gf[a] = g[free[a]];
-      for (Eigen::Index b = 0; b < nf; ++b) Af(a, b) = A(free[a], free[b]);
-    }
-    // Marquardt scaling, floored so that a parameter without influence still gets damped.
-    const double dmax = Af.diagonal().maxCoeff();
-    for (Eigen::Index a = 0; a < nf; ++a) Df[a] = std::max(Af(a, a), 1e-12 * dmax + 1e-300);
-
-    // Inner loop: raise the damping until a step lowers the cost.
+  LeastSquaresResult run(const VectorXd& u0) {
+    start(p_, u0, res_);
+    normal_equations();
+    history_.push_back(res_.cost);
     for (;;) {
-      MatrixXd M = Af;
-      M.diagonal() += lambda * Df;
-      const VectorXd hf = M.ldlt().solve(-gf);
-      VectorXd u_new = res.u;
-      for (Eigen::Index a = 0; a < nf; ++a) u_new[free[a]] += hf[a];
-      u_new = clamp(u_new, p);
-      const VectorXd step = u_new - res.u;
-      const bool small_step = step.norm() <= o.xtol * (res.u.norm() + o.xtol);
-      VectorXd r_new;
-      const bool ok = p.residuals(u_new, r_new);
-      ++res.evaluations;
-      const double cost_new = ok ? 0.5 * r_new.squaredNorm() : kInf;
-      const double predicted = -(g.dot(step) + 0.5 * step.dot(A * step));
-      const double rho = predicted > 0.0 ? (res.cost - cost_new) / predicted : -1.0;
-      if (std::isfinite(cost_new) && cost_new < res.cost) {
-        const double reduction = (res.cost - cost_new) / res.cost;
-        res.u = u_new;
-        res.r = r_new;
-        res.cost = cost_new;
-        ++res.iterations;
-        lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-        nu = 2.0;
-        if (o.progress) o.progress(res.iterations, res.cost, lambda);
-        MatrixXd J_new;
-        if (!p.jacobian(res.u, res.r, J_new)) {
-          res.reason = "the Jacobian cannot be evaluated at the best point";
-          return res;
-        }
-        ++res.jacobians;
-        res.J = std::move(J_new);
-        A = res.J.transpose() * res.J;
-        g = res.J.transpose() * res.r;
-        if (reduction <= o.ftol) {
-          res.converged = true;
-          res.reason = "relative cost reduction below ftol";
-          return res;
-        }
-        if (small_step) {
-          res.converged = true;
-          res.reason = "step below xtol";
-          return res;
-        }
-        history.push_back(res.cost);
-        const auto back = static_cast<size_t>(std::max(1, o.stall_iterations));
-        if (o.stall_cost > 0.0 && history.size() > back &&
-            history[history.size() - 1 - back] - res.cost < o.stall_cost) {
-          res.converged = true;
-          char why[120];
-          std::snprintf(why, sizeof why, "cost fell by less than %g over the last %zu steps", o.stall_cost, back);
-          res.reason = why;
-          return res;
-        }
-        break;
-      }
-      // A rejected step that no longer moves: the damping cannot find a lower cost nearby, so
-      // this is a minimum at the resolution of the finite differences (converged; exit 0).
-      if (small_step && lambda > 1e8) {
-        res.converged = true;
-        res.reason = "no step lowers the cost (a minimum at the resolution of the finite differences)";
-        return res;
-      }
-      lambda *= nu;
-      nu *= 2.0;
-      if (lambda > 1e16) {
-        res.converged = true;
-        res.reason = "no step lowers the cost (a minimum: damping exhausted)";
-        return res;
-      }
-      if (const char* why = out_of_budget(res, o)) {
-        res.budget_exhausted = true;
-        res.reason = why;
-        return res;
-      }
+      if (out_of_iterations_or_budget()) return res_;
+      const std::vector<Eigen::Index> free = free_variables();
+      if (gradient_small(free)) return res_;
+      if (!damped_steps(free)) return res_;
     }
   }
-}
+
+ private:
+  // The free variables' part of the normal equations, with Marquardt's scaling Df.
+  struct Reduced {
+    MatrixXd A;
+    VectorXd g, D;
+  };
+
+  // A trial step from the current point.
+  struct Trial {
+    VectorXd u, r, step;
+    double cost = kInf, rho = -1.0;
+    bool small = false;
+  };
+
+  void normal_equations() {
+    A_ = res_.J.transpose() * res_.J;
+    g_ = res_.J.transpose() * res_.r;
+  }
+
+  bool stop(const std::string& why, bool converged) {
+    res_.converged = converged;
+    res_.reason = why;
+    return true;
+  }
+
+  bool budget_spent() {
+    const char* why = out_of_budget(res_, o_);
+    if (why) res_.budget_exhausted = true, res_.reason = why;
+    return why != nullptr;
+  }
+
+  bool out_of_iterations_or_budget() {
+    if (res_.jacobians > o_.max_iterations)
+      return stop("iteration limit (" + std::to_string(o_.max_iterations) + ") reached", false);
+    return budget_spent();
+  }
+
+  // Variables at a bound whose descent direction points out of the box stay there.
+  std::vector<Eigen::Index> free_variables() const {
+    std::vector<Eigen::Index> free;
+    for (Eigen::Index j = 0; j < res_.u.size(); ++j) {
+      const bool out_low = res_.u[j] <= p_.lower[j] && g_[j] > 0.0;
+      const bool out_high = res_.u[j] >= p_.upper[j] && g_[j] < 0.0;
+      if (!out_low && !out_high) free.push_back(j);
+    }
+    return free;
+  }
+
+  bool gradient_small(const std::vector<Eigen::Index>& free) {
+    double gmax = 0.0;
+    for (auto j : free) gmax = std::max(gmax, std::abs(g_[j]));
+    if (!free.empty() && gmax > o_.gtol * (1.0 + res_.cost)) return false;
+    return stop(free.empty() ? "every parameter held at a bound" : "gradient below gtol", true);
+  }
+
+  Reduced reduced(const std::vector<Eigen::Index>& free) const {
+    const auto nf = static_cast<Eigen::Index>(free.size());
+    Reduced s{MatrixXd(nf, nf), VectorXd(nf), VectorXd(nf)};
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      s.g[a] = g_[free[a]];
+      for (Eigen::Index b = 0; b < nf; ++b) s.A(a, b) = A_(free[a], free[b]);
+    }
+    // Marquardt scaling, floored so that a parameter without influence still gets damped.
+    const double dmax = s.A.diagonal().maxCoeff();
+    for (Eigen::Index a = 0; a < nf; ++a) s.D[a] = std::max(s.A(a, a), 1e-12 * dmax + 1e-300);
+    return s;
+  }
+
+  Trial trial(const std::vector<Eigen::Index>& free, const Reduced& s) {
+    MatrixXd M = s.A;
+    M.diagonal() += lambda_ * s.D;
+    const VectorXd hf = M.ldlt().solve(-s.g);
+    Trial t;
+    t.u = res_.u;
+    for (Eigen::Index a = 0; a < static_cast<Eigen::Index>(free.size()); ++a) t.u[free[a]] += hf[a];
+    t.u = clamp(t.u, p_);
+    t.step = t.u - res_.u;
+    t.small = t.step.norm() <= o_.xtol * (res_.u.norm() + o_.xtol);
+    const bool ok = p_.residuals(t.u, t.r);
+    ++res_.evaluations;
+    t.cost = ok ? 0.5 * t.r.squaredNorm() : kInf;
+    const double predicted = -(g_.dot(t.step) + 0.5 * t.step.dot(A_ * t.step));
+    t.rho = predicted > 0.0 ? (res_.cost - t.cost) / predicted : -1.0;
+    return t;
+  }
+
+  // Raise the damping until a step lowers the cost. False: the fit stops (res_ says why).
+  bool damped_steps(const std::vector<Eigen::Index>& free) {
+    const Reduced s = reduced(free);
+    for (;;) {
+      Trial t = trial(free, s);
+      if (std::isfinite(t.cost) && t.cost < res_.cost) return !accept(t);
+      if (reject(t)) return false;
+    }
+  }
+
+  // Moves to the trial point; true when a convergence test (or the Jacobian) stops the fit.
+  bool accept(Trial& t) {
+    const double reduction = (res_.cost - t.cost) / res_.cost;
+    res_.u = std::move(t.u);
+    res_.r = std::move(t.r);
+    res_.cost = t.cost;
+    ++res_.iterations;
+    lambda_ *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * t.rho - 1.0, 3));
+    nu_ = 2.0;
+    if (o_.progress) o_.progress(res_.iterations, res_.cost, lambda_);
+    MatrixXd J_new;
+    if (!p_.jacobian(res_.u, res_.r, J_new)) return stop("the Jacobian cannot be evaluated at the best point", false);
+    ++res_.jacobians;
+    res_.J = std::move(J_new);
+    normal_equations();
+    if (reduction <= o_.ftol) return stop("relative cost reduction below ftol", true);
+    if (t.small) return stop("step below xtol", true);
+    history_.push_back(res_.cost);
+    const auto back = static_cast<size_t>(std::max(1, o_.stall_iterations));
+    if (o_.stall_cost > 0.0 && history_.size() > back &&
+        history_[history_.size() - 1 - back] - res_.cost < o_.stall_cost) {
+      char why[120];
+      std::snprintf(why, sizeof why, "cost fell by less than %g over the last %zu steps", o_.stall_cost, back);
+      return stop(why, true);
+    }
+    return false;
+  }
+
+  // Raises the damping after a step that did not lower the cost; true when the fit stops.
+  bool reject(const Trial& t) {
+    // A rejected step that no longer moves: the damping cannot find a lower cost nearby, so
+    // this is a minimum at the resolution of the finite differences (converged; exit 0).
+    if (t.small && lambda_ > 1e8)
+      return stop("no step lowers the cost (a minimum at the resolution of the finite differences)", true);
+    lambda_ *= nu_;
+    nu_ *= 2.0;
+    if (lambda_ > 1e16) return stop("no step lowers the cost (a minimum: damping exhausted)", true);
+    return budget_spent();
+  }
+
+  const LeastSquaresProblem& p_;
+  const LeastSquaresOptions& o_;
+  LeastSquaresResult res_;
+  MatrixXd A_;  // J^T J
+  VectorXd g_;  // J^T r
+  double lambda_ = 1e-3, nu_ = 2.0;
+  std::vector<double> history_;  // the cost after each accepted step
+};
 
 // Eigen's LevenbergMarquardt functor (its DenseFunctor interface); u is clamped into the box.
 struct EigenFunctor {
@@ -262,7 +302,7 @@ LeastSquaresResult eigen(const LeastSquaresProblem& p, const VectorXd& u0, const
 }  // namespace
 
 LeastSquaresResult least_squares(const LeastSquaresProblem& p, const VectorXd& u0, const LeastSquaresOptions& o) {
-  return o.solver == Solver::Eigen ? eigen(p, u0, o) : own(p, u0, o);
+  return o.solver == Solver::Eigen ? eigen(p, u0, o) : ProjectedLM(p, o).run(u0);
 }
 
 }  // namespace recoil::analysis

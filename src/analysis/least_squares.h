@@ -1,6 +1,7 @@
 // Bounded nonlinear least squares, min 0.5 |r(u)|^2 subject to lower <= u <= upper, by
 // Levenberg-Marquardt, with two interchangeable solvers:
-//  - Solver::Own: a projected LM on Eigen (Marquardt scaling diag(J^T J), Nielsen's damping
+//  - Solver::ProjectedLM (the CLI's `--solver own`): a projected LM on Eigen (Marquardt scaling diag(J^T J), Nielsen's
+//  damping
 //    update, variables held at a bound while the gradient pushes them outward). Bounds are
 //    honoured exactly and the step never leaves the box, so no transform distorts the
 //    covariance at the solution.
@@ -27,10 +28,10 @@ struct LeastSquaresProblem {
   std::function<bool(const Eigen::VectorXd& u, const Eigen::VectorXd& r, Eigen::MatrixXd& J)> jacobian;
 };
 
-enum class Solver { Own, Eigen };
+enum class Solver { ProjectedLM, Eigen };
 
 struct LeastSquaresOptions {
-  Solver solver = Solver::Own;
+  Solver solver = Solver::ProjectedLM;
   int max_iterations = 60;  ///< Jacobian evaluations at most
   double ftol = 1e-8;       ///< converged: relative cost reduction of an accepted step below this
   double xtol = 1e-8;       ///< converged: step below xtol (|u| + xtol)
@@ -43,7 +44,7 @@ struct LeastSquaresOptions {
   int stall_iterations = 10;
   /// Wall-clock deadline (none: unbounded): the fit stops at the best point found so far.
   std::optional<std::chrono::steady_clock::time_point> deadline;
-  /// Called after each accepted step: iteration, cost, damping (Own solver only for damping).
+  /// Called after each accepted step: iteration, cost, damping (ProjectedLM only for damping).
   std::function<void(int, double, double)> progress;
 };
 

@@ -134,7 +134,7 @@ int calibrate(const CalibrateArgs& a) {
   o.wall_budget_s = a.budget;
   o.threads = a.jobs;
   o.solver.max_iterations = a.max_iterations;
-  o.solver.solver = a.solver == "eigen" ? analysis::Solver::Eigen : analysis::Solver::Own;
+  o.solver.solver = a.solver == "eigen" ? analysis::Solver::Eigen : analysis::Solver::ProjectedLM;
   o.build_model = build_model;
   Progress progress("calibrate", a.quiet);
   o.solver.progress = [&](int it, double cost, double) {

@@ -1,8 +1,8 @@
 // Bounded nonlinear least squares, min 0.5 |r(u)|^2 subject to lower <= u <= upper, by
 // Levenberg-Marquardt, with two interchangeable solvers:
-//  - Solver::ProjectedLM (the CLI's `--solver own`): a projected LM on Eigen (Marquardt scaling diag(J^T J), Nielsen's
-//  damping
-//    update, variables held at a bound while the gradient pushes them outward). Bounds are
+//  - Solver::ProjectedLM (the CLI's `--solver own`): a projected LM on Eigen (Marquardt scaling
+//    diag(J^T J), Nielsen's damping update, variables held at a bound while the gradient pushes
+//    them outward). Bounds are
 //    honoured exactly and the step never leaves the box, so no transform distorts the
 //    covariance at the solution.
 //  - Solver::Eigen: Eigen's unsupported LevenbergMarquardt (MINPACK lmder), which has no

@@ -23,11 +23,11 @@ using Eigen::VectorXd;
 
 // How a fitted key maps to its fit variable u.
 struct Variable {
-  const config::Key* key = nullptr;        /// null: an extra variable
-  std::string name;                        /// the key path or the extra's name
-  double start = 0, lower = 0, upper = 0;  /// SI
+  const config::Key* key = nullptr;        // null: an extra variable
+  std::string name;                        // the key path or the extra's name
+  double start = 0, lower = 0, upper = 0;  // SI
   bool log_space = true;
-  double scale = 1;  /// linear: u = x / scale
+  double scale = 1;  // linear: u = x / scale
 
   double value(double u) const { return log_space ? std::exp(u) : u * scale; }
   double u_of(double x) const { return log_space ? std::log(x) : x / scale; }
@@ -132,12 +132,12 @@ class Fit {
   const std::vector<Experiment>& e_;
   const CalibrationOptions& o_;
   std::function<model::Model(const config::Config&)> build_;
-  std::vector<Variable> vars_;  /// the keys first (keyed_ of them), then the extras
+  std::vector<Variable> vars_;  // the keys first (keyed_ of them), then the extras
   size_t keyed_ = 0;
   std::vector<FileWeights> w_;
-  std::vector<size_t> offsets_;  /// first residual of each file
+  std::vector<size_t> offsets_;  // first residual of each file
   size_t m_ = 0, n_ = 0;
   ObserveOptions oo_;
 };
 
-}  /// namespace recoil::analysis::calibration
+}  // namespace recoil::analysis::calibration

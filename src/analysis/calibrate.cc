@@ -71,16 +71,24 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
   return out;
 }
 
-CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  calibration::Fit fit(experiments, o);
-  const LeastSquaresProblem problem = fit.problem();
+namespace calibration {
+
+// The solver's options of a calibration: its stall test and the wall budget's deadline.
+LeastSquaresOptions solver_options(const CalibrationOptions& o, std::chrono::steady_clock::time_point wall0) {
   LeastSquaresOptions so = o.solver;
   if (so.stall_cost == 0.0) so.stall_cost = o.stall_cost;
   if (o.wall_budget_s > 0.0)
     so.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(o.wall_budget_s));
-  CalibrationResult out;
+  return so;
+}
+
+// The starts of the global search, each recorded in out.starts; returns the best (lowest cost)
+// and sets out's start counts, evaluations and Jacobians. Throws SimulationError when no start
+// could be simulated (or, with one start, where it fails).
+LeastSquaresResult run_starts(const Fit& fit, const CalibrationOptions& o, const LeastSquaresOptions& so,
+                              CalibrationResult& out) {
+  const LeastSquaresProblem problem = fit.problem();
   out.starts_planned = std::max(1, o.starts);
   std::optional<LeastSquaresResult> best;
   std::string first_error;
@@ -122,31 +130,31 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   if (!best && first_error.empty())
     throw SimulationError("calibrate: the wall budget was spent before any start ran (raise --budget)");
   if (!best) throw SimulationError("calibrate: no start point could be simulated: " + first_error);
-  const LeastSquaresResult& ls = *best;
   out.starts_in_best_basin = 0;
   for (const auto& st : out.starts)
-    if (st.cost <= ls.cost + std::max(1.0, 1e-3 * ls.cost)) ++out.starts_in_best_basin;
-
-  out.iterations = ls.iterations;
+    if (st.cost <= best->cost + std::max(1.0, 1e-3 * best->cost)) ++out.starts_in_best_basin;
   out.evaluations = evaluations;
   out.jacobians = jacobians;
-  out.cost = ls.cost;
-  out.start_cost = ls.start_cost;
-  out.residuals = static_cast<size_t>(ls.r.size());
-  out.converged = ls.converged;
-  out.reason = ls.reason;
-  out.solver = o.solver.solver == Solver::Eigen ? "eigen" : "own";
+  return std::move(*best);
+}
 
-  // Covariance of the fit variables, s^2 (J^T J)^-1, from the SVD of the scaled Jacobian
-  // J = U S V^T: cov = s^2 V S^-2 V^T. s^2 is the residual variance (~1 at the noise level).
+// The variances of the fit variables, and which the data leave unbounded.
+struct Covariance {
+  VectorXd var;
+  std::vector<bool> unbounded;
+};
+
+// Covariance of the fit variables, s^2 (J^T J)^-1, from the SVD of the scaled Jacobian
+// J = U S V^T: cov = s^2 V S^-2 V^T. s^2 is the residual variance (~1 at the noise level).
+// Also out's singular values and the directions the data cannot pin down.
+Covariance covariance(const Fit& fit, const LeastSquaresResult& ls, CalibrationResult& out) {
   const auto n = static_cast<Eigen::Index>(fit.unknowns());
   const double dof = std::max<double>(1.0, static_cast<double>(ls.r.size()) - static_cast<double>(n));
   const double s2 = ls.r.squaredNorm() / dof;
   Eigen::JacobiSVD<MatrixXd> svd(ls.J, Eigen::ComputeThinV);
   const VectorXd& sv = svd.singularValues();
   const MatrixXd& V = svd.matrixV();
-  VectorXd var = VectorXd::Zero(n);
-  std::vector<bool> unbounded(static_cast<size_t>(n), false);
+  Covariance cov{VectorXd::Zero(n), std::vector<bool>(static_cast<size_t>(n), false)};
   for (Eigen::Index i = 0; i < sv.size(); ++i) {
     out.singular_values.push_back(sv[i]);
     const double half = sv[i] > 0.0 ? kZ95 * std::sqrt(s2) / sv[i] : std::numeric_limits<double>::infinity();
@@ -158,16 +166,21 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
     }
     for (Eigen::Index j = 0; j < n; ++j) {
       if (sv[i] <= 1e-12 * sv[0]) {
-        if (std::abs(V(j, i)) >= 1e-6) unbounded[static_cast<size_t>(j)] = true;
+        if (std::abs(V(j, i)) >= 1e-6) cov.unbounded[static_cast<size_t>(j)] = true;
       } else {
-        var[j] += s2 * V(j, i) * V(j, i) / (sv[i] * sv[i]);
+        cov.var[j] += s2 * V(j, i) * V(j, i) / (sv[i] * sv[i]);
       }
     }
   }
+  return cov;
+}
 
+// The fitted parameters with their 95 % intervals.
+std::vector<FittedParam> fitted_params(const Fit& fit, const LeastSquaresResult& ls, const Covariance& cov) {
+  std::vector<FittedParam> out;
   const auto& vars = fit.vars();
   for (size_t j = 0; j < vars.size(); ++j) {
-    const calibration::Variable& v = vars[j];
+    const Variable& v = vars[j];
     FittedParam p;
     p.key = v.name;
     p.start = v.start;
@@ -178,36 +191,62 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
     const double u = ls.u[static_cast<Eigen::Index>(j)];
     const double prob_u_lo = v.u_of(v.lower), prob_u_hi = v.u_of(v.upper);
     p.at_bound = u <= prob_u_lo + 1e-9 || u >= prob_u_hi - 1e-9;
-    const double half = kZ95 * std::sqrt(var[static_cast<Eigen::Index>(j)]);
+    const double half = kZ95 * std::sqrt(cov.var[static_cast<Eigen::Index>(j)]);
     // Wider than a factor 1e20 (log) or not finite: the data do not bound it. An end past its
     // search bound is left out (the data bound only the other side: "< hi" or "> lo").
-    if (!unbounded[j] && std::isfinite(half) && half < 46.0) {
+    if (!cov.unbounded[j] && std::isfinite(half) && half < 46.0) {
       if (const double lo = v.value(u - half); lo > v.lower) p.lo95 = lo;
       if (const double hi = v.value(u + half); hi < v.upper) p.hi95 = hi;
     }
-    out.params.push_back(p);
+    out.push_back(p);
   }
+  return out;
+}
+
+// The staged start won: the contact's intervals also cover its profile along the restitution
+// valley, where the cost is rippled and a linearised interval is far too narrow.
+void widen_by_valley(const Fit& fit, const LeastSquaresResult& ls, const LeastSquaresOptions& so,
+                     CalibrationResult& out) {
+  const auto v = fit.valley_profile(ls.u, ls.cost, so);
+  if (!v) return;
+  for (auto& p : out.params) {
+    const bool k = p.key == "slide.k_c1", b = p.key == "slide.b_c1";
+    if (!k && !b) continue;
+    const double lo = k ? v->k_lo : v->b_lo, hi = k ? v->k_hi : v->b_hi;
+    if (p.lo95 && lo < *p.lo95) p.lo95 = lo > p.lower ? std::optional<double>(lo) : std::nullopt;
+    if (p.hi95 && hi > *p.hi95) p.hi95 = hi < p.upper ? std::optional<double>(hi) : std::nullopt;
+  }
+  out.valley_profiled = true;
+}
+
+}  // namespace calibration
+
+CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const calibration::Fit fit(experiments, o);
+  const LeastSquaresOptions so = calibration::solver_options(o, wall0);
+  CalibrationResult out;
+  const LeastSquaresResult ls = calibration::run_starts(fit, o, so, out);
+  out.iterations = ls.iterations;
+  out.cost = ls.cost;
+  out.start_cost = ls.start_cost;
+  out.residuals = static_cast<size_t>(ls.r.size());
+  out.converged = ls.converged;
+  out.reason = ls.reason;
+  out.solver = o.solver.solver == Solver::Eigen ? "eigen" : "own";
+
+  const calibration::Covariance cov = calibration::covariance(fit, ls, out);
+  out.params = calibration::fitted_params(fit, ls, cov);
   fit.summarise(ls.u, ls.r, out);
   if (o.fit_time_offset)
     for (size_t f = 0; f < out.files.size(); ++f) {
-      const auto j = static_cast<Eigen::Index>(vars.size() + f);
-      if (!unbounded[static_cast<size_t>(j)])
-        out.files[f].time_offset_ci95 = kZ95 * std::sqrt(var[j]) * calibration::kOffsetScale;
+      const auto j = static_cast<Eigen::Index>(fit.vars().size() + f);
+      if (!cov.unbounded[static_cast<size_t>(j)])
+        out.files[f].time_offset_ci95 = kZ95 * std::sqrt(cov.var[j]) * calibration::kOffsetScale;
     }
   out.intervals_valid = !out.misfit;
-  // The staged start won: the contact's intervals also cover its profile along the restitution
-  // valley, where the cost is rippled and a linearised interval is far too narrow.
   if (o.valley_profile && out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged")
-    if (const auto v = fit.valley_profile(ls.u, ls.cost, so)) {
-      for (auto& p : out.params) {
-        const bool k = p.key == "slide.k_c1", b = p.key == "slide.b_c1";
-        if (!k && !b) continue;
-        const double lo = k ? v->k_lo : v->b_lo, hi = k ? v->k_hi : v->b_hi;
-        if (p.lo95 && lo < *p.lo95) p.lo95 = lo > p.lower ? std::optional<double>(lo) : std::nullopt;
-        if (p.hi95 && hi > *p.hi95) p.hi95 = hi < p.upper ? std::optional<double>(hi) : std::nullopt;
-      }
-      out.valley_profiled = true;
-    }
+    calibration::widen_by_valley(fit, ls, so, out);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

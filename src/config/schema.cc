@@ -488,39 +488,13 @@ bool is_section_or_prefix(std::string_view path) {
 }
 
 const char* to_string(Role r) {
-  switch (r) {
-    case Role::Setting:
-      return "setting";
-    case Role::Physical:
-      return "physical";
-    case Role::Calibrated:
-      return "calibrated";
-    case Role::Candidate:
-      return "candidate";
-  }
-  return "setting";
+  static constexpr const char* kNames[] = {"setting", "physical", "calibrated", "candidate"};
+  return kNames[static_cast<size_t>(r)];
 }
 
 const char* to_string(Group g) {
-  switch (g) {
-    case Group::None:
-      return "";
-    case Group::Body:
-      return "body";
-    case Group::Spring:
-      return "spring";
-    case Group::Slide:
-      return "slide";
-    case Group::Contact:
-      return "contact";
-    case Group::Hand:
-      return "hand";
-    case Group::Breech:
-      return "breech";
-    case Group::Effect:
-      return "effect";
-  }
-  return "";
+  static constexpr const char* kNames[] = {"", "body", "spring", "slide", "contact", "hand", "breech", "effect"};
+  return kNames[static_cast<size_t>(g)];
 }
 
 std::vector<const Key*> keys_with(Role r) {

@@ -52,9 +52,9 @@ Rule closed(double lo, double hi);     ///< [lo, hi]
 Rule half_open(double lo, double hi);  ///< [lo, hi)
 Rule integer(double lo, double hi);    ///< whole number in [lo, hi]
 
-/// What a key is to the analyses: whether it may be a variable of `calibrate --fit`, `sweep --vary`
-/// and `montecarlo --dist` (a real number that is not a setting), and which a command takes by
-/// default. One place decides; `config::keys_with` answers (docs/configuration.md, "Roles").
+/// What a key is to the analyses (names: to_string, in this order): whether it may be a variable of `calibrate --fit`,
+/// `sweep --vary` and `montecarlo --dist` (a real number that is not a setting), and which a command takes by default.
+/// One place decides; `config::keys_with` answers (docs/configuration.md, "Roles").
 enum class Role {
   Setting,     ///< how a run is done or reported (name, series, solver, limits, study, report, montecarlo)
   Physical,    ///< a property of the pistol or the shooter: may be fitted, varied and distributed
@@ -62,7 +62,8 @@ enum class Role {
   Candidate,   ///< physical, and a cause the diagnosis screens (a wrong configured value)
 };
 
-/// The part of the pistol or shooter a physical key describes (Group::None for settings).
+/// The part of the pistol or shooter a physical key describes (Group::None for settings; names:
+/// to_string, in this order).
 enum class Group {
   None,
   Body,     ///< [pistol]: masses, inertias, geometry

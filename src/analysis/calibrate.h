@@ -88,13 +88,13 @@ struct CalibrationOptions {
   /// With starts >= 2 and both hand and contact coefficients fitted, start 1 is the staged
   /// search (hand on the contact-free phases, a profile of stiffness_profile points over the
   /// contact stiffness with the damping fitted on the impact windows, then all jointly; see
-  /// calibrate.cc) and the Halton points follow it.
+  /// calibration_staged.cc) and the Halton points follow it.
   bool staged = true;
   /// The starts before this one are not run (a caller that has run them already, e.g. the
   /// diagnosis' one-start recalibration): starts = 2, first_start = 1 runs the staged start alone.
   int first_start = 0;
   /// Where the staged start wins (and the fit is at the noise), the intervals of k_c1 and b_c1
-  /// also cover their profile likelihood along the restitution valley (calibrate.cc).
+  /// also cover their profile likelihood along the restitution valley (calibration_staged.cc).
   bool valley_profile = true;
   /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
   /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).

@@ -1,8 +1,11 @@
+// The fit behind calibrate(): its variables, the files' weights, and the least-squares problem
+// over every experiment (residuals in noise units, the Jacobian by parallel forward differences).
+#include "analysis/calibration_fit.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-#include "analysis/calibration_fit.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
 #include "common/limits.h"

@@ -1,3 +1,7 @@
+// The staged start of the global search and the profile of the contact along its restitution
+// valley (docs/diagnosis.md, "Staged search").
+#include "analysis/calibration_fit.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,7 +11,6 @@
 #include <string>
 #include <utility>
 
-#include "analysis/calibration_fit.h"
 #include "analysis/parallel.h"
 #include "common/error.h"
 

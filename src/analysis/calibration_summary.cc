@@ -1,6 +1,9 @@
+// The summaries of a fitted point: per file and channel, pooled per channel, per channel x phase
+// (the misfit test), and the fitted model on the simulator's grid for the plots.
+#include "analysis/calibration_fit.h"
+
 #include <cmath>
 
-#include "analysis/calibration_fit.h"
 #include "common/error.h"
 #include "model/channels.h"
 #include "results/phases.h"

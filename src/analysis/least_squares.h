@@ -2,9 +2,8 @@
 // Levenberg-Marquardt, with two interchangeable solvers:
 //  - Solver::ProjectedLM (the CLI's `--solver own`): a projected LM on Eigen (Marquardt scaling
 //    diag(J^T J), Nielsen's damping update, variables held at a bound while the gradient pushes
-//    them outward). Bounds are
-//    honoured exactly and the step never leaves the box, so no transform distorts the
-//    covariance at the solution.
+//    them outward). Bounds are honoured exactly and the step never leaves the box, so no
+//    transform distorts the covariance at the solution.
 //  - Solver::Eigen: Eigen's unsupported LevenbergMarquardt (MINPACK lmder), which has no
 //    bounds; u is clamped into the box inside the functor.
 // The caller supplies r(u) and J(u) (e.g. by parallel finite differences); either may report

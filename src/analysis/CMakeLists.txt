@@ -5,3 +5,5 @@ add_library(
   diagnose_model.cc diagnose_recalibrate.cc diagnose_localise.cc diagnose_refit.cc diagnose_second.cc
   diagnose_verdict.cc diagnose.cc montecarlo.cc)
 target_link_libraries(recoil_analysis PUBLIC recoil_results recoil_config Threads::Threads)
+# calibrate.cc's pieces: the fit's problem, its staged start and valley profile, its summaries.
+target_sources(recoil_analysis PRIVATE calibration_fit.cc calibration_staged.cc calibration_summary.cc)

@@ -1,5 +1,7 @@
 #include "analysis/causes.h"
 
+#include "config/schema.h"
+
 #include <algorithm>
 
 namespace recoil::analysis {
@@ -114,9 +116,7 @@ std::string to_string(const CauseId& id) {
 // spring.F_0 is not among them: its error is the library's spring_preload (the same force on
 // the slide while it is free), which would otherwise rival itself under two names.
 const std::vector<std::string>& parameter_candidates() {
-  static const std::vector<std::string> keys{"pistol.m_s",  "pistol.m_r",   "pistol.J_r", "pistol.J_s",
-                                             "pistol.a",    "pistol.b",     "pistol.c",   "spring.k",
-                                             "slide.s_max", "breech.P_max", "breech.t_m", "breech.kappa_Q"};
+  static const std::vector<std::string> keys = config::paths_with(config::Role::Candidate);  // by rank
   return keys;
 }
 

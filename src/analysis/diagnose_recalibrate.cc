@@ -153,7 +153,9 @@ std::vector<std::pair<std::string, std::string>> held_after_calibration(const Ca
   }
   for (const auto& p : cal.params) {
     if (has(p.key)) continue;
-    const bool next_to_bound = p.key.starts_with("hand.") && p.log_space && p.value > 0.0 && p.lower > 0.0 &&
+    const config::Key* key = config::find_key_path(p.key);
+    const bool next_to_bound = key && key->group == config::Group::Hand && p.log_space && p.value > 0.0 &&
+                               p.lower > 0.0 &&
                                std::min(std::log(p.value / p.lower), std::log(p.upper / p.value)) <= std::log(1.1);
     bool unseen = false;
     for (const auto& d : cal.unidentifiable)

@@ -55,26 +55,24 @@ py::object value_object(const config::Value& v) {
 
 // The columns of the time-series CSV (results/output.h), as arrays of the full precision.
 py::dict series_arrays(const model::Params& p, const sim::Result& r) {
-  constexpr std::array kColumns{"t",    "phi", "x_r", "y_r", "s",   "x_s", "y_s", "dphi", "dx_r",
-                                "dy_r", "ds",  "F_h", "F_v", "M_h", "P_s", "Q",   "mode"};
+  const auto& columns = results::timeseries_columns();  // the CSV's and the .npy's columns
   const auto n = static_cast<py::ssize_t>(r.samples.size());
   std::vector<py::array_t<double>> cols;
-  for (size_t c = 0; c + 1 < kColumns.size(); ++c) cols.emplace_back(n);
+  for (size_t c = 0; c < columns.size(); ++c) cols.emplace_back(n);
   py::array_t<int> mode(n);
   std::vector<double*> ptr;
   for (auto& c : cols) ptr.push_back(c.mutable_data());
   int* m = mode.mutable_data();
+  std::vector<double> row(columns.size());
   for (py::ssize_t i = 0; i < n; ++i) {
     const auto& s = r.samples[static_cast<size_t>(i)];
-    const auto d = sim::derive(p, s.x);
-    const std::array<double, 16> row{s.t,    s.x[0], s.x[1], s.x[2], s.x[3], d.x_s, d.y_s,      s.x[4],
-                                     s.x[5], s.x[6], s.x[7], d.F_h,  d.F_v,  d.M_h, s.load.P_s, s.load.Q};
+    results::timeseries_row(p, s, row.data());
     for (size_t c = 0; c < row.size(); ++c) ptr[c][i] = row[c];
     m[i] = s.free ? 1 : 0;
   }
   py::dict out;
-  for (size_t c = 0; c + 1 < kColumns.size(); ++c) out[kColumns[c]] = cols[c];
-  out["mode"] = mode;
+  for (size_t c = 0; c < columns.size(); ++c) out[std::string(columns[c].name).c_str()] = cols[c];
+  out[std::string(results::kModeColumn).c_str()] = mode;
   return out;
 }
 

@@ -58,16 +58,16 @@ sim::Result csv_samples(const sim::Result& r, double dt_out) {
   return out;
 }
 
-}  // namespace
+// The runs of a report: the configuration as given, its shot series, the study variants, and
+// the assessment against [limits].
+struct ReportRuns {
+  Run main, series;
+  std::vector<report::Variant> variants;
+  results::Assessment assessment;
+};
 
-results::Assessment write_report(const config::Config& c, const std::string& out_dir, const std::string& command,
-                                 Progress* progress) {
-  auto stage = [&](const std::string& what) {
-    if (progress) progress->update(c.name + ": " + what);
-  };
-  // The configuration as given, its shot series, and the study variants. The first two are
-  // the design itself: when one fails, the report shows it up to the failure.
-  stage("simulating");
+ReportRuns simulate_report(const config::Config& c) {
+  // The first two runs are the design itself: when one fails, the report shows it up to the failure.
   sim::Options o;
   o.dt_out = c.report.dt_out;
   config::Config series_cfg = c;
@@ -78,18 +78,31 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   // Sizes first ([limits.run]): nothing runs when the report could not be built.
   config::check_output_size(c, o.dt_out, "report.dt_out");
   config::check_output_size(series_cfg, so.dt_out, "the study's output step");
-  const Run main = run_to_failure(c, o);
-  const Run series = run_to_failure(series_cfg, so);
-  std::vector<report::Variant> variants;
-  for (auto& v : report::plan_study(c)) variants.push_back(run_variant(c, std::move(v)));
+  ReportRuns out{run_to_failure(c, o), run_to_failure(series_cfg, so), {}, {}};
+  for (auto& v : report::plan_study(c)) out.variants.push_back(run_variant(c, std::move(v)));
 
-  results::Assessment assessment = results::assess(main.metrics.run, limits_of(c));
-  if (main.failure) {
-    assessment = results::assess_failed(main.metrics.run, limits_of(c), *main.failure);
-  } else if (series.failure) {
-    assessment = results::assess_failed(main.metrics.run, limits_of(c), *series.failure);
-    assessment.error = "shot series (" + std::to_string(c.study.shots) + " shots): " + assessment.error;
+  out.assessment = results::assess(out.main.metrics.run, limits_of(c));
+  if (out.main.failure) {
+    out.assessment = results::assess_failed(out.main.metrics.run, limits_of(c), *out.main.failure);
+  } else if (out.series.failure) {
+    out.assessment = results::assess_failed(out.main.metrics.run, limits_of(c), *out.series.failure);
+    out.assessment.error = "shot series (" + std::to_string(c.study.shots) + " shots): " + out.assessment.error;
   }
+  return out;
+}
+
+}  // namespace
+
+results::Assessment write_report(const config::Config& c, const std::string& out_dir, const std::string& command,
+                                 Progress* progress) {
+  auto stage = [&](const std::string& what) {
+    if (progress) progress->update(c.name + ": " + what);
+  };
+  stage("simulating");
+  ReportRuns runs = simulate_report(c);
+  const Run& main = runs.main;
+  const Run& series = runs.series;
+  results::Assessment& assessment = runs.assessment;
 
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -147,7 +160,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   in.main_metrics = &main.metrics;
   in.series = &series.result;
   in.series_metrics = &series.metrics;
-  in.variants = std::move(variants);
+  in.variants = std::move(runs.variants);
   in.animation = frames.animation;
   const auto meta = run_meta(c, command);
   in.version = RECOIL_VERSION;
@@ -162,7 +175,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
     files::write_atomic((root / "summary.json").string(),
                         results::summary_json(c.params, main.result, main.metrics, meta, &assessment).dump(2) + "\n");
     files::write_atomic((root / "timeseries.csv").string(),
-                        results::timeseries_csv(c.params, csv_samples(main.result, o.dt_out)));
+                        results::timeseries_csv(c.params, csv_samples(main.result, c.report.dt_out)));
     if (sheet_done.valid()) sheet_done.get();  // rethrows a render failure of the sheet
     stage("writing the PDF");
     report::write_pdf(model, root.string(), (root / "report.pdf").string());

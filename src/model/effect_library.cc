@@ -149,16 +149,28 @@ struct Entry {
   Factory factory;
 };
 
-const std::vector<std::string> kFreePhases{"breech", "free_recoil", "backstop", "counter_recoil", "battery"};
-const std::vector<std::string> kAllPhases{"breech", "free_recoil", "backstop", "counter_recoil", "battery", "recovery"};
+const std::vector<Phase> kFreePhases{Phase::breech, Phase::free_recoil, Phase::backstop, Phase::counter_recoil,
+                                     Phase::battery};
+const std::vector<Phase> kAllPhases = [] {
+  const auto every = all<Phase>();
+  return std::vector<Phase>(every.begin(), every.end());
+}();
+
+// transitional: analysis switches after the merge. The signature's names, from its enums.
+void name_signature(EffectSignature& sig) {
+  for (const auto c : sig.acts_on) sig.coordinates.emplace_back(name(c));
+  for (const auto ph : sig.acts_in) sig.phases.emplace_back(name(ph));
+}
 
 std::vector<Entry> make_entries() {
+  using enum Phase;
+  using enum Coordinate;
   std::vector<Entry> e;
   e.push_back(
       {{"rail_friction",
         {{"F_f", Dim::Force, "Coulomb friction force between slide and receiver rails", 5.0, 0.1, 200.0, true}},
         "F_s = -F_f tanh(s' / v_eps), v_eps = 0.05 m/s, while the slide is free",
-        {{"s"},
+        {{s},
          kFreePhases,
          Stroke::Both,
          "slide velocity: opposes ds, constant magnitude above ~0.05 m/s",
@@ -169,7 +181,7 @@ std::vector<Entry> make_entries() {
       {{"spring_preload",
         {{"dF_0", Dim::Force, "extra recoil spring preload (negative: a weaker spring)", 10.0, -30.0, 60.0, false}},
         "F_s = -dF_0 while the slide is free (an extra preload; may be negative)",
-        {{"s"},
+        {{s},
          kFreePhases,
          Stroke::Both,
          "none: a constant force on the slide while it is free",
@@ -183,8 +195,8 @@ std::vector<Entry> make_entries() {
                  {"s_hc", Dim::Length, "slide travel over which the hammer is cocked", 0.012, 0.003, 0.025, true}},
                 "F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2, d = 1 mm, v_eps = 0.05 m/s "
                 "(L(u) = 1 / (1 + exp(-u)), the logistic function)",
-                {{"s"},
-                 {"breech", "free_recoil"},
+                {{s},
+                 {breech, free_recoil},
                  Stroke::Recoil,
                  "slide position (the first s_hc of the stroke), rearward stroke only",
                  "the slide rotates the hammer back against its spring during the first part of the "
@@ -195,8 +207,8 @@ std::vector<Entry> make_entries() {
                 {{"F_fd", Dim::Force, "resistance of stripping and chambering a cartridge", 20.0, 1.0, 300.0, true}},
                 "F_s = +F_fd L((s - s_a) / d2) L((s_b - s) / d2) in counter-recoil only, s_a = 5 mm, s_b = 20 mm, "
                 "d2 = 0.5 mm",
-                {{"s"},
-                 {"counter_recoil"},
+                {{s},
+                 {counter_recoil},
                  Stroke::Counter,
                  "slide position (5-20 mm), counter-recoil only",
                  "the slide strips the next cartridge from the magazine on its forward stroke",
@@ -208,8 +220,8 @@ std::vector<Entry> make_entries() {
                 "Q_e = P_r (1 - exp(-u / t_r)) exp(-u / tau_g) [a - c, cos phi, -sin phi, 1] on [phi, x_r, y_r, s], "
                 "u = tau - t_e > 0 (time since bullet exit), t_r = 3 us (a continuous onset); the direction is that of "
                 "the breech force P_s",
-                {{"phi", "x_r", "y_r", "s"},
-                 {"free_recoil"},
+                {{phi, x_r, y_r, s},
+                 {free_recoil},
                  Stroke::Recoil,
                  "time since bullet exit (impulse just after t_e)",
                  "residual gas pressure keeps pushing the slide (and, along the bore, the pistol) "
@@ -223,7 +235,7 @@ std::vector<Entry> make_entries() {
          {"phi_0", Dim::Angle, "rotation at which the hand's angular stiffness has doubled", 0.2, 0.02, 5.0, true, true,
           5.0}},
         "F_x = -k_hx (x_r / x_0)^2 x_r on x_r, M = -k_hphi (phi / phi_0)^2 phi on phi",
-        {{"x_r", "phi"},
+        {{x_r, phi},
          kAllPhases,
          Stroke::Both,
          "hand deflection amplitude (cubic in x_r and phi)",
@@ -234,8 +246,8 @@ std::vector<Entry> make_entries() {
                 {{"e", Dim::None, "coefficient of restitution of the slide at lock-up", 0.3, 0.02, 0.6, true}},
                 "at lock-up the slide rebounds with s' = -e s' instead of locking (a plastic impact when off); the "
                 "simulator applies it at the return to battery",
-                {{"s"},
-                 {"battery", "recovery"},
+                {{s},
+                 {battery, recovery},
                  Stroke::Counter,
                  "impact velocity at lock-up: reverses ds",
                  "the slide rebounds from the breech face instead of locking in a plastic impact",
@@ -248,13 +260,14 @@ std::vector<Entry> make_entries() {
                   false, false}},
                 "M = -M_0 r(tau - t_lat) on phi, F = -F_m r(tau - t_lat) on x_r, r(u) = 1 - (1 + u / T) exp(-u / T) "
                 "for u > 0, else 0 (C1 at u = 0), T = 20 ms; tau is the time since the shot",
-                {{"phi", "x_r"},
-                 {"counter_recoil", "battery", "recovery"},
+                {{phi, x_r},
+                 {counter_recoil, battery, recovery},
                  Stroke::Both,
                  "time since the shot, only after a latency of tens of milliseconds",
                  "the shooter's muscles react to the climb and push the muzzle back down",
                  "a shot from a machine rest, without the hand's reaction"}},
                &create<MuscleReaction>});
+  for (auto& entry : e) name_signature(entry.spec.signature);
   return e;
 }
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/units.h"
+#include "model/cycle.h"
 #include "model/effects.h"
 
 namespace recoil::model {
@@ -35,14 +36,17 @@ const char* to_string(Stroke s);
 
 /// Where and how an effect acts: what the diagnosis matches the localised gap against.
 struct EffectSignature {
-  std::vector<std::string> coordinates;  ///< coordinates it acts on: "phi", "x_r", "y_r", "s"
-  std::vector<std::string> phases;       ///< phases it acts in (docs/interface.md phase names)
-  Stroke stroke = Stroke::Both;          ///< stroke direction
-  std::string state_dependence;          ///< e.g. "slide velocity (sign of ds)"
-  std::string description;               ///< one line of physics
+  std::vector<Coordinate> acts_on;  ///< coordinates it acts on
+  std::vector<Phase> acts_in;       ///< phases it acts in
+  Stroke stroke = Stroke::Both;     ///< stroke direction
+  std::string state_dependence;     ///< e.g. "slide velocity (sign of ds)"
+  std::string description;          ///< one line of physics
   /// An experiment that changes this effect and not its look-alikes (what the diagnosis
   /// proposes when it cannot tell the effect from another)
   std::string separating_experiment;
+  /// transitional: analysis switches after the merge. The names of acts_on and acts_in
+  /// (made from them when the library is built), for code that compares names.
+  std::vector<std::string> coordinates = {}, phases = {};
 };
 
 /// One parameter of an effect. Values are SI in `dim`.

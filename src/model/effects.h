@@ -3,9 +3,11 @@
 // no effects. The effect library of the sim-to-real diagnosis (docs/diagnosis.md) implements Effect.
 #pragma once
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "model/cycle.h"
 #include "model/dynamics.h"
 #include "model/params.h"
 
@@ -20,6 +22,12 @@ struct EffectContext {
   Regions regions;              ///< contact regions in force
   bool counter_recoil = false;  ///< slide past its maximum travel, returning (set at the event)
 };
+
+/// The phase of the firing cycle an effect sees at `c`, decided from the simulator's own state
+/// so that a force that depends on it switches exactly at the switching surfaces and
+/// breakpoints, where the integrator restarts (smooth within every phase); std::nullopt before
+/// the first shot.
+std::optional<Phase> phase_of(const Params& p, const EffectContext& c);
 
 /// An extra generalized force Q_e(q, q', context) on [phi, x_r, y_r, s].
 class Effect {

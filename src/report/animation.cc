@@ -20,6 +20,16 @@ const sim::Sample& sample_at(const sim::Result& r, double t) {
   return r.samples[i];
 }
 
+namespace {
+
+// The label of the phase at t ("" before the first shot).
+std::string phase_label_at(const std::vector<results::PhaseSpan>& spans, double t) {
+  const auto phase = results::phase_of(spans, t);
+  return phase ? results::phase_label(*phase) : "";
+}
+
+}  // namespace
+
 FramePlan plan_frames(const model::Params& p, const config::ReportSettings& rs, const sim::Result& r) {
   const std::string ms(units::display(units::Dim::Time).symbol);
   const double t_end_run = std::min(p.shots * p.interval, r.samples.empty() ? 0.0 : r.samples.back().t);
@@ -31,22 +41,24 @@ FramePlan plan_frames(const model::Params& p, const config::ReportSettings& rs, 
   for (int i = 0; i < n; ++i) {
     const double t = n == 1 ? t0 : t0 + (t1 - t0) * i / (n - 1);
     const auto& s = sample_at(r, t);
-    const std::string phase = results::phase_at(spans, s.t);
-    f.poses.push_back(pose_of(p, s, results::phase_label(phase)));
+    const std::string phase = phase_label_at(spans, s.t);
+    f.poses.push_back(pose_of(p, s, phase));
     char name[32];
     std::snprintf(name, sizeof name, "frames/frame_%04d.png", i);
     f.animation.frames.push_back(name);
     f.animation.labels.push_back("t = " + format_display(s.t, units::Dim::Time, 4) + " " + ms +
-                                 (phase.empty() ? "" : ", " + results::phase_label(phase)));
+                                 (phase.empty() ? "" : ", " + phase));
   }
   // Key frames: the initial pose, then each event of the first shot inside the window.
   f.key_poses.push_back(f.poses.front());
-  for (const char* type : {"bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release", "front_zone",
-                           "battery", "peak_climb"})
+  using model::EventType;
+  for (const auto type :
+       {EventType::bullet_exit, EventType::backstop_contact, EventType::max_slide_travel, EventType::backstop_release,
+        EventType::front_zone, EventType::battery, EventType::peak_climb})
     for (const auto& e : r.events)
       if (e.shot == 0 && e.type == type && e.t >= t0 && e.t <= t1) {
         const auto& s = sample_at(r, e.t);
-        f.key_poses.push_back(pose_of(p, s, results::phase_label(e.type)));
+        f.key_poses.push_back(pose_of(p, s, results::event_label(e.type)));
         break;
       }
   f.key_poses.push_back(f.poses.back());
@@ -70,7 +82,7 @@ std::vector<scene::Pose> poses_at(const model::Params& p, const sim::Result& r, 
   std::vector<scene::Pose> out;
   for (double t : times) {
     const auto& s = sample_at(r, t);
-    out.push_back(pose_of(p, s, results::phase_label(results::phase_at(spans, s.t))));
+    out.push_back(pose_of(p, s, phase_label_at(spans, s.t)));
   }
   return out;
 }

@@ -5,6 +5,7 @@
 #include <functional>
 #include <tuple>
 
+#include "common/error.h"
 #include "config/schema.h"
 #include "model/channels.h"
 #include "model/dynamics.h"
@@ -48,10 +49,13 @@ const std::vector<ChannelDef>& channels() {
   }();
   return c;
 }
+// An unknown channel is a programming or input error, never a silent stand-in.
 const ChannelDef& channel(const std::string& name) {
   for (const auto& c : channels())
     if (c.name == name) return c;
-  return channels().front();
+  std::string known;
+  for (const auto& c : channels()) known += (known.empty() ? "" : ", ") + c.name;
+  throw InputError("report: unknown channel \"" + name + "\" (known: " + known + ")");
 }
 
 // Samples of [t0, t1], thinned to at most ~n points (plots need no more than the pixels).
@@ -73,7 +77,7 @@ plot::Series series_of(const model::Params& p, const sim::Result& r, const std::
   return s;
 }
 
-const sim::Event* first_event(const sim::Result& r, const std::string& type, int shot = 0) {
+const sim::Event* first_event(const sim::Result& r, model::EventType type, int shot = 0) {
   for (const auto& e : r.events)
     if (e.type == type && e.shot == shot) return &e;
   return nullptr;
@@ -81,8 +85,10 @@ const sim::Event* first_event(const sim::Result& r, const std::string& type, int
 
 std::vector<plot::EventMarker> cycle_markers(const sim::Result& r, double t1) {
   std::vector<plot::EventMarker> m;
-  const std::pair<const char*, const char*> kinds[] = {
-      {"bullet_exit", "bullet exit"}, {"backstop_contact", "backstop"}, {"battery", "in battery"}};
+  using model::EventType;
+  const std::pair<EventType, const char*> kinds[] = {{EventType::bullet_exit, "bullet exit"},
+                                                     {EventType::backstop_contact, "backstop"},
+                                                     {EventType::battery, "in battery"}};
   for (const auto& [type, label] : kinds)
     if (const auto* e = first_event(r, type); e && e->t <= t1) m.push_back({e->t, label});
   return m;
@@ -91,22 +97,28 @@ std::vector<plot::EventMarker> cycle_markers(const sim::Result& r, double t1) {
 std::vector<plot::Span> phase_spans(const sim::Result& r, double t_end, double t1) {
   std::vector<plot::Span> out;
   for (const auto& ph : results::phases(r, t_end))
-    if (ph.shot == 0 && ph.t0 < t1) out.push_back({ph.t0, std::min(ph.t1, t1), results::phase_label(ph.name), -1});
+    if (ph.shot == 0 && ph.t0 < t1) out.push_back({ph.t0, std::min(ph.t1, t1), results::phase_label(ph.phase), -1});
   return out;
 }
 
-plot::XYPanel time_panel(const std::string& title, const std::string& ch, double t0, double t1) {
+// A time panel whose y axis is `label` in dimension `dim` (a quantity that is no channel).
+plot::XYPanel time_panel(const std::string& title, const std::string& label, Dim dim, double t0, double t1) {
   plot::XYPanel p;
   p.title = title;
   p.x = {"t", Dim::Time, t0, t1};
-  p.y = {ch, channel(ch).dim, {}, {}};
+  p.y = {label, dim, {}, {}};
   return p;
+}
+
+// A time panel of channel `ch` (its dimension from the channel table).
+plot::XYPanel time_panel(const std::string& title, const std::string& ch, double t0, double t1) {
+  return time_panel(title, ch, channel(ch).dim, t0, t1);
 }
 
 // The first shot's cycle: from the shot to well after the return to battery.
 double cycle_window(const sim::Result& r, double t_end) {
   double w = 0.03;
-  if (const auto* b = first_event(r, "battery")) w = std::max(w, 1.6 * b->t);
+  if (const auto* b = first_event(r, model::EventType::battery)) w = std::max(w, 1.6 * b->t);
   return std::min(w, t_end);
 }
 
@@ -282,7 +294,7 @@ Section time_section(const Inputs& in) {
   ph.header = {"phase", "start (ms)", "end (ms)", "duration (ms)"};
   for (const auto& span : results::phases(r, t_end))
     if (span.shot == 0)
-      ph.rows.push_back({text_cell(results::phase_label(span.name)), num_cell(format_display(span.t0, Dim::Time)),
+      ph.rows.push_back({text_cell(results::phase_label(span.phase)), num_cell(format_display(span.t0, Dim::Time)),
                          num_cell(format_display(span.t1, Dim::Time)),
                          num_cell(format_display(span.t1 - span.t0, Dim::Time))});
   s.blocks.push_back(ph);
@@ -292,9 +304,9 @@ Section time_section(const Inputs& in) {
   ev.header = {"event", "shot", "t (ms)", "s (mm)", "phi (deg)", "x_r (mm)"};
   for (const auto& e : r.events) {
     if (e.shot > 0 && c.params.shots > 4) continue;
-    const bool peak = e.type == "peak_climb";
+    const bool peak = e.type == model::EventType::peak_climb;
     ev.rows.push_back(
-        {text_cell(results::phase_label(e.type)), num_cell(std::to_string(e.shot + 1)),
+        {text_cell(results::event_label(e.type)), num_cell(std::to_string(e.shot + 1)),
          num_cell(format_display(e.t, Dim::Time, 6)), num_cell(peak ? "-" : format_display(e.x[3], Dim::Length)),
          num_cell(format_display(e.x[0], Dim::Angle)), num_cell(peak ? "-" : format_display(e.x[1], Dim::Length))});
   }
@@ -397,7 +409,7 @@ Section study_section(const Inputs& in) {
         p.k = v.k;
         zphi.series.push_back(series_of(p, *v.result, "phi", 0.0, w, v.label));
         zs.series.push_back(series_of(p, *v.result, "s", 0.0, w, v.label));
-        if (const auto* b = first_event(*v.result, "battery"); b && b->t <= w)
+        if (const auto* b = first_event(*v.result, model::EventType::battery); b && b->t <= w)
           zs.markers.push_back({b->t, v.label + ": " + format_display(b->t, Dim::Time, 3) + " " + unit_of(Dim::Time)});
       }
       f.panels.push_back(zphi);
@@ -451,24 +463,13 @@ Section study_section(const Inputs& in) {
 
 // --- 8. Verification ---------------------------------------------------------------------
 
-Section verification_section(const Inputs& in) {
-  const auto& c = *in.config;
-  const auto& r = *in.main;
-  const auto& m = in.main_metrics->run;
-  Section s{"verification", "Verification", {}};
-
-  // Energy balance.
-  const auto& L = r.ledger.back().ledger;
-  double worst = 0;
-  for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+// The energy balance over the first cycle: the flows and the residual.
+Figure energy_figure(const sim::Result& r, double w) {
   const double e0 = r.ledger.front().ledger.kinetic + r.ledger.front().ledger.potential;
   plot::Figure f;
   f.columns = 2;
-  const double w = cycle_window(r, run_end(c));
-  plot::XYPanel flows = time_panel("energy flows", "E", 0.0, w);
-  flows.y.dim = Dim::Energy;
-  plot::XYPanel res = time_panel("balance residual", "residual", 0.0, w);
-  res.y.dim = Dim::Energy;
+  plot::XYPanel flows = time_panel("energy flows", "E", Dim::Energy, 0.0, w);
+  plot::XYPanel res = time_panel("balance residual", "residual", Dim::Energy, 0.0, w);
   plot::Series work{"work in (P_s + Q)", {}, {}}, diss{"dissipated + lock-up", {}, {}},
       mech{"T + V - (T + V)0", {}, {}}, resid{"residual", {}, {}};
   for (const auto& pt : r.ledger) {
@@ -487,11 +488,24 @@ Section verification_section(const Inputs& in) {
   res.series = {resid};
   f.panels = {flows, res};
   f.shared_legend = false;
-  s.blocks.push_back(make_figure("energy", "Figure 7. Energy balance",
-                                 "Work done by the breech force and bore resistance against the energy stored (T + V) "
-                                 "and dissipated (hand and slide dampers, lock-up impact); the residual is the "
-                                 "integration error of the balance.",
-                                 f, 0.4));
+  return make_figure("energy", "Figure 7. Energy balance",
+                     "Work done by the breech force and bore resistance against the energy stored (T + V) "
+                     "and dissipated (hand and slide dampers, lock-up impact); the residual is the "
+                     "integration error of the balance.",
+                     f, 0.4);
+}
+
+Section verification_section(const Inputs& in) {
+  const auto& c = *in.config;
+  const auto& r = *in.main;
+  const auto& m = in.main_metrics->run;
+  Section s{"verification", "Verification", {}};
+
+  // Energy balance.
+  const auto& L = r.ledger.back().ledger;
+  double worst = 0;
+  for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+  s.blocks.push_back(energy_figure(r, cycle_window(r, run_end(c))));
   Table et;
   et.caption = "Energy ledger over the run (J)";
   et.header = {"item", "energy (J)"};
@@ -559,7 +573,7 @@ Section verification_section(const Inputs& in) {
                                  ", of peak x_r: " + format_number(ex, 3) + " (strong: above 0.5)"),
                        verdict(el > 0.5 && ex > 0.5)});
   }
-  if (const auto* lock = first_event(r, "battery")) {
+  if (const auto* lock = first_event(r, model::EventType::battery)) {
     const auto& x = lock->x;
     const double v_slide =
         x[5] + x[7] * std::cos(x[0]) - (c.params.b + x[3]) * std::sin(x[0]) * x[4] + c.params.a * std::cos(x[0]) * x[4];

@@ -11,29 +11,40 @@
 
 namespace recoil::results {
 
-namespace {
-
-constexpr size_t kTimeseriesValues = 16;  // every column but mode
-
-// One sample's values in the columns' order (kTimeseriesHeader), mode apart.
-std::array<double, kTimeseriesValues> timeseries_row(const model::Params& p, const sim::Sample& s) {
-  const auto& x = s.x;
-  const auto d = sim::derive(p, x);
-  return {s.t, x[0], x[1], x[2], x[3], d.x_s, d.y_s, x[4], x[5], x[6], x[7], d.F_h, d.F_v, d.M_h, s.load.P_s, s.load.Q};
+const std::vector<TimeseriesColumn>& timeseries_columns() {
+  using S = const sim::Sample&;
+  using D = const sim::Derived&;
+  static const std::vector<TimeseriesColumn> columns{
+      {"t", [](S s, D) { return s.t; }},          {"phi", [](S s, D) { return s.x[0]; }},
+      {"x_r", [](S s, D) { return s.x[1]; }},     {"y_r", [](S s, D) { return s.x[2]; }},
+      {"s", [](S s, D) { return s.x[3]; }},       {"x_s", [](S, D d) { return d.x_s; }},
+      {"y_s", [](S, D d) { return d.y_s; }},      {"dphi", [](S s, D) { return s.x[4]; }},
+      {"dx_r", [](S s, D) { return s.x[5]; }},    {"dy_r", [](S s, D) { return s.x[6]; }},
+      {"ds", [](S s, D) { return s.x[7]; }},      {"F_h", [](S, D d) { return d.F_h; }},
+      {"F_v", [](S, D d) { return d.F_v; }},      {"M_h", [](S, D d) { return d.M_h; }},
+      {"P_s", [](S s, D) { return s.load.P_s; }}, {"Q", [](S s, D) { return s.load.Q; }},
+  };
+  return columns;
 }
 
-}  // namespace
+void timeseries_row(const model::Params& p, const sim::Sample& s, double* out) {
+  const auto d = sim::derive(p, s.x);
+  for (const auto& c : timeseries_columns()) *out++ = c.get(s, d);
+}
 
 std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
-  std::string out = kTimeseriesHeader;
-  out += '\n';
+  std::string out;
+  for (const auto& c : timeseries_columns()) (out += c.name) += ',';
+  (out += kModeColumn) += '\n';
   out.reserve(r.samples.size() * 200 + 100);
   // std::to_chars with a precision prints exactly as printf's %.10g, about 4x faster (the CSV of
   // a 16-shot run has 6.4 million numbers).
-  char buf[512];
+  char buf[1024];
+  std::vector<double> row(timeseries_columns().size());
   for (const auto& s : r.samples) {
     char* end = buf;
-    for (const double v : timeseries_row(p, s)) {
+    timeseries_row(p, s, row.data());
+    for (const double v : row) {
       end = std::to_chars(end, buf + sizeof buf, v, std::chars_format::general, 10).ptr;
       *end++ = ',';
     }
@@ -47,9 +58,8 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
 std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
   static_assert(std::endian::native == std::endian::little, "the .npy writer stores native doubles as '<f8'");
   std::string descr = "[";
-  for (const auto name : text::split(kTimeseriesHeader, ','))
-    descr += "('" + std::string(name) + "', '" + (name == "mode" ? "|i1" : "<f8") + "'), ";
-  descr += "]";
+  for (const auto& c : timeseries_columns()) descr += "('" + std::string(c.name) + "', '<f8'), ";
+  descr += "('" + std::string(kModeColumn) + "', '|i1'), ]";
   std::string header =
       "{'descr': " + descr + ", 'fortran_order': False, 'shape': (" + std::to_string(r.samples.size()) + ",), }";
   // Magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of 64
@@ -61,14 +71,16 @@ std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
   out += static_cast<char>(header.size() & 0xff);
   out += static_cast<char>(header.size() >> 8);
   out += header;
-  constexpr size_t kRecord = kTimeseriesValues * sizeof(double) + 1;
-  out.reserve(out.size() + r.samples.size() * kRecord);
-  char record[kRecord];
+  const size_t values = timeseries_columns().size();
+  const size_t record_size = values * sizeof(double) + 1;
+  out.reserve(out.size() + r.samples.size() * record_size);
+  std::vector<double> row(values);
+  std::string record(record_size, '\0');
   for (const auto& s : r.samples) {
-    const auto row = timeseries_row(p, s);
-    std::memcpy(record, row.data(), sizeof(double) * kTimeseriesValues);
-    record[kRecord - 1] = s.free ? 1 : 0;
-    out.append(record, kRecord);
+    timeseries_row(p, s, row.data());
+    std::memcpy(record.data(), row.data(), sizeof(double) * values);
+    record[record_size - 1] = s.free ? 1 : 0;
+    out += record;
   }
   return out;
 }
@@ -167,7 +179,7 @@ nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r
   j["shots"] = shots;
 
   auto events = nlohmann::ordered_json::array();
-  for (const auto& e : r.events) events.push_back({{"type", e.type}, {"t", e.t}, {"shot", e.shot}});
+  for (const auto& e : r.events) events.push_back({{"type", model::name(e.type)}, {"t", e.t}, {"shot", e.shot}});
   j["events"] = events;
 
   j["solver"] = {{"method", "dopri5 (Boost.Odeint), dense output, event location (toms748)"},

@@ -13,8 +13,22 @@
 
 namespace recoil::results {
 
-/// Column header of the time series, exactly as docs/interface.md promises.
-inline constexpr const char* kTimeseriesHeader = "t,phi,x_r,y_r,s,x_s,y_s,dphi,dx_r,dy_r,ds,F_h,F_v,M_h,P_s,Q,mode";
+/// One column of the time series (docs/interface.md, "timeseries.csv"): its name and its value
+/// of a sample (SI), given the sample's derived quantities.
+struct TimeseriesColumn {
+  std::string_view name;
+  double (*get)(const sim::Sample& s, const sim::Derived& d);
+};
+
+/// The value columns of the time series, in file order; the CSV, the .npy and the Python module
+/// all write these, then `mode` (0 locked / 1 free). A new column is one row here.
+const std::vector<TimeseriesColumn>& timeseries_columns();
+
+/// Name of the last column, the slide's mode (int8 in the .npy).
+inline constexpr std::string_view kModeColumn = "mode";
+
+/// One sample's values in the order of timeseries_columns() (mode apart: s.free).
+void timeseries_row(const model::Params& p, const sim::Sample& s, double* out);
 
 /// The grid samples as CSV (header first, SI, mode 0 locked / 1 free).
 std::string timeseries_csv(const model::Params& p, const sim::Result& r);

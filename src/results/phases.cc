@@ -1,15 +1,8 @@
 #include "results/phases.h"
 
 #include <algorithm>
-#include <optional>
 
 namespace recoil::results {
-
-const std::vector<std::string>& phase_names() {
-  static const std::vector<std::string> names{"breech",         "free_recoil", "backstop",
-                                              "counter_recoil", "battery",     "recovery"};
-  return names;
-}
 
 std::string phase_label(const std::string& name) {
   std::string s = name;
@@ -17,44 +10,64 @@ std::string phase_label(const std::string& name) {
   return s;
 }
 
+std::string phase_label(Phase phase) { return phase_label(std::string(model::name(phase))); }
+
+std::string event_label(model::EventType type) { return phase_label(std::string(model::name(type))); }
+
 std::vector<PhaseSpan> phases(const sim::Result& r, double t_end) {
+  using model::EventType;
+  // The event that ends each phase, in cycle order (the last phase ends at the next shot).
+  constexpr std::array<EventType, 5> kEnds{EventType::bullet_exit, EventType::backstop_contact,
+                                           EventType::backstop_release, EventType::front_zone, EventType::battery};
+  static_assert(kEnds.size() + 1 == model::Names<Phase>::table.size());
   std::vector<PhaseSpan> out;
   for (size_t k = 0; k < r.shots.size(); ++k) {
     const auto& shot = r.shots[k];
     const double t_next = k + 1 < r.shots.size() ? r.shots[k + 1].t_shot : t_end;
-    auto first = [&](const std::string& type) -> std::optional<double> {
+    auto first = [&](EventType type) -> std::optional<double> {
       for (const auto& e : r.events)
         if (e.shot == shot.index && e.type == type) return e.t;
       return std::nullopt;
     };
-    // Boundaries in cycle order; a missing one is skipped.
-    const std::optional<double> bounds[] = {shot.t_shot,
-                                            first("bullet_exit"),
-                                            first("backstop_contact"),
-                                            first("backstop_release"),
-                                            first("front_zone"),
-                                            first("battery"),
-                                            t_next};
+    // Boundaries in cycle order (bounds[i] starts phase i); a missing one is skipped.
+    std::array<std::optional<double>, kEnds.size() + 2> bounds;
+    bounds.front() = shot.t_shot;
+    for (size_t i = 0; i < kEnds.size(); ++i) bounds[i + 1] = first(kEnds[i]);
+    bounds.back() = t_next;
     std::optional<double> start;
-    int start_phase = 0;
-    for (int i = 0; i < 7; ++i) {
+    size_t start_phase = 0;
+    for (size_t i = 0; i < bounds.size(); ++i) {
       if (!bounds[i]) continue;
-      if (start && *bounds[i] > *start)
-        out.push_back(
-            {phase_names()[static_cast<size_t>(start_phase)], *start, std::min(*bounds[i], t_next), shot.index});
+      if (start && *bounds[i] > *start) {
+        const auto phase = static_cast<Phase>(start_phase);
+        out.push_back({phase, *start, std::min(*bounds[i], t_next), shot.index, std::string(model::name(phase))});
+      }
       start = bounds[i];
       start_phase = i;
-      if (i == 6) break;
     }
   }
   return out;
 }
 
-std::string phase_at(const std::vector<PhaseSpan>& spans, double t) {
-  std::string name;
+std::optional<Phase> phase_of(const std::vector<PhaseSpan>& spans, double t) {
+  std::optional<Phase> phase;
   for (const auto& s : spans)
-    if (s.t0 <= t) name = s.name;
-  return name;
+    if (s.t0 <= t) phase = s.phase;
+  return phase;
+}
+
+const std::vector<std::string>& phase_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const auto ph : model::all<Phase>()) out.emplace_back(model::name(ph));
+    return out;
+  }();
+  return names;
+}
+
+std::string phase_at(const std::vector<PhaseSpan>& spans, double t) {
+  const auto phase = phase_of(spans, t);
+  return phase ? std::string(model::name(*phase)) : "";
 }
 
 }  // namespace recoil::results

@@ -1,32 +1,52 @@
-// The phases of the firing cycle (docs/interface.md, "Phase names"), from the simulator's own
-// events: breech (shot to bullet exit), free_recoil (to backstop contact), backstop (in
-// contact), counter_recoil (to the front zone), battery (front zone to lock), recovery
-// (locked, until the next shot). Used by plots (shaded spans) and by the gap diagnosis.
+// The phases of the firing cycle (model::Phase, docs/interface.md "Phase names") as time spans,
+// from the simulator's own events: breech (shot to bullet exit), free_recoil (to backstop
+// contact), backstop (in contact), counter_recoil (to the front zone), battery (front zone to
+// lock), recovery (locked, until the next shot). Used by plots (shaded spans) and by the gap
+// diagnosis.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "model/cycle.h"
 #include "sim/simulator.h"
 
 namespace recoil::results {
 
+using model::Phase;
+
 struct PhaseSpan {
-  std::string name;  ///< one of phase_names()
-  double t0, t1;     ///< (s)
-  int shot;          ///< shot index
+  Phase phase;
+  double t0, t1;  ///< (s)
+  int shot;       ///< shot index
+  /// transitional: analysis switches after the merge (to phase; the name is model::name(phase)).
+  std::string name;
 };
 
-/// The six phase names, in cycle order.
-const std::vector<std::string>& phase_names();
+/// Human label of a phase ("free recoil").
+std::string phase_label(Phase phase);
 
-/// Human label of a phase name ("free recoil").
-std::string phase_label(const std::string& name);
+/// Human label of an event type ("bullet exit").
+std::string event_label(model::EventType type);
 
 /// Phase spans of every shot of a run ending at t_end; a phase whose events are missing
 /// (e.g. no backstop contact on a weak load) is left out, and the next one starts earlier.
 std::vector<PhaseSpan> phases(const sim::Result& r, double t_end);
 
-/// The phase at time t (the last span starting at or before t), or "" before the first shot.
+/// The phase at time t (that of the last span starting at or before t), or std::nullopt before
+/// the first shot.
+std::optional<Phase> phase_of(const std::vector<PhaseSpan>& spans, double t);
+
+/// The label of a name with '_' as ' ' ("free_recoil" -> "free recoil"); also used for effect
+/// names.
+std::string phase_label(const std::string& name);
+
+/// transitional: analysis switches after the merge (to model::all<Phase>() and model::name).
+/// The six phase names, in cycle order.
+const std::vector<std::string>& phase_names();
+
+/// transitional: analysis switches after the merge (to phase_of). The name of the phase at t,
+/// or "" before the first shot.
 std::string phase_at(const std::vector<PhaseSpan>& spans, double t);
 
 }  // namespace recoil::results

@@ -316,7 +316,7 @@ class Integrator {
   void sample_grid(const Step& s, double t_stop);
   void sample_at(const Step& s, double t_stop);
   void apply_switch(const Crossing& c, State x);
-  void add_event(const std::string& type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
+  void add_event(model::EventType type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
   void close_shot();
   void push_ledger(double t, const State& x);
@@ -438,7 +438,7 @@ void Integrator::apply(const Breakpoint& b) {
       st.s_max = {x[3], b.t};
       res_.shots.push_back(st);
       track_loads(b.t, x);
-      add_event("shot", b.t, x);
+      add_event(model::EventType::shot, b.t, x);
       dt_next_ = o_.dt_first;
       break;
     }
@@ -447,14 +447,14 @@ void Integrator::apply(const Breakpoint& b) {
         d_.free = true;
         d_.regions = {false, p_.e_2 > 0.0};
         res_.shots.back().t_unlock = b.t;
-        add_event("unlock", b.t, x);
+        add_event(model::EventType::unlock, b.t, x);
         dt_next_ = o_.dt_first;
       }
       break;
     case Action::BulletExit:
       res_.shots.back().t_exit = b.t;
       res_.shots.back().at_exit = x;
-      add_event("bullet_exit", b.t, x);
+      add_event(model::EventType::bullet_exit, b.t, x);
       break;
     case Action::LoadKink:
       break;
@@ -664,24 +664,24 @@ void Integrator::apply_switch(const Crossing& c, State x) {
           shot.t_backstop = c.t;
           shot.v_backstop = x[7];
         }
-        add_event("backstop_contact", c.t, x);
+        add_event(model::EventType::backstop_contact, c.t, x);
       } else {
         d_.regions.backstop = false;
         if (!shot.t_release) shot.t_release = c.t;
-        add_event("backstop_release", c.t, x);
+        add_event(model::EventType::backstop_release, c.t, x);
       }
       break;
     case Surface::Front:
       x[3] = p_.e_2;
       d_.regions.front = !d_.regions.front;
-      if (d_.regions.front) add_event("front_zone", c.t, x);
+      if (d_.regions.front) add_event(model::EventType::front_zone, c.t, x);
       break;
     case Surface::MaxTravel:
       x[7] = 0.0;
       d_.counter_recoil = true;
       d_.battery_armed = true;
       if (x[3] > shot.s_max.value) shot.s_max = {x[3], c.t};
-      add_event("max_slide_travel", c.t, x);
+      add_event(model::EventType::max_slide_travel, c.t, x);
       break;
     case Surface::Battery: {
       x[3] = 0.0;
@@ -698,7 +698,7 @@ void Integrator::apply_switch(const Crossing& c, State x) {
         qd_after = {v3[0], v3[1], v3[2], ds_after};
         d_.battery_armed = false;
         d_.counter_recoil = false;
-        add_event("bounce", c.t, x);
+        add_event(model::EventType::bounce, c.t, x);
       } else {
         const Vec3 v3 = model::lock_velocities(p_, q, qd);
         qd_after = {v3[0], v3[1], v3[2], 0.0};
@@ -706,7 +706,7 @@ void Integrator::apply_switch(const Crossing& c, State x) {
         d_.regions = {false, false};
         d_.battery_armed = false;
         if (!shot.t_battery) shot.t_battery = c.t;
-        add_event("battery", c.t, x);
+        add_event(model::EventType::battery, c.t, x);
       }
       for (int i = 0; i < 4; ++i) x[4 + i] = qd_after[i];
       ledger_.loss_lock += t_before - model::kinetic_energy(p_, q, qd_after);
@@ -727,7 +727,7 @@ void Integrator::close_shot() {
   closed_shot_ = shot.index;
   State x{};
   x[0] = shot.phi_max.value;
-  res_.events.push_back({"peak_climb", shot.phi_max.t, shot.index, x});
+  res_.events.push_back({model::EventType::peak_climb, shot.phi_max.t, shot.index, x});
 }
 
 void Integrator::push_ledger(double t, const State& x) {

@@ -62,10 +62,9 @@ struct Sample {
   model::BreechLoad load;  ///< P_s, Q at t (N)
 };
 
-/// A located event. Types: shot, unlock, bullet_exit, backstop_contact, backstop_release,
-/// max_slide_travel, front_zone, battery, peak_climb.
+/// A located event (its type's name, as in summary.json: model::name(type)).
 struct Event {
-  std::string type;
+  model::EventType type;
   double t;  ///< time (s)
   int shot;  ///< index of the shot it belongs to
   State x;   ///< state at the event (before any jump it causes)

@@ -30,8 +30,10 @@ Model with(const std::string& name, const model::EffectParams& p = {}) {
 }
 
 double event_time(const sim::Result& r, const std::string& type) {
+  const auto wanted = model::parse<model::EventType>(type);
+  EXPECT_TRUE(wanted) << "no event type is named " << type;
   for (const auto& e : r.events)
-    if (e.type == type) return e.t;
+    if (e.type == wanted) return e.t;
   ADD_FAILURE() << "no event " << type;
   return 0;
 }
@@ -53,14 +55,6 @@ const sim::Result& nominal() {
   return r;
 }
 
-int coordinate_index(const std::string& c) {
-  if (c == "phi") return 0;
-  if (c == "x_r") return 1;
-  if (c == "y_r") return 2;
-  if (c == "s") return 3;
-  return -1;
-}
-
 }  // namespace
 
 TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedFormsParametersAndSignatures) {
@@ -70,7 +64,6 @@ TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedFormsParametersAndSig
   const auto& names = model::effect_names();
   ASSERT_GE(names.size(), vocabulary.size());
   EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + static_cast<long>(vocabulary.size())), vocabulary);
-  const auto& phases = results::phase_names();
   for (const auto& spec : model::effect_specs()) {
     EXPECT_FALSE(spec.form.empty()) << spec.name << " has no documented form";
     EXPECT_FALSE(spec.params.empty()) << spec.name;
@@ -85,11 +78,13 @@ TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedFormsParametersAndSig
       }
     }
     const auto& sig = spec.signature;
-    EXPECT_FALSE(sig.coordinates.empty()) << spec.name;
-    for (const auto& c : sig.coordinates) EXPECT_GE(coordinate_index(c), 0) << spec.name << ": " << c;
-    EXPECT_FALSE(sig.phases.empty()) << spec.name;
-    for (const auto& ph : sig.phases)
-      EXPECT_NE(std::find(phases.begin(), phases.end(), ph), phases.end()) << spec.name << ": " << ph;
+    EXPECT_FALSE(sig.acts_on.empty()) << spec.name;
+    EXPECT_FALSE(sig.acts_in.empty()) << spec.name;
+    // transitional: the names analysis/ still reads are those of the enums, in their order.
+    ASSERT_EQ(sig.coordinates.size(), sig.acts_on.size()) << spec.name;
+    for (size_t i = 0; i < sig.acts_on.size(); ++i) EXPECT_EQ(sig.coordinates[i], model::name(sig.acts_on[i]));
+    ASSERT_EQ(sig.phases.size(), sig.acts_in.size()) << spec.name;
+    for (size_t i = 0; i < sig.acts_in.size(); ++i) EXPECT_EQ(sig.phases[i], model::name(sig.acts_in[i]));
     EXPECT_FALSE(sig.state_dependence.empty()) << spec.name;
     EXPECT_FALSE(sig.description.empty()) << spec.name;
     EXPECT_NO_THROW(model::make_effect(spec.name));
@@ -132,7 +127,7 @@ TEST(EffectLibrary, ActsOnlyOnItsDeclaredCoordinatesAndInItsDeclaredPhases) {
     const auto effect = model::make_effect(
         spec.name, spec.name == "muscle_reaction" ? model::EffectParams{{"t_lat", 0.01}} : model::EffectParams{});
     double largest = 0;
-    std::vector<std::pair<std::string, model::Vec4>> forces;
+    std::vector<std::pair<std::optional<model::Phase>, model::Vec4>> forces;
     for (const auto& smp : r.samples) {
       model::EffectContext c;
       c.t = smp.t;
@@ -146,20 +141,21 @@ TEST(EffectLibrary, ActsOnlyOnItsDeclaredCoordinatesAndInItsDeclaredPhases) {
       const model::Vec4 qd(smp.x[4], smp.x[5], smp.x[6], smp.x[7]);
       const model::Vec4 f = effect->force(Params{}, q, qd, c);
       largest = std::max(largest, f.cwiseAbs().maxCoeff());
-      forces.emplace_back(results::phase_at(spans, smp.t), f);
+      forces.emplace_back(results::phase_of(spans, smp.t), f);
     }
     ASSERT_GT(largest, 0.0) << spec.name << " never acts along the nominal cycle";
     const auto& sig = spec.signature;
     for (const auto& [phase, f] : forces)
       for (int i = 0; i < 4; ++i) {
-        const bool coordinate = std::find(sig.coordinates.begin(), sig.coordinates.end(),
-                                          std::array{"phi", "x_r", "y_r", "s"}[i]) != sig.coordinates.end();
-        const bool in_phase = std::find(sig.phases.begin(), sig.phases.end(), phase) != sig.phases.end();
+        const auto coordinate_i = static_cast<model::Coordinate>(i);
+        const bool coordinate = std::find(sig.acts_on.begin(), sig.acts_on.end(), coordinate_i) != sig.acts_on.end();
+        const bool in_phase = phase && std::find(sig.acts_in.begin(), sig.acts_in.end(), *phase) != sig.acts_in.end();
         if (!coordinate) {
           ASSERT_EQ(f[i], 0.0) << spec.name << " acts on coordinate " << i;
         }
         if (!in_phase) {
-          ASSERT_LT(std::abs(f[i]), 0.01 * largest) << spec.name << " acts in phase " << phase;
+          ASSERT_LT(std::abs(f[i]), 0.01 * largest)
+              << spec.name << " acts in phase " << (phase ? model::name(*phase) : "(before the shot)");
         }
       }
   }

@@ -20,3 +20,8 @@ gtest_discover_tests(sweep_figures_test)
 add_executable(html_test html_test.cc)
 target_link_libraries(html_test PRIVATE GTest::gtest_main recoil_report)
 gtest_discover_tests(html_test)
+
+# The report's building blocks (report/build): channel panels and series.
+add_executable(build_test build_test.cc)
+target_link_libraries(build_test PRIVATE GTest::gtest_main recoil_report)
+gtest_discover_tests(build_test)

@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "model/breech.h"
 #include "results/metrics.h"
+#include "results/phases.h"
 #include "sim/simulator.h"
 
 using namespace recoil;
@@ -14,9 +15,12 @@ using model::Params;
 
 namespace {
 
+// The first event named `type` of a shot (the name must be an event type's).
 const sim::Event* find_event(const sim::Result& r, const std::string& type, int shot = 0) {
+  const auto wanted = model::parse<model::EventType>(type);
+  EXPECT_TRUE(wanted) << "no event type is named " << type;
   for (const auto& e : r.events)
-    if (e.type == type && e.shot == shot) return &e;
+    if (e.type == wanted && e.shot == shot) return &e;
   return nullptr;
 }
 
@@ -285,4 +289,28 @@ TEST(BreechTable, ATabulatedPulseLikeTheNominalOneGivesTheSameMotion) {
   const auto tab = results::compute_metrics(t, sim::simulate(t)).run;
   EXPECT_NEAR(tab.phi_max, nominal.phi_max, 2e-3 * nominal.phi_max);
   EXPECT_NEAR(tab.s_peak, nominal.s_peak, 2e-3 * nominal.s_peak);
+}
+
+TEST(FiringCycle, PhasesCoordinatesAndEventsAreEnumsNamedByOneTableEach) {
+  for (const auto ph : model::all<model::Phase>()) EXPECT_EQ(model::parse<model::Phase>(model::name(ph)), ph);
+  for (const auto c : model::all<model::Coordinate>()) EXPECT_EQ(model::parse<model::Coordinate>(model::name(c)), c);
+  for (const auto e : model::all<model::EventType>()) EXPECT_EQ(model::parse<model::EventType>(model::name(e)), e);
+  EXPECT_EQ(model::name(model::Phase::counter_recoil), "counter_recoil");
+  EXPECT_EQ(model::index(model::Coordinate::s), 3u);
+  EXPECT_FALSE(model::parse<model::Phase>("free recoil")) << "a label is no name";
+  EXPECT_FALSE(model::parse<model::EventType>("Battery"));
+
+  // The nominal cycle passes through every phase in order, each span named from its enum.
+  const auto r = sim::simulate(Params{});
+  const auto spans = results::phases(r, Params{}.interval);
+  ASSERT_EQ(spans.size(), 6u);
+  for (size_t i = 0; i < spans.size(); ++i) {
+    EXPECT_EQ(spans[i].phase, static_cast<model::Phase>(i));
+    EXPECT_EQ(spans[i].name, model::name(spans[i].phase));  // transitional name
+  }
+  EXPECT_FALSE(results::phase_of(spans, -1.0));
+  EXPECT_EQ(results::phase_of(spans, spans[2].t0), model::Phase::backstop);
+  EXPECT_EQ(results::phase_at(spans, spans[2].t0), "backstop");
+  EXPECT_EQ(results::phase_label(model::Phase::free_recoil), "free recoil");
+  EXPECT_EQ(results::event_label(model::EventType::bullet_exit), "bullet exit");
 }

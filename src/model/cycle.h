@@ -1,0 +1,88 @@
+// The firing cycle as types (docs/interface.md, "Phase names" and "Events"): the phases, the
+// generalized coordinates and the simulator's event types, each an enum with one name table.
+// Names are made and read only at the edges (TOML, JSON, CSV, report text): with name() and
+// parse<E>(); inside, code passes the enums.
+#pragma once
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string_view>
+
+namespace recoil::model {
+
+/// The phases of a shot's cycle, in cycle order: breech (shot to bullet exit), free_recoil (to
+/// backstop contact), backstop (in contact), counter_recoil (to the front zone), battery (front
+/// zone to lock), recovery (locked, until the next shot).
+enum class Phase { breech, free_recoil, backstop, counter_recoil, battery, recovery };
+
+/// The generalized coordinates q, in the state's order (q[0] .. q[3]).
+enum class Coordinate { phi, x_r, y_r, s };
+
+/// The events the simulator locates, in the order they occur in a shot (bounce: a slide that
+/// rebounds at lock-up, return_bounce; peak_climb is added after the shot's cycle).
+enum class EventType {
+  shot,
+  unlock,
+  bullet_exit,
+  backstop_contact,
+  max_slide_travel,
+  backstop_release,
+  front_zone,
+  bounce,
+  battery,
+  peak_climb
+};
+
+/// The name table of each enum, indexed by its value: the one place a name is spelt.
+template <class E>
+struct Names;
+template <>
+struct Names<Phase> {
+  static constexpr std::array<std::string_view, 6> table{"breech",         "free_recoil", "backstop",
+                                                         "counter_recoil", "battery",     "recovery"};
+};
+template <>
+struct Names<Coordinate> {
+  static constexpr std::array<std::string_view, 4> table{"phi", "x_r", "y_r", "s"};
+};
+template <>
+struct Names<EventType> {
+  static constexpr std::array<std::string_view, 10> table{
+      "shot",       "unlock", "bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
+      "front_zone", "bounce", "battery",     "peak_climb"};
+};
+
+/// The name of a value (as in the files), e.g. name(Phase::free_recoil) == "free_recoil".
+template <class E>
+constexpr std::string_view name(E e) {
+  return Names<E>::table[static_cast<size_t>(e)];
+}
+
+/// The value named `s`, or std::nullopt when no value has that name.
+template <class E>
+constexpr std::optional<E> parse(std::string_view s) {
+  for (size_t i = 0; i < Names<E>::table.size(); ++i)
+    if (Names<E>::table[i] == s) return static_cast<E>(i);
+  return std::nullopt;
+}
+
+/// Every value, in order.
+template <class E>
+constexpr auto all() {
+  std::array<E, Names<E>::table.size()> out{};
+  for (size_t i = 0; i < out.size(); ++i) out[i] = static_cast<E>(i);
+  return out;
+}
+
+/// The index of a value (a coordinate's index into q, a phase's position in the cycle).
+template <class E>
+constexpr size_t index(E e) {
+  return static_cast<size_t>(e);
+}
+
+/// transitional: analysis switches after the merge. An event type compared with its name, so
+/// that code comparing sim::Event::type with a string literal compiles unchanged; an unknown
+/// name matches nothing.
+constexpr bool operator==(EventType e, std::string_view s) { return name(e) == s; }
+
+}  // namespace recoil::model

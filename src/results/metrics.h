@@ -13,7 +13,9 @@
 namespace recoil::results {
 
 /// Metrics of one shot, or of a whole run (then each is the worst over its shots, except
-/// v_backstop, t_battery, x_r_exit, phi_exit: those of the first shot).
+/// v_backstop, t_battery, x_r_exit, phi_exit: those of the first shot). How each is computed
+/// from a shot and over the run is its row of the rules in metrics.cc (one per metric_table()
+/// row, in its order); a field here holds it.
 struct Metrics {
   double phi_max = 0;                ///< peak climb above the pre-shot angle (rad)
   double t_phi_max = 0;              ///< when (s, absolute)

@@ -314,3 +314,13 @@ TEST(FiringCycle, PhasesCoordinatesAndEventsAreEnumsNamedByOneTableEach) {
   EXPECT_EQ(results::phase_label(model::Phase::free_recoil), "free recoil");
   EXPECT_EQ(results::event_label(model::EventType::bullet_exit), "bullet exit");
 }
+
+TEST(Metrics, EveryMetricOfTheTableHasAValueRuleAndAnUnknownNameNone) {
+  const auto r = sim::simulate(Params{});
+  const auto m = results::compute_metrics(Params{}, r);
+  for (const auto& info : results::metric_table())
+    EXPECT_NO_THROW((void)results::metric_value(m.run, info.name)) << info.name;
+  EXPECT_EQ(results::metric_value(m.run, "phi_max"), m.run.phi_max);
+  EXPECT_EQ(results::metric_value(m.run, "t_battery"), m.run.t_battery);
+  EXPECT_FALSE(results::metric_value(m.run, "no_such_metric"));
+}

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <optional>
+#include <ostream>
 #include <string_view>
 
 namespace recoil::model {
@@ -79,6 +80,11 @@ template <class E>
 constexpr size_t index(E e) {
   return static_cast<size_t>(e);
 }
+
+/// A value printed by its name (test messages, logs).
+template <class E>
+requires requires { Names<E>::table; }
+std::ostream& operator<<(std::ostream& o, E e) { return o << name(e); }
 
 /// transitional: analysis switches after the merge. An event type compared with its name, so
 /// that code comparing sim::Event::type with a string literal compiles unchanged; an unknown

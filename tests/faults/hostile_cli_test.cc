@@ -1,7 +1,8 @@
 // Each input of the hostile-input review gets its clear exit code (2 bad input, 3 simulation
 // failure, 4 output failure) within 10 s of CPU time and 500 MB: the binary runs under
 // `ulimit -v 512000 -t 10` (killed past them; an allocation failure under the cap would be exit 1)
-// and `timeout 300` against a hang (exit 124). Messages name the key or option, the value and the limit, on a few lines.
+// and `timeout 300` against a hang (exit 124). Messages name the key or option, the value and the limit, on a few
+// lines.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>

@@ -56,8 +56,8 @@ struct Shards {
       EXPECT_EQ(sh(in + RECOIL_BINARY " montecarlo -n 16 --dist 'spring.k=normal(1000,40)' -q --shard " + k +
                    "/2 -o mc" + k + " >/dev/null 2>&1"),
                 0);
-      EXPECT_EQ(sh(in + RECOIL_BINARY " sweep p.toml --vary spring.k=900,1000,1100,1200 -q --shard " + k + "/2 -o sw" + k +
-                   " >/dev/null 2>&1"),
+      EXPECT_EQ(sh(in + RECOIL_BINARY " sweep p.toml --vary spring.k=900,1000,1100,1200 -q --shard " + k + "/2 -o sw" +
+                   k + " >/dev/null 2>&1"),
                 0);
     }
   }

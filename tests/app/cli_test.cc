@@ -107,6 +107,9 @@ struct BadConfig {
   const char* expected;  // a line that stderr must contain
 };
 
+// The case's name in ctest's test name, not the bytes of the struct (stable across builds).
+void PrintTo(const BadConfig& c, std::ostream* os) { *os << c.name; }
+
 class BadConfigs : public ::testing::TestWithParam<BadConfig> {};
 
 TEST_P(BadConfigs, FailWithExit2NamingFileLineAndKey) {

@@ -72,7 +72,12 @@ TEST(MonteCarloCli, GivesByteIdenticalFilesForOneThreadTwoThreadsAndShardsMerged
   expect_same_files(t.path / "j1", t.path / "merged");
 }
 
-#ifdef RECOIL_MPIEXEC
+#ifndef RECOIL_MPIEXEC
+// Without MPI the tests below say so (a skip with its reason) instead of vanishing.
+TEST(MonteCarloCli, GivesByteIdenticalFilesUnderMpirunWithTwoRanks) {
+  GTEST_SKIP() << "no mpiexec was found when the build was configured (Debian: openmpi-bin, libopenmpi-dev)";
+}
+#else
 TEST(MonteCarloCli, GivesByteIdenticalFilesUnderMpirunWithTwoRanks) {
   cli::TempDir t;
   ASSERT_EQ(recoil(t, "montecarlo " + kDesign + " -j 1 -o j1").code, 0);

@@ -111,7 +111,12 @@ TEST(SweepShardCli, MergeRefusesAMixAMissingOrDuplicatedShardAndShardsOfAnotherG
   EXPECT_NE(r.err.find("more shards than grid points (6)"), std::string::npos) << r.err;
 }
 
-#ifdef RECOIL_MPIEXEC
+#ifndef RECOIL_MPIEXEC
+// Without MPI the tests below say so (a skip with its reason) instead of vanishing.
+TEST(SweepShardCli, GivesAByteIdenticalSweepUnderMpirunWithTwoRanks) {
+  GTEST_SKIP() << "no mpiexec was found when the build was configured (Debian: openmpi-bin, libopenmpi-dev)";
+}
+#else
 TEST(SweepShardCli, GivesAByteIdenticalSweepUnderMpirunWithTwoRanks) {
   auto t = with_config();
   ASSERT_EQ(recoil(t, kGrid + " -j 1 -o j1").code, 0);

@@ -114,7 +114,15 @@ TEST(PlotModule, AModuleOfAnotherVersionIsRejectedAsStale) {
   EXPECT_NE(r.err.find("a stale build?"), std::string::npos) << r.err;
 }
 
-#ifdef RECOIL_MPIEXEC
+#ifndef RECOIL_MPIEXEC
+// Without MPI the tests below say so (a skip with its reason) instead of vanishing.
+TEST(MpiModule, AOneProcessMonteCarloRunOpensNeitherTheMpiModuleNorOpenMpi) {
+  GTEST_SKIP() << "no mpiexec was found when the build was configured (Debian: openmpi-bin, libopenmpi-dev)";
+}
+TEST(MpiModule, UnderMpirunWithoutLoadableMpiModuleEveryRankExitsWith4NamingThePath) {
+  GTEST_SKIP() << "no mpiexec was found when the build was configured (Debian: openmpi-bin, libopenmpi-dev)";
+}
+#else
 constexpr const char* kMonteCarlo =
     "montecarlo --samples 8 --dist 'spring.k=normal(1000 N/m, 40 N/m)' --set report.frames=0 -j 1 -q";
 

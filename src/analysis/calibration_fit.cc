@@ -248,13 +248,10 @@ bool Fit::residuals(const VectorXd& u, VectorXd& r, int threads) const {
 
 std::vector<size_t> Fit::sample_phases(size_t f, const Observation& obs, const VectorXd& u) const {
   const auto& d = e_[f].data;
-  const auto& names = results::phase_names();
   const auto spans = results::phases(obs.result, d.t.back() + offset_at(f, u));
   std::vector<size_t> out(d.t.size());
-  for (size_t i = 0; i < d.t.size(); ++i) {
-    const auto it = std::find(names.begin(), names.end(), results::phase_at(spans, d.t[i] + offset_at(f, u)));
-    out[i] = it == names.end() ? names.size() - 1 : static_cast<size_t>(it - names.begin());
-  }
+  for (size_t i = 0; i < d.t.size(); ++i)  // before the first shot: at rest, as in recovery
+    out[i] = model::index(results::phase_of(spans, d.t[i] + offset_at(f, u)).value_or(model::Phase::recovery));
   return out;
 }
 

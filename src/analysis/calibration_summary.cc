@@ -62,7 +62,7 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
           ff.model_values[c].push_back(read_series(y, h, s.t, 0.0, {0.0, 0.0, 1, pr[c].sensor.delay}));
       }
       for (const auto& ev : obs.result.events)
-        if (ev.type == "bullet_exit") ff.bullet_exits.push_back(ev.t - offset_at(f, u));
+        if (ev.type == model::EventType::bullet_exit) ff.bullet_exits.push_back(ev.t - offset_at(f, u));
       // chi-square per channel x phase (phases from the fitted run's own events)
       const std::vector<size_t> phase_of = sample_phases(f, obs, u);
       Eigen::Index k0 = static_cast<Eigen::Index>(offsets_[f]);

@@ -103,12 +103,9 @@ FileResiduals residuals_of(const Experiment& e, const config::Config& c, double 
   const auto sigma = noise_sigma(e.data);
   FileResiduals out;
   out.spans = results::phases(obs.result, e.data.t.back() + offset);
-  const auto& names = results::phase_names();
-  for (double t : e.data.t) {
-    const std::string ph = results::phase_at(out.spans, t + offset);
-    const auto it = std::find(names.begin(), names.end(), ph);
-    out.phase.push_back(it == names.end() ? 5 : static_cast<int>(it - names.begin()));
-  }
+  for (double t : e.data.t)  // before the first shot: at rest, as in recovery
+    out.phase.push_back(
+        static_cast<int>(model::index(results::phase_of(out.spans, t + offset).value_or(model::Phase::recovery))));
   for (size_t ch = 0; ch < e.data.channels.size(); ++ch) {
     std::vector<double> r(e.data.t.size());
     for (size_t i = 0; i < r.size(); ++i) r[i] = (obs.values[ch][i] - e.data.values[ch][i]) / sigma[ch];
@@ -353,8 +350,10 @@ bool covers(const CandidateFit& candidate, const CandidateFit& control) {
   if (!spec || !control.cause.window) return false;
   const auto& sig = spec->signature;
   const auto& w = *control.cause.window;
-  return std::find(sig.coordinates.begin(), sig.coordinates.end(), w.coordinate) != sig.coordinates.end() &&
-         std::find(sig.phases.begin(), sig.phases.end(), w.phase) != sig.phases.end();
+  const auto coordinate = model::parse<model::Coordinate>(w.coordinate);
+  const auto phase = model::parse<model::Phase>(w.phase);
+  return coordinate && phase && std::find(sig.acts_on.begin(), sig.acts_on.end(), *coordinate) != sig.acts_on.end() &&
+         std::find(sig.acts_in.begin(), sig.acts_in.end(), *phase) != sig.acts_in.end();
 }
 
 // The parameters of c that end on a search bound other than their declared "off" value (the

@@ -53,13 +53,15 @@ Compared run_compared(const config::Config& c) {
 // The instants of the frames: the baseline's bullet exit, peak slide travel, the middle of its
 // counter-recoil and its return to battery (those it has), in the first shot.
 std::vector<double> frame_instants(const sim::Result& base) {
-  auto first = [&](const char* type) -> std::optional<double> {
+  auto first = [&](model::EventType type) -> std::optional<double> {
     for (const auto& e : base.events)
       if (e.shot == 0 && e.type == type) return e.t;
     return std::nullopt;
   };
   std::vector<double> t;
-  const auto exit = first("bullet_exit"), peak = first("max_slide_travel"), battery = first("battery");
+  using model::EventType;
+  const auto exit = first(EventType::bullet_exit), peak = first(EventType::max_slide_travel),
+             battery = first(EventType::battery);
   if (exit) t.push_back(*exit);
   if (peak) t.push_back(*peak);
   if (peak && battery) t.push_back(0.5 * (*peak + *battery));

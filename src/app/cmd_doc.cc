@@ -205,8 +205,8 @@ std::string doc_effects() {
     o << "\n## `" << e.name << "`\n\n"
       << sentence << "\n\n"
       << "- form: " << e.form << "\n"
-      << "- acts on: " << list(s.coordinates) << "\n"
-      << "- phases: " << list(s.phases) << "\n"
+      << "- acts on: " << list(model::names<model::Coordinate>(s.acts_on)) << "\n"
+      << "- phases: " << list(model::names<model::Phase>(s.acts_in)) << "\n"
       << "- stroke: " << model::to_string(s.stroke) << "\n"
       << "- depends on: " << s.state_dependence << "\n\n"
       << "| parameter | unit | default | lower | upper | fitted | meaning |\n|---|---|---|---|---|---|---|\n";

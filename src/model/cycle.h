@@ -7,7 +7,9 @@
 #include <cstddef>
 #include <optional>
 #include <ostream>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace recoil::model {
 
@@ -81,14 +83,17 @@ constexpr size_t index(E e) {
   return static_cast<size_t>(e);
 }
 
+/// The names of a list of values, in its order (text edges: docs, report tables).
+template <class E, class List>
+std::vector<std::string> names(const List& values) {
+  std::vector<std::string> out;
+  for (const E e : values) out.emplace_back(name(e));
+  return out;
+}
+
 /// A value printed by its name (test messages, logs).
 template <class E>
 requires requires { Names<E>::table; }
 std::ostream& operator<<(std::ostream& o, E e) { return o << name(e); }
-
-/// transitional: analysis switches after the merge. An event type compared with its name, so
-/// that code comparing sim::Event::type with a string literal compiles unchanged; an unknown
-/// name matches nothing.
-constexpr bool operator==(EventType e, std::string_view s) { return name(e) == s; }
 
 }  // namespace recoil::model

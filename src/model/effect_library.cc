@@ -156,12 +156,6 @@ const std::vector<Phase> kAllPhases = [] {
   return std::vector<Phase>(every.begin(), every.end());
 }();
 
-// transitional: analysis switches after the merge. The signature's names, from its enums.
-void name_signature(EffectSignature& sig) {
-  for (const auto c : sig.acts_on) sig.coordinates.emplace_back(name(c));
-  for (const auto ph : sig.acts_in) sig.phases.emplace_back(name(ph));
-}
-
 std::vector<Entry> make_entries() {
   using enum Phase;
   using enum Coordinate;
@@ -267,7 +261,6 @@ std::vector<Entry> make_entries() {
                  "the shooter's muscles react to the climb and push the muzzle back down",
                  "a shot from a machine rest, without the hand's reaction"}},
                &create<MuscleReaction>});
-  for (auto& entry : e) name_signature(entry.spec.signature);
   return e;
 }
 

@@ -44,9 +44,6 @@ struct EffectSignature {
   /// An experiment that changes this effect and not its look-alikes (what the diagnosis
   /// proposes when it cannot tell the effect from another)
   std::string separating_experiment;
-  /// transitional: analysis switches after the merge. The names of acts_on and acts_in
-  /// (made from them when the library is built), for code that compares names.
-  std::vector<std::string> coordinates = {}, phases = {};
 };
 
 /// One parameter of an effect. Values are SI in `dim`.

@@ -650,11 +650,11 @@ Section candidate_section(const analysis::Diagnosis& d) {
   lib.widths = {1.5, 3.4, 0.8, 1.9, 0.7};
   for (const auto& spec : model::effect_specs()) {
     std::vector<std::string> ph;
-    for (const auto& p : spec.signature.phases) ph.push_back(results::phase_label(p));
+    for (const auto p : spec.signature.acts_in) ph.push_back(results::phase_label(p));
     lib.rows.push_back({text_cell(spec.name),
                         text_cell(spec.signature.description + " (" + spec.signature.state_dependence + ")"),
-                        text_cell(joined(spec.signature.coordinates)), text_cell(joined(ph)),
-                        text_cell(model::to_string(spec.signature.stroke))});
+                        text_cell(joined(model::names<model::Coordinate>(spec.signature.acts_on))),
+                        text_cell(joined(ph)), text_cell(model::to_string(spec.signature.stroke))});
   }
   s.blocks.push_back(lib);
   return s;

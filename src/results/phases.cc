@@ -65,9 +65,4 @@ const std::vector<std::string>& phase_names() {
   return names;
 }
 
-std::string phase_at(const std::vector<PhaseSpan>& spans, double t) {
-  const auto phase = phase_of(spans, t);
-  return phase ? std::string(model::name(*phase)) : "";
-}
-
 }  // namespace recoil::results

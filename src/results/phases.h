@@ -45,8 +45,4 @@ std::string phase_label(const std::string& name);
 /// The six phase names, in cycle order.
 const std::vector<std::string>& phase_names();
 
-/// transitional: analysis switches after the merge (to phase_of). The name of the phase at t,
-/// or "" before the first shot.
-std::string phase_at(const std::vector<PhaseSpan>& spans, double t);
-
 }  // namespace recoil::results

@@ -80,11 +80,6 @@ TEST(EffectLibrary, HasTheInterfaceVocabularyWithDocumentedFormsParametersAndSig
     const auto& sig = spec.signature;
     EXPECT_FALSE(sig.acts_on.empty()) << spec.name;
     EXPECT_FALSE(sig.acts_in.empty()) << spec.name;
-    // transitional: the names analysis/ still reads are those of the enums, in their order.
-    ASSERT_EQ(sig.coordinates.size(), sig.acts_on.size()) << spec.name;
-    for (size_t i = 0; i < sig.acts_on.size(); ++i) EXPECT_EQ(sig.coordinates[i], model::name(sig.acts_on[i]));
-    ASSERT_EQ(sig.phases.size(), sig.acts_in.size()) << spec.name;
-    for (size_t i = 0; i < sig.acts_in.size(); ++i) EXPECT_EQ(sig.phases[i], model::name(sig.acts_in[i]));
     EXPECT_FALSE(sig.state_dependence.empty()) << spec.name;
     EXPECT_FALSE(sig.description.empty()) << spec.name;
     EXPECT_NO_THROW(model::make_effect(spec.name));

@@ -310,7 +310,6 @@ TEST(FiringCycle, PhasesCoordinatesAndEventsAreEnumsNamedByOneTableEach) {
   }
   EXPECT_FALSE(results::phase_of(spans, -1.0));
   EXPECT_EQ(results::phase_of(spans, spans[2].t0), model::Phase::backstop);
-  EXPECT_EQ(results::phase_at(spans, spans[2].t0), "backstop");
   EXPECT_EQ(results::phase_label(model::Phase::free_recoil), "free recoil");
   EXPECT_EQ(results::event_label(model::EventType::bullet_exit), "bullet exit");
 }

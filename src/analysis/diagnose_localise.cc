@@ -35,7 +35,7 @@ Localisation localise(const Context& x, const Recalibration& rc, const std::vect
   for (const auto& c : l.gap_after) l.max_z = std::max(l.max_z, c.z);
   for (size_t f = 0; f < x.fit.size(); ++f) add_features(rc.recal[f], after[f].model, l.features);
   for (const auto& s : after.front().spans)
-    if (s.shot == 0) l.phase_spans.push_back({s.name, {s.t0, s.t1}});
+    if (s.shot == 0) l.phase_spans.push_back({std::string(model::name(s.phase)), {s.t0, s.t1}});
   return l;
 }
 

@@ -40,7 +40,7 @@ std::vector<PhaseSpan> phases(const sim::Result& r, double t_end) {
       if (!bounds[i]) continue;
       if (start && *bounds[i] > *start) {
         const auto phase = static_cast<Phase>(start_phase);
-        out.push_back({phase, *start, std::min(*bounds[i], t_next), shot.index, std::string(model::name(phase))});
+        out.push_back({phase, *start, std::min(*bounds[i], t_next), shot.index});
       }
       start = bounds[i];
       start_phase = i;

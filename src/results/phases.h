@@ -19,8 +19,6 @@ struct PhaseSpan {
   Phase phase;
   double t0, t1;  ///< (s)
   int shot;       ///< shot index
-  /// transitional: analysis switches after the merge (to phase; the name is model::name(phase)).
-  std::string name;
 };
 
 /// Human label of a phase ("free recoil").
@@ -41,8 +39,9 @@ std::optional<Phase> phase_of(const std::vector<PhaseSpan>& spans, double t);
 /// names.
 std::string phase_label(const std::string& name);
 
-/// transitional: analysis switches after the merge (to model::all<Phase>() and model::name).
-/// The six phase names, in cycle order.
+/// The six phase names, in cycle order. Still read by analysis/ and report/diagnosis.cc, which
+/// keep phases as indices into it (the calibration's cells, the control windows); they should
+/// carry model::Phase and name it at the JSON edge, then this goes (issue 24, left open).
 const std::vector<std::string>& phase_names();
 
 }  // namespace recoil::results

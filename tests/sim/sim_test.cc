@@ -306,7 +306,6 @@ TEST(FiringCycle, PhasesCoordinatesAndEventsAreEnumsNamedByOneTableEach) {
   ASSERT_EQ(spans.size(), 6u);
   for (size_t i = 0; i < spans.size(); ++i) {
     EXPECT_EQ(spans[i].phase, static_cast<model::Phase>(i));
-    EXPECT_EQ(spans[i].name, model::name(spans[i].phase));  // transitional name
   }
   EXPECT_FALSE(results::phase_of(spans, -1.0));
   EXPECT_EQ(results::phase_of(spans, spans[2].t0), model::Phase::backstop);

@@ -104,9 +104,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   const Run& series = runs.series;
   results::Assessment& assessment = runs.assessment;
 
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw OutputError("cannot create '" + out_dir + "': " + ec.message());
+  std::error_code ec;  // out_dir exists: `report` made it a collection (files::make_collection) first
   report::FramePlan frames = report::plan_frames(c.params, c.report, main.result);
   files::StagedDirectory dir(out_dir + "/" + c.name);
   const fs::path root(dir.path(""));

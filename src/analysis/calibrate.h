@@ -23,6 +23,7 @@
 #include "analysis/observe.h"
 #include "config/config.h"
 #include "config/measurement.h"
+#include "model/cycle.h"
 #include "model/effects.h"
 
 namespace recoil::analysis {
@@ -151,7 +152,8 @@ struct Direction {
 
 /// The chi-square of one channel in one phase of the firing cycle (all files pooled).
 struct PhaseCell {
-  std::string channel, phase;
+  std::string channel;
+  model::Phase phase = model::Phase::breech;
   std::size_t n = 0;
   double chi2 = 0;   ///< sum of squared residuals in noise units
   double nrmse = 0;  ///< sqrt(chi2 / n)

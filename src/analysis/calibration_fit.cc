@@ -246,12 +246,12 @@ bool Fit::residuals(const VectorXd& u, VectorXd& r, int threads) const {
   return std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
 }
 
-std::vector<size_t> Fit::sample_phases(size_t f, const Observation& obs, const VectorXd& u) const {
+std::vector<model::Phase> Fit::sample_phases(size_t f, const Observation& obs, const VectorXd& u) const {
   const auto& d = e_[f].data;
   const auto spans = results::phases(obs.result, d.t.back() + offset_at(f, u));
-  std::vector<size_t> out(d.t.size());
+  std::vector<model::Phase> out(d.t.size());
   for (size_t i = 0; i < d.t.size(); ++i)  // before the first shot: at rest, as in recovery
-    out[i] = model::index(results::phase_of(spans, d.t[i] + offset_at(f, u)).value_or(model::Phase::recovery));
+    out[i] = results::phase_of(spans, d.t[i] + offset_at(f, u)).value_or(model::Phase::recovery);
   return out;
 }
 

@@ -91,9 +91,9 @@ class Fit {
   /// the simulator's grid in its result, for the fit plot. Throws SimulationError.
   Observation observe_at(size_t f, const VectorXd& u, bool grid = false) const;
   bool residuals(const VectorXd& u, VectorXd& r, int threads) const;
-  /// The phase of the firing cycle (index into results::phase_names()) of every sample of file
-  /// f, from the run `obs` at u (its own events).
-  std::vector<size_t> sample_phases(size_t f, const Observation& obs, const VectorXd& u) const;
+  /// The phase of the firing cycle of every sample of file f, from the run `obs` at u (its own
+  /// events; before the first shot: recovery, at rest).
+  std::vector<model::Phase> sample_phases(size_t f, const Observation& obs, const VectorXd& u) const;
   /// The fitted keys of a group of the schema (the hand, the contact); indices into vars().
   std::vector<size_t> group(config::Group g) const;
 

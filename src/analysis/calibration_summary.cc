@@ -15,8 +15,8 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
   for (const auto& e : e_) all.insert(all.end(), e.data.channels.begin(), e.data.channels.end());
   const std::vector<std::string> pooled = model::ordered_channels(all);
   std::vector<double> pooled_sum(pooled.size(), 0.0);
-  const auto& phase_names = results::phase_names();
-  std::vector<double> cell_chi2(pooled.size() * phase_names.size(), 0.0);
+  constexpr auto phases = model::all<model::Phase>();
+  std::vector<double> cell_chi2(pooled.size() * phases.size(), 0.0);
   std::vector<size_t> cell_n(cell_chi2.size(), 0);
   std::vector<size_t> pooled_n(pooled_sum.size(), 0);
   std::vector<bool> pooled_given(pooled_sum.size(), true);
@@ -64,15 +64,15 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
       for (const auto& ev : obs.result.events)
         if (ev.type == model::EventType::bullet_exit) ff.bullet_exits.push_back(ev.t - offset_at(f, u));
       // chi-square per channel x phase (phases from the fitted run's own events)
-      const std::vector<size_t> phase_of = sample_phases(f, obs, u);
+      const std::vector<model::Phase> phase_of = sample_phases(f, obs, u);
       Eigen::Index k0 = static_cast<Eigen::Index>(offsets_[f]);
       for (size_t c = 0; c < d.channels.size(); ++c) {
         size_t row = 0;
         while (row < pooled.size() && pooled[row] != d.channels[c]) ++row;
         for (size_t i = 0; i < d.t.size(); ++i, ++k0) {
           if (row == pooled.size()) continue;
-          cell_chi2[row * phase_names.size() + phase_of[i]] += r[k0] * r[k0];
-          cell_n[row * phase_names.size() + phase_of[i]] += 1;
+          cell_chi2[row * phases.size() + model::index(phase_of[i])] += r[k0] * r[k0];
+          cell_n[row * phases.size() + model::index(phase_of[i])] += 1;
         }
       }
     } catch (const SimulationError& e) {
@@ -94,8 +94,8 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
   for (size_t q = 0; q < cell_chi2.size(); ++q) {
     if (cell_n[q] == 0) continue;
     PhaseCell cell;
-    cell.channel = pooled[q / phase_names.size()];
-    cell.phase = phase_names[q % phase_names.size()];
+    cell.channel = pooled[q / phases.size()];
+    cell.phase = phases[q % phases.size()];
     cell.n = cell_n[q];
     cell.chi2 = cell_chi2[q];
     const double n = static_cast<double>(cell.n);

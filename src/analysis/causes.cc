@@ -103,7 +103,9 @@ std::string to_string(const CauseId& id) {
     case CauseKind::Sensor:
       return std::string(id.fault ? id.fault->name : "") + ":" + id.channel;
     case CauseKind::Control:
-      return id.window ? "control:" + id.window->coordinate + "@" + id.window->phase : "";
+      return id.window ? "control:" + std::string(model::name(id.window->coordinate)) + "@" +
+                             std::string(model::name(id.window->phase))
+                       : "";
     case CauseKind::Compound: {
       std::string s;
       for (const auto& p : id.parts) s += (s.empty() ? "" : "+") + to_string(p);

@@ -10,6 +10,7 @@
 
 #include "analysis/observe.h"
 #include "common/units.h"
+#include "model/cycle.h"
 
 namespace recoil::analysis {
 
@@ -47,9 +48,10 @@ const std::vector<SensorFaultRow>& sensor_fault_table();
 const SensorFaultRow* find_sensor_fault(const std::string& name);
 
 /// The window of the generic control: one constant generalized force on `coordinate`
-/// ("phi", "x_r", "y_r", "s") during `phase` (results::phase_names()).
+/// during `phase`.
 struct ControlWindow {
-  std::string coordinate, phase;
+  model::Coordinate coordinate;
+  model::Phase phase;
   bool operator==(const ControlWindow&) const = default;
 };
 

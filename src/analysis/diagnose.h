@@ -33,6 +33,7 @@
 
 #include "analysis/calibrate.h"
 #include "analysis/causes.h"
+#include "results/phases.h"
 
 namespace recoil::analysis {
 
@@ -98,7 +99,8 @@ struct DiagnoseOptions {
 
 /// One channel x phase cell of the gap map.
 struct GapCell {
-  std::string channel, phase;
+  std::string channel;
+  model::Phase phase = model::Phase::breech;
   double share = 0;  ///< its share of the excess sum of squares (0..1)
   double z = 0;      ///< (sum r^2 - n) / sqrt(2 n)
   double nrmse = 0;  ///< RMS residual in noise units
@@ -116,7 +118,8 @@ struct FeatureResidual {
 
 /// The reconstructed extra generalized force on one coordinate in one phase.
 struct ForceWindow {
-  std::string coordinate, phase;
+  model::Coordinate coordinate = model::Coordinate::phi;
+  model::Phase phase = model::Phase::breech;
   double force = 0, se = 0;  ///< N (N m on phi), and its standard error
   double duration = 0;       ///< of the phase in the first shot of the first file (s)
   double impulse = 0;        ///< force * duration (N s or N m s)
@@ -264,10 +267,10 @@ struct Diagnosis {
   /// With a second cause: look-alikes of the first (alone within ambiguous_margin of its shrink)
   /// whose joint fit with the second explains the held-out data about as well as the pair kept
   std::vector<CauseId> first_alternatives;
-  std::vector<Failure> failures;  ///< every step that could not be computed, in the order met
-  std::vector<Overlay> overlays;  ///< one per scoring file
-  std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;  ///< first shot of fitting file 1
-  Verdict verdict;  ///< from what was done: provisional when budget.stopped
+  std::vector<Failure> failures;                ///< every step that could not be computed, in the order met
+  std::vector<Overlay> overlays;                ///< one per scoring file
+  std::vector<results::PhaseSpan> phase_spans;  ///< first shot of fitting file 1
+  Verdict verdict;                              ///< from what was done: provisional when budget.stopped
   TimeBudget budget;
   double wall_time_s = 0;
   /// Wall time of each step, in the order run: calibration (align, visibility, recalibration

@@ -35,7 +35,7 @@ Localisation localise(const Context& x, const Recalibration& rc, const std::vect
   for (const auto& c : l.gap_after) l.max_z = std::max(l.max_z, c.z);
   for (size_t f = 0; f < x.fit.size(); ++f) add_features(rc.recal[f], after[f].model, l.features);
   for (const auto& s : after.front().spans)
-    if (s.shot == 0) l.phase_spans.push_back({std::string(model::name(s.phase)), {s.t0, s.t1}});
+    if (s.shot == 0) l.phase_spans.push_back(s);
   return l;
 }
 
@@ -132,8 +132,8 @@ Sensitivities sensitivities(const Context& x, const Recalibration& rc, const std
 // coordinates' windows in the same short phase): solve min |r0 + J_c x| by SVD over its
 // windows and the calibration directions (rank-revealing: windows the data do not see get
 // no force), standard errors from s^2 (J_c^T J_c)^-1.
-void solve_coordinate(const Context& x, const Sensitivities& s, const std::vector<Window>& windows, int coord,
-                      const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+void solve_coordinate(const Context& x, const Sensitivities& s, const std::vector<Window>& windows,
+                      model::Coordinate coord, const std::vector<results::PhaseSpan>& phase_spans,
                       std::vector<ForceWindow>& forces) {
   const auto& [r0, J, error, nw, ncol] = s;
   std::vector<size_t> cols;
@@ -152,13 +152,13 @@ void solve_coordinate(const Context& x, const Sensitivities& s, const std::vecto
   const double s2 = r1.squaredNorm() / dof;
   const Eigen::VectorXd& sv = svd.singularValues();
   const Eigen::MatrixXd& V = svd.matrixV();
-  x.say("  " + kCoordinates[static_cast<size_t>(coord)] + " windows: cost " + short_number(0.5 * r0.squaredNorm()) +
-        " -> " + short_number(0.5 * r1.squaredNorm()));
+  x.say("  " + std::string(model::name(coord)) + " windows: cost " + short_number(0.5 * r0.squaredNorm()) + " -> " +
+        short_number(0.5 * r1.squaredNorm()));
   for (size_t k = 0; k < nc; ++k) {
     const size_t j = cols[k];
     ForceWindow fw;
-    fw.coordinate = kCoordinates[static_cast<size_t>(coord)];
-    fw.phase = results::phase_names()[static_cast<size_t>(windows[j].phase)];
+    fw.coordinate = coord;
+    fw.phase = windows[j].phase;
     const bool seen = error[j].empty() && J.col(static_cast<Eigen::Index>(j)).norm() > 0.0;
     double var = 0.0;
     for (Eigen::Index i = 0; i < svd.rank(); ++i)
@@ -166,11 +166,11 @@ void solve_coordinate(const Context& x, const Sensitivities& s, const std::vecto
     fw.force = seen ? u[static_cast<Eigen::Index>(k)] : 0.0;
     fw.se = seen ? std::sqrt(s2 * var) : std::numeric_limits<double>::infinity();
     fw.reduction = r0.squaredNorm() > 0.0 ? 1.0 - r1.squaredNorm() / r0.squaredNorm() : 0.0;
-    for (const auto& [name, span] : phase_spans)
-      if (name == fw.phase) {
-        fw.t0 = span.first;
-        fw.t1 = span.second;
-        fw.duration = span.second - span.first;
+    for (const auto& span : phase_spans)
+      if (span.phase == fw.phase) {
+        fw.t0 = span.t0;
+        fw.t1 = span.t1;
+        fw.duration = span.t1 - span.t0;
       }
     fw.impulse = fw.force * fw.duration;
     forces.push_back(fw);
@@ -185,13 +185,13 @@ void solve_coordinate(const Context& x, const Sensitivities& s, const std::vecto
 // parameters already explain). No derivative of the data is taken. A sensitivity that
 // cannot be computed (the model fails there) is a Failure, its window gets no force.
 std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
-                                     const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+                                     const std::vector<results::PhaseSpan>& phase_spans,
                                      std::vector<Failure>& failures) {
   x.say("reconstructing the missing generalized force");
   const auto windows = all_windows();
   const Sensitivities s = sensitivities(x, rc, windows, failures);
   std::vector<ForceWindow> forces;
-  for (int coord = 0; coord < 4; ++coord) solve_coordinate(x, s, windows, coord, phase_spans, forces);
+  for (const auto coord : model::all<model::Coordinate>()) solve_coordinate(x, s, windows, coord, phase_spans, forces);
   return forces;
 }
 

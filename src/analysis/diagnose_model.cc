@@ -19,56 +19,41 @@
 namespace recoil::analysis::detail {
 namespace {
 
-// ---------------------------------------------------------------------------------------
-// The phase of the firing cycle an effect sees (docs/interface.md phase names), decided from the
-// simulator's own state so that a window force switches exactly at the switching surfaces
-// and breakpoints, where the integrator restarts: smooth within every phase.
-// ---------------------------------------------------------------------------------------
-int phase_index(const model::Params& p, const model::EffectContext& c) {
-  if (c.tau < 0.0) return -1;
-  if (c.tau < model::breech_end(p)) return 0;  // breech
-  if (!c.slide_free) return 5;                 // recovery (locked)
-  if (c.regions.backstop) return 2;            // backstop
-  if (!c.counter_recoil) return 1;             // free_recoil
-  if (c.regions.front) return 4;               // battery
-  return 3;                                    // counter_recoil
-}
-
 /// A constant generalized force on one coordinate during one phase: the basis of the
-/// reconstructed force and of the generic control.
+/// reconstructed force and of the generic control. The phase is the one an effect sees
+/// (model::phase_of), decided from the simulator's own state, so the force switches exactly at
+/// the switching surfaces and breakpoints, where the integrator restarts: smooth within a phase.
 class WindowForce : public model::Effect {
  public:
-  WindowForce(int coordinate, int phase, double value) : coordinate_(coordinate), phase_(phase), value_(value) {}
-  std::string name() const override {
-    return "window:" + kCoordinates[coordinate_] + "@" + results::phase_names()[phase_];
-  }
+  WindowForce(Window w, double value) : window_(w), value_(value) {}
+  std::string name() const override { return "window:" + window_.name(); }
   model::Vec4 force(const model::Params& p, const model::Vec4&, const model::Vec4&,
                     const model::EffectContext& c) const override {
     model::Vec4 f = model::Vec4::Zero();
-    if (phase_index(p, c) == phase_) f[coordinate_] = value_;
+    if (model::phase_of(p, c) == window_.phase) f[static_cast<Eigen::Index>(model::index(window_.coordinate))] = value_;
     return f;
   }
 
  private:
-  int coordinate_, phase_;
+  Window window_;
   double value_;
 };
 
 }  // namespace
 
-std::shared_ptr<const model::Effect> window_force(int coordinate, int phase, double value) {
-  return std::make_shared<WindowForce>(coordinate, phase, value);
+std::shared_ptr<const model::Effect> window_force(model::Coordinate coordinate, model::Phase phase, double value) {
+  return std::make_shared<WindowForce>(Window{coordinate, phase}, value);
 }
 
 std::vector<Window> all_windows() {
   std::vector<Window> w;
-  for (int c = 0; c < 4; ++c)
-    for (int ph = 0; ph < 6; ++ph)
-      if (!(c == 3 && ph == 5)) w.push_back({c, ph});
+  for (const auto c : model::all<model::Coordinate>())
+    for (const auto ph : model::all<model::Phase>())
+      if (!(c == model::Coordinate::s && ph == model::Phase::recovery)) w.push_back({c, ph});
   return w;
 }
 
-double force_scale(int coordinate) { return coordinate == 0 ? 0.1 : 1.0; }
+double force_scale(model::Coordinate coordinate) { return coordinate == model::Coordinate::phi ? 0.1 : 1.0; }
 
 // ---------------------------------------------------------------------------------------
 // Residuals of one experiment in noise units, with the phase of every sample.
@@ -104,8 +89,7 @@ FileResiduals residuals_of(const Experiment& e, const config::Config& c, double 
   FileResiduals out;
   out.spans = results::phases(obs.result, e.data.t.back() + offset);
   for (double t : e.data.t)  // before the first shot: at rest, as in recovery
-    out.phase.push_back(
-        static_cast<int>(model::index(results::phase_of(out.spans, t + offset).value_or(model::Phase::recovery))));
+    out.phase.push_back(results::phase_of(out.spans, t + offset).value_or(model::Phase::recovery));
   for (size_t ch = 0; ch < e.data.channels.size(); ++ch) {
     std::vector<double> r(e.data.t.size());
     for (size_t i = 0; i < r.size(); ++i) r[i] = (obs.values[ch][i] - e.data.values[ch][i]) / sigma[ch];
@@ -118,17 +102,17 @@ FileResiduals residuals_of(const Experiment& e, const config::Config& c, double 
 // Channel x phase cells over several files, channel-major in canonical channel order.
 std::vector<GapCell> gap_map(const std::vector<Experiment>& e, const std::vector<FileResiduals>& res,
                              const std::vector<std::string>& channels) {
-  const auto& phases = results::phase_names();
+  constexpr auto phases = model::all<model::Phase>();
   std::vector<GapCell> cells;
   for (const auto& ch : channels)
-    for (const auto& ph : phases) cells.push_back({ch, ph, 0, 0, 0, 0});
+    for (const auto ph : phases) cells.push_back({ch, ph, 0, 0, 0, 0});
   std::vector<double> ss(cells.size(), 0.0);
   for (size_t f = 0; f < e.size(); ++f)
     for (size_t c = 0; c < e[f].data.channels.size(); ++c) {
       const size_t row =
           static_cast<size_t>(std::find(channels.begin(), channels.end(), e[f].data.channels[c]) - channels.begin());
       for (size_t i = 0; i < res[f].r[c].size(); ++i) {
-        const size_t k = row * phases.size() + static_cast<size_t>(res[f].phase[i]);
+        const size_t k = row * phases.size() + model::index(res[f].phase[i]);
         ss[k] += res[f].r[c][i] * res[f].r[c][i];
         cells[k].n += 1;
       }
@@ -350,10 +334,8 @@ bool covers(const CandidateFit& candidate, const CandidateFit& control) {
   if (!spec || !control.cause.window) return false;
   const auto& sig = spec->signature;
   const auto& w = *control.cause.window;
-  const auto coordinate = model::parse<model::Coordinate>(w.coordinate);
-  const auto phase = model::parse<model::Phase>(w.phase);
-  return coordinate && phase && std::find(sig.acts_on.begin(), sig.acts_on.end(), *coordinate) != sig.acts_on.end() &&
-         std::find(sig.acts_in.begin(), sig.acts_in.end(), *phase) != sig.acts_in.end();
+  return std::find(sig.acts_on.begin(), sig.acts_on.end(), w.coordinate) != sig.acts_on.end() &&
+         std::find(sig.acts_in.begin(), sig.acts_in.end(), w.phase) != sig.acts_in.end();
 }
 
 // The parameters of c that end on a search bound other than their declared "off" value (the

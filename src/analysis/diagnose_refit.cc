@@ -277,8 +277,7 @@ void refit_candidates(const Context& x, const Recalibration& rc, const Refitter&
         if (i < n_refit) return start_one(candidates[i]);
         if (x.out_of_time("control", "the generic control") || forces.empty()) return false;  // not refitted
         const Window w = all_windows()[window];
-        control.cause = CauseId::of_control(ControlWindow{kCoordinates[static_cast<size_t>(w.coordinate)],
-                                                          results::phase_names()[static_cast<size_t>(w.phase)]});
+        control.cause = CauseId::of_control(ControlWindow{w.coordinate, w.phase});
         x.say("refitting the generic control (" + w.name() + ")");
         return true;
       },

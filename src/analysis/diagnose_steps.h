@@ -25,24 +25,23 @@
 
 namespace recoil::analysis::detail {
 
-inline const std::vector<std::string> kCoordinates{"phi", "x_r", "y_r", "s"};
-
 // ---------------------------------------------------------------------------------------
 // Window forces: the basis of the reconstructed force and of the generic control.
 // ---------------------------------------------------------------------------------------
 struct Window {
-  int coordinate, phase;
-  std::string name() const { return kCoordinates[coordinate] + "@" + results::phase_names()[phase]; }
+  model::Coordinate coordinate;
+  model::Phase phase;
+  std::string name() const { return std::string(model::name(coordinate)) + "@" + std::string(model::name(phase)); }
 };
 
-/// A constant generalized force `value` on `coordinate` during `phase` (results::phase_names()).
-std::shared_ptr<const model::Effect> window_force(int coordinate, int phase, double value);
+/// A constant generalized force `value` on `coordinate` during `phase`.
+std::shared_ptr<const model::Effect> window_force(model::Coordinate coordinate, model::Phase phase, double value);
 
 /// Windows that can act: a force on s while the slide is locked does nothing.
 std::vector<Window> all_windows();
 
 /// Force scale of a window's coordinate (fit variable u = force / scale).
-double force_scale(int coordinate);
+double force_scale(model::Coordinate coordinate);
 
 // ---------------------------------------------------------------------------------------
 // Residuals of one experiment in noise units, with the phase of every sample.
@@ -50,7 +49,7 @@ double force_scale(int coordinate);
 struct FileResiduals {
   std::vector<std::vector<double>> r;      // [channel][sample]
   std::vector<std::vector<double>> model;  // [channel][sample] (SI)
-  std::vector<int> phase;                  // [sample]: index into phase_names()
+  std::vector<model::Phase> phase;         // [sample] (before the first shot: recovery, at rest)
   std::vector<results::PhaseSpan> spans;
 };
 
@@ -206,7 +205,7 @@ struct Localisation {
   std::vector<GapCell> gap_after, ranked;  // ranked: by share, empty cells dropped
   double max_z = 0;
   std::vector<FeatureResidual> features;
-  std::vector<std::pair<std::string, std::pair<double, double>>> phase_spans;
+  std::vector<results::PhaseSpan> phase_spans;
 };
 
 Localisation localise(const Context& x, const Recalibration& rc, const std::vector<std::string>& channels);
@@ -219,7 +218,7 @@ struct Reference {
 Reference score_reference(const Context& x, const Recalibration& rc);
 bool is_no_gap(const Thresholds& T, const Recalibration& rc, const Reference& ref, double max_z);
 std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
-                                     const std::vector<std::pair<std::string, std::pair<double, double>>>& phase_spans,
+                                     const std::vector<results::PhaseSpan>& phase_spans,
                                      std::vector<Failure>& failures);
 
 /// Step 5 (diagnose_refit.cc).

@@ -70,8 +70,9 @@ Json candidate_json(const analysis::CandidateFit& c) {
 }
 
 Json cell_json(const analysis::GapCell& c) {
-  return {{"channel", c.channel}, {"phase", c.phase},      {"share", num(c.share)},
-          {"z", num(c.z)},        {"nrmse", num(c.nrmse)}, {"n", c.n}};
+  return {{"channel", c.channel},  {"phase", std::string(model::name(c.phase))},
+          {"share", num(c.share)}, {"z", num(c.z)},
+          {"nrmse", num(c.nrmse)}, {"n", c.n}};
 }
 
 Json cells_json(const std::vector<analysis::GapCell>& cells) {
@@ -163,7 +164,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   Json cells = Json::array();
   for (const auto& c : r.cells)
     cells.push_back({{"channel", c.channel},
-                     {"phase", c.phase},
+                     {"phase", std::string(model::name(c.phase))},
                      {"n", c.n},
                      {"chi2", results::number_or_null(c.chi2)},
                      {"nrmse", results::number_or_null(c.nrmse)},
@@ -249,8 +250,8 @@ void measured_json(const analysis::Diagnosis& d, Json& j) {
 
   Json forces = Json::array();
   for (const auto& f : d.forces)
-    forces.push_back({{"coordinate", f.coordinate},
-                      {"phase", f.phase},
+    forces.push_back({{"coordinate", std::string(model::name(f.coordinate))},
+                      {"phase", std::string(model::name(f.phase))},
                       {"force", num(f.force)},
                       {"se", num(f.se)},
                       {"duration", num(f.duration)},
@@ -260,8 +261,8 @@ void measured_json(const analysis::Diagnosis& d, Json& j) {
   j["forces"] = forces;
 
   Json phases = Json::array();
-  for (const auto& [name, span] : d.phase_spans)
-    phases.push_back({{"phase", name}, {"t0", num(span.first)}, {"t1", num(span.second)}});
+  for (const auto& span : d.phase_spans)
+    phases.push_back({{"phase", std::string(model::name(span.phase))}, {"t0", num(span.t0)}, {"t1", num(span.t1)}});
   j["phases"] = phases;
 }
 

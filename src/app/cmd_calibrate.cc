@@ -176,7 +176,7 @@ int calibrate(const CalibrateArgs& a) {
     std::string where;
     for (const auto& c : r.cells)
       if (c.misfit)
-        where += (where.empty() ? "" : ", ") + c.channel + " in " + c.phase + " (rms " +
+        where += (where.empty() ? "" : ", ") + c.channel + " in " + std::string(model::name(c.phase)) + " (rms " +
                  text::shortest(std::round(c.nrmse * 100) / 100) + ")";
     std::fprintf(stderr,
                  "recoil: note: misfit: the fit is not at the noise level in %s; its intervals are not valid "

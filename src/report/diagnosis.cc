@@ -107,15 +107,15 @@ std::string joined(const std::vector<std::string>& v, const std::string& sep = "
 
 // "constant force on s in counter recoil"
 std::string control_words(const analysis::ControlWindow& w) {
-  return "constant " + std::string(w.coordinate == "phi" ? "torque" : "force") + " on " + w.coordinate + " in " +
-         results::phase_label(w.phase);
+  return "constant " + std::string(w.coordinate == model::Coordinate::phi ? "torque" : "force") + " on " +
+         std::string(model::name(w.coordinate)) + " in " + results::phase_label(w.phase);
 }
 
 std::string control_words(const analysis::CandidateFit& c) {
   return c.cause.window ? control_words(*c.cause.window) : std::string("constant force");
 }
 
-Dim force_dim(const std::string& coordinate) { return coordinate == "phi" ? Dim::Torque : Dim::Force; }
+Dim force_dim(model::Coordinate coordinate) { return coordinate == model::Coordinate::phi ? Dim::Torque : Dim::Force; }
 
 std::string channel_title(const std::string& c) { return model::channel_title(c); }
 
@@ -142,8 +142,8 @@ std::vector<double> thin(const std::vector<double>& v, size_t most) {
 // Phase spans of the first shot as plot spans, clipped to [0, t1].
 std::vector<plot::Span> spans_of(const analysis::Diagnosis& d, double t1) {
   std::vector<plot::Span> out;
-  for (const auto& [name, span] : d.phase_spans)
-    if (span.first < t1) out.push_back({span.first, std::min(span.second, t1), results::phase_label(name), -1});
+  for (const auto& span : d.phase_spans)
+    if (span.t0 < t1) out.push_back({span.t0, std::min(span.t1, t1), results::phase_label(span.phase), -1});
   return out;
 }
 
@@ -151,8 +151,9 @@ std::vector<plot::Span> spans_of(const analysis::Diagnosis& d, double t1) {
 // engineering report's time histories).
 double cycle_window(const analysis::Diagnosis& d) {
   double battery = 0;
-  for (const auto& [name, span] : d.phase_spans)
-    if (name == "battery" || name == "counter_recoil") battery = std::max(battery, span.second);
+  for (const auto& span : d.phase_spans)
+    if (span.phase == model::Phase::battery || span.phase == model::Phase::counter_recoil)
+      battery = std::max(battery, span.t1);
   return std::max(0.03, 1.6 * battery);
 }
 
@@ -348,9 +349,9 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
 
 // --- 3. Gap map ----------------------------------------------------------------------------
 
-std::vector<std::string> phases_present(const analysis::Diagnosis& d) {
-  std::vector<std::string> out;
-  for (const auto& ph : results::phase_names()) {
+std::vector<model::Phase> phases_present(const analysis::Diagnosis& d) {
+  std::vector<model::Phase> out;
+  for (const auto ph : model::all<model::Phase>()) {
     const bool any =
         std::any_of(d.gap_before.begin(), d.gap_before.end(), [&](const auto& c) { return c.phase == ph; }) ||
         std::any_of(d.gap_after.begin(), d.gap_after.end(), [&](const auto& c) { return c.phase == ph; });
@@ -368,15 +369,17 @@ double largest_nrmse(const analysis::Diagnosis& d) {
 }
 
 plot::HeatMapPanel gap_panel(const analysis::Diagnosis& d, const std::vector<analysis::GapCell>& cells,
-                             const std::vector<std::string>& phases, const std::string& title, bool share) {
+                             const std::vector<model::Phase>& phases, const std::string& title, bool share) {
   std::vector<std::string> labels;
-  for (const auto& ph : phases) labels.push_back(results::phase_label(ph));
+  for (const auto ph : phases) labels.push_back(results::phase_label(ph));
   // Colour from the noise level (1) up; before and after calibration on one scale.
   auto h = heat_map(title, d.channels, labels,
                     share ? HeatMapScale{plot::ColorScale::Sequential, 0.0, 100.0, 0}
                           : HeatMapScale{plot::ColorScale::Sequential, 1.0, std::max(1.5, largest_nrmse(d)), 2});
   for (const auto& c : cells)
-    if (c.n > 0) set_cell(h, d.channels, phases, c.channel, c.phase, share ? 100 * c.share : c.nrmse);
+    if (c.n > 0)
+      set_cell(h, d.channels, model::names<model::Phase>(phases), c.channel, std::string(model::name(c.phase)),
+               share ? 100 * c.share : c.nrmse);
   return h;
 }
 
@@ -462,30 +465,33 @@ Section feature_section(const analysis::Diagnosis& d) {
 // --- 5. Reconstructed force ----------------------------------------------------------------
 
 // Coordinates of the reconstructed force, in the order of d.forces.
-std::vector<std::string> force_coordinates(const analysis::Diagnosis& d) {
-  std::vector<std::string> out;
+std::vector<model::Coordinate> force_coordinates(const analysis::Diagnosis& d) {
+  std::vector<model::Coordinate> out;
   for (const auto& fw : d.forces)
     if (std::find(out.begin(), out.end(), fw.coordinate) == out.end()) out.push_back(fw.coordinate);
   return out;
 }
 
 // Signed significance of the force per coordinate x phase: force / standard error.
-plot::HeatMapPanel force_map(const analysis::Diagnosis& d, const std::vector<std::string>& coords) {
+plot::HeatMapPanel force_map(const analysis::Diagnosis& d, const std::vector<model::Coordinate>& coords) {
   std::vector<std::string> phases, labels;
-  for (const auto& ph : results::phase_names())
+  for (const auto ph : model::all<model::Phase>())
     if (std::any_of(d.forces.begin(), d.forces.end(), [&](const auto& f) { return f.phase == ph; }))
-      phases.push_back(ph), labels.push_back(results::phase_label(ph));
+      phases.emplace_back(model::name(ph)), labels.push_back(results::phase_label(ph));
+  const std::vector<std::string> rows = model::names<model::Coordinate>(coords);
   // Beyond ten standard errors the colour saturates; the cell prints the value.
-  auto h = heat_map("Reconstructed force in standard errors (force / error; + along the coordinate)", coords, labels,
+  auto h = heat_map("Reconstructed force in standard errors (force / error; + along the coordinate)", rows, labels,
                     {plot::ColorScale::Diverging, -10.0, 10.0, 1});
   for (const auto& f : d.forces)
-    if (f.se > 0) set_cell(h, coords, phases, f.coordinate, f.phase, f.force / f.se);
+    if (f.se > 0)
+      set_cell(h, rows, phases, std::string(model::name(f.coordinate)), std::string(model::name(f.phase)),
+               f.force / f.se);
   return h;
 }
 
 // The step plot's y range: the forces (with their intervals) of the phases that last at least
 // `share` of the window; a short phase's large force would otherwise flatten the rest.
-std::optional<Interval> force_range(const analysis::Diagnosis& d, const std::string& c, double w, double share) {
+std::optional<Interval> force_range(const analysis::Diagnosis& d, model::Coordinate c, double w, double share) {
   double lo = 0, hi = 0;
   bool any = false;
   for (const auto& fw : d.forces) {
@@ -522,11 +528,12 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
   plot::Figure f;
   f.columns = coords.size() > 1 ? 2 : 1;
   std::vector<std::string> off_scale;
-  for (const auto& c : coords) {
+  for (const auto c : coords) {
+    const std::string name(model::name(c));
     plot::XYPanel p;
-    p.title = "extra " + std::string(c == "phi" ? "torque" : "force") + " on " + c;
+    p.title = "extra " + std::string(c == model::Coordinate::phi ? "torque" : "force") + " on " + name;
     p.x = {"t", Dim::Time, 0.0, w};
-    p.y = {c == "phi" ? "M" : "F", force_dim(c), {}, {}};
+    p.y = {c == model::Coordinate::phi ? "M" : "F", force_dim(c), {}, {}};
     const auto range = force_range(d, c, w, 0.05);
     if (range) p.y.min = range->first, p.y.max = range->second;
     plot::Series force{"reconstructed force", {}, {}, plot::SeriesStyle::Line, 1, 1.6, false};
@@ -541,7 +548,7 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
         hi.x.push_back(t), hi.y.push_back(fw.force + 1.96 * fw.se);
       }
       if (range && (fw.force < range->first || fw.force > range->second))
-        off_scale.push_back(c + " in " + results::phase_label(fw.phase));
+        off_scale.push_back(name + " in " + results::phase_label(fw.phase));
     }
     p.series = {force, lo, hi};
     p.spans = spans_of(d, w);
@@ -568,7 +575,7 @@ Section force_section(const analysis::Diagnosis& d, int& fig) {
     const Dim dim = force_dim(fw.coordinate);
     const double ratio = fw.se > 0 ? fw.force / fw.se : NAN;
     const bool significant = std::abs(ratio) >= 3;
-    t.rows.push_back({text_cell(fw.coordinate), text_cell(results::phase_label(fw.phase)),
+    t.rows.push_back({text_cell(std::string(model::name(fw.coordinate))), text_cell(results::phase_label(fw.phase)),
                       num_cell(format_display(fw.t0, Dim::Time)), num_cell(format_display(fw.duration, Dim::Time, 3)),
                       num_cell(compact(units::to_display(fw.force, dim), 3)),
                       num_cell(compact(units::to_display(1.96 * fw.se, dim), 2)), text_cell(unit_of(dim)),
@@ -1055,7 +1062,8 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
              " noise RMS); no unmodelled effect is needed.";
     case VerdictStatus::NotExplained: {
       const auto& cw = d.control.cause.window;
-      const std::string window = cw ? cw->coordinate + "@" + cw->phase : "";
+      const std::string window =
+          cw ? std::string(model::name(cw->coordinate)) + "@" + std::string(model::name(cw->phase)) : "";
       if (!d.control.refitted)
         return "The gap lies in " + where + "; no candidate (effect, parameter or sensor) explains it (best: " +
                (best ? candidate_label(best->cause) : std::string("none")) + ", held-out shrink " + shrink_text +

@@ -56,13 +56,4 @@ std::optional<Phase> phase_of(const std::vector<PhaseSpan>& spans, double t) {
   return phase;
 }
 
-const std::vector<std::string>& phase_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> out;
-    for (const auto ph : model::all<Phase>()) out.emplace_back(model::name(ph));
-    return out;
-  }();
-  return names;
-}
-
 }  // namespace recoil::results

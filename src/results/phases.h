@@ -39,9 +39,4 @@ std::optional<Phase> phase_of(const std::vector<PhaseSpan>& spans, double t);
 /// names.
 std::string phase_label(const std::string& name);
 
-/// The six phase names, in cycle order. Still read by analysis/ and report/diagnosis.cc, which
-/// keep phases as indices into it (the calibration's cells, the control windows); they should
-/// carry model::Phase and name it at the JSON edge, then this goes (issue 24, left open).
-const std::vector<std::string>& phase_names();
-
 }  // namespace recoil::results

@@ -317,7 +317,8 @@ TEST(Calibrate, AnImpossibleFitIsAMisfitWithInvalidIntervals) {
   EXPECT_TRUE(r.misfit);
   EXPECT_FALSE(r.intervals_valid);
   bool counter_recoil_on_s = false;
-  for (const auto& c : r.cells) counter_recoil_on_s |= c.misfit && c.channel == "s" && c.phase == "counter_recoil";
+  for (const auto& c : r.cells)
+    counter_recoil_on_s |= c.misfit && c.channel == "s" && c.phase == model::Phase::counter_recoil;
   EXPECT_TRUE(counter_recoil_on_s);
 }
 

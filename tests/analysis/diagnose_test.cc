@@ -56,8 +56,8 @@ std::string dump(const Diagnosis& d) {
   for (const auto& [k, v] : d.control.params) s += " " + k + "=" + std::to_string(v);
   s += "\n";
   for (const auto& f : d.forces)
-    s +=
-        " force " + f.coordinate + "@" + f.phase + " " + std::to_string(f.force) + " +- " + std::to_string(f.se) + "\n";
+    s += " force " + std::string(model::name(f.coordinate)) + "@" + std::string(model::name(f.phase)) + " " +
+         std::to_string(f.force) + " +- " + std::to_string(f.se) + "\n";
   return s;
 }
 
@@ -83,17 +83,18 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
   EXPECT_TRUE(d.budget.not_tried.empty());
   ASSERT_FALSE(d.localization.empty());
   EXPECT_EQ(d.localization.front().channel, "s");
-  EXPECT_EQ(d.localization.front().phase, "counter_recoil");
+  EXPECT_EQ(d.localization.front().phase, model::Phase::counter_recoil);
   EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
   ASSERT_TRUE(d.verdict.cause.has_value());
   EXPECT_EQ(to_string(*d.verdict.cause), "feed_resistance");
   EXPECT_GT(*d.verdict.heldout_shrink, 0.7);
   // The reconstructed force on s in counter-recoil is forward... the truth resists the
   // forward stroke (+s): positive, of the order of the truth's level.
-  for (const auto& f : d.forces)
-    if (f.coordinate == "s" && f.phase == "counter_recoil") {
-      EXPECT_GT(f.force, 5.0);
-    }
+  const auto f = std::find_if(d.forces.begin(), d.forces.end(), [](const auto& w) {
+    return w.coordinate == model::Coordinate::s && w.phase == model::Phase::counter_recoil;
+  });
+  ASSERT_NE(f, d.forces.end()) << "no force reconstructed on s in counter-recoil";
+  EXPECT_GT(f->force, 5.0);
 }
 
 TEST(Diagnose, AWrongSlideMassIsNamedAsAParameterNotAnEffect) {
@@ -303,8 +304,8 @@ CandidateFit refitted(const std::string& effect, std::map<std::string, double> p
   return c;
 }
 
-CandidateFit control(const std::string& coordinate, const std::string& phase, double shrink, double gap) {
-  CandidateFit c = refitted("control:" + coordinate + "@" + phase, {{"F", 1.0}}, shrink, gap);
+CandidateFit control(model::Coordinate coordinate, model::Phase phase, double shrink, double gap) {
+  CandidateFit c = refitted("control", {{"F", 1.0}}, shrink, gap);
   c.cause = CauseId::of_control(ControlWindow{coordinate, phase});
   return c;
 }
@@ -313,13 +314,14 @@ Diagnosis ranked(std::vector<CandidateFit> candidates, CandidateFit ctl) {
   Diagnosis d;
   d.candidates = std::move(candidates);
   d.control = std::move(ctl);
-  d.localization = {{"s", "free_recoil", 1.0, 50.0, 3.0, 1000}};
+  d.localization = {{"s", model::Phase::free_recoil, 1.0, 50.0, 3.0, 1000}};
   return d;
 }
 
 TEST(DiagnoseVerdict, AttributesOnlyWhenTheHeldOutGapLeftIsNearTheNoise) {
   // The issue's wrong slide mass: a 62 % shrink with 2.2 noise RMS left is partial, not attributed.
-  auto d = ranked({refitted("spring_preload", {{"dF_0", 4.0}}, 0.62, 2.2)}, control("x_r", "recovery", 0.1, 5.0));
+  auto d = ranked({refitted("spring_preload", {{"dF_0", 4.0}}, 0.62, 2.2)},
+                  control(model::Coordinate::x_r, model::Phase::recovery, 0.1, 5.0));
   EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Partial);
   d.candidates[0].heldout_gap = 0.3;
   EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
@@ -333,7 +335,7 @@ TEST(DiagnoseVerdict, AParameterAtItsDeclaredOffBoundIsNoReasonForPartial) {
   // Hardening in x only: phi_0 ends at 5 rad, the bound where the phi term vanishes.
   auto hard = refitted("hand_hardening", {{"x_0", 0.011}, {"phi_0", 5.0}}, 0.9, 0.2);
   hard.at_bound = {"phi_0"};
-  auto d = ranked({hard}, control("x_r", "free_recoil", 0.85, 0.5));
+  auto d = ranked({hard}, control(model::Coordinate::x_r, model::Phase::free_recoil, 0.85, 0.5));
   EXPECT_EQ(decide(d, {}, false, true).status, VerdictStatus::Attributed);
   // x_0 at its lower search bound 2 mm is a caged fit: partial.
   d.candidates[0].params = {{"x_0", 2e-3}, {"phi_0", 0.3}};
@@ -345,7 +347,7 @@ TEST(DiagnoseVerdict, ATieWithTheControlAtTheNoiseFloorGoesToTheLibraryEffect) {
   // A weak gas after-effect: both reach the noise, the control (outside gas' signature) by a
   // hair more; the shrink, capped at 1, cannot separate them.
   auto d = ranked({refitted("gas_aftereffect", {{"P_r", 309.0}, {"tau_g", 1e-4}}, 0.97, 0.05)},
-                  control("s", "breech", 1.0, 0.0));
+                  control(model::Coordinate::s, model::Phase::breech, 1.0, 0.0));
   const Verdict v = decide(d, {}, false, true);
   EXPECT_EQ(v.status, VerdictStatus::Attributed);
   ASSERT_TRUE(v.cause.has_value());

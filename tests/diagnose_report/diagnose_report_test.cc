@@ -20,8 +20,7 @@ using namespace recoil;
 
 namespace {
 
-analysis::GapCell cell(const std::string& ch, const std::string& ph, double share, double z, double nrmse,
-                       std::size_t n) {
+analysis::GapCell cell(const std::string& ch, model::Phase ph, double share, double z, double nrmse, std::size_t n) {
   return {ch, ph, share, z, nrmse, n};
 }
 
@@ -36,10 +35,11 @@ analysis::Diagnosis make_diagnosis() {
   d.nominal_heldout_gap = 11.0;
   d.recalibrated_heldout_gap = 4.0;
   d.channels = {"phi", "s"};
-  const std::vector<std::string> phases{"breech", "free_recoil", "counter_recoil", "recovery"};
+  using model::Phase;
+  const std::vector<Phase> phases{Phase::breech, Phase::free_recoil, Phase::counter_recoil, Phase::recovery};
   for (const auto& ch : d.channels)
-    for (const auto& ph : phases) {
-      const bool hot = ch == "s" && ph == "counter_recoil";
+    for (const auto ph : phases) {
+      const bool hot = ch == "s" && ph == Phase::counter_recoil;
       d.gap_before.push_back(cell(ch, ph, 0.25, 300, 9.0, 400));
       d.gap_after.push_back(cell(ch, ph, hot ? 0.7 : 0.3 / 7, hot ? 900 : 2, hot ? 6.0 : 1.05, 400));
     }
@@ -50,19 +50,19 @@ analysis::Diagnosis make_diagnosis() {
   d.features = {{"s_peak", "fit <a&b>.csv", "length", 0.0282, 0.0280, -0.0002, 2e-5},
                 {"t_battery", "fit <a&b>.csv", "time", 0.0273, 0.0244, -0.0029, 5e-5}};
   double t = 0;
-  for (const auto& ph : phases) {
-    const double dt = ph == "breech" ? 3.75e-4 : ph == "recovery" ? 0.2 : 0.01;
+  for (const auto ph : phases) {
+    const double dt = ph == Phase::breech ? 3.75e-4 : ph == Phase::recovery ? 0.2 : 0.01;
     analysis::ForceWindow fw;
-    fw.coordinate = "s";
+    fw.coordinate = model::Coordinate::s;
     fw.phase = ph;
-    fw.force = ph == "counter_recoil" ? 27.5 : 0.5;
+    fw.force = ph == Phase::counter_recoil ? 27.5 : 0.5;
     fw.se = 1.0;
     fw.duration = dt;
     fw.impulse = fw.force * dt;
     fw.t0 = t;
     fw.t1 = t + dt;
     d.forces.push_back(fw);
-    d.phase_spans.push_back({ph, {t, t + dt}});
+    d.phase_spans.push_back({ph, t, t + dt, 0});
     t += dt;
   }
   analysis::CandidateFit feed;
@@ -88,7 +88,8 @@ analysis::Diagnosis make_diagnosis() {
   bounce.refitted = false;  // screened only
   d.candidates = {feed, rail, bounce};
   d.control = rail;
-  d.control.cause = analysis::CauseId::of_control(analysis::ControlWindow{"s", "counter_recoil"});
+  d.control.cause =
+      analysis::CauseId::of_control(analysis::ControlWindow{model::Coordinate::s, model::Phase::counter_recoil});
   d.control.params = {{"F", 15.0}};
   d.control.heldout_shrink = 0.45;
   d.control.heldout_gap = 2.2;
@@ -550,7 +551,8 @@ TEST(DiagnosisCauses, EveryKindIsSpeltAsDiagnosisJsonSpellsItAndLabelledInWords)
   EXPECT_EQ(to_string(CauseId::of_effect("feed_resistance")), "feed_resistance");
   EXPECT_EQ(to_string(CauseId::of_parameter("pistol.m_s")), "m_s");
   EXPECT_EQ(to_string(CauseId::of_sensor(*delay, "s")), "delay:s");
-  EXPECT_EQ(to_string(CauseId::of_control(analysis::ControlWindow{"s", "counter_recoil"})), "control:s@counter_recoil");
+  EXPECT_EQ(to_string(CauseId::of_control(analysis::ControlWindow{model::Coordinate::s, model::Phase::counter_recoil})),
+            "control:s@counter_recoil");
   const auto pair = CauseId::of_pair(CauseId::of_effect("spring_preload"), CauseId::of_parameter("breech.t_m"));
   EXPECT_EQ(to_string(pair), "spring_preload+t_m");
   EXPECT_EQ(pair.json_kind(), analysis::CauseKind::Effect);  // diagnosis.json: the first's kind

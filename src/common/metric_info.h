@@ -1,7 +1,7 @@
 // The one table of scalar metrics of a run: name (as in summary.json), dimension, meaning,
-// and whether [limits] may hold a design limit for it. Below both results (which computes
-// the metrics) and config (whose [limits] keys are these names), so each metric is described
-// once, in one wording.
+// and whether [limits] may hold a design limit for it, from the rows of common/metrics.def.
+// Below both results (which computes the metrics from the same rows) and config (whose [limits]
+// keys are these names), so each metric is described once, in one wording.
 #pragma once
 #include <string_view>
 #include <vector>

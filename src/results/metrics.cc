@@ -20,9 +20,9 @@ enum class OverShots {
 // Where a metric is kept in Metrics.
 using Field = std::variant<double Metrics::*, std::optional<double> Metrics::*>;
 
-// How one metric of metric_table() is computed: its value for a shot (std::nullopt: undefined,
-// e.g. no backstop contact; a plain number field then keeps 0) and over the run. The rows are
-// in the order of metric_table(), whose names they repeat (checked at first use).
+// How one metric is computed (its row of common/metrics.def): its value for a shot (std::nullopt:
+// undefined, e.g. no backstop contact; a plain number field then keeps 0) and over the run. In
+// the order of metric_table(), made from the same rows.
 struct MetricRule {
   std::string_view name;
   Field field;
@@ -33,35 +33,13 @@ struct MetricRule {
 using S = const sim::ShotStats&;
 using V = std::optional<double>;
 const std::array kRules{
-    MetricRule{"phi_max", &Metrics::phi_max, [](S s) -> V { return s.phi_max.value - s.before[0]; }, OverShots::Worst},
-    MetricRule{"t_phi_max", &Metrics::t_phi_max, [](S s) -> V { return s.phi_max.t; }, OverShots::AtWorstClimb},
-    MetricRule{"x_r_max", &Metrics::x_r_max, [](S s) -> V { return s.x_r_max.value - s.before[1]; }, OverShots::Worst},
-    MetricRule{"s_peak", &Metrics::s_peak, [](S s) -> V { return s.s_max.value; }, OverShots::Worst},
-    MetricRule{"v_backstop", &Metrics::v_backstop, [](S s) -> V { return s.t_backstop ? V(s.v_backstop) : V(); },
-               OverShots::First},
-    MetricRule{"t_battery", &Metrics::t_battery,
-               [](S s) -> V { return s.t_battery ? V(*s.t_battery - s.t_shot) : V(); }, OverShots::First},
-    MetricRule{"F_h_max", &Metrics::F_h_max, [](S s) -> V { return std::abs(s.F_h_max.value); }, OverShots::Worst},
-    MetricRule{"F_v_max", &Metrics::F_v_max, [](S s) -> V { return std::abs(s.F_v_max.value); }, OverShots::Worst},
-    MetricRule{"M_h_max", &Metrics::M_h_max, [](S s) -> V { return std::abs(s.M_h_max.value); }, OverShots::Worst},
-    MetricRule{"x_r_exit", &Metrics::x_r_exit, [](S s) -> V { return s.t_exit ? V(s.at_exit[1] - s.before[1]) : V(); },
-               OverShots::First},
-    MetricRule{"phi_exit", &Metrics::phi_exit, [](S s) -> V { return s.t_exit ? V(s.at_exit[0] - s.before[0]) : V(); },
-               OverShots::First},
+#define RECOIL_METRIC(name, dim, kind, over_run, limitable, meaning, of_shot) \
+  MetricRule{#name, &Metrics::name, [](S s) -> V { return of_shot; }, OverShots::over_run},
+#include "common/metrics.def"
+#undef RECOIL_METRIC
 };
 
-// The rules, checked once against the table of names.
-const std::array<MetricRule, kRules.size()>& rules() {
-  static const bool checked = [] {
-    const auto& table = metric_table();
-    bool same = table.size() == kRules.size();
-    for (size_t i = 0; same && i < kRules.size(); ++i) same = table[i].name == kRules[i].name;
-    if (!same) throw std::logic_error("results/metrics.cc: the metric rules are not those of metric_table()");
-    return true;
-  }();
-  (void)checked;
-  return kRules;
-}
+const std::array<MetricRule, kRules.size()>& rules() { return kRules; }
 
 std::optional<double> get(const Metrics& m, const Field& f) {
   return std::visit([&](auto member) -> std::optional<double> { return m.*member; }, f);

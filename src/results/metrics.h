@@ -13,21 +13,17 @@
 namespace recoil::results {
 
 /// Metrics of one shot, or of a whole run (then each is the worst over its shots, except
-/// v_backstop, t_battery, x_r_exit, phi_exit: those of the first shot). How each is computed
-/// from a shot and over the run is its row of the rules in metrics.cc (one per metric_table()
-/// row, in its order); a field here holds it.
+/// v_backstop, t_battery, x_r_exit, phi_exit: those of the first shot). One field per row of
+/// common/metrics.def (its name, SI; `plain` rows a double that is 0 where undefined,
+/// `optional` rows std::nullopt there), computed from a shot and over the run as that row says.
 struct Metrics {
-  double phi_max = 0;                ///< peak climb above the pre-shot angle (rad)
-  double t_phi_max = 0;              ///< when (s, absolute)
-  double x_r_max = 0;                ///< peak rearward receiver travel from its pre-shot position (m)
-  double s_peak = 0;                 ///< largest slide travel (m)
-  std::optional<double> v_backstop;  ///< slide speed relative to the receiver at first backstop contact (m/s)
-  std::optional<double> t_battery;   ///< time from the shot to back in battery (s)
-  double F_h_max = 0;                ///< largest |F_h| (N)
-  double F_v_max = 0;                ///< largest |F_v| (N)
-  double M_h_max = 0;                ///< largest |M_h| (N m)
-  double x_r_exit = 0;               ///< x_r change from the pre-shot state at bullet exit (m)
-  double phi_exit = 0;               ///< phi change from the pre-shot state at bullet exit (rad)
+#define RECOIL_METRIC_plain double
+#define RECOIL_METRIC_optional std::optional<double>
+#define RECOIL_METRIC(name, dim, kind, over_run, limitable, meaning, of_shot) RECOIL_METRIC_##kind name{};
+#include "common/metrics.def"
+#undef RECOIL_METRIC
+#undef RECOIL_METRIC_plain
+#undef RECOIL_METRIC_optional
 };
 
 struct RunMetrics {

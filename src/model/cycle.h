@@ -13,10 +13,14 @@
 
 namespace recoil::model {
 
-/// The phases of a shot's cycle, in cycle order: breech (shot to bullet exit), free_recoil (to
-/// backstop contact), backstop (in contact), counter_recoil (to the front zone), battery (front
-/// zone to lock), recovery (locked, until the next shot).
-enum class Phase { breech, free_recoil, backstop, counter_recoil, battery, recovery };
+/// The phases of a shot's cycle, in cycle order, one per row of model/phases.def: breech (shot to
+/// bullet exit), free_recoil (to backstop contact), backstop (in contact), counter_recoil (to the
+/// front zone), battery (front zone to lock), recovery (locked, until the next shot).
+enum class Phase {
+#define RECOIL_PHASE(name, ends_at, holds) name,
+#include "model/phases.def"
+#undef RECOIL_PHASE
+};
 
 /// The generalized coordinates q, in the state's order (q[0] .. q[3]).
 enum class Coordinate { phi, x_r, y_r, s };
@@ -41,8 +45,11 @@ template <class E>
 struct Names;
 template <>
 struct Names<Phase> {
-  static constexpr std::array<std::string_view, 6> table{"breech",         "free_recoil", "backstop",
-                                                         "counter_recoil", "battery",     "recovery"};
+  static constexpr std::array table{
+#define RECOIL_PHASE(name, ends_at, holds) std::string_view(#name),
+#include "model/phases.def"
+#undef RECOIL_PHASE
+  };
 };
 template <>
 struct Names<Coordinate> {

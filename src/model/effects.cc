@@ -20,12 +20,12 @@ double Model::lock_restitution() const {
 
 std::optional<Phase> phase_of(const Params& p, const EffectContext& c) {
   if (c.tau < 0.0) return std::nullopt;
-  if (c.tau < breech_end(p)) return Phase::breech;
-  if (!c.slide_free) return Phase::recovery;  // locked
-  if (c.regions.backstop) return Phase::backstop;
-  if (!c.counter_recoil) return Phase::free_recoil;
-  if (c.regions.front) return Phase::battery;
-  return Phase::counter_recoil;
+  const bool after_breech = c.tau >= breech_end(p);
+#define RECOIL_PHASE(name, ends_at, holds) \
+  if (holds) return Phase::name;
+#include "model/phases.def"
+#undef RECOIL_PHASE
+  return std::nullopt;  // unreachable: the rows' conditions cover every state
 }
 
 }  // namespace recoil::model

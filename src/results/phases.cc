@@ -16,10 +16,21 @@ std::string event_label(model::EventType type) { return phase_label(std::string(
 
 std::vector<PhaseSpan> phases(const sim::Result& r, double t_end) {
   using model::EventType;
-  // The event that ends each phase, in cycle order (the last phase ends at the next shot).
-  constexpr std::array<EventType, 5> kEnds{EventType::bullet_exit, EventType::backstop_contact,
-                                           EventType::backstop_release, EventType::front_zone, EventType::battery};
-  static_assert(kEnds.size() + 1 == model::Names<Phase>::table.size());
+  // The event that ends each phase, in cycle order (model/phases.def; the last phase, whose row
+  // says none, ends at the next shot).
+  constexpr std::array kAllEnds{
+#define RECOIL_PHASE(name, ends_at, holds) model::parse<EventType>(#ends_at),
+#include "model/phases.def"
+#undef RECOIL_PHASE
+  };
+  static_assert(!kAllEnds.back() && kAllEnds.size() == model::Names<Phase>::table.size());
+  static_assert(std::all_of(kAllEnds.begin(), kAllEnds.end() - 1, [](auto e) { return e.has_value(); }),
+                "model/phases.def: every phase but the last ends at an event the simulator locates");
+  constexpr auto kEnds = [&] {
+    std::array<EventType, kAllEnds.size() - 1> out{};
+    for (size_t i = 0; i < out.size(); ++i) out[i] = *kAllEnds[i];
+    return out;
+  }();
   std::vector<PhaseSpan> out;
   for (size_t k = 0; k < r.shots.size(); ++k) {
     const auto& shot = r.shots[k];

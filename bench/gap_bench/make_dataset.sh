@@ -4,6 +4,10 @@
 #
 #   bench/gap_bench/make_dataset.sh [RECOIL]          # RECOIL: the recoil binary ($RECOIL, build/recoil)
 #   bench/gap_bench/make_dataset.sh --list [RECOIL]   # print each file's synth arguments, write nothing
+#   bench/gap_bench/make_dataset.sh --draw K --out DIR [RECOIL]
+#                                    # a fresh draw of the same design: K >= 1 shifts every seed and
+#                                    # noise seed by 1000 K and scrambles the trigger offsets anew
+#                                    # (draw 0 is the committed data); written to DIR
 #
 # The truth effect of each case comes from tests/diagnose/gap_bench_cases.tsv (column `truth`);
 # the experiment design (channels, the held-out experiment's load or spring) from the table below.
@@ -23,15 +27,31 @@ root="$(cd "$here/../.." && pwd)"
 tsv="$root/tests/diagnose/gap_bench_cases.tsv"
 out="$root/tests/data/gap_bench"
 
-list=0
-if [[ "${1:-}" == "--list" ]]; then list=1; shift; fi
-# --extended: the extended families (wrong parameters, sensor faults, two causes at once, more
-# no-effect cases): tests/diagnose/gap_bench_extended_cases.tsv -> tests/data/gap_bench_extended
-if [[ "${1:-}" == "--extended" ]]; then
-  tsv="$root/tests/diagnose/gap_bench_extended_cases.tsv"
-  out="$root/tests/data/gap_bench_extended"
-  shift
+list=0 draw=0 out_given=""
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --list) list=1; shift ;;
+    # --extended: the extended families (wrong parameters, sensor faults, two causes at once, more
+    # no-effect cases): tests/diagnose/gap_bench_extended_cases.tsv -> tests/data/gap_bench_extended
+    --extended)
+      tsv="$root/tests/diagnose/gap_bench_extended_cases.tsv"
+      out="$root/tests/data/gap_bench_extended"
+      shift ;;
+    --draw)
+      [[ "${2:-}" =~ ^[0-9]+$ ]] || { echo "make_dataset.sh: --draw needs a whole number, not '${2:-}'" >&2; exit 2; }
+      draw=$((10#$2)); shift 2 ;;
+    --out)
+      [[ -n "${2:-}" ]] || { echo "make_dataset.sh: --out needs a directory" >&2; exit 2; }
+      out_given=$2; shift 2 ;;
+    -*) echo "make_dataset.sh: unknown option '$1' (--list, --extended, --draw K, --out DIR)" >&2; exit 2 ;;
+    *) break ;;
+  esac
+done
+if [[ $draw -gt 0 && -z $out_given && $list == 0 ]]; then
+  echo "make_dataset.sh: a fresh draw (--draw $draw) goes to its own directory: give --out DIR" >&2
+  exit 2
 fi
+[[ -n $out_given ]] && out=$(realpath -m "$out_given")
 recoil="${1:-${RECOIL:-$root/build/recoil}}"
 if [[ $list == 0 && ! -x "$recoil" ]]; then
   echo "make_dataset.sh: no recoil binary at '$recoil' (pass it as the first argument or set RECOIL)" >&2
@@ -84,10 +104,11 @@ design case38 "$default_channels" breech.P_max=9890
 design case39 "phi,s"             breech.P_max=9890 # video of slide and muzzle only
 design case40 "$default_channels" spring.k=1250
 
-# Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0.
+# Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0
+# (another one per draw).
 offset() {
-  local n=$1 role=$2 k
-  if [[ $role == fit ]]; then k=$(( (n * 37 + 11) % 59 - 29 )); else k=$(( (n * 53 + 29) % 59 - 29 )); fi
+  local n=$1 role=$2 k m=$((n + 17 * draw))
+  if [[ $role == fit ]]; then k=$(( (m * 37 + 11) % 59 - 29 )); else k=$(( (m * 53 + 29) % 59 - 29 )); fi
   [[ $k == 0 ]] && k=7
   printf '%se-06' "$k"
 }
@@ -95,7 +116,7 @@ offset() {
 # The synth arguments of one file (one word per line).
 synth_args() {
   local case=$1 role=$2 truth=$3 n=$((10#${1#case}))
-  local seed=$((100 + n)) noise_seed=$((1000 + 2 * n))
+  local seed=$((100 + n + 1000 * draw)) noise_seed=$((1000 + 2 * n + 1000 * draw))
   [[ $role == holdout ]] && noise_seed=$((noise_seed + 1))
   printf '%s\n' --rate 10000 --duration 0.3 --channels "${channels[$case]}" --perturb 0.1 \
     --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role")"
@@ -152,7 +173,8 @@ if [[ $list == 1 ]]; then
   exit 0
 fi
 
-tmp="$(mktemp -d "$root/tests/data/.gap_bench.XXXXXX")"
+mkdir -p "$(dirname "$out")"
+tmp="$(mktemp -d "$(dirname "$out")/.gap_bench.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 for case in "${cases[@]}"; do
   mkdir -p "$tmp/$case"

@@ -31,8 +31,14 @@ is >= 70 %; every diagnosis ran (exit 0, diagnosis.json readable); and no data f
 effect (blindness). `--every-case-of parameter,sensor` also requires an accepted verdict on
 every case of those families (the extended bench in CI).
 
+Draws (--draws 0,1,2): draw 0 is the committed data (--data); a draw K >= 1 is the same design
+with every seed and trigger offset drawn anew (make_dataset.sh --draw K), generated into the work
+folder first. The figures and the gates are over all draws pooled; every rate is printed with its
+95 % Wilson interval, so that a gate can be set below the interval of what the bench reaches (a
+gate at the point estimate of one draw flips on a redraw).
+
 Usage:
-  run_bench.py [--recoil BIN] [--only case01,case02] [--work DIR] [--json] [--check]
+  run_bench.py [--recoil BIN] [--only case01,case02] [--work DIR] [--json] [--check] [--draws 0,1]
   run_bench.py --reuse DIR [--json] [--check]     # read DIR/caseNN/diagnosis.json, run nothing
 
 Python 3 standard library only.
@@ -244,6 +250,19 @@ def run_case(recoil, config, data_dir, work, case, extra):
     return evaluate(case, d, wall)
 
 
+def draw_data(a, work, k):
+    """The data of draw k >= 1, generated once into WORK/data-drawK by make_dataset.sh --draw k."""
+    out = os.path.join(work, "data-draw%d" % k)
+    if not os.path.isdir(out):
+        cmd = [os.path.join(HERE, "make_dataset.sh"), "--draw", str(k), "--out", out]
+        if os.path.basename(a.cases).startswith("gap_bench_extended"):
+            cmd.insert(1, "--extended")
+        p = subprocess.run(cmd + [a.recoil], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        if p.returncode != 0:
+            raise BenchError("draw %d: make_dataset.sh failed: %s" % (k, p.stderr.strip()))
+    return out
+
+
 def reuse_case(reuse, case):
     try:
         d = read_diagnosis(os.path.join(reuse, case["case"], "diagnosis.json"))
@@ -286,6 +305,18 @@ def rate(flags):
     return (sum(1 for f in flags if f) / len(flags)) if flags else None
 
 
+def wilson(flags, z=1.959964):
+    """The 95 % Wilson score interval of a rate: [lo, hi], or None without cases."""
+    flags = list(flags)
+    n = len(flags)
+    if n == 0:
+        return None
+    p = sum(1 for f in flags if f) / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
 def figures(results):
     fam = {}
     for f in FAMILIES:
@@ -296,8 +327,11 @@ def figures(results):
              "errors": sum(1 for r in rs if r["status"] == "error"),
              "statuses": {s: sum(1 for r in rs if r["status"] == s) for s in STATUSES + ["error"]},
              "heldout_shrink_median": median(r["heldout_shrink"] for r in rs)}
+        e["passed_ci95"] = wilson(r["pass"] for r in rs)
         if f in ("weak", "strong", "pair", "parameter", "sensor", "compound"):
             e["top1_rate"] = rate(r["top1"] for r in rs)
+            e["top1_hits"] = sum(1 for r in rs if r["top1"])
+            e["top1_ci95"] = wilson(r["top1"] for r in rs)
             e["named_rate"] = rate(r["named"] for r in rs)
             errs = [r["param_error"] for r in rs if r["param_error"] is not None]
             e["param_error_median"] = median(errs)
@@ -309,6 +343,7 @@ def figures(results):
         if f == "none":
             e["false_alarms"] = sum(1 for r in rs if r["status"] not in ("no_gap", "error"))
             e["false_alarm_rate"] = rate(r["status"] != "no_gap" for r in rs)
+            e["false_alarm_ci95"] = wilson(r["status"] != "no_gap" for r in rs)
         if f == "outside":
             e["false_attributions"] = sum(1 for r in rs if r["status"] == "attributed")
             e["false_attribution_rate"] = rate(r["status"] == "attributed" for r in rs)
@@ -321,6 +356,7 @@ def figures(results):
         "families": fam,
         "overall": {
             "cases": len(results),
+            "draws": sorted({r.get("draw", 0) for r in results}),
             "passed": sum(1 for r in results if r["pass"]),
             "heldout_shrink_attributed_median": median(attributed_shrinks),
             "heldout_shrink_attributed_min": min(attributed_shrinks) if attributed_shrinks else None,
@@ -335,15 +371,15 @@ def check(results, fig, blind, limits):
     problems = list(blind)
     for r in results:
         if r["status"] == "error":
-            problems.append("%s: diagnosis failed: %s" % (r["case"], r["error"]))
+            problems.append("%s: diagnosis failed: %s" % (label(r), r["error"]))
         elif r["family"] in ("none", "pair", "outside", *limits.get("every", ())) and not r["pass"]:
             problems.append("%s (%s, truth %s): verdict %s%s, expected %s" % (
-                r["case"], r["family"], r["truth"], r["status"], ":" + r["effect"] if r["effect"] else "",
+                label(r), r["family"], r["truth"], r["status"], ":" + r["effect"] if r["effect"] else "",
                 r["expected"]))
     for f, need in (("strong", limits["strong"]), ("weak", limits["weak"])):
         e = fig["families"].get(f)
         if e and e["top1_rate"] is not None and e["top1_rate"] < need:
-            missed = [r["case"] for r in results if r["family"] == f and not r["top1"]]
+            missed = [label(r) for r in results if r["family"] == f and not r["top1"]]
             problems.append("%s: top-1 %.0f %% < %.0f %% (missed: %s)" % (f, 100 * e["top1_rate"], 100 * need,
                                                                          ", ".join(missed)))
     s = fig["overall"]["heldout_shrink_attributed_median"]
@@ -359,6 +395,15 @@ def pct(x):
     return "-" if x is None else "%.0f %%" % (100 * x)
 
 
+def interval(ci):
+    return "" if ci is None else " (95 %%: %.0f-%.0f %%)" % (100 * ci[0], 100 * ci[1])
+
+
+def label(r):
+    """A case's name with its draw (case01, or case01/d2 for draw 2)."""
+    return r["case"] if not r.get("draw") else "%s/d%d" % (r["case"], r["draw"])
+
+
 def num(x, f="%.1f"):
     return "-" if x is None else f % x
 
@@ -369,7 +414,7 @@ def print_table(results, fig, out=sys.stdout):
                                                       "p.err", "wall", "ok"))
     for r in results:
         w("%-7s %-8s %-16s %-14s %-16s %7s %7s %6s %s\n" % (
-            r["case"], r["family"], r["truth"], r["status"], r["effect"] or "-", pct(r["heldout_shrink"]),
+            label(r), r["family"], r["truth"], r["status"], r["effect"] or "-", pct(r["heldout_shrink"]),
             pct(r["param_error"]), num(r["wall_time_s"]), "ok" if r["pass"] else "MISS (expected %s)" % r["expected"]))
         if r["status"] == "error":
             w("        %s\n" % r["error"])
@@ -379,10 +424,10 @@ def print_table(results, fig, out=sys.stdout):
         e = fam.get(f)
         if not e:
             continue
-        line = "  %-8s %2d cases, %2d as expected" % (f, e["cases"], e["passed"])
+        line = "  %-8s %2d cases, %2d as expected%s" % (f, e["cases"], e["passed"], interval(e["passed_ci95"]))
         if "top1_rate" in e:
-            line += "; top-1 %s, named %s; parameter error (equivalent amplitude) median %s, max %s over %d" % (
-                pct(e["top1_rate"]), pct(e["named_rate"]), pct(e["param_error_median"]), pct(e["param_error_max"]),
+            line += "; top-1 %s%s, named %s; parameter error (equivalent amplitude) median %s, max %s over %d" % (
+                pct(e["top1_rate"]), interval(e["top1_ci95"]), pct(e["named_rate"]), pct(e["param_error_median"]), pct(e["param_error_max"]),
                 e["param_error_cases"])
         if "all_named_rate" in e:
             line += "; all causes named %s" % pct(e["all_named_rate"])
@@ -395,6 +440,7 @@ def print_table(results, fig, out=sys.stdout):
         statuses = ", ".join("%s %d" % (s, n) for s, n in e["statuses"].items() if n)
         w(line + " [" + statuses + "]\n")
     o = fig["overall"]
+    w("  draws    %s\n" % ", ".join(str(k) for k in o["draws"]))
     w("  overall  %d of %d as expected; held-out shrink where attributed to the truth: median %s, min %s\n" % (
         o["passed"], o["cases"], pct(o["heldout_shrink_attributed_median"]), pct(o["heldout_shrink_attributed_min"])))
     w("  wall time per diagnosis: median %s s, max %s s (whole command); analysis median %s s, max %s s\n" % (
@@ -421,6 +467,9 @@ def main(argv=None):
     ap.add_argument("--min-top1-strong", type=float, default=0.9)
     ap.add_argument("--min-top1-weak", type=float, default=0.7)
     ap.add_argument("--min-shrink", type=float, default=0.7)
+    ap.add_argument("--draws", default="0",
+                    help="comma-separated draws: 0 = the data in --data, K >= 1 = a fresh draw of the same design "
+                         "(make_dataset.sh --draw K, generated into the work folder); figures and gates pool them")
     ap.add_argument("--every-case-of", default="",
                     help="with --check: families (comma-separated) every case of which must get an accepted verdict")
     a = ap.parse_args(argv)
@@ -437,6 +486,17 @@ def main(argv=None):
         return 2
     if wanted:
         cases = [c for c in cases if c["case"] in wanted]
+    try:
+        draws = [int(k) for k in a.draws.split(",") if k.strip()]
+    except ValueError:
+        draws = []
+    if not draws or any(k < 0 for k in draws) or len(set(draws)) != len(draws):
+        print("run_bench.py: --draws: distinct whole numbers >= 0, comma-separated, not '%s'" % a.draws,
+              file=sys.stderr)
+        return 2
+    if a.reuse is not None and draws != [0]:
+        print("run_bench.py: --reuse reads one set of diagnoses: no --draws with it", file=sys.stderr)
+        return 2
     if a.reuse is None and not (os.path.isfile(a.recoil) and os.access(a.recoil, os.X_OK)):
         print("run_bench.py: no recoil binary at '%s' (--recoil or $RECOIL)" % a.recoil, file=sys.stderr)
         return 2
@@ -448,22 +508,32 @@ def main(argv=None):
             work = a.work or tempfile.mkdtemp(prefix="gap_bench.")
             tmp = None if a.work else work
             os.makedirs(work, exist_ok=True)
-        for i, c in enumerate(cases, 1):
+        todo = [(k, c) for k in draws for c in cases]
+        for i, (k, c) in enumerate(todo, 1):
             if a.reuse is not None:
                 r = reuse_case(a.reuse, c)
             else:
-                r = run_case(a.recoil, a.config, a.data, work, c, a.diagnose_arg)
+                data = a.data if k == 0 else draw_data(a, work, k)
+                r = run_case(a.recoil, a.config, data, os.path.join(work, "draw%d" % k) if k else work, c,
+                             a.diagnose_arg)
+            r["draw"] = k
             results.append(r)
             if not a.json:
-                print("[%d/%d] %s %s: %s%s (%s s)" % (i, len(cases), c["case"], c["family"], r["status"],
+                print("[%d/%d] %s %s: %s%s (%s s)" % (i, len(todo), label(r), c["family"], r["status"],
                                                      ":" + r["effect"] if r["effect"] else "", num(r["wall_time_s"])),
                       file=sys.stderr, flush=True)
+        blind = blindness_problems(a.data, cases) if a.reuse is None or os.path.isdir(a.data) else []
+        for k in draws:
+            if k:
+                blind += ["draw %d: %s" % (k, p) for p in blindness_problems(draw_data(a, work, k), cases)]
+    except BenchError as e:
+        print("run_bench.py: %s" % e, file=sys.stderr)
+        return 2
     finally:
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
 
     fig = figures(results)
-    blind = blindness_problems(a.data, cases) if a.reuse is None or os.path.isdir(a.data) else []
     problems = check(results, fig, blind, {"strong": a.min_top1_strong, "weak": a.min_top1_weak,
                                            "shrink": a.min_shrink,
                                            "every": tuple(f for f in a.every_case_of.split(",") if f)})

@@ -208,7 +208,7 @@ std::vector<Entry> make_entries() {
   e.push_back({{"spring_preload",
                 "-dF_0 (1 + beta s / 30 mm) while free",
                 {{"dF_0", Dim::Force, 10.0, -100.0, 100.0, "extra preload"},
-                 {"beta", Dim::None, 0.3, -1.0, 1.0, "rate change that goes with it"}}},
+                 {"beta", Dim::None, 0.3, 0.05, 1.0, "rate change that goes with it (> 0: never the library form)"}}},
                force_only<TruthSpringPreload>()});
   e.push_back({{"hammer_cocking",
                 "-F_hc sin^2(pi s / s_hc) on [0, s_hc], rearward stroke",
@@ -233,12 +233,12 @@ std::vector<Entry> make_entries() {
                 "-k_hx |x_r / x_0|^p x_r, -k_hphi |phi / phi_0|^p phi",
                 {{"x_0", Dim::Length, 0.02, 1e-4, 10.0, "horizontal hardening scale"},
                  {"phi_0", Dim::Angle, 0.2, 1e-3, 100.0, "angular hardening scale"},
-                 {"p", Dim::None, 1.5, 0.5, 4.0, "exponent"}}},
+                 {"p", Dim::None, 1.5, 0.5, 1.75, "exponent (< 2: never the library form)"}}},
                force_only<TruthHandHardening>()});
   e.push_back({{"return_bounce",
                 "restitution e plus a viscous buffer -b_buf v (1 + cos(pi s / d_buf)) / 2",
                 {{"e", Dim::None, 0.3, 0.0, 0.9, "restitution at lock-up"},
-                 {"b_buf", Dim::Damping, 40.0, 0.0, 1000.0, "front buffer damping"},
+                 {"b_buf", Dim::Damping, 40.0, 1.0, 1000.0, "front buffer damping (> 0: never the library form)"},
                  {"d_buf", Dim::Length, 1.5e-3, 1e-4, 0.01, "front buffer length"}}},
                force_only<TruthReturnBounce>()});
   e.push_back({{"muscle_reaction",

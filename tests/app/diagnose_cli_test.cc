@@ -199,6 +199,29 @@ TEST_F(DiagnoseRun, DiagnosisJsonFollowsTheContract) {
   EXPECT_EQ(j.at("calibration").at("starts").at("fits")[0].at("kind"), "configuration");
 }
 
+// The answer, not only its form: the truth is a feed resistance of 30 N in synth's truth form
+// (a Tukey window over 4-22 mm with 3 mm tapers, times 1 + 0.05 |s'|: 1.105 work-averaged over
+// the stroke, bench/gap_bench/README.md), whose library-form equivalent is F_fd = 33.2 N. The
+// forms differ, so the fitted amplitude is an equivalent, held to 10 %; its interval must be a
+// real one around the fit, and the held-out gap must shrink as the bench demands (>= 70 %).
+TEST_F(DiagnoseRun, TheVerdictNamesTheTruthWithItsAmplitudeAndInterval) {
+  ASSERT_EQ(result_->code, 0) << result_->err;
+  const auto j = nlohmann::json::parse(cli::slurp(dir_->path / "out" / "diagnosis.json"));
+  const auto& v = j.at("verdict");
+  EXPECT_EQ(v.at("status"), "attributed") << v.dump();
+  EXPECT_EQ(v.at("effect"), "feed_resistance") << v.dump();
+  ASSERT_TRUE(v.at("params").contains("F_fd")) << v.dump();
+  const double f = v.at("params").at("F_fd").get<double>();
+  const double equivalent = 30.0 * 1.105;
+  EXPECT_NEAR(f, equivalent, 0.10 * equivalent);
+  ASSERT_TRUE(v.at("ci95").contains("F_fd")) << v.dump();
+  const double lo = v.at("ci95").at("F_fd")[0].get<double>(), hi = v.at("ci95").at("F_fd")[1].get<double>();
+  EXPECT_LT(lo, f);
+  EXPECT_GT(hi, f);
+  EXPECT_LT(hi - lo, 0.1 * f);  // the data bound it
+  EXPECT_GE(v.at("heldout_shrink").get<double>(), 0.7);
+}
+
 TEST_F(DiagnoseRun, TheReportStatesTheVerdictSentence) {
   ASSERT_EQ(result_->code, 0) << result_->err;
   const auto j = nlohmann::json::parse(cli::slurp(dir_->path / "out" / "diagnosis.json"));

@@ -269,3 +269,123 @@ TEST(SynthTruth, TruthRailFrictionIsNotTheLibraryForm) {
   EXPECT_GT(best, 2e-7);        // ... but not exactly (integration error is ~1e-9 m)
   EXPECT_GT(best / zero, 1e-3);
 }
+
+// No inverse crime, on the forces: for every library effect, its library form with the
+// parameters that fit the truth form's generalized force best (along the nominal firing cycle,
+// at the truth's default parameters) still leaves a residual of at least kFormFloor of the truth
+// force's RMS. A truth form that nested the library form (a parameter value at which the two are
+// equal) or differed from it only in a parameter would leave ~0. The search: coordinate-wise
+// golden sections over each library parameter within its bounds (log-spaced where the bounds are
+// positive), 12 sweeps from the library's defaults; a better optimum only lowers the
+// residual, so the floor is checked against the best found.
+namespace {
+
+constexpr double kFormFloor = 0.05;
+
+struct CycleSample {
+  model::Vec4 q, qd;
+  model::EffectContext c;
+};
+
+// The nominal first shot's cycle, every 20 us, with the context an effect sees.
+std::vector<CycleSample> nominal_cycle(const model::Params& p) {
+  sim::Options o;
+  o.dt_out = 2e-5;
+  o.t_end = 0.12;
+  const auto r = sim::simulate(p, o);
+  std::vector<CycleSample> out;
+  bool past_max = false;
+  double s_prev = 0;
+  for (const auto& smp : r.samples) {
+    CycleSample cs;
+    for (int i = 0; i < 4; ++i) cs.q[i] = smp.x[static_cast<size_t>(i)], cs.qd[i] = smp.x[static_cast<size_t>(i) + 4];
+    const double s = smp.x[3];
+    past_max = past_max || (smp.free && s < s_prev && smp.x[7] < 0);
+    s_prev = s;
+    cs.c.t = cs.c.tau = smp.t;
+    cs.c.shot = 0;
+    cs.c.slide_free = smp.free;
+    cs.c.regions.backstop = s >= p.s_max - p.e_1;
+    cs.c.regions.front = s < p.e_2;
+    cs.c.counter_recoil = past_max;
+    out.push_back(cs);
+  }
+  return out;
+}
+
+// The forces of an effect along the cycle, component-major (4 x n).
+std::vector<double> forces_along(const model::Effect& e, const model::Params& p, const std::vector<CycleSample>& cyc) {
+  std::vector<double> f;
+  f.reserve(4 * cyc.size());
+  for (const auto& cs : cyc) {
+    const auto v = e.force(p, cs.q, cs.qd, cs.c);
+    for (int i = 0; i < 4; ++i) f.push_back(v[i]);
+  }
+  return f;
+}
+
+// sum over components of |a_i - b_i|^2 / |b_i|^2 (components where b acts), over their count.
+double relative_misfit(const std::vector<double>& a, const std::vector<double>& b) {
+  double num[4] = {0, 0, 0, 0}, den[4] = {0, 0, 0, 0};
+  for (size_t k = 0; k < a.size(); ++k) {
+    num[k % 4] += (a[k] - b[k]) * (a[k] - b[k]);
+    den[k % 4] += b[k] * b[k];
+  }
+  double sum = 0;
+  int acting = 0;
+  for (int i = 0; i < 4; ++i)
+    if (den[i] > 0) sum += num[i] / den[i], ++acting;
+  return acting ? std::sqrt(sum / acting) : 0.0;
+}
+
+}  // namespace
+
+TEST(SynthTruth, EveryTruthFormDiffersFromTheBestFittingLibraryForm) {
+  model::Params p;
+  const auto cycle = nominal_cycle(p);
+  // The best fit of the library form to `target`, from the library's defaults moved by `start`.
+  auto best_fit = [&](const model::EffectSpec& lib, const std::vector<double>& target, double start) {
+    std::vector<double> x = model::effect_values(lib, {});
+    for (size_t k = 0; k < x.size(); ++k)
+      x[k] = std::clamp(x[k] * start, lib.params[k].lower, lib.params[k].upper);
+    auto misfit = [&](const std::vector<double>& v) {
+      return relative_misfit(forces_along(*model::make_effect(lib.name, v), p, cycle), target);
+    };
+    double best = misfit(x);
+    for (int sweep = 0; sweep < 12; ++sweep)
+      for (size_t k = 0; k < x.size(); ++k) {
+        const auto& ps = lib.params[k];
+        const bool log_scale = ps.lower > 0;
+        double lo = log_scale ? std::log(ps.lower) : ps.lower, hi = log_scale ? std::log(ps.upper) : ps.upper;
+        auto at = [&](double u) {
+          auto v = x;
+          v[k] = log_scale ? std::exp(u) : u;
+          return misfit(v);
+        };
+        const double g = (std::sqrt(5.0) - 1) / 2;
+        double u1 = hi - g * (hi - lo), u2 = lo + g * (hi - lo), f1 = at(u1), f2 = at(u2);
+        for (int i = 0; i < 40; ++i) {
+          if (f1 < f2)
+            hi = u2, u2 = u1, f2 = f1, u1 = hi - g * (hi - lo), f1 = at(u1);
+          else
+            lo = u1, u1 = u2, f1 = f2, u2 = lo + g * (hi - lo), f2 = at(u2);
+        }
+        const double u = f1 < f2 ? u1 : u2;
+        if (std::min(f1, f2) < best) best = std::min(f1, f2), x[k] = log_scale ? std::exp(u) : u;
+      }
+    return best;
+  };
+  for (const auto& lib : model::effect_specs()) {
+    const auto truth = analysis::make_truth_effect({lib.name, {}});
+    ASSERT_NE(truth.force, nullptr) << lib.name;
+    // The search's own check: the library form's force, from a start 30 % off, is found again.
+    const auto own = forces_along(*model::make_effect(lib.name, model::effect_values(lib, {})), p, cycle);
+    if (std::any_of(own.begin(), own.end(), [](double f) { return f != 0.0; })) {
+      EXPECT_LT(best_fit(lib, own, 1.3), 0.01) << lib.name << ": the search does not find the library form itself";
+    }
+    const double best = best_fit(lib, forces_along(*truth.force, p, cycle), 1.0);
+    EXPECT_GT(best, kFormFloor) << lib.name << ": the library form fits the truth form's force to " << best
+                                << " of its RMS: the truth nests the library form (an inverse crime)";
+    std::printf("%-16s best library fit leaves %.3f of the truth force's RMS\n", lib.name.c_str(), best);
+  }
+}

@@ -514,8 +514,9 @@ def main(argv=None):
                 r = reuse_case(a.reuse, c)
             else:
                 data = a.data if k == 0 else draw_data(a, work, k)
-                r = run_case(a.recoil, a.config, data, os.path.join(work, "draw%d" % k) if k else work, c,
-                             a.diagnose_arg)
+                out = os.path.join(work, "draw%d" % k) if k else work
+                os.makedirs(out, exist_ok=True)
+                r = run_case(a.recoil, a.config, data, out, c, a.diagnose_arg)
             r["draw"] = k
             results.append(r)
             if not a.json:

@@ -134,6 +134,8 @@ struct FileFit {
   double nrmse = 0;                                     ///< over all its channels
   std::vector<ChannelFit> channels;                     ///< in the file's column order
   std::optional<double> time_offset, time_offset_ci95;  ///< s, when fitted (half width)
+  int shots = 1;                                        ///< shots of the series it spans (shots_spanned)
+  int configured_shots = 1;                             ///< series.shots of its configuration
   /// The fitted model on a fine grid, for plots: t and one series per file channel.
   std::vector<double> model_t;
   std::vector<std::vector<double>> model_values;

@@ -45,6 +45,8 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
     ff.nrmse = std::sqrt(file_sum / static_cast<double>(file_n));
     total += file_sum;
     if (o_.fit_time_offset) ff.time_offset = offset_at(f, u);
+    ff.configured_shots = e_[f].config.params.shots;
+    ff.shots = shots_spanned(e_[f].config.params, d);
 
     // The fitted model on the simulator's grid, for the fit plot.
     try {

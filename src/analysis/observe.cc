@@ -182,6 +182,11 @@ void check_observation_size(const RunLimits& limits, const config::Measurement& 
   config::check_grid_size(limits, d.name + ": the model's grid for its samples", g.t_end, g.dt_out);
 }
 
+int shots_spanned(const model::Params& p, const config::Measurement& d) {
+  const double t_last = d.t.empty() ? 0.0 : d.t.back();
+  return t_last < 0.0 ? 1 : static_cast<int>(std::floor(t_last / p.interval)) + 1;
+}
+
 namespace {
 
 Observation observe_probes(const model::Model& m, const config::Measurement& d, const std::vector<Probe>& pr,
@@ -197,7 +202,7 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
   model::Model run = m;
   const double t_model_end = t_last + std::max(std::abs(offset), oo.max_offset);
   if (run.params.shots * run.params.interval < t_model_end)
-    run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;
+    run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;  // the offset's reach too
 
   for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
 

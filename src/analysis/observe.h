@@ -93,6 +93,12 @@ struct Observation {
   sim::Result result;  ///< the run (grid samples, events), e.g. for plots
 };
 
+/// The shots of the series a record spans: shot k fires at k * interval on the data's clock, and
+/// a record longer than the configured series (shots * interval) is taken to show the series
+/// continuing (observe() fires them all), so this is floor(t_last / interval) + 1, which may
+/// exceed params.shots. A file declares its own with '# set: series.shots=N'.
+int shots_spanned(const model::Params& p, const config::Measurement& d);
+
 /// Simulates `m` from t = 0 to past the last sample and samples d's channels at t_i + offset
 /// (s; the model is read `offset` later than the data's clock says). Before t = 0 the pistol
 /// rests in its initial state. A record longer than m's series (shots * interval) is taken

@@ -113,6 +113,8 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
         {"name", f.name}, {"nrmse", results::number_or_null(f.nrmse)}, {"nrmse_per_channel", ch}, {"sigma", sigma}};
     file["time_offset"] = results::number_or_null(f.time_offset);
     file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
+    file["shots"] = f.shots;
+    file["configured_shots"] = f.configured_shots;
     if (!f.model_error.empty()) file["model_error"] = f.model_error;  // only where it failed
     files.push_back(file);
   }

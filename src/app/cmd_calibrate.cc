@@ -144,11 +144,7 @@ int calibrate(const CalibrateArgs& a) {
   check_figure_fits(experiments);
   files::OutputPlan().directory(a.out_dir, "-o").check();  // refuse a directory of the user's before the fit
   const auto r = analysis::calibrate(experiments, o);
-  for (const auto& f : r.files)
-    for (const auto& c : f.channels)
-      if (!c.sigma_given)
-        std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
-                     f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
+  note_files(r.files);
 
   for (const auto& f : r.files)
     if (!f.model_error.empty())

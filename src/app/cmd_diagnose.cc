@@ -89,11 +89,7 @@ int diagnose(const DiagnoseArgs& a) {
   o.progress = [&](const std::string& stage) { progress.update(stage); };
 
   const analysis::Diagnosis d = analysis::diagnose(fit, holdout, o);
-  for (const auto& f : d.calibration.files)
-    for (const auto& c : f.channels)
-      if (!c.sigma_given)
-        std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
-                     f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
+  note_files(d.calibration.files);
 
   if (d.budget.stopped) std::fprintf(stderr, "recoil: note: %s\n", report::budget_sentence(d).c_str());
   write_diagnosis({&d, &base, &fit, &holdout, o.thresholds, a.command, today_utc()}, out);

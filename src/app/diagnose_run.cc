@@ -18,7 +18,13 @@ namespace {
 
 report::DiagnosisFile file_info(const analysis::Experiment& e, bool held_out) {
   const auto& m = e.data;
-  return {m.name, held_out, m.channels, m.t.size(), m.t.empty() ? 0.0 : m.t.front(), m.t.empty() ? 0.0 : m.t.back(),
+  return {m.name,
+          held_out,
+          m.channels,
+          m.t.size(),
+          m.t.empty() ? 0.0 : m.t.front(),
+          m.t.empty() ? 0.0 : m.t.back(),
+          analysis::shots_spanned(e.config.params, m),
           m.sets};
 }
 

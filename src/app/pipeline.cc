@@ -20,6 +20,20 @@
 
 namespace recoil::app {
 
+void note_files(const std::vector<analysis::FileFit>& files) {
+  for (const auto& f : files) {
+    for (const auto& c : f.channels)
+      if (!c.sigma_given)
+        std::fprintf(stderr, "recoil: note: %s: no '# sigma.%s', using 1 %% of the channel's range: %s\n",
+                     f.name.c_str(), c.channel.c_str(), text::shortest(c.sigma).c_str());
+    if (f.shots > f.configured_shots)
+      std::fprintf(stderr,
+                   "recoil: note: %s spans %d shots of the series, more than series.shots = %d: the series is taken "
+                   "to continue (a file declares its own with '# set: series.shots=N')\n",
+                   f.name.c_str(), f.shots, f.configured_shots);
+  }
+}
+
 config::Config load(const std::string& path, const std::vector<std::string>& sets) {
   return path.empty() ? config::load_default(sets) : config::load_config(path, sets);
 }

@@ -27,6 +27,11 @@ namespace recoil::app {
 /// A configuration from a file, or the embedded default when `path` is empty.
 config::Config load(const std::string& path, const std::vector<std::string>& sets);
 
+/// The notes calibrate and diagnose print on stderr about their fitted files: a channel without
+/// its '# sigma.<channel>' line (1 % of its range used), and a record that spans more shots of
+/// the series than the configuration fires (the series taken to continue).
+void note_files(const std::vector<analysis::FileFit>& files);
+
 /// The model a configuration describes (parameters and switched-on effects).
 using config::build_model;
 

@@ -308,9 +308,16 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
 
   Table t;
   t.caption = "Measurement files (each is one experiment: the configuration with the file's '# set:' lines)";
-  t.header = {
-      "file", "role", "channels", "samples", "span (ms)", "set in the file", "RMS after fit", "time offset (ms)"};
-  t.widths = {1.6, 0.8, 1.3, 0.9, 0.8, 1.5, 1.0, 1.0};
+  t.header = {"file",
+              "role",
+              "channels",
+              "samples",
+              "span (ms)",
+              "shots",
+              "set in the file",
+              "RMS after fit",
+              "time offset (ms)"};
+  t.widths = {1.6, 0.8, 1.3, 0.9, 0.8, 0.5, 1.5, 1.0, 1.0};
   auto fit_of = [&](const std::string& name) -> const analysis::FileFit* {
     for (const auto& f : d.calibration.files)
       if (f.name == name) return &f;
@@ -320,14 +327,15 @@ Section data_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
     const auto* ff = f.held_out ? nullptr : fit_of(f.name);
     t.rows.push_back({text_cell(f.name), text_cell(f.held_out ? "held out" : "fitting"), text_cell(joined(f.channels)),
                       num_cell(std::to_string(f.samples)), num_cell(format_display(f.t1 - f.t0, Dim::Time)),
-                      f.sets.empty() ? muted("-") : text_cell(joined(f.sets, "; ")),
+                      num_cell(std::to_string(f.shots)), f.sets.empty() ? muted("-") : text_cell(joined(f.sets, "; ")),
                       ff ? num_cell(format_number(ff->nrmse, 3)) : num_cell("-"),
                       ff ? num_cell(format_display(ff->time_offset, Dim::Time, 3)) : muted("refitted per model")});
   }
   if (info.files.empty())
     for (const auto& f : d.calibration.files)
-      t.rows.push_back({text_cell(f.name), text_cell("fitting"), muted("-"), muted("-"), muted("-"), muted("-"),
-                        num_cell(format_number(f.nrmse, 3)), num_cell(format_display(f.time_offset, Dim::Time, 3))});
+      t.rows.push_back({text_cell(f.name), text_cell("fitting"), muted("-"), muted("-"), muted("-"),
+                        num_cell(std::to_string(f.shots)), muted("-"), num_cell(format_number(f.nrmse, 3)),
+                        num_cell(format_display(f.time_offset, Dim::Time, 3))});
   s.blocks.push_back(t);
 
   // Noise levels: what "noise units" means per file and channel.

@@ -19,6 +19,7 @@ struct DiagnosisFile {
   std::vector<std::string> channels;
   std::size_t samples = 0;
   double t0 = 0, t1 = 0;          ///< first and last sample time (s)
+  int shots = 1;                  ///< shots of the series the record spans (analysis::shots_spanned)
   std::vector<std::string> sets;  ///< its "# set:" overrides
 };
 

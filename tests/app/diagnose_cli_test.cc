@@ -232,3 +232,21 @@ TEST_F(DiagnoseRun, TheReportStatesTheVerdictSentence) {
   EXPECT_NE(html.find("Where the gap lies"), std::string::npos);
   EXPECT_NE(result_->out.find(sentence), std::string::npos) << result_->out;
 }
+
+// A record longer than the configured series: the fit simulates the series continuing and says
+// so (stderr, calibration.json's files[].shots); a file that declares its shots is not noted.
+TEST(CalibrateCli, ARecordLongerThanTheSeriesSaysHowManyShotsItSpans) {
+  TempDir d;
+  d.write("one.toml", "name = \"one\"\n[series]\nshots = 1\n");
+  ASSERT_EQ(run("synth --duration 0.6 --seed 4 -o long.csv", d.path).code, 0);
+  ASSERT_EQ(run("synth --duration 0.6 --seed 4 --set series.shots=3 -o declared.csv", d.path).code, 0);
+  const auto r = run("calibrate one.toml --data long.csv --fit spring.k -q -o cal", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("long.csv spans 3 shots of the series, more than series.shots = 1"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(cli::slurp(d.path / "cal" / "calibration.json"));
+  EXPECT_EQ(j.at("files")[0].at("shots"), 3);
+  EXPECT_EQ(j.at("files")[0].at("configured_shots"), 1);
+  const auto declared = run("calibrate one.toml --data declared.csv --fit spring.k -q -o cal2", d.path);
+  ASSERT_EQ(declared.code, 0) << declared.err;
+  EXPECT_EQ(declared.err.find("spans"), std::string::npos) << declared.err;
+}

@@ -346,8 +346,7 @@ TEST(SynthTruth, EveryTruthFormDiffersFromTheBestFittingLibraryForm) {
   // The best fit of the library form to `target`, from the library's defaults moved by `start`.
   auto best_fit = [&](const model::EffectSpec& lib, const std::vector<double>& target, double start) {
     std::vector<double> x = model::effect_values(lib, {});
-    for (size_t k = 0; k < x.size(); ++k)
-      x[k] = std::clamp(x[k] * start, lib.params[k].lower, lib.params[k].upper);
+    for (size_t k = 0; k < x.size(); ++k) x[k] = std::clamp(x[k] * start, lib.params[k].lower, lib.params[k].upper);
     auto misfit = [&](const std::vector<double>& v) {
       return relative_misfit(forces_along(*model::make_effect(lib.name, v), p, cycle), target);
     };

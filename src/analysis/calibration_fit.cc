@@ -224,6 +224,7 @@ Observation Fit::observe_at(size_t f, const VectorXd& u, bool grid) const {
   if (!extra.empty() && o_.add_extra) o_.add_extra(m, extra);
   ObserveOptions oo = oo_;
   oo.at_samples = !grid;
+  oo.trace = grid;
   if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo, extra);
   return observe(m, e_[f].data, offset_at(f, u), oo);
 }

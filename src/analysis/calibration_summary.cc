@@ -49,18 +49,8 @@ void Fit::summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out
     // The fitted model on the simulator's grid, for the fit plot.
     try {
       const Observation obs = observe_at(f, u, true);
-      const auto params = config_at(f, u)->params;
-      for (const auto& s : obs.result.samples) {
-        ff.model_t.push_back(s.t - offset_at(f, u));  // on the data's clock
-      }
-      ff.model_values.resize(d.channels.size());
-      const std::vector<Probe> pr = probes(d);
-      const double h = obs.result.samples.size() > 1 ? obs.result.samples[1].t : 1.0;
-      for (size_t c = 0; c < d.channels.size(); ++c) {
-        const std::vector<double> y = grid_series(params, obs.result, h, pr[c]);
-        for (const auto& s : obs.result.samples)
-          ff.model_values[c].push_back(read_series(y, h, s.t, 0.0, {0.0, 0.0, 1, pr[c].sensor.delay}));
-      }
+      for (double t : obs.trace_t) ff.model_t.push_back(t - offset_at(f, u));  // on the data's clock
+      ff.model_values = obs.trace;
       for (const auto& ev : obs.result.events)
         if (ev.type == model::EventType::bullet_exit) ff.bullet_exits.push_back(ev.t - offset_at(f, u));
       // chi-square per channel x phase (phases from the fitted run's own events)

@@ -1,5 +1,7 @@
 #include "analysis/observe.h"
 
+#include "analysis/sensor_chain.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -63,7 +65,7 @@ sim::State state_at(const std::vector<sim::Sample>& s, double h, double tau) {
 
 }  // namespace
 
-bool Probe::on_grid() const { return row->needs == model::Needs::Accelerometer || !(sensor == config::SensorSpec{}); }
+bool Probe::chained() const { return row->needs == model::Needs::Accelerometer || !(sensor == config::SensorSpec{}); }
 
 std::vector<Probe> probes(const config::Measurement& d) {
   std::vector<Probe> out;
@@ -105,66 +107,13 @@ double channel_value(const model::Params& p, const model::Kinematics& k, const P
   return probe.row->get(p, k, probe.point);
 }
 
-std::vector<double> grid_series(const model::Params& p, const sim::Result& r, double h, const Probe& probe) {
-  std::vector<double> y(r.samples.size());
-  for (size_t j = 0; j < y.size(); ++j) y[j] = channel_value(p, kinematics(r, j), probe);
-  if (probe.sensor.lowpass > 0.0) lowpass_filter(y, h, probe.sensor.lowpass, probe.sensor.order);
-  return y;
-}
-
-double read_series(const std::vector<double>& y, double h, double t, double offset, const config::SensorSpec& s) {
-  if (s.rate > 0.0) t = std::floor(t * s.rate + 1e-9) / s.rate;
-  return interpolate(y, h, t + offset - s.delay);
-}
-
-void lag_filter(std::vector<double>& y, double h, double tau) {
-  if (tau <= 0.0 || y.empty()) return;
-  const double a = std::exp(-h / tau), c = tau / h * (1.0 - a);
-  double x_prev = y[0], out = y[0];
-  for (size_t j = 1; j < y.size(); ++j) {
-    const double x = y[j];
-    out = a * out + x - a * x_prev - c * (x - x_prev);
-    x_prev = x;
-    y[j] = out;
+std::vector<double> read_times(const std::vector<double>& t, double offset, const config::SensorSpec& s) {
+  std::vector<double> out(t.size());
+  for (size_t i = 0; i < t.size(); ++i) {
+    const double held = s.rate > 0.0 ? std::floor(t[i] * s.rate + 1e-9) / s.rate : t[i];
+    out[i] = held + offset - s.delay;
   }
-}
-
-void lowpass_filter(std::vector<double>& y, double h, double cutoff, int order) {
-  if (cutoff <= 0.0 || y.empty()) return;
-  if (order <= 1) return lag_filter(y, h, 1.0 / (2.0 * std::numbers::pi * cutoff));
-  // Analog Butterworth prototype at the prewarped cutoff W: conjugate pole pairs
-  // s^2 + 2 sin(theta_k) W s + W^2 and, for odd n, s + W; each section by the bilinear
-  // transform s = c (1 - z^-1) / (1 + z^-1), c = 2 / h, with unit DC gain.
-  const double c = 2.0 / h, W = c * std::tan(std::numbers::pi * cutoff * h);
-  auto section = [&](double b0, double b1, double b2, double a0, double a1, double a2) {
-    double x1 = y[0], x2 = y[0], y1 = y[0], y2 = y[0];  // settled at the first value
-    for (auto& v : y) {
-      const double x = v;
-      const double out = (b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2) / a0;
-      x2 = x1, x1 = x, y2 = y1, y1 = out;
-      v = out;
-    }
-  };
-  for (int k = 0; k < order / 2; ++k) {
-    const double theta = std::numbers::pi * (2.0 * k + 1.0) / (2.0 * order);
-    const double a1s = 2.0 * std::sin(theta) * W, a0s = W * W;
-    section(a0s, 2 * a0s, a0s, c * c + a1s * c + a0s, 2 * a0s - 2 * c * c, c * c - a1s * c + a0s);
-  }
-  if (order % 2 == 1) section(W, W, 0.0, c + W, W - c, 0.0);
-}
-
-double interpolate(const std::vector<double>& y, double h, double t) {
-  if (y.empty()) return 0.0;
-  if (t <= 0.0) return y.front();
-  const double u = t / h;
-  auto k = static_cast<size_t>(std::floor(u));
-  double f = u - static_cast<double>(k);
-  if (f > 1.0 - 1e-9) ++k, f = 0.0;
-  if (k + 1 >= y.size()) return y.back();
-  if (f < 1e-9) return y[k];
-  const double p0 = k > 0 ? y[k - 1] : y[k], p1 = y[k], p2 = y[k + 1];
-  const double p3 = k + 2 < y.size() ? y[k + 2] : y[k + 1];
-  return p1 + 0.5 * f * (p2 - p0 + f * (2 * p0 - 5 * p1 + 4 * p2 - p3 + f * (3 * (p1 - p2) + p3 - p0)));
+  return out;
 }
 
 ObservationGrid observation_grid(const config::Measurement& d, double offset_bound, const ObserveOptions& oo) {
@@ -199,14 +148,30 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
   if (run.params.shots * run.params.interval < t_model_end)
     run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;
 
-  for (const auto& p : pr) o.accelerations = o.accelerations || p.row->needs == model::Needs::Accelerometer;
+  // The chained channels at their read times, and with a trace every channel on the grid.
+  std::vector<Reading> readings;
+  std::vector<size_t> chained;
+  for (size_t c = 0; c < pr.size(); ++c)
+    if (pr[c].chained()) {
+      readings.push_back({pr[c], read_times(d.t, offset, pr[c].sensor), sensor_filter(pr[c].sensor), {}});
+      chained.push_back(c);
+    }
+  std::vector<double> trace_t;
+  if (oo.trace) {
+    for (size_t j = 0; static_cast<double>(j) * o.dt_out <= o.t_end; ++j)
+      trace_t.push_back(static_cast<double>(j) * o.dt_out);
+    for (const auto& p : pr) {
+      std::vector<double> times = trace_t;
+      for (double& t : times) t -= p.sensor.delay;
+      readings.push_back({p, std::move(times), sensor_filter(p.sensor), {}});
+    }
+  }
+  SensorChain chain(m.params, std::move(readings));
+  o.observer = &chain;
 
-  // A fit's evaluation: the dense output at the data's times themselves, where no channel needs
-  // the grid (ObserveOptions::at_samples).
-  const bool at_samples =
-      oo.at_samples && std::none_of(pr.begin(), pr.end(), [](const Probe& p) { return p.on_grid(); });
+  // A fit's evaluation: the dense output at the data's times themselves (ObserveOptions::at_samples).
   std::vector<double> at;
-  if (at_samples) {
+  if (oo.at_samples) {
     at.resize(d.t.size());
     for (size_t i = 0; i < at.size(); ++i) at[i] = d.t[i] + offset;
     o.at = &at;
@@ -217,18 +182,19 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
   obs.result = sim::simulate(run, o);
   const auto& samples = obs.result.samples;
   obs.values.assign(d.channels.size(), std::vector<double>(d.t.size()));
-  // Channels of one instant from the state at t_i + offset; the others from their grid series.
-  for (size_t c = 0; c < pr.size(); ++c) {
-    if (!pr[c].on_grid()) continue;
-    const std::vector<double> y = grid_series(m.params, obs.result, o.dt_out, pr[c]);
-    for (size_t i = 0; i < d.t.size(); ++i) obs.values[c][i] = read_series(y, o.dt_out, d.t[i], offset, pr[c].sensor);
+  const auto& read = chain.values();
+  for (size_t k = 0; k < chained.size(); ++k) obs.values[chained[k]] = read[k];
+  if (oo.trace) {
+    obs.trace_t = std::move(trace_t);
+    obs.trace.assign(read.begin() + static_cast<std::ptrdiff_t>(chained.size()), read.end());
   }
+  // Channels of one instant from the state at t_i + offset.
   for (size_t i = 0; i < d.t.size(); ++i) {
     // At the samples, one past the run's end (not asked for by observe's t_end) reads its last state, as on the grid.
-    const model::Kinematics k = kinematics(at_samples ? samples[std::min(i, samples.size() - 1)].x
-                                                      : state_at(samples, o.dt_out, d.t[i] + offset));
+    const model::Kinematics k = kinematics(oo.at_samples ? samples[std::min(i, samples.size() - 1)].x
+                                                         : state_at(samples, o.dt_out, d.t[i] + offset));
     for (size_t c = 0; c < pr.size(); ++c)
-      if (!pr[c].on_grid()) obs.values[c][i] = channel_value(m.params, k, pr[c]);
+      if (!pr[c].chained()) obs.values[c][i] = channel_value(m.params, k, pr[c]);
   }
   return obs;
 }

@@ -21,8 +21,8 @@ struct Probe {
   model::SensorPoint point;
   config::SensorSpec sensor;
   /// Whether the value needs more than the state at one instant (q'', a filter, a delay, a
-  /// sampling rate of its own): such channels are computed on the simulator's grid first.
-  bool on_grid() const;
+  /// sampling rate of its own): such channels are read by the sensor chain (sensor_chain.h).
+  bool chained() const;
 };
 
 /// The probes of d's channels, in d's order (names the parser accepted).
@@ -37,24 +37,9 @@ model::Kinematics kinematics(const sim::State& x);
 /// The model's value of a probe's channel (SI) at one instant, before the sensor's filter.
 double channel_value(const model::Params& p, const model::Kinematics& k, const Probe& probe);
 
-/// The probe's channel as its sensor records it, on r's grid of step h (filter applied; delay
-/// and own sampling are applied where the series is read, see read_series).
-std::vector<double> grid_series(const model::Params& p, const sim::Result& r, double h, const Probe& probe);
-
-/// The value of a grid series (step h from t = 0) as the sensor reports it at data time t:
-/// read at t + offset - delay, held at the sensor's own sampling instants, Catmull-Rom between
-/// grid points (exact on them).
-double read_series(const std::vector<double>& y, double h, double t, double offset, const config::SensorSpec& s);
-
-/// Sensor filters on a uniform grid of step h, starting settled (y_0 = x_0): a first-order lag
-/// (time constant tau; exact for a signal linear between samples) and a Butterworth low-pass of
-/// order n (bilinear transform with prewarping; n = 1 is the first-order lag at the cutoff).
-void lag_filter(std::vector<double>& y, double h, double tau);
-void lowpass_filter(std::vector<double>& y, double h, double cutoff, int order);
-
-/// Catmull-Rom interpolation of y (step h from t = 0) at time t; exact on grid points; the rest
-/// value before 0 and the last value past the end.
-double interpolate(const std::vector<double>& y, double h, double t);
+/// The times at which the model is read for a chained probe's samples at data times t (s): each
+/// held at the sensor's own sampling instant (floor(t rate) / rate), then + offset - delay.
+std::vector<double> read_times(const std::vector<double>& t, double offset, const config::SensorSpec& s);
 
 struct ObserveOptions {
   /// Output-grid points per data interval. 1 samples the simulator's dense output exactly at
@@ -68,9 +53,11 @@ struct ObserveOptions {
   /// exactly at the data's times (t_i + offset), with no grid between them and no energy
   /// ledger; Observation::result then holds those samples only (its events and shots as
   /// ever). The dense output is C1 in time, so finite differences in the offset stay smooth.
-  /// Where a channel needs the grid (a filter, a delay, an accelerometer), the grid is used as
-  /// without this option.
+  /// Chained channels (an accelerometer, a filter, a delay) are read by the sensor chain
+  /// either way.
   bool at_samples = false;
+  /// Also read every channel on the model's grid (Observation::trace), for plots.
+  bool trace = false;
 };
 
 /// The simulator's grid an observation of `d` sets up (the run of observe()): its output step
@@ -83,14 +70,17 @@ ObservationGrid observation_grid(const config::Measurement& d, double offset_bou
 
 /// Throws InputError naming the file when the grid of observation_grid(d, oo.max_offset, oo)
 /// holds more than `limits` max_samples samples (config::check_grid_size): before a fit or a
-/// diagnosis starts. A fit's evaluation at the samples holds fewer, but its plot and every
-/// channel read on the grid (a filter, a delay, an accelerometer) hold this grid.
+/// diagnosis starts. A fit's evaluation at the samples holds fewer, but its plot holds this grid.
 void check_observation_size(const RunLimits& limits, const config::Measurement& d, const ObserveOptions& oo);
 
 struct Observation {
   /// values[c][i]: model channel d.channels[c] at d.t[i] + offset.
   std::vector<std::vector<double>> values;
   sim::Result result;  ///< the run (grid samples, events), e.g. for plots
+  /// With ObserveOptions::trace: trace[c][j] is channel d.channels[c] at the model's time
+  /// trace_t[j] (the grid), as its sensor records it (filter, delay) but not held at its own rate.
+  std::vector<double> trace_t;
+  std::vector<std::vector<double>> trace;
 };
 
 /// Simulates `m` from t = 0 to past the last sample and samples d's channels at t_i + offset

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "analysis/observe.h"
+#include "analysis/sensor_chain.h"
 #include "common/error.h"
 #include "common/text.h"
 #include "common/units.h"
@@ -53,7 +54,7 @@ double* param_ref(model::Params& p, std::string_view key) {
   return nullptr;
 }
 
-void check_sensor(const SensorModel& s, int subdivisions) {
+void check_sensor(const SensorModel& s) {
   std::vector<std::string> problems;
   if (!(s.rate > 0.0) || !std::isfinite(s.rate)) problems.push_back("--rate: must be > 0 Hz");
   if (!(s.duration > 0.0) || !std::isfinite(s.duration)) problems.push_back("--duration: must be > 0 s");
@@ -64,7 +65,6 @@ void check_sensor(const SensorModel& s, int subdivisions) {
     problems.push_back("--time-offset: must be in [-0.1, 0.1] s");
   if (s.relative && (!(*s.relative >= 0.0) || !std::isfinite(*s.relative)))
     problems.push_back("--noise: relative noise must be >= 0");
-  if (subdivisions < 1) problems.push_back("subdivisions: must be >= 1");
   if (s.channels.empty()) problems.push_back("--channels: at least one channel");
   std::set<std::string> seen;
   for (const auto& c : s.channels) {
@@ -109,17 +109,15 @@ const std::vector<std::string>& perturbed_keys() {
 
 SynthOutput synthesize(const SynthSpec& spec) {
   const SensorModel& sn = spec.sensor;
-  check_sensor(sn, spec.subdivisions);
+  check_sensor(sn);
   if (!(spec.perturb >= 0.0 && spec.perturb < 1.0)) throw InputError("--perturb: must be in [0, 1)");
   if (!(spec.rtol >= 1e-14 && spec.rtol <= 1e-4)) throw InputError("--rtol: must be in [1e-14, 1e-4]");
 
-  // The truth's fine grid, checked before anything runs.
-  const double h = 1.0 / (sn.rate * spec.subdivisions);
-  const double t_end = std::round(sn.duration * sn.rate) / sn.rate + std::max(sn.time_offset, 0.0) + 4.0 * h;
-  config::check_grid_size(spec.limits,
-                          "--duration " + text::shortest(sn.duration) + " s at --rate " + text::shortest(sn.rate) +
-                              " Hz x " + std::to_string(spec.subdivisions) + " truth points per sample",
-                          t_end, h);
+  // The file's samples, checked before anything runs.
+  const double t_record = std::llround(sn.duration * sn.rate) / sn.rate + std::max(sn.time_offset, 0.0);
+  config::check_grid_size(
+      spec.limits, "--duration " + text::shortest(sn.duration) + " s at --rate " + text::shortest(sn.rate) + " Hz",
+      t_record, 1.0 / sn.rate);
   const auto n = static_cast<size_t>(std::llround(sn.duration * sn.rate)) + 1;
 
   SynthOutput out;
@@ -135,7 +133,6 @@ SynthOutput synthesize(const SynthSpec& spec) {
   p.rtol = p.atol = spec.rtol;
   // A record longer than the series shows the series continuing (the rule of observe()):
   // shot k fires at k * interval up to the last sample.
-  const double t_record = std::llround(sn.duration * sn.rate) / sn.rate + std::max(sn.time_offset, 0.0);
   if (p.shots * p.interval < t_record) p.shots = static_cast<int>(std::floor(t_record / p.interval)) + 1;
   model::Model truth{p, {}};
   std::vector<std::function<double(std::string_view, double)>> sensor_terms;
@@ -146,54 +143,50 @@ SynthOutput synthesize(const SynthSpec& spec) {
   }
   out.truth = p;
 
-  // The truth on a fine grid: exact dense output there.
   // The file's declarations, so that its channels resolve to the table's getters.
   config::Measurement m;
   m.name = spec.name;
   m.markers = sn.markers;
   m.accelerometers = sn.accelerometers;
   m.channels = sn.channels;
+  m.t.resize(n);
+  for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
+
+  // The truth read by the sensor chain (the one of observe()) at the file's times, time_offset
+  // late: each channel with the sensor's own terms, through its low-pass and the lag, delayed.
   const std::vector<Probe> pr = probes(m);
+  std::vector<Reading> readings;
+  for (size_t c = 0; c < pr.size(); ++c) {
+    config::SensorSpec own;
+    if (const auto it = sn.channel_sensors.find(sn.channels[c]); it != sn.channel_sensors.end()) own = it->second;
+    Reading r{pr[c], read_times(m.t, sn.time_offset, own), sensor_filter(own).then_lag(sn.lag), {}};
+    if (!sensor_terms.empty())
+      r.term = [&sensor_terms, ch = sn.channels[c]](double t) {
+        double v = 0.0;
+        for (const auto& term : sensor_terms) v += term(ch, t);
+        return v;
+      };
+    readings.push_back(std::move(r));
+  }
+  SensorChain chain(p, std::move(readings));
   sim::Options o;
-  o.accelerations =
-      std::any_of(pr.begin(), pr.end(), [](const Probe& q) { return q.row->needs == model::Needs::Accelerometer; });
-  o.dt_out = h;
-  o.t_end = t_end;
+  o.dt_out = 0.0;  // no grid: the chain reads the dense output
+  o.t_end = t_record + 1.0 / sn.rate;
   o.max_steps = 20000000;
+  o.ledger = false;
+  o.observer = &chain;
   const sim::Result r = sim::simulate(truth, o);
   out.events = r.events;
 
-  // Channels on the fine grid, with the sensor's own terms, through the lag.
-  const size_t nc = sn.channels.size();
-  std::vector<std::vector<double>> fine(nc, std::vector<double>(r.samples.size()));
-  for (size_t j = 0; j < r.samples.size(); ++j)
-    for (size_t c = 0; c < nc; ++c) {
-      double v = channel_value(p, kinematics(r, j), pr[c]);
-      for (const auto& term : sensor_terms) v += term(sn.channels[c], r.samples[j].t);
-      fine[c][j] = v;
-    }
-  for (auto& y : fine) lag_filter(y, h, sn.lag);
-  std::vector<double> delay(nc, 0.0);
-  for (size_t c = 0; c < nc; ++c)
-    if (const auto it = sn.channel_sensors.find(sn.channels[c]); it != sn.channel_sensors.end()) {
-      lowpass_filter(fine[c], h, it->second.lowpass, it->second.order);
-      delay[c] = it->second.delay;
-    }
-
-  // Sampled at the file's times, read time_offset late.
   m.notes = {"synthetic, seed " + std::to_string(spec.seed) +
              (spec.noise_seed ? ", noise seed " + std::to_string(*spec.noise_seed) : "")};
   m.sets = spec.sets;
-  m.t.resize(n);
-  for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
-  m.values.assign(nc, std::vector<double>(n));
-  for (size_t c = 0; c < nc; ++c)
-    for (size_t i = 0; i < n; ++i) m.values[c][i] = interpolate(fine[c], h, m.t[i] + sn.time_offset - delay[c]);
+  m.values = chain.values();
   out.noiseless = m;
 
   // Noise, channel by channel in file order.
   if (spec.noise_seed) rnd = Random(*spec.noise_seed);
-  for (size_t c = 0; c < nc; ++c) {
+  for (size_t c = 0; c < sn.channels.size(); ++c) {
     const std::string& ch = sn.channels[c];
     double sigma = default_sigma(ch);
     if (auto it = sn.sigma.find(ch); it != sn.sigma.end()) {

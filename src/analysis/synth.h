@@ -6,7 +6,9 @@
 //  - at `rate` over [0, duration] on the simulation's clock, read `time_offset` late
 //    (the file's sample at t holds the sensor at t + time_offset: the sign of analysis::observe's
 //    offset, so a fitted offset recovers it),
-//  - through an optional first-order lag (time constant `lag`),
+//  - through an optional first-order lag (time constant `lag`), every channel read by the
+//    sensor chain of analysis::observe (analysis/sensor_chain.h: the equations of motion at each
+//    read time, filters as continuous systems),
 //  - plus white Gaussian noise (seeded), sigma per channel.
 // The output is blind: its metadata are the experiment's "# set:" lines, the "# sigma.<ch>:"
 // actually used and a neutral "# note: synthetic, seed N" - never an effect.
@@ -70,9 +72,8 @@ struct SynthSpec {
   /// coefficients) with independent noise. Unset: the noise continues the seed's stream.
   std::optional<std::uint64_t> noise_seed;
   double rtol = 1e-11;             ///< truth tolerance (rtol = atol)
-  int subdivisions = 10;           ///< truth output points per sampling interval (interpolation, lag)
   std::string name = "synth.csv";  ///< Measurement::name
-  RunLimits limits;                ///< the experiment's [limits.run]: its truth grid is checked against max_samples
+  RunLimits limits;  ///< the experiment's [limits.run]: the file's samples are checked against max_samples
 };
 
 struct SynthOutput {

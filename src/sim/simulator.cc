@@ -236,14 +236,37 @@ class Integrator {
     return {a[0], a[1], a[2], 0.0};
   }
 
-  // q'' at a grid sample when asked for (not counted as an RHS evaluation of the integration).
-  void record_acceleration(const State& x, double t) {
-    if (!o_.accelerations) return;
+  // q'' for an output (not counted as an RHS evaluation of the integration).
+  Vec4 output_accel(const State& x, double t) const {
     const long count = rhs_count_;
     const Vec4 a = accel(q_of(x), qd_of(x), t);
     rhs_count_ = count;
+    return a;
+  }
+  // q'' at a grid sample when asked for.
+  void record_acceleration(const State& x, double t) {
+    if (!o_.accelerations) return;
+    const Vec4 a = output_accel(x, t);
     res_.accelerations.push_back({a[0], a[1], a[2], a[3]});
   }
+  // One accepted step up to t_stop as the observer sees it.
+  class StepSegment final : public Segment {
+   public:
+    StepSegment(const Integrator& in, const Step& s, double t_stop) : in_(in), s_(s) {
+      t0 = s.t0;
+      t1 = t_stop;
+      last = t_stop >= in.t_end_;
+    }
+    State state(double t) const override { return in_.interp(s_, t); }
+    std::array<double, 4> accel(const State& x, double t) const override {
+      const Vec4 a = in_.output_accel(x, t);
+      return {a[0], a[1], a[2], a[3]};
+    }
+
+   private:
+    const Integrator& in_;
+    const Step& s_;
+  };
 
   // --- scaling (per-coordinate absolute tolerance)
   static Vec8 scale(const State& x) {
@@ -565,6 +588,7 @@ void Integrator::process(const Step& s, double t_stop) {
     sample_at(s, t_stop);
   else if (o_.dt_out > 0.0)
     sample_grid(s, t_stop);
+  if (o_.observer) o_.observer->segment(StepSegment(*this, s, t_stop));
 
   // Energy ledger: 3-point Gauss-Legendre quadrature of the power flows over [t0, t_stop].
   const double h = o_.ledger ? t_stop - s.t0 : 0.0;

@@ -31,6 +31,34 @@ using State = std::array<double, 8>;
 /// Characteristic magnitude of each state component; absolute tolerance = atol * kScale[i].
 inline constexpr State kScale{0.1, 0.01, 0.01, 0.03, 10.0, 1.0, 1.0, 10.0};
 
+/// A piece of the trajectory between two consecutive step ends, events or breakpoints: the discrete
+/// state (slide locked or free, contact regions, breech load on or off, the effects' phase) is the
+/// same on all of it and the solution smooth. What an Options::observer is shown, in time order,
+/// contiguous from the first shot to the end of the run.
+class Segment {
+ public:
+  double t0 = 0, t1 = 0;  ///< the piece is [t0, t1] (s); a state past t1 belongs to the next one
+  bool last = false;      ///< the run's final piece (t1 is its end)
+  /// The dense output at t in [t0, t1].
+  virtual State state(double t) const = 0;
+  /// q'' at state x and time t from the equations of motion under this piece's discrete state
+  /// (A(q) q'' = b(q, q', t); s'' = 0 while the slide is locked). Not counted in Stats.
+  virtual std::array<double, 4> accel(const State& x, double t) const = 0;
+
+ protected:
+  ~Segment() = default;
+};
+
+/// Sees every Segment of a run as it is integrated (a sensor chain evaluating the model at its own
+/// times: analysis/sensor_chain.h).
+class SegmentObserver {
+ public:
+  virtual void segment(const Segment& s) = 0;
+
+ protected:
+  ~SegmentObserver() = default;
+};
+
 struct Options {
   double dt_out = 1e-5;      ///< output grid step (s); <= 0 gives no grid samples
   double t_end = -1.0;       ///< end of the run (s); < 0: shots * interval
@@ -52,6 +80,8 @@ struct Options {
   /// latest point, for runs whose caller reads metrics, events and samples only (Monte Carlo,
   /// sweep points, sensitivities, fits): their memory then does not grow with the steps.
   bool ledger_points = true;
+  /// Shown every piece of the trajectory (not owned; nullptr: none).
+  SegmentObserver* observer = nullptr;
 };
 
 /// One output sample on the grid.

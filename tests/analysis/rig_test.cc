@@ -7,16 +7,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 
 #include "analysis/calibrate.h"
 #include "analysis/diagnose.h"
 #include "analysis/observe.h"
+#include "analysis/sensor_chain.h"
 #include "analysis/synth.h"
 #include "common/error.h"
 #include "common/text.h"
 #include "config/loader.h"
 #include "config/measurement.h"
+#include "model/breech.h"
 #include "model/channels.h"
 #include "sim/simulator.h"
 
@@ -149,50 +152,118 @@ TEST(RigChannels, AtRestTheAccelerometerReadsGravityAlongTheBodyAxes) {
   EXPECT_NEAR(analysis::channel_value(p, k, pr[1]), p.g * std::cos(phi), 1e-6);
 }
 
+namespace {
+
+// The output of `f` (settled at u(0)) at the times `at`, under the input u(t), on steps of h.
+std::vector<double> filter_response(analysis::LowPass f, const std::function<double(double)>& u, double h,
+                                    const std::vector<double>& at) {
+  f.settle(u(0.0));
+  std::vector<double> out;
+  double t = 0.0;
+  for (double target : at) {
+    for (; t + 0.5 * h < target; t += h) {
+      std::array<double, 4> x{};
+      for (size_t i = 0; i < 4; ++i) x[i] = u(t + analysis::LowPass::kNodes[i] * h);
+      f.step(h, x);
+    }
+    out.push_back(f.output());
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST(RigSensors, AFirstOrderLowpassFollowsAStepAsOneMinusTheExponential) {
   const double h = 1e-5, fc = 2000.0, tau = 1.0 / (2 * std::numbers::pi * fc);
-  std::vector<double> y(400, 1.0);
-  y[0] = 0.0;
-  analysis::lowpass_filter(y, h, fc, 1);
-  // Input linear from 0 at t = 0 to 1 at t = h, then 1: the exact response of the lag.
-  for (size_t j = 50; j < y.size(); j += 50) {
-    const double t = static_cast<double>(j) * h;
-    const double exact = 1.0 - tau / h * (std::exp(-(t - h) / tau) - std::exp(-t / tau));
-    EXPECT_NEAR(y[j], exact, 1e-12) << t;
+  // A unit step at t = 0+ (the filter settled at 0 before it).
+  analysis::LowPass f = analysis::LowPass::butterworth(fc, 1);
+  f.settle(0.0);
+  for (int j = 1; j <= 400; ++j) {
+    f.step(h, {1.0, 1.0, 1.0, 1.0});
+    if (j % 50 == 0) {
+      EXPECT_NEAR(f.output(), 1.0 - std::exp(-j * h / tau), 1e-12) << j;
+    }
   }
 }
 
-TEST(RigSensors, AButterworthLowpassHasUnitGainAtDcAndHalfPowerAtTheCutoff) {
-  const double h = 1e-6, fc = 5000.0;
-  for (int order : {2, 3, 4}) {
-    // A sine at the cutoff: after the transient, amplitude 1 / sqrt(2) (any order).
-    std::vector<double> y(20000), dc(2000, 3.0);
-    for (size_t j = 0; j < y.size(); ++j) y[j] = std::sin(2 * std::numbers::pi * fc * static_cast<double>(j) * h);
-    analysis::lowpass_filter(y, h, fc, order);
-    double amp = 0.0;
-    for (size_t j = y.size() / 2; j < y.size(); ++j) amp = std::max(amp, std::abs(y[j]));
-    EXPECT_NEAR(amp, 1.0 / std::sqrt(2.0), 2e-3) << order;
-    // Twice the cutoff: |H| = 1 / sqrt(1 + 2^(2n)).
-    for (size_t j = 0; j < y.size(); ++j) y[j] = std::sin(4 * std::numbers::pi * fc * static_cast<double>(j) * h);
-    analysis::lowpass_filter(y, h, fc, order);
-    amp = 0.0;
-    for (size_t j = y.size() / 2; j < y.size(); ++j) amp = std::max(amp, std::abs(y[j]));
-    EXPECT_NEAR(amp, 1.0 / std::sqrt(1.0 + std::pow(4.0, order)), 3e-3) << order;
-    analysis::lowpass_filter(dc, h, fc, order);
-    EXPECT_NEAR(dc.back(), 3.0, 1e-12) << order;
+TEST(RigSensors, AButterworthLowpassHasUnitGainAtDcHalfPowerAtTheCutoffAndItsClosedFormStepResponse) {
+  const double fc = 5000.0, w = 2 * std::numbers::pi * fc, h = 2e-5;
+  for (int order : {2, 3, 4, 8}) {
+    const auto f = analysis::LowPass::butterworth(fc, order);
+    // DC: settled at 3, it stays at 3.
+    EXPECT_NEAR(filter_response(f, [](double) { return 3.0; }, h, {1e-3}).front(), 3.0, 1e-10) << order;
+    // A sine at the cutoff: after the transient, amplitude 1 / sqrt(2); at twice the cutoff
+    // 1 / sqrt(1 + 2^(2n)) (|H|^2 = 1 / (1 + (f / fc)^(2n))).
+    for (double ratio : {1.0, 2.0}) {
+      std::vector<double> at;
+      for (int j = 0; j < 400; ++j) at.push_back(4e-3 + j * 1e-6);  // two periods at the cutoff, four at twice it
+      const auto y = filter_response(
+          f, [&](double t) { return std::sin(ratio * w * t); }, 1e-6, at);
+      // The amplitude of the sine fitted over whole periods.
+      double a = 0.0, b = 0.0;
+      for (size_t j = 0; j < at.size(); ++j) {
+        a += 2.0 / at.size() * y[j] * std::sin(ratio * w * at[j]);
+        b += 2.0 / at.size() * y[j] * std::cos(ratio * w * at[j]);
+      }
+      const double amp = std::hypot(a, b);
+      EXPECT_NEAR(amp, 1.0 / std::sqrt(1.0 + std::pow(ratio, 2 * order)), 1e-6) << order << " " << ratio;
+    }
+  }
+  // Order 2: the step response of s^2 + sqrt(2) w s + w^2, zeta = 1 / sqrt(2):
+  // 1 - e^{-zeta w t} (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t), w_d = w sqrt(1 - zeta^2).
+  const double zeta = 1.0 / std::sqrt(2.0), wd = w * std::sqrt(1.0 - zeta * zeta);
+  analysis::LowPass f = analysis::LowPass::butterworth(fc, 2);
+  f.settle(0.0);
+  for (int j = 1; j <= 100; ++j) {
+    f.step(h / 4, {1.0, 1.0, 1.0, 1.0});
+    const double t = j * h / 4;
+    const double exact =
+        1.0 - std::exp(-zeta * w * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+    EXPECT_NEAR(f.output(), exact, 1e-12) << t;
   }
 }
 
-TEST(RigSensors, DelayAndOwnSamplingReadTheSeriesEarlierAndHeld) {
-  const double h = 1e-5;
-  std::vector<double> y(1000);
-  for (size_t j = 0; j < y.size(); ++j) y[j] = static_cast<double>(j) * h;  // y = t
+TEST(RigSensors, DelayAndOwnSamplingReadTheModelEarlierAndHeld) {
   config::SensorSpec s;
   s.delay = 20e-6;
-  EXPECT_NEAR(analysis::read_series(y, h, 1e-3, 0.0, s), 1e-3 - 20e-6, 1e-15);
+  EXPECT_NEAR(analysis::read_times({1e-3}, 0.0, s).front(), 1e-3 - 20e-6, 1e-18);
   s.delay = 0.0;
   s.rate = 1000.0;  // held at k ms
-  EXPECT_NEAR(analysis::read_series(y, h, 2.7e-3, 0.0, s), 2e-3, 1e-15);
+  EXPECT_NEAR(analysis::read_times({2.7e-3}, 0.0, s).front(), 2e-3, 1e-18);
+  EXPECT_NEAR(analysis::read_times({2.7e-3}, 5e-6, s).front(), 2e-3 + 5e-6, 1e-18);
+}
+
+// An accelerometer sample at or past an event reads the equations of motion after it: at bullet
+// exit P_s has ended, at backstop contact the contact force acts; just before, neither.
+TEST(RigSensors, AnAccelerometerSampleAtAnEventReadsTheSideOfTheJumpItLiesOn) {
+  const auto cfg = config::load_default({});
+  const model::Model m{cfg.params, {}};
+  const model::Params& p = cfg.params;
+  config::Measurement d;
+  d.accelerometers["sl"] = {model::Body::Slide, -0.05, 0.01};
+  d.channels = {"acc.sl.u"};
+  // The events of the run an observation of samples up to 10 ms makes (the same run each time).
+  d.t = {0.0, 1e-3, 2e-3, 0.01};
+  d.values.assign(1, std::vector<double>(4));
+  const auto run = analysis::observe(m, d, 0.0, {.at_samples = true}).result;
+  const analysis::Probe pr = analysis::probes(d).front();
+  for (const auto& ev : run.events) {
+    if (ev.type != model::EventType::bullet_exit && ev.type != model::EventType::backstop_contact) continue;
+    d.t = {0.0, std::nextafter(ev.t, 0.0), ev.t, 0.01};
+    const auto obs = analysis::observe(m, d, 0.0, {.at_samples = true});
+    // The state is continuous there; q'' from the model's functions on either side.
+    model::Kinematics k = analysis::kinematics(ev.x);
+    const bool exit = ev.type == model::EventType::bullet_exit;
+    const bool front = exit && ev.x[3] < p.e_2;
+    k.qdd = model::accel_free(p, k.q, k.qd, exit ? model::breech_load(p, ev.t, true) : model::BreechLoad{},
+                              model::Regions{false, front});
+    const double pre = analysis::channel_value(p, k, pr);
+    k.qdd = model::accel_free(p, k.q, k.qd, {}, model::Regions{!exit, front});
+    const double post = analysis::channel_value(p, k, pr);
+    ASSERT_GT(std::abs(post - pre), 1e4) << model::name(ev.type);  // the jump: > 1000 g
+    EXPECT_NEAR(obs.values[0][1], pre, 1e-4 * std::abs(post - pre)) << model::name(ev.type);
+    EXPECT_NEAR(obs.values[0][2], post, 1e-4 * std::abs(post - pre)) << model::name(ev.type);
+  }
 }
 
 TEST(RigSensors, ObservationAppliesTheFilesDelayToItsChannel) {

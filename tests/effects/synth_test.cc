@@ -157,7 +157,6 @@ TEST(Synth, TimeOffsetReadsTheTruthLaterAndLagSmoothsIt) {
   auto fine = base;
   fine.sensor.rate = 1.0 / 1e-7;  // reads every 0.1 us (dense output there)
   fine.sensor.duration = 0.01;
-  fine.subdivisions = 1;
   const auto f = analysis::synthesize(fine);
   for (size_t i = 0; i < 190; ++i) {  // t + offset up to 9.5 ms, through the backstop impact
     const size_t k = static_cast<size_t>(std::llround((o.noiseless.t[i] + 7.3e-6) * 1e7));

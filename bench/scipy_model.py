@@ -239,7 +239,7 @@ class OutOfBattery(RuntimeError):
 
 
 def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
-             method="DOP853", energy=False, max_step=np.inf, lockup="momentum"):
+             method="DOP853", energy=False, max_step=np.inf, lockup="momentum", segments=None):
     """Run the firing series.
 
     Returns dict: columns (name -> ndarray on t_out), events (list of (name, t)),
@@ -247,6 +247,9 @@ def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
     t_out defaults to k*dt_out over [0, shots*interval]. Raises OutOfBattery.
     lockup="momentum" is docs/model.md; "velocity" (keep phi', x_r', y_r', drop s') exists only
     to diagnose other implementations, it is not the model.
+    segments: a list to which every integrated segment is appended as a dict (t0, t1, its dense
+    output sol(t) of the segment's state (6 components locked, 8 free), mode, pulse, t_shot,
+    contact, front): the equations in force on [t0, t1) (bench/scipy_sensors.py).
     """
     model = Model(params)
     nshots = int(shots if shots is not None else model.shots)
@@ -369,7 +372,8 @@ def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
             t_eval = np.maximum(t_eval, t)
 
         sol = solve_ivp(f, (t, t_next), y0, method=method, t_eval=t_eval,
-                        events=evs, rtol=rtol, atol=atol, max_step=max_step)
+                        events=evs, rtol=rtol, atol=atol, max_step=max_step,
+                        dense_output=segments is not None)
         nseg += 1
         if sol.status < 0:
             raise RuntimeError(f"integration failed after t = {t}: {sol.message}")
@@ -396,6 +400,10 @@ def simulate(params, shots=None, rtol=None, atol=None, t_out=None, dt_out=1e-5,
         else:
             nkeep = int(np.count_nonzero(sol.t[:len(t_grid)] < t_end_seg)) if len(sol.t) else 0
             nkeep = min(nkeep, len(t_grid))
+
+        if segments is not None:
+            segments.append({"t0": t, "t1": t_end_seg, "sol": sol.sol, "mode": mode, "pulse": pulse,
+                             "t_shot": t_shot, "contact": in_contact, "front": in_front})
 
         # Samples on the output grid.
         if nkeep:

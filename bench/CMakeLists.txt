@@ -10,7 +10,7 @@ set_target_properties(recoil_work_precision PROPERTIES RUNTIME_OUTPUT_DIRECTORY 
 # Google Benchmark timings of the simulation core (BM_OneShot, BM_FourShotSeries, ...).
 if(TARGET benchmark::benchmark)
   add_executable(recoil_bench sim_bench.cc)
-  target_link_libraries(recoil_bench PRIVATE recoil_sim recoil_flags benchmark::benchmark)
+  target_link_libraries(recoil_bench PRIVATE recoil_analysis recoil_flags benchmark::benchmark)
   set_target_properties(recoil_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
   # Monte Carlo throughput (samples/s on 1 and 2 threads) and the statistics passes.
   add_executable(recoil_montecarlo_bench montecarlo_bench.cc)

@@ -11,6 +11,10 @@
 //                      peak breech forces, one shot each on its 5e-5 s trace grid) on N threads;
 //                      items_per_second = shots/s (wall). Without the configuration parsing, the
 //                      metrics and the report the whole command adds; goal: 2000 shots/s on 2 cores
+//   BM_ObserveAccelerometer/F  one observe() as a fit evaluates it (ObserveOptions::at_samples,
+//                      4 subdivisions, +-50 us offset bound) of a 0.3 s record of a receiver
+//                      accelerometer (u and v) at 50 kHz, 15001 samples; F = 1: acc.g.u behind a
+//                      declared 5 kHz Butterworth low-pass of order 2
 // bench/compare_scipy.py runs this with --benchmark_repetitions and reads the medians.
 #include <benchmark/benchmark.h>
 
@@ -18,6 +22,9 @@
 #include <thread>
 #include <vector>
 
+#include "analysis/observe.h"
+#include "config/measurement.h"
+#include "model/channels.h"
 #include "model/dynamics.h"
 #include "model/params.h"
 #include "sim/simulator.h"
@@ -100,6 +107,26 @@ void BM_SweepShots(benchmark::State& state) {
   state.counters["failed_points"] = static_cast<double>(failed) / static_cast<double>(state.iterations());
 }
 
+void BM_ObserveAccelerometer(benchmark::State& state) {
+  const model::Model m{Params{}, {}};
+  recoil::config::Measurement d;
+  d.name = "bench.csv";
+  d.accelerometers["g"] = {model::Body::Receiver, 0.01, -0.05};
+  d.channels = {"acc.g.u", "acc.g.v"};
+  for (int i = 0; i <= 15000; ++i) d.t.push_back(i / 50000.0);
+  d.values.assign(2, std::vector<double>(d.t.size()));
+  if (state.range(0) == 1) d.sensors["acc.g.u"] = {.lowpass = 5000.0, .order = 2};
+  recoil::analysis::ObserveOptions oo;
+  oo.subdivisions = 4;
+  oo.max_offset = 50e-6;
+  oo.at_samples = true;
+  for (auto _ : state) {
+    auto obs = recoil::analysis::observe(m, d, 12e-6, oo);
+    benchmark::DoNotOptimize(obs.values.data());
+    benchmark::ClobberMemory();
+  }
+}
+
 }  // namespace
 
 BENCHMARK(BM_OneShot)->Unit(benchmark::kMicrosecond);
@@ -107,6 +134,7 @@ BENCHMARK(BM_OneShotNoGrid)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FourShotSeries)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DiagnosisRun)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MassMatrixSolve)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_ObserveAccelerometer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SweepShots)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

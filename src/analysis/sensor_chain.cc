@@ -14,8 +14,8 @@ namespace {
 
 // 4-point Gauss-Legendre rule on [0, 1].
 constexpr double kG1 = 0.8611363115940526, kG2 = 0.3399810435848563;
-constexpr std::array<double, 4> kWeights{0.5 * 0.3478548451374538, 0.5 * 0.6521451548625461,
-                                         0.5 * 0.6521451548625461, 0.5 * 0.3478548451374538};
+constexpr std::array<double, 4> kWeights{0.5 * 0.3478548451374538, 0.5 * 0.6521451548625461, 0.5 * 0.6521451548625461,
+                                         0.5 * 0.3478548451374538};
 
 }  // namespace
 
@@ -79,7 +79,8 @@ void LowPass::step(double h, const std::array<double, 4>& u) {
   if (h != h_cached_) {
     for (size_t k = 0; k < modes_.size(); ++k) {
       e_[k][0] = std::exp(modes_[k].p * h);
-      for (size_t i = 0; i < 4; ++i) e_[k][i + 1] = modes_[k].r * (h * kWeights[i]) * std::exp(modes_[k].p * (h * (1.0 - kNodes[i])));
+      for (size_t i = 0; i < 4; ++i)
+        e_[k][i + 1] = modes_[k].r * (h * kWeights[i]) * std::exp(modes_[k].p * (h * (1.0 - kNodes[i])));
     }
     h_cached_ = h;
   }
@@ -133,11 +134,11 @@ void SensorChain::start(const sim::Segment& s) {
   }
 }
 
-// The filter of `c` from c.tf to `to` (inside s), on sub-steps of at most 0.5 / max |p_k|.
+// The filter of `c` from c.tf to `to` (inside s), on sub-steps of at most 2 / max |p_k|.
 void SensorChain::advance(const sim::Segment& s, Channel& c, double to) const {
   const double span = to - c.tf;
   if (!(span > 0.0)) return;
-  const double h_max = 0.5 / c.r.filter.fastest();
+  const double h_max = 2.0 / c.r.filter.fastest();
   const auto n = static_cast<long>(std::ceil(span / h_max));
   const double h = span / static_cast<double>(n);
   for (long j = 0; j < n; ++j) {

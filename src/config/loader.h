@@ -43,7 +43,7 @@ double grid_samples(double t_end, double dt);
 
 /// Throws InputError "<what>: t = 0 .. <t_end> s at a step of <dt> s: N output samples, more
 /// than the limit of ..." when such a grid (a run the program sets up itself: a fit's
-/// observation of a measurement file, synth's fine grid) would hold more than `limits`
+/// observation of a measurement file, synth's samples) would hold more than `limits`
 /// max_samples samples. The one rule of check_output_size, for a grid not given by an option.
 void check_grid_size(const RunLimits& limits, std::string_view what, double t_end, double dt);
 

@@ -14,8 +14,43 @@ namespace {
 
 // 4-point Gauss-Legendre rule on [0, 1].
 constexpr double kG1 = 0.8611363115940526, kG2 = 0.3399810435848563;
+// Sub-steps of a filter faster than 2 / kMinSubStep are this long (s): the input's cubic over
+// it is then integrated exactly against the mode's kernel.
+constexpr double kMinSubStep = 1e-5;
 constexpr std::array<double, 4> kWeights{0.5 * 0.3478548451374538, 0.5 * 0.6521451548625461, 0.5 * 0.6521451548625461,
                                          0.5 * 0.3478548451374538};
+
+// The Lagrange basis of the nodes as polynomials: basis[i][k] is the coefficient of s^k in the
+// cubic that is 1 at node i and 0 at the others.
+std::array<std::array<double, 4>, 4> lagrange_basis(const std::array<double, 4>& c) {
+  std::array<std::array<double, 4>, 4> out{};
+  for (size_t i = 0; i < 4; ++i) {
+    std::array<double, 4> poly{1.0, 0.0, 0.0, 0.0};  // prod_{j != i} (s - c_j) / (c_i - c_j)
+    size_t degree = 0;
+    for (size_t j = 0; j < 4; ++j) {
+      if (j == i) continue;
+      const double d = c[i] - c[j];
+      for (size_t k = ++degree; k > 0; --k) poly[k] = (poly[k - 1] - c[j] * poly[k]) / d;
+      poly[0] = -c[j] * poly[0] / d;
+    }
+    out[i] = poly;
+  }
+  return out;
+}
+
+// m_k = int_0^1 e^{z (1 - s)} s^k ds = k! phi_{k+1}(z), k = 0..3 (the phi functions of
+// exponential integrators, phi_{j+1} = (phi_j - 1 / j!) / z from phi_0 = e^z; used for |z| > 2,
+// where the recurrence loses at most a factor 2 per step).
+std::array<std::complex<double>, 4> exponential_moments(std::complex<double> z) {
+  std::array<std::complex<double>, 5> phi{};
+  phi[0] = std::exp(z);
+  double fact = 1.0;  // j!
+  for (size_t j = 0; j < 4; ++j) {
+    phi[j + 1] = (phi[j] - 1.0 / fact) / z;
+    fact *= static_cast<double>(j) + 1.0;
+  }
+  return {phi[1], phi[2], 2.0 * phi[3], 6.0 * phi[4]};
+}
 
 }  // namespace
 
@@ -77,10 +112,23 @@ void LowPass::settle(double u) {
 
 void LowPass::step(double h, const std::array<double, 4>& u) {
   if (h != h_cached_) {
+    static const auto basis = lagrange_basis(kNodes);
     for (size_t k = 0; k < modes_.size(); ++k) {
-      e_[k][0] = std::exp(modes_[k].p * h);
-      for (size_t i = 0; i < 4; ++i)
-        e_[k][i + 1] = modes_[k].r * (h * kWeights[i]) * std::exp(modes_[k].p * (h * (1.0 - kNodes[i])));
+      const std::complex<double> z = modes_[k].p * h;
+      e_[k][0] = std::exp(z);
+      if (std::abs(z) <= 2.0) {
+        // Gauss-Legendre on the whole integrand e^{p (h - t)} u(t).
+        for (size_t i = 0; i < 4; ++i) e_[k][i + 1] = modes_[k].r * (h * kWeights[i]) * std::exp(z * (1.0 - kNodes[i]));
+      } else {
+        // A step long against the mode: the kernel integrated exactly against the cubic through
+        // the nodes' values (exact for a cubic input however fast the mode).
+        const auto m = exponential_moments(z);
+        for (size_t i = 0; i < 4; ++i) {
+          std::complex<double> w = 0.0;
+          for (size_t j = 0; j < 4; ++j) w += basis[i][j] * m[j];
+          e_[k][i + 1] = modes_[k].r * h * w;
+        }
+      }
     }
     h_cached_ = h;
   }
@@ -134,11 +182,12 @@ void SensorChain::start(const sim::Segment& s) {
   }
 }
 
-// The filter of `c` from c.tf to `to` (inside s), on sub-steps of at most 2 / max |p_k|.
+// The filter of `c` from c.tf to `to` (inside s), on sub-steps of at most 2 / max |p_k| (and
+// kMinSubStep for faster filters).
 void SensorChain::advance(const sim::Segment& s, Channel& c, double to) const {
   const double span = to - c.tf;
   if (!(span > 0.0)) return;
-  const double h_max = 2.0 / c.r.filter.fastest();
+  const double h_max = std::max(2.0 / c.r.filter.fastest(), kMinSubStep);
   const auto n = static_cast<long>(std::ceil(span / h_max));
   const double h = span / static_cast<double>(n);
   for (long j = 0; j < n; ++j) {

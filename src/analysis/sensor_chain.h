@@ -11,7 +11,8 @@
 //    form (one complex state per conjugate pair of poles, one real state per real pole),
 //    integrated exactly for its own dynamics (e^{p h}) and with 4-point Gauss-Legendre quadrature
 //    of its input on sub-steps that never cross a piece's boundary, so the input's jumps fall on
-//    sub-step ends; sub-steps are at most 2 / max |p_k| long. It starts settled on the resting
+//    sub-step ends; sub-steps are at most 2 / max |p_k| long (10 us for faster filters, where the
+//    mode's kernel is integrated exactly against the cubic through the nodes). It starts settled on the resting
 //    pistol's reading at t = 0.
 //  - before t = 0 the pistol rests in its initial state: the reading there is the channel at that
 //    state with q' = q'' = 0 (a filter's output: the same, as it is settled).

@@ -186,6 +186,21 @@ TEST(RigSensors, AFirstOrderLowpassFollowsAStepAsOneMinusTheExponential) {
   }
 }
 
+// A lag much faster than its steps (|p| h = 100): the kernel integrated against the input's cubic.
+TEST(RigSensors, AFastLagOnLongStepsIsExactForACubicInput) {
+  const double tau = 1e-7, h = 1e-5;
+  const auto u = [](double t) { return 1e3 * t + 2e6 * t * t - 5e9 * t * t * t; };
+  const auto du = [](double t) { return 1e3 + 4e6 * t - 15e9 * t * t; };
+  const auto ddu = [](double t) { return 4e6 - 30e9 * t; };
+  const auto y =
+      filter_response(analysis::LowPass::butterworth(1.0 / (2 * std::numbers::pi * tau), 1), u, h, {1e-4, 2e-4, 3e-4});
+  // Long after the start: y = u - tau u' + tau^2 u'' - tau^3 u''' (the series of 1 / (1 + tau s)).
+  for (size_t j = 0; j < y.size(); ++j) {
+    const double t = 1e-4 * (j + 1.0);
+    EXPECT_NEAR(y[j], u(t) - tau * du(t) + tau * tau * ddu(t) + tau * tau * tau * 30e9, 1e-12 * std::abs(u(t))) << t;
+  }
+}
+
 TEST(RigSensors, AButterworthLowpassHasUnitGainAtDcHalfPowerAtTheCutoffAndItsClosedFormStepResponse) {
   const double fc = 5000.0, w = 2 * std::numbers::pi * fc, h = 2e-5;
   for (int order : {2, 3, 4, 8}) {

@@ -1,6 +1,7 @@
 // The measurement chain in the forward path (docs/diagnosis.md, step 1): simulate one experiment and
 // sample the model's channels at the data's times, optionally shifted by a time offset.
-// Shared by calibrate and (later) diagnose.
+// Shared by calibrate and diagnose; a channel that needs more than the state at one instant (an
+// accelerometer, a filter, a delay) is read by the sensor chain (sensor_chain.h), as synth's are.
 #pragma once
 #include <string>
 #include <string_view>

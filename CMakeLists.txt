@@ -23,11 +23,20 @@ if(CMAKE_UNITY_BUILD)
   target_compile_options(recoil_flags INTERFACE -Wno-subobject-linkage)
 endif()
 option(RECOIL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(RECOIL_TSAN "Build with the thread sanitizer" OFF)
+if(RECOIL_SANITIZE AND RECOIL_TSAN)
+  message(FATAL_ERROR "RECOIL_SANITIZE and RECOIL_TSAN exclude each other: one build tree each (presets debug, tsan)")
+endif()
 if(RECOIL_SANITIZE)
   # -fno-sanitize-recover: a UBSan finding ends the test with a failure instead of a message.
   target_compile_options(recoil_flags INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=undefined
                                                 -fno-omit-frame-pointer)
   target_link_options(recoil_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(RECOIL_TSAN)
+  # Races and lock-order inversions in our threads (tests labelled tsan; cmake/tsan.supp).
+  target_compile_options(recoil_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(recoil_flags INTERFACE -fsanitize=thread)
 endif()
 
 find_package(PkgConfig REQUIRED)

@@ -10,6 +10,9 @@
 (d) runs both at rtol 1e-10 and compares the trajectories on the common output grid:
     max |difference| / range per channel. Exit 1 if any channel differs by more than
     --fail-rel (1e-4) of its range, or if the C++ program fails. Exit 0 without C++.
+    --agreement-only runs (d) alone as a check (the ctest scipy_reference_agrees_with_recoil):
+    exit 1 past --fail-rel of a channel's range, past --fail-event s on an event time, or when
+    an event type's count differs.
 (e) whole process (--whole-process, or --only-whole-process to skip (a)-(d)): `recoil simulate`
     of --process-shots (16) shots writing its CSV, against `scipy_model.py` doing the same as a
     process (interpreter start and imports included), at the same tolerance and method pair,
@@ -223,16 +226,58 @@ def compare(py, cpp_rows, mask_times, window):
 
 
 def compare_events(py_events, summary):
+    """Prints each event type's count and max |t_C++ - t_Python|; returns (worst |dt| in s,
+    the event types whose counts differ)."""
     cpp = summary.get("events", [])
     print("\nevents (C++ minus Python, s):")
+    worst, count_differs = 0.0, []
     for typ in EVENT_TYPES:
         a = [te for n, te in py_events if n == typ]
         b = [e["t"] for e in cpp if e.get("type") == typ]
         if len(a) != len(b):
             print(f"  {typ:18s} count differs: Python {len(a)}, C++ {len(b)}")
+            count_differs.append(typ)
             continue
         d = max((abs(x - y) for x, y in zip(a, b)), default=0.0)
+        worst = max(worst, d)
         print(f"  {typ:18s} {len(a)} events, max |dt| = {d:.3e}")
+    return worst, count_differs
+
+
+TIGHT_RTOL, TIGHT_ATOL = 1e-10, 1e-12
+
+
+def side_by_side(exe, shots, workdir):
+    """(d): both implementations at rtol 1e-10 on the 1e-5 s grid, compared and printed. Returns
+    (Python result, C++ summary, worst channel difference / range, worst event |dt|, the event
+    types whose counts differ, grid points missing from the C++ CSV)."""
+    py = sm.simulate(sm.default_params(), shots=shots, rtol=TIGHT_RTOL, atol=TIGHT_ATOL, dt_out=1e-5)
+    cpp_csv, summary = run_cpp(exe, shots, TIGHT_RTOL, TIGHT_ATOL, workdir, "cmp")
+    rows = read_cpp_csv(cpp_csv, py["columns"]["t"], 1e-5)
+    locks = [te for n, te in py["events"] if n == "battery"]
+    worst = compare(py["columns"], rows, locks, 1e-7)
+    worst_event, count_differs = compare_events(py["events"], summary)
+    return py, summary, worst, worst_event, count_differs, int(np.isnan(rows[:, 0]).sum())
+
+
+def agreement(exe, shots, workdir, fail_rel, fail_event):
+    """(d) alone, as a check (the ctest of tests/sim): exit 1 if a channel differs by more than
+    fail_rel of its range, an event by more than fail_event s, an event type's count differs or
+    a grid point is missing. Returns the exit code."""
+    _, _, worst, worst_event, count_differs, missing = side_by_side(exe, shots, workdir)
+    failed = [f"{missing} grid points missing from the C++ CSV"] if missing else []
+    if not worst <= fail_rel:
+        failed.append(f"a channel differs by {worst:.3e} of its range (limit {fail_rel:g})")
+    if not worst_event <= fail_event:
+        failed.append(f"an event differs by {worst_event:.3e} s (limit {fail_event:g} s)")
+    if count_differs:
+        failed.append("event counts differ: " + ", ".join(count_differs))
+    for f in failed:
+        print("FAIL: " + f)
+    if not failed:
+        print(f"OK: {shots} shots, every channel within {worst:.2e} of its range (limit {fail_rel:g}), "
+              f"every event within {worst_event:.2e} s (limit {fail_event:g} s)")
+    return 1 if failed else 0
 
 
 def main():
@@ -248,8 +293,19 @@ def main():
                     help="also time recoil simulate and scipy_model.py as whole processes")
     ap.add_argument("--only-whole-process", action="store_true", help="only the whole-process timing")
     ap.add_argument("--process-shots", type=int, default=16, help="shots of the whole-process runs")
+    ap.add_argument("--agreement-only", action="store_true",
+                    help="only (d), as a check: trajectories within --fail-rel, events within --fail-event")
+    ap.add_argument("--fail-event", type=float, default=1e-9, help="event time limit (s) of --agreement-only")
     args = ap.parse_args()
 
+    if args.agreement_only:
+        exe = os.path.join(args.build, "recoil")
+        if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
+            raise RuntimeError(f"{exe} does not exist: build it first (make program)")
+        with tempfile.TemporaryDirectory(prefix="recoil_cmp_") as tmp:
+            if args.keep:
+                os.makedirs(args.keep, exist_ok=True)
+            return agreement(exe, args.shots, args.keep or tmp, args.fail_rel, args.fail_event)
     rtol, atol, note = solver_tolerances()
     if args.only_whole_process:
         exe = os.path.join(args.build, "recoil")
@@ -298,14 +354,8 @@ def main():
         return 0
 
     # (d) trajectories at tight tolerance.
-    rt, at = 1e-10, 1e-12
-    py = sm.simulate(sm.default_params(), shots=args.shots, rtol=rt, atol=at, dt_out=1e-5)
-    cpp_csv, summary = run_cpp(exe, args.shots, rt, at, workdir, "cmp")
-    rows = read_cpp_csv(cpp_csv, py["columns"]["t"], 1e-5)
-    locks = [te for n, te in py["events"] if n == "battery"]
-    worst = compare(py["columns"], rows, locks, 1e-7)
-    compare_events(py["events"], summary)
-    print(f"\nRHS evaluations at rtol {rt:g}: Python {py['nfev']}, C++ "
+    py, summary, worst, _, _, _ = side_by_side(exe, args.shots, workdir)
+    print(f"\nRHS evaluations at rtol {TIGHT_RTOL:g}: Python {py['nfev']}, C++ "
           f"{summary.get('solver', {}).get('rhs_evaluations')}")
     if args.whole_process:
         whole_process(exe, args.process_shots, rtol, atol, args.runs, workdir)

@@ -24,6 +24,23 @@ function(recoil_add_gtests target)
   endif()
 endfunction()
 
+# recoil_sanitizer_test(name target LABEL sanitize|tsan FILTER pattern [TIMEOUT sec]): in the build
+# of that sanitizer (RECOIL_SANITIZE: label sanitize, the ASan+UBSan tree build-debug/; RECOIL_TSAN:
+# label tsan, build-tsan/) one ctest test "<label>.<name>" running the GoogleTest cases `pattern`
+# of `target`: the subset each sanitizer stage of .ci/run runs (docs/testing.md). Nothing in
+# other builds, where the same cases run as their own ctest tests.
+function(recoil_sanitizer_test name target)
+  cmake_parse_arguments(A "" "LABEL;FILTER;TIMEOUT" "" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 600)
+  endif()
+  if((A_LABEL STREQUAL "sanitize" AND RECOIL_SANITIZE) OR (A_LABEL STREQUAL "tsan" AND RECOIL_TSAN))
+    add_test(NAME ${A_LABEL}.${name} COMMAND ${target} --gtest_filter=${A_FILTER})
+    set_tests_properties(${A_LABEL}.${name} PROPERTIES LABELS ${A_LABEL} TIMEOUT ${A_TIMEOUT}
+                         ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0")
+  endif()
+endfunction()
+
 file(GLOB test_areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT test_areas)
 foreach(area ${test_areas})

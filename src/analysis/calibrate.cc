@@ -13,6 +13,7 @@
 #include "analysis/calibration_fit.h"
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
+#include "common/budget_clock.h"
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/text.h"
@@ -74,12 +75,10 @@ std::vector<std::string> resolve_fit_keys(const std::vector<std::string>& names)
 namespace calibration {
 
 // The solver's options of a calibration: its stall test and the wall budget's deadline.
-LeastSquaresOptions solver_options(const CalibrationOptions& o, std::chrono::steady_clock::time_point wall0) {
+LeastSquaresOptions solver_options(const CalibrationOptions& o, budget::Clock::time_point start) {
   LeastSquaresOptions so = o.solver;
   if (so.stall_cost == 0.0) so.stall_cost = o.stall_cost;
-  if (o.wall_budget_s > 0.0)
-    so.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                              std::chrono::duration<double>(o.wall_budget_s));
+  if (o.wall_budget_s > 0.0) so.deadline = budget::after(start, o.wall_budget_s);
   return so;
 }
 
@@ -94,7 +93,7 @@ LeastSquaresResult run_starts(const Fit& fit, const CalibrationOptions& o, const
   std::string first_error;
   int evaluations = 0, jacobians = 0;
   for (int k = std::clamp(o.first_start, 0, out.starts_planned - 1); k < out.starts_planned; ++k) {
-    if (k > 0 && so.deadline && std::chrono::steady_clock::now() >= *so.deadline) {
+    if (k > 0 && so.deadline && budget::now() >= *so.deadline) {
       out.budget_exhausted = true;
       break;
     }
@@ -224,7 +223,7 @@ void widen_by_valley(const Fit& fit, const LeastSquaresResult& ls, const LeastSq
 CalibrationResult calibrate(const std::vector<Experiment>& experiments, const CalibrationOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
   const calibration::Fit fit(experiments, o);
-  const LeastSquaresOptions so = calibration::solver_options(o, wall0);
+  const LeastSquaresOptions so = calibration::solver_options(o, budget::now());
   CalibrationResult out;
   const LeastSquaresResult ls = calibration::run_starts(fit, o, so, out);
   out.iterations = ls.iterations;

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "analysis/parallel.h"
+#include "common/budget_clock.h"
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/text.h"
@@ -224,6 +225,7 @@ Observation Fit::observe_at(size_t f, const VectorXd& u, bool grid) const {
   if (!extra.empty() && o_.add_extra) o_.add_extra(m, extra);
   ObserveOptions oo = oo_;
   oo.at_samples = !grid;
+  budget::evaluation_done();
   if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo, extra);
   return observe(m, e_[f].data, offset_at(f, u), oo);
 }

@@ -3,7 +3,6 @@
 #include "analysis/calibration_fit.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,6 +11,7 @@
 #include <utility>
 
 #include "analysis/parallel.h"
+#include "common/budget_clock.h"
 #include "common/error.h"
 
 namespace recoil::analysis::calibration {
@@ -43,7 +43,7 @@ class StagedSearch {
     return std::pair{u, r};
   }
 
-  bool past_deadline() const { return so_.deadline && std::chrono::steady_clock::now() >= *so_.deadline; }
+  bool past_deadline() const { return so_.deadline && budget::now() >= *so_.deadline; }
 
   // `v` with every time offset.
   std::vector<size_t> with_offsets(std::vector<size_t> v) const {
@@ -207,7 +207,7 @@ std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, c
     VectorXd at = u;
     int above = 0;
     for (int i = 1; i <= 8 && above < 2; ++i) {
-      if (so.deadline && std::chrono::steady_clock::now() >= *so.deadline) break;
+      if (so.deadline && budget::now() >= *so.deadline) break;
       VectorXd held = at;
       const auto k = static_cast<Eigen::Index>(*js), b = static_cast<Eigen::Index>(*jb);
       held[k] = u[k] + dir * step * i;

@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "analysis/diagnose_steps.h"
+#include "common/budget_clock.h"
 #include "common/error.h"
 #include "config/schema.h"
 #include "model/channels.h"
@@ -32,12 +33,10 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   x.base.build_model = x.build;
   x.base.solver.max_iterations = o.max_iterations;
   if (o.wall_budget_s > 0.0)  // every fit stops at its best point when the budget is spent
-    x.base.solver.deadline = wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                         std::chrono::duration<double>(o.wall_budget_s));
+    x.base.solver.deadline = budget::after(x.started, o.wall_budget_s);
 
   Diagnosis out;
   out.budget.limit_s = o.wall_budget_s > 0.0 ? o.wall_budget_s : 0.0;
-  x.started = wall0;
   x.budget = &out.budget;
   for (const auto& e : fit) out.fit_files.push_back(e.data.name);
   for (const auto& e : x.scoring) out.scoring_files.push_back(e.data.name);

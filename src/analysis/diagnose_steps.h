@@ -7,7 +7,6 @@
 //   diagnose_verdict.cc      step 7: overlays and the verdict
 // and diagnose_model.cc the models, residuals and scores every step evaluates.
 #pragma once
-#include <chrono>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -18,6 +17,7 @@
 #include "analysis/diagnose.h"
 #include "analysis/observe.h"
 #include "analysis/parallel.h"
+#include "common/budget_clock.h"
 #include "common/text.h"
 #include "config/schema.h"
 #include "model/effects.h"
@@ -137,8 +137,8 @@ struct Context {
   BuildFn build;
   CalibrationOptions base;  // every fit's settings (offsets fitted, threads, iterations)
   std::vector<std::string> candidates;
-  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
-  TimeBudget* budget = nullptr;  // where what the budget leaves out is recorded
+  budget::Clock::time_point started = budget::now();  // on the budget clock (common/budget_clock.h)
+  TimeBudget* budget = nullptr;                       // where what the budget leaves out is recorded
   // Progress lines and the budget's records come from jobs side by side (side_by_side): one
   // at a time. Recursive: out_of_time says why it stops.
   mutable std::recursive_mutex lock{};
@@ -147,7 +147,7 @@ struct Context {
     const std::lock_guard<std::recursive_mutex> hold(lock);
     if (o.progress) o.progress(m);
   }
-  double elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); }
+  double elapsed() const { return budget::seconds_since(started); }
   // Records what the budget left out; the first record marks the budget spent.
   void record(NotTried n) const {
     const std::lock_guard<std::recursive_mutex> hold(lock);

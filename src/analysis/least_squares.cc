@@ -13,6 +13,7 @@
 #include <unsupported/Eigen/LevenbergMarquardt>
 #pragma GCC diagnostic pop
 
+#include "common/budget_clock.h"
 #include "common/error.h"
 
 namespace recoil::analysis {
@@ -40,7 +41,7 @@ void start(const LeastSquaresProblem& p, const VectorXd& u0, LeastSquaresResult&
 // Why the fit must stop now (evaluation cap or deadline), or nullptr.
 const char* out_of_budget(const LeastSquaresResult& res, const LeastSquaresOptions& o) {
   if (o.max_evaluations > 0 && res.evaluations >= o.max_evaluations) return "evaluation limit reached";
-  if (o.deadline && std::chrono::steady_clock::now() >= *o.deadline) return "time budget reached";
+  if (o.deadline && budget::now() >= *o.deadline) return "time budget reached";
   return nullptr;
 }
 

@@ -41,7 +41,8 @@ struct LeastSquaresOptions {
   /// what the data can tell apart, e.g. a crawl along a rippled valley.
   double stall_cost = 0;
   int stall_iterations = 10;
-  /// Wall-clock deadline (none: unbounded): the fit stops at the best point found so far.
+  /// Deadline on the budget clock (common/budget_clock.h: the wall clock, or the tests'
+  /// evaluation count; none: unbounded): the fit stops at the best point found so far.
   std::optional<std::chrono::steady_clock::time_point> deadline;
   /// Called after each accepted step: iteration, cost, damping (ProjectedLM only for damping).
   std::function<void(int, double, double)> progress;

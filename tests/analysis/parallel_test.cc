@@ -31,7 +31,12 @@ TEST(Parallel, OrderedStartsComeInItemOrderAndBodiesRunSideBySide) {
           int seen = most.load();
           while (now > seen && !most.compare_exchange_weak(seen, now)) {
           }
-          std::this_thread::sleep_for(std::chrono::milliseconds(2 + static_cast<int>(i % 3)));
+          if (threads > 1 && i < 2) {
+            // The first two items wait for each other (a rendezvous, not a sleep whose overlap
+            // depends on the machine's load); the 60 s only keep a serial run from hanging.
+            const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+            while (most.load() < 2 && std::chrono::steady_clock::now() < give_up) std::this_thread::yield();
+          }
           ++ran[i];
           --running;
         });
@@ -42,7 +47,7 @@ TEST(Parallel, OrderedStartsComeInItemOrderAndBodiesRunSideBySide) {
     }
     if (threads == 1) {
       EXPECT_EQ(most.load(), 1);
-    } else if (std::thread::hardware_concurrency() > 1) {
+    } else {
       EXPECT_GT(most.load(), 1) << "side by side";
     }
   }

@@ -51,12 +51,18 @@ inline std::string command_output(const std::string& cmd) {
 }
 
 #ifdef RECOIL_BINARY
+/// The budget clock of every test run (common/budget_clock.h): a count of model evaluations that
+/// never advances, so the default --budget of calibrate and diagnose is never spent, however slow
+/// the machine (a sanitizer build, a loaded CI host). A test of the budget sets its own
+/// RECOIL_BUDGET_CLOCK in `env` (it comes later on the command line, so it wins).
+inline constexpr const char* kBudgetClock = "RECOIL_BUDGET_CLOCK=evaluations:0";
+
 /// Runs `RECOIL_BINARY args` in `cwd`, with the environment assignments `env` ("A=1 B=2") before it.
 inline Output run(const std::string& args, const std::filesystem::path& cwd = std::filesystem::temp_directory_path(),
                   const std::string& env = "") {
   TempDir io;
-  const std::string cmd = "cd '" + cwd.string() + "' && " + env + " " RECOIL_BINARY " " + args + " >" +
-                          (io.path / "out").string() + " 2>" + (io.path / "err").string() + " </dev/null";
+  const std::string cmd = "cd '" + cwd.string() + "' && " + kBudgetClock + " " + env + " " RECOIL_BINARY " " + args +
+                          " >" + (io.path / "out").string() + " 2>" + (io.path / "err").string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
 }

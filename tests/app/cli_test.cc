@@ -83,6 +83,38 @@ TEST(Cli, OutOfBatteryExitsWith3AndAClearMessage) {
   EXPECT_NE(r.err.find("out of battery at shot 2 of 2, t = 0.01 s"), std::string::npos) << r.err;
 }
 
+// The integrator's other failures (docs/interface.md, exit 3), each by a configuration that
+// forces it: a breech peak of 1e30 N accelerates the slide at ~1e30 m/s^2, so no step above
+// 1e-14 s meets the tolerance (the step-size floor); at 1e200 N the first trial step already
+// overflows the state (non-finite); a pulse of 0.375 ms cannot end before the next shot 0.2 ms
+// later (checked before any step). No output file is written.
+TEST(Cli, StepSizeUnderflowExitsWith3AndAClearMessage) {
+  TempDir d;
+  auto r = run("simulate --set breech.P_max=1e30 --dt-out 0.01 -o out.csv", d.path);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("recoil: simulation failed: step size underflow at t = "), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "out.csv"));
+}
+
+TEST(Cli, ANonFiniteStateExitsWith3AndAClearMessage) {
+  TempDir d;
+  auto r = run("simulate --set breech.P_max=1e200 --dt-out 0.01 -o out.csv", d.path);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("recoil: simulation failed: non-finite state at t = "), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "out.csv"));
+}
+
+TEST(Cli, ABreechLoadLongerThanTheShotIntervalExitsWith3AndAClearMessage) {
+  TempDir d;
+  auto r = run("simulate --shots 2 --set series.interval=0.0002 -o out.csv", d.path);
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("recoil: simulation failed: breech load lasts 0.000375 s, longer than the shot interval "
+                       "0.0002 s"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(d.path / "out.csv"));
+}
+
 TEST(Cli, AnUnwritableOutputExitsWith4AndLeavesNothing) {
   auto r = run("simulate -o /nonexistent-dir/x.csv");
   EXPECT_EQ(r.code, 4);

@@ -78,11 +78,14 @@ TEST(DiagnoseCli, RejectsUnknownCandidatesAndAFileGivenTwice) {
 
 // A budget too small for the diagnosis: the directory is still written, whole, exit 0; one
 // note on stderr names what was not tried; diagnosis.json says the verdict is provisional.
+// The budget clock counts model evaluations at 1 ms each (RECOIL_BUDGET_CLOCK), so the budget of
+// 1 ms is spent by the first evaluation on any machine, not by how fast this one runs.
 TEST(DiagnoseCli, ASpentBudgetStillWritesTheWholeDirectoryAndSaysWhatWasLeftOut) {
   TempDir d;
   d.write("p.toml", "name = \"p\"\n");
   ASSERT_EQ(run("synth --effect feed_resistance:F_fd=30 --duration 0.1 -o fit.csv", d.path).code, 0);
-  auto r = run("diagnose p.toml --data fit.csv --budget 0.001 --kinds effect -o out", d.path);
+  auto r = run("diagnose p.toml --data fit.csv --budget 0.001 --kinds effect -o out", d.path,
+               "RECOIL_BUDGET_CLOCK=evaluations:0.001");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("recoil: note: The diagnosis stopped after"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("the reconstruction of the missing generalized force"), std::string::npos) << r.err;

@@ -176,22 +176,24 @@ TEST(OutputPaths, AFileOutputKeepsTheExistingFilesPermissions) {
 
 // Holds an flock on `path` (created) in a child process until the returned pid is killed: a live
 // run of another process, as far as the lock says.
+// The child says so through a pipe once it holds the lock (no polling against a clock).
 static pid_t hold_lock(const fs::path& path) {
+  int ready[2];
+  if (::pipe(ready) != 0) std::abort();
   const pid_t pid = fork();
+  if (pid < 0) std::abort();  // never kill(-1, ...) below
   if (pid == 0) {
+    ::close(ready[0]);
     const int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
     if (fd < 0 || ::flock(fd, LOCK_EX) != 0) _exit(1);
+    if (::write(ready[1], "1", 1) != 1) _exit(1);
     for (;;) ::pause();
   }
-  for (int i = 0; i < 1000; ++i) {  // until the child holds it
-    const int fd = ::open(path.c_str(), O_RDWR);
-    if (fd >= 0) {
-      const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
-      ::close(fd);
-      if (held) break;
-    }
-    ::usleep(1000);
-  }
+  ::close(ready[1]);
+  char c = 0;
+  const bool held = ::read(ready[0], &c, 1) == 1;  // 0 bytes: the child failed and exited
+  ::close(ready[0]);
+  EXPECT_TRUE(held) << "the child could not lock " << path;
   return pid;
 }
 

@@ -17,9 +17,11 @@ add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
                  --min-top1-strong 0.85 --min-top1-weak 0.7 --min-shrink 0.7
                  --diagnose-arg=--kinds=effect
                  --recoil $<TARGET_FILE:recoil>)
-# It uses both cores itself (the diagnosis is parallel): nothing else runs beside it.
+# It uses both cores itself (the diagnosis is parallel): nothing else runs beside it. The budget
+# clock counts model evaluations and never advances (common/budget_clock.h), so no verdict is
+# made provisional by a slow machine.
 set_tests_properties(the_gap_bench_verdicts_match_the_expected_answers PROPERTIES
-                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2)
+                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2 ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0")
 
 # The bench's own parsing and figures on fake diagnosis.json files (no recoil run): fast.
 add_test(NAME the_gap_bench_reads_verdicts_and_computes_its_figures
@@ -41,4 +43,4 @@ add_test(NAME the_extended_gap_bench_verdicts_match_the_expected_answers
                  --cases ${CMAKE_CURRENT_SOURCE_DIR}/gap_bench_extended_cases.tsv
                  --recoil $<TARGET_FILE:recoil>)
 set_tests_properties(the_extended_gap_bench_verdicts_match_the_expected_answers PROPERTIES
-                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2)
+                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2 ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0")

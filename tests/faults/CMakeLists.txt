@@ -1,12 +1,15 @@
 # Tests of the recoil binary under faults (label "faults"): each a GoogleTest executable that runs
-# RECOIL_BINARY. recoil_fault_test(name timeout [extra properties]).
+# RECOIL_BINARY. recoil_fault_test(name timeout [extra properties]). The budget clock of every run
+# counts model evaluations and never advances (RECOIL_BUDGET_CLOCK, common/budget_clock.h): the
+# default --budget of calibrate and diagnose is never spent, however slow the machine.
 function(recoil_fault_test name timeout)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE GTest::gtest_main recoil_flags)
   target_compile_definitions(${name} PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/app ${PROJECT_SOURCE_DIR}/src)
   add_dependencies(${name} recoil)
-  gtest_discover_tests(${name} PROPERTIES LABELS "faults" TIMEOUT ${timeout} ${ARGN})
+  gtest_discover_tests(${name} PROPERTIES LABELS "faults" TIMEOUT ${timeout}
+                       ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0" ${ARGN})
 endfunction()
 
 # The command line under hostile input, huge requests and faults: each ends in its exit code

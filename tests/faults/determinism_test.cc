@@ -1,7 +1,8 @@
 // The same input gives byte-identical outputs: the time-series CSV and summary.json of
 // simulate, every file of a report (summary.json, report.pdf, plots/*.png, frames/*.png)
 // across two runs, a sweep's sweep.csv, sensitivity.json and figures across -j 1 and -j 2, and a
-// diagnosis' diagnosis.json and figures across -j 1, 2 and 3.
+// diagnosis' diagnosis.json and figures across -j 1, 2 and 3, a calibration's calibration.json
+// and figures across -j 1 and 2.
 // SOURCE_DATE_EPOCH fixes the report's date (and the PDF's creation date) and writes wall
 // times as 0; without it the PDF carries the run's date, never the clock's time.
 #include <gtest/gtest.h>
@@ -146,6 +147,37 @@ TEST(Determinism, ADiagnosisIsByteIdenticalAcrossThreadCounts) {
     EXPECT_EQ(plots, first_plots);
     for (const auto& f : plots)
       EXPECT_TRUE(slurp(out / "plots" / f) == slurp(d.path / "j1" / "plots" / f)) << f << " differs at -j " << j;
+  }
+}
+
+// A calibration's residuals and Jacobians are computed on several threads (the files, the
+// Jacobian's columns): calibration.json is byte-identical with -j 1 and -j 2 (SOURCE_DATE_EPOCH
+// writes its wall times as 0), apart from the command line it records; so are calibrated.toml
+// and the fit's figures. Two noise draws of one perturbed truth, three starts.
+TEST(Determinism, ACalibrationIsByteIdenticalAcrossThreadCounts) {
+  TempDir d;
+  std::ofstream(d.path / "c.toml") << "";
+  const std::string synth = "synth --seed 5 --perturb 0.1 --duration 0.2 --rate 10000 --channels x_r,phi,s ";
+  ASSERT_EQ(run(synth + "-o a.csv", d.path), 0) << slurp(d.path / "stderr.txt");
+  ASSERT_EQ(run(synth + "--noise-seed 2 -o b.csv", d.path), 0) << slurp(d.path / "stderr.txt");
+  const auto without_command = [](std::string s) {
+    for (size_t at = s.find("\"command\":"); at != std::string::npos; at = s.find("\"command\":", at + 1))
+      s.erase(at, s.find('\n', at) - at);
+    return s;
+  };
+  for (const char* j : {"1", "2"})
+    ASSERT_EQ(
+        run("calibrate c.toml --data a.csv --data b.csv --starts 3 -q -j " + std::string(j) + " -o j" + j, d.path), 0)
+        << slurp(d.path / "stderr.txt");
+  const std::string one = slurp(d.path / "j1" / "calibration.json");
+  ASSERT_FALSE(one.empty());
+  EXPECT_TRUE(without_command(one) == without_command(slurp(d.path / "j2" / "calibration.json")))
+      << "calibration.json differs between -j 1 and -j 2";
+  const auto files = files_under(d.path / "j1");
+  EXPECT_EQ(files, files_under(d.path / "j2"));
+  for (const auto& f : files) {
+    if (f == "calibration.json") continue;
+    EXPECT_TRUE(slurp(d.path / "j1" / f) == slurp(d.path / "j2" / f)) << f << " differs between -j 1 and -j 2";
   }
 }
 

@@ -16,3 +16,8 @@ foreach(t montecarlo_cli_test sweep_shard_cli_test)
   add_dependencies(${t} recoil)
   gtest_discover_tests(${t} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The sanitizer stages of .ci/run: the sampler and statistics under ASan+UBSan; samples on two
+# threads under ThreadSanitizer.
+recoil_sanitizer_test(montecarlo montecarlo_test LABEL sanitize FILTER "*")
+recoil_sanitizer_test(montecarlo montecarlo_test LABEL tsan FILTER "MonteCarloRun.*")

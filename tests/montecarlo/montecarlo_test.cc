@@ -390,5 +390,32 @@ TEST(MonteCarloRun, ARealSampleOfTheP64RunsAndAnImpossibleOneFailsWithItsReason)
   EXPECT_NE(f.reason.find("slide.e_1"), std::string::npos) << f.reason;
 }
 
+// Samples run side by side (2 threads, windows of 4) give the rows of one thread, in index order:
+// each depends only on (seed, index). The ThreadSanitizer stage runs it (label tsan).
+TEST(MonteCarloRun, TwoThreadsGiveTheRowsOfOneInIndexOrder) {
+  const config::Config base = config::load_default();
+  const Design d =
+      make_design({parse_input("spring.k=normal(1000 N/m, 40 N/m)"), parse_input("breech.P_max=uniform(8 kN, 9 kN)")},
+                  {}, Sampler::Random, 7, 10);
+  std::vector<std::vector<Row>> by_threads(2);
+  for (int threads : {1, 2})
+    run_samples(
+        d, base, {}, 0, d.samples, threads,
+        [&](std::vector<Row>& rows) {
+          for (auto& r : rows) by_threads[static_cast<size_t>(threads - 1)].push_back(std::move(r));
+        },
+        4);
+  ASSERT_EQ(by_threads[0].size(), d.samples);
+  ASSERT_EQ(by_threads[1].size(), d.samples);
+  for (std::uint64_t i = 0; i < d.samples; ++i) {
+    const Row &a = by_threads[0][i], &b = by_threads[1][i];
+    EXPECT_EQ(a.index, i);
+    EXPECT_EQ(b.index, i);
+    EXPECT_EQ(a.inputs, b.inputs) << i;
+    ASSERT_TRUE(a.ok && b.ok) << a.reason << b.reason;
+    EXPECT_EQ(a.metrics, b.metrics) << i;
+  }
+}
+
 }  // namespace
 }  // namespace recoil::analysis::mc

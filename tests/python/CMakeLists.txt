@@ -9,5 +9,5 @@ endif()
 add_test(NAME python_module_agrees_with_the_cli
          COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python_module_agrees_with_the_cli PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${RECOIL_PYTHON_DIR};RECOIL=$<TARGET_FILE:recoil>;RECOIL_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg"
+  ENVIRONMENT "PYTHONPATH=${RECOIL_PYTHON_DIR};RECOIL=$<TARGET_FILE:recoil>;RECOIL_SOURCE=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg;RECOIL_BUDGET_CLOCK=evaluations:0"
   TIMEOUT 600)

@@ -28,3 +28,10 @@ gtest_discover_tests(module_loading_test PROPERTIES TIMEOUT 120)
 add_executable(plot_front_test plot_front_test.cc)
 target_link_libraries(plot_front_test PRIVATE GTest::gtest_main recoil_plot_front recoil_common)
 gtest_discover_tests(plot_front_test)
+
+# The sanitizer stages of .ci/run: the scene, images and OSMesa frames under ASan+UBSan (the
+# leaks of OSMesa/llvmpipe suppressed by cmake/lsan.supp); the frames writer (frames drawn on
+# several threads) and the plot module's front loaded from several threads under ThreadSanitizer.
+recoil_sanitizer_test(render render_test LABEL sanitize FILTER "*")
+recoil_sanitizer_test(render render_test LABEL tsan FILTER "Render.TheFramesWriter*")
+recoil_sanitizer_test(plot_front plot_front_test LABEL tsan FILTER "*")

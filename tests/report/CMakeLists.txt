@@ -25,3 +25,8 @@ gtest_discover_tests(html_test)
 add_executable(build_test build_test.cc)
 target_link_libraries(build_test PRIVATE GTest::gtest_main recoil_report)
 gtest_discover_tests(build_test)
+
+# The sanitizer stage of .ci/run: a whole `recoil report` (summary, plots, PDF, frames) by the
+# ASan+UBSan binary, and the report's building blocks.
+recoil_sanitizer_test(report report_test LABEL sanitize FILTER "Report.*:ReportCommand.*")
+recoil_sanitizer_test(report_blocks build_test LABEL sanitize FILTER "*")

@@ -7,6 +7,7 @@
 // written to the outputs (wall_time_s) always come from the wall clock.
 #pragma once
 #include <chrono>
+#include <optional>
 
 namespace recoil::budget {
 
@@ -18,6 +19,11 @@ Clock::time_point now();
 /// One model evaluation done (a fit's residuals of one file): advances the evaluation clock;
 /// nothing on the wall clock. Thread-safe.
 void evaluation_done();
+
+/// The same switch from inside a process (the library's tests): `seconds_per_evaluation` S >= 0
+/// makes the clock count evaluations at S seconds each (from the evaluations done so far, so a
+/// start taken before the switch is not comparable); nullopt: the wall clock again.
+void set_evaluation_clock(std::optional<double> seconds_per_evaluation);
 
 /// `start` plus `seconds` on the budget clock.
 Clock::time_point after(Clock::time_point start, double seconds);

@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "analysis/diagnose.h"
 #include "analysis/observe.h"
 #include "analysis/synth.h"
+#include "common/budget_clock.h"
 #include "config/loader.h"
 
 namespace recoil::analysis {
@@ -227,10 +229,22 @@ TEST(Observe, FaultsOnOneChannelCompose) {
     }
 }
 
-// The time budget: spent at a chosen step (the test lowers it from the progress callback,
-// so no clock decides), the remaining screens, every refit and the control are left out and
-// listed, and the verdict, decided from what was done, is provisional.
+// The budget clock of a test (common/budget_clock.h): model evaluations at 1 ms each, so where
+// a budget runs out depends on the evaluations done, not on the machine's speed; the wall clock
+// again at the end of the test.
+struct EvaluationClock {
+  EvaluationClock() { budget::set_evaluation_clock(1e-3); }
+  ~EvaluationClock() { budget::set_evaluation_clock(std::nullopt); }
+  EvaluationClock(const EvaluationClock&) = delete;
+  EvaluationClock& operator=(const EvaluationClock&) = delete;
+};
+
+// The time budget: spent at a chosen step (the test lowers it from the progress callback to
+// less than one evaluation, on the evaluation clock), the remaining screens, every refit and
+// the control are left out and listed, and the verdict, decided from what was done, is
+// provisional.
 TEST(Diagnose, ASpentTimeBudgetLeavesTheRestOutListsItAndMarksTheVerdictProvisional) {
+  const EvaluationClock clock;
   const std::vector<TruthSetting> truth{{"feed_resistance", {{"F_fd", 40.0}}}};
   const auto fit = experiment(truth, {}, 11, 1, 12e-6);
   const auto held = experiment(truth, {"breech.P_max=9000"}, 11, 2, -8e-6);
@@ -256,9 +270,11 @@ TEST(Diagnose, ASpentTimeBudgetLeavesTheRestOutListsItAndMarksTheVerdictProvisio
   EXPECT_EQ(d.verdict.status, VerdictStatus::NotExplained) << "nothing refitted explains anything";
 }
 
-// A budget spent before the calibration ends: the calibration stops at its best point, every
-// later step is listed as not tried; the run still ends with a diagnosis.
+// A budget spent before the calibration ends (less than its first evaluation, on the
+// evaluation clock): the calibration stops at its best point, every later step is listed as
+// not tried; the run still ends with a diagnosis.
 TEST(Diagnose, ABudgetSpentDuringTheCalibrationStillGivesADiagnosis) {
+  const EvaluationClock clock;
   const auto fit = experiment({}, {}, 21, 1, 5e-6);
   DiagnoseOptions o = options();
   o.wall_budget_s = 1e-6;

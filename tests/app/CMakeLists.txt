@@ -25,8 +25,9 @@ add_dependencies(output_paths_test recoil)
 gtest_discover_tests(output_paths_test PROPERTIES TIMEOUT 120)
 
 # The sanitizer stage of .ci/run: the commands end to end through the ASan+UBSan binary
-# (simulate, sweep, compare, the exit codes 2, 3 and 4; synth + diagnose on a small record,
-# calibrate through diagnose); the reports with frames are left to report_test's one run.
+# (simulate, sweep, the exit codes 2, 3 and 4; synth + diagnose on a small record to a whole
+# diagnosis directory, its budget spent after one evaluation); the reports with frames are left
+# to report_test's one run, the long diagnosis (DiagnoseRun) to the default build.
 recoil_sanitizer_test(cli cli_test LABEL sanitize FILTER
-  "*-Cli.ADesignWhoseSlideDoesNotReturnGetsItsReportAndExits3:Cli.ReportWithStderrInAFileShowsProgressLinesAndQuietSilencesThem:Cli.AFailedLimitIsInSummaryJsonAndTheJUnitFileAndGatesWithExit5:Cli.AConfigurationWithoutLimitsHasStatusNoLimits:Cli.AFailedLimitWithoutFailOnLimitExits0")
-recoil_sanitizer_test(diagnose_cli diagnose_cli_test LABEL sanitize FILTER "*")
+  "*-Cli.CompareDeltasAreTheDifferencesOfTheTwoSummaries:Cli.ADesignWhoseSlideDoesNotReturnGetsItsReportAndExits3:Cli.ReportWithStderrInAFileShowsProgressLinesAndQuietSilencesThem:Cli.AFailedLimitIsInSummaryJsonAndTheJUnitFileAndGatesWithExit5:Cli.AConfigurationWithoutLimitsHasStatusNoLimits:Cli.AFailedLimitWithoutFailOnLimitExits0")
+recoil_sanitizer_test(diagnose_cli diagnose_cli_test LABEL sanitize FILTER "DiagnoseCli.*")

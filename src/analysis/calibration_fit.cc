@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "analysis/parallel.h"
+#include "common/budget_clock.h"
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/text.h"
@@ -225,6 +226,7 @@ Observation Fit::observe_at(size_t f, const VectorXd& u, bool grid) const {
   ObserveOptions oo = oo_;
   oo.at_samples = !grid;
   oo.trace = grid;
+  budget::evaluation_done();
   if (o_.observe_extra) return o_.observe_extra(m, e_[f].data, offset_at(f, u), oo, extra);
   return observe(m, e_[f].data, offset_at(f, u), oo);
 }

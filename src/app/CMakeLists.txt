@@ -1,5 +1,5 @@
 # The only stage that knows every other one.
-add_library(recoil_app commands.cc pipeline.cc analysis_json.cc report_run.cc diagnose_run.cc cmd_simulate.cc cmd_report.cc
+add_library(recoil_app commands.cc pipeline.cc analysis_json.cc report_run.cc diagnose_run.cc cmd_simulate.cc cmd_ballistics.cc cmd_report.cc
             cmd_calibrate.cc cmd_sweep.cc cmd_synth.cc cmd_diagnose.cc cmd_compare.cc
             cmd_doc.cc)
 # recoil montecarlo / merge; MPI (Open MPI) when the build finds it, else one process.

@@ -127,9 +127,15 @@ std::string doc_config() {
         o << "Design limits, one optional key per summary.json metric (see "
              "[outputs-summary.md](outputs-summary.md)); the report shows each as pass or fail. None is set by "
              "default.\n\n";
+      if (current == "ballistics")
+        o << "The cartridge, the propellant and the barrel of the interior ballistics ([model.md](model.md)): read "
+             "by `recoil ballistics` whatever the breech model, and by the simulation with `breech.model = "
+             "\"ballistics\"` only (otherwise these keys are not written to calibrated or swept configurations "
+             "and not varied). The defaults are the 9x18 mm Makarov load in the P-64 "
+             "([parameters.md](parameters.md)).\n\n";
       o << "| key | unit | default | rule | role | meaning | origin of the default |\n|---|---|---|---|---|---|---|\n";
     }
-    const auto v = k.get(defaults);
+    const auto v = config::shown_value(k, defaults);
     o << "| `" << k.name << "` | "
       << cell(k.kind == Kind::Text || k.kind == Kind::Choice || k.kind == Kind::Path ? "" : unit_of(k.dim)) << " | "
       << (v ? "`" + cell(value_text(*v)) + "`" : "none") << " | " << cell(rule_text(k)) << " | " << role_text(k)
@@ -329,7 +335,8 @@ std::string schema_json() {
       }
       props = &(*props)[part]["properties"];
     }
-    (*props)[k.name] = key_schema(k, k.section.starts_with("effects.") ? std::nullopt : k.get(defaults));
+    (*props)[k.name] =
+        key_schema(k, k.section.starts_with("effects.") ? std::nullopt : config::shown_value(k, defaults));
     if (k.section.starts_with("effects."))
       if (const auto* e = model::find_effect_spec(k.section.substr(8)))
         if (const auto* p = e->param(k.name)) (*props)[k.name]["default"] = p->default_value;

@@ -94,7 +94,7 @@ std::vector<Command> register_all(CLI::App& cli, const std::string& command_line
       register_synth(cli, command_line),    register_diagnose(cli, command_line),
       register_compare(cli, command_line),  register_montecarlo(cli, command_line),
       register_merge(cli, command_line),    register_doc(cli, command_line),
-      register_schema(cli, command_line),
+      register_schema(cli, command_line),   register_ballistics(cli, command_line),
   };
   add_limit_options(cli);
   refuse_meaningless_values(cli);

@@ -19,6 +19,7 @@ struct Command {
 
 /// `command_line` is the whole invocation, for the record in outputs.
 Command register_simulate(CLI::App& cli, const std::string& command_line);
+Command register_ballistics(CLI::App& cli, const std::string& command_line);
 Command register_calibrate(CLI::App& cli, const std::string& command_line);
 Command register_sweep(CLI::App& cli, const std::string& command_line);
 Command register_report(CLI::App& cli, const std::string& command_line);

@@ -71,6 +71,19 @@ constexpr std::array kInputUnits{
     InputUnit{"bar", Dim::Pressure, 1e5},
     InputUnit{"Hz", Dim::Frequency, 1.0},
     InputUnit{"kHz", Dim::Frequency, 1e3},
+    InputUnit{"m^2", Dim::Area, 1.0},
+    InputUnit{"mm^2", Dim::Area, 1e-6},
+    InputUnit{"cm^2", Dim::Area, 1e-4},
+    InputUnit{"m^3", Dim::Volume, 1.0},
+    InputUnit{"cm^3", Dim::Volume, 1e-6},
+    InputUnit{"mm^3", Dim::Volume, 1e-9},
+    InputUnit{"J/kg", Dim::SpecificEnergy, 1.0},
+    InputUnit{"kJ/kg", Dim::SpecificEnergy, 1e3},
+    InputUnit{"MJ/kg", Dim::SpecificEnergy, 1e6},
+    InputUnit{"m^3/kg", Dim::SpecificVolume, 1.0},
+    InputUnit{"cm^3/g", Dim::SpecificVolume, 1e-3},
+    InputUnit{"kg/m^3", Dim::Density, 1.0},
+    InputUnit{"g/cm^3", Dim::Density, 1e3},
 };
 
 // Display units: what a reader of a recoil report expects to see.
@@ -95,6 +108,11 @@ constexpr std::array kDisplay{
     Display{Dim::Power, "W", 1.0},
     Display{Dim::Pressure, "MPa", 1e-6},
     Display{Dim::Frequency, "Hz", 1.0},
+    Display{Dim::Area, "mm²", 1e6},
+    Display{Dim::Volume, "cm³", 1e6},
+    Display{Dim::SpecificEnergy, "MJ/kg", 1e-6},
+    Display{Dim::SpecificVolume, "cm³/g", 1e3},
+    Display{Dim::Density, "g/cm³", 1e-3},
 };
 
 // True if `text` is a number with no unit after it.

@@ -11,26 +11,31 @@ namespace recoil::units {
 
 /// Physical dimension of a quantity (what a unit may convert).
 enum class Dim {
-  None,          // dimensionless (-)
-  Length,        // m
-  Mass,          // kg
-  Time,          // s
-  Angle,         // rad
-  Force,         // N
-  Torque,        // N m
-  Stiffness,     // N/m
-  Damping,       // N s/m
-  RotStiffness,  // N m/rad
-  RotDamping,    // N m s/rad
-  Inertia,       // kg m^2
-  Velocity,      // m/s
-  AngVelocity,   // rad/s
-  Acceleration,  // m/s^2
-  Energy,        // J
-  Impulse,       // N s
-  Power,         // W
-  Pressure,      // Pa
-  Frequency,     // Hz
+  None,            // dimensionless (-)
+  Length,          // m
+  Mass,            // kg
+  Time,            // s
+  Angle,           // rad
+  Force,           // N
+  Torque,          // N m
+  Stiffness,       // N/m
+  Damping,         // N s/m
+  RotStiffness,    // N m/rad
+  RotDamping,      // N m s/rad
+  Inertia,         // kg m^2
+  Velocity,        // m/s
+  AngVelocity,     // rad/s
+  Acceleration,    // m/s^2
+  Energy,          // J
+  Impulse,         // N s
+  Power,           // W
+  Pressure,        // Pa
+  Frequency,       // Hz
+  Area,            // m^2
+  Volume,          // m^3
+  SpecificEnergy,  // J/kg
+  SpecificVolume,  // m^3/kg
+  Density,         // kg/m^3
 };
 
 /// SI unit symbol of a dimension, e.g. "N/m".

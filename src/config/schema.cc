@@ -11,6 +11,7 @@
 #include "common/files.h"
 #include "common/metric_info.h"
 #include "common/text.h"
+#include "model/ballistics.h"
 #include "model/effect_library.h"
 
 namespace recoil::config {
@@ -32,6 +33,8 @@ auto& part(C& c) {
     return c.run_limits;
   else if constexpr (std::is_same_v<Part, MonteCarloSettings>)
     return c.montecarlo;
+  else if constexpr (std::is_same_v<Part, model::Ballistics>)
+    return c.params.ballistics;
   else
     return c;
 }
@@ -143,6 +146,107 @@ Key breech_file() {
   k.set = [](Config& c, const Value& v) { c.params.table_file = std::get<std::string>(v); };
   k.get = [](const Config& c) -> std::optional<Value> { return Value{c.params.table_file}; };
   return k;
+}
+
+// [ballistics]: the cartridge, the propellant and the barrel (model/ballistics.h). The keys are
+// in force only with breech.model = "ballistics": get() is nullopt under the other breech
+// models, so that writers, reports and sensitivities of a pulse or table configuration skip them
+// (`recoil ballistics` reads the section whatever the breech model).
+bool ballistics_in_force(const Config& c) { return c.params.breech_model == model::BreechModel::Ballistics; }
+
+template <class T>
+Key ballistics_row(std::string name, Dim dim, Rule rule, std::string meaning, std::string origin,
+                   T model::Ballistics::*member) {
+  Key k = row("ballistics", std::move(name), dim, rule, std::move(meaning), std::move(origin), member);
+  k.role = Role::Physical;
+  k.group = Group::Breech;
+  k.get = [member](const Config& c) -> std::optional<Value> {
+    if (!ballistics_in_force(c)) return std::nullopt;
+    return Value{static_cast<double>(c.params.ballistics.*member)};
+  };
+  return k;
+}
+
+constexpr std::array<std::pair<const char*, model::GrainShape>, 4> kGrainShapes{{
+    {"flake", model::GrainShape::Flake},
+    {"tube", model::GrainShape::Tube},
+    {"sphere", model::GrainShape::Sphere},
+    {"cylinder", model::GrainShape::Cylinder},
+}};
+
+Key grain_shape() {
+  Key k;
+  k.section = "ballistics";
+  k.symbol = k.name = "shape";
+  k.kind = Kind::Choice;
+  for (const auto& [name, shape] : kGrainShapes) k.choices.push_back(name);
+  k.meaning =
+      "grain shape of the form function: \"flake\" (plate 2e_1 x 2b x 2c), \"tube\" (single perforation, "
+      "length 2c), \"sphere\" (ball, diameter 2e_1), \"cylinder\" (solid rod, length 2c)";
+  k.default_origin = "estimate: a pistol flake";
+  k.role = Role::Physical;
+  k.group = Group::Breech;
+  k.set = [](Config& c, const Value& v) {
+    for (const auto& [name, shape] : kGrainShapes)
+      if (std::get<std::string>(v) == name) c.params.ballistics.shape = shape;
+  };
+  k.get = [](const Config& c) -> std::optional<Value> {
+    if (!ballistics_in_force(c)) return std::nullopt;
+    for (const auto& [name, shape] : kGrainShapes)
+      if (c.params.ballistics.shape == shape) return Value{std::string(name)};
+    return std::nullopt;
+  };
+  return k;
+}
+
+std::vector<Key> ballistics_keys() {
+  using B = model::Ballistics;
+  const char* kPropellant =
+      "IMR 4227 (single base, like the P-125 powder of 9x18 ammunition): the PIBS propellant "
+      "table (from ADA 086093)";
+  const char* kCalibre = "π/4 (9.20 mm)²: between the 9.0 mm lands and the 9.22-9.27 mm bullet";
+  return {
+      ballistics_row("A_b", Dim::Area, positive(), "bore cross-section, rifling included", kCalibre, &B::A_b),
+      ballistics_row("A_h", Dim::Area, positive(), "breech area: the case head the gas pushes on the slide",
+                     "= A_b: the case mouth's bore equals the bullet", &B::A_h),
+      ballistics_row("V_0", Dim::Volume, positive(), "initial combustion volume: case capacity minus the seated bullet",
+                     "estimate: ≈ 0.83 cm³ case capacity (9x19's 0.862 cm³ scaled by length) - 0.28 cm³ of bullet "
+                     "seated 4.2 mm",
+                     &B::V_0),
+      ballistics_row("l_g", Dim::Length, positive(),
+                     "bullet travel to the muzzle (barrel length - breech face to bullet base)",
+                     "P-64 barrel 84.6 mm - (case 18.1 mm - seating 4.2 mm)", &B::l_g),
+      ballistics_row("m", Dim::Mass, positive(), "bullet mass", "57-N-181S ball, 6.1 g (commonly quoted)", &B::m),
+      ballistics_row("omega", Dim::Mass, positive(), "charge mass", "0.25 g (commonly quoted Soviet figure)",
+                     &B::omega),
+      ballistics_row("p_0", Dim::Pressure, positive(),
+                     "shot-start pressure: mean gas pressure at which the bullet moves",
+                     "estimate (pistol loads 25-70 MPa)", &B::p_0),
+      ballistics_row("kappa_f", Dim::None, half_open(0.0, 1.0),
+                     "bore resistance (engraving, friction, rotation) as a fraction of the base force",
+                     "estimate: Q / P_s ≈ 0.079, beside the pulse's kappa_Q = 0.12", &B::kappa_f),
+      ballistics_row("f", Dim::SpecificEnergy, positive(), "propellant impetus (force) f = R T_v", kPropellant, &B::f),
+      ballistics_row("alpha", Dim::SpecificVolume, non_negative(), "covolume of the gas (Noble-Abel)", kPropellant,
+                     &B::alpha),
+      ballistics_row("rho_p", Dim::Density, positive(), "propellant density", kPropellant, &B::rho_p),
+      ballistics_row("gamma", Dim::None, Rule{.lo = 1.0, .hi = 2.0, .lo_open = true},
+                     "ratio of specific heats of the gas (theta = gamma - 1)", kPropellant, &B::gamma),
+      ballistics_row("u_1", Dim::None, positive(),
+                     "burn-rate coefficient of r = u_1 p^n (m s^-1 Pa^-n, SI numbers only)", kPropellant, &B::u_1),
+      ballistics_row("n", Dim::None, closed(0.0, 1.5), "burn-rate exponent of r = u_1 p^n", kPropellant, &B::n),
+      ballistics_row("web", Dim::Length, positive(), "web 2 e_1: flake thickness, ball diameter, tube wall",
+                     "tuned: 315.0 m/s from the Makarov PM's 93.5 mm barrel (docs/parameters.md)", &B::web),
+      grain_shape(),
+      ballistics_row("R1", Dim::None, Rule{.lo = 1.0}, "flake: half width over half web (b / e_1)",
+                     "estimate: a flake 15 times wider than thick", &B::R1),
+      ballistics_row("R2", Dim::None, Rule{.lo = 1.0}, "flake, tube, cylinder: half length over half web (c / e_1)",
+                     "estimate: a flake 15 times wider than thick", &B::R2),
+      ballistics_row("eta_h", Dim::None, half_open(0.0, 1.0),
+                     "heat loss: fraction of the chemical energy lost to the barrel", "0: the tuned web absorbs it",
+                     &B::eta_h),
+      ballistics_row("c_beta", Dim::Velocity, positive(), "after-effect gas velocity (Bravin's blowdown after exit)",
+                     "the Soviet rule beta ≈ 1300 m/s / v_0 (the 4000-4700 ft/s gas-velocity rule)", &B::c_beta),
+  };
 }
 
 // A key of the pistol or the shooter: its role and group (a key left as built is a setting).
@@ -292,16 +396,21 @@ std::vector<Key> make_schema() {
          row("breech", "kappa_Q", Dim::None, half_open(0.0, 1.0), "bore resistance Q as a fraction of P_s",
              "gives ≈ 1.93 N s to a 6.1 g bullet, ≈ 316 m/s", &Params::kappa_Q)),
       as(Role::Physical, Group::Breech, breech_file()),
-
-      row("series", "shots", Dim::None, integer(1, 1000), "number of shots", "1; the paper's series uses 4 shots",
-          &Params::shots),
-      row("series", "interval", Dim::Time, positive(), "time between shots", "the paper's series: 0.25 s apart",
-          &Params::interval),
-
-      row("solver", "rtol", Dim::None, closed(1e-14, 1e-2), "relative tolerance", "numerical choice", &Params::rtol),
-      row("solver", "atol", Dim::None, closed(1e-16, 1e-2),
-          "absolute tolerance, as a fraction of each coordinate's scale", "numerical choice", &Params::atol),
   };
+  for (auto& k : ballistics_keys()) keys.push_back(std::move(k));
+  keys.insert(keys.end(), {
+
+                              row("series", "shots", Dim::None, integer(1, 1000), "number of shots",
+                                  "1; the paper's series uses 4 shots", &Params::shots),
+                              row("series", "interval", Dim::Time, positive(), "time between shots",
+                                  "the paper's series: 0.25 s apart", &Params::interval),
+
+                              row("solver", "rtol", Dim::None, closed(1e-14, 1e-2), "relative tolerance",
+                                  "numerical choice", &Params::rtol),
+                              row("solver", "atol", Dim::None, closed(1e-16, 1e-2),
+                                  "absolute tolerance, as a fraction of each coordinate's scale", "numerical choice",
+                                  &Params::atol),
+                          });
   for (const auto& m : metric_table())
     if (m.limitable) keys.push_back(limit(m));
   // [limits.run]: how much one run may take (common/limits.h, docs/limits.md).
@@ -419,6 +528,26 @@ std::vector<CrossRule> make_cross_rules() {
       bounded("report.t_end", {"report.t_start"}, false, "report.t_start",
               [](const Config& c) { return c.report.t_start; }),
   };
+  rules.push_back(CrossRule{"ballistics.A_h", {"ballistics.A_b"}, [](const Config& c) -> std::optional<std::string> {
+                              const auto& b = c.params.ballistics;
+                              if (b.A_h >= b.A_b) return std::nullopt;
+                              return "must be >= ballistics.A_b (" + text::shortest(b.A_b) + "), got " +
+                                     text::shortest(b.A_h) + ": the case head cannot be narrower than the bore";
+                            }});
+  // Shot start: the charge burnt at constant volume up to p_0 must be a fraction in (0, 1).
+  rules.push_back(CrossRule{"ballistics.p_0",
+                            {"ballistics.omega", "ballistics.V_0", "ballistics.f", "ballistics.alpha",
+                             "ballistics.rho_p", "ballistics.eta_h"},
+                            [](const Config& c) -> std::optional<std::string> {
+                              const double psi_0 = model::shot_start_fraction(c.params.ballistics);
+                              if (psi_0 > 0.0 && psi_0 < 1.0) return std::nullopt;
+                              if (psi_0 >= 1.0)
+                                return "the charge cannot reach the shot-start pressure (burnt fraction at shot "
+                                       "start " +
+                                       text::shortest(psi_0) + " >= 1): lower p_0 or raise omega";
+                              return "the loading density is too high for p_0 (burnt fraction at shot start " +
+                                     text::shortest(psi_0) + " <= 0: omega / rho_p fills V_0)";
+                            }});
   // `name` becomes a directory name under the report's -o: nothing that could leave it.
   rules.push_back(CrossRule{"name", {}, [](const Config& c) { return files::output_name_problem(c.name); }});
   rules.push_back(CrossRule{"breech.file", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
@@ -472,6 +601,13 @@ const Key* find_key(std::string_view section, std::string_view name) {
 const Key* find_key_path(std::string_view path) {
   const size_t dot = path.rfind('.');
   return dot == std::string_view::npos ? nullptr : find_key(path.substr(0, dot), path.substr(dot + 1));
+}
+
+std::optional<Value> shown_value(const Key& k, const Config& c) {
+  if (k.section != "ballistics") return k.get(c);
+  Config in_force = c;
+  in_force.params.breech_model = model::BreechModel::Ballistics;
+  return k.get(in_force);
 }
 
 std::vector<std::string> sections() {

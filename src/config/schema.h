@@ -111,6 +111,10 @@ const Key* find_key(std::string_view section, std::string_view name);
 /// for a path without a section).
 const Key* find_key_path(std::string_view path);
 
+/// The value of `k` in `c` as the reference shows it: the [ballistics] keys, which are in force
+/// only with breech.model = "ballistics" (get() is nullopt otherwise), as they would be there.
+std::optional<Value> shown_value(const Key& k, const Config& c);
+
 /// Section paths in schema order, without "" (top level).
 std::vector<std::string> sections();
 

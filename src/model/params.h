@@ -14,7 +14,35 @@ struct BreechTable {
   std::vector<double> Q;    ///< bore resistance on the receiver, forward (N)
 };
 
-enum class BreechModel { Pulse, Table };
+enum class BreechModel { Pulse, Table, Ballistics };
+
+/// Grain shapes of the interior ballistics' form function (docs/model.md, "Interior ballistics").
+enum class GrainShape { Flake, Tube, Sphere, Cylinder };
+
+/// The cartridge, the propellant and the barrel of the interior ballistics (docs/model.md;
+/// values and provenance: docs/parameters.md). Defaults: 9x18 mm Makarov in the P-64.
+struct Ballistics {
+  double A_b = 6.64761e-5;  ///< bore cross-section, rifling included (m^2): pi/4 (9.20 mm)^2
+  double A_h = 6.64761e-5;  ///< breech area the gas pushes on the slide (m^2)
+  double V_0 = 0.55e-6;     ///< initial combustion volume (m^3)
+  double l_g = 0.0707;      ///< bullet travel to the muzzle (m)
+  double m = 6.1e-3;        ///< bullet mass (kg)
+  double p_0 = 30e6;        ///< shot-start pressure (Pa)
+  double kappa_f = 0.08;    ///< bore resistance as a fraction of the base force (-)
+  double omega = 0.25e-3;   ///< charge mass (kg)
+  double f = 1.0007e6;      ///< propellant impetus (J/kg)
+  double alpha = 1.040e-3;  ///< covolume (m^3/kg)
+  double rho_p = 1552.0;    ///< propellant density (kg/m^3)
+  double gamma = 1.245;     ///< ratio of specific heats of the gas (-)
+  double u_1 = 2.3306e-8;   ///< burn-rate coefficient (m s^-1 Pa^-n)
+  double n = 0.8053;        ///< burn-rate exponent (-)
+  double web = 43.95e-6;    ///< web 2 e_1: flake thickness, ball diameter, tube wall (m)
+  GrainShape shape = GrainShape::Flake;
+  double R1 = 15.0;        ///< flake: half width / half web (-)
+  double R2 = 15.0;        ///< flake, tube, rod: half length / half web (-)
+  double eta_h = 0.0;      ///< heat loss: fraction of the chemical energy lost to the barrel (-)
+  double c_beta = 1300.0;  ///< after-effect gas velocity (m/s)
+};
 
 struct Params {
   // [pistol]
@@ -50,6 +78,8 @@ struct Params {
   double kappa_Q = 0.12;   ///< bore resistance Q as a fraction of P_s (-)
   BreechTable table;       ///< used when breech_model == Table
   std::string table_file;  ///< where the table came from (for reports)
+  // [ballistics]
+  Ballistics ballistics;
   // [series]
   int shots = 1;           ///< number of shots (-)
   double interval = 0.25;  ///< time between shots (s)

@@ -141,8 +141,34 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"SyntaxError", "[pistol]\nm_s = = 3\n", "bad.toml:2:"},
         BadConfig{"BadBreechModel", "[breech]\nmodel = \"laser\"\n", "bad.toml:2: breech.model:"},
         BadConfig{"MissingTableFile", "[breech]\nmodel = \"table\"\nfile = \"nope.csv\"\n", "nope.csv"},
-        BadConfig{"SeveralAtOnce", "[pistol]\nm_r = -1\nm_s = -2\n", "bad.toml:3: pistol.m_s: must be > 0, got -2"}),
+        BadConfig{"SeveralAtOnce", "[pistol]\nm_r = -1\nm_s = -2\n", "bad.toml:3: pistol.m_s: must be > 0, got -2"},
+        BadConfig{"ShotStartUnreachable", "[ballistics]\np_0 = \"5000 MPa\"\n",
+                  "bad.toml:2: ballistics.p_0: the charge cannot reach the shot-start pressure"},
+        BadConfig{"ChargeFillsTheCase", "[ballistics]\nV_0 = \"0.1 cm^3\"\n",
+                  "bad.toml:2: ballistics.p_0: the loading density is too high for p_0"},
+        BadConfig{"BreechNarrowerThanBore", "[ballistics]\nA_h = \"60 mm^2\"\n",
+                  "bad.toml:2: ballistics.A_h: must be >= ballistics.A_b"}),
     [](const auto& test) { return std::string(test.param.name); });
+
+// recoil ballistics: the table on stdout, the figures and the pressure history in -o DIR.
+TEST(Cli, BallisticsPrintsTheFiguresAndWritesJsonAndCsv) {
+  TempDir d;
+  auto r = run("ballistics -o out --set ballistics.omega=\"0.27 g\"", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("v_e"), std::string::npos);
+  EXPECT_NE(r.out.find("p_b_max"), std::string::npos);
+  const auto j = nlohmann::json::parse(cli::slurp(d.path / "out/ballistics.json"));
+  for (const char* k : {"v_e", "t_e", "p_max", "p_b_max", "p_s_max", "t_m", "l_m", "psi_e"})
+    EXPECT_TRUE(j["figures"].contains(k)) << k;
+  EXPECT_NEAR(double(j["checks"]["momentum"]), 1.0, 1e-9);
+  EXPECT_NEAR(double(j["checks"]["energy"]), 1.0, 1e-9);
+  const std::string csv = cli::slurp(d.path / "out/ballistics.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t,p,p_b,p_s,v,l,psi");
+  // A load that cannot be fired is bad input; a bad option too.
+  EXPECT_EQ(run("ballistics -o out2 --set ballistics.p_0=1e10", d.path).code, 2);
+  EXPECT_EQ(run("ballistics --rtol 0.5", d.path).code, 2);
+  EXPECT_FALSE(std::filesystem::exists(d.path / "out2"));
+}
 
 TEST(Cli, SeveralConfigErrorsAreAllReported) {
   TempDir d;

@@ -1,3 +1,6 @@
 add_executable(sim_test sim_test.cc)
 target_link_libraries(sim_test PRIVATE recoil_results GTest::gtest_main)
 gtest_discover_tests(sim_test PROPERTIES LABELS sanitize)
+add_executable(ballistics_test ballistics_test.cc)
+target_link_libraries(ballistics_test PRIVATE recoil_sim GTest::gtest_main)
+gtest_discover_tests(ballistics_test PROPERTIES LABELS sanitize)

@@ -11,6 +11,9 @@
 //                      peak breech forces, one shot each on its 5e-5 s trace grid) on N threads;
 //                      items_per_second = shots/s (wall). Without the configuration parsing, the
 //                      metrics and the report the whole command adds; goal: 2000 shots/s on 2 cores
+//   BM_OneShotBallistics  BM_OneShot with breech.model = "ballistics" (the 9x18 load's gas
+//                      integrated with the slide); goal: at most 1.5 x BM_OneShot
+//   BM_FixedBreech     one fixed-breech interior-ballistics solve (recoil ballistics, rtol 1e-12)
 // bench/compare_scipy.py runs this with --benchmark_repetitions and reads the medians.
 #include <benchmark/benchmark.h>
 
@@ -20,6 +23,7 @@
 
 #include "model/dynamics.h"
 #include "model/params.h"
+#include "sim/ballistics.h"
 #include "sim/simulator.h"
 
 namespace {
@@ -28,9 +32,11 @@ using recoil::model::Params;
 namespace sim = recoil::sim;
 namespace model = recoil::model;
 
-void run_series(benchmark::State& state, int shots, double dt_out) {
+void run_series(benchmark::State& state, int shots, double dt_out,
+                model::BreechModel breech = model::BreechModel::Pulse) {
   Params p;
   p.shots = shots;
+  p.breech_model = breech;
   sim::Options o;
   o.dt_out = dt_out;
   long rhs = 0, steps = 0, rejected = 0;
@@ -51,6 +57,18 @@ void BM_OneShot(benchmark::State& state) { run_series(state, 1, 1e-5); }
 void BM_OneShotNoGrid(benchmark::State& state) { run_series(state, 1, 0.0); }
 void BM_FourShotSeries(benchmark::State& state) { run_series(state, 4, 1e-5); }
 void BM_DiagnosisRun(benchmark::State& state) { run_series(state, 2, 1.25e-5); }
+void BM_OneShotBallistics(benchmark::State& state) { run_series(state, 1, 1e-5, model::BreechModel::Ballistics); }
+
+void BM_FixedBreech(benchmark::State& state) {
+  const model::Ballistics in;
+  long steps = 0;
+  for (auto _ : state) {
+    auto r = sim::solve_fixed_breech(in);
+    benchmark::DoNotOptimize(r.v_e);
+    steps = r.steps;
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
 
 void BM_MassMatrixSolve(benchmark::State& state) {
   const Params p;
@@ -106,6 +124,8 @@ BENCHMARK(BM_OneShot)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotNoGrid)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FourShotSeries)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DiagnosisRun)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OneShotBallistics)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FixedBreech)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MassMatrixSolve)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_SweepShots)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

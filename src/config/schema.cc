@@ -124,14 +124,17 @@ Key breech_model() {
   k.section = "breech";
   k.symbol = k.name = "model";
   k.kind = Kind::Choice;
-  k.choices = {"pulse", "table"};
-  k.meaning = "breech force model: \"pulse\" (P_max, t_m, t_e, kappa_Q) or \"table\" (file)";
+  k.choices = {"pulse", "table", "ballistics"};  // in the order of model::BreechModel
+  k.meaning =
+      "breech force model: \"pulse\" (P_max, t_m, t_e, kappa_Q), \"table\" (file) or \"ballistics\" (the "
+      "interior ballistics of [ballistics], integrated with the slide)";
   k.default_origin = "the paper's pulse (docs/model.md)";
-  k.set = [](Config& c, const Value& v) {
-    c.params.breech_model = std::get<std::string>(v) == "table" ? model::BreechModel::Table : model::BreechModel::Pulse;
+  k.set = [choices = k.choices](Config& c, const Value& v) {
+    const auto it = std::find(choices.begin(), choices.end(), std::get<std::string>(v));
+    c.params.breech_model = static_cast<model::BreechModel>(it - choices.begin());
   };
-  k.get = [](const Config& c) -> std::optional<Value> {
-    return Value{std::string(c.params.breech_model == model::BreechModel::Table ? "table" : "pulse")};
+  k.get = [choices = k.choices](const Config& c) -> std::optional<Value> {
+    return Value{choices[static_cast<size_t>(c.params.breech_model)]};
   };
   return k;
 }

@@ -139,7 +139,7 @@ AfterEffect after_effect(const Gas& g, double v_e, double p_b_e) {
 }
 
 BreechLoad after_effect_load(const Gas& g, const AfterEffect& a, double tau) {
-  if (tau < 0.0 || tau > kAfterEffectSpan * a.b || a.b <= 0.0) return {};
+  if (tau < 0.0 || a.b <= 0.0) return {};
   const Ballistics& in = *g.in;
   const double p_b = a.p_b_e * std::exp(-tau / a.b);
   return {in.A_h * p_b, (in.A_h - in.A_b) * p_b};

@@ -95,7 +95,8 @@ struct AfterEffect {
   double impulse = 0;  ///< impulse of P_s - Q over the after-effect (N s)
 };
 AfterEffect after_effect(const Gas& g, double v_e, double p_b_e);
-/// P_s and Q tau seconds after exit (0 after kAfterEffectSpan b).
+/// P_s and Q tau >= 0 seconds after exit (0 before exit). The blowdown ends at kAfterEffectSpan b:
+/// the caller stops it there (an event of the integration), so the load itself stays smooth.
 BreechLoad after_effect_load(const Gas& g, const AfterEffect& a, double tau);
 
 }  // namespace recoil::model

@@ -1,5 +1,7 @@
 #include "model/breech.h"
 
+#include "model/ballistics.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -32,6 +34,11 @@ BreechLoad breech_load(const Params& p, double tau, bool active) {
 
 double unlock_delay(const Params& p) {
   if (p.F_0 <= 0.0) return 0.0;
+  if (p.breech_model == BreechModel::Ballistics) {
+    // P_s jumps to A_h p_b(0) at shot start and the slide unlocks at once when that exceeds F_0.
+    const Gas g = gas_of(p.ballistics);
+    return p.ballistics.A_h * g.k_b / g.k_s * p.ballistics.p_0 > p.F_0 ? 0.0 : -1.0;
+  }
   if (p.breech_model == BreechModel::Table) {
     // First crossing of F_0 on a piecewise-linear table: exact on the segment.
     const auto& tb = p.table;
@@ -54,6 +61,7 @@ double unlock_delay(const Params& p) {
 
 std::vector<double> breech_breakpoints(const Params& p) {
   if (p.breech_model == BreechModel::Table) return p.table.tau;
+  if (p.breech_model == BreechModel::Ballistics) return {};  // exit and the end are events of the gas
   return {p.t_e};
 }
 

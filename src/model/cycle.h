@@ -33,7 +33,9 @@ enum class EventType {
   front_zone,
   bounce,
   battery,
-  peak_climb
+  peak_climb,
+  burnout,       ///< breech.model = "ballistics": the charge burnt out (Z = 1)
+  peak_pressure  ///< breech.model = "ballistics": a maximum of the chamber pressure (dp/dt = 0)
 };
 
 /// The name table of each enum, indexed by its value: the one place a name is spelt.
@@ -50,9 +52,9 @@ struct Names<Coordinate> {
 };
 template <>
 struct Names<EventType> {
-  static constexpr std::array<std::string_view, 10> table{
+  static constexpr std::array<std::string_view, 12> table{
       "shot",       "unlock", "bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
-      "front_zone", "bounce", "battery",     "peak_climb"};
+      "front_zone", "bounce", "battery",     "peak_climb",       "burnout",          "peak_pressure"};
 };
 
 /// The name of a value (as in the files), e.g. name(Phase::free_recoil) == "free_recoil".

@@ -174,6 +174,24 @@ nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r
     s["index"] = i;
     s["t_shot"] = r.shots[i].t_shot;
     s["x_r_before_shot"] = m.x_r_before_shot[i];
+    if (const auto& g = r.shots[i].gas) {
+      // breech.model = "ballistics": the shot's interior ballistics with the slide moving (SI).
+      s["ballistics"] = {
+          {"v_e", g->v_e},
+          {"p_max", g->peak.p},
+          {"p_b_max", g->peak.p_b},
+          {"p_s_max", g->peak.p_s},
+          {"t_m", g->t_m - r.shots[i].t_shot},
+          {"l_m", g->l_m},
+          {"psi_e", g->psi_e},
+          {"p_b_e", g->at_exit.p_b},
+          {"t_burnout",
+           number_or_null(g->t_burnout ? std::optional<double>(*g->t_burnout - r.shots[i].t_shot) : std::nullopt)},
+          {"s_e", g->s_e},
+          {"W_s_e", g->W_s_e},
+          {"impulse", g->impulse},
+          {"after_effect_b", g->after.b}};
+    }
     shots.push_back(s);
   }
   j["shots"] = shots;

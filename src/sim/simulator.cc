@@ -20,18 +20,24 @@
 // runs its stage sums as Eigen expressions in SIMD packets, the same operations per component as
 // its array algebra over a std::array (results to the bit). Its internal vectors start at zero
 // (odeint copies default-constructed steppers, and a default Eigen vector is uninitialised).
+// The state vector is the mechanism's 8 components followed by the interior-ballistics state of
+// the shot (Z, l, v, W_s; kGasScale), which stays 0 (and contributes nothing to the error norm)
+// under the pulse and table breech models.
 template <>
-struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 8, 1>> {
-  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 8, 1>>;
-  Eigen::Matrix<double, 8, 1> m_v = Eigen::Matrix<double, 8, 1>::Zero();
+struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 12, 1>> {
+  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 12, 1>>;
+  Eigen::Matrix<double, 12, 1> m_v = Eigen::Matrix<double, 12, 1>::Zero();
 };
 
 namespace recoil::sim {
 namespace {
 
 namespace odeint = boost::numeric::odeint;
-using Vec8 = Eigen::Matrix<double, 8, 1>;
-using Dopri = odeint::runge_kutta_dopri5<Vec8, double, Vec8, double, odeint::vector_space_algebra>;
+using VecZ = Eigen::Matrix<double, 12, 1>;  // the scaled state: 8 mechanical + 4 interior-ballistics components
+using Dopri = odeint::runge_kutta_dopri5<VecZ, double, VecZ, double, odeint::vector_space_algebra>;
+// Characteristic magnitudes of the interior-ballistics state Z, l, v, W_s (-, m, m/s, J).
+constexpr std::array<double, 4> kGasScale{1.0, 0.1, 300.0, 10.0};
+using Arr4 = Eigen::Array<double, 4, 1>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;
 using model::Vec3;
 using model::Vec4;
@@ -54,6 +60,12 @@ struct Discrete {
   int shot = -1;
   bool battery_armed = false;   // slide has passed its maximum travel: s -> 0 locks it
   bool counter_recoil = false;  // same, for effects
+  // breech.model = "ballistics": the gas of the current shot, in the bore (integrated) or after
+  // bullet exit (Bravin's blowdown from t_exit).
+  enum class Gas { Off, Bore, After } gas = Gas::Off;
+  bool burning = false;  // Z < 1
+  double t_exit = 0.0;
+  model::AfterEffect after{};
 };
 
 // Hard breakpoints of the firing cycle, in the order they act at one instant.
@@ -65,7 +77,19 @@ struct Breakpoint {
 };
 
 // Switching surfaces located on the dense output.
-enum class Surface { Backstop = 0, Front = 1, Battery = 2, MaxTravel = 3, Count = 4 };
+// Burnout (Z = 1), the pressure peak (dp/dt from + to -), bullet exit (l = l_g) and the end of the
+// after-effect are those of the interior ballistics (breech.model = "ballistics").
+enum class Surface {
+  Backstop = 0,
+  Front = 1,
+  Battery = 2,
+  MaxTravel = 3,
+  Burnout = 4,
+  PeakPressure = 5,
+  BulletExit = 6,
+  AfterEnd = 7,
+  Count = 8
+};
 
 // Eight doubles as one Eigen array: the dense-output arithmetic below runs in SIMD packets.
 using Arr8 = Eigen::Array<double, 8, 1>;
@@ -78,13 +102,17 @@ constexpr State kInvScale{1 / kScale[0], 1 / kScale[1], 1 / kScale[2], 1 / kScal
 // One accepted step, in scaled variables, with what its dense output needs.
 struct Step {
   double t0, t1;
-  Vec8 z0, dz0, z1, dz1;
+  VecZ z0, dz0, z1, dz1;
   // Dense output in SI variables: x(t) = x0 + th (c[0] + th (c[1] + ... + th c[4])),
   // th = (t - t0) / (t1 - t0); x0, x1 the end points. poly is false when the stage
   // derivatives of the step were not captured (then odeint's calc_state is used).
   bool poly = false;
   State x0{}, x1{};
   std::array<Arr8, 5> c{};
+  // The same for the interior-ballistics state (SI), filled only while a shot's gas is integrated.
+  bool gas = false;
+  Arr4 g0 = Arr4::Zero(), g1 = Arr4::Zero();
+  std::array<Arr4, 5> cg{};
 };
 
 // Odeint's dopri5 dense output (runge_kutta_dopri5::calc_state, Hairer-Norsett-Wanner I,
@@ -199,6 +227,7 @@ class Integrator {
   Integrator(const model::Model& m, const Options& o)
       : m_(m),
         p_(m.params),
+        gas_(model::gas_of(m.params.ballistics)),
         o_(o),
         stepper_(Controlled::error_checker_type(p_.atol, p_.rtol), Controlled::step_adjuster_type(o.dt_max)) {}
 
@@ -208,8 +237,12 @@ class Integrator {
 
  private:
   // --- physics in SI variables
-  model::BreechLoad load_at(double t) const {
+  // The breech load at t; under breech.model = "ballistics" from the shot's gas state g at slide
+  // travel s (in the bore) or the after-effect (after exit).
+  model::BreechLoad load_at(double t, const model::GasState& g = {}, double s = 0.0) const {
     if (!d_.load_active) return {};  // most of the cycle: no call
+    if (d_.gas == Discrete::Gas::Bore) return model::bore_load(gas_, model::pressures(gas_, g, s));
+    if (d_.gas == Discrete::Gas::After) return model::after_effect_load(gas_, d_.after, t - d_.t_exit);
     return model::breech_load(p_, t - d_.t_shot, true);
   }
   model::EffectContext context(double t) const {
@@ -227,9 +260,9 @@ class Integrator {
     return m_.extra_force(q, qd, context(t));
   }
   // q'' at (q, q', t) under the current discrete state (s'' = 0 with the slide locked).
-  Vec4 accel(const Vec4& q, const Vec4& qd, double t) const {
+  Vec4 accel(const Vec4& q, const Vec4& qd, double t, const model::GasState& g = {}) const {
     ++rhs_count_;
-    const auto load = load_at(t);
+    const auto load = load_at(t, g, q[3]);
     const Vec4 extra = extra_at(q, qd, t);
     if (d_.free) return model::accel_free(p_, q, qd, load, d_.regions, extra);
     const Vec3 a = model::accel_locked(p_, q, qd, load, extra);
@@ -237,33 +270,49 @@ class Integrator {
   }
 
   // q'' at a grid sample when asked for (not counted as an RHS evaluation of the integration).
-  void record_acceleration(const State& x, double t) {
+  void record_acceleration(const State& x, double t, const model::GasState& g = {}) {
     if (!o_.accelerations) return;
     const long count = rhs_count_;
-    const Vec4 a = accel(q_of(x), qd_of(x), t);
+    const Vec4 a = accel(q_of(x), qd_of(x), t, g);
     rhs_count_ = count;
     res_.accelerations.push_back({a[0], a[1], a[2], a[3]});
   }
 
   // --- scaling (per-coordinate absolute tolerance)
-  static Vec8 scale(const State& x) {
-    Vec8 z;
+  static VecZ scale(const State& x, const model::GasState& g = {}) {
+    VecZ z;
     for (int i = 0; i < 8; ++i) z[i] = x[i] / kScale[i];
+    const std::array<double, 4> gv{g.Z, g.l, g.v, g.W_s};
+    for (int i = 0; i < 4; ++i) z[8 + i] = gv[i] / kGasScale[i];
     return z;
   }
-  static State unscale(const Vec8& z) {
+  static model::GasState gas_of(const VecZ& z) {
+    return {z[8] * kGasScale[0], z[9] * kGasScale[1], z[10] * kGasScale[2], z[11] * kGasScale[3]};
+  }
+  static State unscale(const VecZ& z) {
     State x;
     for (int i = 0; i < 8; ++i) x[i] = z[i] * kScale[i];
     return x;
   }
   // The derivative of the scaled state: (q', q'') / kScale, with s' = 0 while the slide is locked.
-  void rhs_scaled(const Vec8& z, Vec8& dz, double t) const {
+  void rhs_scaled(const VecZ& z, VecZ& dz, double t) const {
     const Vec4 q{z[0] * kScale[0], z[1] * kScale[1], z[2] * kScale[2], z[3] * kScale[3]};
     const Vec4 qd{z[4] * kScale[4], z[5] * kScale[5], z[6] * kScale[6], z[7] * kScale[7]};
-    const Vec4 a = accel(q, qd, t);
+    const model::GasState g = gas_of(z);
+    const Vec4 a = accel(q, qd, t, g);
     for (int i = 0; i < 3; ++i) dz[i] = qd[i] * kInvScale[i];  // a multiply, not a division, per RHS
     dz[3] = (d_.free ? qd[3] : 0.0) * kInvScale[3];
     for (int i = 0; i < 4; ++i) dz[4 + i] = a[i] * kInvScale[4 + i];
+    if (d_.gas != Discrete::Gas::Bore) {
+      for (int i = 8; i < 12; ++i) dz[i] = 0.0;
+      return;
+    }
+    // The gas of the shot: the chamber grows with s, the gas does the work of P_s on the slide.
+    const auto d = model::derivative(gas_, g, model::pressures(gas_, g, q[3]), d_.burning, d_.free ? qd[3] : 0.0);
+    dz[8] = d.Z / kGasScale[0];
+    dz[9] = d.l / kGasScale[1];
+    dz[10] = d.v / kGasScale[2];
+    dz[11] = d.W_s / kGasScale[3];
   }
   // Fills the dense-output polynomial of an accepted step from the stage derivatives that
   // the RHS wrapper captured during its try_step (k2 .. k7, in odeint's order).
@@ -271,16 +320,50 @@ class Integrator {
     s.x0 = unscale(s.z0);
     s.x1 = unscale(s.z1);
     s.poly = n_stage_ == 6;
+    s.gas = d_.gas == Discrete::Gas::Bore;
+    if (s.gas) {
+      const auto g0 = gas_of(s.z0), g1 = gas_of(s.z1);
+      s.g0 = Arr4{g0.Z, g0.l, g0.v, g0.W_s};
+      s.g1 = Arr4{g1.Z, g1.l, g1.v, g1.W_s};
+    }
     if (!s.poly) return;
     const std::array<const double*, 6> k{s.dz0.data(),     stage_[1].data(), stage_[2].data(),
                                          stage_[3].data(), stage_[4].data(), s.dz1.data()};
     dense_coefficients(k, s.t1 - s.t0, s.c);
+    if (s.gas) gas_coefficients(k, s.t1 - s.t0, s.cg);
+  }
+  // The interior-ballistics part of the dense output, as dense_coefficients for the mechanism.
+  static void gas_coefficients(const std::array<const double*, 6>& k, double h, std::array<Arr4, 5>& c) {
+    const Arr4 hs = h * Eigen::Map<const Arr4>(kGasScale.data());
+    for (int j = 0; j < 5; ++j) {
+      Arr4 sum = kDense[0][j] * Eigen::Map<const Arr4>(k[0] + 8);
+      for (int i = 1; i < 6; ++i) sum += kDense[i][j] * Eigen::Map<const Arr4>(k[i] + 8);
+      c[j] = hs * sum;
+    }
+  }
+  // The gas state at t in the step (zero while no gas is integrated).
+  model::GasState interp_gas(const Step& s, double t) const {
+    if (!s.gas) return gas_of(s.z1);
+    Arr4 v;
+    if (t <= s.t0) {
+      v = s.g0;
+    } else if (t >= s.t1) {
+      v = s.g1;
+    } else if (!s.poly) {
+      VecZ z;
+      stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
+      return gas_of(z);
+    } else {
+      const double th = (t - s.t0) / (s.t1 - s.t0);
+      v = s.g0 + th * (s.cg[0] + th * (s.cg[1] + th * (s.cg[2] + th * (s.cg[3] + th * s.cg[4]))));
+    }
+    return {v[0], v[1], v[2], v[3]};
   }
   State interp(const Step& s, double t) const {
     if (t <= s.t0) return s.x0;
     if (t >= s.t1) return s.x1;
     if (!s.poly) {
-      Vec8 z;
+      VecZ z;
       stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
       return unscale(z);
     }
@@ -315,29 +398,35 @@ class Integrator {
   void process(const Step& s, double t_stop);
   void sample_grid(const Step& s, double t_stop);
   void sample_at(const Step& s, double t_stop);
-  void apply_switch(const Crossing& c, State x);
+  void apply_switch(const Crossing& c, State x, model::GasState g);
+  std::optional<Crossing> find_gas_event(const Step& s) const;
+  void apply_gas_event(const Crossing& c, const State& x, model::GasState& g);
+  template <class G>
+  double locate_fn(G g, double lo, double hi) const;
   void add_event(model::EventType type, double t, const State& x) { res_.events.push_back({type, t, d_.shot, x}); }
   void track_loads(double t, const State& x);
   void close_shot();
-  void push_ledger(double t, const State& x);
+  void push_ledger(double t, const State& x, const model::GasState& g = {});
 
   const model::Model& m_;
   const model::Params& p_;
+  const model::Gas gas_;  // the load's constants (breech.model = "ballistics")
+  model::ShotStart gas_start_{};
   Options o_;
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
   // Stage derivatives of the latest try_step (k2 .. k7), for the dense output.
-  std::array<Vec8, 6> stage_{};
+  std::array<VecZ, 6> stage_{};
   int n_stage_ = 0;
 
   Discrete d_;
   double t_ = 0.0;
-  Vec8 z_ = Vec8::Zero(), dz_ = Vec8::Zero();
+  VecZ z_ = VecZ::Zero(), dz_ = VecZ::Zero();
   double dt_next_ = 1e-7;
   long attempts_ = 0;
   double t_end_ = 0.0;
   size_t grid_i_ = 0;
-  std::array<double, static_cast<int>(Surface::Count)> last_switch_{-1, -1, -1, -1};
+  std::array<double, static_cast<int>(Surface::Count)> last_switch_{-1, -1, -1, -1, -1, -1, -1, -1};
   int closed_shot_ = -1;
   Ledger ledger_;
   double e0_ = 0.0;
@@ -348,7 +437,9 @@ Result Integrator::run() {
   const auto wall0 = std::chrono::steady_clock::now();
   const double interval = p_.interval;
   t_end_ = o_.t_end >= 0.0 ? o_.t_end : p_.shots * interval;
-  if (p_.shots > 1 && model::breech_end(p_) >= interval)
+  const bool ballistics = p_.breech_model == model::BreechModel::Ballistics;
+  if (ballistics) gas_start_ = model::shot_start(gas_);
+  if (!ballistics && p_.shots > 1 && model::breech_end(p_) >= interval)
     throw SimulationError("breech load lasts " + fmt("%g", model::breech_end(p_)) +
                           " s, longer than the shot interval " + fmt("%g", interval) + " s");
 
@@ -359,6 +450,7 @@ Result Integrator::run() {
     const double tk = k * interval;
     bps.push_back({tk, Action::Shot, k});
     if (tau_u >= 0.0) bps.push_back({tk + tau_u, Action::Unlock, k});
+    if (ballistics) continue;  // exit and the end of the load are events of the shot's gas
     bps.push_back({tk + p_.t_e, Action::BulletExit, k});
     for (double tau : model::breech_breakpoints(p_)) bps.push_back({tk + tau, Action::LoadKink, k});
     bps.push_back({tk + model::breech_end(p_), Action::LoadOff, k});
@@ -429,7 +521,22 @@ void Integrator::apply(const Breakpoint& b) {
       d_.load_active = true;
       d_.battery_armed = false;
       d_.counter_recoil = false;
+      if (p_.breech_model == model::BreechModel::Ballistics) {
+        // A fresh charge: burnt at constant volume to p_0, the bullet at rest (docs/model.md).
+        if (d_.gas == Discrete::Gas::Bore)
+          throw SimulationError("shot " + std::to_string(b.shot + 1) + " at t = " + fmt("%.6g", b.t) +
+                                " s: the previous bullet is still in the bore");
+        d_.gas = Discrete::Gas::Bore;
+        d_.burning = true;
+        ledger_.work_slide = 0.0;
+        z_ = scale(x, {gas_start_.Z_0, 0.0, 0.0, 0.0});
+      }
       ShotStats st;
+      if (d_.gas == Discrete::Gas::Bore) {
+        st.gas = GasStats{};
+        st.gas->peak = model::pressures(gas_, gas_of(z_), 0.0);  // p_0: the peak when p only falls
+        st.gas->t_m = b.t;
+      }
       st.index = b.shot;
       st.t_shot = b.t;
       st.before = x;
@@ -480,11 +587,11 @@ void Integrator::integrate_to(double tb) {
     if (++attempts_ > o_.max_steps)
       throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
                             " s: the integration stalled (check stiffness and tolerances)");
-    Vec8 z1, dz1;
+    VecZ z1, dz1;
     double t_try = t_, dt_try = dt;
     n_stage_ = 0;
     const auto r = stepper_.try_step(
-        [this](const Vec8& z, Vec8& dz, double t) {
+        [this](const VecZ& z, VecZ& dz, double t) {
           rhs_scaled(z, dz, t);
           if (n_stage_ < 6) stage_[n_stage_] = dz;
           ++n_stage_;
@@ -502,11 +609,13 @@ void Integrator::integrate_to(double tb) {
     ++res_.stats.steps;
     Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
     prepare(s);
-    const auto c = find_switch(s);
+    auto c = find_switch(s);
+    if (d_.gas != Discrete::Gas::Off)
+      if (const auto gc = find_gas_event(s); gc && (!c || gc->t <= c->t)) c = gc;
     const double t_stop = c ? c->t : s.t1;
     process(s, t_stop);
     if (c) {
-      apply_switch(*c, interp(s, c->t));
+      apply_switch(*c, interp(s, c->t), interp_gas(s, c->t));
       t_ = c->t;
       restart();
       dt = std::min(dt_try, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
@@ -530,6 +639,98 @@ double Integrator::locate(const Step& s, int component, double offset, double lo
       boost::math::tools::toms748_solve(g, lo, hi, glo, ghi, boost::math::tools::eps_tolerance<double>(48), iters);
   // The side of the bracket where the crossing has happened.
   return r.second;
+}
+
+template <class G>
+double Integrator::locate_fn(G g, double lo, double hi) const {
+  const double glo = g(lo), ghi = g(hi);
+  if (glo >= 0.0) return lo;
+  if (ghi < 0.0) return hi;
+  std::uintmax_t iters = 100;
+  const auto r =
+      boost::math::tools::toms748_solve(g, lo, hi, glo, ghi, boost::math::tools::eps_tolerance<double>(52), iters);
+  return r.second;  // where the crossing has happened
+}
+
+// The shot's gas events in the step (breech.model = "ballistics"): bullet exit l = l_g, burnout
+// Z = 1, a peak of p (dp/dt from + to -, dp/dt exact on the dense output), the end of the
+// after-effect; the earliest, located on the dense output.
+std::optional<Integrator::Crossing> Integrator::find_gas_event(const Step& s) const {
+  std::optional<Crossing> best;
+  auto consider = [&](Surface surf, double t) {
+    if (t <= last_switch_[static_cast<int>(surf)]) return;
+    if (!best || t < best->t) best = Crossing{surf, t};
+  };
+  if (d_.gas == Discrete::Gas::After) {
+    const double t_off = d_.t_exit + model::kAfterEffectSpan * d_.after.b;
+    if (t_off <= s.t1) consider(Surface::AfterEnd, std::max(t_off, s.t0));
+    return best;
+  }
+  const double l_g = p_.ballistics.l_g;
+  if (s.g1[1] >= l_g)
+    consider(Surface::BulletExit, locate_fn([&](double t) { return interp_gas(s, t).l - l_g; }, s.t0, s.t1));
+  if (d_.burning && s.g1[0] >= 1.0)
+    consider(Surface::Burnout, locate_fn([&](double t) { return interp_gas(s, t).Z - 1.0; }, s.t0, s.t1));
+  if (d_.burning) {
+    const double t_hi = best ? best->t : s.t1;
+    auto falling = [&](double t) {
+      const State x = interp(s, t);
+      const model::GasState g = interp_gas(s, t);
+      const double ds = d_.free ? x[7] : 0.0;
+      return -model::pressure_rate(gas_, g, model::pressures(gas_, g, x[3]), true, x[3], ds);
+    };
+    if (falling(s.t0) < 0.0 && falling(t_hi) >= 0.0) consider(Surface::PeakPressure, locate_fn(falling, s.t0, t_hi));
+  }
+  return best;
+}
+
+void Integrator::apply_gas_event(const Crossing& c, const State& x, model::GasState& g) {
+  GasStats& st = *res_.shots.back().gas;
+  const double ds = d_.free ? x[7] : 0.0;
+  auto keep_peak = [&](const model::Pressures& p) {
+    if (p.p <= st.peak.p) return;
+    st.peak = p;
+    st.t_m = c.t;
+    st.l_m = g.l;
+  };
+  const auto p = model::pressures(gas_, g, x[3]);
+  const bool rising = d_.burning && model::pressure_rate(gas_, g, p, true, x[3], ds) > 0.0;
+  switch (c.surface) {
+    case Surface::Burnout:
+      g.Z = 1.0;
+      d_.burning = false;
+      st.t_burnout = c.t;
+      if (rising) keep_peak(p);  // the peak at the kink
+      add_event(model::EventType::burnout, c.t, x);
+      break;
+    case Surface::PeakPressure:
+      keep_peak(p);
+      add_event(model::EventType::peak_pressure, c.t, x);
+      break;
+    case Surface::BulletExit: {
+      if (rising) keep_peak(p);
+      st.v_e = g.v;
+      st.psi_e = model::burnt(gas_, g);
+      st.W_s_e = g.W_s;
+      st.s_e = x[3];
+      st.at_exit = p;
+      st.after = model::after_effect(gas_, g.v, p.p_b);
+      d_.after = st.after;
+      d_.t_exit = c.t;
+      d_.gas = Discrete::Gas::After;
+      auto& shot = res_.shots.back();
+      shot.t_exit = c.t;
+      shot.at_exit = x;
+      add_event(model::EventType::bullet_exit, c.t, x);
+      break;
+    }
+    case Surface::AfterEnd:
+      d_.gas = Discrete::Gas::Off;
+      d_.load_active = false;
+      break;
+    default:
+      break;
+  }
 }
 
 std::optional<Integrator::Crossing> Integrator::find_switch(const Step& s) const {
@@ -575,7 +776,8 @@ void Integrator::process(const Step& s, double t_stop) {
       const double t = s.t0 + kNode[i] * h;
       const State x = interp(s, t);
       const Vec4 q = q_of(x), qd = qd_of(x);
-      const auto w = model::power(p_, q, qd, load_at(t), d_.regions, d_.free, extra_at(q, qd, t));
+      const auto w =
+          model::power(p_, q, qd, load_at(t, interp_gas(s, t), x[3]), d_.regions, d_.free, extra_at(q, qd, t));
       const double k = kWeight[i] * h;
       ledger_.work_breech += k * w.breech;
       ledger_.work_bore += k * w.bore;
@@ -585,11 +787,16 @@ void Integrator::process(const Step& s, double t_stop) {
       ledger_.diss_hand_phi += k * w.hand_phi;
       ledger_.diss_backstop += k * w.backstop;
       ledger_.diss_front += k * w.front;
+      if (d_.gas == Discrete::Gas::Bore) {
+        const auto f = load_at(t, interp_gas(s, t), x[3]);
+        if (d_.free) ledger_.work_slide += k * f.P_s * x[7];
+        res_.shots.back().gas->impulse += k * (f.P_s - f.Q);
+      }
       if (have_shot) track_loads(t, x);
     }
   }
   const State x_stop = interp(s, t_stop);
-  if (o_.ledger) push_ledger(t_stop, x_stop);
+  if (o_.ledger) push_ledger(t_stop, x_stop, interp_gas(s, t_stop));
   if (!have_shot) return;
   auto& shot = res_.shots.back();
   track_loads(t_stop, x_stop);
@@ -624,8 +831,10 @@ void Integrator::sample_grid(const Step& s, double t_stop) {
     const double tg = static_cast<double>(grid_i_) * dt_out;
     if (tg > limit) break;
     const double te = std::min(tg, t_stop);
-    res_.samples.push_back({tg, interp(s, te), d_.free, load_at(te)});
-    record_acceleration(res_.samples.back().x, te);
+    const model::GasState g = interp_gas(s, te);
+    const State x = interp(s, te);
+    res_.samples.push_back({tg, x, d_.free, load_at(te, g, x[3])});
+    record_acceleration(x, te, g);
   }
 }
 
@@ -635,8 +844,10 @@ void Integrator::sample_at(const Step& s, double t_stop) {
   const double limit = std::min(t_end_, t_stop);
   for (; grid_i_ < at.size() && at[grid_i_] <= limit; ++grid_i_) {
     const double t = at[grid_i_];
-    res_.samples.push_back({t, interp(s, t), d_.free, load_at(t)});
-    record_acceleration(res_.samples.back().x, t);
+    const model::GasState g = interp_gas(s, t);
+    const State x = interp(s, t);
+    res_.samples.push_back({t, x, d_.free, load_at(t, g, x[3])});
+    record_acceleration(x, t, g);
   }
 }
 
@@ -652,10 +863,16 @@ void Integrator::track_loads(double t, const State& x) {
   upd(shot.M_h_max, h.M_h);
 }
 
-void Integrator::apply_switch(const Crossing& c, State x) {
+void Integrator::apply_switch(const Crossing& c, State x, model::GasState g) {
   last_switch_[static_cast<int>(c.surface)] = c.t;
   auto& shot = res_.shots.back();
   switch (c.surface) {
+    case Surface::Burnout:
+    case Surface::PeakPressure:
+    case Surface::BulletExit:
+    case Surface::AfterEnd:
+      apply_gas_event(c, x, g);
+      break;
     case Surface::Backstop:
       x[3] = p_.s_max - p_.e_1;  // on the surface exactly
       if (!d_.regions.backstop) {
@@ -716,8 +933,8 @@ void Integrator::apply_switch(const Crossing& c, State x) {
     case Surface::Count:
       break;
   }
-  z_ = scale(x);
-  push_ledger(c.t, x);
+  z_ = scale(x, g);
+  push_ledger(c.t, x, g);
 }
 
 void Integrator::close_shot() {
@@ -730,7 +947,15 @@ void Integrator::close_shot() {
   res_.events.push_back({model::EventType::peak_climb, shot.phi_max.t, shot.index, x});
 }
 
-void Integrator::push_ledger(double t, const State& x) {
+void Integrator::push_ledger(double t, const State& x, const model::GasState& g) {
+  if (d_.gas == Discrete::Gas::Bore) {
+    const auto& in = p_.ballistics;
+    const double psi = model::burnt(gas_, g);
+    ledger_.gas_released = gas_.f_e * in.omega * psi / gas_.theta;
+    ledger_.gas_internal = model::pressures(gas_, g, x[3]).p * model::free_volume(gas_, psi, g.l, x[3]) / gas_.theta;
+    ledger_.gas_kinetic = 0.5 * gas_.phi * in.m * g.v * g.v;
+    ledger_.gas_slide = g.W_s;
+  }
   ledger_.kinetic = model::kinetic_energy(p_, q_of(x), qd_of(x));
   ledger_.potential = model::potential_energy(p_, q_of(x));
   const double work = ledger_.work_breech + ledger_.work_bore + ledger_.work_extra;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "model/ballistics.h"
 #include "model/effects.h"
 
 namespace recoil::sim {
@@ -77,6 +78,11 @@ struct Ledger {
   double diss_hand_x = 0, diss_hand_y = 0, diss_hand_phi = 0;  ///< dissipated by the hand
   double diss_backstop = 0, diss_front = 0;                    ///< dissipated by the slide dampers
   double loss_lock = 0;                                        ///< kinetic energy lost in the lock-up impacts
+  /// breech.model = "ballistics", the current shot's gas in the bore: the powder's energy released
+  /// f_e omega psi / theta = the gas's internal energy p V / theta + the bullet's, the moving gas's
+  /// and the bore resistance's share phi m v^2 / 2 + the work on the slide W_s (docs/model.md);
+  /// work_slide is the same W_s from the mechanism's side: the quadrature of P_s s'.
+  double gas_released = 0, gas_internal = 0, gas_kinetic = 0, gas_slide = 0, work_slide = 0;
   double dissipated() const {
     return diss_hand_x + diss_hand_y + diss_hand_phi + diss_backstop + diss_front + loss_lock;
   }
@@ -93,6 +99,21 @@ struct Extreme {
   double t = 0;      ///< when (s)
 };
 
+/// The shot's interior ballistics under breech.model = "ballistics" (docs/model.md): the same
+/// figures as the fixed-breech solve (sim/ballistics.h), with the slide moving.
+struct GasStats {
+  double v_e = 0;                   ///< muzzle velocity relative to the barrel (m/s)
+  double psi_e = 0;                 ///< burnt fraction at exit
+  double W_s_e = 0;                 ///< work of the gas on the slide up to exit (J)
+  double s_e = 0;                   ///< slide travel at exit (m)
+  model::Pressures peak;            ///< the largest mean pressure and its base and breech pressures (Pa)
+  model::Pressures at_exit;         ///< the pressures at exit (Pa)
+  double t_m = 0, l_m = 0;          ///< time (absolute, s) and bullet travel (m) of the peak
+  std::optional<double> t_burnout;  ///< absolute (s); none when the charge is not burnt out at exit
+  model::AfterEffect after;         ///< Bravin's after-effect from the exit state
+  double impulse = 0;               ///< integral of (P_s - Q) dt from the shot to exit (N s)
+};
+
 /// What happened in one shot window [t_k, t_k + interval).
 struct ShotStats {
   int index = 0;
@@ -102,8 +123,9 @@ struct ShotStats {
   Extreme s_max;                      ///< largest slide travel
   Extreme F_h_max, F_v_max, M_h_max;  ///< largest magnitudes of the hand loads
   std::optional<double> t_unlock, t_exit, t_backstop, t_release, t_battery;  ///< absolute (s)
-  double v_backstop = 0;  ///< slide speed relative to the receiver at first backstop contact (m/s)
-  State at_exit{};        ///< state at bullet exit
+  double v_backstop = 0;        ///< slide speed relative to the receiver at first backstop contact (m/s)
+  State at_exit{};              ///< state at bullet exit
+  std::optional<GasStats> gas;  ///< breech.model = "ballistics" only
 };
 
 struct Stats {

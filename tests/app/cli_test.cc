@@ -170,6 +170,16 @@ TEST(Cli, BallisticsPrintsTheFiguresAndWritesJsonAndCsv) {
   EXPECT_FALSE(std::filesystem::exists(d.path / "out2"));
 }
 
+TEST(Cli, BallisticsOfTheParabellumExampleGivesItsDesignFigures) {
+  TempDir d;
+  auto r = run("ballistics " RECOIL_SOURCE_DIR "/examples/9x19-fixed-breech.toml -o out", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(cli::slurp(d.path / "out/ballistics.json"));
+  // docs/parameters.md: 337.8 m/s and 203.9 MPa at the breech from 114 mm.
+  EXPECT_NEAR(double(j["figures"]["v_e"]), 337.8, 0.05);
+  EXPECT_NEAR(double(j["figures"]["p_b_max"]) * 1e-6, 203.9, 0.05);
+}
+
 TEST(Cli, SeveralConfigErrorsAreAllReported) {
   TempDir d;
   d.write("bad.toml", "[pistol]\nm_r = -1\nm_s = -2\n[hand]\nk_hq = 1\n");

@@ -124,7 +124,7 @@ TEST(AfterEffect, GivesThePistolTheGasMomentumOfItsVelocity) {
     sum += (i == 0 || i == n ? 0.5 : 1.0) * (f.P_s - f.Q) * dt;
   }
   EXPECT_NEAR(sum / a.impulse, 1.0, 1e-8);
-  EXPECT_EQ(after_effect_load(g, a, 1.01 * kAfterEffectSpan * a.b).P_s, 0.0);
+  EXPECT_EQ(after_effect_load(g, a, -1e-9).P_s, 0.0);
 }
 
 }  // namespace

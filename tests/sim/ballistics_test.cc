@@ -4,11 +4,14 @@
 // the figures of the specification's default loads as a cross-check.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "common/error.h"
 #include "model/ballistics.h"
 #include "sim/ballistics.h"
+#include "sim/simulator.h"
 
 namespace recoil {
 namespace {
@@ -177,6 +180,144 @@ TEST(Ballistics, TheDefaultLoadsGiveTheSpecificationsFigures) {
   Ballistics long_barrel = parabellum();
   long_barrel.l_g = 150e-3 - (19.15e-3 - 4.8e-3);
   EXPECT_NEAR(sim::solve_fixed_breech(long_barrel).v_e, 360.0, 0.05);
+}
+
+}  // namespace
+}  // namespace recoil
+
+// --- Coupled to the slide (breech.model = "ballistics", sim/simulator.h) ---------------------
+
+namespace recoil {
+namespace {
+
+model::Params coupled(double rtol = 1e-11) {
+  model::Params p;
+  p.breech_model = model::BreechModel::Ballistics;
+  p.rtol = p.atol = rtol;
+  return p;
+}
+
+sim::Options first_shot() {
+  sim::Options o;
+  o.dt_out = 0.0;
+  o.t_end = 0.03;
+  return o;
+}
+
+TEST(CoupledBallistics, ALockedSlideIsTheFixedBreech) {
+  model::Params p = coupled(1e-12);
+  p.F_0 = 1e5;  // above A_h p_b(0): the slide never unlocks, s = 0 and W_s = 0 exactly
+  sim::Options o = first_shot();
+  o.t_end = 1e-3;
+  const auto r = sim::simulate(p, o);
+  ASSERT_FALSE(r.shots.front().t_unlock);
+  const auto& g = *r.shots.front().gas;
+  const auto f = sim::solve_fixed_breech(p.ballistics);
+  EXPECT_LT(rel(g.v_e, f.v_e), 1e-10);
+  EXPECT_LT(rel(*r.shots.front().t_exit, f.t_e), 1e-10);
+  EXPECT_LT(rel(g.peak.p, f.peak.p), 1e-10);
+  EXPECT_LT(rel(g.peak.p_b, f.peak.p_b), 1e-10);
+  EXPECT_LT(rel(g.psi_e, f.psi_e), 1e-10);
+  EXPECT_LT(std::abs(g.t_m - f.t_m), 1e-10 * f.t_m);
+  EXPECT_EQ(g.W_s_e, 0.0);
+}
+
+TEST(CoupledBallistics, AnEverHeavierPistolApproachesTheFixedBreechAsOneOverItsMass) {
+  // Slide and receiver F times heavier (no gravity, which would tilt a heavy pistol in the hand):
+  // the breech opens F times less, and the coupling's cost in v_e and p_max falls as 1 / F.
+  const auto f = sim::solve_fixed_breech(model::Ballistics{});
+  double previous = 0.0;
+  for (double F : {1e2, 1e3, 1e4}) {
+    model::Params p = coupled(1e-12);
+    p.m_s *= F;
+    p.J_s *= F;
+    p.m_r *= F;
+    p.J_r *= F;
+    p.g = 0.0;
+    sim::Options o = first_shot();
+    o.t_end = 1e-3;
+    const auto& g = *sim::simulate(p, o).shots.front().gas;
+    const double dv = f.v_e - g.v_e;
+    EXPECT_GT(dv, 0.0);
+    EXPECT_LT(rel(g.peak.p, f.peak.p), 2e-2 / F);
+    if (previous > 0.0) {
+      EXPECT_NEAR(previous / dv, 10.0, 0.1) << F;
+    }
+    previous = dv;
+  }
+}
+
+TEST(CoupledBallistics, ImpulseOfBreechMinusBarrelForceIsBulletAndGasMomentum) {
+  const model::Params p = coupled();
+  const auto r = sim::simulate(p, first_shot());
+  const auto& g = *r.shots.front().gas;
+  EXPECT_LT(rel(g.impulse, (p.ballistics.m + 0.5 * p.ballistics.omega) * g.v_e), 1e-9);
+}
+
+TEST(CoupledBallistics, TheGasLosesTheWorkThatTheSlideGains) {
+  const model::Params p = coupled();
+  sim::Options o = first_shot();
+  const auto r = sim::simulate(p, o);
+  const auto& g = *r.shots.front().gas;
+  // At exit: W_s, integrated with the gas, against the mechanism's quadrature of P_s s'.
+  const auto at_exit = std::find_if(r.ledger.begin(), r.ledger.end(),
+                                    [&](const sim::LedgerPoint& l) { return l.t >= *r.shots.front().t_exit; });
+  ASSERT_NE(at_exit, r.ledger.end());
+  EXPECT_GT(g.W_s_e, 1.0);
+  EXPECT_LT(rel(at_exit->ledger.work_slide, g.W_s_e), 1e-8);
+  // The gas's own balance: released = internal + kinetic + work on the slide.
+  const auto& l = at_exit->ledger;
+  EXPECT_LT(std::abs(l.gas_released - l.gas_internal - l.gas_kinetic - l.gas_slide), 1e-9 * l.gas_released);
+  // And the pistol's ledger closes over the whole cycle with the gas's forces as its breech load.
+  double worst = 0.0;
+  for (const auto& pt : r.ledger) worst = std::max(worst, std::abs(pt.residual));
+  EXPECT_LT(worst, 1e-7 * r.ledger.back().ledger.work_breech);
+}
+
+TEST(CoupledBallistics, TheOpeningSlideCostsTheBulletVelocityAndPressure) {
+  // The specification's coupling figures are for a slide on a fixed receiver: the receiver made
+  // immovable here; the free receiver of the 4-DOF model is the next test.
+  model::Params p = coupled(1e-10);
+  p.m_r = 1e6;
+  p.J_r = 1e3;
+  const auto r = sim::simulate(p, first_shot());
+  const auto& g = *r.shots.front().gas;
+  const auto f = sim::solve_fixed_breech(p.ballistics);
+  // The specification's figures for the P-64 defaults, to their printed digits: about 1.4 % of
+  // v_e (306 -> 301.5 m/s) and 1.6 % of p_max; at exit s ≈ 1.8 mm, s' ≈ 7.3 m/s, W_s ≈ 8.0 J.
+  EXPECT_LT(g.v_e, f.v_e);
+  EXPECT_NEAR(g.v_e, 301.5, 0.5);
+  EXPECT_NEAR(1.0 - g.peak.p / f.peak.p, 0.016, 0.002);
+  EXPECT_NEAR(g.s_e * 1e3, 1.8, 0.1);
+  EXPECT_NEAR(r.shots.front().at_exit[7], 7.3, 0.1);
+  EXPECT_NEAR(g.W_s_e, 8.0, 0.1);
+  // The events of the shot's gas, in order.
+  std::vector<model::EventType> kinds;
+  for (const auto& e : r.events)
+    if (e.t <= *r.shots.front().t_exit) kinds.push_back(e.type);
+  EXPECT_EQ(kinds, (std::vector<model::EventType>{model::EventType::shot, model::EventType::unlock,
+                                                  model::EventType::peak_pressure, model::EventType::bullet_exit}));
+}
+
+TEST(CoupledBallistics, AReceiverFreeInTheHandOpensTheBreechFurther) {
+  // The receiver moves forward under Q and turns in the hand: the breech opens more than on a
+  // fixed receiver, the gas does more work on the slide and the bullet is a little slower.
+  model::Params fixed = coupled(1e-10);
+  fixed.m_r = 1e6;
+  fixed.J_r = 1e3;
+  const auto a = *sim::simulate(fixed, first_shot()).shots.front().gas;
+  const auto b = *sim::simulate(coupled(1e-10), first_shot()).shots.front().gas;
+  EXPECT_GT(b.s_e, a.s_e);
+  EXPECT_GT(b.W_s_e, a.W_s_e);
+  EXPECT_LT(b.v_e, a.v_e);
+  EXPECT_LT(a.v_e - b.v_e, 1e-3 * a.v_e);
+}
+
+TEST(CoupledBallistics, ExitIsLocatedToAPicosecond) {
+  const auto a = sim::simulate(coupled(1e-12), first_shot());
+  const auto b = sim::simulate(coupled(1e-13), first_shot());
+  EXPECT_LT(std::abs(*a.shots.front().t_exit - *b.shots.front().t_exit), 1e-12);
+  EXPECT_LT(std::abs(a.shots.front().gas->t_m - b.shots.front().gas->t_m), 1e-12);
 }
 
 }  // namespace

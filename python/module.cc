@@ -25,6 +25,7 @@
 #include "common/error.h"
 #include "common/limits.h"
 #include "config/schema.h"
+#include "results/ballistics.h"
 #include "results/output.h"
 
 namespace py = pybind11;
@@ -93,6 +94,36 @@ py::tuple simulate(const std::string& config, const std::vector<std::string>& se
     summary = results::summary_json(r.config.params, r.result, r.metrics, app::run_meta(r.config, command));
   }
   return py::make_tuple(series_arrays(r.config.params, r.result), from_json(summary));
+}
+
+// The CLI's ballistics (app::ballistics_run): ballistics.json as a dict and the columns of
+// ballistics.csv as NumPy arrays.
+py::tuple ballistics(const std::string& config, const std::vector<std::string>& sets, double rtol, double dt_out,
+                     const std::string& command) {
+  app::BallisticsRun r;
+  nlohmann::ordered_json figures;
+  {
+    py::gil_scoped_release unlocked;
+    r = app::ballistics_run(config, sets, rtol, dt_out);
+    figures = results::ballistics_json(r.config.params.ballistics, r.result, app::run_meta(r.config, command));
+  }
+  const auto n = static_cast<py::ssize_t>(r.result.samples.size());
+  py::dict series;
+  const std::array<std::pair<const char*, double sim::BallisticsSample::*>, 7> columns{
+      {{"t", &sim::BallisticsSample::t},
+       {"p", &sim::BallisticsSample::p},
+       {"p_b", &sim::BallisticsSample::p_b},
+       {"p_s", &sim::BallisticsSample::p_s},
+       {"v", &sim::BallisticsSample::v},
+       {"l", &sim::BallisticsSample::l},
+       {"psi", &sim::BallisticsSample::psi}}};
+  for (const auto& [name, member] : columns) {
+    py::array_t<double> a(n);
+    auto v = a.mutable_unchecked<1>();
+    for (py::ssize_t i = 0; i < n; ++i) v(i) = r.result.samples[static_cast<size_t>(i)].*member;
+    series[name] = a;
+  }
+  return py::make_tuple(series, from_json(figures));
 }
 
 py::dict load_config(const std::string& config, const std::vector<std::string>& sets) {
@@ -222,6 +253,8 @@ PYBIND11_MODULE(_recoil, m) {
   });
   m.def("simulate", &simulate, py::arg("config"), py::arg("sets"), py::arg("dt_out"), py::arg("command"),
         "One run: (time series columns as NumPy arrays, summary.json as a dict).");
+  m.def("ballistics", &ballistics, py::arg("config"), py::arg("sets"), py::arg("rtol"), py::arg("dt_out"),
+        py::arg("command"), "Fixed-breech interior ballistics: (ballistics.csv columns, ballistics.json as a dict).");
   m.def("load_config", &load_config, py::arg("config"), py::arg("sets"),
         "The validated configuration: nested dict of SI values, plus 'provenance' and 'source'.");
   m.def("run", &run, py::arg("words"), "Runs a CLI command in-process; returns its exit code.");

@@ -139,6 +139,26 @@ def simulate(config=None, set=None, shots=None, dt_out=1e-5):
     return summary
 
 
+def ballistics(config=None, set=None, rtol=1e-12, dt_out=1e-6):
+    """Fixed-breech interior ballistics of the configuration's [ballistics] section, like
+    `recoil ballistics CONFIG --set ... --rtol R --dt-out S`: what a proof barrel measures.
+
+    Returns ballistics.json as a dict (figures v_e, t_e, p_max, p_b_max, p_s_max, t_m, l_m, psi_e,
+    ... in SI; burnout, shot_start, after_effect, energy, checks) with one more key, "timeseries":
+    {t, p, p_b, p_s, v, l, psi} as numpy arrays (s, Pa, Pa, Pa, m/s, m, -).
+    """
+    path, words = _config_path(config), _sets(set)
+    if not (isinstance(rtol, (int, float)) and 1e-14 <= rtol <= 1e-4):
+        raise InputError(f"rtol: must be a number in [1e-14, 0.0001], got {rtol!r}")
+    if not (isinstance(dt_out, (int, float)) and 0 <= dt_out <= 1e-3):
+        raise InputError(f"dt_out: must be a number in [0, 0.001] (s), got {dt_out!r}")
+    command = f"recoil.ballistics(config={_os.fsdecode(path) or None!r}, set={[_os.fsdecode(w) for w in words]!r}, " \
+              f"rtol={rtol!r}, dt_out={dt_out!r})"
+    series, result = _recoil.ballistics(path, words, float(rtol), float(dt_out), command)
+    result["timeseries"] = series
+    return result
+
+
 def load_config(config=None, set=None):
     """The validated configuration, as the commands see it: {section: {key: value}} in SI, plus
     "provenance" ({"pistol.m_s": {"origin": "default"|"file"|"set", "where": ...}}) and "source"."""

@@ -31,21 +31,8 @@ struct BallisticsArgs {
 };
 
 int ballistics(const BallisticsArgs& a) {
-  const config::Config cfg = load(a.config, a.sets);
   files::OutputPlan().directory(a.out_dir, "-o").check();
-  sim::BallisticsOptions o;
-  o.rtol = a.rtol;
-  o.dt_out = a.dt_out;
-  if (a.dt_out > 0.0 && cfg.params.ballistics.l_g > 0.0) {
-    // One sample per dt_out up to exit; exit comes within a few ms for any load the schema admits
-    // at a sensible step, but a tiny --dt-out must not fill the memory.
-    const double limit = cfg.run_limits.max_samples;
-    if (1e-2 / a.dt_out > limit)
-      throw InputError("--dt-out: " + text::shortest(a.dt_out) + " s would give up to " +
-                       text::shortest(1e-2 / a.dt_out) + " samples in 10 ms, more than limits.run.max_samples (" +
-                       text::shortest(limit) + "); raise --dt-out or --max-samples");
-  }
-  const auto r = sim::solve_fixed_breech(cfg.params.ballistics, o);
+  const auto [cfg, r] = ballistics_run(a.config, a.sets, a.rtol, a.dt_out);
   files::StagedDirectory out(a.out_dir);
   files::write_atomic(out.path("ballistics.json"),
                       results::ballistics_json(cfg.params.ballistics, r, run_meta(cfg, a.command)).dump(2) + "\n");
@@ -60,6 +47,23 @@ int ballistics(const BallisticsArgs& a) {
 }
 
 }  // namespace
+
+BallisticsRun ballistics_run(const std::string& config, const std::vector<std::string>& sets, double rtol,
+                             double dt_out) {
+  BallisticsRun run{load(config, sets), {}};
+  // One sample per dt_out up to exit, which comes within a few ms for any load worth the name; a
+  // tiny step must not fill the memory (10 ms of samples against limits.run.max_samples).
+  const double limit = run.config.run_limits.max_samples;
+  if (dt_out > 0.0 && 1e-2 / dt_out > limit)
+    throw InputError("dt_out: " + text::shortest(dt_out) + " s would give up to " + text::shortest(1e-2 / dt_out) +
+                     " samples in 10 ms, more than limits.run.max_samples (" + text::shortest(limit) +
+                     "); raise the step or --max-samples");
+  sim::BallisticsOptions o;
+  o.rtol = rtol;
+  o.dt_out = dt_out;
+  run.result = sim::solve_fixed_breech(run.config.params.ballistics, o);
+  return run;
+}
 
 Command register_ballistics(CLI::App& cli, const std::string& command_line) {
   auto a = std::make_shared<BallisticsArgs>();

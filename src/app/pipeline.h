@@ -20,6 +20,7 @@
 #include "config/config.h"
 #include "results/limits.h"
 #include "results/metrics.h"
+#include "sim/ballistics.h"
 #include "sim/simulator.h"
 
 namespace recoil::app {
@@ -85,6 +86,16 @@ struct SimulateArgs {
 /// (config::check_output_size; named `dt_out_name` in the message). Throws InputError,
 /// SimulationError.
 Run simulate_run(const SimulateArgs& a, std::string_view dt_out_name);
+
+/// The fixed-breech interior ballistics of a configuration's [ballistics] section, as `recoil
+/// ballistics` and the Python module's ballistics() run it (app/cmd_ballistics.cc): loaded,
+/// checked against [limits.run] (the samples of --dt-out), solved.
+struct BallisticsRun {
+  config::Config config;
+  sim::BallisticsResult result;
+};
+BallisticsRun ballistics_run(const std::string& config, const std::vector<std::string>& sets, double rtol,
+                             double dt_out);
 /// `recoil simulate`: simulate_run, then the time series and the summary written.
 int simulate(const SimulateArgs& a);
 

@@ -207,3 +207,22 @@ def test_the_spring_sweep_example_runs_and_plots(tmp_path, source):
         tmp_path / "s.csv")
     s = json.loads((tmp_path / "s.json").read_text())
     assert float(first[1]) == pytest.approx(np.degrees(s["metrics"]["phi_max"]), abs=1e-3)
+
+
+def test_ballistics_gives_the_figures_and_the_history_of_the_cli(tmp_path):
+    cli("ballistics", "--set", "ballistics.omega=0.27 g", "-o", tmp_path / "b")
+    expected = json.loads((tmp_path / "b" / "ballistics.json").read_text())
+    r = recoil.ballistics(set={"ballistics.omega": "0.27 g"})
+    assert r["figures"] == expected["figures"]
+    with open(tmp_path / "b" / "ballistics.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "p", "p_b", "p_s", "v", "l", "psi"]
+    assert len(r["timeseries"]["p"]) == len(rows) - 1
+    assert np.array_equal(r["timeseries"]["v"], np.array([float(row[4]) for row in rows[1:]]))
+
+
+def test_ballistics_of_a_load_that_cannot_fire_raises_input_error():
+    with pytest.raises(recoil.InputError, match="cannot reach the shot-start pressure"):
+        recoil.ballistics(set={"ballistics.p_0": "5000 MPa"})
+    with pytest.raises(recoil.InputError, match="rtol"):
+        recoil.ballistics(rtol=0.5)

@@ -13,6 +13,7 @@
 #include "report/figures.h"
 #include "report/format.h"
 #include "results/phases.h"
+#include "sim/ballistics.h"
 
 namespace recoil::report {
 namespace {
@@ -226,6 +227,53 @@ void mark_limit(const config::Config& c, const std::string& ch, plot::XYPanel& p
   panel.callouts.push_back({s.x[peak], s.y[peak], format_display(value, d) + " " + unit_of(d)});
 }
 
+// breech.model = "ballistics": the first shot's chamber pressure against the fixed breech's, and
+// the proof-barrel figures of both (docs/model.md, "Interior ballistics").
+void add_ballistics(const model::Params& p, const sim::Result& r, Section& s) {
+  const sim::GasStats& g = *r.shots.front().gas;
+  const auto f = sim::solve_fixed_breech(p.ballistics);
+  const double t_shot = r.shots.front().t_shot;
+  const double tb = std::max(1.2 * f.t_e, *r.shots.front().t_exit - t_shot);
+  plot::Figure fig;
+  fig.columns = 1;
+  auto panel = time_panel("breech pressure p_b", "p_b", Dim::Pressure, 0.0, tb);
+  plot::Series fixed{"fixed breech", {}, {}};
+  for (const auto& smp : f.samples) {
+    fixed.x.push_back(smp.t);
+    fixed.y.push_back(smp.p_b);
+  }
+  plot::Series coupled{"with the slide (P_s / A_h)", {}, {}};
+  for (const auto& smp : r.samples)
+    if (smp.t > t_shot && smp.t - t_shot <= tb) {  // the sample at the shot is the state before it
+      coupled.x.push_back(smp.t - t_shot);
+      coupled.y.push_back(smp.load.P_s / p.ballistics.A_h);
+    }
+  panel.series = {fixed, coupled};
+  panel.markers = cycle_markers(r, tb);
+  fig.panels.push_back(panel);
+  s.blocks.push_back(make_figure("ballistics", "Figure 3a. Breech pressure of the cartridge",
+                                 "The interior ballistics of [ballistics] in a fixed breech (a proof barrel) and "
+                                 "coupled to the opening slide; after bullet exit the coupled pressure follows the "
+                                 "gas after-effect.",
+                                 fig, 0.45));
+  Table t;
+  t.caption = "Interior ballistics of the first shot";
+  t.header = {"figure", "with the slide", "fixed breech"};
+  const auto row = [&](const char* name, double a, double b, Dim d) {
+    t.rows.push_back({text_cell(name), num_cell(format_display(a, d, 5)), num_cell(format_display(b, d, 5))});
+  };
+  row("muzzle velocity v_e (m/s)", g.v_e, f.v_e, Dim::Velocity);
+  row("bullet exit t_e (ms)", *r.shots.front().t_exit - t_shot, f.t_e, Dim::Time);
+  row("peak mean pressure p_max (MPa)", g.peak.p, f.peak.p, Dim::Pressure);
+  row("peak breech pressure p_b,max (MPa)", g.peak.p_b, f.peak.p_b, Dim::Pressure);
+  row("time of the peak t_m (ms)", g.t_m - t_shot, f.t_m, Dim::Time);
+  row("burnt fraction at exit psi_e (-)", g.psi_e, f.psi_e, Dim::None);
+  row("breech pressure at exit (MPa)", g.at_exit.p_b, f.at_exit.p_b, Dim::Pressure);
+  row("slide travel at exit (mm)", g.s_e, 0.0, Dim::Length);
+  row("work of the gas on the slide (J)", g.W_s_e, 0.0, Dim::Energy);
+  s.blocks.push_back(t);
+}
+
 Section time_section(const Inputs& in) {
   const auto& c = *in.config;
   const auto& p = c.params;
@@ -287,6 +335,8 @@ Section time_section(const Inputs& in) {
   s.blocks.push_back(make_figure(
       "breech", "Figure 3. Breech force and the breech phase",
       "P_s acts on the slide, Q = kappa_Q P_s on the receiver; the nominal pulse ends at bullet exit.", f3, 0.4));
+
+  if (r.shots.size() > 0 && r.shots.front().gas) add_ballistics(p, r, s);
 
   // Phase timeline and event table.
   Table ph;

@@ -246,7 +246,7 @@ TEST(ConfigLoader, RejectsFractionalShotCount) {
 
 TEST(ConfigLoader, RejectsUnknownBreechModel) {
   EXPECT_EQ(load_error("[breech]\nmodel = \"puls\"\n"),
-            "t.toml:2: breech.model: must be one of \"pulse\", \"table\", got \"puls\"");
+            "t.toml:2: breech.model: must be one of \"pulse\", \"table\", \"ballistics\", got \"puls\"");
 }
 
 TEST(ConfigLoader, RejectsTableModelWithoutFile) {

@@ -17,10 +17,26 @@ TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
   for (const auto& k : schema()) {
     if (k.section.starts_with("limits")) continue;    // no limits by default, run limits at their defaults
     if (k.section.starts_with("effects.")) continue;  // no effects by default
+    if (k.section == "ballistics") continue;          // in force with breech.model = "ballistics" only
     EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
   }
   EXPECT_EQ(text.find("[limits]"), std::string::npos);
   EXPECT_EQ(text.find("[effects."), std::string::npos);
+  EXPECT_EQ(text.find("\n[ballistics]\n"), std::string::npos);
+}
+
+TEST(TomlWriter, WritesAndRoundTripsTheCartridgeUnderTheBallisticsBreechModel) {
+  const Config c =
+      load_default({"breech.model=\"ballistics\"", "ballistics.omega=0.000271", "ballistics.shape=\"tube\""});
+  const std::string text = to_toml(c);
+  for (const auto& k : keys_with(Group::Breech)) {
+    if (k->section != "ballistics") continue;
+    EXPECT_NE(text.find("\n" + k->name + " = "), std::string::npos) << k->path();
+  }
+  const Config again = load_from_string(text, "again.toml");
+  EXPECT_EQ(again.params.ballistics.omega, 0.000271);
+  EXPECT_EQ(again.params.ballistics.shape, model::GrainShape::Tube);
+  EXPECT_EQ(again.params.breech_model, model::BreechModel::Ballistics);
 }
 
 TEST(TomlWriter, RoundTripsEveryValueThroughTheLoader) {

@@ -19,3 +19,6 @@ else()
   set_tests_properties(scipy_reference_agrees_with_recoil_to_the_readme_figures PROPERTIES
                        SKIP_REGULAR_EXPRESSION "skipped:")
 endif()
+add_executable(ballistics_test ballistics_test.cc)
+target_link_libraries(ballistics_test PRIVATE recoil_sim GTest::gtest_main)
+gtest_discover_tests(ballistics_test PROPERTIES LABELS sanitize)

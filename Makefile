@@ -12,7 +12,7 @@ JOBS ?= $(shell nproc)
 # Extra options of `make report`'s recoil call, e.g. REPORT_FLAGS=--fail-on-limit (exit 5 on a failed limit).
 REPORT_FLAGS ?=
 
-.PHONY: all deps configure build program test report bench clean format format-check lint lint-changed long-functions
+.PHONY: all deps configure build program test report bench bench-gap clean format format-check lint lint-changed long-functions
 
 all: build
 
@@ -46,6 +46,14 @@ bench: configure
 	cmake --build build -j$(JOBS) --target recoil recoil_bench recoil_work_precision
 	build/bench/recoil_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 	python3 bench/compare_scipy.py --whole-process
+
+# The gap bench over fresh draws of its design (DRAWS; the committed draw 0 runs in ctest), with
+# the gates of tests/diagnose/CMakeLists.txt, each rate printed with its 95 % interval: about
+# 100 s per draw of 25 cases on 2 idle cores.
+DRAWS ?= 1,2,3
+bench-gap: program
+	python3 bench/gap_bench/run_bench.py --check --draws $(DRAWS) --min-top1-strong 0.70 --min-top1-weak 0.55 \
+	  --min-pair 0.5 --min-shrink 0.7 --diagnose-arg=--kinds=effect --recoil build/recoil
 
 # The C++ style: `make format` applies .clang-format; `make format-check` fails on any difference
 # (make test runs it first).

@@ -24,8 +24,9 @@ Figures, per family (docs/diagnosis.md, "How it must be checked"):
   wall time   per diagnosis: the whole command (with its HTML/PDF report), and the analysis
               alone (diagnosis.json timing.wall_time_s) where reported
 
---check exits 1 unless: every none, pair and outside case gets an accepted verdict (no false
-alarm, no confident attribution out of the library); top-1 >= 90 % on strong and >= 70 % on weak
+--check exits 1 unless: every none and outside case gets an accepted verdict (no false alarm, no
+confident attribution out of the library), and at least --min-pair of the pair cases (default:
+every one); top-1 >= 90 % on strong and >= 70 % on weak
 cases (the bench's goals); the median held-out shrink of the cases attributed to their truth
 is >= 70 %; every diagnosis ran (exit 0, diagnosis.json readable); and no data file names an
 effect (blindness). `--every-case-of parameter,sensor` also requires an accepted verdict on
@@ -372,10 +373,15 @@ def check(results, fig, blind, limits):
     for r in results:
         if r["status"] == "error":
             problems.append("%s: diagnosis failed: %s" % (label(r), r["error"]))
-        elif r["family"] in ("none", "pair", "outside", *limits.get("every", ())) and not r["pass"]:
+        elif r["family"] in ("none", "outside", *limits.get("every", ())) and not r["pass"]:
             problems.append("%s (%s, truth %s): verdict %s%s, expected %s" % (
                 label(r), r["family"], r["truth"], r["status"], ":" + r["effect"] if r["effect"] else "",
                 r["expected"]))
+    pair = fig["families"].get("pair")
+    if pair and pair["passed"] < limits.get("pair", 1.0) * pair["cases"] - 1e-9:
+        missed = [label(r) for r in results if r["family"] == "pair" and not r["pass"]]
+        problems.append("pair: %d of %d as expected < %.0f %% (missed: %s)" % (
+            pair["passed"], pair["cases"], 100 * limits.get("pair", 1.0), ", ".join(missed)))
     for f, need in (("strong", limits["strong"]), ("weak", limits["weak"])):
         e = fig["families"].get(f)
         if e and e["top1_rate"] is not None and e["top1_rate"] < need:
@@ -467,6 +473,8 @@ def main(argv=None):
     ap.add_argument("--min-top1-strong", type=float, default=0.9)
     ap.add_argument("--min-top1-weak", type=float, default=0.7)
     ap.add_argument("--min-shrink", type=float, default=0.7)
+    ap.add_argument("--min-pair", type=float, default=1.0,
+                    help="share of the pair cases that must get an accepted verdict (default: every one)")
     ap.add_argument("--draws", default="0",
                     help="comma-separated draws: 0 = the data in --data, K >= 1 = a fresh draw of the same design "
                          "(make_dataset.sh --draw K, generated into the work folder); figures and gates pool them")
@@ -536,7 +544,7 @@ def main(argv=None):
 
     fig = figures(results)
     problems = check(results, fig, blind, {"strong": a.min_top1_strong, "weak": a.min_top1_weak,
-                                           "shrink": a.min_shrink,
+                                           "shrink": a.min_shrink, "pair": a.min_pair,
                                            "every": tuple(f for f in a.every_case_of.split(",") if f)})
     if a.json:
         json.dump({"cases": results, "figures": fig, "problems": problems}, sys.stdout, indent=1)

@@ -243,6 +243,12 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
       if (!cov.unbounded[static_cast<size_t>(j)])
         out.files[f].time_offset_ci95 = kZ95 * std::sqrt(cov.var[j]) * calibration::kOffsetScale;
     }
+  if (o.fit_time_offset)
+    for (auto& f : out.files)
+      if (f.time_offset && std::abs(*f.time_offset) >= o.max_time_offset * (1.0 - 1e-6)) {
+        f.offset_at_bound = true;
+        out.misfit = true;
+      }
   out.intervals_valid = !out.misfit;
   if (o.valley_profile && out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged")
     calibration::widen_by_valley(fit, ls, so, out);

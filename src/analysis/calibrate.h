@@ -135,7 +135,10 @@ struct FileFit {
   std::vector<ChannelFit> channels;                     ///< in the file's column order
   std::optional<double> time_offset, time_offset_ci95;  ///< s, when fitted (half width)
   int shots = 1;                                        ///< shots of the series it spans (shots_spanned)
-  int configured_shots = 1;                             ///< series.shots of its configuration
+  /// Its fitted time offset ended on its bound (+-max_time_offset): the clock or the model is
+  /// off by more than the search allows, so the fit is a misfit (CalibrationResult::misfit).
+  bool offset_at_bound = false;
+  int configured_shots = 1;  ///< series.shots of its configuration
   /// The fitted model on a fine grid, for plots: t and one series per file channel.
   std::vector<double> model_t;
   std::vector<std::vector<double>> model_values;
@@ -203,9 +206,10 @@ struct CalibrationResult {
   bool budget_exhausted = false;  ///< the wall budget or an evaluation cap stopped it
   /// Chi-square per channel x phase (channel-major, phases in cycle order, empty cells left out).
   std::vector<PhaseCell> cells;
-  /// The fit is not at the noise level (some cell is a misfit): its intervals are not valid,
-  /// since they assume the model explains the data to the noise. Judged only where every
-  /// file gives its noise ("# sigma.<channel>"); noise_known says whether it could be.
+  /// The fit is not at the noise level (some cell is a misfit), or a file's time offset ended
+  /// on its bound: its intervals are not valid, since they assume the model explains the data
+  /// to the noise. The cells are judged only where every file gives its noise ("# sigma.<channel>");
+  /// noise_known says whether they could be.
   bool misfit = false;
   bool noise_known = true;
   bool intervals_valid = true;

@@ -114,6 +114,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
     file["time_offset"] = results::number_or_null(f.time_offset);
     file["time_offset_ci95"] = results::number_or_null(f.time_offset_ci95);
     file["shots"] = f.shots;
+    file["time_offset_at_bound"] = f.offset_at_bound;
     file["configured_shots"] = f.configured_shots;
     if (!f.model_error.empty()) file["model_error"] = f.model_error;  // only where it failed
     files.push_back(file);

@@ -174,6 +174,10 @@ int calibrate(const CalibrateArgs& a) {
       if (c.misfit)
         where += (where.empty() ? "" : ", ") + c.channel + " in " + std::string(model::name(c.phase)) + " (rms " +
                  text::shortest(std::round(c.nrmse * 100) / 100) + ")";
+    for (const auto& f : r.files)
+      if (f.offset_at_bound)
+        where += (where.empty() ? "" : ", ") + std::string("the time offset of ") + f.name + " (" +
+                 text::shortest(*f.time_offset * 1e6) + " us, on its bound)";
     std::fprintf(stderr,
                  "recoil: note: misfit: the fit is not at the noise level in %s; its intervals are not valid "
                  "(calibration.json: chi2_cells)\n",

@@ -253,3 +253,19 @@ TEST(CalibrateCli, ARecordLongerThanTheSeriesSaysHowManyShotsItSpans) {
   ASSERT_EQ(declared.code, 0) << declared.err;
   EXPECT_EQ(declared.err.find("spans"), std::string::npos) << declared.err;
 }
+
+// A clock off by more than the offset search allows (+-50 us): the offset ends on its bound, and
+// the fit says it is a misfit instead of giving intervals as if it were at the noise.
+TEST(CalibrateCli, ATimeOffsetOnItsBoundIsAMisfitAndSaysSo) {
+  TempDir d;
+  ASSERT_EQ(run("synth --duration 0.1 --seed 5 --time-offset 3e-4 -o late.csv", d.path).code, 0);
+  d.write("p.toml", "name = \"p\"\n");
+  const auto r = run("calibrate p.toml --data late.csv --fit spring.k -q -o cal", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("the time offset of late.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("on its bound"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(cli::slurp(d.path / "cal" / "calibration.json"));
+  EXPECT_TRUE(j.at("files")[0].at("time_offset_at_bound").get<bool>());
+  EXPECT_TRUE(j.at("misfit").get<bool>());
+  EXPECT_EQ(j.at("status"), "misfit");
+}

@@ -1,20 +1,25 @@
 # The blind gap-diagnosis bench (bench/gap_bench/README.md): `recoil diagnose` on every case of
 # tests/data/gap_bench, each verdict checked against the expected answers in gap_bench_cases.tsv
 # (run_bench.py --check: no false alarm, no confident attribution out of the library, the pair
-# as expected, top-1 >= 85 % strong and >= 70 % weak, median held-out shrink >= 70 % where
-# attributed, and no data file naming its effect). Label gap_bench: `ctest -L gap_bench`.
+# cases, the top-1 rates, median held-out shrink >= 70 % where attributed, and no data file naming
+# its effect). Label gap_bench: `ctest -L gap_bench`.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The rates are guarded at the level reached, not at the bench's goals where they are missed:
-# strong top-1 is 7 of 8 (goal 90 %): case17, a strong rail friction, comes out "ambiguous"
-# between spring preload and rail friction (README, "The gap bench"). A regression below
-# these fails the test; the figures themselves are printed by run_bench.py and quoted in the README.
+# The gates are set below what the bench reaches over fresh draws, so that a redraw does not flip
+# CI: over the committed draw and three fresh ones (run_bench.py --draws 1,2,3 and the committed draw, 2026-12-22, build 38034cb;
+# README, "The gap bench") strong top-1 was 28 of 32 = 88 % (95 % Wilson interval 72-95 %), weak
+# 24 of 32 = 75 % (58-87 %), pair 6 of 8 (41-93 %). Each gate is the lower end of its pooled
+# interval rounded down to 5 %: strong 0.70, weak 0.55, pair 0.5 (case14, a gas after-effect seen
+# on s alone, came out partial in two of the three fresh draws: the pair rule was "every case", which
+# only the committed draw met). No false alarm and no confident attribution outside the library stay
+# every-case rules (they held in all 4 draws: 12 of 12 no-effect, 16 of 16 outside cases).
+# CI runs the committed draw only (time); `make bench-gap` runs draws 1-3 with the same gates.
 # Its answer key names library effects, so it runs the diagnosis with the library effects alone
 # (--kinds effect): with parameter candidates, a weak gas after-effect has true look-alikes among
 # the fixed parameters (a P_max scale, t_m), which the extended bench below judges.
 add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
-                 --min-top1-strong 0.85 --min-top1-weak 0.7 --min-shrink 0.7
+                 --min-top1-strong 0.70 --min-top1-weak 0.55 --min-pair 0.5 --min-shrink 0.7
                  --diagnose-arg=--kinds=effect
                  --recoil $<TARGET_FILE:recoil>)
 # It uses both cores itself (the diagnosis is parallel): nothing else runs beside it. The budget

@@ -68,7 +68,7 @@ CauseId CauseId::of_sensor(const SensorFaultRow& fault, const std::string& chann
 CauseId CauseId::of_control(std::optional<ControlWindow> window) {
   CauseId id;
   id.kind = CauseKind::Control;
-  id.window = std::move(window);
+  id.window = window;
   return id;
 }
 

@@ -101,7 +101,8 @@ struct FigureSize {
   double w_pt, h_pt;
 };
 FigureSize fit_figure_size(size_t panels) {
-  const double rows = static_cast<double>((panels + 1) / 2);
+  const size_t rows_of_two = (panels + 1) / 2;  // two panels a row, the last row possibly half full
+  const auto rows = static_cast<double>(rows_of_two);
   return {720, 80 + 190 * rows};
 }
 constexpr double kPngScale = 2.0;

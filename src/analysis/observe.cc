@@ -131,9 +131,16 @@ void check_observation_size(const RunLimits& limits, const config::Measurement& 
   config::check_grid_size(limits, d.name + ": the model's grid for its samples", g.t_end, g.dt_out);
 }
 
+int shots_until(const model::Params& p, double t) {
+  return t < 0.0 ? 1 : static_cast<int>(std::floor(t / p.interval)) + 1;
+}
+
+void continue_series(model::Params& p, double t_end) {
+  if (p.shots * p.interval < t_end) p.shots = shots_until(p, t_end);
+}
+
 int shots_spanned(const model::Params& p, const config::Measurement& d) {
-  const double t_last = d.t.empty() ? 0.0 : d.t.back();
-  return t_last < 0.0 ? 1 : static_cast<int>(std::floor(t_last / p.interval)) + 1;
+  return shots_until(p, d.t.empty() ? 0.0 : d.t.back());
 }
 
 namespace {
@@ -149,9 +156,7 @@ Observation observe_probes(const model::Model& m, const config::Measurement& d, 
   // Shot k fires at k * interval on the data's clock: a record longer than the configured
   // series is taken to show the series continuing.
   model::Model run = m;
-  const double t_model_end = t_last + std::max(std::abs(offset), oo.max_offset);
-  if (run.params.shots * run.params.interval < t_model_end)
-    run.params.shots = static_cast<int>(std::floor(t_model_end / run.params.interval)) + 1;  // the offset's reach too
+  continue_series(run.params, t_last + std::max(std::abs(offset), oo.max_offset));  // the offset's reach too
 
   // The chained channels at their read times, and with a trace every channel on the grid.
   std::vector<Reading> readings;

@@ -84,10 +84,17 @@ struct Observation {
   std::vector<std::vector<double>> trace;
 };
 
-/// The shots of the series a record spans: shot k fires at k * interval on the data's clock, and
-/// a record longer than the configured series (shots * interval) is taken to show the series
-/// continuing (observe() fires them all), so this is floor(t_last / interval) + 1, which may
-/// exceed params.shots. A file declares its own with '# set: series.shots=N'.
+/// The shots of the series fired by time t (s; shot k fires at k * interval on the data's clock):
+/// floor(t / interval) + 1, and 1 before t = 0.
+int shots_until(const model::Params& p, double t);
+
+/// A record longer than the configured series (shots * interval) is taken to show the series
+/// continuing: where the series ends before t_end, p.shots is raised to shots_until(p, t_end).
+/// The one rule of observe() and synth.
+void continue_series(model::Params& p, double t_end);
+
+/// The shots of the series a record spans: shots_until its last sample, which may exceed
+/// params.shots (continue_series). A file declares its own with '# set: series.shots=N'.
 int shots_spanned(const model::Params& p, const config::Measurement& d);
 
 /// Simulates `m` from t = 0 to past the last sample and samples d's channels at t_i + offset

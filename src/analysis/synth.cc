@@ -131,9 +131,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
     out.factors[k] = f;
   }
   p.rtol = p.atol = spec.rtol;
-  // A record longer than the series shows the series continuing (the rule of observe()):
-  // shot k fires at k * interval up to the last sample.
-  if (p.shots * p.interval < t_record) p.shots = static_cast<int>(std::floor(t_record / p.interval)) + 1;
+  continue_series(p, t_record);  // a record longer than the series shows it continuing
   model::Model truth{p, {}};
   std::vector<std::function<double(std::string_view, double)>> sensor_terms;
   for (const auto& e : spec.effects) {

@@ -32,6 +32,23 @@ double rms(const std::vector<double>& a, const std::vector<double>& b) {
   return std::sqrt(sum / static_cast<double>(a.size()));
 }
 
+// The minimum of f on [lo, hi] by golden sections (`iterations` of them): where and its value.
+struct Minimum {
+  double x, f;
+};
+template <class F>
+Minimum golden_section(const F& f, double lo, double hi, int iterations) {
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = f(x1), f2 = f(x2);
+  for (int i = 0; i < iterations; ++i) {
+    if (f1 < f2)
+      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = f(x1);
+    else
+      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = f(x2);
+  }
+  return f1 < f2 ? Minimum{x1, f1} : Minimum{x2, f2};
+}
+
 double std_dev(const std::vector<double>& a, const std::vector<double>& b) {
   double mean = 0;
   for (size_t i = 0; i < a.size(); ++i) mean += a[i] - b[i];
@@ -251,18 +268,7 @@ TEST(SynthTruth, TruthRailFrictionIsNotTheLibraryForm) {
     for (size_t i = 0; i < s.size(); ++i) s[i] = r.samples[i].x[3];
     return rms(s, s_truth);
   };
-  // Golden-section search over F_f.
-  double lo = 4.0, hi = 16.0;
-  const double g = (std::sqrt(5.0) - 1) / 2;
-  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = misfit(x1), f2 = misfit(x2);
-  for (int i = 0; i < 18; ++i) {
-    if (f1 < f2) {
-      hi = x2, x2 = x1, f2 = f1, x1 = hi - g * (hi - lo), f1 = misfit(x1);
-    } else {
-      lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo), f2 = misfit(x2);
-    }
-  }
-  const double best = std::min(f1, f2);
+  const double best = golden_section(misfit, 4.0, 16.0, 18).f;  // over F_f
   const double zero = misfit(0.1);
   EXPECT_LT(best, 0.5 * zero);  // the library form explains most of it ...
   EXPECT_GT(best, 2e-7);        // ... but not exactly (integration error is ~1e-9 m)
@@ -354,22 +360,14 @@ TEST(SynthTruth, EveryTruthFormDiffersFromTheBestFittingLibraryForm) {
       for (size_t k = 0; k < x.size(); ++k) {
         const auto& ps = lib.params[k];
         const bool log_scale = ps.lower > 0;
-        double lo = log_scale ? std::log(ps.lower) : ps.lower, hi = log_scale ? std::log(ps.upper) : ps.upper;
         auto at = [&](double u) {
           auto v = x;
           v[k] = log_scale ? std::exp(u) : u;
           return misfit(v);
         };
-        const double g = (std::sqrt(5.0) - 1) / 2;
-        double u1 = hi - g * (hi - lo), u2 = lo + g * (hi - lo), f1 = at(u1), f2 = at(u2);
-        for (int i = 0; i < 40; ++i) {
-          if (f1 < f2)
-            hi = u2, u2 = u1, f2 = f1, u1 = hi - g * (hi - lo), f1 = at(u1);
-          else
-            lo = u1, u1 = u2, f1 = f2, u2 = lo + g * (hi - lo), f2 = at(u2);
-        }
-        const double u = f1 < f2 ? u1 : u2;
-        if (std::min(f1, f2) < best) best = std::min(f1, f2), x[k] = log_scale ? std::exp(u) : u;
+        const Minimum m = log_scale ? golden_section(at, std::log(ps.lower), std::log(ps.upper), 40)
+                                    : golden_section(at, ps.lower, ps.upper, 40);
+        if (m.f < best) best = m.f, x[k] = log_scale ? std::exp(m.x) : m.x;
       }
     return best;
   };

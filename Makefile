@@ -48,12 +48,11 @@ bench: configure
 	python3 bench/compare_scipy.py --whole-process
 
 # The gap bench over fresh draws of its design (DRAWS; the committed draw 0 runs in ctest), with
-# the gates of tests/diagnose/CMakeLists.txt, each rate printed with its 95 % interval: about
+# the gates of tests/diagnose/gap_bench_gates.json, each rate printed with its 95 % interval: about
 # 100 s per draw of 25 cases on 2 idle cores.
 DRAWS ?= 1,2,3
 bench-gap: program
-	python3 bench/gap_bench/run_bench.py --check --draws $(DRAWS) --min-top1-strong 0.70 --min-top1-weak 0.55 \
-	  --min-pair 0.5 --min-shrink 0.7 --diagnose-arg=--kinds=effect --recoil build/recoil
+	python3 bench/gap_bench/run_bench.py --check --draws $(DRAWS) --gates gap_bench --recoil build/recoil
 
 # The C++ style: `make format` applies .clang-format; `make format-check` fails on any difference
 # (make test runs it first).

@@ -454,6 +454,35 @@ def print_table(results, fig, out=sys.stdout):
         num(o["analysis_wall_time_s_max"])))
 
 
+GATES_FILE = os.path.join(ROOT, "tests", "diagnose", "gap_bench_gates.json")
+DEFAULT_GATES = {"min_top1_strong": 0.9, "min_top1_weak": 0.7, "min_shrink": 0.7, "min_pair": 1.0,
+                 "every_case_of": "", "diagnose_args": []}
+
+
+def apply_gates(a):
+    """Fills the gates not given on the command line from bench a.gates of a.gates_file (else the
+    defaults) and adds its diagnose arguments before the ones given."""
+    gates = dict(DEFAULT_GATES)
+    if a.gates is not None:
+        try:
+            with open(a.gates_file) as f:
+                table = json.load(f)
+        except (OSError, ValueError) as e:
+            raise BenchError("--gates-file %s: %s" % (a.gates_file, e))
+        if a.gates not in table.get("benches", {}):
+            raise BenchError("--gates %s: no such bench in %s (benches: %s)" % (
+                a.gates, a.gates_file, ", ".join(sorted(table.get("benches", {})))))
+        bench = table["benches"][a.gates]
+        unknown = set(bench) - set(DEFAULT_GATES) - {"why"}
+        if unknown:
+            raise BenchError("%s: bench %s: unknown keys %s" % (a.gates_file, a.gates, ", ".join(sorted(unknown))))
+        gates.update({k: v for k, v in bench.items() if k != "why"})
+    for key in DEFAULT_GATES:
+        if key != "diagnose_args" and getattr(a, key) is None:
+            setattr(a, key, gates[key])
+    a.diagnose_arg = list(gates["diagnose_args"]) + a.diagnose_arg
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="the blind gap-diagnosis bench (bench/gap_bench/README.md)")
     ap.add_argument("--recoil", default=os.environ.get("RECOIL", os.path.join(ROOT, "build", "recoil")),
@@ -470,17 +499,26 @@ def main(argv=None):
                     help="extra argument passed to recoil diagnose (repeatable, e.g. --diagnose-arg=-j2)")
     ap.add_argument("--json", action="store_true", help="print the per-case results and figures as JSON")
     ap.add_argument("--check", action="store_true", help="exit 1 unless the bench passes (see above)")
-    ap.add_argument("--min-top1-strong", type=float, default=0.9)
-    ap.add_argument("--min-top1-weak", type=float, default=0.7)
-    ap.add_argument("--min-shrink", type=float, default=0.7)
-    ap.add_argument("--min-pair", type=float, default=1.0,
+    ap.add_argument("--gates", default=None, metavar="NAME",
+                    help="the gates and diagnose arguments of bench NAME from --gates-file (gap_bench, "
+                         "gap_bench_extended); a --min-* or --every-case-of given as well overrides it")
+    ap.add_argument("--gates-file", default=GATES_FILE, help="the gates' one home (default: %(default)s)")
+    ap.add_argument("--min-top1-strong", type=float, default=None, help="(default 0.9)")
+    ap.add_argument("--min-top1-weak", type=float, default=None, help="(default 0.7)")
+    ap.add_argument("--min-shrink", type=float, default=None, help="(default 0.7)")
+    ap.add_argument("--min-pair", type=float, default=None,
                     help="share of the pair cases that must get an accepted verdict (default: every one)")
     ap.add_argument("--draws", default="0",
                     help="comma-separated draws: 0 = the data in --data, K >= 1 = a fresh draw of the same design "
                          "(make_dataset.sh --draw K, generated into the work folder); figures and gates pool them")
-    ap.add_argument("--every-case-of", default="",
+    ap.add_argument("--every-case-of", default=None,
                     help="with --check: families (comma-separated) every case of which must get an accepted verdict")
     a = ap.parse_args(argv)
+    try:
+        apply_gates(a)
+    except BenchError as e:
+        print("run_bench.py: %s" % e, file=sys.stderr)
+        return 2
 
     try:
         cases = read_cases(a.cases)

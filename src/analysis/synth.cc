@@ -8,7 +8,7 @@
 #include <set>
 
 #include "analysis/observe.h"
-#include "analysis/sensor_chain.h"
+#include "analysis/truth_sensors.h"
 #include "common/error.h"
 #include "common/text.h"
 #include "common/units.h"
@@ -141,7 +141,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
   }
   out.truth = p;
 
-  // The file's declarations, so that its channels resolve to the table's getters.
+  // The file's declarations.
   config::Measurement m;
   m.name = spec.name;
   m.markers = sn.markers;
@@ -150,36 +150,47 @@ SynthOutput synthesize(const SynthSpec& spec) {
   m.t.resize(n);
   for (size_t i = 0; i < n; ++i) m.t[i] = static_cast<double>(i) / sn.rate;
 
-  // The truth read by the sensor chain (the one of observe()) at the file's times, time_offset
-  // late: each channel with the sensor's own terms, through its low-pass and the lag, delayed.
-  const std::vector<Probe> pr = probes(m);
-  std::vector<Reading> readings;
-  for (size_t c = 0; c < pr.size(); ++c) {
-    config::SensorSpec own;
-    if (const auto it = sn.channel_sensors.find(sn.channels[c]); it != sn.channel_sensors.end()) own = it->second;
-    Reading r{pr[c], read_times(m.t, sn.time_offset, own), sensor_filter(own).then_lag(sn.lag), {}};
+  // The truth read by its own instruments (analysis/truth_sensors.h, not the fit's sensor chain)
+  // at the file's times, time_offset late: each channel with the sensor's own terms, its
+  // low-pass, the lag and its delay.
+  std::vector<TruthInstrument> instruments;
+  for (const auto& ch : sn.channels) {
+    TruthInstrument in;
+    in.channel = ch;
+    in.times = m.t;
+    in.offset = sn.time_offset;
+    const std::string sensor = model::find_channel(ch)->sensor;
+    const auto& points = ch.starts_with("marker.") ? sn.markers : sn.accelerometers;
+    if (const auto it = points.find(sensor); it != points.end()) in.point = it->second;
+    if (const auto it = sn.channel_sensors.find(ch); it != sn.channel_sensors.end()) {
+      in.rate = it->second.rate;
+      in.delay = it->second.delay;
+      in.cutoff = it->second.lowpass;
+      in.order = it->second.order;
+    }
+    in.lag = sn.lag;
     if (!sensor_terms.empty())
-      r.term = [&sensor_terms, ch = sn.channels[c]](double t) {
+      in.term = [&sensor_terms, ch](double t) {
         double v = 0.0;
         for (const auto& term : sensor_terms) v += term(ch, t);
         return v;
       };
-    readings.push_back(std::move(r));
+    instruments.push_back(std::move(in));
   }
-  SensorChain chain(p, std::move(readings));
+  TruthSensors sensors(p, std::move(instruments));
   sim::Options o;
-  o.dt_out = 0.0;  // no grid: the chain reads the dense output
+  o.dt_out = 0.0;  // no grid: the instruments read the dense output
   o.t_end = t_record + 1.0 / sn.rate;
   o.max_steps = 20000000;
   o.ledger = false;
-  o.observer = &chain;
+  o.observer = &sensors;
   const sim::Result r = sim::simulate(truth, o);
   out.events = r.events;
 
   m.notes = {"synthetic, seed " + std::to_string(spec.seed) +
              (spec.noise_seed ? ", noise seed " + std::to_string(*spec.noise_seed) : "")};
   m.sets = spec.sets;
-  m.values = chain.values();
+  m.values = sensors.values();
   out.noiseless = m;
 
   // Noise, channel by channel in file order.

@@ -7,8 +7,9 @@
 //    (the file's sample at t holds the sensor at t + time_offset: the sign of analysis::observe's
 //    offset, so a fitted offset recovers it),
 //  - through an optional first-order lag (time constant `lag`), every channel read by the
-//    sensor chain of analysis::observe (analysis/sensor_chain.h: the equations of motion at each
-//    read time, filters as continuous systems),
+//    truth's own instruments (analysis/truth_sensors.h: the equations of motion at each read
+//    time, filters as continuous systems), written apart from the sensor chain that calibrate and
+//    diagnose read the model with, so that a record does not share the fit's sensor code,
 //  - plus white Gaussian noise (seeded), sigma per channel.
 // The output is blind: its metadata are the experiment's "# set:" lines, the "# sigma.<ch>:"
 // actually used and a neutral "# note: synthetic, seed N" - never an effect.

@@ -5,22 +5,12 @@
 # its effect). Label gap_bench: `ctest -L gap_bench`.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The gates are set below what the bench reaches over fresh draws, so that a redraw does not flip
-# CI: over the committed draw and three fresh ones (run_bench.py --draws 1,2,3 and the committed draw, 2026-12-22, build 38034cb;
-# README, "The gap bench") strong top-1 was 28 of 32 = 88 % (95 % Wilson interval 72-95 %), weak
-# 24 of 32 = 75 % (58-87 %), pair 6 of 8 (41-93 %). Each gate is the lower end of its pooled
-# interval rounded down to 5 %: strong 0.70, weak 0.55, pair 0.5 (case14, a gas after-effect seen
-# on s alone, came out partial in two of the three fresh draws: the pair rule was "every case", which
-# only the committed draw met). No false alarm and no confident attribution outside the library stay
-# every-case rules (they held in all 4 draws: 12 of 12 no-effect, 16 of 16 outside cases).
-# CI runs the committed draw only (time); `make bench-gap` runs draws 1-3 with the same gates.
-# Its answer key names library effects, so it runs the diagnosis with the library effects alone
-# (--kinds effect): with parameter candidates, a weak gas after-effect has true look-alikes among
-# the fixed parameters (a P_max scale, t_m), which the extended bench below judges.
+# The gates (and the diagnose arguments) are the bench's entry in gap_bench_gates.json, their one
+# home, with the reasons for each number; `make bench-gap` reads the same entry over fresh draws.
+# CI runs the committed draw only (time).
 add_test(NAME the_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
-                 --min-top1-strong 0.70 --min-top1-weak 0.55 --min-pair 0.5 --min-shrink 0.7
-                 --diagnose-arg=--kinds=effect
+                 --gates gap_bench
                  --recoil $<TARGET_FILE:recoil>)
 # It uses both cores itself (the diagnosis is parallel): nothing else runs beside it. The budget
 # clock counts model evaluations and never advances (common/budget_clock.h), so no verdict is
@@ -42,8 +32,7 @@ set_tests_properties(the_gap_bench_reads_verdicts_and_computes_its_figures PROPE
 # left out of CI); `ctest -L gap_bench` runs both benches.
 add_test(NAME the_extended_gap_bench_verdicts_match_the_expected_answers
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
-                 --min-top1-strong 0 --min-top1-weak 0 --min-shrink 0
-                 --every-case-of parameter,sensor,compound
+                 --gates gap_bench_extended
                  --data ${PROJECT_SOURCE_DIR}/tests/data/gap_bench_extended
                  --cases ${CMAKE_CURRENT_SOURCE_DIR}/gap_bench_extended_cases.tsv
                  --recoil $<TARGET_FILE:recoil>)

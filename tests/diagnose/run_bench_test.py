@@ -146,6 +146,31 @@ class GapBenchTest(unittest.TestCase):
         self.assertEqual(rc, 1)
         self.assertTrue(any(p.startswith(case) for p in r["problems"]), r["problems"])
 
+    def test_the_gates_come_from_their_one_home_and_a_flag_overrides_them(self):
+        weak = self.first("weak")
+        self.write({w: verdict("not_explained") for w in weak[:4]})  # 4 of 8: 50 %, below the default 70 %
+        rc, r = self.run_bench()
+        self.assertEqual(rc, 1)
+        with open(bench.GATES_FILE) as f:
+            gates = json.load(f)["benches"]["gap_bench"]
+        self.assertLessEqual(gates["min_top1_weak"], 0.7)
+        gates_path = os.path.join(self.dir, "gates.json")
+        with open(gates_path, "w") as f:
+            json.dump({"benches": {"lenient": {"min_top1_weak": 0.5, "why": "test"}}}, f)
+        rc, r = self.run_bench("--gates-file", gates_path, "--gates", "lenient")
+        self.assertEqual(rc, 0, r["problems"])
+        rc, r = self.run_bench("--gates-file", gates_path, "--gates", "lenient", "--min-top1-weak", "0.6")
+        self.assertEqual(rc, 1, "a flag given beside --gates overrides the file")
+        with open(gates_path, "w") as f:
+            json.dump({"benches": {"typo": {"min_top1_wek": 0.5}}}, f)
+        with contextlib.redirect_stderr(io.StringIO()) as err:
+            self.assertEqual(bench.main(["--reuse", self.dir, "--cases", TSV, "--gates-file", gates_path,
+                                         "--gates", "typo"]), 2)
+        self.assertIn("min_top1_wek", err.getvalue())
+        with contextlib.redirect_stderr(io.StringIO()) as err:
+            self.assertEqual(bench.main(["--reuse", self.dir, "--cases", TSV, "--gates", "no_such_bench"]), 2)
+        self.assertIn("gap_bench_extended", err.getvalue())
+
     def test_one_missed_strong_case_fails_the_check(self):
         strong = self.first("strong")[0]
         self.write({strong: verdict("ambiguous", self.cases[strong]["effect"], alternatives=["rail_friction"],

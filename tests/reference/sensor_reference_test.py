@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """recoil's sensor readings against the independent SciPy reference (bench/scipy_sensors.py).
 
-  samples    `recoil synth --noise 0` (the observation chain of calibrate and diagnose) against the
+  samples    `recoil synth --noise 0` (the truth's instruments, analysis/truth_sensors.h; the fit's
+             sensor chain is held against them at every sample by tests/analysis/truth_sensors_test.cc,
+             and against this reference by the calibrate check below) against the
              reference at every sample of receiver and slide accelerometers, with declared
              low-passes and delays, on a grid with a sample exactly at bullet exit and on one read
              3.3 us late: every sample within 0.1 sigma (sigma = 10 m/s^2, the channel table's

@@ -388,6 +388,19 @@ def check(results, fig, blind, limits):
             missed = [label(r) for r in results if r["family"] == f and not r["top1"]]
             problems.append("%s: top-1 %.0f %% < %.0f %% (missed: %s)" % (f, 100 * e["top1_rate"], 100 * need,
                                                                          ", ".join(missed)))
+    for f, cap in limits.get("max_param_error", {}).items():
+        e = fig["families"].get(f)
+        if e and e.get("param_error_max") is not None and e["param_error_max"] > cap:
+            worst = max((r for r in results if r["family"] == f and r["param_error"] is not None),
+                        key=lambda r: r["param_error"])
+            problems.append("%s: parameter error up to %.1f %% > %.1f %% (%s)" % (
+                f, 100 * e["param_error_max"], 100 * cap, label(worst)))
+    for f, need in limits.get("min_all_named", {}).items():
+        e = fig["families"].get(f)
+        if e and e.get("all_named_rate") is not None and e["all_named_rate"] < need - 1e-9:
+            missed = [label(r) for r in results if r["family"] == f and not r.get("all_named")]
+            problems.append("%s: every cause named in %.0f %% < %.0f %% (missed: %s)" % (
+                f, 100 * e["all_named_rate"], 100 * need, ", ".join(missed)))
     s = fig["overall"]["heldout_shrink_attributed_median"]
     if s is not None and s < limits["shrink"]:
         problems.append("held-out shrink where attributed: median %.0f %% < %.0f %%" % (100 * s,
@@ -456,7 +469,11 @@ def print_table(results, fig, out=sys.stdout):
 
 GATES_FILE = os.path.join(ROOT, "tests", "diagnose", "gap_bench_gates.json")
 DEFAULT_GATES = {"min_top1_strong": 0.9, "min_top1_weak": 0.7, "min_shrink": 0.7, "min_pair": 1.0,
-                 "every_case_of": "", "diagnose_args": []}
+                 "every_case_of": "", "diagnose_args": [],
+                 # File only: per family, the largest parameter error of a case attributed to its
+                 # truth, and the least share of compound cases whose verdict names every cause.
+                 "max_param_error": {}, "min_all_named": {}}
+FILE_ONLY = ("diagnose_args", "max_param_error", "min_all_named")
 
 
 def apply_gates(a):
@@ -478,9 +495,11 @@ def apply_gates(a):
             raise BenchError("%s: bench %s: unknown keys %s" % (a.gates_file, a.gates, ", ".join(sorted(unknown))))
         gates.update({k: v for k, v in bench.items() if k != "why"})
     for key in DEFAULT_GATES:
-        if key != "diagnose_args" and getattr(a, key) is None:
+        if key not in FILE_ONLY and getattr(a, key) is None:
             setattr(a, key, gates[key])
     a.diagnose_arg = list(gates["diagnose_args"]) + a.diagnose_arg
+    a.max_param_error = dict(gates["max_param_error"])
+    a.min_all_named = dict(gates["min_all_named"])
 
 
 def main(argv=None):
@@ -583,6 +602,7 @@ def main(argv=None):
     fig = figures(results)
     problems = check(results, fig, blind, {"strong": a.min_top1_strong, "weak": a.min_top1_weak,
                                            "shrink": a.min_shrink, "pair": a.min_pair,
+                                           "max_param_error": a.max_param_error, "min_all_named": a.min_all_named,
                                            "every": tuple(f for f in a.every_case_of.split(",") if f)})
     if a.json:
         json.dump({"cases": results, "figures": fig, "problems": problems}, sys.stdout, indent=1)

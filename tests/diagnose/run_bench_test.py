@@ -194,6 +194,21 @@ class GapBenchTest(unittest.TestCase):
         self.assertAlmostEqual(self.by_case(r)[product]["param_error"], 0.2)
         self.assertAlmostEqual(self.by_case(r)[single]["param_error"], 0.5)
 
+    def test_a_parameter_error_gate_of_the_gates_file_fails_a_family_past_it(self):
+        single = next(n for n, c in self.cases.items()
+                      if c["equiv"] is not None and c["family"] == "strong" and len(c["equiv"][0]) == 1)
+        sn, sv = self.cases[single]["equiv"]
+        self.write({single: verdict("attributed", self.cases[single]["effect"], params={sn[0]: 1.3 * sv},
+                                    shrink=0.9)})
+        gates_path = os.path.join(self.dir, "gates.json")
+        for cap, rc_expected in ((0.5, 0), (0.25, 1)):
+            with open(gates_path, "w") as f:
+                json.dump({"benches": {"b": {"max_param_error": {"strong": cap}}}}, f)
+            rc, r = self.run_bench("--gates-file", gates_path, "--gates", "b")
+            self.assertEqual(rc, rc_expected, r["problems"])
+        self.assertTrue(any(p.startswith("strong: parameter error up to 30.0 %") and single in p
+                            for p in r["problems"]), r["problems"])
+
     def test_a_low_held_out_shrink_where_attributed_fails_the_check(self):
         low = {}
         for n, c in self.cases.items():

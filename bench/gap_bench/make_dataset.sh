@@ -37,6 +37,13 @@ while [[ $# -gt 0 ]]; do
       tsv="$root/tests/diagnose/gap_bench_extended_cases.tsv"
       out="$root/tests/data/gap_bench_extended"
       shift ;;
+    # --rig: the rig families (accelerometers on receiver and slide, markers only, grip force
+    # sensors, declared filters, delays and sampling rates, undeclared sensor faults):
+    # tests/diagnose/gap_bench_rig_cases.tsv -> tests/data/gap_bench_rig
+    --rig)
+      tsv="$root/tests/diagnose/gap_bench_rig_cases.tsv"
+      out="$root/tests/data/gap_bench_rig"
+      shift ;;
     --draw)
       [[ "${2:-}" =~ ^[0-9]+$ ]] || { echo "make_dataset.sh: --draw needs a whole number, not '${2:-}'" >&2; exit 2; }
       draw=$((10#$2)); shift 2 ;;
@@ -104,6 +111,25 @@ design case38 "$default_channels" breech.P_max=9890
 design case39 "phi,s"             breech.P_max=9890 # video of slide and muzzle only
 design case40 "$default_channels" spring.k=1250
 
+# The rig families (--rig): their instruments, as synth arguments (one word each, no spaces).
+declare -A rig_args
+rig() { design "$1" "$2" "$3"; rig_args[$1]="$4"; }
+front="--marker front=slide,-90mm,12mm" frame="--marker frame=receiver,-20mm,-30mm"
+grip="--acc grip=receiver,10mm,-50mm" sld="--acc sld=slide,-50mm,15mm"
+rig case41 "marker.front.x,marker.front.y,marker.frame.x,marker.frame.y,acc.grip.u,acc.grip.v" \
+  breech.P_max=9890 "$front $frame $grip"
+rig case42 "s,acc.grip.u,acc.grip.v,acc.sld.u" spring.k=1250 \
+  "$grip $sld --declare acc.grip.u:lowpass=5kHz,order=2 --declare acc.sld.u:delay=20us"
+rig case43 "s,phi,acc.sld.u,acc.sld.v" breech.P_max=9890 "$sld"
+rig case44 "marker.front.x,marker.front.y,marker.frame.x,marker.frame.y" spring.k=1250 "$front $frame"
+rig case45 "marker.front.x,marker.front.y,acc.grip.u,acc.grip.v" breech.P_max=7740 "$front $grip"
+rig case46 "s,phi,acc.grip.u" breech.P_max=9890 "$grip"
+rig case47 "s,F_h,F_v,M_h" spring.k=1250 ""
+rig case48 "s,phi,acc.grip.u,acc.grip.v" breech.P_max=7740 \
+  "$grip --declare acc.grip.u:lowpass=5kHz,order=2 --declare acc.grip.v:rate=2kHz"
+rig case49 "marker.front.x,marker.front.y,acc.sld.u,acc.sld.v" breech.P_max=9890 "$front $sld"
+rig case50 "s,F_h,M_h,acc.grip.u" spring.k=1250 "$grip --declare acc.grip.u:lowpass=3kHz"
+
 # Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0
 # (another one per draw).
 offset() {
@@ -121,6 +147,8 @@ synth_args() {
   printf '%s\n' --rate 10000 --duration 0.3 --channels "${channels[$case]}" --perturb 0.1 \
     --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role")"
   [[ $role == holdout ]] && printf '%s\n' --set "${holdout_set[$case]}"
+  local w
+  for w in ${rig_args[$case]:-}; do printf '%s\n' "$w"; done
   local e
   # Truth tokens: an effect (NAME:p=v,...), "set:K=V" (a parameter the configuration has wrong:
   # the truth's only, never in the file) or "sensor:CH:delay=S,lowpass=HZ,order=N" (a faulty sensor).
@@ -140,7 +168,7 @@ synth_args() {
 quantise() {
   LC_ALL=C awk -F, '
     /^#/ {
-      if (match($0, /^# sigma\.[A-Za-z_]+:/)) {
+      if (match($0, /^# sigma\.[A-Za-z0-9_.-]+:/)) {
         name = substr($0, 9, RLENGTH - 9); value = substr($0, RLENGTH + 1) + 0
         if (value > 0) { d = -log(value / 10) / log(10) - 1e-9; dec[name] = (d == int(d)) ? d : int(d) + (d > 0) }
       }

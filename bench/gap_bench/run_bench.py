@@ -256,8 +256,11 @@ def draw_data(a, work, k):
     out = os.path.join(work, "data-draw%d" % k)
     if not os.path.isdir(out):
         cmd = [os.path.join(HERE, "make_dataset.sh"), "--draw", str(k), "--out", out]
-        if os.path.basename(a.cases).startswith("gap_bench_extended"):
+        base = os.path.basename(a.cases)
+        if base.startswith("gap_bench_extended"):
             cmd.insert(1, "--extended")
+        elif base.startswith("gap_bench_rig"):
+            cmd.insert(1, "--rig")
         p = subprocess.run(cmd + [a.recoil], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         if p.returncode != 0:
             raise BenchError("draw %d: make_dataset.sh failed: %s" % (k, p.stderr.strip()))
@@ -395,6 +398,12 @@ def check(results, fig, blind, limits):
                         key=lambda r: r["param_error"])
             problems.append("%s: parameter error up to %.1f %% > %.1f %% (%s)" % (
                 f, 100 * e["param_error_max"], 100 * cap, label(worst)))
+    for f, need in limits.get("min_pass", {}).items():
+        e = fig["families"].get(f)
+        if e and e["passed"] < need * e["cases"] - 1e-9:
+            missed = [label(r) for r in results if r["family"] == f and not r["pass"]]
+            problems.append("%s: %d of %d as expected < %.0f %% (missed: %s)" % (
+                f, e["passed"], e["cases"], 100 * need, ", ".join(missed)))
     for f, need in limits.get("min_all_named", {}).items():
         e = fig["families"].get(f)
         if e and e.get("all_named_rate") is not None and e["all_named_rate"] < need - 1e-9:
@@ -472,8 +481,10 @@ DEFAULT_GATES = {"min_top1_strong": 0.9, "min_top1_weak": 0.7, "min_shrink": 0.7
                  "every_case_of": "", "diagnose_args": [],
                  # File only: per family, the largest parameter error of a case attributed to its
                  # truth, and the least share of compound cases whose verdict names every cause.
-                 "max_param_error": {}, "min_all_named": {}}
-FILE_ONLY = ("diagnose_args", "max_param_error", "min_all_named")
+                 "max_param_error": {}, "min_all_named": {},
+                 # File only: per family, the least share of its cases with an accepted verdict.
+                 "min_pass": {}}
+FILE_ONLY = ("diagnose_args", "max_param_error", "min_all_named", "min_pass")
 
 
 def apply_gates(a):
@@ -500,6 +511,7 @@ def apply_gates(a):
     a.diagnose_arg = list(gates["diagnose_args"]) + a.diagnose_arg
     a.max_param_error = dict(gates["max_param_error"])
     a.min_all_named = dict(gates["min_all_named"])
+    a.min_pass = dict(gates["min_pass"])
 
 
 def main(argv=None):
@@ -603,6 +615,7 @@ def main(argv=None):
     problems = check(results, fig, blind, {"strong": a.min_top1_strong, "weak": a.min_top1_weak,
                                            "shrink": a.min_shrink, "pair": a.min_pair,
                                            "max_param_error": a.max_param_error, "min_all_named": a.min_all_named,
+                                           "min_pass": a.min_pass,
                                            "every": tuple(f for f in a.every_case_of.split(",") if f)})
     if a.json:
         json.dump({"cases": results, "figures": fig, "problems": problems}, sys.stdout, indent=1)

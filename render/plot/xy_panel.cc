@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
-#include <optional>
 #include <utility>
 #include <vector>
 
@@ -564,10 +563,12 @@ void draw_event_names(const Canvas& c, const XYPanel& p, const Axes& a, const XY
 using RefName = std::pair<const RefLine*, Rect>;
 
 // Reference lines; each name's box above its line at the right end, else below it, else at
-// the left end: the first that covers no data (the right end above when all do; below the line
-// at the very top). The names are drawn last (draw_ref_names).
+// the left end: the first that covers no data and no inside legend (the right end above when
+// all do; below the line at the very top). The names are drawn last (draw_ref_names).
 std::vector<RefName> draw_ref_lines(const Canvas& c, const XYPanel& p, const Axes& a, const XYLayout& g) {
   const Rect& plot = g.plot;
+  const bool legend_inside = g.place == LegendPlace::Inside;
+  const Rect legend = legend_inside ? legend_corners(plot, g.legend)[g.corner] : Rect{};
   std::vector<RefName> ref_names;
   for (const auto& r : p.ref_lines) {
     const double y = g.sy(r.y * a.uy.scale);
@@ -585,7 +586,8 @@ std::vector<RefName> draw_ref_lines(const Canvas& c, const XYPanel& p, const Axe
         {xr, y - 1.0 - t.h, t.w, t.h}, {xr, y + 1.5, t.w, t.h}, {xl, y - 1.0 - t.h, t.w, t.h}, {xl, y + 1.5, t.w, t.h}};
     Rect box = tries[0];
     for (const Rect& b : tries)
-      if (b.y >= plot.y && b.bottom() <= plot.bottom() && segments_hitting(g.user, b) == 0) {
+      if (b.y >= plot.y && b.bottom() <= plot.bottom() && segments_hitting(g.user, b) == 0 &&
+          !(legend_inside && legend.intersects(b))) {
         box = b;
         break;
       }

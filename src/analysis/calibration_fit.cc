@@ -180,6 +180,10 @@ LeastSquaresProblem Fit::problem(const std::vector<size_t>& free, const VectorXd
 VectorXd Fit::start() const {
   VectorXd u = VectorXd::Zero(static_cast<Eigen::Index>(n_));
   for (size_t j = 0; j < vars_.size(); ++j) u[j] = vars_[j].u_of(vars_[j].start);
+  if (o_.fit_time_offset && o_.time_offset_start.size() == e_.size())
+    for (size_t f = 0; f < e_.size(); ++f)
+      u[static_cast<Eigen::Index>(vars_.size() + f)] =
+          std::clamp(o_.time_offset_start[f], -o_.max_time_offset, o_.max_time_offset) / kOffsetScale;
   return u;
 }
 

@@ -42,7 +42,7 @@ Localisation localise(const Context& x, const Recalibration& rc, const std::vect
 Reference score_reference(const Context& x, const Recalibration& rc) {
   x.say("scoring the nominal model on " + std::string(x.has_holdout ? "the held-out files" : "the fitting files"));
   Reference ref;
-  ref.nominal = score(x.scoring, x.build, x.o);
+  ref.nominal = score(x.scoring, x.build, x.o);  // its offsets from a scan of their range
   ref.recalibrated =
       score(with_config(x.scoring, [&](const config::Config& c) { return apply_fit(c, rc.cal); }), x.build, x.o);
   return ref;

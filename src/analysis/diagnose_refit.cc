@@ -130,7 +130,10 @@ CalibrationResult Refitter::operator()(
     if ((p.lo95 || p.hi95) && !r.budget_exhausted) c.ci95[pname] = interval_of(p);  // none before convergence
     if (p.at_bound) c.at_bound.push_back(pname);
   }
-  const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe, co.threads);
+  // The held-out offsets start where the recalibrated model's scan and fit put them; a sensor
+  // candidate, which moves a channel in time itself, scans them anew through its own chain.
+  const Score s = score(scoring_of(r), scoring_build, x_.o, scoring_observe, co.threads,
+                        scoring_observe ? nullptr : &ref_.recalibrated.offsets);
   c.heldout_gap = s.gap;
   c.heldout_values = s.values;
   const double reference = ref_.recalibrated.gap;

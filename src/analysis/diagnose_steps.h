@@ -82,8 +82,19 @@ struct Score {
   std::vector<double> offsets;
 };
 
+/// The gap of `e` (configurations as given) with only each file's time offset refitted: the
+/// held-out score. The offsets start at `offsets_from` (a score of the same files), else at the
+/// best of a scan over the offset's range (scan_offsets).
 Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o, const ObserveFn& obs = {},
-            int threads = 0);
+            int threads = 0, const std::vector<double>* offsets_from = nullptr);
+
+/// Each file's time offset with the least cost among 21 evenly spaced over [-max, max] (the
+/// model as built from the file's configuration): where the offset fit starts. Accelerations
+/// jump at the model's events, so the cost is not smooth in the offset over a sample interval
+/// and a local fit from 0 can settle in the wrong piece; a camera's slow signal alone would not
+/// need it.
+std::vector<double> scan_offsets(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
+                                 const ObserveFn& obs, int threads);
 
 // ---------------------------------------------------------------------------------------
 // Parameter and sensor candidates: one extra fit variable each, acting on the model's

@@ -81,6 +81,10 @@ void check_sensor(const SensorModel& s) {
                            "=receiver|slide,u,v declares where it is");
     }
   }
+  for (const auto* own : {&s.channel_sensors, &s.declared})
+    for (const auto& [c, spec] : *own)
+      if (std::find(s.channels.begin(), s.channels.end(), c) == s.channels.end())
+        problems.push_back(std::string(own == &s.declared ? "--declare " : "--sensor ") + c + ": not among --channels");
   for (const auto& [c, v] : s.sigma) {
     if (!model::find_channel(c))
       problems.push_back("--noise: unknown channel '" + text::echo(c) + "' (channels: " + model::channel_list() + ")");
@@ -162,11 +166,17 @@ SynthOutput synthesize(const SynthSpec& spec) {
     const std::string sensor = model::find_channel(ch)->sensor;
     const auto& points = ch.starts_with("marker.") ? sn.markers : sn.accelerometers;
     if (const auto it = points.find(sensor); it != points.end()) in.point = it->second;
-    if (const auto it = sn.channel_sensors.find(ch); it != sn.channel_sensors.end()) {
-      in.rate = it->second.rate;
-      in.delay = it->second.delay;
-      in.cutoff = it->second.lowpass;
-      in.order = it->second.order;
+    const auto fault = sn.channel_sensors.find(ch), declared = sn.declared.find(ch);
+    if (fault != sn.channel_sensors.end() && declared != sn.declared.end())
+      throw InputError("--sensor and --declare " + ch + ": a channel's sensor is faulty or declared, not both");
+    const config::SensorSpec* own = fault != sn.channel_sensors.end() ? &fault->second
+                                    : declared != sn.declared.end()   ? &declared->second
+                                                                      : nullptr;
+    if (own) {
+      in.rate = own->rate;
+      in.delay = own->delay;
+      in.cutoff = own->lowpass;
+      in.order = own->order;
     }
     in.lag = sn.lag;
     if (!sensor_terms.empty())
@@ -191,6 +201,7 @@ SynthOutput synthesize(const SynthSpec& spec) {
              (spec.noise_seed ? ", noise seed " + std::to_string(*spec.noise_seed) : "")};
   m.sets = spec.sets;
   m.values = sensors.values();
+  m.sensors = sn.declared;  // written as the file's declarations
   out.noiseless = m;
 
   // Noise, channel by channel in file order.
@@ -236,32 +247,35 @@ void parse_noise(std::string_view text, SensorModel& s) {
   }
 }
 
-void parse_channel_sensor(std::string_view text, SensorModel& s) {
+void parse_channel_sensor(std::string_view option, std::string_view text,
+                          std::map<std::string, config::SensorSpec>& into) {
+  const std::string opt(option);
   const size_t colon = text.find(':');
   const std::string ch(text::trim(text.substr(0, colon)));
   if (colon == std::string_view::npos || !model::find_channel(ch))
-    throw InputError("--sensor " + text::echo(text) +
-                     ": expected CHANNEL:delay=S,lowpass=HZ,order=N (channels: " + model::channel_list() + ")");
+    throw InputError(opt + " " + text::echo(text) +
+                     ": expected CHANNEL:delay=S,lowpass=HZ,order=N,rate=HZ (channels: " + model::channel_list() + ")");
   config::SensorSpec spec;
   for (const auto part : text::split(text.substr(colon + 1), ',')) {
     const size_t eq = part.find('=');
     const std::string key(text::trim(part.substr(0, eq)));
-    const units::Dim dim = key == "delay"     ? units::Dim::Time
-                           : key == "lowpass" ? units::Dim::Frequency
-                                              : units::Dim::None;
+    const units::Dim dim = key == "delay"                      ? units::Dim::Time
+                           : key == "lowpass" || key == "rate" ? units::Dim::Frequency
+                                                               : units::Dim::None;
     std::string why;
     const auto v =
         eq == std::string_view::npos ? std::nullopt : units::to_si(text::trim(part.substr(eq + 1)), dim, &why);
-    if (!v || *v < 0.0 || (key != "delay" && key != "lowpass" && key != "order") ||
+    if (!v || *v < 0.0 || (key != "delay" && key != "lowpass" && key != "order" && key != "rate") ||
         (key == "order" && (*v < 1.0 || *v > 8.0 || *v != std::floor(*v))))
-      throw InputError("--sensor " + text::echo(text) + ": '" + text::echo(part) +
-                       "': expected delay=S (>= 0), lowpass=HZ (>= 0) or order=N (1-8)" +
+      throw InputError(opt + " " + text::echo(text) + ": '" + text::echo(part) +
+                       "': expected delay=S (>= 0), lowpass=HZ (>= 0), order=N (1-8) or rate=HZ (>= 0)" +
                        (why.empty() ? "" : " (" + why + ")"));
     if (key == "delay") spec.delay = *v;
     if (key == "lowpass") spec.lowpass = *v;
     if (key == "order") spec.order = static_cast<int>(*v);
+    if (key == "rate") spec.rate = *v;
   }
-  if (!s.channel_sensors.emplace(ch, spec).second) throw InputError("--sensor " + ch + ": given twice");
+  if (!into.emplace(ch, spec).second) throw InputError(opt + " " + ch + ": given twice");
 }
 
 void parse_point(std::string_view option, std::string_view text, std::map<std::string, model::SensorPoint>& points) {

@@ -49,6 +49,10 @@ struct SensorModel {
   /// its order (Butterworth for order > 1, so that an order-2 truth differs from the
   /// diagnosis' first-order candidate). Not written to the file (blind).
   std::map<std::string, config::SensorSpec> channel_sensors;
+  /// One channel's declared sensor: applied to the truth like channel_sensors, and written to
+  /// the file ("# delay|lowpass|rate.<channel>:"), as a rig declares its instruments. A channel
+  /// has one or the other.
+  std::map<std::string, config::SensorSpec> declared;
   double time_offset = 0.0;                                  ///< trigger offset (s), see above
   std::map<std::string, model::SensorPoint> markers;         ///< points of marker.<name>.x|y channels
   std::map<std::string, model::SensorPoint> accelerometers;  ///< points of acc.<name>.u|v channels
@@ -94,9 +98,11 @@ SynthOutput synthesize(const SynthSpec& spec);
 /// Throws InputError naming the bad part.
 void parse_noise(std::string_view text, SensorModel& s);
 
-/// Parses a --sensor value "CHANNEL:delay=S,lowpass=HZ,order=N" (any of the three; values SI or
-/// with a unit) into s.channel_sensors. Throws InputError naming the bad part.
-void parse_channel_sensor(std::string_view text, SensorModel& s);
+/// Parses a --sensor or --declare value "CHANNEL:delay=S,lowpass=HZ,order=N,rate=HZ" (any of them;
+/// values SI or with a unit) into `into` (SensorModel::channel_sensors or declared). Throws
+/// InputError naming the option and the bad part.
+void parse_channel_sensor(std::string_view option, std::string_view text,
+                          std::map<std::string, config::SensorSpec>& into);
 
 /// Parses a --marker / --acc value "NAME=receiver|slide,u,v" (u, v SI or with a unit) into
 /// `points`. Throws InputError naming the bad part.

@@ -32,7 +32,7 @@ struct SynthArgs {
   double perturb = 0.0;
   double time_offset = 0.0;
   std::vector<std::string> markers, accelerometers;
-  std::vector<std::string> truth_sets, channel_sensors;
+  std::vector<std::string> truth_sets, channel_sensors, declared;
   double rtol = 1e-11;
   std::string output;
 };
@@ -72,7 +72,8 @@ int synth(const SynthArgs& a) {
   for (const auto& m : a.accelerometers) analysis::parse_point("--acc", m, spec.sensor.accelerometers);
   spec.sensor.channels = split_channels(a.channels);
   spec.sensor.lag = a.lag;
-  for (const auto& c : a.channel_sensors) analysis::parse_channel_sensor(c, spec.sensor);
+  for (const auto& c : a.channel_sensors) analysis::parse_channel_sensor("--sensor", c, spec.sensor.channel_sensors);
+  for (const auto& c : a.declared) analysis::parse_channel_sensor("--declare", c, spec.sensor.declared);
   spec.sensor.time_offset = a.time_offset;
   if (!a.noise.empty()) analysis::parse_noise(a.noise, spec.sensor);
   spec.perturb = a.perturb;
@@ -127,8 +128,11 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "a body-fixed accelerometer NAME=receiver|slide,u,v for channels acc.NAME.u|v (repeatable)");
   sub->add_option("--lag", a->lag, "first-order sensor lag time constant (s); default 0")->check(in_range(0, HUGE_VAL));
   sub->add_option("--sensor", a->channel_sensors,
-                  "one channel's faulty sensor CHANNEL:delay=S,lowpass=HZ,order=N (repeatable; not written to the "
-                  "file)");
+                  "one channel's faulty sensor CHANNEL:delay=S,lowpass=HZ,order=N,rate=HZ (repeatable; not written "
+                  "to the file)");
+  sub->add_option("--declare", a->declared,
+                  "one channel's declared sensor CHANNEL:delay=S,lowpass=HZ,order=N,rate=HZ (repeatable): applied "
+                  "to the truth and written to the file as its '# delay|lowpass|rate.CHANNEL:' lines");
   sub->add_option("--truth-set", a->truth_sets,
                   "section.key=value applied to the truth only and never written to the file: a parameter the "
                   "configuration has wrong (repeatable)");

@@ -229,7 +229,8 @@ void mark_limit(const config::Config& c, const std::string& ch, plot::XYPanel& p
 
 // breech.model = "ballistics": the first shot's chamber pressure against the fixed breech's, and
 // the proof-barrel figures of both (docs/model.md, "Interior ballistics").
-void add_ballistics(const model::Params& p, const sim::Result& r, Section& s) {
+void add_ballistics(const config::Config& c, const sim::Result& r, Section& s) {
+  const model::Params& p = c.params;
   const sim::GasStats& g = *r.shots.front().gas;
   const auto f = sim::solve_fixed_breech(p.ballistics);
   const double t_shot = r.shots.front().t_shot;
@@ -250,6 +251,13 @@ void add_ballistics(const model::Params& p, const sim::Result& r, Section& s) {
     }
   panel.series = {fixed, coupled};
   panel.markers = cycle_markers(r, tb);
+  // The cartridge's maximum pressure ([limits] p_b_max) and the coupled peak against it.
+  if (const auto limit = limit_of(c, "p_b_max")) {
+    panel.ref_lines.push_back(
+        {*limit, "limit p_b_max " + format_display(*limit, Dim::Pressure) + " " + unit_of(Dim::Pressure)});
+    panel.callouts.push_back(
+        {g.t_m - t_shot, g.peak.p_b, format_display(g.peak.p_b, Dim::Pressure) + " " + unit_of(Dim::Pressure)});
+  }
   fig.panels.push_back(panel);
   s.blocks.push_back(make_figure("ballistics", "Figure 3a. Breech pressure of the cartridge",
                                  "The interior ballistics of [ballistics] in a fixed breech (a proof barrel) and "
@@ -336,7 +344,7 @@ Section time_section(const Inputs& in) {
       "breech", "Figure 3. Breech force and the breech phase",
       "P_s acts on the slide, Q = kappa_Q P_s on the receiver; the nominal pulse ends at bullet exit.", f3, 0.4));
 
-  if (r.shots.size() > 0 && r.shots.front().gas) add_ballistics(p, r, s);
+  if (r.shots.size() > 0 && r.shots.front().gas) add_ballistics(c, r, s);
 
   // Phase timeline and event table.
   Table ph;

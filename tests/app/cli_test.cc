@@ -212,6 +212,35 @@ TEST(Cli, BallisticsOfTheParabellumExampleGivesItsDesignFigures) {
   EXPECT_NEAR(double(j["figures"]["p_b_max"]) * 1e-6, 203.9, 0.05);
 }
 
+// The coupled shot's muzzle velocity and peak breech pressure as metrics: the slide's opening
+// lowers both below the fixed breech's (the gas does work on the slide and has more room), by
+// less than 3 % for the P-64's 9x18 load; [limits] p_b_max is the cartridge's maximum pressure and
+// fails the report past it; under the pulse model both are null.
+TEST(Cli, TheCoupledBallisticsGiveMuzzleVelocityAndPeakPressureMetricsWithALimit) {
+  TempDir d;
+  const std::string cfg = RECOIL_SOURCE_DIR "/reports/p64-ballistics.toml";
+  auto fixed = run("ballistics " + cfg + " -o fixed", d.path);
+  ASSERT_EQ(fixed.code, 0) << fixed.err;
+  const auto f = nlohmann::json::parse(cli::slurp(d.path / "fixed/ballistics.json"))["figures"];
+  auto r = run("simulate " + cfg + " -o ts.csv --summary s.json", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto m = nlohmann::json::parse(cli::slurp(d.path / "s.json"))["metrics"];
+  const double v = m["v_muzzle"], p = m["p_b_max"], v_f = f["v_e"], p_f = f["p_b_max"];
+  EXPECT_LT(v, v_f);
+  EXPECT_GT(v, 0.97 * v_f);
+  EXPECT_LT(p, p_f);
+  EXPECT_GT(p, 0.97 * p_f);
+  const std::string frames = " --set report.frames=0 --fail-on-limit";
+  EXPECT_EQ(run("report " + cfg + frames + " -o ok", d.path).code, 0);  // 160 MPa: passes
+  EXPECT_EQ(
+      run("report " + cfg + frames + " --set limits.p_b_max=" + std::to_string(0.99 * p) + " -o over", d.path).code, 5);
+  auto pulse = run("simulate -o ts2.csv --summary s2.json", d.path);
+  ASSERT_EQ(pulse.code, 0) << pulse.err;
+  const auto m2 = nlohmann::json::parse(cli::slurp(d.path / "s2.json"))["metrics"];
+  EXPECT_TRUE(m2["v_muzzle"].is_null());
+  EXPECT_TRUE(m2["p_b_max"].is_null());
+}
+
 TEST(Cli, SeveralConfigErrorsAreAllReported) {
   TempDir d;
   d.write("bad.toml", "[pistol]\nm_r = -1\nm_s = -2\n[hand]\nk_hq = 1\n");

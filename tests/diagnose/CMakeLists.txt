@@ -38,3 +38,15 @@ add_test(NAME the_extended_gap_bench_verdicts_match_the_expected_answers
                  --recoil $<TARGET_FILE:recoil>)
 set_tests_properties(the_extended_gap_bench_verdicts_match_the_expected_answers PROPERTIES
                      LABELS gap_bench TIMEOUT 1800 PROCESSORS 2 ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0")
+
+# The rig families (records as rigs make them: accelerometers on receiver and slide, markers only,
+# grip force sensors, declared low-passes, delays and rates, undeclared sensor faults),
+# tests/data/gap_bench_rig, with every kind of candidate; its gates in gap_bench_gates.json.
+add_test(NAME the_rig_gap_bench_verdicts_match_the_expected_answers
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/gap_bench/run_bench.py --check
+                 --gates gap_bench_rig
+                 --data ${PROJECT_SOURCE_DIR}/tests/data/gap_bench_rig
+                 --cases ${CMAKE_CURRENT_SOURCE_DIR}/gap_bench_rig_cases.tsv
+                 --recoil $<TARGET_FILE:recoil>)
+set_tests_properties(the_rig_gap_bench_verdicts_match_the_expected_answers PROPERTIES
+                     LABELS gap_bench TIMEOUT 1800 PROCESSORS 2 ENVIRONMENT "RECOIL_BUDGET_CLOCK=evaluations:0")

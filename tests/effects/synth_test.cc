@@ -190,6 +190,42 @@ TEST(Synth, TimeOffsetReadsTheTruthLaterAndLagSmoothsIt) {
   EXPECT_GT(p1 - s1.begin(), p0 - s0.begin());
 }
 
+// A declared sensor (--declare) is read like the same faulty one (--sensor) and written to the
+// file as its declaration, so that the fit reads the model through it; a channel has one or the
+// other, on a channel of the record.
+TEST(Synth, DeclaredSensorsAreAppliedAndWrittenFaultsAreNot) {
+  config::SensorSpec spec;
+  spec.delay = 1e-4;
+  spec.lowpass = 2000.0;
+  spec.order = 2;
+  SynthSpec declared = short_spec(), faulty = short_spec();
+  declared.sensor.declared["s"] = spec;
+  faulty.sensor.channel_sensors["s"] = spec;
+  const auto a = analysis::synthesize(declared), b = analysis::synthesize(faulty);
+  ASSERT_EQ(a.measurement.sensors.count("s"), 1u);
+  EXPECT_EQ(a.measurement.sensors.at("s"), spec);
+  EXPECT_TRUE(b.measurement.sensors.empty());
+  EXPECT_EQ(a.noiseless.values, b.noiseless.values);
+  const std::string text = config::measurement_csv(a.measurement);
+  EXPECT_NE(text.find("# lowpass.s: 2000, order 2"), std::string::npos) << text.substr(0, 400);
+  const auto read = config::parse_measurement(text, "synth.csv");  // what a fit reads
+  ASSERT_EQ(read.sensors.count("s"), 1u) << text.substr(0, 400);
+  EXPECT_EQ(read.sensors.at("s"), spec);
+
+  SynthSpec both = declared;
+  both.sensor.channel_sensors["s"] = spec;
+  EXPECT_THROW(analysis::synthesize(both), InputError);
+  SynthSpec elsewhere = short_spec();
+  elsewhere.sensor.declared["F_h"] = spec;  // not among the channels
+  EXPECT_THROW(analysis::synthesize(elsewhere), InputError);
+  std::map<std::string, config::SensorSpec> parsed;
+  analysis::parse_channel_sensor("--declare", "acc.g.u:lowpass=5kHz,order=2,rate=2kHz,delay=20us", parsed);
+  EXPECT_EQ(parsed.at("acc.g.u").rate, 2000.0);
+  EXPECT_EQ(parsed.at("acc.g.u").lowpass, 5000.0);
+  EXPECT_NEAR(parsed.at("acc.g.u").delay, 20e-6, 1e-18);
+  EXPECT_THROW(analysis::parse_channel_sensor("--declare", "s:rate=-1", parsed), InputError);
+}
+
 TEST(Synth, PerturbationIsSeededAndBounded) {
   auto spec = short_spec();
   spec.perturb = 0.2;

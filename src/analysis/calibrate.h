@@ -74,7 +74,7 @@ struct CalibrationOptions {
   double max_time_offset = 50e-6;  ///< its bound (s)
   /// Where each file's offset search starts (s, one per experiment, inside the bound); empty: 0.
   std::vector<double> time_offset_start;
-  double bound_factor = 100.0;     ///< positive keys: bounds [start / f, start * f]
+  double bound_factor = 100.0;  ///< positive keys: bounds [start / f, start * f]
   /// Simulation tolerances during the fit: far tighter than the difference step, so the
   /// finite differences see the parameters' effect and not the integrator's noise.
   double rtol = 1e-10, atol = 1e-10;

@@ -244,8 +244,7 @@ std::vector<double> scan_offsets(const std::vector<Experiment>& e, const BuildFn
   for (size_t f = 0; f < e.size(); ++f) {
     const auto first = cost.begin() + static_cast<std::ptrdiff_t>(f * kPoints);
     const auto it = std::min_element(first, first + kPoints);
-    if (std::isfinite(*it))
-      best[f] = o.max_time_offset * (2.0 * static_cast<double>(it - first) / (kPoints - 1) - 1.0);
+    if (std::isfinite(*it)) best[f] = o.max_time_offset * (2.0 * static_cast<double>(it - first) / (kPoints - 1) - 1.0);
   }
   return best;
 }

@@ -116,7 +116,7 @@ const config::Key& numeric_key(const std::string& path, const std::string& where
   }
   if (k->kind != config::Kind::Number)
     throw InputError(where + ": '" + path +
-                     "' cannot be distributed (only real-valued keys of pistol, spring, slide, hand, breech, "
+                     "' cannot be distributed (only real-valued keys of pistol, spring, slide, hand, breech, ballistics, "
                      "effects.*)");
   if (const auto why = config::setting_refused(*k, "distributed")) throw InputError(where + ": " + *why);
   return *k;

@@ -27,6 +27,36 @@ void expect_same_files(const fs::path& a, const fs::path& b) {
   }
 }
 
+// A lot of ammunition under breech.model = "ballistics": the charge mass and the powder's burn
+// rate spread, and with them the muzzle velocity and the peak pressure, which rank-correlate
+// with the charge (more powder, faster and higher); the probability of exceeding the
+// cartridge's maximum pressure is a limit's failure probability with its interval.
+TEST(MonteCarloCli, ChargeAndPowderLotSpreadGiveVelocityAndPressureSpreadAndTheOverpressureProbability) {
+  cli::TempDir t;
+  const auto r = recoil(t, "montecarlo " RECOIL_SOURCE_DIR
+                           "/reports/p64-ballistics.toml --samples 40 --seed 3 --sampler lhs "
+                           "--dist 'ballistics.omega=normal(0.25 g, 0.01 g)' "
+                           "--dist 'ballistics.u_1=normal(2.3306e-8, 0.05e-8)' --set limits.p_b_max=133MPa -q -j 2 -o mc");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(t.path / "mc/montecarlo.json"));
+  const auto& v = j["metrics"]["v_muzzle"];
+  EXPECT_EQ(v["n"], 40);
+  EXPECT_GT(v["sd"].get<double>(), 1.0);  // m/s: a 4 % charge spread moves it by several m/s
+  EXPECT_GT(j["rank_correlation"]["v_muzzle"]["ballistics.omega"].get<double>(), 0.7);
+  EXPECT_GT(j["rank_correlation"]["p_b_max"]["ballistics.omega"].get<double>(), 0.5);
+  bool found = false;
+  for (const auto& l : j["limits"])
+    if (l["metric"] == "p_b_max") {
+      found = true;
+      const double p = l["p"];
+      EXPECT_GT(p, 0.0);  // 133 MPa sits inside the spread of the peak (about 126 +- 4 MPa)
+      EXPECT_LT(p, 0.6);
+      EXPECT_LE(l["wilson95"][0].get<double>(), p);
+      EXPECT_GE(l["wilson95"][1].get<double>(), p);
+    }
+  EXPECT_TRUE(found);
+}
+
 TEST(MonteCarloCli, WritesSamplesStatisticsAndTheReport) {
   cli::TempDir t;
   const auto r = recoil(t, "montecarlo " + kDesign + " -j 2 -o one");

@@ -30,6 +30,7 @@ Command register_montecarlo(CLI::App& cli, const std::string& command_line);
 Command register_merge(CLI::App& cli, const std::string& command_line);
 Command register_doc(CLI::App& cli, const std::string& command_line);
 Command register_schema(CLI::App& cli, const std::string& command_line);
+Command register_help(CLI::App& cli, const std::string& command_line);
 
 /// The largest --budget of calibrate and diagnose (s, 11.6 days; docs/interface.md).
 constexpr double kMaxBudgetS = 1e6;
@@ -48,6 +49,17 @@ CLI::Validator in_range(double lo, double hi, Low low = Low::Closed, Whole whole
 /// option value that says nothing ("", "nan", "inf"). main and the Python module parse with
 /// this one front door.
 std::vector<Command> register_all(CLI::App& cli, const std::string& command_line);
+
+/// The one line (or lines) a command line that does not parse is reported with: the message of
+/// `e`, or for a word that is no command "unknown command 'simulat'; did you mean 'simulate'?",
+/// for an option the command does not take "unknown option '--shot' of 'recoil simulate'; did you
+/// mean '--shots'?" (text::nearest), for no command at all the list of commands. `args` are the
+/// words after the program's name.
+std::string parse_error_message(CLI::App& cli, const CLI::ParseError& e, const std::vector<std::string>& args);
+
+/// What `recoil help limits` prints: every --max-<name> option of [limits.run], its meaning and
+/// the commands whose work it bounds.
+std::string limits_help();
 
 /// What an allocation failure (std::bad_alloc, std::length_error) during a command is reported
 /// as: what was being built (Building::failed()) and what to do about it. main and the Python

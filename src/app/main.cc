@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return checked_stdout(cli.exit(e));  // --help, --version
-    report_error("error", bounded_quotes(e.what(), argc, argv));
+    report_error("error", bounded_quotes(app::parse_error_message(cli, e, {argv + 1, argv + argc}), argc, argv));
     std::fprintf(stderr, "recoil: run 'recoil --help' for usage\n");
     return 2;
   }

@@ -141,7 +141,8 @@ Run simulate_run(const SimulateArgs& a, std::string_view dt_out_name) {
   config::check_output_size(cfg, a.dt_out, dt_out_name);
   {
     files::OutputPlan plan;
-    if (!a.csv_path.empty()) plan.file(a.csv_path, "-o");
+    plan.file(a.csv_path.empty() ? "-" : a.csv_path,
+              a.csv_path.empty() ? "the time series, on stdout without -o" : "-o");
     if (!a.summary_path.empty()) plan.file(a.summary_path, "--summary");
     plan.check();
   }
@@ -166,8 +167,10 @@ int simulate(const SimulateArgs& a) {
   if (!a.summary_path.empty())
     outputs.add(a.summary_path,
                 results::summary_json(cfg.params, r.result, r.metrics, run_meta(cfg, a.command)).dump(2) + "\n");
-  if (!a.csv_path.empty()) outputs.add(a.csv_path, csv);
-  if (a.csv_path.empty()) {
+  // "-" and /dev/stdout as stdout, with the same check of the write as no -o.
+  const bool to_stdout = a.csv_path.empty() || files::is_stdout(a.csv_path);
+  if (!to_stdout) outputs.add(a.csv_path, csv);
+  if (to_stdout) {
     // A full disk, /dev/full or a closed stdout is an output failure, not a silent exit 0.
     errno = 0;
     const size_t written = std::fwrite(csv.data(), 1, csv.size(), stdout);

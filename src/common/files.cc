@@ -52,6 +52,13 @@ bool write_all(int fd, std::string_view content) {
 }
 
 void write_in_place(const std::string& path, const std::string& content) {
+  if (is_stdout(path)) {
+    // The process's own stdout (also a socket, which cannot be opened again by name), after what
+    // the program printed there before.
+    std::fflush(stdout);
+    if (!write_all(STDOUT_FILENO, content)) fail(path, errno);
+    return;
+  }
   const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
   if (fd < 0) fail(path, errno);
   const bool ok = write_all(fd, content);
@@ -124,6 +131,15 @@ void OutputFiles::add(const std::string& requested, std::string_view content) {
   p->requested = requested;
   p->target = requested;
   struct stat st {};
+  // A stream first, reached through any link: /dev/stdout is a link to /proc/self/fd/1, which
+  // names a pipe ("pipe:[123]") that no path resolution can follow.
+  if (is_stdout(requested) ||
+      (::stat(requested.c_str(), &st) == 0 && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode)))) {
+    p->stream = true;
+    p->content = std::string(content);
+    pending_.push_back(std::move(p));
+    return;
+  }
   if (::lstat(requested.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
     std::error_code ec;
     const fs::path target = fs::weakly_canonical(requested, ec);
@@ -133,12 +149,6 @@ void OutputFiles::add(const std::string& requested, std::string_view content) {
   mode_t mode = 0666;
   if (::stat(p->target.c_str(), &st) == 0) {
     if (S_ISDIR(st.st_mode)) throw OutputError("cannot write " + in_quotes(requested) + ": it is a directory");
-    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode)) {
-      p->stream = true;
-      p->content = std::string(content);
-      pending_.push_back(std::move(p));
-      return;
-    }
     if (!S_ISREG(st.st_mode))
       throw OutputError("cannot write " + in_quotes(requested) + ": it is not a regular file or a stream");
     mode = st.st_mode & 07777;
@@ -205,6 +215,14 @@ void write_atomic(const std::string& path, const std::string& content) {
   OutputFiles f;
   f.add(path, content);
   f.commit();
+}
+
+bool is_stdout(const std::string& path) {
+  if (path == "-") return true;
+  struct stat out {
+  }, st{};
+  return ::fstat(STDOUT_FILENO, &out) == 0 && ::stat(path.c_str(), &st) == 0 && st.st_dev == out.st_dev &&
+         st.st_ino == out.st_ino && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
 }
 
 std::string in_quotes(const std::string& path) { return "'" + text::echo_path(path) + "'"; }

@@ -22,6 +22,7 @@ std::string parent_dir(const std::string& path);
 /// - a regular file (or none) is replaced, keeping an existing file's permissions;
 /// - a symbolic link is followed: its target is replaced, the link stays;
 /// - a character device or FIFO (/dev/stdout, /dev/null, a pipe) is written in place, at commit;
+///   "-" and any path to the process's stdout (is_stdout) write to stdout;
 /// - a directory or block device is refused.
 /// Throws OutputError naming the path and the reason; InputError when the path is an input of
 /// this run (note_input).
@@ -39,6 +40,12 @@ class OutputFiles {
   struct Pending;
   std::vector<std::unique_ptr<Pending>> pending_;
 };
+
+/// Whether an output `path` is this process's standard output: "-" (which names stdout wherever
+/// a file is written), or a path to the same stream (/dev/stdout, /proc/self/fd/1 on a pipe, a
+/// terminal or a socket). A regular file stdout is redirected to is not: it is written like any
+/// file (replaced whole), so `-o out.csv >out.csv` cannot truncate it mid-run.
+bool is_stdout(const std::string& path);
 
 /// One file, whole or not at all: OutputFiles with one file.
 void write_atomic(const std::string& path, const std::string& content);

@@ -17,7 +17,7 @@ namespace {
 
 // Streams are written in place and hold no file to lose: /dev/stdout, /dev/null, a pipe.
 bool is_stream(const std::string& path) {
-  if (path == "-") return true;
+  if (is_stdout(path)) return true;
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0 && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
 }
@@ -66,7 +66,12 @@ OutputPlan& OutputPlan::add(Kind kind, const std::string& path, const std::strin
 }
 
 void OutputPlan::check() const {
-  // The most specific rule first: a directory or page of the user's, then the collection.
+  // The most specific rule first: stdout where a directory goes, a directory or page of the
+  // user's, then the collection.
+  for (const auto& e : entries_)
+    if ((e.kind == Kind::Directory || e.kind == Kind::Collection) && e.path == "-")
+      throw InputError("cannot write a directory to stdout: " + named(e.path, e.role) +
+                       " names a directory here ('-' is stdout only where a file is written); name a directory");
   for (const auto& e : entries_) {
     if (e.kind == Kind::Input) note_input(e.path);
     if (e.kind == Kind::Directory) check_replaceable(e.path);
@@ -85,6 +90,11 @@ void OutputPlan::check() const {
   // No two outputs at one path, and none inside a directory another replaces whole.
   for (size_t i = 0; i < entries_.size(); ++i) {
     const auto& a = entries_[i];
+    if (a.kind == Kind::File && is_stdout(a.path))
+      for (size_t j = i + 1; j < entries_.size(); ++j)
+        if (entries_[j].kind == Kind::File && is_stdout(entries_[j].path))
+          throw InputError("two outputs of this run would go to stdout: " + named(a.path, a.role) + " and " +
+                           named(entries_[j].path, entries_[j].role) + "; send one of them to a file");
     if (a.kind == Kind::Input || a.kind == Kind::Collection || is_stream(a.path)) continue;
     for (size_t j = i + 1; j < entries_.size(); ++j) {
       const auto& b = entries_[j];

@@ -20,7 +20,18 @@ model::Model build(const SweepOptions& o, const config::Config& c) {
   return o.build_model ? o.build_model(c) : model::Model{c.params, {}};
 }
 
-// One simulated point: its metrics and traces, or the reason it failed.
+// Why a run whose simulation ended is still no complete firing cycle: the slide did not return
+// to battery after some shot (t_battery undefined), or "".
+std::string not_back_in_battery(const results::RunMetrics& m) {
+  for (size_t i = 0; i < m.shots.size(); ++i)
+    if (!m.shots[i].t_battery)
+      return "out of battery: the slide did not return to battery after shot " + std::to_string(i + 1) +
+             " within series.interval (t_battery undefined)";
+  return "";
+}
+
+// One simulated point: its metrics and traces, or the reason it failed (a simulation error, or
+// a cycle that never returned to battery).
 void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
   try {
     sim::Options so;
@@ -28,6 +39,10 @@ void run_point(const config::Config& c, const SweepOptions& o, SweepPoint& p) {
     so.ledger_points = false;  // metrics and traces only: a stalled point does not grow with its steps
     const sim::Result r = sim::simulate(build(o, c), so);
     p.metrics = results::compute_metrics(c.params, r);
+    if (const std::string why = not_back_in_battery(p.metrics); !why.empty()) {
+      p.reason = why;  // metrics of a cycle that never closed: not a result to compare
+      return;
+    }
     p.t.reserve(r.samples.size());
     p.phi.reserve(r.samples.size());
     p.x_r.reserve(r.samples.size());
@@ -206,13 +221,14 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
       so.ledger_points = false;
       runs[i].metrics = results::compute_metrics(ci.params, sim::simulate(build(o, ci), so));
     } catch (const SimulationError& e) {
-      if (i == 0) throw;
       runs[i].failure = e.what();
     }
   });
 
-  const auto& nominal = *runs[0].metrics;
-  for (const auto& name : out.metrics) out.nominal.push_back(study_metric(nominal, name));
+  // A nominal run that fails leaves every sensitivity undefined; the study is still written.
+  out.failure = runs[0].failure;
+  for (const auto& name : out.metrics)
+    out.nominal.push_back(runs[0].metrics ? study_metric(*runs[0].metrics, name) : std::nullopt);
   const double dlog = std::log(1.0 + rel_step) - std::log(1.0 - rel_step);
   for (size_t j = 0; j < keys.size(); ++j) {
     SensitivityRow row;
@@ -220,7 +236,9 @@ SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o, 
     row.value = std::get<double>(*keys[j]->get(c));
     const Run& lo = runs[1 + 2 * j];
     const Run& hi = runs[2 + 2 * j];
-    if (row.value == 0.0)
+    if (!out.failure.empty())
+      row.note = "the nominal run failed: " + out.failure;
+    else if (row.value == 0.0)
       row.note = "nominal value is 0: no relative change";
     else if (!lo.failure.empty())
       row.note = "low setting: " + lo.failure;

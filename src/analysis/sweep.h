@@ -5,7 +5,8 @@
 // --set overrides), so units ("30 mm") and every rule of the schema apply to them. Points
 // run in parallel; results are stored by grid index, so the order and the values do not
 // depend on the number of threads. A point whose simulation fails (SimulationError, e.g.
-// out of battery) is recorded with its reason and the sweep goes on.
+// out of battery) or whose slide never returns to battery after a shot (t_battery undefined) is
+// recorded as failed with its reason and the sweep goes on.
 //
 // Pure: no file I/O. Throws InputError for a malformed --vary or an invalid value.
 #pragma once
@@ -92,6 +93,7 @@ struct SensitivityResult {
   int shots = 0;                     ///< shots per run (drift is over these)
   std::vector<SensitivityRow> rows;  ///< every real-valued model parameter, schema order
   double wall_time_s = 0;
+  std::string failure;  ///< why the nominal run failed ("" when it ran): then every s is undefined
 };
 
 /// The metrics of the sensitivity study, in order.
@@ -102,7 +104,7 @@ std::optional<double> study_metric(const results::RunMetrics& m, const std::stri
 
 /// Sensitivities of `c` (run as configured: the drift needs several shots) to every
 /// real-valued parameter of the pistol, spring, slide, hand and breech sections.
-/// Throws SimulationError if the nominal run fails.
+/// A nominal run that fails is recorded (SensitivityResult::failure), every sensitivity undefined.
 SensitivityResult sensitivities(const config::Config& c, const SweepOptions& o = {}, double rel_step = 0.05);
 
 }  // namespace recoil::analysis

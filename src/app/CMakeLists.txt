@@ -1,7 +1,7 @@
 # The only stage that knows every other one.
 add_library(recoil_app commands.cc pipeline.cc analysis_json.cc report_run.cc diagnose_run.cc cmd_simulate.cc cmd_ballistics.cc cmd_report.cc
             cmd_calibrate.cc cmd_sweep.cc cmd_synth.cc cmd_diagnose.cc cmd_compare.cc
-            cmd_doc.cc cmd_help.cc)
+            cmd_doc.cc cmd_help.cc limit_gate.cc)
 # recoil montecarlo / merge; MPI (Open MPI) when the build finds it, else one process.
 target_sources(recoil_app PRIVATE cmd_montecarlo.cc cmd_merge.cc montecarlo_files.cc mpi_world.cc)
 target_link_libraries(recoil_app PUBLIC recoil_report_montecarlo)

@@ -2,7 +2,7 @@
 // Runs each configuration as its report does (its own run and its study series), draws each at
 // the same instants, and writes comparison.json, index.html, report.pdf and plots/ to DIR
 // (written aside, renamed into place). A configuration whose run fails is compared up to its
-// failure, and the command exits 3 after writing.
+// failure, and the command exits 3 after writing; --fail-on-limit: 5 when a design limit fails.
 #include <algorithm>
 #include <filesystem>
 #include <optional>
@@ -85,7 +85,12 @@ int compare(const CompareArgs& a) {
     runs.push_back(run_compared(configs[i]));
   }
 
-  files::OutputPlan().directory(a.out_dir, "-o").check();
+  {
+    files::OutputPlan plan;
+    plan.directory(a.out_dir, "-o");
+    a.gate.plan(plan);
+    plan.check();
+  }
   files::StagedDirectory dir(a.out_dir);
   const fs::path root(dir.path(""));
   std::error_code ec;
@@ -124,15 +129,20 @@ int compare(const CompareArgs& a) {
   files::write_atomic((root / "index.html").string(), report::render_html(model, RECOIL_VERSION));
   report::write_pdf(model, root.string(), (root / "report.pdf").string());
   dir.commit();
-  progress.finish(a.out_dir + "/ (comparison.json, index.html, report.pdf)");
 
   int code = 0;
-  for (size_t i = 0; i < configs.size(); ++i)
+  std::vector<results::JunitSuite> suites;
+  for (size_t i = 0; i < configs.size(); ++i) {
+    suites.push_back({configs[i].name, configs[i].source_path, runs[i].assessment, 0.0});
     if (runs[i].assessment.status == results::Status::FailedRun) {
       std::fprintf(stderr, "recoil: simulation failed: %s: %s (compared up to the failure)\n", configs[i].name.c_str(),
                    runs[i].assessment.error.c_str());
       code = 3;
     }
+  }
+  std::string written = a.out_dir + "/ (comparison.json, index.html, report.pdf)";
+  code = a.gate.finish(suites, code, &written);
+  progress.finish(written);
   return code;
 }
 
@@ -146,6 +156,7 @@ Command register_compare(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--set", a->sets, "override a key in every configuration: section.key=value (repeatable)");
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./comparison)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
+  a->gate.add_options(sub, "one testsuite per configuration", "a design limit of any configuration fails");
   return {sub, [a] { return compare(*a); }};
 }
 

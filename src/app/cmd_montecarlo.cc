@@ -19,6 +19,7 @@
 #include "analysis/montecarlo.h"
 #include "analysis/parallel.h"
 #include "app/commands.h"
+#include "app/limit_gate.h"
 #include "app/montecarlo_files.h"
 #include "app/mpi_world.h"
 #include "app/pipeline.h"
@@ -47,6 +48,8 @@ struct MonteCarloArgs {
   bool quiet = false;
   std::string out_dir = "montecarlo";
   std::string command;
+  LimitGate gate;                                 ///< --junit, --fail-on-limit
+  std::optional<double> max_failure_probability;  ///< --max-failure-probability P (implies --fail-on-limit)
 };
 
 // Lines of a [montecarlo] text key: one item per line or per ';', '#' starts a comment.
@@ -128,6 +131,27 @@ mc::Study make_study(const config::Config& c, const MonteCarloArgs& a) {
   return s;
 }
 
+// The study's JUnit testsuite: a testcase per design limit and one for "any limit or a failed
+// run", each passing while its estimated failure probability is at most P (--max-failure-
+// probability, default 0: no sample may fail).
+results::JunitSuite study_suite(const config::Config& base, const amc::Summary& s, double p_max) {
+  results::Assessment as;
+  auto check = [&](const std::string& what, const amc::LimitStats& l) {
+    results::LimitCheck c;
+    c.metric = "P(" + what + ")";  // a stable testcase name; the counts and intervals: montecarlo.json
+    c.value = l.p;
+    c.limit = p_max;
+    c.pass = l.p <= p_max;
+    as.limits.push_back(c);
+  };
+  for (const auto& l : s.limits) check(l.metric + " over its limit", l);
+  check("any limit over or a failed run", s.any_limit);
+  as.status = results::Status::Pass;
+  for (const auto& c : as.limits)
+    if (!c.pass) as.status = results::Status::Fail;
+  return {base.name + " (montecarlo)", base.source_path, as, 0.0};
+}
+
 int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
   namespace fs = std::filesystem;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -143,8 +167,14 @@ int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
 
   std::unique_ptr<files::StagedDirectory> out;
   std::ofstream csv;
+  if (!a.shard.empty() && (a.gate.fail_on_limit || !a.gate.junit.empty() || a.max_failure_probability))
+    throw InputError("--fail-on-limit, --max-failure-probability and --junit need the whole study, not --shard " +
+                     text::echo(a.shard) + " (the probabilities are over every sample); run the study whole");
   if (root) {
-    files::OutputPlan().directory(a.out_dir, "-o").check();
+    files::OutputPlan plan;
+    plan.directory(a.out_dir, "-o");
+    a.gate.plan(plan);
+    plan.check();
     out = std::make_unique<files::StagedDirectory>(a.out_dir);
     csv.open(out->path("samples.csv"), std::ios::binary);
     if (!csv) throw OutputError("cannot write '" + out->path("samples.csv") + "'");
@@ -210,11 +240,20 @@ int montecarlo_run(const MonteCarloArgs& a, const MpiWorld& world) {
   run["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   files::write_atomic(out->path("run.json"), run.dump(2) + "\n");
   out->commit();
+  std::string written = a.out_dir;
+  const int code = a.gate.finish({study_suite(base, s, a.max_failure_probability.value_or(0.0))}, 0, &written);
   if (!a.quiet)
     std::fprintf(stderr, "recoil: montecarlo: %llu samples (%llu failed) in %.1f s (%.0f samples/s); wrote %s\n",
                  static_cast<unsigned long long>(s.rows), static_cast<unsigned long long>(s.failed), wall,
-                 static_cast<double>(s.rows) / std::max(1e-9, wall), a.out_dir.c_str());
-  return 0;
+                 static_cast<double>(s.rows) / std::max(1e-9, wall), written.c_str());
+  if (code == 5)  // the gate's finding: said even with --quiet
+    std::fprintf(stderr,
+                 "recoil: montecarlo: failure probability %s (%llu of %llu samples over a limit or failed), more "
+                 "than %s (--fail-on-limit)\n",
+                 text::shortest(s.any_limit.p).c_str(), static_cast<unsigned long long>(s.any_limit.failures),
+                 static_cast<unsigned long long>(s.any_limit.n),
+                 text::shortest(a.max_failure_probability.value_or(0.0)).c_str());
+  return code;
 }
 
 int montecarlo(const MonteCarloArgs& a) {
@@ -245,7 +284,18 @@ Command register_montecarlo(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--shard", a->shard, "run only shard i of N (1-based) and write a partial result for recoil merge");
   sub->add_flag("-q,--quiet", a->quiet, "no progress or summary line on stderr");
   sub->add_option("-o,--output", a->out_dir, "output directory (default ./montecarlo)");
-  return {sub, [a] { return montecarlo(*a); }};
+  a->gate.add_options(sub, "one testsuite for the study, a testcase per limit's failure probability",
+                      "the estimated probability of a sample over any limit or failing to run is more than "
+                      "--max-failure-probability (default 0: any such sample)");
+  sub->add_option("--max-failure-probability", a->max_failure_probability,
+                  "the largest estimated failure probability the gate passes (implies --fail-on-limit; the "
+                  "estimate k/n, its 95 % Wilson interval in montecarlo.json and the JUnit file)")
+      ->type_name("P")
+      ->check(in_range(0, 1));
+  return {sub, [a] {
+            if (a->max_failure_probability) a->gate.fail_on_limit = true;
+            return montecarlo(*a);
+          }};
 }
 
 }  // namespace recoil::app

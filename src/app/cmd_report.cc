@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "app/commands.h"
+#include "app/limit_gate.h"
 #include "app/pipeline.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -19,8 +20,7 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
     std::vector<std::string> configs;
     std::vector<std::string> sets;
     std::string out = "reports/out";
-    std::string junit;
-    bool fail_on_limit = false;
+    LimitGate gate;
     bool quiet = false;
   };
   auto a = std::make_shared<Args>();
@@ -30,11 +30,7 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
   sub->add_option("configs", a->configs, "configuration TOML files (default: the embedded P-64)");
   sub->add_option("--set", a->sets, "override a key in every configuration: section.key=value (repeatable)");
   sub->add_option("-o,--output", a->out, "output directory; each report goes to <DIR>/<name>/ (default reports/out)");
-  sub->add_option("--junit", a->junit,
-                  "also write the design limits as JUnit XML to FILE (one testsuite per configuration, one testcase "
-                  "per limit; a failed run is an <error>)");
-  sub->add_flag("--fail-on-limit", a->fail_on_limit,
-                "exit 5 when any design limit fails (after every report is written)");
+  a->gate.add_options(sub, "one testsuite per configuration", "any design limit fails");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines on stderr");
   return {sub, [a, command_line] {
             // Load every configuration first: a bad one fails the command before anything is written.
@@ -47,12 +43,12 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
             plan.collection(a->out, "-o");
             for (const auto& c : configs) plan.directory(a->out + "/" + c.name, "the report of '" + c.name + "'");
             plan.placed_file(a->out + "/index.html", "the index of the reports");
-            if (!a->junit.empty()) plan.file(a->junit, "--junit");
+            a->gate.plan(plan);
             plan.check();
             files::make_collection(a->out);
             Progress progress("report", a->quiet);
             std::vector<results::JunitSuite> suites;
-            bool failed_run = false, failed_limit = false;
+            bool failed_run = false;
             for (size_t i = 0; i < configs.size(); ++i) {
               const auto& c = configs[i];
               const auto t0 = std::chrono::steady_clock::now();
@@ -69,19 +65,13 @@ Command register_report(CLI::App& cli, const std::string& command_line) {
                 std::fprintf(stderr, "recoil: simulation failed: %s: %s (report written to %s/%s/)\n", c.name.c_str(),
                              as.error.c_str(), a->out.c_str(), c.name.c_str());
               }
-              failed_limit |= as.status == results::Status::Fail;
             }
             write_report_index(a->out);
             std::string written = std::to_string(configs.size()) + (configs.size() == 1 ? " report" : " reports") +
                                   " and " + a->out + "/index.html";
-            if (!a->junit.empty()) {
-              files::write_atomic(a->junit, results::junit_xml(suites));
-              written += ", " + a->junit;
-            }
+            const int code = a->gate.finish(suites, failed_run ? 3 : 0, &written);
             progress.finish(written);
-            if (failed_run) return 3;
-            if (failed_limit && a->fail_on_limit) return 5;
-            return 0;
+            return code;
           }};
 }
 

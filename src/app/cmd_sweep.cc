@@ -13,6 +13,7 @@
 #include "analysis/sweep.h"
 #include "app/analysis_json.h"
 #include "app/commands.h"
+#include "app/limit_gate.h"
 #include "app/montecarlo_files.h"
 #include "app/mpi_world.h"
 #include "app/pipeline.h"
@@ -39,6 +40,7 @@ struct SweepArgs {
   std::string command;
   bool quiet = false;
   std::string shard;
+  LimitGate gate;  ///< --junit (one testsuite per point), --fail-on-limit
 };
 
 using Json = nlohmann::ordered_json;
@@ -47,6 +49,51 @@ using Json = nlohmann::ordered_json;
 Json sweep_study(const config::Config& base, const SweepArgs& a, std::size_t points) {
   const Json meta = run_meta(base, a.command);
   return {{"vary", a.vary}, {"points", points}, {"config", meta["config"]}, {"config_hash", meta["config_hash"]}};
+}
+
+// The JUnit testsuite of each point: "<name> [key=value, ...]", its limits checked against its
+// metrics (a failed point is a failed run).
+std::vector<results::JunitSuite> point_suites(const config::Config& base, const analysis::SweepResult& r) {
+  std::vector<results::JunitSuite> suites;
+  const auto limits = limits_of(base);
+  for (const auto& p : r.points) {
+    std::string name = base.name + " [";
+    for (size_t k = 0; k < r.keys.size(); ++k) name += (k ? ", " : "") + r.keys[k] + "=" + p.text[k];
+    suites.push_back({name + "]", base.source_path,
+                      p.ok ? results::assess(p.metrics.run, limits) : results::assess({}, limits, p.reason), 0.0});
+  }
+  return suites;
+}
+
+// sensitivity.json and sensitivity.png into `out`; a nominal run that failed is written as such
+// (status failed_run and its error, every S null) and has no figure. Returns what was written.
+std::string write_sensitivities(files::StagedDirectory& out, const analysis::SensitivityResult& s,
+                                const config::Config& base, const std::string& command) {
+  Json sj = sensitivity_json(s);
+  sj["run"] = run_meta(base, command);
+  if (!s.failure.empty()) {
+    sj["status"] = "failed_run";
+    sj["error"] = s.failure;
+  }
+  files::write_atomic(out.path("sensitivity.json"), sj.dump(2) + "\n");
+  if (!s.failure.empty()) return ", sensitivity.json (the base design failed)";
+  plot::write_png(report::tornado_figure(s), out.path("sensitivity.png"), 1440, 1400, 2.0);
+  return ", sensitivity.json, sensitivity.png";
+}
+
+// The overlay and the swept-range tornado (a whole grid in one process: they need every point's
+// traces). Returns what was written.
+std::string write_sweep_figures(files::StagedDirectory& out, const analysis::SweepResult& r,
+                                const analysis::SensitivityResult& s) {
+  const plot::Figure overlay = report::sweep_overlay_figure(r);
+  plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
+  plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
+  const plot::Figure tornado = report::tornado_figure(r, s);
+  // As tall as its bars need: a row of two panels per 2 metrics, a bar per swept key.
+  const int tornado_rows = static_cast<int>((tornado.panels.size() + 1) / 2);
+  const int tornado_h = std::clamp(2 * (50 + tornado_rows * (70 + 24 * static_cast<int>(r.keys.size()))), 400, 2800);
+  plot::write_png(tornado, out.path("tornado.png"), 1440, tornado_h, 2.0);
+  return ", overlay.png, overlay.pdf, tornado.png";
 }
 
 int sweep_run(const SweepArgs& a, const MpiWorld& world) {
@@ -66,7 +113,16 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   o.build_model = build_model;
   o.drawn_traces = report::kMaxLines;  // the overlay's lines (memory model)
   const bool root = world.rank() == 0;
-  if (root) files::OutputPlan().directory(a.out_dir, "-o").check();  // a directory of the user's: before the sweep
+  if (!a.gate.junit.empty() && world.size() > 1)
+    throw InputError(
+        "--junit: not under mpirun with several ranks (each rank holds its own points); run --shard i/N "
+        "instead, or write the JUnit file from a single process");
+  if (root) {  // a directory of the user's: before the sweep
+    files::OutputPlan plan;
+    plan.directory(a.out_dir, "-o");
+    a.gate.plan(plan);
+    plan.check();
+  }
   // --shard i/N: the i-th of N contiguous blocks of grid points; several MPI ranks split
   // the block again into contiguous parts, gathered in rank order on rank 0.
   int shard_index = 0, shard_count = 0;
@@ -84,12 +140,18 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   const std::string mine = results::sweep_csv(r.keys, rows);
   const size_t header_end = mine.find('\n') + 1;
   const auto parts = world.gather(mine.substr(header_end));
-  size_t failed = 0;
+  const std::vector<results::JunitSuite> suites = point_suites(base, r);
+  size_t failed = 0, over_limit = 0;
   for (const auto& p : r.points) failed += p.ok ? 0 : 1;
-  const auto failed_per_rank = world.gather(std::to_string(failed));
+  for (const auto& sj : suites) over_limit += fails_limits(sj.assessment) ? 1 : 0;
+  const auto failed_per_rank = world.gather(std::to_string(failed) + " " + std::to_string(over_limit));
   if (!root) return 0;
-  failed = 0;
-  for (const auto& f : failed_per_rank) failed += std::stoul(f);
+  failed = over_limit = 0;
+  for (const auto& f : failed_per_rank) {
+    const size_t space = f.find(' ');
+    failed += std::stoul(f.substr(0, space));
+    over_limit += std::stoul(f.substr(space + 1));
+  }
   std::string csv = mine.substr(0, header_end);
   for (const auto& p : parts) csv += p;
 
@@ -109,27 +171,10 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
   files::StagedDirectory out(a.out_dir);
   files::write_atomic(out.path("sweep.csv"), csv);
   std::string written = "sweep.csv";
-  if (s) {
-    Json sj = sensitivity_json(*s);
-    sj["run"] = run_meta(base, a.command);
-    files::write_atomic(out.path("sensitivity.json"), sj.dump(2) + "\n");
-    const plot::Figure local = report::tornado_figure(*s);
-    plot::write_png(local, out.path("sensitivity.png"), 1440, 1400, 2.0);
-    written += ", sensitivity.json, sensitivity.png";
-  }
+  if (s) written += write_sensitivities(out, *s, base, a.command);
   // The overlay and the swept-range tornado need every point, which only a single whole-grid
   // process holds (a shard or an MPI rank has its block; the traces stay there).
-  if (shard_count == 0 && world.size() == 1) {
-    const plot::Figure overlay = report::sweep_overlay_figure(r);
-    plot::write_png(overlay, out.path("overlay.png"), 1440, 1000, 2.0);
-    plot::write_pdf(overlay, out.path("overlay.pdf"), 720, 500);
-    const plot::Figure tornado = report::tornado_figure(r, *s);
-    // As tall as its bars need: a row of two panels per 2 metrics, a bar per swept key.
-    const int tornado_rows = static_cast<int>((tornado.panels.size() + 1) / 2);
-    const int tornado_h = std::clamp(2 * (50 + tornado_rows * (70 + 24 * static_cast<int>(r.keys.size()))), 400, 2800);
-    plot::write_png(tornado, out.path("tornado.png"), 1440, tornado_h, 2.0);
-    written += ", overlay.png, overlay.pdf, tornado.png";
-  }
+  if (shard_count == 0 && world.size() == 1) written += write_sweep_figures(out, r, *s);
   if (shard_count) {
     const Json shard = {{"kind", "sweep"},
                         {"study", sweep_study(base, a, grid)},
@@ -138,11 +183,21 @@ int sweep_run(const SweepArgs& a, const MpiWorld& world) {
     written += ", shard.json";
   }
   out.commit();
-  progress.finish(a.out_dir + "/ (" + written + ")");
+  // The base design's failure is the finding: said even with --quiet, like any error.
+  const bool base_failed = s && !s->failure.empty();
+  if (base_failed)
+    std::fprintf(stderr,
+                 "recoil: simulation failed: the base design (%s as given, %d shots of the study series): %s; the "
+                 "points were run and written, the sensitivities are undefined (%s/sensitivity.json)\n",
+                 base.name.c_str(), base.study.shots, s->failure.c_str(), a.out_dir.c_str());
   if (failed)
     std::fprintf(stderr, "recoil: sweep: %zu of %zu points failed (see %s/sweep.csv)\n", failed,
                  static_cast<std::size_t>(last - first), a.out_dir.c_str());
-  return 0;
+  const int code = a.gate.finish(suites, base_failed ? 3 : 0, &written);
+  progress.finish(a.out_dir + "/ (" + written + ")");
+  if (code == 0 && a.gate.fail_on_limit && over_limit)
+    return 5;  // points of other ranks over a limit (this rank's are in its suites)
+  return code;
 }
 
 int sweep(const SweepArgs& a) {
@@ -166,6 +221,8 @@ Command register_sweep(CLI::App& cli, const std::string& command_line) {
   sub->add_option("--shard", a->shard,
                   "run only the i-th of N contiguous blocks of grid points (1-based) and write a partial result "
                   "for recoil merge");
+  a->gate.add_options(sub, "one testsuite per grid point",
+                      "a design limit fails at any grid point (a point that fails to run fails its limits)");
   return {sub, [a] { return sweep(*a); }};
 }
 

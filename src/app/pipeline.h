@@ -15,6 +15,7 @@
 
 #include "analysis/calibrate.h"
 #include "analysis/diagnose.h"
+#include "app/limit_gate.h"
 #include "common/progress.h"
 #include "common/staged_dir.h"
 #include "config/config.h"
@@ -127,9 +128,11 @@ struct CompareArgs {
   std::string out_dir = "comparison";
   std::string command;
   bool quiet = false;
+  LimitGate gate;  ///< --junit (one testsuite per configuration), --fail-on-limit
 };
-/// `recoil compare`: comparison.json, index.html, report.pdf, plots/ in `out_dir`. Returns 3
-/// when a configuration's run failed (everything still written), else 0.
+/// `recoil compare`: comparison.json, index.html, report.pdf, plots/ in `out_dir`, and the JUnit
+/// file of --junit. Returns 3 when a configuration's run failed (everything still written), else
+/// 5 with --fail-on-limit when a design limit of one failed, else 0.
 int compare(const CompareArgs& a);
 
 /// What write_diagnosis writes about: the diagnosis and where it came from.

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <string_view>
 #include <cstdio>
 #include <memory>
 
@@ -26,6 +27,15 @@
 
 namespace recoil::app {
 namespace {
+
+// The name of calibrated.toml's design: "<name>-calibrated", the base name cut so that the whole
+// stays within the 64 characters of a name (files::output_name_problem), so that `recoil compare
+// base.toml calibrated.toml` compares two designs of different names.
+std::string calibrated_name(const std::string& base) {
+  constexpr std::string_view kSuffix = "-calibrated";
+  constexpr size_t kMaxName = 64;
+  return base.substr(0, kMaxName - kSuffix.size()) + std::string(kSuffix);
+}
 
 struct CalibrateArgs {
   std::string config;
@@ -154,7 +164,8 @@ int calibrate(const CalibrateArgs& a) {
 
   // Outputs, whole or not at all; also for a fit that did not converge (the best point).
   files::StagedDirectory out(a.out_dir);
-  const config::Config fitted = analysis::apply_fit(base, r);
+  config::Config fitted = analysis::apply_fit(base, r);
+  fitted.name = calibrated_name(base.name);
   files::write_atomic(out.path("calibration.json"), calibration_json(r, run_meta(base, a.command)).dump(2) + "\n");
   files::write_atomic(out.path("calibrated.toml"), config::to_toml(fitted));
   const plot::Figure fig = fit_figure(experiments, r);

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <new>
 #include <sstream>
@@ -45,7 +46,7 @@ void report_error(const char* kind, const std::string& what) {
 
 // CLI11's messages quote arguments whole ("Could not convert: --dt-out = <value>", "The following
 // argument was not expected: <arg>"): each argument (and the value of --name=value) is quoted
-// in them as text::echo quotes any input.
+// in them as text::echo quotes any input, or text::echo_path when it names an existing file.
 std::string bounded_quotes(std::string message, int argc, char** argv) {
   std::vector<std::string> args;
   for (int i = 1; i < argc; ++i) {
@@ -57,7 +58,10 @@ std::string bounded_quotes(std::string message, int argc, char** argv) {
   std::stable_sort(args.begin(), args.end(), [](const auto& x, const auto& y) { return x.size() > y.size(); });
   for (const auto& a : args) {
     if (a.size() <= recoil::text::kEchoChars) continue;
-    const std::string e = recoil::text::echo(a);
+    // A file's name is what the user must find: cut only past any real path (docs/limits.md).
+    std::error_code ec;
+    const std::string e = std::filesystem::exists(a, ec) ? recoil::text::echo_path(a) : recoil::text::echo(a);
+    if (e == a) continue;
     for (size_t at = message.find(a); at != std::string::npos; at = message.find(a, at + e.size()))
       message.replace(at, a.size(), e);
   }

@@ -31,3 +31,12 @@ gtest_discover_tests(output_paths_test PROPERTIES TIMEOUT 120)
 recoil_sanitizer_test(cli cli_test LABEL sanitize FILTER
   "*-Cli.CompareDeltasAreTheDifferencesOfTheTwoSummaries:Cli.ADesignWhoseSlideDoesNotReturnGetsItsReportAndExits3:Cli.ReportWithStderrInAFileShowsProgressLinesAndQuietSilencesThem:Cli.AFailedLimitIsInSummaryJsonAndTheJUnitFileAndGatesWithExit5:Cli.AConfigurationWithoutLimitsHasStatusNoLimits:Cli.AFailedLimitWithoutFailOnLimitExits0")
 recoil_sanitizer_test(diagnose_cli diagnose_cli_test LABEL sanitize FILTER "DiagnoseCli.*")
+
+# Issue 29: options and CONFIG in any order, "did you mean", '-' and /dev/stdout as stdout, the
+# run-limit options in one help section; studies that record their failures and gate on limits.
+add_executable(forgiving_cli_test forgiving_cli_test.cc)
+target_link_libraries(forgiving_cli_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_flags)
+target_compile_definitions(forgiving_cli_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>"
+                                                      RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(forgiving_cli_test recoil)
+gtest_discover_tests(forgiving_cli_test PROPERTIES TIMEOUT 300)

@@ -66,6 +66,19 @@ inline Output run(const std::string& args, const std::filesystem::path& cwd = st
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
 }
+
+/// The same with stdout a pipe (`recoil ... | cat`), as a shell pipeline gives it: what
+/// `-o /dev/stdout` must write through.
+inline Output run_piped(const std::string& args,
+                        const std::filesystem::path& cwd = std::filesystem::temp_directory_path()) {
+  TempDir io;
+  const std::string cmd = "cd '" + cwd.string() + "' && { " + kBudgetClock + " " RECOIL_BINARY " " + args + " 2>" +
+                          (io.path / "err").string() + " </dev/null; echo $? >" + (io.path / "code").string() +
+                          "; } | cat >" + (io.path / "out").string();
+  const int status = std::system(cmd.c_str());
+  const std::string code = slurp(io.path / "code");
+  return {WIFEXITED(status) && !code.empty() ? std::stoi(code) : -1, slurp(io.path / "out"), slurp(io.path / "err")};
+}
 #endif
 
 }  // namespace cli

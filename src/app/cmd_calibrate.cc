@@ -6,9 +6,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <string_view>
 #include <cstdio>
 #include <memory>
+#include <string_view>
 
 #include "analysis/calibrate.h"
 #include "app/analysis_json.h"

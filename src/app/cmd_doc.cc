@@ -387,6 +387,8 @@ std::string exit_status_section() {
          ".TP\n3\nsimulation failure: non\\-finite state, step\\-size underflow, step limit, out of battery; "
          "a calibration that did not converge\n"
          ".TP\n4\noutput failure: cannot write a file, render failure\n"
+         ".TP\n5\na design limit failed and \\-\\-fail\\-on\\-limit was given (report, compare, sweep, montecarlo), "
+         "after every output is written\n"
          ".PP\nErrors are one line each on standard error, naming the file, line, key, bad value and rule.\n";
 }
 

@@ -175,9 +175,10 @@ TEST_F(Hostile, AWriteErrorOnStdoutIsAnOutputFailure) {
 }
 
 // --max-<name> is generated for every [limits.run] key: the same as --set limits.run.<name>=N,
-// with the key's rule; the limit messages name the option.
+// with the key's rule; the limit messages name the option. `recoil help limits` lists them all
+// (a command's --help only those that bound its work).
 TEST_F(Hostile, EveryRunLimitHasACommandLineOverride) {
-  const Output help = bounded("simulate --help", dir.path);
+  const Output help = bounded("help limits", dir.path);
   EXPECT_EQ(help.code, 0);
   for (const char* o :
        {"--max-samples", "--max-sim-time", "--max-study-runs", "--max-sweep-points", "--max-input-bytes",

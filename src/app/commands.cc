@@ -170,6 +170,9 @@ std::string unknown_options(const CLI::App& app, const std::vector<std::string>&
     for (const auto& n : opt->get_lnames()) names.push_back("--" + n);
     for (const auto& n : opt->get_snames()) names.push_back("-" + n);
   }
+  std::string where;  // "recoil doc man"
+  for (const CLI::App* up = &app; up->get_parent(); up = up->get_parent()) where = " " + up->get_name() + where;
+  where = "recoil" + where;
   std::string out;
   for (const auto& a : args) {
     if (!looks_like_option(a)) continue;
@@ -177,9 +180,33 @@ std::string unknown_options(const CLI::App& app, const std::vector<std::string>&
     const std::string name = a[1] == '-' ? a.substr(0, a.find('=')) : a.substr(0, 2);
     if (std::find(names.begin(), names.end(), name) != names.end()) continue;
     const auto near = text::nearest(name, names);
-    const std::string where = app.get_parent() ? "recoil " + app.get_name() : "recoil";
     out += (out.empty() ? "" : "\n") + std::string("unknown option '") + text::echo(name) + "' of '" + where + "'" +
            (near ? "; did you mean '" + *near + "'?" : "") + " ('" + where + " --help' lists its options)";
+  }
+  return out;
+}
+
+// For a word left over after a repeatable option's value that reads as another value of it
+// ("--vary spring.k=1,2 hand.k_hx=3,4"): "each value needs its own --vary (--vary hand.k_hx=3,4)";
+// "" when there is none.
+std::string values_without_their_option(const CLI::App& app, const std::vector<std::string>& args) {
+  std::string out;
+  const CLI::Option* repeatable = nullptr;  // the last repeatable option given
+  bool has_value = false;                   // whether its value has come
+  for (const auto& a : args) {
+    if (looks_like_option(a)) {
+      const CLI::Option* opt = app.get_option_no_throw(a.substr(0, a.find('=')));
+      repeatable = opt && opt->get_expected_max() > 1 && opt->get_type_size() > 0 ? opt : nullptr;
+      has_value = a.find('=') != std::string::npos;
+    } else if (repeatable && !has_value) {
+      has_value = true;
+    } else if (repeatable && a.find('=') != std::string::npos) {
+      const std::string name = repeatable->get_name();
+      out += (out.empty() ? "" : "\n") + std::string("unexpected argument '") + text::echo(a) + "': each value of " +
+             name + " needs its own " + name + " (" + name + " " + text::echo(a) + ")";
+    } else {
+      repeatable = nullptr;
+    }
   }
   return out;
 }
@@ -197,6 +224,8 @@ std::string parse_error_message(CLI::App& cli, const CLI::ParseError& e, const s
     return "no command given: recoil COMMAND [OPTIONS]; the commands: " + names + " ('recoil --help' says more)";
   }
   if (const std::string unknown = unknown_options(*app, args); !unknown.empty()) return unknown;
+  if (dynamic_cast<const CLI::ExtrasError*>(&e))
+    if (const std::string loose = values_without_their_option(*app, args); !loose.empty()) return loose;
   return e.what();
 }
 

@@ -34,7 +34,21 @@ void note_files(const std::vector<analysis::FileFit>& files) {
   }
 }
 
+namespace {
+
+// '-' names stdout where a file is written; where one is read it is refused by name (input files
+// are regular files, docs/limits.md), with what to do instead.
+void refuse_stdin(const std::string& path, const std::string& what) {
+  if (path == "-")
+    throw InputError("'-' as " + what +
+                     ": standard input is not read (an input must be a regular file, "
+                     "docs/limits.md); save it to a file and name that");
+}
+
+}  // namespace
+
 config::Config load(const std::string& path, const std::vector<std::string>& sets) {
+  refuse_stdin(path, "a configuration");
   return path.empty() ? config::load_default(sets) : config::load_config(path, sets);
 }
 
@@ -54,6 +68,7 @@ std::vector<analysis::Experiment> load_experiments(const std::string& config_pat
                                                    const std::vector<std::string>& paths) {
   std::vector<analysis::Experiment> experiments;
   for (const auto& path : paths) {
+    refuse_stdin(path, "a measurement file");
     config::Measurement m = config::read_measurement(path);
     auto all = sets;
     all.insert(all.end(), m.sets.begin(), m.sets.end());

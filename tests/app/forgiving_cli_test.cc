@@ -89,6 +89,26 @@ TEST(ForgivingCli, ASetValueThatIsAConfigurationFileSaysHowToNameIt) {
   EXPECT_FALSE(has(plain.err, "got the file")) << plain.err;
 }
 
+TEST(ForgivingCli, ASecondValueWithoutItsOwnOptionSaysToRepeatTheOption) {
+  TempDir d;
+  const auto r = run("sweep " + kP64 + " --vary spring.k=900,1000 hand.k_hx=900,1000 -o sw", d.path);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r.err,
+                  "unexpected argument 'hand.k_hx=900,1000': each value of --vary needs its own --vary "
+                  "(--vary hand.k_hx=900,1000)"))
+      << r.err;
+  EXPECT_FALSE(fs::exists(d.path / "sw"));
+}
+
+TEST(ForgivingCli, DashIsNotReadAsStandardInput) {
+  auto r = run("simulate -");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r.err, "'-' as a configuration: standard input is not read")) << r.err;
+  r = run("calibrate " + kP64 + " --data - --fit k_c1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(has(r.err, "'-' as a measurement file")) << r.err;
+}
+
 TEST(ForgivingCli, AMistypedCommandOrOptionGetsTheNearestOne) {
   auto r = run("simulat");
   EXPECT_EQ(r.code, 2);

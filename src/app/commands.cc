@@ -123,7 +123,8 @@ void add_limit_options(CLI::App& app) {
           ->group(lists_limit(sub->get_name(), key.name) ? kLimitsGroup : "")
           ->trigger_on_parse();
     }
-    sub->footer(kLimitsFooter);
+    const std::string own = sub->get_footer();  // the command's own (diagnose's library and exit codes) first
+    sub->footer(own.empty() ? std::string(kLimitsFooter) : own + "\n\n" + kLimitsFooter);
   }
 }
 

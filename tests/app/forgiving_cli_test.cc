@@ -46,6 +46,15 @@ int count_tags(const std::string& xml, const std::string& tag) {
   return n;
 }
 
+// Runs `args`, expects exit 2, nothing on stdout and `message` on stderr; returns the output.
+cli::Output expect_refused(const std::string& args, const std::string& message) {
+  const auto r = run(args);
+  EXPECT_EQ(r.code, 2) << args;
+  EXPECT_TRUE(r.out.empty()) << args;
+  EXPECT_TRUE(has(r.err, message)) << args << "\n" << r.err;
+  return r;
+}
+
 }  // namespace
 
 // --- the command line ---
@@ -101,42 +110,24 @@ TEST(ForgivingCli, ASecondValueWithoutItsOwnOptionSaysToRepeatTheOption) {
 }
 
 TEST(ForgivingCli, DashIsNotReadAsStandardInput) {
-  auto r = run("simulate -");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "'-' as a configuration: standard input is not read")) << r.err;
-  r = run("calibrate " + kP64 + " --data - --fit k_c1");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "'-' as a measurement file")) << r.err;
+  expect_refused("simulate -", "'-' as a configuration: standard input is not read");
+  expect_refused("calibrate " + kP64 + " --data - --fit k_c1", "'-' as a measurement file");
 }
 
 TEST(ForgivingCli, AMistypedCommandOrOptionGetsTheNearestOne) {
-  auto r = run("simulat");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "unknown command 'simulat'; did you mean 'simulate'?")) << r.err;
-  r = run("simulate --shot 2");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "unknown option '--shot' of 'recoil simulate'; did you mean '--shots'?")) << r.err;
-  r = run("simulate --shot=2");
-  EXPECT_TRUE(has(r.err, "did you mean '--shots'?")) << r.err;
+  expect_refused("simulat", "unknown command 'simulat'; did you mean 'simulate'?");
+  expect_refused("simulate --shot 2", "unknown option '--shot' of 'recoil simulate'; did you mean '--shots'?");
+  expect_refused("simulate --shot=2", "did you mean '--shots'?");
   // Before the check of a required option: the typo is what the user needs to see.
-  r = run("sweep " + kP64 + " --vry spring.k=1,2");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "unknown option '--vry' of 'recoil sweep'; did you mean '--vary'?")) << r.err;
-  r = run("doc confg");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "unknown command 'confg' of 'recoil doc'; did you mean 'config'?")) << r.err;
-  r = run("help simulte");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "did you mean 'simulate'?")) << r.err;
+  expect_refused("sweep " + kP64 + " --vry spring.k=1,2",
+                 "unknown option '--vry' of 'recoil sweep'; did you mean '--vary'?");
+  expect_refused("doc confg", "unknown command 'confg' of 'recoil doc'; did you mean 'config'?");
+  expect_refused("help simulte", "did you mean 'simulate'?");
   // Nothing near: no guess, the list of commands.
-  r = run("frobnicate");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "unknown command 'frobnicate'")) << r.err;
+  const auto r = expect_refused("frobnicate", "unknown command 'frobnicate'");
   EXPECT_FALSE(has(r.err, "did you mean")) << r.err;
-  r = run("");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(has(r.err, "no command given")) << r.err;
-  EXPECT_TRUE(has(r.err, "simulate, calibrate, sweep")) << r.err;
+  expect_refused("", "no command given");
+  expect_refused("", "simulate, calibrate, sweep");
 }
 
 TEST(ForgivingCli, DashAndDevStdoutOnAPipeAreStdout) {

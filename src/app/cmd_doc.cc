@@ -517,6 +517,11 @@ std::string completion_script(const CLI::App& root) {
         o << "        " << ss->get_name() << ") COMPREPLY=($(compgen -W \"" << words(option_words(*ss))
           << "\" -- \"$cur\")); [[ $cur != -* ]] && COMPREPLY+=($(compgen -d -- \"$cur\")) ;;\n";
       o << "      esac ;;\n";
+    } else if (s->get_name() == "help") {  // its topics: limits and the commands
+      std::vector<std::string> topics{"limits"};
+      for (const auto* c : commands_of(root)) topics.push_back(c->get_name());
+      o << "      COMPREPLY=($(compgen -W \"" << words(topics) << " " << words(option_words(*s))
+        << "\" -- \"$cur\")) ;;\n";
     } else {
       o << "      if [[ $cur == -* ]]; then COMPREPLY=($(compgen -W \"" << words(option_words(*s))
         << "\" -- \"$cur\")); else COMPREPLY=($(compgen -f -X '!*.toml' -- \"$cur\") $(compgen -d -- \"$cur\")); fi "

@@ -189,8 +189,12 @@ TEST(ForgivingCli, TheRunLimitOptionsAreOneHelpSectionListedWhereTheyApply) {
   // Still taken by every command that takes --set, listed or not.
   const auto taken = run("simulate --max-sweep-points 10 --max-depth 40" + std::string(kShort) + " -o /dev/null");
   EXPECT_EQ(taken.code, 0) << taken.err;
-  // `recoil help COMMAND` is its --help.
+  // `recoil help COMMAND` is its --help; the completion offers the topics.
   EXPECT_EQ(run("help simulate").out.substr(0, 40), simulate.out.substr(0, 40));
+  const std::string completion = run("doc completion").out;
+  const size_t help_case = completion.find("    help)\n");
+  ASSERT_NE(help_case, std::string::npos) << completion;
+  EXPECT_EQ(completion.find("limits simulate", help_case), completion.find("compgen -W \"", help_case) + 12);
 }
 
 // --- studies ---

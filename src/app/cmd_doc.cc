@@ -387,6 +387,8 @@ std::string exit_status_section() {
          ".TP\n3\nsimulation failure: non\\-finite state, step\\-size underflow, step limit, out of battery; "
          "a calibration that did not converge\n"
          ".TP\n4\noutput failure: cannot write a file, render failure\n"
+         ".TP\n5\na design limit failed and \\-\\-fail\\-on\\-limit was given (report, compare, sweep, montecarlo), "
+         "after every output is written\n"
          ".PP\nErrors are one line each on standard error, naming the file, line, key, bad value and rule.\n";
 }
 
@@ -515,6 +517,11 @@ std::string completion_script(const CLI::App& root) {
         o << "        " << ss->get_name() << ") COMPREPLY=($(compgen -W \"" << words(option_words(*ss))
           << "\" -- \"$cur\")); [[ $cur != -* ]] && COMPREPLY+=($(compgen -d -- \"$cur\")) ;;\n";
       o << "      esac ;;\n";
+    } else if (s->get_name() == "help") {  // its topics: limits and the commands
+      std::vector<std::string> topics{"limits"};
+      for (const auto* c : commands_of(root)) topics.push_back(c->get_name());
+      o << "      COMPREPLY=($(compgen -W \"" << words(topics) << " " << words(option_words(*s))
+        << "\" -- \"$cur\")) ;;\n";
     } else {
       o << "      if [[ $cur == -* ]]; then COMPREPLY=($(compgen -W \"" << words(option_words(*s))
         << "\" -- \"$cur\")); else COMPREPLY=($(compgen -f -X '!*.toml' -- \"$cur\") $(compgen -d -- \"$cur\")); fi "

@@ -6,7 +6,7 @@
 #   context, scene drawing and HUD text. Link only OSMesa for GL (libGL ahead of it sends every
 #   call to glvnd with no context; docs/dependencies.md). Only its entry point is exported
 #   (recoil_run_time_module, cmake/run_time_module.cmake).
-add_library(recoil_renderer MODULE osmesa_renderer.cc text_painter.cc)
+add_library(recoil_renderer MODULE osmesa_renderer.cc coverage_painter.cc tessellate.cc text_painter.cc)
 target_link_libraries(recoil_renderer PRIVATE recoil_flags PkgConfig::OSMESA PkgConfig::PANGOCAIRO PkgConfig::CAIRO)
 
 add_library(recoil_gl offscreen_context.cc frames.cc)

@@ -11,12 +11,15 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 #include <future>
+#include <memory>
+#include <mutex>
 #include <system_error>
 #include <thread>
 
@@ -39,9 +42,15 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
 }
 
 // Frames are opaque flat drawings: 64-colour palette files (no visible difference; tests/render).
-// A 1280x720 frame: 88 KB as RGB, 36 KB as palette at zlib level 2, 24.5 KB at level 6 (about
-// 6 ms more per frame), 21 KB at level 9 (40 ms more); level 6 keeps the report under ~half.
+// One palette for the whole animation (the variance cut of the joint histogram of a few
+// frames spread over it), so each frame only maps its colours (a cached look-up a run of
+// pixels); UP-filtered rows and zlib's run-length strategy: a 1280x720 frame ~26 KB, about
+// a third of level 6's time for 15 % more bytes (bench/frames_bench.cc).
 constexpr image::PngOptions kFramePng{6, true, 64};
+constexpr image::PngOptions kAnimationPng{6, true, 64, 3, true};
+constexpr int kPaletteColours = 64;
+// Frames whose colours make the palette, spread evenly from the first to the last.
+constexpr size_t kPaletteFrames = 8;
 
 // Frames drawn at once (one OSMesa context each).
 constexpr size_t kMaxFrameWorkers = 4;
@@ -55,6 +64,112 @@ void draw(OffscreenContext& context, const scene::Geometry& geometry, const std:
   context.render(sc, options.width, options.height, out);
 }
 
+// The frames of one write_frames call: the palette frames first (kept in memory), then, once
+// their palette is known, every frame mapped onto it and written.
+struct Animation {
+  const scene::Geometry& geometry;
+  const std::vector<scene::Pose>& poses;
+  const scene::FrameOptions& options;
+  std::vector<std::string> paths;
+  std::vector<size_t> sample;      // the palette frames, in order
+  std::vector<image::Image> kept;  // their pixels
+  std::vector<uint8_t> palette;    // set between the two passes
+  std::atomic<size_t> next_sample{0}, next_frame{0};
+  std::atomic<bool> stop{false};
+
+  // Index of frame i among the palette frames, or sample.size().
+  size_t kept_slot(size_t i) const {
+    const auto it = std::lower_bound(sample.begin(), sample.end(), i);
+    return it != sample.end() && *it == i ? static_cast<size_t>(it - sample.begin()) : sample.size();
+  }
+
+  void draw_samples(OffscreenContext& ctx, std::vector<scene::Pose>& history) {
+    for (size_t k; !stop && (k = next_sample++) < sample.size();)
+      draw(ctx, geometry, poses, sample[k], options, history, false, kept[k]);
+  }
+
+  void write_all(OffscreenContext& ctx, std::vector<scene::Pose>& history) {
+    image::PaletteMapper mapper(palette);
+    image::Image frame;
+    image::Indexed indexed;
+    for (size_t i; !stop && (i = next_frame++) < poses.size();) {
+      const size_t slot = kept_slot(i);
+      if (slot == sample.size()) draw(ctx, geometry, poses, i, options, history, false, frame);
+      mapper.map(slot == sample.size() ? frame : kept[slot], indexed);
+      image::write_png(indexed, paths[i], kAnimationPng);
+    }
+  }
+};
+
+// Runs work(context) on `workers` threads at once: `context` on this one, a context of their
+// own on the others (a GL context is current on one thread at a time); `between` runs once, on
+// one thread, after every worker has finished `first`. The first failure stops the others
+// after their current frame and is rethrown.
+template <class First, class Between, class Second>
+void run_workers(OffscreenContext& context, size_t workers, std::atomic<bool>& stop, First first, Between between,
+                 Second second) {
+  std::mutex mutex;
+  std::condition_variable done_first;
+  size_t arrived = 0;
+  bool between_done = false;
+  std::exception_ptr error;
+  auto fail = [&](std::exception_ptr e) {
+    std::lock_guard lock(mutex);
+    if (!error) error = e;
+    stop = true;
+  };
+  auto work = [&](OffscreenContext& ctx) {
+    std::vector<scene::Pose> history;
+    try {
+      first(ctx, history);
+    } catch (...) {
+      fail(std::current_exception());
+    }
+    {
+      std::unique_lock lock(mutex);
+      if (++arrived == workers) {
+        if (!stop) try {
+            between();
+          } catch (...) {
+            if (!error) error = std::current_exception();
+            stop = true;
+          }
+        between_done = true;
+        done_first.notify_all();
+      } else {
+        done_first.wait(lock, [&] { return between_done; });
+      }
+    }
+    try {
+      if (!stop) second(ctx, history);
+    } catch (...) {
+      fail(std::current_exception());
+    }
+  };
+  std::vector<std::future<void>> others;
+  for (size_t w = 1; w < workers; ++w)
+    others.push_back(std::async(std::launch::async, [&] {
+      std::unique_ptr<OffscreenContext> own;
+      try {
+        own = std::make_unique<OffscreenContext>();
+      } catch (...) {
+        fail(std::current_exception());
+      }
+      if (own) {
+        work(*own);
+        return;
+      }
+      std::unique_lock lock(mutex);  // no context: only arrive
+      if (++arrived == workers) {
+        between_done = true;
+        done_first.notify_all();
+      }
+    }));
+  work(context);
+  for (auto& f : others) f.get();
+  if (error) std::rethrow_exception(error);
+}
+
 }  // namespace
 
 std::vector<std::string> write_frames(OffscreenContext& context, const scene::Geometry& geometry,
@@ -63,47 +178,25 @@ std::vector<std::string> write_frames(OffscreenContext& context, const scene::Ge
   make_directory(dir);
   int digits = 4;
   for (size_t n = poses.size(); n > 10000; n /= 10) ++digits;
-  std::vector<std::string> paths;
-  for (size_t i = 0; i < poses.size(); ++i) paths.push_back(frame_name(dir, i, digits));
+  Animation a{geometry, poses, options, {}, {}, {}, {}};
+  for (size_t i = 0; i < poses.size(); ++i) a.paths.push_back(frame_name(dir, i, digits));
+  if (poses.empty()) return a.paths;
+  const size_t samples = std::min(kPaletteFrames, poses.size());
+  for (size_t k = 0; k < samples; ++k) a.sample.push_back(samples == 1 ? 0 : k * (poses.size() - 1) / (samples - 1));
+  a.sample.erase(std::unique(a.sample.begin(), a.sample.end()), a.sample.end());
+  a.kept.resize(a.sample.size());
 
-  // Workers take the next frame, draw it and encode it: `context` on this thread, one context
-  // of their own on the others (a GL context is current on one thread at a time).
   const size_t workers =
       std::min<size_t>({std::max(1u, std::thread::hardware_concurrency()), kMaxFrameWorkers, poses.size()});
-  std::atomic<size_t> next{0};
-  auto work = [&](OffscreenContext& ctx) {
-    std::vector<scene::Pose> history;
-    image::Image frame;
-    try {
-      for (size_t i; (i = next++) < poses.size();) {
-        draw(ctx, geometry, poses, i, options, history, false, frame);
-        image::write_png(frame, paths[i], kFramePng);
-      }
-    } catch (...) {
-      next = poses.size();  // the others stop after their current frame
-      throw;
-    }
-  };
-  std::vector<std::future<void>> others;
-  for (size_t w = 1; w < workers; ++w)
-    others.push_back(std::async(std::launch::async, [&] {
-      OffscreenContext own;
-      work(own);
-    }));
-  std::exception_ptr error;
-  try {
-    work(context);
-  } catch (...) {
-    error = std::current_exception();
-  }
-  for (auto& f : others) try {
-      f.get();
-    } catch (...) {
-      next = poses.size();
-      if (!error) error = std::current_exception();
-    }
-  if (error) std::rethrow_exception(error);
-  return paths;
+  run_workers(
+      context, workers, a.stop, [&](OffscreenContext& ctx, std::vector<scene::Pose>& h) { a.draw_samples(ctx, h); },
+      [&] {
+        std::vector<const image::Image*> images;
+        for (const image::Image& img : a.kept) images.push_back(&img);
+        a.palette = image::make_palette(images, kPaletteColours);
+      },
+      [&](OffscreenContext& ctx, std::vector<scene::Pose>& h) { a.write_all(ctx, h); });
+  return a.paths;
 }
 
 std::string find_ffmpeg() {

@@ -42,12 +42,13 @@ OffscreenContext::~OffscreenContext() = default;
 
 image::Image OffscreenContext::render(const scene::Scene& scene, int width, int height) {
   image::Image out;
-  impl_->render(scene, width, height, out);
+  impl_->render(scene, width, height, out, Antialias::Coverage);
   return out;
 }
 
-void OffscreenContext::render(const scene::Scene& scene, int width, int height, image::Image& out) {
-  impl_->render(scene, width, height, out);
+void OffscreenContext::render(const scene::Scene& scene, int width, int height, image::Image& out,
+                              Antialias antialias) {
+  impl_->render(scene, width, height, out, antialias);
 }
 
 std::string OffscreenContext::renderer() const { return impl_->renderer(); }

@@ -1,7 +1,10 @@
-// Offscreen OpenGL drawing of a scene::Scene into an image::Image: drawn at 2x2 supersampling
-// into a framebuffer object (4 samples per pixel, like 4x MSAA, at half the CPU cost of an MSAA
-// resolve on llvmpipe), read back, box-filtered and flipped to top-down rows on the CPU, then
-// the text (labels, HUD) drawn with Pango/Cairo on the final pixels.
+// Offscreen OpenGL drawing of a scene::Scene into an image::Image: one sample per pixel into a
+// framebuffer object, antialiased by analytic coverage (each pixel's share of a shape computed
+// in the fragment shader from its distance to the shape's edges: coverage_painter.h), read
+// back and flipped to top-down rows, then the text (labels, HUD) drawn with Pango/Cairo on the
+// final pixels. The scene's backdrop shapes (grid, ghost) are drawn once and kept while they
+// stay the same; each frame starts from a copy. Supersampled drawing (n x n aliased samples,
+// box-filtered on the CPU) remains as the reference of the quality test (tests/render).
 //
 // The drawing lives in the renderer module (librecoil_renderer.so, renderer_module.h), loaded
 // with dlopen by the first OffscreenContext: programs that draw nothing never map OSMesa/LLVM.
@@ -34,6 +37,14 @@ std::unique_ptr<GlBackend> make_osmesa_backend();
 
 class Renderer;
 
+/// How a frame's edges are smoothed.
+enum class Antialias {
+  Coverage,      ///< one sample a pixel, analytic coverage (the frames; the default)
+  Off,           ///< one aliased sample a pixel (tests: what the quality test must catch)
+  Supersample2,  ///< 2x2 aliased samples box-filtered (the frames before issue 30)
+  Supersample4,  ///< 4x4 aliased samples box-filtered: the reference of tests/render
+};
+
 /// An offscreen GL context with its render targets; one per thread, reused for many frames.
 class OffscreenContext {
  public:
@@ -51,14 +62,16 @@ class OffscreenContext {
   /// the renderer's limit) or any GL / Cairo failure.
   image::Image render(const scene::Scene& scene, int width, int height);
 
-  /// Same, drawing into `out` and reusing its memory (no allocation per frame).
-  void render(const scene::Scene& scene, int width, int height, image::Image& out);
+  /// Same, drawing into `out` and reusing its memory (no allocation per frame), smoothed as
+  /// `antialias` says.
+  void render(const scene::Scene& scene, int width, int height, image::Image& out,
+              Antialias antialias = Antialias::Coverage);
 
   /// GL_RENDERER and GL_VERSION, e.g. "llvmpipe (LLVM 15.0.6, 256 bits), 4.5 (Compatibility
   /// Profile) Mesa 22.3.6".
   std::string renderer() const;
 
-  /// Samples per pixel of the antialiasing (4: 2x2 supersampling).
+  /// Samples per pixel of the default antialiasing (1: analytic coverage).
   int samples() const;
 
  private:

@@ -9,20 +9,24 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <numbers>
 #include <vector>
 
 #include "common/error.h"
+#include "render/gl/coverage_painter.h"
+#include "render/gl/tessellate.h"
 #include "render/gl/text_painter.h"
 
 namespace recoil::gl {
 namespace {
 
-// Antialiasing by 2x2 supersampling and a box filter on the CPU. On llvmpipe this costs about
-// half the CPU time of a 4x MSAA framebuffer, whose resolve (glBlitFramebuffer) alone takes
-// ~10 ms per 1280x720 frame.
-constexpr int kSupersample = 2;
-constexpr long long kMaxPixels = 1LL << 25;  // 32 Mpx per frame: 0.6 GB of supersampled buffers
+// Frames are antialiased by analytic coverage, one sample a pixel (coverage_painter.h): on
+// llvmpipe a quarter of the fragments of 2x2 supersampling (the frames before issue 30, kept
+// with 4x4 as the reference of the tests) and no box filter; 4x MSAA cost about twice 2x2
+// supersampling (its resolve alone ~10 ms per 1280x720 frame).
+constexpr long long kMaxPixels = 1LL << 25;  // 32 Mpx drawn per frame (0.13 GB a buffer)
+
+// RGBA <-> BGRA of a little-endian pixel word.
+inline uint32_t swap_red_blue(uint32_t v) { return (v & 0xff00ff00u) | ((v & 0xffu) << 16) | ((v >> 16) & 0xffu); }
 
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
@@ -90,125 +94,97 @@ class OsmesaBackend final : public GlBackend {
   unsigned char pixel_[4] = {0, 0, 0, 0};
 };
 
-// Triangles in world coordinates with their bounding box, and optionally a colour per vertex.
-struct Mesh {
-  std::vector<float> xy;
-  std::vector<uint8_t> rgba;  // filled by paint(), for batches of directly painted shapes
-  float x_min = 0, x_max = 0, y_min = 0, y_max = 0;
-  void clear() {
-    xy.clear();
-    rgba.clear();
-    x_min = y_min = 1e30f;
-    x_max = y_max = -1e30f;
-  }
-  // Gives every vertex added since `from` (a vertex index) the colour c.
-  void paint(size_t from, scene::Rgba c) {
-    const uint8_t px[4] = {to_byte(c.r), to_byte(c.g), to_byte(c.b), to_byte(c.a)};
-    for (size_t v = from; v < xy.size() / 2; ++v) rgba.insert(rgba.end(), px, px + 4);
-  }
-  static uint8_t to_byte(float v) { return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
-  void add(double x, double y) {
-    const float fx = static_cast<float>(x), fy = static_cast<float>(y);
-    xy.push_back(fx);
-    xy.push_back(fy);
-    x_min = std::min(x_min, fx), x_max = std::max(x_max, fx);
-    y_min = std::min(y_min, fy), y_max = std::max(y_max, fy);
-  }
-  void triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c) { add(a.x, a.y), add(b.x, b.y), add(c.x, c.y); }
-};
-
-// Fill: a triangle fan per ring; drawn into the stencil with GL_INVERT it gives the even-odd
-// rule for any simple or nested rings.
-void tessellate_fill(const scene::Shape& shape, Mesh& m) {
-  for (const auto& ring : shape.paths)
-    for (size_t i = 1; i + 1 < ring.size(); ++i) m.triangle(ring[0], ring[i], ring[i + 1]);
-}
-
-// Stroke: a quad per segment, extended by half the width (square joins for thin lines) and a
-// round disc at every vertex for lines wide enough to show their joins.
-void tessellate_stroke(const scene::Shape& shape, double px, Mesh& m) {
-  const double h = 0.5 * shape.width;
-  const bool round = shape.width >= 2.5 * px;
-  const int disc_n = std::clamp(static_cast<int>(h / px * 3.0), 8, 24);
-  for (const auto& path : shape.paths) {
-    const size_t n = path.size();
-    if (n < 2) continue;
-    const size_t segments = shape.closed ? n : n - 1;
-    for (size_t i = 0; i < segments; ++i) {
-      const scene::Vec2 a = path[i], b = path[(i + 1) % n];
-      const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
-      if (len <= 0.0) continue;
-      const double ux = dx / len * (round ? 0.0 : h), uy = dy / len * (round ? 0.0 : h);
-      const double nx = -dy / len * h, ny = dx / len * h;
-      const scene::Vec2 p0{a.x - ux + nx, a.y - uy + ny}, p1{a.x - ux - nx, a.y - uy - ny};
-      const scene::Vec2 p2{b.x + ux - nx, b.y + uy - ny}, p3{b.x + ux + nx, b.y + uy + ny};
-      m.triangle(p0, p1, p2);
-      m.triangle(p0, p2, p3);
-    }
-    if (!round) continue;
-    for (const scene::Vec2& v : path)
-      for (int k = 0; k < disc_n; ++k) {
-        const double a0 = 2 * std::numbers::pi * k / disc_n, a1 = 2 * std::numbers::pi * (k + 1) / disc_n;
-        m.triangle(v, {v.x + h * std::cos(a0), v.y + h * std::sin(a0)},
-                   {v.x + h * std::cos(a1), v.y + h * std::sin(a1)});
-      }
-  }
-}
-
-// A ring whose turns all go the same way: its triangle fan covers it exactly once.
-bool is_convex(const std::vector<scene::Vec2>& ring) {
-  const size_t n = ring.size();
-  int sign = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const scene::Vec2 &a = ring[i], &b = ring[(i + 1) % n], &c = ring[(i + 2) % n];
-    const double cross = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
-    const int s = (cross > 0) - (cross < 0);
-    if (s != 0 && sign != 0 && s != sign) return false;
-    if (s != 0) sign = s;
-  }
-  return true;
-}
-
-// Opaque strokes and opaque convex fills paint each pixel once without the stencil.
-bool paints_directly(const scene::Shape& shape) {
-  if (shape.color.a < 1.0f) return false;
-  if (shape.kind == scene::Shape::Kind::Stroke) return true;
-  return shape.paths.size() == 1 && is_convex(shape.paths[0]);
-}
-
-// Render target of one frame size: colour + stencil at kSupersample times the frame size.
-struct Targets {
-  int width = 0, height = 0, max_size = 0;
+// A framebuffer object with a colour and optionally a stencil renderbuffer.
+struct Target {
+  int width = 0, height = 0;
   GLuint fbo = 0, color = 0, stencil = 0;
-  Mesh mesh;                      // one stencilled shape
-  Mesh batch;                     // consecutive directly painted shapes
-  std::vector<uint8_t> hires;     // glReadPixels result (RGBA, bottom-up, supersampled)
-  std::vector<uint8_t> top_down;  // box-filtered pixels top-down, the Cairo surface for text
 
   void release() {
-    const GLuint rbs[] = {color, stencil};
     if (fbo) glDeleteFramebuffers(1, &fbo);
-    if (color || stencil) glDeleteRenderbuffers(2, rbs);
+    if (color) glDeleteRenderbuffers(1, &color);
+    if (stencil) glDeleteRenderbuffers(1, &stencil);
     fbo = color = stencil = 0;
     width = height = 0;
   }
+  // (Re)allocates at w x h unless it has that size already. Throws OutputError.
+  void ensure(int w, int h, bool with_stencil) {
+    if (width == w && height == h) return;
+    release();
+    while (glGetError() != GL_NO_ERROR) {
+    }
+    glGenFramebuffers(1, &fbo);
+    glGenRenderbuffers(1, &color);
+    glBindRenderbuffer(GL_RENDERBUFFER, color);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
+    if (with_stencil) {
+      glGenRenderbuffers(1, &stencil);
+      glBindRenderbuffer(GL_RENDERBUFFER, stencil);
+      glRenderbufferStorage(GL_RENDERBUFFER, GL_STENCIL_INDEX8, w, h);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_STENCIL_ATTACHMENT, GL_RENDERBUFFER, stencil);
+    }
+    check_gl(("allocating the " + size_text(w, h) + " framebuffer").c_str());
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw OutputError("OpenGL: the " + size_text(w, h) + " RGBA8 framebuffer is incomplete");
+    width = w;
+    height = h;
+  }
 };
 
-// The module's side of an OffscreenContext: one GL context, its targets and the text painter.
+// The backdrop shapes last drawn into the backdrop target, with what decides their pixels.
+struct Backdrop {
+  bool valid = false;
+  int width = 0, height = 0;
+  scene::ViewBox view{0, 0, 0, 0};
+  scene::Rgba background{0, 0, 0, 0};
+  std::vector<scene::Shape> shapes;
+
+  bool matches(const scene::Scene& sc, size_t n, int w, int h) const {
+    return valid && width == w && height == h && view == sc.view && background == sc.background && shapes.size() == n &&
+           std::equal(shapes.begin(), shapes.end(), sc.shapes.begin());
+  }
+};
+
+// Render targets and scratch memory of one context.
+struct Targets {
+  int max_size = 0;
+  Target frame;     // one sample a pixel, with stencil
+  Target backdrop;  // the backdrop shapes over the background, alpha 0
+  Target hires;     // supersampled drawing (reference, Antialias::Supersample*)
+  Backdrop kept;
+  Mesh mesh;                      // one stencilled shape (supersampled path)
+  Mesh batch;                     // consecutive directly painted shapes (supersampled path)
+  CoverageMesh coverage;          // the analytic path
+  std::vector<uint8_t> pixels;    // glReadPixels result (RGBA, bottom-up)
+  std::vector<uint8_t> top_down;  // BGRA pixels top-down, the Cairo surface for text
+
+  void release() {
+    frame.release();
+    backdrop.release();
+    hires.release();
+    kept.valid = false;
+  }
+};
+
+// The module's side of an OffscreenContext: one GL context, its targets and the painters.
 class OsmesaRenderer final : public Renderer {
  public:
   explicit OsmesaRenderer(std::unique_ptr<GlBackend> backend);
   ~OsmesaRenderer() override;
-  void render(const scene::Scene& scene, int width, int height, image::Image& out) override;
+  void render(const scene::Scene& scene, int width, int height, image::Image& out, Antialias antialias) override;
   std::string renderer() const override;
   int samples() const override;
 
  private:
-  void ensure_targets(int width, int height);
-  void draw_shapes(const scene::Scene& scene, int width, int height);
+  void draw_coverage(const scene::Scene& scene, int width, int height);
+  void draw_supersampled(const scene::Scene& scene, int width, int height, int n);
+  void draw_shapes(const scene::Scene& scene, int width, int height, int n);
+  void check_size(const scene::Scene& scene, int width, int height, int n) const;
 
   std::unique_ptr<GlBackend> backend_;
   std::unique_ptr<Targets> targets_;
+  std::unique_ptr<CoveragePainter> coverage_;
   std::unique_ptr<TextPainter> text_;
 };
 
@@ -221,14 +197,17 @@ OsmesaRenderer::OsmesaRenderer(std::unique_ptr<GlBackend> backend)
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
   glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_vp);
   check_gl("querying the renderer limits (is the context GL >= 3.0?)");
-  targets_->max_size = std::min({max_rb, max_vp[0], max_vp[1]}) / kSupersample;
+  targets_->max_size = std::min({max_rb, max_vp[0], max_vp[1]});
   if (targets_->max_size <= 0) throw OutputError(backend_->name() + ": the context reports no usable framebuffer size");
+  coverage_ = std::make_unique<CoveragePainter>();
+  check_gl("compiling the coverage shaders");
   text_ = std::make_unique<TextPainter>("DejaVu Sans");
 }
 
 OsmesaRenderer::~OsmesaRenderer() {
   try {
     backend_->make_current();
+    coverage_.reset();
     targets_->release();
   } catch (...) {
     // Destruction must not throw; the context goes away with its objects anyway.
@@ -242,40 +221,124 @@ std::string OsmesaRenderer::renderer() const {
   return std::string(r ? r : "?") + ", " + (v ? v : "?");
 }
 
-int OsmesaRenderer::samples() const { return kSupersample * kSupersample; }
+int OsmesaRenderer::samples() const { return 1; }
 
-void OsmesaRenderer::ensure_targets(int width, int height) {
-  Targets& t = *targets_;
-  if (t.width == width && t.height == height) return;
-  t.release();
-  while (glGetError() != GL_NO_ERROR) {
+int samples_per_side(Antialias a) {
+  switch (a) {
+    case Antialias::Supersample2:
+      return 2;
+    case Antialias::Supersample4:
+      return 4;
+    default:
+      return 1;
   }
-
-  const int w = kSupersample * width, h = kSupersample * height;
-  glGenFramebuffers(1, &t.fbo);
-  glGenRenderbuffers(1, &t.color);
-  glGenRenderbuffers(1, &t.stencil);
-  glBindRenderbuffer(GL_RENDERBUFFER, t.color);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
-  glBindRenderbuffer(GL_RENDERBUFFER, t.stencil);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_STENCIL_INDEX8, w, h);
-  glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t.color);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_STENCIL_ATTACHMENT, GL_RENDERBUFFER, t.stencil);
-  check_gl(("allocating the " + size_text(w, h) + " framebuffer").c_str());
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-    throw OutputError("OpenGL: the " + size_text(w, h) + " RGBA8 + STENCIL8 framebuffer is incomplete");
-
-  t.hires.resize(4 * static_cast<size_t>(w) * static_cast<size_t>(h));
-  t.top_down.resize(4 * static_cast<size_t>(width) * static_cast<size_t>(height));
-  t.width = width;
-  t.height = height;
 }
 
-void OsmesaRenderer::draw_shapes(const scene::Scene& sc, int width, int height) {
+void OsmesaRenderer::check_size(const scene::Scene& sc, int width, int height, int n) const {
+  const Targets& t = *targets_;
+  if (width < 1 || height < 1)
+    throw OutputError("render: cannot make a " + size_text(width, height) +
+                      " image: width and height must be at least 1 pixel");
+  const int max_side = t.max_size / n;
+  if (width > max_side || height > max_side || static_cast<long long>(width) * height * n * n > kMaxPixels)
+    throw OutputError("render: cannot make a " + size_text(width, height) + " image: " + backend_->name() +
+                      " renders at most " + std::to_string(max_side) + " px per side and " +
+                      std::to_string((kMaxPixels / (n * n)) >> 20) + " Mpx per image");
+  if (!(sc.view.width() > 0.0 && sc.view.height() > 0.0)) throw OutputError("render: the scene's view box is empty");
+}
+
+// One sample a pixel: the backdrop (kept, or drawn and kept), then the other shapes.
+void OsmesaRenderer::draw_coverage(const scene::Scene& sc, int width, int height) {
+  Targets& t = *targets_;
+  t.frame.ensure(width, height, true);
+  const size_t n_backdrop = std::min(sc.backdrop, sc.shapes.size());
+  glBindFramebuffer(GL_FRAMEBUFFER, t.frame.fbo);
+  glClearStencil(0);
+  glStencilMask(0xff);
+  if (n_backdrop > 0 && t.kept.matches(sc, n_backdrop, width, height)) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, t.backdrop.fbo);
+    glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, t.frame.fbo);
+    glClear(GL_STENCIL_BUFFER_BIT);
+  } else {
+    // Alpha 0: the coverage scratch of the painter.
+    glClearColor(sc.background.r, sc.background.g, sc.background.b, 0.0f);
+    glClear(GL_COLOR_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    if (n_backdrop > 0) {
+      t.coverage.clear();
+      tessellate_coverage(sc, 0, n_backdrop, width, height, t.coverage);
+      coverage_->draw(t.coverage, width, height);
+      t.backdrop.ensure(width, height, false);
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, t.frame.fbo);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.backdrop.fbo);
+      glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      glBindFramebuffer(GL_FRAMEBUFFER, t.frame.fbo);
+      t.kept = {true, width, height, sc.view, sc.background, {sc.shapes.begin(), sc.shapes.begin() + n_backdrop}};
+    }
+  }
+  t.coverage.clear();
+  tessellate_coverage(sc, n_backdrop, sc.shapes.size(), width, height, t.coverage);
+  coverage_->draw(t.coverage, width, height);
+  check_gl("drawing the scene");
+
+  glFinish();
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  t.pixels.resize(4 * static_cast<size_t>(width) * static_cast<size_t>(height));
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, t.pixels.data());
+  check_gl("reading the frame");
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+
+  // RGBA bottom-up -> BGRA top-down (the Cairo surface), opaque.
+  const size_t stride = 4 * static_cast<size_t>(width);
+  t.top_down.resize(stride * static_cast<size_t>(height));
+  for (int y = 0; y < height; ++y) {
+    const auto* src = reinterpret_cast<const uint32_t*>(t.pixels.data() + stride * (height - 1 - y));
+    auto* dst = reinterpret_cast<uint32_t*>(t.top_down.data() + stride * y);
+    for (int x = 0; x < width; ++x) {
+      dst[x] = swap_red_blue(src[x]) | 0xff000000u;
+    }
+  }
+}
+
+// n x n aliased samples a pixel, box-filtered.
+void OsmesaRenderer::draw_supersampled(const scene::Scene& sc, int width, int height, int n) {
+  Targets& t = *targets_;
+  const int w = n * width, h = n * height;
+  t.hires.ensure(w, h, true);
+  glBindFramebuffer(GL_FRAMEBUFFER, t.hires.fbo);
+  draw_shapes(sc, w, h, n);
+  glFinish();
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  t.pixels.resize(4 * static_cast<size_t>(w) * static_cast<size_t>(h));
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, t.pixels.data());
+  check_gl("reading the frame");
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+
+  // Box filter n x n -> 1, RGBA -> BGRA, flipped to top-down rows.
+  const size_t stride = 4 * static_cast<size_t>(width), hi_stride = 4 * static_cast<size_t>(w);
+  t.top_down.resize(stride * static_cast<size_t>(height));
+  const int count = n * n;
+  for (int y = 0; y < height; ++y) {
+    uint8_t* dst = t.top_down.data() + stride * y;
+    for (int x = 0; x < width; ++x) {
+      int sum[3] = {0, 0, 0};
+      for (int j = 0; j < n; ++j) {
+        const uint8_t* src = t.pixels.data() + hi_stride * (n * (height - 1 - y) + j) + 4 * static_cast<size_t>(n) * x;
+        for (int i = 0; i < n; ++i)
+          for (int k = 0; k < 3; ++k) sum[k] += src[4 * i + k];
+      }
+      dst[4 * x] = static_cast<uint8_t>((sum[2] + count / 2) / count);
+      dst[4 * x + 1] = static_cast<uint8_t>((sum[1] + count / 2) / count);
+      dst[4 * x + 2] = static_cast<uint8_t>((sum[0] + count / 2) / count);
+      dst[4 * x + 3] = 255;
+    }
+  }
+}
+
+void OsmesaRenderer::draw_shapes(const scene::Scene& sc, int width, int height, int n) {
   Mesh& batch = targets_->batch;
   Mesh& m = targets_->mesh;
-  const double px = sc.view.height() / height;
+  const double px = sc.view.height() / height * n;  // one frame pixel
 
   glViewport(0, 0, width, height);
   glMatrixMode(GL_PROJECTION);
@@ -350,67 +413,30 @@ void OsmesaRenderer::draw_shapes(const scene::Scene& sc, int width, int height) 
   }
   flush_batch();
   glDisableClientState(GL_VERTEX_ARRAY);
+  glDisable(GL_STENCIL_TEST);
   check_gl("drawing the scene");
 }
 
-void OsmesaRenderer::render(const scene::Scene& sc, int width, int height, image::Image& out) {
+void OsmesaRenderer::render(const scene::Scene& sc, int width, int height, image::Image& out, Antialias antialias) {
   Targets& t = *targets_;
-  if (width < 1 || height < 1)
-    throw OutputError("render: cannot make a " + size_text(width, height) +
-                      " image: width and height must be at least 1 pixel");
-  if (width > t.max_size || height > t.max_size || static_cast<long long>(width) * height > kMaxPixels)
-    throw OutputError("render: cannot make a " + size_text(width, height) + " image: " + backend_->name() +
-                      " renders at most " + std::to_string(t.max_size) + " px per side and " +
-                      std::to_string(kMaxPixels >> 20) + " Mpx per image");
-  if (!(sc.view.width() > 0.0 && sc.view.height() > 0.0)) throw OutputError("render: the scene's view box is empty");
-
+  const int n = samples_per_side(antialias);
+  check_size(sc, width, height, n);
   backend_->make_current();
-  ensure_targets(width, height);
-  glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
-  draw_shapes(sc, kSupersample * width, kSupersample * height);
-
-  // Wait for llvmpipe, read back (rows come bottom-up).
-  glFinish();
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  // GL_RGBA matches the renderbuffer: llvmpipe copies it without a staging texture.
-  glReadPixels(0, 0, kSupersample * width, kSupersample * height, GL_RGBA, GL_UNSIGNED_BYTE, t.hires.data());
-  check_gl("reading the frame");
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-
-  // Box filter 2x2 -> 1, RGBA -> BGRA and flip to top-down rows explicitly; these pixels
-  // double as the Cairo surface for the text.
-  static_assert(kSupersample == 2, "the box filter below averages 2x2 samples");
+  if (antialias == Antialias::Coverage)
+    draw_coverage(sc, width, height);
+  else
+    draw_supersampled(sc, width, height, n);
   const size_t stride = 4 * static_cast<size_t>(width);
-  for (int y = 0; y < height; ++y) {
-    const auto* r0 = reinterpret_cast<const uint32_t*>(t.hires.data() + 2 * stride * (2 * (height - 1 - y) + 1));
-    const auto* r1 = reinterpret_cast<const uint32_t*>(t.hires.data() + 2 * stride * (2 * (height - 1 - y)));
-    auto* dst_row = reinterpret_cast<uint32_t*>(t.top_down.data() + stride * y);
-    for (int x = 0; x < width; ++x) {
-      const uint32_t p[4] = {r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]};
-      // Two 8-bit channels per 32-bit lane pair: sums of four fit in 16 bits.
-      uint32_t even = 0x00020002u, odd = 0x00020002u;
-      for (const uint32_t v : p) {
-        even += v & 0x00ff00ffu;
-        odd += (v >> 8) & 0x00ff00ffu;
-      }
-      even = (even >> 2) & 0x00ff00ffu;  // R and B averaged; swap them for Cairo's BGRA
-      dst_row[x] = ((even << 16) | (even >> 16)) | (((odd >> 2) & 0x00ff00ffu) << 8);
-    }
-  }
   text_->draw(sc, t.top_down.data(), width, height, static_cast<int>(stride));
 
   // BGRA (opaque, so premultiplication is moot) -> RGBA.
   out.width = width;
   out.height = height;
   out.rgba.resize(t.top_down.size());
-  const uint8_t* src = t.top_down.data();
-  uint8_t* dst = out.rgba.data();
-  for (size_t i = 0; i < out.rgba.size(); i += 4) {
-    dst[i] = src[i + 2];
-    dst[i + 1] = src[i + 1];
-    dst[i + 2] = src[i];
-    dst[i + 3] = src[i + 3];
-  }
+  const auto* src = reinterpret_cast<const uint32_t*>(t.top_down.data());
+  auto* dst = reinterpret_cast<uint32_t*>(out.rgba.data());
+  const size_t pixels = t.top_down.size() / 4;
+  for (size_t i = 0; i < pixels; ++i) dst[i] = swap_red_blue(src[i]);
 }
 
 }  // namespace

@@ -20,13 +20,13 @@ namespace recoil::gl {
 class Renderer {
  public:
   virtual ~Renderer() = default;
-  virtual void render(const scene::Scene& scene, int width, int height, image::Image& out) = 0;
+  virtual void render(const scene::Scene& scene, int width, int height, image::Image& out, Antialias antialias) = 0;
   virtual std::string renderer() const = 0;
   virtual int samples() const = 0;
 };
 
 /// Bumped whenever Renderer, GlBackend or ModuleApi change.
-constexpr int kModuleVersion = 1;
+constexpr int kModuleVersion = 2;
 
 /// What the module exports (one symbol, kModuleEntry, returning a pointer to this).
 struct ModuleApi {

@@ -31,8 +31,9 @@ void on_png_warning(png_structp, png_const_charp) {}
 // error is well defined. Returns false with `why` filled on any failure.
 // `palette` (3 bytes per entry, `palette_size` entries) makes it an 8-bit palette PNG whose rows
 // hold one index per pixel.
-bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bool drop_alpha, const uint8_t* palette,
+bool encode(FILE* fp, int width, int height, png_bytep* rows, const PngOptions& options, const uint8_t* palette,
             int palette_size, char* why) {
+  const bool drop_alpha = options.drop_alpha;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, why, on_png_error, on_png_warning);
   if (!png) {
     std::snprintf(why, kWhySize, "libpng: cannot create the write structure (out of memory?)");
@@ -57,10 +58,13 @@ bool encode(FILE* fp, int width, int height, png_bytep* rows, int zlib_level, bo
     for (int i = 0; i < palette_size; ++i) entries[i] = {palette[3 * i], palette[3 * i + 1], palette[3 * i + 2]};
     png_set_PLTE(png, info, entries, palette_size);
   }
-  // Flat drawings: SUB for true colour (~4x faster than libpng's defaults), no filter for
-  // indices (a difference of indices means nothing; runs compress as they are), low zlib level.
-  png_set_filter(png, PNG_FILTER_TYPE_BASE, palette ? PNG_FILTER_NONE : PNG_FILTER_SUB);
-  png_set_compression_level(png, zlib_level);
+  // Flat drawings: SUB for true colour (~4x faster than libpng's defaults), none or UP for
+  // indices (a difference of indices means nothing, but a row equal to the one above becomes
+  // zeros), low zlib level.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE,
+                 palette ? (options.filter_up ? PNG_FILTER_UP : PNG_FILTER_NONE) : PNG_FILTER_SUB);
+  png_set_compression_level(png, options.zlib_level);
+  png_set_compression_strategy(png, options.zlib_strategy);
   png_write_info(png, info);
   if (drop_alpha && !palette) png_set_filler(png, 0, PNG_FILLER_AFTER);  // RGBA rows in, RGB out
   png_write_image(png, rows);
@@ -80,9 +84,8 @@ void write_rows(const std::string& path, int width, int height, png_bytep* rows,
   if (!fp) fail(path, std::strerror(errno));
   char why[kWhySize] = {0};
   const bool has_palette = !indexed.palette.empty();
-  const bool ok =
-      encode(fp, width, height, rows, options.zlib_level, options.drop_alpha,
-             has_palette ? indexed.palette.data() : nullptr, static_cast<int>(indexed.palette.size() / 3), why);
+  const bool ok = encode(fp, width, height, rows, options, has_palette ? indexed.palette.data() : nullptr,
+                         static_cast<int>(indexed.palette.size() / 3), why);
   const bool flushed = std::fflush(fp) == 0 && !std::ferror(fp);
   const int flush_errno = errno;
   const bool closed = std::fclose(fp) == 0;
@@ -135,11 +138,22 @@ void write_png(const Image& image, const std::string& path, const PngOptions& op
     fail(path, "zlib level must be 0..9, got " + std::to_string(options.zlib_level));
   if (image.width <= 0 || image.height <= 0)
     fail(path, "empty image (" + std::to_string(image.width) + "x" + std::to_string(image.height) + ")");
-  const Indexed indexed = quantize(image, options.palette_colours);
-  std::vector<png_bytep> rows(static_cast<size_t>(image.height));
-  for (int y = 0; y < image.height; ++y)
-    rows[static_cast<size_t>(y)] = const_cast<png_bytep>(indexed.index.data() + static_cast<size_t>(image.width) * y);
-  write_rows(path, image.width, image.height, rows.data(), options, indexed);
+  write_png(quantize(image, options.palette_colours), path, options);
+}
+
+void write_png(const Indexed& indexed, const std::string& path, const PngOptions& options) {
+  if (indexed.width <= 0 || indexed.height <= 0)
+    fail(path, "empty image (" + std::to_string(indexed.width) + "x" + std::to_string(indexed.height) + ")");
+  if (indexed.index.size() != static_cast<size_t>(indexed.width) * static_cast<size_t>(indexed.height) ||
+      indexed.palette.empty() || indexed.palette.size() % 3 != 0 || indexed.palette.size() > 3 * 256)
+    fail(path, "palette image does not match " + std::to_string(indexed.width) + "x" + std::to_string(indexed.height));
+  if (options.zlib_level < 0 || options.zlib_level > 9)
+    fail(path, "zlib level must be 0..9, got " + std::to_string(options.zlib_level));
+  std::vector<png_bytep> rows(static_cast<size_t>(indexed.height));
+  for (int y = 0; y < indexed.height; ++y)
+    rows[static_cast<size_t>(y)] =
+        const_cast<png_bytep>(indexed.index.data() + static_cast<size_t>(indexed.width) * static_cast<size_t>(y));
+  write_rows(path, indexed.width, indexed.height, rows.data(), options, indexed);
 }
 
 Image read_png(const std::string& path) {

@@ -87,50 +87,51 @@ Box make_box(const std::vector<Colour>& colours, size_t begin, size_t end) {
   return b;
 }
 
-}  // namespace
-
-Indexed quantize(const Image& image, int max_colours) {
-  if (max_colours < 2 || max_colours > 256)
-    throw OutputError("palette: the number of colours must be 2..256, got " + std::to_string(max_colours));
+// Adds the colours of `image` to `table` (counts); false when the table filled up.
+bool add_histogram(const Image& image, ColourTable& table, size_t& distinct) {
   const size_t n = static_cast<size_t>(image.width) * static_cast<size_t>(image.height);
-  if (image.rgba.size() != 4 * n) throw OutputError("palette: the pixel buffer does not match the image size");
-
-  // Histogram of distinct colours; runs of one colour (the common case) cost one compare. The
-  // table starts cache-sized (a frame has a few thousand colours) and grows when it fills; one
-  // per thread, reused (frames are quantized on several threads at once).
-  thread_local ColourTable table;
-  size_t distinct = 0;
   const uint8_t* px = image.rgba.data();
+  // Runs of one colour (the common case) cost one compare.
   uint32_t last = ColourTable::kEmpty, *last_slot = nullptr;
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t rgb = rgb_of(px + 4 * i);
+    if (rgb != last) {
+      last = rgb;
+      last_slot = table.find_or_add(rgb, distinct);
+      if (!last_slot) return false;
+    }
+    ++*last_slot;
+  }
+  return true;
+}
+
+// The histogram of the images in one table (it starts cache-sized, a frame has a few thousand
+// colours, and grows when it fills; millions of colours, a photograph, keep those seen so far),
+// as colours sorted by value, so that the cut does not depend on the table's layout.
+std::vector<Colour> histogram(const std::vector<const Image*>& images, ColourTable& table) {
+  size_t distinct = 0;
   for (int bits = 15;; bits += 3) {
     table.reset(bits);
     distinct = 0;
-    last = ColourTable::kEmpty;
     bool full = false;
-    for (size_t i = 0; i < n && !full; ++i) {
-      const uint32_t rgb = rgb_of(px + 4 * i);
-      if (rgb != last) {
-        last = rgb;
-        last_slot = table.find_or_add(rgb, distinct);
-        full = !last_slot;
-        if (full) break;
+    for (const Image* image : images)
+      if (!add_histogram(*image, table, distinct)) {
+        full = true;
+        break;
       }
-      ++*last_slot;
-    }
-    if (!full) break;
-    if (bits >= 21) {  // millions of colours (a photograph): the cut uses those seen so far
-      break;
-    }
+    if (!full || bits >= 21) break;
   }
   std::vector<Colour> colours;
   colours.reserve(distinct);
   table.each([&](uint32_t rgb, uint32_t count) {
     colours.push_back({{int(rgb >> 16), int(rgb >> 8 & 0xff), int(rgb & 0xff)}, count, rgb});
   });
+  std::sort(colours.begin(), colours.end(), [](const Colour& a, const Colour& b) { return a.rgb < b.rgb; });
+  return colours;
+}
 
-  Indexed out;
-  out.width = image.width;
-  out.height = image.height;
+// The exact colours when there are at most max_colours, else the variance cut's box means.
+std::vector<uint8_t> cut(std::vector<Colour>& colours, int max_colours) {
   std::vector<std::array<int, 3>> entries;
   if (colours.size() <= static_cast<size_t>(max_colours)) {
     for (const Colour& c : colours) entries.push_back({c.c[0], c.c[1], c.c[2]});
@@ -142,9 +143,9 @@ Indexed quantize(const Image& image, int max_colours) {
       if (worst->sse <= 0) break;
       const Box b = *worst;
       const int axis = b.axis;
-      const double cut = b.mean[axis];
-      auto mid = std::partition(colours.begin() + b.begin, colours.begin() + b.end,
-                                [&](const Colour& c) { return c.c[axis] < cut; });
+      const double at = b.mean[axis];
+      auto mid = std::stable_partition(colours.begin() + b.begin, colours.begin() + b.end,
+                                       [&](const Colour& c) { return c.c[axis] < at; });
       size_t m = static_cast<size_t>(mid - colours.begin());
       if (m == b.begin || m == b.end) m = b.begin + (b.end - b.begin) / 2;
       *worst = make_box(colours, b.begin, m);
@@ -152,36 +153,102 @@ Indexed quantize(const Image& image, int max_colours) {
     }
     for (const Box& b : boxes) entries.push_back({int(b.mean[0] + 0.5), int(b.mean[1] + 0.5), int(b.mean[2] + 0.5)});
   }
-  out.palette.reserve(3 * entries.size());
+  std::vector<uint8_t> palette;
+  palette.reserve(3 * entries.size());
   for (const auto& e : entries)
-    for (int k = 0; k < 3; ++k) out.palette.push_back(static_cast<uint8_t>(std::clamp(e[k], 0, 255)));
+    for (int k = 0; k < 3; ++k) palette.push_back(static_cast<uint8_t>(std::clamp(e[k], 0, 255)));
+  return palette;
+}
 
-  // Each distinct colour to its nearest entry (squared RGB distance), stored in the table.
-  const auto nearest = [&](int r, int g, int b) {
-    uint32_t best = 0;
-    int best_d = 1 << 30;
-    for (size_t k = 0; k < entries.size(); ++k) {
-      const int dr = r - entries[k][0], dg = g - entries[k][1], db = b - entries[k][2];
-      const int d = dr * dr + dg * dg + db * db;
-      if (d < best_d) best_d = d, best = static_cast<uint32_t>(k);
-    }
-    return best;
-  };
-  table.each(
-      [&](uint32_t rgb, uint32_t& value) { value = nearest(int(rgb >> 16), int(rgb >> 8 & 0xff), int(rgb & 0xff)); });
+void check_count(int max_colours) {
+  if (max_colours < 2 || max_colours > 256)
+    throw OutputError("palette: the number of colours must be 2..256, got " + std::to_string(max_colours));
+}
 
+void check_buffer(const Image& image) {
+  if (image.rgba.size() != 4 * static_cast<size_t>(image.width) * static_cast<size_t>(image.height))
+    throw OutputError("palette: the pixel buffer does not match the image size");
+}
+
+}  // namespace
+
+// The nearest entry of each colour met, in an open-addressing table of its own.
+struct PaletteMapper::Cache {
+  ColourTable table;
+  size_t distinct = 0;
+};
+
+PaletteMapper::PaletteMapper(std::vector<uint8_t> palette) : palette_(std::move(palette)), cache_(new Cache) {
+  if (palette_.empty() || palette_.size() % 3 != 0 || palette_.size() > 3 * 256)
+    throw OutputError("palette: 1..256 RGB entries expected, got " + std::to_string(palette_.size()) + " bytes");
+  cache_->table.reset(15);
+}
+
+PaletteMapper::~PaletteMapper() = default;
+PaletteMapper::PaletteMapper(PaletteMapper&&) noexcept = default;
+PaletteMapper& PaletteMapper::operator=(PaletteMapper&&) noexcept = default;
+
+uint8_t PaletteMapper::nearest(uint32_t rgb) const {
+  const int r = int(rgb >> 16), g = int(rgb >> 8 & 0xff), b = int(rgb & 0xff);
+  uint32_t best = 0;
+  int best_d = 1 << 30;
+  for (size_t k = 0; 3 * k < palette_.size(); ++k) {
+    const int dr = r - palette_[3 * k], dg = g - palette_[3 * k + 1], db = b - palette_[3 * k + 2];
+    const int d = dr * dr + dg * dg + db * db;
+    if (d < best_d) best_d = d, best = static_cast<uint32_t>(k);
+  }
+  return static_cast<uint8_t>(best);
+}
+
+void PaletteMapper::map(const Image& image, Indexed& out) {
+  check_buffer(image);
+  const size_t n = static_cast<size_t>(image.width) * static_cast<size_t>(image.height);
+  out.width = image.width;
+  out.height = image.height;
+  out.palette = palette_;
   out.index.resize(n);
-  last = ColourTable::kEmpty;
+  const uint8_t* px = image.rgba.data();
+  // Runs of one colour cost one compare; a colour's entry is found once (a cache slot holds
+  // index + 1, 0 while unknown) and the cache restarts when it fills.
+  uint32_t last = ColourTable::kEmpty;
   uint8_t last_index = 0;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t rgb = rgb_of(px + 4 * i);
     if (rgb != last) {
       last = rgb;
-      const uint32_t* slot = table.find(rgb);
-      last_index = static_cast<uint8_t>(slot ? *slot : nearest(int(rgb >> 16), int(rgb >> 8 & 0xff), int(rgb & 0xff)));
+      uint32_t* slot = cache_->table.find_or_add(rgb, cache_->distinct);
+      if (!slot) {
+        cache_->table.reset(15);
+        cache_->distinct = 0;
+        slot = cache_->table.find_or_add(rgb, cache_->distinct);
+      }
+      if (*slot == 0) *slot = nearest(rgb) + 1u;
+      last_index = static_cast<uint8_t>(*slot - 1);
     }
     out.index[i] = last_index;
   }
+}
+
+std::vector<uint8_t> make_palette(const std::vector<const Image*>& images, int max_colours) {
+  check_count(max_colours);
+  for (const Image* image : images) check_buffer(*image);
+  ColourTable table;
+  std::vector<Colour> colours = histogram(images, table);
+  if (colours.empty()) return {0, 0, 0};
+  return cut(colours, max_colours);
+}
+
+Indexed quantize(const Image& image, int max_colours) {
+  check_count(max_colours);
+  check_buffer(image);
+  // One table per thread, reused (frames are quantized on several threads at once).
+  thread_local ColourTable table;
+  std::vector<Colour> colours = histogram({&image}, table);
+  Indexed out;
+  out.width = image.width;
+  out.height = image.height;
+  out.palette = colours.empty() ? std::vector<uint8_t>{0, 0, 0} : cut(colours, max_colours);
+  PaletteMapper(out.palette).map(image, out);
   return out;
 }
 

@@ -238,6 +238,7 @@ Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initia
 
   add_grid(sc, z);
   if (options.ghost) add_ghost(sc, geometry, initial, z);
+  sc.backdrop = sc.shapes.size();
   sc.muzzle = muzzle_position(geometry, p);
   if (options.trace) {
     Path trace;

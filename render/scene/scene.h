@@ -7,6 +7,7 @@
 // cos phi) at the receiver mass centre r_r; the slide mass centre is r_r + (b+s) i2 + a j2
 // and the bore axis runs (a - c) above r_r along i2, the muzzle on the -x2 side.
 #pragma once
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -52,11 +53,13 @@ struct FrameOptions {
 struct Vec2 {
   double x = 0.0;  ///< m
   double y = 0.0;  ///< m
+  bool operator==(const Vec2&) const = default;
 };
 
 /// Colour, straight (not premultiplied) alpha, components 0..1.
 struct Rgba {
   float r, g, b, a;
+  bool operator==(const Rgba&) const = default;
 };
 
 /// Colours of the drawing; tests look for parts by these.
@@ -87,6 +90,7 @@ struct Shape {
   Rgba color{0, 0, 0, 1};
   double width = 0.0;   ///< stroke width (m); round joins and caps
   bool closed = false;  ///< Stroke: close every polyline
+  bool operator==(const Shape&) const = default;
 };
 
 /// Text placed at a world point.
@@ -111,6 +115,7 @@ struct ViewBox {
   double x_min, x_max, y_min, y_max;  ///< m
   double width() const { return x_max - x_min; }
   double height() const { return y_max - y_min; }
+  bool operator==(const ViewBox&) const = default;
 };
 
 /// Everything one frame shows, in drawing order (later shapes cover earlier ones).
@@ -119,6 +124,10 @@ struct Scene {
   int width = 0, height = 0;  ///< pixels the scene was built for
   Rgba background = palette::background;
   std::vector<Shape> shapes;
+  /// The first `backdrop` shapes (grid, ghost) depend only on the geometry, the initial pose
+  /// and the options, so they are the same in every frame of an animation: the renderer draws
+  /// them once and starts each frame from a copy while they stay the same (render/gl).
+  size_t backdrop = 0;
   std::vector<Label> labels;
   std::vector<std::string> hud;  ///< text block at the top right, one entry per line
   double hud_size_px = 16.0;     ///< font size of the HUD block (px)

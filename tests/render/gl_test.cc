@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "common/error.h"
 #include "render/gl/frames.h"
@@ -165,20 +167,37 @@ TEST_F(Render, TheFramesWriterWritesOneZeroPaddedPngPerPoseAtTheRequestedSize) {
     EXPECT_EQ(img.width, 160);
     EXPECT_EQ(img.height, 90);
   }
-  // What was written is what was drawn, in its 64-colour palette, and looks the same.
+  // What was written is what was drawn, mapped onto the animation's 64-colour palette, and
+  // looks the same.
   const std::vector<Pose> before(poses.begin(), poses.begin() + 2);
   const image::Image drawn =
       context_->render(scene::build_scene(p64_geometry(), poses[2], poses[0], before, o), 160, 90);
-  const image::Indexed q = image::quantize(drawn, 64);
   const image::Image written = image::read_png(paths[2]);
   ASSERT_EQ(written.rgba.size(), drawn.rgba.size());
   double error = 0;
-  for (size_t i = 0; i < q.index.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      EXPECT_EQ(written.rgba[4 * i + k], q.palette[3 * q.index[i] + k]) << "pixel " << i;
-      error += std::abs(int(written.rgba[4 * i + k]) - int(drawn.rgba[4 * i + k]));
-    }
-  EXPECT_LT(error / (3.0 * q.index.size()), 1.0) << "mean error in levels of 255";
+  for (size_t i = 0; i < written.rgba.size(); i += 4)
+    for (int k = 0; k < 3; ++k) error += std::abs(int(written.rgba[i + k]) - int(drawn.rgba[i + k]));
+  EXPECT_LT(error / (3.0 * 160 * 90), 1.0) << "mean error in levels of 255";
+}
+
+TEST_F(Render, EveryFrameOfAnAnimationHasTheSamePalette) {
+  std::vector<Pose> poses;
+  for (int i = 0; i < 12; ++i) poses.push_back(pose(0.01 * i, 0.0003 * i, 0, 0.0025 * i, 0.001 * i));
+  const std::vector<std::string> paths =
+      write_frames(*context_, p64_geometry(), poses, plain(160, 90), temp_dir("pal"));
+  // The PLTE chunk follows the 13-byte IHDR: the same bytes in every file.
+  auto plte = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t at = bytes.find("PLTE");
+    if (at == std::string::npos || at < 4) return std::string();
+    size_t length = 0;
+    for (size_t k = at - 4; k < at; ++k) length = length << 8 | static_cast<unsigned char>(bytes[k]);
+    return bytes.substr(at, 4 + length);
+  };
+  const std::string first = plte(paths.front());
+  ASSERT_FALSE(first.empty());
+  for (const std::string& p : paths) EXPECT_EQ(plte(p), first) << p;
 }
 
 TEST_F(Render, TheFramesWriterNamesADirectoryItCannotCreate) {

@@ -1,0 +1,246 @@
+#include "render/gl/tessellate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace recoil::gl {
+namespace {
+
+uint8_t to_byte(float v) { return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+
+}  // namespace
+
+void Mesh::clear() {
+  xy.clear();
+  rgba.clear();
+  x_min = y_min = 1e30f;
+  x_max = y_max = -1e30f;
+}
+
+void Mesh::paint(size_t from, scene::Rgba c) {
+  const uint8_t px[4] = {to_byte(c.r), to_byte(c.g), to_byte(c.b), to_byte(c.a)};
+  for (size_t v = from; v < xy.size() / 2; ++v) rgba.insert(rgba.end(), px, px + 4);
+}
+
+void Mesh::add(double x, double y) {
+  const float fx = static_cast<float>(x), fy = static_cast<float>(y);
+  xy.push_back(fx);
+  xy.push_back(fy);
+  x_min = std::min(x_min, fx), x_max = std::max(x_max, fx);
+  y_min = std::min(y_min, fy), y_max = std::max(y_max, fy);
+}
+
+void tessellate_fill(const scene::Shape& shape, Mesh& m) {
+  for (const auto& ring : shape.paths)
+    for (size_t i = 1; i + 1 < ring.size(); ++i) m.triangle(ring[0], ring[i], ring[i + 1]);
+}
+
+bool round_stroke(const scene::Shape& shape, double px) { return shape.width >= 1.25 * px; }
+
+void tessellate_stroke(const scene::Shape& shape, double px, Mesh& m) {
+  const double h = 0.5 * shape.width;
+  const bool round = round_stroke(shape, px);
+  // Discs of 8-24 sides, finer for wider lines (in pixels of the drawing, px / 2 at 2x2).
+  const int disc_n = std::clamp(static_cast<int>(h / px * 6.0), 8, 24);
+  for (const auto& path : shape.paths) {
+    const size_t n = path.size();
+    if (n < 2) continue;
+    const size_t segments = shape.closed ? n : n - 1;
+    for (size_t i = 0; i < segments; ++i) {
+      const scene::Vec2 a = path[i], b = path[(i + 1) % n];
+      const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
+      if (len <= 0.0) continue;
+      const double ux = dx / len * (round ? 0.0 : h), uy = dy / len * (round ? 0.0 : h);
+      const double nx = -dy / len * h, ny = dx / len * h;
+      const scene::Vec2 p0{a.x - ux + nx, a.y - uy + ny}, p1{a.x - ux - nx, a.y - uy - ny};
+      const scene::Vec2 p2{b.x + ux - nx, b.y + uy - ny}, p3{b.x + ux + nx, b.y + uy + ny};
+      m.triangle(p0, p1, p2);
+      m.triangle(p0, p2, p3);
+    }
+    if (!round) continue;
+    for (const scene::Vec2& v : path)
+      for (int k = 0; k < disc_n; ++k) {
+        const double a0 = 2 * std::numbers::pi * k / disc_n, a1 = 2 * std::numbers::pi * (k + 1) / disc_n;
+        m.triangle(v, {v.x + h * std::cos(a0), v.y + h * std::sin(a0)},
+                   {v.x + h * std::cos(a1), v.y + h * std::sin(a1)});
+      }
+  }
+}
+
+bool is_convex(const std::vector<scene::Vec2>& ring) {
+  const size_t n = ring.size();
+  int sign = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const scene::Vec2 &a = ring[i], &b = ring[(i + 1) % n], &c = ring[(i + 2) % n];
+    const double cross = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
+    const int s = (cross > 0) - (cross < 0);
+    if (s != 0 && sign != 0 && s != sign) return false;
+    if (s != 0) sign = s;
+  }
+  return true;
+}
+
+bool paints_directly(const scene::Shape& shape) {
+  if (shape.color.a < 1.0f) return false;
+  if (shape.kind == scene::Shape::Kind::Stroke) return true;
+  return shape.paths.size() == 1 && is_convex(shape.paths[0]);
+}
+
+namespace {
+
+// World metres -> frame pixels (origin bottom-left, y up).
+struct ToPixels {
+  double x0, y0, kx, ky;
+  scene::Vec2 operator()(scene::Vec2 w) const { return {(w.x - x0) * kx, (w.y - y0) * ky}; }
+};
+
+// A quad around the segment a-b (pixels): `along` beyond both ends, `across` each side; six
+// vertices (two triangles) carrying the segment.
+void segment_quad(scene::Vec2 a, scene::Vec2 b, double along, double across, float h, CoverageKind kind,
+                  std::vector<CoverageVertex>& out) {
+  const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
+  const double tx = len > 0 ? dx / len : 1.0, ty = len > 0 ? dy / len : 0.0;
+  const double ux = tx * along, uy = ty * along, nx = -ty * across, ny = tx * across;
+  const scene::Vec2 p[4] = {{a.x - ux + nx, a.y - uy + ny},
+                            {a.x - ux - nx, a.y - uy - ny},
+                            {b.x + ux - nx, b.y + uy - ny},
+                            {b.x + ux + nx, b.y + uy + ny}};
+  const float k = static_cast<float>(static_cast<int>(kind));
+  for (const int i : {0, 1, 2, 0, 2, 3})
+    out.push_back({static_cast<float>(p[i].x), static_cast<float>(p[i].y), static_cast<float>(a.x),
+                   static_cast<float>(a.y), static_cast<float>(b.x), static_cast<float>(b.y), h, k});
+}
+
+void interior_triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c, std::vector<CoverageVertex>& out) {
+  const float k = static_cast<float>(static_cast<int>(CoverageKind::Interior));
+  for (const scene::Vec2& p : {a, b, c})
+    out.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 0, 0, 0, 0, 0, k});
+}
+
+// A fringe of one pixel beyond every edge: pixel centres within half a pixel of the edge.
+constexpr double kFringe = 1.0;
+
+double cross(scene::Vec2 o, scene::Vec2 a, scene::Vec2 b) { return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x); }
+
+// Whether p lies in the triangle a-b-c (counter-clockwise) or on its boundary.
+bool in_triangle(scene::Vec2 p, scene::Vec2 a, scene::Vec2 b, scene::Vec2 c) {
+  return cross(a, b, p) >= 0 && cross(b, c, p) >= 0 && cross(c, a, p) >= 0;
+}
+
+}  // namespace
+
+bool ear_clip(const std::vector<scene::Vec2>& ring, std::vector<scene::Vec2>& triangles) {
+  const size_t n = ring.size();
+  if (n < 3) return true;
+  double area = 0;
+  for (size_t i = 0; i < n; ++i) area += cross({0, 0}, ring[i], ring[(i + 1) % n]);
+  if (area == 0) return false;
+  // Vertex indices counter-clockwise; reflex vertices are the only ones that can lie in an ear.
+  std::vector<size_t> v(n);
+  for (size_t i = 0; i < n; ++i) v[i] = area > 0 ? i : n - 1 - i;
+  const size_t start = triangles.size();
+  size_t misses = 0;
+  for (size_t i = 0; v.size() > 3;) {
+    const size_t m = v.size();
+    const scene::Vec2 a = ring[v[(i + m - 1) % m]], b = ring[v[i % m]], c = ring[v[(i + 1) % m]];
+    bool ear = cross(a, b, c) > 0;
+    for (size_t k = 0; ear && k < m; ++k) {
+      const scene::Vec2 p = ring[v[k]];
+      if (k == (i + m - 1) % m || k == i % m || k == (i + 1) % m) continue;
+      if (cross(ring[v[(k + m - 1) % m]], p, ring[v[(k + 1) % m]]) > 0) continue;  // convex: not inside
+      if ((p.x != a.x || p.y != a.y) && (p.x != c.x || p.y != c.y) && in_triangle(p, a, b, c)) ear = false;
+    }
+    if (!ear && cross(a, b, c) == 0 && misses >= m) ear = true;  // a straight vertex: dropped
+    if (ear) {
+      if (cross(a, b, c) != 0) triangles.insert(triangles.end(), {a, b, c});
+      v.erase(v.begin() + static_cast<std::ptrdiff_t>(i % m));
+      misses = 0;
+      continue;
+    }
+    if (++misses > 2 * m) {  // no ear: not a simple polygon
+      triangles.resize(start);
+      return false;
+    }
+    i = (i + 1) % m;
+  }
+  triangles.insert(triangles.end(), {ring[v[0]], ring[v[1]], ring[v[2]]});
+  return true;
+}
+
+namespace {
+
+// The interior as triangles: each ring ear-clipped (a convex ring fanned), so that one ring
+// covers every pixel centre inside it once; a ring that is not simple is fanned (even-odd
+// through the stencil, like several rings).
+void interior(const std::vector<std::vector<scene::Vec2>>& rings, CoverageShape& s, std::vector<CoverageVertex>& out) {
+  bool exact = true;
+  std::vector<scene::Vec2> tris;
+  for (const auto& ring : rings) {
+    tris.clear();
+    if (!is_convex(ring) && ear_clip(ring, tris)) {
+      for (size_t i = 0; i + 2 < tris.size(); i += 3) interior_triangle(tris[i], tris[i + 1], tris[i + 2], out);
+      continue;
+    }
+    exact = exact && is_convex(ring);
+    for (size_t i = 1; i + 1 < ring.size(); ++i) interior_triangle(ring[0], ring[i], ring[i + 1], out);
+  }
+  s.covers_once = exact && rings.size() == 1;
+}
+
+void coverage_fill(const scene::Shape& shape, const ToPixels& to_px, CoverageShape& s, CoverageMesh& m) {
+  std::vector<std::vector<scene::Vec2>> rings;
+  for (const auto& world : shape.paths) {
+    if (world.size() < 3) continue;
+    rings.emplace_back();
+    for (const scene::Vec2& w : world) rings.back().push_back(to_px(w));
+  }
+  s.fan_first = static_cast<uint32_t>(m.vertices.size());
+  interior(rings, s, m.vertices);
+  s.fan_count = static_cast<uint32_t>(m.vertices.size()) - s.fan_first;
+  s.edge_first = static_cast<uint32_t>(m.vertices.size());
+  for (const auto& ring : rings)
+    for (size_t i = 0; i < ring.size(); ++i)
+      segment_quad(ring[i], ring[(i + 1) % ring.size()], kFringe, kFringe, 0.0f, CoverageKind::FillEdge, m.vertices);
+  s.edge_count = static_cast<uint32_t>(m.vertices.size()) - s.edge_first;
+}
+
+void coverage_stroke(const scene::Shape& shape, const ToPixels& to_px, double px, CoverageShape& s,
+                     CoverageMesh& m) {
+  const bool round = round_stroke(shape, px);
+  const double h = 0.5 * shape.width / px;
+  const CoverageKind kind = round ? CoverageKind::RoundStroke : CoverageKind::SquareStroke;
+  s.edge_first = static_cast<uint32_t>(m.vertices.size());
+  for (const auto& path : shape.paths) {
+    const size_t n = path.size();
+    if (n < 2) continue;
+    const size_t segments = shape.closed ? n : n - 1;
+    for (size_t i = 0; i < segments; ++i) {
+      const scene::Vec2 a = to_px(path[i]), b = to_px(path[(i + 1) % n]);
+      if (a.x == b.x && a.y == b.y) continue;
+      segment_quad(a, b, h + kFringe, h + kFringe, static_cast<float>(h), kind, m.vertices);
+    }
+  }
+  s.edge_count = static_cast<uint32_t>(m.vertices.size()) - s.edge_first;
+}
+
+}  // namespace
+
+void tessellate_coverage(const scene::Scene& sc, size_t first, size_t last, int width, int height,
+                         CoverageMesh& m) {
+  const ToPixels to_px{sc.view.x_min, sc.view.y_min, width / sc.view.width(), height / sc.view.height()};
+  const double px = sc.view.height() / height;
+  for (size_t i = first; i < last && i < sc.shapes.size(); ++i) {
+    const scene::Shape& shape = sc.shapes[i];
+    CoverageShape s;
+    s.colour = shape.color;
+    s.fill = shape.kind == scene::Shape::Kind::Fill;
+    if (s.fill)
+      coverage_fill(shape, to_px, s, m);
+    else
+      coverage_stroke(shape, to_px, px, s, m);
+    if (s.fan_count + s.edge_count > 0) m.shapes.push_back(s);
+  }
+}
+
+}  // namespace recoil::gl

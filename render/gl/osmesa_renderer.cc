@@ -25,9 +25,6 @@ namespace {
 // supersampling (its resolve alone ~10 ms per 1280x720 frame).
 constexpr long long kMaxPixels = 1LL << 25;  // 32 Mpx drawn per frame (0.13 GB a buffer)
 
-// RGBA <-> BGRA of a little-endian pixel word.
-inline uint32_t swap_red_blue(uint32_t v) { return (v & 0xff00ff00u) | ((v & 0xffu) << 16) | ((v >> 16) & 0xffu); }
-
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
 const char* gl_error_name(GLenum e) {
@@ -153,11 +150,10 @@ struct Targets {
   Target backdrop;  // the backdrop shapes over the background, alpha 0
   Target hires;     // supersampled drawing (reference, Antialias::Supersample*)
   Backdrop kept;
-  Mesh mesh;                      // one stencilled shape (supersampled path)
-  Mesh batch;                     // consecutive directly painted shapes (supersampled path)
-  CoverageMesh coverage;          // the analytic path
-  std::vector<uint8_t> pixels;    // glReadPixels result (RGBA, bottom-up)
-  std::vector<uint8_t> top_down;  // BGRA pixels top-down, the Cairo surface for text
+  Mesh mesh;                    // one stencilled shape (supersampled path)
+  Mesh batch;                   // consecutive directly painted shapes (supersampled path)
+  CoverageMesh coverage;        // the analytic path
+  std::vector<uint8_t> pixels;  // glReadPixels result (RGBA, bottom-up)
 
   void release() {
     frame.release();
@@ -177,8 +173,8 @@ class OsmesaRenderer final : public Renderer {
   int samples() const override;
 
  private:
-  void draw_coverage(const scene::Scene& scene, int width, int height);
-  void draw_supersampled(const scene::Scene& scene, int width, int height, int n);
+  void draw_coverage(const scene::Scene& scene, int width, int height, image::Image& out);
+  void draw_supersampled(const scene::Scene& scene, int width, int height, int n, image::Image& out);
   void draw_shapes(const scene::Scene& scene, int width, int height, int n);
   void check_size(const scene::Scene& scene, int width, int height, int n) const;
 
@@ -186,6 +182,7 @@ class OsmesaRenderer final : public Renderer {
   std::unique_ptr<Targets> targets_;
   std::unique_ptr<CoveragePainter> coverage_;
   std::unique_ptr<TextPainter> text_;
+  bool pack_invert_ = false;  // GL_MESA_pack_invert: glReadPixels writes rows top-down
 };
 
 OsmesaRenderer::OsmesaRenderer(std::unique_ptr<GlBackend> backend)
@@ -199,6 +196,8 @@ OsmesaRenderer::OsmesaRenderer(std::unique_ptr<GlBackend> backend)
   check_gl("querying the renderer limits (is the context GL >= 3.0?)");
   targets_->max_size = std::min({max_rb, max_vp[0], max_vp[1]});
   if (targets_->max_size <= 0) throw OutputError(backend_->name() + ": the context reports no usable framebuffer size");
+  const auto* extensions = reinterpret_cast<const char*>(glGetString(GL_EXTENSIONS));
+  pack_invert_ = extensions && std::strstr(extensions, "GL_MESA_pack_invert");
   coverage_ = std::make_unique<CoveragePainter>();
   check_gl("compiling the coverage shaders");
   text_ = std::make_unique<TextPainter>("DejaVu Sans");
@@ -248,7 +247,7 @@ void OsmesaRenderer::check_size(const scene::Scene& sc, int width, int height, i
 }
 
 // One sample a pixel: the backdrop (kept, or drawn and kept), then the other shapes.
-void OsmesaRenderer::draw_coverage(const scene::Scene& sc, int width, int height) {
+void OsmesaRenderer::draw_coverage(const scene::Scene& sc, int width, int height, image::Image& out) {
   Targets& t = *targets_;
   t.frame.ensure(width, height, true);
   const size_t n_backdrop = std::min(sc.backdrop, sc.shapes.size());
@@ -281,27 +280,34 @@ void OsmesaRenderer::draw_coverage(const scene::Scene& sc, int width, int height
   coverage_->draw(t.coverage, width, height);
   check_gl("drawing the scene");
 
+  // Opaque (the scratch alpha is 0 everywhere now), then read back into `out` top-down.
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+  glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glFinish();
+  const size_t stride = 4 * static_cast<size_t>(width);
+  out.width = width;
+  out.height = height;
+  out.rgba.resize(stride * static_cast<size_t>(height));
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  t.pixels.resize(4 * static_cast<size_t>(width) * static_cast<size_t>(height));
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, t.pixels.data());
+  if (pack_invert_) {
+    glPixelStorei(GL_PACK_INVERT_MESA, GL_TRUE);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+    glPixelStorei(GL_PACK_INVERT_MESA, GL_FALSE);
+  } else {
+    t.pixels.resize(out.rgba.size());
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, t.pixels.data());
+    for (int y = 0; y < height; ++y)
+      std::memcpy(out.rgba.data() + stride * static_cast<size_t>(y),
+                  t.pixels.data() + stride * static_cast<size_t>(height - 1 - y), stride);
+  }
   check_gl("reading the frame");
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-
-  // RGBA bottom-up -> BGRA top-down (the Cairo surface), opaque.
-  const size_t stride = 4 * static_cast<size_t>(width);
-  t.top_down.resize(stride * static_cast<size_t>(height));
-  for (int y = 0; y < height; ++y) {
-    const auto* src = reinterpret_cast<const uint32_t*>(t.pixels.data() + stride * (height - 1 - y));
-    auto* dst = reinterpret_cast<uint32_t*>(t.top_down.data() + stride * y);
-    for (int x = 0; x < width; ++x) {
-      dst[x] = swap_red_blue(src[x]) | 0xff000000u;
-    }
-  }
 }
 
 // n x n aliased samples a pixel, box-filtered.
-void OsmesaRenderer::draw_supersampled(const scene::Scene& sc, int width, int height, int n) {
+void OsmesaRenderer::draw_supersampled(const scene::Scene& sc, int width, int height, int n, image::Image& out) {
   Targets& t = *targets_;
   const int w = n * width, h = n * height;
   t.hires.ensure(w, h, true);
@@ -314,12 +320,14 @@ void OsmesaRenderer::draw_supersampled(const scene::Scene& sc, int width, int he
   check_gl("reading the frame");
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 
-  // Box filter n x n -> 1, RGBA -> BGRA, flipped to top-down rows.
+  // Box filter n x n -> 1, flipped to top-down rows.
   const size_t stride = 4 * static_cast<size_t>(width), hi_stride = 4 * static_cast<size_t>(w);
-  t.top_down.resize(stride * static_cast<size_t>(height));
+  out.width = width;
+  out.height = height;
+  out.rgba.resize(stride * static_cast<size_t>(height));
   const int count = n * n;
   for (int y = 0; y < height; ++y) {
-    uint8_t* dst = t.top_down.data() + stride * y;
+    uint8_t* dst = out.rgba.data() + stride * y;
     for (int x = 0; x < width; ++x) {
       int sum[3] = {0, 0, 0};
       for (int j = 0; j < n; ++j) {
@@ -327,9 +335,7 @@ void OsmesaRenderer::draw_supersampled(const scene::Scene& sc, int width, int he
         for (int i = 0; i < n; ++i)
           for (int k = 0; k < 3; ++k) sum[k] += src[4 * i + k];
       }
-      dst[4 * x] = static_cast<uint8_t>((sum[2] + count / 2) / count);
-      dst[4 * x + 1] = static_cast<uint8_t>((sum[1] + count / 2) / count);
-      dst[4 * x + 2] = static_cast<uint8_t>((sum[0] + count / 2) / count);
+      for (int k = 0; k < 3; ++k) dst[4 * x + k] = static_cast<uint8_t>((sum[k] + count / 2) / count);
       dst[4 * x + 3] = 255;
     }
   }
@@ -418,25 +424,14 @@ void OsmesaRenderer::draw_shapes(const scene::Scene& sc, int width, int height, 
 }
 
 void OsmesaRenderer::render(const scene::Scene& sc, int width, int height, image::Image& out, Antialias antialias) {
-  Targets& t = *targets_;
   const int n = samples_per_side(antialias);
   check_size(sc, width, height, n);
   backend_->make_current();
   if (antialias == Antialias::Coverage)
-    draw_coverage(sc, width, height);
+    draw_coverage(sc, width, height, out);
   else
-    draw_supersampled(sc, width, height, n);
-  const size_t stride = 4 * static_cast<size_t>(width);
-  text_->draw(sc, t.top_down.data(), width, height, static_cast<int>(stride));
-
-  // BGRA (opaque, so premultiplication is moot) -> RGBA.
-  out.width = width;
-  out.height = height;
-  out.rgba.resize(t.top_down.size());
-  const auto* src = reinterpret_cast<const uint32_t*>(t.top_down.data());
-  auto* dst = reinterpret_cast<uint32_t*>(out.rgba.data());
-  const size_t pixels = t.top_down.size() / 4;
-  for (size_t i = 0; i < pixels; ++i) dst[i] = swap_red_blue(src[i]);
+    draw_supersampled(sc, width, height, n, out);
+  text_->draw(sc, out.rgba.data(), width, height, 4 * width, TextPainter::Order::Rgba);
 }
 
 }  // namespace

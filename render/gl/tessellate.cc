@@ -121,7 +121,9 @@ void interior_triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c, std::vector<
 // A fringe of one pixel beyond every edge: pixel centres within half a pixel of the edge.
 constexpr double kFringe = 1.0;
 
-double cross(scene::Vec2 o, scene::Vec2 a, scene::Vec2 b) { return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x); }
+double cross(scene::Vec2 o, scene::Vec2 a, scene::Vec2 b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
 
 // Whether p lies in the triangle a-b-c (counter-clockwise) or on its boundary.
 bool in_triangle(scene::Vec2 p, scene::Vec2 a, scene::Vec2 b, scene::Vec2 c) {
@@ -205,8 +207,7 @@ void coverage_fill(const scene::Shape& shape, const ToPixels& to_px, CoverageSha
   s.edge_count = static_cast<uint32_t>(m.vertices.size()) - s.edge_first;
 }
 
-void coverage_stroke(const scene::Shape& shape, const ToPixels& to_px, double px, CoverageShape& s,
-                     CoverageMesh& m) {
+void coverage_stroke(const scene::Shape& shape, const ToPixels& to_px, double px, CoverageShape& s, CoverageMesh& m) {
   const bool round = round_stroke(shape, px);
   const double h = 0.5 * shape.width / px;
   const CoverageKind kind = round ? CoverageKind::RoundStroke : CoverageKind::SquareStroke;
@@ -226,8 +227,7 @@ void coverage_stroke(const scene::Shape& shape, const ToPixels& to_px, double px
 
 }  // namespace
 
-void tessellate_coverage(const scene::Scene& sc, size_t first, size_t last, int width, int height,
-                         CoverageMesh& m) {
+void tessellate_coverage(const scene::Scene& sc, size_t first, size_t last, int width, int height, CoverageMesh& m) {
   const ToPixels to_px{sc.view.x_min, sc.view.y_min, width / sc.view.width(), height / sc.view.height()};
   const double px = sc.view.height() / height;
   for (size_t i = first; i < last && i < sc.shapes.size(); ++i) {

@@ -49,11 +49,11 @@ bool ear_clip(const std::vector<scene::Vec2>& ring, std::vector<scene::Vec2>& tr
 /// One vertex of the coverage mesh: its position and the segment whose distance decides the
 /// coverage, all in frame pixels (origin at the bottom-left corner, y up).
 struct CoverageVertex {
-  float x, y;          ///< position
-  float ax, ay;        ///< segment start
-  float bx, by;        ///< segment end
-  float half_width;    ///< half the stroke width
-  float kind;          ///< a CoverageKind
+  float x, y;        ///< position
+  float ax, ay;      ///< segment start
+  float bx, by;      ///< segment end
+  float half_width;  ///< half the stroke width
+  float kind;        ///< a CoverageKind
 };
 
 /// How a vertex's fragment computes its coverage (the shader's `kind`).
@@ -68,11 +68,11 @@ enum class CoverageKind : int {
 struct CoverageShape {
   scene::Rgba colour;
   bool fill = false;
-  bool covers_once = false;   ///< fill: its interior triangles cover each pixel once (no stencil)
-  uint32_t fan_first = 0;     ///< fill: the interior triangles (Interior)
-  uint32_t fan_count = 0;     ///< vertices
-  uint32_t edge_first = 0;    ///< fill: the edge bands; stroke: the segment quads
-  uint32_t edge_count = 0;    ///< vertices
+  bool covers_once = false;  ///< fill: its interior triangles cover each pixel once (no stencil)
+  uint32_t fan_first = 0;    ///< fill: the interior triangles (Interior)
+  uint32_t fan_count = 0;    ///< vertices
+  uint32_t edge_first = 0;   ///< fill: the edge bands; stroke: the segment quads
+  uint32_t edge_count = 0;   ///< vertices
 };
 
 /// The coverage geometry of a whole scene (or a range of its shapes).

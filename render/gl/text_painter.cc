@@ -8,6 +8,17 @@
 #include "common/error.h"
 
 namespace recoil::gl {
+namespace {
+
+// A colour as Cairo must be told it for pixels in `order`.
+void source(cairo_t* cr, scene::Rgba c, TextPainter::Order order) {
+  if (order == TextPainter::Order::Rgba)
+    cairo_set_source_rgba(cr, c.b, c.g, c.r, c.a);
+  else
+    cairo_set_source_rgba(cr, c.r, c.g, c.b, c.a);
+}
+
+}  // namespace
 
 struct TextPainter::Impl {
   std::string family;
@@ -57,16 +68,22 @@ TextPainter::TextPainter(const std::string& family) : impl_(std::make_unique<Imp
     throw OutputError("font '" + family + "' not found (Pango would substitute '" + found +
                       "'): install fonts-dejavu-core");
 
+  // Greyscale antialiasing whatever fontconfig says: the same coverage in every channel, so
+  // that text can be drawn on RGBA pixels as if they were BGRA.
+  cairo_font_options_t* options = cairo_font_options_create();
+  cairo_font_options_set_antialias(options, CAIRO_ANTIALIAS_GRAY);
+  pango_cairo_context_set_font_options(t.context, options);
+  cairo_font_options_destroy(options);
   t.layout = pango_layout_new(t.context);
   if (!t.layout) throw OutputError("Pango: cannot create a layout");
 }
 
 TextPainter::~TextPainter() = default;
 
-void TextPainter::draw(const scene::Scene& sc, uint8_t* bgra, int width, int height, int stride) {
+void TextPainter::draw(const scene::Scene& sc, uint8_t* pixels, int width, int height, int stride, Order order) {
   if (sc.labels.empty() && sc.hud.empty()) return;
   Impl& t = *impl_;
-  cairo_surface_t* surface = cairo_image_surface_create_for_data(bgra, CAIRO_FORMAT_ARGB32, width, height, stride);
+  cairo_surface_t* surface = cairo_image_surface_create_for_data(pixels, CAIRO_FORMAT_ARGB32, width, height, stride);
   if (cairo_surface_status(surface) != CAIRO_STATUS_SUCCESS) {
     const std::string why = cairo_status_to_string(cairo_surface_status(surface));
     cairo_surface_destroy(surface);
@@ -87,7 +104,7 @@ void TextPainter::draw(const scene::Scene& sc, uint8_t* bgra, int width, int hei
     const double y = (sc.view.y_max - label.at.y) * ky - baseline;
     if (label.align == scene::Label::Align::Centre) x -= 0.5 * tw;
     if (label.align == scene::Label::Align::Right) x -= tw;
-    cairo_set_source_rgba(cr, label.color.r, label.color.g, label.color.b, label.color.a);
+    source(cr, label.color, order);
     cairo_move_to(cr, x, y);
     pango_cairo_show_layout(cr, t.layout);
   }
@@ -104,13 +121,12 @@ void TextPainter::draw(const scene::Scene& sc, uint8_t* bgra, int width, int hei
     const double bw = std::max<double>(tw, 13.0 * size) + 2 * pad, bh = th + 2 * pad;
     const double x0 = width - margin - bw, y0 = margin;
     cairo_rectangle(cr, x0, y0, bw, bh);
-    cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 0.88);
+    source(cr, {1.0f, 1.0f, 1.0f, 0.88f}, order);
     cairo_fill_preserve(cr);
-    cairo_set_source_rgba(cr, 0.55, 0.56, 0.60, 1.0);
+    source(cr, {0.55f, 0.56f, 0.60f, 1.0f}, order);
     cairo_set_line_width(cr, 1.0);
     cairo_stroke(cr);
-    const scene::Rgba& c = scene::palette::text;
-    cairo_set_source_rgba(cr, c.r, c.g, c.b, c.a);
+    source(cr, scene::palette::text, order);
     cairo_move_to(cr, x0 + pad, y0 + pad);
     pango_cairo_show_layout(cr, t.layout);
     pango_layout_set_spacing(t.layout, 0);

@@ -18,10 +18,14 @@ class TextPainter {
   TextPainter(const TextPainter&) = delete;
   TextPainter& operator=(const TextPainter&) = delete;
 
-  /// Draws the labels and the HUD of `scene` onto `bgra`: top-down rows, `stride` bytes per
-  /// row, Cairo ARGB32 layout (B, G, R, A bytes on little-endian), width x height pixels.
-  /// Throws recoil::OutputError on a Cairo failure.
-  void draw(const scene::Scene& scene, uint8_t* bgra, int width, int height, int stride);
+  /// Byte order of the pixels drawn on: Cairo's ARGB32 (B, G, R, A bytes on little-endian) or
+  /// R, G, B, A (image::Image), which Cairo draws as ARGB32 with red and blue swapped in every
+  /// colour (exact: the text is greyscale-antialiased, never subpixel).
+  enum class Order { Bgra, Rgba };
+
+  /// Draws the labels and the HUD of `scene` onto `pixels`: top-down rows, `stride` bytes per
+  /// row, opaque, width x height pixels. Throws recoil::OutputError on a Cairo failure.
+  void draw(const scene::Scene& scene, uint8_t* pixels, int width, int height, int stride, Order order = Order::Bgra);
 
  private:
   struct Impl;

@@ -113,7 +113,8 @@ TEST_F(Quality, TheThresholdsCatchAFrameWithoutAntialiasing) {
   context_->render(sc, o.width, o.height, coverage, Antialias::Coverage);
   context_->render(sc, o.width, o.height, aliased, Antialias::Off);
   const Difference good = difference(coverage, reference), bad = difference(aliased, reference);
-  EXPECT_TRUE(within_limits(good)) << "coverage: mean " << good.mean << ", 99.9 % " << good.p999 << ", max " << good.max;
+  EXPECT_TRUE(within_limits(good)) << "coverage: mean " << good.mean << ", 99.9 % " << good.p999 << ", max "
+                                   << good.max;
   EXPECT_FALSE(within_limits(bad)) << "aliased: mean " << bad.mean << ", 99.9 % " << bad.p999 << ", max " << bad.max;
   EXPECT_GT(bad.mean, 2 * kMeanLimit);
   EXPECT_GT(bad.p999, 2 * kP999Limit);

@@ -118,6 +118,13 @@ void interior_triangle(scene::Vec2 a, scene::Vec2 b, scene::Vec2 c, std::vector<
     out.push_back({static_cast<float>(p.x), static_cast<float>(p.y), 0, 0, 0, 0, 0, k});
 }
 
+scene::ViewBox geom_bounds(const std::vector<scene::Vec2>& ring) {
+  scene::ViewBox b{ring[0].x, ring[0].x, ring[0].y, ring[0].y};
+  for (const scene::Vec2& p : ring)
+    b = {std::min(b.x_min, p.x), std::max(b.x_max, p.x), std::min(b.y_min, p.y), std::max(b.y_max, p.y)};
+  return b;
+}
+
 // A fringe of one pixel beyond every edge: pixel centres within half a pixel of the edge.
 constexpr double kFringe = 1.0;
 
@@ -151,7 +158,8 @@ bool ear_clip(const std::vector<scene::Vec2>& ring, std::vector<scene::Vec2>& tr
       const scene::Vec2 p = ring[v[k]];
       if (k == (i + m - 1) % m || k == i % m || k == (i + 1) % m) continue;
       if (cross(ring[v[(k + m - 1) % m]], p, ring[v[(k + 1) % m]]) > 0) continue;  // convex: not inside
-      if ((p.x != a.x || p.y != a.y) && (p.x != c.x || p.y != c.y) && in_triangle(p, a, b, c)) ear = false;
+      // A copy of a corner (the two ends of a hole's bridge) does not block the ear.
+      if (p != a && p != b && p != c && in_triangle(p, a, b, c)) ear = false;
     }
     if (!ear && cross(a, b, c) == 0 && misses >= m) ear = true;  // a straight vertex: dropped
     if (ear) {
@@ -172,22 +180,91 @@ bool ear_clip(const std::vector<scene::Vec2>& ring, std::vector<scene::Vec2>& tr
 
 namespace {
 
-// The interior as triangles: each ring ear-clipped (a convex ring fanned), so that one ring
-// covers every pixel centre inside it once; a ring that is not simple is fanned (even-odd
-// through the stencil, like several rings).
-void interior(const std::vector<std::vector<scene::Vec2>>& rings, CoverageShape& s, std::vector<CoverageVertex>& out) {
-  bool exact = true;
-  std::vector<scene::Vec2> tris;
-  for (const auto& ring : rings) {
-    tris.clear();
-    if (!is_convex(ring) && ear_clip(ring, tris)) {
-      for (size_t i = 0; i + 2 < tris.size(); i += 3) interior_triangle(tris[i], tris[i + 1], tris[i + 2], out);
-      continue;
-    }
-    exact = exact && is_convex(ring);
-    for (size_t i = 1; i + 1 < ring.size(); ++i) interior_triangle(ring[0], ring[i], ring[i + 1], out);
+// Whether the open segments p-q and a-b cross (touching at an end point does not count).
+bool crosses(scene::Vec2 p, scene::Vec2 q, scene::Vec2 a, scene::Vec2 b) {
+  if (p == a || p == b || q == a || q == b) return false;
+  const double d1 = cross(p, q, a), d2 = cross(p, q, b), d3 = cross(a, b, p), d4 = cross(a, b, q);
+  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)) && d1 != 0 && d2 != 0 && d3 != 0 && d4 != 0;
+}
+
+bool inside(scene::Vec2 p, const std::vector<scene::Vec2>& ring) {  // even-odd
+  bool in = false;
+  for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++)
+    if ((ring[i].y > p.y) != (ring[j].y > p.y) &&
+        p.x < (ring[j].x - ring[i].x) * (p.y - ring[i].y) / (ring[j].y - ring[i].y) + ring[i].x)
+      in = !in;
+  return in;
+}
+
+// A ring with a hole inside it as one simple ring: the hole joined to the outer ring along a
+// bridge (the nearest outer vertex to the hole's rightmost one that no edge crosses), walked
+// the other way round. Empty when there is no such bridge.
+std::vector<scene::Vec2> bridged(const std::vector<scene::Vec2>& outer, const std::vector<scene::Vec2>& hole) {
+  const auto area = [](const std::vector<scene::Vec2>& r) {
+    double a = 0;
+    for (size_t i = 0; i < r.size(); ++i) a += cross({0, 0}, r[i], r[(i + 1) % r.size()]);
+    return a;
+  };
+  std::vector<scene::Vec2> o = outer, h = hole;
+  if (area(o) < 0) std::reverse(o.begin(), o.end());
+  if (area(h) > 0) std::reverse(h.begin(), h.end());
+  const size_t hi = static_cast<size_t>(
+      std::max_element(h.begin(), h.end(), [](scene::Vec2 a, scene::Vec2 b) { return a.x < b.x; }) - h.begin());
+  std::vector<size_t> order(o.size());
+  for (size_t j = 0; j < o.size(); ++j) order[j] = j;
+  const auto d2 = [&](size_t j) { return std::pow(o[j].x - h[hi].x, 2) + std::pow(o[j].y - h[hi].y, 2); };
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return d2(a) < d2(b); });
+  for (const size_t j : order) {
+    bool clear = true;
+    for (const auto* r : {&o, &h})
+      for (size_t k = 0; clear && k < r->size(); ++k) clear = !crosses(h[hi], o[j], (*r)[k], (*r)[(k + 1) % r->size()]);
+    if (!clear) continue;
+    std::vector<scene::Vec2> out(o.begin(), o.begin() + static_cast<std::ptrdiff_t>(j) + 1);
+    for (size_t k = 0; k <= h.size(); ++k) out.push_back(h[(hi + k) % h.size()]);
+    out.insert(out.end(), o.begin() + static_cast<std::ptrdiff_t>(j), o.end());
+    return out;
   }
-  s.covers_once = exact && rings.size() == 1;
+  return {};
+}
+
+// One ring's triangles covering every pixel centre inside it once (a convex ring's fan, or
+// ear clipping); false when the ring is not simple.
+bool covering(const std::vector<scene::Vec2>& ring, std::vector<CoverageVertex>& out) {
+  if (is_convex(ring)) {
+    for (size_t i = 1; i + 1 < ring.size(); ++i) interior_triangle(ring[0], ring[i], ring[i + 1], out);
+    return true;
+  }
+  std::vector<scene::Vec2> tris;
+  if (!ear_clip(ring, tris)) return false;
+  for (size_t i = 0; i + 2 < tris.size(); i += 3) interior_triangle(tris[i], tris[i + 1], tris[i + 2], out);
+  return true;
+}
+
+// The interior as triangles that cover every pixel centre inside once: one simple ring, a ring
+// with a hole bridged into one, or rings far apart; otherwise (covers_once false) the fans of
+// every ring, for the even-odd rule through the stencil.
+void interior(const std::vector<std::vector<scene::Vec2>>& rings, CoverageShape& s, std::vector<CoverageVertex>& out) {
+  const size_t start = out.size();
+  s.covers_once = true;
+  if (rings.size() == 2 && inside(rings[1][0], rings[0])) {
+    const std::vector<scene::Vec2> one = bridged(rings[0], rings[1]);
+    if (!one.empty() && covering(one, out)) return;
+  } else {
+    std::vector<scene::ViewBox> boxes;
+    for (const auto& ring : rings) boxes.push_back(geom_bounds(ring));
+    bool apart = true;
+    for (size_t i = 0; i < boxes.size(); ++i)
+      for (size_t j = i + 1; j < boxes.size(); ++j)
+        apart = apart && (boxes[i].x_max < boxes[j].x_min || boxes[j].x_max < boxes[i].x_min ||
+                          boxes[i].y_max < boxes[j].y_min || boxes[j].y_max < boxes[i].y_min);
+    bool ok = apart;
+    for (size_t i = 0; ok && i < rings.size(); ++i) ok = covering(rings[i], out);
+    if (ok) return;
+  }
+  out.resize(start);
+  s.covers_once = false;
+  for (const auto& ring : rings)
+    for (size_t i = 1; i + 1 < ring.size(); ++i) interior_triangle(ring[0], ring[i], ring[i + 1], out);
 }
 
 void coverage_fill(const scene::Shape& shape, const ToPixels& to_px, CoverageShape& s, CoverageMesh& m) {

@@ -125,8 +125,10 @@ scene::ViewBox geom_bounds(const std::vector<scene::Vec2>& ring) {
   return b;
 }
 
-// A fringe of one pixel beyond every edge: pixel centres within half a pixel of the edge.
-constexpr double kFringe = 1.0;
+// How far the quads reach beyond a stroke's half width or a fill's edge: the pixel centres
+// whose coverage rounds to a quarter or more (the shader rounds to quarters, so less than an
+// eighth is none): within 0.375 px of a fill edge, h + 0.375 of a stroke's centre line.
+constexpr double kFringe = 0.4;
 
 double cross(scene::Vec2 o, scene::Vec2 a, scene::Vec2 b) {
   return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
@@ -267,12 +269,41 @@ void interior(const std::vector<std::vector<scene::Vec2>>& rings, CoverageShape&
     for (size_t i = 1; i + 1 < ring.size(); ++i) interior_triangle(ring[0], ring[i], ring[i + 1], out);
 }
 
+// Drops the points of a polyline (pixels) that lie within kSimplify of the chord that skips
+// them (rounded corners and small circles are drawn with many points a pixel): fewer
+// triangles, which llvmpipe sets up one by one, for a shape that moves by < 0.1 px.
+constexpr double kSimplify = 0.1;
+
+void simplify(std::vector<scene::Vec2>& path, bool closed) {
+  const size_t n = path.size();
+  if (n < 3) return;
+  std::vector<scene::Vec2> out{path[0]};
+  size_t anchor = 0;
+  const size_t end = closed ? n : n - 1;  // a closed ring comes back to its first point
+  for (size_t j = anchor + 2; j <= end; ++j) {
+    const scene::Vec2 a = path[anchor], b = path[j % n];
+    const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
+    bool near = len > 0;
+    for (size_t k = anchor + 1; near && k < j; ++k)
+      near = std::abs(dx * (path[k].y - a.y) - dy * (path[k].x - a.x)) <= kSimplify * len &&
+             (path[k].x - a.x) * dx + (path[k].y - a.y) * dy >= 0 &&
+             (b.x - path[k].x) * dx + (b.y - path[k].y) * dy >= 0;
+    if (!near) {
+      anchor = j - 1;
+      out.push_back(path[anchor]);
+    }
+  }
+  if (!closed) out.push_back(path[n - 1]);
+  if (out.size() >= (closed ? 3u : 2u)) path = std::move(out);
+}
+
 void coverage_fill(const scene::Shape& shape, const ToPixels& to_px, CoverageShape& s, CoverageMesh& m) {
   std::vector<std::vector<scene::Vec2>> rings;
   for (const auto& world : shape.paths) {
     if (world.size() < 3) continue;
     rings.emplace_back();
     for (const scene::Vec2& w : world) rings.back().push_back(to_px(w));
+    simplify(rings.back(), true);
   }
   s.fan_first = static_cast<uint32_t>(m.vertices.size());
   interior(rings, s, m.vertices);
@@ -289,12 +320,16 @@ void coverage_stroke(const scene::Shape& shape, const ToPixels& to_px, double px
   const double h = 0.5 * shape.width / px;
   const CoverageKind kind = round ? CoverageKind::RoundStroke : CoverageKind::SquareStroke;
   s.edge_first = static_cast<uint32_t>(m.vertices.size());
-  for (const auto& path : shape.paths) {
+  std::vector<scene::Vec2> path;
+  for (const auto& world : shape.paths) {
+    path.clear();
+    for (const scene::Vec2& w : world) path.push_back(to_px(w));
+    simplify(path, shape.closed);
     const size_t n = path.size();
     if (n < 2) continue;
     const size_t segments = shape.closed ? n : n - 1;
     for (size_t i = 0; i < segments; ++i) {
-      const scene::Vec2 a = to_px(path[i]), b = to_px(path[(i + 1) % n]);
+      const scene::Vec2 a = path[i], b = path[(i + 1) % n];
       if (a.x == b.x && a.y == b.y) continue;
       segment_quad(a, b, h + kFringe, h + kFringe, static_cast<float>(h), kind, m.vertices);
     }

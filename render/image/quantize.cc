@@ -208,14 +208,18 @@ void PaletteMapper::map(const Image& image, Indexed& out) {
   out.palette = palette_;
   out.index.resize(n);
   const uint8_t* px = image.rgba.data();
-  // Runs of one colour cost one compare; a colour's entry is found once (a cache slot holds
-  // index + 1, 0 while unknown) and the cache restarts when it fills.
+  // Runs of one colour cost one compare of pixel words (alpha masked off); a colour's entry is
+  // found once (a cache slot holds index + 1, 0 while unknown) and the cache restarts when it
+  // fills.
   uint32_t last = ColourTable::kEmpty;
   uint8_t last_index = 0;
+  uint8_t* index = out.index.data();
   for (size_t i = 0; i < n; ++i) {
-    const uint32_t rgb = rgb_of(px + 4 * i);
-    if (rgb != last) {
-      last = rgb;
+    uint32_t word;
+    std::memcpy(&word, px + 4 * i, 4);
+    if ((word & 0x00ffffffu) != last) {  // little-endian R, G, B in the low three bytes
+      last = word & 0x00ffffffu;
+      const uint32_t rgb = rgb_of(px + 4 * i);
       uint32_t* slot = cache_->table.find_or_add(rgb, cache_->distinct);
       if (!slot) {
         cache_->table.reset(15);
@@ -225,7 +229,7 @@ void PaletteMapper::map(const Image& image, Indexed& out) {
       if (*slot == 0) *slot = nearest(rgb) + 1u;
       last_index = static_cast<uint8_t>(*slot - 1);
     }
-    out.index[i] = last_index;
+    index[i] = last_index;
   }
 }
 

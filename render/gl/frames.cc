@@ -50,7 +50,7 @@ constexpr image::PngOptions kFramePng{6, true, 64};
 constexpr image::PngOptions kAnimationPng{6, true, 64, 3, true};
 constexpr int kPaletteColours = 64;
 // Frames whose colours make the palette, spread evenly from the first to the last.
-constexpr size_t kPaletteFrames = 8;
+constexpr size_t kPaletteFrames = 5;
 
 // Frames drawn at once (one OSMesa context each).
 constexpr size_t kMaxFrameWorkers = 4;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -26,9 +27,11 @@ struct Difference {
   int max = 0;
 };
 
-// Thresholds. Measured (1280x720, P-64 firing cycle): analytic coverage as written mean 0.14,
-// 99.9 % 24, max 87; the 2x2 supersampling before it mean 0.57, 99.9 % 58, max 101; no
-// antialiasing mean 1.2, 99.9 % 114, max 186.
+// Thresholds. Measured (1280x720, this firing cycle; the test prints them): the frames as
+// written mean 0.13-0.15, 99.9 % 24-27, max 85-100 (the worst pixels are where strokes cross:
+// their union coverage is the larger of the two); as drawn, before the palette, mean 0.13; the
+// 2x2 supersampling before them mean 0.55, 99.9 % 58, max 86-101; no antialiasing mean 1.24,
+// 99.9 % 114, max 186.
 constexpr double kMeanLimit = 0.35;
 constexpr int kP999Limit = 40;
 constexpr int kMaxLimit = 120;
@@ -97,6 +100,7 @@ TEST_F(Quality, WrittenFramesMatchA4x4SupersampledReference) {
     const scene::Scene sc = scene::build_scene(g, poses[i], poses.front(), history, o);
     context_->render(sc, o.width, o.height, reference, Antialias::Supersample4);
     const Difference d = difference(image::read_png(paths[i]), reference);
+    std::printf("frame %2zu: mean %.3f, 99.9 %% %d, max %d\n", i, d.mean, d.p999, d.max);
     EXPECT_TRUE(within_limits(d)) << "frame " << i << ": mean " << d.mean << " (limit " << kMeanLimit << "), 99.9 % "
                                   << d.p999 << " (" << kP999Limit << "), max " << d.max << " (" << kMaxLimit << ")";
   }
@@ -108,11 +112,17 @@ TEST_F(Quality, TheThresholdsCatchAFrameWithoutAntialiasing) {
   const scene::FrameOptions o;
   const std::vector<scene::Pose> history(poses.begin(), poses.begin() + 11);
   const scene::Scene sc = scene::build_scene(g, poses[11], poses.front(), history, o);
-  image::Image reference, coverage, aliased;
+  image::Image reference, coverage, aliased, supersampled;
   context_->render(sc, o.width, o.height, reference, Antialias::Supersample4);
   context_->render(sc, o.width, o.height, coverage, Antialias::Coverage);
   context_->render(sc, o.width, o.height, aliased, Antialias::Off);
+  context_->render(sc, o.width, o.height, supersampled, Antialias::Supersample2);
   const Difference good = difference(coverage, reference), bad = difference(aliased, reference);
+  const Difference before = difference(supersampled, reference);
+  std::printf(
+      "coverage: mean %.3f, 99.9 %% %d, max %d; 2x2: mean %.3f, 99.9 %% %d, max %d; none: mean %.3f, 99.9 %% %d, max "
+      "%d\n",
+      good.mean, good.p999, good.max, before.mean, before.p999, before.max, bad.mean, bad.p999, bad.max);
   EXPECT_TRUE(within_limits(good)) << "coverage: mean " << good.mean << ", 99.9 % " << good.p999 << ", max "
                                    << good.max;
   EXPECT_FALSE(within_limits(bad)) << "aliased: mean " << bad.mean << ", 99.9 % " << bad.p999 << ", max " << bad.max;

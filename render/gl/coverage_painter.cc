@@ -68,18 +68,24 @@ void main() { gl_FragColor = colour; }
 
 enum Attribute : GLuint { kPos = 0, kSeg = 1, kPrm = 2 };
 
+// Throws with GL's log when the compile or link `status` of `object` is false (deleting it).
+void check_status(GLuint object, GLenum status, void (*get)(GLuint, GLenum, GLint*),
+                  void (*info)(GLuint, GLsizei, GLsizei*, GLchar*), void (*destroy)(GLuint), const std::string& what) {
+  GLint ok = 0;
+  get(object, status, &ok);
+  if (ok) return;
+  char log[1024] = {0};
+  info(object, sizeof log, nullptr, log);
+  destroy(object);
+  throw OutputError("OpenGL: the " + what + log);
+}
+
 GLuint compile(GLenum type, const char* source, const char* what) {
   const GLuint s = glCreateShader(type);
   glShaderSource(s, 1, &source, nullptr);
   glCompileShader(s);
-  GLint ok = 0;
-  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[1024] = {0};
-    glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    glDeleteShader(s);
-    throw OutputError(std::string("OpenGL: the ") + what + " shader does not compile: " + log);
-  }
+  check_status(s, GL_COMPILE_STATUS, glGetShaderiv, glGetShaderInfoLog, glDeleteShader,
+               std::string(what) + " shader does not compile: ");
   return s;
 }
 
@@ -95,14 +101,8 @@ GLuint link(const char* fragment_source, const char* what) {
   glLinkProgram(p);
   glDeleteShader(vs);
   glDeleteShader(fs);
-  GLint ok = 0;
-  glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[1024] = {0};
-    glGetProgramInfoLog(p, sizeof log, nullptr, log);
-    glDeleteProgram(p);
-    throw OutputError(std::string("OpenGL: the ") + what + " program does not link: " + log);
-  }
+  check_status(p, GL_LINK_STATUS, glGetProgramiv, glGetProgramInfoLog, glDeleteProgram,
+               std::string(what) + " program does not link: ");
   return p;
 }
 
@@ -148,8 +148,13 @@ CoveragePainter::~CoveragePainter() {
 
 void CoveragePainter::bind_attributes(const CoverageMesh& mesh) {
   glBindBuffer(GL_ARRAY_BUFFER, buffer_);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.vertices.size() * sizeof(CoverageVertex)),
-               mesh.vertices.data(), GL_STREAM_DRAW);
+  // One buffer that only grows: no new storage (malloc, page faults) each frame.
+  const size_t bytes = mesh.vertices.size() * sizeof(CoverageVertex);
+  if (bytes > capacity_) {
+    capacity_ = bytes + bytes / 2;
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(capacity_), nullptr, GL_DYNAMIC_DRAW);
+  }
+  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(bytes), mesh.vertices.data());
   const auto stride = static_cast<GLsizei>(sizeof(CoverageVertex));
   glVertexAttribPointer(kPos, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(CoverageVertex, x)));
   glVertexAttribPointer(kSeg, 4, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(offsetof(CoverageVertex, ax)));

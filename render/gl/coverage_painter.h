@@ -11,6 +11,7 @@
 //    coverage 1 - A (0.5 + distance), a translucent one's turned into alpha - A first;
 // 2. the cover pass paints colour * A + destination * (1 - A) and leaves alpha at 0.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 
 #include "render/gl/tessellate.h"
@@ -33,6 +34,7 @@ class CoveragePainter {
   void bind_attributes(const CoverageMesh& mesh);
   void draw_shape(const CoverageShape& shape);
   unsigned coverage_program_ = 0, cover_program_ = 0, buffer_ = 0;
+  size_t capacity_ = 0;  // bytes of buffer_
   int coverage_colour_ = -1, coverage_size_ = -1, cover_colour_ = -1, cover_size_ = -1;
 };
 

@@ -46,8 +46,7 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
 // frames spread over it), so each frame only maps its colours (a cached look-up a run of
 // pixels); UP-filtered rows and zlib's run-length strategy: a 1280x720 frame ~26 KB, about
 // a third of level 6's time for 15 % more bytes (bench/frames_bench.cc).
-constexpr image::PngOptions kFramePng{6, true, 64};
-constexpr image::PngOptions kAnimationPng{6, true, 64, 3, true};
+constexpr image::PngOptions kFramePng{6, true, 64, 3, true};  // the contact sheet: a palette of its own
 constexpr int kPaletteColours = 64;
 // Frames whose colours make the palette, spread evenly from the first to the last.
 constexpr size_t kPaletteFrames = 5;
@@ -96,7 +95,7 @@ struct Animation {
       const size_t slot = kept_slot(i);
       if (slot == sample.size()) draw(ctx, geometry, poses, i, options, history, false, frame);
       mapper.map(slot == sample.size() ? frame : kept[slot], indexed);
-      image::write_png(indexed, paths[i], kAnimationPng);
+      image::write_png(indexed, paths[i], kFramePng);
     }
   }
 };

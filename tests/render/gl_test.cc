@@ -9,6 +9,7 @@
 #include <iterator>
 
 #include "common/error.h"
+#include "context_fixture.h"
 #include "render/gl/frames.h"
 #include "render/gl/offscreen_context.h"
 #include "render/image/image.h"
@@ -22,17 +23,7 @@ using test::p64_geometry;
 using test::plain;
 using test::pose;
 
-// One context for the suite: the first draw pays the LLVM JIT.
-class Render : public testing::Test {
- protected:
-  static void SetUpTestSuite() { context_ = new OffscreenContext(); }
-  static void TearDownTestSuite() {
-    delete context_;
-    context_ = nullptr;
-  }
-  static OffscreenContext* context_;
-};
-OffscreenContext* Render::context_ = nullptr;
+class Render : public test::ContextTest {};
 
 bool is_colour(const image::Image& img, int x, int y, scene::Rgba c, int tol = 4) {
   const uint8_t* p = img.at(x, y);

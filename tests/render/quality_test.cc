@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "context_fixture.h"
 #include "render/gl/frames.h"
 #include "render/gl/offscreen_context.h"
 #include "render/image/image.h"
@@ -76,18 +77,8 @@ std::vector<scene::Pose> firing_cycle(int n) {
   return poses;
 }
 
-class Quality : public testing::Test {
- protected:
-  static void SetUpTestSuite() { context_ = new OffscreenContext(); }
-  static void TearDownTestSuite() {
-    delete context_;
-    context_ = nullptr;
-  }
-  static OffscreenContext* context_;
-};
-OffscreenContext* Quality::context_ = nullptr;
-
-TEST_F(Quality, WrittenFramesMatchA4x4SupersampledReference) {
+class Quality : public test::ContextTest {};
+rittenFramesMatchA4x4SupersampledReference) {
   const scene::Geometry g = test::p64_geometry();
   const std::vector<scene::Pose> poses = firing_cycle(24);
   const scene::FrameOptions o;  // 1280x720 with ghost, trace and HUD

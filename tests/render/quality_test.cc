@@ -78,7 +78,8 @@ std::vector<scene::Pose> firing_cycle(int n) {
 }
 
 class Quality : public test::ContextTest {};
-rittenFramesMatchA4x4SupersampledReference) {
+
+TEST_F(Quality, WrittenFramesMatchA4x4SupersampledReference) {
   const scene::Geometry g = test::p64_geometry();
   const std::vector<scene::Pose> poses = firing_cycle(24);
   const scene::FrameOptions o;  // 1280x720 with ghost, trace and HUD

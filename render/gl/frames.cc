@@ -46,7 +46,9 @@ std::string frame_name(const std::string& dir, size_t index, int digits) {
 // frames spread over it), so each frame only maps its colours (a cached look-up a run of
 // pixels); UP-filtered rows and zlib's run-length strategy: a 1280x720 frame ~26 KB, about
 // a third of level 6's time for 15 % more bytes (bench/frames_bench.cc).
-constexpr image::PngOptions kFramePng{6, true, 64, 3, true};  // the contact sheet: a palette of its own
+constexpr image::PngOptions kFramePng{6, true, 64, 3, true};
+// The contact sheet: one image, a palette of its own, zlib level 6 (half the size of Z_RLE).
+constexpr image::PngOptions kSheetPng{6, true, 64};
 constexpr int kPaletteColours = 64;
 // Frames whose colours make the palette, spread evenly from the first to the last.
 constexpr size_t kPaletteFrames = 5;
@@ -347,7 +349,7 @@ void write_contact_sheet(OffscreenContext& context, const scene::Geometry& geome
         if (edge_row || x == 0 || x == tile.width - 1) std::fill_n(row + 4 * x, 3, static_cast<uint8_t>(150));
     }
   }
-  image::write_png(sheet, path, kFramePng);
+  image::write_png(sheet, path, kSheetPng);
 }
 
 void write_contact_sheet(const scene::Geometry& geometry, const std::vector<scene::Pose>& key_poses,

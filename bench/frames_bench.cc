@@ -47,9 +47,8 @@ void BM_Frames(benchmark::State& state) {
   double bytes = 0;
   for (const std::string& p : paths) bytes += static_cast<double>(std::filesystem::file_size(p));
   state.counters["frame_bytes"] = bytes / static_cast<double>(paths.size());
-  state.counters["frames_per_s"] =
-      benchmark::Counter(static_cast<double>(poses.size()) * static_cast<double>(state.iterations()),
-                         benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] = benchmark::Counter(
+      static_cast<double>(poses.size()) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_Frames)->Arg(120)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(3.0);

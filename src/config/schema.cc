@@ -252,6 +252,85 @@ std::vector<Key> ballistics_keys() {
   };
 }
 
+// pistol.action: blowback (the paper's model) or short recoil (docs/model.md, "The locked breech").
+Key pistol_action() {
+  Key k;
+  k.section = "pistol";
+  k.symbol = k.name = "action";
+  k.kind = Kind::Choice;
+  k.choices = {"blowback", "short_recoil"};  // in the order of model::Action
+  k.meaning =
+      "the action: \"blowback\" (the slide alone recoils; the barrel is part of the receiver) or \"short_recoil\" "
+      "(locked breech, tilting barrel: [barrel])";
+  k.default_origin = "the P-64 is a blowback pistol (paper)";
+  k.role = Role::Physical;
+  k.group = Group::Body;
+  k.set = [choices = k.choices](Config& c, const Value& v) {
+    const auto it = std::find(choices.begin(), choices.end(), std::get<std::string>(v));
+    c.params.action = static_cast<model::Action>(it - choices.begin());
+  };
+  k.get = [choices = k.choices](const Config& c) -> std::optional<Value> {
+    return Value{choices[static_cast<size_t>(c.params.action)]};
+  };
+  return k;
+}
+
+// [barrel]: the barrel and its cam (model/locked.h). In force only with pistol.action =
+// "short_recoil": get() is nullopt under blowback, so writers, reports and sensitivities of a
+// blowback configuration skip them.
+bool barrel_in_force(const Config& c) { return c.params.action == model::Action::ShortRecoil; }
+
+Key barrel_row(std::string name, Dim dim, Rule rule, Group group, std::string meaning, std::string origin,
+               double model::Barrel::*member) {
+  Key k;
+  k.section = "barrel";
+  k.symbol = k.name = std::move(name);
+  k.kind = Kind::Number;
+  k.dim = dim;
+  k.rule = rule;
+  k.meaning = std::move(meaning);
+  k.default_origin = std::move(origin);
+  k.role = Role::Physical;
+  k.group = group;
+  k.set = [member](Config& c, const Value& v) { c.params.barrel.*member = std::get<double>(v); };
+  k.get = [member](const Config& c) -> std::optional<Value> {
+    if (!barrel_in_force(c)) return std::nullopt;
+    return Value{c.params.barrel.*member};
+  };
+  return k;
+}
+
+std::vector<Key> barrel_keys() {
+  using B = model::Barrel;
+  const char* kG17 = "Glock-17 class (docs/parameters.md, \"The locked breech\")";
+  return {
+      barrel_row("m_b", Dim::Mass, non_negative(), Group::Body, "barrel mass",
+                 std::string("estimate: 114 mm tube 13.5/9.0 mm plus chamber block and lugs, steel; ") + kG17, &B::m_b),
+      barrel_row("J_b", Dim::Inertia, non_negative(), Group::Body, "barrel moment of inertia about its mass centre",
+                 std::string("estimate, rod 114 mm: m L² / 12; ") + kG17, &B::J_b),
+      barrel_row("d_b", Dim::Length, finite(), Group::Body,
+                 "barrel mass centre behind the receiver mass centre along the bore, in battery (signed)",
+                 std::string("estimate: 44 mm ahead of the breech face (heavy chamber end); ") + kG17, &B::d_b),
+      barrel_row("l_p", Dim::Length, non_negative(), Group::Body,
+                 "tilt centre ahead of the barrel mass centre, on its axis (where the slide holds the muzzle)",
+                 std::string("estimate: 4 mm behind the muzzle; ") + kG17, &B::l_p),
+      barrel_row("th_max", Dim::Angle, closed(0.0, 0.5), Group::Slide,
+                 "barrel tilt past the cam ramp (> 0 drops the breech end)",
+                 std::string("estimate: breech-end drop 2 mm over 110 mm; ") + kG17, &B::th_max),
+      barrel_row("d_free", Dim::Length, non_negative(), Group::Slide,
+                 "locked travel of barrel and slide: the cam ramp starts here",
+                 std::string("published: the barrel recoils locked about 3 mm; ") + kG17, &B::d_free),
+      barrel_row("d_stop", Dim::Length, non_negative(), Group::Slide, "barrel stop: the cam ramp ends here",
+                 std::string("estimate: a 2 mm cam ramp; ") + kG17, &B::d_stop),
+      barrel_row("b_cam", Dim::Damping, non_negative(), Group::Contact, "viscous cam friction over the ramp",
+                 std::string("estimate: takes about 2 m/s off the barrel over the ramp; ") + kG17, &B::b_cam),
+      barrel_row("k_bs", Dim::Stiffness, non_negative(), Group::Contact, "barrel stop stiffness",
+                 std::string("estimate, the backstop's stiffness class; ") + kG17, &B::k_bs),
+      barrel_row("b_bs", Dim::Damping, non_negative(), Group::Contact, "barrel stop damping",
+                 std::string("estimate: restitution about 0.26; ") + kG17, &B::b_bs),
+  };
+}
+
 // A key of the pistol or the shooter: its role and group (a key left as built is a setting).
 Key as(Role role, Group group, Key k) {
   k.role = role;
@@ -341,6 +420,7 @@ std::vector<Key> make_schema() {
              "slide mass centre 15 mm ahead of the receiver mass centre", &Params::b)),
       as(Role::Candidate, Group::Body, 7,
          row("pistol", "c", Dim::Length, finite(), "slide mass centre above the bore axis", kEstimate, &Params::c)),
+      pistol_action(),
 
       as(Role::Candidate, Group::Spring, 8,
          row("spring", "k", Dim::Stiffness, non_negative(), "recoil spring rate", "estimate (500-3200 N/m)",
@@ -401,6 +481,7 @@ std::vector<Key> make_schema() {
       as(Role::Physical, Group::Breech, breech_file()),
   };
   for (auto& k : ballistics_keys()) keys.push_back(std::move(k));
+  for (auto& k : barrel_keys()) keys.push_back(std::move(k));
   keys.insert(keys.end(), {
 
                               row("series", "shots", Dim::None, integer(1, 1000), "number of shots",
@@ -522,6 +603,43 @@ CrossRule bounded(std::string key, std::vector<std::string> others, bool below, 
   return r;
 }
 
+// The locked breech's rules (docs/model.md): 0 < d_free < d_stop, or the blowback limit d_free =
+// d_stop = th_max = 0; a massive barrel outside that limit; the pulse or table breech force; no effects.
+std::vector<CrossRule> barrel_rules() {
+  std::vector<CrossRule> rules;
+  rules.push_back(CrossRule{"barrel.d_stop",
+                            {"barrel.d_free", "barrel.th_max", "pistol.action"},
+                            [](const Config& c) -> std::optional<std::string> {
+                              const auto& b = c.params.barrel;
+                              if (!barrel_in_force(c)) return std::nullopt;
+                              if (b.d_free > 0.0 && b.d_stop > b.d_free) return std::nullopt;
+                              if (b.d_free == 0.0 && b.d_stop == 0.0 && b.th_max == 0.0) return std::nullopt;
+                              return "must be > barrel.d_free (" + text::shortest(b.d_free) +
+                                     ") with barrel.d_free > 0, "
+                                     "or barrel.d_free = barrel.d_stop = barrel.th_max = 0 (the blowback limit), got " +
+                                     text::shortest(b.d_stop);
+                            }});
+  rules.push_back(
+      CrossRule{"barrel.m_b", {"barrel.d_free", "pistol.action"}, [](const Config& c) -> std::optional<std::string> {
+                  const auto& b = c.params.barrel;
+                  if (!barrel_in_force(c) || b.d_free == 0.0 || b.m_b > 0.0) return std::nullopt;
+                  return "must be > 0 outside the blowback limit (barrel.d_free = " + text::shortest(b.d_free) +
+                         "), got " + text::shortest(b.m_b);
+                }});
+  rules.push_back(CrossRule{"pistol.action", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
+                              if (!barrel_in_force(c)) return std::nullopt;
+                              if (c.params.breech_model == model::BreechModel::Ballistics)
+                                return std::string(
+                                    "\"short_recoil\" takes breech.model = \"pulse\" or \"table\", "
+                                    "got \"ballistics\"");
+                              if (!c.effects.empty())
+                                return "\"short_recoil\" takes no [effects." + c.effects.front().name +
+                                       "] (the effect library acts on the blowback model)";
+                              return std::nullopt;
+                            }});
+  return rules;
+}
+
 std::vector<CrossRule> make_cross_rules() {
   std::vector<CrossRule> rules{
       bounded("slide.e_1", {"slide.s_max"}, true, "slide.s_max", [](const Config& c) { return c.params.s_max; }),
@@ -551,6 +669,7 @@ std::vector<CrossRule> make_cross_rules() {
                               return "the loading density is too high for p_0 (burnt fraction at shot start " +
                                      text::shortest(psi_0) + " <= 0: omega / rho_p fills V_0)";
                             }});
+  for (auto& r : barrel_rules()) rules.push_back(std::move(r));
   // `name` becomes a directory name under the report's -o: nothing that could leave it.
   rules.push_back(CrossRule{"name", {}, [](const Config& c) { return files::output_name_problem(c.name); }});
   rules.push_back(CrossRule{"breech.file", {"breech.model"}, [](const Config& c) -> std::optional<std::string> {
@@ -607,9 +726,10 @@ const Key* find_key_path(std::string_view path) {
 }
 
 std::optional<Value> shown_value(const Key& k, const Config& c) {
-  if (k.section != "ballistics") return k.get(c);
+  if (k.section != "ballistics" && k.section != "barrel") return k.get(c);
   Config in_force = c;
   in_force.params.breech_model = model::BreechModel::Ballistics;
+  in_force.params.action = model::Action::ShortRecoil;
   return k.get(in_force);
 }
 

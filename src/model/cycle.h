@@ -38,8 +38,17 @@ enum class EventType {
   bounce,
   battery,
   peak_climb,
-  burnout,       ///< breech.model = "ballistics": the charge burnt out (Z = 1)
-  peak_pressure  ///< breech.model = "ballistics": a maximum of the chamber pressure (dp/dt = 0)
+  burnout,        ///< breech.model = "ballistics": the charge burnt out (Z = 1)
+  peak_pressure,  ///< breech.model = "ballistics": a maximum of the chamber pressure (dp/dt = 0)
+  // pistol.action = "short_recoil" (docs/model.md, "The locked breech"); there `unlock` is the
+  // departure of the locked group from battery.
+  barrel_unlock,  ///< the barrel reaches d_free: the lugs disengage
+  separation,     ///< barrel and slide part
+  barrel_stop,    ///< the barrel meets its stop
+  barrel_catch,   ///< the barrel is caught by the slide's underside (parked)
+  catch_up,       ///< the slide meets the barrel again before its maximum travel
+  pickup,         ///< the returning slide picks the barrel up
+  relock          ///< the lugs re-engage (d_free in counter-recoil)
 };
 
 /// The name table of each enum, indexed by its value: the one place a name is spelt.
@@ -59,9 +68,11 @@ struct Names<Coordinate> {
 };
 template <>
 struct Names<EventType> {
-  static constexpr std::array<std::string_view, 12> table{
-      "shot",       "unlock", "bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
-      "front_zone", "bounce", "battery",     "peak_climb",       "burnout",          "peak_pressure"};
+  static constexpr std::array<std::string_view, 19> table{
+      "shot",          "unlock",     "bullet_exit", "backstop_contact", "max_slide_travel", "backstop_release",
+      "front_zone",    "bounce",     "battery",     "peak_climb",       "burnout",          "peak_pressure",
+      "barrel_unlock", "separation", "barrel_stop", "barrel_catch",     "catch_up",         "pickup",
+      "relock"};
 };
 
 /// The name of a value (as in the files), e.g. name(Phase::free_recoil) == "free_recoil".

@@ -16,6 +16,25 @@ struct BreechTable {
 
 enum class BreechModel { Pulse, Table, Ballistics };
 
+/// The pistol's action (docs/model.md): blowback (the paper's 4-DOF model; the barrel is part of the
+/// receiver) or short recoil with a tilting barrel (5 coordinates, "The locked breech").
+enum class Action { Blowback, ShortRecoil };
+
+/// The barrel and its cam under Action::ShortRecoil (docs/model.md, "The locked breech"; values and
+/// provenance: docs/parameters.md). Defaults: a Glock-17-class 9x19 pistol.
+struct Barrel {
+  double m_b = 0.100;     ///< barrel mass (kg)
+  double J_b = 1.1e-4;    ///< barrel moment of inertia about its mass centre (kg m^2)
+  double d_b = -0.037;    ///< barrel mass centre behind the receiver mass centre along the bore, in battery (m)
+  double l_p = 0.066;     ///< tilt centre ahead of the barrel mass centre, on its axis (m)
+  double th_max = 0.018;  ///< tilt of the barrel past the cam ramp (rad); > 0 drops the breech end
+  double d_free = 0.003;  ///< locked travel: the cam ramp starts here (m)
+  double d_stop = 0.005;  ///< barrel stop: the cam ramp ends here (m)
+  double b_cam = 100.0;   ///< viscous cam friction over the ramp (N s/m)
+  double k_bs = 5.0e7;    ///< barrel stop stiffness (N/m)
+  double b_bs = 1600.0;   ///< barrel stop damping (N s/m)
+};
+
 /// Grain shapes of the interior ballistics' form function (docs/model.md, "Interior ballistics").
 enum class GrainShape { Flake, Tube, Sphere, Cylinder };
 
@@ -53,6 +72,8 @@ struct Params {
   double a = 0.035;     ///< slide mass centre above the receiver mass centre (m)
   double b = -0.015;    ///< slide mass centre behind the receiver mass centre, signed (m)
   double c = 0.005;     ///< slide mass centre above the bore axis (m)
+  Action action = Action::Blowback;
+  Barrel barrel;  ///< used when action == ShortRecoil
   // [spring]
   double k = 1000.0;  ///< recoil spring rate (N/m)
   double F_0 = 40.0;  ///< recoil spring preload in battery (N); 0 is the paper's model

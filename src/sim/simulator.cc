@@ -15,6 +15,7 @@
 
 #include "common/error.h"
 #include "model/breech.h"
+#include "sim/short_recoil.h"
 
 // The stepper works on the scaled state as an Eigen vector: odeint's vector-space algebra then
 // runs its stage sums as Eigen expressions in SIMD packets, the same operations per component as
@@ -1004,6 +1005,7 @@ RunFailure Integrator::failure(const std::string& what) {
 }
 
 Result simulate(const model::Model& m, const Options& o) {
+  if (m.params.action == model::Action::ShortRecoil) return simulate_short_recoil(m, o);
   Integrator integrator(m, o);
   try {
     return integrator.run();

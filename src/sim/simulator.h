@@ -23,6 +23,7 @@
 #include "common/error.h"
 #include "model/ballistics.h"
 #include "model/effects.h"
+#include "model/locked.h"
 
 namespace recoil::sim {
 
@@ -108,13 +109,17 @@ struct Ledger {
   double diss_hand_x = 0, diss_hand_y = 0, diss_hand_phi = 0;  ///< dissipated by the hand
   double diss_backstop = 0, diss_front = 0;                    ///< dissipated by the slide dampers
   double loss_lock = 0;                                        ///< kinetic energy lost in the lock-up impacts
+  /// pistol.action = "short_recoil": dissipated in the cam friction and the barrel stop's damper,
+  /// and lost in the barrel's catch, pickup and catch-up impacts (0 under blowback).
+  double diss_cam = 0, diss_stop = 0, loss_barrel = 0;
   /// breech.model = "ballistics", the current shot's gas in the bore: the powder's energy released
   /// f_e omega psi / theta = the gas's internal energy p V / theta + the bullet's, the moving gas's
   /// and the bore resistance's share phi m v^2 / 2 + the work on the slide W_s (docs/model.md);
   /// work_slide is the same W_s from the mechanism's side: the quadrature of P_s s'.
   double gas_released = 0, gas_internal = 0, gas_kinetic = 0, gas_slide = 0, work_slide = 0;
   double dissipated() const {
-    return diss_hand_x + diss_hand_y + diss_hand_phi + diss_backstop + diss_front + loss_lock;
+    return diss_hand_x + diss_hand_y + diss_hand_phi + diss_backstop + diss_front + loss_lock + diss_cam + diss_stop +
+           loss_barrel;
   }
 };
 
@@ -144,6 +149,21 @@ struct GasStats {
   double impulse = 0;               ///< integral of (P_s - Q) dt from the shot to exit (N s)
 };
 
+/// The barrel's part of a shot under pistol.action = "short_recoil" (docs/model.md, "The locked
+/// breech"). Times are absolute (s); t_unlock of ShotStats is the departure from battery.
+struct BarrelStats {
+  std::optional<double> t_unlock;         ///< the barrel reaches d_free: the lugs disengage
+  std::optional<double> t_separation;     ///< barrel and slide part
+  std::optional<double> t_stop;           ///< the barrel meets its stop (s_b = d_stop)
+  std::optional<double> t_catch;          ///< the barrel is caught (parked)
+  std::optional<double> t_pickup;         ///< the returning slide picks the barrel up
+  std::optional<double> t_relock;         ///< the lugs re-engage (s_b = d_free in counter-recoil)
+  double v_stop = 0;                      ///< barrel speed relative to the receiver at the stop (m/s)
+  double s_b_separation = 0;              ///< barrel travel at separation (m)
+  double v_unlock = 0;                    ///< slide speed relative to the receiver at unlock (m/s)
+  double lambda_min = 0, lambda_max = 0;  ///< extremes of the coupling force while coupled (N)
+};
+
 /// What happened in one shot window [t_k, t_k + interval).
 struct ShotStats {
   int index = 0;
@@ -153,9 +173,10 @@ struct ShotStats {
   Extreme s_max;                      ///< largest slide travel
   Extreme F_h_max, F_v_max, M_h_max;  ///< largest magnitudes of the hand loads
   std::optional<double> t_unlock, t_exit, t_backstop, t_release, t_battery;  ///< absolute (s)
-  double v_backstop = 0;        ///< slide speed relative to the receiver at first backstop contact (m/s)
-  State at_exit{};              ///< state at bullet exit
-  std::optional<GasStats> gas;  ///< breech.model = "ballistics" only
+  double v_backstop = 0;              ///< slide speed relative to the receiver at first backstop contact (m/s)
+  State at_exit{};                    ///< state at bullet exit
+  std::optional<GasStats> gas;        ///< breech.model = "ballistics" only
+  std::optional<BarrelStats> barrel;  ///< pistol.action = "short_recoil" only
 };
 
 struct Stats {
@@ -163,9 +184,20 @@ struct Stats {
   double rtol = 0, atol = 0, wall_time_s = 0;
 };
 
+/// The barrel at an output sample under pistol.action = "short_recoil".
+struct BarrelSample {
+  double s_b = 0;           ///< barrel travel relative to the receiver (m)
+  double theta = 0;         ///< barrel tilt (rad, > 0 breech end down)
+  double ds_b = 0;          ///< its rate (m/s)
+  double x_b = 0, y_b = 0;  ///< barrel mass centre, inertial (m)
+  double lambda = 0;        ///< coupling force in mode coupled (N; NaN in the other modes)
+  model::Mode mode = model::Mode::Battery;
+};
+
 struct Result {
   State initial{};
   std::vector<Sample> samples;
+  std::vector<BarrelSample> barrel;  ///< one per sample under pistol.action = "short_recoil", else empty
   std::vector<std::array<double, 4>> accelerations;  ///< q'' at each sample (Options::accelerations), else empty
   std::vector<Event> events;                         ///< sorted by time
   std::vector<ShotStats> shots;

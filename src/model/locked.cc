@@ -1,0 +1,246 @@
+#include "model/locked.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace recoil::model {
+
+namespace {
+
+using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 5, 5>;
+using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 5, 1>;
+
+double h_b(const Params& p) { return p.a - p.c; }
+
+// E^T A E and E^T b for a mode, with E made of unit columns (and e_s + e_sb for K).
+MatN reduce(const Mat5& A, Mode m) {
+  const Eigen::MatrixXd E = embedding(m);
+  return E.transpose() * A * E;
+}
+
+}  // namespace
+
+Cam cam(const Barrel& b, double s_b) {
+  const double L = b.d_stop - b.d_free;
+  if (!(L > 0.0) || s_b <= b.d_free) return {};
+  if (s_b >= b.d_stop) return {b.th_max, 0.0, 0.0};
+  const double u = (s_b - b.d_free) / L;
+  const double S = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+  const double S1 = 30.0 * u * u * (1.0 - u) * (1.0 - u);
+  const double S2 = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u);
+  return {b.th_max * S, b.th_max * S1 / L, b.th_max * S2 / (L * L)};
+}
+
+BarrelGeometry barrel_geometry(const Params& p, double s_b) {
+  const Barrel& b = p.barrel;
+  BarrelGeometry g;
+  g.cam = cam(b, s_b);
+  const double ct = std::cos(g.cam.th), st = std::sin(g.cam.th);
+  const double th1 = g.cam.th1, th2 = g.cam.th2, l = b.l_p;
+  g.U = b.d_b - l + s_b + l * ct;
+  g.W = h_b(p) - l * st;
+  g.U1 = 1.0 - l * th1 * st;
+  g.W1 = -l * th1 * ct;
+  g.U2 = -l * (th2 * st + th1 * th1 * ct);
+  g.W2 = -l * (th2 * ct - th1 * th1 * st);
+  return g;
+}
+
+Mat5 mass_matrix5(const Params& p, const Vec5& q) {
+  const auto [c, sn] = cos_sin(q[0]);
+  const double bs = p.b + q[3];
+  const auto g = barrel_geometry(p, q[4]);
+  const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb;
+  const double Jb = p.barrel.J_b;
+  Mat5 A;
+  A(0, 0) = p.J_r + p.J_s + Jb + ms * (bs * bs + p.a * p.a) + mb * (g.U * g.U + g.W * g.W);
+  A(0, 1) = ms * (p.a * c - bs * sn) + mb * (g.W * c - g.U * sn);
+  A(0, 2) = -ms * (bs * c + p.a * sn) - mb * (g.U * c + g.W * sn);
+  A(0, 3) = ms * p.a;
+  A(0, 4) = mb * (g.W * g.U1 - g.U * g.W1) + Jb * g.cam.th1;
+  A(1, 1) = M;
+  A(1, 2) = 0.0;
+  A(1, 3) = ms * c;
+  A(1, 4) = mb * (g.U1 * c + g.W1 * sn);
+  A(2, 2) = M;
+  A(2, 3) = -ms * sn;
+  A(2, 4) = mb * (g.W1 * c - g.U1 * sn);
+  A(3, 3) = ms;
+  A(3, 4) = 0.0;
+  A(4, 4) = mb * (g.U1 * g.U1 + g.W1 * g.W1) + Jb * g.cam.th1 * g.cam.th1;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < i; ++j) A(i, j) = A(j, i);
+  return A;
+}
+
+Vec5 breech_direction(const Params& p, const Vec5& q) {
+  const auto [c, sn] = cos_sin(q[0]);
+  Vec5 d;
+  d << h_b(p), c, -sn, 1.0, 0.0;
+  return d;
+}
+
+Vec5 bore_direction(const Params& p, const Vec5& q) {
+  const double th = cam(p.barrel, q[4]).th;
+  const double ct = std::cos(th), st = std::sin(th);
+  const double X = p.barrel.d_b - p.barrel.l_p + q[4];
+  Vec5 d;
+  d << -(h_b(p) * ct + X * st), -std::cos(q[0] + th), std::sin(q[0] + th), 0.0, -ct;
+  return d;
+}
+
+double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl) {
+  double f = 0.0;
+  if (fl.ramp) f -= p.barrel.b_cam * ds_b;
+  if (fl.stop) f -= p.barrel.k_bs * (s_b - p.barrel.d_stop) + p.barrel.b_bs * ds_b;
+  return f;
+}
+
+Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
+  const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3], dsb = qd[4];
+  const auto [c, sn] = cos_sin(phi);
+  const double bs = p.b + s;
+  const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb, G = p.g, Jb = p.barrel.J_b;
+  const auto g = barrel_geometry(p, sb);
+  const double Ai = g.U2 * dsb * dsb + 2.0 * g.W1 * dphi * dsb - g.U * dphi * dphi;
+  const double Aj = g.W2 * dsb * dsb - 2.0 * g.U1 * dphi * dsb - g.W * dphi * dphi;
+  Vec5 b;
+  b[0] = -2.0 * ms * bs * dphi * ds + ms * G * (bs * c + p.a * sn) - mb * (g.W * Ai - g.U * Aj) -
+         Jb * g.cam.th2 * dsb * dsb + mb * G * (g.U * c + g.W * sn) - p.k_hphi * phi - p.b_hphi * dphi;
+  b[1] = 2.0 * ms * dphi * ds * sn + ms * (bs * c + p.a * sn) * dphi * dphi - mb * (c * Ai + sn * Aj) - p.k_hx * x -
+         p.b_hx * dx;
+  b[2] = 2.0 * ms * dphi * ds * c + ms * (p.a * c - bs * sn) * dphi * dphi - mb * (-sn * Ai + c * Aj) - M * G -
+         p.k_hy * y - p.b_hy * dy;
+  b[3] = contact_force(p, s, ds, fl.slide) + ms * bs * dphi * dphi + ms * G * sn - (p.F_0 + p.k * s);
+  b[4] = -mb * (g.U1 * Ai + g.W1 * Aj) - Jb * g.cam.th1 * g.cam.th2 * dsb * dsb + mb * G * (g.U1 * sn - g.W1 * c) +
+         barrel_force(p, sb, dsb, fl);
+  if (f.P_s != 0.0) b += f.P_s * breech_direction(p, q);
+  if (f.Q != 0.0) b += f.Q * bore_direction(p, q);
+  return b;
+}
+
+int dof(Mode m) {
+  switch (m) {
+    case Mode::Battery:
+      return 3;
+    case Mode::Unlocked:
+      return 5;
+    default:
+      return 4;
+  }
+}
+
+Eigen::MatrixXd embedding(Mode m) {
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(5, dof(m));
+  for (int i = 0; i < std::min(dof(m), 4); ++i) E(i, i) = 1.0;
+  if (m == Mode::Coupled) E(4, 3) = 1.0;
+  if (m == Mode::Unlocked) E(4, 4) = 1.0;
+  return E;
+}
+
+Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const Mat5 A = mass_matrix5(p, q);
+  const Vec5 b = force_vector5(p, q, qd, f, fl);
+  const Eigen::MatrixXd E = embedding(m);
+  const MatN Am = reduce(A, m);
+  const VecN bm = E.transpose() * b;
+  const VecN a = Am.llt().solve(bm);
+  return E * a;
+}
+
+double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const Vec5 a = accel5(p, Mode::Coupled, q, qd, f, fl);
+  const Mat5 A = mass_matrix5(p, q);
+  const Vec5 b = force_vector5(p, q, qd, f, fl);
+  return A.row(3).dot(a) - b[3];
+}
+
+double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const Vec5 a = mass_matrix5(p, q).ldlt().solve(force_vector5(p, q, qd, f, fl));
+  return a[3] - a[4];
+}
+
+Vec5 impact5(const Params& p, Mode to, const Vec5& q, const Vec5& qd) {
+  const Mat5 A = mass_matrix5(p, q);
+  const Eigen::MatrixXd E = embedding(to);
+  const MatN Am = reduce(A, to);
+  const VecN rhs = E.transpose() * (A * qd);
+  const VecN v = Am.llt().solve(rhs);
+  return E * v;
+}
+
+Vec5 equilibrium5(const Params& p) {
+  Vec5 q = Vec5::Zero();
+  const double mb = p.barrel.m_b, hb = h_b(p);
+  if (p.k_hy > 0.0) q[2] = -(p.m_r + p.m_s + mb) * p.g / p.k_hy;
+  if (p.k_hphi > 0.0) {
+    double phi = 0.0;
+    for (int it = 0; it < 50; ++it) {
+      const auto [c, sn] = cos_sin(phi);
+      const double r = p.k_hphi * phi - p.g * (p.m_s * (p.b * c + p.a * sn) + mb * (p.barrel.d_b * c + hb * sn));
+      const double dr = p.k_hphi - p.g * (p.m_s * (-p.b * sn + p.a * c) + mb * (-p.barrel.d_b * sn + hb * c));
+      const double step = r / dr;
+      phi -= step;
+      if (std::abs(step) < 1e-16) break;
+    }
+    q[0] = phi;
+  }
+  return q;
+}
+
+double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd) { return 0.5 * qd.dot(mass_matrix5(p, q) * qd); }
+
+Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
+  const auto [c, sn] = cos_sin(q[0]);
+  const auto g = barrel_geometry(p, q[4]);
+  return {q[1] + g.U * c + g.W * sn, q[2] - g.U * sn + g.W * c};
+}
+
+double potential_energy5(const Params& p, const Vec5& q) {
+  const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
+  const auto [c, sn] = cos_sin(phi);
+  const double y_s = y - (p.b + s) * sn + p.a * c;
+  const double y_b = barrel_position(p, q)[1];
+  const double delta = std::max(0.0, s - (p.s_max - p.e_1));
+  const double stop = std::max(0.0, sb - p.barrel.d_stop);
+  return p.g * (p.m_r * y + p.m_s * y_s + p.barrel.m_b * y_b) + p.F_0 * s + 0.5 * p.k * s * s +
+         0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) + 0.5 * p.k_c1 * delta * delta +
+         0.5 * p.barrel.k_bs * stop * stop;
+}
+
+Momentum5 momentum5(const Params& p, const Vec5& q, const Vec5& qd) {
+  const Mat5 A = mass_matrix5(p, q);
+  Momentum5 m;
+  m.p = {A.row(1).dot(qd), A.row(2).dot(qd)};
+  const auto [c, sn] = cos_sin(q[0]);
+  const double bs = p.b + q[3], dphi = qd[0];
+  // Slide: r_s' = r_r' + (s' + a phi') i2 - (b + s) phi' j2.
+  const Eigen::Vector2d i2{c, -sn}, j2{sn, c};
+  const Eigen::Vector2d rr{q[1], q[2]}, vr{qd[1], qd[2]};
+  const Eigen::Vector2d rs = rr + bs * i2 + p.a * j2;
+  const Eigen::Vector2d vs = vr + (qd[3] + p.a * dphi) * i2 - bs * dphi * j2;
+  const auto g = barrel_geometry(p, q[4]);
+  const Eigen::Vector2d rb = rr + g.U * i2 + g.W * j2;
+  const Eigen::Vector2d vb = vr + (g.U1 * qd[4] + g.W * dphi) * i2 + (g.W1 * qd[4] - g.U * dphi) * j2;
+  auto cross = [](const Eigen::Vector2d& r, const Eigen::Vector2d& v) { return r[0] * v[1] - r[1] * v[0]; };
+  m.L_O = p.m_r * cross(rr, vr) + p.m_s * cross(rs, vs) + p.barrel.m_b * cross(rb, vb) - (p.J_r + p.J_s) * dphi -
+          p.barrel.J_b * (dphi + g.cam.th1 * qd[4]);
+  return m;
+}
+
+Power5 power5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  Power5 w;
+  w.base.breech = f.P_s * breech_direction(p, q).dot(qd);
+  w.base.bore = f.Q * bore_direction(p, q).dot(qd);
+  w.base.hand_x = p.b_hx * qd[1] * qd[1];
+  w.base.hand_y = p.b_hy * qd[2] * qd[2];
+  w.base.hand_phi = p.b_hphi * qd[0] * qd[0];
+  if (fl.slide.backstop) w.base.backstop = p.b_c1 * qd[3] * qd[3];
+  if (fl.slide.front) w.base.front = p.b_c2 * qd[3] * qd[3];
+  if (fl.ramp) w.cam = p.barrel.b_cam * qd[4] * qd[4];
+  if (fl.stop) w.stop = p.barrel.b_bs * qd[4] * qd[4];
+  return w;
+}
+
+}  // namespace recoil::model

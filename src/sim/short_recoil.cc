@@ -187,6 +187,15 @@ class ShortRecoil {
   void integrate_to(double tb);
   bool try_one(double& dt, double tb, bool& last);
   void restart() { rhs(z_, dz_, t_); }
+  // The state at an event inside a step from a step of the method that ends there (not the dense
+  // output, whose error is an order larger): the invariants (momentum) then keep the step's accuracy.
+  State5 step_to(const Step& s, double t) {
+    if (t <= s.t0) return interp(s, s.t0);
+    Z z1, dz1;
+    stepper_.stepper().do_step([this](const Z& z, Z& dz, double tt) { rhs(z, dz, tt); }, s.z0, s.dz0, s.t0, z1, dz1,
+                               t - s.t0);
+    return complete(unscale(z1));
+  }
   struct Crossing {
     Ev ev;
     double t;
@@ -693,7 +702,7 @@ void ShortRecoil::integrate_to(double tb) {
     const double t_stop = c ? c->t : s.t1;
     process(s, t_stop);
     if (c) {
-      const State5 xc = interp(s, c->t);
+      const State5 xc = step_to(s, c->t);
       t_ = c->t;
       fire(c->ev, c->t, xc);
       restart();

@@ -18,6 +18,10 @@
 //   BM_OneShotBallistics  BM_OneShot with breech.model = "ballistics" (the 9x18 load's gas
 //                      integrated with the slide); goal: at most 1.5 x BM_OneShot
 //   BM_FixedBreech     one fixed-breech interior-ballistics solve (recoil ballistics, rtol 1e-12)
+//   BM_OneShotShortRecoil  one shot of reports/g17-class.toml (pistol.action = "short_recoil", 5
+//                      coordinates, the barrel's events), 1e-5 s grid; goal: at most 2 x BM_OneShot
+//   BM_OneShotShortRecoilLimit  BM_OneShot's P-64 through the locked-breech integrator in its
+//                      blowback limit (massless barrel, no cam): the integrator's own overhead
 // bench/compare_scipy.py runs this with --benchmark_repetitions and reads the medians.
 #include <benchmark/benchmark.h>
 
@@ -65,6 +69,48 @@ void BM_OneShotNoGrid(benchmark::State& state) { run_series(state, 1, 0.0); }
 void BM_FourShotSeries(benchmark::State& state) { run_series(state, 4, 1e-5); }
 void BM_DiagnosisRun(benchmark::State& state) { run_series(state, 2, 1.25e-5); }
 void BM_OneShotBallistics(benchmark::State& state) { run_series(state, 1, 1e-5, model::BreechModel::Ballistics); }
+
+// reports/g17-class.toml's values (docs/parameters.md, "The locked breech").
+Params g17_class() {
+  Params p;
+  p.action = model::Action::ShortRecoil;
+  p.m_r = 0.499;
+  p.m_s = 0.300;
+  p.J_r = 9.4e-4;
+  p.J_s = 8.85e-4;
+  p.a = 0.057;
+  p.b = -0.048;
+  p.c = 0.004;
+  p.k = 1100;
+  p.s_max = 0.033;
+  p.b_c1 = 2000;
+  p.P_max = 14980;
+  p.t_m = 8.37e-5;
+  p.t_e = 4.31e-4;
+  p.kappa_Q = 0.10;
+  return p;
+}
+
+void run_params(benchmark::State& state, const Params& p) {
+  sim::Options o;
+  o.dt_out = 1e-5;
+  long steps = 0;
+  for (auto _ : state) {
+    auto r = sim::simulate(p, o);
+    benchmark::DoNotOptimize(r.samples.data());
+    benchmark::ClobberMemory();
+    steps = r.stats.steps;
+  }
+  state.counters["steps"] = static_cast<double>(steps);
+}
+
+void BM_OneShotShortRecoil(benchmark::State& state) { run_params(state, g17_class()); }
+void BM_OneShotShortRecoilLimit(benchmark::State& state) {
+  Params p;
+  p.action = model::Action::ShortRecoil;
+  p.barrel.m_b = p.barrel.J_b = p.barrel.d_free = p.barrel.d_stop = p.barrel.th_max = 0.0;
+  run_params(state, p);
+}
 
 void BM_FixedBreech(benchmark::State& state) {
   const model::Ballistics in;
@@ -153,6 +199,8 @@ BENCHMARK(BM_FourShotSeries)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DiagnosisRun)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotBallistics)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FixedBreech)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OneShotShortRecoil)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OneShotShortRecoilLimit)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MassMatrixSolve)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ObserveAccelerometer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SweepShots)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -322,11 +322,11 @@ std::vector<Key> barrel_keys() {
                  std::string("published: the barrel recoils locked about 3 mm; ") + kG17, &B::d_free),
       barrel_row("d_stop", Dim::Length, non_negative(), Group::Slide, "barrel stop: the cam ramp ends here",
                  std::string("estimate: a 2 mm cam ramp; ") + kG17, &B::d_stop),
-      barrel_row("b_cam", Dim::Damping, non_negative(), Group::Contact, "viscous cam friction over the ramp",
+      barrel_row("b_cam", Dim::Damping, non_negative(), Group::Slide, "viscous cam friction over the ramp",
                  std::string("estimate: takes about 2 m/s off the barrel over the ramp; ") + kG17, &B::b_cam),
-      barrel_row("k_bs", Dim::Stiffness, non_negative(), Group::Contact, "barrel stop stiffness",
+      barrel_row("k_bs", Dim::Stiffness, non_negative(), Group::Slide, "barrel stop stiffness",
                  std::string("estimate, the backstop's stiffness class; ") + kG17, &B::k_bs),
-      barrel_row("b_bs", Dim::Damping, non_negative(), Group::Contact, "barrel stop damping",
+      barrel_row("b_bs", Dim::Damping, non_negative(), Group::Slide, "barrel stop damping",
                  std::string("estimate: restitution about 0.26; ") + kG17, &B::b_bs),
   };
 }

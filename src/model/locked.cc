@@ -14,7 +14,7 @@ double h_b(const Params& p) { return p.a - p.c; }
 
 // E^T A E and E^T b for a mode, with E made of unit columns (and e_s + e_sb for K).
 MatN reduce(const Mat5& A, Mode m) {
-  const Eigen::MatrixXd E = embedding(m);
+  const Embedding E = embedding(m);
   return E.transpose() * A * E;
 }
 
@@ -131,22 +131,43 @@ int dof(Mode m) {
   }
 }
 
-Eigen::MatrixXd embedding(Mode m) {
-  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(5, dof(m));
+Embedding embedding(Mode m) {
+  Embedding E = Embedding::Zero(5, dof(m));
   for (int i = 0; i < std::min(dof(m), 4); ++i) E(i, i) = 1.0;
   if (m == Mode::Coupled) E(4, 3) = 1.0;
   if (m == Mode::Unlocked) E(4, 4) = 1.0;
   return E;
 }
 
+// The mode's equations E^T A5 E a = E^T b5 written out per mode (fixed sizes: this runs in every
+// right-hand side), solved by Cholesky and returned as q5'' = E a.
 Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
   const Mat5 A = mass_matrix5(p, q);
   const Vec5 b = force_vector5(p, q, qd, f, fl);
-  const Eigen::MatrixXd E = embedding(m);
-  const MatN Am = reduce(A, m);
-  const VecN bm = E.transpose() * b;
-  const VecN a = Am.llt().solve(bm);
-  return E * a;
+  Vec5 out = Vec5::Zero();
+  switch (m) {
+    case Mode::Battery:
+      out.head<3>() = A.topLeftCorner<3, 3>().llt().solve(b.head<3>());
+      break;
+    case Mode::Parked:
+      out.head<4>() = A.topLeftCorner<4, 4>().llt().solve(b.head<4>());
+      break;
+    case Mode::Coupled: {
+      Eigen::Matrix4d K = A.topLeftCorner<4, 4>();
+      K.col(3).head<3>() += A.col(4).head<3>();
+      K.row(3).head<3>() = K.col(3).head<3>().transpose();
+      K(3, 3) = A(3, 3) + 2.0 * A(3, 4) + A(4, 4);
+      Eigen::Vector4d bk = b.head<4>();
+      bk[3] += b[4];
+      out.head<4>() = K.llt().solve(bk);
+      out[4] = out[3];
+      break;
+    }
+    case Mode::Unlocked:
+      out = A.llt().solve(b);
+      break;
+  }
+  return out;
 }
 
 double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
@@ -163,7 +184,7 @@ double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const Bre
 
 Vec5 impact5(const Params& p, Mode to, const Vec5& q, const Vec5& qd) {
   const Mat5 A = mass_matrix5(p, q);
-  const Eigen::MatrixXd E = embedding(to);
+  const Embedding E = embedding(to);
   const MatN Am = reduce(A, to);
   const VecN rhs = E.transpose() * (A * qd);
   const VecN v = Am.llt().solve(rhs);

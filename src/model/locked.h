@@ -62,7 +62,8 @@ Vec5 bore_direction(const Params& p, const Vec5& q);
 double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl);
 
 /// The embedding q5 = E q_m + q_off of a mode: E (5 x n, n = 3, 4, 5, 4).
-Eigen::MatrixXd embedding(Mode m);
+using Embedding = Eigen::Matrix<double, 5, Eigen::Dynamic, 0, 5, 5>;
+Embedding embedding(Mode m);
 int dof(Mode m);
 
 /// The mode's generalized accelerations, returned as q5'' = E q_m''.

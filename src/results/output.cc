@@ -27,6 +27,20 @@ const std::vector<TimeseriesColumn>& timeseries_columns() {
   return columns;
 }
 
+const std::vector<BarrelColumn>& barrel_columns() {
+  using B = const sim::BarrelSample&;
+  static const std::vector<BarrelColumn> columns{
+      {"s_b", [](B b) { return b.s_b; }},
+      {"theta_b", [](B b) { return b.theta; }},
+      {"ds_b", [](B b) { return b.ds_b; }},
+      {"x_b", [](B b) { return b.x_b; }},
+      {"y_b", [](B b) { return b.y_b; }},
+      {"lambda", [](B b) { return b.lambda; }},
+      {"lock_state", [](B b) { return static_cast<double>(b.mode); }},
+  };
+  return columns;
+}
+
 void timeseries_row(const model::Params& p, const sim::Sample& s, double* out) {
   const auto d = sim::derive(p, s.x);
   for (const auto& c : timeseries_columns()) *out++ = c.get(s, d);
@@ -35,19 +49,28 @@ void timeseries_row(const model::Params& p, const sim::Sample& s, double* out) {
 std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
   std::string out;
   for (const auto& c : timeseries_columns()) (out += c.name) += ',';
+  const bool barrel = r.barrel.size() == r.samples.size() && !r.barrel.empty();
+  if (barrel)
+    for (const auto& c : barrel_columns()) (out += c.name) += ',';
   (out += kModeColumn) += '\n';
   out.reserve(r.samples.size() * 200 + 100);
   // std::to_chars with a precision prints exactly as printf's %.10g, about 4x faster (the CSV of
   // a 16-shot run has 6.4 million numbers).
   char buf[1024];
   std::vector<double> row(timeseries_columns().size());
-  for (const auto& s : r.samples) {
+  for (size_t i = 0; i < r.samples.size(); ++i) {
+    const auto& s = r.samples[i];
     char* end = buf;
     timeseries_row(p, s, row.data());
     for (const double v : row) {
       end = std::to_chars(end, buf + sizeof buf, v, std::chars_format::general, 10).ptr;
       *end++ = ',';
     }
+    if (barrel)
+      for (const auto& c : barrel_columns()) {
+        end = std::to_chars(end, buf + sizeof buf, c.get(r.barrel[i]), std::chars_format::general, 10).ptr;
+        *end++ = ',';
+      }
     *end++ = s.free ? '1' : '0';
     *end++ = '\n';
     out.append(buf, static_cast<size_t>(end - buf));
@@ -59,6 +82,9 @@ std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
   static_assert(std::endian::native == std::endian::little, "the .npy writer stores native doubles as '<f8'");
   std::string descr = "[";
   for (const auto& c : timeseries_columns()) descr += "('" + std::string(c.name) + "', '<f8'), ";
+  const bool barrel = r.barrel.size() == r.samples.size() && !r.barrel.empty();
+  if (barrel)
+    for (const auto& c : barrel_columns()) descr += "('" + std::string(c.name) + "', '<f8'), ";
   descr += "('" + std::string(kModeColumn) + "', '|i1'), ]";
   std::string header =
       "{'descr': " + descr + ", 'fortran_order': False, 'shape': (" + std::to_string(r.samples.size()) + ",), }";
@@ -71,13 +97,17 @@ std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
   out += static_cast<char>(header.size() & 0xff);
   out += static_cast<char>(header.size() >> 8);
   out += header;
-  const size_t values = timeseries_columns().size();
+  const size_t base = timeseries_columns().size();
+  const size_t values = base + (barrel ? barrel_columns().size() : 0);
   const size_t record_size = values * sizeof(double) + 1;
   out.reserve(out.size() + r.samples.size() * record_size);
   std::vector<double> row(values);
   std::string record(record_size, '\0');
-  for (const auto& s : r.samples) {
+  for (size_t i = 0; i < r.samples.size(); ++i) {
+    const auto& s = r.samples[i];
     timeseries_row(p, s, row.data());
+    if (barrel)
+      for (size_t k = 0; k < barrel_columns().size(); ++k) row[base + k] = barrel_columns()[k].get(r.barrel[i]);
     std::memcpy(record.data(), row.data(), sizeof(double) * values);
     record[record_size - 1] = s.free ? 1 : 0;
     out += record;
@@ -192,6 +222,24 @@ nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r
           {"impulse", g->impulse},
           {"after_effect_b", g->after.b}};
     }
+    if (const auto& b = r.shots[i].barrel) {
+      // pistol.action = "short_recoil": the barrel's events (times since the shot) and the lock load.
+      const double t0 = r.shots[i].t_shot;
+      auto since = [t0](std::optional<double> t) {
+        return number_or_null(t ? std::optional<double>(*t - t0) : std::nullopt);
+      };
+      s["barrel"] = {{"t_unlock", since(b->t_unlock)},
+                     {"v_unlock", b->v_unlock},
+                     {"t_separation", since(b->t_separation)},
+                     {"s_b_separation", b->s_b_separation},
+                     {"t_stop", since(b->t_stop)},
+                     {"v_stop", b->v_stop},
+                     {"t_catch", since(b->t_catch)},
+                     {"t_pickup", since(b->t_pickup)},
+                     {"t_relock", since(b->t_relock)},
+                     {"lambda_min", b->lambda_min},
+                     {"lambda_max", b->lambda_max}};
+    }
     shots.push_back(s);
   }
   j["shots"] = shots;
@@ -228,6 +276,11 @@ nlohmann::ordered_json summary_json(const model::Params& p, const sim::Result& r
                    {"residual_final", last.residual},
                    {"residual_max_abs", worst},
                    {"residual_relative", worst / scale}};
+    if (!r.barrel.empty() || (!r.shots.empty() && r.shots.front().barrel)) {
+      j["energy"]["dissipated_cam"] = L.diss_cam;
+      j["energy"]["dissipated_barrel_stop"] = L.diss_stop;
+      j["energy"]["lost_in_barrel_impacts"] = L.loss_barrel;
+    }
   }
   (void)p;
   return j;

@@ -24,6 +24,14 @@ struct TimeseriesColumn {
 /// all write these, then `mode` (0 locked / 1 free). A new column is one row here.
 const std::vector<TimeseriesColumn>& timeseries_columns();
 
+/// pistol.action = "short_recoil": the barrel's columns (docs/outputs.md), written after
+/// timeseries_columns() and before `mode` when the run has barrel samples (Result::barrel).
+struct BarrelColumn {
+  std::string_view name;
+  double (*get)(const sim::BarrelSample& b);
+};
+const std::vector<BarrelColumn>& barrel_columns();
+
 /// Name of the last column, the slide's mode (int8 in the .npy).
 inline constexpr std::string_view kModeColumn = "mode";
 

@@ -314,5 +314,19 @@ TEST(ConfigLoader, RejectsBreechTableWithWrongHeaderOrMissingFile) {
                 "': No such file or directory");
 }
 
+TEST(ConfigLoader, ReadsTheLockedBreechAndRefusesAnInconsistentCam) {
+  const Config c = load_from_string("[pistol]\naction = \"short_recoil\"\n[barrel]\nd_free = \"2 mm\"\n", "sr.toml");
+  EXPECT_EQ(c.params.action, model::Action::ShortRecoil);
+  EXPECT_EQ(c.params.barrel.d_free, 0.002);
+  EXPECT_EQ(load_error("[pistol]\naction = \"short_recoil\"\n[barrel]\nd_free = 0.006\n"),
+            "t.toml:4: barrel.d_stop: must be > barrel.d_free (0.006) with barrel.d_free > 0, or barrel.d_free = "
+            "barrel.d_stop = barrel.th_max = 0 (the blowback limit), got 0.005");
+  EXPECT_EQ(load_error("[pistol]\naction = \"short_recoil\"\n[breech]\nmodel = \"ballistics\"\n"),
+            "t.toml:2: pistol.action: \"short_recoil\" takes breech.model = \"pulse\" or \"table\", got "
+            "\"ballistics\"");
+  // Under blowback the barrel's keys are not in force: a blowback file may carry any cam.
+  EXPECT_NO_THROW(load_from_string("[barrel]\nd_free = 0.006\n", "b.toml"));
+}
+
 }  // namespace
 }  // namespace recoil::config

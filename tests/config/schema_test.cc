@@ -38,8 +38,8 @@ TEST(ConfigSchema, EveryKeyIsDocumentedAndUnique) {
 }
 
 TEST(ConfigSchema, HasTheSectionsOfTheInterfaceInFileOrder) {
-  std::vector<std::string> expected{"pistol", "spring", "slide",      "hand",  "breech", "ballistics", "series",
-                                    "solver", "limits", "limits.run", "study", "report", "montecarlo"};
+  std::vector<std::string> expected{"pistol", "spring", "slide",  "hand",       "breech", "ballistics", "barrel",
+                                    "series", "solver", "limits", "limits.run", "study",  "report",     "montecarlo"};
   for (const auto& name : model::effect_names()) expected.push_back("effects." + name);  // one per library effect
   EXPECT_EQ(sections(), expected);
   EXPECT_TRUE(is_section_or_prefix("pistol"));
@@ -83,7 +83,7 @@ TEST(ConfigSchema, RolesReproduceTheListsTheyReplaced) {
   for (const auto& k : schema()) {
     const bool model_section = k.section == "pistol" || k.section == "spring" || k.section == "slide" ||
                                k.section == "hand" || k.section == "breech" || k.section == "ballistics" ||
-                               k.section.starts_with("effects.");
+                               k.section == "barrel" || k.section.starts_with("effects.");
     EXPECT_EQ(k.role != Role::Setting, model_section) << k.path();
     EXPECT_EQ(k.group == Group::None, k.role == Role::Setting) << k.path();
     EXPECT_EQ(setting_refused(k, "fitted").has_value(), k.role == Role::Setting) << k.path();

@@ -35,7 +35,8 @@ BarrelGeometry barrel_geometry(const Params& p, double s_b) {
   const Barrel& b = p.barrel;
   BarrelGeometry g;
   g.cam = cam(b, s_b);
-  const double ct = std::cos(g.cam.th), st = std::sin(g.cam.th);
+  // theta is 0 in battery and on the locked travel, most of the cycle: no sincos there.
+  const auto [ct, st] = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
   const double th1 = g.cam.th1, th2 = g.cam.th2, l = b.l_p;
   g.U = b.d_b - l + s_b + l * ct;
   g.W = h_b(p) - l * st;
@@ -82,10 +83,11 @@ Vec5 breech_direction(const Params& p, const Vec5& q) {
 
 Vec5 bore_direction(const Params& p, const Vec5& q) {
   const double th = cam(p.barrel, q[4]).th;
-  const double ct = std::cos(th), st = std::sin(th);
+  const auto [ct, st] = th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(th);
   const double X = p.barrel.d_b - p.barrel.l_p + q[4];
   Vec5 d;
-  d << -(h_b(p) * ct + X * st), -std::cos(q[0] + th), std::sin(q[0] + th), 0.0, -ct;
+  const auto [cpt, spt] = cos_sin(q[0] + th);
+  d << -(h_b(p) * ct + X * st), -cpt, spt, 0.0, -ct;
   return d;
 }
 

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "common/text.h"
+#include "model/locked.h"
 
 namespace recoil::results {
 
@@ -27,16 +28,28 @@ const std::vector<TimeseriesColumn>& timeseries_columns() {
   return columns;
 }
 
+namespace {
+
+Eigen::Vector2d barrel_at(const model::Params& p, const sim::Sample& s, const sim::BarrelSample& b) {
+  model::Vec5 q;
+  q << s.x[0], s.x[1], s.x[2], s.x[3], b.s_b;
+  return model::barrel_position(p, q);
+}
+
+}  // namespace
+
 const std::vector<BarrelColumn>& barrel_columns() {
+  using P = const model::Params&;
+  using S = const sim::Sample&;
   using B = const sim::BarrelSample&;
   static const std::vector<BarrelColumn> columns{
-      {"s_b", [](B b) { return b.s_b; }},
-      {"theta_b", [](B b) { return b.theta; }},
-      {"ds_b", [](B b) { return b.ds_b; }},
-      {"x_b", [](B b) { return b.x_b; }},
-      {"y_b", [](B b) { return b.y_b; }},
-      {"lambda", [](B b) { return b.lambda; }},
-      {"lock_state", [](B b) { return static_cast<double>(b.mode); }},
+      {"s_b", [](P, S, B b) { return b.s_b; }},
+      {"theta_b", [](P p, S, B b) { return model::cam(p.barrel, b.s_b).th; }},
+      {"ds_b", [](P, S, B b) { return b.ds_b; }},
+      {"x_b", [](P p, S s, B b) { return barrel_at(p, s, b)[0]; }},
+      {"y_b", [](P p, S s, B b) { return barrel_at(p, s, b)[1]; }},
+      {"lambda", [](P, S, B b) { return b.lambda; }},
+      {"lock_state", [](P, S, B b) { return static_cast<double>(b.mode); }},
   };
   return columns;
 }
@@ -68,7 +81,7 @@ std::string timeseries_csv(const model::Params& p, const sim::Result& r) {
     }
     if (barrel)
       for (const auto& c : barrel_columns()) {
-        end = std::to_chars(end, buf + sizeof buf, c.get(r.barrel[i]), std::chars_format::general, 10).ptr;
+        end = std::to_chars(end, buf + sizeof buf, c.get(p, s, r.barrel[i]), std::chars_format::general, 10).ptr;
         *end++ = ',';
       }
     *end++ = s.free ? '1' : '0';
@@ -107,7 +120,7 @@ std::string timeseries_npy(const model::Params& p, const sim::Result& r) {
     const auto& s = r.samples[i];
     timeseries_row(p, s, row.data());
     if (barrel)
-      for (size_t k = 0; k < barrel_columns().size(); ++k) row[base + k] = barrel_columns()[k].get(r.barrel[i]);
+      for (size_t k = 0; k < barrel_columns().size(); ++k) row[base + k] = barrel_columns()[k].get(p, s, r.barrel[i]);
     std::memcpy(record.data(), row.data(), sizeof(double) * values);
     record[record_size - 1] = s.free ? 1 : 0;
     out += record;

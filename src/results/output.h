@@ -28,7 +28,7 @@ const std::vector<TimeseriesColumn>& timeseries_columns();
 /// timeseries_columns() and before `mode` when the run has barrel samples (Result::barrel).
 struct BarrelColumn {
   std::string_view name;
-  double (*get)(const sim::BarrelSample& b);
+  double (*get)(const model::Params& p, const sim::Sample& s, const sim::BarrelSample& b);
 };
 const std::vector<BarrelColumn>& barrel_columns();
 

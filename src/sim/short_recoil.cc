@@ -11,6 +11,7 @@
 #include <boost/numeric/odeint.hpp>
 
 #include "model/breech.h"
+#include "sim/dense_output.h"
 
 // The locked breech's own loop (docs/model.md, "The locked breech"), on Boost.Odeint's
 // Dormand-Prince 5(4) controlled stepper and its dense output (calc_state), with the blowback
@@ -86,6 +87,12 @@ struct Disc {
 struct Step {
   double t0, t1;
   Z z0, dz0, z1, dz1;
+  // The dense output as a polynomial (sim/dense_output.h) in SI units: x(th) = x0 + th (c[0] + th
+  // (c[1] + ... + th c[4])), th = (t - t0) / (t1 - t0); poly is false when the stages were not
+  // captured (then odeint's calc_state is used).
+  bool poly = false;
+  State5 x0{};
+  std::array<State5, 5> c{};
 };
 
 class ShortRecoil {
@@ -152,9 +159,30 @@ class ShortRecoil {
       dz[5 + i] = on ? a[i] / kScale5[5 + i] : 0.0;
     }
   }
+  // The polynomial of an accepted step from the stages k1, k3 .. k7 the RHS captured.
+  void prepare(Step& s) const {
+    s.poly = n_stage_ == 6;
+    if (!s.poly) return;
+    s.x0 = unscale(s.z0);
+    const std::array<const Z*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
+    const double h = s.t1 - s.t0;
+    for (int j = 0; j < 5; ++j)
+      for (int i = 0; i < 10; ++i) {
+        double sum = 0.0;
+        for (int n = 0; n < 6; ++n) sum += kDense[n][j] * (*k[n])[i];
+        s.c[j][i] = h * kScale5[i] * sum;
+      }
+  }
   State5 interp(const Step& s, double t) const {
     if (t <= s.t0) return complete(unscale(s.z0));
     if (t >= s.t1) return complete(unscale(s.z1));
+    if (s.poly) {
+      const double th = (t - s.t0) / (s.t1 - s.t0);
+      State5 x;
+      for (int i = 0; i < 10; ++i)
+        x[i] = s.x0[i] + th * (s.c[0][i] + th * (s.c[1][i] + th * (s.c[2][i] + th * (s.c[3][i] + th * s.c[4][i]))));
+      return complete(x);
+    }
     Z z;
     stepper_.stepper().calc_state(t, z, s.z0, s.dz0, s.t0, s.z1, s.dz1, s.t1);
     return complete(unscale(z));
@@ -226,6 +254,8 @@ class ShortRecoil {
   Options o_;
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
+  std::array<Z, 6> stage_{};  // the stage derivatives of the latest try_step (k2 .. k7)
+  int n_stage_ = 0;
   Disc d_;
   double t_ = 0.0, t_end_ = 0.0, dt_next_ = 1e-7, e0_ = 0.0;
   Z z_{}, dz_{};
@@ -588,9 +618,12 @@ Result ShortRecoil::run() {
   e0_ = model::kinetic_energy5(p_, q_of(x0), qd_of(x0)) + model::potential_energy5(p_, q_of(x0));
   push_ledger(0.0, x0);
   if (o_.at) {
+    res_.samples.reserve(o_.at->size());
+    res_.barrel.reserve(o_.at->size());
     for (; grid_i_ < o_.at->size() && (*o_.at)[grid_i_] <= 0.0; ++grid_i_) push_sample((*o_.at)[grid_i_], x0, 0.0);
   } else if (o_.dt_out > 0.0) {
     res_.samples.reserve(static_cast<size_t>(t_end_ / o_.dt_out) + 2);
+    res_.barrel.reserve(res_.samples.capacity());
     push_sample(0.0, x0, 0.0);
     grid_i_ = 1;
   }
@@ -697,7 +730,8 @@ void ShortRecoil::integrate_to(double tb) {
     for (double v : z1)
       if (!std::isfinite(v)) throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
     ++res_.stats.steps;
-    const Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    prepare(s);
     const auto c = find_event(s);
     const double t_stop = c ? c->t : s.t1;
     process(s, t_stop);
@@ -772,9 +806,7 @@ void ShortRecoil::ledger_quadrature(const Step& s, double t_stop) {
 // A sample at t of the state x, which the dense output gives at te (te < t past the run's end).
 void ShortRecoil::push_sample(double t, const State5& x, double te) {
   res_.samples.push_back({t, to_state(x), d_.mode != Mode::Battery, load_at(te)});
-  const auto g = model::barrel_geometry(p_, x[4]);
-  const auto rb = model::barrel_position(p_, q_of(x));
-  res_.barrel.push_back({x[4], g.cam.th, x[9], rb[0], rb[1], lambda(x, te), d_.mode});
+  res_.barrel.push_back({x[4], x[9], lambda(x, te), d_.mode});
   if (o_.accelerations) {
     const long count = rhs_count_;
     const Vec5 a = accel(x, te);

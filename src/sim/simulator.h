@@ -184,13 +184,12 @@ struct Stats {
   double rtol = 0, atol = 0, wall_time_s = 0;
 };
 
-/// The barrel at an output sample under pistol.action = "short_recoil".
+/// The barrel at an output sample under pistol.action = "short_recoil" (its tilt and inertial
+/// position follow from s_b and the sample's q: model::cam, model::barrel_position).
 struct BarrelSample {
-  double s_b = 0;           ///< barrel travel relative to the receiver (m)
-  double theta = 0;         ///< barrel tilt (rad, > 0 breech end down)
-  double ds_b = 0;          ///< its rate (m/s)
-  double x_b = 0, y_b = 0;  ///< barrel mass centre, inertial (m)
-  double lambda = 0;        ///< coupling force in mode coupled (N; NaN in the other modes)
+  double s_b = 0;     ///< barrel travel relative to the receiver (m)
+  double ds_b = 0;    ///< its rate (m/s)
+  double lambda = 0;  ///< coupling force in mode coupled (N; 0 in the other modes)
   model::Mode mode = model::Mode::Battery;
 };
 

@@ -128,7 +128,7 @@ void check_free_floating(Params p, double tol) {
   Eigen::Vector2d J = Eigen::Vector2d::Zero();
   for (int i = 0; i <= n; ++i) {
     const auto& s = r.samples[i];
-    const double phi = s.x[0], th = r.barrel[i].theta;
+    const double phi = s.x[0], th = model::cam(p.barrel, r.barrel[i].s_b).th;
     const Eigen::Vector2d f = s.load.P_s * Eigen::Vector2d(std::cos(phi), -std::sin(phi)) -
                               s.load.Q * Eigen::Vector2d(std::cos(phi + th), -std::sin(phi + th));
     J += (i == 0 || i == n ? 1.0 : (i % 2 ? 4.0 : 2.0)) * f;

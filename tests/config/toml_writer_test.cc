@@ -18,11 +18,27 @@ TEST(TomlWriter, WritesEveryKeyOfTheDefault) {
     if (k.section.starts_with("limits")) continue;    // no limits by default, run limits at their defaults
     if (k.section.starts_with("effects.")) continue;  // no effects by default
     if (k.section == "ballistics") continue;          // in force with breech.model = "ballistics" only
+    if (k.section == "barrel") continue;              // in force with pistol.action = "short_recoil" only
     EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
   }
   EXPECT_EQ(text.find("[limits]"), std::string::npos);
   EXPECT_EQ(text.find("[effects."), std::string::npos);
   EXPECT_EQ(text.find("\n[ballistics]\n"), std::string::npos);
+  EXPECT_EQ(text.find("\n[barrel]\n"), std::string::npos);
+}
+
+TEST(TomlWriter, WritesAndRoundTripsTheBarrelOfTheLockedBreech) {
+  const Config c = load_default({"pistol.action=\"short_recoil\"", "barrel.b_cam=55"});
+  const std::string text = to_toml(c);
+  for (const auto& k : schema()) {
+    if (k.section == "barrel") {
+      EXPECT_NE(text.find("\n" + k.name + " = "), std::string::npos) << k.path();
+    }
+  }
+  const Config again = load_from_string(text, "again.toml");
+  EXPECT_EQ(again.params.action, model::Action::ShortRecoil);
+  EXPECT_EQ(again.params.barrel.b_cam, 55.0);
+  EXPECT_EQ(again.params.barrel.d_free, c.params.barrel.d_free);
 }
 
 TEST(TomlWriter, WritesAndRoundTripsTheCartridgeUnderTheBallisticsBreechModel) {

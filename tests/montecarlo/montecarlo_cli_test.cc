@@ -50,7 +50,8 @@ TEST(MonteCarloCli, WritesSamplesStatisticsAndTheReport) {
   const std::string csv = slurp(t.path / "one/samples.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "index,hand.k_hphi,breech.P_max,breech.t_m,spring.k,phi_max,t_phi_max,x_r_max,s_peak,v_backstop,"
-            "t_battery,F_h_max,F_v_max,M_h_max,x_r_exit,phi_exit,drift,status,reason");
+            "t_battery,F_h_max,F_v_max,M_h_max,x_r_exit,phi_exit,t_barrel_unlock,v_barrel_stop,lock_load,drift,status,"
+            "reason");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 241);
 }
 

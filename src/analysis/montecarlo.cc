@@ -115,9 +115,10 @@ const config::Key& numeric_key(const std::string& path, const std::string& where
     throw InputError(where + ": unknown key '" + path + "'" + text::did_you_mean(path, names));
   }
   if (k->kind != config::Kind::Number)
-    throw InputError(where + ": '" + path +
-                     "' cannot be distributed (only real-valued keys of pistol, spring, slide, hand, breech, ballistics, "
-                     "effects.*)");
+    throw InputError(
+        where + ": '" + path +
+        "' cannot be distributed (only real-valued keys of pistol, spring, slide, hand, breech, ballistics, "
+        "effects.*)");
   if (const auto why = config::setting_refused(*k, "distributed")) throw InputError(where + ": " + *why);
   return *k;
 }

@@ -33,10 +33,11 @@ void expect_same_files(const fs::path& a, const fs::path& b) {
 // cartridge's maximum pressure is a limit's failure probability with its interval.
 TEST(MonteCarloCli, ChargeAndPowderLotSpreadGiveVelocityAndPressureSpreadAndTheOverpressureProbability) {
   cli::TempDir t;
-  const auto r = recoil(t, "montecarlo " RECOIL_SOURCE_DIR
-                           "/reports/p64-ballistics.toml --samples 40 --seed 3 --sampler lhs "
-                           "--dist 'ballistics.omega=normal(0.25 g, 0.01 g)' "
-                           "--dist 'ballistics.u_1=normal(2.3306e-8, 0.05e-8)' --set limits.p_b_max=133MPa -q -j 2 -o mc");
+  const auto r =
+      recoil(t, "montecarlo " RECOIL_SOURCE_DIR
+                "/reports/p64-ballistics.toml --samples 40 --seed 3 --sampler lhs "
+                "--dist 'ballistics.omega=normal(0.25 g, 0.01 g)' "
+                "--dist 'ballistics.u_1=normal(2.3306e-8, 0.05e-8)' --set limits.p_b_max=133MPa -q -j 2 -o mc");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(slurp(t.path / "mc/montecarlo.json"));
   const auto& v = j["metrics"]["v_muzzle"];

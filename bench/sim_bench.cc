@@ -36,6 +36,7 @@
 #include "model/params.h"
 #include "sim/ballistics.h"
 #include "sim/simulator.h"
+#include "tests/g17_class.h"
 
 namespace {
 
@@ -70,26 +71,8 @@ void BM_FourShotSeries(benchmark::State& state) { run_series(state, 4, 1e-5); }
 void BM_DiagnosisRun(benchmark::State& state) { run_series(state, 2, 1.25e-5); }
 void BM_OneShotBallistics(benchmark::State& state) { run_series(state, 1, 1e-5, model::BreechModel::Ballistics); }
 
-// reports/g17-class.toml's values (docs/parameters.md, "The locked breech").
-Params g17_class() {
-  Params p;
-  p.action = model::Action::ShortRecoil;
-  p.m_r = 0.499;
-  p.m_s = 0.300;
-  p.J_r = 9.4e-4;
-  p.J_s = 8.85e-4;
-  p.a = 0.057;
-  p.b = -0.048;
-  p.c = 0.004;
-  p.k = 1100;
-  p.s_max = 0.033;
-  p.b_c1 = 2000;
-  p.P_max = 14980;
-  p.t_m = 8.37e-5;
-  p.t_e = 4.31e-4;
-  p.kappa_Q = 0.10;
-  return p;
-}
+// reports/g17-class.toml's values (tests/g17_class.h).
+Params g17_class() { return test_g17::g17_class(); }
 
 void run_params(benchmark::State& state, const Params& p) {
   sim::Options o;

@@ -12,30 +12,13 @@
 
 #include "model/dynamics.h"
 #include "model/locked.h"
+#include "tests/g17_class.h"
 
 using namespace recoil::model;
 
 namespace {
 
-Params g17() {
-  Params p;
-  p.action = Action::ShortRecoil;
-  p.m_r = 0.499;
-  p.m_s = 0.300;
-  p.J_r = 9.4e-4;
-  p.J_s = 8.85e-4;
-  p.a = 0.057;
-  p.b = -0.048;
-  p.c = 0.004;
-  p.k = 1100;
-  p.s_max = 0.033;
-  p.b_c1 = 2000;
-  p.P_max = 14980;
-  p.t_m = 8.37e-5;
-  p.t_e = 4.31e-4;
-  p.kappa_Q = 0.10;
-  return p;
-}
+Params g17() { return test_g17::g17_class(); }
 
 // The cam written out as a polynomial in u (10 u^3 - 15 u^4 + 6 u^5), not from model::cam.
 double tilt(const Params& p, double sb) {

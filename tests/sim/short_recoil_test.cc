@@ -12,6 +12,7 @@
 
 #include "model/locked.h"
 #include "sim/simulator.h"
+#include "tests/g17_class.h"
 
 using namespace recoil;
 using model::Params;
@@ -19,23 +20,8 @@ using model::Params;
 namespace {
 
 Params g17() {
-  Params p;
-  p.action = model::Action::ShortRecoil;
-  p.m_r = 0.499;
-  p.m_s = 0.300;
-  p.J_r = 9.4e-4;
-  p.J_s = 8.85e-4;
-  p.a = 0.057;
-  p.b = -0.048;
-  p.c = 0.004;
-  p.k = 1100;
+  Params p = test_g17::g17_class();
   p.F_0 = 40;
-  p.s_max = 0.033;
-  p.b_c1 = 2000;
-  p.P_max = 14980;
-  p.t_m = 8.37e-5;
-  p.t_e = 4.31e-4;
-  p.kappa_Q = 0.10;
   p.rtol = p.atol = 1e-10;
   return p;
 }

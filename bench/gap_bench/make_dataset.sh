@@ -129,11 +129,19 @@ rig case48 "s,phi,acc.grip.u,acc.grip.v" breech.P_max=7740 \
   "$grip --declare acc.grip.u:lowpass=5kHz,order=2 --declare acc.grip.v:rate=2kHz"
 rig case49 "marker.front.x,marker.front.y,acc.sld.u,acc.sld.v" breech.P_max=9890 "$front $sld"
 rig case50 "s,F_h,M_h,acc.grip.u" spring.k=1250 "$grip --declare acc.grip.u:lowpass=3kHz"
+# Replays: a case made exactly as another case's fresh draw K (its seeds and trigger offsets; a
+# draw D of the bench shifts it to draw K + D), so that a record a redraw found hard stays in the
+# committed bench CI runs.
+declare -A replay_of replay_draw
+replay() { design "$1" "${channels[$2]}" "${holdout_set[$2]}"; rig_args[$1]="${rig_args[$2]:-}"; replay_of[$1]=$2; replay_draw[$1]=$3; }
+replay case51 case41 1   # the false alarm of issue 26: held-out gap 0.30 from k_c1's uncertainty alone
+replay case52 case42 1   # the false alarm of issue 26: a misfit recalibration from an offset started at 0
 
 # Trigger offset (s) of file `role` of case number n: a fixed scramble within [-30, 30] us, never 0
 # (another one per draw).
 offset() {
-  local n=$1 role=$2 k m=$((n + 17 * draw))
+  local n=$1 role=$2 d=${3:-$draw} k m
+  m=$((n + 17 * d))
   if [[ $role == fit ]]; then k=$(( (m * 37 + 11) % 59 - 29 )); else k=$(( (m * 53 + 29) % 59 - 29 )); fi
   [[ $k == 0 ]] && k=7
   printf '%se-06' "$k"
@@ -141,11 +149,12 @@ offset() {
 
 # The synth arguments of one file (one word per line).
 synth_args() {
-  local case=$1 role=$2 truth=$3 n=$((10#${1#case}))
-  local seed=$((100 + n + 1000 * draw)) noise_seed=$((1000 + 2 * n + 1000 * draw))
+  local case=$1 role=$2 truth=$3 n=$((10#${1#case})) d=$draw
+  if [[ -n ${replay_of[$case]:-} ]]; then n=$((10#${replay_of[$case]#case})); d=$((draw + replay_draw[$case])); fi
+  local seed=$((100 + n + 1000 * d)) noise_seed=$((1000 + 2 * n + 1000 * d))
   [[ $role == holdout ]] && noise_seed=$((noise_seed + 1))
   printf '%s\n' --rate 10000 --duration 0.3 --channels "${channels[$case]}" --perturb 0.1 \
-    --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role")"
+    --seed "$seed" --noise-seed "$noise_seed" --time-offset "$(offset "$n" "$role" "$d")"
   [[ $role == holdout ]] && printf '%s\n' --set "${holdout_set[$case]}"
   local w
   for w in ${rig_args[$case]:-}; do printf '%s\n' "$w"; done

@@ -204,18 +204,48 @@ std::vector<FittedParam> fitted_params(const Fit& fit, const LeastSquaresResult&
 
 // The staged start won: the contact's intervals also cover its profile along the restitution
 // valley, where the cost is rippled and a linearised interval is far too narrow.
-void widen_by_valley(const Fit& fit, const LeastSquaresResult& ls, const LeastSquaresOptions& so,
-                     CalibrationResult& out) {
-  const auto v = fit.valley_profile(ls.u, ls.cost, so);
-  if (!v) return;
+void widen_by_valley(const ValleyRange& v, CalibrationResult& out) {
   for (auto& p : out.params) {
     const bool k = p.key == "slide.k_c1", b = p.key == "slide.b_c1";
     if (!k && !b) continue;
-    const double lo = k ? v->k_lo : v->b_lo, hi = k ? v->k_hi : v->b_hi;
+    const double lo = k ? v.k_lo : v.b_lo, hi = k ? v.k_hi : v.b_hi;
     if (p.lo95 && lo < *p.lo95) p.lo95 = lo > p.lower ? std::optional<double>(lo) : std::nullopt;
     if (p.hi95 && hi > *p.hi95) p.hi95 = hi < p.upper ? std::optional<double>(hi) : std::nullopt;
   }
   out.valley_profiled = true;
+}
+
+// Everything calibrate() reports of the best point ls (but the valley).
+void describe(const Fit& fit, const LeastSquaresResult& ls, const CalibrationOptions& o, CalibrationResult& out) {
+  out.iterations = ls.iterations;
+  out.cost = ls.cost;
+  out.start_cost = ls.start_cost;
+  out.residuals = static_cast<size_t>(ls.r.size());
+  out.converged = ls.converged;
+  out.reason = ls.reason;
+  out.solver = o.solver.solver == Solver::Eigen ? "eigen" : "own";
+  out.files.clear();
+  out.channels.clear();
+  out.cells.clear();
+  out.unidentifiable.clear();
+  out.singular_values.clear();
+  out.misfit = false;
+  const Covariance cov = covariance(fit, ls, out);
+  out.params = fitted_params(fit, ls, cov);
+  fit.summarise(ls.u, ls.r, out);
+  if (o.fit_time_offset)
+    for (size_t f = 0; f < out.files.size(); ++f) {
+      const auto j = static_cast<Eigen::Index>(fit.vars().size() + f);
+      if (!cov.unbounded[static_cast<size_t>(j)])
+        out.files[f].time_offset_ci95 = kZ95 * std::sqrt(cov.var[j]) * kOffsetScale;
+    }
+  if (o.fit_time_offset)
+    for (auto& f : out.files)
+      if (f.time_offset && std::abs(*f.time_offset) >= o.max_time_offset * (1.0 - 1e-6)) {
+        f.offset_at_bound = true;
+        out.misfit = true;
+      }
+  out.intervals_valid = !out.misfit;
 }
 
 }  // namespace calibration
@@ -225,33 +255,48 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   const calibration::Fit fit(experiments, o);
   const LeastSquaresOptions so = calibration::solver_options(o, budget::now());
   CalibrationResult out;
-  const LeastSquaresResult ls = calibration::run_starts(fit, o, so, out);
-  out.iterations = ls.iterations;
-  out.cost = ls.cost;
-  out.start_cost = ls.start_cost;
-  out.residuals = static_cast<size_t>(ls.r.size());
-  out.converged = ls.converged;
-  out.reason = ls.reason;
-  out.solver = o.solver.solver == Solver::Eigen ? "eigen" : "own";
-
-  const calibration::Covariance cov = calibration::covariance(fit, ls, out);
-  out.params = calibration::fitted_params(fit, ls, cov);
-  fit.summarise(ls.u, ls.r, out);
-  if (o.fit_time_offset)
-    for (size_t f = 0; f < out.files.size(); ++f) {
-      const auto j = static_cast<Eigen::Index>(fit.vars().size() + f);
-      if (!cov.unbounded[static_cast<size_t>(j)])
-        out.files[f].time_offset_ci95 = kZ95 * std::sqrt(cov.var[j]) * calibration::kOffsetScale;
-    }
-  if (o.fit_time_offset)
-    for (auto& f : out.files)
-      if (f.time_offset && std::abs(*f.time_offset) >= o.max_time_offset * (1.0 - 1e-6)) {
-        f.offset_at_bound = true;
-        out.misfit = true;
+  LeastSquaresResult ls = calibration::run_starts(fit, o, so, out);
+  calibration::describe(fit, ls, o, out);
+  // The staged start won and the fit is at the noise: the contact's valley is profiled. Its cost
+  // is rippled (an accelerometer's samples meet the backstop's jump at other phases as k_c1
+  // moves), so the profile can meet a point lower than the one the search ended in (a record
+  // without any effect then looked like a gap on its held-out file: issue 26): the search goes
+  // on from the lowest point met, and the valley is profiled again from where it ends.
+  constexpr int kValleyRounds = 3;
+  const auto walk = [&] {
+    return o.valley_profile && ((out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged") ||
+                                o.valley_from_any_start);
+  };
+  for (int round = 0; round < kValleyRounds && walk(); ++round) {
+    double fine = 0.0;  // the linearised standard deviation of log k_c1
+    for (const auto& p : out.params)
+      if (p.key == "slide.k_c1" && p.lo95 && p.hi95 && *p.lo95 > 0.0)
+        fine = std::log(*p.hi95 / *p.lo95) / (2.0 * kZ95);
+    // The whole profile, then its lowest point: ending it at the first point below (next to
+    // u, a fine step lower by a little) crawls along the ripples instead of crossing them.
+    const double lower_than = ls.cost - std::max(0.5, 1e-6 * ls.cost);
+    const auto v = fit.valley_profile(ls.u, ls.cost, so, fine);
+    if (!v) break;
+    out.evaluations += v->evaluations;
+    out.jacobians += v->jacobians;
+    std::optional<LeastSquaresResult> lower;
+    if (v->lowest_cost < lower_than) {
+      try {
+        lower = least_squares(fit.problem(), v->lowest, so);
+        out.evaluations += lower->evaluations;
+        out.jacobians += lower->jacobians;
+      } catch (const SimulationError&) {
       }
-  out.intervals_valid = !out.misfit;
-  if (o.valley_profile && out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged")
-    calibration::widen_by_valley(fit, ls, so, out);
+    }
+    if (!lower || !(lower->cost < ls.cost)) {
+      if (out.intervals_valid) calibration::widen_by_valley(*v, out);
+      break;
+    }
+    lower->start_cost = ls.start_cost;
+    ls = std::move(*lower);
+    ++out.valley_moves;
+    calibration::describe(fit, ls, o, out);
+  }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

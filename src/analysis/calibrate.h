@@ -72,8 +72,10 @@ struct CalibrationOptions {
       observe_extra;
   bool fit_time_offset = false;    ///< one time offset per file
   double max_time_offset = 50e-6;  ///< its bound (s)
-  /// Where each file's offset search starts (s, one per experiment, inside the bound); empty: 0.
+  /// Where each file's offset search starts (s, one per experiment, inside the bound); empty:
+  /// the best of a scan over the bound at the configuration's values (scan_time_offsets), else 0.
   std::vector<double> time_offset_start;
+  bool scan_time_offsets = true;
   double bound_factor = 100.0;  ///< positive keys: bounds [start / f, start * f]
   /// Simulation tolerances during the fit: far tighter than the difference step, so the
   /// finite differences see the parameters' effect and not the integrator's noise.
@@ -99,6 +101,10 @@ struct CalibrationOptions {
   /// Where the staged start wins (and the fit is at the noise), the intervals of k_c1 and b_c1
   /// also cover their profile likelihood along the restitution valley (calibration_staged.cc).
   bool valley_profile = true;
+  /// The valley is also walked (the search going on from a lower point it meets) after a start
+  /// other than the staged one, and after a misfit: for a fit begun next to its answer (the
+  /// diagnosis' joint check) that has no staged start to find the valley's lowest ripple.
+  bool valley_from_any_start = false;
   /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
   /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).
   double stall_cost = 0.5;
@@ -217,6 +223,8 @@ struct CalibrationResult {
   bool intervals_valid = true;
   /// The intervals of k_c1 and b_c1 were widened to their profile along the restitution valley.
   bool valley_profiled = false;
+  /// How often the search went on from a lower point its valley profile met (calibrate()).
+  int valley_moves = 0;
 };
 
 /// The memory model of a fit (docs/limits.md): the bytes held at its peak with `data_samples`

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "analysis/parallel.h"
@@ -124,6 +125,10 @@ Fit::Fit(const std::vector<Experiment>& e, const CalibrationOptions& o) : e_(e),
                        "the fit: " + std::to_string(m_) + " data samples x " + std::to_string(n_) + " unknowns, " +
                            text::shortest(grid) + " grid samples on " + std::to_string(threads()) + " threads",
                        fit_memory(static_cast<double>(m_), static_cast<double>(n_), grid, threads()));
+  if (o_.fit_time_offset && o_.time_offset_start.size() == e_.size())
+    offset_start_ = o_.time_offset_start;
+  else if (o_.fit_time_offset && o_.scan_time_offsets && o_.max_time_offset > 0.0)
+    offset_start_ = scanned_offsets();
 }
 
 int Fit::threads() const { return thread_count(o_.threads); }
@@ -180,11 +185,54 @@ LeastSquaresProblem Fit::problem(const std::vector<size_t>& free, const VectorXd
 VectorXd Fit::start() const {
   VectorXd u = VectorXd::Zero(static_cast<Eigen::Index>(n_));
   for (size_t j = 0; j < vars_.size(); ++j) u[j] = vars_[j].u_of(vars_[j].start);
-  if (o_.fit_time_offset && o_.time_offset_start.size() == e_.size())
-    for (size_t f = 0; f < e_.size(); ++f)
+  if (o_.fit_time_offset)
+    for (size_t f = 0; f < e_.size() && f < offset_start_.size(); ++f)
       u[static_cast<Eigen::Index>(vars_.size() + f)] =
-          std::clamp(o_.time_offset_start[f], -o_.max_time_offset, o_.max_time_offset) / kOffsetScale;
+          std::clamp(offset_start_[f], -o_.max_time_offset, o_.max_time_offset) / kOffsetScale;
   return u;
+}
+
+// Each file's offset scanned over its range at the configuration's values (kOffsetScanPoints
+// evenly spaced, the best refined by the parabola through it and its neighbours). Started at 0,
+// a file whose clock is off by 18 us and that holds an accelerometer (the impacts' jumps of
+// 1000 g and more move by 18 us) runs the search into a soft-backstop basin before the offset
+// has moved (issue 26); started at the scan's best it does not.
+std::vector<double> Fit::scanned_offsets() const {
+  constexpr int kPoints = kOffsetScanPoints;
+  std::vector<double> best(e_.size(), 0.0);
+  VectorXd u0 = VectorXd::Zero(static_cast<Eigen::Index>(n_));
+  for (size_t j = 0; j < vars_.size(); ++j) u0[j] = vars_[j].u_of(vars_[j].start);
+  const auto offset_of = [&](double k) { return o_.max_time_offset * (2.0 * k / (kPoints - 1) - 1.0); };
+  std::vector<double> cost(e_.size() * kPoints, std::numeric_limits<double>::infinity());
+  parallel_for(cost.size(), threads(), [&](size_t i) {
+    const size_t f = i / kPoints;
+    VectorXd u = u0;
+    u[static_cast<Eigen::Index>(vars_.size() + f)] = offset_of(static_cast<double>(i % kPoints)) / kOffsetScale;
+    try {
+      const Observation obs = observe_at(f, u);
+      const auto& d = e_[f].data;
+      double c = 0.0;
+      for (size_t ch = 0; ch < d.channels.size(); ++ch)
+        for (size_t s = 0; s < d.t.size(); ++s) {
+          const double r = (obs.values[ch][s] - d.values[ch][s]) / w_[f].sigma[ch];
+          c += r * r;
+        }
+      if (std::isfinite(c)) cost[i] = c;
+    } catch (const SimulationError&) {  // an offset where the model fails: not a start
+    }
+  });
+  for (size_t f = 0; f < e_.size(); ++f) {
+    const double* c = cost.data() + f * kPoints;
+    const auto k = static_cast<int>(std::min_element(c, c + kPoints) - c);
+    if (!std::isfinite(c[k])) continue;
+    double at = k;
+    if (k > 0 && k < kPoints - 1 && std::isfinite(c[k - 1]) && std::isfinite(c[k + 1])) {
+      const double curvature = c[k - 1] - 2.0 * c[k] + c[k + 1];
+      if (curvature > 0.0) at += std::clamp(0.5 * (c[k - 1] - c[k + 1]) / curvature, -0.5, 0.5);
+    }
+    best[f] = offset_of(at);
+  }
+  return best;
 }
 
 VectorXd Fit::start_point(int k, double spread) const {

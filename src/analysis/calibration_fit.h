@@ -5,6 +5,7 @@
 #pragma once
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,8 @@ Variable make_variable(const config::Key& k, double start, double factor);
 
 // Scale of the offset fit variable (s): u = delta / kOffsetScale keeps u of order 1.
 inline constexpr double kOffsetScale = 1e-5;
+// Points of the scan that starts each file's offset (CalibrationOptions::scan_time_offsets).
+inline constexpr int kOffsetScanPoints = 21;
 
 // The weights of one file: 1 / sigma per channel.
 struct FileWeights {
@@ -49,9 +52,13 @@ struct FileWeights {
 /// Throws InputError for a constant channel without a given sigma.
 FileWeights weights(const config::Measurement& d);
 
-/// The range of k_c1 and of b_c1 over the 95 % region of their valley profile.
+/// The range of k_c1 and of b_c1 over the 95 % region of their valley profile, and the lowest
+/// point the profile met (the valley's cost is rippled: it can lie below the point it started from).
 struct ValleyRange {
   double k_lo, k_hi, b_lo, b_hi;
+  VectorXd lowest;          // every fit variable
+  double lowest_cost = 0;   // its cost (the start's where nothing lay lower)
+  int evaluations = 0, jacobians = 0;
 };
 
 class Fit {
@@ -117,8 +124,14 @@ class Fit {
   /// way, b_c1 carried along with sqrt(k_c1) and every other variable refitted at each step; the
   /// steps whose cost stays within 1.92 (a chi-square of 3.84, one degree of freedom) of the best
   /// span the 95 % region. A side ends after two steps above it or at 8 steps. Returns the
-  /// range of k_c1 and of b_c1 over that region (u's own values where nothing qualifies).
-  std::optional<ValleyRange> valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so) const;
+  /// range of k_c1 and of b_c1 over that region (u's own values where nothing qualifies), and the
+  /// lowest point met on the way.
+  /// `fine` (log units, e.g. the linearised standard deviation of log k_c1; 0: none): where the
+  /// valley is narrow and sharp (an unfiltered accelerometer's samples inside the backstop pin
+  /// k_c1 to a few tenths of a per cent), steps of fine, 2 fine, 4 fine, ... come before the
+  /// first full step, so that a lower point within it is met.
+  std::optional<ValleyRange> valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so,
+                                            double fine = 0.0) const;
 
   /// Per-file and per-channel summaries, and the fitted model for plots.
   void summarise(const VectorXd& u, const VectorXd& r, CalibrationResult& out) const;
@@ -136,6 +149,8 @@ class Fit {
   size_t keyed_ = 0;
   std::vector<FileWeights> w_;
   std::vector<size_t> offsets_;  // first residual of each file
+  std::vector<double> offset_start_;  // each file's offset at the start (s); empty: 0
+  std::vector<double> scanned_offsets() const;
   size_t m_ = 0, n_ = 0;
   ObserveOptions oo_;
 };

@@ -189,7 +189,8 @@ LeastSquaresResult Fit::staged(const LeastSquaresOptions& so, double spread, int
   return r3;
 }
 
-std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so) const {
+std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, const LeastSquaresOptions& so,
+                                               double fine) const {
   std::optional<size_t> js, jb;
   for (size_t j : group(config::Group::Contact)) {
     if (vars_[j].name == "slide.k_c1" && vars_[j].log_space) js = j;
@@ -201,16 +202,23 @@ std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, c
     if (j != *js) free.push_back(j);
   ValleyRange out{
       vars_[*js].value(u[static_cast<Eigen::Index>(*js)]), vars_[*js].value(u[static_cast<Eigen::Index>(*js)]),
-      vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)])};
+      vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), u,
+      best};
+  // The distances (log k_c1) from u: the fine ones first (fine, 2 fine, 4 fine, ... below one
+  // step; they look for a lower point within the valley's first step and do not end a side),
+  // then 1 to 8 steps.
   const double step = std::log(1.03), limit = best + 0.5 * 3.841458820694124;
+  std::vector<std::pair<double, bool>> distances;  // distance, fine
+  for (double d = fine; d > 0.0 && d < 0.75 * step && distances.size() < 8; d *= 2.0) distances.emplace_back(d, true);
+  for (int i = 1; i <= 8; ++i) distances.emplace_back(step * i, false);
   for (const double dir : {-1.0, 1.0}) {
     VectorXd at = u;
     int above = 0;
-    for (int i = 1; i <= 8 && above < 2; ++i) {
+    for (size_t i = 0; i < distances.size() && above < 2; ++i) {
       if (so.deadline && budget::now() >= *so.deadline) break;
       VectorXd held = at;
       const auto k = static_cast<Eigen::Index>(*js), b = static_cast<Eigen::Index>(*jb);
-      held[k] = u[k] + dir * step * i;
+      held[k] = u[k] + dir * distances[i].first;
       if (held[k] < lower(*js) || held[k] > upper(*js)) break;
       held[b] = std::clamp(at[b] + 0.5 * (held[k] - at[k]), lower(*jb), upper(*jb));
       try {
@@ -219,16 +227,22 @@ std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, c
         for (size_t q = 0; q < free.size(); ++q)
           v[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];
         const LeastSquaresResult r = least_squares(p, v, so);
+        out.evaluations += r.evaluations;
+        out.jacobians += r.jacobians;
         for (size_t q = 0; q < free.size(); ++q)
           held[static_cast<Eigen::Index>(free[q])] = r.u[static_cast<Eigen::Index>(q)];
         at = held;
+        if (r.cost < out.lowest_cost) {
+          out.lowest = held;
+          out.lowest_cost = r.cost;
+        }
         if (r.cost <= limit) {
           above = 0;
           out.k_lo = std::min(out.k_lo, vars_[*js].value(held[k]));
           out.k_hi = std::max(out.k_hi, vars_[*js].value(held[k]));
           out.b_lo = std::min(out.b_lo, vars_[*jb].value(held[b]));
           out.b_hi = std::max(out.b_hi, vars_[*jb].value(held[b]));
-        } else {
+        } else if (!distances[i].second) {
           ++above;
         }
       } catch (const SimulationError&) {

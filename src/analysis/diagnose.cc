@@ -66,8 +66,11 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
   const Reference ref = score_reference(x, rc);
   out.nominal_heldout_gap = ref.nominal.gap;
   out.recalibrated_heldout_gap = ref.recalibrated.gap;
-  const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z);
   lap("localise");
+  // 3b: a held-out gap the fit's own parameter uncertainty explains is no gap.
+  out.joint = joint_check(x, rc, ref, out.max_z);
+  if (out.joint.tried) lap("joint");
+  const bool no_gap = is_no_gap(o.thresholds, rc, ref, out.max_z) || out.joint.explains;
   // 4: reconstruct.
   if (!x.out_of_time("reconstruct", "the missing generalized force"))
     out.forces = reconstruct(x, rc, out.phase_spans, out.failures);

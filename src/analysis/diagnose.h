@@ -234,8 +234,24 @@ struct HeldKey {
   std::string why;   ///< "the channels barely see it ...", "... nearly undamped ...", "... search bound"
 };
 
+/// Step 3b (docs/diagnosis.md, "The joint check"): where the recalibrated model explains the
+/// fitting files to the noise but not the held-out ones, the nominal model fitted on both
+/// together. If one set of the calibration keys explains both to the noise, the held-out gap was
+/// the fit's own parameter uncertainty (a direction the fitting files barely see, which the
+/// held-out experiment does: an unfiltered accelerometer's samples next to the backstop's jump
+/// at a 15 % heavier load), not an unmodelled effect.
+struct JointCheck {
+  bool tried = false;
+  bool explains = false;  ///< both gaps at the noise and no cell standing out: no gap
+  double fit_gap = 0, heldout_gap = 0;  ///< at the joint point, on each set of files
+  double max_z = 0;                     ///< largest channel x phase z of the joint fit
+  std::map<std::string, double> params;  ///< the joint point's calibration keys
+  double wall_time_s = 0;
+};
+
 struct Diagnosis {
   CalibrationResult calibration;  ///< nominal model, recalibrated on the fitting files
+  JointCheck joint;               ///< step 3b
   GlobalRecalibration global_recalibration;
   std::vector<HeldKey> held;  ///< keys the recalibration held (docs/diagnosis.md, step 1b)
   std::vector<std::string> fit_files, scoring_files;

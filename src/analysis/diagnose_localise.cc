@@ -2,6 +2,7 @@
 #include "analysis/diagnose_steps.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -50,12 +51,58 @@ Reference score_reference(const Context& x, const Recalibration& rc) {
 
 // A gap at the noise level: g below the threshold, or mean(r^2) - 1 within four of its own
 // standard deviations under pure noise (sqrt(2 / n)), so the test does not tighten as a
-// record grows shorter; and no cell stands out.
+// record grows shorter.
+bool at_noise(const Thresholds& T, double g, std::size_t n) {
+  return g < T.no_gap || g * g < 4.0 * std::sqrt(2.0 / static_cast<double>(std::max<std::size_t>(n, 1)));
+}
+
+// Both gaps at the noise level, and no cell stands out.
 bool is_no_gap(const Thresholds& T, const Recalibration& rc, const Reference& ref, double max_z) {
-  auto at_noise = [&](double g, std::size_t n) {
-    return g < T.no_gap || g * g < 4.0 * std::sqrt(2.0 / static_cast<double>(std::max<std::size_t>(n, 1)));
-  };
-  return at_noise(rc.gap, rc.cal.residuals) && at_noise(ref.recalibrated.gap, ref.recalibrated.n) && max_z < T.no_gap_z;
+  return at_noise(T, rc.gap, rc.cal.residuals) && at_noise(T, ref.recalibrated.gap, ref.recalibrated.n) &&
+         max_z < T.no_gap_z;
+}
+
+JointCheck joint_check(const Context& x, const Recalibration& rc, const Reference& ref, double max_z) {
+  const Thresholds& T = x.o.thresholds;
+  JointCheck j;
+  if (!x.has_holdout || !at_noise(T, rc.gap, rc.cal.residuals) || max_z >= T.no_gap_z ||
+      at_noise(T, ref.recalibrated.gap, ref.recalibrated.n) || x.base.fit.empty() ||
+      x.out_of_time("joint check", "the joint fit of the fitting and the held-out files"))
+    return j;
+  x.say("the held-out files are not at the noise: fitting the nominal model on both sets together");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Experiment> all = rc.recal;
+  for (auto& e : with_config(x.scoring, [&](const config::Config& c) { return apply_fit(c, rc.cal); }))
+    all.push_back(std::move(e));
+  CalibrationOptions co = x.base;
+  co.starts = 1;  // from the recalibrated point, with the offsets found so far
+  co.valley_from_any_start = true;
+  co.time_offset_start = rc.offsets;
+  co.time_offset_start.insert(co.time_offset_start.end(), ref.recalibrated.offsets.begin(),
+                              ref.recalibrated.offsets.end());
+  j.tried = true;
+  try {
+    const CalibrationResult r = calibrate(all, co);
+    double ss[2] = {0.0, 0.0};
+    std::size_t n[2] = {0, 0};
+    for (size_t f = 0; f < r.files.size(); ++f) {
+      const int set = f < rc.recal.size() ? 0 : 1;
+      std::size_t nf = 0;
+      for (const auto& ch : r.files[f].channels) nf += ch.samples;
+      ss[set] += r.files[f].nrmse * r.files[f].nrmse * static_cast<double>(nf);
+      n[set] += nf;
+    }
+    j.fit_gap = gap_of(ss[0], n[0]);
+    j.heldout_gap = gap_of(ss[1], n[1]);
+    for (const auto& c : r.cells) j.max_z = std::max(j.max_z, c.z);
+    for (const auto& p : r.params) j.params[p.key] = p.value;
+    j.explains = at_noise(T, j.fit_gap, n[0]) && at_noise(T, j.heldout_gap, n[1]) && j.max_z < T.no_gap_z &&
+                 !r.misfit;
+  } catch (const SimulationError&) {  // the joint fit cannot run: no check, the held-out gap stands
+    j.explains = false;
+  }
+  j.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return j;
 }
 
 namespace {

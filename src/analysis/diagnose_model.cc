@@ -215,40 +215,6 @@ std::vector<std::string> fitted_keys(const std::string& effect) {
   return keys;
 }
 
-std::vector<double> scan_offsets(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
-                                 const ObserveFn& obs, int threads) {
-  constexpr int kPoints = 21;
-  std::vector<double> best(e.size(), 0.0);
-  if (!(o.max_time_offset > 0.0)) return best;
-  std::vector<double> cost(e.size() * kPoints, std::numeric_limits<double>::infinity());
-  parallel_for(cost.size(), threads > 0 ? threads : o.threads, [&](size_t k) {
-    const size_t f = k / kPoints;
-    const double offset = o.max_time_offset * (2.0 * static_cast<double>(k % kPoints) / (kPoints - 1) - 1.0);
-    try {
-      config::Config cc = e[f].config;
-      cc.params.rtol = CalibrationOptions{}.rtol;
-      cc.params.atol = CalibrationOptions{}.atol;
-      const Observation obs_k = obs ? obs(build(cc), e[f].data, offset, scoring_observation(o.max_time_offset), {})
-                                    : observe_at(e[f], e[f].config, offset, o.max_time_offset, build);
-      const auto sigma = noise_sigma(e[f].data);
-      double c = 0.0;
-      for (size_t ch = 0; ch < e[f].data.channels.size(); ++ch)
-        for (size_t i = 0; i < e[f].data.t.size(); ++i) {
-          const double r = (obs_k.values[ch][i] - e[f].data.values[ch][i]) / sigma[ch];
-          c += r * r;
-        }
-      if (std::isfinite(c)) cost[k] = c;
-    } catch (const SimulationError&) {  // an offset where the model fails: not a start
-    }
-  });
-  for (size_t f = 0; f < e.size(); ++f) {
-    const auto first = cost.begin() + static_cast<std::ptrdiff_t>(f * kPoints);
-    const auto it = std::min_element(first, first + kPoints);
-    if (std::isfinite(*it)) best[f] = o.max_time_offset * (2.0 * static_cast<double>(it - first) / (kPoints - 1) - 1.0);
-  }
-  return best;
-}
-
 // The gap of `e` (configurations as given) with only each file's time offset refitted:
 // the held-out score. `obs`: the measurement chain of a sensor candidate (unset: observe()).
 // `threads`: <= 0, the diagnosis' own (o.threads).
@@ -259,7 +225,7 @@ Score score(const std::vector<Experiment>& e, const BuildFn& build, const Diagno
   co.fit_time_offset = true;
   co.max_time_offset = o.max_time_offset;
   co.threads = threads > 0 ? threads : o.threads;
-  co.time_offset_start = offsets_from ? *offsets_from : scan_offsets(e, build, o, obs, co.threads);
+  if (offsets_from) co.time_offset_start = *offsets_from;  // else calibrate() scans them
   co.build_model = build;
   co.observe_extra = obs;
   co.solver.max_iterations = 8;

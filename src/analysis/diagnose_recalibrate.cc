@@ -192,6 +192,9 @@ Recalibration recalibrate(Context& x, Diagnosis& out) {
     const config::Key* key = config::find_key_path(k);
     out.held.push_back({k, key ? std::get<double>(*key->get(x.fit.front().config)) : 0.0, why});
   }
+  // Every later fit on the fitting files starts its offsets where the recalibration ended (its
+  // own fits scanned them, CalibrationOptions::scan_time_offsets; never from a misfit's).
+  x.base.time_offset_start = rc.offsets;
   x.unfinished(rc.cal, "the nominal recalibration");
   out.calibration = rc.cal;
   out.global_recalibration = rc.global;

@@ -84,17 +84,12 @@ struct Score {
 
 /// The gap of `e` (configurations as given) with only each file's time offset refitted: the
 /// held-out score. The offsets start at `offsets_from` (a score of the same files), else at the
-/// best of a scan over the offset's range (scan_offsets).
+/// best of calibrate()'s scan over the offset's range (CalibrationOptions::scan_time_offsets):
+/// accelerations jump at the model's events, so the cost is not smooth in the offset over a
+/// sample interval and a local fit from 0 can settle in the wrong piece.
 Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o, const ObserveFn& obs = {},
             int threads = 0, const std::vector<double>* offsets_from = nullptr);
 
-/// Each file's time offset with the least cost among 21 evenly spaced over [-max, max] (the
-/// model as built from the file's configuration): where the offset fit starts. Accelerations
-/// jump at the model's events, so the cost is not smooth in the offset over a sample interval
-/// and a local fit from 0 can settle in the wrong piece; a camera's slow signal alone would not
-/// need it.
-std::vector<double> scan_offsets(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o,
-                                 const ObserveFn& obs, int threads);
 
 // ---------------------------------------------------------------------------------------
 // Parameter and sensor candidates: one extra fit variable each, acting on the model's
@@ -227,7 +222,12 @@ struct Reference {
 };
 
 Reference score_reference(const Context& x, const Recalibration& rc);
+/// A gap at the noise level over n residuals (is_no_gap's rule).
+bool at_noise(const Thresholds& T, double gap, std::size_t n);
 bool is_no_gap(const Thresholds& T, const Recalibration& rc, const Reference& ref, double max_z);
+/// Step 3b: the joint check (JointCheck), tried where the fitting files are at the noise with
+/// no cell standing out (max_z) and the held-out files are not.
+JointCheck joint_check(const Context& x, const Recalibration& rc, const Reference& ref, double max_z);
 std::vector<ForceWindow> reconstruct(const Context& x, const Recalibration& rc,
                                      const std::vector<results::PhaseSpan>& phase_spans,
                                      std::vector<Failure>& failures);

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -103,6 +104,12 @@ void check_sensor(const SensorModel& s) {
 double default_sigma(std::string_view channel) {
   const auto ref = model::find_channel(channel);
   return ref ? ref->row->default_sigma : 0.0;
+}
+
+std::optional<double> param_value(const model::Params& p, std::string_view key) {
+  model::Params q = p;
+  const double* v = param_ref(q, key);
+  return v ? std::optional<double>(*v) : std::nullopt;
 }
 
 const std::vector<std::string>& perturbed_keys() {

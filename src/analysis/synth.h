@@ -66,6 +66,9 @@ double default_sigma(std::string_view channel);
 /// The hand and contact coefficients that --perturb varies, in the order the draws are made.
 const std::vector<std::string>& perturbed_keys();
 
+/// The value of one of perturbed_keys() (a bare name, "k_c1") in `p`; nullopt for another name.
+std::optional<double> param_value(const model::Params& p, std::string_view key);
+
 struct SynthSpec {
   model::Params params;               ///< the experiment's nominal parameters (config with its sets)
   std::vector<std::string> sets;      ///< the experiment's config overrides, written as "# set:"

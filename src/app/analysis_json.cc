@@ -163,6 +163,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
                  {"fits", starts}};
   j["budget_exhausted"] = r.budget_exhausted;
   j["valley_profiled"] = r.valley_profiled;
+  j["valley_moves"] = r.valley_moves;
   // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
   Json cells = Json::array();
   for (const auto& c : r.cells)
@@ -315,6 +316,16 @@ Json diagnosis_json(const analysis::Diagnosis& d, const analysis::Thresholds& th
             {"recalibrated_heldout", num(d.recalibrated_heldout_gap)},
             {"definition", "sqrt(max(0, mean(r^2) - 1)) over residuals r in noise units"}};
   j["gaps"] = gaps;
+  if (d.joint.tried) {
+    Json params = Json::object();
+    for (const auto& [k, v] : d.joint.params) params[k] = num(v);
+    j["joint_check"] = {{"explains", d.joint.explains},
+                        {"fit_gap", num(d.joint.fit_gap)},
+                        {"heldout_gap", num(d.joint.heldout_gap)},
+                        {"max_z", num(d.joint.max_z)},
+                        {"params", params},
+                        {"wall_time_s", num(d.joint.wall_time_s)}};
+  }
   j["scoring"] = {{"method", d.scoring}, {"fit_files", d.fit_files}, {"scoring_files", d.scoring_files}};
 
   Json cal = calibration_json(d.calibration, Json::object());

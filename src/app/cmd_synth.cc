@@ -1,5 +1,6 @@
 // recoil synth CONFIG [--effect NAME:param=value,...]... [--noise ...] [--seed N] -o FILE.csv
 // A blind synthetic measurement file from a truth model (analysis/synth.h, docs/diagnosis.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "common/text.h"
 #include "common/units.h"
 #include "config/measurement.h"
+#include "config/schema.h"
 #include "model/channels.h"
 
 namespace recoil::app {
@@ -35,6 +37,7 @@ struct SynthArgs {
   std::vector<std::string> truth_sets, channel_sensors, declared;
   double rtol = 1e-11;
   std::string output;
+  std::string truth_out;  // --truth-out: the answer key (JSON), never in the CSV
 };
 
 std::vector<std::string> split_channels(const std::string& text) {
@@ -50,12 +53,42 @@ std::vector<std::string> split_channels(const std::string& text) {
   return out;
 }
 
+// The answer key of a synthetic record: the truth's perturbed coefficients (section.key as
+// `--set` takes them, SI), their factors, and what else the truth had that the file does not say.
+nlohmann::ordered_json truth_json(const SynthArgs& a, const analysis::SynthOutput& out) {
+  nlohmann::ordered_json j;
+  j["file"] = a.output;
+  j["seed"] = a.seed;
+  auto& params = j["params"] = nlohmann::ordered_json::object();
+  auto& factors = j["factors"] = nlohmann::ordered_json::object();
+  for (const auto& name : analysis::perturbed_keys()) {
+    const auto f_it = out.factors.find(name);
+    if (f_it == out.factors.end()) continue;
+    const double f = f_it->second;
+    const auto& schema = config::schema();
+    const auto it = std::find_if(schema.begin(), schema.end(), [&](const config::Key& k) {
+      return k.name == name && k.role == config::Role::Calibrated;
+    });
+    const std::string path = it == schema.end() ? name : it->path();
+    params[path] = *analysis::param_value(out.truth, name);
+    factors[path] = f;
+  }
+  j["truth_sets"] = a.truth_sets;
+  j["effects"] = a.effects;
+  j["sensors"] = a.channel_sensors;
+  return j;
+}
+
 int synth(const SynthArgs& a) {
   // The experiment: the configuration with its sets (written as "# set:"), no library effects.
   auto truth_sets = a.sets;  // --truth-set: the truth's parameters only, never in the file
   truth_sets.insert(truth_sets.end(), a.truth_sets.begin(), a.truth_sets.end());
   const config::Config cfg = load(a.config, truth_sets);
-  files::OutputPlan().file(a.output, "-o").check();  // never over the configuration it reads
+  files::OutputPlan plan;
+  if (!a.config.empty()) plan.input(a.config, "config");
+  plan.file(a.output, "-o");
+  if (!a.truth_out.empty()) plan.file(a.truth_out, "--truth-out");
+  plan.check();  // never over the configuration it reads, nor one file over the other
   if (!cfg.effects.empty())
     throw InputError((a.config.empty() ? std::string("the configuration") : a.config) + ": [effects." +
                      cfg.effects.front().name +
@@ -83,6 +116,7 @@ int synth(const SynthArgs& a) {
   spec.name = a.output;
   const auto out = analysis::synthesize(spec);
   files::write_atomic(a.output, config::measurement_csv(out.measurement));
+  if (!a.truth_out.empty()) files::write_atomic(a.truth_out, truth_json(a, out).dump(2) + "\n");
   return 0;
 }
 
@@ -143,6 +177,9 @@ Command register_synth(CLI::App& cli, const std::string&) {
                   "trigger offset (s): the file's sample at t holds the truth at t + offset; default 0");
   sub->add_option("--rtol", a->rtol, "truth tolerance, rtol = atol; default 1e-11")->check(in_range(1e-14, 1e-4));
   sub->add_option("-o,--output", a->output, "the CSV file to write")->required();
+  sub->add_option("--truth-out", a->truth_out,
+                  "also write the record's answer key (JSON): the truth's perturbed coefficients as section.key "
+                  "values, their factors, --truth-set, --effect and --sensor; never in the CSV");
   return {sub, [a] { return synth(*a); }};
 }
 

@@ -501,3 +501,33 @@ TEST(RigDiagnosis, AFeedResistanceHiddenInMarkersAndAnAccelerometerIsAttributed)
   EXPECT_EQ(analysis::to_string(*d.verdict.cause), "feed_resistance") << why;
   EXPECT_GT(*d.verdict.heldout_shrink, 0.7) << why;
 }
+
+// A record whose clock is 18 us off, with accelerometers (their samples meet the impacts' jumps
+// of 1000 g and more at other phases as the offset moves): the committed rig bench's case52 (s,
+// a receiver accelerometer behind a declared Butterworth-2, a slide accelerometer with a
+// declared delay; no effect; the truth's hand and contact 10 % off the configuration). Its
+// offset's search starts at the best of calibrate()'s scan over the bound, and the staged start
+// ends at the noise. Started at 0 (issue 26), the fit was a misfit (a cell at z = 54 in the
+// backstop) and the diagnosis a false alarm.
+TEST(RigCalibration, AnAccelerometerRecordWithItsClockOffCalibratesFromTheScannedOffset) {
+  const auto m = config::read_measurement(std::string(RECOIL_SOURCE_DIR) + "/tests/data/gap_bench_rig/case52/fit.csv");
+  const std::vector<analysis::Experiment> e{{config::load_default({}), m}};
+  for (const bool scan : {true, false}) {
+    analysis::CalibrationOptions o;
+    o.fit = {"k_c1", "b_c1", "b_c2", "k_hx", "k_hphi", "b_hx", "b_hphi"};  // y is barely seen: held
+    o.fit_time_offset = true;
+    o.scan_time_offsets = scan;
+    o.starts = 2;
+    o.solver.max_iterations = 25;
+    const auto r = analysis::calibrate(e, o);
+    ASSERT_TRUE(r.files.front().time_offset);
+    if (scan) {
+      EXPECT_NEAR(*r.files.front().time_offset, -18e-6, 1e-6);  // make_dataset.sh's trigger offset
+      EXPECT_FALSE(r.misfit);
+      EXPECT_LT(r.nrmse, 1.01);
+    } else {
+      // The mutation this test guards against: from 0 the fit is not at the noise.
+      EXPECT_TRUE(r.misfit || r.nrmse > 1.01) << "calibrates without the scan too: the test no longer shows it";
+    }
+  }
+}

@@ -302,3 +302,20 @@ TEST(CalibrateOutput, TheCalibratedConfigurationHasANameOfItsOwn) {
   ASSERT_EQ(run("calibrate long.toml --data data.csv --fit k_c1 --starts 1 -q -o cal2", d.path).code, 0);
   EXPECT_TRUE(has(cli::slurp(d.path / "cal2/calibrated.toml"), "name = '" + long_name.substr(0, 53) + "-calibrated'"));
 }
+
+// A synthetic record's answer key: synth --truth-out writes the truth's perturbed coefficients
+// (as --set takes them: the default times the factor), never into the CSV; the key set as the
+// configuration makes the calibration start at the truth. An output over the CSV is refused.
+TEST(ForgivingCli, SynthWritesTheRecordsAnswerKeyApartFromTheFile) {
+  cli::TempDir d;
+  ASSERT_EQ(run("synth --seed 3 --perturb 0.1 --duration 0.05 -o data.csv --truth-out truth.json", d.path).code, 0);
+  const auto key = json_file(d.path / "truth.json");
+  ASSERT_TRUE(key["params"].is_object());
+  EXPECT_EQ(key["params"].size(), 9u);
+  const double k_c1 = key["params"]["slide.k_c1"], f = key["factors"]["slide.k_c1"];
+  EXPECT_NEAR(k_c1, 5e7 * f, 1e-6 * k_c1);  // the default k_c1 (docs/parameters.md) times its factor
+  EXPECT_NE(f, 1.0);
+  EXPECT_FALSE(has(cli::slurp(d.path / "data.csv"), "k_c1"));  // the file stays blind
+  const auto same = run("synth --seed 3 -o data.csv --truth-out data.csv", d.path);
+  EXPECT_EQ(same.code, 2) << same.err;
+}

@@ -264,14 +264,14 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
   // on from the lowest point met, and the valley is profiled again from where it ends.
   constexpr int kValleyRounds = 3;
   const auto walk = [&] {
-    return o.valley_profile && ((out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged") ||
-                                o.valley_from_any_start);
+    return o.valley_profile &&
+           ((out.intervals_valid && out.starts[static_cast<size_t>(out.best_start)].kind == "staged") ||
+            o.valley_from_any_start);
   };
   for (int round = 0; round < kValleyRounds && walk(); ++round) {
     double fine = 0.0;  // the linearised standard deviation of log k_c1
     for (const auto& p : out.params)
-      if (p.key == "slide.k_c1" && p.lo95 && p.hi95 && *p.lo95 > 0.0)
-        fine = std::log(*p.hi95 / *p.lo95) / (2.0 * kZ95);
+      if (p.key == "slide.k_c1" && p.lo95 && p.hi95 && *p.lo95 > 0.0) fine = std::log(*p.hi95 / *p.lo95) / (2.0 * kZ95);
     // The whole profile, then its lowest point: ending it at the first point below (next to
     // u, a fine step lower by a little) crawls along the ripples instead of crossing them.
     const double lower_than = ls.cost - std::max(0.5, 1e-6 * ls.cost);

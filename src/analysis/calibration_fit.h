@@ -56,8 +56,8 @@ FileWeights weights(const config::Measurement& d);
 /// point the profile met (the valley's cost is rippled: it can lie below the point it started from).
 struct ValleyRange {
   double k_lo, k_hi, b_lo, b_hi;
-  VectorXd lowest;          // every fit variable
-  double lowest_cost = 0;   // its cost (the start's where nothing lay lower)
+  VectorXd lowest;         // every fit variable
+  double lowest_cost = 0;  // its cost (the start's where nothing lay lower)
   int evaluations = 0, jacobians = 0;
 };
 
@@ -148,7 +148,7 @@ class Fit {
   std::vector<Variable> vars_;  // the keys first (keyed_ of them), then the extras
   size_t keyed_ = 0;
   std::vector<FileWeights> w_;
-  std::vector<size_t> offsets_;  // first residual of each file
+  std::vector<size_t> offsets_;       // first residual of each file
   std::vector<double> offset_start_;  // each file's offset at the start (s); empty: 0
   std::vector<double> scanned_offsets() const;
   size_t m_ = 0, n_ = 0;

@@ -200,10 +200,12 @@ std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, c
   std::vector<size_t> free;
   for (size_t j = 0; j < n_; ++j)
     if (j != *js) free.push_back(j);
-  ValleyRange out{
-      vars_[*js].value(u[static_cast<Eigen::Index>(*js)]), vars_[*js].value(u[static_cast<Eigen::Index>(*js)]),
-      vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]), u,
-      best};
+  ValleyRange out{vars_[*js].value(u[static_cast<Eigen::Index>(*js)]),
+                  vars_[*js].value(u[static_cast<Eigen::Index>(*js)]),
+                  vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]),
+                  vars_[*jb].value(u[static_cast<Eigen::Index>(*jb)]),
+                  u,
+                  best};
   // The distances (log k_c1) from u: the fine ones first (fine, 2 fine, 4 fine, ... below one
   // step; they look for a lower point within the valley's first step and do not end a side),
   // then 1 to 8 steps.

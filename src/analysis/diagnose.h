@@ -242,9 +242,9 @@ struct HeldKey {
 /// at a 15 % heavier load), not an unmodelled effect.
 struct JointCheck {
   bool tried = false;
-  bool explains = false;  ///< both gaps at the noise and no cell standing out: no gap
-  double fit_gap = 0, heldout_gap = 0;  ///< at the joint point, on each set of files
-  double max_z = 0;                     ///< largest channel x phase z of the joint fit
+  bool explains = false;                 ///< both gaps at the noise and no cell standing out: no gap
+  double fit_gap = 0, heldout_gap = 0;   ///< at the joint point, on each set of files
+  double max_z = 0;                      ///< largest channel x phase z of the joint fit
   std::map<std::string, double> params;  ///< the joint point's calibration keys
   double wall_time_s = 0;
 };

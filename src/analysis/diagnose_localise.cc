@@ -96,8 +96,7 @@ JointCheck joint_check(const Context& x, const Recalibration& rc, const Referenc
     j.heldout_gap = gap_of(ss[1], n[1]);
     for (const auto& c : r.cells) j.max_z = std::max(j.max_z, c.z);
     for (const auto& p : r.params) j.params[p.key] = p.value;
-    j.explains = at_noise(T, j.fit_gap, n[0]) && at_noise(T, j.heldout_gap, n[1]) && j.max_z < T.no_gap_z &&
-                 !r.misfit;
+    j.explains = at_noise(T, j.fit_gap, n[0]) && at_noise(T, j.heldout_gap, n[1]) && j.max_z < T.no_gap_z && !r.misfit;
   } catch (const SimulationError&) {  // the joint fit cannot run: no check, the held-out gap stands
     j.explains = false;
   }

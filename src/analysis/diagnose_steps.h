@@ -90,7 +90,6 @@ struct Score {
 Score score(const std::vector<Experiment>& e, const BuildFn& build, const DiagnoseOptions& o, const ObserveFn& obs = {},
             int threads = 0, const std::vector<double>* offsets_from = nullptr);
 
-
 // ---------------------------------------------------------------------------------------
 // Parameter and sensor candidates: one extra fit variable each, acting on the model's
 // parameters (a wrong fixed parameter) or on one channel's measurement chain (a sensor fault).

@@ -1069,8 +1069,7 @@ std::string complete_verdict_sentence(const analysis::Diagnosis& d) {
                "noise (a joint fit of both: gaps " +
                g3(d.joint.fit_gap) + " and " + g3(d.joint.heldout_gap) +
                " noise RMS); the held-out gap of the fit on the fitting files alone (" +
-               g3(d.recalibrated_heldout_gap) +
-               ") is its own parameter uncertainty, not an unmodelled effect.";
+               g3(d.recalibrated_heldout_gap) + ") is its own parameter uncertainty, not an unmodelled effect.";
       return "No gap: the recalibrated nominal model explains the " +
              std::string(has_holdout ? "fitting and the held-out data" : "data") + " to their noise (gap " +
              g3(std::max(d.recalibrated_gap, d.recalibrated_heldout_gap)) +

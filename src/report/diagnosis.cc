@@ -257,6 +257,13 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
                     num_cell(gap_text(d.nominal_heldout_gap)), muted("")});
   g.rows.push_back({text_cell("nominal model, recalibrated (the reference)"), text_cell(scoring),
                     num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
+  if (d.joint.tried) {  // step 3b: the nominal model fitted on both sets together
+    const std::string verdict = d.joint.explains ? " (explains both: no gap)" : " (does not explain both)";
+    g.rows.push_back({text_cell("nominal model, fitted on both sets together" + verdict), text_cell("fitting files"),
+                      num_cell(gap_text(d.joint.fit_gap)), muted("")});
+    g.rows.push_back({text_cell("nominal model, fitted on both sets together"), text_cell(scoring),
+                      num_cell(gap_text(d.joint.heldout_gap)), muted("")});
+  }
   const auto* b = best_candidate(d);
   if (b)
     g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->cause)), text_cell(scoring),
@@ -277,7 +284,10 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
       format_number(th.no_gap, 3) +
       " (or within four standard deviations of pure noise) on the fitting and the "
       "scoring files and no channel x phase cell has z above " +
-      format_number(th.no_gap_z, 3) + "; \"attributed\" when the best candidate shrinks the held-out gap by at least " +
+      format_number(th.no_gap_z, 3) +
+      ", or, where only the held-out files keep a gap, when one set of the calibration parameters fitted on both "
+      "sets together explains both by the same rule (the joint check: the held-out gap was then the fit's own "
+      "parameter uncertainty); \"attributed\" when the best candidate shrinks the held-out gap by at least " +
       percent(th.attributed_shrink) +
       ", beats the generic control (a constant force on the coordinate and phase "
       "the reconstructed force points to) by " +

@@ -85,7 +85,9 @@ class GasAftereffect final : public Effect {
   Vec4 force(const Params& p, const Vec4& q, const Vec4&, const EffectContext& c) const override {
     const double t_e = breech_end(p);
     const double u = c.tau - t_e;
-    if (c.shot < 0 || !(u > 0.0)) return Vec4::Zero();
+    // Past 700 decay times exp(-u / tau_g) < 1e-304: the force is zero in double precision, and
+    // computing it would take exp's underflow path on every later evaluation of the record.
+    if (c.shot < 0 || !(u > 0.0) || u > 700.0 * tau_g_) return Vec4::Zero();
     // Onset over kGasRise: the force is continuous at t_e, so the first stage of the step
     // that restarts there (evaluated at tau = t_e exactly) sees the same force as the rest.
     return P_r_ * -std::expm1(-u / lc::kGasRise) * std::exp(-u / tau_g_) * bore_direction(p, q);

@@ -77,16 +77,27 @@ def test_the_c_plus_plus_work_runs_without_the_gil():
     # No timing window: with a switch interval of 1000 s, a thread waiting for the GIL gets it only
     # when its holder gives it up. The other thread is woken just before simulate() and needs the
     # GIL to take its time stamp, so the stamp falls inside the run only if the run released it.
+    # Setting the event can itself give the GIL away (its lock contended by the waking thread, on
+    # a loaded machine): the thread then finds `armed` empty and hands the GIL back (sleep(0)
+    # releases it) until the main thread has taken `before`.
     import sys, time
     old = sys.getswitchinterval()
     sys.setswitchinterval(1000)
     try:
         go = threading.Event()
-        stamp = []
-        t = threading.Thread(target=lambda: (go.wait(), stamp.append(time.perf_counter_ns())))
+        armed, stamp = [], []
+
+        def other():
+            go.wait()
+            while not armed:
+                time.sleep(0)
+            stamp.append(time.perf_counter_ns())
+
+        t = threading.Thread(target=other)
         t.start()
         go.set()
         before = time.perf_counter_ns()
+        armed.append(True)
         recoil.simulate(shots=16, dt_out=1e-4)
         after = time.perf_counter_ns()
         t.join()

@@ -74,16 +74,17 @@ def test_eight_threads_calling_simulate_first_do_not_deadlock():
 
 
 def test_the_c_plus_plus_work_runs_without_the_gil():
-    # No timing window: with a switch interval of 1000 s, a thread waiting for the GIL gets it only
-    # when its holder gives it up. The other thread is woken just before simulate() and needs the
-    # GIL to take its time stamp, so the stamp falls inside the run only if the run released it.
-    # Setting the event can itself give the GIL away (its lock contended by the waking thread, on
-    # a loaded machine): the thread then finds `armed` empty and hands the GIL back (sleep(0)
-    # releases it) until the main thread has taken `before`.
+    # With a switch interval of 1000 s, a thread waiting for the GIL gets it only when its holder
+    # gives it up. The other thread is woken just before simulate() and needs the GIL to take its
+    # time stamp, so the stamp falls inside the run only if the run released it. It must also be
+    # given a CPU during the run: on a loaded machine (CI, two test jobs on two cores) it was not,
+    # twice in this stop's runs (its stamp after `after`), so the trial is repeated, up to 5 times.
+    # A run that keeps the GIL fails every trial. Setting the event can give the GIL away too (its
+    # lock contended by the waking thread): the thread then finds `armed` empty and hands the GIL
+    # back (sleep(0) releases it) until the main thread has taken `before`.
     import sys, time
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(1000)
-    try:
+
+    def trial():
         go = threading.Event()
         armed, stamp = [], []
 
@@ -101,9 +102,19 @@ def test_the_c_plus_plus_work_runs_without_the_gil():
         recoil.simulate(shots=16, dt_out=1e-4)
         after = time.perf_counter_ns()
         t.join()
+        return before, stamp[0], after
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1000)
+    try:
+        trials = []
+        for _ in range(5):
+            trials.append(trial())
+            if trials[-1][0] < trials[-1][1] < trials[-1][2]:
+                break
     finally:
         sys.setswitchinterval(old)
-    assert before < stamp[0] < after, "the other thread ran only after the simulation"
+    assert any(b < s < a for b, s, a in trials), f"the other thread ran only after the simulation: {trials}"
 
 
 def test_schema_does_not_take_what_other_threads_print():

@@ -177,6 +177,43 @@ std::string scoring_words(const analysis::Diagnosis& d) {
 
 // --- 1. Verdict ----------------------------------------------------------------------------
 
+// The gap at each stage, the numbers behind the verdict.
+Table gap_table(const analysis::Diagnosis& d) {
+  Table g;
+  g.caption = "The gap at each stage (excess RMS in noise units; 0 = at the noise level)";
+  g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
+  g.widths = {3.0, 1.6, 0.8, 1.3};
+  const std::string scoring = in_sample(d) ? "fitting files, as scored" : "held-out files";
+  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell("fitting files"),
+                    num_cell(gap_text(d.start_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, recalibrated"), text_cell("fitting files"),
+                    num_cell(gap_text(d.recalibrated_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell(scoring),
+                    num_cell(gap_text(d.nominal_heldout_gap)), muted("")});
+  g.rows.push_back({text_cell("nominal model, recalibrated (the reference)"), text_cell(scoring),
+                    num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
+  if (d.joint.tried) {  // step 3b: the nominal model fitted on both sets together
+    const std::string verdict = d.joint.explains ? " (explains both: no gap)" : " (does not explain both)";
+    g.rows.push_back({text_cell("nominal model, fitted on both sets together" + verdict), text_cell("fitting files"),
+                      num_cell(gap_text(d.joint.fit_gap)), muted("")});
+    g.rows.push_back({text_cell("nominal model, fitted on both sets together"), text_cell(scoring),
+                      num_cell(gap_text(d.joint.heldout_gap)), muted("")});
+  }
+  const auto* b = best_candidate(d);
+  if (b)
+    g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->cause)), text_cell(scoring),
+                      num_cell(gap_text(b->heldout_gap)), num_cell(percent(b->heldout_shrink, 1))});
+  if (b && d.second && d.recalibrated_heldout_gap > 0.0)
+    g.rows.push_back(
+        {text_cell("with both causes, " + candidate_label(b->cause) + " and " + candidate_label(d.second->cause)),
+         text_cell(scoring), num_cell(gap_text(d.second->heldout_gap)),
+         num_cell(percent(1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap, 1))});
+  if (d.control.refitted)
+    g.rows.push_back({text_cell("with the generic control (" + control_words(d.control) + ")"), text_cell(scoring),
+                      num_cell(gap_text(d.control.heldout_gap)), num_cell(percent(d.control.heldout_shrink, 1))});
+  return g;
+}
+
 Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info) {
   const auto& v = d.verdict;
   const std::string status = analysis::to_string(v.status);
@@ -243,40 +280,7 @@ Section verdict_section(const analysis::Diagnosis& d, const DiagnosisInfo& info)
                     text_cell(d.scoring + ": " + (d.scoring_files.empty() ? "-" : joined(d.scoring_files)))});
   s.blocks.push_back(t);
 
-  // The gap at each stage, the numbers behind the verdict.
-  Table g;
-  g.caption = "The gap at each stage (excess RMS in noise units; 0 = at the noise level)";
-  g.header = {"model", "scored on", "gap", "shrink vs. recalibrated"};
-  g.widths = {3.0, 1.6, 0.8, 1.3};
-  const std::string scoring = in_sample(d) ? "fitting files, as scored" : "held-out files";
-  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell("fitting files"),
-                    num_cell(gap_text(d.start_gap)), muted("")});
-  g.rows.push_back({text_cell("nominal model, recalibrated"), text_cell("fitting files"),
-                    num_cell(gap_text(d.recalibrated_gap)), muted("")});
-  g.rows.push_back({text_cell("nominal model, before calibration"), text_cell(scoring),
-                    num_cell(gap_text(d.nominal_heldout_gap)), muted("")});
-  g.rows.push_back({text_cell("nominal model, recalibrated (the reference)"), text_cell(scoring),
-                    num_cell(gap_text(d.recalibrated_heldout_gap)), num_cell("0 %")});
-  if (d.joint.tried) {  // step 3b: the nominal model fitted on both sets together
-    const std::string verdict = d.joint.explains ? " (explains both: no gap)" : " (does not explain both)";
-    g.rows.push_back({text_cell("nominal model, fitted on both sets together" + verdict), text_cell("fitting files"),
-                      num_cell(gap_text(d.joint.fit_gap)), muted("")});
-    g.rows.push_back({text_cell("nominal model, fitted on both sets together"), text_cell(scoring),
-                      num_cell(gap_text(d.joint.heldout_gap)), muted("")});
-  }
-  const auto* b = best_candidate(d);
-  if (b)
-    g.rows.push_back({text_cell("with the best candidate, " + candidate_label(b->cause)), text_cell(scoring),
-                      num_cell(gap_text(b->heldout_gap)), num_cell(percent(b->heldout_shrink, 1))});
-  if (b && d.second && d.recalibrated_heldout_gap > 0.0)
-    g.rows.push_back(
-        {text_cell("with both causes, " + candidate_label(b->cause) + " and " + candidate_label(d.second->cause)),
-         text_cell(scoring), num_cell(gap_text(d.second->heldout_gap)),
-         num_cell(percent(1.0 - d.second->heldout_gap / d.recalibrated_heldout_gap, 1))});
-  if (d.control.refitted)
-    g.rows.push_back({text_cell("with the generic control (" + control_words(d.control) + ")"), text_cell(scoring),
-                      num_cell(gap_text(d.control.heldout_gap)), num_cell(percent(d.control.heldout_shrink, 1))});
-  s.blocks.push_back(g);
+  s.blocks.push_back(gap_table(d));
 
   const auto& th = info.thresholds;
   s.blocks.push_back(Paragraph{

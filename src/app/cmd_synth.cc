@@ -1,10 +1,10 @@
 // recoil synth CONFIG [--effect NAME:param=value,...]... [--noise ...] [--seed N] -o FILE.csv
 // A blind synthetic measurement file from a truth model (analysis/synth.h, docs/diagnosis.md).
-#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 
+#include "analysis/calibrate.h"
 #include "analysis/synth.h"
 #include "app/commands.h"
 #include "app/pipeline.h"
@@ -14,7 +14,6 @@
 #include "common/text.h"
 #include "common/units.h"
 #include "config/measurement.h"
-#include "config/schema.h"
 #include "model/channels.h"
 
 namespace recoil::app {
@@ -64,14 +63,9 @@ nlohmann::ordered_json truth_json(const SynthArgs& a, const analysis::SynthOutpu
   for (const auto& name : analysis::perturbed_keys()) {
     const auto f_it = out.factors.find(name);
     if (f_it == out.factors.end()) continue;
-    const double f = f_it->second;
-    const auto& schema = config::schema();
-    const auto it = std::find_if(schema.begin(), schema.end(), [&](const config::Key& k) {
-      return k.name == name && k.role == config::Role::Calibrated;
-    });
-    const std::string path = it == schema.end() ? name : it->path();
+    const std::string path = analysis::resolve_fit_keys({name}).front();  // "k_c1" -> "slide.k_c1"
     params[path] = *analysis::param_value(out.truth, name);
-    factors[path] = f;
+    factors[path] = f_it->second;
   }
   j["truth_sets"] = a.truth_sets;
   j["effects"] = a.effects;

@@ -12,6 +12,7 @@
 
 #include "model/breech.h"
 #include "sim/dense_output.h"
+#include "sim/step_attempt.h"
 
 // The locked breech's own loop (docs/model.md, "The locked breech"), on Boost.Odeint's
 // Dormand-Prince 5(4) controlled stepper and its dense output (calc_state), with the blowback
@@ -213,7 +214,6 @@ class ShortRecoil {
   // --- the loop
   void apply(const Breakpoint& b);
   void integrate_to(double tb);
-  bool try_one(double& dt, double tb, bool& last);
   void restart() { rhs(z_, dz_, t_); }
   // The state at an event inside a step from a step of the method that ends there (not the dense
   // output, whose error is an order larger): the invariants (momentum) then keep the step's accuracy.
@@ -696,41 +696,16 @@ void ShortRecoil::apply(const Breakpoint& b) {
   if (b.action != Action::End && d_.mode != Mode::Battery) settle(b.t);
 }
 
-bool ShortRecoil::try_one(double& dt, double tb, bool& last) {
-  const double remaining = tb - t_;
-  last = false;
-  if (dt >= remaining) {
-    dt = remaining;
-    last = true;
-  }
-  if (++attempts_ > o_.max_steps)
-    throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
-                          " s: the integration stalled (check stiffness and tolerances)");
-  return true;
-}
-
 void ShortRecoil::integrate_to(double tb) {
   if (tb <= t_) return;
   restart();
   double dt = std::min(dt_next_, o_.dt_max);
   while (t_ < tb) {
-    bool last = false;
-    try_one(dt, tb, last);
     Z z1, dz1;
-    double t_try = t_, dt_try = dt;
-    const auto r =
-        stepper_.try_step([this](const Z& z, Z& dz, double t) { rhs(z, dz, t); }, z_, dz_, t_try, z1, dz1, dt_try);
-    if (r == odeint::fail) {
-      ++res_.stats.rejected;
-      dt = dt_try;
-      if (dt < 1e-14 * std::max(1.0, std::abs(t_)))
-        throw SimulationError("step size underflow at t = " + fmt("%.9g", t_) + " s (dt = " + fmt("%.3g", dt) + " s)");
-      continue;
-    }
-    for (double v : z1)
-      if (!std::isfinite(v)) throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
-    ++res_.stats.steps;
-    Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    double t1 = 0.0;
+    const auto f = [this](const Z& z, Z& dz, double t) { rhs(z, dz, t); };
+    if (!attempt_step(stepper_, f, t_, z_, dz_, tb, dt, z1, dz1, t1, attempts_, o_.max_steps, res_.stats)) continue;
+    Step s{t_, t1, z_, dz_, z1, dz1};
     prepare(s);
     const auto c = find_event(s);
     const double t_stop = c ? c->t : s.t1;
@@ -740,13 +715,12 @@ void ShortRecoil::integrate_to(double tb) {
       t_ = c->t;
       fire(c->ev, c->t, xc);
       restart();
-      dt = std::min(dt_try, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
+      dt = std::min(dt, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
       continue;
     }
     z_ = z1;
     dz_ = dz1;
     t_ = s.t1;
-    dt = dt_try;
   }
   dt_next_ = dt;
 }

@@ -17,6 +17,7 @@
 #include "model/breech.h"
 #include "sim/dense_output.h"
 #include "sim/short_recoil.h"
+#include "sim/step_attempt.h"
 
 // The stepper works on the scaled state as an Eigen vector: odeint's vector-space algebra then
 // runs its stage sums as Eigen expressions in SIMD packets, the same operations per component as
@@ -586,36 +587,16 @@ void Integrator::integrate_to(double tb) {
   restart();
   double dt = std::min(dt_next_, o_.dt_max);
   while (t_ < tb) {
-    const double remaining = tb - t_;
-    bool last = false;
-    if (dt >= remaining) {
-      dt = remaining;
-      last = true;
-    }
-    if (++attempts_ > o_.max_steps)
-      throw SimulationError("step limit of " + std::to_string(o_.max_steps) + " reached at t = " + fmt("%.9g", t_) +
-                            " s: the integration stalled (check stiffness and tolerances)");
     VecZ z1, dz1;
-    double t_try = t_, dt_try = dt;
+    double t1 = 0.0;
     n_stage_ = 0;
-    const auto r = stepper_.try_step(
-        [this](const VecZ& z, VecZ& dz, double t) {
-          rhs_scaled(z, dz, t);
-          if (n_stage_ < 6) stage_[n_stage_] = dz;
-          ++n_stage_;
-        },
-        z_, dz_, t_try, z1, dz1, dt_try);
-    if (r == odeint::fail) {
-      ++res_.stats.rejected;
-      dt = dt_try;
-      if (dt < 1e-14 * std::max(1.0, std::abs(t_)))
-        throw SimulationError("step size underflow at t = " + fmt("%.9g", t_) + " s (dt = " + fmt("%.3g", dt) + " s)");
-      continue;
-    }
-    for (double v : z1)
-      if (!std::isfinite(v)) throw SimulationError("non-finite state at t = " + fmt("%.9g", t_) + " s");
-    ++res_.stats.steps;
-    Step s{t_, last ? tb : t_try, z_, dz_, z1, dz1};
+    const auto rhs = [this](const VecZ& z, VecZ& dz, double t) {
+      rhs_scaled(z, dz, t);
+      if (n_stage_ < 6) stage_[n_stage_] = dz;
+      ++n_stage_;
+    };
+    if (!attempt_step(stepper_, rhs, t_, z_, dz_, tb, dt, z1, dz1, t1, attempts_, o_.max_steps, res_.stats)) continue;
+    Step s{t_, t1, z_, dz_, z1, dz1};
     prepare(s);
     auto c = find_switch(s);
     if (d_.gas != Discrete::Gas::Off)
@@ -626,13 +607,12 @@ void Integrator::integrate_to(double tb) {
       apply_switch(*c, interp(s, c->t), interp_gas(s, c->t));
       t_ = c->t;
       restart();
-      dt = std::min(dt_try, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
+      dt = std::min(dt, std::max(o_.dt_first, 0.5 * (c->t - s.t0)));
       continue;
     }
     z_ = z1;
     dz_ = dz1;
     t_ = s.t1;
-    dt = dt_try;
   }
   dt_next_ = dt;
 }

@@ -38,9 +38,12 @@ program: configure
 test: format-check build
 	ctest --test-dir build --output-on-failure -j$(JOBS)
 
+# Every configuration's report, then the two actions side by side: the Glock-17-class pistol's
+# locked breech against the same pistol and cartridge as a straight blowback (reports/out/actions/).
 report: program
 	@shopt -s nullglob; cfgs=(reports/*.toml); \
 	build/recoil report "$${cfgs[@]}" -o reports/out --junit reports/out/junit.xml $(REPORT_FLAGS)
+	build/recoil compare reports/g17-class.toml reports/g17-class-blowback.toml -o reports/out/actions
 
 bench: configure
 	cmake --build build -j$(JOBS) --target recoil recoil_bench recoil_work_precision

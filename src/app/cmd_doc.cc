@@ -196,7 +196,8 @@ std::string doc_effects() {
        "phases, stroke direction, state dependence) is what the diagnosis matches a localised gap\n"
        "against. Bounds are closed; they are also the fit's bounds. Parameters marked \"log\" are\n"
        "fitted in log space. Phase names: `breech` (shot to bullet exit), `free_recoil` (to backstop\n"
-       "contact), `backstop` (in contact), `counter_recoil` (to the front zone), `battery` (front zone\n"
+       "contact; under a locked breech `locked_recoil` and `unlocking` come between, where no effect\n"
+       "applies), `backstop` (in contact), `counter_recoil` (to the front zone), `battery` (front zone\n"
        "to lock), `recovery` (locked, until the next shot).\n";
   for (const auto& e : model::effect_specs()) {
     const auto& s = e.signature;

@@ -29,7 +29,7 @@ add_library(recoil_plot_front plot_front.cc)
 target_link_libraries(recoil_plot_front PUBLIC recoil_flags PRIVATE recoil_common)
 recoil_run_time_module(recoil_plot_module FRONT recoil_plot_front PREFIX RECOIL_PLOT_MODULE)
 
-add_library(recoil_report build.cc figures.cc format.cc html.cc animation.cc compare.cc ${embedded})
+add_library(recoil_report build.cc action.cc figures.cc format.cc html.cc animation.cc compare.cc ${embedded})
 target_link_libraries(recoil_report PUBLIC recoil_plot_front recoil_results recoil_config recoil_scene)
 
 # The diagnosis report (sim-to-real gap): the report model of an analysis::Diagnosis, written by

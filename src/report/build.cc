@@ -682,13 +682,21 @@ ReportModel build_report(const Inputs& in) {
       "points rearward (the direction of recoil), y up, phi > 0 is muzzle up (climb), s > 0 is slide travel "
       "rearward from battery. The default parameters are estimates for the P-64 (see the origin column of "
       "the configuration table), not measurements."});
+  if (c.params.action == model::Action::ShortRecoil)
+    intro.blocks.push_back(Paragraph{
+        "This configuration is a locked-breech, short-recoil pistol (pistol.action = \"short_recoil\"): the model "
+        "gains a fifth coordinate, the barrel's travel s_b relative to the receiver, with its tilt theta_b(s_b) "
+        "from the cam profile, and the constraint states battery, coupled, unlocked and parked with their events "
+        "and impact maps (docs/model.md, \"The locked breech\"). With a massless barrel and no cam it reduces to "
+        "the paper's blowback model. The action section shows the barrel."});
   if (in.assessment && in.assessment->status == results::Status::FailedRun)
     m.sections.push_back(failure_section(*in.assessment));
   m.sections.push_back(intro);
   m.sections.push_back(summary_section(in));
   m.sections.push_back(config_section(in));
   m.sections.push_back(time_section(in));
-  if (!in.animation.frames.empty()) m.sections.push_back(animation_section(in));  // report.frames = 0: none
+  if (auto action = action_section(in)) m.sections.push_back(std::move(*action));  // short recoil only
+  if (!in.animation.frames.empty()) m.sections.push_back(animation_section(in));   // report.frames = 0: none
   m.sections.push_back(series_section(in));
   m.sections.push_back(study_section(in));
   m.sections.push_back(verification_section(in));
@@ -723,6 +731,16 @@ plot::Series channel_series(const model::Params& p, const sim::Result& r, const 
 plot::XYPanel channel_panel(const std::string& title, const std::string& ch, double t0, double t1) {
   return time_panel(title, ch, t0, t1);
 }
+
+plot::XYPanel quantity_panel(const std::string& title, const std::string& label, Dim dim, double t0, double t1) {
+  return time_panel(title, label, dim, t0, t1);
+}
+
+const sim::Event* first_event_of(const sim::Result& r, model::EventType type, int shot) {
+  return first_event(r, type, shot);
+}
+
+std::optional<double> design_limit(const config::Config& c, const std::string& metric) { return limit_of(c, metric); }
 
 double first_cycle_window(const sim::Result& r, double t_end) { return cycle_window(r, t_end); }
 

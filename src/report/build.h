@@ -54,6 +54,20 @@ plot::XYPanel channel_panel(const std::string& title, const std::string& ch, dou
 /// The first shot's cycle window: from the shot to well after the return to battery.
 double first_cycle_window(const sim::Result& r, double t_end);
 
+/// A time panel whose y axis is `label` in dimension `dim` (a quantity that is no channel).
+plot::XYPanel quantity_panel(const std::string& title, const std::string& label, units::Dim dim, double t0, double t1);
+
+/// The first event of `type` in shot `shot`, or nullptr.
+const sim::Event* first_event_of(const sim::Result& r, model::EventType type, int shot = 0);
+
+/// The design limit of `metric` in [limits], if any (SI).
+std::optional<double> design_limit(const config::Config& c, const std::string& metric);
+
+/// pistol.action = "short_recoil": the action section (report/action.cc): the designer's checks
+/// of the locked breech, the barrel's travel, tilt, speed and the lock load, the lock-up
+/// timeline. std::nullopt under blowback.
+std::optional<Section> action_section(const Inputs& in);
+
 /// Numbers the sections in their order ("1. About this report", ...).
 void number_sections(ReportModel& m);
 

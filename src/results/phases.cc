@@ -40,21 +40,33 @@ std::vector<PhaseSpan> phases(const sim::Result& r, double t_end) {
         if (e.shot == shot.index && e.type == type) return e.t;
       return std::nullopt;
     };
-    // Boundaries in cycle order (bounds[i] starts phase i); a missing one is skipped.
-    std::array<std::optional<double>, kEnds.size() + 2> bounds;
+    // The phases this shot can have, in cycle order: a blowback shot has no locked recoil and
+    // no unlocking (their rows exist for the locked breech only).
+    std::vector<size_t> rows;
+    for (size_t i = 0; i < kAllEnds.size(); ++i) {
+      const auto ph = static_cast<Phase>(i);
+      if (shot.barrel || (ph != Phase::locked_recoil && ph != Phase::unlocking)) rows.push_back(i);
+    }
+    // Boundaries in cycle order (bounds[j] starts phase rows[j], the last is the next shot); a
+    // missing one is skipped, so the phase before it goes on.
+    std::vector<std::optional<double>> bounds(rows.size() + 1);
     bounds.front() = shot.t_shot;
-    for (size_t i = 0; i < kEnds.size(); ++i) bounds[i + 1] = first(kEnds[i]);
+    for (size_t j = 0; j + 1 < rows.size(); ++j) bounds[j + 1] = first(kEnds[rows[j]]);
     bounds.back() = t_next;
     std::optional<double> start;
-    size_t start_phase = 0;
-    for (size_t i = 0; i < bounds.size(); ++i) {
-      if (!bounds[i]) continue;
-      if (start && *bounds[i] > *start) {
-        const auto phase = static_cast<Phase>(start_phase);
-        out.push_back({phase, *start, std::min(*bounds[i], t_next), shot.index});
+    size_t start_phase = rows.front();
+    for (size_t j = 0; j < bounds.size(); ++j) {
+      if (!bounds[j]) continue;
+      const size_t phase_j = j < rows.size() ? rows[j] : rows.back();
+      // An event before the current span's start (a locked breech whose lugs disengage while the
+      // bullet is still in the bore) ends no span: the span goes on under the later phase's name.
+      if (start && *bounds[j] <= *start) {
+        start_phase = phase_j;
+        continue;
       }
-      start = bounds[i];
-      start_phase = i;
+      if (start) out.push_back({static_cast<Phase>(start_phase), *start, std::min(*bounds[j], t_next), shot.index});
+      start = bounds[j];
+      start_phase = phase_j;
     }
   }
   return out;

@@ -1,5 +1,6 @@
 // The phases of the firing cycle (model::Phase, docs/interface.md "Phase names") as time spans,
-// from the simulator's own events: breech (shot to bullet exit), free_recoil (to backstop
+// from the simulator's own events: breech (shot to bullet exit), under a locked breech
+// locked_recoil (to the barrel's unlock) and unlocking (to the barrel stop), free_recoil (to backstop
 // contact), backstop (in contact), counter_recoil (to the front zone), battery (front zone to
 // lock), recovery (locked, until the next shot). Used by plots (shaded spans) and by the gap
 // diagnosis.

@@ -356,3 +356,46 @@ TEST(Calibrate, SearchesASignedEffectParameterWithinItsDeclaredRangeAndKeepsInte
   // show), never above inside its search range.
   EXPECT_FALSE(r.params[1].hi95.has_value()) << r.params[1].value;
 }
+
+// A locked breech (reports/g17-class.toml): the cam friction and the barrel stop's stiffness and
+// damping, off their configured values in the truth, fitted to a 50 kHz record of phi, x_r and s
+// made by the truth path (analysis/synth: its own instruments, tighter tolerance), on four noise
+// draws. The cam friction acts over the whole 2 mm ramp: recovered within 1 % (measured: 0.1 %
+// over ten draws), its interval holding the truth, every draw. The stop acts for about 0.1 ms
+// (5 samples): its (k_bs, b_bs) valley is rugged like the backstop's, and without a staged search
+// of its own the fit ends in another ripple on many draws (measured: both intervals holding the
+// truth on 4 of 10 draws, docs/model.md "Calibrating the locked breech"), so only the fit's
+// convergence is asserted for it here.
+TEST(Calibrate, RecoversTheCamFrictionOfALockedBreech) {
+  const std::string cfg = std::string(RECOIL_SOURCE_DIR) + "/reports/g17-class.toml";
+  const std::map<std::string, double> truth{{"barrel.b_cam", 160.0}, {"barrel.k_bs", 3e7}, {"barrel.b_bs", 1200.0}};
+  const std::vector<std::string> sets{"series.shots=1"};
+  auto truth_sets = sets;
+  for (const auto& [k, v] : truth) truth_sets.push_back(k + "=" + std::to_string(v));
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    analysis::SynthSpec spec;
+    spec.params = config::load_config(cfg, truth_sets).params;
+    spec.sets = sets;
+    spec.sensor.rate = 50000.0;
+    spec.sensor.duration = 0.05;
+    spec.sensor.channels = {"phi", "x_r", "s"};
+    spec.seed = seed;
+    const auto out = analysis::synthesize(spec);
+    CalibrationOptions o;
+    o.fit.clear();  // the default fit keys are the hand's and the backstop's
+    for (const auto& [k, v] : truth) o.fit.push_back(k);
+    const auto r = analysis::calibrate({{config::load_config(cfg, sets), out.measurement}}, o);
+    ASSERT_TRUE(r.converged) << r.reason << ", seed " << seed;
+    bool found = false;
+    for (const auto& p : r.params) {
+      if (p.key != "barrel.b_cam") continue;
+      found = true;
+      ASSERT_TRUE(p.lo95 && p.hi95) << "seed " << seed;
+      EXPECT_LE(*p.lo95, 160.0) << "seed " << seed << ": " << p.value;
+      EXPECT_GE(*p.hi95, 160.0) << "seed " << seed << ": " << p.value;
+      EXPECT_NEAR(p.value / 160.0, 1.0, 0.01) << "seed " << seed;
+    }
+    EXPECT_TRUE(found);
+    EXPECT_NEAR(r.nrmse, 1.0, 0.05) << "seed " << seed;
+  }
+}

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -387,6 +388,32 @@ TEST(Cli, SweepShowsItsProgressAndWhatItWrote) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("recoil: sweep: 1/2 points"), std::string::npos) << r.err;  // the first finished point
   EXPECT_NE(r.err.find("recoil: sweep: wrote sw/"), std::string::npos) << r.err;
+}
+
+// The two actions side by side (what `make report` writes to reports/out/actions/): the locked
+// breech against the same pistol and pulse as a straight blowback. The barrel's metrics exist for
+// the locked breech only (null for the blowback, no delta), and the locked breech's slide meets the
+// backstop at under two thirds of the blowback's speed (4.3 against 9.1 m/s) with a lower peak hand
+// force (390 against 661 N).
+TEST(Cli, CompareShowsALockedBreechBesideTheSamePistolAsABlowback) {
+  TempDir d;
+  const std::string dir = std::string(RECOIL_SOURCE_DIR) + "/reports/";
+  auto r =
+      run("compare " + dir + "g17-class.toml " + dir + "g17-class-blowback.toml --set report.frames=2 -o cmp", d.path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto c = summary(d.path / "cmp/comparison.json");
+  EXPECT_EQ(c["baseline"], "g17-class");
+  std::map<std::string, nlohmann::json> m;
+  for (const auto& row : c["metrics"]) m[row["metric"]] = row;
+  ASSERT_TRUE(m.count("t_barrel_unlock") && m.count("v_backstop") && m.count("F_h_max"));
+  EXPECT_TRUE(m["t_barrel_unlock"]["values"][0].is_number());
+  EXPECT_TRUE(m["t_barrel_unlock"]["values"][1].is_null());
+  EXPECT_TRUE(m["t_barrel_unlock"]["delta"][1].is_null());
+  EXPECT_LT(m["v_backstop"]["values"][0].get<double>(), 0.67 * m["v_backstop"]["values"][1].get<double>());
+  EXPECT_LT(m["F_h_max"]["values"][0].get<double>(), m["F_h_max"]["values"][1].get<double>());
+  std::set<std::string> keys;
+  for (const auto& k : c["differing_keys"]) keys.insert(k["key"]);
+  for (const char* k : {"pistol.action", "pistol.m_r", "barrel.d_free"}) EXPECT_TRUE(keys.count(k)) << k;
 }
 
 TEST(Cli, CompareDeltasAreTheDifferencesOfTheTwoSummaries) {

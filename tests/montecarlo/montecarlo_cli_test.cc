@@ -58,6 +58,36 @@ TEST(MonteCarloCli, ChargeAndPowderLotSpreadGiveVelocityAndPressureSpreadAndTheO
   EXPECT_TRUE(found);
 }
 
+// A locked breech's tolerances (reports/g17-class.toml): the spring's rate and preload, the
+// locked travel d_free and the cam friction. The unlock time follows the locked travel (the group
+// moves at about 6 m/s there, so 0.3 mm is about 50 us), and its limit has a failure probability.
+TEST(MonteCarloCli, SpringAndLockedTravelTolerancesOfALockedBreechSpreadTheUnlockTime) {
+  cli::TempDir t;
+  const auto r = recoil(t, "montecarlo " RECOIL_SOURCE_DIR
+                           "/reports/g17-class.toml --samples 48 --seed 5 --sampler lhs "
+                           "--dist 'spring.k=normal(1100 N/m, 55 N/m)' --dist 'spring.F_0=normal(40 N, 4 N)' "
+                           "--dist 'barrel.d_free=uniform(2.7 mm, 3.3 mm)' --dist 'barrel.b_cam=uniform(50, 150)' "
+                           "--set limits.t_barrel_unlock=0.65ms -q -j 2 -o mc");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(t.path / "mc/montecarlo.json"));
+  EXPECT_EQ(j["counts"]["samples"], 48);
+  EXPECT_EQ(j["counts"]["failed"], 0);
+  const auto& unlock = j["metrics"]["t_barrel_unlock"];
+  EXPECT_EQ(unlock["n"], 48);
+  EXPECT_GT(unlock["max"].get<double>() - unlock["min"].get<double>(), 60e-6);
+  EXPECT_GT(j["rank_correlation"]["t_barrel_unlock"]["barrel.d_free"].get<double>(), 0.9);
+  EXPECT_EQ(j["metrics"]["lock_load"]["n"], 48);
+  bool found = false;
+  for (const auto& l : j["limits"])
+    if (l["metric"] == "t_barrel_unlock") {
+      found = true;
+      const double p = l["p"];
+      EXPECT_GT(p, 0.1);  // 0.65 ms sits inside the spread (0.58-0.68 ms)
+      EXPECT_LT(p, 0.9);
+    }
+  EXPECT_TRUE(found);
+}
+
 TEST(MonteCarloCli, WritesSamplesStatisticsAndTheReport) {
   cli::TempDir t;
   const auto r = recoil(t, "montecarlo " + kDesign + " -j 2 -o one");

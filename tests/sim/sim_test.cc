@@ -9,6 +9,7 @@
 #include "results/metrics.h"
 #include "results/phases.h"
 #include "sim/simulator.h"
+#include "tests/g17_class.h"
 
 using namespace recoil;
 using model::Params;
@@ -300,12 +301,27 @@ TEST(FiringCycle, PhasesCoordinatesAndEventsAreEnumsNamedByOneTableEach) {
   EXPECT_FALSE(model::parse<model::Phase>("free recoil")) << "a label is no name";
   EXPECT_FALSE(model::parse<model::EventType>("Battery"));
 
-  // The nominal cycle passes through every phase in order, each span named from its enum.
+  // The nominal cycle passes through every phase of a blowback in order, each span named from its
+  // enum; locked_recoil and unlocking belong to the locked breech.
   const auto r = sim::simulate(Params{});
   const auto spans = results::phases(r, Params{}.interval);
-  ASSERT_EQ(spans.size(), 6u);
+  using model::Phase;
+  const std::vector<Phase> blowback{Phase::breech,         Phase::free_recoil, Phase::backstop,
+                                    Phase::counter_recoil, Phase::battery,     Phase::recovery};
+  ASSERT_EQ(spans.size(), blowback.size());
   for (size_t i = 0; i < spans.size(); ++i) {
-    EXPECT_EQ(spans[i].phase, static_cast<model::Phase>(i));
+    EXPECT_EQ(spans[i].phase, blowback[i]);
+  }
+  // A locked breech's cycle passes through all of them, in the enum's order.
+  Params g = test_g17::g17_class();
+  g.shots = 1;
+  const auto locked = results::phases(sim::simulate(g), g.interval);
+  ASSERT_EQ(locked.size(), model::all<Phase>().size());
+  for (size_t i = 0; i < locked.size(); ++i) {
+    EXPECT_EQ(locked[i].phase, static_cast<Phase>(i));
+    if (i > 0) {
+      EXPECT_EQ(locked[i].t0, locked[i - 1].t1);
+    }
   }
   EXPECT_FALSE(results::phase_of(spans, -1.0));
   EXPECT_EQ(results::phase_of(spans, spans[2].t0), model::Phase::backstop);

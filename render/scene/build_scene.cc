@@ -50,6 +50,22 @@ std::vector<Path> placed(const geom::Placement& at, const std::vector<Path>& loc
   return out;
 }
 
+// The outlines of a pose: a tilting barrel at the pose's s_b and theta (in battery without one).
+pistol::Outlines outlines_of(const Geometry& g, const Pose& p) {
+  if (!g.tilting_barrel || !p.barrel) return pistol::outlines(g, p.s);
+  return pistol::outlines(g, p.s, p.barrel->s_b, p.barrel->theta);
+}
+
+// The tilt centre: a small circle with a cross, the machine-drawing pivot.
+void add_pivot(Scene& sc, Vec2 k, const Sizes& z) {
+  const double r = z.len(4.0);
+  sc.shapes.push_back(fill({geom::circle(k, r, 20)}, palette::marker_light));
+  sc.shapes.push_back(stroke({geom::circle(k, r, 20),
+                              {{k.x - 1.6 * r, k.y}, {k.x + 1.6 * r, k.y}},
+                              {{k.x, k.y - 1.6 * r}, {k.x, k.y + 1.6 * r}}},
+                             palette::outline, z.line(1.0)));
+}
+
 void add_grid(Scene& sc, const Sizes& z) {
   const double step = 10 * mm;
   std::vector<Path> lines;
@@ -60,10 +76,13 @@ void add_grid(Scene& sc, const Sizes& z) {
   sc.shapes.push_back(stroke(std::move(lines), palette::grid, z.line(1.0)));
 }
 
-// The pistol as solid parts with outlines, hidden barrel, spring and the bore centre line.
+// The pistol as solid parts with outlines, hidden barrel, spring and the bore centre line. A
+// tilting barrel shows through a cut-away of the slide over the chamber (a broken-out section):
+// its hood against the cut-away's top edge while locked, the breech end dropped below it when
+// unlocked, and the cut-away's rear edge, the breech face, running away from it.
 void add_pistol(Scene& sc, const Geometry& g, const Pose& p, const Sizes& z) {
   const geom::Placement at{{p.x_r, p.y_r}, p.phi};
-  const pistol::Outlines o = pistol::outlines(g, p.s);
+  const pistol::Outlines o = outlines_of(g, p);
   const double outline_w = z.line(1.4), thin = z.line(1.0);
 
   sc.shapes.push_back(fill(placed(at, o.frame), palette::frame));
@@ -73,21 +92,35 @@ void add_pistol(Scene& sc, const Geometry& g, const Pose& p, const Sizes& z) {
   sc.shapes.push_back(fill({at(o.trigger)}, palette::frame));
   sc.shapes.push_back(stroke({at(o.trigger)}, palette::outline, thin, true));
 
+  // The slide's rings: its outline, and the cut-away as a hole (even-odd).
+  std::vector<Path> slide{at(o.slide)};
+  if (o.tilting) {
+    slide.push_back(at(o.slide_window));
+    sc.shapes.push_back(fill({slide.back()}, palette::slide_interior));
+  }
   // The barrel shows in front of the slide when the slide recoils.
   sc.shapes.push_back(fill({at(o.barrel)}, palette::barrel));
   sc.shapes.push_back(stroke({at(o.barrel)}, palette::outline, outline_w, true));
-  sc.shapes.push_back(fill({at(o.slide)}, palette::slide));
+  sc.shapes.push_back(fill(slide, palette::slide));
   sc.shapes.push_back(stroke(placed(at, o.serrations), palette::hidden, thin));
-  sc.shapes.push_back(fill({at(o.safety)}, palette::frame));
-  sc.shapes.push_back(stroke({at(o.safety)}, palette::outline, thin, true));
+  // A tilting-barrel service pistol (the Glock 17 class of reports/g17-class.toml) has no
+  // slide-mounted safety; the P-64's lever would also hide the cut-away's corner at the breech face.
+  if (!o.tilting) {
+    sc.shapes.push_back(fill({at(o.safety)}, palette::frame));
+    sc.shapes.push_back(stroke({at(o.safety)}, palette::outline, thin, true));
+  }
   // Hidden barrel (dashed, machine-drawing convention), the spring over it, the bore axis
   // as a dash-dot centre line.
   const double d = z.len(7.0), gap = z.len(4.0);
   sc.shapes.push_back(stroke(geom::dashed(at(o.barrel), {d, gap}, true), palette::hidden, thin));
   sc.shapes.push_back(stroke({at(o.spring)}, palette::spring, z.line(1.6)));
+  // The receiver's bore line under the barrel's axis: the angle between them is the tilt.
+  if (o.tilting)
+    sc.shapes.push_back(stroke(geom::dashed(at(o.reference_bore), {z.len(3), z.len(3)}), palette::ghost, thin));
   sc.shapes.push_back(
       stroke(geom::dashed(at(o.bore_axis), {z.len(18), gap, z.len(2), gap}), palette::centre_line, thin));
-  sc.shapes.push_back(stroke({at(o.slide)}, palette::outline, outline_w, true));
+  sc.shapes.push_back(stroke(slide, palette::outline, outline_w, true));
+  if (o.tilting) add_pivot(sc, at(o.pivot), z);
 }
 
 // The initial pose as a faint outline only.
@@ -181,9 +214,13 @@ std::vector<std::string> hud_lines(const Pose& p, double magnify, bool brief) {
       "t = " + format("%.2f", shown(p.t, Dim::Time), sym(Dim::Time)),
       "phase: " + phase,
   };
+  if (p.barrel) lines.push_back("lock: " + p.barrel->lock);
   if (!brief) {
     lines.push_back("phi = " + format("%.2f", shown(p.phi, Dim::Angle), sym(Dim::Angle)));
-    lines.push_back("s = " + format("%.1f", shown(p.s, Dim::Length), sym(Dim::Length)));
+    std::string travel = "s = " + format("%.1f", shown(p.s, Dim::Length), sym(Dim::Length));
+    if (p.barrel) travel += ", s_b = " + format("%.1f", shown(p.barrel->s_b, Dim::Length), sym(Dim::Length));
+    lines.push_back(std::move(travel));
+    if (p.barrel) lines.push_back("theta_b = " + format("%.2f", shown(p.barrel->theta, Dim::Angle), sym(Dim::Angle)));
     lines.push_back("F_h = " + format("%.0f", shown(p.F_h, Dim::Force), sym(Dim::Force)));
   }
   if (magnify != 1.0) {
@@ -215,6 +252,7 @@ ViewBox view_box(const Geometry& geometry, const Pose& initial, const FrameOptio
   // Room for the muzzle climb (front and top) and the HUD block (top right).
   box.x_min -= 35 * mm;
   box.y_max += 40 * mm;
+  if (geometry.tilting_barrel) box.y_max += 14 * mm;  // the HUD's lock and theta_b lines
   box.y_min -= 8 * mm;
   // Grow the short side to the image aspect ratio, keeping the centre.
   const double aspect = static_cast<double>(std::max(options.width, 1)) / std::max(options.height, 1);
@@ -251,7 +289,9 @@ Scene build_scene(const Geometry& geometry, const Pose& pose, const Pose& initia
 
   const geom::Placement at{{p.x_r, p.y_r}, p.phi};
   add_marker(sc, "receiver", {p.x_r, p.y_r}, p.phi, z);
-  add_marker(sc, "slide", at(pistol::outlines(geometry, p.s).slide_centre), p.phi, z);
+  const pistol::Outlines o = outlines_of(geometry, p);
+  add_marker(sc, "slide", at(o.slide_centre), p.phi, z);
+  if (o.tilting) add_marker(sc, "barrel", at(o.barrel_centre), p.phi + (p.barrel ? p.barrel->theta : 0.0), z);
   if (options.trace) sc.shapes.push_back(fill({geom::circle(sc.muzzle, z.len(3.5), 16)}, palette::trace));
   add_axes(sc, z);
 

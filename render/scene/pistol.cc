@@ -15,11 +15,55 @@ Path outline_mm(Vec2 anchor, std::vector<Corner> corners) {
   return geom::rounded(corners);
 }
 
+// The drawn hood's top above the bore. The slide's cut-away ends there, so that a locked barrel's
+// hood reaches its top edge and a tilted one leaves a gap: the breech end's drop, true to scale
+// (about 2 mm for reports/g17-class.toml's 1.03 degrees).
+constexpr double kHoodTop = 8.5 * mm;
+constexpr double kWindowLength = 40 * mm;  // cut-away from the breech face forward
+
+// The tilting barrel placed at s_b, theta (model: K on the bore line, axis turned by theta), the
+// slide's cut-away at s and the receiver's bore line for reference.
+void place_tilting_barrel(const Geometry& g, double s, double s_b, double theta, Outlines& o) {
+  const TiltingBarrel& tb = *g.tilting_barrel;
+  const Vec2 k0 = pivot_in_battery(g);
+  const geom::Placement barrel{{k0.x + s_b, k0.y}, theta};
+  o.tilting = true;
+  o.barrel = barrel(tilting_barrel_local(tb));
+  o.pivot = barrel.origin;
+  o.barrel_centre = barrel(Vec2{tb.l_p, 0.0});
+  // The axis line reaches as far as the fixed one (front and rear), in the barrel's own frame.
+  o.reference_bore = o.bore_axis;
+  o.bore_axis = barrel(Path{{o.bore_axis.front().x - k0.x, 0.0}, {o.bore_axis.back().x - k0.x, 0.0}});
+  const double breech_face = k0.x + tb.length - tb.muzzle_ahead + s;
+  const double bottom = g.a - 0.5 * g.slide_height + 1.2 * mm;
+  const double top = std::min(k0.y + kHoodTop, g.a + 0.5 * g.slide_height - 2 * mm);
+  o.slide_window = geom::rounded({{breech_face - kWindowLength, bottom, 0.5 * mm},
+                                  {breech_face, bottom, 0.5 * mm},
+                                  {breech_face, top, 0.0},
+                                  {breech_face - kWindowLength, top, 0.5 * mm}});
+}
+
 }  // namespace
 
 Vec2 muzzle_local(const Geometry& g) { return {g.b - 0.5 * g.slide_length, g.a - g.c}; }
 
-Outlines outlines(const Geometry& g, double s) {
+Vec2 pivot_in_battery(const Geometry& g) { return {g.tilting_barrel->d_b - g.tilting_barrel->l_p, g.a - g.c}; }
+
+Path tilting_barrel_local(const TiltingBarrel& tb) {
+  const double x_m = -tb.muzzle_ahead / mm, x_b = (tb.length - tb.muzzle_ahead) / mm, hood = kHoodTop / mm;
+  return outline_mm({0.0, 0.0}, {{x_m, -6.5, 0.8},
+                                 {x_b - 24, -6.5, 0},
+                                 {x_b - 21, -8.5, 1},
+                                 {x_b - 12, -8.5, 1},
+                                 {x_b - 7, -6.5, 0},
+                                 {x_b, -6.5, 0.8},
+                                 {x_b, hood, 0.8},
+                                 {x_b - 26, hood, 0.5},
+                                 {x_b - 27.5, 6.5, 0},
+                                 {x_m, 6.5, 0.8}});
+}
+
+Outlines outlines(const Geometry& g, double s, double s_b, double theta) {
   const double L = g.slide_length / mm, H = g.slide_height / mm;
   // Frame anchor: slide rear face in battery, slide bottom (the frame rails' top).
   const Vec2 rails{g.b + 0.5 * g.slide_length, g.a - 0.5 * g.slide_height};
@@ -81,7 +125,8 @@ Outlines outlines(const Geometry& g, double s) {
     o.serrations.push_back({{x, slide_top.y - 5 * mm}, {x, slide_top.y - (H - 4) * mm}});
   }
 
-  // Barrel (fixed to the receiver; the P-64 is a straight blowback) and its bore axis.
+  // Barrel (fixed to the receiver; the P-64 is a straight blowback) and its bore axis; a
+  // tilting barrel replaces both below.
   const double r_barrel = 6.5 * mm, x_breech = muzzle.x + g.barrel_length;
   o.barrel = {{muzzle.x, bore_y - r_barrel},
               {x_breech, bore_y - r_barrel},
@@ -96,6 +141,7 @@ Outlines outlines(const Geometry& g, double s) {
   const double x_rear = std::max(x_breech - 8 * mm, x_front + 4 * mm);
   o.spring = geom::zigzag({x_front, bore_y}, {x_rear, bore_y}, 16, 7.5 * mm, 1.5 * mm);
   o.slide_centre = {g.b + s, g.a};
+  if (g.tilting_barrel) place_tilting_barrel(g, s, s_b, theta, o);
   return o;
 }
 

@@ -6,12 +6,27 @@
 // of the picture), y up. The receiver frame is i2 = (cos phi, -sin phi), j2 = (sin phi,
 // cos phi) at the receiver mass centre r_r; the slide mass centre is r_r + (b+s) i2 + a j2
 // and the bore axis runs (a - c) above r_r along i2, the muzzle on the -x2 side.
+//
+// A locked-breech pistol (pistol.action = "short_recoil") also has a tilting barrel: its tilt
+// centre K runs on the bore line at r_r + (d_b - l_p + s_b) i2 + (a - c) j2 and its axis is
+// i_b = cos theta i2 - sin theta j2, theta > 0 dropping the breech end (docs/model.md, "The
+// locked breech"). Without one the barrel is drawn fixed in the receiver, as in a blowback pistol.
 #pragma once
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace recoil::scene {
+
+/// The tilting barrel of a locked-breech pistol: where the model puts it (d_b, l_p, from the
+/// configuration) and how long it is drawn.
+struct TiltingBarrel {
+  double d_b;                   ///< barrel mass centre behind the receiver mass centre along the bore, in battery (m)
+  double l_p;                   ///< tilt centre K ahead of the barrel mass centre, on its axis (m)
+  double length = 0.114;        ///< drawn barrel length, muzzle to breech (m): the Glock 17's published 114 mm
+  double muzzle_ahead = 0.004;  ///< drawn muzzle ahead of K (m): K at the slide's front opening (docs/parameters.md)
+};
 
 /// Pistol geometry, from the configuration (SI).
 struct Geometry {
@@ -24,6 +39,16 @@ struct Geometry {
   double slide_length = 0.155;   ///< drawn slide length (m)
   double slide_height = 0.028;   ///< drawn slide height (m)
   double barrel_length = 0.084;  ///< drawn barrel length, from the muzzle rearward (m)
+  /// pistol.action = "short_recoil": the barrel recoils and tilts (Pose::barrel); none: it is
+  /// fixed in the receiver.
+  std::optional<TiltingBarrel> tilting_barrel = std::nullopt;
+};
+
+/// The tilting barrel at one trajectory sample (SI).
+struct BarrelPose {
+  double s_b = 0.0;    ///< barrel travel relative to the receiver along i2, > 0 rearward (m)
+  double theta = 0.0;  ///< barrel tilt relative to the receiver, > 0 drops the breech end (rad)
+  std::string lock;    ///< lock state for the HUD, e.g. "locked", "unlocking", "unlocked"
 };
 
 /// One trajectory sample (SI).
@@ -38,6 +63,8 @@ struct Pose {
   double F_h;         ///< horizontal hand load (N)
   double F_v;         ///< vertical hand load (N)
   double M_h;         ///< hand moment (N m)
+  /// A locked-breech pistol's barrel; none under blowback.
+  std::optional<BarrelPose> barrel = std::nullopt;
 };
 
 /// What a frame shows and its size.
@@ -71,6 +98,7 @@ inline constexpr Rgba frame{0.34f, 0.36f, 0.39f, 1.0f};
 inline constexpr Rgba grip{0.20f, 0.17f, 0.15f, 1.0f};
 inline constexpr Rgba slide{0.70f, 0.73f, 0.76f, 1.0f};
 inline constexpr Rgba barrel{0.45f, 0.47f, 0.50f, 1.0f};
+inline constexpr Rgba slide_interior{0.88f, 0.89f, 0.91f, 1.0f};  ///< a tilting barrel's cut-away in the slide
 inline constexpr Rgba hidden{0.18f, 0.18f, 0.20f, 1.0f};
 inline constexpr Rgba centre_line{0.35f, 0.35f, 0.40f, 1.0f};
 inline constexpr Rgba spring{0.05f, 0.30f, 0.62f, 1.0f};
@@ -105,7 +133,7 @@ struct Label {
 
 /// A mass-centre marker (drawn as the usual quartered circle).
 struct Marker {
-  std::string name;  ///< "receiver" or "slide"
+  std::string name;  ///< "receiver", "slide" or (a tilting barrel) "barrel"
   Vec2 centre;       ///< world m
   double radius;     ///< m
 };
@@ -147,7 +175,8 @@ Vec2 muzzle_position(const Geometry& geometry, const Pose& pose);
 ViewBox view_box(const Geometry& geometry, const Pose& initial, const FrameOptions& options);
 
 /// HUD text of a pose: time (ms), phase, and unless `brief` phi (deg), s (mm), F_h (N); plus
-/// "receiver motion xM" whenever magnify != 1. Display units from common/units.h.
+/// "receiver motion xM" whenever magnify != 1. A pose with a barrel adds its lock state and,
+/// unless `brief`, s_b (mm) and theta_b (deg) after s. Display units from common/units.h.
 std::vector<std::string> hud_lines(const Pose& pose, double magnify, bool brief);
 
 /// Builds the scene of `pose`. `initial` is the ghost and the reference of the magnification;

@@ -99,6 +99,35 @@ TEST_F(Render, PositivePhiPutsTheMuzzleEndHigherThanTheRear) {
   }
 }
 
+// Topmost pixel of the barrel's colour down a column (-1 if none).
+int topmost_barrel_pixel(const image::Image& img, int column) {
+  for (int y = 0; y < img.height; ++y)
+    if (is_colour(img, column, y, scene::palette::barrel)) return y;
+  return -1;
+}
+
+// The locked breech with the slide at the rear: the barrel's hood shows in the slide's cut-away,
+// and tilting the barrel by th_max drops it by (x - x_K) tan theta at a column x behind the tilt
+// centre K (docs/model.md: the barrel turns about K, theta > 0 drops the breech end).
+TEST_F(Render, TheTiltedBarrelsBreechEndIsDrawnLowerByTheTilt) {
+  const scene::Geometry g = test::g17_geometry();
+  const double th = 0.018, s_b = 0.005;
+  const Pose level = test::barrel_pose(0, 0, 0, 0.033, s_b, 0.0), tilted = test::barrel_pose(0, 0, 0, 0.033, s_b, th);
+  const scene::Scene sc0 = scene::build_scene(g, level, level, {}, plain());
+  const scene::Scene sc1 = scene::build_scene(g, tilted, level, {}, plain());
+  const image::Image img0 = context_->render(sc0, 1280, 720), img1 = context_->render(sc1, 1280, 720);
+  // 4 mm ahead of the barrel's breech end: on the hood, inside the cut-away.
+  const scene::TiltingBarrel& tb = *g.tilting_barrel;
+  const double x_k = tb.d_b - tb.l_p + s_b, x = x_k + tb.length - tb.muzzle_ahead - 0.004;
+  const int column = column_of(sc0, x);
+  const int y0 = topmost_barrel_pixel(img0, column), y1 = topmost_barrel_pixel(img1, column);
+  ASSERT_GT(y0, 0);
+  ASSERT_GT(y1, 0);
+  const double px_per_m = 720.0 / sc0.view.height();
+  EXPECT_NEAR(y1 - y0, (x - x_k) * std::tan(th) * px_per_m, 1.5) << "about 7 px at 1280x720";
+  EXPECT_GE(y1 - y0, 5);
+}
+
 TEST_F(Render, TheImageHasTheRequestedSize) {
   const Pose p = pose(0, 0, 0, 0);
   const image::Image img = context_->render(scene::build_scene(p64_geometry(), p, p, {}, plain(321, 203)), 321, 203);

@@ -107,7 +107,7 @@ int compare(const CompareArgs& a) {
     gl::OffscreenContext ctx;
     for (size_t i = 0; i < configs.size(); ++i) {
       const auto& c = configs[i];
-      const scene::Geometry geometry{c.params.a, c.params.b, c.params.c, c.params.s_max, c.params.e_1, c.params.e_2};
+      const scene::Geometry geometry = report::frame_geometry(c.params);
       scene::FrameOptions tile;
       tile.width = 640;
       tile.height = 360;

@@ -116,7 +116,7 @@ results::Assessment write_report(const config::Config& c, const std::string& out
   stage("drawing frames and figures");
   const std::string ffmpeg = frames.poses.empty() ? "" : gl::find_ffmpeg();
   if (!ffmpeg.empty()) frames.animation.video = "animation.mp4";
-  const scene::Geometry geometry{c.params.a, c.params.b, c.params.c, c.params.s_max, c.params.e_1, c.params.e_2};
+  const scene::Geometry geometry = report::frame_geometry(c.params);
   scene::FrameOptions fo;
   fo.width = c.report.width;
   fo.height = c.report.height;

@@ -18,8 +18,19 @@ struct FramePlan {
   static constexpr int kSheetColumns = 3;  ///< contact sheet columns
 };
 
-/// The pose of a sample, labelled with `phase`.
-scene::Pose pose_of(const model::Params& p, const sim::Sample& s, const std::string& phase);
+/// The drawn geometry of a configuration: a locked-breech pistol (pistol.action = "short_recoil")
+/// with its tilting barrel where the model puts it, a blowback pistol with its barrel fixed.
+scene::Geometry frame_geometry(const model::Params& p);
+
+/// The pose of a sample, labelled with `phase`; with `barrel` (the sample's barrel sample under
+/// pistol.action = "short_recoil") also the barrel's travel, tilt and lock state.
+scene::Pose pose_of(const model::Params& p, const sim::Sample& s, const std::string& phase,
+                    const sim::BarrelSample* barrel = nullptr);
+
+/// The HUD's name of a barrel sample's lock state: "locked, in battery", "locked" (coupled on the
+/// locked travel), "unlocking" / "relocking" (coupled on the cam ramp, barrel moving rearward /
+/// forward), "unlocked" (the slide running free of the barrel), "parked" (the barrel caught).
+std::string lock_label(const model::Params& p, const sim::BarrelSample& b);
 
 /// The sample nearest to t (samples lie on a uniform grid; t beyond the last sample, e.g. of
 /// a run that failed, gives the last one).

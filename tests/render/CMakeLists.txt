@@ -2,6 +2,12 @@ add_executable(render_test scene_test.cc barrel_scene_test.cc image_test.cc gl_t
 target_link_libraries(render_test PRIVATE recoil_gl recoil_scene recoil_image recoil_common GTest::gtest_main)
 gtest_discover_tests(render_test DISCOVERY_MODE PRE_TEST)
 
+# The frames' poses of a simulated locked-breech shot (report/animation.h: the barrel from the
+# simulation), no OpenGL.
+add_executable(barrel_frames_test barrel_frames_test.cc)
+target_link_libraries(barrel_frames_test PRIVATE recoil_report GTest::gtest_main)
+gtest_discover_tests(barrel_frames_test)
+
 # The renderer module seen from the program (dlopen on first use, exit 4 when missing).
 add_executable(renderer_module_test renderer_module_test.cc)
 target_link_libraries(renderer_module_test PRIVATE GTest::gtest_main recoil_flags)

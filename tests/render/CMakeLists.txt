@@ -39,6 +39,6 @@ gtest_discover_tests(plot_front_test)
 # leaks of OSMesa/llvmpipe suppressed by cmake/lsan.supp); the frames writer (frames drawn on
 # several threads) and the plot module's front loaded from several threads under ThreadSanitizer.
 # The quality test's 4x4-supersampled 1280x720 references are left to the default tree there.
-recoil_sanitizer_test(render render_test LABEL sanitize FILTER "*-Quality.WrittenFramesMatchA4x4SupersampledReference")
+recoil_sanitizer_test(render render_test LABEL sanitize FILTER "*-Quality.WrittenFramesMatchA4x4SupersampledReference:Quality.WrittenShortRecoilFramesMatchA4x4SupersampledReference")
 recoil_sanitizer_test(render render_test LABEL tsan FILTER "Render.TheFramesWriter*")
 recoil_sanitizer_test(plot_front plot_front_test LABEL tsan FILTER "*")

@@ -77,6 +77,24 @@ std::vector<scene::Pose> firing_cycle(int n) {
   return poses;
 }
 
+// A locked-breech cycle (reports/g17-class.toml's layout): locked to 3 mm, the barrel then
+// tilting to th_max over a 2 mm ramp and parked at 5 mm while the slide runs to 33 mm and back.
+std::vector<scene::Pose> short_recoil_cycle(int n) {
+  std::vector<scene::Pose> poses;
+  for (int i = 0; i < n; ++i) {
+    const double u = static_cast<double>(i) / (n - 1);
+    const double s = 0.033 * std::sin(3.14159 * std::min(1.0, 1.4 * u));
+    const double s_b = std::min(s, 0.005), ramp = std::clamp((s_b - 0.003) / 0.002, 0.0, 1.0);
+    scene::Pose p = test::barrel_pose(0.06 * std::sin(3.0 * u), 0.003 * std::sin(5.0 * u), 0.001 * u, s, s_b,
+                                      0.018 * ramp * ramp * (3.0 - 2.0 * ramp), s > s_b ? "unlocked" : "locked");
+    p.t = 0.03 * u;
+    p.phase = "recoil";
+    p.F_h = 100.0 * i;
+    poses.push_back(p);
+  }
+  return poses;
+}
+
 class Quality : public test::ContextTest {};
 
 TEST_F(Quality, WrittenFramesMatchA4x4SupersampledReference) {
@@ -95,6 +113,26 @@ TEST_F(Quality, WrittenFramesMatchA4x4SupersampledReference) {
     std::printf("frame %2zu: mean %.3f, 99.9 %% %d, max %d\n", i, d.mean, d.p999, d.max);
     EXPECT_TRUE(within_limits(d)) << "frame " << i << ": mean " << d.mean << " (limit " << kMeanLimit << "), 99.9 % "
                                   << d.p999 << " (" << kP999Limit << "), max " << d.max << " (" << kMaxLimit << ")";
+  }
+}
+
+// The tilting barrel adds thin features (the gap over the dropped hood, the breech face, the
+// pivot symbol) and a colour (the cut-away) to the animation's palette: the same limits hold.
+TEST_F(Quality, WrittenShortRecoilFramesMatchA4x4SupersampledReference) {
+  const scene::Geometry g = test::g17_geometry();
+  const std::vector<scene::Pose> poses = short_recoil_cycle(16);
+  const scene::FrameOptions o;
+  const auto dir = std::filesystem::path(testing::TempDir()) / "recoil_quality_barrel_frames";
+  std::filesystem::remove_all(dir);
+  const std::vector<std::string> paths = write_frames(*context_, g, poses, o, dir.string());
+  image::Image reference;
+  for (const size_t i : {size_t{0}, size_t{4}, size_t{12}}) {
+    const std::vector<scene::Pose> history(poses.begin(), poses.begin() + static_cast<std::ptrdiff_t>(i));
+    const scene::Scene sc = scene::build_scene(g, poses[i], poses.front(), history, o);
+    context_->render(sc, o.width, o.height, reference, Antialias::Supersample4);
+    const Difference d = difference(image::read_png(paths[i]), reference);
+    std::printf("short recoil frame %2zu: mean %.3f, 99.9 %% %d, max %d\n", i, d.mean, d.p999, d.max);
+    EXPECT_TRUE(within_limits(d)) << "frame " << i << ": mean " << d.mean << ", 99.9 % " << d.p999 << ", max " << d.max;
   }
 }
 

@@ -1,6 +1,12 @@
-add_executable(render_test scene_test.cc image_test.cc gl_test.cc quality_test.cc)
+add_executable(render_test scene_test.cc barrel_scene_test.cc image_test.cc gl_test.cc quality_test.cc)
 target_link_libraries(render_test PRIVATE recoil_gl recoil_scene recoil_image recoil_common GTest::gtest_main)
 gtest_discover_tests(render_test DISCOVERY_MODE PRE_TEST)
+
+# The frames' poses of a simulated locked-breech shot (report/animation.h: the barrel from the
+# simulation), no OpenGL.
+add_executable(barrel_frames_test barrel_frames_test.cc)
+target_link_libraries(barrel_frames_test PRIVATE recoil_report GTest::gtest_main)
+gtest_discover_tests(barrel_frames_test)
 
 # The renderer module seen from the program (dlopen on first use, exit 4 when missing).
 add_executable(renderer_module_test renderer_module_test.cc)
@@ -33,6 +39,6 @@ gtest_discover_tests(plot_front_test)
 # leaks of OSMesa/llvmpipe suppressed by cmake/lsan.supp); the frames writer (frames drawn on
 # several threads) and the plot module's front loaded from several threads under ThreadSanitizer.
 # The quality test's 4x4-supersampled 1280x720 references are left to the default tree there.
-recoil_sanitizer_test(render render_test LABEL sanitize FILTER "*-Quality.WrittenFramesMatchA4x4SupersampledReference")
+recoil_sanitizer_test(render render_test LABEL sanitize FILTER "*-Quality.WrittenFramesMatchA4x4SupersampledReference:Quality.WrittenShortRecoilFramesMatchA4x4SupersampledReference")
 recoil_sanitizer_test(render render_test LABEL tsan FILTER "Render.TheFramesWriter*")
 recoil_sanitizer_test(plot_front plot_front_test LABEL tsan FILTER "*")

@@ -53,8 +53,14 @@ sim::Result csv_samples(const sim::Result& r, double dt_out) {
   sim::Result out;
   const auto every = static_cast<size_t>(std::max(1.0, std::floor(kCsvStep / dt_out * (1.0 + 1e-9))));
   out.samples.reserve(r.samples.size() / every + 1);
-  for (size_t i = 0; i < r.samples.size(); i += every) out.samples.push_back(r.samples[i]);
-  if (every > 1 && !r.samples.empty() && (r.samples.size() - 1) % every) out.samples.push_back(r.samples.back());
+  // A locked breech's barrel samples (s_b, theta_b, lambda, ...) go with their samples.
+  const bool barrel = r.barrel.size() == r.samples.size();
+  auto keep = [&](size_t i) {
+    out.samples.push_back(r.samples[i]);
+    if (barrel) out.barrel.push_back(r.barrel[i]);
+  };
+  for (size_t i = 0; i < r.samples.size(); i += every) keep(i);
+  if (every > 1 && !r.samples.empty() && (r.samples.size() - 1) % every) keep(r.samples.size() - 1);
   return out;
 }
 

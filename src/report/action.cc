@@ -148,33 +148,32 @@ Table checks_table(const config::Config& c, const sim::Result& r, const sim::Bar
   if (shot.t_exit && b.t_unlock) {
     const double margin = *b.t_unlock - *shot.t_exit;
     t.rows.push_back({text_cell("the bullet leaves the bore before the lugs disengage"),
-                      text_cell("exit at " + display(*shot.t_exit - shot.t_shot, Dim::Time) + ", s = " +
-                                display(shot.at_exit[3], Dim::Length, 3) + " of d_free " +
+                      text_cell("exit at " + display(*shot.t_exit - shot.t_shot, Dim::Time) +
+                                ", s = " + display(shot.at_exit[3], Dim::Length, 3) + " of d_free " +
                                 display(c.params.barrel.d_free, Dim::Length, 3) + "; unlock " +
                                 display(std::abs(margin), Dim::Time) + (margin >= 0 ? " later" : " earlier")),
                       verdict(margin >= 0)});
   }
   t.rows.push_back({text_cell("the barrel unlocks"),
-                    text_cell(b.t_unlock ? "at " + display(*b.t_unlock - shot.t_shot, Dim::Time) +
-                                               ", the slide at " + display(b.v_unlock, Dim::Velocity) +
-                                               " relative to the receiver"
+                    text_cell(b.t_unlock ? "at " + display(*b.t_unlock - shot.t_shot, Dim::Time) + ", the slide at " +
+                                               display(b.v_unlock, Dim::Velocity) + " relative to the receiver"
                                          : "never: the locked group does not reach d_free"),
                     verdict(b.t_unlock.has_value())});
-  t.rows.push_back(
-      {text_cell("the barrel stop takes up the barrel"),
-       text_cell(b.t_stop ? "at " + display(*b.t_stop - shot.t_shot, Dim::Time) + ", " + display(b.v_stop, Dim::Velocity)
-                          : "the barrel does not reach its stop"),
-       {b.t_stop ? "reached" : "not reached", Tone::Muted}});
+  t.rows.push_back({text_cell("the barrel stop takes up the barrel"),
+                    text_cell(b.t_stop ? "at " + display(*b.t_stop - shot.t_shot, Dim::Time) + ", " +
+                                             display(b.v_stop, Dim::Velocity)
+                                       : "the barrel does not reach its stop"),
+                    {b.t_stop ? "reached" : "not reached", Tone::Muted}});
   t.rows.push_back({text_cell("largest tension in the lock while coupled"),
                     text_cell(display(std::max(0.0, -b.lambda_min), Dim::Force) + " (largest compression " +
                               display(std::max(0.0, b.lambda_max), Dim::Force) + ")"),
                     {design_limit(c, "lock_load") ? "see the limits" : "no limit set", Tone::Muted}});
-  t.rows.push_back({text_cell("the lugs engage again and the group returns to battery"),
-                    text_cell(b.t_relock && shot.t_battery
-                                  ? "relock at " + display(*b.t_relock - shot.t_shot, Dim::Time) + ", battery at " +
-                                        display(*shot.t_battery - shot.t_shot, Dim::Time)
-                                  : "not within the shot interval"),
-                    verdict(b.t_relock && shot.t_battery)});
+  t.rows.push_back(
+      {text_cell("the lugs engage again and the group returns to battery"),
+       text_cell(b.t_relock && shot.t_battery ? "relock at " + display(*b.t_relock - shot.t_shot, Dim::Time) +
+                                                    ", battery at " + display(*shot.t_battery - shot.t_shot, Dim::Time)
+                                              : "not within the shot interval"),
+       verdict(b.t_relock && shot.t_battery)});
   return t;
 }
 

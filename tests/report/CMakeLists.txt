@@ -2,7 +2,7 @@
 add_executable(report_test report_test.cc)
 target_link_libraries(report_test PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json recoil_report)
 target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/app)
-target_compile_definitions(report_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>")
+target_compile_definitions(report_test PRIVATE RECOIL_BINARY="$<TARGET_FILE:recoil>" RECOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(report_test recoil)
 recoil_add_gtests(report_test SHARED_SUITES Report TIMEOUT 300)
 

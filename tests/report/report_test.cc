@@ -2,6 +2,7 @@
 // to summary.json's, atomic replacement.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -175,4 +176,35 @@ TEST_F(Report, TheTimeSeriesIsWrittenAtATenthOfAMillisecondFromTheFullRateRun) {
   ASSERT_EQ(t.size(), 2501u);
   for (size_t i = 0; i < t.size(); i += 250) EXPECT_NEAR(t[i], 1e-4 * static_cast<double>(i), 1e-12) << i;
   EXPECT_NEAR(t.back(), 0.25, 1e-12);
+}
+
+// A locked breech's report: its timeseries.csv has the barrel's columns, thinned with their
+// samples, equal to `recoil simulate`'s full-rate file at the same times.
+TEST(ReportCommand, ALockedBreechsTimeSeriesKeepsTheBarrelsColumns) {
+  TempDir d;
+  const std::string cfg = std::string(RECOIL_SOURCE_DIR) + "/reports/g17-class.toml";
+  ASSERT_EQ(run("report " + cfg + " --set report.frames=0 --set study.shots=1 -o out -q", d.path).code, 0);
+  ASSERT_EQ(run("simulate " + cfg + " -o full.csv", d.path).code, 0);
+  auto rows = [](const std::string& text) {
+    std::istringstream in(text);
+    std::vector<std::vector<std::string>> out;
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::vector<std::string> cells;
+      std::istringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+      out.push_back(cells);
+    }
+    return out;
+  };
+  const auto report = rows(cli::slurp(d.path / "out/g17-class/timeseries.csv"));
+  const auto full = rows(cli::slurp(d.path / "full.csv"));
+  ASSERT_GT(report.size(), 100u);
+  ASSERT_EQ(report.front(), full.front());  // the same header, barrel columns included
+  const auto& h = report.front();
+  for (const char* c : {"s_b", "theta_b", "lambda", "lock_state"})
+    EXPECT_NE(std::find(h.begin(), h.end(), c), h.end()) << c;
+  // Every 10th row of the 1e-5 s run.
+  for (size_t i = 1; i < report.size() - 1; i += 97) EXPECT_EQ(report[i], full[1 + 10 * (i - 1)]) << "row " << i;
 }

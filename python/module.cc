@@ -73,6 +73,17 @@ py::dict series_arrays(const model::Params& p, const sim::Result& r) {
   }
   py::dict out;
   for (size_t c = 0; c < columns.size(); ++c) out[std::string(columns[c].name).c_str()] = cols[c];
+  // pistol.action = "short_recoil": the barrel's columns, as in the CSV (s_b, theta_b, lambda, ...).
+  if (!r.barrel.empty() && r.barrel.size() == r.samples.size())
+    for (const auto& c : results::barrel_columns()) {
+      py::array_t<double> a(n);
+      double* v = a.mutable_data();
+      for (py::ssize_t i = 0; i < n; ++i) {
+        const auto k = static_cast<size_t>(i);
+        v[i] = c.get(p, r.samples[k], r.barrel[k]);
+      }
+      out[std::string(c.name).c_str()] = a;
+    }
   out[std::string(results::kModeColumn).c_str()] = mode;
   return out;
 }

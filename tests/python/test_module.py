@@ -226,3 +226,20 @@ def test_ballistics_of_a_load_that_cannot_fire_raises_input_error():
         recoil.ballistics(set={"ballistics.p_0": "5000 MPa"})
     with pytest.raises(recoil.InputError, match="rtol"):
         recoil.ballistics(rtol=0.5)
+
+
+def test_a_locked_breech_gives_the_barrels_columns(source):
+    """reports/g17-class.toml: the barrel's columns beside the others, as the CSV has them, and
+    consistent with the mechanism: locked to the slide while coupled, tilted by the cam only past
+    the locked travel, the coupling force zero outside the coupled state."""
+    r = recoil.simulate(os.path.join(source, "reports", "g17-class.toml"), shots=1)
+    ts = r["timeseries"]
+    for c in ("s_b", "theta_b", "ds_b", "x_b", "y_b", "lambda", "lock_state"):
+        assert c in ts and len(ts[c]) == len(ts["t"]), c
+    coupled = ts["lock_state"] == 1  # model::Mode: battery 0, coupled 1, unlocked 2, parked 3
+    assert coupled.any() and (ts["lock_state"] == 3).any()
+    np.testing.assert_array_equal(ts["s_b"][coupled], ts["s"][coupled])
+    assert np.all(ts["lambda"][~coupled] == 0.0)
+    assert np.all(ts["theta_b"][ts["s_b"] <= 0.003] == 0.0)  # d_free = 3 mm
+    assert ts["theta_b"].max() == pytest.approx(0.018, abs=1e-12)  # th_max, parked on the stop
+    assert -ts["lambda"].min() == pytest.approx(r["metrics"]["lock_load"], rel=2e-3)

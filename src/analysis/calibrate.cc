@@ -229,6 +229,7 @@ void describe(const Fit& fit, const LeastSquaresResult& ls, const CalibrationOpt
   out.cells.clear();
   out.unidentifiable.clear();
   out.singular_values.clear();
+  out.profiled.clear();
   out.misfit = false;
   const Covariance cov = covariance(fit, ls, out);
   out.params = fitted_params(fit, ls, cov);
@@ -246,6 +247,130 @@ void describe(const Fit& fit, const LeastSquaresResult& ls, const CalibrationOpt
         out.misfit = true;
       }
   out.intervals_valid = !out.misfit;
+}
+
+// What the profile of one loose parameter found: its interval's ends (nullopt: the cost stays
+// within the limit up to the search bound) and the lowest point it met.
+struct Profile {
+  std::optional<double> lo, hi;
+  VectorXd lowest;
+  double lowest_cost = std::numeric_limits<double>::infinity();
+  int evaluations = 0, jacobians = 0;
+};
+
+// The profile likelihood of variable j (log space) from the best point ls: held at growing
+// distances either side, every other variable refitted from the previous point.
+Profile profile_of(const Fit& fit, const LeastSquaresResult& ls, size_t j, double half, const LeastSquaresOptions& so) {
+  const double limit = ls.cost + 0.5 * 3.841458820694124;
+  const auto k = static_cast<Eigen::Index>(j);
+  std::vector<size_t> free;
+  for (size_t q = 0; q < fit.unknowns(); ++q)
+    if (q != j) free.push_back(q);
+  Profile out;
+  const Variable& v = fit.vars()[j];
+  for (const double dir : {-1.0, 1.0}) {
+    VectorXd at = ls.u;
+    std::optional<double> end;  // the first distance out of the limit
+    bool bounded = false;
+    // Steps of half the linearised half-width, growing, to 10 log units (a factor 2e4).
+    std::vector<double> distances;
+    const double unit = std::isfinite(half) && half > 0.0 ? std::min(0.5 * half, 0.5) : 0.25;
+    for (const double m : {1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0})
+      if (m * unit <= 10.0) distances.push_back(m * unit);
+    for (const double d : distances) {
+      if (so.deadline && budget::now() >= *so.deadline) break;
+      VectorXd held = at;
+      held[k] = std::clamp(ls.u[k] + dir * d, fit.lower(j), fit.upper(j));
+      const bool at_bound = held[k] == fit.lower(j) || held[k] == fit.upper(j);
+      try {
+        const LeastSquaresProblem p = fit.problem(free, held);
+        VectorXd x(static_cast<Eigen::Index>(free.size()));
+        for (size_t q = 0; q < free.size(); ++q)
+          x[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];
+        const LeastSquaresResult r = least_squares(p, x, so);
+        out.evaluations += r.evaluations;
+        out.jacobians += r.jacobians;
+        for (size_t q = 0; q < free.size(); ++q)
+          held[static_cast<Eigen::Index>(free[q])] = r.u[static_cast<Eigen::Index>(q)];
+        if (r.cost < out.lowest_cost) out.lowest = held, out.lowest_cost = r.cost;
+        if (r.cost > limit) {
+          end = v.value(held[k]);
+          bounded = true;
+          break;
+        }
+      } catch (const SimulationError&) {
+        end = v.value(held[k]);  // the model fails there: the data's side ends before it
+        bounded = true;
+        break;
+      }
+      at = held;
+      if (at_bound) break;
+    }
+    if (bounded) (dir < 0 ? out.lo : out.hi) = end;
+  }
+  return out;
+}
+
+// CalibrationOptions::profile_loose: the loose parameters' intervals from their profiles; the
+// search goes on from a lower point a profile meets (once), and the profiles are redone there.
+void profile_loose(const Fit& fit, LeastSquaresResult& ls, const CalibrationOptions& o, const LeastSquaresOptions& so,
+                   CalibrationResult& out) {
+  for (int round = 0; round < 2; ++round) {
+    // Loose: in a direction the data leave unbounded, or a linearised 95 % half-width above 0.25
+    // log units (+-28 %), where a rugged or one-sided cost makes the linear interval misleading
+    // (a barrel stop's k_bs came out at half the truth with an interval of +-50 % ending below it).
+    std::vector<size_t> loose;
+    std::vector<double> half;
+    for (size_t j = 0; j < fit.vars().size(); ++j) {
+      const Variable& v = fit.vars()[j];
+      if (!v.log_space || (out.valley_profiled && (v.name == "slide.k_c1" || v.name == "slide.b_c1"))) continue;
+      const FittedParam& p = out.params[j];
+      const double h = p.lo95 && p.hi95 && *p.lo95 > 0.0 ? 0.5 * std::log(*p.hi95 / *p.lo95)
+                                                         : std::numeric_limits<double>::infinity();
+      bool in_direction = false;
+      for (const auto& d : out.unidentifiable)
+        for (const auto& c : d.components) in_direction = in_direction || c.first == v.name;
+      if (in_direction || h > 0.25) {
+        loose.push_back(j);
+        half.push_back(h);
+      }
+    }
+    if (loose.empty()) return;
+    std::vector<Profile> profiles;
+    const VectorXd* lowest = nullptr;
+    double lowest_cost = ls.cost - std::max(0.5, 1e-6 * ls.cost);
+    for (size_t i = 0; i < loose.size(); ++i) {
+      profiles.push_back(profile_of(fit, ls, loose[i], half[i], so));
+      out.evaluations += profiles.back().evaluations;
+      out.jacobians += profiles.back().jacobians;
+    }
+    for (const auto& p : profiles)
+      if (p.lowest_cost < lowest_cost) lowest = &p.lowest, lowest_cost = p.lowest_cost;
+    if (lowest && round == 0) {
+      try {
+        LeastSquaresResult lower = least_squares(fit.problem(), *lowest, so);
+        out.evaluations += lower.evaluations;
+        out.jacobians += lower.jacobians;
+        if (lower.cost < ls.cost) {
+          lower.start_cost = ls.start_cost;
+          ls = std::move(lower);
+          describe(fit, ls, o, out);
+          out.valley_profiled = false;  // the valley's widening was of the point left behind
+          ++out.valley_moves;
+          if (!out.intervals_valid) return;
+          continue;
+        }
+      } catch (const SimulationError&) {
+      }
+    }
+    for (size_t i = 0; i < loose.size(); ++i) {
+      FittedParam& p = out.params[loose[i]];
+      p.lo95 = profiles[i].lo && *profiles[i].lo > p.lower ? profiles[i].lo : std::nullopt;
+      p.hi95 = profiles[i].hi && *profiles[i].hi < p.upper ? profiles[i].hi : std::nullopt;
+      out.profiled.push_back(p.key);
+    }
+    return;
+  }
 }
 
 }  // namespace calibration
@@ -297,6 +422,7 @@ CalibrationResult calibrate(const std::vector<Experiment>& experiments, const Ca
     ++out.valley_moves;
     calibration::describe(fit, ls, o, out);
   }
+  if (o.profile_loose && out.intervals_valid) calibration::profile_loose(fit, ls, o, so, out);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
 }

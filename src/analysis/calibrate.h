@@ -105,6 +105,14 @@ struct CalibrationOptions {
   /// other than the staged one, and after a misfit: for a fit begun next to its answer (the
   /// diagnosis' joint check) that has no staged start to find the valley's lowest ripple.
   bool valley_from_any_start = false;
+  /// The parameters (log-space ones) of a direction the data leave loose (unidentifiable: a
+  /// linearised 95 % half-width above 1 in log units) get their interval from the profile
+  /// likelihood instead: the parameter held at steps away from the fit, the others refitted, the
+  /// interval ending where the cost rises by chi2(1, 95 %) / 2. A loose direction's cost is far from
+  /// quadratic (a barrel stop seen by five samples: b_bs anywhere over three decades within a cost
+  /// of 2), so the linearised interval claims a precision the data do not have. The command sets
+  /// it; the diagnosis' many fits leave it off.
+  bool profile_loose = false;
   /// Converged when the cost (noise units) fell by less than this over 10 steps: a chi-square
   /// change of 1, below what the data tell apart (LeastSquaresOptions::stall_cost; 0: off).
   double stall_cost = 0.5;
@@ -225,6 +233,8 @@ struct CalibrationResult {
   bool valley_profiled = false;
   /// How often the search went on from a lower point its valley profile met (calibrate()).
   int valley_moves = 0;
+  /// The parameters whose interval is their profile likelihood's (CalibrationOptions::profile_loose).
+  std::vector<std::string> profiled;
 };
 
 /// The memory model of a fit (docs/limits.md): the bytes held at its peak with `data_samples`

@@ -164,6 +164,7 @@ Json calibration_json(const analysis::CalibrationResult& r, const Json& meta) {
   j["budget_exhausted"] = r.budget_exhausted;
   j["valley_profiled"] = r.valley_profiled;
   j["valley_moves"] = r.valley_moves;
+  j["profiled"] = r.profiled;  // intervals from the profile likelihood (loose parameters)
   // Whether the fit is at the noise level, and where it is not (chi-square per channel x phase).
   Json cells = Json::array();
   for (const auto& c : r.cells)

@@ -142,6 +142,7 @@ int calibrate(const CalibrateArgs& a) {
   o.fit = analysis::resolve_fit_keys(o.fit);
   o.fit_time_offset = !a.fix_time_offset;
   o.starts = a.starts;
+  o.profile_loose = true;  // a user reads these intervals: the loose ones from their profiles
   o.wall_budget_s = a.budget;
   o.threads = a.jobs;
   o.solver.max_iterations = a.max_iterations;

@@ -362,17 +362,20 @@ TEST(Calibrate, SearchesASignedEffectParameterWithinItsDeclaredRangeAndKeepsInte
 // made by the truth path (analysis/synth: its own instruments, tighter tolerance), on four noise
 // draws. The cam friction acts over the whole 2 mm ramp: recovered within 1 % (measured: 0.1 %
 // over ten draws), its interval holding the truth, every draw. The stop acts for about 0.1 ms
-// (5 samples): its (k_bs, b_bs) valley is rugged like the backstop's, and without a staged search
-// of its own the fit ends in another ripple on many draws (measured: both intervals holding the
-// truth on 4 of 10 draws, docs/model.md "Calibrating the locked breech"), so only the fit's
-// convergence is asserted for it here.
-TEST(Calibrate, RecoversTheCamFrictionOfALockedBreech) {
+// (5 samples): the cost is nearly flat in (k_bs, b_bs) (b_bs anywhere over three decades within a
+// cost of 2), so their intervals come from the profile likelihood (profile_loose, as the command
+// runs it): wide, one-sided for b_bs, and holding the truth. Measured over ten draws: b_bs 10 of
+// 10, k_bs 9 of 10; the linearised intervals held both on 4 of 10. A 95 % interval may miss: each
+// must hold the truth on at least 3 of the 4 draws (2 misses or more: 1.4 % if they are right).
+TEST(Calibrate, RecoversTheCamFrictionAndBoundsTheBarrelStopOfALockedBreech) {
   const std::string cfg = std::string(RECOIL_SOURCE_DIR) + "/reports/g17-class.toml";
   const std::map<std::string, double> truth{{"barrel.b_cam", 160.0}, {"barrel.k_bs", 3e7}, {"barrel.b_bs", 1200.0}};
   const std::vector<std::string> sets{"series.shots=1"};
   auto truth_sets = sets;
   for (const auto& [k, v] : truth) truth_sets.push_back(k + "=" + std::to_string(v));
-  for (unsigned seed = 1; seed <= 4; ++seed) {
+  std::map<std::string, int> held;
+  constexpr unsigned kDraws = 4;
+  for (unsigned seed = 1; seed <= kDraws; ++seed) {
     analysis::SynthSpec spec;
     spec.params = config::load_config(cfg, truth_sets).params;
     spec.sets = sets;
@@ -384,18 +387,25 @@ TEST(Calibrate, RecoversTheCamFrictionOfALockedBreech) {
     CalibrationOptions o;
     o.fit.clear();  // the default fit keys are the hand's and the backstop's
     for (const auto& [k, v] : truth) o.fit.push_back(k);
+    o.profile_loose = true;
     const auto r = analysis::calibrate({{config::load_config(cfg, sets), out.measurement}}, o);
     ASSERT_TRUE(r.converged) << r.reason << ", seed " << seed;
-    bool found = false;
-    for (const auto& p : r.params) {
-      if (p.key != "barrel.b_cam") continue;
-      found = true;
-      ASSERT_TRUE(p.lo95 && p.hi95) << "seed " << seed;
-      EXPECT_LE(*p.lo95, 160.0) << "seed " << seed << ": " << p.value;
-      EXPECT_GE(*p.hi95, 160.0) << "seed " << seed << ": " << p.value;
-      EXPECT_NEAR(p.value / 160.0, 1.0, 0.01) << "seed " << seed;
-    }
-    EXPECT_TRUE(found);
+    EXPECT_TRUE(r.intervals_valid) << "seed " << seed;
     EXPECT_NEAR(r.nrmse, 1.0, 0.05) << "seed " << seed;
+    for (const auto& p : r.params) {
+      if (!truth.count(p.key)) continue;
+      const double t = truth.at(p.key);
+      const auto [lo, hi] = analysis::interval_of(p);
+      held[p.key] += lo <= t && t <= hi;
+      if (p.key == "barrel.b_cam") {
+        EXPECT_TRUE(p.lo95 && p.hi95) << "seed " << seed;
+        EXPECT_NEAR(p.value / t, 1.0, 0.01) << "seed " << seed;
+        EXPECT_TRUE(lo <= t && t <= hi) << "seed " << seed << ": " << p.value;
+      } else {
+        EXPECT_NE(std::find(r.profiled.begin(), r.profiled.end(), p.key), r.profiled.end())
+            << p.key << ", seed " << seed;
+      }
+    }
   }
+  for (const auto& [k, v] : truth) EXPECT_GE(held[k], static_cast<int>(kDraws) - 1) << k;
 }

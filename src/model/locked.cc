@@ -31,12 +31,16 @@ Cam cam(const Barrel& b, double s_b) {
   return {b.th_max * S, b.th_max * S1 / L, b.th_max * S2 / (L * L)};
 }
 
-BarrelGeometry barrel_geometry(const Params& p, double s_b) {
+namespace {
+
+// The barrel's geometry at s_b, with the cosine and sine of its tilt (bore_direction needs them).
+BarrelGeometry geometry5(const Params& p, double s_b, CosSin& tilt) {
   const Barrel& b = p.barrel;
   BarrelGeometry g;
   g.cam = cam(b, s_b);
   // theta is 0 in battery and on the locked travel, most of the cycle: no sincos there.
-  const auto [ct, st] = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
+  tilt = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
+  const double ct = tilt.c, st = tilt.s;
   const double th1 = g.cam.th1, th2 = g.cam.th2, l = b.l_p;
   g.U = b.d_b - l + s_b + l * ct;
   g.W = h_b(p) - l * st;
@@ -47,10 +51,24 @@ BarrelGeometry barrel_geometry(const Params& p, double s_b) {
   return g;
 }
 
-Mat5 mass_matrix5(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
+// What the mass matrix, the force vector and the load directions at one q have in common: the
+// trig of phi and of the tilt, the cam and the barrel's geometry. A right-hand side used to
+// compute each of them two or three times; the values are the same, so are the results.
+struct Kinematics5 {
+  CosSin phi, tilt;
+  BarrelGeometry g;
+};
+Kinematics5 kinematics5(const Params& p, const Vec5& q) {
+  Kinematics5 k;
+  k.phi = cos_sin(q[0]);
+  k.g = geometry5(p, q[4], k.tilt);
+  return k;
+}
+
+Mat5 mass_terms5(const Params& p, const Vec5& q, const Kinematics5& k) {
+  const auto [c, sn] = k.phi;
   const double bs = p.b + q[3];
-  const auto g = barrel_geometry(p, q[4]);
+  const auto& g = k.g;
   const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb;
   const double Jb = p.barrel.J_b;
   Mat5 A;
@@ -74,37 +92,31 @@ Mat5 mass_matrix5(const Params& p, const Vec5& q) {
   return A;
 }
 
-Vec5 breech_direction(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
+Vec5 breech_dir5(const Params& p, const Kinematics5& k) {
   Vec5 d;
-  d << h_b(p), c, -sn, 1.0, 0.0;
+  d << h_b(p), k.phi.c, -k.phi.s, 1.0, 0.0;
   return d;
 }
 
-Vec5 bore_direction(const Params& p, const Vec5& q) {
-  const double th = cam(p.barrel, q[4]).th;
-  const auto [ct, st] = th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(th);
+Vec5 bore_dir5(const Params& p, const Vec5& q, const Kinematics5& k) {
+  const double th = k.g.cam.th;
+  const auto [ct, st] = k.tilt;
   const double X = p.barrel.d_b - p.barrel.l_p + q[4];
   Vec5 d;
-  const auto [cpt, spt] = cos_sin(q[0] + th);
+  // With no tilt q[0] + th is q[0]: its trig is known.
+  const auto [cpt, spt] = th == 0.0 ? k.phi : cos_sin(q[0] + th);
   d << -(h_b(p) * ct + X * st), -cpt, spt, 0.0, -ct;
   return d;
 }
 
-double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl) {
-  double f = 0.0;
-  if (fl.ramp) f -= p.barrel.b_cam * ds_b;
-  if (fl.stop) f -= p.barrel.k_bs * (s_b - p.barrel.d_stop) + p.barrel.b_bs * ds_b;
-  return f;
-}
-
-Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+Vec5 force_terms5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                  const Kinematics5& k) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
   const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3], dsb = qd[4];
-  const auto [c, sn] = cos_sin(phi);
+  const auto [c, sn] = k.phi;
   const double bs = p.b + s;
   const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb, G = p.g, Jb = p.barrel.J_b;
-  const auto g = barrel_geometry(p, sb);
+  const auto& g = k.g;
   const double Ai = g.U2 * dsb * dsb + 2.0 * g.W1 * dphi * dsb - g.U * dphi * dphi;
   const double Aj = g.W2 * dsb * dsb - 2.0 * g.U1 * dphi * dsb - g.W * dphi * dphi;
   Vec5 b;
@@ -117,9 +129,33 @@ Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechL
   b[3] = contact_force(p, s, ds, fl.slide) + ms * bs * dphi * dphi + ms * G * sn - (p.F_0 + p.k * s);
   b[4] = -mb * (g.U1 * Ai + g.W1 * Aj) - Jb * g.cam.th1 * g.cam.th2 * dsb * dsb + mb * G * (g.U1 * sn - g.W1 * c) +
          barrel_force(p, sb, dsb, fl);
-  if (f.P_s != 0.0) b += f.P_s * breech_direction(p, q);
-  if (f.Q != 0.0) b += f.Q * bore_direction(p, q);
+  if (f.P_s != 0.0) b += f.P_s * breech_dir5(p, k);
+  if (f.Q != 0.0) b += f.Q * bore_dir5(p, q, k);
   return b;
+}
+
+}  // namespace
+
+BarrelGeometry barrel_geometry(const Params& p, double s_b) {
+  CosSin tilt;
+  return geometry5(p, s_b, tilt);
+}
+
+Mat5 mass_matrix5(const Params& p, const Vec5& q) { return mass_terms5(p, q, kinematics5(p, q)); }
+
+Vec5 breech_direction(const Params& p, const Vec5& q) { return breech_dir5(p, kinematics5(p, q)); }
+
+Vec5 bore_direction(const Params& p, const Vec5& q) { return bore_dir5(p, q, kinematics5(p, q)); }
+
+double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl) {
+  double f = 0.0;
+  if (fl.ramp) f -= p.barrel.b_cam * ds_b;
+  if (fl.stop) f -= p.barrel.k_bs * (s_b - p.barrel.d_stop) + p.barrel.b_bs * ds_b;
+  return f;
+}
+
+Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  return force_terms5(p, q, qd, f, fl, kinematics5(p, q));
 }
 
 int dof(Mode m) {
@@ -141,11 +177,11 @@ Embedding embedding(Mode m) {
   return E;
 }
 
+namespace {
+
 // The mode's equations E^T A5 E a = E^T b5 written out per mode (fixed sizes: this runs in every
 // right-hand side), solved by Cholesky and returned as q5'' = E a.
-Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Mat5 A = mass_matrix5(p, q);
-  const Vec5 b = force_vector5(p, q, qd, f, fl);
+Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
   Vec5 out = Vec5::Zero();
   switch (m) {
     case Mode::Battery:
@@ -172,15 +208,23 @@ Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const Breech
   return out;
 }
 
+}  // namespace
+
+Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const Kinematics5 k = kinematics5(p, q);
+  return mode_accel5(mass_terms5(p, q, k), force_terms5(p, q, qd, f, fl, k), m);
+}
+
 double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Vec5 a = accel5(p, Mode::Coupled, q, qd, f, fl);
-  const Mat5 A = mass_matrix5(p, q);
-  const Vec5 b = force_vector5(p, q, qd, f, fl);
-  return A.row(3).dot(a) - b[3];
+  const Kinematics5 k = kinematics5(p, q);
+  const Mat5 A = mass_terms5(p, q, k);
+  const Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  return A.row(3).dot(mode_accel5(A, b, Mode::Coupled)) - b[3];
 }
 
 double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Vec5 a = mass_matrix5(p, q).ldlt().solve(force_vector5(p, q, qd, f, fl));
+  const Kinematics5 k = kinematics5(p, q);
+  const Vec5 a = mass_terms5(p, q, k).ldlt().solve(force_terms5(p, q, qd, f, fl, k));
   return a[3] - a[4];
 }
 
@@ -254,8 +298,12 @@ Momentum5 momentum5(const Params& p, const Vec5& q, const Vec5& qd) {
 
 Power5 power5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
   Power5 w;
-  w.base.breech = f.P_s * breech_direction(p, q).dot(qd);
-  w.base.bore = f.Q * bore_direction(p, q).dot(qd);
+  // Without a load (most of the cycle) no directions: +0 adds nothing to the ledger's sums.
+  if (f.P_s != 0.0 || f.Q != 0.0) {
+    const Kinematics5 k = kinematics5(p, q);
+    w.base.breech = f.P_s * breech_dir5(p, k).dot(qd);
+    w.base.bore = f.Q * bore_dir5(p, q, k).dot(qd);
+  }
   w.base.hand_x = p.b_hx * qd[1] * qd[1];
   w.base.hand_y = p.b_hy * qd[2] * qd[2];
   w.base.hand_phi = p.b_hphi * qd[0] * qd[0];

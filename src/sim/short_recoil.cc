@@ -386,6 +386,12 @@ std::optional<ShortRecoil::Crossing> ShortRecoil::find_event(const Step& s) cons
     }
     if (!best || t < best->t) best = Crossing{e, t};
   }
+  // g jumps up where the barrel meets its stop (the stop's damper acts at contact): a root of g
+  // there is the separation at the stop, which puts s_b onto d_stop. Taken as a separation short
+  // of the stop, the state a rounding error before it would go on into the stop at once, and
+  // the velocities there could read as a pickup.
+  if (best && best->ev == Ev::Separation && value(Ev::SeparationStop, interp(s, best->t), best->t) >= 0.0)
+    best->ev = Ev::SeparationStop;
   return best;
 }
 
@@ -703,7 +709,14 @@ void ShortRecoil::integrate_to(double tb) {
   while (t_ < tb) {
     Z z1, dz1;
     double t1 = 0.0;
-    const auto f = [this](const Z& z, Z& dz, double t) { rhs(z, dz, t); };
+    // The stage derivatives of the try (k2 .. k7) give the step's dense-output polynomial
+    // (prepare()): a sixth of calc_state's work per sample, event and quadrature node.
+    n_stage_ = 0;
+    const auto f = [this](const Z& z, Z& dz, double t) {
+      rhs(z, dz, t);
+      if (n_stage_ < 6) stage_[n_stage_] = dz;
+      ++n_stage_;
+    };
     if (!attempt_step(stepper_, f, t_, z_, dz_, tb, dt, z1, dz1, t1, attempts_, o_.max_steps, res_.stats)) continue;
     Step s{t_, t1, z_, dz_, z1, dz1};
     prepare(s);

@@ -179,16 +179,56 @@ Embedding embedding(Mode m) {
 
 namespace {
 
+// Solves M x = r for the symmetric positive definite leading N x N block of M (its lower
+// triangle) by a Cholesky factorisation written out for the fixed N: Eigen's LLT runs its
+// factorisation and triangular solves as loops over dynamic-size blocks even at fixed size,
+// which took a third of a right-hand side. A matrix that is not positive definite gives NaN
+// (the integrators stop on a non-finite state).
+template <int N, class M, class V>
+Eigen::Matrix<double, N, 1> spd_solve(const M& A, const V& r) {
+  double L[N][N], inv[N];
+#pragma GCC unroll 5
+  for (int j = 0; j < N; ++j) {
+    double d = A(j, j);
+#pragma GCC unroll 5
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    inv[j] = 1.0 / std::sqrt(d);
+#pragma GCC unroll 5
+    for (int i = j + 1; i < N; ++i) {
+      double v = A(i, j);
+#pragma GCC unroll 5
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+      L[i][j] = v * inv[j];
+    }
+  }
+  Eigen::Matrix<double, N, 1> x;
+#pragma GCC unroll 5
+  for (int i = 0; i < N; ++i) {  // L y = r
+    double v = r[i];
+#pragma GCC unroll 5
+    for (int k = 0; k < i; ++k) v -= L[i][k] * x[k];
+    x[i] = v * inv[i];
+  }
+#pragma GCC unroll 5
+  for (int i = N - 1; i >= 0; --i) {  // L^T x = y
+    double v = x[i];
+#pragma GCC unroll 5
+    for (int k = i + 1; k < N; ++k) v -= L[k][i] * x[k];
+    x[i] = v * inv[i];
+  }
+  return x;
+}
+
 // The mode's equations E^T A5 E a = E^T b5 written out per mode (fixed sizes: this runs in every
 // right-hand side), solved by Cholesky and returned as q5'' = E a.
 Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
   Vec5 out = Vec5::Zero();
   switch (m) {
     case Mode::Battery:
-      out.head<3>() = A.topLeftCorner<3, 3>().llt().solve(b.head<3>());
+      out.head<3>() = spd_solve<3>(A, b);
       break;
     case Mode::Parked:
-      out.head<4>() = A.topLeftCorner<4, 4>().llt().solve(b.head<4>());
+      out.head<4>() = spd_solve<4>(A, b);
       break;
     case Mode::Coupled: {
       Eigen::Matrix4d K = A.topLeftCorner<4, 4>();
@@ -197,12 +237,12 @@ Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
       K(3, 3) = A(3, 3) + 2.0 * A(3, 4) + A(4, 4);
       Eigen::Vector4d bk = b.head<4>();
       bk[3] += b[4];
-      out.head<4>() = K.llt().solve(bk);
+      out.head<4>() = spd_solve<4>(K, bk);
       out[4] = out[3];
       break;
     }
     case Mode::Unlocked:
-      out = A.llt().solve(b);
+      out = spd_solve<5>(A, b);
       break;
   }
   return out;

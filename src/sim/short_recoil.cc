@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include <boost/math/tools/roots.hpp>
@@ -92,9 +93,103 @@ struct Step {
   // (c[1] + ... + th c[4])), th = (t - t0) / (t1 - t0); poly is false when the stages were not
   // captured (then odeint's calc_state is used).
   bool poly = false;
-  State5 x0{};
+  State5 x0{}, x1{};
   std::array<State5, 5> c{};
 };
+
+// Appends the grid samples i * dt_out, i = first, first + 1, ... while <= limit, of a step with
+// its dense-output polynomial, no breech load and no coupling force (mode battery, unlocked or
+// parked), and returns the next index. The arithmetic is interp()'s and complete()'s operation for
+// operation, so the samples are the same to the bit as those push_sample() makes; in packets of
+// four (GCC vector extensions) over the state permuted to the sample's order [phi, x_r, y_r, s,
+// phi', x_r', y_r', s', s_b, s_b'] (AVX has no fused multiply-add, so nothing is contracted). Each
+// sample is made in its place in the vector. The grid is most of a shot's samples (the pistol
+// back in battery), and sample by sample it cost more than the integration.
+using V4 = double __attribute__((vector_size(32)));
+constexpr std::array<int, 10> kSamplePerm{0, 1, 2, 3, 5, 6, 7, 8, 4, 9};
+struct GridStep5 {
+  V4 x0[3], c[5][3];
+  const State5 *first, *last;  // the step's end points
+  double t0, t1, h, s_p;
+  Mode mode;
+};
+struct GridSample5 {  // converts to the Sample at tg straight into emplace_back's storage
+  const GridStep5& g;
+  double tg, te;
+  V4 v[3];  // the permuted state at te, completed
+  GridSample5(const GridStep5& gs, double t, double e) : g(gs), tg(t), te(e) {
+    if (te <= g.t0 || te >= g.t1) {
+      const State5& x = te <= g.t0 ? *g.first : *g.last;
+      double w[12] = {};
+      for (int i = 0; i < 10; ++i) w[i] = x[kSamplePerm[i]];
+      std::memcpy(v, w, sizeof v);
+    } else {
+      const double th = (te - g.t0) / g.h;
+      const V4 tv = {th, th, th, th};
+      for (int k = 0; k < 3; ++k) {
+        V4 u = g.c[3][k] + tv * g.c[4][k];
+        u = g.c[2][k] + tv * u;
+        u = g.c[1][k] + tv * u;
+        u = g.c[0][k] + tv * u;
+        v[k] = g.x0[k] + tv * u;
+      }
+    }
+    // complete(): the coordinates the mode holds fixed.
+    if (g.mode == Mode::Battery) {
+      v[0][3] = v[1][3] = v[2][0] = v[2][1] = 0.0;
+    } else if (g.mode == Mode::Parked) {
+      v[2][0] = g.s_p;
+      v[2][1] = 0.0;
+    }
+  }
+  operator Sample() const {
+    Sample r;
+    r.t = tg;
+    r.free = g.mode != Mode::Battery;
+    r.load = {};
+    std::memcpy(r.x.data(), v, 2 * sizeof(V4));
+    return r;
+  }
+};
+// An AVX clone and a default one, picked at load time by an ifunc resolver, as for the blowback
+// integrator's grid (sim/simulator.cc, which defines the same macro; none under ThreadSanitizer,
+// whose runtime is not set up when the resolver would run).
+#ifndef RECOIL_AVX_CLONES
+#if defined(__SANITIZE_THREAD__)
+#define RECOIL_AVX_CLONES
+#else
+#define RECOIL_AVX_CLONES __attribute__((target_clones("avx", "default")))
+#endif
+#endif
+RECOIL_AVX_CLONES __attribute__((flatten)) size_t append_grid5(std::vector<Sample>& out,
+                                                               std::vector<BarrelSample>& barrel, const Step& s,
+                                                               Mode mode, double s_p, size_t first, double dt_out,
+                                                               double limit, double t_stop) {
+  GridStep5 g;
+  double w[3][12] = {};
+  for (int i = 0; i < 10; ++i) w[0][i] = s.x0[kSamplePerm[i]];
+  std::memcpy(g.x0, w[0], sizeof g.x0);
+  for (int j = 0; j < 5; ++j) {
+    for (int i = 0; i < 10; ++i) w[1][i] = s.c[j][kSamplePerm[i]];
+    std::memcpy(g.c[j], w[1], sizeof g.c[j]);
+  }
+  g.first = &s.x0;
+  g.last = &s.x1;
+  g.t0 = s.t0;
+  g.t1 = s.t1;
+  g.h = s.t1 - s.t0;
+  g.s_p = s_p;
+  g.mode = mode;
+  size_t i = first;
+  for (;; ++i) {
+    const double tg = static_cast<double>(i) * dt_out;
+    if (tg > limit) break;
+    const GridSample5 gs(g, tg, std::min(tg, t_stop));
+    out.emplace_back(gs);
+    barrel.push_back({gs.v[2][0], gs.v[2][1], 0.0, mode});
+  }
+  return i;
+}
 
 class ShortRecoil {
  public:
@@ -165,6 +260,7 @@ class ShortRecoil {
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
     s.x0 = unscale(s.z0);
+    s.x1 = unscale(s.z1);
     const std::array<const Z*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
     const double h = s.t1 - s.t0;
     for (int j = 0; j < 5; ++j)
@@ -813,6 +909,10 @@ void ShortRecoil::sample(const Step& s, double t_stop) {
   }
   if (!(o_.dt_out > 0.0)) return;
   const double limit = std::min(t_end_, t_stop) + 1e-12 * o_.dt_out;
+  if (s.poly && !d_.load_active && !o_.accelerations && d_.mode != Mode::Coupled) {
+    grid_i_ = append_grid5(res_.samples, res_.barrel, s, d_.mode, d_.s_p, grid_i_, o_.dt_out, limit, t_stop);
+    return;
+  }
   for (;; ++grid_i_) {
     const double tg = static_cast<double>(grid_i_) * o_.dt_out;
     if (tg > limit) break;

@@ -179,43 +179,55 @@ Embedding embedding(Mode m) {
 
 namespace {
 
-// Solves M x = r for the symmetric positive definite leading N x N block of M (its lower
-// triangle) by a Cholesky factorisation written out for the fixed N: Eigen's LLT runs its
-// factorisation and triangular solves as loops over dynamic-size blocks even at fixed size,
-// which took a third of a right-hand side. A matrix that is not positive definite gives NaN
-// (the integrators stop on a non-finite state).
+// Solves K a = r for a mode's N x N mass matrix (N = 3, 4, 5: the leading block of A5 or the
+// coupled E^T A5 E; symmetric positive definite) by its structure: the rows of x_r and y_r are M
+// on the diagonal and 0 between them (docs/model.md). Eliminating those two leaves the Schur
+// complement on phi and the slide's and barrel's coordinates, 1 x 1 to 3 x 3, solved by its
+// adjugate: one division per solve. Cholesky's chain of N square roots and divisions was the
+// latency of a right-hand side (and Eigen's fixed-size LLT ran loops over dynamic-size blocks).
+// A matrix that is not positive definite gives inf or NaN (the integrators stop on a non-finite
+// state).
 template <int N, class M, class V>
-Eigen::Matrix<double, N, 1> spd_solve(const M& A, const V& r) {
-  double L[N][N], inv[N];
-#pragma GCC unroll 5
-  for (int j = 0; j < N; ++j) {
-    double d = A(j, j);
-#pragma GCC unroll 5
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    inv[j] = 1.0 / std::sqrt(d);
-#pragma GCC unroll 5
-    for (int i = j + 1; i < N; ++i) {
-      double v = A(i, j);
-#pragma GCC unroll 5
-      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
-      L[i][j] = v * inv[j];
+Eigen::Matrix<double, N, 1> mode_solve(const M& K, const V& r) {
+  constexpr int n = N - 2;            // phi, then s (or the coupled pair's s), then s_b
+  constexpr int kIdx[3] = {0, 3, 4};  // their rows in K
+  const double invM = 1.0 / K(1, 1);
+  double S[3][3], g[3], y[3];
+#pragma GCC unroll 3
+  for (int i = 0; i < n; ++i) {
+    const int a = kIdx[i];
+    g[i] = r[a] - (K(a, 1) * r[1] + K(a, 2) * r[2]) * invM;
+#pragma GCC unroll 3
+    for (int j = 0; j <= i; ++j) {
+      const int c = kIdx[j];
+      S[i][j] = S[j][i] = K(a, c) - (K(a, 1) * K(c, 1) + K(a, 2) * K(c, 2)) * invM;
     }
   }
+  if constexpr (n == 1) {
+    y[0] = g[0] / S[0][0];
+  } else if constexpr (n == 2) {
+    const double inv = 1.0 / (S[0][0] * S[1][1] - S[0][1] * S[0][1]);
+    y[0] = (S[1][1] * g[0] - S[0][1] * g[1]) * inv;
+    y[1] = (S[0][0] * g[1] - S[0][1] * g[0]) * inv;
+  } else {
+    const double c00 = S[1][1] * S[2][2] - S[1][2] * S[1][2], c01 = S[0][2] * S[1][2] - S[0][1] * S[2][2];
+    const double c02 = S[0][1] * S[1][2] - S[0][2] * S[1][1], c11 = S[0][0] * S[2][2] - S[0][2] * S[0][2];
+    const double c12 = S[0][1] * S[0][2] - S[0][0] * S[1][2], c22 = S[0][0] * S[1][1] - S[0][1] * S[0][1];
+    const double inv = 1.0 / (S[0][0] * c00 + S[0][1] * c01 + S[0][2] * c02);
+    y[0] = (c00 * g[0] + c01 * g[1] + c02 * g[2]) * inv;
+    y[1] = (c01 * g[0] + c11 * g[1] + c12 * g[2]) * inv;
+    y[2] = (c02 * g[0] + c12 * g[1] + c22 * g[2]) * inv;
+  }
   Eigen::Matrix<double, N, 1> x;
-#pragma GCC unroll 5
-  for (int i = 0; i < N; ++i) {  // L y = r
-    double v = r[i];
-#pragma GCC unroll 5
-    for (int k = 0; k < i; ++k) v -= L[i][k] * x[k];
-    x[i] = v * inv[i];
+  double sx = 0.0, sy = 0.0;
+#pragma GCC unroll 3
+  for (int i = 0; i < n; ++i) {
+    x[kIdx[i]] = y[i];
+    sx += K(1, kIdx[i]) * y[i];
+    sy += K(2, kIdx[i]) * y[i];
   }
-#pragma GCC unroll 5
-  for (int i = N - 1; i >= 0; --i) {  // L^T x = y
-    double v = x[i];
-#pragma GCC unroll 5
-    for (int k = i + 1; k < N; ++k) v -= L[k][i] * x[k];
-    x[i] = v * inv[i];
-  }
+  x[1] = (r[1] - sx) * invM;
+  x[2] = (r[2] - sy) * invM;
   return x;
 }
 
@@ -225,10 +237,10 @@ Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
   Vec5 out = Vec5::Zero();
   switch (m) {
     case Mode::Battery:
-      out.head<3>() = spd_solve<3>(A, b);
+      out.head<3>() = mode_solve<3>(A, b);
       break;
     case Mode::Parked:
-      out.head<4>() = spd_solve<4>(A, b);
+      out.head<4>() = mode_solve<4>(A, b);
       break;
     case Mode::Coupled: {
       Eigen::Matrix4d K = A.topLeftCorner<4, 4>();
@@ -237,12 +249,12 @@ Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
       K(3, 3) = A(3, 3) + 2.0 * A(3, 4) + A(4, 4);
       Eigen::Vector4d bk = b.head<4>();
       bk[3] += b[4];
-      out.head<4>() = spd_solve<4>(K, bk);
+      out.head<4>() = mode_solve<4>(K, bk);
       out[4] = out[3];
       break;
     }
     case Mode::Unlocked:
-      out = spd_solve<5>(A, b);
+      out = mode_solve<5>(A, b);
       break;
   }
   return out;
@@ -306,9 +318,11 @@ Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
 
 double potential_energy5(const Params& p, const Vec5& q) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
-  const auto [c, sn] = cos_sin(phi);
+  // barrel_position's y with the trig and geometry computed once (this runs at every step).
+  const Kinematics5 k = kinematics5(p, q);
+  const auto [c, sn] = k.phi;
   const double y_s = y - (p.b + s) * sn + p.a * c;
-  const double y_b = barrel_position(p, q)[1];
+  const double y_b = q[2] - k.g.U * sn + k.g.W * c;
   const double delta = std::max(0.0, s - (p.s_max - p.e_1));
   const double stop = std::max(0.0, sb - p.barrel.d_stop);
   return p.g * (p.m_r * y + p.m_s * y_s + p.barrel.m_b * y_b) + p.F_0 * s + 0.5 * p.k * s * s +

@@ -36,6 +36,8 @@ using Controlled = odeint::controlled_runge_kutta<Dopri>;
 
 // Characteristic magnitudes of [phi, x_r, y_r, s, s_b] and their rates (docs/model.md).
 constexpr Z kScale5{0.1, 0.01, 0.01, 0.03, 0.005, 10.0, 1.0, 1.0, 10.0, 5.0};
+constexpr Z kInvScale5{1 / kScale5[0], 1 / kScale5[1], 1 / kScale5[2], 1 / kScale5[3], 1 / kScale5[4],
+                       1 / kScale5[5], 1 / kScale5[6], 1 / kScale5[7], 1 / kScale5[8], 1 / kScale5[9]};
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -106,48 +108,30 @@ struct Step {
 // sample is made in its place in the vector. The grid is most of a shot's samples (the pistol
 // back in battery), and sample by sample it cost more than the integration.
 using V4 = double __attribute__((vector_size(32)));
+using I4 = long long __attribute__((vector_size(32)));
 constexpr std::array<int, 10> kSamplePerm{0, 1, 2, 3, 5, 6, 7, 8, 4, 9};
-struct GridStep5 {
-  V4 x0[3], c[5][3];
-  const State5 *first, *last;  // the step's end points
-  double t0, t1, h, s_p;
-  Mode mode;
+// A State5 permuted to the sample's order, in three packets (the last two lanes unused).
+struct Packed5 {
+  V4 v[3];
 };
+Packed5 pack(const State5& x) {
+  double w[12] = {};
+  for (int i = 0; i < 10; ++i) w[i] = x[kSamplePerm[i]];
+  Packed5 r;
+  std::memcpy(r.v, w, sizeof r.v);
+  return r;
+}
 struct GridSample5 {  // converts to the Sample at tg straight into emplace_back's storage
-  const GridStep5& g;
-  double tg, te;
-  V4 v[3];  // the permuted state at te, completed
-  GridSample5(const GridStep5& gs, double t, double e) : g(gs), tg(t), te(e) {
-    if (te <= g.t0 || te >= g.t1) {
-      const State5& x = te <= g.t0 ? *g.first : *g.last;
-      double w[12] = {};
-      for (int i = 0; i < 10; ++i) w[i] = x[kSamplePerm[i]];
-      std::memcpy(v, w, sizeof v);
-    } else {
-      const double th = (te - g.t0) / g.h;
-      const V4 tv = {th, th, th, th};
-      for (int k = 0; k < 3; ++k) {
-        V4 u = g.c[3][k] + tv * g.c[4][k];
-        u = g.c[2][k] + tv * u;
-        u = g.c[1][k] + tv * u;
-        u = g.c[0][k] + tv * u;
-        v[k] = g.x0[k] + tv * u;
-      }
-    }
-    // complete(): the coordinates the mode holds fixed.
-    if (g.mode == Mode::Battery) {
-      v[0][3] = v[1][3] = v[2][0] = v[2][1] = 0.0;
-    } else if (g.mode == Mode::Parked) {
-      v[2][0] = g.s_p;
-      v[2][1] = 0.0;
-    }
-  }
+  double tg;
+  bool free;
+  V4 x0, x1;  // the sample's state, phi .. s'
   operator Sample() const {
     Sample r;
     r.t = tg;
-    r.free = g.mode != Mode::Battery;
+    r.free = free;
     r.load = {};
-    std::memcpy(r.x.data(), v, 2 * sizeof(V4));
+    std::memcpy(r.x.data(), &x0, sizeof x0);
+    std::memcpy(r.x.data() + 4, &x1, sizeof x1);
     return r;
   }
 };
@@ -165,28 +149,46 @@ RECOIL_AVX_CLONES __attribute__((flatten)) size_t append_grid5(std::vector<Sampl
                                                                std::vector<BarrelSample>& barrel, const Step& s,
                                                                Mode mode, double s_p, size_t first, double dt_out,
                                                                double limit, double t_stop) {
-  GridStep5 g;
-  double w[3][12] = {};
-  for (int i = 0; i < 10; ++i) w[0][i] = s.x0[kSamplePerm[i]];
-  std::memcpy(g.x0, w[0], sizeof g.x0);
-  for (int j = 0; j < 5; ++j) {
-    for (int i = 0; i < 10; ++i) w[1][i] = s.c[j][kSamplePerm[i]];
-    std::memcpy(g.c[j], w[1], sizeof g.c[j]);
+  Packed5 c[5];
+  for (int j = 0; j < 5; ++j) c[j] = pack(s.c[j]);
+  const Packed5 x0 = pack(s.x0), x_first = x0, x_last = pack(s.x1);
+  // complete() on the bits of the packets, (v & keep) | fill: s, s', s_b, s_b' = +0 in battery,
+  // s_b = s_p and s_b' = +0 parked. Lane by lane (a store of a lane, then a load of the packet)
+  // it stalled store forwarding at every sample.
+  I4 keep[3] = {{-1, -1, -1, -1}, {-1, -1, -1, -1}, {-1, -1, -1, -1}}, fill[3] = {};
+  if (mode == Mode::Battery) {
+    keep[0][3] = keep[1][3] = keep[2][0] = keep[2][1] = 0;
+  } else if (mode == Mode::Parked) {
+    keep[2][0] = keep[2][1] = 0;
+    std::memcpy(&fill[2][0], &s_p, sizeof s_p);
   }
-  g.first = &s.x0;
-  g.last = &s.x1;
-  g.t0 = s.t0;
-  g.t1 = s.t1;
-  g.h = s.t1 - s.t0;
-  g.s_p = s_p;
-  g.mode = mode;
+  const double t0 = s.t0, t1 = s.t1, h = s.t1 - s.t0;
+  const bool free = mode != Mode::Battery;
   size_t i = first;
   for (;; ++i) {
     const double tg = static_cast<double>(i) * dt_out;
     if (tg > limit) break;
-    const GridSample5 gs(g, tg, std::min(tg, t_stop));
-    out.emplace_back(gs);
-    barrel.push_back({gs.v[2][0], gs.v[2][1], 0.0, mode});
+    const double te = std::min(tg, t_stop);
+    V4 v[3];
+    if (te <= t0 || te >= t1) {
+#pragma GCC unroll 3
+      for (int k = 0; k < 3; ++k) v[k] = te <= t0 ? x_first.v[k] : x_last.v[k];
+    } else {
+      const double th = (te - t0) / h;
+      const V4 tv = {th, th, th, th};
+#pragma GCC unroll 3
+      for (int k = 0; k < 3; ++k) {
+        V4 u = c[3].v[k] + tv * c[4].v[k];
+        u = c[2].v[k] + tv * u;
+        u = c[1].v[k] + tv * u;
+        u = c[0].v[k] + tv * u;
+        v[k] = x0.v[k] + tv * u;
+      }
+    }
+#pragma GCC unroll 3
+    for (int k = 0; k < 3; ++k) v[k] = reinterpret_cast<V4>((reinterpret_cast<I4>(v[k]) & keep[k]) | fill[k]);
+    out.emplace_back(GridSample5{tg, free, v[0], v[1]});
+    barrel.push_back({v[2][0], v[2][1], 0.0, mode});
   }
   return i;
 }
@@ -251,8 +253,8 @@ class ShortRecoil {
     const int n = model::dof(d_.mode);
     for (int i = 0; i < 5; ++i) {
       const bool on = i < n;
-      dz[i] = on ? x[5 + i] / kScale5[i] : 0.0;
-      dz[5 + i] = on ? a[i] / kScale5[5 + i] : 0.0;
+      dz[i] = on ? x[5 + i] * kInvScale5[i] : 0.0;  // multiplies, not ten divisions per RHS
+      dz[5 + i] = on ? a[i] * kInvScale5[5 + i] : 0.0;
     }
   }
   // The polynomial of an accepted step from the stages k1, k3 .. k7 the RHS captured.

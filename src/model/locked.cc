@@ -308,26 +308,37 @@ Vec5 equilibrium5(const Params& p) {
   return q;
 }
 
-double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd) { return 0.5 * qd.dot(mass_matrix5(p, q) * qd); }
+namespace {
 
-Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
-  const auto g = barrel_geometry(p, q[4]);
-  return {q[1] + g.U * c + g.W * sn, q[2] - g.U * sn + g.W * c};
-}
+double kinetic5(const Vec5& qd, const Mat5& A) { return 0.5 * qd.dot(A * qd); }
 
-double potential_energy5(const Params& p, const Vec5& q) {
+double potential5(const Params& p, const Vec5& q, const Kinematics5& k) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
-  // barrel_position's y with the trig and geometry computed once (this runs at every step).
-  const Kinematics5 k = kinematics5(p, q);
   const auto [c, sn] = k.phi;
   const double y_s = y - (p.b + s) * sn + p.a * c;
-  const double y_b = q[2] - k.g.U * sn + k.g.W * c;
+  const double y_b = q[2] - k.g.U * sn + k.g.W * c;  // barrel_position's y
   const double delta = std::max(0.0, s - (p.s_max - p.e_1));
   const double stop = std::max(0.0, sb - p.barrel.d_stop);
   return p.g * (p.m_r * y + p.m_s * y_s + p.barrel.m_b * y_b) + p.F_0 * s + 0.5 * p.k * s * s +
          0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) + 0.5 * p.k_c1 * delta * delta +
          0.5 * p.barrel.k_bs * stop * stop;
+}
+
+}  // namespace
+
+double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd) { return kinetic5(qd, mass_matrix5(p, q)); }
+
+double potential_energy5(const Params& p, const Vec5& q) { return potential5(p, q, kinematics5(p, q)); }
+
+Energies5 energies5(const Params& p, const Vec5& q, const Vec5& qd) {
+  const Kinematics5 k = kinematics5(p, q);
+  return {kinetic5(qd, mass_terms5(p, q, k)), potential5(p, q, k)};
+}
+
+Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
+  const auto [c, sn] = cos_sin(q[0]);
+  const auto g = barrel_geometry(p, q[4]);
+  return {q[1] + g.U * c + g.W * sn, q[2] - g.U * sn + g.W * c};
 }
 
 Momentum5 momentum5(const Params& p, const Vec5& q, const Vec5& qd) {

@@ -87,6 +87,11 @@ Vec5 equilibrium5(const Params& p);
 /// Energies (J): T = 1/2 q'^T A5 q'; V: gravity, spring, hand, backstop and barrel-stop elements.
 double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd);
 double potential_energy5(const Params& p, const Vec5& q);
+/// Both, with the trig and the barrel's geometry computed once (the ledger at every step).
+struct Energies5 {
+  double T = 0, V = 0;
+};
+Energies5 energies5(const Params& p, const Vec5& q, const Vec5& qd);
 
 /// The barrel's mass centre in the inertial frame (m).
 Eigen::Vector2d barrel_position(const Params& p, const Vec5& q);

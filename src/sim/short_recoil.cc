@@ -265,12 +265,17 @@ class ShortRecoil {
     s.x1 = unscale(s.z1);
     const std::array<const Z*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
     const double h = s.t1 - s.t0;
-    for (int j = 0; j < 5; ++j)
-      for (int i = 0; i < 10; ++i) {
-        double sum = 0.0;
-        for (int n = 0; n < 6; ++n) sum += kDense[n][j] * (*k[n])[i];
-        s.c[j][i] = h * kScale5[i] * sum;
+    // Component by component innermost (the same sums in the same order per component, so the
+    // same coefficients): over the stages innermost it ran as a scalar loop of loads through k.
+    for (int j = 0; j < 5; ++j) {
+      Z sum{};
+      for (int n = 0; n < 6; ++n) {
+        const double w = kDense[n][j];
+        const Z& kn = *k[n];
+        for (int i = 0; i < 10; ++i) sum[i] += w * kn[i];
       }
+      for (int i = 0; i < 10; ++i) s.c[j][i] = h * kScale5[i] * sum[i];
+    }
   }
   State5 interp(const Step& s, double t) const {
     if (t <= s.t0) return complete(unscale(s.z0));
@@ -942,8 +947,9 @@ void ShortRecoil::track(double t, const State5& x) {
 }
 
 void ShortRecoil::push_ledger(double t, const State5& x) {
-  ledger_.kinetic = model::kinetic_energy5(p_, q_of(x), qd_of(x));
-  ledger_.potential = model::potential_energy5(p_, q_of(x));
+  const auto e = model::energies5(p_, q_of(x), qd_of(x));
+  ledger_.kinetic = e.T;
+  ledger_.potential = e.V;
   const double work = ledger_.work_breech + ledger_.work_bore;
   const double residual = ledger_.kinetic + ledger_.potential - e0_ - (work - ledger_.dissipated());
   if (!o_.ledger_points && res_.ledger.size() >= 2)

@@ -8,8 +8,10 @@
 #include <cstring>
 #include <string>
 
+#include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>
 #include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "model/breech.h"
 #include "sim/dense_output.h"
@@ -22,6 +24,17 @@
 // there; samples from the dense output; a 3-point Gauss-Legendre energy ledger. The state is
 // always the ten components [q5, q5'] scaled by kScale5; the coordinates a mode holds fixed
 // have zero rate and are set from the mode's constraints (complete()).
+// The stepper works on the scaled state as an Eigen vector, as the blowback integrator's does
+// (sim/simulator.cc): odeint's vector-space algebra then runs its stage sums in SIMD packets, the
+// same operations per component as its array algebra over a std::array. Its internal vectors
+// start at zero (odeint copies default-constructed steppers; a default Eigen vector is
+// uninitialised).
+template <>
+struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 10, 1>> {
+  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 10, 1>>;
+  Eigen::Matrix<double, 10, 1> m_v = Eigen::Matrix<double, 10, 1>::Zero();
+};
+
 namespace recoil::sim {
 namespace locked_breech {
 namespace {
@@ -30,14 +43,15 @@ namespace odeint = boost::numeric::odeint;
 using model::Flags5;
 using model::Mode;
 using model::Vec5;
-using Z = std::array<double, 10>;
-using Dopri = odeint::runge_kutta_dopri5<Z>;
+using Z = Eigen::Matrix<double, 10, 1>;
+using Dopri = odeint::runge_kutta_dopri5<Z, double, Z, double, odeint::vector_space_algebra>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;
 
 // Characteristic magnitudes of [phi, x_r, y_r, s, s_b] and their rates (docs/model.md).
-constexpr Z kScale5{0.1, 0.01, 0.01, 0.03, 0.005, 10.0, 1.0, 1.0, 10.0, 5.0};
-constexpr Z kInvScale5{1 / kScale5[0], 1 / kScale5[1], 1 / kScale5[2], 1 / kScale5[3], 1 / kScale5[4],
-                       1 / kScale5[5], 1 / kScale5[6], 1 / kScale5[7], 1 / kScale5[8], 1 / kScale5[9]};
+constexpr std::array<double, 10> kScale5{0.1, 0.01, 0.01, 0.03, 0.005, 10.0, 1.0, 1.0, 10.0, 5.0};
+constexpr std::array<double, 10> kInvScale5{1 / kScale5[0], 1 / kScale5[1], 1 / kScale5[2], 1 / kScale5[3],
+                                            1 / kScale5[4], 1 / kScale5[5], 1 / kScale5[6], 1 / kScale5[7],
+                                            1 / kScale5[8], 1 / kScale5[9]};
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -268,7 +282,7 @@ class ShortRecoil {
     // Component by component innermost (the same sums in the same order per component, so the
     // same coefficients): over the stages innermost it ran as a scalar loop of loads through k.
     for (int j = 0; j < 5; ++j) {
-      Z sum{};
+      Z sum = Z::Zero();
       for (int n = 0; n < 6; ++n) {
         const double w = kDense[n][j];
         const Z& kn = *k[n];
@@ -361,7 +375,7 @@ class ShortRecoil {
   int n_stage_ = 0;
   Disc d_;
   double t_ = 0.0, t_end_ = 0.0, dt_next_ = 1e-7, e0_ = 0.0;
-  Z z_{}, dz_{};
+  Z z_ = Z::Zero(), dz_ = Z::Zero();
   long attempts_ = 0;
   size_t grid_i_ = 0;
   int closed_shot_ = -1;

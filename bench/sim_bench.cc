@@ -20,8 +20,12 @@
 //   BM_FixedBreech     one fixed-breech interior-ballistics solve (recoil ballistics, rtol 1e-12)
 //   BM_OneShotShortRecoil  one shot of reports/g17-class.toml (pistol.action = "short_recoil", 5
 //                      coordinates, the barrel's events), 1e-5 s grid; goal: at most 2 x BM_OneShot
+//                      (docs/model.md, "Cost": about 2.4 x; the shot takes 1.7 x the blowback's
+//                      right-hand sides and adds a coupling force per coupled sample)
+//   BM_OneShotShortRecoilNoGrid  the same without grid samples (integration, events, ledger only)
 //   BM_OneShotShortRecoilLimit  BM_OneShot's P-64 through the locked-breech integrator in its
 //                      blowback limit (massless barrel, no cam): the integrator's own overhead
+// The run_params benchmarks report rhs, steps and rejected as run_series's do.
 // bench/compare_scipy.py runs this with --benchmark_repetitions and reads the medians.
 #include <benchmark/benchmark.h>
 
@@ -74,20 +78,25 @@ void BM_OneShotBallistics(benchmark::State& state) { run_series(state, 1, 1e-5, 
 // reports/g17-class.toml's values (tests/g17_class.h).
 Params g17_class() { return test_g17::g17_class(); }
 
-void run_params(benchmark::State& state, const Params& p) {
+void run_params(benchmark::State& state, const Params& p, double dt_out = 1e-5) {
   sim::Options o;
-  o.dt_out = 1e-5;
-  long steps = 0;
+  o.dt_out = dt_out;
+  long steps = 0, rhs = 0, rejected = 0;
   for (auto _ : state) {
     auto r = sim::simulate(p, o);
     benchmark::DoNotOptimize(r.samples.data());
     benchmark::ClobberMemory();
     steps = r.stats.steps;
+    rhs = r.stats.rhs_evaluations;
+    rejected = r.stats.rejected;
   }
+  state.counters["rhs"] = static_cast<double>(rhs);
   state.counters["steps"] = static_cast<double>(steps);
+  state.counters["rejected"] = static_cast<double>(rejected);
 }
 
 void BM_OneShotShortRecoil(benchmark::State& state) { run_params(state, g17_class()); }
+void BM_OneShotShortRecoilNoGrid(benchmark::State& state) { run_params(state, g17_class(), 0.0); }
 void BM_OneShotShortRecoilLimit(benchmark::State& state) {
   Params p;
   p.action = model::Action::ShortRecoil;
@@ -183,6 +192,7 @@ BENCHMARK(BM_DiagnosisRun)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotBallistics)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FixedBreech)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotShortRecoil)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OneShotShortRecoilNoGrid)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OneShotShortRecoilLimit)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MassMatrixSolve)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ObserveAccelerometer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

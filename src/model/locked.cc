@@ -20,10 +20,13 @@ MatN reduce(const Mat5& A, Mode m) {
 
 }  // namespace
 
-Cam cam(const Barrel& b, double s_b) {
+namespace {
+
+// The cam profile; past d_stop the ramp's polynomial when `extend` (see segment_cam()).
+Cam cam_profile(const Barrel& b, double s_b, bool extend) {
   const double L = b.d_stop - b.d_free;
   if (!(L > 0.0) || s_b <= b.d_free) return {};
-  if (s_b >= b.d_stop) return {b.th_max, 0.0, 0.0};
+  if (s_b >= b.d_stop && !extend) return {b.th_max, 0.0, 0.0};
   const double u = (s_b - b.d_free) / L;
   const double S = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
   const double S1 = 30.0 * u * u * (1.0 - u) * (1.0 - u);
@@ -31,13 +34,31 @@ Cam cam(const Barrel& b, double s_b) {
   return {b.th_max * S, b.th_max * S1 / L, b.th_max * S2 / (L * L)};
 }
 
+// The cam as a segment of the coupled or unlocked motion has it: the piece its flags name, carried
+// on smoothly past the switching surface that ends the segment (the profile is only C2 at d_free
+// and d_stop, and a step over the surface before the event is located there saw the kink: a run of
+// rejected steps each time). Only across surfaces with an event in that mode (docs/model.md's
+// event table): coupled, the locked travel (barrel unlock at d_free) and the stop (stop off);
+// coupled or unlocked, the ramp past d_stop (separation at the stop, stop contact) and the stop
+// (unlocked: the catch at the stop). Elsewhere the profile at s_b.
+Cam segment_cam(const Barrel& b, double s_b, Mode m, const Flags5& fl) {
+  if (m != Mode::Coupled && m != Mode::Unlocked) return cam(b, s_b);
+  if (fl.stop) return {b.th_max, 0.0, 0.0};
+  if (fl.ramp) return cam_profile(b, s_b, true);
+  return m == Mode::Coupled ? Cam{} : cam(b, s_b);
+}
+
+}  // namespace
+
+Cam cam(const Barrel& b, double s_b) { return cam_profile(b, s_b, false); }
+
 namespace {
 
 // The barrel's geometry at s_b, with the cosine and sine of its tilt (bore_direction needs them).
-BarrelGeometry geometry5(const Params& p, double s_b, CosSin& tilt) {
+BarrelGeometry geometry5(const Params& p, double s_b, const Cam& c, CosSin& tilt) {
   const Barrel& b = p.barrel;
   BarrelGeometry g;
-  g.cam = cam(b, s_b);
+  g.cam = c;
   // theta is 0 in battery and on the locked travel, most of the cycle: no sincos there.
   tilt = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
   const double ct = tilt.c, st = tilt.s;
@@ -58,12 +79,13 @@ struct Kinematics5 {
   CosSin phi, tilt;
   BarrelGeometry g;
 };
-Kinematics5 kinematics5(const Params& p, const Vec5& q) {
+Kinematics5 kinematics5(const Params& p, const Vec5& q, const Cam& c) {
   Kinematics5 k;
   k.phi = cos_sin(q[0]);
-  k.g = geometry5(p, q[4], k.tilt);
+  k.g = geometry5(p, q[4], c, k.tilt);
   return k;
 }
+Kinematics5 kinematics5(const Params& p, const Vec5& q) { return kinematics5(p, q, cam(p.barrel, q[4])); }
 
 Mat5 mass_terms5(const Params& p, const Vec5& q, const Kinematics5& k) {
   const auto [c, sn] = k.phi;
@@ -138,7 +160,7 @@ Vec5 force_terms5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLo
 
 BarrelGeometry barrel_geometry(const Params& p, double s_b) {
   CosSin tilt;
-  return geometry5(p, s_b, tilt);
+  return geometry5(p, s_b, cam(p.barrel, s_b), tilt);
 }
 
 Mat5 mass_matrix5(const Params& p, const Vec5& q) { return mass_terms5(p, q, kinematics5(p, q)); }
@@ -263,12 +285,12 @@ Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
 }  // namespace
 
 Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Kinematics5 k = kinematics5(p, q);
+  const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], m, fl));
   return mode_accel5(mass_terms5(p, q, k), force_terms5(p, q, qd, f, fl, k), m);
 }
 
 double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Kinematics5 k = kinematics5(p, q);
+  const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], Mode::Coupled, fl));
   const Mat5 A = mass_terms5(p, q, k);
   const Vec5 b = force_terms5(p, q, qd, f, fl, k);
   return A.row(3).dot(mode_accel5(A, b, Mode::Coupled)) - b[3];

@@ -66,11 +66,15 @@ using Embedding = Eigen::Matrix<double, 5, Eigen::Dynamic, 0, 5, 5>;
 Embedding embedding(Mode m);
 int dof(Mode m);
 
-/// The mode's generalized accelerations, returned as q5'' = E q_m''.
+/// The mode's generalized accelerations, returned as q5'' = E q_m''. The cam is the piece the flags
+/// name, carried on past the switching surface that ends the segment (coupled: the locked travel,
+/// the stop; coupled or unlocked: the ramp past d_stop, the stop), so that a step across it is
+/// smooth; elsewhere, and in the other functions here, the profile at s_b.
 Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl);
 
 /// The coupling force in mode K (N): the force the barrel exerts on the slide along +s, lambda =
-/// A5[3,:] q5'' - b4 with q5'' the coupled accelerations; > 0 compression at the breech face.
+/// A5[3,:] q5'' - b4 with q5'' the coupled accelerations (the cam as accel5 has it); > 0
+/// compression at the breech face.
 double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl);
 
 /// The separation function g = s'' - s_b'' of the unlocked equations at a coupled state (m/s^2).

@@ -22,11 +22,12 @@ MatN reduce(const Mat5& A, Mode m) {
 
 namespace {
 
-// The cam profile; past d_stop the ramp's polynomial when `extend` (see segment_cam()).
-Cam cam_profile(const Barrel& b, double s_b, bool extend) {
+// The cam profile; the ramp's polynomial past d_stop when `above`, short of d_free when `below`
+// (see segment_cam()).
+Cam cam_profile(const Barrel& b, double s_b, bool above, bool below) {
   const double L = b.d_stop - b.d_free;
-  if (!(L > 0.0) || s_b <= b.d_free) return {};
-  if (s_b >= b.d_stop && !extend) return {b.th_max, 0.0, 0.0};
+  if (!(L > 0.0) || (s_b <= b.d_free && !below)) return {};
+  if (s_b >= b.d_stop && !above) return {b.th_max, 0.0, 0.0};
   const double u = (s_b - b.d_free) / L;
   const double S = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
   const double S1 = 30.0 * u * u * (1.0 - u) * (1.0 - u);
@@ -38,19 +39,20 @@ Cam cam_profile(const Barrel& b, double s_b, bool extend) {
 // on smoothly past the switching surface that ends the segment (the profile is only C2 at d_free
 // and d_stop, and a step over the surface before the event is located there saw the kink: a run of
 // rejected steps each time). Only across surfaces with an event in that mode (docs/model.md's
-// event table): coupled, the locked travel (barrel unlock at d_free) and the stop (stop off);
-// coupled or unlocked, the ramp past d_stop (separation at the stop, stop contact) and the stop
-// (unlocked: the catch at the stop). Elsewhere the profile at s_b.
+// event table): coupled, the locked travel (barrel unlock at d_free), the ramp short of d_free
+// (relock: the pair only comes forward after its maximum travel) and the stop (stop off); coupled
+// or unlocked, the ramp past d_stop (separation at the stop, stop contact) and the stop (unlocked:
+// the catch at the stop). Elsewhere the profile at s_b.
 Cam segment_cam(const Barrel& b, double s_b, Mode m, const Flags5& fl) {
   if (m != Mode::Coupled && m != Mode::Unlocked) return cam(b, s_b);
   if (fl.stop) return {b.th_max, 0.0, 0.0};
-  if (fl.ramp) return cam_profile(b, s_b, true);
+  if (fl.ramp) return cam_profile(b, s_b, true, m == Mode::Coupled);
   return m == Mode::Coupled ? Cam{} : cam(b, s_b);
 }
 
 }  // namespace
 
-Cam cam(const Barrel& b, double s_b) { return cam_profile(b, s_b, false); }
+Cam cam(const Barrel& b, double s_b) { return cam_profile(b, s_b, false, false); }
 
 namespace {
 

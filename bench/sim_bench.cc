@@ -20,7 +20,7 @@
 //   BM_FixedBreech     one fixed-breech interior-ballistics solve (recoil ballistics, rtol 1e-12)
 //   BM_OneShotShortRecoil  one shot of reports/g17-class.toml (pistol.action = "short_recoil", 5
 //                      coordinates, the barrel's events), 1e-5 s grid; goal: at most 2 x BM_OneShot
-//                      (docs/model.md, "Cost": about 2.4 x; the shot takes 1.7 x the blowback's
+//                      (docs/model.md, "Cost": about 2.2 x; the shot takes 1.5 x the blowback's
 //                      right-hand sides and adds a coupling force per coupled sample)
 //   BM_OneShotShortRecoilNoGrid  the same without grid samples (integration, events, ledger only)
 //   BM_OneShotShortRecoilLimit  BM_OneShot's P-64 through the locked-breech integrator in its

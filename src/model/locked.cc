@@ -20,10 +20,14 @@ MatN reduce(const Mat5& A, Mode m) {
 
 }  // namespace
 
-Cam cam(const Barrel& b, double s_b) {
+namespace {
+
+// The cam profile; the ramp's polynomial past d_stop when `above`, short of d_free when `below`
+// (see segment_cam()).
+Cam cam_profile(const Barrel& b, double s_b, bool above, bool below) {
   const double L = b.d_stop - b.d_free;
-  if (!(L > 0.0) || s_b <= b.d_free) return {};
-  if (s_b >= b.d_stop) return {b.th_max, 0.0, 0.0};
+  if (!(L > 0.0) || (s_b <= b.d_free && !below)) return {};
+  if (s_b >= b.d_stop && !above) return {b.th_max, 0.0, 0.0};
   const double u = (s_b - b.d_free) / L;
   const double S = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
   const double S1 = 30.0 * u * u * (1.0 - u) * (1.0 - u);
@@ -31,12 +35,35 @@ Cam cam(const Barrel& b, double s_b) {
   return {b.th_max * S, b.th_max * S1 / L, b.th_max * S2 / (L * L)};
 }
 
-BarrelGeometry barrel_geometry(const Params& p, double s_b) {
+// The cam as a segment of the coupled or unlocked motion has it: the piece its flags name, carried
+// on smoothly past the switching surface that ends the segment (the profile is only C2 at d_free
+// and d_stop, and a step over the surface before the event is located there saw the kink: a run of
+// rejected steps each time). Only across surfaces with an event in that mode (docs/model.md's
+// event table): coupled, the locked travel (barrel unlock at d_free), the ramp short of d_free
+// (relock: the pair only comes forward after its maximum travel) and the stop (stop off); coupled
+// or unlocked, the ramp past d_stop (separation at the stop, stop contact) and the stop (unlocked:
+// the catch at the stop). Elsewhere the profile at s_b.
+Cam segment_cam(const Barrel& b, double s_b, Mode m, const Flags5& fl) {
+  if (m != Mode::Coupled && m != Mode::Unlocked) return cam(b, s_b);
+  if (fl.stop) return {b.th_max, 0.0, 0.0};
+  if (fl.ramp) return cam_profile(b, s_b, true, m == Mode::Coupled);
+  return m == Mode::Coupled ? Cam{} : cam(b, s_b);
+}
+
+}  // namespace
+
+Cam cam(const Barrel& b, double s_b) { return cam_profile(b, s_b, false, false); }
+
+namespace {
+
+// The barrel's geometry at s_b, with the cosine and sine of its tilt (bore_direction needs them).
+BarrelGeometry geometry5(const Params& p, double s_b, const Cam& c, CosSin& tilt) {
   const Barrel& b = p.barrel;
   BarrelGeometry g;
-  g.cam = cam(b, s_b);
+  g.cam = c;
   // theta is 0 in battery and on the locked travel, most of the cycle: no sincos there.
-  const auto [ct, st] = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
+  tilt = g.cam.th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(g.cam.th);
+  const double ct = tilt.c, st = tilt.s;
   const double th1 = g.cam.th1, th2 = g.cam.th2, l = b.l_p;
   g.U = b.d_b - l + s_b + l * ct;
   g.W = h_b(p) - l * st;
@@ -47,10 +74,25 @@ BarrelGeometry barrel_geometry(const Params& p, double s_b) {
   return g;
 }
 
-Mat5 mass_matrix5(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
+// What the mass matrix, the force vector and the load directions at one q have in common: the
+// trig of phi and of the tilt, the cam and the barrel's geometry. A right-hand side used to
+// compute each of them two or three times; the values are the same, so are the results.
+struct Kinematics5 {
+  CosSin phi, tilt;
+  BarrelGeometry g;
+};
+Kinematics5 kinematics5(const Params& p, const Vec5& q, const Cam& c) {
+  Kinematics5 k;
+  k.phi = cos_sin(q[0]);
+  k.g = geometry5(p, q[4], c, k.tilt);
+  return k;
+}
+Kinematics5 kinematics5(const Params& p, const Vec5& q) { return kinematics5(p, q, cam(p.barrel, q[4])); }
+
+Mat5 mass_terms5(const Params& p, const Vec5& q, const Kinematics5& k) {
+  const auto [c, sn] = k.phi;
   const double bs = p.b + q[3];
-  const auto g = barrel_geometry(p, q[4]);
+  const auto& g = k.g;
   const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb;
   const double Jb = p.barrel.J_b;
   Mat5 A;
@@ -74,37 +116,31 @@ Mat5 mass_matrix5(const Params& p, const Vec5& q) {
   return A;
 }
 
-Vec5 breech_direction(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
+Vec5 breech_dir5(const Params& p, const Kinematics5& k) {
   Vec5 d;
-  d << h_b(p), c, -sn, 1.0, 0.0;
+  d << h_b(p), k.phi.c, -k.phi.s, 1.0, 0.0;
   return d;
 }
 
-Vec5 bore_direction(const Params& p, const Vec5& q) {
-  const double th = cam(p.barrel, q[4]).th;
-  const auto [ct, st] = th == 0.0 ? CosSin{1.0, 0.0} : cos_sin(th);
+Vec5 bore_dir5(const Params& p, const Vec5& q, const Kinematics5& k) {
+  const double th = k.g.cam.th;
+  const auto [ct, st] = k.tilt;
   const double X = p.barrel.d_b - p.barrel.l_p + q[4];
   Vec5 d;
-  const auto [cpt, spt] = cos_sin(q[0] + th);
+  // With no tilt q[0] + th is q[0]: its trig is known.
+  const auto [cpt, spt] = th == 0.0 ? k.phi : cos_sin(q[0] + th);
   d << -(h_b(p) * ct + X * st), -cpt, spt, 0.0, -ct;
   return d;
 }
 
-double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl) {
-  double f = 0.0;
-  if (fl.ramp) f -= p.barrel.b_cam * ds_b;
-  if (fl.stop) f -= p.barrel.k_bs * (s_b - p.barrel.d_stop) + p.barrel.b_bs * ds_b;
-  return f;
-}
-
-Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+Vec5 force_terms5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                  const Kinematics5& k) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
   const double dphi = qd[0], dx = qd[1], dy = qd[2], ds = qd[3], dsb = qd[4];
-  const auto [c, sn] = cos_sin(phi);
+  const auto [c, sn] = k.phi;
   const double bs = p.b + s;
   const double ms = p.m_s, mb = p.barrel.m_b, M = p.m_r + p.m_s + mb, G = p.g, Jb = p.barrel.J_b;
-  const auto g = barrel_geometry(p, sb);
+  const auto& g = k.g;
   const double Ai = g.U2 * dsb * dsb + 2.0 * g.W1 * dphi * dsb - g.U * dphi * dphi;
   const double Aj = g.W2 * dsb * dsb - 2.0 * g.U1 * dphi * dsb - g.W * dphi * dphi;
   Vec5 b;
@@ -117,9 +153,33 @@ Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechL
   b[3] = contact_force(p, s, ds, fl.slide) + ms * bs * dphi * dphi + ms * G * sn - (p.F_0 + p.k * s);
   b[4] = -mb * (g.U1 * Ai + g.W1 * Aj) - Jb * g.cam.th1 * g.cam.th2 * dsb * dsb + mb * G * (g.U1 * sn - g.W1 * c) +
          barrel_force(p, sb, dsb, fl);
-  if (f.P_s != 0.0) b += f.P_s * breech_direction(p, q);
-  if (f.Q != 0.0) b += f.Q * bore_direction(p, q);
+  if (f.P_s != 0.0) b += f.P_s * breech_dir5(p, k);
+  if (f.Q != 0.0) b += f.Q * bore_dir5(p, q, k);
   return b;
+}
+
+}  // namespace
+
+BarrelGeometry barrel_geometry(const Params& p, double s_b) {
+  CosSin tilt;
+  return geometry5(p, s_b, cam(p.barrel, s_b), tilt);
+}
+
+Mat5 mass_matrix5(const Params& p, const Vec5& q) { return mass_terms5(p, q, kinematics5(p, q)); }
+
+Vec5 breech_direction(const Params& p, const Vec5& q) { return breech_dir5(p, kinematics5(p, q)); }
+
+Vec5 bore_direction(const Params& p, const Vec5& q) { return bore_dir5(p, q, kinematics5(p, q)); }
+
+double barrel_force(const Params& p, double s_b, double ds_b, const Flags5& fl) {
+  double f = 0.0;
+  if (fl.ramp) f -= p.barrel.b_cam * ds_b;
+  if (fl.stop) f -= p.barrel.k_bs * (s_b - p.barrel.d_stop) + p.barrel.b_bs * ds_b;
+  return f;
+}
+
+Vec5 force_vector5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  return force_terms5(p, q, qd, f, fl, kinematics5(p, q));
 }
 
 int dof(Mode m) {
@@ -141,18 +201,70 @@ Embedding embedding(Mode m) {
   return E;
 }
 
+namespace {
+
+// Solves K a = r for a mode's N x N mass matrix (N = 3, 4, 5: the leading block of A5 or the
+// coupled E^T A5 E; symmetric positive definite) by its structure: the rows of x_r and y_r are M
+// on the diagonal and 0 between them (docs/model.md). Eliminating those two leaves the Schur
+// complement on phi and the slide's and barrel's coordinates, 1 x 1 to 3 x 3, solved by its
+// adjugate: one division per solve. Cholesky's chain of N square roots and divisions was the
+// latency of a right-hand side (and Eigen's fixed-size LLT ran loops over dynamic-size blocks).
+// A matrix that is not positive definite gives inf or NaN (the integrators stop on a non-finite
+// state).
+template <int N, class M, class V>
+Eigen::Matrix<double, N, 1> mode_solve(const M& K, const V& r) {
+  constexpr int n = N - 2;            // phi, then s (or the coupled pair's s), then s_b
+  constexpr int kIdx[3] = {0, 3, 4};  // their rows in K
+  const double invM = 1.0 / K(1, 1);
+  double S[3][3], g[3], y[3];
+#pragma GCC unroll 3
+  for (int i = 0; i < n; ++i) {
+    const int a = kIdx[i];
+    g[i] = r[a] - (K(a, 1) * r[1] + K(a, 2) * r[2]) * invM;
+#pragma GCC unroll 3
+    for (int j = 0; j <= i; ++j) {
+      const int c = kIdx[j];
+      S[i][j] = S[j][i] = K(a, c) - (K(a, 1) * K(c, 1) + K(a, 2) * K(c, 2)) * invM;
+    }
+  }
+  if constexpr (n == 1) {
+    y[0] = g[0] / S[0][0];
+  } else if constexpr (n == 2) {
+    const double inv = 1.0 / (S[0][0] * S[1][1] - S[0][1] * S[0][1]);
+    y[0] = (S[1][1] * g[0] - S[0][1] * g[1]) * inv;
+    y[1] = (S[0][0] * g[1] - S[0][1] * g[0]) * inv;
+  } else {
+    const double c00 = S[1][1] * S[2][2] - S[1][2] * S[1][2], c01 = S[0][2] * S[1][2] - S[0][1] * S[2][2];
+    const double c02 = S[0][1] * S[1][2] - S[0][2] * S[1][1], c11 = S[0][0] * S[2][2] - S[0][2] * S[0][2];
+    const double c12 = S[0][1] * S[0][2] - S[0][0] * S[1][2], c22 = S[0][0] * S[1][1] - S[0][1] * S[0][1];
+    const double inv = 1.0 / (S[0][0] * c00 + S[0][1] * c01 + S[0][2] * c02);
+    y[0] = (c00 * g[0] + c01 * g[1] + c02 * g[2]) * inv;
+    y[1] = (c01 * g[0] + c11 * g[1] + c12 * g[2]) * inv;
+    y[2] = (c02 * g[0] + c12 * g[1] + c22 * g[2]) * inv;
+  }
+  Eigen::Matrix<double, N, 1> x;
+  double sx = 0.0, sy = 0.0;
+#pragma GCC unroll 3
+  for (int i = 0; i < n; ++i) {
+    x[kIdx[i]] = y[i];
+    sx += K(1, kIdx[i]) * y[i];
+    sy += K(2, kIdx[i]) * y[i];
+  }
+  x[1] = (r[1] - sx) * invM;
+  x[2] = (r[2] - sy) * invM;
+  return x;
+}
+
 // The mode's equations E^T A5 E a = E^T b5 written out per mode (fixed sizes: this runs in every
 // right-hand side), solved by Cholesky and returned as q5'' = E a.
-Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Mat5 A = mass_matrix5(p, q);
-  const Vec5 b = force_vector5(p, q, qd, f, fl);
+Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
   Vec5 out = Vec5::Zero();
   switch (m) {
     case Mode::Battery:
-      out.head<3>() = A.topLeftCorner<3, 3>().llt().solve(b.head<3>());
+      out.head<3>() = mode_solve<3>(A, b);
       break;
     case Mode::Parked:
-      out.head<4>() = A.topLeftCorner<4, 4>().llt().solve(b.head<4>());
+      out.head<4>() = mode_solve<4>(A, b);
       break;
     case Mode::Coupled: {
       Eigen::Matrix4d K = A.topLeftCorner<4, 4>();
@@ -161,26 +273,34 @@ Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const Breech
       K(3, 3) = A(3, 3) + 2.0 * A(3, 4) + A(4, 4);
       Eigen::Vector4d bk = b.head<4>();
       bk[3] += b[4];
-      out.head<4>() = K.llt().solve(bk);
+      out.head<4>() = mode_solve<4>(K, bk);
       out[4] = out[3];
       break;
     }
     case Mode::Unlocked:
-      out = A.llt().solve(b);
+      out = mode_solve<5>(A, b);
       break;
   }
   return out;
 }
 
+}  // namespace
+
+Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+  const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], m, fl));
+  return mode_accel5(mass_terms5(p, q, k), force_terms5(p, q, qd, f, fl, k), m);
+}
+
 double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Vec5 a = accel5(p, Mode::Coupled, q, qd, f, fl);
-  const Mat5 A = mass_matrix5(p, q);
-  const Vec5 b = force_vector5(p, q, qd, f, fl);
-  return A.row(3).dot(a) - b[3];
+  const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], Mode::Coupled, fl));
+  const Mat5 A = mass_terms5(p, q, k);
+  const Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  return A.row(3).dot(mode_accel5(A, b, Mode::Coupled)) - b[3];
 }
 
 double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
-  const Vec5 a = mass_matrix5(p, q).ldlt().solve(force_vector5(p, q, qd, f, fl));
+  const Kinematics5 k = kinematics5(p, q);
+  const Vec5 a = mass_terms5(p, q, k).ldlt().solve(force_terms5(p, q, qd, f, fl, k));
   return a[3] - a[4];
 }
 
@@ -212,24 +332,37 @@ Vec5 equilibrium5(const Params& p) {
   return q;
 }
 
-double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd) { return 0.5 * qd.dot(mass_matrix5(p, q) * qd); }
+namespace {
 
-Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
-  const auto [c, sn] = cos_sin(q[0]);
-  const auto g = barrel_geometry(p, q[4]);
-  return {q[1] + g.U * c + g.W * sn, q[2] - g.U * sn + g.W * c};
-}
+double kinetic5(const Vec5& qd, const Mat5& A) { return 0.5 * qd.dot(A * qd); }
 
-double potential_energy5(const Params& p, const Vec5& q) {
+double potential5(const Params& p, const Vec5& q, const Kinematics5& k) {
   const double phi = q[0], x = q[1], y = q[2], s = q[3], sb = q[4];
-  const auto [c, sn] = cos_sin(phi);
+  const auto [c, sn] = k.phi;
   const double y_s = y - (p.b + s) * sn + p.a * c;
-  const double y_b = barrel_position(p, q)[1];
+  const double y_b = q[2] - k.g.U * sn + k.g.W * c;  // barrel_position's y
   const double delta = std::max(0.0, s - (p.s_max - p.e_1));
   const double stop = std::max(0.0, sb - p.barrel.d_stop);
   return p.g * (p.m_r * y + p.m_s * y_s + p.barrel.m_b * y_b) + p.F_0 * s + 0.5 * p.k * s * s +
          0.5 * (p.k_hx * x * x + p.k_hy * y * y + p.k_hphi * phi * phi) + 0.5 * p.k_c1 * delta * delta +
          0.5 * p.barrel.k_bs * stop * stop;
+}
+
+}  // namespace
+
+double kinetic_energy5(const Params& p, const Vec5& q, const Vec5& qd) { return kinetic5(qd, mass_matrix5(p, q)); }
+
+double potential_energy5(const Params& p, const Vec5& q) { return potential5(p, q, kinematics5(p, q)); }
+
+Energies5 energies5(const Params& p, const Vec5& q, const Vec5& qd) {
+  const Kinematics5 k = kinematics5(p, q);
+  return {kinetic5(qd, mass_terms5(p, q, k)), potential5(p, q, k)};
+}
+
+Eigen::Vector2d barrel_position(const Params& p, const Vec5& q) {
+  const auto [c, sn] = cos_sin(q[0]);
+  const auto g = barrel_geometry(p, q[4]);
+  return {q[1] + g.U * c + g.W * sn, q[2] - g.U * sn + g.W * c};
 }
 
 Momentum5 momentum5(const Params& p, const Vec5& q, const Vec5& qd) {
@@ -254,8 +387,12 @@ Momentum5 momentum5(const Params& p, const Vec5& q, const Vec5& qd) {
 
 Power5 power5(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
   Power5 w;
-  w.base.breech = f.P_s * breech_direction(p, q).dot(qd);
-  w.base.bore = f.Q * bore_direction(p, q).dot(qd);
+  // Without a load (most of the cycle) no directions: +0 adds nothing to the ledger's sums.
+  if (f.P_s != 0.0 || f.Q != 0.0) {
+    const Kinematics5 k = kinematics5(p, q);
+    w.base.breech = f.P_s * breech_dir5(p, k).dot(qd);
+    w.base.bore = f.Q * bore_dir5(p, q, k).dot(qd);
+  }
   w.base.hand_x = p.b_hx * qd[1] * qd[1];
   w.base.hand_y = p.b_hy * qd[2] * qd[2];
   w.base.hand_phi = p.b_hphi * qd[0] * qd[0];

@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
+#include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>
 #include <boost/numeric/odeint.hpp>
+#include <boost/numeric/odeint/external/eigen/eigen.hpp>
 
 #include "model/breech.h"
 #include "sim/dense_output.h"
@@ -21,6 +24,17 @@
 // there; samples from the dense output; a 3-point Gauss-Legendre energy ledger. The state is
 // always the ten components [q5, q5'] scaled by kScale5; the coordinates a mode holds fixed
 // have zero rate and are set from the mode's constraints (complete()).
+// The stepper works on the scaled state as an Eigen vector, as the blowback integrator's does
+// (sim/simulator.cc): odeint's vector-space algebra then runs its stage sums in SIMD packets, the
+// same operations per component as its array algebra over a std::array. Its internal vectors
+// start at zero (odeint copies default-constructed steppers; a default Eigen vector is
+// uninitialised).
+template <>
+struct boost::numeric::odeint::state_wrapper<Eigen::Matrix<double, 10, 1>> {
+  using state_wrapper_type = state_wrapper<Eigen::Matrix<double, 10, 1>>;
+  Eigen::Matrix<double, 10, 1> m_v = Eigen::Matrix<double, 10, 1>::Zero();
+};
+
 namespace recoil::sim {
 namespace locked_breech {
 namespace {
@@ -29,12 +43,15 @@ namespace odeint = boost::numeric::odeint;
 using model::Flags5;
 using model::Mode;
 using model::Vec5;
-using Z = std::array<double, 10>;
-using Dopri = odeint::runge_kutta_dopri5<Z>;
+using Z = Eigen::Matrix<double, 10, 1>;
+using Dopri = odeint::runge_kutta_dopri5<Z, double, Z, double, odeint::vector_space_algebra>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;
 
 // Characteristic magnitudes of [phi, x_r, y_r, s, s_b] and their rates (docs/model.md).
-constexpr Z kScale5{0.1, 0.01, 0.01, 0.03, 0.005, 10.0, 1.0, 1.0, 10.0, 5.0};
+constexpr std::array<double, 10> kScale5{0.1, 0.01, 0.01, 0.03, 0.005, 10.0, 1.0, 1.0, 10.0, 5.0};
+constexpr std::array<double, 10> kInvScale5{1 / kScale5[0], 1 / kScale5[1], 1 / kScale5[2], 1 / kScale5[3],
+                                            1 / kScale5[4], 1 / kScale5[5], 1 / kScale5[6], 1 / kScale5[7],
+                                            1 / kScale5[8], 1 / kScale5[9]};
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -92,9 +109,103 @@ struct Step {
   // (c[1] + ... + th c[4])), th = (t - t0) / (t1 - t0); poly is false when the stages were not
   // captured (then odeint's calc_state is used).
   bool poly = false;
-  State5 x0{};
+  State5 x0{}, x1{};
   std::array<State5, 5> c{};
 };
+
+// Appends the grid samples i * dt_out, i = first, first + 1, ... while <= limit, of a step with
+// its dense-output polynomial, no breech load and no coupling force (mode battery, unlocked or
+// parked), and returns the next index. The arithmetic is interp()'s and complete()'s operation for
+// operation, so the samples are the same to the bit as those push_sample() makes; in packets of
+// four (GCC vector extensions) over the state permuted to the sample's order [phi, x_r, y_r, s,
+// phi', x_r', y_r', s', s_b, s_b'] (AVX has no fused multiply-add, so nothing is contracted). Each
+// sample is made in its place in the vector. The grid is most of a shot's samples (the pistol
+// back in battery), and sample by sample it cost more than the integration.
+using V4 = double __attribute__((vector_size(32)));
+using I4 = long long __attribute__((vector_size(32)));
+constexpr std::array<int, 10> kSamplePerm{0, 1, 2, 3, 5, 6, 7, 8, 4, 9};
+// A State5 permuted to the sample's order, in three packets (the last two lanes unused).
+struct Packed5 {
+  V4 v[3];
+};
+Packed5 pack(const State5& x) {
+  double w[12] = {};
+  for (int i = 0; i < 10; ++i) w[i] = x[kSamplePerm[i]];
+  Packed5 r;
+  std::memcpy(r.v, w, sizeof r.v);
+  return r;
+}
+struct GridSample5 {  // converts to the Sample at tg straight into emplace_back's storage
+  double tg;
+  bool free;
+  V4 x0, x1;  // the sample's state, phi .. s'
+  operator Sample() const {
+    Sample r;
+    r.t = tg;
+    r.free = free;
+    r.load = {};
+    std::memcpy(r.x.data(), &x0, sizeof x0);
+    std::memcpy(r.x.data() + 4, &x1, sizeof x1);
+    return r;
+  }
+};
+// An AVX clone and a default one, picked at load time by an ifunc resolver, as for the blowback
+// integrator's grid (sim/simulator.cc, which defines the same macro; none under ThreadSanitizer,
+// whose runtime is not set up when the resolver would run).
+#ifndef RECOIL_AVX_CLONES
+#if defined(__SANITIZE_THREAD__)
+#define RECOIL_AVX_CLONES
+#else
+#define RECOIL_AVX_CLONES __attribute__((target_clones("avx", "default")))
+#endif
+#endif
+RECOIL_AVX_CLONES __attribute__((flatten)) size_t append_grid5(std::vector<Sample>& out,
+                                                               std::vector<BarrelSample>& barrel, const Step& s,
+                                                               Mode mode, double s_p, size_t first, double dt_out,
+                                                               double limit, double t_stop) {
+  Packed5 c[5];
+  for (int j = 0; j < 5; ++j) c[j] = pack(s.c[j]);
+  const Packed5 x0 = pack(s.x0), x_first = x0, x_last = pack(s.x1);
+  // complete() on the bits of the packets, (v & keep) | fill: s, s', s_b, s_b' = +0 in battery,
+  // s_b = s_p and s_b' = +0 parked. Lane by lane (a store of a lane, then a load of the packet)
+  // it stalled store forwarding at every sample.
+  I4 keep[3] = {{-1, -1, -1, -1}, {-1, -1, -1, -1}, {-1, -1, -1, -1}}, fill[3] = {};
+  if (mode == Mode::Battery) {
+    keep[0][3] = keep[1][3] = keep[2][0] = keep[2][1] = 0;
+  } else if (mode == Mode::Parked) {
+    keep[2][0] = keep[2][1] = 0;
+    std::memcpy(&fill[2][0], &s_p, sizeof s_p);
+  }
+  const double t0 = s.t0, t1 = s.t1, h = s.t1 - s.t0;
+  const bool free = mode != Mode::Battery;
+  size_t i = first;
+  for (;; ++i) {
+    const double tg = static_cast<double>(i) * dt_out;
+    if (tg > limit) break;
+    const double te = std::min(tg, t_stop);
+    V4 v[3];
+    if (te <= t0 || te >= t1) {
+#pragma GCC unroll 3
+      for (int k = 0; k < 3; ++k) v[k] = te <= t0 ? x_first.v[k] : x_last.v[k];
+    } else {
+      const double th = (te - t0) / h;
+      const V4 tv = {th, th, th, th};
+#pragma GCC unroll 3
+      for (int k = 0; k < 3; ++k) {
+        V4 u = c[3].v[k] + tv * c[4].v[k];
+        u = c[2].v[k] + tv * u;
+        u = c[1].v[k] + tv * u;
+        u = c[0].v[k] + tv * u;
+        v[k] = x0.v[k] + tv * u;
+      }
+    }
+#pragma GCC unroll 3
+    for (int k = 0; k < 3; ++k) v[k] = reinterpret_cast<V4>((reinterpret_cast<I4>(v[k]) & keep[k]) | fill[k]);
+    out.emplace_back(GridSample5{tg, free, v[0], v[1]});
+    barrel.push_back({v[2][0], v[2][1], 0.0, mode});
+  }
+  return i;
+}
 
 class ShortRecoil {
  public:
@@ -156,8 +267,8 @@ class ShortRecoil {
     const int n = model::dof(d_.mode);
     for (int i = 0; i < 5; ++i) {
       const bool on = i < n;
-      dz[i] = on ? x[5 + i] / kScale5[i] : 0.0;
-      dz[5 + i] = on ? a[i] / kScale5[5 + i] : 0.0;
+      dz[i] = on ? x[5 + i] * kInvScale5[i] : 0.0;  // multiplies, not ten divisions per RHS
+      dz[5 + i] = on ? a[i] * kInvScale5[5 + i] : 0.0;
     }
   }
   // The polynomial of an accepted step from the stages k1, k3 .. k7 the RHS captured.
@@ -165,14 +276,20 @@ class ShortRecoil {
     s.poly = n_stage_ == 6;
     if (!s.poly) return;
     s.x0 = unscale(s.z0);
+    s.x1 = unscale(s.z1);
     const std::array<const Z*, 6> k{&s.dz0, &stage_[1], &stage_[2], &stage_[3], &stage_[4], &s.dz1};
     const double h = s.t1 - s.t0;
-    for (int j = 0; j < 5; ++j)
-      for (int i = 0; i < 10; ++i) {
-        double sum = 0.0;
-        for (int n = 0; n < 6; ++n) sum += kDense[n][j] * (*k[n])[i];
-        s.c[j][i] = h * kScale5[i] * sum;
+    // Component by component innermost (the same sums in the same order per component, so the
+    // same coefficients): over the stages innermost it ran as a scalar loop of loads through k.
+    for (int j = 0; j < 5; ++j) {
+      Z sum = Z::Zero();
+      for (int n = 0; n < 6; ++n) {
+        const double w = kDense[n][j];
+        const Z& kn = *k[n];
+        for (int i = 0; i < 10; ++i) sum[i] += w * kn[i];
       }
+      for (int i = 0; i < 10; ++i) s.c[j][i] = h * kScale5[i] * sum[i];
+    }
   }
   State5 interp(const Step& s, double t) const {
     if (t <= s.t0) return complete(unscale(s.z0));
@@ -258,7 +375,7 @@ class ShortRecoil {
   int n_stage_ = 0;
   Disc d_;
   double t_ = 0.0, t_end_ = 0.0, dt_next_ = 1e-7, e0_ = 0.0;
-  Z z_{}, dz_{};
+  Z z_ = Z::Zero(), dz_ = Z::Zero();
   long attempts_ = 0;
   size_t grid_i_ = 0;
   int closed_shot_ = -1;
@@ -386,6 +503,12 @@ std::optional<ShortRecoil::Crossing> ShortRecoil::find_event(const Step& s) cons
     }
     if (!best || t < best->t) best = Crossing{e, t};
   }
+  // g jumps up where the barrel meets its stop (the stop's damper acts at contact): a root of g
+  // there is the separation at the stop, which puts s_b onto d_stop. Taken as a separation short
+  // of the stop, the state a rounding error before it would go on into the stop at once, and
+  // the velocities there could read as a pickup.
+  if (best && best->ev == Ev::Separation && value(Ev::SeparationStop, interp(s, best->t), best->t) >= 0.0)
+    best->ev = Ev::SeparationStop;
   return best;
 }
 
@@ -703,7 +826,14 @@ void ShortRecoil::integrate_to(double tb) {
   while (t_ < tb) {
     Z z1, dz1;
     double t1 = 0.0;
-    const auto f = [this](const Z& z, Z& dz, double t) { rhs(z, dz, t); };
+    // The stage derivatives of the try (k2 .. k7) give the step's dense-output polynomial
+    // (prepare()): a sixth of calc_state's work per sample, event and quadrature node.
+    n_stage_ = 0;
+    const auto f = [this](const Z& z, Z& dz, double t) {
+      rhs(z, dz, t);
+      if (n_stage_ < 6) stage_[n_stage_] = dz;
+      ++n_stage_;
+    };
     if (!attempt_step(stepper_, f, t_, z_, dz_, tb, dt, z1, dz1, t1, attempts_, o_.max_steps, res_.stats)) continue;
     Step s{t_, t1, z_, dz_, z1, dz1};
     prepare(s);
@@ -800,6 +930,10 @@ void ShortRecoil::sample(const Step& s, double t_stop) {
   }
   if (!(o_.dt_out > 0.0)) return;
   const double limit = std::min(t_end_, t_stop) + 1e-12 * o_.dt_out;
+  if (s.poly && !d_.load_active && !o_.accelerations && d_.mode != Mode::Coupled) {
+    grid_i_ = append_grid5(res_.samples, res_.barrel, s, d_.mode, d_.s_p, grid_i_, o_.dt_out, limit, t_stop);
+    return;
+  }
   for (;; ++grid_i_) {
     const double tg = static_cast<double>(grid_i_) * o_.dt_out;
     if (tg > limit) break;
@@ -827,8 +961,9 @@ void ShortRecoil::track(double t, const State5& x) {
 }
 
 void ShortRecoil::push_ledger(double t, const State5& x) {
-  ledger_.kinetic = model::kinetic_energy5(p_, q_of(x), qd_of(x));
-  ledger_.potential = model::potential_energy5(p_, q_of(x));
+  const auto e = model::energies5(p_, q_of(x), qd_of(x));
+  ledger_.kinetic = e.T;
+  ledger_.potential = e.V;
   const double work = ledger_.work_breech + ledger_.work_bore;
   const double residual = ledger_.kinetic + ledger_.potential - e0_ - (work - ledger_.dissipated());
   if (!o_.ledger_points && res_.ledger.size() >= 2)

@@ -632,9 +632,11 @@ std::vector<CrossRule> barrel_rules() {
                                 return std::string(
                                     "\"short_recoil\" takes breech.model = \"pulse\" or \"table\", "
                                     "got \"ballistics\"");
-                              if (!c.effects.empty())
-                                return "\"short_recoil\" takes no [effects." + c.effects.front().name +
-                                       "] (the effect library acts on the blowback model)";
+                              for (const auto& e : c.effects)
+                                if (e.name == "return_bounce")
+                                  return std::string(
+                                      "\"short_recoil\" takes no [effects.return_bounce] (a rebounding lock-up "
+                                      "is a map of the blowback's; the locked breech's battery impact has none)");
                               return std::nullopt;
                             }});
   return rules;

@@ -151,8 +151,10 @@ struct Entry {
   Factory factory;
 };
 
-const std::vector<Phase> kFreePhases{Phase::breech, Phase::free_recoil, Phase::backstop, Phase::counter_recoil,
-                                     Phase::battery};
+// The phases with the slide free; locked_recoil and unlocking are a locked breech's (the slide
+// moves with or past the barrel there).
+const std::vector<Phase> kFreePhases{Phase::breech,   Phase::locked_recoil,  Phase::unlocking, Phase::free_recoil,
+                                     Phase::backstop, Phase::counter_recoil, Phase::battery};
 const std::vector<Phase> kAllPhases = [] {
   const auto every = all<Phase>();
   return std::vector<Phase>(every.begin(), every.end());
@@ -192,7 +194,7 @@ std::vector<Entry> make_entries() {
                 "F_s = -F_hc L((s_hc - s) / d) (1 + tanh(s' / v_eps)) / 2, d = 1 mm, v_eps = 0.05 m/s "
                 "(L(u) = 1 / (1 + exp(-u)), the logistic function)",
                 {{s},
-                 {breech, free_recoil},
+                 {breech, locked_recoil, unlocking, free_recoil},
                  Stroke::Recoil,
                  "slide position (the first s_hc of the stroke), rearward stroke only",
                  "the slide rotates the hammer back against its spring during the first part of the "
@@ -217,7 +219,7 @@ std::vector<Entry> make_entries() {
                 "u = tau - t_e > 0 (time since bullet exit), t_r = 3 us (a continuous onset); the direction is that of "
                 "the breech force P_s",
                 {{phi, x_r, y_r, s},
-                 {free_recoil},
+                 {locked_recoil, unlocking, free_recoil},
                  Stroke::Recoil,
                  "time since bullet exit (impulse just after t_e)",
                  "residual gas pressure keeps pushing the slide (and, along the bore, the pistol) "

@@ -21,6 +21,9 @@ struct EffectContext {
   bool slide_free = false;      ///< slide unlocked (4 DOF)
   Regions regions;              ///< contact regions in force
   bool counter_recoil = false;  ///< slide past its maximum travel, returning (set at the event)
+  /// pistol.action = "short_recoil": barrel and slide locked together, from the shot until the lugs
+  /// disengage (barrel_unlock); then unlocking until the barrel stop. Both false under blowback.
+  bool barrel_locked = false, barrel_unlocking = false;
 };
 
 /// The phase of the firing cycle an effect sees at `c`, decided from the simulator's own state

@@ -286,21 +286,29 @@ Vec5 mode_accel5(const Mat5& A, const Vec5& b, Mode m) {
 
 }  // namespace
 
-Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+            const Vec4& extra) {
   const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], m, fl));
-  return mode_accel5(mass_terms5(p, q, k), force_terms5(p, q, qd, f, fl, k), m);
+  Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  if ((extra.array() != 0.0).any()) b.head<4>() += extra;  // none: b bit for bit as without effects
+  return mode_accel5(mass_terms5(p, q, k), b, m);
 }
 
-double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                      const Vec4& extra) {
   const Kinematics5 k = kinematics5(p, q, segment_cam(p.barrel, q[4], Mode::Coupled, fl));
   const Mat5 A = mass_terms5(p, q, k);
-  const Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  if ((extra.array() != 0.0).any()) b.head<4>() += extra;  // none: b bit for bit as without effects
   return A.row(3).dot(mode_accel5(A, b, Mode::Coupled)) - b[3];
 }
 
-double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl) {
+double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                       const Vec4& extra) {
   const Kinematics5 k = kinematics5(p, q);
-  const Vec5 a = mass_terms5(p, q, k).ldlt().solve(force_terms5(p, q, qd, f, fl, k));
+  Vec5 b = force_terms5(p, q, qd, f, fl, k);
+  if ((extra.array() != 0.0).any()) b.head<4>() += extra;  // none: b bit for bit as without effects
+  const Vec5 a = mass_terms5(p, q, k).ldlt().solve(b);
   return a[3] - a[4];
 }
 

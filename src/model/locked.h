@@ -70,15 +70,19 @@ int dof(Mode m);
 /// name, carried on past the switching surface that ends the segment (coupled: the locked travel,
 /// the stop; coupled or unlocked: the ramp past d_stop, the stop), so that a step across it is
 /// smooth; elsewhere, and in the other functions here, the profile at s_b.
-Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl);
+/// `extra`: the effects' generalized force on [phi, x_r, y_r, s] (model/effects.h), added to b5.
+Vec5 accel5(const Params& p, Mode m, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+            const Vec4& extra = Vec4::Zero());
 
 /// The coupling force in mode K (N): the force the barrel exerts on the slide along +s, lambda =
 /// A5[3,:] q5'' - b4 with q5'' the coupled accelerations (the cam as accel5 has it); > 0
 /// compression at the breech face.
-double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl);
+double coupling_force(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                      const Vec4& extra = Vec4::Zero());
 
 /// The separation function g = s'' - s_b'' of the unlocked equations at a coupled state (m/s^2).
-double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl);
+double separation_rate(const Params& p, const Vec5& q, const Vec5& qd, const BreechLoad& f, const Flags5& fl,
+                       const Vec4& extra = Vec4::Zero());
 
 /// A perfectly plastic impact from mode `from` to mode `to` at q: the velocities after it,
 /// v_to = (E_to^T A5 E_to)^-1 E_to^T A5 E_from v_from, returned as q5' = E_to v_to.

@@ -97,7 +97,10 @@ struct Disc {
   bool load_active = false;
   double t_shot = 0.0;
   int shot = -1;
-  bool counter = false;    // past max_slide_travel in this shot
+  bool counter = false;  // past max_slide_travel in this shot
+  // Where the shot's barrel is, for the effects' phase (model::EffectContext): locked from the shot
+  // to the lugs' disengaging, unlocking from there to the barrel stop (or the backstop).
+  enum class BarrelPhase { None, Locked, Unlocking } barrel_phase = BarrelPhase::None;
   bool sep_armed = false;  // separation armed (recoil, coupled, lugs disengaged)
   double s_p = 0.0;        // where the barrel is parked
 };
@@ -211,6 +214,7 @@ class ShortRecoil {
  public:
   ShortRecoil(const model::Model& m, const Options& o)
       : p_(m.params),
+        m_(m),
         o_(o),
         stepper_(Controlled::error_checker_type(p_.atol, p_.rtol), Controlled::step_adjuster_type(o.dt_max)) {}
   Result run();
@@ -257,9 +261,28 @@ class ShortRecoil {
     return z;
   }
   State5 current() const { return complete(unscale(z_)); }
+  // What the effects see (model/effects.h): the slide moves in every mode but battery; the phase
+  // flags switch at the integrator's events, where it restarts.
+  model::EffectContext context(double t) const {
+    model::EffectContext c;
+    c.t = t;
+    c.tau = d_.shot >= 0 ? t - d_.t_shot : -1.0;
+    c.shot = d_.shot;
+    c.slide_free = d_.mode != Mode::Battery;
+    c.regions = d_.fl.slide;
+    c.counter_recoil = d_.counter;
+    c.barrel_locked = d_.barrel_phase == Disc::BarrelPhase::Locked;
+    c.barrel_unlocking = d_.barrel_phase == Disc::BarrelPhase::Unlocking;
+    return c;
+  }
+  // The effects' generalized force on [phi, x_r, y_r, s] at x (zero without effects).
+  Vec4 extra(const State5& x, double t) const {
+    if (m_.effects.empty()) return Vec4::Zero();
+    return m_.extra_force(Vec4(x[0], x[1], x[2], x[3]), Vec4(x[5], x[6], x[7], x[8]), context(t));
+  }
   Vec5 accel(const State5& x, double t) const {
     ++rhs_count_;
-    return model::accel5(p_, d_.mode, q_of(x), qd_of(x), load_at(t), d_.fl);
+    return model::accel5(p_, d_.mode, q_of(x), qd_of(x), load_at(t), d_.fl, extra(x, t));
   }
   void rhs(const Z& z, Z& dz, double t) const {
     const State5 x = complete(unscale(z));
@@ -307,7 +330,7 @@ class ShortRecoil {
   }
   double lambda(const State5& x, double t) const {
     if (d_.mode != Mode::Coupled) return 0.0;
-    return model::coupling_force(p_, q_of(x), qd_of(x), load_at(t), d_.fl);
+    return model::coupling_force(p_, q_of(x), qd_of(x), load_at(t), d_.fl, extra(x, t));
   }
   Flags5 unlocked_flags(const State5& x) const {
     Flags5 f = d_.fl;
@@ -315,7 +338,7 @@ class ShortRecoil {
     return f;
   }
   double separation_g(const State5& x, double t) const {
-    return model::separation_rate(p_, q_of(x), qd_of(x), load_at(t), unlocked_flags(x));
+    return model::separation_rate(p_, q_of(x), qd_of(x), load_at(t), unlocked_flags(x), extra(x, t));
   }
   // The cam ramp's and the stop's switches from the barrel's position, a coordinate on a surface
   // counting on the side its velocity points to.
@@ -368,6 +391,7 @@ class ShortRecoil {
   class StepSegment;
 
   const model::Params& p_;
+  const model::Model& m_;  // its effects
   Options o_;
   mutable Controlled stepper_;
   mutable long rhs_count_ = 0;
@@ -542,6 +566,7 @@ void ShortRecoil::fire(Ev e, double t, State5 x) {
     case Ev::BackstopOn:
       snap_s(p_.s_max - p_.e_1);
       d_.fl.slide.backstop = true;
+      d_.barrel_phase = Disc::BarrelPhase::None;
       if (!shot().t_backstop) {
         shot().t_backstop = t;
         shot().v_backstop = x[8];
@@ -570,6 +595,7 @@ void ShortRecoil::fire(Ev e, double t, State5 x) {
         barrel().t_unlock = t;
         barrel().v_unlock = x[8];
       }
+      if (d_.barrel_phase == Disc::BarrelPhase::Locked) d_.barrel_phase = Disc::BarrelPhase::Unlocking;
       add_event(ET::barrel_unlock, t, x);
       break;
     case Ev::StopOff:
@@ -602,6 +628,7 @@ void ShortRecoil::fire_map(Ev e, double t, State5& x) {
       barrel().t_stop = t;
       barrel().v_stop = x[9];
     }
+    d_.barrel_phase = Disc::BarrelPhase::None;
     add_event(ET::barrel_stop, t, x);
   };
   switch (e) {
@@ -780,6 +807,7 @@ void ShortRecoil::apply(const Breakpoint& b) {
       d_.load_active = true;
       d_.counter = false;
       d_.sep_armed = false;
+      d_.barrel_phase = Disc::BarrelPhase::Locked;
       ShotStats st;
       st.index = b.shot;
       st.t_shot = b.t;
@@ -903,6 +931,7 @@ void ShortRecoil::ledger_quadrature(const Step& s, double t_stop) {
     ledger_.diss_front += k * w.base.front;
     ledger_.diss_cam += k * w.cam;
     ledger_.diss_stop += k * w.stop;
+    if (!m_.effects.empty()) ledger_.work_extra += k * extra(x, t).dot(Vec4(x[5], x[6], x[7], x[8]));
     track(t, x);
   }
 }
@@ -964,7 +993,7 @@ void ShortRecoil::push_ledger(double t, const State5& x) {
   const auto e = model::energies5(p_, q_of(x), qd_of(x));
   ledger_.kinetic = e.T;
   ledger_.potential = e.V;
-  const double work = ledger_.work_breech + ledger_.work_bore;
+  const double work = ledger_.work_breech + ledger_.work_bore + ledger_.work_extra;
   const double residual = ledger_.kinetic + ledger_.potential - e0_ - (work - ledger_.dissipated());
   if (!o_.ledger_points && res_.ledger.size() >= 2)
     res_.ledger.back() = {t, ledger_, residual};
@@ -986,8 +1015,11 @@ void ShortRecoil::close_shot() {
 }  // namespace locked_breech
 
 Result simulate_short_recoil(const model::Model& m, const Options& o) {
-  if (!m.effects.empty())
-    throw SimulationError("the effect library is not available with pistol.action = \"short_recoil\"");
+  // A lock-up that rebounds (return_bounce) is a map of the blowback's lock-up; the locked breech's
+  // battery impact has no restitution yet.
+  if (m.lock_restitution() > 0.0)
+    throw SimulationError(
+        "return_bounce (a lock-up restitution) is not available with pistol.action = \"short_recoil\"");
   locked_breech::ShortRecoil integrator(m, o);
   try {
     return integrator.run();

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/error.h"
+#include "model/effect_library.h"
 #include "model/locked.h"
 #include "sim/simulator.h"
 #include "tests/g17_class.h"
@@ -316,4 +318,34 @@ TEST(ShortRecoilRobustness, EveryShotFrom3To15kNReturnsToBattery) {
         EXPECT_TRUE(events_of(r, model::EventType::separation).empty()) << P;
       }
     }
+}
+
+// The effect library on a locked breech: every effect with a force changes the motion, its work
+// enters the ledger (which closes as tightly as without it), and no effect is the nominal model
+// bit for bit. A rebounding lock-up (return_bounce) is a blowback map and is refused.
+TEST(ShortRecoilEffects, EveryLibraryEffectActsAndItsWorkClosesTheLedger) {
+  Params p = g17();
+  p.shots = 2;
+  sim::Options o;
+  o.dt_out = 1e-4;
+  const auto nominal = sim::simulate(model::Model{p, {}}, o);
+  for (const auto& spec : model::effect_specs()) {
+    if (spec.name == "return_bounce") {
+      const model::Model m{p, {model::make_effect(spec.name)}};
+      EXPECT_THROW(sim::simulate(m, o), SimulationError);
+      continue;
+    }
+    // Latency short enough that muscle_reaction acts within the shot.
+    const auto effect = model::make_effect(
+        spec.name, spec.name == "muscle_reaction" ? model::EffectParams{{"t_lat", 0.01}} : model::EffectParams{});
+    const auto r = sim::simulate(model::Model{p, {effect}}, o);
+    const auto& L = r.ledger.back().ledger;
+    EXPECT_NE(L.work_extra, 0.0) << spec.name;
+    EXPECT_LT(max_residual(r), 1e-7 * L.work_breech) << spec.name;
+    double moved = 0;
+    for (size_t i = 0; i < std::min(r.samples.size(), nominal.samples.size()); ++i)
+      moved = std::max(moved, std::abs(r.samples[i].x[3] - nominal.samples[i].x[3]) +
+                                  std::abs(r.samples[i].x[0] - nominal.samples[i].x[0]));
+    EXPECT_GT(moved, 1e-7) << spec.name << " changes nothing";
+  }
 }

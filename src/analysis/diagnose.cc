@@ -76,7 +76,7 @@ Diagnosis diagnose(const std::vector<Experiment>& fit, const std::vector<Experim
     out.forces = reconstruct(x, rc, out.phase_spans, out.failures);
   lap("reconstruct");
   // 5: screen (library effects, then the parameter and sensor candidates).
-  const std::vector<ExtraCause> causes = extra_causes(out.channels, o);
+  const std::vector<ExtraCause> causes = extra_causes(out.channels, o, fit.front().config.params);
   out.candidates = screen(x, rc, causes);
   lap("screen");
   // 6: refit the best screened candidates and the generic control; score them.

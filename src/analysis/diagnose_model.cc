@@ -273,18 +273,28 @@ SensorFault fault_of(const ExtraCause& c, double v) {
   return f;
 }
 
-std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, const DiagnoseOptions& o) {
+std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, const DiagnoseOptions& o,
+                                     const model::Params& nominal) {
   std::vector<ExtraCause> out;
+  std::vector<std::string> parameters = parameter_candidates();
+  // A locked breech's own: the cam friction, and the locked travel (a lug or cam machined off
+  // drawing moves the unlock). The barrel stop's coefficients are left out: a camera barely sees
+  // them (docs/model.md, "Calibrating the locked breech").
+  if (nominal.action == model::Action::ShortRecoil)
+    parameters.insert(parameters.end(), {"barrel.b_cam", "barrel.d_free"});
   if (o.parameters)
-    for (const auto& path : parameter_candidates()) {
+    for (const auto& path : parameters) {
       ExtraCause c;
       c.key = config::find_key_path(path);
       if (!c.key) throw InputError("diagnose: no configuration key " + path);
       c.id = CauseId::of_parameter(path);
       c.relative = c.key->rule.lo >= 0.0;
-      // A factor within -25 % .. +33 %, or a difference of +-10 mm (the offsets are lengths).
-      c.var = c.relative ? ExtraVariable{"factor", 1.0, 0.75, 4.0 / 3.0, 0.1}
-                         : ExtraVariable{"delta", 0.0, -0.01, 0.01, 1e-3};
+      // A factor within -25 % .. +33 %, or a difference of +-10 mm (the offsets are lengths); a
+      // friction coefficient, known to a factor at best, within a factor 4 either way.
+      const bool friction = path == "barrel.b_cam";
+      c.var = friction     ? ExtraVariable{"factor", 1.0, 0.25, 4.0, 0.1}
+              : c.relative ? ExtraVariable{"factor", 1.0, 0.75, 4.0 / 3.0, 0.1}
+                           : ExtraVariable{"delta", 0.0, -0.01, 0.01, 1e-3};
       out.push_back(std::move(c));
     }
   if (o.sensors)

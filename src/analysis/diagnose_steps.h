@@ -104,7 +104,8 @@ struct ExtraCause {
 const ExtraCause* extra_named(const std::vector<ExtraCause>& causes, const CauseId& id);
 void apply_parameter(model::Model& m, const ExtraCause& c, double v);
 SensorFault fault_of(const ExtraCause& c, double v);
-std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, const DiagnoseOptions& o);
+std::vector<ExtraCause> extra_causes(const std::vector<std::string>& channels, const DiagnoseOptions& o,
+                                     const model::Params& nominal);
 
 // The measurement chain of one or more sensor causes (observe() with all their faults): each
 // at a fit variable (`var`, an index into the fit's extra variables) or at a value held

@@ -1,6 +1,7 @@
 #include "sim/short_recoil.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -162,10 +163,16 @@ struct GridSample5 {  // converts to the Sample at tg straight into emplace_back
 #define RECOIL_AVX_CLONES __attribute__((target_clones("avx", "default")))
 #endif
 #endif
-RECOIL_AVX_CLONES __attribute__((flatten)) size_t append_grid5(std::vector<Sample>& out,
-                                                               std::vector<BarrelSample>& barrel, const Step& s,
-                                                               Mode mode, double s_p, size_t first, double dt_out,
-                                                               double limit, double t_stop) {
+// flatten inlines the packed helpers into each clone (GCC; clang, which clang-tidy runs, refuses it
+// beside target_clones).
+#if defined(__clang__)
+#define RECOIL_FLATTEN
+#else
+#define RECOIL_FLATTEN __attribute__((flatten))
+#endif
+RECOIL_AVX_CLONES RECOIL_FLATTEN size_t append_grid5(std::vector<Sample>& out, std::vector<BarrelSample>& barrel,
+                                                     const Step& s, Mode mode, double s_p, size_t first, double dt_out,
+                                                     double limit, double t_stop) {
   Packed5 c[5];
   for (int j = 0; j < 5; ++j) c[j] = pack(s.c[j]);
   const Packed5 x0 = pack(s.x0), x_first = x0, x_last = pack(s.x1);
@@ -177,7 +184,7 @@ RECOIL_AVX_CLONES __attribute__((flatten)) size_t append_grid5(std::vector<Sampl
     keep[0][3] = keep[1][3] = keep[2][0] = keep[2][1] = 0;
   } else if (mode == Mode::Parked) {
     keep[2][0] = keep[2][1] = 0;
-    std::memcpy(&fill[2][0], &s_p, sizeof s_p);
+    fill[2][0] = std::bit_cast<long long>(s_p);
   }
   const double t0 = s.t0, t1 = s.t1, h = s.t1 - s.t0;
   const bool free = mode != Mode::Battery;

@@ -99,6 +99,42 @@ TEST(Diagnose, StrongFeedResistanceIsAttributedInCounterRecoil) {
   EXPECT_GT(f->force, 5.0);
 }
 
+// A locked breech (reports/g17-class.toml): its cam friction 2.5x the configured value in the
+// truth only is named as that parameter, with the factor's interval holding 2.5 (measured 2.5008,
+// 2.4988-2.5028); the same pistol's record without an error has no gap. Camera channels at 20 kHz,
+// hand and contacts perturbed, a second load held out.
+TEST(Diagnose, ALockedBreechsCamFrictionHigherThanConfiguredIsNamedAsItsParameter) {
+  const std::string cfg = std::string(RECOIL_SOURCE_DIR) + "/reports/g17-class.toml";
+  auto record = [&](const std::vector<std::string>& sets, const std::vector<std::string>& truth_sets,
+                    std::uint64_t noise_seed) {
+    SynthSpec s;
+    auto all = sets;
+    all.insert(all.end(), truth_sets.begin(), truth_sets.end());
+    s.params = config::load_config(cfg, all).params;
+    s.sets = sets;
+    s.sensor.rate = 20000.0;
+    s.sensor.duration = 0.25;
+    s.perturb = 0.1;
+    s.seed = 3;
+    s.noise_seed = noise_seed;
+    s.name = "g17-" + std::to_string(noise_seed) + ".csv";
+    return Experiment{config::load_config(cfg, sets), synthesize(s).measurement};
+  };
+  const std::vector<std::string> wrong{"barrel.b_cam=250"};
+  const Diagnosis d = diagnose({record({}, wrong, 1)}, {record({"breech.P_max=17000"}, wrong, 9)}, options());
+  EXPECT_EQ(d.verdict.status, VerdictStatus::Attributed) << dump(d);
+  ASSERT_TRUE(d.verdict.cause.has_value()) << dump(d);
+  EXPECT_EQ(d.verdict.cause->kind, CauseKind::Parameter) << dump(d);
+  EXPECT_EQ(d.verdict.cause->subject(), "barrel.b_cam") << dump(d);
+  ASSERT_TRUE(d.verdict.params.count("factor") && d.verdict.ci95.count("factor")) << dump(d);
+  const auto [lo, hi] = d.verdict.ci95.at("factor");
+  EXPECT_LE(lo, 2.5);
+  EXPECT_GE(hi, 2.5);
+  EXPECT_GT(*d.verdict.heldout_shrink, 0.9);
+  const Diagnosis clean = diagnose({record({}, {}, 1)}, {record({"breech.P_max=17000"}, {}, 9)}, options());
+  EXPECT_EQ(clean.verdict.status, VerdictStatus::NoGap) << dump(clean);
+}
+
 TEST(Diagnose, AWrongSlideMassIsNamedAsAParameterNotAnEffect) {
   // The slide 8 % heavier than configured, in the truth only.
   const std::vector<std::string> wrong{"pistol.m_s=0.2592"};

@@ -43,8 +43,8 @@ namespace {
 namespace odeint = boost::numeric::odeint;
 using model::Flags5;
 using model::Mode;
-using model::Vec5;
 using model::Vec4;
+using model::Vec5;
 using Z = Eigen::Matrix<double, 10, 1>;
 using Dopri = odeint::runge_kutta_dopri5<Z, double, Z, double, odeint::vector_space_algebra>;
 using Controlled = odeint::controlled_runge_kutta<Dopri>;

@@ -95,7 +95,11 @@ Figure action_figure(const config::Config& c, const sim::Result& r, const sim::B
   auto lock = quantity_panel("lock load: tension between barrel and slide", "-lambda", Dim::Force, t_shot, tl);
   lock.series.push_back(barrel_series(r, t_shot, tl, "", [](const auto& x) { return -x.lambda; }));
   lock.markers = markers(r, {EventType::bullet_exit, EventType::barrel_unlock}, tl);
-  if (const auto limit = design_limit(c, "lock_load")) lock.ref_lines.push_back({*limit, "limit lock_load"});
+  if (const auto limit = design_limit(c, "lock_load")) {
+    lock.ref_lines.push_back({*limit, "limit lock_load"});
+    // Room above the line, which would otherwise sit on the frame when it is the largest value.
+    lock.y.max = 1.15 * std::max(*limit, std::max(0.0, -b.lambda_min));
+  }
   if (const auto& s = lock.series.front(); !s.x.empty()) {  // the largest tension, at its sample
     const auto i = std::max_element(s.y.begin(), s.y.end()) - s.y.begin();
     lock.callouts.push_back({s.x[i], s.y[i], display(std::max(0.0, -b.lambda_min), Dim::Force)});
@@ -104,7 +108,11 @@ Figure action_figure(const config::Config& c, const sim::Result& r, const sim::B
   auto speed = quantity_panel("barrel speed relative to the receiver", "ds_b", Dim::Velocity, t_shot, tu);
   speed.series.push_back(barrel_series(r, t_shot, tu, "", [](const auto& x) { return x.ds_b; }));
   speed.markers = markers(r, {EventType::barrel_unlock, EventType::barrel_stop}, tu);
-  if (const auto limit = design_limit(c, "v_barrel_stop")) speed.ref_lines.push_back({*limit, "limit v_barrel_stop"});
+  if (const auto limit = design_limit(c, "v_barrel_stop")) {
+    speed.ref_lines.push_back({*limit, "limit v_barrel_stop (at the stop)"});
+    const auto& v = speed.series.front().y;
+    speed.y.max = 1.15 * std::max(*limit, v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()));
+  }
   if (b.t_stop) speed.callouts.push_back({*b.t_stop, b.v_stop, "at the stop " + display(b.v_stop, Dim::Velocity)});
 
   f.panels = {travel, tilt, lock, speed};

@@ -283,15 +283,10 @@ Profile profile_of(const Fit& fit, const LeastSquaresResult& ls, size_t j, doubl
       held[k] = std::clamp(ls.u[k] + dir * d, fit.lower(j), fit.upper(j));
       const bool at_bound = held[k] == fit.lower(j) || held[k] == fit.upper(j);
       try {
-        const LeastSquaresProblem p = fit.problem(free, held);
-        VectorXd x(static_cast<Eigen::Index>(free.size()));
-        for (size_t q = 0; q < free.size(); ++q)
-          x[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];
-        const LeastSquaresResult r = least_squares(p, x, so);
+        const auto [fitted, r] = fit.fit_free(free, held, so);
         out.evaluations += r.evaluations;
         out.jacobians += r.jacobians;
-        for (size_t q = 0; q < free.size(); ++q)
-          held[static_cast<Eigen::Index>(free[q])] = r.u[static_cast<Eigen::Index>(q)];
+        held = fitted;
         if (r.cost < out.lowest_cost) out.lowest = held, out.lowest_cost = r.cost;
         if (r.cost > limit) {
           end = v.value(held[k]);

@@ -85,6 +85,10 @@ class Fit {
   /// The sub-problem of the staged search: only the variables in `free` move (the others are
   /// held at their values in `held`). Its u holds the free variables, in `free` order.
   LeastSquaresProblem problem(const std::vector<size_t>& free, const VectorXd& held) const;
+  /// That sub-problem solved from `held`: the full point (held with the free variables fitted)
+  /// and the solver's result. Throws SimulationError where the model fails.
+  std::pair<VectorXd, LeastSquaresResult> fit_free(const std::vector<size_t>& free, const VectorXd& held,
+                                                   const LeastSquaresOptions& so) const;
   VectorXd start() const;
   /// Start point k of the global search: k = 0 the configuration's values; k >= 1 point k of
   /// a Halton sequence over the keyed variables, +-ln(spread) around the start in log space

@@ -16,6 +16,17 @@
 
 namespace recoil::analysis::calibration {
 
+std::pair<VectorXd, LeastSquaresResult> Fit::fit_free(const std::vector<size_t>& free, const VectorXd& held,
+                                                      const LeastSquaresOptions& so) const {
+  const LeastSquaresProblem p = problem(free, held);
+  VectorXd v(static_cast<Eigen::Index>(free.size()));
+  for (size_t i = 0; i < free.size(); ++i) v[static_cast<Eigen::Index>(i)] = held[static_cast<Eigen::Index>(free[i])];
+  LeastSquaresResult r = least_squares(p, v, so);
+  VectorXd u = held;
+  for (size_t i = 0; i < free.size(); ++i) u[static_cast<Eigen::Index>(free[i])] = r.u[static_cast<Eigen::Index>(i)];
+  return {std::move(u), std::move(r)};
+}
+
 // The state of one staged start: the counts over its fits and the best point of its contact stage.
 class StagedSearch {
  public:
@@ -31,16 +42,11 @@ class StagedSearch {
 
   // A fit of the variables `free` only, from `held`: the full point and the solver's result.
   std::pair<VectorXd, LeastSquaresResult> run(const std::vector<size_t>& free, const VectorXd& held) {
-    const LeastSquaresProblem p = fit_.problem(free, held);
-    VectorXd v(static_cast<Eigen::Index>(free.size()));
-    for (size_t i = 0; i < free.size(); ++i) v[static_cast<Eigen::Index>(i)] = held[static_cast<Eigen::Index>(free[i])];
-    LeastSquaresResult r = least_squares(p, v, so_);
-    evaluations += r.evaluations;
-    jacobians += r.jacobians;
-    exhausted = exhausted || r.budget_exhausted;
-    VectorXd u = held;
-    for (size_t i = 0; i < free.size(); ++i) u[static_cast<Eigen::Index>(free[i])] = r.u[static_cast<Eigen::Index>(i)];
-    return std::pair{u, r};
+    auto fitted = fit_.fit_free(free, held, so_);
+    evaluations += fitted.second.evaluations;
+    jacobians += fitted.second.jacobians;
+    exhausted = exhausted || fitted.second.budget_exhausted;
+    return fitted;
   }
 
   bool past_deadline() const { return so_.deadline && budget::now() >= *so_.deadline; }
@@ -224,15 +230,10 @@ std::optional<ValleyRange> Fit::valley_profile(const VectorXd& u, double best, c
       if (held[k] < lower(*js) || held[k] > upper(*js)) break;
       held[b] = std::clamp(at[b] + 0.5 * (held[k] - at[k]), lower(*jb), upper(*jb));
       try {
-        const LeastSquaresProblem p = problem(free, held);
-        VectorXd v(static_cast<Eigen::Index>(free.size()));
-        for (size_t q = 0; q < free.size(); ++q)
-          v[static_cast<Eigen::Index>(q)] = held[static_cast<Eigen::Index>(free[q])];
-        const LeastSquaresResult r = least_squares(p, v, so);
+        const auto [fitted, r] = fit_free(free, held, so);
         out.evaluations += r.evaluations;
         out.jacobians += r.jacobians;
-        for (size_t q = 0; q < free.size(); ++q)
-          held[static_cast<Eigen::Index>(free[q])] = r.u[static_cast<Eigen::Index>(q)];
+        held = fitted;
         at = held;
         if (r.cost < out.lowest_cost) {
           out.lowest = held;

@@ -40,21 +40,10 @@ const std::vector<std::pair<EventType, const char*>>& timeline_events() {
   return e;
 }
 
-// A barrel quantity of every sample of shot 0's window [t0, t1], thinned to about n points.
+// A barrel quantity of the samples of [t0, t1], thinned (one barrel sample per sample).
 plot::Series barrel_series(const sim::Result& r, double t0, double t1, const std::string& label,
-                           const std::function<double(const sim::BarrelSample&)>& get, size_t n = 3000) {
-  plot::Series s;
-  s.label = label;
-  size_t count = 0;
-  for (const auto& smp : r.samples) count += smp.t >= t0 && smp.t <= t1;
-  const size_t stride = std::max<size_t>(1, count / n);
-  size_t k = 0;
-  for (size_t i = 0; i < r.samples.size() && i < r.barrel.size(); ++i) {
-    if (r.samples[i].t < t0 || r.samples[i].t > t1 || k++ % stride) continue;
-    s.x.push_back(r.samples[i].t);
-    s.y.push_back(get(r.barrel[i]));
-  }
-  return s;
+                           const std::function<double(const sim::BarrelSample&)>& get) {
+  return thinned_series(r, t0, t1, label, [&](size_t i) { return get(r.barrel.at(i)); });
 }
 
 std::vector<plot::EventMarker> markers(const sim::Result& r, std::initializer_list<EventType> types, double t1) {

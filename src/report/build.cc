@@ -59,23 +59,12 @@ const ChannelDef& channel(const std::string& name) {
   throw InputError("report: unknown channel \"" + name + "\" (known: " + known + ")");
 }
 
-// Samples of [t0, t1], thinned to at most ~n points (plots need no more than the pixels).
+// Channel `ch` of the samples of [t0, t1], thinned (thinned_series).
 plot::Series series_of(const model::Params& p, const sim::Result& r, const std::string& ch, double t0, double t1,
                        const std::string& label, size_t n = 3000) {
-  plot::Series s;
-  s.label = label;
-  size_t count = 0;
-  for (const auto& smp : r.samples) count += smp.t >= t0 && smp.t <= t1;
-  const size_t stride = std::max<size_t>(1, count / n);
-  size_t i = 0;
   const auto& get = channel(ch).get;
-  for (const auto& smp : r.samples) {
-    if (smp.t < t0 || smp.t > t1) continue;
-    if (i++ % stride) continue;
-    s.x.push_back(smp.t);
-    s.y.push_back(get(p, smp));
-  }
-  return s;
+  return thinned_series(
+      r, t0, t1, label, [&](size_t i) { return get(p, r.samples[i]); }, n);
 }
 
 const sim::Event* first_event(const sim::Result& r, model::EventType type, int shot = 0) {
@@ -721,6 +710,22 @@ std::vector<std::pair<std::string, double>> ledger_items(const sim::Result& r) {
       {"change of potential energy", L.potential - r.ledger.front().ledger.potential},
       {"largest balance residual", worst},
   };
+}
+
+plot::Series thinned_series(const sim::Result& r, double t0, double t1, const std::string& label,
+                            const std::function<double(size_t)>& value, size_t n) {
+  plot::Series s;
+  s.label = label;
+  size_t count = 0;
+  for (const auto& smp : r.samples) count += smp.t >= t0 && smp.t <= t1;
+  const size_t stride = std::max<size_t>(1, count / n);
+  size_t k = 0;
+  for (size_t i = 0; i < r.samples.size(); ++i) {
+    if (r.samples[i].t < t0 || r.samples[i].t > t1 || k++ % stride) continue;
+    s.x.push_back(r.samples[i].t);
+    s.y.push_back(value(i));
+  }
+  return s;
 }
 
 plot::Series channel_series(const model::Params& p, const sim::Result& r, const std::string& ch, double t0, double t1,

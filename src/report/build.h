@@ -1,6 +1,7 @@
 // Builds the report model of one configuration from its simulated runs (docs/interface.md,
 // "Output files"). Pure: formats numbers and makes plot specs, writes nothing.
 #pragma once
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,11 @@ ReportModel build_report(const Inputs& in);
 
 /// The energy ledger of a run as (item, J) rows, ending with the largest balance residual.
 std::vector<std::pair<std::string, double>> ledger_items(const sim::Result& r);
+
+/// value(i) of every sample i in [t0, t1], thinned to about n points (plots need no more than
+/// the pixels).
+plot::Series thinned_series(const sim::Result& r, double t0, double t1, const std::string& label,
+                            const std::function<double(size_t)>& value, size_t n = 3000);
 
 /// A channel of the samples in [t0, t1] (phi, x_r, y_r, s, x_s, F_h, F_v, M_h, P_s, Q), SI,
 /// thinned to about n points; and a time panel for it.
